@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.18)
+project(nav VERSION 0.1.0 LANGUAGES CXX)
+
+# nav: factor-graph smoothing for car navigation with a low-cost IMU and 1 Hz GPS.
+# Architecture (dependencies point one way): tools -> solvers -> libnav.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NAV_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(NAV_BUILD_BENCHMARKS "Build the Google Benchmark executable" ON)
+option(NAV_WERROR "Treat warnings in the project's own code as errors" ON)
+set(NAV_SANITIZE "" CACHE STRING "Sanitizers for the project's code, e.g. address,undefined")
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake"
+     "/usr/share/cmake/geographiclib")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(GeographicLib REQUIRED)
+find_package(BZip2 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(zstd REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_package(Ceres 2.1 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+
+# Warnings for the project's own targets only (dependencies are SYSTEM includes).
+add_library(nav_warnings INTERFACE)
+target_compile_options(nav_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${NAV_WERROR}>:-Werror>)
+if(NAV_SANITIZE)
+  target_compile_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE} -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  target_link_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE})
+endif()
+
+add_subdirectory(libnav)
+add_subdirectory(solvers)
+add_subdirectory(tools)
+
+if(NAV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Exported package: find_package(nav) gives nav::nav and nav::solvers.
+include(CMakePackageConfigHelpers)
+install(TARGETS nav nav_solvers nav_warnings EXPORT navTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT navTargets NAMESPACE nav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nav)
+configure_package_config_file(cmake/navConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/navConfig.cmake"
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nav)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/navConfigVersion.cmake"
+                                 COMPATIBILITY SameMajorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/navConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/navConfigVersion.cmake"
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nav)

@@ -1,0 +1,53 @@
+// Opening logs: the one entry point every command uses.
+//
+//   LogContents contents = ReadLogs({"drive.bag"}, options);   // format-specific reading
+//   Drive drive = AssembleDrive(contents, options);            // format-neutral interpretation
+//   Drive drive = LoadDrive({"imu.csv", "gps.csv"}, options);  // both steps
+//
+// The format of each path is sniffed from its bytes (not its name): ROS1 bag v2.0, rosbag2
+// (a folder with metadata.yaml, or a .db3 / .mcap file), MCAP, zip archives (each member read),
+// CSV (bagpy / rostopic exports, headerless, plain) and NMEA text logs. Several paths of one
+// recording (e.g. separate IMU and GPS files) are merged by time into one Drive.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nav/core/drive.h"
+#include "nav/core/frames.h"
+#include "nav/io/message_table.h"
+
+namespace nav {
+
+struct LoadOptions {
+  // How the IMU is mounted (frames.h); the reader converts every vector with it.
+  SensorMounting mounting = SensorMounting::kForwardFrd;
+  // Folders searched for ROS .msg files as in a ROS workspace: <dir>/<pkg>/msg/<Type>.msg.
+  std::vector<std::string> msg_paths;
+  // Optional column-mapping file for CSVs whose columns are not recognised (docs/formats.md).
+  std::string column_map_file;
+  // Topic names to use when a log holds several candidates ("" = choose automatically).
+  std::string imu_topic;
+  std::string gps_topic;
+  // Clock per stream: "auto" (by plausibility, monotonicity and rate), "header", "record".
+  std::string imu_clock = "auto";
+  std::string gps_clock = "auto";
+  // An interval longer than this splits the log into recording segments [s].
+  double segment_gap_s = 60.0;
+  // An interval longer than this many nominal periods is reported as a gap.
+  double gap_factor = 5.0;
+  // IMU rates below this are reported loudly: gyro integration needs tens of Hz [Hz].
+  double min_imu_rate_hz = 10.0;
+};
+
+// Reads every path into format-neutral tables. File-level problems throw nav::Error.
+LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options);
+
+// Interprets tables as a Drive: finds the IMU and GPS streams, chooses clocks, detects units,
+// converts frames, parses raw sentences, cross-checks them, splits segments, and records every
+// decision and skip in drive.metadata.
+Drive AssembleDrive(const LogContents& contents, const LoadOptions& options);
+
+Drive LoadDrive(const std::vector<std::string>& paths, const LoadOptions& options);
+
+}  // namespace nav

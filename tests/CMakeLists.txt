@@ -1,0 +1,27 @@
+# Each folder of tests/ mirrors a module and builds one GoogleTest executable, nav_<folder>_tests;
+# every TEST is registered with CTest separately, so CTest reports the real test count.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(nav_test_support STATIC common/test_support.cc)
+target_include_directories(nav_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(nav_test_support PUBLIC nav GTest::gtest PRIVATE nav_warnings)
+# Where the shared real recordings may be (a user's clone has none: those tests skip).
+target_compile_definitions(nav_test_support PRIVATE
+  NAV_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  NAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+file(GLOB NAV_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
+foreach(dir ${NAV_TEST_DIRS})
+  get_filename_component(module ${dir} NAME)
+  file(GLOB test_sources CONFIGURE_DEPENDS "${dir}/*_test.cc")
+  if(IS_DIRECTORY ${dir} AND test_sources)
+    set(target nav_${module}_tests)
+    add_executable(${target} ${test_sources})
+    target_link_libraries(${target} PRIVATE nav_test_support nav_cli nav_solvers nav GTest::gtest_main
+                          GTest::gmock nav_warnings)
+    gtest_discover_tests(${target} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()

@@ -1,0 +1,7 @@
+# One Google Benchmark executable, nav_bench (docs/benchmarks.md says how to run it).
+find_package(benchmark REQUIRED)
+file(GLOB NAV_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc")
+if(NAV_BENCH_SOURCES)
+  add_executable(nav_bench ${NAV_BENCH_SOURCES})
+  target_link_libraries(nav_bench PRIVATE nav_solvers nav benchmark::benchmark_main nav_warnings)
+endif()

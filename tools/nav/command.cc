@@ -1,0 +1,67 @@
+#include "command.h"
+
+#include <fstream>
+#include <iostream>
+
+#include "nav/core/error.h"
+
+namespace nav::cli {
+
+bool ParseCommandLine(const std::string& command, const std::string& usage,
+                      const std::vector<std::string>& args, po::options_description& options,
+                      const po::positional_options_description& positional,
+                      po::variables_map& values) {
+  po::options_description generic("General");
+  std::string config_file;
+  generic.add_options()("help,h", "print this help")(
+      "config", po::value<std::string>(&config_file),
+      "read options from FILE too (Boost.Program_options syntax: key = value; the command line "
+      "wins)");
+  po::options_description all;
+  all.add(options).add(generic);
+
+  po::store(po::command_line_parser(args).options(all).positional(positional).run(), values);
+  if (values.count("help")) {
+    std::cout << "Usage: nav " << command << " " << usage << "\n\n" << all << "\n";
+    return false;
+  }
+  if (values.count("config")) {
+    const std::string path = values["config"].as<std::string>();
+    std::ifstream stream(path);
+    if (!stream) throw FileError(path, "cannot open config file");
+    po::store(po::parse_config_file(stream, options, /*allow_unregistered=*/false), values);
+  }
+  po::notify(values);
+  return true;
+}
+
+po::options_description LoadOptionsDescription(LoadOptions& load, std::string& mounting) {
+  po::options_description description("Loading logs");
+  description.add_options()(
+      "mounting", po::value<std::string>(&mounting)->default_value("forward"),
+      "IMU mounting: forward (VN-100 x forward, y right, z down), backward (x pointing to the "
+      "rear), vehicle (already x forward, y left, z up)")(
+      "msg-path", po::value<std::vector<std::string>>(&load.msg_paths)->composing(),
+      "folder searched for ROS .msg files like a workspace (<dir>/<pkg>/msg/<Type>.msg); "
+      "repeatable")("column-map", po::value<std::string>(&load.column_map_file),
+                    "file mapping CSV columns to fields (docs/formats.md)")(
+      "imu-topic", po::value<std::string>(&load.imu_topic), "IMU topic (default: detected)")(
+      "gps-topic", po::value<std::string>(&load.gps_topic), "GPS topic (default: detected)")(
+      "imu-clock", po::value<std::string>(&load.imu_clock)->default_value("auto"),
+      "IMU time source: auto, header or record")(
+      "gps-clock", po::value<std::string>(&load.gps_clock)->default_value("auto"),
+      "GPS time source: auto, header or record")(
+      "segment-gap", po::value<double>(&load.segment_gap_s)->default_value(60.0),
+      "a pause longer than this splits the log into recording segments [s]")(
+      "gap-factor", po::value<double>(&load.gap_factor)->default_value(5.0),
+      "an interval longer than this many nominal periods is reported as a gap [-]")(
+      "min-imu-rate", po::value<double>(&load.min_imu_rate_hz)->default_value(10.0),
+      "IMU rates below this are reported as too low for gyro integration [Hz]");
+  return description;
+}
+
+void FinishLoadOptions(const std::string& mounting, LoadOptions& load) {
+  load.mounting = ParseSensorMounting(mounting);
+}
+
+}  // namespace nav::cli

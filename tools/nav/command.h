@@ -1,0 +1,40 @@
+// The `nav` program: one executable with subcommands (like git or colmap). Each subcommand is a
+// function taking its arguments; options come from the command line and, with --config FILE, from
+// a Boost.Program_options config file (key = value, [section] prefixes), command line first.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <boost/program_options.hpp>
+
+#include "nav/io/load.h"
+
+namespace nav::cli {
+
+namespace po = boost::program_options;
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const std::vector<std::string>& args);
+};
+
+// Every subcommand, in the order `nav --help` lists them (commands.cc).
+const std::vector<Command>& Commands();
+
+// Parses `args` against `options` (+ --help and --config). Prints help and returns false when
+// --help was given. Throws po::error for bad options and nav::Error for an unreadable config.
+bool ParseCommandLine(const std::string& command, const std::string& usage,
+                      const std::vector<std::string>& args, po::options_description& options,
+                      const po::positional_options_description& positional,
+                      po::variables_map& values);
+
+// The loading options every command that opens logs shares (frame, clocks, --msg-path, ...).
+// The returned description writes into `load` and `mounting` when notified.
+po::options_description LoadOptionsDescription(LoadOptions& load, std::string& mounting);
+
+// Applies the parsed mounting name to `load` (throws nav::Error for an unknown name).
+void FinishLoadOptions(const std::string& mounting, LoadOptions& load);
+
+}  // namespace nav::cli

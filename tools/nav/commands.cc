@@ -1,0 +1,16 @@
+// The registry of subcommands. Each lives in cmd_<name>.cc.
+#include "command.h"
+
+namespace nav::cli {
+
+int RunInspect(const std::vector<std::string>& args);
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> commands = {
+      {"inspect", "what a log holds: streams, types, counts, rates, clocks, units, warnings",
+       RunInspect},
+  };
+  return commands;
+}
+
+}  // namespace nav::cli
