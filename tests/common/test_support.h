@@ -23,6 +23,6 @@ std::string ScratchDir(const std::string& test_name);
 #define NAV_REQUIRE_SHARED(path_var, relative)                                              \
   const std::string path_var = ::nav::testing::SharedRealDataPath(relative);                \
   if (path_var.empty()) {                                                                   \
-    GTEST_SKIP() << "../shared/datasets/real/" << (relative)                                 \
+    GTEST_SKIP() << "../shared/datasets/real/" << (relative)                                \
                  << " is absent (a user's clone has no ../shared): real-data test skipped"; \
   }

@@ -31,9 +31,9 @@ TEST(Frames, BackwardMountingFlipsForwardAndLateral) {
 }
 
 TEST(Frames, CompassHeadingToEnuYaw) {
-  EXPECT_NEAR(CompassHeadingToYawEnu(0.0), kPi / 2, 1e-12);          // north
-  EXPECT_NEAR(CompassHeadingToYawEnu(kPi / 2), 0.0, 1e-12);          // east
-  EXPECT_NEAR(CompassHeadingToYawEnu(-kPi / 2), kPi, 1e-12);         // west
+  EXPECT_NEAR(CompassHeadingToYawEnu(0.0), kPi / 2, 1e-12);   // north
+  EXPECT_NEAR(CompassHeadingToYawEnu(kPi / 2), 0.0, 1e-12);   // east
+  EXPECT_NEAR(CompassHeadingToYawEnu(-kPi / 2), kPi, 1e-12);  // west
   EXPECT_NEAR(YawEnuToCompassHeading(CompassHeadingToYawEnu(0.7)), 0.7, 1e-12);
 }
 
@@ -44,7 +44,8 @@ TEST(Frames, MagneticYawMatchesCompassFormulaInSensorFrame) {
   // Field in the vehicle frame (x forward, y left): north is at angle (pi/2 - yaw) to the left.
   const Eigen::Vector3d field_flu(std::sin(yaw), std::cos(yaw), 0.0);
   EXPECT_NEAR(MagneticYawEnu(field_flu.x(), field_flu.y()), yaw, 1e-12);
-  const Eigen::Vector3d field_frd = SensorToVehicleRotation(SensorMounting::kForwardFrd).transpose() * field_flu;
+  const Eigen::Vector3d field_frd =
+      SensorToVehicleRotation(SensorMounting::kForwardFrd).transpose() * field_flu;
   EXPECT_NEAR(std::atan2(-field_frd.y(), field_frd.x()), heading, 1e-12);
 }
 

@@ -23,9 +23,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The VN-100's own attitude estimate, converted from its NED Euler angles.
 struct OnboardAttitude {
-  double yaw_enu_rad = kNaN;     // from the compass heading: pi/2 - heading
-  double pitch_rad = kNaN;       // nose up positive (as the VN-100 reports)
-  double roll_rad = kNaN;        // right side down positive (as the VN-100 reports)
+  double yaw_enu_rad = kNaN;  // from the compass heading: pi/2 - heading
+  double pitch_rad = kNaN;    // nose up positive (as the VN-100 reports)
+  double roll_rad = kNaN;     // right side down positive (as the VN-100 reports)
 };
 
 struct ImuSample {
@@ -33,7 +33,7 @@ struct ImuSample {
   Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Constant(kNaN);  // specific force, vehicle frame
   Eigen::Vector3d gyro_radps = Eigen::Vector3d::Constant(kNaN);  // angular rate, vehicle frame
   Eigen::Vector3d mag_tesla = Eigen::Vector3d::Constant(kNaN);   // magnetic field, vehicle frame
-  OnboardAttitude onboard;  // NaN where the log has none
+  OnboardAttitude onboard;                                       // NaN where the log has none
   bool has_mag() const { return mag_tesla.allFinite(); }
   bool has_onboard() const { return std::isfinite(onboard.yaw_enu_rad); }
 };
@@ -43,9 +43,9 @@ struct GpsFix {
   double latitude_deg = kNaN;
   double longitude_deg = kNaN;
   double altitude_m = kNaN;
-  double hdop = kNaN;          // NaN when unknown
-  int fix_quality = -1;        // GGA quality (0 invalid, 1 GPS, 2 DGPS, 4 RTK, ...), -1 unknown
-  int satellites = -1;         // -1 unknown
+  double hdop = kNaN;    // NaN when unknown
+  int fix_quality = -1;  // GGA quality (0 invalid, 1 GPS, 2 DGPS, 4 RTK, ...), -1 unknown
+  int satellites = -1;   // -1 unknown
   // UTM, always computed from latitude/longitude with GeographicLib (never trusted from the log).
   double utm_easting_m = kNaN;
   double utm_northing_m = kNaN;
@@ -88,9 +88,9 @@ struct StreamInfo {
   std::string clock;         // the chosen time source, e.g. "header.stamp", "record time"
   std::string clock_reason;  // why it was chosen
   std::size_t count = 0;
-  double rate_hz = 0.0;      // median-interval rate
+  double rate_hz = 0.0;  // median-interval rate
   double duration_s = 0.0;
-  std::vector<Gap> gaps;     // intervals longer than the loader's gap threshold
+  std::vector<Gap> gaps;  // intervals longer than the loader's gap threshold
 };
 
 // A continuous recording inside a log (a bag may hold two recordings an hour apart).
@@ -101,15 +101,15 @@ struct RecordingSegment {
 
 struct DriveMetadata {
   std::vector<std::string> source_files;
-  std::string format;               // e.g. "ros1-bag", "bagpy-csv", "nmea-text", "rosbag2-sqlite3"
+  std::string format;  // e.g. "ros1-bag", "bagpy-csv", "nmea-text", "rosbag2-sqlite3"
   StreamInfo imu;
   StreamInfo gps;
-  std::string mag_unit_detected;    // "gauss" | "tesla" | "microtesla" | "" (no magnetometer)
-  std::string gyro_unit_detected;   // "rad/s" | "deg/s" | ...
+  std::string mag_unit_detected;   // "gauss" | "tesla" | "microtesla" | "" (no magnetometer)
+  std::string gyro_unit_detected;  // "rad/s" | "deg/s" | ...
   SensorMounting mounting = SensorMounting::kForwardFrd;
   std::vector<RecordingSegment> segments;
   std::vector<Warning> warnings;
-  SkipCounts skipped;               // record-level problems, by kind
+  SkipCounts skipped;  // record-level problems, by kind
 
   void Warn(const std::string& code, const std::string& message) {
     warnings.push_back({code, message});

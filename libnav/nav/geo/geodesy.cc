@@ -17,8 +17,8 @@ UtmCoordinate LatLonToUtm(double latitude_deg, double longitude_deg) {
                 std::to_string(longitude_deg) + ") is outside the UTM range");
   }
   UtmCoordinate utm;
-  GeographicLib::UTMUPS::Forward(latitude_deg, longitude_deg, utm.zone, utm.northern,
-                                 utm.easting_m, utm.northing_m);
+  GeographicLib::UTMUPS::Forward(latitude_deg, longitude_deg, utm.zone, utm.northern, utm.easting_m,
+                                 utm.northing_m);
   return utm;
 }
 
@@ -28,8 +28,8 @@ struct LocalEnu::Impl {
 
 LocalEnu::LocalEnu(double origin_latitude_deg, double origin_longitude_deg,
                    double origin_altitude_m)
-    : impl_(std::make_unique<Impl>(Impl{GeographicLib::LocalCartesian(origin_latitude_deg, origin_longitude_deg,
-                                                    origin_altitude_m)})) {}
+    : impl_(std::make_unique<Impl>(Impl{GeographicLib::LocalCartesian(
+          origin_latitude_deg, origin_longitude_deg, origin_altitude_m)})) {}
 
 LocalEnu::~LocalEnu() = default;
 

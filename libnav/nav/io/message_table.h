@@ -35,8 +35,10 @@ struct Column {
 
 struct MessageTable {
   std::string source_file;
-  std::string topic;                  // topic name as stored ("/imu" or "imu"), or the CSV file
-  std::string message_type;           // "lab4_driver/Vectornav", "sensor_msgs/msg/Imu", "" for CSV
+  std::string topic;                   // topic name as stored ("/imu" or "imu"), or the CSV file
+  std::string message_type;            // "lab4_driver/Vectornav", "sensor_msgs/msg/Imu", "" for CSV
+  std::string message_definition;      // definition text when known (ROS1 connection, MCAP schema);
+                                       // writers need it, readers fill it
   std::vector<TimeNs> record_time_ns;  // the container's time per message (bag record time,
                                        // CSV "Time" column); empty when the container has none
   std::vector<Column> columns;

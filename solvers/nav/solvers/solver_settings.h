@@ -12,7 +12,8 @@ struct SolverSettings {
   // "sparse_normal_cholesky" (default, SuiteSparse when available), "dense_qr",
   // "dense_normal_cholesky", "sparse_schur", "iterative_schur", "cgnr".
   std::string linear_solver = "sparse_normal_cholesky";
-  // "suite_sparse" | "eigen_sparse" | "accelerate_sparse" | "cx_sparse": backend for sparse solvers.
+  // "suite_sparse" | "eigen_sparse" | "accelerate_sparse" | "cx_sparse": backend for sparse
+  // solvers.
   std::string sparse_backend = "suite_sparse";
   int max_iterations = 100;
   int threads = 1;
