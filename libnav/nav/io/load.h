@@ -38,6 +38,12 @@ struct LoadOptions {
   double gap_factor = 5.0;
   // IMU rates below this are reported loudly: gyro integration needs tens of Hz [Hz].
   double min_imu_rate_hz = 10.0;
+  // Magnetometer unit of the decoded fields: "auto" (from a $VNYMR cross-check or the field
+  // magnitude), "tesla", "gauss", "microtesla".
+  std::string mag_unit = "auto";
+  // Gyro unit of the decoded fields: "auto" (cross-check / onboard yaw rate / magnitude), "rad/s",
+  // "deg/s", "rad/s-twice" (a driver that converted rad/s to rad/s again: pi/180 too small).
+  std::string gyro_unit = "auto";
 };
 
 // Reads every path into format-neutral tables. File-level problems throw nav::Error.
