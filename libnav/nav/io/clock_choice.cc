@@ -61,7 +61,8 @@ std::string Describe(const ClockStats& stats) {
 
 bool IsMonotone(const ClockStats& stats) {
   const std::size_t steps = stats.valid > 1 ? stats.valid - 1 : 1;
-  return static_cast<double>(stats.backwards + stats.duplicates) <= 0.01 * static_cast<double>(steps);
+  return static_cast<double>(stats.backwards + stats.duplicates) <=
+         0.01 * static_cast<double>(steps);
 }
 
 }  // namespace
@@ -85,7 +86,8 @@ ClockStats ComputeClockStats(const std::vector<TimeNs>& times) {
   stats.median_dt_s = NanosToSeconds(median);
   std::size_t regular = 0;
   for (TimeNs dt : intervals) {
-    if (median > 0 && std::abs(static_cast<double>(dt - median)) <= 0.25 * static_cast<double>(median)) {
+    if (median > 0 &&
+        std::abs(static_cast<double>(dt - median)) <= 0.25 * static_cast<double>(median)) {
       ++regular;
     }
   }
@@ -167,7 +169,8 @@ void ApplyPlausibilityRules(std::vector<ClockCandidate>& candidates) {
 ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std::string& forced,
                         const std::string& what) {
   std::vector<ClockStats> stats;
-  for (const ClockCandidate& candidate : candidates) stats.push_back(ComputeClockStats(candidate.times));
+  for (const ClockCandidate& candidate : candidates)
+    stats.push_back(ComputeClockStats(candidate.times));
 
   ClockChoice choice;
   bool found = false;
@@ -222,7 +225,8 @@ ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std
       why += "; " + candidate.name + ": " +
              (candidate.problem.empty() ? std::string("no values") : candidate.problem);
     }
-    throw Error(what + ": no usable clock" + (why.empty() ? std::string(" (no time column)") : why));
+    throw Error(what + ": no usable clock" +
+                (why.empty() ? std::string(" (no time column)") : why));
   }
   const std::size_t c = choice.index;
   choice.name = candidates[c].name;

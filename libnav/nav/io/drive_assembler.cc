@@ -67,10 +67,10 @@ std::vector<ClockCandidate> StampCandidates(const MessageTable& table) {
     for (std::size_t row = 0; row < table.size(); ++row) {
       const double secs = Value(stamp.seconds, row);
       const double nsecs = Value(stamp.nanoseconds, row);
-      candidate.times.push_back(std::isfinite(secs) && std::isfinite(nsecs)
-                                    ? StampToNanos(static_cast<std::int64_t>(secs),
-                                                   static_cast<std::int64_t>(nsecs))
-                                    : kNoTime);
+      candidate.times.push_back(
+          std::isfinite(secs) && std::isfinite(nsecs)
+              ? StampToNanos(static_cast<std::int64_t>(secs), static_cast<std::int64_t>(nsecs))
+              : kNoTime);
     }
     candidates.push_back(std::move(candidate));
   }
@@ -126,7 +126,8 @@ std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
       candidate.times.push_back(kNoTime);
     } else if (value > 1e8) {
       candidate.times.push_back(SecondsToNanos(value));
-    } else if (value >= 0 && value < 240000 && row < reference.size() && reference[row] != kNoTime) {
+    } else if (value >= 0 && value < 240000 && row < reference.size() &&
+               reference[row] != kNoTime) {
       // hhmmss.ss -> seconds of the day, dated by the reference clock.
       const double hh = std::floor(value / 10000), mm = std::floor(std::fmod(value, 10000) / 100);
       const double seconds_of_day = hh * 3600 + mm * 60 + std::fmod(value, 100);
@@ -177,7 +178,8 @@ std::vector<std::size_t> StreamRows(const MessageTable& table, const Column* sen
   std::vector<std::size_t> rows;
   for (std::size_t row = 0; row < table.size(); ++row) {
     if (has_decoded || !sentences ||
-        (row < sentences->texts.size() && sentences->texts[row].find(needle) != std::string::npos)) {
+        (row < sentences->texts.size() &&
+         sentences->texts[row].find(needle) != std::string::npos)) {
       rows.push_back(row);
     }
   }
@@ -188,7 +190,8 @@ std::vector<ClockCandidate> SelectRows(std::vector<ClockCandidate> clocks,
                                        const std::vector<std::size_t>& rows) {
   for (ClockCandidate& clock : clocks) {
     std::vector<TimeNs> selected;
-    for (std::size_t row : rows) selected.push_back(row < clock.times.size() ? clock.times[row] : kNoTime);
+    for (std::size_t row : rows)
+      selected.push_back(row < clock.times.size() ? clock.times[row] : kNoTime);
     clock.times = std::move(selected);
   }
   return clocks;
@@ -247,7 +250,9 @@ ImuRows GatherImuRows(const MessageTable& table) {
 // ---------------------------------------------------------------------------------------------
 // Units and cross-checks (IMU).
 
-Eigen::Vector3d SentenceVector(const double (&values)[3]) { return {values[0], values[1], values[2]}; }
+Eigen::Vector3d SentenceVector(const double (&values)[3]) {
+  return {values[0], values[1], values[2]};
+}
 
 // Median of |decoded| / |sentence| over rows with both (NaN when none).
 template <typename Getter>
@@ -277,9 +282,8 @@ UnitDecision ForcedUnit(const std::string& unit, bool mag) {
 
 UnitDecision DecideMagUnit(const ImuRows& imu, const std::string& option) {
   if (option != "auto") return ForcedUnit(option, true);
-  const double ratio = SentenceRatio(imu, imu.mag, [](const VnymrSentence& s) {
-    return SentenceVector(s.mag_gauss);
-  }, 1e-3);
+  const double ratio = SentenceRatio(
+      imu, imu.mag, [](const VnymrSentence& s) { return SentenceVector(s.mag_gauss); }, 1e-3);
   if (std::isfinite(ratio)) {
     UnitDecision decision = MagUnitFromSentenceRatio(ratio);
     if (!decision.unit.empty()) return decision;
@@ -294,9 +298,8 @@ UnitDecision DecideMagUnit(const ImuRows& imu, const std::string& option) {
 UnitDecision DecideGyroUnit(const ImuRows& imu, const std::vector<TimeNs>& times,
                             const std::string& option) {
   if (option != "auto") return ForcedUnit(option, false);
-  const double ratio = SentenceRatio(imu, imu.gyro, [](const VnymrSentence& s) {
-    return SentenceVector(s.gyro_radps);
-  }, 1e-3);
+  const double ratio = SentenceRatio(
+      imu, imu.gyro, [](const VnymrSentence& s) { return SentenceVector(s.gyro_radps); }, 1e-3);
   if (std::isfinite(ratio)) {
     UnitDecision decision = GyroUnitFromSentenceRatio(ratio);
     if (!decision.unit.empty()) return decision;
@@ -340,7 +343,8 @@ CrossCheck CrossCheckSentences(const ImuRows& imu, double mag_to_tesla, double g
     // Tolerances: one unit of the sentence's last printed digit (+00.471, +00.000720, +00.2457).
     check.accel += Differs(imu.accel[i], SentenceVector(s.accel_mps2), 1.5e-3);
     check.gyro += Differs(imu.gyro[i] * gyro_to_radps, SentenceVector(s.gyro_radps), 1.5e-5);
-    check.mag += Differs(imu.mag[i] * mag_to_tesla * kTeslaToGauss, SentenceVector(s.mag_gauss), 1.5e-4);
+    check.mag +=
+        Differs(imu.mag[i] * mag_to_tesla * kTeslaToGauss, SentenceVector(s.mag_gauss), 1.5e-4);
   }
   return check;
 }
@@ -352,8 +356,9 @@ void ReportCrossCheck(const CrossCheck& check, const std::string& table, DriveMe
   metadata.Warn("imu-sentence-mismatch",
                 table + ": of " + Count(check.compared) +
                     " rows with both decoded fields and a $VNYMR sentence, the decoded accel "
-                    "differs in " + Count(check.accel) + ", gyro in " + Count(check.gyro) +
-                    ", mag in " + Count(check.mag) +
+                    "differs in " +
+                    Count(check.accel) + ", gyro in " + Count(check.gyro) + ", mag in " +
+                    Count(check.mag) +
                     " (beyond the sentence's printed resolution); the decoded fields are used");
 }
 
@@ -395,16 +400,19 @@ bool QuaternionUsable(const ImuRows& imu, const std::string& table, DriveMetadat
   if (compared == 0) {
     if (!imu.has_sentence && !imu.has_ypr) {
       metadata.Warn("onboard-from-quaternion",
-                    table + ": onboard yaw/pitch/roll taken from imu.orientation, read as the "
-                            "VN-100's NED Euler angles (yaw = compass heading)");
+                    table +
+                        ": onboard yaw/pitch/roll taken from imu.orientation, read as the "
+                        "VN-100's NED Euler angles (yaw = compass heading)");
     }
     return true;
   }
   if (degrees * 2 > compared) {
     metadata.Warn("onboard-quaternion-degrees",
-                  table + ": imu.orientation was built from the $VNYMR angles in degrees fed as "
-                          "radians (" + Count(degrees) + " of " + Count(compared) +
-                          " rows checked); ignored, the sentence's yaw/pitch/roll are used");
+                  table +
+                      ": imu.orientation was built from the $VNYMR angles in degrees fed as "
+                      "radians (" +
+                      Count(degrees) + " of " + Count(compared) +
+                      " rows checked); ignored, the sentence's yaw/pitch/roll are used");
     return false;
   }
   if (disagree * 2 > compared) {
@@ -438,10 +446,12 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
                    metadata);
   if (imu.sentence_failures > 0) {
     std::string kinds;
-    for (const auto& [kind, n] : imu.sentence_failure_kinds) kinds += (kinds.empty() ? "" : ", ") + Count(n) + " " + kind;
+    for (const auto& [kind, n] : imu.sentence_failure_kinds)
+      kinds += (kinds.empty() ? "" : ", ") + Count(n) + " " + kind;
     metadata.Warn("imu-sentence-unparsed", what + ": " + Count(imu.sentence_failures) +
                                                " rows have decoded fields but an unusable $VNYMR "
-                                               "sentence (" + kinds + "); their decoded fields are kept");
+                                               "sentence (" +
+                                               kinds + "); their decoded fields are kept");
   }
   const bool quaternion_usable = QuaternionUsable(imu, what, metadata);
   const SensorMounting mounting = options.mounting;
@@ -556,8 +566,9 @@ void MergeMagByTime(const MagPart& mag, ImuSeries& imu, DriveMetadata& metadata)
     }
   }
   if (unmatched > 0) {
-    metadata.Warn("mag-unmatched", Count(unmatched) + " IMU samples have no magnetometer sample "
-                                                      "within half a period; their field is NaN");
+    metadata.Warn("mag-unmatched", Count(unmatched) +
+                                       " IMU samples have no magnetometer sample "
+                                       "within half a period; their field is NaN");
   }
 }
 
@@ -629,8 +640,10 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
       fix.altitude_m = Value(fields.Get(NavField::kAltitude), row);
       fix.hdop = Value(fields.Get(NavField::kHdop), row);
       const double quality = Value(fields.Get(NavField::kFixQuality), row);
-      fix.fix_quality = std::isfinite(quality) ? static_cast<int>(quality)
-                                               : QualityFromNavSatStatus(Value(fields.Get(NavField::kNavSatStatus), row));
+      fix.fix_quality =
+          std::isfinite(quality)
+              ? static_cast<int>(quality)
+              : QualityFromNavSatStatus(Value(fields.Get(NavField::kNavSatStatus), row));
       const double sats = Value(fields.Get(NavField::kSatellites), row);
       if (std::isfinite(sats)) fix.satellites = static_cast<int>(sats);
     } else if (!gga) {
@@ -685,14 +698,16 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   }
   if (mismatched > 0) {
     metadata.Warn("gps-sentence-mismatch",
-                  what + ": latitude/longitude differ from the GGA sentence in " + Count(mismatched) +
-                      " of " + Count(compared) + " rows; the decoded fields are used");
+                  what + ": latitude/longitude differ from the GGA sentence in " +
+                      Count(mismatched) + " of " + Count(compared) +
+                      " rows; the decoded fields are used");
   }
   if (utm_disagree > 0) {
     metadata.Warn("gps-utm-mismatch",
-                  what + ": the log's UTM fields differ from GeographicLib's UTM of its "
-                         "latitude/longitude by more than 1 m in " + Count(utm_disagree) +
-                      " rows (worst " + Format("%.1f", worst_utm_m) +
+                  what +
+                      ": the log's UTM fields differ from GeographicLib's UTM of its "
+                      "latitude/longitude by more than 1 m in " +
+                      Count(utm_disagree) + " rows (worst " + Format("%.1f", worst_utm_m) +
                       " m); the computed UTM is used");
   }
   const TimelineFilter filter = FilterTimeline(candidate_times);
@@ -716,8 +731,9 @@ void ReportRepeatedFixes(const GpsSeries& gps, DriveMetadata& metadata) {
   }
   if (repeated > 0) {
     metadata.Warn("gps-repeated-fix",
-                  Count(repeated) + " fixes repeat the previous position exactly (stale fixes or a "
-                                    "stationary car); kept");
+                  Count(repeated) +
+                      " fixes repeat the previous position exactly (stale fixes or a "
+                      "stationary car); kept");
   }
 }
 
@@ -784,8 +800,9 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
 // ---------------------------------------------------------------------------------------------
 // Stream summaries.
 
-void FillStreamInfo(const std::vector<const MessageTable*>& tables, const std::vector<TimeNs>& times,
-                    const ClockChoice& clock, const LoadOptions& options, StreamInfo& info) {
+void FillStreamInfo(const std::vector<const MessageTable*>& tables,
+                    const std::vector<TimeNs>& times, const ClockChoice& clock,
+                    const LoadOptions& options, StreamInfo& info) {
   for (const MessageTable* table : tables) {
     if (std::find(info.source_files.begin(), info.source_files.end(), table->source_file) ==
         info.source_files.end()) {
@@ -840,12 +857,14 @@ void CheckGravity(const ImuSeries& imu, DriveMetadata& metadata) {
   const double median_z = Median(z), median_norm = Median(norm);
   if (median_norm < 0.5 * kStandardGravityMps2 || median_norm > 1.5 * kStandardGravityMps2) {
     metadata.Warn("accel-unit-suspect", Format("median |accel| = %.3g, not about 9.8 m/s^2: the "
-                                               "accelerometer may not be in m/s^2", median_norm));
+                                               "accelerometer may not be in m/s^2",
+                                               median_norm));
   } else if (median_z < -0.5 * kStandardGravityMps2) {
     metadata.Warn("imu-frame-suspect",
                   Format("vehicle-frame accel z has median %.2f m/s^2 (should be about +9.8 with "
                          "z up): the data may already be in the vehicle frame (--mounting "
-                         "vehicle) or the sensor is mounted upside down", median_z));
+                         "vehicle) or the sensor is mounted upside down",
+                         median_z));
   }
 }
 
@@ -856,7 +875,9 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
   std::vector<TimeNs> times;
   ClockChoice first_clock;
   for (const MessageTable* table : imu_tables) {
-    const std::string what = table->source_file + (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
+    const std::string what =
+        table->source_file +
+        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
     ImuRows rows = GatherImuRows(*table);
     ImuPart part = BuildImuPart(rows, options, what, metadata);
     if (table == imu_tables.front()) {
@@ -871,7 +892,8 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
   }
   if (drive.imu.raw_sentences.size() != drive.imu.samples.size()) drive.imu.raw_sentences.clear();
   if (imu_tables.size() > 1) {
-    SortByTime(drive.imu.samples, drive.imu.raw_sentences, &ImuSample::time_ns, metadata.skipped, "imu");
+    SortByTime(drive.imu.samples, drive.imu.raw_sentences, &ImuSample::time_ns, metadata.skipped,
+               "imu");
   }
   for (const MessageTable* table : mag_tables) {
     const MagPart mag = BuildMagPart(*table, options, TableName(*table), metadata);
@@ -889,9 +911,16 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
                          metadata.imu.rate_hz, options.min_imu_rate_hz));
   }
   if (!metadata.imu.gaps.empty()) {
-    metadata.Warn("imu-gaps", Count(metadata.imu.gaps.size()) + " IMU gaps longer than " +
-                                  Format("%.0f", options.gap_factor) + " periods (longest " +
-                                  Format("%.1f", std::max_element(metadata.imu.gaps.begin(), metadata.imu.gaps.end(), [](const Gap& a, const Gap& b) { return a.duration_s() < b.duration_s(); })->duration_s()) + " s)");
+    metadata.Warn(
+        "imu-gaps",
+        Count(metadata.imu.gaps.size()) + " IMU gaps longer than " +
+            Format("%.0f", options.gap_factor) + " periods (longest " +
+            Format("%.1f", std::max_element(metadata.imu.gaps.begin(), metadata.imu.gaps.end(),
+                                            [](const Gap& a, const Gap& b) {
+                                              return a.duration_s() < b.duration_s();
+                                            })
+                               ->duration_s()) +
+            " s)");
   }
 }
 
@@ -900,7 +929,9 @@ void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadO
   DriveMetadata& metadata = drive.metadata;
   ClockChoice first_clock;
   for (const MessageTable* table : gps_tables) {
-    const std::string what = table->source_file + (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
+    const std::string what =
+        table->source_file +
+        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
     GpsPart part = BuildGpsPart(*table, options, what, metadata);
     if (table == gps_tables.front()) first_clock = part.clock;
     drive.gps.fixes.insert(drive.gps.fixes.end(), part.fixes.begin(), part.fixes.end());
@@ -931,7 +962,8 @@ void ReportSegments(const Drive& drive, const LoadOptions& options, DriveMetadat
       const RecordingSegment& s = metadata.segments[i];
       list += (i ? "; " : "") + Format("%.1f s", NanosToSeconds(s.end_ns - s.start_ns));
       if (i > 0) {
-        list += Format(" after a %.0f s pause", NanosToSeconds(s.start_ns - metadata.segments[i - 1].end_ns));
+        list += Format(" after a %.0f s pause",
+                       NanosToSeconds(s.start_ns - metadata.segments[i - 1].end_ns));
       }
     }
     metadata.Warn("recording-segments", Count(metadata.segments.size()) +

@@ -17,8 +17,8 @@ namespace nav {
 
 // A unit decision: the factor to SI, the unit's name and why.
 struct UnitDecision {
-  std::string unit;     // "tesla", "gauss", "microtesla", "rad/s", "deg/s", "rad/s-twice", "unknown"
-  double to_si = 1.0;   // multiply the log's values by this
+  std::string unit;    // "tesla", "gauss", "microtesla", "rad/s", "deg/s", "rad/s-twice", "unknown"
+  double to_si = 1.0;  // multiply the log's values by this
   std::string reason;
   std::string warning;  // warning code to raise, "" for none
 };

@@ -23,7 +23,8 @@ bool NearRatio(double value, double target, double tolerance = 1.3) {
 
 double Percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0.0;
-  const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(fraction * static_cast<double>(values.size())));
+  const std::size_t k = std::min(
+      values.size() - 1, static_cast<std::size_t>(fraction * static_cast<double>(values.size())));
   std::nth_element(values.begin(), values.begin() + k, values.end());
   return values[k];
 }
@@ -58,20 +59,20 @@ UnitDecision MagUnitFromMagnitude(double median_norm) {
     decision = {"gauss", kGaussToTesla, measured + ": gauss (Earth's field is 0.25-0.65 G)",
                 "mag-unit-gauss"};
   } else if (median_norm >= 5.0 && median_norm <= 300.0) {
-    decision = {"microtesla", kMicroteslaToTesla, measured + ": microtesla (Earth's field is 25-65 uT)",
-                "mag-unit-microtesla"};
+    decision = {"microtesla", kMicroteslaToTesla,
+                measured + ": microtesla (Earth's field is 25-65 uT)", "mag-unit-microtesla"};
   } else {
     decision = {"unknown", 1.0,
-                measured + ": fits no unit (tesla 5e-6..3e-4, gauss 0.05..3, uT 5..300); kept as "
-                           "tesla, use --mag-unit to say which",
+                measured +
+                    ": fits no unit (tesla 5e-6..3e-4, gauss 0.05..3, uT 5..300); kept as "
+                    "tesla, use --mag-unit to say which",
                 "mag-unit-unknown"};
   }
   return decision;
 }
 
 UnitDecision MagUnitFromSentenceRatio(double median_ratio) {
-  const std::string measured =
-      Format("decoded field / $VNYMR field (gauss) = %.4g", median_ratio);
+  const std::string measured = Format("decoded field / $VNYMR field (gauss) = %.4g", median_ratio);
   if (NearRatio(median_ratio, 1.0)) {
     return {"gauss", kGaussToTesla, measured + ": the decoded field is in gauss", "mag-unit-gauss"};
   }
@@ -87,8 +88,9 @@ UnitDecision GyroUnitFromSentenceRatio(double median_ratio) {
   if (NearRatio(median_ratio, 1.0, 1.1)) return {"rad/s", 1.0, measured, ""};
   if (NearRatio(median_ratio, kDegToRad, 1.1)) {
     return {"rad/s-twice", kRadToDeg,
-            measured + ": the driver converted rad/s to rad/s again (pi/180 too small); "
-                       "multiplied by 180/pi",
+            measured +
+                ": the driver converted rad/s to rad/s again (pi/180 too small); "
+                "multiplied by 180/pi",
             "gyro-rad-twice"};
   }
   if (NearRatio(median_ratio, kRadToDeg, 1.1)) {
@@ -104,8 +106,8 @@ UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
   std::size_t used = 0;
   for (std::size_t i = 1; i < gyro_down.size() && i < heading_rad.size() && i < times.size(); ++i) {
     const double dt = NanosToSeconds(times[i] - times[i - 1]);
-    if (!(dt > 0.0 && dt < 2.0) || !std::isfinite(gyro_down[i]) ||
-        !std::isfinite(heading_rad[i]) || !std::isfinite(heading_rad[i - 1])) {
+    if (!(dt > 0.0 && dt < 2.0) || !std::isfinite(gyro_down[i]) || !std::isfinite(heading_rad[i]) ||
+        !std::isfinite(heading_rad[i - 1])) {
       continue;
     }
     // h' = wrap(heading_i - heading_{i-1}) / dt [rad/s, clockwise = down-axis positive].

@@ -15,15 +15,33 @@ struct AliasEntry {
 // The alias table. Order inside a row is preference: the first name present wins.
 const std::vector<AliasEntry>& AliasTable() {
   static const std::vector<AliasEntry> table = {
-      {NavField::kAccelX, "accel.x", {"imu.linear_acceleration.x", "linear_acceleration.x", "ax", "accel_x", "acc_x", "accel.x"}},
-      {NavField::kAccelY, "accel.y", {"imu.linear_acceleration.y", "linear_acceleration.y", "ay", "accel_y", "acc_y", "accel.y"}},
-      {NavField::kAccelZ, "accel.z", {"imu.linear_acceleration.z", "linear_acceleration.z", "az", "accel_z", "acc_z", "accel.z"}},
-      {NavField::kGyroX, "gyro.x", {"imu.angular_velocity.x", "angular_velocity.x", "gx", "gyro_x", "gyro.x", "wx"}},
-      {NavField::kGyroY, "gyro.y", {"imu.angular_velocity.y", "angular_velocity.y", "gy", "gyro_y", "gyro.y", "wy"}},
-      {NavField::kGyroZ, "gyro.z", {"imu.angular_velocity.z", "angular_velocity.z", "gz", "gyro_z", "gyro.z", "wz"}},
-      {NavField::kMagX, "mag.x", {"mag_field.magnetic_field.x", "magnetic_field.x", "mx", "mag_x", "mag.x"}},
-      {NavField::kMagY, "mag.y", {"mag_field.magnetic_field.y", "magnetic_field.y", "my", "mag_y", "mag.y"}},
-      {NavField::kMagZ, "mag.z", {"mag_field.magnetic_field.z", "magnetic_field.z", "mz", "mag_z", "mag.z"}},
+      {NavField::kAccelX,
+       "accel.x",
+       {"imu.linear_acceleration.x", "linear_acceleration.x", "ax", "accel_x", "acc_x", "accel.x"}},
+      {NavField::kAccelY,
+       "accel.y",
+       {"imu.linear_acceleration.y", "linear_acceleration.y", "ay", "accel_y", "acc_y", "accel.y"}},
+      {NavField::kAccelZ,
+       "accel.z",
+       {"imu.linear_acceleration.z", "linear_acceleration.z", "az", "accel_z", "acc_z", "accel.z"}},
+      {NavField::kGyroX,
+       "gyro.x",
+       {"imu.angular_velocity.x", "angular_velocity.x", "gx", "gyro_x", "gyro.x", "wx"}},
+      {NavField::kGyroY,
+       "gyro.y",
+       {"imu.angular_velocity.y", "angular_velocity.y", "gy", "gyro_y", "gyro.y", "wy"}},
+      {NavField::kGyroZ,
+       "gyro.z",
+       {"imu.angular_velocity.z", "angular_velocity.z", "gz", "gyro_z", "gyro.z", "wz"}},
+      {NavField::kMagX,
+       "mag.x",
+       {"mag_field.magnetic_field.x", "magnetic_field.x", "mx", "mag_x", "mag.x"}},
+      {NavField::kMagY,
+       "mag.y",
+       {"mag_field.magnetic_field.y", "magnetic_field.y", "my", "mag_y", "mag.y"}},
+      {NavField::kMagZ,
+       "mag.z",
+       {"mag_field.magnetic_field.z", "magnetic_field.z", "mz", "mag_z", "mag.z"}},
       {NavField::kQuatX, "orientation.x", {"imu.orientation.x", "orientation.x", "qx"}},
       {NavField::kQuatY, "orientation.y", {"imu.orientation.y", "orientation.y", "qy"}},
       {NavField::kQuatZ, "orientation.z", {"imu.orientation.z", "orientation.z", "qz"}},
@@ -37,7 +55,9 @@ const std::vector<AliasEntry>& AliasTable() {
       {NavField::kHdop, "hdop", {"hdop"}},
       {NavField::kFixQuality, "fix_quality", {"fix_quality", "quality", "fix", "gps_quality"}},
       {NavField::kNavSatStatus, "status.status", {"status.status"}},
-      {NavField::kSatellites, "satellites", {"satellites", "num_satellites", "num_sats", "numsats", "sats"}},
+      {NavField::kSatellites,
+       "satellites",
+       {"satellites", "num_satellites", "num_sats", "numsats", "sats"}},
       {NavField::kUtmEasting, "utm_easting", {"utm_easting", "easting", "utm_e"}},
       {NavField::kUtmNorthing, "utm_northing", {"utm_northing", "northing", "utm_n"}},
       {NavField::kUtcField, "utc", {"utc"}},
@@ -97,20 +117,21 @@ FieldColumns FindFieldColumns(const MessageTable& table) {
 
 std::vector<StampColumns> FindStampColumns(const MessageTable& table) {
   // A stamp is "<prefix>.stamp" followed by secs/nsecs (ROS1) or sec/nanosec (ROS2).
-  const std::pair<const char*, const char*> kSplits[] = {{".secs", ".nsecs"},
-                                                         {".sec", ".nanosec"}};
+  const std::pair<const char*, const char*> kSplits[] = {{".secs", ".nsecs"}, {".sec", ".nanosec"}};
   std::vector<StampColumns> stamps;
   for (const Column& column : table.columns) {
     if (column.kind != Column::Kind::kNumber) continue;
     const std::string name = NormalizeColumnName(column.name);
     for (const auto& [secs, nsecs] : kSplits) {
       if (!EndsWith(name, secs) || name.find("stamp") == std::string::npos) continue;
-      const std::string prefix = column.name.substr(0, column.name.size() - std::string(secs).size());
+      const std::string prefix =
+          column.name.substr(0, column.name.size() - std::string(secs).size());
       const Column* nanos = table.Find(prefix + nsecs);
       if (!nanos) {
         // Case differences between the two columns (Header.stamp.secs / header.stamp.nsecs).
         for (const Column& other : table.columns) {
-          if (NormalizeColumnName(other.name) == NormalizeColumnName(prefix) + nsecs) nanos = &other;
+          if (NormalizeColumnName(other.name) == NormalizeColumnName(prefix) + nsecs)
+            nanos = &other;
         }
       }
       if (nanos && nanos->kind == Column::Kind::kNumber) {

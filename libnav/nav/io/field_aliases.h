@@ -1,6 +1,7 @@
 // The one alias table of the loader: which column names mean which navigation field, across the
 // names real logs use (docs/loading.md lists them):
-//   bagpy / rostopic CSV and decoded ROS1 bags   imu.angular_velocity.x, mag_field.magnetic_field.x,
+//   bagpy / rostopic CSV and decoded ROS1 bags   imu.angular_velocity.x,
+//   mag_field.magnetic_field.x,
 //                                                header.stamp.secs, Latitude, UTM_easting, HDOP
 //   standard message types on their own topics   angular_velocity.x, magnetic_field.x, latitude
 //   ROS2 (builtin_interfaces/Time)               header.stamp.sec, header.stamp.nanosec
@@ -19,13 +20,31 @@
 namespace nav {
 
 enum class NavField {
-  kAccelX, kAccelY, kAccelZ,
-  kGyroX, kGyroY, kGyroZ,
-  kMagX, kMagY, kMagZ,
-  kQuatX, kQuatY, kQuatZ, kQuatW,
-  kYawDeg, kPitchDeg, kRollDeg,
-  kLatitude, kLongitude, kAltitude, kHdop, kFixQuality, kNavSatStatus, kSatellites,
-  kUtmEasting, kUtmNorthing,
+  kAccelX,
+  kAccelY,
+  kAccelZ,
+  kGyroX,
+  kGyroY,
+  kGyroZ,
+  kMagX,
+  kMagY,
+  kMagZ,
+  kQuatX,
+  kQuatY,
+  kQuatZ,
+  kQuatW,
+  kYawDeg,
+  kPitchDeg,
+  kRollDeg,
+  kLatitude,
+  kLongitude,
+  kAltitude,
+  kHdop,
+  kFixQuality,
+  kNavSatStatus,
+  kSatellites,
+  kUtmEasting,
+  kUtmNorthing,
   kUtcField,     // lab4 gps_msg "UTC": an epoch value or hhmmss as a number
   kTimeSeconds,  // a plain time column in seconds (t, time, timestamp)
   kTimeNanos,    // a time column in nanoseconds (%time of rostopic echo -p)

@@ -1,0 +1,461 @@
+// Each real-log rule of the assembler on small hand-built tables (GIVEN a table with the quirk,
+// WHEN assembled, THEN the rule's decision, warning and counts).
+#include "nav/io/drive_assembler.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "nav/core/units.h"
+#include "nav/io/clock_choice.h"
+#include "nav/io/load.h"
+#include "nav/io/nmea.h"
+
+namespace nav {
+namespace {
+
+constexpr TimeNs kT0 = 1678937272 * kNanosPerSecond;  // 2023-03-16, as ampomah-i
+
+Column& Numbers(MessageTable& table, const std::string& name) {
+  table.columns.push_back({name, Column::Kind::kNumber, {}, {}});
+  return table.columns.back();
+}
+
+Column& Texts(MessageTable& table, const std::string& name) {
+  table.columns.push_back({name, Column::Kind::kText, {}, {}});
+  return table.columns.back();
+}
+
+struct ImuSpec {
+  int n = 400;
+  double rate_hz = 40.0;
+  double mag_scale = 1.0;   // decoded mag = gauss * mag_scale
+  double gyro_scale = 1.0;  // decoded gyro = rad/s * gyro_scale
+  bool sentence = true;
+  bool decoded = true;
+  bool record_bunched = false;
+};
+
+// A lab4_driver/Vectornav-like table: outer header stamp, decoded Imu + MagneticField, $VNYMR.
+MessageTable ImuTable(const ImuSpec& spec) {
+  MessageTable table;
+  table.source_file = "imu.csv";
+  table.topic = "/imu";
+  table.message_type = "lab4_driver/Vectornav";
+  std::vector<std::vector<double>> values(11);
+  std::vector<std::string> sentences;
+  for (int i = 0; i < spec.n; ++i) {
+    const TimeNs t = kT0 + SecondsToNanos(i / spec.rate_hz);
+    // Record time: the header time plus latency; bunched = delivered in bursts of ~43 ms.
+    const TimeNs record = spec.record_bunched
+                              ? kT0 + SecondsToNanos(0.043 * std::floor(i / (0.043 * spec.rate_hz)))
+                              : t + 3'000'000;
+    table.record_time_ns.push_back(record);
+    VnymrSentence s;
+    s.yaw_deg = std::fmod(10.0 + 17.19 * i / spec.rate_hz, 360.0) - 180.0;  // 0.3 rad/s turning
+    s.pitch_deg = 1.5;
+    s.roll_deg = -0.5;
+    const double mag[3] = {0.2 + 0.01 * std::sin(i * 0.1), 0.05, 0.5};
+    const double accel[3] = {0.1, 0.2 + 0.01 * i / spec.n, -9.8};
+    const double gyro[3] = {0.01, -0.02, 0.3};
+    for (int k = 0; k < 3; ++k) {
+      s.mag_gauss[k] = mag[k];
+      s.accel_mps2[k] = accel[k];
+      s.gyro_radps[k] = gyro[k];
+    }
+    values[0].push_back(static_cast<double>(t / kNanosPerSecond));
+    values[1].push_back(static_cast<double>(t % kNanosPerSecond));
+    for (int k = 0; k < 3; ++k) {
+      values[2 + k].push_back(accel[k]);
+      values[5 + k].push_back(gyro[k] * spec.gyro_scale);
+      values[8 + k].push_back(mag[k] * spec.mag_scale);
+    }
+    sentences.push_back(FormatVnymr(s) + "\r\n");
+  }
+  const char* names[11] = {
+      "header.stamp.secs",          "header.stamp.nsecs",        "imu.linear_acceleration.x",
+      "imu.linear_acceleration.y",  "imu.linear_acceleration.z", "imu.angular_velocity.x",
+      "imu.angular_velocity.y",     "imu.angular_velocity.z",    "mag_field.magnetic_field.x",
+      "mag_field.magnetic_field.y", "mag_field.magnetic_field.z"};
+  for (int c = 0; c < 11; ++c) {
+    if (!spec.decoded && c >= 2) break;
+    Numbers(table, names[c]).numbers = values[c];
+  }
+  if (spec.sentence) Texts(table, "VNYMR").texts = sentences;
+  return table;
+}
+
+// A lab4_driver/gps_msg-like table at 1 Hz with the GPS header in seconds since UTC midnight.
+MessageTable GpsTable(int n, TimeNs t0 = kT0) {
+  MessageTable table;
+  table.source_file = "gps.csv";
+  table.topic = "/gps";
+  table.message_type = "lab4_driver/gps_msg";
+  std::vector<double> secs, nsecs, lat, lon, alt, hdop;
+  for (int i = 0; i < n; ++i) {
+    const TimeNs t = t0 + i * kNanosPerSecond + 80'000'000;
+    table.record_time_ns.push_back(t);
+    secs.push_back(static_cast<double>((t / kNanosPerSecond) % 86400));
+    nsecs.push_back(0.0);
+    lat.push_back(42.336946 + 1e-5 * i);
+    lon.push_back(-71.089605 + 1e-5 * i);
+    alt.push_back(13.9);
+    hdop.push_back(1.2);
+  }
+  Numbers(table, "Header.stamp.secs").numbers = secs;
+  Numbers(table, "Header.stamp.nsecs").numbers = nsecs;
+  Numbers(table, "Latitude").numbers = lat;
+  Numbers(table, "Longitude").numbers = lon;
+  Numbers(table, "Altitude").numbers = alt;
+  Numbers(table, "HDOP").numbers = hdop;
+  return table;
+}
+
+LogContents Contents(std::vector<MessageTable> tables) {
+  LogContents contents;
+  contents.files = {"test"};
+  contents.format = "test";
+  contents.tables = std::move(tables);
+  return contents;
+}
+
+std::string WarningText(const Drive& drive, const std::string& code) {
+  for (const Warning& w : drive.metadata.warnings) {
+    if (w.code == code) return w.message;
+  }
+  return "";
+}
+
+TEST(DriveAssembler, MagnetometerInGaussIsDetectedFromTheSentenceAndConvertedToTesla) {
+  const Drive drive = AssembleDrive(Contents({ImuTable({})}), {});
+  EXPECT_EQ(drive.metadata.mag_unit_detected, "gauss");
+  EXPECT_TRUE(drive.metadata.HasWarning("mag-unit-gauss"));
+  ASSERT_EQ(drive.imu.size(), 400u);
+  // 0.5 G down in FRD is 5e-5 T up in the vehicle frame.
+  EXPECT_NEAR(drive.imu.samples[0].mag_tesla.z(), -0.5e-4, 1e-9);
+}
+
+TEST(DriveAssembler, MagnetometerUnitFromMagnitudeTeslaGaussMicrotesla) {
+  for (const auto& [scale, unit] : std::vector<std::pair<double, std::string>>{
+           {1e-4, "tesla"}, {1.0, "gauss"}, {100.0, "microtesla"}}) {
+    ImuSpec spec;
+    spec.sentence = false;
+    spec.mag_scale = scale;
+    const Drive drive = AssembleDrive(Contents({ImuTable(spec)}), {});
+    EXPECT_EQ(drive.metadata.mag_unit_detected, unit) << "scale " << scale;
+    EXPECT_NEAR(drive.imu.samples[0].mag_tesla.z(), -0.5e-4, 1e-9) << unit;
+  }
+  EXPECT_EQ(MagUnitFromMagnitude(42.0).unit, "microtesla");
+  EXPECT_EQ(MagUnitFromMagnitude(4.4e-5).unit, "tesla");
+  EXPECT_EQ(MagUnitFromMagnitude(0.74).unit, "gauss");
+  EXPECT_EQ(MagUnitFromMagnitude(1e3).warning, "mag-unit-unknown");
+}
+
+TEST(DriveAssembler, NsecsHoldingSecondsRejectsThatStampAndNamesTheQuirk) {
+  // GIVEN ampomah-i's inner imu.header whose nsecs holds the seconds value.
+  MessageTable table = ImuTable({});
+  std::vector<double> secs = table.Find("header.stamp.secs")->numbers;
+  Numbers(table, "imu.header.stamp.secs").numbers = secs;
+  Numbers(table, "imu.header.stamp.nsecs").numbers = secs;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.imu.clock, "header.stamp");
+  EXPECT_NE(
+      drive.metadata.imu.clock_reason.find("imu.header.stamp: its nsecs field holds 1678937272"),
+      std::string::npos)
+      << drive.metadata.imu.clock_reason;
+  EXPECT_EQ(NsecsHoldsSeconds({5e8, 1678937272.0}).empty(), false);
+  EXPECT_EQ(NsecsHoldsSeconds({5e8, 9.99e8}), "");
+}
+
+TEST(DriveAssembler, GpsHeaderInSecondsSinceMidnightFallsBackToRecordTime) {
+  const Drive drive = AssembleDrive(Contents({GpsTable(30)}), {});
+  EXPECT_EQ(drive.metadata.gps.clock, "record time");
+  EXPECT_NE(drive.metadata.gps.clock_reason.find("seconds since UTC midnight"), std::string::npos)
+      << drive.metadata.gps.clock_reason;
+  ASSERT_EQ(drive.gps.size(), 30u);
+  EXPECT_EQ(drive.gps.fixes[0].time_ns, kT0 + 80'000'000);
+  EXPECT_NEAR(drive.metadata.gps.rate_hz, 1.0, 1e-9);
+}
+
+TEST(DriveAssembler, UtcFieldOneDayOffIsRejected) {
+  MessageTable table = GpsTable(20);
+  std::vector<double> utc;
+  for (TimeNs t : table.record_time_ns) utc.push_back(std::floor(NanosToSeconds(t)) - 86400.0);
+  Numbers(table, "UTC").numbers = utc;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.gps.clock, "record time");
+  EXPECT_NE(drive.metadata.gps.clock_reason.find("-86400 s (-1.00 days) off the record time"),
+            std::string::npos)
+      << drive.metadata.gps.clock_reason;
+}
+
+TEST(DriveAssembler, BunchedRecordTimeLosesToCleanHeaderStamps) {
+  ImuSpec spec;
+  spec.record_bunched = true;
+  const Drive drive = AssembleDrive(Contents({ImuTable(spec)}), {});
+  EXPECT_EQ(drive.metadata.imu.clock, "header.stamp");
+  EXPECT_NE(drive.metadata.imu.clock_reason.find("not record time: irregular intervals"),
+            std::string::npos)
+      << drive.metadata.imu.clock_reason;
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+}
+
+TEST(DriveAssembler, ForcedRecordClockIsUsed) {
+  LoadOptions options;
+  options.imu_clock = "record";
+  const Drive drive = AssembleDrive(Contents({ImuTable({})}), options);
+  EXPECT_EQ(drive.metadata.imu.clock, "record time");
+  EXPECT_EQ(drive.imu.samples[0].time_ns, kT0 + 3'000'000);
+  options.imu_clock = "sundial";
+  EXPECT_THROW(AssembleDrive(Contents({ImuTable({})}), options), Error);
+}
+
+TEST(DriveAssembler, LongPauseSplitsSegmentsAndOneHertzWarnsLoudly) {
+  // GIVEN ramirez-adr's circles: a 1 Hz IMU, two sessions 4797 s apart.
+  ImuSpec spec;
+  spec.rate_hz = 1.0;
+  spec.n = 40;
+  MessageTable table = ImuTable(spec);
+  for (std::size_t i = 20; i < table.record_time_ns.size(); ++i) {
+    table.record_time_ns[i] += 4797 * kNanosPerSecond;
+    table.Find("header.stamp.secs")->numbers[i] += 4797;
+  }
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  ASSERT_EQ(drive.metadata.segments.size(), 2u);
+  EXPECT_NEAR(
+      NanosToSeconds(drive.metadata.segments[1].start_ns - drive.metadata.segments[0].end_ns),
+      4798.0, 1e-6);
+  EXPECT_TRUE(drive.metadata.HasWarning("recording-segments"));
+  EXPECT_TRUE(drive.metadata.HasWarning("imu-low-rate"));
+  EXPECT_NE(WarningText(drive, "imu-low-rate").find("gyro integration"), std::string::npos);
+  ASSERT_EQ(drive.metadata.imu.gaps.size(), 1u);
+  EXPECT_NEAR(drive.metadata.imu.gaps[0].duration_s(), 4798.0, 1e-6);
+}
+
+TEST(DriveAssembler, BackwardsAndDuplicateTimesAreSkippedAndCounted) {
+  MessageTable table = ImuTable({});
+  std::vector<double>& secs = table.Find("header.stamp.secs")->numbers;
+  std::vector<double>& nsecs = table.Find("header.stamp.nsecs")->numbers;
+  nsecs[11] = nsecs[10];    // duplicate of row 10
+  secs[12] = secs[12] - 1;  // 1 s backwards
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.skipped.Count("imu: duplicate time stamp"), 1u);
+  EXPECT_EQ(drive.metadata.skipped.Count("imu: time going backwards"), 1u);
+  EXPECT_EQ(drive.imu.size(), 398u);
+  EXPECT_TRUE(drive.metadata.HasWarning("records-skipped"));
+}
+
+TEST(DriveAssembler, TimelineFilterSkipsASingleSpikeNotTheRest) {
+  const TimelineFilter filter = FilterTimeline({10, 20, 1000, 30, 40});
+  EXPECT_EQ(filter.kept, (std::vector<std::size_t>{0, 1, 3, 4}));
+  EXPECT_EQ(filter.skipped.Count("time spike"), 1u);
+}
+
+TEST(DriveAssembler, NonFiniteRowsAreSkippedAndCounted) {
+  ImuSpec spec;
+  spec.sentence = false;
+  MessageTable table = ImuTable(spec);
+  table.Find("imu.angular_velocity.y")->numbers[5] = kNaN;
+  table.Find("imu.linear_acceleration.x")->numbers[7] = INFINITY;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.skipped.Count("imu: non-finite field"), 2u);
+  EXPECT_EQ(drive.imu.size(), 398u);
+}
+
+TEST(DriveAssembler, FixQualityZeroIsSkippedAndRepeatedFixesAreReported) {
+  MessageTable table = GpsTable(10);
+  Numbers(table, "fix_quality").numbers = {1, 1, 0, 0, 1, 1, 1, 1, 1, 1};
+  table.Find("Latitude")->numbers[6] = table.Find("Latitude")->numbers[5];
+  table.Find("Longitude")->numbers[6] = table.Find("Longitude")->numbers[5];
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.skipped.Count("gps: fix quality 0"), 2u);
+  EXPECT_EQ(drive.gps.size(), 8u);
+  EXPECT_NE(WarningText(drive, "gps-repeated-fix").find("1 fixes repeat"), std::string::npos);
+}
+
+TEST(DriveAssembler, UtmIsComputedAndTheLogsUtmIsCrossChecked) {
+  MessageTable table = GpsTable(5);
+  Numbers(table, "UTM_easting").numbers = {327856.23, 327857.1, 327858.0, 0.0, 327859.7};
+  Numbers(table, "UTM_northing").numbers = {4689302.69, 4689303.8, 4689304.9, 0.0, 4689307.1};
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_NEAR(drive.gps.fixes[0].utm_easting_m, 327856.23, 0.05);
+  EXPECT_EQ(drive.gps.fixes[0].utm_zone, 19);
+  EXPECT_TRUE(drive.metadata.HasWarning("gps-utm-mismatch"));
+}
+
+TEST(DriveAssembler, GyroInDegreesPerSecondIsDetectedAndConverted) {
+  ImuSpec spec;
+  spec.sentence = false;
+  spec.gyro_scale = kRadToDeg * 40.0;  // turning at 12 rad/s worth of deg/s: unmistakable
+  const Drive drive = AssembleDrive(Contents({ImuTable(spec)}), {});
+  EXPECT_EQ(drive.metadata.gyro_unit_detected, "deg/s");
+  EXPECT_TRUE(drive.metadata.HasWarning("gyro-deg-per-s"));
+  EXPECT_NEAR(drive.imu.samples[0].gyro_radps.z(), -0.3 * 40.0, 1e-9);
+}
+
+TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheSentenceAndRepaired) {
+  ImuSpec spec;
+  spec.gyro_scale = kDegToRad;
+  const Drive drive = AssembleDrive(Contents({ImuTable(spec)}), {});
+  EXPECT_EQ(drive.metadata.gyro_unit_detected, "rad/s-twice");
+  EXPECT_TRUE(drive.metadata.HasWarning("gyro-rad-twice"));
+  EXPECT_NEAR(drive.imu.samples[0].gyro_radps.z(), -0.3, 1e-9);
+  EXPECT_FALSE(drive.metadata.HasWarning("imu-sentence-mismatch"));
+}
+
+TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheOnboardHeadingRate) {
+  // The heading turns at 0.3 rad/s clockwise; the gyro says 0.3 * pi/180.
+  std::vector<double> down, heading;
+  std::vector<TimeNs> times;
+  for (int i = 0; i < 200; ++i) {
+    down.push_back(0.3 * kDegToRad);
+    heading.push_back(WrapAngle(0.3 * i * 0.025));
+    times.push_back(kT0 + TimeNs{i} * 25000000);
+  }
+  EXPECT_EQ(GyroUnitFromHeadingRate(down, heading, times).unit, "rad/s-twice");
+  for (double& g : down) g = 0.3;
+  EXPECT_EQ(GyroUnitFromHeadingRate(down, heading, times).unit, "rad/s");
+}
+
+TEST(DriveAssembler, TinyGyroWhileMovingIsSuspected) {
+  std::vector<double> gyro(1000, 0.003), accel;
+  for (int i = 0; i < 1000; ++i) accel.push_back(std::sin(i * 0.05) * 2.0);
+  EXPECT_EQ(GyroUnitFromMagnitude(gyro, accel).warning, "gyro-rad-twice-suspected");
+}
+
+TEST(DriveAssembler, BackwardMountingFlipsForwardAxisAndHeading) {
+  LoadOptions options;
+  options.mounting = SensorMounting::kBackwardFrd;
+  const Drive drive = AssembleDrive(Contents({ImuTable({})}), options);
+  const ImuSample& s = drive.imu.samples[0];
+  EXPECT_NEAR(s.accel_mps2.x(), -0.1, 1e-12);  // sensor x points to the rear
+  EXPECT_NEAR(s.accel_mps2.z(), 9.8, 1e-12);
+  // Heading of the sentence: -170 deg (sensor) -> the car faces +10 deg: yaw_enu = 80 deg.
+  EXPECT_NEAR(s.onboard.yaw_enu_rad, 80.0 * kDegToRad, 1e-9);
+  EXPECT_EQ(drive.metadata.mounting, SensorMounting::kBackwardFrd);
+}
+
+TEST(DriveAssembler, SentenceOnlyTableIsFilledFromTheSentences) {
+  ImuSpec spec;
+  spec.decoded = false;
+  MessageTable table = ImuTable(spec);
+  table.Find("VNYMR")->texts[3] = "$VNYMR,+016.479,+002.878*00";  // truncated: skipped, counted
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  ASSERT_EQ(drive.imu.size(), 399u);
+  EXPECT_EQ(drive.imu.raw_sentences.size(), 399u);
+  EXPECT_NEAR(drive.imu.samples[0].accel_mps2.z(), 9.8, 1e-9);
+  EXPECT_NEAR(drive.imu.samples[0].gyro_radps.z(), -0.3, 1e-9);
+  EXPECT_NEAR(drive.imu.samples[0].mag_tesla.x(), 0.2e-4, 1e-8);
+  EXPECT_EQ(drive.metadata.skipped.Total(), 1u);
+}
+
+TEST(DriveAssembler, GgaOnlyTableGivesFixesDatedByTheRecordTime) {
+  MessageTable table;
+  table.source_file = "gps.txt";
+  std::vector<std::string> texts;
+  for (int i = 0; i < 5; ++i) {
+    GgaSentence gga;
+    gga.utc_time_of_day_s = 3 * 3600 + 27 * 60 + 53 + i;
+    gga.latitude_deg = 42.336946;
+    gga.longitude_deg = -71.089605 + 1e-5 * i;
+    gga.fix_quality = i == 2 ? 0 : 2;
+    gga.satellites = 12;
+    gga.hdop = 1.18;
+    gga.altitude_m = 13.9;
+    texts.push_back(FormatGpgga(gga));
+    table.record_time_ns.push_back(kT0 + SecondsToNanos(1.08 + i));
+  }
+  Texts(table, "sentence").texts = texts;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  ASSERT_EQ(drive.gps.size(), 4u);
+  EXPECT_EQ(drive.metadata.skipped.Count("gps: fix quality 0"), 1u);
+  EXPECT_EQ(drive.gps.fixes[0].satellites, 12);
+  EXPECT_EQ(drive.gps.raw_sentences.size(), 4u);
+  EXPECT_NEAR(drive.gps.fixes[0].hdop, 1.18, 1e-9);
+}
+
+TEST(DriveAssembler, DecodedFieldsThatDisagreeWithTheSentenceAreReported) {
+  MessageTable table = ImuTable({});
+  for (int i = 0; i < 7; ++i) table.Find("imu.linear_acceleration.x")->numbers[i] += 0.5;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_NE(WarningText(drive, "imu-sentence-mismatch").find("accel differs in 7"),
+            std::string::npos)
+      << WarningText(drive, "imu-sentence-mismatch");
+}
+
+TEST(DriveAssembler, SeparateImuAndGpsTablesMergeIntoOneDrive) {
+  const Drive drive = AssembleDrive(Contents({ImuTable({}), GpsTable(10)}), {});
+  EXPECT_EQ(drive.imu.size(), 400u);
+  EXPECT_EQ(drive.gps.size(), 10u);
+  EXPECT_EQ(drive.metadata.segments.size(), 1u);
+  EXPECT_FALSE(drive.metadata.HasWarning("streams-do-not-overlap"));
+}
+
+TEST(DriveAssembler, SeparateMagneticFieldTopicIsMergedByTime) {
+  ImuSpec spec;
+  spec.sentence = false;
+  MessageTable imu = ImuTable(spec);
+  MessageTable mag;
+  mag.topic = "/imu/mag";
+  mag.message_type = "sensor_msgs/MagneticField";
+  for (const char* name :
+       {"mag_field.magnetic_field.x", "mag_field.magnetic_field.y", "mag_field.magnetic_field.z"}) {
+    Column* column = imu.Find(name);
+    const std::string short_name = std::string(name).substr(10);
+    Numbers(mag, short_name).numbers = column->numbers;
+    for (double& v : mag.columns.back().numbers) v *= 1e-4;  // tesla, as the type says
+  }
+  mag.columns.push_back(*imu.Find("header.stamp.secs"));
+  mag.columns.push_back(*imu.Find("header.stamp.nsecs"));
+  imu.columns.erase(imu.columns.begin() + 8, imu.columns.begin() + 11);
+  const Drive drive = AssembleDrive(Contents({imu, mag}), {});
+  EXPECT_TRUE(drive.metadata.HasWarning("mag-separate-topic"));
+  ASSERT_EQ(drive.imu.size(), 400u);
+  EXPECT_NEAR(drive.imu.samples[10].mag_tesla.z(), -0.5e-4, 1e-9);
+}
+
+TEST(DriveAssembler, QuaternionMadeFromDegreesIsIgnored) {
+  // GIVEN ampomah-i's first row: quaternion_from_euler(yaw, pitch, roll) fed degrees.
+  const Eigen::Vector4d q(0.345820511707522, -0.1849315559033401, -0.6974618898637527,
+                          0.5997961366174346);
+  EXPECT_TRUE(QuaternionFromDegreesAsRadians(q, 16.479, 2.878, 1.528));
+  EXPECT_FALSE(QuaternionFromDegreesAsRadians(q, 16.0, 2.878, 1.528));
+}
+
+TEST(DriveAssembler, TableWithoutNavigationDataIsAClearError) {
+  MessageTable table;
+  table.topic = "/rosout";
+  Numbers(table, "level").numbers = {1, 2};
+  try {
+    AssembleDrive(Contents({table}), {});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("no IMU or GPS stream"), std::string::npos);
+    EXPECT_NE(std::string(error.what()).find("/rosout"), std::string::npos);
+  }
+}
+
+TEST(DriveAssembler, UnknownTopicOptionNamesTheTopicsAvailable) {
+  LoadOptions options;
+  options.imu_topic = "/vectornav";
+  try {
+    AssembleDrive(Contents({ImuTable({})}), options);
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("/imu (lab4_driver/Vectornav)"), std::string::npos);
+  }
+  options.imu_topic = "imu";  // with or without the leading '/'
+  EXPECT_EQ(AssembleDrive(Contents({ImuTable({})}), options).imu.size(), 400u);
+}
+
+TEST(ClockChoice, TimeOfDayIsPlacedOnTheReferenceDay) {
+  const TimeNs reference = kT0;  // 03:27:52 UTC
+  EXPECT_EQ(TimeOfDayNear(3 * 3600 + 27 * 60 + 53, reference), kT0 + kNanosPerSecond);
+  // Just before midnight while the reference is just after: the previous day.
+  const TimeNs after_midnight =
+      (kT0 / (86400 * kNanosPerSecond)) * 86400 * kNanosPerSecond + 10 * kNanosPerSecond;
+  EXPECT_EQ(TimeOfDayNear(86395.0, after_midnight), after_midnight - 15 * kNanosPerSecond);
+}
+
+}  // namespace
+}  // namespace nav
