@@ -1,0 +1,66 @@
+// CSV logs: the bagpy `message_by_topic` and `rostopic echo -p` exports students make, headerless
+// CSVs and plain CSVs with short names, read into one MessageTable per file
+// (docs/formats/csv-nmea.md describes every variant and the detection rules).
+//
+//   bagpy       Time,header.seq,header.stamp.secs,...,imu.orientation_covariance,...,VNYMR
+//               `Time` (bag record time, decimal seconds) becomes record_time_ns exactly;
+//               covariance tuples "(0.0, ...)" and raw sentences (with CR/LF in quotes) stay text.
+//   rostopic    %time,field.header.seq,field.header.stamp,...,field.orientation_covariance0
+//               `%time` (ns) becomes record_time_ns; "field." is stripped; a ROS stamp written
+//               as one column of nanoseconds becomes <name>.secs and <name>.nsecs (exact);
+//               "orientation_covariance0" becomes "orientation_covariance[0]".
+//   headerless  the first row is data (numbers, sentences, tuples): columns col0..colN; a raw
+//               sentence that spills unquoted over several fields is re-joined into one text
+//               column "sentence" (unquoted "(..., ...)" tuples are re-joined likewise).
+//   plain       any other header (t, ax, gx, lat, ...): names kept as written.
+// A column is numeric when most of its non-empty values in the first 256 rows parse as numbers
+// (empty values are NaN), else text. Rows that do not fit (wrong field count, text in a
+// numeric column, nan/inf, bad time) are skipped and counted by kind; file-level problems throw.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "nav/io/file_bytes.h"
+#include "nav/io/message_table.h"
+
+namespace nav {
+
+// An explicit column mapping: lines "field = column" rename the CSV column `column` to `field`
+// (a name the loader recognises, e.g. accel.x, gyro.z, mag.y, latitude, time). '#' starts a
+// comment; blank lines are ignored; names may be quoted with "..." to keep spaces.
+struct ColumnMapEntry {
+  std::string field;   // the new (canonical) name
+  std::string column;  // the name in the CSV (after "field." stripping), or colN when headerless
+  int line = 0;        // line in the map file, for errors
+};
+
+struct ColumnMap {
+  std::string source;  // the map file, for messages
+  std::vector<ColumnMapEntry> entries;
+  bool empty() const { return entries.empty(); }
+};
+
+// Parses map text; throws FileErrorAtLine(name, line, ...) on a malformed line or a column or
+// field named twice.
+ColumnMap ParseColumnMap(std::string_view text, const std::string& name);
+ColumnMap ReadColumnMapFile(const std::string& path);
+
+struct CsvReadOptions {
+  ColumnMap column_map;
+  // Worker threads for large files (the halves are split at a row boundary; the result is
+  // identical to a single-threaded read). 1 disables threading.
+  int threads = 2;
+};
+
+// Reads CSV bytes into LogContents with one table (format "bagpy-csv", "rostopic-csv" or "csv").
+// Throws nav::Error for an empty file, binary data, a file without data rows, or no valid row.
+LogContents ReadCsv(const ByteView& bytes, const CsvReadOptions& options = {});
+LogContents ReadCsvFile(const std::string& path, const CsvReadOptions& options = {});
+
+// True when the bytes look like CSV text: no binary bytes in the first 4 KiB and a first line
+// with at least one comma. (For format sniffing; ReadCsv does its own, stricter checks.)
+bool LooksLikeCsv(std::string_view bytes);
+
+}  // namespace nav
