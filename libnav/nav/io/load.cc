@@ -1,11 +1,118 @@
+// ReadLogs: sniff each path by its bytes and hand it to the reader of its format; LoadDrive adds
+// the format-neutral assembly (nav/io/drive_assembler.cc).
 #include "nav/io/load.h"
 
+#include <filesystem>
+#include <memory>
+#include <string_view>
+
 #include "nav/core/error.h"
+#include "nav/io/csv.h"
+#include "nav/io/file_bytes.h"
+#include "nav/io/nmea_log.h"
 
 namespace nav {
+namespace {
 
-LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions&) {
-  throw Error("not yet: " + (paths.empty() ? std::string() : paths.front()));
+constexpr std::string_view kRos1Magic = "#ROSBAG V2.0\n";
+constexpr std::string_view kZipMagic = "PK\x03\x04";
+constexpr std::string_view kMcapMagic = "\x89MCAP0\r\n";
+constexpr std::string_view kSqliteMagic = "SQLite format 3";
+
+const char* const kExpected =
+    "expected a ROS1 bag (#ROSBAG V2.0), a zip archive, an MCAP file, a rosbag2 folder or .db3 "
+    "(SQLite), a CSV export or an NMEA text log";
+
+enum class Format { kRos1Bag, kZip, kMcap, kSqlite, kNmeaText, kCsv, kUnknown };
+
+bool StartsWith(std::string_view bytes, std::string_view magic) {
+  return bytes.substr(0, magic.size()) == magic;
+}
+
+Format Sniff(std::string_view bytes) {
+  if (StartsWith(bytes, kRos1Magic)) return Format::kRos1Bag;
+  if (StartsWith(bytes, kZipMagic)) return Format::kZip;
+  if (StartsWith(bytes, kMcapMagic)) return Format::kMcap;
+  if (StartsWith(bytes, kSqliteMagic)) return Format::kSqlite;
+  if (LooksLikeNmeaLog(bytes)) return Format::kNmeaText;
+  if (LooksLikeCsv(bytes)) return Format::kCsv;
+  return Format::kUnknown;
+}
+
+// The one place that names formats whose reader is not in this build yet.
+[[noreturn]] void NotSupportedYet(const std::string& name, const std::string& format) {
+  throw FileError(name,
+                  format + " is recognised but its reader is not supported yet in this build");
+}
+
+void Append(LogContents&& part, LogContents& all) {
+  for (std::string& file : part.files) all.files.push_back(std::move(file));
+  if (all.format.empty()) {
+    all.format = part.format;
+  } else if (all.format.find(part.format) == std::string::npos) {
+    all.format += "+" + part.format;
+  }
+  for (MessageTable& table : part.tables) all.tables.push_back(std::move(table));
+  for (Warning& warning : part.warnings) all.warnings.push_back(std::move(warning));
+  all.skipped.Merge(part.skipped);
+}
+
+LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth);
+
+LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
+  (void)options;
+  (void)depth;
+  NotSupportedYet(view.name, "a zip archive");
+}
+
+LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth) {
+  if (view.bytes.empty()) {
+    throw FileError(view.name, std::string("empty file: ") + kExpected);
+  }
+  switch (Sniff(view.bytes)) {
+    case Format::kRos1Bag:
+      NotSupportedYet(view.name, "a ROS1 bag");
+    case Format::kZip:
+      return ReadZip(view, options, depth);
+    case Format::kMcap:
+      NotSupportedYet(view.name, "an MCAP file");
+    case Format::kSqlite:
+      NotSupportedYet(view.name, "a rosbag2 SQLite (.db3) file");
+    case Format::kNmeaText:
+      return ReadNmeaLog(view);
+    case Format::kCsv: {
+      CsvReadOptions csv;
+      if (!options.column_map_file.empty())
+        csv.column_map = ReadColumnMapFile(options.column_map_file);
+      return ReadCsv(view, csv);
+    }
+    case Format::kUnknown:
+      break;
+  }
+  throw FileErrorAtByte(view.name, 0, std::string("unknown format: ") + kExpected);
+}
+
+LogContents ReadPath(const std::string& path, const LoadOptions& options) {
+  std::error_code error;
+  if (!std::filesystem::exists(path, error)) throw FileError(path, "no such file or directory");
+  if (std::filesystem::is_directory(path, error)) {
+    if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error)) {
+      throw FileError(path, "is a directory but not a rosbag2 folder (no metadata.yaml): " +
+                                std::string(kExpected));
+    }
+    NotSupportedYet(path, "a rosbag2 folder");
+  }
+  const FileBytes bytes(path);
+  return ReadBytes(bytes.view(), options, 0);
+}
+
+}  // namespace
+
+LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options) {
+  if (paths.empty()) throw Error("no log given: " + std::string(kExpected));
+  LogContents all;
+  for (const std::string& path : paths) Append(ReadPath(path, options), all);
+  return all;
 }
 
 Drive LoadDrive(const std::vector<std::string>& paths, const LoadOptions& options) {

@@ -1,0 +1,183 @@
+// ReadLogs / LoadDrive: format sniffing, file-level errors, several files of one recording, and
+// the real logs of ../shared asserting their MANIFEST.md numbers.
+#include "nav/io/load.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "common/test_support.h"
+#include "nav/core/units.h"
+#include "nav/geo/geodesy.h"
+#include "nav/io/nmea.h"
+
+namespace nav {
+namespace {
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+std::string ErrorOf(const std::vector<std::string>& paths, const LoadOptions& options = {}) {
+  try {
+    LoadDrive(paths, options);
+  } catch (const Error& error) {
+    return error.what();
+  }
+  return "";
+}
+
+double PathLengthM(const GpsSeries& gps) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < gps.fixes.size(); ++i) {
+    length += std::hypot(gps.fixes[i].utm_easting_m - gps.fixes[i - 1].utm_easting_m,
+                         gps.fixes[i].utm_northing_m - gps.fixes[i - 1].utm_northing_m);
+  }
+  return length;
+}
+
+TEST(Load, EmptyFileIsAClearError) {
+  const std::string dir = testing::ScratchDir("Load.Empty");
+  WriteFile(dir + "/empty.bag", "");
+  const std::string message = ErrorOf({dir + "/empty.bag"});
+  EXPECT_NE(message.find("empty.bag"), std::string::npos) << message;
+  EXPECT_NE(message.find("empty file"), std::string::npos) << message;
+  EXPECT_NE(message.find("expected a ROS1 bag"), std::string::npos) << message;
+}
+
+TEST(Load, UnknownFormatNamesTheFileOffsetAndWhatWasExpected) {
+  const std::string dir = testing::ScratchDir("Load.Unknown");
+  WriteFile(dir + "/image.png", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16));
+  const std::string message = ErrorOf({dir + "/image.png"});
+  EXPECT_NE(message.find("image.png: at byte 0: unknown format"), std::string::npos) << message;
+}
+
+TEST(Load, MissingPathAndPlainDirectoryAreClearErrors) {
+  const std::string dir = testing::ScratchDir("Load.Dirs");
+  EXPECT_NE(ErrorOf({dir + "/nothing.bag"}).find("no such file"), std::string::npos);
+  EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml)"), std::string::npos);
+  EXPECT_NE(ErrorOf({}).find("no log given"), std::string::npos);
+}
+
+// Writes a small NMEA text log: 40 Hz $VNYMR and 1 Hz $GPGGA with leading Unix timestamps.
+std::string NmeaLog(int seconds) {
+  std::string text;
+  const double t0 = 1678937272.0;
+  for (int i = 0; i < seconds * 40; ++i) {
+    VnymrSentence s;
+    s.yaw_deg = 10.0;
+    s.pitch_deg = 1.0;
+    s.roll_deg = 0.5;
+    const double mag[3] = {0.25, 0.01, 0.5}, accel[3] = {0.1, 0.0, -9.8}, gyro[3] = {0, 0, 0.01};
+    for (int k = 0; k < 3; ++k) {
+      s.mag_gauss[k] = mag[k];
+      s.accel_mps2[k] = accel[k];
+      s.gyro_radps[k] = gyro[k];
+    }
+    char stamp[32];
+    std::snprintf(stamp, sizeof(stamp), "%.3f ", t0 + i * 0.025);
+    text += stamp + FormatVnymr(s) + "\r\n";
+    if (i % 40 == 0) {
+      GgaSentence g;
+      g.utc_time_of_day_s = std::fmod(t0 + i * 0.025, 86400.0);
+      g.latitude_deg = 42.336946 + 1e-5 * i;
+      g.longitude_deg = -71.089605;
+      g.fix_quality = 1;
+      g.satellites = 9;
+      g.hdop = 1.1;
+      g.altitude_m = 14.0;
+      std::snprintf(stamp, sizeof(stamp), "%.3f ", t0 + i * 0.025 + 0.08);
+      text += stamp + FormatGpgga(g) + "\r\n";
+    }
+  }
+  return text;
+}
+
+TEST(Load, NmeaTextLogIsSniffedAndAssembled) {
+  const std::string dir = testing::ScratchDir("Load.Nmea");
+  WriteFile(dir + "/drive.log", NmeaLog(10));
+  const Drive drive = LoadDrive({dir + "/drive.log"}, {});
+  EXPECT_EQ(drive.metadata.format, "nmea-text");
+  EXPECT_EQ(drive.imu.size(), 400u);
+  EXPECT_EQ(drive.gps.size(), 10u);
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 0.01);
+  EXPECT_EQ(drive.metadata.mag_unit_detected, "gauss");
+  EXPECT_EQ(drive.imu.raw_sentences.size(), 400u);
+  EXPECT_NEAR(drive.imu.samples[0].accel_mps2.z(), 9.8, 1e-9);
+}
+
+TEST(Load, SeparateImuAndGpsCsvFilesMergeIntoOneDrive) {
+  const std::string dir = testing::ScratchDir("Load.SeparateCsv");
+  std::string imu = "t,ax,ay,az,gx,gy,gz,mx,my,mz\n";
+  for (int i = 0; i < 200; ++i) {
+    char line[200];
+    std::snprintf(line, sizeof(line), "%.3f,0.1,0.0,-9.8,0.0,0.0,0.02,2.5e-5,1e-6,5e-5\n",
+                  1678937272.0 + i * 0.025);
+    imu += line;
+  }
+  std::string gps = "t,lat,lon,alt\n";
+  for (int i = 0; i < 5; ++i) {
+    char line[200];
+    std::snprintf(line, sizeof(line), "%.3f,%.7f,-71.089605,14.0\n", 1678937272.5 + i,
+                  42.336946 + 1e-5 * i);
+    gps += line;
+  }
+  WriteFile(dir + "/imu.csv", imu);
+  WriteFile(dir + "/gps.csv", gps);
+  const Drive drive = LoadDrive({dir + "/imu.csv", dir + "/gps.csv"}, {});
+  EXPECT_EQ(drive.metadata.source_files.size(), 2u);
+  EXPECT_EQ(drive.imu.size(), 200u);
+  EXPECT_EQ(drive.gps.size(), 5u);
+  EXPECT_EQ(drive.metadata.mag_unit_detected, "tesla");
+  EXPECT_EQ(drive.metadata.imu.clock, "t");
+  EXPECT_EQ(drive.metadata.segments.size(), 1u);
+}
+
+TEST(LoadRealData, AmpomahCirclesImuAndGnss) {
+  NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
+  const Drive drive = LoadDrive({imu, gnss}, {});
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: IMU 6982 rows, 174.5 s, 40.0 Hz on header stamps.
+  EXPECT_EQ(drive.imu.size(), 6982u);
+  EXPECT_NEAR(m.imu.duration_s, 174.52, 0.01);
+  EXPECT_NEAR(m.imu.rate_hz, 40.0, 0.05);
+  EXPECT_EQ(m.imu.clock, "header.stamp");
+  EXPECT_NE(m.imu.clock_reason.find("imu.header.stamp: its nsecs field holds"), std::string::npos)
+      << m.imu.clock_reason;
+  EXPECT_NE(m.imu.clock_reason.find("not record time: irregular"), std::string::npos)
+      << m.imu.clock_reason;
+  // GPS 175 @ 1 Hz on record time (header = seconds since midnight, UTC a day off).
+  EXPECT_EQ(drive.gps.size(), 175u);
+  EXPECT_NEAR(m.gps.rate_hz, 1.0, 0.01);
+  EXPECT_EQ(m.gps.clock, "record time");
+  EXPECT_NE(m.gps.clock_reason.find("seconds since UTC midnight"), std::string::npos);
+  EXPECT_NE(m.gps.clock_reason.find("1.00 days"), std::string::npos) << m.gps.clock_reason;
+  EXPECT_EQ(m.mag_unit_detected, "gauss");
+  EXPECT_TRUE(m.HasWarning("mag-unit-gauss"));
+  EXPECT_TRUE(m.HasWarning("onboard-quaternion-degrees"));
+  EXPECT_FALSE(m.HasWarning("gps-utm-mismatch"));
+  EXPECT_EQ(m.segments.size(), 1u);
+  EXPECT_EQ(drive.imu.raw_sentences.size(), 6982u);
+  // Median |B| 0.575 G = 57.5 uT.
+  std::vector<double> norms;
+  for (const ImuSample& s : drive.imu.samples) norms.push_back(s.mag_tesla.norm());
+  std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
+  EXPECT_NEAR(norms[norms.size() / 2], 57.5e-6, 0.2e-6);
+}
+
+TEST(LoadRealData, AmpomahDrivingGnss) {
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
+  const Drive drive = LoadDrive({gnss}, {});
+  EXPECT_EQ(drive.gps.size(), 868u);
+  EXPECT_NEAR(drive.metadata.gps.duration_s, 867.0, 0.05);
+  EXPECT_NEAR(PathLengthM(drive.gps), 4312.9, 1.0);
+  EXPECT_EQ(drive.metadata.gps.clock, "record time");
+  EXPECT_TRUE(drive.metadata.HasWarning("no-imu"));
+  EXPECT_EQ(drive.gps.fixes.front().fix_quality, 2);
+}
+
+}  // namespace
+}  // namespace nav
