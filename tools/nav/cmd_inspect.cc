@@ -1,5 +1,216 @@
+// nav inspect FILE... [--json]: what a log holds and what the loader made of it: its tables
+// (topics, message types, rows), then per stream the count, rate, duration, gaps, the clock chosen
+// and why, units and frame, recording segments, skipped records and every warning.
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <sstream>
+
 #include "command.h"
+#include "json_writer.h"
+#include "nav/core/error.h"
+#include "nav/io/load.h"
 
 namespace nav::cli {
-int RunInspect(const std::vector<std::string>&) { return 1; }
+namespace {
+
+std::string Printf(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+// "2023-03-16 03:27:52.727 UTC"
+std::string FormatUtc(TimeNs t_ns) {
+  const std::time_t seconds = static_cast<std::time_t>(t_ns / kNanosPerSecond);
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%04d-%02d-%02d %02d:%02d:%02d.%03d UTC", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                static_cast<int>((t_ns % kNanosPerSecond) / 1000000));
+  return buffer;
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  std::string joined;
+  for (const std::string& item : items) joined += (joined.empty() ? "" : ", ") + item;
+  return joined;
+}
+
+std::string FrameDescription(SensorMounting mounting) {
+  switch (mounting) {
+    case SensorMounting::kForwardFrd:
+      return "sensor x forward, y right, z down (VN-100 FRD) -> vehicle x forward, y left, z up";
+    case SensorMounting::kBackwardFrd:
+      return "sensor x backward, y left, z down (VN-100 turned 180 deg) -> vehicle x forward, y "
+             "left, z up";
+    case SensorMounting::kVehicleFlu:
+      return "already in the vehicle frame (x forward, y left, z up)";
+  }
+  return "";
+}
+
+void PrintStream(std::ostream& out, const char* name, const StreamInfo& info, TimeNs first) {
+  out << name << ": " << info.topic
+      << (info.message_type.empty() ? "" : " (" + info.message_type + ")") << " from "
+      << Join(info.source_files) << "\n";
+  out << "  count " << info.count << ", rate " << Printf("%.2f", info.rate_hz) << " Hz, duration "
+      << Printf("%.2f", info.duration_s) << " s, starts " << FormatUtc(first) << "\n";
+  out << "  clock: " << info.clock << " (" << info.clock_reason << ")\n";
+  out << "  gaps: " << (info.gaps.empty() ? "none" : std::to_string(info.gaps.size())) << "\n";
+  for (std::size_t i = 0; i < info.gaps.size() && i < 10; ++i) {
+    out << "    " << Printf("%.3f", info.gaps[i].duration_s()) << " s after "
+        << FormatUtc(info.gaps[i].start_ns) << "\n";
+  }
+  if (info.gaps.size() > 10) out << "    ... " << info.gaps.size() - 10 << " more\n";
+}
+
+void PrintText(std::ostream& out, const LogContents& contents, const Drive& drive) {
+  const DriveMetadata& m = drive.metadata;
+  out << "log: " << Join(m.source_files) << "\nformat: " << m.format << "\n";
+  out << "tables:\n";
+  for (const MessageTable& table : contents.tables) {
+    out << "  " << (table.topic.empty() ? table.source_file : table.topic)
+        << (table.message_type.empty() ? "" : " (" + table.message_type + ")") << ": "
+        << table.size() << " messages, " << table.columns.size() << " columns\n";
+  }
+  if (!drive.imu.empty()) {
+    PrintStream(out, "IMU", m.imu, drive.imu.samples.front().time_ns);
+    out << "  units: magnetometer " << (m.mag_unit_detected.empty() ? "none" : m.mag_unit_detected)
+        << " (converted to tesla), gyro " << m.gyro_unit_detected
+        << " (converted to rad/s), accelerometer m/s^2\n";
+    out << "  frame: mounting " << SensorMountingName(m.mounting) << ": "
+        << FrameDescription(m.mounting) << "\n";
+    out << "  raw sentences kept: " << drive.imu.raw_sentences.size() << "\n";
+  }
+  if (!drive.gps.empty()) {
+    PrintStream(out, "GPS", m.gps, drive.gps.fixes.front().time_ns);
+    out << "  raw sentences kept: " << drive.gps.raw_sentences.size() << "\n";
+  }
+  out << "segments: " << m.segments.size() << "\n";
+  for (std::size_t i = 0; i < m.segments.size(); ++i) {
+    const RecordingSegment& s = m.segments[i];
+    out << "  " << i + 1 << ": " << FormatUtc(s.start_ns) << " .. " << FormatUtc(s.end_ns) << " ("
+        << Printf("%.1f", NanosToSeconds(s.end_ns - s.start_ns)) << " s)\n";
+  }
+  out << "skipped: " << (m.skipped.Total() == 0 ? "none" : std::to_string(m.skipped.Total()))
+      << "\n";
+  for (const auto& [kind, count] : m.skipped.counts()) out << "  " << count << " " << kind << "\n";
+  out << "warnings: " << (m.warnings.empty() ? "none" : std::to_string(m.warnings.size())) << "\n";
+  for (const Warning& w : m.warnings) out << "  [" << w.code << "] " << w.message << "\n";
+}
+
+void JsonStream(JsonWriter& json, const StreamInfo& info, TimeNs first) {
+  json.BeginObject();
+  json.Key("topic").String(info.topic).Key("message_type").String(info.message_type);
+  json.Key("source_files").BeginArray();
+  for (const std::string& file : info.source_files) json.String(file);
+  json.EndArray();
+  json.Key("count").Integer(static_cast<std::int64_t>(info.count));
+  json.Key("rate_hz").Number(info.rate_hz).Key("duration_s").Number(info.duration_s);
+  json.Key("start_ns").Integer(first).Key("start_utc").String(FormatUtc(first));
+  json.Key("clock").String(info.clock).Key("clock_reason").String(info.clock_reason);
+  json.Key("gaps").BeginArray();
+  for (const Gap& gap : info.gaps) {
+    json.BeginObject().Key("start_ns").Integer(gap.start_ns).Key("end_ns").Integer(gap.end_ns);
+    json.Key("duration_s").Number(gap.duration_s()).EndObject();
+  }
+  json.EndArray().EndObject();
+}
+
+void PrintJson(std::ostream& out, const LogContents& contents, const Drive& drive) {
+  const DriveMetadata& m = drive.metadata;
+  JsonWriter json;
+  json.BeginObject();
+  json.Key("source_files").BeginArray();
+  for (const std::string& file : m.source_files) json.String(file);
+  json.EndArray();
+  json.Key("format").String(m.format);
+  json.Key("tables").BeginArray();
+  for (const MessageTable& table : contents.tables) {
+    json.BeginObject().Key("source_file").String(table.source_file);
+    json.Key("topic").String(table.topic).Key("message_type").String(table.message_type);
+    json.Key("messages").Integer(static_cast<std::int64_t>(table.size()));
+    json.Key("columns").Integer(static_cast<std::int64_t>(table.columns.size())).EndObject();
+  }
+  json.EndArray();
+  json.Key("imu");
+  if (drive.imu.empty()) {
+    json.Null();
+  } else {
+    JsonStream(json, m.imu, drive.imu.samples.front().time_ns);
+  }
+  json.Key("gps");
+  if (drive.gps.empty()) {
+    json.Null();
+  } else {
+    JsonStream(json, m.gps, drive.gps.fixes.front().time_ns);
+  }
+  json.Key("units").BeginObject().Key("magnetometer").String(m.mag_unit_detected);
+  json.Key("gyro").String(m.gyro_unit_detected).EndObject();
+  json.Key("mounting").String(SensorMountingName(m.mounting));
+  json.Key("frame").String(FrameDescription(m.mounting));
+  json.Key("segments").BeginArray();
+  for (const RecordingSegment& s : m.segments) {
+    json.BeginObject().Key("start_ns").Integer(s.start_ns).Key("end_ns").Integer(s.end_ns);
+    json.Key("duration_s").Number(NanosToSeconds(s.end_ns - s.start_ns)).EndObject();
+  }
+  json.EndArray();
+  json.Key("skipped").BeginObject();
+  for (const auto& [kind, count] : m.skipped.counts()) {
+    json.Key(kind).Integer(static_cast<std::int64_t>(count));
+  }
+  json.EndObject();
+  json.Key("warnings").BeginArray();
+  for (const Warning& w : m.warnings) {
+    json.BeginObject().Key("code").String(w.code).Key("message").String(w.message).EndObject();
+  }
+  json.EndArray().EndObject();
+  out << json.str();
+}
+
+}  // namespace
+
+int RunInspect(const std::vector<std::string>& args) {
+  LoadOptions load;
+  std::string mounting;
+  std::vector<std::string> files;
+  bool json = false;
+  bool each = false;
+  po::options_description options("Inspect");
+  options.add_options()("file", po::value<std::vector<std::string>>(&files)->composing(),
+                        "log files or rosbag2 folders (also positional)")(
+      "json", po::bool_switch(&json), "print JSON instead of text")(
+      "each", po::bool_switch(&each),
+      "inspect every file as its own recording (default: all files are one recording, e.g. "
+      "separate IMU and GPS files, merged by time)");
+  options.add(LoadOptionsDescription(load, mounting));
+  po::positional_options_description positional;
+  positional.add("file", -1);
+  po::variables_map values;
+  if (!ParseCommandLine("inspect", "FILE... [options]", args, options, positional, values)) {
+    return 0;
+  }
+  FinishLoadOptions(mounting, load);
+  if (files.empty()) throw Error("no log given: nav inspect FILE... (see nav inspect --help)");
+  std::vector<std::vector<std::string>> groups;
+  if (each) {
+    for (const std::string& file : files) groups.push_back({file});
+  } else {
+    groups.push_back(files);
+  }
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const LogContents contents = ReadLogs(groups[i], load);
+    const Drive drive = AssembleDrive(contents, load);
+    if (json) {
+      PrintJson(std::cout, contents, drive);
+    } else {
+      if (i > 0) std::cout << "\n";
+      PrintText(std::cout, contents, drive);
+    }
+  }
+  return 0;
+}
+
 }  // namespace nav::cli

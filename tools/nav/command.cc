@@ -56,7 +56,13 @@ po::options_description LoadOptionsDescription(LoadOptions& load, std::string& m
       "gap-factor", po::value<double>(&load.gap_factor)->default_value(5.0),
       "an interval longer than this many nominal periods is reported as a gap [-]")(
       "min-imu-rate", po::value<double>(&load.min_imu_rate_hz)->default_value(10.0),
-      "IMU rates below this are reported as too low for gyro integration [Hz]");
+      "IMU rates below this are reported as too low for gyro integration [Hz]")(
+      "mag-unit", po::value<std::string>(&load.mag_unit)->default_value("auto"),
+      "magnetometer unit of the decoded fields: auto (from a $VNYMR cross-check or the field "
+      "magnitude), tesla, gauss or microtesla")(
+      "gyro-unit", po::value<std::string>(&load.gyro_unit)->default_value("auto"),
+      "gyro unit of the decoded fields: auto, rad/s, deg/s or rad/s-twice (converted to rad/s "
+      "twice by a driver: pi/180 too small)");
   return description;
 }
 

@@ -150,9 +150,17 @@ void ApplyPlausibilityRules(std::vector<ClockCandidate>& candidates) {
   const std::vector<TimeNs>* reference = nullptr;
   for (ClockCandidate& candidate : candidates) {
     if (!candidate.problem.empty()) continue;
-    for (auto rule : {ZeroStamps, SecondsSinceMidnight, OutsideUnixEra}) {
+    using Rule = std::string (*)(const std::vector<TimeNs>&);
+    const std::pair<Rule, const char*> rules[] = {
+        {ZeroStamps, "clock-zero-stamps"},
+        {SecondsSinceMidnight, "clock-seconds-since-midnight"},
+        {OutsideUnixEra, "clock-not-unix-time"}};
+    for (const auto& [rule, code] : rules) {
       candidate.problem = rule(candidate.times);
-      if (!candidate.problem.empty()) break;
+      if (!candidate.problem.empty()) {
+        candidate.problem_code = code;
+        break;
+      }
     }
     if (candidate.problem.empty() && candidate.kind == ClockKind::kRecord) {
       reference = &candidate.times;
@@ -162,6 +170,7 @@ void ApplyPlausibilityRules(std::vector<ClockCandidate>& candidates) {
   for (ClockCandidate& candidate : candidates) {
     if (candidate.problem.empty() && &candidate.times != reference) {
       candidate.problem = DisagreesWithReference(candidate.times, *reference);
+      if (!candidate.problem.empty()) candidate.problem_code = "clock-off-by-days";
     }
   }
 }
@@ -235,12 +244,22 @@ ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (i == c) continue;
     choice.reason += "; not " + candidates[i].name + ": ";
+    const std::string prefix = what + ": " + candidates[i].name + " not used: ";
+    const std::string suffix = "; using " + choice.name;
     if (!candidates[i].problem.empty()) {
       choice.reason += candidates[i].problem;
+      choice.rejected.push_back(
+          {candidates[i].problem_code.empty() ? "clock-unusable" : candidates[i].problem_code,
+           prefix + candidates[i].problem + suffix});
     } else if (stats[i].regular_fraction + 0.1 < best_regularity) {
       choice.reason += "irregular intervals (" + Describe(stats[i]) + ")";
+      choice.rejected.push_back(
+          {candidates[i].kind == ClockKind::kRecord ? "clock-record-bunched" : "clock-irregular",
+           prefix + "irregular intervals (" + Describe(stats[i]) + ")" + suffix});
     } else if (any_monotone && !IsMonotone(stats[i])) {
       choice.reason += "not monotonic (" + Describe(stats[i]) + ")";
+      choice.rejected.push_back(
+          {"clock-not-monotonic", prefix + "not monotonic (" + Describe(stats[i]) + ")" + suffix});
     } else {
       choice.reason += "also plausible (" + Describe(stats[i]) + "), less preferred";
     }

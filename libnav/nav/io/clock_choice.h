@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "nav/core/drive.h"
 #include "nav/core/time.h"
 
 namespace nav {
@@ -26,6 +27,7 @@ struct ClockCandidate {
   ClockKind kind = ClockKind::kRecord;
   std::vector<TimeNs> times;  // one per row, kNoTime where missing
   std::string problem;        // set by the plausibility rules: why it cannot be used
+  std::string problem_code;   // the rule's warning code, e.g. "clock-nsecs-holds-seconds"
 };
 
 struct ClockStats {
@@ -63,6 +65,9 @@ struct ClockChoice {
   std::size_t index = 0;  // into the candidates
   std::string name;
   std::string reason;  // why this one, and why not the others
+  // One warning per candidate that was not usable (code "clock-...": the rule that rejected it);
+  // candidates that were fine but less preferred are only named in `reason`.
+  std::vector<Warning> rejected;
 };
 
 // Chooses among `candidates` (after ApplyPlausibilityRules). `forced` is "auto", "header" or

@@ -62,8 +62,9 @@ std::string StripSlash(const std::string& name) {
 std::vector<ClockCandidate> StampCandidates(const MessageTable& table) {
   std::vector<ClockCandidate> candidates;
   for (const StampColumns& stamp : FindStampColumns(table)) {
-    ClockCandidate candidate{stamp.name, ClockKind::kHeader, {}, ""};
+    ClockCandidate candidate{stamp.name, ClockKind::kHeader, {}, "", ""};
     candidate.problem = NsecsHoldsSeconds(stamp.nanoseconds->numbers);
+    if (!candidate.problem.empty()) candidate.problem_code = "clock-nsecs-holds-seconds";
     for (std::size_t row = 0; row < table.size(); ++row) {
       const double secs = Value(stamp.seconds, row);
       const double nsecs = Value(stamp.nanoseconds, row);
@@ -82,7 +83,7 @@ std::optional<ClockCandidate> TimeColumnCandidate(const MessageTable& table,
   const Column* seconds = fields.Get(NavField::kTimeSeconds);
   const Column* nanos = fields.Get(NavField::kTimeNanos);
   if (!seconds && !nanos) return std::nullopt;
-  ClockCandidate candidate{(nanos ? nanos : seconds)->name, ClockKind::kTimeColumn, {}, ""};
+  ClockCandidate candidate{(nanos ? nanos : seconds)->name, ClockKind::kTimeColumn, {}, "", ""};
   for (std::size_t row = 0; row < table.size(); ++row) {
     const double value = Value(nanos ? nanos : seconds, row);
     if (!std::isfinite(value)) {
@@ -98,7 +99,7 @@ std::optional<ClockCandidate> TimeColumnCandidate(const MessageTable& table,
 
 std::optional<ClockCandidate> RecordCandidate(const MessageTable& table) {
   if (table.record_time_ns.empty()) return std::nullopt;
-  return ClockCandidate{"record time", ClockKind::kRecord, table.record_time_ns, ""};
+  return ClockCandidate{"record time", ClockKind::kRecord, table.record_time_ns, "", ""};
 }
 
 // The first plausible time of each row among the candidates so far: the date for time-of-day
@@ -119,7 +120,7 @@ std::vector<TimeNs> DateReference(const std::vector<ClockCandidate>& candidates)
 std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
                                                 const std::vector<TimeNs>& reference) {
   if (!utc) return std::nullopt;
-  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, ""};
+  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, "", ""};
   for (std::size_t row = 0; row < utc->numbers.size(); ++row) {
     const double value = utc->numbers[row];
     if (!std::isfinite(value)) {
@@ -137,6 +138,12 @@ std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
     }
   }
   return candidate;
+}
+
+// Every clock quirk found (nsecs holding seconds, seconds since midnight, a day off, bunched record
+// time, ...) becomes a warning with the rule's code.
+void WarnClock(const ClockChoice& choice, DriveMetadata& metadata) {
+  for (const Warning& warning : choice.rejected) metadata.Warn(warning.code, warning.message);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -437,6 +444,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
                      DriveMetadata& metadata) {
   ImuPart part;
   part.clock = ChooseClock(imu.clocks, options.imu_clock, what);
+  WarnClock(part.clock, metadata);
   const std::vector<TimeNs>& times = imu.clocks[part.clock.index].times;
   part.mag_unit = imu.has_mag ? DecideMagUnit(imu, options.mag_unit)
                               : UnitDecision{"gauss", kGaussToTesla, "from $VNYMR (gauss)", ""};
@@ -521,6 +529,7 @@ MagPart BuildMagPart(const MessageTable& table, const LoadOptions& options, cons
   if (auto record = RecordCandidate(table)) clocks.push_back(*record);
   ApplyPlausibilityRules(clocks);
   const ClockChoice clock = ChooseClock(clocks, options.imu_clock, what);
+  WarnClock(clock, metadata);
   const UnitDecision unit = DecideMagUnit(rows, options.mag_unit);
   if (!unit.warning.empty()) metadata.Warn(unit.warning, what + ": " + unit.reason);
   const TimelineFilter filter = FilterTimeline(clocks[clock.index].times);
@@ -612,7 +621,7 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
     if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
   }
   if (sentences && !reference.empty()) {
-    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, ""};
+    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const bool usable = parsed[i].ok() && std::isfinite(parsed[i].value.utc_time_of_day_s) &&
                           reference[i] != kNoTime;
@@ -623,6 +632,7 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   }
   ApplyPlausibilityRules(clocks);
   part.clock = ChooseClock(clocks, options.gps_clock, what);
+  WarnClock(part.clock, metadata);
   const std::vector<TimeNs>& times = clocks[part.clock.index].times;
 
   std::vector<GpsFix> candidates;

@@ -1,0 +1,88 @@
+// `nav inspect` through its command function: the text and JSON reports name counts, rates,
+// clocks, units and every quirk; file errors are nav::Error (main prints them, exits 1).
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "command.h"
+#include "common/test_support.h"
+#include "json_writer.h"
+#include "nav/core/error.h"
+
+namespace nav::cli {
+
+int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc (registered in commands.cc)
+
+namespace {
+
+std::string Inspect(const std::vector<std::string>& args, int* status = nullptr) {
+  ::testing::internal::CaptureStdout();
+  int rc = -1;
+  try {
+    rc = RunInspect(args);
+  } catch (...) {
+    ::testing::internal::GetCapturedStdout();  // release the capture, then report the error
+    throw;
+  }
+  if (status) *status = rc;
+  return ::testing::internal::GetCapturedStdout();
+}
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+TEST(JsonWriter, WritesNestedValuesWithEscapes) {
+  JsonWriter json;
+  json.BeginObject().Key("a").Integer(1).Key("s").String("x\"y\n").Key("n").Number(0.0 / 0.0);
+  json.Key("list").BeginArray().Bool(true).Null().EndArray().Key("empty").BeginObject().EndObject();
+  json.EndObject();
+  EXPECT_EQ(json.str(),
+            "{\n  \"a\": 1,\n  \"s\": \"x\\\"y\\n\",\n  \"n\": null,\n  \"list\": [\n    true,\n"
+            "    null\n  ],\n  \"empty\": {}\n}\n");
+}
+
+TEST(Inspect, FileErrorsThrowNamingTheFile) {
+  const std::string dir = nav::testing::ScratchDir("Inspect.Errors");
+  std::ofstream(dir + "/empty.csv");
+  try {
+    Inspect({dir + "/empty.csv"});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_TRUE(Contains(error.what(), "empty.csv")) << error.what();
+  }
+  EXPECT_THROW(Inspect({}), Error);
+}
+
+TEST(InspectRealData, AmpomahCirclesReportsManifestNumbersAndQuirks) {
+  NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
+  int status = -1;
+  const std::string text = Inspect({imu, gnss}, &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_TRUE(Contains(text, "count 6982, rate 40.01 Hz, duration 174.52 s")) << text;
+  EXPECT_TRUE(Contains(text, "count 175, rate 1.00 Hz, duration 174.00 s")) << text;
+  EXPECT_TRUE(Contains(text, "clock: header.stamp")) << text;
+  EXPECT_TRUE(Contains(text, "clock: record time")) << text;
+  EXPECT_TRUE(Contains(text, "magnetometer gauss")) << text;
+  for (const char* code :
+       {"[clock-nsecs-holds-seconds]", "[clock-record-bunched]", "[clock-seconds-since-midnight]",
+        "[clock-off-by-days]", "[mag-unit-gauss]", "[onboard-quaternion-degrees]"}) {
+    EXPECT_TRUE(Contains(text, code)) << code;
+  }
+  const std::string json = Inspect({imu, gnss, "--json"});
+  EXPECT_TRUE(Contains(json, "\"count\": 6982")) << json;
+  EXPECT_TRUE(Contains(json, "\"count\": 175"));
+  EXPECT_TRUE(Contains(json, "\"magnetometer\": \"gauss\""));
+  EXPECT_TRUE(Contains(json, "\"code\": \"clock-nsecs-holds-seconds\""));
+}
+
+TEST(InspectRealData, AmpomahDrivingGnss) {
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
+  const std::string text = Inspect({gnss});
+  EXPECT_TRUE(Contains(text, "count 868, rate 1.00 Hz, duration 867.00 s")) << text;
+  EXPECT_TRUE(Contains(text, "[no-imu]")) << text;
+}
+
+}  // namespace
+}  // namespace nav::cli
