@@ -171,6 +171,9 @@ TEST(MessageDefinitionTest, Ros1Md5SumsMatchRos) {
   EXPECT_EQ(registry.Ros1Md5("sensor_msgs/MagneticField"), "2f3b0b43eed0c9501de0fa3ff89a45aa");
   EXPECT_EQ(registry.Ros1Md5("sensor_msgs/NavSatStatus"), "331cdbddfa4bc96ffc3b9ad98900a54c");
   EXPECT_EQ(registry.Ros1Md5("sensor_msgs/NavSatFix"), "2d3a8cd499b9b4a0249fb98fd05cfa48");
+  // The custom types as the real patel-avish bag's connection headers give them.
+  EXPECT_EQ(registry.Ros1Md5("lab4_driver/Vectornav"), "79e0ef590b4e3298e715692ed121bb90");
+  EXPECT_EQ(registry.Ros1Md5("lab4_driver/gps_msg"), "8c0e63911e1780ab6e5fd7278919a377");
 }
 
 TEST(MessageDefinitionTest, FullDefinitionListsDependenciesInRosOrder) {

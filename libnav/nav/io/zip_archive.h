@@ -1,0 +1,43 @@
+// Reading zip archives: students share bags zipped (the real ROS1 sample is donut.zip holding
+// donut.bag). Members are found through the central directory (zip64 included) and returned as
+// in-memory FileBytes named "ARCHIVE:MEMBER" (e.g. "donut.zip:donut.bag"), so readers report that
+// name. Methods: stored and deflate (zlib raw inflate); the CRC-32 of every member is checked.
+// Encrypted members, other methods and archives split over disks are errors naming the member.
+// Errors are nav::Error naming the archive and the byte offset.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "nav/io/file_bytes.h"
+
+namespace nav {
+
+// True when `bytes` starts with a zip local file header (or is an empty archive).
+bool LooksLikeZip(std::string_view bytes);
+
+struct ZipEntry {
+  std::string name;          // path inside the archive, '/' separated
+  std::uint16_t method = 0;  // 0 stored, 8 deflate
+  std::uint16_t flags = 0;
+  std::uint32_t crc32 = 0;
+  std::uint64_t compressed_size = 0;
+  std::uint64_t size = 0;
+  std::uint64_t local_header_offset = 0;
+
+  bool is_directory() const { return !name.empty() && name.back() == '/'; }
+};
+
+// The entries of the central directory, in archive order.
+std::vector<ZipEntry> ListZipEntries(const ByteView& zip);
+
+// The uncompressed bytes of one entry, named "ARCHIVE:MEMBER".
+std::unique_ptr<FileBytes> ReadZipEntry(const ByteView& zip, const ZipEntry& entry);
+
+// Every file (not directory) member, in archive order.
+std::vector<std::unique_ptr<FileBytes>> ReadZipMembers(const ByteView& zip);
+
+}  // namespace nav
