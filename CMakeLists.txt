@@ -52,7 +52,7 @@ endif()
 
 # Exported package: find_package(nav) gives nav::nav and nav::solvers.
 include(CMakePackageConfigHelpers)
-install(TARGETS nav nav_solvers nav_warnings EXPORT navTargets
+install(TARGETS nav nav_solvers EXPORT navTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

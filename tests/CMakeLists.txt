@@ -25,3 +25,9 @@ foreach(dir ${NAV_TEST_DIRS})
                          DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endforeach()
+
+# The exported CMake package: install, then build a separate project with find_package(nav).
+add_test(NAME package.find_package_nav
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(package.find_package_nav PROPERTIES TIMEOUT 300)
