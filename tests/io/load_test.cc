@@ -179,5 +179,32 @@ TEST(LoadRealData, AmpomahDrivingGnss) {
   EXPECT_EQ(drive.gps.fixes.front().fix_quality, 2);
 }
 
+TEST(LoadRealData, PatelDonutZip) {
+  NAV_REQUIRE_SHARED(zip, "patel-avish/LAB4/Data/donut.zip");
+  const Drive drive = LoadDrive({zip}, {});
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: IMU 6206 msgs at 40.0 Hz over 155.14 s on header stamps; GPS 156 fixes at 1 Hz on
+  // record time (GPS Header.stamp = seconds since UTC midnight); magnetometer in gauss.
+  EXPECT_EQ(m.format, "zip(ros1-bag)");
+  EXPECT_EQ(drive.imu.size(), 6206u);
+  EXPECT_NEAR(m.imu.rate_hz, 40.0, 0.05);
+  EXPECT_NEAR(m.imu.duration_s, 155.14, 0.01);
+  EXPECT_EQ(m.imu.clock, "header.stamp");
+  EXPECT_TRUE(m.HasWarning("clock-record-bunched"));
+  EXPECT_EQ(drive.gps.size(), 156u);
+  EXPECT_NEAR(m.gps.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.gps.duration_s, 155.01, 0.01);
+  EXPECT_EQ(m.gps.clock, "record time");
+  EXPECT_TRUE(m.HasWarning("clock-seconds-since-midnight"));
+  EXPECT_EQ(m.mag_unit_detected, "gauss");
+  EXPECT_FALSE(m.HasWarning("gps-utm-mismatch"));
+  EXPECT_EQ(m.segments.size(), 1u);
+  // Raw sentences are kept as the bag stored them (Python bytes reprs) and parsed.
+  ASSERT_EQ(drive.imu.raw_sentences.size(), 6206u);
+  EXPECT_EQ(drive.imu.raw_sentences[0].rfind("b'$VNYMR,", 0), 0u);
+  EXPECT_FALSE(m.HasWarning("imu-sentence-unparsed"));
+  EXPECT_NEAR(PathLengthM(drive.gps), 515.2, 1.0);
+}
+
 }  // namespace
 }  // namespace nav

@@ -84,5 +84,16 @@ TEST(InspectRealData, AmpomahDrivingGnss) {
   EXPECT_TRUE(Contains(text, "[no-imu]")) << text;
 }
 
+TEST(InspectRealData, PatelDonutZip) {
+  NAV_REQUIRE_SHARED(zip, "patel-avish/LAB4/Data/donut.zip");
+  const std::string text = Inspect({zip});
+  EXPECT_TRUE(Contains(text, "/imu (lab4_driver/Vectornav): 6206 messages")) << text;
+  EXPECT_TRUE(Contains(text, "count 6206, rate 40.01 Hz, duration 155.14 s")) << text;
+  EXPECT_TRUE(Contains(text, "count 156, rate 1.00 Hz, duration 155.01 s")) << text;
+  EXPECT_TRUE(Contains(text, "magnetometer gauss")) << text;
+  EXPECT_TRUE(Contains(text, "[clock-seconds-since-midnight]")) << text;
+  EXPECT_TRUE(Contains(text, "[clock-record-bunched]")) << text;
+}
+
 }  // namespace
 }  // namespace nav::cli

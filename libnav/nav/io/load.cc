@@ -10,12 +10,12 @@
 #include "nav/io/csv.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/nmea_log.h"
+#include "nav/io/ros1_bag.h"
+#include "nav/io/zip_archive.h"
 
 namespace nav {
 namespace {
 
-constexpr std::string_view kRos1Magic = "#ROSBAG V2.0\n";
-constexpr std::string_view kZipMagic = "PK\x03\x04";
 constexpr std::string_view kMcapMagic = "\x89MCAP0\r\n";
 constexpr std::string_view kSqliteMagic = "SQLite format 3";
 
@@ -30,8 +30,8 @@ bool StartsWith(std::string_view bytes, std::string_view magic) {
 }
 
 Format Sniff(std::string_view bytes) {
-  if (StartsWith(bytes, kRos1Magic)) return Format::kRos1Bag;
-  if (StartsWith(bytes, kZipMagic)) return Format::kZip;
+  if (LooksLikeRos1Bag(bytes)) return Format::kRos1Bag;  // "#ROSBAG V" (the reader checks 2.0)
+  if (LooksLikeZip(bytes)) return Format::kZip;
   if (StartsWith(bytes, kMcapMagic)) return Format::kMcap;
   if (StartsWith(bytes, kSqliteMagic)) return Format::kSqlite;
   if (LooksLikeNmeaLog(bytes)) return Format::kNmeaText;
@@ -59,10 +59,33 @@ void Append(LogContents&& part, LogContents& all) {
 
 LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth);
 
+// A zip archive (patel-avish donut.zip holds donut.bag): every member is sniffed and read like a
+// file; members of no known format (README, __MACOSX resource forks) are skipped with a warning.
 LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
-  (void)options;
-  (void)depth;
-  NotSupportedYet(view.name, "a zip archive");
+  if (depth > 1) throw FileError(view.name, "zip archive nested inside another archive");
+  LogContents all;
+  std::vector<Warning> skipped_members;
+  for (const ZipEntry& entry : ListZipEntries(view)) {
+    if (entry.is_directory()) continue;
+    const std::string member = view.name + ":" + entry.name;
+    if (entry.name.rfind("__MACOSX/", 0) == 0 || entry.size == 0) {
+      skipped_members.push_back(
+          {"zip-member-skipped", member + ": skipped (empty or macOS metadata)"});
+      continue;
+    }
+    const std::unique_ptr<FileBytes> bytes = ReadZipEntry(view, entry);
+    if (Sniff(bytes->bytes()) == Format::kUnknown) {
+      skipped_members.push_back({"zip-member-skipped", member + ": skipped (not a log format)"});
+      continue;
+    }
+    Append(ReadBytes(bytes->view(), options, depth + 1), all);
+  }
+  if (all.tables.empty()) {
+    throw FileError(view.name, std::string("zip archive holds no readable log: ") + kExpected);
+  }
+  for (Warning& warning : skipped_members) all.warnings.push_back(std::move(warning));
+  all.format = "zip(" + all.format + ")";
+  return all;
 }
 
 LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth) {
@@ -70,8 +93,11 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
     throw FileError(view.name, std::string("empty file: ") + kExpected);
   }
   switch (Sniff(view.bytes)) {
-    case Format::kRos1Bag:
-      NotSupportedYet(view.name, "a ROS1 bag");
+    case Format::kRos1Bag: {
+      Ros1BagReadOptions ros1;
+      ros1.msg_paths = options.msg_paths;
+      return ReadRos1Bag(view, ros1);
+    }
     case Format::kZip:
       return ReadZip(view, options, depth);
     case Format::kMcap:
