@@ -66,23 +66,19 @@ void AddRos2StandardTypes(MessageRegistry& registry) {
   }
 }
 
-namespace {
-
-// "pkg/Type" -> "pkg/msg/Type".
-std::string Ros2Name(const std::string& name) {
+std::string Ros2TypeName(std::string_view type) {
+  const std::string name = NormaliseRosTypeName(type);
   const std::size_t slash = name.find('/');
   if (slash == std::string::npos) return name;
   return name.substr(0, slash) + "/msg/" + name.substr(slash + 1);
 }
-
-}  // namespace
 
 std::string Ros2FullDefinition(const MessageRegistry& registry, std::string_view type) {
   const MessageSpec& spec = registry.Get(type);
   std::string text = spec.text;
   for (const std::string& dependency : registry.Dependencies(spec.full_name)) {
     if (!text.empty() && text.back() != '\n') text += '\n';
-    text += std::string(80, '=') + "\nMSG: " + Ros2Name(dependency) + "\n";
+    text += std::string(80, '=') + "\nMSG: " + Ros2TypeName(dependency) + "\n";
     text += registry.Get(dependency).text;
   }
   return text;

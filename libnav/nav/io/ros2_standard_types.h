@@ -19,6 +19,9 @@ const std::vector<RosTypeText>& Ros2StandardTypeTexts();
 // Adds every type above to a ROS2 registry, keeping types it already holds.
 void AddRos2StandardTypes(MessageRegistry& registry);
 
+// "pkg/Type" or "pkg/msg/Type" -> "pkg/msg/Type" (how ROS2 names types in bags and schemas).
+std::string Ros2TypeName(std::string_view type);
+
 // The ROS2 concatenated definition of `type` from `registry` (as rosbag2 stores in
 // message_definitions and MCAP in a "ros2msg" schema): the type's text, then for each dependency
 // a line of 80 '=', a line "MSG: pkg/msg/Type" and its text.
