@@ -915,7 +915,9 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
       out.End(at);
     }
   }
-  const std::size_t footer = out.Begin(kFooter);
+  // The footer's length is written up front (not patched by End) because the CRC covers it.
+  out.Put(std::uint8_t{kFooter});
+  out.Put(std::uint64_t{20});
   out.Put(summary_start);
   out.Put(summary_offset_start);
   // Summary CRC: from the summary's start through the footer's summary_offset_start field.
@@ -924,7 +926,6 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
           ? 0
           : Crc32(std::string_view(bytes).substr(static_cast<std::size_t>(summary_start)));
   out.Put(summary_crc);
-  out.End(footer);
   out.Raw(std::string_view(kMcapMagic, kMcapMagicSize));
   return bytes;
 }
