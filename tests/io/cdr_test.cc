@@ -29,7 +29,7 @@ MessageRegistry Registry(std::initializer_list<std::pair<const char*, const char
 }
 
 // Decodes one message into a fresh table; fails the test when decoding fails.
-MessageTable DecodeOne(const MessageCodec& codec, const std::string& bytes) {
+MessageTable DecodeOne(const CdrCodec& codec, const std::string& bytes) {
   MessageTable table;
   codec.PrepareTable(table);
   std::string error;
@@ -49,7 +49,7 @@ std::string Text(const MessageTable& table, const std::string& name, std::size_t
   return column->texts[row];
 }
 
-std::string Encode(const MessageCodec& codec, const MessageTable& table, std::size_t row = 0) {
+std::string Encode(const CdrCodec& codec, const MessageTable& table, std::size_t row = 0) {
   std::string out;
   codec.BindForEncoding(table).Encode(row, &out);
   return out;
@@ -66,7 +66,7 @@ TEST(Crc32Test, MatchesTheCheckValueOfCrc32IsoHdlc) {
 
 TEST(CdrTest, Float64AfterUint8IsAlignedToEightFromTheEncapsulationEnd) {
   const MessageRegistry registry = Registry({{"t/A", "uint8 a\nfloat64 b\n"}});
-  const MessageCodec codec(registry, "t/msg/A", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/msg/A");
   // header | a=7 | 7 bytes padding | b = 1.5 (0x3FF8000000000000 little-endian)
   const std::string bytes = Bytes({0, 1, 0, 0, 7, 0, 0,    0,   0, 0, 0, 0,  //
                                    0, 0, 0, 0, 0, 0, 0xF8, 0x3F});
@@ -78,7 +78,7 @@ TEST(CdrTest, Float64AfterUint8IsAlignedToEightFromTheEncapsulationEnd) {
 
 TEST(CdrTest, StringCountsItsNulThenFloat64IsPadded) {
   const MessageRegistry registry = Registry({{"t/S", "string s\nfloat64 d\n"}});
-  const MessageCodec codec(registry, "t/S", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/S");
   // length 3 ("ab" + NUL) at offset 0, bytes at 4..6, 1 byte padding, d at offset 8.
   const std::string bytes = Bytes({0, 1, 0, 0, 3, 0, 0,    0,   'a', 'b', 0, 0,  //
                                    0, 0, 0, 0, 0, 0, 0xF0, 0xBF});
@@ -91,7 +91,7 @@ TEST(CdrTest, StringCountsItsNulThenFloat64IsPadded) {
 TEST(CdrTest, SequencesKeepTheirLengthAndFixedArraysOneColumnPerElement) {
   const MessageRegistry registry =
       Registry({{"t/Q", "int16[] v\nuint8 t\nfloat32[2] f\nstring[] names\nuint8 end\n"}});
-  const MessageCodec codec(registry, "t/Q", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/Q");
   const std::string bytes = Bytes({0, 1, 0,    0,                               // header
                                    2, 0, 0,    0,    1, 0, 0xFE, 0xFF,          // v = [1, -2]
                                    9, 0, 0,    0,                               // t = 9, pad to 4
@@ -111,7 +111,7 @@ TEST(CdrTest, SequencesKeepTheirLengthAndFixedArraysOneColumnPerElement) {
 TEST(CdrTest, EmptySequenceDoesNotAlignAndNestedTypesAreInline) {
   const MessageRegistry registry =
       Registry({{"t/In", "uint8 a\nint32 b\n"}, {"t/Out", "float64[] e\nt/In in\nuint8 c\n"}});
-  const MessageCodec codec(registry, "t/Out", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/Out");
   const std::string bytes = Bytes({0,    1,    0,    0,    0, 0, 0, 0,  // e = []
                                    3,    0,    0,    0,                 // in.a = 3 (offset 4), pad
                                    0xFF, 0xFF, 0xFF, 0xFF,              // in.b = -1 (offset 8)
@@ -126,7 +126,7 @@ TEST(CdrTest, EmptySequenceDoesNotAlignAndNestedTypesAreInline) {
 
 TEST(CdrTest, BigEndianEncapsulationSwapsBytes) {
   const MessageRegistry registry = Registry({{"t/B", "uint16 u\nint32 i\nfloat64 d\n"}});
-  const MessageCodec codec(registry, "t/B", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/B");
   const std::string bytes =
       Bytes({0,    0,    0,    0,    0x01, 0x02, 0,    0,   0xFF, 0xFF, 0xFF, 0xFE,  //
              0x40, 0x09, 0x21, 0xFB, 0x54, 0x44, 0x2D, 0x18});
@@ -138,7 +138,7 @@ TEST(CdrTest, BigEndianEncapsulationSwapsBytes) {
 
 TEST(CdrTest, Ros2TimeGivesSecAndNanosecColumns) {
   const MessageRegistry registry = Registry({});
-  const MessageCodec codec(registry, "std_msgs/msg/Header", WireFormat::kCdr);
+  const CdrCodec codec(registry, "std_msgs/msg/Header");
   const std::string bytes =
       Bytes({0, 1, 0, 0, 0x10, 0, 0, 0, 0x20, 0, 0, 0, 4, 0, 0, 0, 'i', 'm', 'u', 0});
   const MessageTable table = DecodeOne(codec, bytes);
@@ -149,7 +149,7 @@ TEST(CdrTest, Ros2TimeGivesSecAndNanosecColumns) {
 
 TEST(CdrTest, WStringIsFourBytesPerCharacter) {
   const MessageRegistry registry = Registry({{"t/W", "wstring w\nuint8 k\n"}});
-  const MessageCodec codec(registry, "t/W", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/W");
   const std::string bytes =
       Bytes({0, 1, 0, 0, 2, 0, 0, 0, 'h', 0, 0, 0, 0xE9, 0, 0, 0, 1, 0, 0, 0});
   const MessageTable table = DecodeOne(codec, bytes);
@@ -163,7 +163,7 @@ TEST(CdrTest, BoundsAndAbsurdLengthsAreRejectedWithoutAllocating) {
       Registry({{"t/L", "string s\n"}, {"t/M", "int32[<=2] b\n"}, {"t/N", "t/L[] many\n"}});
   std::string error;
   MessageTable table;
-  const MessageCodec strings(registry, "t/L", WireFormat::kCdr);
+  const CdrCodec strings(registry, "t/L");
   strings.PrepareTable(table);
   EXPECT_FALSE(
       strings.AppendRow(Bytes({0, 1, 0, 0, 0xF0, 0xFF, 0xFF, 0xFF, 'a', 0}), 0, table, &error));
@@ -173,14 +173,14 @@ TEST(CdrTest, BoundsAndAbsurdLengthsAreRejectedWithoutAllocating) {
   EXPECT_THAT(error, HasSubstr("NUL"));
 
   MessageTable bounded;
-  const MessageCodec bounded_codec(registry, "t/M", WireFormat::kCdr);
+  const CdrCodec bounded_codec(registry, "t/M");
   bounded_codec.PrepareTable(bounded);
   EXPECT_FALSE(bounded_codec.AppendRow(
       Bytes({0, 1, 0, 0, 3, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0}), 0, bounded, &error));
   EXPECT_THAT(error, HasSubstr("exceeds its bound 2"));
 
   MessageTable nested;
-  const MessageCodec nested_codec(registry, "t/N", WireFormat::kCdr);
+  const CdrCodec nested_codec(registry, "t/N");
   nested_codec.PrepareTable(nested);
   EXPECT_FALSE(nested_codec.AppendRow(Bytes({0, 1, 0, 0, 0xFF, 0xFF, 0xFF, 0x7F, 1, 0, 0, 0}), 0,
                                       nested, &error));
@@ -190,7 +190,7 @@ TEST(CdrTest, BoundsAndAbsurdLengthsAreRejectedWithoutAllocating) {
 
 TEST(CdrTest, ParameterListAndXcdr2EncapsulationsAreRejectedClearly) {
   const MessageRegistry registry = Registry({{"t/A", "uint8 a\n"}});
-  const MessageCodec codec(registry, "t/A", WireFormat::kCdr);
+  const CdrCodec codec(registry, "t/A");
   MessageTable table;
   codec.PrepareTable(table);
   std::string error;
@@ -204,7 +204,7 @@ TEST(CdrTest, ParameterListAndXcdr2EncapsulationsAreRejectedClearly) {
 
 TEST(CdrTest, TruncatedMessagesFailAndLeaveTheTableUnchanged) {
   const MessageRegistry registry = Registry({});
-  const MessageCodec codec(registry, "sensor_msgs/Imu", WireFormat::kCdr);
+  const CdrCodec codec(registry, "sensor_msgs/Imu");
   MessageTable source;
   codec.PrepareTable(source);
   source.record_time_ns.push_back(1);
@@ -230,7 +230,7 @@ TEST(CdrTest, TruncatedMessagesFailAndLeaveTheTableUnchanged) {
 
 TEST(CdrTest, ImuRoundTripsThroughEncodeAndDecode) {
   const MessageRegistry registry = Registry({});
-  const MessageCodec codec(registry, "sensor_msgs/msg/Imu", WireFormat::kCdr);
+  const CdrCodec codec(registry, "sensor_msgs/msg/Imu");
   MessageTable source;
   codec.PrepareTable(source);
   for (int row = 0; row < 3; ++row) {
@@ -249,7 +249,7 @@ TEST(CdrTest, ImuRoundTripsThroughEncodeAndDecode) {
   EXPECT_NE(source.Find("linear_acceleration.z"), nullptr);
   MessageTable decoded;
   codec.PrepareTable(decoded);
-  const MessageCodec::RowEncoder encoder = codec.BindForEncoding(source);
+  const CdrCodec::RowEncoder encoder = codec.BindForEncoding(source);
   for (std::size_t row = 0; row < 3; ++row) {
     std::string bytes;
     encoder.Encode(row, &bytes);
@@ -262,27 +262,6 @@ TEST(CdrTest, ImuRoundTripsThroughEncodeAndDecode) {
     EXPECT_EQ(decoded.columns[c].numbers, source.columns[c].numbers) << source.columns[c].name;
     EXPECT_EQ(decoded.columns[c].texts, source.columns[c].texts) << source.columns[c].name;
   }
-}
-
-TEST(Ros1WireTest, StringsHaveNoNulTimesSplitAndNothingIsAligned) {
-  MessageRegistry registry(RosDialect::kRos1);
-  registry.AddDefinition("t/R", "uint8 a\nfloat64 b\nstring s\ntime t\nint16[] v\n", "test");
-  const MessageCodec codec(registry, "t/R", WireFormat::kRos1);
-  const std::string bytes = Bytes({5,  0, 0, 0, 0,   0,   0, 0xE0, 0x3F,  // a = 5, b = 0.5
-                                   2,  0, 0, 0, 'o', 'k',                 // s = "ok"
-                                   10, 0, 0, 0, 20,  0,   0, 0,           // t = 10 s 20 ns
-                                   1,  0, 0, 0, 3,   0});                 // v = [3]
-  const MessageTable table = DecodeOne(codec, bytes);
-  EXPECT_EQ(Number(table, "a"), 5);
-  EXPECT_EQ(Number(table, "b"), 0.5);
-  EXPECT_EQ(Text(table, "s"), "ok");
-  EXPECT_EQ(Number(table, "t.secs"), 10);
-  EXPECT_EQ(Number(table, "t.nsecs"), 20);
-  EXPECT_EQ(Number(table, "v.size"), 1);
-  // Encoding writes the sequence's elements as defaults (only the length is kept).
-  std::string expected = bytes;
-  expected[expected.size() - 2] = 0;
-  EXPECT_EQ(Encode(codec, table), expected);
 }
 
 }  // namespace

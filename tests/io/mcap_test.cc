@@ -14,6 +14,7 @@
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
 #include "nav/io/crc32.h"
+#include "nav/io/ros1_serialization.h"
 #include "nav/io/ros_standard_types.h"
 
 namespace nav {
@@ -288,12 +289,11 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
 
 TEST(McapTest, Ros1SchemasAndMessagesAreDecoded) {
   const MessageRegistry registry = Ros1KnownTypes();
-  const MessageCodec codec(registry, "sensor_msgs/Imu", WireFormat::kRos1);
   MessageTable table;
   table.topic = "/vectornav";
   table.message_type = "sensor_msgs/Imu";
   table.message_definition = registry.Ros1FullDefinition("sensor_msgs/Imu");
-  codec.PrepareTable(table);
+  const Ros1Decoder columns(registry, "sensor_msgs/Imu", table);  // creates the columns
   for (int row = 0; row < 50; ++row) {
     table.record_time_ns.push_back(1'000'000'000LL + row * 25'000'000LL);
     for (Column& column : table.columns) {
@@ -306,7 +306,7 @@ TEST(McapTest, Ros1SchemasAndMessagesAreDecoded) {
   }
   ASSERT_NE(table.Find("header.stamp.nsecs"), nullptr);
   McapWriteOptions options = Options("lz4");
-  options.wire = WireFormat::kRos1;
+  options.message_encoding = "ros1";
   const LogContents contents = Read(EncodeMcap({table}, options));
   EXPECT_TRUE(contents.warnings.empty()) << contents.warnings.front().message;
   ASSERT_EQ(contents.tables.size(), 1u);

@@ -18,7 +18,7 @@ inline MessageTable Ros2Table(const std::string& topic, const std::string& type,
                               TimeNs t0_ns, TimeNs period_ns) {
   MessageRegistry registry(RosDialect::kRos2);
   AddRos2StandardTypes(registry);
-  const MessageCodec codec(registry, type, WireFormat::kCdr);
+  const CdrCodec codec(registry, type);
   MessageTable table;
   table.topic = topic;
   table.message_type = type;

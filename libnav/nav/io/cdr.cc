@@ -10,8 +10,8 @@
 namespace nav {
 namespace {
 
-using Step = MessageCodec::Step;
-using Plan = MessageCodec::Plan;
+using Step = CdrCodec::Step;
+using Plan = CdrCodec::Plan;
 
 constexpr int kMaxNesting = 64;
 // Cap on the elements a variable array of zero-size elements may claim (nothing to bound it by).
@@ -35,17 +35,12 @@ T ByteSwap(T value) {
   return value;
 }
 
-// Cursor over one message's bytes. Alignment is relative to `origin` (CDR: the first byte after
-// the encapsulation header); ROS1 serialisation has none.
+// Cursor over one message's bytes. Alignment is relative to `origin`, the first byte after the
+// encapsulation header.
 class Reader {
  public:
-  Reader(std::string_view bytes, std::size_t origin, bool swap, bool aligned, std::string* error)
-      : bytes_(bytes),
-        pos_(origin),
-        origin_(origin),
-        swap_(swap),
-        aligned_(aligned),
-        error_(error) {}
+  Reader(std::string_view bytes, std::size_t origin, bool swap, std::string* error)
+      : bytes_(bytes), pos_(origin), origin_(origin), swap_(swap), error_(error) {}
 
   std::size_t remaining() const { return bytes_.size() - pos_; }
   std::size_t pos() const { return pos_; }
@@ -57,7 +52,7 @@ class Reader {
 
   // Skips padding so that the position is a multiple of `n` from the origin (n = 1, 2, 4, 8).
   bool Align(std::size_t n) {
-    if (!aligned_ || n <= 1) return true;
+    if (n <= 1) return true;
     const std::size_t pad = (n - (pos_ - origin_) % n) % n;
     if (pad > remaining()) return Fail("message ends inside alignment padding");
     pos_ += pad;
@@ -96,7 +91,6 @@ class Reader {
   std::size_t pos_;
   std::size_t origin_;
   bool swap_;
-  bool aligned_;
   std::string* error_;
 };
 
@@ -218,8 +212,7 @@ std::vector<std::uint32_t> Utf8CodePoints(std::string_view text) {
 
 class Decoder {
  public:
-  Decoder(const std::vector<Plan>& plans, bool cdr, Column* columns)
-      : plans_(plans), cdr_(cdr), columns_(columns) {}
+  Decoder(const std::vector<Plan>& plans, Column* columns) : plans_(plans), columns_(columns) {}
 
   bool Run(const Plan& plan, Reader& reader) {
     for (const Step& step : plan) {
@@ -263,7 +256,7 @@ class Decoder {
                          std::to_string(reader.remaining()) + " bytes left");
     }
     std::string_view bytes = reader.Take(length);
-    if (cdr_ && !bytes.empty()) {
+    if (!bytes.empty()) {
       if (bytes.back() != '\0') return reader.Fail("CDR string not terminated by NUL");
       bytes.remove_suffix(1);
     }
@@ -323,17 +316,15 @@ class Decoder {
   }
 
   const std::vector<Plan>& plans_;
-  bool cdr_;
   Column* columns_;
 };
 
 class Writer {
  public:
-  Writer(std::string* out, std::size_t origin, bool aligned)
-      : out_(out), origin_(origin), aligned_(aligned) {}
+  Writer(std::string* out, std::size_t origin) : out_(out), origin_(origin) {}
 
   void Align(std::size_t n) {
-    if (!aligned_ || n <= 1) return;
+    if (n <= 1) return;
     const std::size_t pad = (n - (out_->size() - origin_) % n) % n;
     out_->append(pad, '\0');
   }
@@ -353,7 +344,6 @@ class Writer {
  private:
   std::string* out_;
   std::size_t origin_;
-  bool aligned_;
 };
 
 // Converts a table value to an integer type: NaN becomes 0, out-of-range values saturate.
@@ -407,8 +397,8 @@ void WriteNumber(Writer& writer, RosPrimitive primitive, double value) {
 
 class Encoder {
  public:
-  Encoder(const std::vector<Plan>& plans, bool cdr, const std::vector<const Column*>& bound)
-      : plans_(plans), cdr_(cdr), bound_(bound) {}
+  Encoder(const std::vector<Plan>& plans, const std::vector<const Column*>& bound)
+      : plans_(plans), bound_(bound) {}
 
   // `row` < 0 encodes defaults (sequence elements, which have no columns).
   void Run(const Plan& plan, std::ptrdiff_t row, Writer& writer) const {
@@ -422,9 +412,9 @@ class Encoder {
         case Step::Op::kString:
           for (std::uint32_t i = 0; i < step.count; ++i) {
             const std::string_view text = Text(step.column, i, row);
-            writer.Write(static_cast<std::uint32_t>(text.size() + (cdr_ ? 1 : 0)));
+            writer.Write(static_cast<std::uint32_t>(text.size() + 1));  // length counts the NUL
             writer.Bytes(text);
-            if (cdr_) writer.Bytes(std::string_view("\0", 1));
+            writer.Bytes(std::string_view("\0", 1));
           }
           break;
         case Step::Op::kWString:
@@ -470,7 +460,6 @@ class Encoder {
   }
 
   const std::vector<Plan>& plans_;
-  bool cdr_;
   const std::vector<const Column*>& bound_;
 };
 
@@ -480,8 +469,8 @@ bool IsStringPrimitive(RosPrimitive p) {
 
 }  // namespace
 
-MessageCodec::MessageCodec(const MessageRegistry& registry, std::string_view type, WireFormat wire)
-    : type_(NormaliseRosTypeName(type)), wire_(wire) {
+CdrCodec::CdrCodec(const MessageRegistry& registry, std::string_view type)
+    : type_(NormaliseRosTypeName(type)) {
   registry.CheckComplete(type_);
   plans_.emplace_back();
   Plan plan;
@@ -489,19 +478,19 @@ MessageCodec::MessageCodec(const MessageRegistry& registry, std::string_view typ
   plans_[0] = std::move(plan);
 }
 
-int MessageCodec::AddColumn(const std::string& name, Column::Kind kind, bool keep) {
+int CdrCodec::AddColumn(const std::string& name, Column::Kind kind, bool keep) {
   if (!keep) return -1;
   columns_.push_back({name, kind});
   return static_cast<int>(columns_.size()) - 1;
 }
 
-void MessageCodec::CompilePlan(const MessageRegistry& registry, const MessageSpec& spec,
-                               const std::string& prefix, bool keep, int depth, Plan& plan) {
+void CdrCodec::CompilePlan(const MessageRegistry& registry, const MessageSpec& spec,
+                           const std::string& prefix, bool keep, int depth, Plan& plan) {
   if (depth > kMaxNesting) {
     throw Error("message type " + type_ + ": nesting deeper than " + std::to_string(kMaxNesting) +
                 " levels (recursive definition?) at " + spec.full_name);
   }
-  if (spec.fields.empty() && wire_ == WireFormat::kCdr) {
+  if (spec.fields.empty()) {
     // ROS2 gives an empty message one uint8 member (structure_needs_at_least_one_member).
     Step step;
     step.primitive = RosPrimitive::kUint8;
@@ -514,8 +503,8 @@ void MessageCodec::CompilePlan(const MessageRegistry& registry, const MessageSpe
   }
 }
 
-void MessageCodec::AddField(const MessageRegistry& registry, const FieldSpec& field,
-                            const std::string& name, bool keep, int depth, Plan& plan) {
+void CdrCodec::AddField(const MessageRegistry& registry, const FieldSpec& field,
+                        const std::string& name, bool keep, int depth, Plan& plan) {
   const bool sequence =
       field.array == RosArrayKind::kVariable || field.array == RosArrayKind::kBounded;
   const std::uint32_t copies = field.array == RosArrayKind::kFixed ? field.array_size : 1;
@@ -586,7 +575,7 @@ void MessageCodec::AddField(const MessageRegistry& registry, const FieldSpec& fi
   if (copies > 0) plan.push_back(step);
 }
 
-std::uint32_t MessageCodec::MinBytes(const Plan& plan) const {
+std::uint32_t CdrCodec::MinBytes(const Plan& plan) const {
   std::uint64_t total = 0;
   for (const Step& step : plan) {
     switch (step.op) {
@@ -603,9 +592,9 @@ std::uint32_t MessageCodec::MinBytes(const Plan& plan) const {
   return static_cast<std::uint32_t>(std::min<std::uint64_t>(total, 1u << 30));
 }
 
-void MessageCodec::PrepareTable(MessageTable& table) const {
+void CdrCodec::PrepareTable(MessageTable& table) const {
   if (!table.columns.empty()) {
-    throw Error("internal: MessageCodec::PrepareTable needs an empty table (" + table.topic + ")");
+    throw Error("internal: CdrCodec::PrepareTable needs an empty table (" + table.topic + ")");
   }
   table.columns.reserve(columns_.size());
   for (const ColumnSpec& spec : columns_) {
@@ -616,12 +605,11 @@ void MessageCodec::PrepareTable(MessageTable& table) const {
   }
 }
 
-bool MessageCodec::AppendRow(std::string_view bytes, TimeNs record_time_ns, MessageTable& table,
-                             std::string* error) const {
+bool CdrCodec::AppendRow(std::string_view bytes, TimeNs record_time_ns, MessageTable& table,
+                         std::string* error) const {
   std::size_t origin = 0;
   bool swap = false;
-  const bool cdr = wire_ == WireFormat::kCdr;
-  if (cdr) {
+  {
     if (bytes.size() < 4) {
       if (error != nullptr)
         *error = "message of " + std::to_string(bytes.size()) +
@@ -644,12 +632,10 @@ bool MessageCodec::AppendRow(std::string_view bytes, TimeNs record_time_ns, Mess
     const bool little = b1 == 1;
     swap = little != HostIsLittleEndian();
     origin = 4;
-  } else {
-    swap = !HostIsLittleEndian();
   }
   const std::size_t rows = table.record_time_ns.size();
-  Reader reader(bytes, origin, swap, cdr, error);
-  Decoder decoder(plans_, cdr, table.columns.data());
+  Reader reader(bytes, origin, swap, error);
+  Decoder decoder(plans_, table.columns.data());
   if (!decoder.Run(plans_[0], reader)) {
     for (Column& column : table.columns) {
       if (column.kind == Column::Kind::kNumber) {
@@ -664,7 +650,7 @@ bool MessageCodec::AppendRow(std::string_view bytes, TimeNs record_time_ns, Mess
   return true;
 }
 
-MessageCodec::RowEncoder MessageCodec::BindForEncoding(const MessageTable& table) const {
+CdrCodec::RowEncoder CdrCodec::BindForEncoding(const MessageTable& table) const {
   std::vector<const Column*> bound;
   bound.reserve(columns_.size());
   for (const ColumnSpec& spec : columns_) {
@@ -674,14 +660,13 @@ MessageCodec::RowEncoder MessageCodec::BindForEncoding(const MessageTable& table
   return RowEncoder(*this, std::move(bound));
 }
 
-void MessageCodec::RowEncoder::Encode(std::size_t row, std::string* out) const {
-  const bool cdr = codec_->wire_ == WireFormat::kCdr;
+void CdrCodec::RowEncoder::Encode(std::size_t row, std::string* out) const {
   const std::size_t start = out->size();
-  if (cdr) out->append("\x00\x01\x00\x00", 4);  // CDR_LE, options 0
-  Writer writer(out, start + (cdr ? 4 : 0), cdr);
-  Encoder encoder(codec_->plans_, cdr, bound_);
+  out->append("\x00\x01\x00\x00", 4);  // CDR_LE, options 0
+  Writer writer(out, start + 4);
+  Encoder encoder(codec_->plans_, bound_);
   encoder.Run(codec_->plans_[0], static_cast<std::ptrdiff_t>(row), writer);
-  if (cdr) writer.Align(4);  // rmw pads a message to a multiple of 4 bytes
+  writer.Align(4);  // rmw pads a message to a multiple of 4 bytes
 }
 
 }  // namespace nav

@@ -1,14 +1,14 @@
-// Decoding and encoding ROS messages from their parsed definitions (nav/io/message_definition.h),
-// in two wire formats:
-//   * CDR (ROS2: rosbag2, MCAP "cdr"): a 4-byte encapsulation header (0x00 0x01 = CDR_LE,
-//     0x00 0x00 = CDR_BE; options ignored; PL_CDR and XCDR2 rejected), then the fields in order,
-//     each primitive aligned to its size (max 8) relative to the first byte after the header;
-//     strings: uint32 length including the NUL, the bytes, the NUL; wstring: uint32 length (no
-//     terminator) then one 4-byte code unit per character; variable and bounded sequences: uint32
-//     count then the elements; fixed arrays: the elements only; nested messages inline.
-//   * ROS1 serialisation (MCAP "ros1"): little-endian, no alignment, strings uint32 length (no
-//     NUL), variable arrays uint32 count, time/duration two 32-bit integers.
-// A MessageCodec compiles a type into flat decode steps once per topic; AppendRow then runs them
+// CDR (ROS2's serialisation: rosbag2, MCAP "cdr") of any message, decoded from and encoded to
+// MessageTable rows from its parsed definition (nav/io/message_definition.h). Wire format: a
+// 4-byte encapsulation header (0x00 0x01 = CDR_LE, 0x00 0x00 = CDR_BE; options ignored; PL_CDR
+// and XCDR2 rejected), then the fields in order, each primitive aligned to its size (max 8)
+// relative to the first byte after the header; strings: uint32 length including the NUL, the
+// bytes, the NUL; wstring: uint32 length (no terminator) then one 4-byte code unit per character;
+// variable and bounded sequences: uint32 count then the elements (aligned only when there is at
+// least one); fixed arrays: the elements only; nested messages inline. An empty message is one
+// uint8 (ROS2's structure_needs_at_least_one_member). (ROS1 serialisation is
+// nav/io/ros1_serialization.h.)
+// A CdrCodec compiles a type into flat decode steps once per topic; AppendRow then runs them
 // per message without lookups. Every length is checked against the bytes left before anything is
 // allocated. Output follows MessageTable's column rules (nav/io/message_table.h): nested fields
 // joined with '.', fixed arrays one column per element ("[i]"), variable arrays only "<name>.size".
@@ -25,9 +25,7 @@
 
 namespace nav {
 
-enum class WireFormat : std::uint8_t { kCdr, kRos1 };
-
-class MessageCodec {
+class CdrCodec {
  public:
   struct ColumnSpec {
     std::string name;
@@ -36,10 +34,9 @@ class MessageCodec {
 
   // Compiles the steps of `type` ("pkg/Type" or "pkg/msg/Type"); every type it needs must be in
   // `registry` (throws nav::Error naming the missing type otherwise).
-  MessageCodec(const MessageRegistry& registry, std::string_view type, WireFormat wire);
+  CdrCodec(const MessageRegistry& registry, std::string_view type);
 
   const std::string& type() const { return type_; }
-  WireFormat wire() const { return wire_; }
   // The table layout a decoded message fills, in order.
   const std::vector<ColumnSpec>& columns() const { return columns_; }
 
@@ -56,14 +53,14 @@ class MessageCodec {
   // encode as 0 / ""; a variable array encodes "<name>.size" default elements).
   class RowEncoder {
    public:
-    // Appends the serialised row (CDR: little-endian with encapsulation header) to `*out`.
+    // Appends the serialised row (CDR_LE: encapsulation header, little-endian) to `*out`.
     void Encode(std::size_t row, std::string* out) const;
 
    private:
-    friend class MessageCodec;
-    RowEncoder(const MessageCodec& codec, std::vector<const Column*> bound)
+    friend class CdrCodec;
+    RowEncoder(const CdrCodec& codec, std::vector<const Column*> bound)
         : codec_(&codec), bound_(std::move(bound)) {}
-    const MessageCodec* codec_;
+    const CdrCodec* codec_;
     std::vector<const Column*> bound_;  // per codec column, nullptr when the table lacks it
   };
   RowEncoder BindForEncoding(const MessageTable& table) const;
@@ -91,7 +88,6 @@ class MessageCodec {
   std::uint32_t MinBytes(const Plan& plan) const;
 
   std::string type_;
-  WireFormat wire_;
   std::vector<ColumnSpec> columns_;
   std::vector<Plan> plans_;  // plans_[0]: the message; others: sequence elements
 };

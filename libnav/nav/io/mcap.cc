@@ -12,8 +12,10 @@
 #include <memory>
 
 #include "nav/core/error.h"
+#include "nav/io/cdr.h"
 #include "nav/io/crc32.h"
 #include "nav/io/message_definition.h"
+#include "nav/io/ros1_serialization.h"
 #include "nav/io/ros2_standard_types.h"
 #include "nav/io/ros_standard_types.h"
 #include "nav/io/ros_topic_decoder.h"
@@ -494,19 +496,10 @@ void Scan(std::string_view bytes, McapState& state) {
                                    std::to_string(bytes.size()) + " bytes (cut off?)");
 }
 
-struct CodecKey {
-  std::uint16_t schema_id;
-  WireFormat wire;
-  bool operator<(const CodecKey& other) const {
-    return schema_id != other.schema_id ? schema_id < other.schema_id : wire < other.wire;
-  }
-};
-
-// Compiles the codec of a schema: its embedded definition, else nav's standard types, else .msg
-// files. Throws naming the type and --msg-path.
-MessageCodec CompileSchema(const Schema& schema, WireFormat wire,
-                           const std::vector<std::string>& msg_paths, const std::string& file) {
-  const RosDialect dialect = wire == WireFormat::kCdr ? RosDialect::kRos2 : RosDialect::kRos1;
+// The registry of a schema: its embedded definition, else nav's standard types, else .msg files.
+// Throws naming the type and --msg-path.
+MessageRegistry SchemaRegistry(const Schema& schema, RosDialect dialect,
+                               const std::vector<std::string>& msg_paths, const std::string& file) {
   MessageRegistry registry(dialect);
   if (dialect == RosDialect::kRos2) {
     AddRos2StandardTypes(registry);
@@ -529,12 +522,12 @@ MessageCodec CompileSchema(const Schema& schema, WireFormat wire,
                                 "with --msg-path DIR");
     }
   }
-  return MessageCodec(registry, name, wire);
+  return registry;
 }
 
 void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
   LogContents& contents = *state.contents;
-  std::map<CodecKey, MessageCodec> codecs;
+  std::map<std::uint16_t, MessageRegistry> registries;  // by schema id
   for (const std::uint16_t id : state.channel_order) {
     auto messages = state.messages.find(id);
     const std::size_t count = messages == state.messages.end() ? 0 : messages->second.size();
@@ -548,7 +541,6 @@ void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
     }
     const Channel& ch = channel->second;
     const auto schema = state.schemas.find(ch.schema_id);
-    WireFormat wire = WireFormat::kCdr;
     const bool cdr = ch.message_encoding == "cdr" && schema != state.schemas.end() &&
                      schema->second.encoding == "ros2msg";
     const bool ros1 = ch.message_encoding == "ros1" && schema != state.schemas.end() &&
@@ -564,21 +556,42 @@ void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
       state.Skip("message of unsupported encoding", count);
       continue;
     }
-    if (ros1) wire = WireFormat::kRos1;
-    const CodecKey key{ch.schema_id, wire};
-    auto codec = codecs.find(key);
-    if (codec == codecs.end()) {
-      codec = codecs.emplace(key, CompileSchema(schema->second, wire, msg_paths, state.file->name))
-                  .first;
+    auto registry = registries.find(ch.schema_id);
+    if (registry == registries.end()) {
+      registry =
+          registries
+              .emplace(ch.schema_id,
+                       SchemaRegistry(schema->second, cdr ? RosDialect::kRos2 : RosDialect::kRos1,
+                                      msg_paths, state.file->name))
+              .first;
     }
+    const std::string type = NormaliseRosTypeName(schema->second.name);
     MessageTable table;
     table.source_file = state.file->name;
     table.topic = ch.topic;
     table.message_type = schema->second.name;
     table.message_definition = schema->second.data;
     std::vector<RawMessage> none;
-    DecodeTopicMessages(codec->second, messages == state.messages.end() ? none : messages->second,
-                        kFormat, table, contents);
+    std::vector<RawMessage>& raw = messages == state.messages.end() ? none : messages->second;
+    if (cdr) {
+      const CdrCodec codec(registry->second, type);
+      codec.PrepareTable(table);
+      DecodeTopicMessages(
+          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
+            return codec.AppendRow(bytes, time, t, error);
+          },
+          type, raw, kFormat, table, contents);
+    } else {
+      // ROS1 serialisation: the ROS1 bag reader's decoder (nav/io/ros1_serialization.h).
+      const Ros1Decoder decoder(registry->second, type, table);
+      DecodeTopicMessages(
+          [&decoder](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
+            if (!decoder.Decode(bytes, t, error)) return false;
+            t.record_time_ns.push_back(time);
+            return true;
+          },
+          type, raw, kFormat, table, contents);
+    }
     contents.tables.push_back(std::move(table));
   }
 }
@@ -795,16 +808,32 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
     throw Error("MCAP compression '" + options.compression + "' unknown: use \"\", zstd or lz4");
   }
   if (tables.size() > 65535) throw Error("MCAP: more than 65535 topics");
-  const bool cdr = options.wire == WireFormat::kCdr;
-  std::vector<MessageCodec> codecs;
+  if (options.message_encoding != "cdr" && options.message_encoding != "ros1") {
+    throw Error("MCAP message encoding '" + options.message_encoding +
+                "' unknown: use cdr or ros1");
+  }
+  const bool cdr = options.message_encoding == "cdr";
+  // Per table: encodes one row (CDR: nav/io/cdr.h; ROS1: nav/io/ros1_serialization.h).
+  std::vector<std::function<void(std::size_t, std::string*)>> encoders;
   std::vector<Schema> schemas;
   std::vector<Pending> order;
   for (std::size_t t = 0; t < tables.size(); ++t) {
     const MessageTable& table = tables[t];
     const MessageRegistry registry =
         RegistryForTable(table, cdr ? RosDialect::kRos2 : RosDialect::kRos1);
-    codecs.emplace_back(registry, table.message_type, options.wire);
     const std::string name = NormaliseRosTypeName(table.message_type);
+    if (cdr) {
+      auto codec = std::make_shared<const CdrCodec>(registry, name);
+      auto row_encoder =
+          std::make_shared<const CdrCodec::RowEncoder>(codec->BindForEncoding(table));
+      encoders.push_back([codec, row_encoder](std::size_t row, std::string* out) {
+        row_encoder->Encode(row, out);
+      });
+    } else {
+      auto ros1 = std::make_shared<const Ros1Encoder>(registry, name, table);
+      encoders.push_back(
+          [ros1, &table](std::size_t row, std::string* out) { ros1->Encode(table, row, out); });
+    }
     schemas.push_back(
         {cdr ? Ros2TypeName(name) : name, cdr ? "ros2msg" : "ros1msg",
          cdr ? Ros2FullDefinition(registry, name) : registry.Ros1FullDefinition(name)});
@@ -847,15 +876,12 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
   for (std::size_t t = 0; t < tables.size(); ++t) write_schema(t);
   for (std::size_t t = 0; t < tables.size(); ++t) write_channel(t);
 
-  std::vector<MessageCodec::RowEncoder> encoders;
-  for (std::size_t t = 0; t < tables.size(); ++t)
-    encoders.push_back(codecs[t].BindForEncoding(tables[t]));
   std::vector<std::uint32_t> sequence(tables.size(), 0);
   std::vector<std::uint64_t> per_channel(tables.size(), 0);
   std::string message;
   for (const Pending& p : order) {
     message.clear();
-    encoders[p.table].Encode(p.row, &message);
+    encoders[p.table](p.row, &message);
     encoder.Message(static_cast<std::uint16_t>(p.table + 1), sequence[p.table]++, p.time_ns,
                     message);
     ++per_channel[p.table];

@@ -17,7 +17,6 @@
 #include <string>
 #include <vector>
 
-#include "nav/io/cdr.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/message_table.h"
 
@@ -38,8 +37,8 @@ struct McapWriteOptions {
   std::string compression = "zstd";     // "", "zstd" or "lz4"
   std::uint64_t chunk_size = 1u << 20;  // target uncompressed bytes per chunk
   bool write_summary = true;            // schemas, channels, statistics, chunk indexes
-  // kCdr: schemas "ros2msg", messages "cdr" (profile ros2); kRos1: "ros1msg" / "ros1" (ros1).
-  WireFormat wire = WireFormat::kCdr;
+  // "cdr": schemas "ros2msg", profile ros2; "ros1": schemas "ros1msg", profile ros1.
+  std::string message_encoding = "cdr";
 };
 
 // Encodes `tables` as an MCAP file: one schema and channel per table, messages in time order

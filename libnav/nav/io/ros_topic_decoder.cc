@@ -8,11 +8,11 @@
 
 namespace nav {
 
-void DecodeTopicMessages(const MessageCodec& codec, std::vector<RawMessage>& messages,
-                         const std::string& format, MessageTable& table, LogContents& contents) {
+void DecodeTopicMessages(const RowDecoder& decode, const std::string& type,
+                         std::vector<RawMessage>& messages, const std::string& format,
+                         MessageTable& table, LogContents& contents) {
   std::stable_sort(messages.begin(), messages.end(),
                    [](const RawMessage& a, const RawMessage& b) { return a.time_ns < b.time_ns; });
-  codec.PrepareTable(table);
   table.record_time_ns.reserve(messages.size());
   for (Column& column : table.columns) {
     if (column.kind == Column::Kind::kNumber) {
@@ -24,12 +24,12 @@ void DecodeTopicMessages(const MessageCodec& codec, std::vector<RawMessage>& mes
   std::uint64_t failed = 0;
   std::string error;
   for (const RawMessage& message : messages) {
-    if (codec.AppendRow(message.data, message.time_ns, table, &error)) continue;
+    if (decode(message.data, message.time_ns, table, &error)) continue;
     if (failed++ == 0) {
       contents.warnings.push_back(
-          {"undecodable-message", table.source_file + ": topic " + table.topic + " (" +
-                                      codec.type() + "): message at time " +
-                                      std::to_string(message.time_ns) + " ns skipped: " + error});
+          {"undecodable-message", table.source_file + ": topic " + table.topic + " (" + type +
+                                      "): message at time " + std::to_string(message.time_ns) +
+                                      " ns skipped: " + error});
     }
   }
   if (failed > 0) contents.skipped.Add(format + ": undecodable message", failed);

@@ -636,8 +636,13 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
     table.message_type = data.type;
     table.message_definition = def->second;
     if (!def->second.empty()) {
-      const MessageCodec codec(registry, data.type, WireFormat::kCdr);
-      DecodeTopicMessages(codec, data.messages, kFormat, table, contents);
+      const CdrCodec codec(registry, data.type);
+      codec.PrepareTable(table);
+      DecodeTopicMessages(
+          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
+            return codec.AppendRow(bytes, time, t, error);
+          },
+          codec.type(), data.messages, kFormat, table, contents);
     }
     contents.tables.push_back(std::move(table));
   }
@@ -733,14 +738,14 @@ void WriteRosbag2(const std::string& folder, const std::vector<MessageTable>& ta
   if (base.empty()) base = fs::path(folder).parent_path().filename().string();
 
   // Codecs and the merged time order of every message.
-  std::vector<MessageCodec> codecs;
-  std::vector<MessageCodec::RowEncoder> encoders;
+  std::vector<CdrCodec> codecs;
+  std::vector<CdrCodec::RowEncoder> encoders;
   std::vector<std::string> definitions;
   std::vector<OutMessage> order;
   for (std::size_t t = 0; t < tables.size(); ++t) {
     const MessageTable& table = tables[t];
     const MessageRegistry registry = RegistryForTable(table, RosDialect::kRos2);
-    codecs.emplace_back(registry, table.message_type, WireFormat::kCdr);
+    codecs.emplace_back(registry, table.message_type);
     definitions.push_back(Ros2FullDefinition(registry, table.message_type));
     if (table.record_time_ns.size() != table.size()) {
       throw Error("topic " + table.topic + ": record_time_ns has " +
