@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "nav/io/text_fields.h"
+
 namespace nav {
 namespace {
 
@@ -66,14 +68,16 @@ std::size_t SplitFields(std::string_view body, std::array<std::string_view, kMax
 
 // Parses a whole field as a double ("+016.479", "-1e-05"). Empty fields are non-numeric here.
 NmeaStatus ParseNumber(std::string_view field, double* value) {
-  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
-  if (field.empty()) return NmeaStatus::kNonNumericField;
-  const char* end = field.data() + field.size();
-  const auto [ptr, ec] = std::from_chars(field.data(), end, *value);
-  if (ec == std::errc::result_out_of_range) return NmeaStatus::kNonFiniteField;
-  if (ec != std::errc() || ptr != end) return NmeaStatus::kNonNumericField;
-  if (!std::isfinite(*value)) return NmeaStatus::kNonFiniteField;
-  return NmeaStatus::kOk;
+  switch (ParseDoubleField(field, value)) {
+    case NumberStatus::kOk:
+      return NmeaStatus::kOk;
+    case NumberStatus::kNonFinite:
+      return NmeaStatus::kNonFiniteField;
+    case NumberStatus::kEmpty:
+    case NumberStatus::kNonNumeric:
+      break;
+  }
+  return NmeaStatus::kNonNumericField;
 }
 
 // As ParseNumber, but an empty field is NaN (GGA leaves fields empty before a fix).

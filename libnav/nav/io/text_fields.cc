@@ -49,18 +49,49 @@ int DaysInMonth(int year, int month) {
   return month == 2 && leap ? 29 : kDays[month - 1];
 }
 
-}  // namespace
-
-std::string_view TrimSpaces(std::string_view text) {
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
-  return text;
+// Clinger's fast path: a plain decimal "-ddd.ddd" with at most 15 significant digits is
+// mantissa / 10^k with the mantissa (< 2^53) and 10^k (k <= 22) exact doubles, so one
+// correctly rounded division yields the correctly rounded value. False when not applicable.
+bool ParseSimpleDecimal(std::string_view text, double* value) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                      1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                      1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const char* p = text.data();
+  const char* end = p + text.size();
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t mantissa = 0;
+  int significant = 0;
+  int fraction_digits = 0;
+  bool dot = false;
+  bool any_digit = false;
+  for (; p < end; ++p) {
+    const char c = *p;
+    if (IsDigit(c)) {
+      any_digit = true;
+      if ((mantissa != 0 || c != '0') && ++significant > 15) return false;
+      mantissa = mantissa * 10 + static_cast<std::uint64_t>(c - '0');
+      if (dot) ++fraction_digits;
+    } else if (c == '.' && !dot) {
+      dot = true;
+    } else {
+      return false;
+    }
+  }
+  if (!any_digit || fraction_digits > 22) return false;
+  double v = static_cast<double>(mantissa);
+  if (fraction_digits > 0) v /= kPow10[fraction_digits];
+  *value = negative ? -v : v;
+  return true;
 }
+
+}  // namespace
 
 NumberStatus ParseDoubleField(std::string_view field, double* value) {
   if (!field.empty() && (field.front() == ' ' || field.back() == ' ')) field = TrimSpaces(field);
   if (field.empty()) return NumberStatus::kEmpty;
   if (field.front() == '+') field.remove_prefix(1);
+  if (ParseSimpleDecimal(field, value)) return NumberStatus::kOk;
   const char* end = field.data() + field.size();
   const auto [ptr, ec] = std::from_chars(field.data(), end, *value);
   if (ec == std::errc::result_out_of_range) {

@@ -13,8 +13,10 @@ namespace nav {
 
 enum class NumberStatus { kOk, kEmpty, kNonNumeric, kNonFinite };
 
-// Parses the whole field as a double with std::from_chars, accepting a leading '+' and
-// surrounding spaces. "nan", "inf" and values that overflow a double are kNonFinite.
+// Parses the whole field as a double, accepting a leading '+' and surrounding spaces: plain
+// decimals of up to 15 significant digits exactly by Clinger's fast path, everything else with
+// std::from_chars (both give the correctly rounded double). "nan", "inf" and values that overflow a
+// double are kNonFinite.
 NumberStatus ParseDoubleField(std::string_view field, double* value);
 
 // Parses a whole field as a signed 64-bit integer (e.g. a ROS stamp in nanoseconds).
@@ -31,6 +33,10 @@ std::optional<TimeNs> ParseSecondsToNanos(std::string_view field);
 std::optional<TimeNs> ParseIso8601ToNanos(std::string_view field);
 
 // Strips spaces and tabs at both ends.
-std::string_view TrimSpaces(std::string_view text);
+inline std::string_view TrimSpaces(std::string_view text) {
+  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
+  return text;
+}
 
 }  // namespace nav
