@@ -41,7 +41,9 @@ class RecordScanner {
     const char* data = data_.data();
     const std::size_t end = data_.size();
     while (true) {
-      Field field;
+      // Filled in place: building a Field on the stack and copying it costs a store-forwarding
+      // stall per field.
+      Field& field = fields->emplace_back();
       if (data[pos_] == '"') {
         ReadQuoted(&field, problem);
       } else {
@@ -52,7 +54,6 @@ class RecordScanner {
         field.begin = data + start;
         field.size = stop - start;
       }
-      fields->push_back(field);
       if (pos_ >= end) return true;
       if (data[pos_] == ',') {
         ++pos_;
@@ -174,8 +175,14 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
   const std::size_t n = raw.size();
   for (std::size_t i = 0; i < n; ++i) {
     const Field& f = raw[i];
+    // Fast path: only unquoted fields starting like a sentence or a tuple can spill.
+    const char c = f.size > 0 ? f.begin[0] : '\0';
+    if (f.quoted || (c != '$' && c != 'b' && c != '(' && c != '[' && c != ' ' && c != '\t')) {
+      logical->push_back(f);
+      continue;
+    }
     std::size_t last = i;
-    if (!f.quoted && IsSentence(f.view())) {
+    if (IsSentence(f.view())) {
       std::size_t k = i;
       while (k < n && !raw[k].quoted && raw[k].view().find('*') == std::string_view::npos) ++k;
       if (k < n && !raw[k].quoted) {
@@ -187,7 +194,7 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
         last = known > 0 ? std::min(i + known - 1, limit) : limit;
       }
       if (last > i) ++joined_sentences;
-    } else if (!f.quoted && OpensTuple(TrimSpaces(f.view())) && !ClosesTuple(f.view())) {
+    } else if (OpensTuple(TrimSpaces(f.view())) && !ClosesTuple(f.view())) {
       std::size_t k = i + 1;
       while (k < n && !raw[k].quoted && !ClosesTuple(raw[k].view())) ++k;
       if (k < n && !raw[k].quoted) last = k;
