@@ -110,6 +110,13 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
   EXPECT_EQ(contents.skipped.Total(), 0u);
 }
 
+TEST(Csv, BagpyTimeInIntegerNanosecondsIsAccepted) {
+  const LogContents contents = Read("Time,ax\n1678937272738054301,1\n1678937272.5,2\n");
+  ASSERT_EQ(contents.tables[0].size(), 2u);
+  EXPECT_EQ(contents.tables[0].record_time_ns[0], 1678937272738054301LL);
+  EXPECT_EQ(contents.tables[0].record_time_ns[1], 1678937272500000000LL);
+}
+
 TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
   const std::string text = "t,name,ax\r\n0.5,\"say \"\"hi\"\", twice\",1.25\r\n1.0,plain,-2\r\n";
   const LogContents contents = Read(text);

@@ -325,6 +325,14 @@ class ChunkParser {
           row_texts_[column.slot] = field;
           break;
         case Role::kRecordSeconds: {
+          // Decimal seconds; an integer of 16 or more digits is nanoseconds (1.6e18 s would
+          // overflow anyway).
+          std::int64_t ns = 0;
+          if (field.size >= 16 && ParseInt64Field(field.view(), &ns) &&
+              (ns >= 1'000'000'000'000'000LL || ns <= -1'000'000'000'000'000LL)) {
+            row_time_ = ns;
+            break;
+          }
           const std::optional<TimeNs> t = ParseSecondsToNanos(field.view());
           if (!t) return kSkipBadTime;
           row_time_ = *t;
