@@ -1,6 +1,8 @@
 #include "nav/io/csv.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -71,6 +73,26 @@ TEST(TextFields, SecondsToNanosIsExactAndIso8601IsUtc) {
   EXPECT_EQ(ParseDoubleField("inf", &v), NumberStatus::kNonFinite);
   EXPECT_EQ(ParseDoubleField("1,5", &v), NumberStatus::kNonNumeric);
   EXPECT_EQ(ParseDoubleField("  ", &v), NumberStatus::kEmpty);
+}
+
+TEST(TextFields, FastDecimalPathAgreesWithFromCharsBitForBit) {
+  // Random decimals of 1-19 digits with 0-19 of them after the point, both signs: the fast
+  // path (m / 10^k) must give exactly the double std::from_chars gives.
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int digits = 1 + static_cast<int>(rng() % 19);
+    const int fraction = static_cast<int>(rng() % (digits + 1));
+    std::string text = rng() % 2 ? "-" : "";
+    for (int i = 0; i < digits; ++i) {
+      if (i == digits - fraction) text += i == 0 ? "0." : ".";
+      text += static_cast<char>('0' + rng() % 10);
+    }
+    double expected = 0.0;
+    std::from_chars(text.data(), text.data() + text.size(), expected);
+    double actual = 1.0;
+    ASSERT_EQ(ParseDoubleField(text, &actual), NumberStatus::kOk) << text;
+    ASSERT_EQ(std::memcmp(&expected, &actual, sizeof(double)), 0) << text;
+  }
 }
 
 TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {

@@ -49,36 +49,34 @@ int DaysInMonth(int year, int month) {
   return month == 2 && leap ? 29 : kDays[month - 1];
 }
 
-// Clinger's fast path: a plain decimal "-ddd.ddd" with at most 15 significant digits is
-// mantissa / 10^k with the mantissa (< 2^53) and 10^k (k <= 22) exact doubles, so one
-// correctly rounded division yields the correctly rounded value. False when not applicable.
+// Clinger's fast path: a plain decimal "-ddd.ddd" whose digits form an integer mantissa
+// m <= 2^53 with k <= 22 fraction digits is m / 10^k, both exact doubles, so one correctly
+// rounded division yields the correctly rounded value. False when not applicable.
 bool ParseSimpleDecimal(std::string_view text, double* value) {
   static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                       1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                       1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  constexpr std::uint64_t kMaxExactMantissa = 1ULL << 53;
   const char* p = text.data();
-  const char* end = p + text.size();
+  const char* const end = p + text.size();
   const bool negative = p < end && *p == '-';
   if (negative) ++p;
+  const char* const digits_begin = p;
   std::uint64_t mantissa = 0;
-  int significant = 0;
-  int fraction_digits = 0;
-  bool dot = false;
-  bool any_digit = false;
-  for (; p < end; ++p) {
-    const char c = *p;
-    if (IsDigit(c)) {
-      any_digit = true;
-      if ((mantissa != 0 || c != '0') && ++significant > 15) return false;
-      mantissa = mantissa * 10 + static_cast<std::uint64_t>(c - '0');
-      if (dot) ++fraction_digits;
-    } else if (c == '.' && !dot) {
-      dot = true;
-    } else {
-      return false;
-    }
+  while (p < end && IsDigit(*p)) mantissa = mantissa * 10 + static_cast<unsigned>(*p++ - '0');
+  std::ptrdiff_t digits = p - digits_begin;
+  std::ptrdiff_t fraction_digits = 0;
+  if (p < end && *p == '.') {
+    const char* const fraction_begin = ++p;
+    while (p < end && IsDigit(*p)) mantissa = mantissa * 10 + static_cast<unsigned>(*p++ - '0');
+    fraction_digits = p - fraction_begin;
+    digits += fraction_digits;
   }
-  if (!any_digit || fraction_digits > 22) return false;
+  // At most 19 digits cannot overflow the uint64 accumulation.
+  if (p != end || digits == 0 || digits > 19 || fraction_digits > 22 ||
+      mantissa > kMaxExactMantissa) {
+    return false;
+  }
   double v = static_cast<double>(mantissa);
   if (fraction_digits > 0) v /= kPow10[fraction_digits];
   *value = negative ? -v : v;
