@@ -57,7 +57,8 @@ TEST(Load, UnknownFormatNamesTheFileOffsetAndWhatWasExpected) {
 TEST(Load, MissingPathAndPlainDirectoryAreClearErrors) {
   const std::string dir = testing::ScratchDir("Load.Dirs");
   EXPECT_NE(ErrorOf({dir + "/nothing.bag"}).find("no such file"), std::string::npos);
-  EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml)"), std::string::npos);
+  EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml and no .db3 / .mcap file)"),
+            std::string::npos);
   EXPECT_NE(ErrorOf({}).find("no log given"), std::string::npos);
 }
 
@@ -204,6 +205,60 @@ TEST(LoadRealData, PatelDonutZip) {
   EXPECT_EQ(drive.imu.raw_sentences[0].rfind("b'$VNYMR,", 0), 0u);
   EXPECT_FALSE(m.HasWarning("imu-sentence-unparsed"));
   EXPECT_NEAR(PathLengthM(drive.gps), 515.2, 1.0);
+}
+
+TEST(LoadRealData, RamirezDrivingDb3OneHertzImu) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = LoadDrive({folder}, options);
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: 1258 IMU msgs (1.0 Hz), 1255 GPS fixes (1.0 Hz), 1257 s, GPS path 3.79 km, tesla.
+  EXPECT_EQ(m.format, "rosbag2-sqlite3");
+  EXPECT_EQ(drive.imu.size(), 1258u);
+  EXPECT_NEAR(m.imu.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.imu.duration_s, 1257.03, 0.01);
+  EXPECT_TRUE(m.HasWarning("imu-low-rate"));
+  EXPECT_EQ(drive.gps.size(), 1255u);
+  EXPECT_NEAR(m.gps.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.gps.duration_s, 1254.05, 0.01);
+  EXPECT_NEAR(PathLengthM(drive.gps), 3788.1, 2.0);
+  EXPECT_EQ(m.mag_unit_detected, "tesla");
+  EXPECT_EQ(m.segments.size(), 1u);
+  EXPECT_EQ(drive.imu.raw_sentences.size(), 1258u);
+  EXPECT_FALSE(m.HasWarning("imu-sentence-mismatch"));
+}
+
+TEST(LoadRealData, RamirezCirclesDb3TwoRecordings) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_going_in_circles");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = LoadDrive({folder}, options);
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: 222 IMU + 221 GPS; 5017 s span with a 4797 s gap (two sessions); tesla; 1 Hz.
+  EXPECT_EQ(drive.imu.size(), 222u);
+  EXPECT_EQ(drive.gps.size(), 221u);
+  EXPECT_NEAR(m.imu.duration_s, 5017.21, 0.01);
+  ASSERT_EQ(m.imu.gaps.size(), 1u);
+  EXPECT_NEAR(m.imu.gaps[0].duration_s(), 4797.19, 0.01);
+  ASSERT_EQ(m.segments.size(), 2u);
+  EXPECT_TRUE(m.HasWarning("recording-segments"));
+  EXPECT_TRUE(m.HasWarning("imu-low-rate"));
+  EXPECT_EQ(m.mag_unit_detected, "tesla");
+}
+
+TEST(LoadRealData, RamirezWithoutMsgPathNamesTheTypeAndTheOption) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  try {
+    LoadDrive({folder}, {});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("imu_msg"), std::string::npos) << message;
+    EXPECT_NE(message.find("--msg-path"), std::string::npos) << message;
+  }
 }
 
 }  // namespace

@@ -64,7 +64,7 @@ TEST(InspectRealData, AmpomahCirclesReportsManifestNumbersAndQuirks) {
   EXPECT_TRUE(Contains(text, "count 175, rate 1.00 Hz, duration 174.00 s")) << text;
   EXPECT_TRUE(Contains(text, "clock: header.stamp")) << text;
   EXPECT_TRUE(Contains(text, "clock: record time")) << text;
-  EXPECT_TRUE(Contains(text, "magnetometer gauss")) << text;
+  EXPECT_TRUE(Contains(text, "magnetometer gauss -> tesla")) << text;
   for (const char* code :
        {"[clock-nsecs-holds-seconds]", "[clock-record-bunched]", "[clock-seconds-since-midnight]",
         "[clock-off-by-days]", "[mag-unit-gauss]", "[onboard-quaternion-degrees]"}) {
@@ -90,9 +90,25 @@ TEST(InspectRealData, PatelDonutZip) {
   EXPECT_TRUE(Contains(text, "/imu (lab4_driver/Vectornav): 6206 messages")) << text;
   EXPECT_TRUE(Contains(text, "count 6206, rate 40.01 Hz, duration 155.14 s")) << text;
   EXPECT_TRUE(Contains(text, "count 156, rate 1.00 Hz, duration 155.01 s")) << text;
-  EXPECT_TRUE(Contains(text, "magnetometer gauss")) << text;
+  EXPECT_TRUE(Contains(text, "magnetometer gauss -> tesla")) << text;
   EXPECT_TRUE(Contains(text, "[clock-seconds-since-midnight]")) << text;
   EXPECT_TRUE(Contains(text, "[clock-record-bunched]")) << text;
+}
+
+TEST(InspectRealData, RamirezDb3Folders) {
+  NAV_REQUIRE_SHARED(circles, "ramirez-adr/LAB4/src/data/data_going_in_circles");
+  NAV_REQUIRE_SHARED(driving, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  const std::string text = Inspect({circles, driving, "--each", "--msg-path", msg});
+  EXPECT_TRUE(Contains(text, "count 222, rate 1.00 Hz, duration 5017.21 s")) << text;
+  EXPECT_TRUE(Contains(text, "count 221, rate 1.00 Hz")) << text;
+  EXPECT_TRUE(Contains(text, "segments: 2")) << text;
+  EXPECT_TRUE(Contains(text, "4797.189 s after")) << text;
+  EXPECT_TRUE(Contains(text, "count 1258, rate 1.00 Hz, duration 1257.03 s")) << text;
+  EXPECT_TRUE(Contains(text, "count 1255, rate 1.00 Hz, duration 1254.05 s")) << text;
+  EXPECT_TRUE(Contains(text, "magnetometer tesla -> tesla")) << text;
+  EXPECT_TRUE(Contains(text, "[imu-low-rate] IMU LOW RATE")) << text;
+  EXPECT_TRUE(Contains(text, "[recording-segments]")) << text;
 }
 
 }  // namespace

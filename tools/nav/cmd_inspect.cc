@@ -78,8 +78,7 @@ void PrintText(std::ostream& out, const LogContents& contents, const Drive& driv
   if (!drive.imu.empty()) {
     PrintStream(out, "IMU", m.imu, drive.imu.samples.front().time_ns);
     out << "  units: magnetometer " << (m.mag_unit_detected.empty() ? "none" : m.mag_unit_detected)
-        << " (converted to tesla), gyro " << m.gyro_unit_detected
-        << " (converted to rad/s), accelerometer m/s^2\n";
+        << " -> tesla, gyro " << m.gyro_unit_detected << " -> rad/s, accelerometer m/s^2\n";
     out << "  frame: mounting " << SensorMountingName(m.mounting) << ": "
         << FrameDescription(m.mounting) << "\n";
     out << "  raw sentences kept: " << drive.imu.raw_sentences.size() << "\n";

@@ -9,14 +9,15 @@
 #include "nav/core/error.h"
 #include "nav/io/csv.h"
 #include "nav/io/file_bytes.h"
+#include "nav/io/mcap.h"
 #include "nav/io/nmea_log.h"
 #include "nav/io/ros1_bag.h"
+#include "nav/io/rosbag2.h"
 #include "nav/io/zip_archive.h"
 
 namespace nav {
 namespace {
 
-constexpr std::string_view kMcapMagic = "\x89MCAP0\r\n";
 constexpr std::string_view kSqliteMagic = "SQLite format 3";
 
 const char* const kExpected =
@@ -32,17 +33,11 @@ bool StartsWith(std::string_view bytes, std::string_view magic) {
 Format Sniff(std::string_view bytes) {
   if (LooksLikeRos1Bag(bytes)) return Format::kRos1Bag;  // "#ROSBAG V" (the reader checks 2.0)
   if (LooksLikeZip(bytes)) return Format::kZip;
-  if (StartsWith(bytes, kMcapMagic)) return Format::kMcap;
+  if (StartsWith(bytes, std::string_view(kMcapMagic, kMcapMagicSize))) return Format::kMcap;
   if (StartsWith(bytes, kSqliteMagic)) return Format::kSqlite;
   if (LooksLikeNmeaLog(bytes)) return Format::kNmeaText;
   if (LooksLikeCsv(bytes)) return Format::kCsv;
   return Format::kUnknown;
-}
-
-// The one place that names formats whose reader is not in this build yet.
-[[noreturn]] void NotSupportedYet(const std::string& name, const std::string& format) {
-  throw FileError(name,
-                  format + " is recognised but its reader is not supported yet in this build");
 }
 
 void Append(LogContents&& part, LogContents& all) {
@@ -101,9 +96,14 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
     case Format::kZip:
       return ReadZip(view, options, depth);
     case Format::kMcap:
-      NotSupportedYet(view.name, "an MCAP file");
+      return ReadMcap(view, options.msg_paths);
     case Format::kSqlite:
-      NotSupportedYet(view.name, "a rosbag2 SQLite (.db3) file");
+      // SQLite opens files, not memory: a .db3 inside an archive must be extracted first.
+      if (depth > 0) {
+        throw FileError(view.name,
+                        "a rosbag2 .db3 inside an archive: extract it and pass its folder");
+      }
+      return ReadRosbag2(view.name, options.msg_paths);
     case Format::kNmeaText:
       return ReadNmeaLog(view);
     case Format::kCsv: {
@@ -118,15 +118,28 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
   throw FileErrorAtByte(view.name, 0, std::string("unknown format: ") + kExpected);
 }
 
+// A folder without metadata.yaml that still holds rosbag2 storage files (the reader warns).
+bool HoldsRosbag2Storage(const std::string& folder) {
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
+    const std::string extension = entry.path().extension().string();
+    if (entry.is_regular_file(error) && (extension == ".db3" || extension == ".mcap")) return true;
+  }
+  return false;
+}
+
 LogContents ReadPath(const std::string& path, const LoadOptions& options) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) throw FileError(path, "no such file or directory");
   if (std::filesystem::is_directory(path, error)) {
-    if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error)) {
-      throw FileError(path, "is a directory but not a rosbag2 folder (no metadata.yaml): " +
-                                std::string(kExpected));
+    if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error) &&
+        !HoldsRosbag2Storage(path)) {
+      throw FileError(path,
+                      "is a directory but not a rosbag2 folder (no metadata.yaml and no "
+                      ".db3 / .mcap file): " +
+                          std::string(kExpected));
     }
-    NotSupportedYet(path, "a rosbag2 folder");
+    return ReadRosbag2(path, options.msg_paths);
   }
   const FileBytes bytes(path);
   return ReadBytes(bytes.view(), options, 0);
