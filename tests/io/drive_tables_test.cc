@@ -13,8 +13,10 @@
 #include "nav/io/csv_writer.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/load.h"
+#include "nav/io/mcap.h"
 #include "nav/io/ros1_bag.h"
 #include "nav/io/ros1_bag_writer.h"
+#include "nav/io/rosbag2.h"
 
 namespace nav {
 namespace {
@@ -158,6 +160,33 @@ TEST(DriveTables, ThroughBagpyCsvFilesAndBack) {
   WriteCsvFile(dir + "/gps.csv", tables[1]);
   const Drive back = LoadDrive({dir + "/imu.csv", dir + "/gps.csv"}, {});
   ExpectSameDrive(drive, back);
+}
+
+TEST(DriveTables, Ros2LayoutThroughRosbag2AndMcap) {
+  const Drive drive = TurningDrive(SensorMounting::kForwardFrd);
+  DriveTablesOptions options;
+  options.ros2 = true;
+  options.mag_unit = "tesla";
+  options.record_delay_ns = 1'000'000;
+  const std::vector<MessageTable> tables = DriveToTables(drive, options);
+  EXPECT_EQ(tables[0].message_type, "imu_msg/msg/IMUmsg");
+  EXPECT_EQ(tables[1].message_type, "gps_driver_msgs/msg/GpsMsg");
+  const std::string dir = testing::ScratchDir("DriveTables.Ros2");
+  Rosbag2WriteOptions rosbag2;
+  rosbag2.write_message_definitions = true;  // Iron's table: the custom types need no .msg files
+  WriteRosbag2(dir + "/bag", tables, rosbag2);
+  const Drive from_db3 = LoadDrive({dir + "/bag"}, {});
+  EXPECT_EQ(from_db3.metadata.format, "rosbag2-sqlite3");
+  ExpectSameDrive(drive, from_db3);
+  EXPECT_EQ(from_db3.metadata.mag_unit_detected, "tesla");
+  for (const char* compression : {"", "zstd", "lz4"}) {
+    McapWriteOptions mcap;
+    mcap.compression = compression;
+    WriteMcap(dir + "/drive.mcap", tables, mcap);
+    const Drive from_mcap = LoadDrive({dir + "/drive.mcap"}, {});
+    EXPECT_EQ(from_mcap.metadata.format, "mcap") << compression;
+    ExpectSameDrive(drive, from_mcap);
+  }
 }
 
 }  // namespace

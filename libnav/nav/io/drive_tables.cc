@@ -1,10 +1,12 @@
 #include "nav/io/drive_tables.h"
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "nav/core/units.h"
 #include "nav/io/nmea.h"
+#include "nav/io/ros2_standard_types.h"
 #include "nav/io/ros_standard_types.h"
 
 namespace nav {
@@ -56,14 +58,38 @@ class TableBuilder {
   std::map<std::string, std::size_t> index_;
 };
 
+// The ROS2 students' driver types (ramirez-adr: imu_msg/msg/IMUmsg, gps_driver_msgs/msg/GpsMsg):
+// ROS2 field names are lower case, so the raw sentence is `raw_imu_string` and GPS fields are
+// lower case with utc, zone and letter as strings.
+constexpr const char* kRos2ImuType = "imu_msg/IMUmsg";
+constexpr const char* kRos2GpsType = "gps_driver_msgs/GpsMsg";
+
+MessageRegistry Ros2Types() {
+  MessageRegistry registry(RosDialect::kRos2);
+  AddRos2StandardTypes(registry);
+  registry.AddDefinition(kRos2ImuType,
+                         "std_msgs/Header header\nsensor_msgs/Imu imu\n"
+                         "sensor_msgs/MagneticField mag_field\nstring raw_imu_string\n",
+                         "drive_tables");
+  registry.AddDefinition(kRos2GpsType,
+                         "std_msgs/Header header\nfloat64 latitude\nfloat64 longitude\n"
+                         "float64 altitude\nfloat64 hdop\nfloat64 utm_easting\n"
+                         "float64 utm_northing\nstring utc\nstring zone\nstring letter\n",
+                         "drive_tables");
+  return registry;
+}
+
 MessageTable NewTable(const std::string& topic, const std::string& type,
                       const DriveTablesOptions& o) {
   MessageTable table;
   table.source_file = o.source_file;
   table.topic = topic;
-  table.message_type =
-      o.ros2 ? type.substr(0, type.find('/')) + "/msg" + type.substr(type.find('/')) : type;
-  if (!o.ros2) {
+  if (o.ros2) {
+    const MessageRegistry registry = Ros2Types();
+    table.message_type = Ros2TypeName(type);
+    table.message_definition = Ros2FullDefinition(registry, type);
+  } else {
+    table.message_type = type;
     const MessageRegistry registry = Ros1KnownTypes();
     if (registry.Find(type)) table.message_definition = registry.Ros1FullDefinition(type);
   }
@@ -128,7 +154,8 @@ std::string GgaOf(const GpsFix& fix) {
 
 void ImuTables(const Drive& drive, const DriveTablesOptions& o, std::vector<MessageTable>& out) {
   const bool lab4 = o.layout == DriveTableLayout::kLab4;
-  MessageTable imu = NewTable(o.imu_topic, lab4 ? "lab4_driver/Vectornav" : "sensor_msgs/Imu", o);
+  MessageTable imu = NewTable(
+      o.imu_topic, lab4 ? (o.ros2 ? kRos2ImuType : "lab4_driver/Vectornav") : "sensor_msgs/Imu", o);
   MessageTable mag = NewTable(o.mag_topic, "sensor_msgs/MagneticField", o);
   TableBuilder imu_rows, mag_rows;
   const Eigen::Matrix3d to_sensor = SensorToVehicleRotation(drive.metadata.mounting).transpose();
@@ -155,8 +182,9 @@ void ImuTables(const Drive& drive, const DriveTablesOptions& o, std::vector<Mess
     m.Header(mag_prefix + "header", seq, s.time_ns, "imu1_frame", o.ros2);
     m.Vector(mag_prefix + "magnetic_field", mag_tesla * mag_scale);
     if (lab4) {
-      imu_rows.Text("VNYMR", have_raw ? drive.imu.raw_sentences[i]
-                                      : VnymrOf(ypr, mag_tesla * kTeslaToGauss, accel, gyro));
+      imu_rows.Text(o.ros2 ? "raw_imu_string" : "VNYMR",
+                    have_raw ? drive.imu.raw_sentences[i]
+                             : VnymrOf(ypr, mag_tesla * kTeslaToGauss, accel, gyro));
     }
     // Record times last: MessageTable::size() counts them, and new columns are padded to it.
     imu.record_time_ns.push_back(s.time_ns + o.record_delay_ns);
@@ -171,7 +199,8 @@ void ImuTables(const Drive& drive, const DriveTablesOptions& o, std::vector<Mess
 void GpsTable(const Drive& drive, const DriveTablesOptions& o, std::vector<MessageTable>& out) {
   const bool lab4 = o.layout == DriveTableLayout::kLab4;
   MessageTable gps =
-      NewTable(o.gps_topic, lab4 ? "lab4_driver/gps_msg" : "sensor_msgs/NavSatFix", o);
+      NewTable(o.gps_topic,
+               lab4 ? (o.ros2 ? kRos2GpsType : "lab4_driver/gps_msg") : "sensor_msgs/NavSatFix", o);
   if (lab4 && o.gps_sentence_column && !o.ros2) {
     MessageRegistry registry = Ros1KnownTypes();
     std::string text;
@@ -185,19 +214,32 @@ void GpsTable(const Drive& drive, const DriveTablesOptions& o, std::vector<Messa
   const bool have_raw = drive.gps.raw_sentences.size() == drive.gps.size();
   for (std::size_t i = 0; i < drive.gps.size(); ++i) {
     const GpsFix& f = drive.gps.fixes[i];
-    rows.Header(lab4 ? "Header" : "header", static_cast<std::uint32_t>(i), f.time_ns, "GPS1_FRAME",
-                o.ros2);
-    if (lab4) {
+    rows.Header(lab4 && !o.ros2 ? "Header" : "header", static_cast<std::uint32_t>(i), f.time_ns,
+                "GPS1_FRAME", o.ros2);
+    const double tod = NanosToSeconds(((f.time_ns % kDayNs) + kDayNs) % kDayNs);
+    // hhmmss.ss of the fix, as the lab's GPS drivers store UTC.
+    const double hhmmss = std::floor(tod / 3600) * 10000 +
+                          std::floor(std::fmod(tod, 3600) / 60) * 100 + std::fmod(tod, 60);
+    if (lab4 && o.ros2) {
+      rows.Number("latitude", f.latitude_deg);
+      rows.Number("longitude", f.longitude_deg);
+      rows.Number("altitude", Finite(f.altitude_m));
+      rows.Number("hdop", Finite(f.hdop));
+      rows.Number("utm_easting", f.utm_easting_m);
+      rows.Number("utm_northing", f.utm_northing_m);
+      char utc[32];
+      std::snprintf(utc, sizeof(utc), "%09.2f", hhmmss);
+      rows.Text("utc", utc);
+      rows.Text("zone", std::to_string(f.utm_zone));
+      rows.Text("letter", f.utm_northern ? "N" : "S");
+    } else if (lab4) {
       rows.Number("Latitude", f.latitude_deg);
       rows.Number("Longitude", f.longitude_deg);
       rows.Number("HDOP", Finite(f.hdop));
       rows.Number("Altitude", Finite(f.altitude_m));
       rows.Number("UTM_easting", f.utm_easting_m);
       rows.Number("UTM_northing", f.utm_northing_m);
-      // hhmmss.ss of the fix, as the lab's GPS driver stores UTC.
-      const double tod = NanosToSeconds(((f.time_ns % kDayNs) + kDayNs) % kDayNs);
-      rows.Number("UTC", std::floor(tod / 3600) * 10000 +
-                             std::floor(std::fmod(tod, 3600) / 60) * 100 + std::fmod(tod, 60));
+      rows.Number("UTC", hhmmss);
       rows.Number("Zone", f.utm_zone);
       rows.Text("Letter", f.utm_northern ? "N" : "S");
       if (o.gps_sentence_column)

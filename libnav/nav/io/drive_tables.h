@@ -30,7 +30,9 @@ struct DriveTablesOptions {
   // kLab4: add a raw "$GPGGA" text column "Message" to /gps (as ampomah-i's driver did); the
   // table's definition then has the extra `string Message` field.
   bool gps_sentence_column = false;
-  // ROS2 stamps (header.stamp.sec / .nanosec, no seq) and "pkg/msg/Type" names.
+  // ROS2: stamps header.stamp.sec / .nanosec (no seq), "pkg/msg/Type" names, ROS2 definition
+  // texts; kLab4 then uses the ROS2 students' driver types (ramirez-adr): imu_msg/msg/IMUmsg
+  // (raw sentence in raw_imu_string) and gps_driver_msgs/msg/GpsMsg (lower-case fields).
   bool ros2 = false;
   // Record time of each message after its sample time [ns] (transport latency).
   TimeNs record_delay_ns = 0;
