@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <map>
 #include <optional>
 
@@ -224,6 +225,14 @@ ImuRows GatherImuRows(const MessageTable& table) {
   ApplyPlausibilityRules(imu.clocks);
 
   const bool sentence_only = !imu.has_accel && !imu.has_gyro;
+  const std::size_t n = imu.rows.size();
+  imu.accel.reserve(n);
+  imu.gyro.reserve(n);
+  imu.mag.reserve(n);
+  imu.quat.reserve(n);
+  imu.ypr_deg.reserve(n);
+  imu.sentence.reserve(n);
+  imu.raw.reserve(sentences ? n : 0);
   for (std::size_t row : imu.rows) {
     imu.accel.push_back(imu.has_accel ? Vector(fields, NavField::kAccelX, row) : kNaNVector);
     imu.gyro.push_back(imu.has_gyro ? Vector(fields, NavField::kGyroX, row) : kNaNVector);
@@ -468,6 +477,9 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   std::vector<TimeNs> row_times;
   std::vector<ImuSample> rows;
   std::vector<std::string> raws;
+  row_times.reserve(imu.rows.size());
+  rows.reserve(imu.rows.size());
+  raws.reserve(imu.has_sentence ? imu.rows.size() : 0);
   SkipCounts skipped = imu.skipped;
   for (std::size_t i = 0; i < imu.rows.size(); ++i) {
     if (sentence_only && !imu.sentence[i]) continue;  // counted while gathering
@@ -492,13 +504,14 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
     sample.onboard = RowOnboard(imu, i, mounting, quaternion_usable);
     rows.push_back(sample);
     row_times.push_back(times[i]);
-    raws.push_back(imu.has_sentence ? imu.raw[i] : std::string());
+    if (imu.has_sentence) raws.push_back(imu.raw[i]);
   }
   const TimelineFilter filter = FilterTimeline(row_times);
   for (const auto& [kind, n] : filter.skipped.counts()) skipped.Add("imu: " + kind, n);
+  part.samples.reserve(filter.kept.size());
   for (std::size_t k : filter.kept) {
     part.samples.push_back(rows[k]);
-    if (imu.has_sentence) part.raw.push_back(raws[k]);
+    if (imu.has_sentence) part.raw.push_back(std::move(raws[k]));
   }
   metadata.skipped.Merge(skipped);
   return part;
@@ -898,7 +911,9 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
     WarnUnit(part.mag_unit, what, metadata);
     WarnUnit(part.gyro_unit, what, metadata);
     drive.imu.samples.insert(drive.imu.samples.end(), part.samples.begin(), part.samples.end());
-    drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(), part.raw.begin(), part.raw.end());
+    drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(),
+                                   std::make_move_iterator(part.raw.begin()),
+                                   std::make_move_iterator(part.raw.end()));
   }
   if (drive.imu.raw_sentences.size() != drive.imu.samples.size()) drive.imu.raw_sentences.clear();
   if (imu_tables.size() > 1) {
