@@ -136,6 +136,33 @@ TEST(Load, SeparateImuAndGpsCsvFilesMergeIntoOneDrive) {
   EXPECT_EQ(drive.metadata.segments.size(), 1u);
 }
 
+TEST(Load, HeaderlessCsvWithSpilledSentencesFindsItsStampByContent) {
+  // GIVEN a headerless export: seq, secs, nsecs, frame, then an unquoted $VNYMR over many fields.
+  const std::string dir = testing::ScratchDir("Load.Headerless");
+  std::string text;
+  for (int i = 0; i < 40; ++i) {
+    VnymrSentence s;
+    s.yaw_deg = 16.5;
+    s.pitch_deg = 2.9;
+    s.roll_deg = 1.5;
+    const double mag[3] = {0.2457, 0.0148, 0.5023}, accel[3] = {0.471, -0.248, -9.751};
+    for (int k = 0; k < 3; ++k) {
+      s.mag_gauss[k] = mag[k];
+      s.accel_mps2[k] = accel[k];
+      s.gyro_radps[k] = 0.001 * k;
+    }
+    text += std::to_string(i) + ",1678937272," + std::to_string(TimeNs{i} * 25000000) +
+            ",imu1_frame," + FormatVnymr(s) + "\n";
+  }
+  WriteFile(dir + "/imu_noheader.csv", text);
+  const Drive drive = LoadDrive({dir + "/imu_noheader.csv"}, {});
+  EXPECT_EQ(drive.imu.size(), 40u);
+  EXPECT_EQ(drive.metadata.imu.clock, "col1+col2 (secs, nsecs by content)");
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+  EXPECT_TRUE(drive.metadata.HasWarning("csv-headerless"));
+  EXPECT_NEAR(drive.imu.samples[0].accel_mps2.z(), 9.751, 1e-9);
+}
+
 TEST(LoadRealData, AmpomahCirclesImuAndGnss) {
   NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");

@@ -103,6 +103,62 @@ std::optional<ClockCandidate> RecordCandidate(const MessageTable& table) {
   return ClockCandidate{"record time", ClockKind::kRecord, table.record_time_ns, "", ""};
 }
 
+bool AllIntegers(const std::vector<double>& values, double lo, double hi) {
+  for (double v : values) {
+    if (!std::isfinite(v) || v != std::floor(v) || v < lo || v >= hi) return false;
+  }
+  return !values.empty();
+}
+
+// Headerless CSVs (columns col0..colN): with no named clock, a numeric column whose values are
+// Unix seconds (2000..2100) is a time column, and when the next column holds integers 0..1e9 and
+// this one integers, the pair is a ROS stamp (secs, nsecs); a column of Unix nanoseconds too.
+std::vector<ClockCandidate> ContentTimeCandidates(const MessageTable& table) {
+  constexpr double kEraStart = 946684800.0, kEraEnd = 4102444800.0;
+  std::vector<ClockCandidate> candidates;
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    const Column& column = table.columns[c];
+    if (column.kind != Column::Kind::kNumber || column.numbers.empty()) continue;
+    const double median = Median(column.numbers);
+    const bool seconds = median >= kEraStart && median <= kEraEnd;
+    const bool nanos = median >= kEraStart * 1e9 && median <= kEraEnd * 1e9;
+    if (!seconds && !nanos) continue;
+    const Column* next = c + 1 < table.columns.size() ? &table.columns[c + 1] : nullptr;
+    const bool stamp = seconds && next && next->kind == Column::Kind::kNumber &&
+                       AllIntegers(column.numbers, kEraStart, kEraEnd) &&
+                       AllIntegers(next->numbers, 0.0, 1e9);
+    ClockCandidate candidate{stamp ? column.name + "+" + next->name + " (secs, nsecs by content)"
+                                   : column.name + " (time by content)",
+                             stamp ? ClockKind::kHeader : ClockKind::kTimeColumn,
+                             {},
+                             "",
+                             ""};
+    for (std::size_t row = 0; row < column.numbers.size(); ++row) {
+      const double v = column.numbers[row];
+      if (!std::isfinite(v)) {
+        candidate.times.push_back(kNoTime);
+      } else if (stamp) {
+        candidate.times.push_back(StampToNanos(static_cast<std::int64_t>(v),
+                                               static_cast<std::int64_t>(next->numbers[row])));
+      } else {
+        candidate.times.push_back(nanos ? static_cast<TimeNs>(v) : SecondsToNanos(v));
+      }
+    }
+    candidates.push_back(std::move(candidate));
+    if (stamp) ++c;
+  }
+  return candidates;
+}
+
+// Every clock candidate of a table: named ones, else those found by content.
+std::vector<ClockCandidate> TableClocks(const MessageTable& table, const FieldColumns& fields) {
+  std::vector<ClockCandidate> clocks = StampCandidates(table);
+  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
+  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  if (clocks.empty()) clocks = ContentTimeCandidates(table);
+  return clocks;
+}
+
 // The first plausible time of each row among the candidates so far: the date for time-of-day
 // clocks (GGA time, hhmmss UTC fields).
 std::vector<TimeNs> DateReference(const std::vector<ClockCandidate>& candidates) {
@@ -218,9 +274,7 @@ ImuRows GatherImuRows(const MessageTable& table) {
   imu.has_sentence = sentences != nullptr;
   imu.rows = StreamRows(table, sentences, imu.has_accel || imu.has_gyro, "VNYMR");
 
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
   imu.clocks = SelectRows(clocks, imu.rows);
   ApplyPlausibilityRules(imu.clocks);
 
@@ -537,9 +591,7 @@ MagPart BuildMagPart(const MessageTable& table, const LoadOptions& options, cons
     rows.sentence.emplace_back();
   }
   rows.has_mag = true;
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
   ApplyPlausibilityRules(clocks);
   const ClockChoice clock = ChooseClock(clocks, options.imu_clock, what);
   WarnClock(clock, metadata);
@@ -622,9 +674,7 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   for (std::size_t row : rows) {
     parsed.push_back(sentences ? ParseGga(sentences->texts[row]) : GgaResult{});
   }
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
   clocks = SelectRows(clocks, rows);
   const std::vector<TimeNs> reference = DateReference(clocks);
   if (const Column* utc = fields.Get(NavField::kUtcField)) {
