@@ -51,7 +51,8 @@ GpsSample GpsModel::Next(std::size_t k) {
     const double rho = std::exp(-dt / config_.bias_time_s);
     const double gain = std::sqrt(1.0 - rho * rho);
     if (k > 0) {
-      for (int i = 0; i < 3; ++i) bias_[i] = rho * bias_[i] + config_.bias_sigma_m * gain * normal_(noise_rng_);
+      for (int i = 0; i < 3; ++i)
+        bias_[i] = rho * bias_[i] + config_.bias_sigma_m * gain * normal_(noise_rng_);
     }
     const double rho_h = std::exp(-dt / kHdopTimeS);
     hdop_offset_ = rho_h * hdop_offset_ +
@@ -71,8 +72,7 @@ GpsSample GpsModel::Next(std::size_t k) {
     }
     if (uniform_(event_rng_) < config_.dropout_probability) sample.emitted = false;
   }
-  sample.satellites =
-      std::clamp(static_cast<int>(std::floor(19.5 - 6.0 * sample.hdop)), 4, 14);
+  sample.satellites = std::clamp(static_cast<int>(std::floor(19.5 - 6.0 * sample.hdop)), 4, 14);
   return sample;
 }
 

@@ -21,7 +21,7 @@ namespace nav::sim {
 constexpr double kGpsFirstFixS = 0.4;
 
 struct GpsSample {
-  bool emitted = false;    // false: dropped or in an outage
+  bool emitted = false;  // false: dropped or in an outage
   bool outlier = false;
   double hdop = 0.0;
   int satellites = 0;

@@ -20,9 +20,8 @@ Eigen::Matrix3d MountRotation(double roll_rad, double pitch_rad, double yaw_rad)
 Eigen::Vector3d SpecificForceAtImu(const MotionState& state, const Eigen::Vector3d& lever_arm_m,
                                    double gravity_mps2) {
   // f_ref = R^T (a_n + g_up); f_imu = f_ref + omega_dot x r + omega x (omega x r).
-  const Eigen::Vector3d f_ref =
-      state.vehicle_to_enu.transpose() *
-      (state.accel_enu_mps2 + Eigen::Vector3d(0.0, 0.0, gravity_mps2));
+  const Eigen::Vector3d f_ref = state.vehicle_to_enu.transpose() *
+                                (state.accel_enu_mps2 + Eigen::Vector3d(0.0, 0.0, gravity_mps2));
   const Eigen::Vector3d& w = state.omega_radps;
   return f_ref + state.omega_dot_radps2.cross(lever_arm_m) + w.cross(w.cross(lever_arm_m));
 }
@@ -33,8 +32,7 @@ Eigen::Vector3d YawPitchRoll(const Eigen::Matrix3d& r) {
   return Eigen::Vector3d(std::atan2(r(1, 0), r(0, 0)), -beta, std::atan2(r(2, 1), r(2, 2)));
 }
 
-ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed,
-                   double declination_rad)
+ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed, double declination_rad)
     : config_(config),
       errors_(errors),
       declination_rad_(declination_rad),
@@ -68,8 +66,10 @@ void ImuModel::Evolve(double dt_s) {
   if (dt_s <= 0.0) return;
   // Random walk: b += q sqrt(dt) n.
   const double sqrt_dt = std::sqrt(dt_s);
-  for (int i = 0; i < 3; ++i) accel_bias_[i] += config_.accel_bias_walk * sqrt_dt * normal_(walk_rng_);
-  for (int i = 0; i < 3; ++i) gyro_bias_[i] += config_.gyro_bias_walk * sqrt_dt * normal_(walk_rng_);
+  for (int i = 0; i < 3; ++i)
+    accel_bias_[i] += config_.accel_bias_walk * sqrt_dt * normal_(walk_rng_);
+  for (int i = 0; i < 3; ++i)
+    gyro_bias_[i] += config_.gyro_bias_walk * sqrt_dt * normal_(walk_rng_);
   // Steps: a Poisson event in dt has probability rate * dt.
   if (uniform_(step_rng_) < config_.bias_step_rate_per_hour * dt_s / 3600.0) {
     for (int i = 0; i < 3; ++i) {
@@ -80,8 +80,8 @@ void ImuModel::Evolve(double dt_s) {
   // Onboard attitude errors: first-order Gauss-Markov.
   const double rho = std::exp(-dt_s / config_.onboard_error_time_s);
   const double gain = std::sqrt(1.0 - rho * rho);
-  onboard_error_[0] = rho * onboard_error_[0] +
-                      config_.onboard_yaw_error_sigma_rad * gain * normal_(onboard_rng_);
+  onboard_error_[0] =
+      rho * onboard_error_[0] + config_.onboard_yaw_error_sigma_rad * gain * normal_(onboard_rng_);
   for (int i = 1; i < 3; ++i) {
     onboard_error_[i] = rho * onboard_error_[i] +
                         config_.onboard_tilt_error_sigma_rad * gain * normal_(onboard_rng_);
@@ -123,10 +123,11 @@ ImuReading ImuModel::Sample(const MotionState& state, double dt_s) {
     const double noise = normal_(vibration_rng_);
     if (!engine_on) continue;
     const double axis_gain = i == 2 ? 2.0 : 1.0;
-    accel_vib[i] = axis_gain * config_.vibration_accel_amplitude_mps2 *
-                       std::sin(vibration_phase_ + 0.9 * i) +
-                   config_.vibration_accel_noise_mps2 * noise;
-    gyro_vib[i] = config_.vibration_gyro_amplitude_radps * std::sin(vibration_phase_ + 0.4 + 1.3 * i);
+    accel_vib[i] =
+        axis_gain * config_.vibration_accel_amplitude_mps2 * std::sin(vibration_phase_ + 0.9 * i) +
+        config_.vibration_accel_noise_mps2 * noise;
+    gyro_vib[i] =
+        config_.vibration_gyro_amplitude_radps * std::sin(vibration_phase_ + 0.4 + 1.3 * i);
   }
   for (int i = 0; i < 3; ++i) {
     reading.accel_mps2[i] = (1.0 + accel_scale_[i]) * f_case[i] + accel_bias_[i] + accel_vib[i] +

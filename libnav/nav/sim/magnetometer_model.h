@@ -1,7 +1,7 @@
 // The magnetometer: Earth's field rotated into the sensor case, distorted, disturbed and noisy.
-//   m_enu  = B [cos(I) sin(D), cos(I) cos(D), -sin(I)]   (B magnitude, I inclination, D declination)
-//   m_case = M^T R_nb^T m_enu                             (case FLU axes, M the mounting rotation)
-//   m      = W m_case + h + d(t) + sigma_d n,  sigma_d = density * sqrt(f_s)
+//   m_enu  = B [cos(I) sin(D), cos(I) cos(D), -sin(I)]   (B magnitude, I inclination, D
+//   declination) m_case = M^T R_nb^T m_enu                             (case FLU axes, M the
+//   mounting rotation) m      = W m_case + h + d(t) + sigma_d n,  sigma_d = density * sqrt(f_s)
 // W is the symmetric soft-iron matrix, h the hard-iron offset, d(t) the sum of active bursts
 // d_j(t) = A u_j (1 - cos(2 pi (t - t_j) / T)) / 2 for t in [t_j, t_j + T] (Poisson start times,
 // random unit directions u_j). The calibration that undoes it is m_case = W^-1 (m - h).

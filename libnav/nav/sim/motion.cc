@@ -9,7 +9,7 @@
 namespace nav::sim {
 namespace {
 
-constexpr double kPathNodeStepM = 0.5;   // grid of the integrated positions [m]
+constexpr double kPathNodeStepM = 0.5;  // grid of the integrated positions [m]
 constexpr double kSettleDistanceM = 1e-6;
 constexpr double kSettleSpeedMps = 1e-6;
 
@@ -194,9 +194,9 @@ MotionGenerator::MotionGenerator(const Route& route, const MotionConfig& config,
       if (j == m) break;
       const double half = 0.5 * plan.node_step_m;
       const double mid = s0 + half;
-      plan.node_p[j + 1] = plan.node_p[j] + half * (5.0 / 9.0 * tangent(mid - g * half) +
-                                                    8.0 / 9.0 * tangent(mid) +
-                                                    5.0 / 9.0 * tangent(mid + g * half));
+      plan.node_p[j + 1] =
+          plan.node_p[j] + half * (5.0 / 9.0 * tangent(mid - g * half) + 8.0 / 9.0 * tangent(mid) +
+                                   5.0 / 9.0 * tangent(mid + g * half));
     }
     position = plan.node_p[m];
     // Duration: run the driver filter until the leg is at rest.
@@ -299,13 +299,13 @@ MotionState MotionGenerator::OnLeg(double t_s, LegPlan& plan) {
   //                                          -beta_d sf + yaw_d cb cf].
   out.omega_radps = Eigen::Vector3d(roll_d - yaw_d * sb, beta_d * cf + yaw_d * cb * sf,
                                     -beta_d * sf + yaw_d * cb * cf);
-  out.omega_dot_radps2 = Eigen::Vector3d(
-      roll_dd - yaw_dd * sb - yaw_d * cb * beta_d,
-      beta_dd * cf - beta_d * sf * roll_d + yaw_dd * cb * sf - yaw_d * sb * beta_d * sf +
-          yaw_d * cb * cf * roll_d,
-      -beta_dd * sf - beta_d * cf * roll_d + yaw_dd * cb * cf - yaw_d * sb * beta_d * cf -
-          yaw_d * cb * sf * roll_d);
+  out.omega_dot_radps2 = Eigen::Vector3d(roll_dd - yaw_dd * sb - yaw_d * cb * beta_d,
+                                         beta_dd * cf - beta_d * sf * roll_d + yaw_dd * cb * sf -
+                                             yaw_d * sb * beta_d * sf + yaw_d * cb * cf * roll_d,
+                                         -beta_dd * sf - beta_d * cf * roll_d + yaw_dd * cb * cf -
+                                             yaw_d * sb * beta_d * cf - yaw_d * cb * sf * roll_d);
   out.speed_mps = dir * v;
+  out.forward_accel_mps2 = dir * a;
   out.distance_m = d;
   out.moving = v != 0.0;
   return out;

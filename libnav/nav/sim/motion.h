@@ -31,18 +31,19 @@ namespace nav::sim {
 
 // The true state of the vehicle's reference point (rotation centre) at one time.
 struct MotionState {
-  double t_s = 0.0;                                             // since the recording started
-  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();     // reference point
+  double t_s = 0.0;                                          // since the recording started
+  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();  // reference point
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d accel_enu_mps2 = Eigen::Vector3d::Zero();     // kinematic (no gravity)
+  Eigen::Vector3d accel_enu_mps2 = Eigen::Vector3d::Zero();  // kinematic (no gravity)
   double yaw_enu_rad = 0.0;  // vehicle x axis from east, counter-clockwise (not wrapped)
   double pitch_rad = 0.0;    // nose up positive
   double roll_rad = 0.0;     // right side down positive
   Eigen::Matrix3d vehicle_to_enu = Eigen::Matrix3d::Identity();  // R_nb
-  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();       // body rates, vehicle frame
-  Eigen::Vector3d omega_dot_radps2 = Eigen::Vector3d::Zero();  // their derivative
-  double speed_mps = 0.0;     // signed forward speed u (negative when reversing)
-  double distance_m = 0.0;    // travelled so far
+  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();         // body rates, vehicle frame
+  Eigen::Vector3d omega_dot_radps2 = Eigen::Vector3d::Zero();    // their derivative
+  double speed_mps = 0.0;           // signed forward speed u (negative when reversing)
+  double forward_accel_mps2 = 0.0;  // du/dt
+  double distance_m = 0.0;          // travelled so far
   bool moving = false;
 };
 

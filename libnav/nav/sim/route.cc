@@ -49,7 +49,9 @@ class RouteBuilder {
     direction_ = direction;
     pieces_.push_back({length_m, curvature_per_m, limit_mps});
   }
-  void Add(double length_m, double curvature_per_m) { Add(length_m, curvature_per_m, 1, limit_mps_); }
+  void Add(double length_m, double curvature_per_m) {
+    Add(length_m, curvature_per_m, 1, limit_mps_);
+  }
 
   void Stop(double dwell_s) {
     if (!pieces_.empty()) {
@@ -84,8 +86,7 @@ class RouteBuilder {
         leg.limits.push_back({boundary, pieces_[i].limit_mps});
       }
       boundary += pieces_[i].length_m;
-      if (i + 1 < pieces_.size() &&
-          pieces_[i].curvature_per_m != pieces_[i + 1].curvature_per_m) {
+      if (i + 1 < pieces_.size() && pieces_[i].curvature_per_m != pieces_[i + 1].curvature_per_m) {
         const double width =
             std::min({transition_m_, pieces_[i].length_m, pieces_[i + 1].length_m});
         nodes.push_back({boundary - 0.5 * width, pieces_[i].curvature_per_m});
@@ -138,8 +139,9 @@ void CheckArity(const Command& command, std::size_t min_args, std::size_t max_ar
                 const std::string& usage, const std::string& name) {
   const std::size_t args = command.words.size() - 1;
   if (args < min_args || args > max_args) {
-    throw FileErrorAtLine(name, command.line,
-                          "expected '" + usage + "' (" + std::to_string(args) + " arguments given)");
+    throw FileErrorAtLine(
+        name, command.line,
+        "expected '" + usage + "' (" + std::to_string(args) + " arguments given)");
   }
 }
 
@@ -329,29 +331,51 @@ Route DonutsRoute(int circles, double radius_m, double speed_mps) {
 Route RouteFromTrack(const std::vector<Eigen::Vector2d>& track_en_m,
                      const std::vector<double>& track_t_s, const TrackOptions& options) {
   if (track_en_m.size() != track_t_s.size()) throw Error("GPS track: positions and times differ");
-  // 1. Keep points that moved at least 0.3 m; note stopped stretches (by raw arc length).
+  // 1. A fix is stopped when the track moved slower than stop_speed over +-2 fixes (robust to
+  // fix-to-fix noise). Stopped runs of min_stop_s or more become stops; their fixes (but the
+  // first) are left out of the path, as are fixes less than 0.3 m from the previous kept one.
+  std::vector<Eigen::Vector2d> valid;
+  std::vector<double> valid_t;
+  for (std::size_t i = 0; i < track_en_m.size(); ++i) {
+    if (track_en_m[i].allFinite() && std::isfinite(track_t_s[i])) {
+      valid.push_back(track_en_m[i]);
+      valid_t.push_back(track_t_s[i]);
+    }
+  }
+  const std::size_t count = valid.size();
+  std::vector<bool> stopped(count, false);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t a = i >= 2 ? i - 2 : 0;
+    const std::size_t b = std::min(i + 2, count == 0 ? 0 : count - 1);
+    const double dt = valid_t[b] - valid_t[a];
+    stopped[i] = dt > 0.0 && (valid[b] - valid[a]).norm() / dt < options.stop_speed_mps;
+  }
   std::vector<Eigen::Vector2d> points;
   std::vector<double> raw_s;
   std::vector<std::pair<double, double>> stops;  // (raw arc length, duration)
   double s = 0.0;
-  double stopped_since = -1.0;
-  for (std::size_t i = 0; i < track_en_m.size(); ++i) {
-    if (!track_en_m[i].allFinite() || !std::isfinite(track_t_s[i])) continue;
-    if (!points.empty()) {
-      const double step = (track_en_m[i] - points.back()).norm();
-      const double dt = track_t_s[i] - track_t_s[i - 1];
-      const bool stopped = dt > 0.0 && step / dt < options.stop_speed_mps;
-      if (stopped && stopped_since < 0.0) stopped_since = track_t_s[i - 1];
-      if (!stopped && stopped_since >= 0.0) {
-        const double duration = track_t_s[i - 1] - stopped_since;
-        if (duration >= options.min_stop_s) stops.push_back({s, duration});
-        stopped_since = -1.0;
+  for (std::size_t i = 0; i < count;) {
+    if (stopped[i]) {
+      std::size_t j = i;
+      while (j + 1 < count && stopped[j + 1]) ++j;
+      const double duration = valid_t[j] - valid_t[i];
+      if (duration >= options.min_stop_s) {
+        if (points.empty() || (valid[i] - points.back()).norm() >= 0.3) {
+          if (!points.empty()) s += (valid[i] - points.back()).norm();
+          points.push_back(valid[i]);
+          raw_s.push_back(s);
+        }
+        stops.push_back({s, duration});
+        i = j + 1;
+        continue;
       }
-      if (step < 0.3) continue;
-      s += step;
     }
-    points.push_back(track_en_m[i]);
-    raw_s.push_back(s);
+    if (points.empty() || (valid[i] - points.back()).norm() >= 0.3) {
+      if (!points.empty()) s += (valid[i] - points.back()).norm();
+      points.push_back(valid[i]);
+      raw_s.push_back(s);
+    }
+    ++i;
   }
   if (points.size() < 3 || s < 10.0 * options.resample_step_m) {
     throw Error("GPS track too short to build a route (" + std::to_string(points.size()) +

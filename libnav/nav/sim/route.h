@@ -3,7 +3,8 @@
 //
 // A leg's path is given by its curvature k(s) [1/m] along its arc length s [m]: k is known at
 // nodes and blended between consecutive nodes with the C2 "smootherstep"
-//   k(s) = k_i + (k_{i+1} - k_i) S(x),  S(x) = 6x^5 - 15x^4 + 10x^3,  x = (s - s_i)/(s_{i+1} - s_i),
+//   k(s) = k_i + (k_{i+1} - k_i) S(x),  S(x) = 6x^5 - 15x^4 + 10x^3,  x = (s - s_i)/(s_{i+1} -
+//   s_i),
 // so yaw rate and its derivative are continuous. The path's tangent angle (ENU, from east,
 // counter-clockwise) is psi(s) = psi_0 + integral of k, written in closed form.
 //
@@ -28,9 +29,9 @@ struct CurveNode {
 
 // Curvature and tangent angle of a path at arc length s.
 struct CurvePoint {
-  double curvature_per_m = 0.0;             // k(s)
-  double curvature_rate_per_m2 = 0.0;       // dk/ds
-  double tangent_rad = 0.0;                 // psi(s)
+  double curvature_per_m = 0.0;        // k(s)
+  double curvature_rate_per_m2 = 0.0;  // dk/ds
+  double tangent_rad = 0.0;            // psi(s)
 };
 
 struct SpeedLimit {
@@ -42,9 +43,9 @@ struct Leg {
   double start_tangent_rad = 0.0;  // path tangent at s = 0 (vehicle yaw + pi when reversing)
   int direction = 1;               // +1 forward, -1 reverse (the vehicle's x axis opposes motion)
   double length_m = 0.0;
-  std::vector<CurveNode> nodes;     // s strictly increasing, first 0, last length_m
-  std::vector<SpeedLimit> limits;   // s increasing, first at 0
-  double dwell_after_s = 0.0;       // parked this long after the leg [s]
+  std::vector<CurveNode> nodes;           // s strictly increasing, first 0, last length_m
+  std::vector<SpeedLimit> limits;         // s increasing, first at 0
+  double dwell_after_s = 0.0;             // parked this long after the leg [s]
   std::vector<double> node_tangents_rad;  // psi at each node (ChainLegs fills it)
 
   CurvePoint Evaluate(double s_m) const;  // s clamped to [0, length]

@@ -25,37 +25,38 @@ struct MotionConfig {
                                         // planned speed into the driven speed [s]
   double profile_step_m = 0.5;          // arc-length step of the speed planner [m]
   double command_step_s = 0.01;         // the planned speed is held constant over this step [s]
-  // Road profiles, sums of sinusoids in travelled distance d: angle(d) = sum a_k sin(2 pi d/L_k+p_k).
-  double road_pitch_amplitude_rad = 0.0;  // grade amplitude of each of 2 terms (0 = flat) [rad]
-  double road_pitch_wavelength_m = 400.0; // wavelength of the first term (second: 0.37x) [m]
-  double road_bank_amplitude_rad = 0.0;   // bank (cross slope) amplitude of each of 2 terms [rad]
-  double road_bank_wavelength_m = 150.0;  // wavelength of the first term (second: 0.41x) [m]
+  // Road profiles, sums of sinusoids in travelled distance d: angle(d) = sum a_k sin(2 pi
+  // d/L_k+p_k).
+  double road_pitch_amplitude_rad = 0.0;   // grade amplitude of each of 2 terms (0 = flat) [rad]
+  double road_pitch_wavelength_m = 400.0;  // wavelength of the first term (second: 0.37x) [m]
+  double road_bank_amplitude_rad = 0.0;    // bank (cross slope) amplitude of each of 2 terms [rad]
+  double road_bank_wavelength_m = 150.0;   // wavelength of the first term (second: 0.41x) [m]
 };
 
 // The IMU (imu_model.h). The sensor case is nominally aligned with the vehicle frame; the Drive
 // stores what a loader would produce from a forward-mounted VN-100: the case's readings rotated
 // FRD -> FLU, i.e. in the (slightly misaligned) case axes, SI units.
 struct ImuConfig {
-  double rate_hz = 40.0;                // sample rate [Hz]
-  double lever_arm_x_m = 0.3;           // x_c: IMU ahead of the rotation centre (rear axle) [m]
-  double lever_arm_y_m = 0.0;           // IMU left of the centre line [m]
-  double lever_arm_z_m = 0.0;           // IMU above the rotation centre [m]
-  double mount_roll_rad = 0.5 * kDegToRad;    // case roll about vehicle x [rad]
-  double mount_pitch_rad = -1.0 * kDegToRad;  // case pitch, nose up positive [rad]
-  double mount_yaw_rad = 1.5 * kDegToRad;     // case yaw about vehicle z, left positive [rad]
+  double rate_hz = 40.0;                    // sample rate [Hz]
+  double lever_arm_x_m = 0.3;               // x_c: IMU ahead of the rotation centre (rear axle) [m]
+  double lever_arm_y_m = 0.0;               // IMU left of the centre line [m]
+  double lever_arm_z_m = 0.0;               // IMU above the rotation centre [m]
+  double mount_roll_rad = 0.5 * kDegToRad;  // case roll about vehicle x [rad]
+  double mount_pitch_rad = -1.0 * kDegToRad;   // case pitch, nose up positive [rad]
+  double mount_yaw_rad = 1.5 * kDegToRad;      // case yaw about vehicle z, left positive [rad]
   double gravity_mps2 = kStandardGravityMps2;  // local gravity [m/s^2]
 
   // White noise densities (VN-100 datasheet).
   double accel_noise_density = 0.14e-3 * kStandardGravityMps2;  // [m/s^2/sqrt(Hz)] (0.14 mg)
-  double gyro_noise_density = 0.0035 * kDegToRad;                // [rad/s/sqrt(Hz)]
+  double gyro_noise_density = 0.0035 * kDegToRad;               // [rad/s/sqrt(Hz)]
   // Turn-on biases, drawn once per axis from N(0, sigma^2).
-  double accel_bias_sigma_mps2 = 0.03;   // [m/s^2]
-  double gyro_bias_sigma_radps = 5e-4;   // [rad/s]
+  double accel_bias_sigma_mps2 = 0.03;  // [m/s^2]
+  double gyro_bias_sigma_radps = 5e-4;  // [rad/s]
   // Bias random walk: b_{k+1} = b_k + q * sqrt(dt) * n, n ~ N(0, 1).
-  double accel_bias_walk = 2e-5;   // q_a [m/s^2/sqrt(s)] = [m/s^3/sqrt(Hz)]
-  double gyro_bias_walk = 2e-6;    // q_g [rad/s/sqrt(s)] = [rad/s^2/sqrt(Hz)]
+  double accel_bias_walk = 2e-5;  // q_a [m/s^2/sqrt(s)] = [m/s^3/sqrt(Hz)]
+  double gyro_bias_walk = 2e-6;   // q_g [rad/s/sqrt(s)] = [rad/s^2/sqrt(Hz)]
   // Bias steps (e.g. after a temperature change): Poisson events, each adds N(0, sigma^2) per axis.
-  double bias_step_rate_per_hour = 2.0;   // expected steps per hour [1/h] (0 = none)
+  double bias_step_rate_per_hour = 2.0;      // expected steps per hour [1/h] (0 = none)
   double accel_bias_step_sigma_mps2 = 0.01;  // [m/s^2]
   double gyro_bias_step_sigma_radps = 2e-4;  // [rad/s]
   // Scale-factor errors, drawn once per axis from N(0, sigma^2): reading = (1 + s) * true.
@@ -64,7 +65,7 @@ struct ImuConfig {
   // Engine vibration while the engine runs: a sinusoid at the firing frequency plus white noise.
   double engine_start_s = 0.0;           // engine starts this long after the recording starts [s]
   double vibration_frequency_hz = 26.7;  // at idle (800 rpm 4-cylinder: 2 firings per rev) [Hz]
-  double vibration_frequency_per_mps = 1.5;  // firing frequency rise with speed [Hz/(m/s)]
+  double vibration_frequency_per_mps = 1.5;       // firing frequency rise with speed [Hz/(m/s)]
   double vibration_accel_amplitude_mps2 = 0.05;   // sinusoid amplitude on x, y; 2x on z [m/s^2]
   double vibration_accel_noise_mps2 = 0.02;       // extra white noise per sample [m/s^2]
   double vibration_gyro_amplitude_radps = 0.002;  // sinusoid amplitude on each gyro axis [rad/s]
@@ -78,20 +79,20 @@ struct ImuConfig {
 
 // The magnetometer (magnetometer_model.h); Earth's field defaults are Boston's.
 struct MagnetometerConfig {
-  double field_tesla = 52e-6;                   // magnitude of Earth's field [T]
-  double inclination_rad = 66.0 * kDegToRad;    // dip below the horizontal, down positive [rad]
-  double declination_rad = -14.0 * kDegToRad;   // magnetic north east of true north [rad]
+  double field_tesla = 52e-6;                  // magnitude of Earth's field [T]
+  double inclination_rad = 66.0 * kDegToRad;   // dip below the horizontal, down positive [rad]
+  double declination_rad = -14.0 * kDegToRad;  // magnetic north east of true north [rad]
   // Distortion in the stored (case FLU) axes: m = soft_iron * m_earth + hard_iron + noise.
   Eigen::Vector3d hard_iron_tesla = Eigen::Vector3d(9e-6, -14e-6, 6e-6);  // [T]
-  Eigen::Matrix3d soft_iron = (Eigen::Matrix3d() << 1.06, 0.04, -0.02,   //
+  Eigen::Matrix3d soft_iron = (Eigen::Matrix3d() << 1.06, 0.04, -0.02,    //
                                0.04, 0.93, 0.03,                          //
                                -0.02, 0.03, 1.01)
-                                  .finished();  // symmetric [-]
+                                  .finished();          // symmetric [-]
   double noise_density_tesla = 140e-6 * kGaussToTesla;  // [T/sqrt(Hz)] (140 ugauss/sqrt(Hz))
   // Disturbances (passing vehicles, bridges): Poisson bursts with a raised-cosine envelope.
-  double disturbance_rate_per_min = 0.3;    // expected bursts per minute [1/min] (0 = none)
-  double disturbance_duration_s = 2.0;      // length of each burst [s]
-  double disturbance_tesla = 5e-6;          // peak amplitude, random direction [T]
+  double disturbance_rate_per_min = 0.3;  // expected bursts per minute [1/min] (0 = none)
+  double disturbance_duration_s = 2.0;    // length of each burst [s]
+  double disturbance_tesla = 5e-6;        // peak amplitude, random direction [T]
 };
 
 // A fixed GPS outage.
@@ -102,21 +103,21 @@ struct GpsOutage {
 
 // The GPS receiver (gps_model.h).
 struct GpsConfig {
-  double rate_hz = 1.0;                 // fix rate [Hz]
-  double latency_s = 0.1;               // a fix stamped t reports the position at t - latency [s]
-  double hdop = 1.2;                    // mean HDOP [-]
-  double hdop_wander = 0.2;             // sigma of the slow HDOP variation (tau 300 s) [-]
-  double white_sigma_m = 1.0;           // horizontal white error per axis at HDOP 1 [m]
-  double bias_sigma_m = 1.5;            // steady-state sigma of the Gauss-Markov bias per axis [m]
-  double bias_time_s = 120.0;           // correlation time of that bias [s]
-  double vertical_factor = 1.8;         // vertical errors are this many times the horizontal [-]
-  double outlier_probability = 0.01;    // chance that a fix is a multipath outlier [-]
-  double outlier_sigma_m = 15.0;        // sigma per horizontal axis of an outlier's jump [m]
-  double dropout_probability = 0.01;    // chance that a single fix is missing [-]
-  double outage_rate_per_hour = 0.0;    // random outages per hour [1/h]
-  double outage_duration_s = 20.0;      // length of each random outage [s]
-  std::vector<GpsOutage> outages;       // fixed outages
-  int fix_quality = 2;                  // GGA quality reported (2 = DGPS/SBAS like the real logs)
+  double rate_hz = 1.0;               // fix rate [Hz]
+  double latency_s = 0.1;             // a fix stamped t reports the position at t - latency [s]
+  double hdop = 1.2;                  // mean HDOP [-]
+  double hdop_wander = 0.2;           // sigma of the slow HDOP variation (tau 300 s) [-]
+  double white_sigma_m = 0.4;         // horizontal white error per axis at HDOP 1 [m]
+  double bias_sigma_m = 2.0;          // steady-state sigma of the Gauss-Markov bias per axis [m]
+  double bias_time_s = 120.0;         // correlation time of that bias [s]
+  double vertical_factor = 1.8;       // vertical errors are this many times the horizontal [-]
+  double outlier_probability = 0.01;  // chance that a fix is a multipath outlier [-]
+  double outlier_sigma_m = 15.0;      // sigma per horizontal axis of an outlier's jump [m]
+  double dropout_probability = 0.01;  // chance that a single fix is missing [-]
+  double outage_rate_per_hour = 0.0;  // random outages per hour [1/h]
+  double outage_duration_s = 20.0;    // length of each random outage [s]
+  std::vector<GpsOutage> outages;     // fixed outages
+  int fix_quality = 2;                // GGA quality reported (2 = DGPS/SBAS like the real logs)
   double origin_latitude_deg = 42.336946;    // ENU origin: Ruggles car park, Boston [deg]
   double origin_longitude_deg = -71.089605;  // [deg]
   double origin_altitude_m = 13.9;           // origin altitude (used as the GGA altitude) [m]

@@ -142,6 +142,7 @@ SimulatedDrive Simulate(const SimulationConfig& config, const Route& route) {
     record.pitch_rad = state.pitch_rad;
     record.roll_rad = state.roll_rad;
     record.speed_mps = state.speed_mps;
+    record.forward_accel_mps2 = state.forward_accel_mps2;
     record.omega_radps = state.omega_radps;
     record.omega_dot_radps2 = state.omega_dot_radps2;
     record.accel_bias_mps2 = reading.accel_bias_mps2;

@@ -20,11 +20,12 @@ struct TruthSample {
   TimeNs time_ns = 0;
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();  // rotation centre, ENU about origin
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();
-  double yaw_enu_rad = 0.0;  // vehicle x axis from east, counter-clockwise, wrapped
-  double pitch_rad = 0.0;    // nose up
-  double roll_rad = 0.0;     // right side down
-  double speed_mps = 0.0;    // signed forward speed
-  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();     // vehicle frame body rates
+  double yaw_enu_rad = 0.0;         // vehicle x axis from east, counter-clockwise, wrapped
+  double pitch_rad = 0.0;           // nose up
+  double roll_rad = 0.0;            // right side down
+  double speed_mps = 0.0;           // signed forward speed
+  double forward_accel_mps2 = 0.0;  // its derivative
+  Eigen::Vector3d omega_radps = Eigen::Vector3d::Zero();  // vehicle frame body rates
   Eigen::Vector3d omega_dot_radps2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();  // in the Drive's (case FLU) axes
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
@@ -49,7 +50,7 @@ struct TruthConstants {
   double mount_roll_rad = 0.0;
   double mount_pitch_rad = 0.0;
   double mount_yaw_rad = 0.0;
-  Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();  // case axes -> vehicle axes
+  Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();    // case axes -> vehicle axes
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero();  // reading = (1 + s) * true + ...
   Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero();
   Eigen::Vector3d hard_iron_tesla = Eigen::Vector3d::Zero();

@@ -1,0 +1,25 @@
+// Ground-truth files written next to a simulated drive (docs/simulator.md describes the columns).
+//
+// truth.csv: '#' lines with the constants (key = value), then a header line and one row per IMU
+// sample: time_ns, t_s (from the first sample), east_m, north_m, up_m (rotation centre, ENU about
+// the origin), vel_east_mps, vel_north_mps, vel_up_mps, yaw_enu_rad, pitch_rad, roll_rad,
+// speed_mps (signed forward), forward_accel_mps2, omega_x/y/z_radps (vehicle frame),
+// omega_dot_z_radps2, accel_bias_x/y/z_mps2 and gyro_bias_x/y/z_radps (in the Drive's axes: the
+// case, FLU), mag_disturbance_x/y/z_tesla. truth.tum: "t x y z qx qy qz qw" per IMU sample (TUM
+// RGB-D format, as evo reads it): Unix time in seconds, the rotation centre in ENU metres, the
+// vehicle-to-ENU rotation as a unit quaternion. truth_gps.csv: time_ns, true_east_m, true_north_m,
+// true_up_m (at time - latency), error_east_m, error_north_m, error_up_m, outlier (0/1), per
+// emitted fix.
+#pragma once
+
+#include <string>
+
+#include "nav/sim/simulator.h"
+
+namespace nav::sim {
+
+void WriteTruthCsv(const std::string& path, const Truth& truth);
+void WriteTruthTum(const std::string& path, const Truth& truth);
+void WriteGpsTruthCsv(const std::string& path, const Truth& truth);
+
+}  // namespace nav::sim
