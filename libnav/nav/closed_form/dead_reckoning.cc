@@ -1,0 +1,168 @@
+#include "nav/closed_form/dead_reckoning.h"
+
+#include <cmath>
+
+#include "nav/core/units.h"
+#include "nav/signal/signal.h"
+
+namespace nav::closed_form {
+
+LateralResult LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps) {
+  LateralResult out;
+  const std::size_t n = imu.size();
+  out.omega_radps = imu.gyro_z_radps;
+  out.y_obs_mps2 = imu.accel_y_mps2;
+  out.omega_xdot_mps2.resize(n);
+  std::vector<double> difference(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.omega_xdot_mps2[k] = imu.gyro_z_radps[k] * speed_mps[k];
+    difference[k] = imu.accel_y_mps2[k] - out.omega_xdot_mps2[k];
+  }
+  out.omega_dot_radps2 = signal::Gradient(imu.t_s, imu.gyro_z_radps);
+  out.rms_difference_mps2 = signal::Rms(difference);
+  return out;
+}
+
+LeverArmResult LeverArm(const LateralResult& lateral, const LeverArmOptions& options) {
+  LeverArmResult out;
+  const std::size_t n = lateral.omega_radps.size();
+  out.x_c_samples_m.assign(n, kNaN);
+  double num = 0.0, den = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double wdot = lateral.omega_dot_radps2[k];
+    const double r = lateral.y_obs_mps2[k] - lateral.omega_xdot_mps2[k];  // y_obs - omega Xdot
+    if (!std::isfinite(wdot) || !std::isfinite(r)) continue;
+    num += wdot * r;
+    den += wdot * wdot;
+    if (std::fabs(wdot) < options.min_abs_omega_dot_radps2) continue;
+    const double xc = r / wdot;  // x_c = (y_obs - omega Xdot) / omegadot
+    if (std::isfinite(xc)) out.x_c_samples_m[k] = xc;
+  }
+  out.count = signal::CountFinite(out.x_c_samples_m);
+  out.x_c_m = signal::Mean(out.x_c_samples_m);
+  out.std_m = signal::StdDev(out.x_c_samples_m);
+  out.median_m = signal::Median(out.x_c_samples_m);
+  if (den > 0.0) out.least_squares_m = num / den;
+  return out;
+}
+
+Rigid2d FitRigid2d(const std::vector<double>& px, const std::vector<double>& py,
+                   const std::vector<double>& qx, const std::vector<double>& qy) {
+  Rigid2d fit;
+  double mpx = 0, mpy = 0, mqx = 0, mqy = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    if (!std::isfinite(px[i] + py[i] + qx[i] + qy[i])) continue;
+    mpx += px[i];
+    mpy += py[i];
+    mqx += qx[i];
+    mqy += qy[i];
+    ++count;
+  }
+  if (count == 0) return fit;
+  mpx /= count;
+  mpy /= count;
+  mqx /= count;
+  mqy /= count;
+  double dot = 0.0, cross = 0.0;
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    if (!std::isfinite(px[i] + py[i] + qx[i] + qy[i])) continue;
+    const double ax = px[i] - mpx, ay = py[i] - mpy, bx = qx[i] - mqx, by = qy[i] - mqy;
+    dot += ax * bx + ay * by;
+    cross += ax * by - ay * bx;
+  }
+  // min sum |R p_i + t - q_i|^2: phi = atan2(sum cross, sum dot), t = mean(q) - R mean(p).
+  fit.rotation_rad = (dot == 0.0 && cross == 0.0) ? 0.0 : std::atan2(cross, dot);
+  const double c = std::cos(fit.rotation_rad), s = std::sin(fit.rotation_rad);
+  fit.tx = mqx - (c * mpx - s * mpy);
+  fit.ty = mqy - (s * mpx + c * mpy);
+  return fit;
+}
+
+namespace {
+
+// The fixes of the first moving stretch: from the first GPS interval faster than moving_speed,
+// for duration_s. Returns [begin, end) fix indices (empty when GPS never moves).
+signal::Interval FirstMovingStretch(const GpsArrays& gps, const GpsVelocityResult& velocity,
+                                    const DeadReckoningOptions& options) {
+  signal::Interval stretch;
+  double t_start = kNaN;
+  for (std::size_t k = 0; k < velocity.t_s.size(); ++k) {
+    if (velocity.speed_mps[k] > options.moving_speed_mps) {
+      t_start = velocity.t_s[k] - 0.5 * velocity.dt_s[k];  // the fix before the interval
+      break;
+    }
+  }
+  if (!std::isfinite(t_start)) return stretch;
+  std::size_t k = 0;
+  while (k < gps.size() && gps.t_s[k] < t_start - 1e-9) ++k;
+  stretch.begin = k;
+  while (k < gps.size() && gps.t_s[k] <= t_start + options.alignment_duration_s) ++k;
+  stretch.end = k;
+  return stretch;
+}
+
+}  // namespace
+
+DeadReckoningResult DeadReckoning(const std::vector<double>& t_s,
+                                  const std::vector<double>& yaw_enu_rad,
+                                  const std::vector<double>& speed_mps, const GpsArrays* gps,
+                                  const GpsVelocityResult* gps_velocity,
+                                  const DeadReckoningOptions& options) {
+  DeadReckoningResult out;
+  const std::size_t n = t_s.size();
+  out.ve_mps.resize(n);
+  out.vn_mps.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.ve_mps[k] = std::cos(yaw_enu_rad[k]) * speed_mps[k];  // Ve = cos(yaw) v
+    out.vn_mps[k] = std::sin(yaw_enu_rad[k]) * speed_mps[k];  // Vn = sin(yaw) v
+  }
+  out.east_m = signal::CumulativeTrapezoid(t_s, out.ve_mps);
+  out.north_m = signal::CumulativeTrapezoid(t_s, out.vn_mps);
+
+  Rigid2d fit;
+  if (options.alignment == AlignmentMode::kFixedAngle) {
+    fit.rotation_rad = options.fixed_rotation_deg * kDegToRad;
+    out.aligned = true;
+  } else if (options.alignment == AlignmentMode::kEstimated && gps != nullptr &&
+             gps_velocity != nullptr) {
+    const signal::Interval stretch = FirstMovingStretch(*gps, *gps_velocity, options);
+    if (stretch.end >= stretch.begin + 2) {
+      std::vector<double> t_fix(gps->t_s.begin() + stretch.begin, gps->t_s.begin() + stretch.end);
+      const std::vector<double> px = signal::InterpolateAt(t_s, out.east_m, t_fix);
+      const std::vector<double> py = signal::InterpolateAt(t_s, out.north_m, t_fix);
+      const std::vector<double> qx(gps->east_m.begin() + stretch.begin,
+                                   gps->east_m.begin() + stretch.end);
+      const std::vector<double> qy(gps->north_m.begin() + stretch.begin,
+                                   gps->north_m.begin() + stretch.end);
+      fit = FitRigid2d(px, py, qx, qy);
+      out.alignment_start_s = t_fix.front();
+      out.alignment_end_s = t_fix.back();
+      out.alignment_fixes = t_fix.size();
+      out.aligned = true;
+    }
+  }
+  if (options.alignment == AlignmentMode::kFixedAngle && gps != nullptr && gps->size() > 0) {
+    // Offset: the rotated track passes through the GPS position at the first fix it covers.
+    const double e0 = signal::InterpolateOne(t_s, out.east_m, gps->t_s.front());
+    const double n0 = signal::InterpolateOne(t_s, out.north_m, gps->t_s.front());
+    if (std::isfinite(e0) && std::isfinite(n0)) {
+      const double c = std::cos(fit.rotation_rad), s = std::sin(fit.rotation_rad);
+      fit.tx = gps->east_m.front() - (c * e0 - s * n0);
+      fit.ty = gps->north_m.front() - (s * e0 + c * n0);
+    }
+  }
+  out.rotation_rad = fit.rotation_rad;
+  out.offset_east_m = fit.tx;
+  out.offset_north_m = fit.ty;
+  const double c = std::cos(fit.rotation_rad), s = std::sin(fit.rotation_rad);
+  out.east_aligned_m.resize(n);
+  out.north_aligned_m.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.east_aligned_m[k] = c * out.east_m[k] - s * out.north_m[k] + fit.tx;
+    out.north_aligned_m[k] = s * out.east_m[k] + c * out.north_m[k] + fit.ty;
+  }
+  return out;
+}
+
+}  // namespace nav::closed_form

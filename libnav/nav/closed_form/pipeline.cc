@@ -1,0 +1,151 @@
+#include "nav/closed_form/pipeline.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "nav/core/error.h"
+#include "nav/signal/signal.h"
+
+namespace nav::closed_form {
+
+bool ClosedFormResult::HasWarning(const std::string& code) const {
+  for (const Warning& w : warnings) {
+    if (w.code == code) return true;
+  }
+  return false;
+}
+
+const std::vector<double>& ClosedFormResult::DeadReckoningYawSeries() const {
+  switch (dead_reckoning_yaw_source) {
+    case DeadReckoningYaw::kCalibratedMagnetometer:
+      return mag_yaw.calibrated_yaw_enu_rad;
+    case DeadReckoningYaw::kGyro:
+      return gyro_yaw_rad;
+    case DeadReckoningYaw::kOnboard:
+      return onboard_yaw_rad;
+    case DeadReckoningYaw::kComplementary:
+      break;
+  }
+  return complementary.yaw_enu_rad;
+}
+
+namespace {
+
+std::string Format(double value) {
+  std::ostringstream s;
+  s.precision(3);
+  s << value;
+  return s.str();
+}
+
+void Warn(ClosedFormResult* r, const std::string& code, const std::string& message) {
+  r->warnings.push_back({code, message});
+}
+
+double RateHz(const std::vector<double>& t_s) {
+  const double dt = signal::MedianInterval(t_s);
+  return dt > 0.0 ? 1.0 / dt : 0.0;
+}
+
+}  // namespace
+
+void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) const {
+  if (circles == nullptr || circles->imu.empty()) {
+    Warn(r, "no-calibration",
+         "no circles recording: the magnetometer is used uncalibrated (identity calibration)");
+    return;
+  }
+  r->circles = ExtractImu(circles->imu, circles->imu.samples.front().time_ns);
+  if (!r->circles.HasMag()) {
+    Warn(r, "no-calibration-magnetometer",
+         "the circles recording has no magnetometer: identity calibration");
+    return;
+  }
+  r->calibration =
+      CalibrateMagnetometer(r->circles.mag_x_tesla, r->circles.mag_y_tesla, options_.soft_iron);
+  r->calibrated = true;
+}
+
+void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFormResult* r) const {
+  if (drive.imu.size() < 2)
+    throw Error("closed-form pipeline: the driving recording has no IMU series");
+  Calibrate(circles, r);
+  const ClosedFormOptions& o = options_;
+  r->t0_ns = drive.imu.samples.front().time_ns;
+  r->imu = ExtractImu(drive.imu, r->t0_ns);
+  r->gps = ExtractGps(drive.gps, r->t0_ns);
+  const ImuArrays& imu = r->imu;
+  const std::size_t n = imu.size();
+  r->imu_rate_hz = RateHz(imu.t_s);
+  r->gps_rate_hz = RateHz(r->gps.t_s);
+  if (r->imu_rate_hz < o.min_imu_rate_hz) {
+    Warn(r, "imu-low-rate",
+         "IMU rate " + Format(r->imu_rate_hz) + " Hz is below " + Format(o.min_imu_rate_hz) +
+             " Hz: too low for gyro integration (yaw and speed integrals are unreliable)");
+  }
+  const bool has_gps = r->gps.size() >= 2;
+  if (!has_gps) Warn(r, "no-gps", "no GPS fixes with a position: no alignment, no GPS metrics");
+  if (r->gps.skipped_non_finite + r->gps.skipped_zone_change + r->gps.skipped_non_increasing > 0) {
+    Warn(r, "gps-fixes-skipped",
+         std::to_string(r->gps.skipped_non_finite) + " fixes without position, " +
+             std::to_string(r->gps.skipped_zone_change) + " in another UTM zone, " +
+             std::to_string(r->gps.skipped_non_increasing) + " with non-increasing time skipped");
+  }
+  r->gps_velocity = GpsVelocity(r->gps);
+
+  // Steps 3-5: yaw.
+  r->has_mag = imu.HasMag();
+  r->mag_yaw = MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration);
+  if (!r->has_mag) {
+    Warn(r, "no-magnetometer",
+         "the driving recording has no magnetometer: the complementary filter uses the gyro only");
+  }
+  r->has_onboard = imu.HasOnboard();
+  r->onboard_yaw_rad = signal::Unwrap(imu.onboard_yaw_enu_rad);
+  r->initial_yaw_rad = 0.0;
+  if (o.initial_yaw == InitialYawSource::kMagnetometer) {
+    const std::vector<double>& source =
+        r->has_mag ? r->mag_yaw.calibrated_yaw_enu_rad : r->onboard_yaw_rad;
+    double sum = 0.0;
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < n && imu.t_s[k] - imu.t_s[0] <= o.initial_yaw_window_s; ++k) {
+      if (!std::isfinite(source[k])) continue;
+      sum += source[k];
+      ++count;
+    }
+    if (count) r->initial_yaw_rad = sum / static_cast<double>(count);
+  }
+  r->gyro_yaw_rad = GyroYaw(imu.t_s, imu.gyro_z_radps, r->initial_yaw_rad);
+  r->complementary = ComplementaryFilter(imu.t_s, r->gyro_yaw_rad,
+                                         r->mag_yaw.calibrated_yaw_enu_rad, o.complementary);
+
+  // Steps 6-7: speed.
+  r->stationary = DetectStationary(imu, has_gps ? &r->gps_velocity : nullptr, o.stationary);
+  if (r->stationary.windows.empty()) {
+    Warn(r, "no-stationary-window",
+         "no stationary window longer than " + Format(o.stationary.min_duration_s) +
+             " s was found: the accelerometer bias is removed only once (constant offset)");
+  }
+  r->forward_velocity = ForwardVelocity(imu, r->stationary, o.forward_velocity);
+
+  // Steps 8 and 10: lateral check, lever arm.
+  r->lateral = LateralCheck(imu, r->forward_velocity.speed_mps);
+  r->lever_arm = LeverArm(r->lateral, o.lever_arm);
+
+  // Step 9: dead reckoning.
+  r->dead_reckoning_yaw_source = o.dead_reckoning_yaw;
+  if (o.dead_reckoning_yaw == DeadReckoningYaw::kOnboard && !r->has_onboard) {
+    Warn(r, "no-onboard-attitude", "no onboard yaw: dead reckoning uses the complementary filter");
+    r->dead_reckoning_yaw_source = DeadReckoningYaw::kComplementary;
+  }
+  r->dead_reckoning = DeadReckoning(imu.t_s, r->DeadReckoningYawSeries(),
+                                    r->forward_velocity.speed_mps, has_gps ? &r->gps : nullptr,
+                                    has_gps ? &r->gps_velocity : nullptr, o.dead_reckoning);
+  if (o.dead_reckoning.alignment == AlignmentMode::kEstimated && !r->dead_reckoning.aligned) {
+    Warn(r, "alignment-failed",
+         "no moving stretch of GPS faster than " + Format(o.dead_reckoning.moving_speed_mps) +
+             " m/s: the dead-reckoning track is not aligned to GPS");
+  }
+}
+
+}  // namespace nav::closed_form

@@ -1,0 +1,244 @@
+#include "nav/signal/signal.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "nav/core/drive.h"
+#include "nav/core/units.h"
+
+namespace nav::signal {
+
+void UnwrapInPlace(std::vector<double>& angles_rad) {
+  // Each step is wrapped to [-pi, pi) and accumulated on the previous finite unwrapped value.
+  double previous_raw = kNaN;
+  double previous_out = kNaN;
+  for (double& angle : angles_rad) {
+    if (!std::isfinite(angle)) continue;
+    if (std::isfinite(previous_raw)) {
+      double step = angle - previous_raw;
+      step -= 2.0 * kPi * std::floor((step + kPi) / (2.0 * kPi));
+      previous_raw = angle;
+      angle = previous_out + step;
+    } else {
+      previous_raw = angle;
+    }
+    previous_out = angle;
+  }
+}
+
+std::vector<double> Unwrap(const std::vector<double>& angles_rad) {
+  std::vector<double> out = angles_rad;
+  UnwrapInPlace(out);
+  return out;
+}
+
+std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
+                                        const std::vector<double>& y, double initial) {
+  std::vector<double> out(y.size());
+  if (y.empty()) return out;
+  double sum = initial;
+  out[0] = sum;
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double increment = 0.5 * (y[k - 1] + y[k]) * (t_s[k] - t_s[k - 1]);
+    if (std::isfinite(increment)) sum += increment;
+    out[k] = sum;
+  }
+  return out;
+}
+
+std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y) {
+  const std::size_t n = y.size();
+  std::vector<double> out(n, kNaN);
+  if (n < 2) return out;
+  out[0] = (y[1] - y[0]) / (t_s[1] - t_s[0]);
+  out[n - 1] = (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    // Second-order accurate for uneven spacing (as numpy.gradient).
+    const double h1 = t_s[k] - t_s[k - 1];
+    const double h2 = t_s[k + 1] - t_s[k];
+    out[k] = (h1 * h1 * y[k + 1] - h2 * h2 * y[k - 1] + (h2 * h2 - h1 * h1) * y[k]) /
+             (h1 * h2 * (h1 + h2));
+  }
+  return out;
+}
+
+namespace {
+double Lerp(double t0, double y0, double t1, double y1, double t) {
+  if (t1 <= t0) return y0;
+  return y0 + (y1 - y0) * (t - t0) / (t1 - t0);
+}
+}  // namespace
+
+std::vector<double> InterpolateAt(const std::vector<double>& t_src,
+                                  const std::vector<double>& y_src,
+                                  const std::vector<double>& t_query) {
+  std::vector<double> out(t_query.size(), kNaN);
+  if (t_src.empty()) return out;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < t_query.size(); ++i) {
+    const double t = t_query[i];
+    if (!(t >= t_src.front() && t <= t_src.back())) continue;
+    if (i > 0 && t < t_query[i - 1]) j = 0;  // queries out of order: restart the walk
+    while (j + 1 < t_src.size() && t_src[j + 1] < t) ++j;
+    if (j + 1 >= t_src.size()) {
+      out[i] = y_src[j];
+      continue;
+    }
+    out[i] = Lerp(t_src[j], y_src[j], t_src[j + 1], y_src[j + 1], t);
+  }
+  return out;
+}
+
+double InterpolateOne(const std::vector<double>& t_src, const std::vector<double>& y_src,
+                      double t_query) {
+  if (t_src.empty() || !(t_query >= t_src.front() && t_query <= t_src.back())) return kNaN;
+  auto it = std::lower_bound(t_src.begin(), t_src.end(), t_query);
+  std::size_t j = static_cast<std::size_t>(it - t_src.begin());
+  if (j == 0) return y_src[0];
+  return Lerp(t_src[j - 1], y_src[j - 1], t_src[j], y_src[j], t_query);
+}
+
+std::vector<double> LowPassFirstOrder(const std::vector<double>& t_s, const std::vector<double>& x,
+                                      double tau_s) {
+  std::vector<double> out(x.size());
+  if (x.empty()) return out;
+  out[0] = x[0];
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    const double dt = t_s[k] - t_s[k - 1];
+    const double a = dt / (tau_s + dt);
+    out[k] = out[k - 1] + a * (x[k] - out[k - 1]);
+  }
+  return out;
+}
+
+std::vector<double> HighPassFirstOrder(const std::vector<double>& t_s, const std::vector<double>& x,
+                                       double tau_s) {
+  std::vector<double> out(x.size());
+  if (x.empty()) return out;
+  out[0] = 0.0;
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    const double dt = t_s[k] - t_s[k - 1];
+    const double b = tau_s / (tau_s + dt);
+    out[k] = b * (out[k - 1] + x[k] - x[k - 1]);
+  }
+  return out;
+}
+
+double TimeConstantFromCutoff(double cutoff_hz) { return 1.0 / (2.0 * kPi * cutoff_hz); }
+
+std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window) {
+  // Running sums of x and x^2 over [k - h, k + h]: var = E[x^2] - E[x]^2 (values are centred on
+  // the first finite sample to keep the subtraction well conditioned).
+  const std::size_t n = x.size();
+  std::vector<double> out(n, kNaN);
+  double centre = 0.0;
+  for (double v : x) {
+    if (std::isfinite(v)) {
+      centre = v;
+      break;
+    }
+  }
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t count = 0;
+  auto add = [&](std::size_t i, int sign) {
+    const double v = x[i] - centre;
+    if (!std::isfinite(v)) return;
+    sum += sign * v;
+    sum2 += sign * v * v;
+    count = sign > 0 ? count + 1 : count - 1;
+  };
+  std::size_t hi = 0;  // one past the last index in the window
+  std::size_t lo = 0;  // first index in the window
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t want_hi = std::min(n, k + half_window + 1);
+    while (hi < want_hi) add(hi++, +1);
+    const std::size_t want_lo = k > half_window ? k - half_window : 0;
+    while (lo < want_lo) add(lo++, -1);
+    if (count > 1) {
+      const double mean = sum / static_cast<double>(count);
+      out[k] = std::sqrt(std::max(0.0, sum2 / static_cast<double>(count) - mean * mean));
+    }
+  }
+  return out;
+}
+
+std::vector<Interval> RunsLongerThan(const std::vector<double>& t_s, const std::vector<bool>& flags,
+                                     double min_duration_s) {
+  std::vector<Interval> runs;
+  std::size_t k = 0;
+  const std::size_t n = flags.size();
+  while (k < n) {
+    if (!flags[k]) {
+      ++k;
+      continue;
+    }
+    std::size_t end = k;
+    while (end < n && flags[end]) ++end;
+    if (t_s[end - 1] - t_s[k] >= min_duration_s) runs.push_back({k, end});
+    k = end;
+  }
+  return runs;
+}
+
+double Mean(const std::vector<double>& values) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v;
+    ++count;
+  }
+  return count ? sum / static_cast<double>(count) : kNaN;
+}
+
+double StdDev(const std::vector<double>& values) {
+  const double mean = Mean(values);
+  if (!std::isfinite(mean)) return kNaN;
+  double sum2 = 0.0;
+  std::size_t count = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum2 += (v - mean) * (v - mean);
+    ++count;
+  }
+  return std::sqrt(sum2 / static_cast<double>(count));
+}
+
+double Rms(const std::vector<double>& values) {
+  double sum2 = 0.0;
+  std::size_t count = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum2 += v * v;
+    ++count;
+  }
+  return count ? std::sqrt(sum2 / static_cast<double>(count)) : kNaN;
+}
+
+double Percentile(std::vector<double> values, double p) {
+  values.erase(
+      std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
+      values.end());
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
+  const std::size_t below = static_cast<std::size_t>(std::floor(rank));
+  const std::size_t above = std::min(values.size() - 1, below + 1);
+  return values[below] + (values[above] - values[below]) * (rank - static_cast<double>(below));
+}
+
+double Median(const std::vector<double>& values) { return Percentile(values, 50.0); }
+
+std::size_t CountFinite(const std::vector<double>& values) {
+  return static_cast<std::size_t>(
+      std::count_if(values.begin(), values.end(), [](double v) { return std::isfinite(v); }));
+}
+
+double MedianInterval(const std::vector<double>& t_s) {
+  if (t_s.size() < 2) return 0.0;
+  std::vector<double> dt(t_s.size() - 1);
+  for (std::size_t k = 1; k < t_s.size(); ++k) dt[k - 1] = t_s[k] - t_s[k - 1];
+  return Median(dt);
+}
+
+}  // namespace nav::signal
