@@ -31,7 +31,7 @@ struct StationaryOptions {
   double window_s = 1.0;                   // moving-variance window [s] (at least 3 samples)
   double accel_std_threshold_mps2 = 0.12;  // engine vibration at idle stays below [m/s^2]
   double gyro_std_threshold_radps = 0.02;  // [rad/s]
-  double gps_speed_threshold_mps = 0.5;    // GPS jitter at rest stays below [m/s]
+  double gps_speed_threshold_mps = 1.0;    // GPS jitter at rest stays below [m/s]
   double min_duration_s = 5.0;             // the report's minimum stop length [s]
   bool use_gps = true;                     // combine with GPS speed where available
 };
