@@ -4,11 +4,15 @@
 namespace nav::cli {
 
 int RunInspect(const std::vector<std::string>& args);
+int RunClosedForm(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"inspect", "what a log holds: streams, types, counts, rates, clocks, units, warnings",
        RunInspect},
+      {"closed-form",
+       "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
+       RunClosedForm},
   };
   return commands;
 }

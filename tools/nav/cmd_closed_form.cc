@@ -1,0 +1,239 @@
+// `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
+// and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "nav/closed_form/pipeline.h"
+#include "nav/core/error.h"
+#include "nav/io/load.h"
+#include "nav/metrics/closed_form_metrics.h"
+#include "nav/metrics/closed_form_output.h"
+
+namespace nav::cli {
+
+namespace {
+
+using closed_form::AlignmentMode;
+using closed_form::ClosedFormOptions;
+using closed_form::ComplementaryMode;
+using closed_form::DeadReckoningYaw;
+using closed_form::InitialYawSource;
+using closed_form::OffsetSource;
+using closed_form::PitchSource;
+using closed_form::SoftIronAngleRule;
+
+// The names given on the command line / config file for the enum options.
+struct Choices {
+  std::string angle_rule = "asin";
+  std::string initial_yaw = "magnetometer";
+  std::string cf_mode = "report";
+  std::string pitch_source = "auto";
+  std::string offset_source = "stationary";
+  std::string alignment = "estimated";
+  std::string dr_yaw = "complementary";
+};
+
+template <typename T>
+T Choose(const std::string& option, const std::string& value,
+         const std::vector<std::pair<std::string, T>>& table) {
+  std::string names;
+  for (const auto& [name, choice] : table) {
+    if (name == value) return choice;
+    names += (names.empty() ? "" : ", ") + name;
+  }
+  throw Error("--" + option + ": unknown value '" + value + "' (expected " + names + ")");
+}
+
+void Finish(const Choices& c, ClosedFormOptions& o) {
+  o.soft_iron.angle_rule = Choose<SoftIronAngleRule>(
+      "soft-iron-angle", c.angle_rule,
+      {{"asin", SoftIronAngleRule::kAsin}, {"atan2", SoftIronAngleRule::kAtan2}});
+  o.initial_yaw = Choose<InitialYawSource>(
+      "initial-yaw", c.initial_yaw,
+      {{"magnetometer", InitialYawSource::kMagnetometer}, {"zero", InitialYawSource::kZero}});
+  o.complementary.mode =
+      Choose<ComplementaryMode>("cf-mode", c.cf_mode,
+                                {{"report", ComplementaryMode::kReportBlend},
+                                 {"first-order", ComplementaryMode::kFirstOrder}});
+  o.forward_velocity.pitch_source =
+      Choose<PitchSource>("pitch-source", c.pitch_source,
+                          {{"auto", PitchSource::kAuto},
+                           {"onboard", PitchSource::kOnboard},
+                           {"accelerometer", PitchSource::kAccelerometer},
+                           {"none", PitchSource::kNone}});
+  o.forward_velocity.offset_source =
+      Choose<OffsetSource>("accel-offset", c.offset_source,
+                           {{"stationary", OffsetSource::kStationaryMean},
+                            {"mean", OffsetSource::kMean},
+                            {"none", OffsetSource::kNone}});
+  o.dead_reckoning.alignment = Choose<AlignmentMode>("alignment", c.alignment,
+                                                     {{"estimated", AlignmentMode::kEstimated},
+                                                      {"fixed", AlignmentMode::kFixedAngle},
+                                                      {"none", AlignmentMode::kNone}});
+  o.dead_reckoning_yaw =
+      Choose<DeadReckoningYaw>("dr-yaw", c.dr_yaw,
+                               {{"complementary", DeadReckoningYaw::kComplementary},
+                                {"magnetometer", DeadReckoningYaw::kCalibratedMagnetometer},
+                                {"gyro", DeadReckoningYaw::kGyro},
+                                {"onboard", DeadReckoningYaw::kOnboard}});
+}
+
+po::options_description PipelineOptions(ClosedFormOptions& o, Choices& c,
+                                        metrics::ClosedFormMetricsOptions& m) {
+  po::options_description d("Closed-form pipeline (defaults: the report's values)");
+  auto& sv = o.stationary;
+  auto& fv = o.forward_velocity;
+  auto& dr = o.dead_reckoning;
+  d.add_options()
+      // Steps 1-2: calibration.
+      ("soft-iron-angle", po::value(&c.angle_rule)->default_value(c.angle_rule),
+       "soft-iron angle of the farthest point: asin (report, theta = asin(y/r); wrong when that "
+       "point has x < 0) or atan2")(
+          "soft-iron-rotate-back", po::value(&o.soft_iron.rotate_back)->default_value(false),
+          "rotate the calibrated field back by +theta (the report does not) [bool]")
+      // Steps 3-5: yaw.
+      ("initial-yaw", po::value(&c.initial_yaw)->default_value(c.initial_yaw),
+       "initial gyro yaw: magnetometer (mean calibrated magnetometer yaw at the start) or zero")(
+          "initial-yaw-window",
+          po::value(&o.initial_yaw_window_s)->default_value(o.initial_yaw_window_s),
+          "averaging window of the initial yaw [s]")(
+          "cf-mode", po::value(&c.cf_mode)->default_value(c.cf_mode),
+          "complementary filter: report (alpha*yaw_gyro + (1-alpha)*yaw_mag) or first-order "
+          "(high-pass gyro yaw + low-pass magnetometer yaw)")(
+          "cf-alpha", po::value(&o.complementary.alpha)->default_value(o.complementary.alpha),
+          "report blend weight of the gyro yaw [-]")(
+          "cf-cutoff",
+          po::value(&o.complementary.cutoff_hz)->default_value(o.complementary.cutoff_hz),
+          "first-order filter crossover frequency (tau = 1/(2 pi fc)) [Hz]")
+      // Step 6: stationary windows and forward velocity.
+      ("stationary-window", po::value(&sv.window_s)->default_value(sv.window_s),
+       "moving-variance window of the stationary detector [s]")(
+          "stationary-accel-std",
+          po::value(&sv.accel_std_threshold_mps2)->default_value(sv.accel_std_threshold_mps2),
+          "stationary when the moving std of accel x is below [m/s^2]")(
+          "stationary-gyro-std",
+          po::value(&sv.gyro_std_threshold_radps)->default_value(sv.gyro_std_threshold_radps),
+          "... and the moving std of the gyro norm is below [rad/s]")(
+          "stationary-gps-speed",
+          po::value(&sv.gps_speed_threshold_mps)->default_value(sv.gps_speed_threshold_mps),
+          "... and the GPS speed (where available) is below [m/s]")(
+          "stationary-use-gps", po::value(&sv.use_gps)->default_value(sv.use_gps),
+          "combine the IMU test with GPS speed [bool]")(
+          "min-stationary", po::value(&sv.min_duration_s)->default_value(sv.min_duration_s),
+          "a stop must last this long to correct the bias (report: 5) [s]")(
+          "pitch-source", po::value(&c.pitch_source)->default_value(c.pitch_source),
+          "mean pitch for a_x cos(pitch): auto, onboard (report), accelerometer, none")(
+          "accel-offset", po::value(&c.offset_source)->default_value(c.offset_source),
+          "constant accel x offset: stationary (mean over stops), mean (whole drive), none")(
+          "vibration-threshold",
+          po::value(&fv.vibration_threshold_mps2)->default_value(fv.vibration_threshold_mps2),
+          "|a_x| below this is set to 0 (report: 0.3) [m/s^2]")(
+          "window-accel-bias",
+          po::value(&fv.remove_window_accel_bias)->default_value(fv.remove_window_accel_bias),
+          "subtract each stop's mean acceleration from later samples (report) [bool]")(
+          "window-velocity",
+          po::value(&fv.remove_window_velocity)->default_value(fv.remove_window_velocity),
+          "subtract each stop's mean speed from later samples [bool]")(
+          "clamp-negative", po::value(&fv.clamp_negative)->default_value(fv.clamp_negative),
+          "clamp negative speed to 0 [bool]")
+      // Step 10: lever arm.
+      ("min-omega-dot",
+       po::value(&o.lever_arm.min_abs_omega_dot_radps2)
+           ->default_value(o.lever_arm.min_abs_omega_dot_radps2),
+       "x_c uses samples with |omegadot| at least this (report: all finite) [rad/s^2]")
+      // Step 9: dead reckoning.
+      ("alignment", po::value(&c.alignment)->default_value(c.alignment),
+       "dead-reckoning alignment to GPS: estimated (first moving stretch), fixed (angle below), "
+       "none")("alignment-duration",
+               po::value(&dr.alignment_duration_s)->default_value(dr.alignment_duration_s),
+               "length of the first moving GPS stretch used for the alignment [s]")(
+          "alignment-speed", po::value(&dr.moving_speed_mps)->default_value(dr.moving_speed_mps),
+          "GPS speed that starts the moving stretch [m/s]")(
+          "fixed-rotation", po::value(&dr.fixed_rotation_deg)->default_value(dr.fixed_rotation_deg),
+          "rotation for --alignment fixed (report: 115, counter-clockwise) [deg]")(
+          "dr-yaw", po::value(&c.dr_yaw)->default_value(c.dr_yaw),
+          "yaw used for dead reckoning: complementary (report), magnetometer, gyro, onboard")
+      // Metrics.
+      ("heading-min-speed",
+       po::value(&m.heading.min_speed_mps)->default_value(m.heading.min_speed_mps),
+       "heading metrics use GPS intervals faster than this [m/s]")(
+          "drift-horizons",
+          po::value(&m.drift.horizons_s)
+              ->multitoken()
+              ->default_value(m.drift.horizons_s, "10 30 60 120 300"),
+          "dead-reckoning drift horizons after the alignment stretch [s]")(
+          "outage-durations",
+          po::value(&m.outage.durations_s)
+              ->multitoken()
+              ->default_value(m.outage.durations_s, "30 60 120"),
+          "GPS-outage lengths evaluated [s]")(
+          "outage-spacing", po::value(&m.outage.spacing_s)->default_value(m.outage.spacing_s),
+          "outages start every [s]")(
+          "outage-margin", po::value(&m.outage.margin_s)->default_value(m.outage.margin_s),
+          "first/last outage this far from the drive's ends [s]");
+  return d;
+}
+
+void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
+  for (const Warning& w : warnings) {
+    std::cout << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
+  }
+}
+
+}  // namespace
+
+int RunClosedForm(const std::vector<std::string>& args) {
+  std::vector<std::string> calibration_logs, drive_logs;
+  std::string out_dir, mounting;
+  LoadOptions load;
+  ClosedFormOptions options;
+  Choices choices;
+  metrics::ClosedFormMetricsOptions metric_options;
+
+  po::options_description io("Input and output");
+  io.add_options()("calibration", po::value(&calibration_logs)->composing(),
+                   "circles recording for the magnetometer calibration (repeatable: several "
+                   "files of one recording)")(
+      "drive", po::value(&drive_logs)->composing()->required(),
+      "driving recording (repeatable: several files of one recording)")(
+      "out", po::value(&out_dir)->required(), "output folder for the CSV files");
+  po::options_description all;
+  all.add(io)
+      .add(LoadOptionsDescription(load, mounting))
+      .add(PipelineOptions(options, choices, metric_options));
+  po::variables_map values;
+  if (!ParseCommandLine("closed-form", "--calibration CIRCLES_LOG --drive DRIVE_LOG --out DIR",
+                        args, all, po::positional_options_description(), values)) {
+    return 0;
+  }
+  FinishLoadOptions(mounting, load);
+  Finish(choices, options);
+  options.min_imu_rate_hz = load.min_imu_rate_hz;
+
+  Drive circles;
+  if (!calibration_logs.empty()) {
+    circles = LoadDrive(calibration_logs, load);
+    PrintWarnings("calibration log", circles.metadata.warnings);
+  }
+  const Drive drive = LoadDrive(drive_logs, load);
+  PrintWarnings("drive log", drive.metadata.warnings);
+
+  closed_form::ClosedFormResult result;
+  closed_form::ClosedFormPipeline(options).Run(calibration_logs.empty() ? nullptr : &circles, drive,
+                                               &result);
+  PrintWarnings("closed-form", result.warnings);
+  const metrics::MetricsTable table = metrics::EvaluateClosedForm(result, metric_options);
+  const std::vector<std::string> written = metrics::WriteClosedFormFiles(result, table, out_dir);
+
+  std::cout << "\nEstimated constants\n";
+  for (const metrics::MetricsRow& row : metrics::ClosedFormConstants(result)) {
+    std::cout << "  " << row.metric << " = " << row.value << " " << row.unit << "\n";
+  }
+  std::cout << "\nMetrics\n"
+            << table.ToText() << "\nwrote " << written.size() << " files to " << out_dir << "\n";
+  return 0;
+}
+
+}  // namespace nav::cli
