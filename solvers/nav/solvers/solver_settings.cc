@@ -1,5 +1,8 @@
 #include "nav/solvers/solver_settings.h"
 
+#include <cmath>
+#include <string>
+
 #include "nav/core/error.h"
 
 namespace nav::solvers {
@@ -25,6 +28,36 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   options.parameter_tolerance = settings.parameter_tolerance;
   options.minimizer_progress_to_stdout = settings.report_progress;
   return options;
+}
+
+}  // namespace nav::solvers
+
+namespace nav::solvers {
+
+ceres::LossFunction* MakeLoss(const LossSettings& settings) {
+  if (settings.type == "none") return nullptr;
+  RequirePositive(settings.scale, "loss scale for '" + settings.type + "'");
+  if (settings.type == "huber") return new ceres::HuberLoss(settings.scale);
+  if (settings.type == "cauchy") return new ceres::CauchyLoss(settings.scale);
+  throw Error("unknown loss '" + settings.type + "': expected none, huber or cauchy");
+}
+
+void RequirePositive(double value, const std::string& what) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    throw Error(what + " must be positive and finite (got " + std::to_string(value) + ")");
+  }
+}
+
+double SampleSigma(double density, double dt_s, const std::string& what) {
+  RequirePositive(density, what);
+  RequirePositive(dt_s, "sample interval for " + what);
+  return density / std::sqrt(dt_s);
+}
+
+double RandomWalkSigma(double density, double dt_s, const std::string& what) {
+  RequirePositive(density, what);
+  RequirePositive(dt_s, "interval for " + what);
+  return density * std::sqrt(dt_s);
 }
 
 }  // namespace nav::solvers

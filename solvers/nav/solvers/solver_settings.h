@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include <ceres/loss_function.h>
 #include <ceres/solver.h>
 
 namespace nav::solvers {
@@ -26,4 +27,45 @@ struct SolverSettings {
 // Builds Ceres options from the settings; throws nav::Error naming the bad value otherwise.
 ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings);
 
+}  // namespace nav::solvers
+
+namespace nav::solvers {
+
+// A robust loss for one factor family. `scale` is in units of the whitened residual (sigmas):
+// residuals below it are treated as inliers (quadratic), larger ones are down-weighted.
+//   "none":   rho(s) = s
+//   "huber":  rho(s) = s                          for s <= scale^2
+//             rho(s) = 2 scale sqrt(s) - scale^2  otherwise
+//   "cauchy": rho(s) = scale^2 log(1 + s / scale^2)
+// with s the squared whitened residual, as in ceres::HuberLoss / ceres::CauchyLoss.
+struct LossSettings {
+  std::string type = "huber";
+  double scale = 3.0;
+};
+
+// The ceres::LossFunction for the settings (nullptr for "none"); throws nav::Error on an unknown
+// type or a scale <= 0. The problem takes ownership.
+ceres::LossFunction* MakeLoss(const LossSettings& settings);
+
+// Throws nav::Error "<what> must be positive (got <value>)" unless value > 0 and finite. Every
+// noise parameter goes through this before it is used as a divisor.
+void RequirePositive(double value, const std::string& what);
+
+// Discretises a continuous-time white-noise density (unit/sqrt(Hz)) over an interval dt (s):
+//   sigma_sample = density / sqrt(dt)      (a sample averages the noise over dt)
+// For a random walk driven by that density, the increment over dt has
+//   sigma_increment = density * sqrt(dt).
+// Both throw nav::Error when density or dt is not positive.
+double SampleSigma(double density, double dt_s, const std::string& what);
+double RandomWalkSigma(double density, double dt_s, const std::string& what);
+
+}  // namespace nav::solvers
+
+namespace nav::solvers {
+// Settings for small dense problems (a handful of global parameters): dense QR.
+inline SolverSettings DenseSolverSettings() {
+  SolverSettings settings;
+  settings.linear_solver = "dense_qr";
+  return settings;
+}
 }  // namespace nav::solvers
