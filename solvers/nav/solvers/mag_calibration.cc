@@ -70,9 +70,18 @@ MagCalibration<kDim> LinearSphereFit(const std::vector<Eigen::Matrix<double, kDi
     b(row) = m.squaredNorm();
     ++row;
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  svd.setThreshold(kInitialFitTruncation);
-  const Eigen::VectorXd x = svd.solve(b);
+  // Normal equations, eigen-decomposed; weak directions (singular value below the truncation
+  // fraction of the largest) get no update: the minimum-norm solution.
+  const Eigen::MatrixXd normal = a.transpose() * a;
+  const Eigen::VectorXd rhs = a.transpose() * b;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(normal);
+  const double largest = eigen.eigenvalues().maxCoeff();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(kDim + 1);
+  for (int i = 0; i < kDim + 1; ++i) {
+    const double lambda = eigen.eigenvalues()(i);
+    if (lambda <= kInitialFitTruncation * kInitialFitTruncation * largest) continue;
+    x += eigen.eigenvectors().col(i) * (eigen.eigenvectors().col(i).dot(rhs) / lambda);
+  }
   MagCalibration<kDim> calibration;
   const Vector centre_scaled = x.template head<kDim>();
   calibration.hard_iron_tesla = mean + scale * centre_scaled;
@@ -313,14 +322,15 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
 
   // Names and tolerances of the free tangent coordinates.
   const char* axes[] = {"hard_iron_x", "hard_iron_y", "hard_iron_z"};
-  ParameterBlockInfo centre_info{centre.data(), {}, {}};
+  ParameterBlockInfo centre_info{centre.data(), {}, {}, unit};
   for (int i = 0; i < kDim; ++i) {
     centre_info.names.push_back(axes[i]);
     centre_info.tolerances.push_back(options.hard_iron_tolerance_fraction * field);  // [unit]
   }
   ParameterBlockInfo shape_info{shape.data(), ShapeNames<kDim>(type), {}};
   shape_info.tolerances.assign(shape_info.names.size(), options.soft_iron_tolerance);
-  ParameterBlockInfo field_info{&field, {"field"}, {options.field_tolerance_fraction * field}};
+  ParameterBlockInfo field_info{
+      &field, {"field"}, {options.field_tolerance_fraction * field}, unit};
   for (const auto* info : {&centre_info, &shape_info, &field_info}) {
     result.parameter_names.insert(result.parameter_names.end(), info->names.begin(),
                                   info->names.end());

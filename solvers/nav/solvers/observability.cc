@@ -7,7 +7,7 @@
 
 #include <ceres/covariance.h>
 #include <ceres/crs_matrix.h>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include "nav/core/error.h"
 
@@ -15,7 +15,7 @@ namespace nav::solvers {
 namespace {
 
 constexpr int kMaxDenseColumns = 4000;
-constexpr double kNullSpaceRatio = 1e-10;
+constexpr double kNullSpaceRatio = 1e-7;  // of singular values (1e-14 of eigenvalues)
 
 Eigen::MatrixXd DenseFromCrs(const ceres::CRSMatrix& crs) {
   Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
@@ -34,6 +34,7 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
   ObservabilityReport report;
   ceres::Problem::EvaluateOptions options;
   std::vector<double> tolerances;
+  std::vector<double> to_si;
   for (const auto& info : blocks) {
     if (problem.IsParameterBlockConstant(info.block)) continue;
     if (static_cast<int>(info.names.size()) != problem.ParameterBlockTangentSize(info.block) ||
@@ -42,8 +43,9 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
     }
     options.parameter_blocks.push_back(info.block);
     for (std::size_t i = 0; i < info.names.size(); ++i) {
-      report.parameters.push_back({info.names[i], 0.0, info.tolerances[i], true});
+      report.parameters.push_back({info.names[i], 0.0, info.tolerances[i] * info.unit_to_si, true});
       tolerances.push_back(info.tolerances[i]);
+      to_si.push_back(info.unit_to_si);
     }
   }
   const int columns = static_cast<int>(tolerances.size());
@@ -64,14 +66,16 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
   Eigen::MatrixXd jacobian = DenseFromCrs(crs);
   for (int j = 0; j < columns; ++j) jacobian.col(j) *= tolerances[j];
 
-  // SVD of the scaled Jacobian: J_s = U S V^T, so Cov_s = V S^-2 V^T.
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(jacobian, Eigen::ComputeThinV);
-  const Eigen::VectorXd& singular = svd.singularValues();
-  const double largest = singular.size() > 0 ? singular(0) : 0.0;
-  const double smallest = singular.size() == columns ? singular(columns - 1) : 0.0;
+  // Eigen-decomposition of the scaled information J_s^T J_s = V S^2 V^T (small: columns x
+  // columns), so Cov_s = V S^-2 V^T.
+  const Eigen::MatrixXd information = jacobian.transpose() * jacobian;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(information);
+  const Eigen::VectorXd eigenvalues = eigen.eigenvalues().cwiseMax(0.0);  // ascending
+  const Eigen::VectorXd singular = eigenvalues.cwiseSqrt();
+  const double largest = singular(columns - 1);
+  const double smallest = singular(0);
   report.reciprocal_condition = largest > 0.0 ? smallest / largest : 0.0;
-  const Eigen::MatrixXd& v = svd.matrixV();
-
+  const Eigen::MatrixXd& v = eigen.eigenvectors();
   for (int j = 0; j < columns; ++j) {
     double variance = 0.0;  // in units of tolerance^2
     for (int i = 0; i < singular.size(); ++i) {
@@ -82,9 +86,8 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
         variance += weight / (singular(i) * singular(i));
       }
     }
-    if (singular.size() < columns) variance = std::numeric_limits<double>::infinity();
     ParameterObservability& parameter = report.parameters[j];
-    parameter.data_std = std::sqrt(variance * variance_factor) * tolerances[j];
+    parameter.data_std = std::sqrt(variance * variance_factor) * tolerances[j] * to_si[j];
     parameter.observable = variance * variance_factor <= 1.0;
     if (!parameter.observable) report.unobservable.push_back(parameter.name);
   }
@@ -118,10 +121,8 @@ std::optional<Eigen::MatrixXd> TangentCovariance(ceres::Problem& problem,
     total += sizes.back();
   }
   ceres::Covariance::Options options;
-  options.algorithm_type = ceres::DENSE_SVD;
-  options.null_space_rank = 0;  // a rank-deficient problem fails instead of hiding the null space
-  options.min_reciprocal_condition_number = 1e-14;
-  if (total > 500) options.algorithm_type = ceres::SPARSE_QR;
+  // SPARSE_QR fails on a rank-deficient Jacobian instead of hiding the null space.
+  options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (std::size_t a = 0; a < const_blocks.size(); ++a) {

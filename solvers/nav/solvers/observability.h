@@ -6,7 +6,7 @@
 // parameter's unit), the data-only covariance in those units is (J_s^T J_s)^+ with
 // J_s = J diag(t). Its diagonal is the squared standard deviation of each parameter relative to
 // its tolerance; a parameter is unobservable when that ratio exceeds 1, or when it lies in the
-// numerical null space of J_s (singular values below 1e-10 of the largest). Marginal standard
+// numerical null space of J_s (singular values below 1e-7 of the largest). Marginal standard
 // deviations include every weak combination the parameter takes part in, so a hard-iron z offset
 // that trades off against the field magnitude is flagged even though neither column is zero.
 #pragma once
@@ -26,6 +26,7 @@ struct ParameterBlockInfo {
   double* block = nullptr;
   std::vector<std::string> names;
   std::vector<double> tolerances;  // in the coordinate's unit; must be > 0
+  double unit_to_si = 1.0;         // the report's data_std and tolerance are multiplied by this
 };
 
 struct ParameterObservability {
