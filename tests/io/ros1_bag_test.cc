@@ -218,6 +218,26 @@ INSTANTIATE_TEST_SUITE_P(AllCompressions, Ros1BagCompressionTest,
                          ::testing::Values(Ros1Compression::kNone, Ros1Compression::kBz2,
                                            Ros1Compression::kLz4));
 
+TEST(Ros1BagTest, WriterLayoutIsRosbags) {
+  const std::string bag = WriteRos1Bag({ImuTable(10, false), GpsTable(1)});
+  // The bag header record's header and padding add up to 4096 bytes: the first chunk is at 4117.
+  EXPECT_EQ(ChunkRecord(bag, 0), 13u + 4 + 4096 + 4);
+  // The index starts with the connection records.
+  const std::uint64_t index_pos = IndexPos(bag);
+  EXPECT_EQ(bag.find("op=\x07", index_pos), index_pos + 8);  // header_len, field_len, "op="
+}
+
+TEST(Ros1BagTest, EmptyBagHasNoTables) {
+  const LogContents contents = Read(WriteRos1Bag({}));
+  EXPECT_TRUE(contents.tables.empty());
+  EXPECT_TRUE(contents.warnings.empty()) << Warnings(contents);
+  MessageTable no_rows = ImuTable(0, false);
+  const LogContents one = Read(WriteRos1Bag({no_rows}));
+  ASSERT_EQ(one.tables.size(), 1u);  // the connection exists, with no messages
+  EXPECT_EQ(one.tables[0].size(), 0u);
+  EXPECT_EQ(one.tables[0].message_type, "lab4_driver/Vectornav");
+}
+
 TEST(Ros1BagTest, WriterNeedsRecordTimesAndAType) {
   MessageTable table = ImuTable(3, false);
   table.record_time_ns.clear();

@@ -196,7 +196,9 @@ class BagReader {
       *why = "index missing (index_pos is 0: the recording was not closed)";
       return false;
     }
-    if (index_pos_ < data_start_ || index_pos_ >= bytes_.size()) {
+    // An empty bag's index (no connections, no chunks) is empty: index_pos is the file size.
+    const bool empty_index = index_pos_ == bytes_.size() && chunk_count_ == 0 && conn_count_ == 0;
+    if (index_pos_ < data_start_ || (index_pos_ >= bytes_.size() && !empty_index)) {
       *why = "index missing (index_pos " + std::to_string(index_pos_) + " is past the end of the " +
              std::to_string(bytes_.size()) + "-byte file: it was cut off)";
       return false;

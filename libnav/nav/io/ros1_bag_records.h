@@ -26,8 +26,9 @@ enum Op : std::uint8_t {
   kOpConnection = 0x07,
 };
 
-// The bag header record is padded with spaces to this many bytes so it can be rewritten.
-inline constexpr std::size_t kBagHeaderRecordSize = 4096;
+// The bag header record's header and data (spaces) add up to this many bytes, so that it can be
+// rewritten in place when the bag is closed.
+inline constexpr std::size_t kBagHeaderBytes = 4096;
 
 struct Field {
   std::string_view name;

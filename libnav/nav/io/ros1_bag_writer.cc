@@ -159,8 +159,8 @@ class BagWriter {
     ros1_bag::AppendField(&header, "conn_count", static_cast<std::uint32_t>(connections_.size()));
     ros1_bag::AppendField(&header, "chunk_count", static_cast<std::uint32_t>(chunk_infos_.size()));
     ros1_bag::AppendField(&header, "op", static_cast<std::uint8_t>(ros1_bag::kOpBagHeader));
-    // Padding with spaces makes the record exactly kBagHeaderRecordSize bytes.
-    const std::size_t padding = ros1_bag::kBagHeaderRecordSize - 8 - header.size();
+    // Padding with spaces: header + data are kBagHeaderBytes, as rosbag writes it.
+    const std::size_t padding = ros1_bag::kBagHeaderBytes - header.size();
     ros1_bag::AppendRecord(out, header, std::string(padding, ' '));
   }
 
