@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -476,6 +477,38 @@ TEST(Ros1BagTest, ConnectionsOfOneTopicAreMergedInTimeOrder) {
   EXPECT_EQ(imu.size(), 40u);
   EXPECT_TRUE(std::is_sorted(imu.record_time_ns.begin(), imu.record_time_ns.end()));
   ExpectRowsEqual(first, imu, 20);
+}
+
+TEST(Ros1BagTest, RandomDamageNeverCrashesOrLosesMessagesSilently) {
+  const std::vector<MessageTable> tables = {ImuTable(120, false), GpsTable(4)};
+  std::mt19937 random(7);
+  for (Ros1Compression compression :
+       {Ros1Compression::kNone, Ros1Compression::kBz2, Ros1Compression::kLz4}) {
+    const std::string bag = WriteRos1Bag(tables, {compression, 4096});
+    for (int trial = 0; trial < 60; ++trial) {
+      std::string damaged = bag;
+      std::uniform_int_distribution<std::size_t> position(4117, damaged.size() - 1);
+      const int flips = 1 + trial % 8;
+      for (int i = 0; i < flips; ++i) {
+        damaged[position(random)] = static_cast<char>(random() & 0xff);
+      }
+      if (trial % 5 == 0) damaged.resize(position(random));
+      SCOPED_TRACE("compression " + std::to_string(static_cast<int>(compression)) + " trial " +
+                   std::to_string(trial));
+      LogContents contents;
+      ASSERT_NO_THROW(contents = Read(damaged));
+      std::size_t rows = 0;
+      for (const MessageTable& table : contents.tables) {
+        rows += table.size();
+        for (const Column& column : table.columns) ASSERT_EQ(column.size(), table.size());
+      }
+      EXPECT_LE(rows, 124u);
+      // Damage that loses messages is always reported.
+      if (rows < 124u) {
+        EXPECT_FALSE(contents.warnings.empty() && contents.skipped.Total() == 0);
+      }
+    }
+  }
 }
 
 // The real ROS1 recording: patel-avish's donut.bag inside donut.zip (MANIFEST.md).
