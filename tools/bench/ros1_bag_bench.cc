@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -149,6 +150,17 @@ MessageTable GpsTable(std::mt19937& random) {
   return table;
 }
 
+// Cuts the bag at its index position: a recording that was never closed (the reader scans).
+bool RemoveIndex(const std::string& path) {
+  const FileBytes file(path);
+  const std::size_t at = file.bytes().substr(0, 4096).find("index_pos=");
+  if (at == std::string_view::npos) return false;
+  std::uint64_t index_pos = 0;
+  std::memcpy(&index_pos, file.bytes().data() + at + 10, 8);
+  std::filesystem::resize_file(path, index_pos);
+  return true;
+}
+
 // Writes the benchmark's bag in a child process (so the parent's peak memory stays the reader's).
 std::string WriteBag(Ros1Compression compression) {
   const char* names[] = {"none", "bz2", "lz4"};
@@ -215,8 +227,9 @@ bool MeasureMemory(const std::string& path, double* peak_rss_mb, double* decoded
 
 void BM_ReadRos1Bag(benchmark::State& state) {
   const auto compression = static_cast<Ros1Compression>(state.range(0));
+  const bool with_index = state.range(1) != 0;
   const std::string path = WriteBag(compression);
-  if (path.empty()) {
+  if (path.empty() || (!with_index && !RemoveIndex(path))) {
     state.SkipWithError("could not write the benchmark bag");
     return;
   }
@@ -242,15 +255,19 @@ void BM_ReadRos1Bag(benchmark::State& state) {
   state.counters["decoded_MB"] = decoded_mb;
   state.counters["peak_rss_MB"] = peak_rss_mb;
   state.counters["peak_rss_over_decoded"] = peak_rss_mb / decoded_mb;
-  state.SetLabel(compression == Ros1Compression::kNone
-                     ? "uncompressed"
-                     : (compression == Ros1Compression::kLz4 ? "lz4 chunks" : "bz2 chunks"));
+  state.SetLabel(
+      std::string(compression == Ros1Compression::kNone
+                      ? "uncompressed"
+                      : (compression == Ros1Compression::kLz4 ? "lz4 chunks" : "bz2 chunks")) +
+      (with_index ? ", index" : ", no index (scan)"));
 }
 
 BENCHMARK(BM_ReadRos1Bag)
-    ->Arg(static_cast<int>(Ros1Compression::kNone))
-    ->Arg(static_cast<int>(Ros1Compression::kLz4))
-    ->Arg(static_cast<int>(Ros1Compression::kBz2))
+    ->ArgNames({"compression", "index"})
+    ->Args({static_cast<int>(Ros1Compression::kNone), 1})
+    ->Args({static_cast<int>(Ros1Compression::kNone), 0})
+    ->Args({static_cast<int>(Ros1Compression::kLz4), 1})
+    ->Args({static_cast<int>(Ros1Compression::kBz2), 1})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();

@@ -312,6 +312,11 @@ class BagReader {
         if (record.op == ros1_bag::kOpChunk) {
           ++chunks;
           ProcessChunk(record, data_truncated);
+          // Without an index the message counts are unknown: extrapolate from the first chunk
+          // so that columns are allocated once rather than grown by doubling.
+          if (chunks == 1)
+            ReserveExtrapolated(static_cast<double>(bytes_.size()) /
+                                static_cast<double>(record.end));
         } else if (record.op == ros1_bag::kOpConnection) {
           AddConnection(record);
         } else if (record.op == ros1_bag::kOpMessageData) {
@@ -596,6 +601,22 @@ class BagReader {
     for (std::size_t i = 0; i < rows.size(); ++i) {
       MessageTable& table = contents_.tables[i];
       const std::size_t wanted = table.record_time_ns.size() + rows[i];
+      table.record_time_ns.reserve(wanted);
+      for (Column& column : table.columns) {
+        if (column.kind == Column::Kind::kNumber) {
+          column.numbers.reserve(wanted);
+        } else {
+          column.texts.reserve(wanted);
+        }
+      }
+    }
+  }
+
+  void ReserveExtrapolated(double scale) {
+    for (MessageTable& table : contents_.tables) {
+      const std::size_t wanted = std::min<std::size_t>(
+          static_cast<std::size_t>(static_cast<double>(table.size()) * scale * 1.02) + 16,
+          bytes_.size() / 8);
       table.record_time_ns.reserve(wanted);
       for (Column& column : table.columns) {
         if (column.kind == Column::Kind::kNumber) {
