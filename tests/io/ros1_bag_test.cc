@@ -293,7 +293,8 @@ TEST(Ros1BagTest, CorruptIndexFallsBackToScanning) {
 
 TEST(Ros1BagTest, TruncatedBagKeepsEveryMessageBeforeTheCut) {
   const std::vector<MessageTable> tables = {ImuTable(600, false), GpsTable(15)};
-  for (Ros1Compression compression : {Ros1Compression::kNone, Ros1Compression::kLz4}) {
+  for (Ros1Compression compression :
+       {Ros1Compression::kNone, Ros1Compression::kBz2, Ros1Compression::kLz4}) {
     const std::string bag = WriteRos1Bag(tables, {compression, 8 * 1024});
     const std::uint64_t index_pos = IndexPos(bag);
     std::size_t previous_rows = 0;
@@ -392,7 +393,9 @@ TEST(Ros1BagTest, AbsurdLengthsAreErrorsNotAllocations) {
   std::memcpy(bag.data() + vnymr - 4, &huge, 4);
   LogContents contents = Read(bag);
   EXPECT_EQ(contents.skipped.Count("message not matching its definition"), 1u);
-  EXPECT_TRUE(HasWarning(contents, "ros1-bad-message", "string field VNYMR at byte"))
+  EXPECT_TRUE(HasWarning(contents, "ros1-bad-message",
+                         "(first: the message of record time 1679683297.280661600 s: string field "
+                         "VNYMR at byte"))
       << Warnings(contents);
   EXPECT_TRUE(HasWarning(contents, "ros1-bad-message", "claims 4294967280 bytes"));
   EXPECT_EQ(FindTable(contents, "/imu")->size(), 49u);

@@ -4,6 +4,7 @@
 #include <lz4frame.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -487,7 +488,14 @@ class BagReader {
     if (!decoders_[static_cast<std::size_t>(connection->decoder)].Decode(record.data, table,
                                                                          &error_)) {
       contents_.skipped.Add("message not matching its definition");
-      if (connection->decode_failures++ == 0) connection->first_failure = error_;
+      if (connection->decode_failures++ == 0) {
+        char when[32];
+        std::snprintf(when, sizeof(when), "%lld.%09lld",
+                      static_cast<long long>(time_ns / kNanosPerSecond),
+                      static_cast<long long>(time_ns % kNanosPerSecond));
+        connection->first_failure =
+            "the message of record time " + std::string(when) + " s: " + error_;
+      }
       return;
     }
     table.record_time_ns.push_back(time_ns);
