@@ -530,10 +530,8 @@ class BagReader {
     const Field* definition = ros1_bag::FindField(fields, "message_definition");
     Connection connection;
     connection.id = id;
+    if (topic == nullptr) topic = ros1_bag::FindField(fields, "topic");  // the data has it too
     connection.topic = topic != nullptr ? std::string(topic->value) : std::string();
-    if (const Field* data_topic = ros1_bag::FindField(fields, "topic"); topic == nullptr) {
-      if (data_topic != nullptr) connection.topic = std::string(data_topic->value);
-    }
     connection.type = type != nullptr ? std::string(type->value) : std::string();
     const std::string definition_text =
         definition != nullptr ? std::string(definition->value) : std::string();
