@@ -362,6 +362,9 @@ TEST(Csv, FileLevelProblemsThrowWithFileAndPosition) {
   EXPECT_NE(
       ErrorOf([] { Read("Time,ax,ay\n"); }).find("test.csv: line 2: no data rows after the header"),
       std::string::npos);
+  EXPECT_NE(
+      ErrorOf([] { Read("Time,ax,ay"); }).find("test.csv: line 2: no data rows after the header"),
+      std::string::npos);
   const std::string bag("#ROSBAG V2.0\nE\x00\x00\x00\x20\x01", 19);
   EXPECT_NE(ErrorOf([&] { Read(bag); }).find("test.csv: at byte 14: binary data (byte 0x00)"),
             std::string::npos)
@@ -560,6 +563,24 @@ TEST(CsvRealData, AmpomahCirclesImu) {
     valid += r.ok() && r.has_checksum;
   }
   EXPECT_EQ(valid, 6982u);
+}
+
+TEST(CsvRealData, AmpomahCirclesImuSameWithOneOrTwoThreads) {
+  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  CsvReadOptions one;
+  one.threads = 1;
+  const MessageTable a = ReadCsvFile(path, one).tables.at(0);
+  const MessageTable b = ReadCsvFile(path).tables.at(0);  // 4.2 MB: split in two halves
+  EXPECT_EQ(a.record_time_ns, b.record_time_ns);
+  ASSERT_EQ(a.columns.size(), b.columns.size());
+  for (std::size_t c = 0; c < a.columns.size(); ++c) {
+    EXPECT_EQ(a.columns[c].name, b.columns[c].name);
+    EXPECT_EQ(a.columns[c].texts, b.columns[c].texts) << a.columns[c].name;
+    ASSERT_EQ(a.columns[c].numbers.size(), b.columns[c].numbers.size());
+    for (std::size_t i = 0; i < a.columns[c].numbers.size(); ++i) {
+      ASSERT_EQ(a.columns[c].numbers[i], b.columns[c].numbers[i]) << a.columns[c].name << i;
+    }
+  }
 }
 
 TEST(CsvRealData, AmpomahCirclesGnss) {

@@ -658,11 +658,11 @@ LogContents ReadCsvFile(const std::string& path, const CsvReadOptions& options) 
   return ReadCsv(bytes.view(), options);
 }
 
-LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
-  const std::string& file = input.name;
-  std::string_view data = input.bytes;
-  std::size_t bom = 0;
-  if (StartsWith(data, "\xEF\xBB\xBF")) bom = 3;
+namespace {
+
+// Throws for an empty file or binary data; returns the size of a UTF-8 byte order mark.
+std::size_t CheckCsvText(const std::string& file, std::string_view data) {
+  const std::size_t bom = StartsWith(data, "\xEF\xBB\xBF") ? 3 : 0;
   if (TrimSpaces(data.substr(bom)).find_first_not_of("\r\n") == std::string_view::npos) {
     throw FileError(file, "empty file, expected CSV text (a header row or data rows)");
   }
@@ -673,85 +673,85 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
     throw FileErrorAtByte(file, binary,
                           std::string("binary data (byte ") + byte + "), expected CSV text");
   }
+  return bom;
+}
 
-  // The first non-blank record: a header, or the first data row.
+// What the first record says about the file.
+struct Layout {
+  bool header = false;
+  bool bagpy = false;
+  bool rostopic = false;
+  std::vector<std::string> names;  // header names ("" when headerless), one per logical field
+  std::size_t data_begin = 0;      // byte offset of the first data record
+  std::uint64_t data_first_line = 1;
+};
+
+Layout ReadLayout(const std::string& file, std::string_view data, std::size_t bom) {
   RecordScanner scanner(data, bom);
   std::vector<Field> raw;
   std::vector<Field> first;
   RecordProblem problem = RecordProblem::kNone;
-  std::size_t first_start = bom;
-  std::uint64_t first_line = 1;
+  Layout layout;
   while (true) {
-    first_start = scanner.pos();
-    first_line = scanner.newlines() + 1;
+    layout.data_begin = scanner.pos();
+    layout.data_first_line = scanner.newlines() + 1;
     if (!scanner.Next(&raw, &problem)) {
       throw FileError(file, "empty file, expected CSV text (a header row or data rows)");
     }
     if (!IsBlankRecord(raw)) break;
   }
   if (problem == RecordProblem::kUnterminatedQuote) {
-    throw FileErrorAtLine(file, first_line, "unterminated quote in the first row");
+    throw FileErrorAtLine(file, layout.data_first_line, "unterminated quote in the first row");
   }
   JoinSpills(raw, &first);
-
-  LogContents contents;
-  contents.files.push_back(file);
-  contents.format = "csv";
-  const bool header = IsHeader(first);
-  std::vector<std::string> names;
-  std::size_t data_begin = first_start;
-  std::uint64_t data_first_line = first_line;
-  bool rostopic = false;
-  bool bagpy = false;
-  if (header) {
-    for (const Field& field : first) names.push_back(std::string(TrimSpaces(Unescape(field))));
-    data_begin = scanner.pos();
-    data_first_line = scanner.newlines() + 1;
-    bagpy = names.front() == "Time";
-    rostopic = names.front() == "%time" ||
-               std::any_of(names.begin(), names.end(),
-                           [](const std::string& n) { return StartsWith(n, "field."); });
-    if (rostopic) {
-      for (std::string& name : names) {
-        if (StartsWith(name, "field.")) name = RostopicArrayName(name.substr(6));
-      }
-      contents.format = "rostopic-csv";
-    } else if (bagpy) {
-      contents.format = "bagpy-csv";
-    }
-  } else {
-    names.resize(first.size());
+  layout.header = IsHeader(first);
+  layout.names.resize(first.size());
+  if (!layout.header) return layout;
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    layout.names[i] = std::string(TrimSpaces(Unescape(first[i])));
   }
-
-  std::size_t sampled_bytes = 0;
-  std::size_t sampled_rows = 0;
-  const std::vector<ColumnVotes> votes =
-      SampleColumns(data, data_begin, first.size(), 256, &sampled_bytes, &sampled_rows);
-  if (sampled_rows == 0 && scanner.pos() >= data.size()) {
-    throw FileErrorAtLine(file, data_first_line, "no data rows after the header");
+  // The line after the header (which may end without a newline at the end of the file).
+  const std::uint64_t next_line = std::max(scanner.newlines() + 1, layout.data_first_line + 1);
+  if (scanner.pos() >= data.size()) {
+    throw FileErrorAtLine(file, next_line, "no data rows after the header");
   }
-  if (!header) {
-    int sentences = 0;
-    for (std::size_t c = 0; c < names.size(); ++c) {
-      if (votes[c].sentences * 2 > votes[c].numbers + votes[c].texts) {
-        names[c] = sentences++ == 0 ? "sentence" : "sentence_" + std::to_string(c);
-      }
+  layout.data_begin = scanner.pos();
+  layout.data_first_line = next_line;
+  std::vector<std::string>& names = layout.names;
+  layout.bagpy = names.front() == "Time";
+  layout.rostopic = names.front() == "%time" ||
+                    std::any_of(names.begin(), names.end(),
+                                [](const std::string& n) { return StartsWith(n, "field."); });
+  if (layout.rostopic) {
+    layout.bagpy = false;
+    for (std::string& name : names) {
+      if (StartsWith(name, "field.")) name = RostopicArrayName(name.substr(6));
     }
   }
-  MakeNamesUnique(&names);
-  const std::vector<std::string> renames = options.column_map.empty()
-                                               ? std::vector<std::string>()
-                                               : ApplyColumnMap(options.column_map, file, &names);
+  return layout;
+}
 
+// Headerless: names a column whose sampled values are mostly sentences "sentence".
+void NameSentenceColumns(const std::vector<ColumnVotes>& votes, std::vector<std::string>* names) {
+  int sentences = 0;
+  for (std::size_t c = 0; c < names->size(); ++c) {
+    if (votes[c].sentences * 2 > votes[c].numbers + votes[c].texts) {
+      (*names)[c] = sentences++ == 0 ? "sentence" : "sentence_" + std::to_string(c);
+    }
+  }
+}
+
+Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
+              const std::vector<ColumnVotes>& votes) {
   Plan plan;
   for (std::size_t c = 0; c < names.size(); ++c) {
     ColumnPlan column;
     column.name = names[c];
-    if (bagpy && c == 0 && names[c] == "Time") {
+    if (layout.bagpy && c == 0 && names[c] == "Time") {
       column.role = Role::kRecordSeconds;
-    } else if (rostopic && names[c] == "%time") {
+    } else if (layout.rostopic && names[c] == "%time") {
       column.role = Role::kRecordNanos;
-    } else if (rostopic && LastComponent(names[c]) == "stamp" && IsNumeric(votes[c])) {
+    } else if (layout.rostopic && LastComponent(names[c]) == "stamp" && IsNumeric(votes[c])) {
       column.role = Role::kStampNanos;
     } else {
       column.role = IsNumeric(votes[c]) ? Role::kNumber : Role::kText;
@@ -768,94 +768,123 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
     }
     plan.columns.push_back(column);
   }
+  return plan;
+}
 
-  const double bytes_per_row =
-      sampled_rows > 0 ? static_cast<double>(sampled_bytes) / static_cast<double>(sampled_rows)
-                       : 64.0;
-  const std::size_t estimated_rows =
-      static_cast<std::size_t>(static_cast<double>(data.size() - data_begin) / bytes_per_row *
-                               1.02) +
-      16;
-  Chunk rows = ParseRows(data, data_begin, plan, options.threads, estimated_rows);
-
+MessageTable BuildTable(const std::string& file, const Plan& plan, Chunk* rows) {
   MessageTable table;
   table.source_file = file;
   table.topic = FileStem(file);
-  table.record_time_ns = std::move(rows.record_times);
+  table.record_time_ns = std::move(rows->record_times);
+  const auto add = [&table](const std::string& name, Column::Kind kind) -> Column& {
+    Column& out = table.columns.emplace_back();
+    out.name = name;
+    out.kind = kind;
+    return out;
+  };
   for (const ColumnPlan& column : plan.columns) {
-    const auto add_number = [&](const std::string& name, std::size_t slot) {
-      Column out;
-      out.name = name;
-      out.kind = Column::Kind::kNumber;
-      out.numbers = std::move(rows.numbers[slot]);
-      table.columns.push_back(std::move(out));
-    };
     switch (column.role) {
       case Role::kNumber:
-        add_number(column.name, column.slot);
+        add(column.name, Column::Kind::kNumber).numbers = std::move(rows->numbers[column.slot]);
         break;
       case Role::kStampNanos:
-        add_number(column.name + ".secs", column.slot);
-        add_number(column.name + ".nsecs", column.slot + 1);
+        add(column.name + ".secs", Column::Kind::kNumber).numbers =
+            std::move(rows->numbers[column.slot]);
+        add(column.name + ".nsecs", Column::Kind::kNumber).numbers =
+            std::move(rows->numbers[column.slot + 1]);
         break;
-      case Role::kText: {
-        Column out;
-        out.name = column.name;
-        out.kind = Column::Kind::kText;
-        out.texts = std::move(rows.texts[column.slot]);
-        table.columns.push_back(std::move(out));
+      case Role::kText:
+        add(column.name, Column::Kind::kText).texts = std::move(rows->texts[column.slot]);
         break;
-      }
       case Role::kRecordSeconds:
       case Role::kRecordNanos:
         break;
     }
   }
+  return table;
+}
 
-  // Reports: what was detected and done, and every skip with its first lines.
-  if (!header) {
-    contents.warnings.push_back(
-        {"csv-headerless", file + ": no header row (the first row is data): columns named col0.." +
-                               "col" + std::to_string(names.size() - 1) +
-                               (plan.text_slots > 0 ? ", raw sentences in 'sentence'" : "")});
+// Warnings: what was detected and done, and every skip kind with its first lines.
+void Report(const std::string& file, const Layout& layout, const std::vector<std::string>& names,
+            const std::vector<std::string>& renames, const ColumnMap& map, const Chunk& rows,
+            std::vector<Warning>* warnings) {
+  if (!layout.header) {
+    const bool sentence = std::find(names.begin(), names.end(), "sentence") != names.end();
+    warnings->push_back({"csv-headerless", file +
+                                               ": no header row (the first row is data): "
+                                               "columns named col0..col" +
+                                               std::to_string(names.size() - 1) +
+                                               (sentence ? ", raw sentences in 'sentence'" : "")});
   }
   if (rows.rejoined_rows > 0) {
-    contents.warnings.push_back(
+    warnings->push_back(
         {"csv-sentence-rejoined", file + ": " + std::to_string(rows.rejoined_rows) +
                                       " rows had an unquoted raw sentence spread over several "
                                       "fields: re-joined into one text column"});
   }
   if (!renames.empty()) {
-    std::string message = file + ": column map " + options.column_map.source + " renamed ";
+    std::string message = file + ": column map " + map.source + " renamed ";
     for (std::size_t i = 0; i < renames.size(); ++i) message += (i ? ", " : "") + renames[i];
-    contents.warnings.push_back({"csv-column-map", message});
-  } else if (!options.column_map.empty()) {
-    contents.warnings.push_back(
-        {"csv-column-map-unused",
-         file + ": no column of the column map " + options.column_map.source + " is in this file"});
+    warnings->push_back({"csv-column-map", message});
+  } else if (!map.empty()) {
+    warnings->push_back({"csv-column-map-unused", file + ": no column of the column map " +
+                                                      map.source + " is in this file"});
   }
   if (rows.skipped.Total() > 0) {
     std::string message = file + ": skipped " + std::to_string(rows.skipped.Total()) + " of " +
                           std::to_string(rows.skipped.Total() + rows.rows) + " rows:";
     bool first_kind = true;
     for (const auto& [kind, count] : rows.skipped.counts()) {
-      std::vector<std::uint64_t> lines = rows.skip_lines[kind];
-      for (std::uint64_t& line : lines) line += data_first_line;
+      std::vector<std::uint64_t> lines = rows.skip_lines.at(kind);
+      for (std::uint64_t& line : lines) line += layout.data_first_line;
       message += std::string(first_kind ? " " : "; ") + std::to_string(count) + " " + kind + " (" +
                  JoinLines(lines, count) + ")";
       first_kind = false;
     }
-    contents.warnings.push_back({"csv-skipped-rows", message});
+    warnings->push_back({"csv-skipped-rows", message});
   }
+}
+
+}  // namespace
+
+LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
+  const std::string& file = input.name;
+  const std::string_view data = input.bytes;
+  const Layout layout = ReadLayout(file, data, CheckCsvText(file, data));
+
+  std::size_t sampled_bytes = 0;
+  std::size_t sampled_rows = 0;
+  const std::vector<ColumnVotes> votes = SampleColumns(data, layout.data_begin, layout.names.size(),
+                                                       256, &sampled_bytes, &sampled_rows);
+  std::vector<std::string> names = layout.names;
+  if (!layout.header) NameSentenceColumns(votes, &names);
+  MakeNamesUnique(&names);
+  const std::vector<std::string> renames = options.column_map.empty()
+                                               ? std::vector<std::string>()
+                                               : ApplyColumnMap(options.column_map, file, &names);
+  const Plan plan = MakePlan(layout, names, votes);
+
+  // Reserve for the rows the sample's bytes per row predict (+2 %).
+  const double bytes_per_row =
+      sampled_rows > 0 ? static_cast<double>(sampled_bytes) / static_cast<double>(sampled_rows)
+                       : 64.0;
+  const std::size_t estimated_rows = static_cast<std::size_t>(
+      static_cast<double>(data.size() - layout.data_begin) / bytes_per_row * 1.02 + 16.0);
+  Chunk rows = ParseRows(data, layout.data_begin, plan, options.threads, estimated_rows);
+
+  LogContents contents;
+  contents.files.push_back(file);
+  contents.format = layout.rostopic ? "rostopic-csv" : layout.bagpy ? "bagpy-csv" : "csv";
+  Report(file, layout, names, renames, options.column_map, rows, &contents.warnings);
   if (rows.rows == 0) {
-    throw FileErrorAtLine(
-        file, data_first_line,
-        "no valid data rows" + (contents.warnings.empty()
-                                    ? std::string()
-                                    : " (" + contents.warnings.back().message + ")"));
+    std::string why;
+    for (const Warning& w : contents.warnings) {
+      if (w.code == "csv-skipped-rows") why = " (" + w.message + ")";
+    }
+    throw FileErrorAtLine(file, layout.data_first_line, "no valid data rows" + why);
   }
+  contents.tables.push_back(BuildTable(file, plan, &rows));
   contents.skipped = std::move(rows.skipped);
-  contents.tables.push_back(std::move(table));
   return contents;
 }
 
