@@ -95,7 +95,7 @@ TEST(TextFields, FastDecimalPathAgreesWithFromCharsBitForBit) {
   }
 }
 
-TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
+TEST(Csv, BagpyExportExpandsTuplesAndKeepsQuotedSentencesWithCrLf) {
   // GIVEN a bagpy message_by_topic export: Time in seconds, covariance tuples as quoted strings,
   // and the raw sentence quoted with its CR/LF inside the quotes.
   const std::string text =
@@ -106,7 +106,7 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
       std::string(kVnymr) +
       "\r\n\"\n"
       "1678937272.781,2740,1678937272,752392196,imu1_frame,"
-      "\"(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)\",0.0002,\"" +
+      "\"(1.5, 0.0, 0.0, 0.0, 2e-3, 0.0, 0.0, 0.0, -1)\",0.0002,\"" +
       std::string(kVnymr) + "\r\n\"\n";
   const LogContents contents = Read(text);
   EXPECT_EQ(contents.format, "bagpy-csv");
@@ -117,13 +117,17 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
   EXPECT_EQ(table.record_time_ns[0], 1678937272738054300LL);
   EXPECT_EQ(table.record_time_ns[1], 1678937272781000000LL);
   EXPECT_EQ(table.Find("Time"), nullptr);  // it is the record time
-  EXPECT_EQ(table.columns.size(), 7u);
+  EXPECT_EQ(table.columns.size(), 15u);    // the 9-tuple became 9 columns
   EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[1], 752392196.0);
   EXPECT_EQ(Get(table, "header.frame_id").kind, Column::Kind::kText);
   EXPECT_EQ(Get(table, "header.frame_id").texts[0], "imu1_frame");
-  const Column& covariance = Get(table, "imu.orientation_covariance");
-  EXPECT_EQ(covariance.kind, Column::Kind::kText);
-  EXPECT_EQ(covariance.texts[0], "(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)");
+  // Named like the bag reader's fixed arrays, so a bag and its CSV export give the same names.
+  EXPECT_EQ(table.Find("imu.orientation_covariance"), nullptr);
+  EXPECT_EQ(table.columns[4].name, "imu.orientation_covariance[0]");
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[0], 0.0);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[1], 1.5);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[4]").numbers[1], 2e-3);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[8]").numbers[1], -1.0);
   EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
   const Column& sentence = Get(table, "VNYMR");
   ASSERT_EQ(sentence.kind, Column::Kind::kText);
@@ -152,8 +156,8 @@ TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
 
 TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   // GIVEN a headerless CSV (pandas to_csv(header=False)) where the raw sentence was written
-  // unquoted and spills over 13 fields, a covariance tuple spills over 3, and a numpy-repr
-  // covariance column holds garbage text.
+  // unquoted and spills over 13 fields, a covariance tuple spills over 3, and a covariance
+  // column holds numpy reprs and garbage.
   std::string sentence_no_checksum = kVnymr;
   sentence_no_checksum.resize(sentence_no_checksum.find('*'));
   const std::string text = "1678937272.738,0.471,-0.248,-9.751," + std::string(kVnymr) +
@@ -162,13 +166,13 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
                            std::string(kVnymr) +
                            "\\r\\n',(0.0, 1.0, 0.0),[0. 0. 0.]\n"
                            "1678937272.788,0.52,-0.26,-9.79," +
-                           sentence_no_checksum + ",(0.0, 0.0, 2.0),[1. 0. 0.]\n";
+                           sentence_no_checksum + ",(0.0, 0.0, 2.0),<memory at 0x7f3a>\n";
   const LogContents contents = Read(text);
   EXPECT_EQ(contents.format, "csv");
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 3u) << (contents.warnings.empty() ? ""
                                                             : contents.warnings.back().message);
-  ASSERT_EQ(table.columns.size(), 7u);
+  ASSERT_EQ(table.columns.size(), 9u);
   EXPECT_EQ(table.columns[0].name, "col0");
   EXPECT_DOUBLE_EQ(Get(table, "col0").numbers[2], 1678937272.788);
   EXPECT_DOUBLE_EQ(Get(table, "col3").numbers[1], -9.8);
@@ -178,8 +182,10 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   EXPECT_EQ(sentence.texts[1], "b'" + std::string(kVnymr) + "\\r\\n'");
   EXPECT_EQ(sentence.texts[2], sentence_no_checksum);
   for (const std::string& s : sentence.texts) EXPECT_TRUE(ParseVnymr(s).ok()) << s;
-  EXPECT_EQ(Get(table, "col5").texts[1], "(0.0, 1.0, 0.0)");
-  EXPECT_EQ(Get(table, "col6").kind, Column::Kind::kText);
+  EXPECT_EQ(Get(table, "col5[1]").numbers[1], 1.0);  // the re-joined tuple, expanded
+  EXPECT_EQ(Get(table, "col5[2]").numbers[2], 2.0);
+  EXPECT_EQ(Get(table, "col6").kind, Column::Kind::kText);  // garbage: kept as text
+  EXPECT_EQ(Get(table, "col6").texts[2], "<memory at 0x7f3a>");
   EXPECT_EQ(contents.skipped.Total(), 0u);
   bool headerless = false, rejoined = false;
   for (const Warning& w : contents.warnings) {
@@ -188,6 +194,39 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   }
   EXPECT_TRUE(headerless);
   EXPECT_TRUE(rejoined);
+}
+
+TEST(Csv, TupleValuesThatDoNotFitBecomeNaNAndTheRowIsKept) {
+  // GIVEN 20 good rows, then one tuple of the wrong size and one with a non-number: the columns
+  // stay tuple columns (90% of the values fit), the two bad values become NaN, rows are kept.
+  std::string text = "Time,cov,numpy,mixed\n";
+  for (int i = 0; i < 20; ++i) {
+    text += std::to_string(i) + ",\"(1.0, 2.0, 3.0)\",[0. 1. 2.]," +
+            (i % 4 == 0 ? "\"(1, 2, 3)\"" : "\"(1, 2)\"") + "\n";
+  }
+  text += "20,\"(1.0, 2.0)\",[0.  1.5e-3  nan],\"(1, 2)\"\n";  // line 22: cov has 2 elements
+  text += "21,\"(4.0, oops, 6.0)\",,\"(1, 2)\"\n";             // line 23: not numeric
+  text += "22,\"(7.0, 8.0, 9.0)\",[3. 4. 5.],\"(1, 2)\"\n";
+  const LogContents contents = Read(text);
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 23u);
+  EXPECT_EQ(contents.skipped.Total(), 0u);
+  EXPECT_EQ(Get(table, "cov[2]").numbers[0], 3.0);
+  EXPECT_TRUE(std::isnan(Get(table, "cov[0]").numbers[20]));
+  EXPECT_TRUE(std::isnan(Get(table, "cov[1]").numbers[21]));
+  EXPECT_EQ(Get(table, "cov[1]").numbers[22], 8.0);
+  EXPECT_EQ(Get(table, "numpy[1]").numbers[20], 1.5e-3);
+  EXPECT_TRUE(std::isnan(Get(table, "numpy[2]").numbers[20]));  // "nan" element
+  EXPECT_TRUE(std::isnan(Get(table, "numpy[0]").numbers[21]));  // empty
+  EXPECT_EQ(Get(table, "mixed").kind, Column::Kind::kText);     // 25% of another size: text
+  EXPECT_EQ(Get(table, "mixed").texts[0], "(1, 2, 3)");
+  bool reported = false;
+  for (const Warning& w : contents.warnings) {
+    reported |= w.code == "csv-tuple-mismatch" &&
+                w.message.find("2 tuple values") != std::string::npos &&
+                w.message.find("(lines 22, 23)") != std::string::npos;
+  }
+  EXPECT_TRUE(reported);
 }
 
 TEST(Csv, HeaderlessAllNumericAndSentenceOnlyRows) {
@@ -533,11 +572,14 @@ TEST(CsvRealData, AmpomahCirclesImu) {
   EXPECT_EQ(table.topic, "imu");
   ASSERT_EQ(table.size(), 6982u);
   EXPECT_EQ(contents.skipped.Total(), 0u);
-  // Header: Time + 30 columns, in file order.
-  ASSERT_EQ(table.columns.size(), 30u);
+  // Header: Time + 30 columns, in file order; the four 9-element covariance tuples expand to
+  // name[0]..name[8]: 30 - 4 + 36 = 62 columns.
+  ASSERT_EQ(table.columns.size(), 62u);
   EXPECT_EQ(table.columns[0].name, "header.seq");
-  EXPECT_EQ(table.columns[12].name, "imu.orientation_covariance");
-  EXPECT_EQ(table.columns[29].name, "VNYMR");
+  EXPECT_EQ(table.columns[12].name, "imu.orientation_covariance[0]");
+  EXPECT_EQ(table.columns[20].name, "imu.orientation_covariance[8]");
+  EXPECT_EQ(table.columns[21].name, "imu.angular_velocity.x");
+  EXPECT_EQ(table.columns[61].name, "VNYMR");
   EXPECT_EQ(table.record_time_ns.front(), 1678937272738054300LL);  // 1678937272.7380543
   EXPECT_NEAR(NanosToSeconds(table.record_time_ns.back() - table.record_time_ns.front()), 174.55,
               0.005);
@@ -548,8 +590,11 @@ TEST(CsvRealData, AmpomahCirclesImu) {
   // The quirk: the inner stamps' nsecs hold seconds. Raw values only; the assembler interprets.
   EXPECT_EQ(Get(table, "imu.header.stamp.nsecs").numbers[0], 1678937272.0);
   EXPECT_EQ(Get(table, "mag_field.header.stamp.nsecs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "imu.orientation_covariance").texts[0],
-            "(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)");
+  for (const char* name :
+       {"imu.orientation_covariance[0]", "imu.angular_velocity_covariance[4]",
+        "imu.linear_acceleration_covariance[8]", "mag_field.magnetic_field_covariance[3]"}) {
+    EXPECT_EQ(Get(table, name).numbers[0], 0.0) << name;  // "(0.0, 0.0, ...)" in the file
+  }
   EXPECT_DOUBLE_EQ(Get(table, "imu.orientation.x").numbers[0], 0.345820511707522);
   EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
   EXPECT_DOUBLE_EQ(Get(table, "imu.linear_acceleration.z").numbers[0], -9.751);

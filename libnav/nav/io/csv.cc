@@ -212,6 +212,38 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
   return joined_sentences;
 }
 
+// Elements of a numeric tuple "(0.0, 1e-3, ...)" or numpy's "[0. 0. 0.]" (separated by commas
+// and/or spaces) into out[0..max); returns their number, or -1 when `value` is not such a tuple
+// or has more than `max` elements. "nan" / "inf" elements are NaN / inf.
+constexpr int kMaxTupleSize = 64;
+
+int ParseTuple(std::string_view value, double* out, int max) {
+  value = TrimSpaces(value);
+  if (value.size() < 2) return -1;
+  const char close = value.front() == '(' ? ')' : value.front() == '[' ? ']' : '\0';
+  if (close == '\0' || value.back() != close) return -1;
+  value = value.substr(1, value.size() - 2);
+  int count = 0;
+  std::size_t pos = 0;
+  while (true) {
+    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
+    if (pos >= value.size()) break;
+    std::size_t end = pos;
+    while (end < value.size() && value[end] != ',' && value[end] != ' ' && value[end] != '\t') {
+      ++end;
+    }
+    if (count == max) return -1;
+    double element = kNaN;
+    const NumberStatus status = ParseDoubleField(value.substr(pos, end - pos), &element);
+    if (status == NumberStatus::kNonNumeric || status == NumberStatus::kEmpty) return -1;
+    out[count++] = element;  // NaN when it overflowed
+    pos = end;
+    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
+    if (pos < value.size() && value[pos] == ',') ++pos;
+  }
+  return count;
+}
+
 // ---------------------------------------------------------------------------------------------
 // The plan: what each logical column becomes.
 
@@ -221,12 +253,14 @@ enum class Role {
   kRecordSeconds,  // bagpy `Time`: decimal seconds -> record_time_ns
   kRecordNanos,    // rostopic `%time`: integer ns -> record_time_ns
   kStampNanos,     // rostopic stamp in one column of ns -> <name>.secs and <name>.nsecs
+  kTuple,          // numeric tuples of one size N -> <name>[0] .. <name>[N-1]
 };
 
 struct ColumnPlan {
   std::string name;
   Role role = Role::kNumber;
-  std::size_t slot = 0;  // index among numeric (kNumber, kStampNanos: 2 slots) or text columns
+  std::size_t slot = 0;  // index among numeric (kStampNanos: 2 slots, kTuple: N) or text columns
+  int tuple_size = 0;    // kTuple: N
 };
 
 struct Plan {
@@ -255,6 +289,8 @@ struct Chunk {
   std::size_t end_pos = 0;
   std::size_t rows = 0;
   std::size_t rejoined_rows = 0;
+  std::size_t tuple_mismatches = 0;  // tuple values that were not N numbers: set to NaN
+  std::vector<std::uint64_t> tuple_mismatch_lines;
 };
 
 class ChunkParser {
@@ -262,6 +298,8 @@ class ChunkParser {
   ChunkParser(const Plan& plan, Chunk* chunk) : plan_(plan), chunk_(chunk) {
     row_numbers_.resize(plan.numeric_slots);
     row_texts_.resize(plan.text_slots);
+    last_tuple_text_.resize(plan.columns.size());
+    last_tuple_values_.resize(plan.numeric_slots);
   }
 
   // Parses rows starting at data[begin] while a row starts before `stop`.
@@ -289,7 +327,7 @@ class ChunkParser {
         Skip(kSkipFieldCount, line);
         continue;
       }
-      if (const char* kind = ParseRow(logical)) {
+      if (const char* kind = ParseRow(logical, line)) {
         Skip(kind, line);
         continue;
       }
@@ -308,7 +346,7 @@ class ChunkParser {
   }
 
   // Parses a row into the row buffers; returns the skip kind, or nullptr when the row is good.
-  const char* ParseRow(const std::vector<Field>& fields) {
+  const char* ParseRow(const std::vector<Field>& fields, std::uint64_t line) {
     for (std::size_t c = 0; c < fields.size(); ++c) {
       const ColumnPlan& column = plan_.columns[c];
       const Field& field = fields[c];
@@ -362,6 +400,33 @@ class ChunkParser {
           row_numbers_[column.slot + 1] = static_cast<double>(nsecs);
           break;
         }
+        case Role::kTuple: {
+          // A tuple that is not N numbers does not break the row: its elements become NaN and
+          // the mismatch is reported.
+          double* out = row_numbers_.data() + column.slot;
+          double* last = last_tuple_values_.data() + column.slot;
+          std::string_view& last_text = last_tuple_text_[c];
+          if (!last_text.empty() && field.view() == last_text) {
+            // Covariance tuples repeat row after row: reuse the previous row's parse.
+            std::copy(last, last + column.tuple_size, out);
+            break;
+          }
+          const bool empty = TrimSpaces(field.view()).empty();
+          if (!empty && ParseTuple(field.view(), out, column.tuple_size) == column.tuple_size) {
+            last_text = field.view();
+            std::copy(out, out + column.tuple_size, last);
+          } else {
+            last_text = std::string_view();
+            std::fill(out, out + column.tuple_size, kNaN);
+            if (!empty) {
+              ++chunk_->tuple_mismatches;
+              if (chunk_->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
+                chunk_->tuple_mismatch_lines.push_back(line);
+              }
+            }
+          }
+          break;
+        }
       }
     }
     return nullptr;
@@ -382,6 +447,8 @@ class ChunkParser {
   Chunk* chunk_;
   std::vector<double> row_numbers_;
   std::vector<Field> row_texts_;
+  std::vector<std::string_view> last_tuple_text_;  // per column: the last tuple parsed
+  std::vector<double> last_tuple_values_;          // its elements, at the column's slots
   TimeNs row_time_ = 0;
 };
 
@@ -488,6 +555,8 @@ struct ColumnVotes {
   std::size_t numbers = 0;
   std::size_t texts = 0;
   std::size_t sentences = 0;
+  std::size_t tuples = 0;  // numeric tuples of the size of the first one, tuple_size
+  int tuple_size = -1;
 };
 
 std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
@@ -514,12 +583,22 @@ std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
       } else {
         ++votes[c].texts;
         if (IsSentence(v)) ++votes[c].sentences;
+        double elements[kMaxTupleSize];
+        const int size = ParseTuple(v, elements, kMaxTupleSize);
+        if (size > 0 && votes[c].tuple_size < 0) votes[c].tuple_size = size;
+        if (size > 0 && size == votes[c].tuple_size) ++votes[c].tuples;
       }
     }
   }
   *sampled_bytes = scanner.pos() - begin;
   *sampled_rows = rows;
   return votes;
+}
+
+// A tuple column when at least 90% of the non-empty sampled values are numeric tuples of the
+// size of the first one.
+bool IsTupleColumn(const ColumnVotes& votes) {
+  return votes.tuples > 0 && votes.tuples * 10 >= 9 * (votes.numbers + votes.texts);
 }
 
 // Numeric when most non-empty sampled values are numbers (an all-empty column is numeric): a
@@ -564,6 +643,12 @@ void Append(Chunk* into, Chunk&& from) {
   into->end_pos = from.end_pos;
   into->rows += from.rows;
   into->rejoined_rows += from.rejoined_rows;
+  for (const std::uint64_t line : from.tuple_mismatch_lines) {
+    if (into->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
+      into->tuple_mismatch_lines.push_back(line + into->newlines - from.newlines);
+    }
+  }
+  into->tuple_mismatches += from.tuple_mismatches;
 }
 
 // Parses data[begin, end) with one or two threads; the result is the same either way.
@@ -753,6 +838,9 @@ Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
       column.role = Role::kRecordNanos;
     } else if (layout.rostopic && LastComponent(names[c]) == "stamp" && IsNumeric(votes[c])) {
       column.role = Role::kStampNanos;
+    } else if (IsTupleColumn(votes[c])) {
+      column.role = Role::kTuple;
+      column.tuple_size = votes[c].tuple_size;
     } else {
       column.role = IsNumeric(votes[c]) ? Role::kNumber : Role::kText;
     }
@@ -760,9 +848,12 @@ Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
       if (plan.has_record_time) column.role = Role::kNumber;  // a second time column: keep it
       plan.has_record_time = true;
     }
-    if (column.role == Role::kNumber || column.role == Role::kStampNanos) {
+    if (column.role == Role::kNumber || column.role == Role::kStampNanos ||
+        column.role == Role::kTuple) {
       column.slot = plan.numeric_slots;
-      plan.numeric_slots += column.role == Role::kStampNanos ? 2 : 1;
+      plan.numeric_slots += column.role == Role::kStampNanos ? 2
+                            : column.role == Role::kTuple    ? column.tuple_size
+                                                             : 1;
     } else if (column.role == Role::kText) {
       column.slot = plan.text_slots++;
     }
@@ -796,6 +887,12 @@ MessageTable BuildTable(const std::string& file, const Plan& plan, Chunk* rows) 
       case Role::kText:
         add(column.name, Column::Kind::kText).texts = std::move(rows->texts[column.slot]);
         break;
+      case Role::kTuple:
+        for (int i = 0; i < column.tuple_size; ++i) {
+          add(column.name + "[" + std::to_string(i) + "]", Column::Kind::kNumber).numbers =
+              std::move(rows->numbers[column.slot + static_cast<std::size_t>(i)]);
+        }
+        break;
       case Role::kRecordSeconds:
       case Role::kRecordNanos:
         break;
@@ -821,6 +918,15 @@ void Report(const std::string& file, const Layout& layout, const std::vector<std
         {"csv-sentence-rejoined", file + ": " + std::to_string(rows.rejoined_rows) +
                                       " rows had an unquoted raw sentence spread over several "
                                       "fields: re-joined into one text column"});
+  }
+  if (rows.tuple_mismatches > 0) {
+    std::vector<std::uint64_t> lines = rows.tuple_mismatch_lines;
+    for (std::uint64_t& line : lines) line += layout.data_first_line;
+    warnings->push_back({"csv-tuple-mismatch",
+                         file + ": " + std::to_string(rows.tuple_mismatches) +
+                             " tuple values were not numeric tuples of the column's size: their "
+                             "elements are NaN (" +
+                             JoinLines(lines, rows.tuple_mismatches) + ")"});
   }
   if (!renames.empty()) {
     std::string message = file + ": column map " + map.source + " renamed ";

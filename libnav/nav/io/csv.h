@@ -4,7 +4,9 @@
 //
 //   bagpy       Time,header.seq,header.stamp.secs,...,imu.orientation_covariance,...,VNYMR
 //               `Time` (bag record time, decimal seconds) becomes record_time_ns exactly;
-//               covariance tuples "(0.0, ...)" and raw sentences (with CR/LF in quotes) stay text.
+//               raw sentences (with CR/LF in quotes) stay text; covariance tuples "(0.0, ...)"
+//               become one numeric column per element, name[0]..name[8], as the bag reader
+//               names fixed arrays.
 //   rostopic    %time,field.header.seq,field.header.stamp,...,field.orientation_covariance0
 //               `%time` (ns) becomes record_time_ns; "field." is stripped; a ROS stamp written
 //               as one column of nanoseconds becomes <name>.secs and <name>.nsecs (exact);
@@ -13,8 +15,10 @@
 //               sentence that spills unquoted over several fields is re-joined into one text
 //               column "sentence" (unquoted "(..., ...)" tuples are re-joined likewise).
 //   plain       any other header (t, ax, gx, lat, ...): names kept as written.
-// A column is numeric when most of its non-empty values in the first 256 rows parse as numbers
-// (empty values are NaN), else text. Rows that do not fit (wrong field count, text in a
+// A column is a tuple column when 90% of its non-empty values in the first 256 rows are numeric
+// tuples of one size N ("(a, b, c)", numpy's "[a b c]"): N numeric columns name[i], a value that
+// does not fit gives NaN elements (reported, the row is kept). Otherwise a column is numeric when
+// most of its non-empty sampled values parse as numbers (empty values are NaN), else text. Rows that do not fit (wrong field count, text in a
 // numeric column, nan/inf, bad time) are skipped and counted by kind; file-level problems throw.
 #pragma once
 
