@@ -27,6 +27,29 @@ struct Field {
 
 enum class RecordProblem { kNone, kUnterminatedQuote, kMalformedQuote };
 
+// Position of the first ',' or '\n' in data[pos, end), or end. Eight bytes at a time: for
+// w ^ 0x2C2C..., a byte equal to ',' becomes zero, and (x - 0x0101...) & ~x & 0x8080... sets
+// the high bit of the lowest zero byte exactly (bits above it may be spurious, so only the
+// lowest set bit, found by counting trailing zeros on a little-endian load, is used).
+inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::size_t end) {
+#if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
+  constexpr std::uint64_t kHighs = 0x8080808080808080ULL;
+  while (pos + 8 <= end) {
+    std::uint64_t word;
+    std::memcpy(&word, data + pos, 8);
+    const std::uint64_t comma = word ^ (kOnes * static_cast<std::uint64_t>(','));
+    const std::uint64_t newline = word ^ (kOnes * static_cast<std::uint64_t>('\n'));
+    const std::uint64_t hits =
+        ((comma - kOnes) & ~comma & kHighs) | ((newline - kOnes) & ~newline & kHighs);
+    if (hits != 0) return pos + static_cast<std::size_t>(__builtin_ctzll(hits) >> 3);
+    pos += 8;
+  }
+#endif
+  while (pos < end && data[pos] != ',' && data[pos] != '\n') ++pos;
+  return pos;
+}
+
 // Reads records from data[pos, end): a record may extend past `end` only when the caller's end
 // is a split point and the record started before it.
 class RecordScanner {
@@ -48,7 +71,7 @@ class RecordScanner {
         ReadQuoted(&field, problem);
       } else {
         const std::size_t start = pos_;
-        while (pos_ < end && data[pos_] != ',' && data[pos_] != '\n') ++pos_;
+        pos_ = FindCommaOrNewline(data, pos_, end);
         std::size_t stop = pos_;
         if (stop > start && data[stop - 1] == '\r') --stop;
         field.begin = data + start;
