@@ -689,7 +689,8 @@ Chunk ParseRows(std::string_view data, std::size_t begin, const Plan& plan, int 
   Chunk second;
   std::thread worker(
       [&] { ChunkParser(plan, &second).Parse(data, split, data.size(), estimated_rows / 2 + 16); });
-  ChunkParser(plan, &first).Parse(data, begin, split, estimated_rows / 2 + 16);
+  // The first half reserves room for all rows, so appending the second never reallocates.
+  ChunkParser(plan, &first).Parse(data, begin, split, estimated_rows + 16);
   worker.join();
   if (first.end_pos != split) {
     // The split was inside a record (stray quotes fooled the parity count): parse the rest
