@@ -174,7 +174,12 @@ void BM_ReadBagpyImuCsv(benchmark::State& state) {
   state.counters["file_MB"] = static_cast<double>(file.size()) / 1e6;
   state.counters["rows"] = static_cast<double>(rows);
 }
-BENCHMARK(BM_ReadBagpyImuCsv)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ReadBagpyImuCsv)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()  // CPU of both threads
+    ->UseRealTime();
 
 std::vector<std::string> SampleSentences(bool gga) {
   const MessageTable table = SyntheticImuTable(1000);
