@@ -383,6 +383,16 @@ TEST(Csv, BadRowsAreCountedByKindAndGoodRowsAroundThemKept) {
   EXPECT_NE(message.find("1 unterminated quote (line 12)"), std::string::npos) << message;
 }
 
+TEST(Csv, UnterminatedQuoteLosesOnlyItsLine) {
+  const LogContents contents = Read("Time,ax,name\n1,0.1,a\n2,0.2,\"open\n3,0.3,c\n4,0.4,d\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_EQ(Get(table, "name").texts[1], "c");
+  EXPECT_EQ(contents.skipped.Count("unterminated quote"), 1u);
+  EXPECT_NE(contents.warnings.back().message.find("unterminated quote (line 3)"), std::string::npos)
+      << contents.warnings.back().message;
+}
+
 TEST(Csv, LineNumbersCountNewlinesInsideQuotes) {
   const std::string text =
       "Time,s,v\n"

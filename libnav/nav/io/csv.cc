@@ -108,11 +108,16 @@ class RecordScanner {
     while (true) {
       const void* hit = quote < end ? std::memchr(data + quote, '"', end - quote) : nullptr;
       if (hit == nullptr) {
+        // No closing quote in the rest of the file: the record ends at its line end, so the
+        // lines after it are still read.
         *problem = RecordProblem::kUnterminatedQuote;
+        const void* newline = std::memchr(data + start, '\n', end - start);
+        const std::size_t stop =
+            newline == nullptr ? end
+                               : static_cast<std::size_t>(static_cast<const char*>(newline) - data);
         field->begin = data + start;
-        field->size = end - start;
-        newlines_ += static_cast<std::uint64_t>(std::count(data + start, data + end, '\n'));
-        pos_ = end;
+        field->size = stop - start;
+        pos_ = stop;
         return;
       }
       quote = static_cast<std::size_t>(static_cast<const char*>(hit) - data);
