@@ -229,6 +229,18 @@ TEST(Csv, TupleValuesThatDoNotFitBecomeNaNAndTheRowIsKept) {
   EXPECT_TRUE(reported);
 }
 
+TEST(Csv, SpilledSentenceWithoutChecksumStopsAtItsFieldCount) {
+  std::string bare = kVnymr;
+  bare.resize(bare.find('*'));
+  const LogContents contents = Read("1.0," + bare + ",note*1,7\n2.0," + bare + ",note*2,8\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 2u);
+  ASSERT_EQ(table.columns.size(), 4u);
+  EXPECT_EQ(Get(table, "sentence").texts[1], bare);
+  EXPECT_EQ(Get(table, "col2").texts[1], "note*2");
+  EXPECT_EQ(Get(table, "col3").numbers[1], 8.0);
+}
+
 TEST(Csv, HeaderlessAllNumericAndSentenceOnlyRows) {
   const LogContents numeric = Read("0.0,1,2\n0.025,3,4\n");
   ASSERT_EQ(numeric.tables[0].size(), 2u);

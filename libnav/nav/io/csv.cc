@@ -194,8 +194,9 @@ bool ClosesTuple(std::string_view v) {
   return !v.empty() && (v.back() == ')' || v.back() == ']');
 }
 
-// Logical fields of a record: an unquoted sentence runs to the field holding its checksum '*'
-// (or over its known field count, or to the end of the record); an unquoted "(a, b, ...)" or
+// Logical fields of a record: an unquoted sentence runs to the field holding its checksum '*',
+// at most over its known field count (else to the last unquoted field of the record); an unquoted
+// "(a, b, ...)" or
 // "[a b ...]" runs to the field that closes it. Returns the number of re-joined sentences.
 int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
   logical->clear();
@@ -211,16 +212,13 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
     }
     std::size_t last = i;
     if (IsSentence(f.view())) {
-      std::size_t k = i;
-      while (k < n && !raw[k].quoted && raw[k].view().find('*') == std::string_view::npos) ++k;
-      if (k < n && !raw[k].quoted) {
-        last = k;
-      } else {
-        const std::size_t known = KnownSentenceFields(f.view());
-        std::size_t limit = i;
-        while (limit + 1 < n && !raw[limit + 1].quoted) ++limit;
-        last = known > 0 ? std::min(i + known - 1, limit) : limit;
-      }
+      // The sentence can cover the unquoted fields from i to `limit` (at most its known count).
+      std::size_t limit = i;
+      while (limit + 1 < n && !raw[limit + 1].quoted) ++limit;
+      const std::size_t known = KnownSentenceFields(f.view());
+      if (known > 0) limit = std::min(i + known - 1, limit);
+      last = i;
+      while (last < limit && raw[last].view().find('*') == std::string_view::npos) ++last;
       if (last > i) ++joined_sentences;
     } else if (OpensTuple(TrimSpaces(f.view())) && !ClosesTuple(f.view())) {
       std::size_t k = i + 1;
