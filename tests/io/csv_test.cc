@@ -223,7 +223,7 @@ TEST(Csv, TupleValuesThatDoNotFitBecomeNaNAndTheRowIsKept) {
   bool reported = false;
   for (const Warning& w : contents.warnings) {
     reported |= w.code == "csv-tuple-mismatch" &&
-                w.message.find("2 tuple values") != std::string::npos &&
+                w.message.find("2 rows had a tuple") != std::string::npos &&
                 w.message.find("(lines 22, 23)") != std::string::npos;
   }
   EXPECT_TRUE(reported);

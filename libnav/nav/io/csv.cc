@@ -315,7 +315,7 @@ struct Chunk {
   std::size_t end_pos = 0;
   std::size_t rows = 0;
   std::size_t rejoined_rows = 0;
-  std::size_t tuple_mismatches = 0;  // tuple values that were not N numbers: set to NaN
+  std::size_t tuple_mismatches = 0;  // kept rows with a tuple that was not N numbers (NaN)
   std::vector<std::uint64_t> tuple_mismatch_lines;
 };
 
@@ -353,11 +353,11 @@ class ChunkParser {
         Skip(kSkipFieldCount, line);
         continue;
       }
-      if (const char* kind = ParseRow(logical, line)) {
+      if (const char* kind = ParseRow(logical)) {
         Skip(kind, line);
         continue;
       }
-      Commit();
+      Commit(line);
       if (joined > 0) ++chunk_->rejoined_rows;
     }
     chunk_->newlines = scanner.newlines();
@@ -372,7 +372,8 @@ class ChunkParser {
   }
 
   // Parses a row into the row buffers; returns the skip kind, or nullptr when the row is good.
-  const char* ParseRow(const std::vector<Field>& fields, std::uint64_t line) {
+  const char* ParseRow(const std::vector<Field>& fields) {
+    row_tuple_mismatch_ = false;
     for (std::size_t c = 0; c < fields.size(); ++c) {
       const ColumnPlan& column = plan_.columns[c];
       const Field& field = fields[c];
@@ -444,12 +445,7 @@ class ChunkParser {
           } else {
             last_text = std::string_view();
             std::fill(out, out + column.tuple_size, kNaN);
-            if (!empty) {
-              ++chunk_->tuple_mismatches;
-              if (chunk_->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
-                chunk_->tuple_mismatch_lines.push_back(line);
-              }
-            }
+            if (!empty) row_tuple_mismatch_ = true;
           }
           break;
         }
@@ -458,7 +454,13 @@ class ChunkParser {
     return nullptr;
   }
 
-  void Commit() {
+  void Commit(std::uint64_t line) {
+    if (row_tuple_mismatch_) {
+      ++chunk_->tuple_mismatches;
+      if (chunk_->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
+        chunk_->tuple_mismatch_lines.push_back(line);
+      }
+    }
     for (std::size_t i = 0; i < row_numbers_.size(); ++i) {
       chunk_->numbers[i].push_back(row_numbers_[i]);
     }
@@ -476,6 +478,7 @@ class ChunkParser {
   std::vector<std::string_view> last_tuple_text_;  // per column: the last tuple parsed
   std::vector<double> last_tuple_values_;          // its elements, at the column's slots
   TimeNs row_time_ = 0;
+  bool row_tuple_mismatch_ = false;  // a tuple of this row was set to NaN
 };
 
 // ---------------------------------------------------------------------------------------------
