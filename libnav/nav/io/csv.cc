@@ -954,7 +954,7 @@ void Report(const std::string& file, const Layout& layout, const std::vector<std
     for (std::uint64_t& line : lines) line += layout.data_first_line;
     warnings->push_back({"csv-tuple-mismatch",
                          file + ": " + std::to_string(rows.tuple_mismatches) +
-                             " tuple values were not numeric tuples of the column's size: their "
+                             " rows had a tuple that was not numbers of the column's size: its "
                              "elements are NaN (" +
                              JoinLines(lines, rows.tuple_mismatches) + ")"});
   }
