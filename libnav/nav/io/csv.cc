@@ -27,6 +27,29 @@ struct Field {
 
 enum class RecordProblem { kNone, kUnterminatedQuote, kMalformedQuote };
 
+// Position of the first ',' or '\n' in data[pos, end), or end. Eight bytes at a time: for
+// w ^ 0x2C2C..., a byte equal to ',' becomes zero, and (x - 0x0101...) & ~x & 0x8080... sets
+// the high bit of the lowest zero byte exactly (bits above it may be spurious, so only the
+// lowest set bit, found by counting trailing zeros on a little-endian load, is used).
+inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::size_t end) {
+#if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
+  constexpr std::uint64_t kHighs = 0x8080808080808080ULL;
+  while (pos + 8 <= end) {
+    std::uint64_t word;
+    std::memcpy(&word, data + pos, 8);
+    const std::uint64_t comma = word ^ (kOnes * static_cast<std::uint64_t>(','));
+    const std::uint64_t newline = word ^ (kOnes * static_cast<std::uint64_t>('\n'));
+    const std::uint64_t hits =
+        ((comma - kOnes) & ~comma & kHighs) | ((newline - kOnes) & ~newline & kHighs);
+    if (hits != 0) return pos + static_cast<std::size_t>(__builtin_ctzll(hits) >> 3);
+    pos += 8;
+  }
+#endif
+  while (pos < end && data[pos] != ',' && data[pos] != '\n') ++pos;
+  return pos;
+}
+
 // Reads records from data[pos, end): a record may extend past `end` only when the caller's end
 // is a split point and the record started before it.
 class RecordScanner {
@@ -48,7 +71,7 @@ class RecordScanner {
         ReadQuoted(&field, problem);
       } else {
         const std::size_t start = pos_;
-        while (pos_ < end && data[pos_] != ',' && data[pos_] != '\n') ++pos_;
+        pos_ = FindCommaOrNewline(data, pos_, end);
         std::size_t stop = pos_;
         if (stop > start && data[stop - 1] == '\r') --stop;
         field.begin = data + start;
@@ -85,11 +108,16 @@ class RecordScanner {
     while (true) {
       const void* hit = quote < end ? std::memchr(data + quote, '"', end - quote) : nullptr;
       if (hit == nullptr) {
+        // No closing quote in the rest of the file: the record ends at its line end, so the
+        // lines after it are still read.
         *problem = RecordProblem::kUnterminatedQuote;
+        const void* newline = std::memchr(data + start, '\n', end - start);
+        const std::size_t stop =
+            newline == nullptr ? end
+                               : static_cast<std::size_t>(static_cast<const char*>(newline) - data);
         field->begin = data + start;
-        field->size = end - start;
-        newlines_ += static_cast<std::uint64_t>(std::count(data + start, data + end, '\n'));
-        pos_ = end;
+        field->size = stop - start;
+        pos_ = stop;
         return;
       }
       quote = static_cast<std::size_t>(static_cast<const char*>(hit) - data);
@@ -166,8 +194,9 @@ bool ClosesTuple(std::string_view v) {
   return !v.empty() && (v.back() == ')' || v.back() == ']');
 }
 
-// Logical fields of a record: an unquoted sentence runs to the field holding its checksum '*'
-// (or over its known field count, or to the end of the record); an unquoted "(a, b, ...)" or
+// Logical fields of a record: an unquoted sentence runs to the field holding its checksum '*',
+// at most over its known field count (else to the last unquoted field of the record); an unquoted
+// "(a, b, ...)" or
 // "[a b ...]" runs to the field that closes it. Returns the number of re-joined sentences.
 int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
   logical->clear();
@@ -183,16 +212,13 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
     }
     std::size_t last = i;
     if (IsSentence(f.view())) {
-      std::size_t k = i;
-      while (k < n && !raw[k].quoted && raw[k].view().find('*') == std::string_view::npos) ++k;
-      if (k < n && !raw[k].quoted) {
-        last = k;
-      } else {
-        const std::size_t known = KnownSentenceFields(f.view());
-        std::size_t limit = i;
-        while (limit + 1 < n && !raw[limit + 1].quoted) ++limit;
-        last = known > 0 ? std::min(i + known - 1, limit) : limit;
-      }
+      // The sentence can cover the unquoted fields from i to `limit` (at most its known count).
+      std::size_t limit = i;
+      while (limit + 1 < n && !raw[limit + 1].quoted) ++limit;
+      const std::size_t known = KnownSentenceFields(f.view());
+      if (known > 0) limit = std::min(i + known - 1, limit);
+      last = i;
+      while (last < limit && raw[last].view().find('*') == std::string_view::npos) ++last;
       if (last > i) ++joined_sentences;
     } else if (OpensTuple(TrimSpaces(f.view())) && !ClosesTuple(f.view())) {
       std::size_t k = i + 1;
@@ -212,6 +238,38 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
   return joined_sentences;
 }
 
+// Elements of a numeric tuple "(0.0, 1e-3, ...)" or numpy's "[0. 0. 0.]" (separated by commas
+// and/or spaces) into out[0..max); returns their number, or -1 when `value` is not such a tuple
+// or has more than `max` elements. "nan" / "inf" elements are NaN / inf.
+constexpr int kMaxTupleSize = 64;
+
+int ParseTuple(std::string_view value, double* out, int max) {
+  value = TrimSpaces(value);
+  if (value.size() < 2) return -1;
+  const char close = value.front() == '(' ? ')' : value.front() == '[' ? ']' : '\0';
+  if (close == '\0' || value.back() != close) return -1;
+  value = value.substr(1, value.size() - 2);
+  int count = 0;
+  std::size_t pos = 0;
+  while (true) {
+    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
+    if (pos >= value.size()) break;
+    std::size_t end = pos;
+    while (end < value.size() && value[end] != ',' && value[end] != ' ' && value[end] != '\t') {
+      ++end;
+    }
+    if (count == max) return -1;
+    double element = kNaN;
+    const NumberStatus status = ParseDoubleField(value.substr(pos, end - pos), &element);
+    if (status == NumberStatus::kNonNumeric || status == NumberStatus::kEmpty) return -1;
+    out[count++] = element;  // NaN when it overflowed
+    pos = end;
+    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
+    if (pos < value.size() && value[pos] == ',') ++pos;
+  }
+  return count;
+}
+
 // ---------------------------------------------------------------------------------------------
 // The plan: what each logical column becomes.
 
@@ -221,12 +279,14 @@ enum class Role {
   kRecordSeconds,  // bagpy `Time`: decimal seconds -> record_time_ns
   kRecordNanos,    // rostopic `%time`: integer ns -> record_time_ns
   kStampNanos,     // rostopic stamp in one column of ns -> <name>.secs and <name>.nsecs
+  kTuple,          // numeric tuples of one size N -> <name>[0] .. <name>[N-1]
 };
 
 struct ColumnPlan {
   std::string name;
   Role role = Role::kNumber;
-  std::size_t slot = 0;  // index among numeric (kNumber, kStampNanos: 2 slots) or text columns
+  std::size_t slot = 0;  // index among numeric (kStampNanos: 2 slots, kTuple: N) or text columns
+  int tuple_size = 0;    // kTuple: N
 };
 
 struct Plan {
@@ -255,6 +315,8 @@ struct Chunk {
   std::size_t end_pos = 0;
   std::size_t rows = 0;
   std::size_t rejoined_rows = 0;
+  std::size_t tuple_mismatches = 0;  // kept rows with a tuple that was not N numbers (NaN)
+  std::vector<std::uint64_t> tuple_mismatch_lines;
 };
 
 class ChunkParser {
@@ -262,6 +324,8 @@ class ChunkParser {
   ChunkParser(const Plan& plan, Chunk* chunk) : plan_(plan), chunk_(chunk) {
     row_numbers_.resize(plan.numeric_slots);
     row_texts_.resize(plan.text_slots);
+    last_tuple_text_.resize(plan.columns.size());
+    last_tuple_values_.resize(plan.numeric_slots);
   }
 
   // Parses rows starting at data[begin] while a row starts before `stop`.
@@ -293,7 +357,7 @@ class ChunkParser {
         Skip(kind, line);
         continue;
       }
-      Commit();
+      Commit(line);
       if (joined > 0) ++chunk_->rejoined_rows;
     }
     chunk_->newlines = scanner.newlines();
@@ -309,6 +373,7 @@ class ChunkParser {
 
   // Parses a row into the row buffers; returns the skip kind, or nullptr when the row is good.
   const char* ParseRow(const std::vector<Field>& fields) {
+    row_tuple_mismatch_ = false;
     for (std::size_t c = 0; c < fields.size(); ++c) {
       const ColumnPlan& column = plan_.columns[c];
       const Field& field = fields[c];
@@ -362,12 +427,40 @@ class ChunkParser {
           row_numbers_[column.slot + 1] = static_cast<double>(nsecs);
           break;
         }
+        case Role::kTuple: {
+          // A tuple that is not N numbers does not break the row: its elements become NaN and
+          // the mismatch is reported.
+          double* out = row_numbers_.data() + column.slot;
+          double* last = last_tuple_values_.data() + column.slot;
+          std::string_view& last_text = last_tuple_text_[c];
+          if (!last_text.empty() && field.view() == last_text) {
+            // Covariance tuples repeat row after row: reuse the previous row's parse.
+            std::copy(last, last + column.tuple_size, out);
+            break;
+          }
+          const bool empty = TrimSpaces(field.view()).empty();
+          if (!empty && ParseTuple(field.view(), out, column.tuple_size) == column.tuple_size) {
+            last_text = field.view();
+            std::copy(out, out + column.tuple_size, last);
+          } else {
+            last_text = std::string_view();
+            std::fill(out, out + column.tuple_size, kNaN);
+            if (!empty) row_tuple_mismatch_ = true;
+          }
+          break;
+        }
       }
     }
     return nullptr;
   }
 
-  void Commit() {
+  void Commit(std::uint64_t line) {
+    if (row_tuple_mismatch_) {
+      ++chunk_->tuple_mismatches;
+      if (chunk_->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
+        chunk_->tuple_mismatch_lines.push_back(line);
+      }
+    }
     for (std::size_t i = 0; i < row_numbers_.size(); ++i) {
       chunk_->numbers[i].push_back(row_numbers_[i]);
     }
@@ -382,7 +475,10 @@ class ChunkParser {
   Chunk* chunk_;
   std::vector<double> row_numbers_;
   std::vector<Field> row_texts_;
+  std::vector<std::string_view> last_tuple_text_;  // per column: the last tuple parsed
+  std::vector<double> last_tuple_values_;          // its elements, at the column's slots
   TimeNs row_time_ = 0;
+  bool row_tuple_mismatch_ = false;  // a tuple of this row was set to NaN
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -488,6 +584,8 @@ struct ColumnVotes {
   std::size_t numbers = 0;
   std::size_t texts = 0;
   std::size_t sentences = 0;
+  std::size_t tuples = 0;  // numeric tuples of the size of the first one, tuple_size
+  int tuple_size = -1;
 };
 
 std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
@@ -514,12 +612,22 @@ std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
       } else {
         ++votes[c].texts;
         if (IsSentence(v)) ++votes[c].sentences;
+        double elements[kMaxTupleSize];
+        const int size = ParseTuple(v, elements, kMaxTupleSize);
+        if (size > 0 && votes[c].tuple_size < 0) votes[c].tuple_size = size;
+        if (size > 0 && size == votes[c].tuple_size) ++votes[c].tuples;
       }
     }
   }
   *sampled_bytes = scanner.pos() - begin;
   *sampled_rows = rows;
   return votes;
+}
+
+// A tuple column when at least 90% of the non-empty sampled values are numeric tuples of the
+// size of the first one.
+bool IsTupleColumn(const ColumnVotes& votes) {
+  return votes.tuples > 0 && votes.tuples * 10 >= 9 * (votes.numbers + votes.texts);
 }
 
 // Numeric when most non-empty sampled values are numbers (an all-empty column is numeric): a
@@ -564,6 +672,12 @@ void Append(Chunk* into, Chunk&& from) {
   into->end_pos = from.end_pos;
   into->rows += from.rows;
   into->rejoined_rows += from.rejoined_rows;
+  for (const std::uint64_t line : from.tuple_mismatch_lines) {
+    if (into->tuple_mismatch_lines.size() < kMaxLinesPerKind) {
+      into->tuple_mismatch_lines.push_back(line + into->newlines - from.newlines);
+    }
+  }
+  into->tuple_mismatches += from.tuple_mismatches;
 }
 
 // Parses data[begin, end) with one or two threads; the result is the same either way.
@@ -581,7 +695,8 @@ Chunk ParseRows(std::string_view data, std::size_t begin, const Plan& plan, int 
   Chunk second;
   std::thread worker(
       [&] { ChunkParser(plan, &second).Parse(data, split, data.size(), estimated_rows / 2 + 16); });
-  ChunkParser(plan, &first).Parse(data, begin, split, estimated_rows / 2 + 16);
+  // The first half reserves room for all rows, so appending the second never reallocates.
+  ChunkParser(plan, &first).Parse(data, begin, split, estimated_rows + 16);
   worker.join();
   if (first.end_pos != split) {
     // The split was inside a record (stray quotes fooled the parity count): parse the rest
@@ -658,11 +773,11 @@ LogContents ReadCsvFile(const std::string& path, const CsvReadOptions& options) 
   return ReadCsv(bytes.view(), options);
 }
 
-LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
-  const std::string& file = input.name;
-  std::string_view data = input.bytes;
-  std::size_t bom = 0;
-  if (StartsWith(data, "\xEF\xBB\xBF")) bom = 3;
+namespace {
+
+// Throws for an empty file or binary data; returns the size of a UTF-8 byte order mark.
+std::size_t CheckCsvText(const std::string& file, std::string_view data) {
+  const std::size_t bom = StartsWith(data, "\xEF\xBB\xBF") ? 3 : 0;
   if (TrimSpaces(data.substr(bom)).find_first_not_of("\r\n") == std::string_view::npos) {
     throw FileError(file, "empty file, expected CSV text (a header row or data rows)");
   }
@@ -673,86 +788,89 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
     throw FileErrorAtByte(file, binary,
                           std::string("binary data (byte ") + byte + "), expected CSV text");
   }
+  return bom;
+}
 
-  // The first non-blank record: a header, or the first data row.
+// What the first record says about the file.
+struct Layout {
+  bool header = false;
+  bool bagpy = false;
+  bool rostopic = false;
+  std::vector<std::string> names;  // header names ("" when headerless), one per logical field
+  std::size_t data_begin = 0;      // byte offset of the first data record
+  std::uint64_t data_first_line = 1;
+};
+
+Layout ReadLayout(const std::string& file, std::string_view data, std::size_t bom) {
   RecordScanner scanner(data, bom);
   std::vector<Field> raw;
   std::vector<Field> first;
   RecordProblem problem = RecordProblem::kNone;
-  std::size_t first_start = bom;
-  std::uint64_t first_line = 1;
+  Layout layout;
   while (true) {
-    first_start = scanner.pos();
-    first_line = scanner.newlines() + 1;
+    layout.data_begin = scanner.pos();
+    layout.data_first_line = scanner.newlines() + 1;
     if (!scanner.Next(&raw, &problem)) {
       throw FileError(file, "empty file, expected CSV text (a header row or data rows)");
     }
     if (!IsBlankRecord(raw)) break;
   }
   if (problem == RecordProblem::kUnterminatedQuote) {
-    throw FileErrorAtLine(file, first_line, "unterminated quote in the first row");
+    throw FileErrorAtLine(file, layout.data_first_line, "unterminated quote in the first row");
   }
   JoinSpills(raw, &first);
-
-  LogContents contents;
-  contents.files.push_back(file);
-  contents.format = "csv";
-  const bool header = IsHeader(first);
-  std::vector<std::string> names;
-  std::size_t data_begin = first_start;
-  std::uint64_t data_first_line = first_line;
-  bool rostopic = false;
-  bool bagpy = false;
-  if (header) {
-    for (const Field& field : first) names.push_back(std::string(TrimSpaces(Unescape(field))));
-    data_begin = scanner.pos();
-    data_first_line = scanner.newlines() + 1;
-    bagpy = names.front() == "Time";
-    rostopic = names.front() == "%time" ||
-               std::any_of(names.begin(), names.end(),
-                           [](const std::string& n) { return StartsWith(n, "field."); });
-    if (rostopic) {
-      for (std::string& name : names) {
-        if (StartsWith(name, "field.")) name = RostopicArrayName(name.substr(6));
-      }
-      contents.format = "rostopic-csv";
-    } else if (bagpy) {
-      contents.format = "bagpy-csv";
-    }
-  } else {
-    names.resize(first.size());
+  layout.header = IsHeader(first);
+  layout.names.resize(first.size());
+  if (!layout.header) return layout;
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    layout.names[i] = std::string(TrimSpaces(Unescape(first[i])));
   }
-
-  std::size_t sampled_bytes = 0;
-  std::size_t sampled_rows = 0;
-  const std::vector<ColumnVotes> votes =
-      SampleColumns(data, data_begin, first.size(), 256, &sampled_bytes, &sampled_rows);
-  if (sampled_rows == 0 && scanner.pos() >= data.size()) {
-    throw FileErrorAtLine(file, data_first_line, "no data rows after the header");
+  // The line after the header (which may end without a newline at the end of the file).
+  const std::uint64_t next_line = std::max(scanner.newlines() + 1, layout.data_first_line + 1);
+  if (scanner.pos() >= data.size()) {
+    throw FileErrorAtLine(file, next_line, "no data rows after the header");
   }
-  if (!header) {
-    int sentences = 0;
-    for (std::size_t c = 0; c < names.size(); ++c) {
-      if (votes[c].sentences * 2 > votes[c].numbers + votes[c].texts) {
-        names[c] = sentences++ == 0 ? "sentence" : "sentence_" + std::to_string(c);
-      }
+  layout.data_begin = scanner.pos();
+  layout.data_first_line = next_line;
+  std::vector<std::string>& names = layout.names;
+  layout.bagpy = names.front() == "Time";
+  layout.rostopic = names.front() == "%time" ||
+                    std::any_of(names.begin(), names.end(),
+                                [](const std::string& n) { return StartsWith(n, "field."); });
+  if (layout.rostopic) {
+    layout.bagpy = false;
+    for (std::string& name : names) {
+      if (StartsWith(name, "field.")) name = RostopicArrayName(name.substr(6));
     }
   }
-  MakeNamesUnique(&names);
-  const std::vector<std::string> renames = options.column_map.empty()
-                                               ? std::vector<std::string>()
-                                               : ApplyColumnMap(options.column_map, file, &names);
+  return layout;
+}
 
+// Headerless: names a column whose sampled values are mostly sentences "sentence".
+void NameSentenceColumns(const std::vector<ColumnVotes>& votes, std::vector<std::string>* names) {
+  int sentences = 0;
+  for (std::size_t c = 0; c < names->size(); ++c) {
+    if (votes[c].sentences * 2 > votes[c].numbers + votes[c].texts) {
+      (*names)[c] = sentences++ == 0 ? "sentence" : "sentence_" + std::to_string(c);
+    }
+  }
+}
+
+Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
+              const std::vector<ColumnVotes>& votes) {
   Plan plan;
   for (std::size_t c = 0; c < names.size(); ++c) {
     ColumnPlan column;
     column.name = names[c];
-    if (bagpy && c == 0 && names[c] == "Time") {
+    if (layout.bagpy && c == 0 && names[c] == "Time") {
       column.role = Role::kRecordSeconds;
-    } else if (rostopic && names[c] == "%time") {
+    } else if (layout.rostopic && names[c] == "%time") {
       column.role = Role::kRecordNanos;
-    } else if (rostopic && LastComponent(names[c]) == "stamp" && IsNumeric(votes[c])) {
+    } else if (layout.rostopic && LastComponent(names[c]) == "stamp" && IsNumeric(votes[c])) {
       column.role = Role::kStampNanos;
+    } else if (IsTupleColumn(votes[c])) {
+      column.role = Role::kTuple;
+      column.tuple_size = votes[c].tuple_size;
     } else {
       column.role = IsNumeric(votes[c]) ? Role::kNumber : Role::kText;
     }
@@ -760,102 +878,149 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
       if (plan.has_record_time) column.role = Role::kNumber;  // a second time column: keep it
       plan.has_record_time = true;
     }
-    if (column.role == Role::kNumber || column.role == Role::kStampNanos) {
+    if (column.role == Role::kNumber || column.role == Role::kStampNanos ||
+        column.role == Role::kTuple) {
       column.slot = plan.numeric_slots;
-      plan.numeric_slots += column.role == Role::kStampNanos ? 2 : 1;
+      plan.numeric_slots += column.role == Role::kStampNanos ? 2
+                            : column.role == Role::kTuple    ? column.tuple_size
+                                                             : 1;
     } else if (column.role == Role::kText) {
       column.slot = plan.text_slots++;
     }
     plan.columns.push_back(column);
   }
+  return plan;
+}
 
-  const double bytes_per_row =
-      sampled_rows > 0 ? static_cast<double>(sampled_bytes) / static_cast<double>(sampled_rows)
-                       : 64.0;
-  const std::size_t estimated_rows =
-      static_cast<std::size_t>(static_cast<double>(data.size() - data_begin) / bytes_per_row *
-                               1.02) +
-      16;
-  Chunk rows = ParseRows(data, data_begin, plan, options.threads, estimated_rows);
-
+MessageTable BuildTable(const std::string& file, const Plan& plan, Chunk* rows) {
   MessageTable table;
   table.source_file = file;
   table.topic = FileStem(file);
-  table.record_time_ns = std::move(rows.record_times);
+  table.record_time_ns = std::move(rows->record_times);
+  const auto add = [&table](const std::string& name, Column::Kind kind) -> Column& {
+    Column& out = table.columns.emplace_back();
+    out.name = name;
+    out.kind = kind;
+    return out;
+  };
   for (const ColumnPlan& column : plan.columns) {
-    const auto add_number = [&](const std::string& name, std::size_t slot) {
-      Column out;
-      out.name = name;
-      out.kind = Column::Kind::kNumber;
-      out.numbers = std::move(rows.numbers[slot]);
-      table.columns.push_back(std::move(out));
-    };
     switch (column.role) {
       case Role::kNumber:
-        add_number(column.name, column.slot);
+        add(column.name, Column::Kind::kNumber).numbers = std::move(rows->numbers[column.slot]);
         break;
       case Role::kStampNanos:
-        add_number(column.name + ".secs", column.slot);
-        add_number(column.name + ".nsecs", column.slot + 1);
+        add(column.name + ".secs", Column::Kind::kNumber).numbers =
+            std::move(rows->numbers[column.slot]);
+        add(column.name + ".nsecs", Column::Kind::kNumber).numbers =
+            std::move(rows->numbers[column.slot + 1]);
         break;
-      case Role::kText: {
-        Column out;
-        out.name = column.name;
-        out.kind = Column::Kind::kText;
-        out.texts = std::move(rows.texts[column.slot]);
-        table.columns.push_back(std::move(out));
+      case Role::kText:
+        add(column.name, Column::Kind::kText).texts = std::move(rows->texts[column.slot]);
         break;
-      }
+      case Role::kTuple:
+        for (int i = 0; i < column.tuple_size; ++i) {
+          add(column.name + "[" + std::to_string(i) + "]", Column::Kind::kNumber).numbers =
+              std::move(rows->numbers[column.slot + static_cast<std::size_t>(i)]);
+        }
+        break;
       case Role::kRecordSeconds:
       case Role::kRecordNanos:
         break;
     }
   }
+  return table;
+}
 
-  // Reports: what was detected and done, and every skip with its first lines.
-  if (!header) {
-    contents.warnings.push_back(
-        {"csv-headerless", file + ": no header row (the first row is data): columns named col0.." +
-                               "col" + std::to_string(names.size() - 1) +
-                               (plan.text_slots > 0 ? ", raw sentences in 'sentence'" : "")});
+// Warnings: what was detected and done, and every skip kind with its first lines.
+void Report(const std::string& file, const Layout& layout, const std::vector<std::string>& names,
+            const std::vector<std::string>& renames, const ColumnMap& map, const Chunk& rows,
+            std::vector<Warning>* warnings) {
+  if (!layout.header) {
+    const bool sentence = std::find(names.begin(), names.end(), "sentence") != names.end();
+    warnings->push_back({"csv-headerless", file +
+                                               ": no header row (the first row is data): "
+                                               "columns named col0..col" +
+                                               std::to_string(names.size() - 1) +
+                                               (sentence ? ", raw sentences in 'sentence'" : "")});
   }
   if (rows.rejoined_rows > 0) {
-    contents.warnings.push_back(
+    warnings->push_back(
         {"csv-sentence-rejoined", file + ": " + std::to_string(rows.rejoined_rows) +
                                       " rows had an unquoted raw sentence spread over several "
                                       "fields: re-joined into one text column"});
   }
+  if (rows.tuple_mismatches > 0) {
+    std::vector<std::uint64_t> lines = rows.tuple_mismatch_lines;
+    for (std::uint64_t& line : lines) line += layout.data_first_line;
+    warnings->push_back({"csv-tuple-mismatch",
+                         file + ": " + std::to_string(rows.tuple_mismatches) +
+                             " rows had a tuple that was not numbers of the column's size: its "
+                             "elements are NaN (" +
+                             JoinLines(lines, rows.tuple_mismatches) + ")"});
+  }
   if (!renames.empty()) {
-    std::string message = file + ": column map " + options.column_map.source + " renamed ";
+    std::string message = file + ": column map " + map.source + " renamed ";
     for (std::size_t i = 0; i < renames.size(); ++i) message += (i ? ", " : "") + renames[i];
-    contents.warnings.push_back({"csv-column-map", message});
-  } else if (!options.column_map.empty()) {
-    contents.warnings.push_back(
-        {"csv-column-map-unused",
-         file + ": no column of the column map " + options.column_map.source + " is in this file"});
+    warnings->push_back({"csv-column-map", message});
+  } else if (!map.empty()) {
+    warnings->push_back({"csv-column-map-unused", file + ": no column of the column map " +
+                                                      map.source + " is in this file"});
   }
   if (rows.skipped.Total() > 0) {
     std::string message = file + ": skipped " + std::to_string(rows.skipped.Total()) + " of " +
                           std::to_string(rows.skipped.Total() + rows.rows) + " rows:";
     bool first_kind = true;
     for (const auto& [kind, count] : rows.skipped.counts()) {
-      std::vector<std::uint64_t> lines = rows.skip_lines[kind];
-      for (std::uint64_t& line : lines) line += data_first_line;
+      std::vector<std::uint64_t> lines = rows.skip_lines.at(kind);
+      for (std::uint64_t& line : lines) line += layout.data_first_line;
       message += std::string(first_kind ? " " : "; ") + std::to_string(count) + " " + kind + " (" +
                  JoinLines(lines, count) + ")";
       first_kind = false;
     }
-    contents.warnings.push_back({"csv-skipped-rows", message});
+    warnings->push_back({"csv-skipped-rows", message});
   }
+}
+
+}  // namespace
+
+LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
+  const std::string& file = input.name;
+  const std::string_view data = input.bytes;
+  const Layout layout = ReadLayout(file, data, CheckCsvText(file, data));
+
+  std::size_t sampled_bytes = 0;
+  std::size_t sampled_rows = 0;
+  const std::vector<ColumnVotes> votes = SampleColumns(data, layout.data_begin, layout.names.size(),
+                                                       256, &sampled_bytes, &sampled_rows);
+  std::vector<std::string> names = layout.names;
+  if (!layout.header) NameSentenceColumns(votes, &names);
+  MakeNamesUnique(&names);
+  const std::vector<std::string> renames = options.column_map.empty()
+                                               ? std::vector<std::string>()
+                                               : ApplyColumnMap(options.column_map, file, &names);
+  const Plan plan = MakePlan(layout, names, votes);
+
+  // Reserve for the rows the sample's bytes per row predict (+2 %).
+  const double bytes_per_row =
+      sampled_rows > 0 ? static_cast<double>(sampled_bytes) / static_cast<double>(sampled_rows)
+                       : 64.0;
+  const std::size_t estimated_rows = static_cast<std::size_t>(
+      static_cast<double>(data.size() - layout.data_begin) / bytes_per_row * 1.02 + 16.0);
+  Chunk rows = ParseRows(data, layout.data_begin, plan, options.threads, estimated_rows);
+
+  LogContents contents;
+  contents.files.push_back(file);
+  contents.format = layout.rostopic ? "rostopic-csv" : layout.bagpy ? "bagpy-csv" : "csv";
+  Report(file, layout, names, renames, options.column_map, rows, &contents.warnings);
   if (rows.rows == 0) {
-    throw FileErrorAtLine(
-        file, data_first_line,
-        "no valid data rows" + (contents.warnings.empty()
-                                    ? std::string()
-                                    : " (" + contents.warnings.back().message + ")"));
+    std::string why;
+    for (const Warning& w : contents.warnings) {
+      if (w.code == "csv-skipped-rows") why = " (" + w.message + ")";
+    }
+    throw FileErrorAtLine(file, layout.data_first_line, "no valid data rows" + why);
   }
+  contents.tables.push_back(BuildTable(file, plan, &rows));
   contents.skipped = std::move(rows.skipped);
-  contents.tables.push_back(std::move(table));
   return contents;
 }
 
