@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <random>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -285,6 +286,26 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
   ASSERT_EQ(strings.tables.size(), 1u);
   EXPECT_EQ(strings.tables[0].Find("s")->texts, (std::vector<std::string>{"ok"}));
   EXPECT_TRUE(HasWarning(strings, "undecodable-message"));
+}
+
+TEST(McapTest, RandomDamageNeverCrashes) {
+  // GIVEN a small file in each compression mode, WHEN bytes are overwritten at random places,
+  // THEN reading either succeeds (keeping what it can) or throws nav::Error.
+  std::mt19937 rng(1234);
+  for (const char* compression : {"", "zstd", "lz4"}) {
+    const std::string bytes = EncodeMcap(testing::ImuAndGpsTables(3), Options(compression, 2048));
+    std::uniform_int_distribution<std::size_t> where(0, bytes.size() - 1);
+    std::uniform_int_distribution<int> value(0, 255);
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string damaged = bytes;
+      for (int k = 0; k < 1 + trial % 4; ++k) damaged[where(rng)] = static_cast<char>(value(rng));
+      try {
+        const LogContents contents = Read(damaged);
+        ASSERT_LE(Rows(contents), 3u * 41u);
+      } catch (const Error&) {
+      }
+    }
+  }
 }
 
 TEST(McapTest, Ros1SchemasAndMessagesAreDecoded) {

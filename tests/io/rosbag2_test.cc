@@ -12,6 +12,7 @@
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
+#include "nav/io/mcap.h"
 
 namespace nav {
 namespace {
@@ -230,6 +231,40 @@ TEST(Rosbag2Test, CustomTypeComesFromMessageDefinitionsOrMsgPath) {
   const LogContents humble = ReadRosbag2(base + "/humble", {base + "/msgs"});
   ASSERT_EQ(humble.tables.size(), 1u);
   EXPECT_EQ(humble.tables[0].Find("note")->texts, (std::vector<std::string>{"a", "b", "c"}));
+}
+
+TEST(Rosbag2Test, McapStorageFolderIsReadThroughTheMcapReader) {
+  const std::vector<MessageTable> tables = testing::ImuAndGpsTables(4);
+  const std::string folder = testing::ScratchDir("Rosbag2Test.McapStorage");
+  McapWriteOptions options;
+  options.compression = "zstd";
+  WriteMcap(folder + "/rec_0.mcap", tables, options);
+  std::ofstream(folder + "/metadata.yaml") << "rosbag2_bagfile_information:\n"
+                                              "  version: 8\n"
+                                              "  storage_identifier: mcap\n"
+                                              "  message_count: 164\n"
+                                              "  topics_with_message_count:\n"
+                                              "  - topic_metadata:\n"
+                                              "      name: /imu\n"
+                                              "      type: sensor_msgs/msg/Imu\n"
+                                              "      serialization_format: cdr\n"
+                                              "    message_count: 160\n"
+                                              "  - topic_metadata:\n"
+                                              "      name: /gps\n"
+                                              "      type: sensor_msgs/msg/NavSatFix\n"
+                                              "      serialization_format: cdr\n"
+                                              "    message_count: 4\n"
+                                              "  compression_format: ''\n"
+                                              "  compression_mode: ''\n"
+                                              "  relative_file_paths:\n"
+                                              "  - rec_0.mcap\n";
+  const LogContents contents = ReadRosbag2(folder, {});
+  EXPECT_EQ(contents.format, "rosbag2-mcap");
+  EXPECT_TRUE(contents.warnings.empty()) << contents.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(contents, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(contents, expected.topic));
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
