@@ -448,6 +448,26 @@ TEST(DriveAssembler, UnknownTopicOptionNamesTheTopicsAvailable) {
   EXPECT_EQ(AssembleDrive(Contents({ImuTable({})}), options).imu.size(), 400u);
 }
 
+TEST(DriveAssembler, TablesWithoutNavigationDataAreNamedAndForeignSentencesCounted) {
+  MessageTable rosout;
+  rosout.topic = "/rosout";
+  rosout.message_type = "rosgraph_msgs/Log";
+  Numbers(rosout, "level").numbers = {1, 2};
+  ImuSpec spec;
+  spec.decoded = false;
+  MessageTable sentences = ImuTable(spec);
+  sentences.Find("VNYMR")->texts[5] =
+      "$GPRMC,032753.00,A,4220.21676,N,07105.37628,W,0.1,,160323,,,D*7B";
+  const Drive drive = AssembleDrive(Contents({rosout, sentences}), {});
+  EXPECT_NE(WarningText(drive, "table-ignored").find("/rosout (rosgraph_msgs/Log)"),
+            std::string::npos);
+  EXPECT_EQ(drive.metadata.skipped.Count("row without a $VNYMR or GGA sentence"), 1u);
+  EXPECT_EQ(drive.imu.size(), 399u);
+  LoadOptions options;
+  options.imu_topic = "/rosout";
+  EXPECT_THROW(AssembleDrive(Contents({rosout, sentences}), options), Error);
+}
+
 TEST(ClockChoice, TimeOfDayIsPlacedOnTheReferenceDay) {
   const TimeNs reference = kT0;  // 03:27:52 UTC
   EXPECT_EQ(TimeOfDayNear(3 * 3600 + 27 * 60 + 53, reference), kT0 + kNanosPerSecond);

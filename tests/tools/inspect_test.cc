@@ -2,6 +2,7 @@
 // clocks, units and every quirk; file errors are nav::Error (main prints them, exits 1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "command.h"
@@ -99,7 +100,7 @@ TEST(InspectRealData, RamirezDb3Folders) {
   NAV_REQUIRE_SHARED(circles, "ramirez-adr/LAB4/src/data/data_going_in_circles");
   NAV_REQUIRE_SHARED(driving, "ramirez-adr/LAB4/src/data/data_driving");
   NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
-  const std::string text = Inspect({circles, driving, "--each", "--msg-path", msg});
+  const std::string text = Inspect({circles, driving, "--msg-path", msg});
   EXPECT_TRUE(Contains(text, "count 222, rate 1.00 Hz, duration 5017.21 s")) << text;
   EXPECT_TRUE(Contains(text, "count 221, rate 1.00 Hz")) << text;
   EXPECT_TRUE(Contains(text, "segments: 2")) << text;
@@ -109,6 +110,16 @@ TEST(InspectRealData, RamirezDb3Folders) {
   EXPECT_TRUE(Contains(text, "magnetometer tesla -> tesla")) << text;
   EXPECT_TRUE(Contains(text, "[imu-low-rate] IMU LOW RATE")) << text;
   EXPECT_TRUE(Contains(text, "[recording-segments]")) << text;
+  // Two recordings (each file holds IMU and GPS): two reports, not one merged.
+  std::size_t reports = 0;
+  for (std::size_t at = text.find("log: "); at != std::string::npos;
+       at = text.find("\nlog: ", at + 1)) {
+    ++reports;
+  }
+  EXPECT_EQ(reports, 2u);
+  EXPECT_NE(
+      Inspect({circles, driving, "--msg-path", msg, "--recordings", "one"}).find("segments: 3"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // nav inspect FILE... [--json]: what a log holds and what the loader made of it: its tables
 // (topics, message types, rows), then per stream the count, rate, duration, gaps, the clock chosen
 // and why, units and frame, recording segments, skipped records and every warning.
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -169,6 +170,67 @@ void PrintJson(std::ostream& out, const LogContents& contents, const Drive& driv
   out << json.str();
 }
 
+// Which files are one recording. "one": all; "each": every file alone; "auto": files are merged
+// when they complement each other (one holds only IMU, the other only GPS, as ampomah-i's imu.csv
+// and gnss.csv) and their time ranges overlap; every other file is its own recording.
+struct FileSummary {
+  bool imu = false, gps = false;
+  TimeNs first = 0, last = 0;
+};
+
+FileSummary Summarise(const Drive& drive) {
+  FileSummary summary;
+  summary.imu = !drive.imu.empty();
+  summary.gps = !drive.gps.empty();
+  std::vector<TimeNs> ends;
+  if (summary.imu) ends = {drive.imu.samples.front().time_ns, drive.imu.samples.back().time_ns};
+  if (summary.gps) {
+    ends.push_back(drive.gps.fixes.front().time_ns);
+    ends.push_back(drive.gps.fixes.back().time_ns);
+  }
+  summary.first = *std::min_element(ends.begin(), ends.end());
+  summary.last = *std::max_element(ends.begin(), ends.end());
+  return summary;
+}
+
+std::vector<std::vector<std::string>> GroupRecordings(const std::vector<std::string>& files,
+                                                      const std::string& mode,
+                                                      const LoadOptions& load) {
+  std::vector<std::vector<std::string>> groups;
+  if (mode == "one") return {files};
+  if (mode == "each" || files.size() == 1) {
+    for (const std::string& file : files) groups.push_back({file});
+    return groups;
+  }
+  if (mode != "auto")
+    throw Error("unknown --recordings '" + mode + "': expected auto, each or one");
+  std::vector<FileSummary> summaries;
+  for (const std::string& file : files) summaries.push_back(Summarise(LoadDrive({file}, load)));
+  std::vector<FileSummary> group_summaries;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const FileSummary& f = summaries[i];
+    bool placed = false;
+    for (std::size_t g = 0; g < groups.size() && !placed; ++g) {
+      FileSummary& s = group_summaries[g];
+      const bool complementary = (f.imu && !f.gps && !s.imu) || (f.gps && !f.imu && !s.gps);
+      const bool overlap = f.first <= s.last && s.first <= f.last;
+      if (complementary && overlap) {
+        groups[g].push_back(files[i]);
+        s.imu = s.imu || f.imu;
+        s.gps = s.gps || f.gps;
+        s.first = std::min(s.first, f.first);
+        s.last = std::max(s.last, f.last);
+        placed = true;
+      }
+    }
+    if (!placed) {
+      groups.push_back({files[i]});
+      group_summaries.push_back(f);
+    }
+  }
+  return groups;
+}
+
 }  // namespace
 
 int RunInspect(const std::vector<std::string>& args) {
@@ -176,14 +238,15 @@ int RunInspect(const std::vector<std::string>& args) {
   std::string mounting;
   std::vector<std::string> files;
   bool json = false;
-  bool each = false;
+  std::string recordings;
   po::options_description options("Inspect");
   options.add_options()("file", po::value<std::vector<std::string>>(&files)->composing(),
                         "log files or rosbag2 folders (also positional)")(
-      "json", po::bool_switch(&json), "print JSON instead of text")(
-      "each", po::bool_switch(&each),
-      "inspect every file as its own recording (default: all files are one recording, e.g. "
-      "separate IMU and GPS files, merged by time)");
+      "json", po::bool_switch(&json), "print JSON instead of text (one document per recording)")(
+      "recordings", po::value<std::string>(&recordings)->default_value("auto"),
+      "which files are one recording: auto (files holding only IMU and only GPS whose times "
+      "overlap are merged by time, every other file stands alone), each (every file alone), one "
+      "(all files merged)");
   options.add(LoadOptionsDescription(load, mounting));
   po::positional_options_description positional;
   positional.add("file", -1);
@@ -193,12 +256,7 @@ int RunInspect(const std::vector<std::string>& args) {
   }
   FinishLoadOptions(mounting, load);
   if (files.empty()) throw Error("no log given: nav inspect FILE... (see nav inspect --help)");
-  std::vector<std::vector<std::string>> groups;
-  if (each) {
-    for (const std::string& file : files) groups.push_back({file});
-  } else {
-    groups.push_back(files);
-  }
+  const std::vector<std::vector<std::string>> groups = GroupRecordings(files, recordings, load);
   for (std::size_t i = 0; i < groups.size(); ++i) {
     const LogContents contents = ReadLogs(groups[i], load);
     const Drive drive = AssembleDrive(contents, load);

@@ -834,8 +834,18 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
                                               DriveMetadata& metadata) {
   std::vector<const MessageTable*> chosen;
   if (!wanted.empty()) {
+    bool matched = false;
     for (const MessageTable& table : contents.tables) {
-      if (TopicMatches(table, wanted)) chosen.push_back(&table);
+      if (!TopicMatches(table, wanted)) continue;
+      matched = true;
+      if (std::find(candidates.begin(), candidates.end(), &table) != candidates.end()) {
+        chosen.push_back(&table);
+      }
+    }
+    if (matched && chosen.empty()) {
+      throw Error("--" + stream + "-topic '" + wanted + "' holds no " + stream +
+                  " data (no matching columns or sentences, see docs/loading.md); the log holds: " +
+                  ListTopics(contents));
     }
     if (chosen.empty()) {
       throw Error("--" + stream + "-topic '" + wanted + "' is not in " +
@@ -1060,6 +1070,48 @@ void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
   }
 }
 
+// Tables that hold no stream (e.g. /rosout) are named, not silently dropped.
+void ReportIgnoredTables(const LogContents& contents,
+                         const std::vector<std::vector<const MessageTable*>>& used,
+                         DriveMetadata& metadata) {
+  std::string ignored;
+  for (const MessageTable& table : contents.tables) {
+    bool is_used = false;
+    for (const auto& list : used) {
+      is_used = is_used || std::find(list.begin(), list.end(), &table) != list.end();
+    }
+    if (!is_used) {
+      ignored += (ignored.empty() ? "" : ", ") + TableName(table) +
+                 (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+    }
+  }
+  if (!ignored.empty()) {
+    metadata.Warn("table-ignored",
+                  "tables without IMU, magnetometer or GPS data, not used: " + ignored);
+  }
+}
+
+// Sentence-only tables (NMEA text logs, headerless CSVs): rows whose sentence is neither $VNYMR nor
+// GGA belong to no stream; they are counted.
+void CountForeignSentenceRows(const LogContents& contents, DriveMetadata& metadata) {
+  for (const MessageTable& table : contents.tables) {
+    const FieldColumns fields = FindFieldColumns(table);
+    if (fields.HasVector(NavField::kAccelX) || fields.HasVector(NavField::kGyroX) ||
+        fields.Has(NavField::kLatitude)) {
+      continue;
+    }
+    const Column* imu = FindSentenceColumn(table, "VNYMR");
+    const Column* gps = FindSentenceColumn(table, "GGA");
+    const Column* column = imu ? imu : gps;
+    if (!column || (imu && gps && imu != gps)) continue;
+    std::size_t foreign = 0;
+    for (const std::string& text : column->texts) {
+      foreign += text.find("VNYMR") == std::string::npos && text.find("GGA,") == std::string::npos;
+    }
+    if (foreign > 0) metadata.skipped.Add("row without a $VNYMR or GGA sentence", foreign);
+  }
+}
+
 }  // namespace
 
 Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
@@ -1092,6 +1144,8 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
                 "sentences, latitude/longitude columns or GGA sentences); it holds: " +
                 ListTopics(contents));
   }
+  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
+  CountForeignSentenceRows(contents, metadata);
   if (!imu_tables.empty()) AssembleImu(contents, imu_tables, mag_candidates, options, drive);
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
   if (!gps_tables.empty()) AssembleGps(gps_tables, options, drive);
