@@ -468,6 +468,27 @@ TEST(DriveAssembler, TablesWithoutNavigationDataAreNamedAndForeignSentencesCount
   EXPECT_THROW(AssembleDrive(Contents({rosout, sentences}), options), Error);
 }
 
+TEST(ClockChoice, WithoutAnyUnixClockTheMonotoneOneIsUsedLoudly) {
+  // GIVEN a table whose only clock counts seconds from zero (e.g. a simulator).
+  MessageTable table;
+  table.topic = "/imu";
+  std::vector<double> t, a, g;
+  for (int i = 0; i < 100; ++i) {
+    t.push_back(i * 0.025);
+    a.push_back(-9.8);
+    g.push_back(0.0);
+  }
+  Numbers(table, "t").numbers = t;
+  for (const char* name : {"ax", "ay"}) Numbers(table, name).numbers = g;
+  Numbers(table, "az").numbers = a;
+  for (const char* name : {"gx", "gy", "gz"}) Numbers(table, name).numbers = g;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.imu.size(), 100u);
+  EXPECT_EQ(drive.metadata.imu.clock, "t");
+  EXPECT_TRUE(drive.metadata.HasWarning("clock-not-unix-time-used"));
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+}
+
 TEST(ClockChoice, TimeOfDayIsPlacedOnTheReferenceDay) {
   const TimeNs reference = kT0;  // 03:27:52 UTC
   EXPECT_EQ(TimeOfDayNear(3 * 3600 + 27 * 60 + 53, reference), kT0 + kNanosPerSecond);

@@ -229,6 +229,21 @@ ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std
     }
   }
   if (!found) {
+    // No Unix clock at all (a simulator counting from zero, a text log of times of day): the most
+    // preferred monotone candidate whose only fault is not being Unix time is used, loudly.
+    for (std::size_t i = 0; i < candidates.size() && !found; ++i) {
+      const std::string& code = candidates[i].problem_code;
+      if ((code == "clock-seconds-since-midnight" || code == "clock-not-unix-time") &&
+          stats[i].valid > 0 && IsMonotone(stats[i])) {
+        choice.index = i;
+        choice.name = candidates[i].name;
+        choice.reason = "no clock holds Unix time: using " + candidates[i].name + " although " +
+                        candidates[i].problem + " (" + Describe(stats[i]) + ")";
+        choice.rejected.push_back(
+            {"clock-not-unix-time-used", what + ": " + choice.reason + "; times are not dates"});
+        return choice;
+      }
+    }
     std::string why;
     for (const ClockCandidate& candidate : candidates) {
       why += "; " + candidate.name + ": " +
