@@ -119,9 +119,8 @@ void JsonStream(JsonWriter& json, const StreamInfo& info, TimeNs first) {
   json.EndArray().EndObject();
 }
 
-void PrintJson(std::ostream& out, const LogContents& contents, const Drive& drive) {
+void WriteJson(JsonWriter& json, const LogContents& contents, const Drive& drive) {
   const DriveMetadata& m = drive.metadata;
-  JsonWriter json;
   json.BeginObject();
   json.Key("source_files").BeginArray();
   for (const std::string& file : m.source_files) json.String(file);
@@ -167,7 +166,6 @@ void PrintJson(std::ostream& out, const LogContents& contents, const Drive& driv
     json.BeginObject().Key("code").String(w.code).Key("message").String(w.message).EndObject();
   }
   json.EndArray().EndObject();
-  out << json.str();
 }
 
 // Which files are one recording. "one": all; "each": every file alone; "auto": files are merged
@@ -242,7 +240,8 @@ int RunInspect(const std::vector<std::string>& args) {
   po::options_description options("Inspect");
   options.add_options()("file", po::value<std::vector<std::string>>(&files)->composing(),
                         "log files or rosbag2 folders (also positional)")(
-      "json", po::bool_switch(&json), "print JSON instead of text (one document per recording)")(
+      "json", po::bool_switch(&json),
+      "print JSON instead of text (an object per recording; an array when there are several)")(
       "recordings", po::value<std::string>(&recordings)->default_value("auto"),
       "which files are one recording: auto (files holding only IMU and only GPS whose times "
       "overlap are merged by time, every other file stands alone), each (every file alone), one "
@@ -257,16 +256,21 @@ int RunInspect(const std::vector<std::string>& args) {
   FinishLoadOptions(mounting, load);
   if (files.empty()) throw Error("no log given: nav inspect FILE... (see nav inspect --help)");
   const std::vector<std::vector<std::string>> groups = GroupRecordings(files, recordings, load);
+  // JSON: one object for one recording, an array of them for several.
+  JsonWriter json_out;
+  if (json && groups.size() > 1) json_out.BeginArray();
   for (std::size_t i = 0; i < groups.size(); ++i) {
     const LogContents contents = ReadLogs(groups[i], load);
     const Drive drive = AssembleDrive(contents, load);
     if (json) {
-      PrintJson(std::cout, contents, drive);
+      WriteJson(json_out, contents, drive);
     } else {
       if (i > 0) std::cout << "\n";
       PrintText(std::cout, contents, drive);
     }
   }
+  if (json && groups.size() > 1) json_out.EndArray();
+  if (json) std::cout << json_out.str();
   return 0;
 }
 
