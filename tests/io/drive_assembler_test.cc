@@ -317,6 +317,36 @@ TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheOnboardHeadingRate) {
   EXPECT_EQ(GyroUnitFromHeadingRate(down, heading, times).unit, "rad/s");
 }
 
+TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheQuaternionHeading) {
+  // GIVEN standard sensor_msgs/Imu rows (no sentence) whose gyro is pi/180 too small, while the
+  // orientation quaternion turns at 0.3 rad/s.
+  const Drive reference = [] {
+    ImuSpec spec;
+    spec.sentence = false;
+    return AssembleDrive(Contents({ImuTable(spec)}), {});
+  }();
+  ImuSpec spec;
+  spec.sentence = false;
+  spec.gyro_scale = kDegToRad;
+  MessageTable table = ImuTable(spec);
+  std::vector<double> qx, qy, qz, qw;
+  for (int i = 0; i < spec.n; ++i) {
+    const double yaw = 0.3 * i / spec.rate_hz;  // clockwise heading, z-y-x with zero pitch/roll
+    qx.push_back(0.0);
+    qy.push_back(0.0);
+    qz.push_back(std::sin(yaw / 2));
+    qw.push_back(std::cos(yaw / 2));
+  }
+  Numbers(table, "imu.orientation.x").numbers = qx;
+  Numbers(table, "imu.orientation.y").numbers = qy;
+  Numbers(table, "imu.orientation.z").numbers = qz;
+  Numbers(table, "imu.orientation.w").numbers = qw;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.metadata.gyro_unit_detected, "rad/s-twice");
+  EXPECT_NEAR(drive.imu.samples[3].gyro_radps.z(), reference.imu.samples[3].gyro_radps.z(), 1e-9);
+  EXPECT_TRUE(drive.metadata.HasWarning("onboard-from-quaternion"));
+}
+
 TEST(DriveAssembler, TinyGyroWhileMovingIsSuspected) {
   std::vector<double> gyro(1000, 0.003), accel;
   for (int i = 0; i < 1000; ++i) accel.push_back(std::sin(i * 0.05) * 2.0);

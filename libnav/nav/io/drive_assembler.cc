@@ -374,11 +374,14 @@ UnitDecision DecideGyroUnit(const ImuRows& imu, const std::vector<TimeNs>& times
     UnitDecision decision = GyroUnitFromSentenceRatio(ratio);
     if (!decision.unit.empty()) return decision;
   }
-  if (imu.has_ypr) {
+  if (imu.has_ypr || imu.has_quat) {
+    // The onboard heading: yaw columns, else the quaternion's yaw (its sign convention is unknown,
+    // so only the slope's magnitude is used).
     std::vector<double> down, heading;
     for (std::size_t i = 0; i < imu.gyro.size(); ++i) {
       down.push_back(imu.gyro[i].z());
-      heading.push_back(imu.ypr_deg[i].x() * kDegToRad);
+      heading.push_back(imu.has_ypr ? imu.ypr_deg[i].x() * kDegToRad
+                                    : QuaternionToYawPitchRoll(imu.quat[i]).x());
     }
     UnitDecision decision = GyroUnitFromHeadingRate(down, heading, times);
     if (!decision.unit.empty()) return decision;

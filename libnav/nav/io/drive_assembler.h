@@ -39,7 +39,8 @@ UnitDecision GyroUnitFromSentenceRatio(double median_ratio);
 // Gyro scale from the onboard heading rate: the VN-100's yaw is integrated from its own gyro, so
 // d(heading)/dt (clockwise) should equal the down-axis rate (gyro z of the FRD sensor). The
 // least-squares slope k = sum(g h') / sum(h'^2) is 1 in rad/s, 180/pi for deg/s, pi/180 for
-// rad/s converted twice. Needs turning (rms heading rate > 0.05 rad/s); unit "" otherwise.
+// rad/s converted twice (|k| is used: an ENU yaw turns the other way). Needs turning (rms heading
+// rate > 0.05 rad/s) and 10 samples; unit "" otherwise.
 UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
                                      const std::vector<double>& heading_rad,
                                      const std::vector<TimeNs>& times);

@@ -119,7 +119,8 @@ UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
   if (used < 10 || std::sqrt(hh / static_cast<double>(used)) < 0.05) {
     return {"", 1.0, "too little turning to compare with the onboard heading rate", ""};
   }
-  const double k = gh / hh;
+  // |k|: an ENU yaw (counter-clockwise) gives k = -1 where a compass heading gives +1.
+  const double k = std::abs(gh / hh);
   const std::string measured = Format("gyro z / onboard heading rate = %.4g", k);
   if (NearRatio(k, 1.0, 1.5)) return {"rad/s", 1.0, measured, ""};
   if (NearRatio(k, kDegToRad, 1.5)) {
