@@ -317,7 +317,7 @@ TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheOnboardHeadingRate) {
   EXPECT_EQ(GyroUnitFromHeadingRate(down, heading, times).unit, "rad/s");
 }
 
-TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheQuaternionHeading) {
+TEST(DriveAssembler, GyroConvertedTwiceIsSuspectedFromTheQuaternionHeading) {
   // GIVEN standard sensor_msgs/Imu rows (no sentence) whose gyro is pi/180 too small, while the
   // orientation quaternion turns at 0.3 rad/s.
   const Drive reference = [] {
@@ -342,9 +342,16 @@ TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheQuaternionHeading) {
   Numbers(table, "imu.orientation.z").numbers = qz;
   Numbers(table, "imu.orientation.w").numbers = qw;
   const Drive drive = AssembleDrive(Contents({table}), {});
-  EXPECT_EQ(drive.metadata.gyro_unit_detected, "rad/s-twice");
-  EXPECT_NEAR(drive.imu.samples[3].gyro_radps.z(), reference.imu.samples[3].gyro_radps.z(), 1e-9);
+  // THEN it is reported but not changed (the quaternion may be the scaled one), and
+  // --gyro-unit rad/s-twice repairs it.
+  EXPECT_EQ(drive.metadata.gyro_unit_detected, "rad/s");
+  EXPECT_TRUE(drive.metadata.HasWarning("gyro-scale-suspected"));
   EXPECT_TRUE(drive.metadata.HasWarning("onboard-from-quaternion"));
+  LoadOptions options;
+  options.gyro_unit = "rad/s-twice";
+  const Drive repaired = AssembleDrive(Contents({table}), options);
+  EXPECT_NEAR(repaired.imu.samples[3].gyro_radps.z(), reference.imu.samples[3].gyro_radps.z(),
+              1e-9);
 }
 
 TEST(DriveAssembler, TinyGyroWhileMovingIsSuspected) {

@@ -384,6 +384,15 @@ UnitDecision DecideGyroUnit(const ImuRows& imu, const std::vector<TimeNs>& times
                                     : QuaternionToYawPitchRoll(imu.quat[i]).x());
     }
     UnitDecision decision = GyroUnitFromHeadingRate(down, heading, times);
+    if (!imu.has_ypr && !decision.unit.empty() && decision.unit != "rad/s") {
+      // A quaternion built from degrees fed as radians (ampomah-i) turns 57x too fast and looks
+      // exactly like a gyro pi/180 too small: from the quaternion alone, warn and change nothing.
+      return {"rad/s", 1.0,
+              decision.reason +
+                  " (against the orientation quaternion, which may itself be "
+                  "scaled: not changed; use --gyro-unit to correct the gyro)",
+              "gyro-scale-suspected"};
+    }
     if (!decision.unit.empty()) return decision;
   }
   std::vector<double> norms, horizontal;
