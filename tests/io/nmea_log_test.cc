@@ -120,6 +120,20 @@ TEST(NmeaLog, MalformedLinesAreCountedAndGoodLinesKept) {
   EXPECT_NE(message.find("1 missing timestamp (line 5)"), std::string::npos) << message;
 }
 
+TEST(NmeaLog, GluedSentencesOnOneLineAreAllKept) {
+  const std::string v = kVnymr, g = kGpgga;
+  const LogContents contents = Read("1678937273.0 " + g + v + "\r\n1678937273.025 " + v + "\n");
+  const MessageTable* vn = TableOf(contents, "VNYMR");
+  const MessageTable* gga = TableOf(contents, "GPGGA");
+  ASSERT_TRUE(vn && gga);
+  ASSERT_EQ(vn->size(), 2u);
+  ASSERT_EQ(gga->size(), 1u);
+  EXPECT_EQ(gga->Find("sentence")->texts[0], g);
+  EXPECT_EQ(vn->Find("sentence")->texts[0], v);
+  EXPECT_EQ(vn->record_time_ns[0], 1678937273000000000LL);  // the line's time
+  EXPECT_TRUE(ParseGga(g + v).ok());  // the parser reads the first of glued sentences
+}
+
 TEST(NmeaLog, TimestampOnALaterLineOfAnUntimedLogIsCounted) {
   const std::string v = kVnymr;
   const LogContents contents = Read(v + "\n1678937272.738 " + v + "\n" + v + "\n");

@@ -37,10 +37,12 @@ bool EndsBody(char c) {
 }
 
 // True when `rest` holds only what may follow a sentence: whitespace, CR/LF, quotes, and the
-// literal escapes "\r" "\n" of a bytes repr.
+// literal escapes "\r" "\n" of a bytes repr, up to the end or to the '$' of another sentence
+// (loggers that lost a line ending glue sentences together).
 bool IsTrailer(std::string_view rest) {
   for (std::size_t i = 0; i < rest.size(); ++i) {
     const char c = rest[i];
+    if (c == '$') return true;
     if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\'' || c == '"') continue;
     if (c == '\\' && i + 1 < rest.size() && (rest[i + 1] == 'r' || rest[i + 1] == 'n')) {
       ++i;

@@ -120,26 +120,33 @@ LogContents ReadNmeaLog(const ByteView& input) {
       skip("unexpected timestamp", line.number);
       continue;
     }
-    // Keep the sentence itself (the parser verifies it); when it is not well delimited, the
-    // rest of the line, so the assembler's parser reports what is wrong with it.
-    const std::string_view sentence =
-        status == NmeaStatus::kOk || status == NmeaStatus::kBadChecksum
-            ? span.sentence
-            : TrimSpaces(line.text.substr(start));
-    const std::string tag(span.tag);
-    auto [it, inserted] = table_of_tag.emplace(tag, contents.tables.size());
-    if (inserted) {
-      MessageTable table;
-      table.source_file = file;
-      table.topic = tag;
-      table.message_type = "$" + tag;
-      table.columns.push_back(Column{"sentence", Column::Kind::kText, {}, {}});
-      contents.tables.push_back(std::move(table));
+    // Keep each sentence of the line (usually one; loggers that lost a line ending glue
+    // several) with the line's time. The parser verifies them; a sentence that is not well
+    // delimited is kept with the rest of the line, so the assembler's parser reports it.
+    NmeaStatus found = status;
+    std::string_view rest = line.text.substr(start);
+    while (found != NmeaStatus::kNoSentence) {
+      const bool delimited = found == NmeaStatus::kOk || found == NmeaStatus::kBadChecksum;
+      const std::string_view sentence = delimited ? span.sentence : TrimSpaces(rest);
+      const std::string tag(span.tag);
+      auto [it, inserted] = table_of_tag.emplace(tag, contents.tables.size());
+      if (inserted) {
+        MessageTable table;
+        table.source_file = file;
+        table.topic = tag;
+        table.message_type = "$" + tag;
+        table.columns.push_back(Column{"sentence", Column::Kind::kText, {}, {}});
+        contents.tables.push_back(std::move(table));
+      }
+      MessageTable& table = contents.tables[it->second];
+      table.columns.front().texts.emplace_back(sentence);
+      if (time) table.record_time_ns.push_back(*time);
+      ++sentences;
+      if (!delimited) break;
+      rest = rest.substr(
+          static_cast<std::size_t>(span.sentence.data() + span.sentence.size() - rest.data()));
+      found = FindSentence(rest, &span);
     }
-    MessageTable& table = contents.tables[it->second];
-    table.columns.front().texts.emplace_back(sentence);
-    if (time) table.record_time_ns.push_back(*time);
-    ++sentences;
   }
   if (contents.skipped.Total() > 0) {
     std::string message =
