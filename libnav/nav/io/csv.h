@@ -18,8 +18,9 @@
 // A column is a tuple column when 90% of its non-empty values in the first 256 rows are numeric
 // tuples of one size N ("(a, b, c)", numpy's "[a b c]"): N numeric columns name[i], a value that
 // does not fit gives NaN elements (reported, the row is kept). Otherwise a column is numeric when
-// most of its non-empty sampled values parse as numbers (empty values are NaN), else text. Rows that do not fit (wrong field count, text in a
-// numeric column, nan/inf, bad time) are skipped and counted by kind; file-level problems throw.
+// most of its non-empty sampled values parse as numbers (empty values are NaN), else text. Rows
+// that do not fit (wrong field count, text in a numeric column, nan/inf, bad time) are skipped and
+// counted by kind; file-level problems throw.
 #pragma once
 
 #include <string>
