@@ -124,6 +124,23 @@ TEST(CdrTest, EmptySequenceDoesNotAlignAndNestedTypesAreInline) {
   EXPECT_EQ(Encode(codec, table), bytes);
 }
 
+TEST(CdrTest, FixedArraysOfStringsAndMessagesGetIndexedColumns) {
+  const CdrCodec codec(Registry({{"t/P", "float32 x\n"}, {"t/F", "string[2] names\nt/P[2] p\n"}}),
+                       "t/F");
+  std::vector<std::string> names;
+  for (const auto& column : codec.columns()) names.push_back(column.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"names[0]", "names[1]", "p[0].x", "p[1].x"}));
+  const std::string bytes = Bytes({0, 1, 0,    0,    2,   0,   0,    0,   'a', 0, 0, 0,  // "a", pad
+                                   3, 0, 0,    0,    'b', 'c', 0,    0,       // "bc", pad
+                                   0, 0, 0x80, 0x3F, 0,   0,   0x00, 0x40});  // 1.0f, 2.0f
+  const MessageTable table = DecodeOne(codec, bytes);
+  EXPECT_EQ(Text(table, "names[0]"), "a");
+  EXPECT_EQ(Text(table, "names[1]"), "bc");
+  EXPECT_EQ(Number(table, "p[0].x"), 1.0);
+  EXPECT_EQ(Number(table, "p[1].x"), 2.0);
+  EXPECT_EQ(Encode(codec, table), bytes);
+}
+
 TEST(CdrTest, BigEndianEncapsulationSwapsBytes) {
   const MessageRegistry registry = Registry({{"t/B", "uint16 u\nint32 i\nfloat64 d\n"}});
   const CdrCodec codec(registry, "t/B");

@@ -267,6 +267,13 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
                             Le(4, 4) + "zstd" + Le(3, 8) + "abc";
   const LogContents huge = Read(RawFile({{0x06, chunk}}));
   EXPECT_EQ(huge.skipped.Count("mcap: corrupt chunk"), 1u);
+  EXPECT_THAT(huge.warnings.at(0).message, HasSubstr("is absurd"));
+  // 1 GiB claimed from 3 bytes of lz4: more than LZ4 can expand, rejected before allocating.
+  const std::string lz4 = Le(0, 8) + Le(0, 8) + Le(std::uint64_t{1} << 30, 8) + Le(0, 4) +
+                          Le(3, 4) + "lz4" + Le(3, 8) + "abc";
+  const LogContents impossible = Read(RawFile({{0x06, lz4}}));
+  EXPECT_EQ(impossible.skipped.Count("mcap: corrupt chunk"), 1u);
+  EXPECT_THAT(impossible.warnings.at(0).message, HasSubstr("is impossible for 3 bytes of lz4"));
   // A record whose length runs far past the end of the file.
   std::string file = RawFile({});
   file.insert(file.size() - 37, std::string("\x05", 1) + Le(std::uint64_t{1} << 62, 8));

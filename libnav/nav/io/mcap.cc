@@ -265,6 +265,26 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
     corrupt("uncompressed_size " + std::to_string(uncompressed_size) + " is absurd");
     return;
   }
+  // Neither codec expands data beyond a fixed ratio (LZ4: 255 per byte; zstd: an RLE block of
+  // 4 bytes gives at most 128 KiB), so a larger claim is corrupt: rejected before allocating.
+  const std::uint64_t max_ratio = compression == "lz4" ? 256 : 32768;
+  if (!compression.empty() && uncompressed_size > records.size() * max_ratio + 65536) {
+    corrupt("uncompressed_size " + std::to_string(uncompressed_size) + " is impossible for " +
+            std::to_string(records.size()) + " bytes of " + std::string(compression));
+    return;
+  }
+  if (compression == "zstd") {
+    const unsigned long long declared = ZSTD_getFrameContentSize(records.data(), records.size());
+    if (declared == ZSTD_CONTENTSIZE_ERROR) {
+      corrupt("not a zstd frame");
+      return;
+    }
+    if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != uncompressed_size) {
+      corrupt("zstd frame declares " + std::to_string(declared) + " bytes, uncompressed_size " +
+              std::to_string(uncompressed_size));
+      return;
+    }
+  }
   std::string_view data = records;
   if (!compression.empty()) {
     std::string buffer;

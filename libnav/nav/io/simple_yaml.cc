@@ -103,11 +103,11 @@ class Parser {
         node.list.push_back(NestedOrNull(indent, line.number, /*same_indent_list=*/false));
         continue;
       }
-      // "- key: value" opens a map whose keys sit at the column of "key": re-read the rest of the
-      // line as a line of its own at that column.
+      // "- key: value" opens a map whose keys sit at the column of "key" ("- - x" a list): re-read
+      // the rest of the line as a line of its own at that column.
       const int column =
           indent + static_cast<int>(line.text.size() - Trim(line.text.substr(1)).size());
-      if (LooksLikeKey(rest)) {
+      if (LooksLikeKey(rest) || IsListItem(rest)) {
         line.indent = column;
         line.text = rest;
         node.list.push_back(Block(column));
