@@ -12,6 +12,7 @@
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
+#include "nav/io/file_bytes.h"
 #include "nav/io/mcap.h"
 
 namespace nav {
@@ -146,6 +147,29 @@ TEST(Rosbag2RealTest, SingleDb3FileAndMissingMsgPath) {
   EXPECT_THAT(error, HasSubstr("--msg-path"));
   EXPECT_THAT(error, ::testing::AnyOf(HasSubstr("imu_msg/msg/IMUmsg"),
                                       HasSubstr("gps_driver_msgs/msg/GpsMsg")));
+}
+
+TEST(Rosbag2RealTest, Db3HeldInMemoryReadsLikeTheFile) {
+  NAV_REQUIRE_SHARED(db3, "ramirez-adr/LAB4/src/data/data_driving/data_driving_0.db3");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  std::ifstream in(db3, std::ios::binary);
+  const FileBytes bytes("archive.zip:data_driving_0.db3",
+                        std::string(std::istreambuf_iterator<char>(in), {}));
+  const LogContents contents = ReadRosbag2Db3(bytes.view(), {msg});
+  ASSERT_NE(FindTable(contents, "/imu"), nullptr);
+  EXPECT_EQ(FindTable(contents, "/imu")->size(), 1258u);
+  EXPECT_EQ(FindTable(contents, "/gps")->size(), 1255u);
+  EXPECT_EQ(FindTable(contents, "/imu")->source_file, "archive.zip:data_driving_0.db3");
+  // Cut in memory: the rows before the cut are kept (recovery mode), with a warning.
+  const FileBytes cut("cut.db3", std::string(bytes.bytes().substr(0, bytes.bytes().size() / 2)));
+  const LogContents half = ReadRosbag2Db3(cut.view(), {msg});
+  std::size_t rows = 0;
+  for (const MessageTable& table : half.tables) rows += table.size();
+  EXPECT_GT(rows, 800u);
+  EXPECT_LT(rows, 2513u);
+  EXPECT_TRUE(HasWarning(half, "corrupt-database"));
+  const FileBytes junk("junk.db3", std::string(5000, 'x'));
+  EXPECT_THAT(ErrorOf([&] { ReadRosbag2Db3(junk.view(), {}); }), HasSubstr("junk.db3"));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -88,6 +89,22 @@ Db OpenReadOnly(const std::string& path) {
   if (rc != SQLITE_OK) {
     throw FileError(path, std::string("cannot open as SQLite3 database: ") +
                               (raw != nullptr ? sqlite3_errmsg(raw) : sqlite3_errstr(rc)));
+  }
+  return db;
+}
+
+// An in-memory database image (e.g. a zip member), read-only: SQLite never writes to `bytes`.
+Db OpenReadOnlyBytes(const ByteView& file) {
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(":memory:", &raw, SQLITE_OPEN_READWRITE, nullptr);
+  Db db(raw);
+  if (rc != SQLITE_OK) throw FileError(file.name, "SQLite3: cannot open an in-memory database");
+  auto* data = reinterpret_cast<unsigned char*>(const_cast<char*>(file.bytes.data()));
+  const auto size = static_cast<sqlite3_int64>(file.bytes.size());
+  if (sqlite3_deserialize(db.get(), "main", data, size, size, SQLITE_DESERIALIZE_READONLY) !=
+      SQLITE_OK) {
+    throw FileError(file.name,
+                    std::string("cannot open as SQLite3 database: ") + sqlite3_errmsg(db.get()));
   }
   return db;
 }
@@ -212,16 +229,18 @@ bool SchemaReadable(sqlite3* db) {
   return sqlite3_step(statement.get()) == SQLITE_ROW;
 }
 
-Db3Contents ReadDb3(const std::string& path, LogContents& contents) {
+// Reads one database; `open` opens it read-only (again when recovery needs a second connection).
+Db3Contents ReadDb3(const std::string& path, const std::function<Db()>& open,
+                    LogContents& contents) {
   Db3Contents out;
   out.path = path;
-  Db db = OpenReadOnly(path);
+  Db db = open();
   if (!SchemaReadable(db.get())) {
     // A truncated file: its header counts more pages than the file holds, which SQLite treats as
     // corruption unless writable_schema is on (then it uses the pages that exist). The connection
     // stays read-only; nothing is written.
     const std::string first_error = sqlite3_errmsg(db.get());
-    db = OpenReadOnly(path);
+    db = open();
     sqlite3_exec(db.get(), "PRAGMA writable_schema=ON", nullptr, nullptr, nullptr);
     if (!SchemaReadable(db.get())) {
       throw FileError(path, "SQLite3: " + first_error + ": not a readable rosbag2 database");
@@ -437,6 +456,91 @@ struct TopicData {
   std::vector<RawMessage> messages;
 };
 
+// Merges the topics of `databases` (split files) by name and decodes them into tables.
+void DecodeDatabases(const std::vector<Db3Contents>& databases,
+                     const std::vector<std::string>& msg_paths,
+                     std::map<std::string, std::uint64_t>& read_counts, std::uint64_t& total,
+                     LogContents& contents) {
+  MessageRegistry registry(RosDialect::kRos2);
+  AddRos2StandardTypes(registry);
+  std::map<std::string, TopicData> topics;
+  std::vector<std::string> order;                  // topic names in order of first appearance
+  std::map<std::string, std::string> definitions;  // topic -> concatenated text
+  for (const Db3Contents& db : databases) {
+    std::map<std::int64_t, std::string> topic_names;
+    for (const DbTopic& topic : db.topics) {
+      topic_names[topic.id] = topic.name;
+      if (topics.find(topic.name) == topics.end()) order.push_back(topic.name);
+      TopicData& data = topics[topic.name];
+      if (data.first_file.empty()) data.first_file = db.path;
+      if (!data.type.empty() && data.type != topic.type) {
+        throw FileError(db.path, "topic " + topic.name + " has type " + topic.type + " here but " +
+                                     data.type + " in " + data.first_file);
+      }
+      data.type = topic.type;
+      if (topic.serialization_format != "cdr") {
+        throw FileError(db.path, "topic " + topic.name + " has serialization_format '" +
+                                     topic.serialization_format + "': nav reads cdr");
+      }
+    }
+    std::uint64_t orphans = 0;
+    for (const DbMessage& message : db.messages) {
+      const auto name = topic_names.find(message.topic_id);
+      if (name == topic_names.end()) {
+        ++orphans;
+        continue;
+      }
+      topics[name->second].messages.push_back(
+          {message.timestamp, std::string_view(db.arena).substr(message.offset, message.size)});
+      ++read_counts[name->second];
+      ++total;
+    }
+    if (orphans > 0) {
+      contents.skipped.Add(std::string(kFormat) + ": message of unknown topic_id", orphans);
+    }
+  }
+  for (const Db3Contents& db : databases) {
+    for (const DbTopic& topic : db.topics) {
+      if (definitions.count(topic.name) != 0) continue;
+      TopicData& data = topics[topic.name];
+      if (data.messages.empty()) {
+        // Nothing to decode: an unknown type is not an error, but say so.
+        try {
+          ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
+        } catch (const Error& error) {
+          contents.warnings.push_back(
+              {"rosbag2-no-definition", std::string(error.what()) + " (topic has no messages)"});
+          definitions[topic.name] = "";
+          continue;
+        }
+      } else {
+        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
+      }
+      definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
+    }
+  }
+  for (const std::string& name : order) {
+    const auto def = definitions.find(name);
+    if (def == definitions.end()) continue;  // from MCAP storage: already decoded
+    TopicData& data = topics[name];
+    MessageTable table;
+    table.source_file = data.first_file;
+    table.topic = name;
+    table.message_type = data.type;
+    table.message_definition = def->second;
+    if (!def->second.empty()) {
+      const CdrCodec codec(registry, data.type);
+      codec.PrepareTable(table);
+      DecodeTopicMessages(
+          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
+            return codec.AppendRow(bytes, time, t, error);
+          },
+          codec.type(), data.messages, kFormat, table, contents);
+    }
+    contents.tables.push_back(std::move(table));
+  }
+}
+
 void CrossCheckCounts(const Recording& recording,
                       const std::map<std::string, std::uint64_t>& read_counts, std::uint64_t total,
                       LogContents& contents) {
@@ -547,12 +651,7 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
                         recording.metadata.compression_format +
                         ") is not supported: decompress it with `ros2 bag decompress` first");
   }
-  MessageRegistry registry(RosDialect::kRos2);
-  AddRos2StandardTypes(registry);
-
   std::vector<Db3Contents> databases;
-  std::map<std::string, TopicData> topics;
-  std::vector<std::string> order;                    // topic names in order of first appearance
   std::map<std::string, std::uint64_t> read_counts;  // for the metadata cross-check
   std::uint64_t total = 0;
   for (const std::string& file : recording.files) {
@@ -568,85 +667,25 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
       contents.format = "rosbag2-mcap";
       continue;
     }
-    databases.push_back(ReadDb3(file, contents));
+    databases.push_back(ReadDb3(
+        file, [&file] { return OpenReadOnly(file); }, contents));
   }
 
-  // Decode sqlite3 topics.
-  std::map<std::string, std::string> definitions;  // topic -> concatenated text
-  for (const Db3Contents& db : databases) {
-    std::map<std::int64_t, std::string> topic_names;
-    for (const DbTopic& topic : db.topics) {
-      topic_names[topic.id] = topic.name;
-      if (topics.find(topic.name) == topics.end()) order.push_back(topic.name);
-      TopicData& data = topics[topic.name];
-      if (data.first_file.empty()) data.first_file = db.path;
-      if (!data.type.empty() && data.type != topic.type) {
-        throw FileError(db.path, "topic " + topic.name + " has type " + topic.type + " here but " +
-                                     data.type + " in " + data.first_file);
-      }
-      data.type = topic.type;
-      if (topic.serialization_format != "cdr") {
-        throw FileError(db.path, "topic " + topic.name + " has serialization_format '" +
-                                     topic.serialization_format + "': nav reads cdr");
-      }
-    }
-    std::uint64_t orphans = 0;
-    for (const DbMessage& message : db.messages) {
-      const auto name = topic_names.find(message.topic_id);
-      if (name == topic_names.end()) {
-        ++orphans;
-        continue;
-      }
-      topics[name->second].messages.push_back(
-          {message.timestamp, std::string_view(db.arena).substr(message.offset, message.size)});
-      ++read_counts[name->second];
-      ++total;
-    }
-    if (orphans > 0) {
-      contents.skipped.Add(std::string(kFormat) + ": message of unknown topic_id", orphans);
-    }
-  }
-  for (const Db3Contents& db : databases) {
-    for (const DbTopic& topic : db.topics) {
-      if (definitions.count(topic.name) != 0) continue;
-      TopicData& data = topics[topic.name];
-      if (data.messages.empty()) {
-        // Nothing to decode: an unknown type is not an error, but say so.
-        try {
-          ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
-        } catch (const Error& error) {
-          contents.warnings.push_back(
-              {"rosbag2-no-definition", std::string(error.what()) + " (topic has no messages)"});
-          definitions[topic.name] = "";
-          continue;
-        }
-      } else {
-        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
-      }
-      definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
-    }
-  }
-  for (const std::string& name : order) {
-    const auto def = definitions.find(name);
-    if (def == definitions.end()) continue;  // from MCAP storage: already decoded
-    TopicData& data = topics[name];
-    MessageTable table;
-    table.source_file = data.first_file;
-    table.topic = name;
-    table.message_type = data.type;
-    table.message_definition = def->second;
-    if (!def->second.empty()) {
-      const CdrCodec codec(registry, data.type);
-      codec.PrepareTable(table);
-      DecodeTopicMessages(
-          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
-            return codec.AppendRow(bytes, time, t, error);
-          },
-          codec.type(), data.messages, kFormat, table, contents);
-    }
-    contents.tables.push_back(std::move(table));
-  }
+  DecodeDatabases(databases, msg_paths, read_counts, total, contents);
   CrossCheckCounts(recording, read_counts, total, contents);
+  return contents;
+}
+
+LogContents ReadRosbag2Db3(const ByteView& file, const std::vector<std::string>& msg_paths) {
+  LogContents contents;
+  contents.format = kFormat;
+  contents.files.push_back(file.name);
+  std::vector<Db3Contents> databases;
+  databases.push_back(ReadDb3(
+      file.name, [&file] { return OpenReadOnlyBytes(file); }, contents));
+  std::map<std::string, std::uint64_t> read_counts;
+  std::uint64_t total = 0;
+  DecodeDatabases(databases, msg_paths, read_counts, total, contents);
   return contents;
 }
 

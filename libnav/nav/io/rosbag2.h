@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "nav/core/time.h"
+#include "nav/io/file_bytes.h"
 #include "nav/io/message_table.h"
 
 namespace nav {
@@ -52,6 +53,10 @@ Rosbag2Metadata ParseRosbag2Metadata(std::string_view text, const std::string& n
 // counts that disagree with what was read are warned about.
 LogContents ReadRosbag2(const std::string& path_or_folder,
                         const std::vector<std::string>& msg_paths);
+
+// Reads one rosbag2 SQLite3 database held in memory (a .db3 inside a zip archive, or bytes the
+// caller mapped), like a lone .db3 file: no metadata.yaml, same definitions, errors and recovery.
+LogContents ReadRosbag2Db3(const ByteView& file, const std::vector<std::string>& msg_paths);
 
 struct Rosbag2WriteOptions {
   // Start a new .db3 file after this many messages (0: one file). rosbag2 splits by size or time;
