@@ -8,6 +8,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <zstd.h>
 
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
@@ -289,6 +291,88 @@ TEST(Rosbag2Test, McapStorageFolderIsReadThroughTheMcapReader) {
     ASSERT_NE(FindTable(contents, expected.topic), nullptr);
     testing::ExpectSameTable(expected, *FindTable(contents, expected.topic));
   }
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Marks a recording as zstd-compressed in `mode` in its metadata.yaml (and renames files).
+void SetCompression(const std::string& folder, const std::string& mode,
+                    const std::string& old_file = "", const std::string& new_file = "") {
+  std::string yaml = ReadFile(folder + "/metadata.yaml");
+  const std::string format = "compression_format: \"\"\n  compression_mode: \"\"";
+  const std::size_t at = yaml.find(format);
+  ASSERT_NE(at, std::string::npos);
+  yaml.replace(at, format.size(), "compression_format: zstd\n  compression_mode: " + mode);
+  if (!old_file.empty()) {
+    const std::size_t file_at = yaml.find("- " + old_file);
+    ASSERT_NE(file_at, std::string::npos);
+    yaml.replace(file_at + 2, old_file.size(), new_file);
+  }
+  std::ofstream(folder + "/metadata.yaml") << yaml;
+}
+
+TEST(Rosbag2Test, ZstdMessageAndFileCompressionAreRead) {
+  const std::vector<MessageTable> tables = testing::ImuAndGpsTables(5);
+  const std::string base = testing::ScratchDir("Rosbag2Test.Zstd");
+  // MESSAGE mode: every blob one zstd frame (rewritten here through SQLite).
+  WriteRosbag2(base + "/message", tables);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(std::string(base + "/message/message_0.db3").c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* select = nullptr;
+    sqlite3_prepare_v2(db, "SELECT id, data FROM messages", -1, &select, nullptr);
+    std::vector<std::pair<std::int64_t, std::string>> rows;
+    while (sqlite3_step(select) == SQLITE_ROW) {
+      const auto* blob = static_cast<const char*>(sqlite3_column_blob(select, 1));
+      const std::string data(blob, static_cast<std::size_t>(sqlite3_column_bytes(select, 1)));
+      std::string packed(ZSTD_compressBound(data.size()), '\0');
+      packed.resize(ZSTD_compress(packed.data(), packed.size(), data.data(), data.size(), 1));
+      rows.emplace_back(sqlite3_column_int64(select, 0), packed);
+    }
+    sqlite3_finalize(select);
+    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+    sqlite3_stmt* update = nullptr;
+    sqlite3_prepare_v2(db, "UPDATE messages SET data = ? WHERE id = ?", -1, &update, nullptr);
+    for (const auto& [id, packed] : rows) {
+      sqlite3_bind_blob(update, 1, packed.data(), static_cast<int>(packed.size()),
+                        SQLITE_TRANSIENT);
+      sqlite3_bind_int64(update, 2, id);
+      ASSERT_EQ(sqlite3_step(update), SQLITE_DONE);
+      sqlite3_reset(update);
+    }
+    sqlite3_finalize(update);
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  SetCompression(base + "/message", "MESSAGE");
+  const LogContents message = ReadRosbag2(base + "/message", {});
+  EXPECT_TRUE(message.warnings.empty()) << message.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(message, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(message, expected.topic));
+  }
+
+  // FILE mode: the whole .db3 compressed to .db3.zstd.
+  WriteRosbag2(base + "/file", tables);
+  const std::string db3 = ReadFile(base + "/file/file_0.db3");
+  std::string packed(ZSTD_compressBound(db3.size()), '\0');
+  packed.resize(ZSTD_compress(packed.data(), packed.size(), db3.data(), db3.size(), 3));
+  std::ofstream(base + "/file/file_0.db3.zstd", std::ios::binary) << packed;
+  fs::remove(base + "/file/file_0.db3");
+  SetCompression(base + "/file", "FILE", "file_0.db3", "file_0.db3.zstd");
+  const LogContents file = ReadRosbag2(base + "/file", {});
+  EXPECT_TRUE(file.warnings.empty()) << file.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(file, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(file, expected.topic));
+  }
+  // A cut compressed file is a clear error naming it.
+  std::ofstream(base + "/file/file_0.db3.zstd", std::ios::binary)
+      << packed.substr(0, packed.size() / 2);
+  EXPECT_THAT(ErrorOf([&] { ReadRosbag2(base + "/file", {}); }), HasSubstr("file_0.db3.zstd"));
 }
 
 // ---------------------------------------------------------------------------------------------

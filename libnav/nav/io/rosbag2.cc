@@ -1,8 +1,10 @@
 #include "nav/io/rosbag2.h"
 
 #include <sqlite3.h>
+#include <zstd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -284,6 +286,82 @@ Db3Contents ReadDb3(const std::string& path, const std::function<Db()>& open,
   }
   ReadMessages(db.get(), out, contents);
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// zstd compression (rosbag2's compression_format: zstd)
+
+// Decompresses a whole zstd stream (one or more frames; sizes may be unknown, as rosbag2's
+// streaming FILE compression writes them). Output is capped at 32768 times the input (zstd's
+// largest expansion) so a damaged size cannot exhaust memory. Throws naming the file.
+std::string ZstdDecompressAll(const ByteView& file) {
+  std::unique_ptr<ZSTD_DStream, decltype(&ZSTD_freeDStream)> stream(ZSTD_createDStream(),
+                                                                    &ZSTD_freeDStream);
+  if (!stream) throw FileError(file.name, "zstd: cannot create a decompression stream");
+  ZSTD_initDStream(stream.get());
+  const std::uint64_t cap = std::uint64_t{file.bytes.size()} * 32768 + (1u << 20);
+  std::string out;
+  ZSTD_inBuffer in{file.bytes.data(), file.bytes.size(), 0};
+  std::size_t last = 1;
+  while (in.pos < in.size) {
+    const std::size_t chunk = ZSTD_DStreamOutSize();
+    const std::size_t used = out.size();
+    out.resize(used + chunk);
+    ZSTD_outBuffer buffer{out.data() + used, chunk, 0};
+    last = ZSTD_decompressStream(stream.get(), &buffer, &in);
+    out.resize(used + buffer.pos);
+    if (ZSTD_isError(last)) {
+      throw FileErrorAtByte(
+          file.name, in.pos,
+          std::string("zstd: ") + ZSTD_getErrorName(last) + " (compressed rosbag2 file damaged?)");
+    }
+    if (out.size() > cap) throw FileError(file.name, "zstd: expands beyond any real database");
+    if (buffer.pos == 0 && in.pos == in.size) break;
+  }
+  if (last != 0) {
+    throw FileErrorAtByte(file.name, file.bytes.size(),
+                          "zstd stream ends early (file cut off?): decompress what is left with "
+                          "`zstd -d` and read the .db3");
+  }
+  return out;
+}
+
+// rosbag2 MESSAGE compression: each message's data is one zstd frame. A message that does not
+// decompress is skipped and counted.
+void DecompressMessages(Db3Contents& db, LogContents& contents) {
+  std::string arena;
+  std::vector<DbMessage> kept;
+  kept.reserve(db.messages.size());
+  std::uint64_t failed = 0;
+  for (const DbMessage& message : db.messages) {
+    const std::string_view data = std::string_view(db.arena).substr(message.offset, message.size);
+    const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
+    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN ||
+        size > std::uint64_t{data.size()} * 32768 + 65536) {
+      ++failed;
+      continue;
+    }
+    DbMessage out = message;
+    out.offset = arena.size();
+    out.size = static_cast<std::size_t>(size);
+    arena.resize(arena.size() + out.size);
+    const std::size_t n =
+        ZSTD_decompress(arena.data() + out.offset, out.size, data.data(), data.size());
+    if (ZSTD_isError(n) || n != out.size) {
+      arena.resize(out.offset);
+      ++failed;
+      continue;
+    }
+    kept.push_back(out);
+  }
+  if (failed > 0) {
+    contents.skipped.Add(std::string(kFormat) + ": message not decompressible (zstd)", failed);
+    contents.warnings.push_back({"rosbag2-bad-compressed-message",
+                                 db.path + ": " + std::to_string(failed) +
+                                     " zstd-compressed messages do not decompress: skipped"});
+  }
+  db.messages = std::move(kept);
+  db.arena = std::move(arena);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -644,12 +722,19 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
   LogContents contents;
   contents.format = kFormat;
   const Recording recording = FindRecording(path_or_folder, contents);
+  std::string compression_mode;  // "", "FILE" or "MESSAGE" (zstd)
   if (recording.has_metadata && !recording.metadata.compression_mode.empty()) {
-    throw FileError(recording.metadata_path,
-                    "compressed rosbag2 recording (compression_mode " +
-                        recording.metadata.compression_mode + ", format " +
-                        recording.metadata.compression_format +
-                        ") is not supported: decompress it with `ros2 bag decompress` first");
+    compression_mode = recording.metadata.compression_mode;
+    for (char& c : compression_mode)
+      c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (recording.metadata.compression_format != "zstd" ||
+        (compression_mode != "FILE" && compression_mode != "MESSAGE")) {
+      throw FileError(recording.metadata_path,
+                      "compressed rosbag2 recording (compression_mode " +
+                          recording.metadata.compression_mode + ", format " +
+                          recording.metadata.compression_format +
+                          ") is not supported: nav reads zstd FILE and MESSAGE compression");
+    }
   }
   std::vector<Db3Contents> databases;
   std::map<std::string, std::uint64_t> read_counts;  // for the metadata cross-check
@@ -667,8 +752,18 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
       contents.format = "rosbag2-mcap";
       continue;
     }
-    databases.push_back(ReadDb3(
-        file, [&file] { return OpenReadOnly(file); }, contents));
+    if (compression_mode == "FILE" || EndsWith(file, ".zstd")) {
+      // The whole database is one zstd stream: decompress it into memory and read it there.
+      const FileBytes compressed(file);
+      const std::string decompressed = ZstdDecompressAll(compressed.view());
+      const ByteView image{file, decompressed};
+      databases.push_back(ReadDb3(
+          file, [&image] { return OpenReadOnlyBytes(image); }, contents));
+    } else {
+      databases.push_back(ReadDb3(
+          file, [&file] { return OpenReadOnly(file); }, contents));
+    }
+    if (compression_mode == "MESSAGE") DecompressMessages(databases.back(), contents);
   }
 
   DecodeDatabases(databases, msg_paths, read_counts, total, contents);

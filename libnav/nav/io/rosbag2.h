@@ -7,7 +7,8 @@
 // Files are opened read-only and immutable (a read-only folder works). Definitions come from the
 // bag's message_definitions table when present, else nav's built-in ROS2 standard types
 // (ros2_standard_types.h), else .msg files under the given folders (--msg-path DIR,
-// <dir>/<pkg>/msg/<Type>.msg). Record time = messages.timestamp.
+// <dir>/<pkg>/msg/<Type>.msg). Record time = messages.timestamp. zstd compression (FILE and
+// MESSAGE modes) is read.
 #pragma once
 
 #include <cstdint>
