@@ -345,7 +345,13 @@ TEST(McapTest, SchemaWithoutDefinitionNamesTheTypeAndMsgPath) {
   const std::string schema =
       Le(1, 2) + Le(14, 4) + "my_pkg/msg/Foo" + Le(7, 4) + "ros2msg" + Le(0, 4);
   const std::string channel = Le(1, 2) + Le(1, 2) + Le(2, 4) + "/f" + Le(3, 4) + "cdr" + Le(0, 4);
-  const std::string error = ErrorOf([&] { Read(RawFile({{0x03, schema}, {0x04, channel}})); });
+  const std::string message = Le(1, 2) + Le(0, 4) + Le(5, 8) + Le(5, 8) + Le(0x100, 4);
+  const std::string error = ErrorOf([&] {
+    Read(RawFile({{0x03, schema}, {0x04, channel}, {0x05, message}}));
+  });
+  // Without messages on it, the channel only warns.
+  const LogContents empty = Read(RawFile({{0x03, schema}, {0x04, channel}}));
+  EXPECT_TRUE(HasWarning(empty, "mcap-no-definition"));
   EXPECT_THAT(error, HasSubstr("test.mcap"));
   EXPECT_THAT(error, HasSubstr("my_pkg/msg/Foo"));
   EXPECT_THAT(error, HasSubstr("--msg-path"));

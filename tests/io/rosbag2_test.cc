@@ -252,6 +252,18 @@ TEST(Rosbag2Test, CustomTypeComesFromMessageDefinitionsOrMsgPath) {
   EXPECT_THAT(error, HasSubstr("--msg-path"));
   EXPECT_THAT(error, HasSubstr("humble_0.db3"));
 
+  // With a decodable topic beside it, the custom one is skipped, counted and reported instead.
+  std::vector<MessageTable> mixed = testing::ImuAndGpsTables(2);
+  mixed.push_back(table);
+  WriteRosbag2(base + "/mixed", mixed);
+  const LogContents partial = ReadRosbag2(base + "/mixed", {});
+  EXPECT_EQ(FindTable(partial, "/imu")->size(), 80u);
+  EXPECT_EQ(FindTable(partial, "/thing"), nullptr);
+  EXPECT_EQ(partial.skipped.Count("rosbag2-sqlite3: message of a type without definition"), 3u);
+  ASSERT_TRUE(HasWarning(partial, "rosbag2-no-definition"));
+  EXPECT_THAT(partial.warnings.back().message, HasSubstr("my_pkg/msg/Thing"));
+  EXPECT_THAT(partial.warnings.back().message, HasSubstr("--msg-path"));
+
   fs::create_directories(base + "/msgs/my_pkg/msg");
   std::ofstream(base + "/msgs/my_pkg/msg/Thing.msg") << table.message_definition;
   const LogContents humble = ReadRosbag2(base + "/humble", {base + "/msgs"});

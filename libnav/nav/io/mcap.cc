@@ -548,6 +548,10 @@ MessageRegistry SchemaRegistry(const Schema& schema, RosDialect dialect,
 void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
   LogContents& contents = *state.contents;
   std::map<std::uint16_t, MessageRegistry> registries;  // by schema id
+  // A schema without a complete definition: an error when no channel with messages can be
+  // decoded, else its messages are skipped, counted and reported (as in rosbag2.cc).
+  std::vector<std::pair<std::string, std::size_t>> missing;  // error text, messages
+  std::size_t decodable_channels = 0;
   for (const std::uint16_t id : state.channel_order) {
     auto messages = state.messages.find(id);
     const std::size_t count = messages == state.messages.end() ? 0 : messages->second.size();
@@ -578,13 +582,19 @@ void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
     }
     auto registry = registries.find(ch.schema_id);
     if (registry == registries.end()) {
-      registry =
-          registries
-              .emplace(ch.schema_id,
-                       SchemaRegistry(schema->second, cdr ? RosDialect::kRos2 : RosDialect::kRos1,
-                                      msg_paths, state.file->name))
-              .first;
+      try {
+        registry =
+            registries
+                .emplace(ch.schema_id,
+                         SchemaRegistry(schema->second, cdr ? RosDialect::kRos2 : RosDialect::kRos1,
+                                        msg_paths, state.file->name))
+                .first;
+      } catch (const Error& error) {
+        missing.emplace_back(std::string(error.what()) + " (topic " + ch.topic + ")", count);
+        continue;
+      }
     }
+    if (count > 0) ++decodable_channels;
     const std::string type = NormaliseRosTypeName(schema->second.name);
     MessageTable table;
     table.source_file = state.file->name;
@@ -613,6 +623,17 @@ void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
           type, raw, kFormat, table, contents);
     }
     contents.tables.push_back(std::move(table));
+  }
+  const auto with_messages =
+      std::count_if(missing.begin(), missing.end(), [](const auto& m) { return m.second > 0; });
+  if (with_messages > 0 && decodable_channels == 0) {
+    for (const auto& [what, count] : missing) {
+      if (count > 0) throw Error(what);
+    }
+  }
+  for (const auto& [what, count] : missing) {
+    state.Warn("mcap-no-definition", what + ": its " + std::to_string(count) + " messages skipped");
+    if (count > 0) state.Skip("message of a type without definition", count);
   }
 }
 

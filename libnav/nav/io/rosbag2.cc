@@ -577,25 +577,35 @@ void DecodeDatabases(const std::vector<Db3Contents>& databases,
       contents.skipped.Add(std::string(kFormat) + ": message of unknown topic_id", orphans);
     }
   }
+  // A type without a definition: an error when no topic with messages can be decoded (nothing
+  // would be read); otherwise the other topics are kept and that topic's messages are skipped,
+  // counted and reported with the same text (a bag recorded with -a holds /rosout etc.).
+  std::vector<std::pair<std::string, std::size_t>> missing;  // error text, messages
+  std::size_t decodable_topics = 0;
   for (const Db3Contents& db : databases) {
     for (const DbTopic& topic : db.topics) {
       if (definitions.count(topic.name) != 0) continue;
-      TopicData& data = topics[topic.name];
-      if (data.messages.empty()) {
-        // Nothing to decode: an unknown type is not an error, but say so.
-        try {
-          ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
-        } catch (const Error& error) {
+      const TopicData& data = topics[topic.name];
+      try {
+        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
+        definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
+        if (!data.messages.empty()) ++decodable_topics;
+      } catch (const Error& error) {
+        definitions[topic.name] = "";
+        if (data.messages.empty()) {
           contents.warnings.push_back(
               {"rosbag2-no-definition", std::string(error.what()) + " (topic has no messages)"});
-          definitions[topic.name] = "";
-          continue;
+        } else {
+          missing.emplace_back(error.what(), data.messages.size());
         }
-      } else {
-        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
       }
-      definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
     }
+  }
+  if (!missing.empty() && decodable_topics == 0) throw Error(missing.front().first);
+  for (const auto& [what, count] : missing) {
+    contents.warnings.push_back(
+        {"rosbag2-no-definition", what + ": its " + std::to_string(count) + " messages skipped"});
+    contents.skipped.Add(std::string(kFormat) + ": message of a type without definition", count);
   }
   for (const std::string& name : order) {
     const auto def = definitions.find(name);
@@ -606,7 +616,8 @@ void DecodeDatabases(const std::vector<Db3Contents>& databases,
     table.topic = name;
     table.message_type = data.type;
     table.message_definition = def->second;
-    if (!def->second.empty()) {
+    if (def->second.empty()) continue;  // no definition: reported above
+    {
       const CdrCodec codec(registry, data.type);
       codec.PrepareTable(table);
       DecodeTopicMessages(
