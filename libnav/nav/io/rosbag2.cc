@@ -1,10 +1,13 @@
 #include "nav/io/rosbag2.h"
 
 #include <sqlite3.h>
+#include <zstd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -88,6 +91,22 @@ Db OpenReadOnly(const std::string& path) {
   if (rc != SQLITE_OK) {
     throw FileError(path, std::string("cannot open as SQLite3 database: ") +
                               (raw != nullptr ? sqlite3_errmsg(raw) : sqlite3_errstr(rc)));
+  }
+  return db;
+}
+
+// An in-memory database image (e.g. a zip member), read-only: SQLite never writes to `bytes`.
+Db OpenReadOnlyBytes(const ByteView& file) {
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(":memory:", &raw, SQLITE_OPEN_READWRITE, nullptr);
+  Db db(raw);
+  if (rc != SQLITE_OK) throw FileError(file.name, "SQLite3: cannot open an in-memory database");
+  auto* data = reinterpret_cast<unsigned char*>(const_cast<char*>(file.bytes.data()));
+  const auto size = static_cast<sqlite3_int64>(file.bytes.size());
+  if (sqlite3_deserialize(db.get(), "main", data, size, size, SQLITE_DESERIALIZE_READONLY) !=
+      SQLITE_OK) {
+    throw FileError(file.name,
+                    std::string("cannot open as SQLite3 database: ") + sqlite3_errmsg(db.get()));
   }
   return db;
 }
@@ -212,16 +231,18 @@ bool SchemaReadable(sqlite3* db) {
   return sqlite3_step(statement.get()) == SQLITE_ROW;
 }
 
-Db3Contents ReadDb3(const std::string& path, LogContents& contents) {
+// Reads one database; `open` opens it read-only (again when recovery needs a second connection).
+Db3Contents ReadDb3(const std::string& path, const std::function<Db()>& open,
+                    LogContents& contents) {
   Db3Contents out;
   out.path = path;
-  Db db = OpenReadOnly(path);
+  Db db = open();
   if (!SchemaReadable(db.get())) {
     // A truncated file: its header counts more pages than the file holds, which SQLite treats as
     // corruption unless writable_schema is on (then it uses the pages that exist). The connection
     // stays read-only; nothing is written.
     const std::string first_error = sqlite3_errmsg(db.get());
-    db = OpenReadOnly(path);
+    db = open();
     sqlite3_exec(db.get(), "PRAGMA writable_schema=ON", nullptr, nullptr, nullptr);
     if (!SchemaReadable(db.get())) {
       throw FileError(path, "SQLite3: " + first_error + ": not a readable rosbag2 database");
@@ -265,6 +286,82 @@ Db3Contents ReadDb3(const std::string& path, LogContents& contents) {
   }
   ReadMessages(db.get(), out, contents);
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// zstd compression (rosbag2's compression_format: zstd)
+
+// Decompresses a whole zstd stream (one or more frames; sizes may be unknown, as rosbag2's
+// streaming FILE compression writes them). Output is capped at 32768 times the input (zstd's
+// largest expansion) so a damaged size cannot exhaust memory. Throws naming the file.
+std::string ZstdDecompressAll(const ByteView& file) {
+  std::unique_ptr<ZSTD_DStream, decltype(&ZSTD_freeDStream)> stream(ZSTD_createDStream(),
+                                                                    &ZSTD_freeDStream);
+  if (!stream) throw FileError(file.name, "zstd: cannot create a decompression stream");
+  ZSTD_initDStream(stream.get());
+  const std::uint64_t cap = std::uint64_t{file.bytes.size()} * 32768 + (1u << 20);
+  std::string out;
+  ZSTD_inBuffer in{file.bytes.data(), file.bytes.size(), 0};
+  std::size_t last = 1;
+  while (in.pos < in.size) {
+    const std::size_t chunk = ZSTD_DStreamOutSize();
+    const std::size_t used = out.size();
+    out.resize(used + chunk);
+    ZSTD_outBuffer buffer{out.data() + used, chunk, 0};
+    last = ZSTD_decompressStream(stream.get(), &buffer, &in);
+    out.resize(used + buffer.pos);
+    if (ZSTD_isError(last)) {
+      throw FileErrorAtByte(
+          file.name, in.pos,
+          std::string("zstd: ") + ZSTD_getErrorName(last) + " (compressed rosbag2 file damaged?)");
+    }
+    if (out.size() > cap) throw FileError(file.name, "zstd: expands beyond any real database");
+    if (buffer.pos == 0 && in.pos == in.size) break;
+  }
+  if (last != 0) {
+    throw FileErrorAtByte(file.name, file.bytes.size(),
+                          "zstd stream ends early (file cut off?): decompress what is left with "
+                          "`zstd -d` and read the .db3");
+  }
+  return out;
+}
+
+// rosbag2 MESSAGE compression: each message's data is one zstd frame. A message that does not
+// decompress is skipped and counted.
+void DecompressMessages(Db3Contents& db, LogContents& contents) {
+  std::string arena;
+  std::vector<DbMessage> kept;
+  kept.reserve(db.messages.size());
+  std::uint64_t failed = 0;
+  for (const DbMessage& message : db.messages) {
+    const std::string_view data = std::string_view(db.arena).substr(message.offset, message.size);
+    const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
+    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN ||
+        size > std::uint64_t{data.size()} * 32768 + 65536) {
+      ++failed;
+      continue;
+    }
+    DbMessage out = message;
+    out.offset = arena.size();
+    out.size = static_cast<std::size_t>(size);
+    arena.resize(arena.size() + out.size);
+    const std::size_t n =
+        ZSTD_decompress(arena.data() + out.offset, out.size, data.data(), data.size());
+    if (ZSTD_isError(n) || n != out.size) {
+      arena.resize(out.offset);
+      ++failed;
+      continue;
+    }
+    kept.push_back(out);
+  }
+  if (failed > 0) {
+    contents.skipped.Add(std::string(kFormat) + ": message not decompressible (zstd)", failed);
+    contents.warnings.push_back({"rosbag2-bad-compressed-message",
+                                 db.path + ": " + std::to_string(failed) +
+                                     " zstd-compressed messages do not decompress: skipped"});
+  }
+  db.messages = std::move(kept);
+  db.arena = std::move(arena);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -437,6 +534,102 @@ struct TopicData {
   std::vector<RawMessage> messages;
 };
 
+// Merges the topics of `databases` (split files) by name and decodes them into tables.
+void DecodeDatabases(const std::vector<Db3Contents>& databases,
+                     const std::vector<std::string>& msg_paths,
+                     std::map<std::string, std::uint64_t>& read_counts, std::uint64_t& total,
+                     LogContents& contents) {
+  MessageRegistry registry(RosDialect::kRos2);
+  AddRos2StandardTypes(registry);
+  std::map<std::string, TopicData> topics;
+  std::vector<std::string> order;                  // topic names in order of first appearance
+  std::map<std::string, std::string> definitions;  // topic -> concatenated text
+  for (const Db3Contents& db : databases) {
+    std::map<std::int64_t, std::string> topic_names;
+    for (const DbTopic& topic : db.topics) {
+      topic_names[topic.id] = topic.name;
+      if (topics.find(topic.name) == topics.end()) order.push_back(topic.name);
+      TopicData& data = topics[topic.name];
+      if (data.first_file.empty()) data.first_file = db.path;
+      if (!data.type.empty() && data.type != topic.type) {
+        throw FileError(db.path, "topic " + topic.name + " has type " + topic.type + " here but " +
+                                     data.type + " in " + data.first_file);
+      }
+      data.type = topic.type;
+      if (topic.serialization_format != "cdr") {
+        throw FileError(db.path, "topic " + topic.name + " has serialization_format '" +
+                                     topic.serialization_format + "': nav reads cdr");
+      }
+    }
+    std::uint64_t orphans = 0;
+    for (const DbMessage& message : db.messages) {
+      const auto name = topic_names.find(message.topic_id);
+      if (name == topic_names.end()) {
+        ++orphans;
+        continue;
+      }
+      topics[name->second].messages.push_back(
+          {message.timestamp, std::string_view(db.arena).substr(message.offset, message.size)});
+      ++read_counts[name->second];
+      ++total;
+    }
+    if (orphans > 0) {
+      contents.skipped.Add(std::string(kFormat) + ": message of unknown topic_id", orphans);
+    }
+  }
+  // A type without a definition: an error when no topic with messages can be decoded (nothing
+  // would be read); otherwise the other topics are kept and that topic's messages are skipped,
+  // counted and reported with the same text (a bag recorded with -a holds /rosout etc.).
+  std::vector<std::pair<std::string, std::size_t>> missing;  // error text, messages
+  std::size_t decodable_topics = 0;
+  for (const Db3Contents& db : databases) {
+    for (const DbTopic& topic : db.topics) {
+      if (definitions.count(topic.name) != 0) continue;
+      const TopicData& data = topics[topic.name];
+      try {
+        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
+        definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
+        if (!data.messages.empty()) ++decodable_topics;
+      } catch (const Error& error) {
+        definitions[topic.name] = "";
+        if (data.messages.empty()) {
+          contents.warnings.push_back(
+              {"rosbag2-no-definition", std::string(error.what()) + " (topic has no messages)"});
+        } else {
+          missing.emplace_back(error.what(), data.messages.size());
+        }
+      }
+    }
+  }
+  if (!missing.empty() && decodable_topics == 0) throw Error(missing.front().first);
+  for (const auto& [what, count] : missing) {
+    contents.warnings.push_back(
+        {"rosbag2-no-definition", what + ": its " + std::to_string(count) + " messages skipped"});
+    contents.skipped.Add(std::string(kFormat) + ": message of a type without definition", count);
+  }
+  for (const std::string& name : order) {
+    const auto def = definitions.find(name);
+    if (def == definitions.end()) continue;  // from MCAP storage: already decoded
+    TopicData& data = topics[name];
+    MessageTable table;
+    table.source_file = data.first_file;
+    table.topic = name;
+    table.message_type = data.type;
+    table.message_definition = def->second;
+    if (def->second.empty()) continue;  // no definition: reported above
+    {
+      const CdrCodec codec(registry, data.type);
+      codec.PrepareTable(table);
+      DecodeTopicMessages(
+          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
+            return codec.AppendRow(bytes, time, t, error);
+          },
+          codec.type(), data.messages, kFormat, table, contents);
+    }
+    contents.tables.push_back(std::move(table));
+  }
+}
+
 void CrossCheckCounts(const Recording& recording,
                       const std::map<std::string, std::uint64_t>& read_counts, std::uint64_t total,
                       LogContents& contents) {
@@ -540,19 +733,21 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
   LogContents contents;
   contents.format = kFormat;
   const Recording recording = FindRecording(path_or_folder, contents);
+  std::string compression_mode;  // "", "FILE" or "MESSAGE" (zstd)
   if (recording.has_metadata && !recording.metadata.compression_mode.empty()) {
-    throw FileError(recording.metadata_path,
-                    "compressed rosbag2 recording (compression_mode " +
-                        recording.metadata.compression_mode + ", format " +
-                        recording.metadata.compression_format +
-                        ") is not supported: decompress it with `ros2 bag decompress` first");
+    compression_mode = recording.metadata.compression_mode;
+    for (char& c : compression_mode)
+      c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (recording.metadata.compression_format != "zstd" ||
+        (compression_mode != "FILE" && compression_mode != "MESSAGE")) {
+      throw FileError(recording.metadata_path,
+                      "compressed rosbag2 recording (compression_mode " +
+                          recording.metadata.compression_mode + ", format " +
+                          recording.metadata.compression_format +
+                          ") is not supported: nav reads zstd FILE and MESSAGE compression");
+    }
   }
-  MessageRegistry registry(RosDialect::kRos2);
-  AddRos2StandardTypes(registry);
-
   std::vector<Db3Contents> databases;
-  std::map<std::string, TopicData> topics;
-  std::vector<std::string> order;                    // topic names in order of first appearance
   std::map<std::string, std::uint64_t> read_counts;  // for the metadata cross-check
   std::uint64_t total = 0;
   for (const std::string& file : recording.files) {
@@ -568,85 +763,35 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
       contents.format = "rosbag2-mcap";
       continue;
     }
-    databases.push_back(ReadDb3(file, contents));
+    if (compression_mode == "FILE" || EndsWith(file, ".zstd")) {
+      // The whole database is one zstd stream: decompress it into memory and read it there.
+      const FileBytes compressed(file);
+      const std::string decompressed = ZstdDecompressAll(compressed.view());
+      const ByteView image{file, decompressed};
+      databases.push_back(ReadDb3(
+          file, [&image] { return OpenReadOnlyBytes(image); }, contents));
+    } else {
+      databases.push_back(ReadDb3(
+          file, [&file] { return OpenReadOnly(file); }, contents));
+    }
+    if (compression_mode == "MESSAGE") DecompressMessages(databases.back(), contents);
   }
 
-  // Decode sqlite3 topics.
-  std::map<std::string, std::string> definitions;  // topic -> concatenated text
-  for (const Db3Contents& db : databases) {
-    std::map<std::int64_t, std::string> topic_names;
-    for (const DbTopic& topic : db.topics) {
-      topic_names[topic.id] = topic.name;
-      if (topics.find(topic.name) == topics.end()) order.push_back(topic.name);
-      TopicData& data = topics[topic.name];
-      if (data.first_file.empty()) data.first_file = db.path;
-      if (!data.type.empty() && data.type != topic.type) {
-        throw FileError(db.path, "topic " + topic.name + " has type " + topic.type + " here but " +
-                                     data.type + " in " + data.first_file);
-      }
-      data.type = topic.type;
-      if (topic.serialization_format != "cdr") {
-        throw FileError(db.path, "topic " + topic.name + " has serialization_format '" +
-                                     topic.serialization_format + "': nav reads cdr");
-      }
-    }
-    std::uint64_t orphans = 0;
-    for (const DbMessage& message : db.messages) {
-      const auto name = topic_names.find(message.topic_id);
-      if (name == topic_names.end()) {
-        ++orphans;
-        continue;
-      }
-      topics[name->second].messages.push_back(
-          {message.timestamp, std::string_view(db.arena).substr(message.offset, message.size)});
-      ++read_counts[name->second];
-      ++total;
-    }
-    if (orphans > 0) {
-      contents.skipped.Add(std::string(kFormat) + ": message of unknown topic_id", orphans);
-    }
-  }
-  for (const Db3Contents& db : databases) {
-    for (const DbTopic& topic : db.topics) {
-      if (definitions.count(topic.name) != 0) continue;
-      TopicData& data = topics[topic.name];
-      if (data.messages.empty()) {
-        // Nothing to decode: an unknown type is not an error, but say so.
-        try {
-          ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
-        } catch (const Error& error) {
-          contents.warnings.push_back(
-              {"rosbag2-no-definition", std::string(error.what()) + " (topic has no messages)"});
-          definitions[topic.name] = "";
-          continue;
-        }
-      } else {
-        ResolveType(topic.type, topic.name, db, msg_paths, registry, contents);
-      }
-      definitions[topic.name] = Ros2FullDefinition(registry, topic.type);
-    }
-  }
-  for (const std::string& name : order) {
-    const auto def = definitions.find(name);
-    if (def == definitions.end()) continue;  // from MCAP storage: already decoded
-    TopicData& data = topics[name];
-    MessageTable table;
-    table.source_file = data.first_file;
-    table.topic = name;
-    table.message_type = data.type;
-    table.message_definition = def->second;
-    if (!def->second.empty()) {
-      const CdrCodec codec(registry, data.type);
-      codec.PrepareTable(table);
-      DecodeTopicMessages(
-          [&codec](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {
-            return codec.AppendRow(bytes, time, t, error);
-          },
-          codec.type(), data.messages, kFormat, table, contents);
-    }
-    contents.tables.push_back(std::move(table));
-  }
+  DecodeDatabases(databases, msg_paths, read_counts, total, contents);
   CrossCheckCounts(recording, read_counts, total, contents);
+  return contents;
+}
+
+LogContents ReadRosbag2Db3(const ByteView& file, const std::vector<std::string>& msg_paths) {
+  LogContents contents;
+  contents.format = kFormat;
+  contents.files.push_back(file.name);
+  std::vector<Db3Contents> databases;
+  databases.push_back(ReadDb3(
+      file.name, [&file] { return OpenReadOnlyBytes(file); }, contents));
+  std::map<std::string, std::uint64_t> read_counts;
+  std::uint64_t total = 0;
+  DecodeDatabases(databases, msg_paths, read_counts, total, contents);
   return contents;
 }
 
