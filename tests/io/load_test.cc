@@ -11,6 +11,7 @@
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
+#include "nav/io/crc32.h"
 #include "nav/io/nmea.h"
 
 namespace nav {
@@ -94,6 +95,64 @@ std::string NmeaLog(int seconds) {
     }
   }
   return text;
+}
+
+// A zip archive of stored (uncompressed) members: local headers, central directory, end record.
+std::string StoredZip(const std::vector<std::pair<std::string, std::string>>& members) {
+  const auto u16 = [](std::string& out, unsigned v) {
+    out += static_cast<char>(v & 0xff);
+    out += static_cast<char>((v >> 8) & 0xff);
+  };
+  const auto u32 = [&](std::string& out, std::uint32_t v) {
+    u16(out, v & 0xffff);
+    u16(out, v >> 16);
+  };
+  std::string zip, central;
+  for (const auto& [name, data] : members) {
+    const std::uint32_t offset = static_cast<std::uint32_t>(zip.size());
+    const std::uint32_t crc = Crc32(data);
+    const auto size = static_cast<std::uint32_t>(data.size());
+    u32(zip, 0x04034b50);
+    u16(zip, 20), u16(zip, 0), u16(zip, 0), u16(zip, 0),
+        u16(zip, 0);  // version, flags, method, time, date
+    u32(zip, crc), u32(zip, size), u32(zip, size);
+    u16(zip, static_cast<unsigned>(name.size())), u16(zip, 0);
+    zip += name + data;
+    u32(central, 0x02014b50);
+    u16(central, 20), u16(central, 20), u16(central, 0), u16(central, 0), u16(central, 0),
+        u16(central, 0);
+    u32(central, crc), u32(central, size), u32(central, size);
+    u16(central, static_cast<unsigned>(name.size())), u16(central, 0), u16(central, 0),
+        u16(central, 0), u16(central, 0);
+    u32(central, 0), u32(central, offset);
+    central += name;
+  }
+  const auto central_offset = static_cast<std::uint32_t>(zip.size());
+  zip += central;
+  u32(zip, 0x06054b50);
+  u16(zip, 0), u16(zip, 0), u16(zip, static_cast<unsigned>(members.size())),
+      u16(zip, static_cast<unsigned>(members.size()));
+  u32(zip, static_cast<std::uint32_t>(central.size())), u32(zip, central_offset);
+  u16(zip, 0);
+  return zip;
+}
+
+TEST(Load, ZipMembersAreSniffedAndUnknownOnesSkippedWithAWarning) {
+  const std::string dir = testing::ScratchDir("Load.Zip");
+  WriteFile(dir + "/log.zip", StoredZip({{"README.txt", "notes about the drive"},
+                                         {"__MACOSX/._drive.log", "resource fork"},
+                                         {"drive.log", NmeaLog(5)}}));
+  const Drive drive = LoadDrive({dir + "/log.zip"}, {});
+  EXPECT_EQ(drive.metadata.format, "zip(nmea-text)");
+  EXPECT_EQ(drive.imu.size(), 200u);
+  EXPECT_EQ(drive.gps.size(), 5u);
+  std::size_t skipped_members = 0;
+  for (const Warning& w : drive.metadata.warnings)
+    skipped_members += w.code == "zip-member-skipped";
+  EXPECT_EQ(skipped_members, 2u);
+  WriteFile(dir + "/empty.zip", StoredZip({{"README.txt", "no logs here"}}));
+  EXPECT_NE(ErrorOf({dir + "/empty.zip"}).find("zip archive holds no readable log"),
+            std::string::npos);
 }
 
 TEST(Load, NmeaTextLogIsSniffedAndAssembled) {
