@@ -674,6 +674,33 @@ int QualityFromNavSatStatus(double status) {
   return status == 0 ? 1 : 2;
 }
 
+// The GPS clocks: the table's, then the UTC field and the GGA time of day dated by the first
+// plausible of them (patel-avish: UTC = hhmmss; ampomah-i: UTC a day off; GGA hhmmss.ss).
+std::vector<ClockCandidate> GpsClockCandidates(const MessageTable& table,
+                                               const FieldColumns& fields,
+                                               const std::vector<std::size_t>& rows,
+                                               const std::vector<GgaResult>& parsed) {
+  std::vector<ClockCandidate> clocks = SelectRows(TableClocks(table, fields), rows);
+  const std::vector<TimeNs> reference = DateReference(clocks);
+  if (const Column* utc = fields.Get(NavField::kUtcField)) {
+    Column selected = *utc;
+    selected.numbers.clear();
+    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
+    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
+  }
+  if (!parsed.empty() && !reference.empty()) {
+    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const bool usable = parsed[i].ok() && std::isfinite(parsed[i].value.utc_time_of_day_s) &&
+                          reference[i] != kNoTime;
+      gga.times.push_back(usable ? TimeOfDayNear(parsed[i].value.utc_time_of_day_s, reference[i])
+                                 : kNoTime);
+    }
+    clocks.push_back(gga);
+  }
+  return clocks;
+}
+
 GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, const std::string& what,
                      DriveMetadata& metadata) {
   GpsPart part;
@@ -684,27 +711,9 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
 
   std::vector<GgaResult> parsed;
   for (std::size_t row : rows) {
-    parsed.push_back(sentences ? ParseGga(sentences->texts[row]) : GgaResult{});
+    if (sentences) parsed.push_back(ParseGga(sentences->texts[row]));
   }
-  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
-  clocks = SelectRows(clocks, rows);
-  const std::vector<TimeNs> reference = DateReference(clocks);
-  if (const Column* utc = fields.Get(NavField::kUtcField)) {
-    Column selected = *utc;
-    selected.numbers.clear();
-    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
-    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
-  }
-  if (sentences && !reference.empty()) {
-    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const bool usable = parsed[i].ok() && std::isfinite(parsed[i].value.utc_time_of_day_s) &&
-                          reference[i] != kNoTime;
-      gga.times.push_back(usable ? TimeOfDayNear(parsed[i].value.utc_time_of_day_s, reference[i])
-                                 : kNoTime);
-    }
-    clocks.push_back(gga);
-  }
+  std::vector<ClockCandidate> clocks = GpsClockCandidates(table, fields, rows, parsed);
   ApplyPlausibilityRules(clocks);
   part.clock = ChooseClock(clocks, options.gps_clock, what);
   WarnClock(part.clock, metadata);
@@ -718,7 +727,7 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::size_t row = rows[i];
     GpsFix fix;
-    const GgaSentence* gga = parsed[i].ok() ? &parsed[i].value : nullptr;
+    const GgaSentence* gga = !parsed.empty() && parsed[i].ok() ? &parsed[i].value : nullptr;
     if (has_decoded) {
       fix.latitude_deg = Value(fields.Get(NavField::kLatitude), row);
       fix.longitude_deg = Value(fields.Get(NavField::kLongitude), row);
@@ -963,16 +972,40 @@ void CheckGravity(const ImuSeries& imu, DriveMetadata& metadata) {
   }
 }
 
-void AssembleImu(const LogContents& contents, const std::vector<const MessageTable*>& imu_tables,
+// "file:topic" (or the file alone for CSVs and text logs): how warnings name a table.
+std::string TableLabel(const MessageTable& table) {
+  return table.source_file +
+         (table.topic.empty() || table.topic == table.source_file ? "" : ":" + table.topic);
+}
+
+// ramirez-adr: the VN-100 ran at 1 Hz. Later stages integrate the gyro, so say so loudly.
+void WarnLowImuRate(const StreamInfo& imu, const LoadOptions& options, DriveMetadata& metadata) {
+  if (imu.count > 1 && imu.rate_hz < options.min_imu_rate_hz) {
+    metadata.Warn("imu-low-rate",
+                  Format("IMU LOW RATE: the IMU runs at %.2f Hz, below %.0f Hz: gyro integration "
+                         "and dead reckoning will be poor (the VN-100 normally runs at 40 Hz)",
+                         imu.rate_hz, options.min_imu_rate_hz));
+  }
+}
+
+void WarnGaps(const std::string& stream, const StreamInfo& info, const LoadOptions& options,
+              DriveMetadata& metadata) {
+  if (info.gaps.empty()) return;
+  double longest = 0.0;
+  for (const Gap& gap : info.gaps) longest = std::max(longest, gap.duration_s());
+  metadata.Warn(stream + "-gaps", Count(info.gaps.size()) + " " + stream + " gaps longer than " +
+                                      Format("%.0f", options.gap_factor) +
+                                      " median periods (longest " + Format("%.1f", longest) +
+                                      " s)");
+}
+
+void AssembleImu(const std::vector<const MessageTable*>& imu_tables,
                  const std::vector<const MessageTable*>& mag_tables, const LoadOptions& options,
                  Drive& drive) {
   DriveMetadata& metadata = drive.metadata;
-  std::vector<TimeNs> times;
   ClockChoice first_clock;
   for (const MessageTable* table : imu_tables) {
-    const std::string what =
-        table->source_file +
-        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
+    const std::string what = TableLabel(*table);
     ImuRows rows = GatherImuRows(*table);
     ImuPart part = BuildImuPart(rows, options, what, metadata);
     if (table == imu_tables.front()) {
@@ -993,32 +1026,16 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
                "imu");
   }
   for (const MessageTable* table : mag_tables) {
-    const MagPart mag = BuildMagPart(*table, options, TableName(*table), metadata);
-    MergeMagByTime(mag, drive.imu, metadata);
+    MergeMagByTime(BuildMagPart(*table, options, TableLabel(*table), metadata), drive.imu,
+                   metadata);
     if (metadata.mag_unit_detected.empty()) metadata.mag_unit_detected = "tesla";
   }
+  std::vector<TimeNs> times;
   for (const ImuSample& s : drive.imu.samples) times.push_back(s.time_ns);
   FillStreamInfo(imu_tables, times, first_clock, options, metadata.imu);
-  (void)contents;
   CheckGravity(drive.imu, metadata);
-  if (metadata.imu.count > 1 && metadata.imu.rate_hz < options.min_imu_rate_hz) {
-    metadata.Warn("imu-low-rate",
-                  Format("IMU LOW RATE: the IMU runs at %.2f Hz, below %.0f Hz: gyro integration "
-                         "and dead reckoning will be poor (the VN-100 normally runs at 40 Hz)",
-                         metadata.imu.rate_hz, options.min_imu_rate_hz));
-  }
-  if (!metadata.imu.gaps.empty()) {
-    metadata.Warn(
-        "imu-gaps",
-        Count(metadata.imu.gaps.size()) + " IMU gaps longer than " +
-            Format("%.0f", options.gap_factor) + " periods (longest " +
-            Format("%.1f", std::max_element(metadata.imu.gaps.begin(), metadata.imu.gaps.end(),
-                                            [](const Gap& a, const Gap& b) {
-                                              return a.duration_s() < b.duration_s();
-                                            })
-                               ->duration_s()) +
-            " s)");
-  }
+  WarnLowImuRate(metadata.imu, options, metadata);
+  WarnGaps("imu", metadata.imu, options, metadata);
 }
 
 void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadOptions& options,
@@ -1026,10 +1043,7 @@ void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadO
   DriveMetadata& metadata = drive.metadata;
   ClockChoice first_clock;
   for (const MessageTable* table : gps_tables) {
-    const std::string what =
-        table->source_file +
-        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
-    GpsPart part = BuildGpsPart(*table, options, what, metadata);
+    GpsPart part = BuildGpsPart(*table, options, TableLabel(*table), metadata);
     if (table == gps_tables.front()) first_clock = part.clock;
     drive.gps.fixes.insert(drive.gps.fixes.end(), part.fixes.begin(), part.fixes.end());
     drive.gps.raw_sentences.insert(drive.gps.raw_sentences.end(), part.raw.begin(), part.raw.end());
@@ -1042,10 +1056,7 @@ void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadO
   for (const GpsFix& f : drive.gps.fixes) times.push_back(f.time_ns);
   FillStreamInfo(gps_tables, times, first_clock, options, metadata.gps);
   ReportRepeatedFixes(drive.gps, metadata);
-  if (!metadata.gps.gaps.empty()) {
-    metadata.Warn("gps-gaps", Count(metadata.gps.gaps.size()) + " GPS gaps longer than " +
-                                  Format("%.0f", options.gap_factor) + " periods");
-  }
+  WarnGaps("gps", metadata.gps, options, metadata);
 }
 
 void ReportSegments(const Drive& drive, const LoadOptions& options, DriveMetadata& metadata) {
@@ -1158,7 +1169,7 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   }
   ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
   CountForeignSentenceRows(contents, metadata);
-  if (!imu_tables.empty()) AssembleImu(contents, imu_tables, mag_candidates, options, drive);
+  if (!imu_tables.empty()) AssembleImu(imu_tables, mag_candidates, options, drive);
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
   if (!gps_tables.empty()) AssembleGps(gps_tables, options, drive);
   if (gps_tables.empty()) metadata.Warn("no-gps", "the log has no GPS stream");
