@@ -2,6 +2,7 @@
 // printed resolution), in every layout and mounting.
 #include "nav/io/drive_tables.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "nav/geo/geodesy.h"
 #include "nav/io/csv.h"
 #include "nav/io/csv_writer.h"
+#include "nav/io/drive_assembler.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/load.h"
 #include "nav/io/mcap.h"
@@ -186,6 +188,64 @@ TEST(DriveTables, Ros2LayoutThroughRosbag2AndMcap) {
     const Drive from_mcap = LoadDrive({dir + "/drive.mcap"}, {});
     EXPECT_EQ(from_mcap.metadata.format, "mcap") << compression;
     ExpectSameDrive(drive, from_mcap);
+  }
+}
+
+// 60 s of driving a 50 m circle at 10 m/s (omega 0.2 rad/s, lateral accel 2 m/s^2).
+Drive CircleDrive() {
+  Drive drive;
+  const LocalEnu enu(42.33694, -71.0896);
+  const double v = 10.0, omega = 0.2, radius = v / omega;
+  for (int i = 0; i < 60 * 40; ++i) {
+    ImuSample s;
+    s.time_ns = kT0 + TimeNs{i} * 25'000'000;
+    s.accel_mps2 = {0.0, v * omega, 9.81};
+    s.gyro_radps = {0.0, 0.0, omega};
+    s.mag_tesla = {20e-6, 0.0, -45e-6};
+    drive.imu.samples.push_back(s);
+  }
+  for (int i = 0; i <= 60; ++i) {
+    GpsFix f;
+    f.time_ns = kT0 + i * kNanosPerSecond;
+    const double angle = omega * i;
+    const Eigen::Vector3d lla =
+        enu.Reverse(Eigen::Vector3d(radius * std::sin(angle), radius * (1 - std::cos(angle)), 0));
+    f.latitude_deg = lla.x();
+    f.longitude_deg = lla.y();
+    f.altitude_m = 0.0;
+    f.hdop = 1.0;
+    f.fix_quality = 1;
+    const UtmCoordinate utm = LatLonToUtm(f.latitude_deg, f.longitude_deg);
+    f.utm_easting_m = utm.easting_m;
+    f.utm_northing_m = utm.northing_m;
+    f.utm_zone = utm.zone;
+    drive.gps.fixes.push_back(f);
+  }
+  return drive;
+}
+
+TEST(DriveTables, GyroScaleIsCheckedAgainstAccelConsistentTurning) {
+  Drive drive = CircleDrive();
+  EXPECT_EQ(GyroUnitFromTurning(drive.imu, drive.gps).unit, "rad/s");
+  EXPECT_EQ(GyroUnitFromTurning(drive.imu, drive.gps).warning, "");
+  // GIVEN standard-type tables without orientation and a gyro pi/180 too small.
+  DriveTablesOptions options;
+  options.layout = DriveTableLayout::kStandard;
+  options.mag_unit = "tesla";
+  std::vector<MessageTable> tables = DriveToTables(drive, options);
+  auto& columns = tables[0].columns;
+  columns.erase(std::remove_if(columns.begin(), columns.end(),
+                               [](const Column& c) { return c.name.rfind("orientation", 0) == 0; }),
+                columns.end());
+  for (const char* name : {"angular_velocity.x", "angular_velocity.y", "angular_velocity.z"}) {
+    for (double& w : tables[0].Find(name)->numbers) w *= kDegToRad;
+  }
+  const Drive back = AssembleDrive(Contents(tables), {});
+  ASSERT_TRUE(back.metadata.HasWarning("gyro-scale-suspected"));
+  for (const Warning& w : back.metadata.warnings) {
+    if (w.code == "gyro-scale-suspected") {
+      EXPECT_NE(w.message.find("rad/s-twice"), std::string::npos) << w.message;
+    }
   }
 }
 

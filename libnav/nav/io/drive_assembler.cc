@@ -1093,6 +1093,19 @@ void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
   }
 }
 
+// When nothing else could check the gyro scale (no $VNYMR, no onboard attitude), compare it with
+// the turning the accelerometer and GPS speed show.
+void CheckGyroAgainstTurning(const Drive& drive, const LoadOptions& options,
+                             DriveMetadata& metadata) {
+  if (options.gyro_unit != "auto" || drive.imu.empty() || drive.gps.empty()) return;
+  if (!drive.imu.raw_sentences.empty()) return;
+  for (const ImuSample& s : drive.imu.samples) {
+    if (s.has_onboard()) return;
+  }
+  const UnitDecision decision = GyroUnitFromTurning(drive.imu, drive.gps);
+  if (!decision.warning.empty()) metadata.Warn(decision.warning, decision.reason);
+}
+
 // Tables that hold no stream (e.g. /rosout) are named, not silently dropped.
 void ReportIgnoredTables(const LogContents& contents,
                          const std::vector<std::vector<const MessageTable*>>& used,
@@ -1173,6 +1186,7 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
   if (!gps_tables.empty()) AssembleGps(gps_tables, options, drive);
   if (gps_tables.empty()) metadata.Warn("no-gps", "the log has no GPS stream");
+  CheckGyroAgainstTurning(drive, options, metadata);
   ReportSegments(drive, options, metadata);
   CheckOverlap(drive, metadata);
   if (metadata.skipped.Total() > 0) {

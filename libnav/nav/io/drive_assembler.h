@@ -51,6 +51,13 @@ UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
 UnitDecision GyroUnitFromMagnitude(const std::vector<double>& gyro_norms,
                                    const std::vector<double>& horizontal_accel);
 
+// Gyro scale from accel-consistent turning: in a steady turn the lateral specific force is the
+// centripetal acceleration, a_y = v * omega (vehicle frame, v the GPS speed). Per GPS interval with
+// v > 3 m/s, the slope k = sum(a_y v w) / sum((v w)^2) of a_y against v times the mean gyro z is 1
+// for rad/s, about 180/pi when the gyro is pi/180 too small and pi/180 when it is in deg/s.
+// Needs 10 turning intervals (|v w| > 0.3 m/s^2); unit "" otherwise. Only warned by the loader.
+UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps);
+
 // The VN-100 attitude (compass heading, pitch, roll, degrees, NED Euler angles of the sensor) as
 // the vehicle's: yaw_enu = pi/2 - heading; a backward-mounted sensor faces the other way (heading
 // + 180 deg) and sees pitch and roll negated.

@@ -156,6 +156,58 @@ UnitDecision GyroUnitFromMagnitude(const std::vector<double>& gyro_norms,
   return {"rad/s", 1.0, Format("99.9th percentile |gyro| = %.3g rad/s: plausible", p999), ""};
 }
 
+UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps) {
+  double num = 0.0, den = 0.0;
+  std::size_t used = 0;
+  std::size_t k = 0;  // first IMU sample of the interval
+  for (std::size_t i = 1; i < gps.fixes.size(); ++i) {
+    const GpsFix& a = gps.fixes[i - 1];
+    const GpsFix& b = gps.fixes[i];
+    const double dt = NanosToSeconds(b.time_ns - a.time_ns);
+    if (!(dt > 0.0 && dt < 3.0)) continue;
+    // v = |delta UTM| / dt [m/s] (same zone assumed over one interval).
+    const double v =
+        std::hypot(b.utm_easting_m - a.utm_easting_m, b.utm_northing_m - a.utm_northing_m) / dt;
+    while (k < imu.size() && imu.samples[k].time_ns < a.time_ns) ++k;
+    double sum_ay = 0.0, sum_wz = 0.0;
+    std::size_t n = 0;
+    for (std::size_t j = k; j < imu.size() && imu.samples[j].time_ns < b.time_ns; ++j) {
+      sum_ay += imu.samples[j].accel_mps2.y();
+      sum_wz += imu.samples[j].gyro_radps.z();
+      ++n;
+    }
+    if (n == 0 || v < 3.0) continue;
+    const double centripetal = v * sum_wz / static_cast<double>(n);  // v * omega [m/s^2]
+    const double lateral = sum_ay / static_cast<double>(n);
+    if (std::abs(lateral) < 0.3 && std::abs(centripetal) < 0.3) continue;
+    num += lateral * centripetal;
+    den += centripetal * centripetal;
+    ++used;
+  }
+  if (used < 10 || den <= 0.0) {
+    return {"", 1.0, "too few turns at speed to compare the gyro with the lateral acceleration",
+            ""};
+  }
+  const double slope = num / den;
+  const std::string measured = Format("lateral accel / (GPS speed x gyro z) = %.4g", slope);
+  if (NearRatio(slope, 1.0, 1.5)) return {"rad/s", 1.0, measured, ""};
+  if (NearRatio(slope, kRadToDeg, 1.5)) {
+    return {"rad/s", 1.0,
+            measured +
+                ": the gyro looks pi/180 too small (rad/s converted twice?); kept as is, "
+                "use --gyro-unit rad/s-twice to correct it",
+            "gyro-scale-suspected"};
+  }
+  if (NearRatio(slope, kDegToRad, 1.5)) {
+    return {"rad/s", 1.0,
+            measured +
+                ": the gyro looks 180/pi too large (deg/s?); kept as is, use --gyro-unit "
+                "deg/s to correct it",
+            "gyro-scale-suspected"};
+  }
+  return {"", 1.0, measured + ": fits no unit", ""};
+}
+
 OnboardAttitude OnboardFromVn100(SensorMounting mounting, double heading_deg, double pitch_deg,
                                  double roll_deg) {
   OnboardAttitude attitude;
