@@ -222,6 +222,25 @@ TEST(Load, HeaderlessCsvWithSpilledSentencesFindsItsStampByContent) {
   EXPECT_NEAR(drive.imu.samples[0].accel_mps2.z(), 9.751, 1e-9);
 }
 
+TEST(Load, ColumnMapFileNamesUnrecognisedCsvColumns) {
+  const std::string dir = testing::ScratchDir("Load.ColumnMap");
+  std::string csv = "when,f1,f2,f3,w1,w2,w3\n";
+  for (int i = 0; i < 100; ++i) {
+    csv += std::to_string(1678937272.0 + i * 0.025) + ",0.1,0.0,-9.8,0.0,0.0,0.01\n";
+  }
+  WriteFile(dir + "/imu.csv", csv);
+  WriteFile(dir + "/map.txt",
+            "time = when\naccel.x = f1\naccel.y = f2\naccel.z = f3\ngyro.x = w1\n"
+            "gyro.y = w2\ngyro.z = w3\n");
+  EXPECT_NE(ErrorOf({dir + "/imu.csv"}).find("no IMU or GPS stream"), std::string::npos);
+  LoadOptions options;
+  options.column_map_file = dir + "/map.txt";
+  const Drive drive = LoadDrive({dir + "/imu.csv"}, options);
+  EXPECT_EQ(drive.imu.size(), 100u);
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 0.01);
+  EXPECT_TRUE(drive.metadata.HasWarning("csv-column-map"));
+}
+
 TEST(LoadRealData, AmpomahCirclesImuAndGnss) {
   NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
