@@ -620,9 +620,11 @@ class BagReader {
 
   void ReserveExtrapolated(double scale) {
     for (MessageTable& table : contents_.tables) {
+      // Capped so that an unrepresentative first chunk cannot reserve more than twice the
+      // file's size for one table (8 bytes per value and column).
+      const std::size_t cap = 2 * bytes_.size() / (8 * (table.columns.size() + 1));
       const std::size_t wanted = std::min<std::size_t>(
-          static_cast<std::size_t>(static_cast<double>(table.size()) * scale * 1.02) + 16,
-          bytes_.size() / 8);
+          static_cast<std::size_t>(static_cast<double>(table.size()) * scale * 1.02) + 16, cap);
       table.record_time_ns.reserve(wanted);
       for (Column& column : table.columns) {
         if (column.kind == Column::Kind::kNumber) {
