@@ -568,8 +568,10 @@ TEST(Csv, TwoThreadsGiveTheSameResultAsOne) {
     if (!stray) input.replace(input.find("ab\"c"), 4, "abxc");
     CsvReadOptions one;
     one.threads = 1;
+    CsvReadOptions two;
+    two.threads = 2;
     const LogContents a = Read(input, one);
-    const LogContents b = Read(input);
+    const LogContents b = Read(input, two);
     ASSERT_EQ(a.tables[0].size(), 24000u);
     EXPECT_EQ(a.tables[0].record_time_ns, b.tables[0].record_time_ns);
     EXPECT_EQ(Get(a.tables[0], "ax").numbers, Get(b.tables[0], "ax").numbers);
@@ -636,8 +638,10 @@ TEST(CsvRealData, AmpomahCirclesImuSameWithOneOrTwoThreads) {
   NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   CsvReadOptions one;
   one.threads = 1;
+  CsvReadOptions two;
+  two.threads = 2;
   const MessageTable a = ReadCsvFile(path, one).tables.at(0);
-  const MessageTable b = ReadCsvFile(path).tables.at(0);  // 4.2 MB: split in two halves
+  const MessageTable b = ReadCsvFile(path, two).tables.at(0);  // 4.2 MB: split in two halves
   EXPECT_EQ(a.record_time_ns, b.record_time_ns);
   ASSERT_EQ(a.columns.size(), b.columns.size());
   for (std::size_t c = 0; c < a.columns.size(); ++c) {

@@ -54,9 +54,11 @@ ColumnMap ReadColumnMapFile(const std::string& path);
 
 struct CsvReadOptions {
   ColumnMap column_map;
-  // Worker threads for large files (the halves are split at a row boundary; the result is
-  // identical to a single-threaded read). 1 disables threading.
-  int threads = 2;
+  // Threads for files over 2 MiB: 2 splits the rows in two halves at a row boundary (the result
+  // is identical to a single-threaded read). One thread reads a 1-hour IMU export in 0.15 s of
+  // CPU; two halve the wall time on an idle machine but cost ~30 % more CPU and lose when the
+  // cores are busy (docs/benchmarks.md), hence the default of 1.
+  int threads = 1;
 };
 
 // Reads CSV bytes into LogContents with one table (format "bagpy-csv", "rostopic-csv" or "csv").
