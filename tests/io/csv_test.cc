@@ -299,6 +299,15 @@ TEST(Csv, RostopicEchoExportSplitsStampAndStripsFieldPrefix) {
   EXPECT_NE(table.Find("header.seq"), nullptr);
 }
 
+TEST(Csv, RostopicStampInDecimalSecondsIsSplitToo) {
+  const LogContents contents =
+      Read("%time,field.header.stamp,field.x\n1678937272738054301,1678937272.5,1\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 1u);
+  EXPECT_EQ(Get(table, "header.stamp.secs").numbers[0], 1678937272.0);
+  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[0], 500000000.0);
+}
+
 TEST(Csv, ColumnMapRenamesColumnsToCanonicalNames) {
   const ColumnMap map = ParseColumnMap(
       "# my logger's names\n"

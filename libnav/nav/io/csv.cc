@@ -416,7 +416,12 @@ class ChunkParser {
             row_numbers_[column.slot] = row_numbers_[column.slot + 1] = kNaN;
             break;
           }
-          if (!ParseInt64Field(field.view(), &ns)) return kSkipNonNumeric;
+          if (!ParseInt64Field(field.view(), &ns)) {
+            // Not integer ns: decimal seconds, as some exporters write stamps.
+            const std::optional<TimeNs> seconds = ParseSecondsToNanos(field.view());
+            if (!seconds) return kSkipNonNumeric;
+            ns = *seconds;
+          }
           std::int64_t secs = ns / kNanosPerSecond;
           std::int64_t nsecs = ns % kNanosPerSecond;
           if (nsecs < 0) {
