@@ -45,8 +45,10 @@ struct SentenceSpan {
 };
 
 // Finds the first sentence in `text`, stripping the wrappings above. Returns kNoSentence when
-// there is none, kBadChecksum when the checksum is malformed or wrong, else kOk (the checksum is
-// verified). `span` is filled whenever a sentence was found (also on kBadChecksum).
+// there is none, kBadChecksum when the checksum is malformed or wrong (or followed by anything
+// but whitespace, quotes, "\r\n" escapes or the '$' of a glued next sentence), kInvalidField when
+// a sentence without checksum is followed by such junk, else kOk (the checksum, if any, is
+// verified). `span` is filled whenever a sentence was found.
 NmeaStatus FindSentence(std::string_view text, SentenceSpan* span);
 
 // XOR of the bytes of `body` (the NMEA checksum) and VectorNav's CRC-16-CCITT of `body`.
