@@ -1,10 +1,14 @@
 #include "nav/io/nmea_log.h"
 
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "common/test_support.h"
 #include "nav/core/error.h"
+#include "nav/io/csv.h"
+#include "nav/io/csv_writer.h"
 #include "nav/io/nmea.h"
 
 namespace nav {
@@ -161,6 +165,43 @@ TEST(NmeaLog, LooksLikeNmeaLog) {
   EXPECT_FALSE(LooksLikeNmeaLog("Time,ax,VNYMR\n1.0,2.0,\"" + v + "\"\n"));
   EXPECT_FALSE(LooksLikeNmeaLog("1678937272.738,0.5," + v + "\n"));  // a headerless CSV
   EXPECT_FALSE(LooksLikeNmeaLog(""));
+}
+
+TEST(NmeaLogRealData, AmpomahSentencesAsATimestampedTextLog) {
+  // GIVEN the raw $VNYMR and $GPGGA sentences of ampomah-i's circles recording, written as a
+  // text log "<record time> <sentence>" (each with its original CR/LF) in time order,
+  NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
+  const MessageTable vn = ReadCsvFile(imu).tables.at(0);
+  const MessageTable gps = ReadCsvFile(gnss).tables.at(0);
+  const std::string path = testing::ScratchDir("NmeaLogRealData") + "/circles.log";
+  {
+    std::ofstream out(path, std::ios::binary);
+    std::size_t i = 0, j = 0;
+    while (i < vn.size() || j < gps.size()) {
+      const bool take_vn =
+          j == gps.size() || (i < vn.size() && vn.record_time_ns[i] <= gps.record_time_ns[j]);
+      const MessageTable& t = take_vn ? vn : gps;
+      const std::size_t row = take_vn ? i++ : j++;
+      out << FormatSecondsExact(t.record_time_ns[row]) << ' '
+          << t.Find(take_vn ? "VNYMR" : "Message")->texts[row];
+    }
+  }
+  // WHEN it is read back,
+  const LogContents contents = ReadNmeaLogFile(path);
+  // THEN every sentence is there with its exact time, and every one parses.
+  EXPECT_EQ(contents.skipped.Total(), 0u);
+  const MessageTable* vnymr = TableOf(contents, "VNYMR");
+  const MessageTable* gpgga = TableOf(contents, "GPGGA");
+  ASSERT_TRUE(vnymr && gpgga);
+  ASSERT_EQ(vnymr->size(), 6982u);
+  ASSERT_EQ(gpgga->size(), 175u);
+  EXPECT_EQ(vnymr->record_time_ns, vn.record_time_ns);
+  EXPECT_EQ(gpgga->record_time_ns, gps.record_time_ns);
+  std::size_t valid = 0;
+  for (const std::string& s : vnymr->Find("sentence")->texts) valid += ParseVnymr(s).ok();
+  for (const std::string& s : gpgga->Find("sentence")->texts) valid += ParseGga(s).ok();
+  EXPECT_EQ(valid, 6982u + 175u);
 }
 
 }  // namespace
