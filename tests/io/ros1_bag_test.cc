@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -218,6 +219,26 @@ INSTANTIATE_TEST_SUITE_P(AllCompressions, Ros1BagCompressionTest,
                          ::testing::Values(Ros1Compression::kNone, Ros1Compression::kBz2,
                                            Ros1Compression::kLz4));
 
+TEST(Ros1BagTest, WriterLayoutIsRosbags) {
+  const std::string bag = WriteRos1Bag({ImuTable(10, false), GpsTable(1)});
+  // The bag header record's header and padding add up to 4096 bytes: the first chunk is at 4117.
+  EXPECT_EQ(ChunkRecord(bag, 0), 13u + 4 + 4096 + 4);
+  // The index starts with the connection records.
+  const std::uint64_t index_pos = IndexPos(bag);
+  EXPECT_EQ(bag.find("op=\x07", index_pos), index_pos + 8);  // header_len, field_len, "op="
+}
+
+TEST(Ros1BagTest, EmptyBagHasNoTables) {
+  const LogContents contents = Read(WriteRos1Bag({}));
+  EXPECT_TRUE(contents.tables.empty());
+  EXPECT_TRUE(contents.warnings.empty()) << Warnings(contents);
+  MessageTable no_rows = ImuTable(0, false);
+  const LogContents one = Read(WriteRos1Bag({no_rows}));
+  ASSERT_EQ(one.tables.size(), 1u);  // the connection exists, with no messages
+  EXPECT_EQ(one.tables[0].size(), 0u);
+  EXPECT_EQ(one.tables[0].message_type, "lab4_driver/Vectornav");
+}
+
 TEST(Ros1BagTest, WriterNeedsRecordTimesAndAType) {
   MessageTable table = ImuTable(3, false);
   table.record_time_ns.clear();
@@ -272,7 +293,8 @@ TEST(Ros1BagTest, CorruptIndexFallsBackToScanning) {
 
 TEST(Ros1BagTest, TruncatedBagKeepsEveryMessageBeforeTheCut) {
   const std::vector<MessageTable> tables = {ImuTable(600, false), GpsTable(15)};
-  for (Ros1Compression compression : {Ros1Compression::kNone, Ros1Compression::kLz4}) {
+  for (Ros1Compression compression :
+       {Ros1Compression::kNone, Ros1Compression::kBz2, Ros1Compression::kLz4}) {
     const std::string bag = WriteRos1Bag(tables, {compression, 8 * 1024});
     const std::uint64_t index_pos = IndexPos(bag);
     std::size_t previous_rows = 0;
@@ -371,7 +393,9 @@ TEST(Ros1BagTest, AbsurdLengthsAreErrorsNotAllocations) {
   std::memcpy(bag.data() + vnymr - 4, &huge, 4);
   LogContents contents = Read(bag);
   EXPECT_EQ(contents.skipped.Count("message not matching its definition"), 1u);
-  EXPECT_TRUE(HasWarning(contents, "ros1-bad-message", "string field VNYMR at byte"))
+  EXPECT_TRUE(HasWarning(contents, "ros1-bad-message",
+                         "(first: the message of record time 1679683297.280661600 s: string field "
+                         "VNYMR at byte"))
       << Warnings(contents);
   EXPECT_TRUE(HasWarning(contents, "ros1-bad-message", "claims 4294967280 bytes"));
   EXPECT_EQ(FindTable(contents, "/imu")->size(), 49u);
@@ -456,6 +480,38 @@ TEST(Ros1BagTest, ConnectionsOfOneTopicAreMergedInTimeOrder) {
   EXPECT_EQ(imu.size(), 40u);
   EXPECT_TRUE(std::is_sorted(imu.record_time_ns.begin(), imu.record_time_ns.end()));
   ExpectRowsEqual(first, imu, 20);
+}
+
+TEST(Ros1BagTest, RandomDamageNeverCrashesOrLosesMessagesSilently) {
+  const std::vector<MessageTable> tables = {ImuTable(120, false), GpsTable(4)};
+  std::mt19937 random(7);
+  for (Ros1Compression compression :
+       {Ros1Compression::kNone, Ros1Compression::kBz2, Ros1Compression::kLz4}) {
+    const std::string bag = WriteRos1Bag(tables, {compression, 4096});
+    for (int trial = 0; trial < 60; ++trial) {
+      std::string damaged = bag;
+      std::uniform_int_distribution<std::size_t> position(4117, damaged.size() - 1);
+      const int flips = 1 + trial % 8;
+      for (int i = 0; i < flips; ++i) {
+        damaged[position(random)] = static_cast<char>(random() & 0xff);
+      }
+      if (trial % 5 == 0) damaged.resize(position(random));
+      SCOPED_TRACE("compression " + std::to_string(static_cast<int>(compression)) + " trial " +
+                   std::to_string(trial));
+      LogContents contents;
+      ASSERT_NO_THROW(contents = Read(damaged));
+      std::size_t rows = 0;
+      for (const MessageTable& table : contents.tables) {
+        rows += table.size();
+        for (const Column& column : table.columns) ASSERT_EQ(column.size(), table.size());
+      }
+      EXPECT_LE(rows, 124u);
+      // Damage that loses messages is always reported.
+      if (rows < 124u) {
+        EXPECT_FALSE(contents.warnings.empty() && contents.skipped.Total() == 0);
+      }
+    }
+  }
 }
 
 // The real ROS1 recording: patel-avish's donut.bag inside donut.zip (MANIFEST.md).
