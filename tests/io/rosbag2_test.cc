@@ -15,6 +15,7 @@
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
 #include "nav/io/file_bytes.h"
+#include "nav/io/load.h"
 #include "nav/io/mcap.h"
 
 namespace nav {
@@ -135,6 +136,25 @@ TEST(Rosbag2RealTest, CirclesBagHasTheLongGap) {
   }
   EXPECT_NEAR(NanosToSeconds(max_gap), 4797.188, 2e-3);
   EXPECT_NEAR(MedianMagNorm(*imu), 5.4034824038297455e-05, 1e-9);
+}
+
+TEST(Rosbag2RealTest, DrivingBagAssemblesIntoADrive) {
+  // The tables feed the format-neutral assembler: the Drive every later command consumes.
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = AssembleDrive(ReadRosbag2(folder, options.msg_paths), options);
+  EXPECT_EQ(drive.imu.size(), 1258u);
+  EXPECT_EQ(drive.gps.size(), 1255u);
+  EXPECT_TRUE(drive.metadata.HasWarning("imu-low-rate"));  // the manifest's 1 Hz IMU
+  std::vector<double> norms;
+  for (const ImuSample& sample : drive.imu.samples) {
+    if (sample.has_mag()) norms.push_back(sample.mag_tesla.norm());
+  }
+  ASSERT_EQ(norms.size(), 1258u);
+  std::sort(norms.begin(), norms.end());
+  EXPECT_NEAR(0.5 * (norms[628] + norms[629]), 4.3942785522684416e-05, 1e-9);  // tesla
 }
 
 TEST(Rosbag2RealTest, SingleDb3FileAndMissingMsgPath) {
