@@ -1,6 +1,8 @@
 #include "nav/io/csv.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -73,7 +75,27 @@ TEST(TextFields, SecondsToNanosIsExactAndIso8601IsUtc) {
   EXPECT_EQ(ParseDoubleField("  ", &v), NumberStatus::kEmpty);
 }
 
-TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
+TEST(TextFields, FastDecimalPathAgreesWithFromCharsBitForBit) {
+  // Random decimals of 1-19 digits with 0-19 of them after the point, both signs: the fast
+  // path (m / 10^k) must give exactly the double std::from_chars gives.
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int digits = 1 + static_cast<int>(rng() % 19);
+    const int fraction = static_cast<int>(rng() % (digits + 1));
+    std::string text = rng() % 2 ? "-" : "";
+    for (int i = 0; i < digits; ++i) {
+      if (i == digits - fraction) text += i == 0 ? "0." : ".";
+      text += static_cast<char>('0' + rng() % 10);
+    }
+    double expected = 0.0;
+    std::from_chars(text.data(), text.data() + text.size(), expected);
+    double actual = 1.0;
+    ASSERT_EQ(ParseDoubleField(text, &actual), NumberStatus::kOk) << text;
+    ASSERT_EQ(std::memcmp(&expected, &actual, sizeof(double)), 0) << text;
+  }
+}
+
+TEST(Csv, BagpyExportExpandsTuplesAndKeepsQuotedSentencesWithCrLf) {
   // GIVEN a bagpy message_by_topic export: Time in seconds, covariance tuples as quoted strings,
   // and the raw sentence quoted with its CR/LF inside the quotes.
   const std::string text =
@@ -84,7 +106,7 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
       std::string(kVnymr) +
       "\r\n\"\n"
       "1678937272.781,2740,1678937272,752392196,imu1_frame,"
-      "\"(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)\",0.0002,\"" +
+      "\"(1.5, 0.0, 0.0, 0.0, 2e-3, 0.0, 0.0, 0.0, -1)\",0.0002,\"" +
       std::string(kVnymr) + "\r\n\"\n";
   const LogContents contents = Read(text);
   EXPECT_EQ(contents.format, "bagpy-csv");
@@ -95,19 +117,30 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
   EXPECT_EQ(table.record_time_ns[0], 1678937272738054300LL);
   EXPECT_EQ(table.record_time_ns[1], 1678937272781000000LL);
   EXPECT_EQ(table.Find("Time"), nullptr);  // it is the record time
-  EXPECT_EQ(table.columns.size(), 7u);
+  EXPECT_EQ(table.columns.size(), 15u);    // the 9-tuple became 9 columns
   EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[1], 752392196.0);
   EXPECT_EQ(Get(table, "header.frame_id").kind, Column::Kind::kText);
   EXPECT_EQ(Get(table, "header.frame_id").texts[0], "imu1_frame");
-  const Column& covariance = Get(table, "imu.orientation_covariance");
-  EXPECT_EQ(covariance.kind, Column::Kind::kText);
-  EXPECT_EQ(covariance.texts[0], "(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)");
+  // Named like the bag reader's fixed arrays, so a bag and its CSV export give the same names.
+  EXPECT_EQ(table.Find("imu.orientation_covariance"), nullptr);
+  EXPECT_EQ(table.columns[4].name, "imu.orientation_covariance[0]");
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[0], 0.0);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[1], 1.5);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[4]").numbers[1], 2e-3);
+  EXPECT_EQ(Get(table, "imu.orientation_covariance[8]").numbers[1], -1.0);
   EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
   const Column& sentence = Get(table, "VNYMR");
   ASSERT_EQ(sentence.kind, Column::Kind::kText);
   EXPECT_EQ(sentence.texts[1], std::string(kVnymr) + "\r\n");
   EXPECT_TRUE(ParseVnymr(sentence.texts[1]).ok());
   EXPECT_EQ(contents.skipped.Total(), 0u);
+}
+
+TEST(Csv, BagpyTimeInIntegerNanosecondsIsAccepted) {
+  const LogContents contents = Read("Time,ax\n1678937272738054301,1\n1678937272.5,2\n");
+  ASSERT_EQ(contents.tables[0].size(), 2u);
+  EXPECT_EQ(contents.tables[0].record_time_ns[0], 1678937272738054301LL);
+  EXPECT_EQ(contents.tables[0].record_time_ns[1], 1678937272500000000LL);
 }
 
 TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
@@ -123,8 +156,8 @@ TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
 
 TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   // GIVEN a headerless CSV (pandas to_csv(header=False)) where the raw sentence was written
-  // unquoted and spills over 13 fields, a covariance tuple spills over 3, and a numpy-repr
-  // covariance column holds garbage text.
+  // unquoted and spills over 13 fields, a covariance tuple spills over 3, and a covariance
+  // column holds numpy reprs and garbage.
   std::string sentence_no_checksum = kVnymr;
   sentence_no_checksum.resize(sentence_no_checksum.find('*'));
   const std::string text = "1678937272.738,0.471,-0.248,-9.751," + std::string(kVnymr) +
@@ -133,13 +166,13 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
                            std::string(kVnymr) +
                            "\\r\\n',(0.0, 1.0, 0.0),[0. 0. 0.]\n"
                            "1678937272.788,0.52,-0.26,-9.79," +
-                           sentence_no_checksum + ",(0.0, 0.0, 2.0),[1. 0. 0.]\n";
+                           sentence_no_checksum + ",(0.0, 0.0, 2.0),<memory at 0x7f3a>\n";
   const LogContents contents = Read(text);
   EXPECT_EQ(contents.format, "csv");
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 3u) << (contents.warnings.empty() ? ""
                                                             : contents.warnings.back().message);
-  ASSERT_EQ(table.columns.size(), 7u);
+  ASSERT_EQ(table.columns.size(), 9u);
   EXPECT_EQ(table.columns[0].name, "col0");
   EXPECT_DOUBLE_EQ(Get(table, "col0").numbers[2], 1678937272.788);
   EXPECT_DOUBLE_EQ(Get(table, "col3").numbers[1], -9.8);
@@ -149,8 +182,10 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   EXPECT_EQ(sentence.texts[1], "b'" + std::string(kVnymr) + "\\r\\n'");
   EXPECT_EQ(sentence.texts[2], sentence_no_checksum);
   for (const std::string& s : sentence.texts) EXPECT_TRUE(ParseVnymr(s).ok()) << s;
-  EXPECT_EQ(Get(table, "col5").texts[1], "(0.0, 1.0, 0.0)");
-  EXPECT_EQ(Get(table, "col6").kind, Column::Kind::kText);
+  EXPECT_EQ(Get(table, "col5[1]").numbers[1], 1.0);  // the re-joined tuple, expanded
+  EXPECT_EQ(Get(table, "col5[2]").numbers[2], 2.0);
+  EXPECT_EQ(Get(table, "col6").kind, Column::Kind::kText);  // garbage: kept as text
+  EXPECT_EQ(Get(table, "col6").texts[2], "<memory at 0x7f3a>");
   EXPECT_EQ(contents.skipped.Total(), 0u);
   bool headerless = false, rejoined = false;
   for (const Warning& w : contents.warnings) {
@@ -159,6 +194,51 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
   }
   EXPECT_TRUE(headerless);
   EXPECT_TRUE(rejoined);
+}
+
+TEST(Csv, TupleValuesThatDoNotFitBecomeNaNAndTheRowIsKept) {
+  // GIVEN 20 good rows, then one tuple of the wrong size and one with a non-number: the columns
+  // stay tuple columns (90% of the values fit), the two bad values become NaN, rows are kept.
+  std::string text = "Time,cov,numpy,mixed\n";
+  for (int i = 0; i < 20; ++i) {
+    text += std::to_string(i) + ",\"(1.0, 2.0, 3.0)\",[0. 1. 2.]," +
+            (i % 4 == 0 ? "\"(1, 2, 3)\"" : "\"(1, 2)\"") + "\n";
+  }
+  text += "20,\"(1.0, 2.0)\",[0.  1.5e-3  nan],\"(1, 2)\"\n";  // line 22: cov has 2 elements
+  text += "21,\"(4.0, oops, 6.0)\",,\"(1, 2)\"\n";             // line 23: not numeric
+  text += "22,\"(7.0, 8.0, 9.0)\",[3. 4. 5.],\"(1, 2)\"\n";
+  const LogContents contents = Read(text);
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 23u);
+  EXPECT_EQ(contents.skipped.Total(), 0u);
+  EXPECT_EQ(Get(table, "cov[2]").numbers[0], 3.0);
+  EXPECT_TRUE(std::isnan(Get(table, "cov[0]").numbers[20]));
+  EXPECT_TRUE(std::isnan(Get(table, "cov[1]").numbers[21]));
+  EXPECT_EQ(Get(table, "cov[1]").numbers[22], 8.0);
+  EXPECT_EQ(Get(table, "numpy[1]").numbers[20], 1.5e-3);
+  EXPECT_TRUE(std::isnan(Get(table, "numpy[2]").numbers[20]));  // "nan" element
+  EXPECT_TRUE(std::isnan(Get(table, "numpy[0]").numbers[21]));  // empty
+  EXPECT_EQ(Get(table, "mixed").kind, Column::Kind::kText);     // 25% of another size: text
+  EXPECT_EQ(Get(table, "mixed").texts[0], "(1, 2, 3)");
+  bool reported = false;
+  for (const Warning& w : contents.warnings) {
+    reported |= w.code == "csv-tuple-mismatch" &&
+                w.message.find("2 rows had a tuple") != std::string::npos &&
+                w.message.find("(lines 22, 23)") != std::string::npos;
+  }
+  EXPECT_TRUE(reported);
+}
+
+TEST(Csv, SpilledSentenceWithoutChecksumStopsAtItsFieldCount) {
+  std::string bare = kVnymr;
+  bare.resize(bare.find('*'));
+  const LogContents contents = Read("1.0," + bare + ",note*1,7\n2.0," + bare + ",note*2,8\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 2u);
+  ASSERT_EQ(table.columns.size(), 4u);
+  EXPECT_EQ(Get(table, "sentence").texts[1], bare);
+  EXPECT_EQ(Get(table, "col2").texts[1], "note*2");
+  EXPECT_EQ(Get(table, "col3").numbers[1], 8.0);
 }
 
 TEST(Csv, HeaderlessAllNumericAndSentenceOnlyRows) {
@@ -315,6 +395,16 @@ TEST(Csv, BadRowsAreCountedByKindAndGoodRowsAroundThemKept) {
   EXPECT_NE(message.find("1 unterminated quote (line 12)"), std::string::npos) << message;
 }
 
+TEST(Csv, UnterminatedQuoteLosesOnlyItsLine) {
+  const LogContents contents = Read("Time,ax,name\n1,0.1,a\n2,0.2,\"open\n3,0.3,c\n4,0.4,d\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_EQ(Get(table, "name").texts[1], "c");
+  EXPECT_EQ(contents.skipped.Count("unterminated quote"), 1u);
+  EXPECT_NE(contents.warnings.back().message.find("unterminated quote (line 3)"), std::string::npos)
+      << contents.warnings.back().message;
+}
+
 TEST(Csv, LineNumbersCountNewlinesInsideQuotes) {
   const std::string text =
       "Time,s,v\n"
@@ -332,6 +422,9 @@ TEST(Csv, FileLevelProblemsThrowWithFileAndPosition) {
   EXPECT_NE(ErrorOf([] { Read(" \r\n\n  \n"); }).find("test.csv: empty file"), std::string::npos);
   EXPECT_NE(
       ErrorOf([] { Read("Time,ax,ay\n"); }).find("test.csv: line 2: no data rows after the header"),
+      std::string::npos);
+  EXPECT_NE(
+      ErrorOf([] { Read("Time,ax,ay"); }).find("test.csv: line 2: no data rows after the header"),
       std::string::npos);
   const std::string bag("#ROSBAG V2.0\nE\x00\x00\x00\x20\x01", 19);
   EXPECT_NE(ErrorOf([&] { Read(bag); }).find("test.csv: at byte 14: binary data (byte 0x00)"),
@@ -501,11 +594,14 @@ TEST(CsvRealData, AmpomahCirclesImu) {
   EXPECT_EQ(table.topic, "imu");
   ASSERT_EQ(table.size(), 6982u);
   EXPECT_EQ(contents.skipped.Total(), 0u);
-  // Header: Time + 30 columns, in file order.
-  ASSERT_EQ(table.columns.size(), 30u);
+  // Header: Time + 30 columns, in file order; the four 9-element covariance tuples expand to
+  // name[0]..name[8]: 30 - 4 + 36 = 62 columns.
+  ASSERT_EQ(table.columns.size(), 62u);
   EXPECT_EQ(table.columns[0].name, "header.seq");
-  EXPECT_EQ(table.columns[12].name, "imu.orientation_covariance");
-  EXPECT_EQ(table.columns[29].name, "VNYMR");
+  EXPECT_EQ(table.columns[12].name, "imu.orientation_covariance[0]");
+  EXPECT_EQ(table.columns[20].name, "imu.orientation_covariance[8]");
+  EXPECT_EQ(table.columns[21].name, "imu.angular_velocity.x");
+  EXPECT_EQ(table.columns[61].name, "VNYMR");
   EXPECT_EQ(table.record_time_ns.front(), 1678937272738054300LL);  // 1678937272.7380543
   EXPECT_NEAR(NanosToSeconds(table.record_time_ns.back() - table.record_time_ns.front()), 174.55,
               0.005);
@@ -516,8 +612,11 @@ TEST(CsvRealData, AmpomahCirclesImu) {
   // The quirk: the inner stamps' nsecs hold seconds. Raw values only; the assembler interprets.
   EXPECT_EQ(Get(table, "imu.header.stamp.nsecs").numbers[0], 1678937272.0);
   EXPECT_EQ(Get(table, "mag_field.header.stamp.nsecs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "imu.orientation_covariance").texts[0],
-            "(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)");
+  for (const char* name :
+       {"imu.orientation_covariance[0]", "imu.angular_velocity_covariance[4]",
+        "imu.linear_acceleration_covariance[8]", "mag_field.magnetic_field_covariance[3]"}) {
+    EXPECT_EQ(Get(table, name).numbers[0], 0.0) << name;  // "(0.0, 0.0, ...)" in the file
+  }
   EXPECT_DOUBLE_EQ(Get(table, "imu.orientation.x").numbers[0], 0.345820511707522);
   EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
   EXPECT_DOUBLE_EQ(Get(table, "imu.linear_acceleration.z").numbers[0], -9.751);
@@ -531,6 +630,24 @@ TEST(CsvRealData, AmpomahCirclesImu) {
     valid += r.ok() && r.has_checksum;
   }
   EXPECT_EQ(valid, 6982u);
+}
+
+TEST(CsvRealData, AmpomahCirclesImuSameWithOneOrTwoThreads) {
+  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  CsvReadOptions one;
+  one.threads = 1;
+  const MessageTable a = ReadCsvFile(path, one).tables.at(0);
+  const MessageTable b = ReadCsvFile(path).tables.at(0);  // 4.2 MB: split in two halves
+  EXPECT_EQ(a.record_time_ns, b.record_time_ns);
+  ASSERT_EQ(a.columns.size(), b.columns.size());
+  for (std::size_t c = 0; c < a.columns.size(); ++c) {
+    EXPECT_EQ(a.columns[c].name, b.columns[c].name);
+    EXPECT_EQ(a.columns[c].texts, b.columns[c].texts) << a.columns[c].name;
+    ASSERT_EQ(a.columns[c].numbers.size(), b.columns[c].numbers.size());
+    for (std::size_t i = 0; i < a.columns[c].numbers.size(); ++i) {
+      ASSERT_EQ(a.columns[c].numbers[i], b.columns[c].numbers[i]) << a.columns[c].name << i;
+    }
+  }
 }
 
 TEST(CsvRealData, AmpomahCirclesGnss) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <map>
 #include <optional>
 
@@ -62,8 +63,9 @@ std::string StripSlash(const std::string& name) {
 std::vector<ClockCandidate> StampCandidates(const MessageTable& table) {
   std::vector<ClockCandidate> candidates;
   for (const StampColumns& stamp : FindStampColumns(table)) {
-    ClockCandidate candidate{stamp.name, ClockKind::kHeader, {}, ""};
+    ClockCandidate candidate{stamp.name, ClockKind::kHeader, {}, "", ""};
     candidate.problem = NsecsHoldsSeconds(stamp.nanoseconds->numbers);
+    if (!candidate.problem.empty()) candidate.problem_code = "clock-nsecs-holds-seconds";
     for (std::size_t row = 0; row < table.size(); ++row) {
       const double secs = Value(stamp.seconds, row);
       const double nsecs = Value(stamp.nanoseconds, row);
@@ -82,7 +84,7 @@ std::optional<ClockCandidate> TimeColumnCandidate(const MessageTable& table,
   const Column* seconds = fields.Get(NavField::kTimeSeconds);
   const Column* nanos = fields.Get(NavField::kTimeNanos);
   if (!seconds && !nanos) return std::nullopt;
-  ClockCandidate candidate{(nanos ? nanos : seconds)->name, ClockKind::kTimeColumn, {}, ""};
+  ClockCandidate candidate{(nanos ? nanos : seconds)->name, ClockKind::kTimeColumn, {}, "", ""};
   for (std::size_t row = 0; row < table.size(); ++row) {
     const double value = Value(nanos ? nanos : seconds, row);
     if (!std::isfinite(value)) {
@@ -98,7 +100,63 @@ std::optional<ClockCandidate> TimeColumnCandidate(const MessageTable& table,
 
 std::optional<ClockCandidate> RecordCandidate(const MessageTable& table) {
   if (table.record_time_ns.empty()) return std::nullopt;
-  return ClockCandidate{"record time", ClockKind::kRecord, table.record_time_ns, ""};
+  return ClockCandidate{"record time", ClockKind::kRecord, table.record_time_ns, "", ""};
+}
+
+bool AllIntegers(const std::vector<double>& values, double lo, double hi) {
+  for (double v : values) {
+    if (!std::isfinite(v) || v != std::floor(v) || v < lo || v >= hi) return false;
+  }
+  return !values.empty();
+}
+
+// Headerless CSVs (columns col0..colN): with no named clock, a numeric column whose values are
+// Unix seconds (2000..2100) is a time column, and when the next column holds integers 0..1e9 and
+// this one integers, the pair is a ROS stamp (secs, nsecs); a column of Unix nanoseconds too.
+std::vector<ClockCandidate> ContentTimeCandidates(const MessageTable& table) {
+  constexpr double kEraStart = 946684800.0, kEraEnd = 4102444800.0;
+  std::vector<ClockCandidate> candidates;
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    const Column& column = table.columns[c];
+    if (column.kind != Column::Kind::kNumber || column.numbers.empty()) continue;
+    const double median = Median(column.numbers);
+    const bool seconds = median >= kEraStart && median <= kEraEnd;
+    const bool nanos = median >= kEraStart * 1e9 && median <= kEraEnd * 1e9;
+    if (!seconds && !nanos) continue;
+    const Column* next = c + 1 < table.columns.size() ? &table.columns[c + 1] : nullptr;
+    const bool stamp = seconds && next && next->kind == Column::Kind::kNumber &&
+                       AllIntegers(column.numbers, kEraStart, kEraEnd) &&
+                       AllIntegers(next->numbers, 0.0, 1e9);
+    ClockCandidate candidate{stamp ? column.name + "+" + next->name + " (secs, nsecs by content)"
+                                   : column.name + " (time by content)",
+                             stamp ? ClockKind::kHeader : ClockKind::kTimeColumn,
+                             {},
+                             "",
+                             ""};
+    for (std::size_t row = 0; row < column.numbers.size(); ++row) {
+      const double v = column.numbers[row];
+      if (!std::isfinite(v)) {
+        candidate.times.push_back(kNoTime);
+      } else if (stamp) {
+        candidate.times.push_back(StampToNanos(static_cast<std::int64_t>(v),
+                                               static_cast<std::int64_t>(next->numbers[row])));
+      } else {
+        candidate.times.push_back(nanos ? static_cast<TimeNs>(v) : SecondsToNanos(v));
+      }
+    }
+    candidates.push_back(std::move(candidate));
+    if (stamp) ++c;
+  }
+  return candidates;
+}
+
+// Every clock candidate of a table: named ones, else those found by content.
+std::vector<ClockCandidate> TableClocks(const MessageTable& table, const FieldColumns& fields) {
+  std::vector<ClockCandidate> clocks = StampCandidates(table);
+  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
+  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  if (clocks.empty()) clocks = ContentTimeCandidates(table);
+  return clocks;
 }
 
 // The first plausible time of each row among the candidates so far: the date for time-of-day
@@ -119,7 +177,7 @@ std::vector<TimeNs> DateReference(const std::vector<ClockCandidate>& candidates)
 std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
                                                 const std::vector<TimeNs>& reference) {
   if (!utc) return std::nullopt;
-  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, ""};
+  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, "", ""};
   for (std::size_t row = 0; row < utc->numbers.size(); ++row) {
     const double value = utc->numbers[row];
     if (!std::isfinite(value)) {
@@ -137,6 +195,12 @@ std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
     }
   }
   return candidate;
+}
+
+// Every clock quirk found (nsecs holding seconds, seconds since midnight, a day off, bunched record
+// time, ...) becomes a warning with the rule's code.
+void WarnClock(const ClockChoice& choice, DriveMetadata& metadata) {
+  for (const Warning& warning : choice.rejected) metadata.Warn(warning.code, warning.message);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -210,13 +274,19 @@ ImuRows GatherImuRows(const MessageTable& table) {
   imu.has_sentence = sentences != nullptr;
   imu.rows = StreamRows(table, sentences, imu.has_accel || imu.has_gyro, "VNYMR");
 
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
   imu.clocks = SelectRows(clocks, imu.rows);
   ApplyPlausibilityRules(imu.clocks);
 
   const bool sentence_only = !imu.has_accel && !imu.has_gyro;
+  const std::size_t n = imu.rows.size();
+  imu.accel.reserve(n);
+  imu.gyro.reserve(n);
+  imu.mag.reserve(n);
+  imu.quat.reserve(n);
+  imu.ypr_deg.reserve(n);
+  imu.sentence.reserve(n);
+  imu.raw.reserve(sentences ? n : 0);
   for (std::size_t row : imu.rows) {
     imu.accel.push_back(imu.has_accel ? Vector(fields, NavField::kAccelX, row) : kNaNVector);
     imu.gyro.push_back(imu.has_gyro ? Vector(fields, NavField::kGyroX, row) : kNaNVector);
@@ -304,13 +374,25 @@ UnitDecision DecideGyroUnit(const ImuRows& imu, const std::vector<TimeNs>& times
     UnitDecision decision = GyroUnitFromSentenceRatio(ratio);
     if (!decision.unit.empty()) return decision;
   }
-  if (imu.has_ypr) {
+  if (imu.has_ypr || imu.has_quat) {
+    // The onboard heading: yaw columns, else the quaternion's yaw (its sign convention is unknown,
+    // so only the slope's magnitude is used).
     std::vector<double> down, heading;
     for (std::size_t i = 0; i < imu.gyro.size(); ++i) {
       down.push_back(imu.gyro[i].z());
-      heading.push_back(imu.ypr_deg[i].x() * kDegToRad);
+      heading.push_back(imu.has_ypr ? imu.ypr_deg[i].x() * kDegToRad
+                                    : QuaternionToYawPitchRoll(imu.quat[i]).x());
     }
     UnitDecision decision = GyroUnitFromHeadingRate(down, heading, times);
+    if (!imu.has_ypr && !decision.unit.empty() && decision.unit != "rad/s") {
+      // A quaternion built from degrees fed as radians (ampomah-i) turns 57x too fast and looks
+      // exactly like a gyro pi/180 too small: from the quaternion alone, warn and change nothing.
+      return {"rad/s", 1.0,
+              decision.reason +
+                  " (against the orientation quaternion, which may itself be "
+                  "scaled: not changed; use --gyro-unit to correct the gyro)",
+              "gyro-scale-suspected"};
+    }
     if (!decision.unit.empty()) return decision;
   }
   std::vector<double> norms, horizontal;
@@ -437,6 +519,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
                      DriveMetadata& metadata) {
   ImuPart part;
   part.clock = ChooseClock(imu.clocks, options.imu_clock, what);
+  WarnClock(part.clock, metadata);
   const std::vector<TimeNs>& times = imu.clocks[part.clock.index].times;
   part.mag_unit = imu.has_mag ? DecideMagUnit(imu, options.mag_unit)
                               : UnitDecision{"gauss", kGaussToTesla, "from $VNYMR (gauss)", ""};
@@ -460,6 +543,9 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   std::vector<TimeNs> row_times;
   std::vector<ImuSample> rows;
   std::vector<std::string> raws;
+  row_times.reserve(imu.rows.size());
+  rows.reserve(imu.rows.size());
+  raws.reserve(imu.has_sentence ? imu.rows.size() : 0);
   SkipCounts skipped = imu.skipped;
   for (std::size_t i = 0; i < imu.rows.size(); ++i) {
     if (sentence_only && !imu.sentence[i]) continue;  // counted while gathering
@@ -484,13 +570,14 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
     sample.onboard = RowOnboard(imu, i, mounting, quaternion_usable);
     rows.push_back(sample);
     row_times.push_back(times[i]);
-    raws.push_back(imu.has_sentence ? imu.raw[i] : std::string());
+    if (imu.has_sentence) raws.push_back(imu.raw[i]);
   }
   const TimelineFilter filter = FilterTimeline(row_times);
   for (const auto& [kind, n] : filter.skipped.counts()) skipped.Add("imu: " + kind, n);
+  part.samples.reserve(filter.kept.size());
   for (std::size_t k : filter.kept) {
     part.samples.push_back(rows[k]);
-    if (imu.has_sentence) part.raw.push_back(raws[k]);
+    if (imu.has_sentence) part.raw.push_back(std::move(raws[k]));
   }
   metadata.skipped.Merge(skipped);
   return part;
@@ -516,11 +603,10 @@ MagPart BuildMagPart(const MessageTable& table, const LoadOptions& options, cons
     rows.sentence.emplace_back();
   }
   rows.has_mag = true;
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
+  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
   ApplyPlausibilityRules(clocks);
   const ClockChoice clock = ChooseClock(clocks, options.imu_clock, what);
+  WarnClock(clock, metadata);
   const UnitDecision unit = DecideMagUnit(rows, options.mag_unit);
   if (!unit.warning.empty()) metadata.Warn(unit.warning, what + ": " + unit.reason);
   const TimelineFilter filter = FilterTimeline(clocks[clock.index].times);
@@ -588,6 +674,33 @@ int QualityFromNavSatStatus(double status) {
   return status == 0 ? 1 : 2;
 }
 
+// The GPS clocks: the table's, then the UTC field and the GGA time of day dated by the first
+// plausible of them (patel-avish: UTC = hhmmss; ampomah-i: UTC a day off; GGA hhmmss.ss).
+std::vector<ClockCandidate> GpsClockCandidates(const MessageTable& table,
+                                               const FieldColumns& fields,
+                                               const std::vector<std::size_t>& rows,
+                                               const std::vector<GgaResult>& parsed) {
+  std::vector<ClockCandidate> clocks = SelectRows(TableClocks(table, fields), rows);
+  const std::vector<TimeNs> reference = DateReference(clocks);
+  if (const Column* utc = fields.Get(NavField::kUtcField)) {
+    Column selected = *utc;
+    selected.numbers.clear();
+    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
+    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
+  }
+  if (!parsed.empty() && !reference.empty()) {
+    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const bool usable = parsed[i].ok() && std::isfinite(parsed[i].value.utc_time_of_day_s) &&
+                          reference[i] != kNoTime;
+      gga.times.push_back(usable ? TimeOfDayNear(parsed[i].value.utc_time_of_day_s, reference[i])
+                                 : kNoTime);
+    }
+    clocks.push_back(gga);
+  }
+  return clocks;
+}
+
 GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, const std::string& what,
                      DriveMetadata& metadata) {
   GpsPart part;
@@ -598,31 +711,12 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
 
   std::vector<GgaResult> parsed;
   for (std::size_t row : rows) {
-    parsed.push_back(sentences ? ParseGga(sentences->texts[row]) : GgaResult{});
+    if (sentences) parsed.push_back(ParseGga(sentences->texts[row]));
   }
-  std::vector<ClockCandidate> clocks = StampCandidates(table);
-  if (auto column = TimeColumnCandidate(table, fields)) clocks.push_back(*column);
-  if (auto record = RecordCandidate(table)) clocks.push_back(*record);
-  clocks = SelectRows(clocks, rows);
-  const std::vector<TimeNs> reference = DateReference(clocks);
-  if (const Column* utc = fields.Get(NavField::kUtcField)) {
-    Column selected = *utc;
-    selected.numbers.clear();
-    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
-    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
-  }
-  if (sentences && !reference.empty()) {
-    ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, ""};
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const bool usable = parsed[i].ok() && std::isfinite(parsed[i].value.utc_time_of_day_s) &&
-                          reference[i] != kNoTime;
-      gga.times.push_back(usable ? TimeOfDayNear(parsed[i].value.utc_time_of_day_s, reference[i])
-                                 : kNoTime);
-    }
-    clocks.push_back(gga);
-  }
+  std::vector<ClockCandidate> clocks = GpsClockCandidates(table, fields, rows, parsed);
   ApplyPlausibilityRules(clocks);
   part.clock = ChooseClock(clocks, options.gps_clock, what);
+  WarnClock(part.clock, metadata);
   const std::vector<TimeNs>& times = clocks[part.clock.index].times;
 
   std::vector<GpsFix> candidates;
@@ -633,7 +727,7 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::size_t row = rows[i];
     GpsFix fix;
-    const GgaSentence* gga = parsed[i].ok() ? &parsed[i].value : nullptr;
+    const GgaSentence* gga = !parsed.empty() && parsed[i].ok() ? &parsed[i].value : nullptr;
     if (has_decoded) {
       fix.latitude_deg = Value(fields.Get(NavField::kLatitude), row);
       fix.longitude_deg = Value(fields.Get(NavField::kLongitude), row);
@@ -761,8 +855,18 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
                                               DriveMetadata& metadata) {
   std::vector<const MessageTable*> chosen;
   if (!wanted.empty()) {
+    bool matched = false;
     for (const MessageTable& table : contents.tables) {
-      if (TopicMatches(table, wanted)) chosen.push_back(&table);
+      if (!TopicMatches(table, wanted)) continue;
+      matched = true;
+      if (std::find(candidates.begin(), candidates.end(), &table) != candidates.end()) {
+        chosen.push_back(&table);
+      }
+    }
+    if (matched && chosen.empty()) {
+      throw Error("--" + stream + "-topic '" + wanted + "' holds no " + stream +
+                  " data (no matching columns or sentences, see docs/loading.md); the log holds: " +
+                  ListTopics(contents));
     }
     if (chosen.empty()) {
       throw Error("--" + stream + "-topic '" + wanted + "' is not in " +
@@ -868,16 +972,40 @@ void CheckGravity(const ImuSeries& imu, DriveMetadata& metadata) {
   }
 }
 
-void AssembleImu(const LogContents& contents, const std::vector<const MessageTable*>& imu_tables,
+// "file:topic" (or the file alone for CSVs and text logs): how warnings name a table.
+std::string TableLabel(const MessageTable& table) {
+  return table.source_file +
+         (table.topic.empty() || table.topic == table.source_file ? "" : ":" + table.topic);
+}
+
+// ramirez-adr: the VN-100 ran at 1 Hz. Later stages integrate the gyro, so say so loudly.
+void WarnLowImuRate(const StreamInfo& imu, const LoadOptions& options, DriveMetadata& metadata) {
+  if (imu.count > 1 && imu.rate_hz < options.min_imu_rate_hz) {
+    metadata.Warn("imu-low-rate",
+                  Format("IMU LOW RATE: the IMU runs at %.2f Hz, below %.0f Hz: gyro integration "
+                         "and dead reckoning will be poor (the VN-100 normally runs at 40 Hz)",
+                         imu.rate_hz, options.min_imu_rate_hz));
+  }
+}
+
+void WarnGaps(const std::string& stream, const StreamInfo& info, const LoadOptions& options,
+              DriveMetadata& metadata) {
+  if (info.gaps.empty()) return;
+  double longest = 0.0;
+  for (const Gap& gap : info.gaps) longest = std::max(longest, gap.duration_s());
+  metadata.Warn(stream + "-gaps", Count(info.gaps.size()) + " " + stream + " gaps longer than " +
+                                      Format("%.0f", options.gap_factor) +
+                                      " median periods (longest " + Format("%.1f", longest) +
+                                      " s)");
+}
+
+void AssembleImu(const std::vector<const MessageTable*>& imu_tables,
                  const std::vector<const MessageTable*>& mag_tables, const LoadOptions& options,
                  Drive& drive) {
   DriveMetadata& metadata = drive.metadata;
-  std::vector<TimeNs> times;
   ClockChoice first_clock;
   for (const MessageTable* table : imu_tables) {
-    const std::string what =
-        table->source_file +
-        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
+    const std::string what = TableLabel(*table);
     ImuRows rows = GatherImuRows(*table);
     ImuPart part = BuildImuPart(rows, options, what, metadata);
     if (table == imu_tables.front()) {
@@ -888,7 +1016,9 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
     WarnUnit(part.mag_unit, what, metadata);
     WarnUnit(part.gyro_unit, what, metadata);
     drive.imu.samples.insert(drive.imu.samples.end(), part.samples.begin(), part.samples.end());
-    drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(), part.raw.begin(), part.raw.end());
+    drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(),
+                                   std::make_move_iterator(part.raw.begin()),
+                                   std::make_move_iterator(part.raw.end()));
   }
   if (drive.imu.raw_sentences.size() != drive.imu.samples.size()) drive.imu.raw_sentences.clear();
   if (imu_tables.size() > 1) {
@@ -896,32 +1026,16 @@ void AssembleImu(const LogContents& contents, const std::vector<const MessageTab
                "imu");
   }
   for (const MessageTable* table : mag_tables) {
-    const MagPart mag = BuildMagPart(*table, options, TableName(*table), metadata);
-    MergeMagByTime(mag, drive.imu, metadata);
+    MergeMagByTime(BuildMagPart(*table, options, TableLabel(*table), metadata), drive.imu,
+                   metadata);
     if (metadata.mag_unit_detected.empty()) metadata.mag_unit_detected = "tesla";
   }
+  std::vector<TimeNs> times;
   for (const ImuSample& s : drive.imu.samples) times.push_back(s.time_ns);
   FillStreamInfo(imu_tables, times, first_clock, options, metadata.imu);
-  (void)contents;
   CheckGravity(drive.imu, metadata);
-  if (metadata.imu.count > 1 && metadata.imu.rate_hz < options.min_imu_rate_hz) {
-    metadata.Warn("imu-low-rate",
-                  Format("IMU LOW RATE: the IMU runs at %.2f Hz, below %.0f Hz: gyro integration "
-                         "and dead reckoning will be poor (the VN-100 normally runs at 40 Hz)",
-                         metadata.imu.rate_hz, options.min_imu_rate_hz));
-  }
-  if (!metadata.imu.gaps.empty()) {
-    metadata.Warn(
-        "imu-gaps",
-        Count(metadata.imu.gaps.size()) + " IMU gaps longer than " +
-            Format("%.0f", options.gap_factor) + " periods (longest " +
-            Format("%.1f", std::max_element(metadata.imu.gaps.begin(), metadata.imu.gaps.end(),
-                                            [](const Gap& a, const Gap& b) {
-                                              return a.duration_s() < b.duration_s();
-                                            })
-                               ->duration_s()) +
-            " s)");
-  }
+  WarnLowImuRate(metadata.imu, options, metadata);
+  WarnGaps("imu", metadata.imu, options, metadata);
 }
 
 void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadOptions& options,
@@ -929,10 +1043,7 @@ void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadO
   DriveMetadata& metadata = drive.metadata;
   ClockChoice first_clock;
   for (const MessageTable* table : gps_tables) {
-    const std::string what =
-        table->source_file +
-        (table->topic.empty() || table->topic == table->source_file ? "" : ":" + table->topic);
-    GpsPart part = BuildGpsPart(*table, options, what, metadata);
+    GpsPart part = BuildGpsPart(*table, options, TableLabel(*table), metadata);
     if (table == gps_tables.front()) first_clock = part.clock;
     drive.gps.fixes.insert(drive.gps.fixes.end(), part.fixes.begin(), part.fixes.end());
     drive.gps.raw_sentences.insert(drive.gps.raw_sentences.end(), part.raw.begin(), part.raw.end());
@@ -945,10 +1056,7 @@ void AssembleGps(const std::vector<const MessageTable*>& gps_tables, const LoadO
   for (const GpsFix& f : drive.gps.fixes) times.push_back(f.time_ns);
   FillStreamInfo(gps_tables, times, first_clock, options, metadata.gps);
   ReportRepeatedFixes(drive.gps, metadata);
-  if (!metadata.gps.gaps.empty()) {
-    metadata.Warn("gps-gaps", Count(metadata.gps.gaps.size()) + " GPS gaps longer than " +
-                                  Format("%.0f", options.gap_factor) + " periods");
-  }
+  WarnGaps("gps", metadata.gps, options, metadata);
 }
 
 void ReportSegments(const Drive& drive, const LoadOptions& options, DriveMetadata& metadata) {
@@ -985,6 +1093,61 @@ void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
   }
 }
 
+// When nothing else could check the gyro scale (no $VNYMR, no onboard attitude), compare it with
+// the turning the accelerometer and GPS speed show.
+void CheckGyroAgainstTurning(const Drive& drive, const LoadOptions& options,
+                             DriveMetadata& metadata) {
+  if (options.gyro_unit != "auto" || drive.imu.empty() || drive.gps.empty()) return;
+  if (!drive.imu.raw_sentences.empty()) return;
+  for (const ImuSample& s : drive.imu.samples) {
+    if (s.has_onboard()) return;
+  }
+  const UnitDecision decision = GyroUnitFromTurning(drive.imu, drive.gps);
+  if (!decision.warning.empty()) metadata.Warn(decision.warning, decision.reason);
+}
+
+// Tables that hold no stream (e.g. /rosout) are named, not silently dropped.
+void ReportIgnoredTables(const LogContents& contents,
+                         const std::vector<std::vector<const MessageTable*>>& used,
+                         DriveMetadata& metadata) {
+  std::string ignored;
+  for (const MessageTable& table : contents.tables) {
+    bool is_used = false;
+    for (const auto& list : used) {
+      is_used = is_used || std::find(list.begin(), list.end(), &table) != list.end();
+    }
+    if (!is_used) {
+      ignored += (ignored.empty() ? "" : ", ") + TableName(table) +
+                 (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+    }
+  }
+  if (!ignored.empty()) {
+    metadata.Warn("table-ignored",
+                  "tables without IMU, magnetometer or GPS data, not used: " + ignored);
+  }
+}
+
+// Sentence-only tables (NMEA text logs, headerless CSVs): rows whose sentence is neither $VNYMR nor
+// GGA belong to no stream; they are counted.
+void CountForeignSentenceRows(const LogContents& contents, DriveMetadata& metadata) {
+  for (const MessageTable& table : contents.tables) {
+    const FieldColumns fields = FindFieldColumns(table);
+    if (fields.HasVector(NavField::kAccelX) || fields.HasVector(NavField::kGyroX) ||
+        fields.Has(NavField::kLatitude)) {
+      continue;
+    }
+    const Column* imu = FindSentenceColumn(table, "VNYMR");
+    const Column* gps = FindSentenceColumn(table, "GGA");
+    const Column* column = imu ? imu : gps;
+    if (!column || (imu && gps && imu != gps)) continue;
+    std::size_t foreign = 0;
+    for (const std::string& text : column->texts) {
+      foreign += text.find("VNYMR") == std::string::npos && text.find("GGA,") == std::string::npos;
+    }
+    if (foreign > 0) metadata.skipped.Add("row without a $VNYMR or GGA sentence", foreign);
+  }
+}
+
 }  // namespace
 
 Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
@@ -1017,10 +1180,13 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
                 "sentences, latitude/longitude columns or GGA sentences); it holds: " +
                 ListTopics(contents));
   }
-  if (!imu_tables.empty()) AssembleImu(contents, imu_tables, mag_candidates, options, drive);
+  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
+  CountForeignSentenceRows(contents, metadata);
+  if (!imu_tables.empty()) AssembleImu(imu_tables, mag_candidates, options, drive);
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
   if (!gps_tables.empty()) AssembleGps(gps_tables, options, drive);
   if (gps_tables.empty()) metadata.Warn("no-gps", "the log has no GPS stream");
+  CheckGyroAgainstTurning(drive, options, metadata);
   ReportSegments(drive, options, metadata);
   CheckOverlap(drive, metadata);
   if (metadata.skipped.Total() > 0) {

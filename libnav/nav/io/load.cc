@@ -9,14 +9,15 @@
 #include "nav/core/error.h"
 #include "nav/io/csv.h"
 #include "nav/io/file_bytes.h"
+#include "nav/io/mcap.h"
 #include "nav/io/nmea_log.h"
+#include "nav/io/ros1_bag.h"
+#include "nav/io/rosbag2.h"
+#include "nav/io/zip_archive.h"
 
 namespace nav {
 namespace {
 
-constexpr std::string_view kRos1Magic = "#ROSBAG V2.0\n";
-constexpr std::string_view kZipMagic = "PK\x03\x04";
-constexpr std::string_view kMcapMagic = "\x89MCAP0\r\n";
 constexpr std::string_view kSqliteMagic = "SQLite format 3";
 
 const char* const kExpected =
@@ -30,19 +31,13 @@ bool StartsWith(std::string_view bytes, std::string_view magic) {
 }
 
 Format Sniff(std::string_view bytes) {
-  if (StartsWith(bytes, kRos1Magic)) return Format::kRos1Bag;
-  if (StartsWith(bytes, kZipMagic)) return Format::kZip;
-  if (StartsWith(bytes, kMcapMagic)) return Format::kMcap;
+  if (LooksLikeRos1Bag(bytes)) return Format::kRos1Bag;  // "#ROSBAG V" (the reader checks 2.0)
+  if (LooksLikeZip(bytes)) return Format::kZip;
+  if (StartsWith(bytes, std::string_view(kMcapMagic, kMcapMagicSize))) return Format::kMcap;
   if (StartsWith(bytes, kSqliteMagic)) return Format::kSqlite;
   if (LooksLikeNmeaLog(bytes)) return Format::kNmeaText;
   if (LooksLikeCsv(bytes)) return Format::kCsv;
   return Format::kUnknown;
-}
-
-// The one place that names formats whose reader is not in this build yet.
-[[noreturn]] void NotSupportedYet(const std::string& name, const std::string& format) {
-  throw FileError(name,
-                  format + " is recognised but its reader is not supported yet in this build");
 }
 
 void Append(LogContents&& part, LogContents& all) {
@@ -59,10 +54,33 @@ void Append(LogContents&& part, LogContents& all) {
 
 LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth);
 
+// A zip archive (patel-avish donut.zip holds donut.bag): every member is sniffed and read like a
+// file; members of no known format (README, __MACOSX resource forks) are skipped with a warning.
 LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
-  (void)options;
-  (void)depth;
-  NotSupportedYet(view.name, "a zip archive");
+  if (depth > 1) throw FileError(view.name, "zip archive nested inside another archive");
+  LogContents all;
+  std::vector<Warning> skipped_members;
+  for (const ZipEntry& entry : ListZipEntries(view)) {
+    if (entry.is_directory()) continue;
+    const std::string member = view.name + ":" + entry.name;
+    if (entry.name.rfind("__MACOSX/", 0) == 0 || entry.size == 0) {
+      skipped_members.push_back(
+          {"zip-member-skipped", member + ": skipped (empty or macOS metadata)"});
+      continue;
+    }
+    const std::unique_ptr<FileBytes> bytes = ReadZipEntry(view, entry);
+    if (Sniff(bytes->bytes()) == Format::kUnknown) {
+      skipped_members.push_back({"zip-member-skipped", member + ": skipped (not a log format)"});
+      continue;
+    }
+    Append(ReadBytes(bytes->view(), options, depth + 1), all);
+  }
+  if (all.tables.empty()) {
+    throw FileError(view.name, std::string("zip archive holds no readable log: ") + kExpected);
+  }
+  for (Warning& warning : skipped_members) all.warnings.push_back(std::move(warning));
+  all.format = "zip(" + all.format + ")";
+  return all;
 }
 
 LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth) {
@@ -70,14 +88,22 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
     throw FileError(view.name, std::string("empty file: ") + kExpected);
   }
   switch (Sniff(view.bytes)) {
-    case Format::kRos1Bag:
-      NotSupportedYet(view.name, "a ROS1 bag");
+    case Format::kRos1Bag: {
+      Ros1BagReadOptions ros1;
+      ros1.msg_paths = options.msg_paths;
+      return ReadRos1Bag(view, ros1);
+    }
     case Format::kZip:
       return ReadZip(view, options, depth);
     case Format::kMcap:
-      NotSupportedYet(view.name, "an MCAP file");
+      return ReadMcap(view, options.msg_paths);
     case Format::kSqlite:
-      NotSupportedYet(view.name, "a rosbag2 SQLite (.db3) file");
+      // SQLite opens files, not memory: a .db3 inside an archive must be extracted first.
+      if (depth > 0) {
+        throw FileError(view.name,
+                        "a rosbag2 .db3 inside an archive: extract it and pass its folder");
+      }
+      return ReadRosbag2(view.name, options.msg_paths);
     case Format::kNmeaText:
       return ReadNmeaLog(view);
     case Format::kCsv: {
@@ -92,15 +118,28 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
   throw FileErrorAtByte(view.name, 0, std::string("unknown format: ") + kExpected);
 }
 
+// A folder without metadata.yaml that still holds rosbag2 storage files (the reader warns).
+bool HoldsRosbag2Storage(const std::string& folder) {
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
+    const std::string extension = entry.path().extension().string();
+    if (entry.is_regular_file(error) && (extension == ".db3" || extension == ".mcap")) return true;
+  }
+  return false;
+}
+
 LogContents ReadPath(const std::string& path, const LoadOptions& options) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) throw FileError(path, "no such file or directory");
   if (std::filesystem::is_directory(path, error)) {
-    if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error)) {
-      throw FileError(path, "is a directory but not a rosbag2 folder (no metadata.yaml): " +
-                                std::string(kExpected));
+    if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error) &&
+        !HoldsRosbag2Storage(path)) {
+      throw FileError(path,
+                      "is a directory but not a rosbag2 folder (no metadata.yaml and no "
+                      ".db3 / .mcap file): " +
+                          std::string(kExpected));
     }
-    NotSupportedYet(path, "a rosbag2 folder");
+    return ReadRosbag2(path, options.msg_paths);
   }
   const FileBytes bytes(path);
   return ReadBytes(bytes.view(), options, 0);
