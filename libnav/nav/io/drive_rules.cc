@@ -56,11 +56,13 @@ UnitDecision MagUnitFromMagnitude(double median_norm) {
   if (median_norm >= 5e-6 && median_norm <= 3e-4) {
     decision = {"tesla", 1.0, measured + ": tesla (Earth's field is 25-65 uT)", ""};
   } else if (median_norm >= 0.05 && median_norm <= 3.0) {
-    decision = {"gauss", kGaussToTesla, measured + ": gauss (Earth's field is 0.25-0.65 G)",
+    decision = {"gauss", kGaussToTesla,
+                measured + ": gauss (Earth's field is 0.25-0.65 G); converted to tesla (x 1e-4)",
                 "mag-unit-gauss"};
   } else if (median_norm >= 5.0 && median_norm <= 300.0) {
     decision = {"microtesla", kMicroteslaToTesla,
-                measured + ": microtesla (Earth's field is 25-65 uT)", "mag-unit-microtesla"};
+                measured + ": microtesla (Earth's field is 25-65 uT); converted to tesla (x 1e-6)",
+                "mag-unit-microtesla"};
   } else {
     decision = {"unknown", 1.0,
                 measured +
@@ -74,11 +76,16 @@ UnitDecision MagUnitFromMagnitude(double median_norm) {
 UnitDecision MagUnitFromSentenceRatio(double median_ratio) {
   const std::string measured = Format("decoded field / $VNYMR field (gauss) = %.4g", median_ratio);
   if (NearRatio(median_ratio, 1.0)) {
-    return {"gauss", kGaussToTesla, measured + ": the decoded field is in gauss", "mag-unit-gauss"};
+    return {"gauss", kGaussToTesla,
+            measured +
+                ": the decoded field is in gauss (sensor_msgs/MagneticField specifies tesla); "
+                "converted to tesla (x 1e-4)",
+            "mag-unit-gauss"};
   }
   if (NearRatio(median_ratio, 1e-4)) return {"tesla", 1.0, measured + ": tesla", ""};
   if (NearRatio(median_ratio, 100.0)) {
-    return {"microtesla", kMicroteslaToTesla, measured + ": microtesla", "mag-unit-microtesla"};
+    return {"microtesla", kMicroteslaToTesla,
+            measured + ": microtesla; converted to tesla (x 1e-6)", "mag-unit-microtesla"};
   }
   return {"", 1.0, measured + ": fits no unit", ""};
 }
