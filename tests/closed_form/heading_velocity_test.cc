@@ -220,7 +220,7 @@ TEST(LeverArmTest, RecoversXcOnASmoothYawRateAndShowsItsFragility) {
     speed.push_back(10.0);
   }
   LateralResult lateral = LateralCheck(imu, speed);
-  LeverArmResult clean = LeverArm(lateral, LeverArmOptions{});
+  LeverArmResult clean = LeverArm(imu, lateral, LeverArmOptions{});
   EXPECT_NEAR(clean.x_c_m, 0.35, 1e-3);
   EXPECT_NEAR(clean.least_squares_m, 0.35, 1e-4);
   EXPECT_EQ(clean.count, imu.size());
@@ -230,7 +230,7 @@ TEST(LeverArmTest, RecoversXcOnASmoothYawRateAndShowsItsFragility) {
   std::normal_distribution<double> noise(0.0, 0.05);
   for (double& y : imu.accel_y_mps2) y += noise(rng);
   lateral = LateralCheck(imu, speed);
-  const LeverArmResult noisy = LeverArm(lateral, LeverArmOptions{});
+  const LeverArmResult noisy = LeverArm(imu, lateral, LeverArmOptions{});
   // THEN the least-squares fit stays close while the per-sample ratios spread widely
   EXPECT_NEAR(noisy.least_squares_m, 0.35, 0.03);
   EXPECT_GT(noisy.std_m, 1.0);

@@ -5,3 +5,7 @@ if(NAV_BENCH_SOURCES)
   add_executable(nav_bench ${NAV_BENCH_SOURCES})
   target_link_libraries(nav_bench PRIVATE nav_solvers nav benchmark::benchmark_main nav_warnings)
 endif()
+if(TARGET nav_bench)
+  # Benchmarks build their inputs with the tests' header-only synthetic generators.
+  target_include_directories(nav_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+endif()

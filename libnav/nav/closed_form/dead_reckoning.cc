@@ -1,5 +1,6 @@
 #include "nav/closed_form/dead_reckoning.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nav/core/units.h"
@@ -7,42 +8,64 @@
 
 namespace nav::closed_form {
 
-LateralResult LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps) {
-  LateralResult out;
+void LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps,
+                  LateralResult* out_ptr) {
+  LateralResult& out = *out_ptr;
   const std::size_t n = imu.size();
-  out.omega_radps = imu.gyro_z_radps;
-  out.y_obs_mps2 = imu.accel_y_mps2;
   out.omega_xdot_mps2.resize(n);
-  std::vector<double> difference(n);
+  double sum2 = 0.0;
+  std::size_t count = 0;
   for (std::size_t k = 0; k < n; ++k) {
     out.omega_xdot_mps2[k] = imu.gyro_z_radps[k] * speed_mps[k];
-    difference[k] = imu.accel_y_mps2[k] - out.omega_xdot_mps2[k];
+    const double difference = imu.accel_y_mps2[k] - out.omega_xdot_mps2[k];
+    if (!std::isfinite(difference)) continue;
+    sum2 += difference * difference;
+    ++count;
   }
-  out.omega_dot_radps2 = signal::Gradient(imu.t_s, imu.gyro_z_radps);
-  out.rms_difference_mps2 = signal::Rms(difference);
+  signal::Gradient(imu.t_s, imu.gyro_z_radps, &out.omega_dot_radps2);
+  out.rms_difference_mps2 = count ? std::sqrt(sum2 / static_cast<double>(count)) : kNaN;
+}
+
+LateralResult LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps) {
+  LateralResult out;
+  LateralCheck(imu, speed_mps, &out);
   return out;
 }
 
-LeverArmResult LeverArm(const LateralResult& lateral, const LeverArmOptions& options) {
-  LeverArmResult out;
-  const std::size_t n = lateral.omega_radps.size();
+void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArmOptions& options,
+              LeverArmResult* out_ptr) {
+  LeverArmResult& out = *out_ptr;
+  out.least_squares_m = kNaN;
+  const std::size_t n = imu.size();
   out.x_c_samples_m.assign(n, kNaN);
-  double num = 0.0, den = 0.0;
+  out.count = 0;
+  double num = 0.0, den = 0.0, sum = 0.0, sum2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     const double wdot = lateral.omega_dot_radps2[k];
-    const double r = lateral.y_obs_mps2[k] - lateral.omega_xdot_mps2[k];  // y_obs - omega Xdot
+    const double r = imu.accel_y_mps2[k] - lateral.omega_xdot_mps2[k];  // y_obs - omega Xdot
     if (!std::isfinite(wdot) || !std::isfinite(r)) continue;
     num += wdot * r;
     den += wdot * wdot;
     if (std::fabs(wdot) < options.min_abs_omega_dot_radps2) continue;
     const double xc = r / wdot;  // x_c = (y_obs - omega Xdot) / omegadot
-    if (std::isfinite(xc)) out.x_c_samples_m[k] = xc;
+    if (!std::isfinite(xc)) continue;
+    out.x_c_samples_m[k] = xc;
+    sum += xc;
+    sum2 += xc * xc;
+    ++out.count;
   }
-  out.count = signal::CountFinite(out.x_c_samples_m);
-  out.x_c_m = signal::Mean(out.x_c_samples_m);
-  out.std_m = signal::StdDev(out.x_c_samples_m);
+  out.x_c_m = sum / static_cast<double>(out.count);
+  out.std_m =
+      std::sqrt(std::max(0.0, sum2 / static_cast<double>(out.count) - out.x_c_m * out.x_c_m));
+  if (out.count == 0) out.x_c_m = out.std_m = kNaN;
   out.median_m = signal::Median(out.x_c_samples_m);
   if (den > 0.0) out.least_squares_m = num / den;
+}
+
+LeverArmResult LeverArm(const ImuArrays& imu, const LateralResult& lateral,
+                        const LeverArmOptions& options) {
+  LeverArmResult out;
+  LeverArm(imu, lateral, options, &out);
   return out;
 }
 
@@ -104,21 +127,34 @@ signal::Interval FirstMovingStretch(const GpsArrays& gps, const GpsVelocityResul
 
 }  // namespace
 
-DeadReckoningResult DeadReckoning(const std::vector<double>& t_s,
-                                  const std::vector<double>& yaw_enu_rad,
-                                  const std::vector<double>& speed_mps, const GpsArrays* gps,
-                                  const GpsVelocityResult* gps_velocity,
-                                  const DeadReckoningOptions& options) {
-  DeadReckoningResult out;
+void DeadReckoning(const std::vector<double>& t_s, const std::vector<double>& yaw_enu_rad,
+                   const std::vector<double>& speed_mps, const GpsArrays* gps,
+                   const GpsVelocityResult* gps_velocity, const DeadReckoningOptions& options,
+                   DeadReckoningResult* out_ptr) {
+  DeadReckoningResult& out = *out_ptr;
+  out.alignment_start_s = out.alignment_end_s = kNaN;
+  out.alignment_fixes = 0;
+  out.aligned = false;
   const std::size_t n = t_s.size();
   out.ve_mps.resize(n);
   out.vn_mps.resize(n);
+  out.east_m.resize(n);
+  out.north_m.resize(n);
+  double e = 0.0, nn = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     out.ve_mps[k] = std::cos(yaw_enu_rad[k]) * speed_mps[k];  // Ve = cos(yaw) v
     out.vn_mps[k] = std::sin(yaw_enu_rad[k]) * speed_mps[k];  // Vn = sin(yaw) v
+    if (k > 0) {
+      // Trapezoid, as signal::CumulativeTrapezoid (fused into this pass).
+      const double dt = t_s[k] - t_s[k - 1];
+      const double de = 0.5 * (out.ve_mps[k - 1] + out.ve_mps[k]) * dt;
+      const double dn = 0.5 * (out.vn_mps[k - 1] + out.vn_mps[k]) * dt;
+      if (std::isfinite(de)) e += de;
+      if (std::isfinite(dn)) nn += dn;
+    }
+    out.east_m[k] = e;
+    out.north_m[k] = nn;
   }
-  out.east_m = signal::CumulativeTrapezoid(t_s, out.ve_mps);
-  out.north_m = signal::CumulativeTrapezoid(t_s, out.vn_mps);
 
   Rigid2d fit;
   if (options.alignment == AlignmentMode::kFixedAngle) {
@@ -162,6 +198,15 @@ DeadReckoningResult DeadReckoning(const std::vector<double>& t_s,
     out.east_aligned_m[k] = c * out.east_m[k] - s * out.north_m[k] + fit.tx;
     out.north_aligned_m[k] = s * out.east_m[k] + c * out.north_m[k] + fit.ty;
   }
+}
+
+DeadReckoningResult DeadReckoning(const std::vector<double>& t_s,
+                                  const std::vector<double>& yaw_enu_rad,
+                                  const std::vector<double>& speed_mps, const GpsArrays* gps,
+                                  const GpsVelocityResult* gps_velocity,
+                                  const DeadReckoningOptions& options) {
+  DeadReckoningResult out;
+  DeadReckoning(t_s, yaw_enu_rad, speed_mps, gps, gps_velocity, options, &out);
   return out;
 }
 

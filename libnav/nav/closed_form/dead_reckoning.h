@@ -13,14 +13,14 @@ namespace nav::closed_form {
 // ---- Step 8: lateral acceleration check --------------------------------------------------------
 // With no side slip and the IMU at the centre of mass, y_obs = omega * Xdot (vehicle y left, so a
 // left turn, omega > 0, gives a positive lateral specific force).
+// omega is the IMU's gyro z and y_obs its accel y (not copied here).
 struct LateralResult {
-  std::vector<double> omega_radps;       // gyro z
   std::vector<double> omega_xdot_mps2;   // omega * Xdot
-  std::vector<double> y_obs_mps2;        // accel y
   std::vector<double> omega_dot_radps2;  // d omega / dt (central differences)
   double rms_difference_mps2 = 0.0;      // RMS of y_obs - omega Xdot
 };
 LateralResult LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps);
+void LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps, LateralResult* out);
 
 // ---- Step 10: lever arm x_c --------------------------------------------------------------------
 // y_obs = omega Xdot + omegadot x_c  =>  x_c_k = (y_obs_k - omega_k Xdot_k) / omegadot_k; the
@@ -36,7 +36,10 @@ struct LeverArmResult {
   double least_squares_m = kNaN;  // sum(omegadot r) / sum(omegadot^2): the LS fit of the same model
   std::vector<double> x_c_samples_m;  // per IMU sample (NaN where not used)
 };
-LeverArmResult LeverArm(const LateralResult& lateral, const LeverArmOptions& options);
+LeverArmResult LeverArm(const ImuArrays& imu, const LateralResult& lateral,
+                        const LeverArmOptions& options);
+void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArmOptions& options,
+              LeverArmResult* out);
 
 // ---- Step 9: dead reckoning --------------------------------------------------------------------
 // Ve = cos(yaw) v, Vn = sin(yaw) v (ENU yaw, forward speed), integrated by trapezoid from 0. The
@@ -70,6 +73,10 @@ DeadReckoningResult DeadReckoning(const std::vector<double>& t_s,
                                   const std::vector<double>& speed_mps, const GpsArrays* gps,
                                   const GpsVelocityResult* gps_velocity,
                                   const DeadReckoningOptions& options);
+void DeadReckoning(const std::vector<double>& t_s, const std::vector<double>& yaw_enu_rad,
+                   const std::vector<double>& speed_mps, const GpsArrays* gps,
+                   const GpsVelocityResult* gps_velocity, const DeadReckoningOptions& options,
+                   DeadReckoningResult* out);
 
 // Rigid 2-D fit (rotation about the origin, then offset) of points p onto q, least squares.
 struct Rigid2d {

@@ -13,16 +13,20 @@ std::vector<double> GyroYaw(const std::vector<double>& t_s, const std::vector<do
   return signal::CumulativeTrapezoid(t_s, gyro_z_radps, initial_yaw_rad);
 }
 
-ComplementaryResult ComplementaryFilter(const std::vector<double>& t_s,
-                                        const std::vector<double>& yaw_gyro_rad,
-                                        const std::vector<double>& yaw_mag_rad,
-                                        const ComplementaryOptions& options) {
+void GyroYaw(const std::vector<double>& t_s, const std::vector<double>& gyro_z_radps,
+             double initial_yaw_rad, std::vector<double>* out) {
+  signal::CumulativeTrapezoid(t_s, gyro_z_radps, initial_yaw_rad, out);
+}
+
+void ComplementaryFilter(const std::vector<double>& t_s, const std::vector<double>& yaw_gyro_rad,
+                         const std::vector<double>& yaw_mag_rad,
+                         const ComplementaryOptions& options, ComplementaryResult* out_ptr) {
   const std::size_t n = t_s.size();
-  ComplementaryResult out;
+  ComplementaryResult& out = *out_ptr;
   out.yaw_enu_rad.resize(n);
   out.gyro_part_rad.resize(n);
   out.mag_part_rad.resize(n);
-  if (n == 0) return out;
+  if (n == 0) return;
   if (options.mode == ComplementaryMode::kReportBlend) {
     if (!(options.alpha >= 0.0 && options.alpha <= 1.0)) {
       throw Error("complementary filter: alpha must lie in [0, 1]");
@@ -34,7 +38,7 @@ ComplementaryResult ComplementaryFilter(const std::vector<double>& t_s,
       // CF = alpha * yaw_gyro + (1 - alpha) * yaw_mag
       out.yaw_enu_rad[k] = mag_ok ? out.gyro_part_rad[k] + out.mag_part_rad[k] : yaw_gyro_rad[k];
     }
-    return out;
+    return;
   }
   if (!(options.cutoff_hz > 0.0)) throw Error("complementary filter: cutoff must be positive");
   const double tau = signal::TimeConstantFromCutoff(options.cutoff_hz);
@@ -56,6 +60,14 @@ ComplementaryResult ComplementaryFilter(const std::vector<double>& t_s,
     out.gyro_part_rad[k] = hp;
     out.mag_part_rad[k] = cf - hp;
   }
+}
+
+ComplementaryResult ComplementaryFilter(const std::vector<double>& t_s,
+                                        const std::vector<double>& yaw_gyro_rad,
+                                        const std::vector<double>& yaw_mag_rad,
+                                        const ComplementaryOptions& options) {
+  ComplementaryResult out;
+  ComplementaryFilter(t_s, yaw_gyro_rad, yaw_mag_rad, options, &out);
   return out;
 }
 

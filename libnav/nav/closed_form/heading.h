@@ -11,6 +11,8 @@ namespace nav::closed_form {
 // positive, so the ENU yaw grows). yaw0 is the initial yaw [rad].
 std::vector<double> GyroYaw(const std::vector<double>& t_s, const std::vector<double>& gyro_z_radps,
                             double initial_yaw_rad);
+void GyroYaw(const std::vector<double>& t_s, const std::vector<double>& gyro_z_radps,
+             double initial_yaw_rad, std::vector<double>* out);
 
 // ---- Step 5: complementary filter --------------------------------------------------------------
 enum class ComplementaryMode {
@@ -43,5 +45,8 @@ ComplementaryResult ComplementaryFilter(const std::vector<double>& t_s,
                                         const std::vector<double>& yaw_gyro_rad,
                                         const std::vector<double>& yaw_mag_rad,
                                         const ComplementaryOptions& options);
+void ComplementaryFilter(const std::vector<double>& t_s, const std::vector<double>& yaw_gyro_rad,
+                         const std::vector<double>& yaw_mag_rad,
+                         const ComplementaryOptions& options, ComplementaryResult* out);
 
 }  // namespace nav::closed_form

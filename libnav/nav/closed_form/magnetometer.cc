@@ -70,16 +70,18 @@ SoftIronResult SoftIron(const std::vector<double>& x_tesla, const std::vector<do
   calibration.theta_rad = out.theta_rad;
   calibration.sigma = out.sigma;
   calibration.rotate_back = options.rotate_back;
-  out.x_tesla.resize(x_tesla.size());
-  out.y_tesla.resize(y_tesla.size());
-  for (std::size_t k = 0; k < x_tesla.size(); ++k) {
-    calibration.Apply(x_tesla[k], y_tesla[k], &out.x_tesla[k], &out.y_tesla[k]);
-  }
+  calibration.ApplyAll(x_tesla, y_tesla, &out.x_tesla, &out.y_tesla);
   return out;
 }
 
-void MagCalibration::Apply(double x_tesla, double y_tesla, double* x_out, double* y_out) const {
-  const double c = std::cos(theta_rad), s = std::sin(theta_rad);
+namespace {
+
+// m' = B S R(theta) (m - C) with c = cos theta, s = sin theta.
+inline void ApplyMap(const MagCalibration& m, double c, double s, double x_tesla, double y_tesla,
+                     double* x_out, double* y_out) {
+  const double center_x_tesla = m.center_x_tesla, center_y_tesla = m.center_y_tesla;
+  const double sigma = m.sigma;
+  const bool rotate_back = m.rotate_back;
   const double x0 = x_tesla - center_x_tesla, y0 = y_tesla - center_y_tesla;
   // R(theta) = [cos sin; -sin cos] turns the major axis (at angle theta) onto x.
   const double xr = c * x0 + s * y0;
@@ -91,6 +93,23 @@ void MagCalibration::Apply(double x_tesla, double y_tesla, double* x_out, double
   } else {
     *x_out = xr;
     *y_out = yr;
+  }
+}
+
+}  // namespace
+
+void MagCalibration::Apply(double x_tesla, double y_tesla, double* x_out, double* y_out) const {
+  ApplyMap(*this, std::cos(theta_rad), std::sin(theta_rad), x_tesla, y_tesla, x_out, y_out);
+}
+
+void MagCalibration::ApplyAll(const std::vector<double>& x_tesla,
+                              const std::vector<double>& y_tesla, std::vector<double>* x_out,
+                              std::vector<double>* y_out) const {
+  const double c = std::cos(theta_rad), s = std::sin(theta_rad);
+  x_out->resize(x_tesla.size());
+  y_out->resize(x_tesla.size());
+  for (std::size_t k = 0; k < x_tesla.size(); ++k) {
+    ApplyMap(*this, c, s, x_tesla[k], y_tesla[k], &(*x_out)[k], &(*y_out)[k]);
   }
 }
 
@@ -115,24 +134,32 @@ MagCalibrationResult CalibrateMagnetometer(const std::vector<double>& mag_x_tesl
   return out;
 }
 
-MagYawResult MagnetometerYaw(const std::vector<double>& mag_x_tesla,
-                             const std::vector<double>& mag_y_tesla,
-                             const MagCalibration& calibration) {
+void MagnetometerYaw(const std::vector<double>& mag_x_tesla, const std::vector<double>& mag_y_tesla,
+                     const MagCalibration& calibration, MagYawResult* out_ptr) {
   const std::size_t n = mag_x_tesla.size();
-  MagYawResult out;
+  MagYawResult& out = *out_ptr;
   out.raw_yaw_enu_rad.resize(n);
   out.calibrated_yaw_enu_rad.resize(n);
   out.calibrated_x_tesla.resize(n);
   out.calibrated_y_tesla.resize(n);
+  const double c = std::cos(calibration.theta_rad), s = std::sin(calibration.theta_rad);
+  signal::Unwrapper raw, calibrated;
+  // One pass: calibrate, yaw = atan2(m_x, m_y), unwrap.
   for (std::size_t k = 0; k < n; ++k) {
-    out.raw_yaw_enu_rad[k] = MagneticYawEnu(mag_x_tesla[k], mag_y_tesla[k]);
-    calibration.Apply(mag_x_tesla[k], mag_y_tesla[k], &out.calibrated_x_tesla[k],
-                      &out.calibrated_y_tesla[k]);
-    out.calibrated_yaw_enu_rad[k] =
-        MagneticYawEnu(out.calibrated_x_tesla[k], out.calibrated_y_tesla[k]);
+    double x = 0.0, y = 0.0;
+    ApplyMap(calibration, c, s, mag_x_tesla[k], mag_y_tesla[k], &x, &y);
+    out.calibrated_x_tesla[k] = x;
+    out.calibrated_y_tesla[k] = y;
+    out.raw_yaw_enu_rad[k] = raw.Next(MagneticYawEnu(mag_x_tesla[k], mag_y_tesla[k]));
+    out.calibrated_yaw_enu_rad[k] = calibrated.Next(MagneticYawEnu(x, y));
   }
-  signal::UnwrapInPlace(out.raw_yaw_enu_rad);
-  signal::UnwrapInPlace(out.calibrated_yaw_enu_rad);
+}
+
+MagYawResult MagnetometerYaw(const std::vector<double>& mag_x_tesla,
+                             const std::vector<double>& mag_y_tesla,
+                             const MagCalibration& calibration) {
+  MagYawResult out;
+  MagnetometerYaw(mag_x_tesla, mag_y_tesla, calibration, &out);
   return out;
 }
 

@@ -64,6 +64,9 @@ struct MagCalibration {
   double sigma = 1.0;
   bool rotate_back = false;
   void Apply(double x_tesla, double y_tesla, double* x_out, double* y_out) const;
+  // The same map over whole series (cos/sin of theta computed once); outputs are resized.
+  void ApplyAll(const std::vector<double>& x_tesla, const std::vector<double>& y_tesla,
+                std::vector<double>* x_out, std::vector<double>* y_out) const;
 };
 
 MagCalibration MakeCalibration(const HardIronResult& hard, const SoftIronResult& soft,
@@ -92,6 +95,8 @@ struct MagYawResult {
 MagYawResult MagnetometerYaw(const std::vector<double>& mag_x_tesla,
                              const std::vector<double>& mag_y_tesla,
                              const MagCalibration& calibration);
+void MagnetometerYaw(const std::vector<double>& mag_x_tesla, const std::vector<double>& mag_y_tesla,
+                     const MagCalibration& calibration, MagYawResult* out);
 
 // Horizontal field magnitude sqrt(x^2 + y^2) [T] of each sample (NaN where not finite).
 std::vector<double> HorizontalMagnitude(const std::vector<double>& x_tesla,

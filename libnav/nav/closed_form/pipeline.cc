@@ -55,7 +55,7 @@ void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) co
          "no circles recording: the magnetometer is used uncalibrated (identity calibration)");
     return;
   }
-  r->circles = ExtractImu(circles->imu, circles->imu.samples.front().time_ns);
+  ExtractImu(circles->imu, circles->imu.samples.front().time_ns, &r->circles);
   if (!r->circles.HasMag()) {
     Warn(r, "no-calibration-magnetometer",
          "the circles recording has no magnetometer: identity calibration");
@@ -69,14 +69,17 @@ void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) co
 void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFormResult* r) const {
   if (drive.imu.size() < 2)
     throw Error("closed-form pipeline: the driving recording has no IMU series");
+  r->warnings.clear();
+  r->calibrated = false;
+  r->calibration = MagCalibrationResult{};
   Calibrate(circles, r);
   const ClosedFormOptions& o = options_;
   r->t0_ns = drive.imu.samples.front().time_ns;
-  r->imu = ExtractImu(drive.imu, r->t0_ns);
-  r->gps = ExtractGps(drive.gps, r->t0_ns);
+  ExtractImu(drive.imu, r->t0_ns, &r->imu);
+  ExtractGps(drive.gps, r->t0_ns, &r->gps);
   const ImuArrays& imu = r->imu;
   const std::size_t n = imu.size();
-  r->imu_rate_hz = RateHz(imu.t_s);
+  r->imu_rate_hz = imu.median_dt_s > 0.0 ? 1.0 / imu.median_dt_s : 0.0;
   r->gps_rate_hz = RateHz(r->gps.t_s);
   if (r->imu_rate_hz < o.min_imu_rate_hz) {
     Warn(r, "imu-low-rate",
@@ -95,13 +98,14 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
 
   // Steps 3-5: yaw.
   r->has_mag = imu.HasMag();
-  r->mag_yaw = MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration);
+  MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration, &r->mag_yaw);
   if (!r->has_mag) {
     Warn(r, "no-magnetometer",
          "the driving recording has no magnetometer: the complementary filter uses the gyro only");
   }
   r->has_onboard = imu.HasOnboard();
-  r->onboard_yaw_rad = signal::Unwrap(imu.onboard_yaw_enu_rad);
+  r->onboard_yaw_rad.assign(imu.onboard_yaw_enu_rad.begin(), imu.onboard_yaw_enu_rad.end());
+  signal::UnwrapInPlace(r->onboard_yaw_rad);
   r->initial_yaw_rad = 0.0;
   if (o.initial_yaw == InitialYawSource::kMagnetometer) {
     const std::vector<double>& source =
@@ -115,22 +119,22 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
     }
     if (count) r->initial_yaw_rad = sum / static_cast<double>(count);
   }
-  r->gyro_yaw_rad = GyroYaw(imu.t_s, imu.gyro_z_radps, r->initial_yaw_rad);
-  r->complementary = ComplementaryFilter(imu.t_s, r->gyro_yaw_rad,
-                                         r->mag_yaw.calibrated_yaw_enu_rad, o.complementary);
+  GyroYaw(imu.t_s, imu.gyro_z_radps, r->initial_yaw_rad, &r->gyro_yaw_rad);
+  ComplementaryFilter(imu.t_s, r->gyro_yaw_rad, r->mag_yaw.calibrated_yaw_enu_rad, o.complementary,
+                      &r->complementary);
 
   // Steps 6-7: speed.
-  r->stationary = DetectStationary(imu, has_gps ? &r->gps_velocity : nullptr, o.stationary);
+  DetectStationary(imu, has_gps ? &r->gps_velocity : nullptr, o.stationary, &r->stationary);
   if (r->stationary.windows.empty()) {
     Warn(r, "no-stationary-window",
          "no stationary window longer than " + Format(o.stationary.min_duration_s) +
              " s was found: the accelerometer bias is removed only once (constant offset)");
   }
-  r->forward_velocity = ForwardVelocity(imu, r->stationary, o.forward_velocity);
+  ForwardVelocity(imu, r->stationary, o.forward_velocity, &r->forward_velocity);
 
   // Steps 8 and 10: lateral check, lever arm.
-  r->lateral = LateralCheck(imu, r->forward_velocity.speed_mps);
-  r->lever_arm = LeverArm(r->lateral, o.lever_arm);
+  LateralCheck(imu, r->forward_velocity.speed_mps, &r->lateral);
+  LeverArm(imu, r->lateral, o.lever_arm, &r->lever_arm);
 
   // Step 9: dead reckoning.
   r->dead_reckoning_yaw_source = o.dead_reckoning_yaw;
@@ -138,9 +142,9 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
     Warn(r, "no-onboard-attitude", "no onboard yaw: dead reckoning uses the complementary filter");
     r->dead_reckoning_yaw_source = DeadReckoningYaw::kComplementary;
   }
-  r->dead_reckoning = DeadReckoning(imu.t_s, r->DeadReckoningYawSeries(),
-                                    r->forward_velocity.speed_mps, has_gps ? &r->gps : nullptr,
-                                    has_gps ? &r->gps_velocity : nullptr, o.dead_reckoning);
+  DeadReckoning(imu.t_s, r->DeadReckoningYawSeries(), r->forward_velocity.speed_mps,
+                has_gps ? &r->gps : nullptr, has_gps ? &r->gps_velocity : nullptr, o.dead_reckoning,
+                &r->dead_reckoning);
   if (o.dead_reckoning.alignment == AlignmentMode::kEstimated && !r->dead_reckoning.aligned) {
     Warn(r, "alignment-failed",
          "no moving stretch of GPS faster than " + Format(o.dead_reckoning.moving_speed_mps) +

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "nav/signal/signal.h"
+
 namespace nav::closed_form {
 
 bool ImuArrays::HasMag() const {
@@ -18,36 +20,53 @@ bool ImuArrays::HasOnboard() const {
   return false;
 }
 
+void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
+  ImuArrays& out = *out_ptr;
+  const std::size_t n = imu.size();
+  std::vector<double>* const columns[] = {&out.t_s,
+                                          &out.accel_x_mps2,
+                                          &out.accel_y_mps2,
+                                          &out.accel_z_mps2,
+                                          &out.gyro_z_radps,
+                                          &out.gyro_norm_radps,
+                                          &out.mag_x_tesla,
+                                          &out.mag_y_tesla,
+                                          &out.onboard_yaw_enu_rad,
+                                          &out.onboard_pitch_rad};
+  for (std::vector<double>* column : columns) column->resize(n);
+  std::size_t k = 0;
+  TimeNs last_ns = 0;
+  for (const ImuSample& s : imu.samples) {
+    if (k > 0 && s.time_ns <= last_ns) continue;  // non-increasing time: dropped
+    last_ns = s.time_ns;
+    out.t_s[k] = NanosToSeconds(s.time_ns - t0_ns);
+    out.accel_x_mps2[k] = s.accel_mps2.x();
+    out.accel_y_mps2[k] = s.accel_mps2.y();
+    out.accel_z_mps2[k] = s.accel_mps2.z();
+    out.gyro_z_radps[k] = s.gyro_radps.z();
+    out.gyro_norm_radps[k] = s.gyro_radps.norm();
+    out.mag_x_tesla[k] = s.mag_tesla.x();
+    out.mag_y_tesla[k] = s.mag_tesla.y();
+    out.onboard_yaw_enu_rad[k] = s.onboard.yaw_enu_rad;
+    out.onboard_pitch_rad[k] = s.onboard.pitch_rad;
+    ++k;
+  }
+  for (std::vector<double>* column : columns) column->resize(k);
+  out.median_dt_s = signal::MedianInterval(out.t_s);
+}
+
 ImuArrays ExtractImu(const ImuSeries& imu, TimeNs t0_ns) {
   ImuArrays out;
-  const std::size_t n = imu.size();
-  for (auto* v : {&out.t_s, &out.accel_x_mps2, &out.accel_y_mps2, &out.accel_z_mps2,
-                  &out.gyro_z_radps, &out.gyro_norm_radps, &out.mag_x_tesla, &out.mag_y_tesla,
-                  &out.onboard_yaw_enu_rad, &out.onboard_pitch_rad}) {
-    v->reserve(n);
-  }
-  TimeNs last_ns = 0;
-  bool first = true;
-  for (const ImuSample& s : imu.samples) {
-    if (!first && s.time_ns <= last_ns) continue;
-    first = false;
-    last_ns = s.time_ns;
-    out.t_s.push_back(NanosToSeconds(s.time_ns - t0_ns));
-    out.accel_x_mps2.push_back(s.accel_mps2.x());
-    out.accel_y_mps2.push_back(s.accel_mps2.y());
-    out.accel_z_mps2.push_back(s.accel_mps2.z());
-    out.gyro_z_radps.push_back(s.gyro_radps.z());
-    out.gyro_norm_radps.push_back(s.gyro_radps.norm());
-    out.mag_x_tesla.push_back(s.mag_tesla.x());
-    out.mag_y_tesla.push_back(s.mag_tesla.y());
-    out.onboard_yaw_enu_rad.push_back(s.onboard.yaw_enu_rad);
-    out.onboard_pitch_rad.push_back(s.onboard.pitch_rad);
-  }
+  ExtractImu(imu, t0_ns, &out);
   return out;
 }
 
-GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns) {
-  GpsArrays out;
+void ExtractGps(const GpsSeries& gps, TimeNs t0_ns, GpsArrays* out_ptr) {
+  GpsArrays& out = *out_ptr;
+  out.t_s.clear();
+  out.east_m.clear();
+  out.north_m.clear();
+  out.skipped_non_finite = out.skipped_zone_change = out.skipped_non_increasing = 0;
   out.t_s.reserve(gps.size());
   out.east_m.reserve(gps.size());
   out.north_m.reserve(gps.size());
@@ -75,6 +94,11 @@ GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns) {
     out.east_m.push_back(fix.utm_easting_m - out.origin_easting_m);
     out.north_m.push_back(fix.utm_northing_m - out.origin_northing_m);
   }
+}
+
+GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns) {
+  GpsArrays out;
+  ExtractGps(gps, t0_ns, &out);
   return out;
 }
 

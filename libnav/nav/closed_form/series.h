@@ -18,6 +18,7 @@ struct ImuArrays {
   std::vector<double> mag_x_tesla, mag_y_tesla;  // NaN where the log has no magnetometer
   std::vector<double> onboard_yaw_enu_rad;       // NaN where the log has none
   std::vector<double> onboard_pitch_rad;
+  double median_dt_s = 0.0;  // median sample interval, set by ExtractImu (0: unknown)
   std::size_t size() const { return t_s.size(); }
   bool HasMag() const;      // any finite magnetometer sample
   bool HasOnboard() const;  // any finite onboard yaw
@@ -38,5 +39,8 @@ struct GpsArrays {
 // returned value's size difference; the loader has already ordered the series).
 ImuArrays ExtractImu(const ImuSeries& imu, TimeNs t0_ns);
 GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns);
+// Into *out, reusing its buffers (the pipeline's form: no allocation when run again).
+void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out);
+void ExtractGps(const GpsSeries& gps, TimeNs t0_ns, GpsArrays* out);
 
 }  // namespace nav::closed_form

@@ -27,22 +27,24 @@ GpsVelocityResult GpsVelocity(const GpsArrays& gps) {
   return out;
 }
 
-StationaryResult DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocity,
-                                  const StationaryOptions& options) {
-  StationaryResult out;
+void DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocity,
+                      const StationaryOptions& options, StationaryResult* out_ptr) {
+  StationaryResult& out = *out_ptr;
   const std::size_t n = imu.size();
-  const double dt = signal::MedianInterval(imu.t_s);
+  const double dt = imu.median_dt_s > 0.0 ? imu.median_dt_s : signal::MedianInterval(imu.t_s);
   std::size_t half = 1;
   if (dt > 0.0) {
     half = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::lround(0.5 * options.window_s / dt)));
   }
-  out.accel_std_mps2 = signal::MovingStdDev(imu.accel_x_mps2, half);
-  out.gyro_std_radps = signal::MovingStdDev(imu.gyro_norm_radps, half);
+  signal::MovingStdDev(imu.accel_x_mps2, half, &out.accel_std_mps2);
+  signal::MovingStdDev(imu.gyro_norm_radps, half, &out.gyro_std_radps);
   out.used_gps = options.use_gps && gps_velocity != nullptr && gps_velocity->t_s.size() >= 2;
-  out.gps_speed_mps =
-      out.used_gps ? signal::InterpolateAt(gps_velocity->t_s, gps_velocity->speed_mps, imu.t_s)
-                   : std::vector<double>(n, kNaN);
+  if (out.used_gps) {
+    signal::InterpolateAt(gps_velocity->t_s, gps_velocity->speed_mps, imu.t_s, &out.gps_speed_mps);
+  } else {
+    out.gps_speed_mps.assign(n, kNaN);
+  }
   out.stationary.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const bool quiet = out.accel_std_mps2[k] < options.accel_std_threshold_mps2 &&
@@ -52,6 +54,12 @@ StationaryResult DetectStationary(const ImuArrays& imu, const GpsVelocityResult*
     out.stationary[k] = quiet && gps_agrees;
   }
   out.windows = signal::RunsLongerThan(imu.t_s, out.stationary, options.min_duration_s);
+}
+
+StationaryResult DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocity,
+                                  const StationaryOptions& options) {
+  StationaryResult out;
+  DetectStationary(imu, gps_velocity, options, &out);
   return out;
 }
 
@@ -108,9 +116,12 @@ double AccelOffset(const std::vector<double>& aligned, const StationaryResult& s
 
 }  // namespace
 
-ForwardVelocityResult ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
-                                      const ForwardVelocityOptions& options) {
-  ForwardVelocityResult out;
+void ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
+                     const ForwardVelocityOptions& options, ForwardVelocityResult* out_ptr) {
+  ForwardVelocityResult& out = *out_ptr;
+  out.window_accel_bias_mps2.clear();
+  out.window_speed_offset_mps.clear();
+  out.pitch_from_onboard = false;
   const std::size_t n = imu.size();
   out.mean_pitch_rad = MeanPitch(imu, stationary, options.pitch_source, &out.pitch_from_onboard);
   const double cos_pitch = std::cos(out.mean_pitch_rad);
@@ -119,7 +130,7 @@ ForwardVelocityResult ForwardVelocity(const ImuArrays& imu, const StationaryResu
     out.accel_aligned_mps2[k] = imu.accel_x_mps2[k] * cos_pitch;  // a_x cos(mean pitch)
   }
   out.accel_offset_mps2 = AccelOffset(out.accel_aligned_mps2, stationary, options.offset_source);
-  out.speed_raw_mps = signal::CumulativeTrapezoid(imu.t_s, out.accel_aligned_mps2);
+  signal::CumulativeTrapezoid(imu.t_s, out.accel_aligned_mps2, 0.0, &out.speed_raw_mps);
 
   out.accel_corrected_mps2.resize(n);
   out.speed_offset_mps.resize(n);
@@ -168,6 +179,12 @@ ForwardVelocityResult ForwardVelocity(const ImuArrays& imu, const StationaryResu
   if (options.clamp_negative) {
     for (double& v : out.speed_mps) v = std::max(0.0, v);
   }
+}
+
+ForwardVelocityResult ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
+                                      const ForwardVelocityOptions& options) {
+  ForwardVelocityResult out;
+  ForwardVelocity(imu, stationary, options, &out);
   return out;
 }
 

@@ -46,6 +46,8 @@ struct StationaryResult {
 };
 StationaryResult DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocity,
                                   const StationaryOptions& options);
+void DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocity,
+                      const StationaryOptions& options, StationaryResult* out);
 
 // ---- Step 6: forward velocity ------------------------------------------------------------------
 enum class PitchSource {
@@ -89,5 +91,7 @@ struct ForwardVelocityResult {
 
 ForwardVelocityResult ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
                                       const ForwardVelocityOptions& options);
+void ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
+                     const ForwardVelocityOptions& options, ForwardVelocityResult* out);
 
 }  // namespace nav::closed_form

@@ -72,10 +72,10 @@ OutageEstimator DeadReckoningOutageEstimator(const ClosedFormResult& result) {
     const double e_a = signal::InterpolateOne(t, dr.east_m, gps.t_s[a]);
     const double n_a = signal::InterpolateOne(t, dr.north_m, gps.t_s[a]);
     const double c = std::cos(dr.rotation_rad), s = std::sin(dr.rotation_rad);
-    const std::vector<double> e = signal::InterpolateAt(t, dr.east_m, t_s);
-    const std::vector<double> n = signal::InterpolateAt(t, dr.north_m, t_s);
     for (std::size_t q = 0; q < t_s.size(); ++q) {
-      const double de = e[q] - e_a, dn = n[q] - n_a;
+      // Binary search per query: an outage touches a few hundred of the drive's samples.
+      const double de = signal::InterpolateOne(t, dr.east_m, t_s[q]) - e_a;
+      const double dn = signal::InterpolateOne(t, dr.north_m, t_s[q]) - n_a;
       out[q].east_m = gps.east_m[a] + c * de - s * dn;  // g(t_a) + R(phi) (d(t) - d(t_a))
       out[q].north_m = gps.north_m[a] + s * de + c * dn;
     }

@@ -111,8 +111,8 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
   WriteColumnsCsv(path("lateral.csv"),
                   {"t_s", "omega_radps", "speed_mps", "omega_xdot_mps2", "y_obs_mps2",
                    "omega_dot_radps2", "x_c_sample_m"},
-                  {&r.imu.t_s, &r.lateral.omega_radps, &v.speed_mps, &r.lateral.omega_xdot_mps2,
-                   &r.lateral.y_obs_mps2, &r.lateral.omega_dot_radps2, &r.lever_arm.x_c_samples_m});
+                  {&r.imu.t_s, &r.imu.gyro_z_radps, &v.speed_mps, &r.lateral.omega_xdot_mps2,
+                   &r.imu.accel_y_mps2, &r.lateral.omega_dot_radps2, &r.lever_arm.x_c_samples_m});
   const auto& dr = r.dead_reckoning;
   WriteColumnsCsv(
       path("dead_reckoning.csv"),

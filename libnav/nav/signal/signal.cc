@@ -9,21 +9,8 @@
 namespace nav::signal {
 
 void UnwrapInPlace(std::vector<double>& angles_rad) {
-  // Each step is wrapped to [-pi, pi) and accumulated on the previous finite unwrapped value.
-  double previous_raw = kNaN;
-  double previous_out = kNaN;
-  for (double& angle : angles_rad) {
-    if (!std::isfinite(angle)) continue;
-    if (std::isfinite(previous_raw)) {
-      double step = angle - previous_raw;
-      step -= 2.0 * kPi * std::floor((step + kPi) / (2.0 * kPi));
-      previous_raw = angle;
-      angle = previous_out + step;
-    } else {
-      previous_raw = angle;
-    }
-    previous_out = angle;
-  }
+  Unwrapper unwrapper;
+  for (double& angle : angles_rad) angle = unwrapper.Next(angle);
 }
 
 std::vector<double> Unwrap(const std::vector<double>& angles_rad) {
@@ -32,10 +19,11 @@ std::vector<double> Unwrap(const std::vector<double>& angles_rad) {
   return out;
 }
 
-std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
-                                        const std::vector<double>& y, double initial) {
-  std::vector<double> out(y.size());
-  if (y.empty()) return out;
+void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<double>& y,
+                         double initial, std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
+  out.resize(y.size());
+  if (y.empty()) return;
   double sum = initial;
   out[0] = sum;
   for (std::size_t k = 1; k < y.size(); ++k) {
@@ -43,13 +31,21 @@ std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
     if (std::isfinite(increment)) sum += increment;
     out[k] = sum;
   }
+}
+
+std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
+                                        const std::vector<double>& y, double initial) {
+  std::vector<double> out;
+  CumulativeTrapezoid(t_s, y, initial, &out);
   return out;
 }
 
-std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y) {
+void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
+              std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
   const std::size_t n = y.size();
-  std::vector<double> out(n, kNaN);
-  if (n < 2) return out;
+  out.assign(n, kNaN);
+  if (n < 2) return;
   out[0] = (y[1] - y[0]) / (t_s[1] - t_s[0]);
   out[n - 1] = (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
   for (std::size_t k = 1; k + 1 < n; ++k) {
@@ -59,6 +55,11 @@ std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<d
     out[k] = (h1 * h1 * y[k + 1] - h2 * h2 * y[k - 1] + (h2 * h2 - h1 * h1) * y[k]) /
              (h1 * h2 * (h1 + h2));
   }
+}
+
+std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y) {
+  std::vector<double> out;
+  Gradient(t_s, y, &out);
   return out;
 }
 
@@ -69,11 +70,11 @@ double Lerp(double t0, double y0, double t1, double y1, double t) {
 }
 }  // namespace
 
-std::vector<double> InterpolateAt(const std::vector<double>& t_src,
-                                  const std::vector<double>& y_src,
-                                  const std::vector<double>& t_query) {
-  std::vector<double> out(t_query.size(), kNaN);
-  if (t_src.empty()) return out;
+void InterpolateAt(const std::vector<double>& t_src, const std::vector<double>& y_src,
+                   const std::vector<double>& t_query, std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
+  out.assign(t_query.size(), kNaN);
+  if (t_src.empty()) return;
   std::size_t j = 0;
   for (std::size_t i = 0; i < t_query.size(); ++i) {
     const double t = t_query[i];
@@ -86,6 +87,13 @@ std::vector<double> InterpolateAt(const std::vector<double>& t_src,
     }
     out[i] = Lerp(t_src[j], y_src[j], t_src[j + 1], y_src[j + 1], t);
   }
+}
+
+std::vector<double> InterpolateAt(const std::vector<double>& t_src,
+                                  const std::vector<double>& y_src,
+                                  const std::vector<double>& t_query) {
+  std::vector<double> out;
+  InterpolateAt(t_src, y_src, t_query, &out);
   return out;
 }
 
@@ -126,11 +134,13 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& t_s, const std
 
 double TimeConstantFromCutoff(double cutoff_hz) { return 1.0 / (2.0 * kPi * cutoff_hz); }
 
-std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window) {
+void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
+                  std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
   // Running sums of x and x^2 over [k - h, k + h]: var = E[x^2] - E[x]^2 (values are centred on
   // the first finite sample to keep the subtraction well conditioned).
   const std::size_t n = x.size();
-  std::vector<double> out(n, kNaN);
+  out.assign(n, kNaN);
   double centre = 0.0;
   for (double v : x) {
     if (std::isfinite(v)) {
@@ -159,6 +169,11 @@ std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_
       out[k] = std::sqrt(std::max(0.0, sum2 / static_cast<double>(count) - mean * mean));
     }
   }
+}
+
+std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window) {
+  std::vector<double> out;
+  MovingStdDev(x, half_window, &out);
   return out;
 }
 
@@ -220,11 +235,14 @@ double Percentile(std::vector<double> values, double p) {
       std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
       values.end());
   if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
+  // Selection instead of a full sort: O(n).
   const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
   const std::size_t below = static_cast<std::size_t>(std::floor(rank));
-  const std::size_t above = std::min(values.size() - 1, below + 1);
-  return values[below] + (values[above] - values[below]) * (rank - static_cast<double>(below));
+  std::nth_element(values.begin(), values.begin() + below, values.end());
+  const double low = values[below];
+  if (below + 1 >= values.size()) return low;
+  const double high = *std::min_element(values.begin() + below + 1, values.end());
+  return low + (high - low) * (rank - static_cast<double>(below));
 }
 
 double Median(const std::vector<double>& values) { return Percentile(values, 50.0); }

@@ -13,13 +13,44 @@ namespace nav::signal {
 std::vector<double> Unwrap(const std::vector<double>& angles_rad);
 void UnwrapInPlace(std::vector<double>& angles_rad);
 
+// The same, one sample at a time (for loops that compute the angles as they go).
+class Unwrapper {
+ public:
+  double Next(double angle_rad) {
+    if (!(angle_rad - angle_rad == 0.0)) return angle_rad;  // NaN/inf: passed through
+    if (have_) {
+      // Step wrapped to [-pi, pi), accumulated on the previous unwrapped value.
+      double step = angle_rad - previous_raw_;
+      while (step >= kPiValue) step -= 2.0 * kPiValue;
+      while (step < -kPiValue) step += 2.0 * kPiValue;
+      previous_out_ += step;
+    } else {
+      previous_out_ = angle_rad;
+      have_ = true;
+    }
+    previous_raw_ = angle_rad;
+    return previous_out_;
+  }
+
+ private:
+  static constexpr double kPiValue = 3.14159265358979323846;
+  bool have_ = false;
+  double previous_raw_ = 0.0;
+  double previous_out_ = 0.0;
+};
+
 // Cumulative trapezoid integral: out[0] = initial, out[k] = out[k-1] + (y[k-1] + y[k])/2 *
 // (t[k] - t[k-1]). A non-finite y contributes nothing to the intervals it bounds.
 std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
                                         const std::vector<double>& y, double initial = 0.0);
+// Into *out (resized; its capacity is reused), as every helper's out-parameter form below.
+void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<double>& y,
+                         double initial, std::vector<double>* out);
 
 // Derivative by central differences (numpy.gradient with irregular spacing: one-sided at the ends).
 std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y);
+void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
+              std::vector<double>* out);
 
 // Linear interpolation of (t_src, y_src) at increasing query times; NaN outside [t_src.front(),
 // t_src.back()] or where a bracketing sample is non-finite. t_src must be non-decreasing.
@@ -27,6 +58,8 @@ std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<d
 std::vector<double> InterpolateAt(const std::vector<double>& t_src,
                                   const std::vector<double>& y_src,
                                   const std::vector<double>& t_query);
+void InterpolateAt(const std::vector<double>& t_src, const std::vector<double>& y_src,
+                   const std::vector<double>& t_query, std::vector<double>* out);
 // One query (binary search), same rules.
 double InterpolateOne(const std::vector<double>& t_src, const std::vector<double>& y_src,
                       double t_query);
@@ -45,6 +78,7 @@ double TimeConstantFromCutoff(double cutoff_hz);
 // Standard deviation of x over a centred window of `half_window` samples each side (clipped at the
 // ends), by running sums: O(n). Non-finite samples are left out of the sums.
 std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window);
+void MovingStdDev(const std::vector<double>& x, std::size_t half_window, std::vector<double>* out);
 
 // Runs of consecutive true flags lasting at least min_duration_s (t[last] - t[first]).
 struct Interval {
