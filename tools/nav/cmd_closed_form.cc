@@ -196,16 +196,18 @@ int RunClosedForm(const std::vector<std::string>& args) {
   io.add_options()("calibration", po::value(&calibration_logs)->composing(),
                    "circles recording for the magnetometer calibration (repeatable: several "
                    "files of one recording)")(
-      "drive", po::value(&drive_logs)->composing()->required(),
-      "driving recording (repeatable: several files of one recording)")(
-      "out", po::value(&out_dir)->required(), "output folder for the CSV files");
+      "drive", po::value(&drive_logs)->composing(),
+      "driving recording (repeatable: several files of one recording); without it, or without "
+      "an IMU in it, only the calibration is computed")("out", po::value(&out_dir)->required(),
+                                                        "output folder for the CSV files");
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))
       .add(PipelineOptions(options, choices, metric_options));
   po::variables_map values;
-  if (!ParseCommandLine("closed-form", "--calibration CIRCLES_LOG --drive DRIVE_LOG --out DIR",
-                        args, all, po::positional_options_description(), values)) {
+  if (!ParseCommandLine("closed-form",
+                        "[--calibration CIRCLES_LOG]... [--drive DRIVE_LOG]... --out DIR", args,
+                        all, po::positional_options_description(), values)) {
     return 0;
   }
   FinishLoadOptions(mounting, load);
@@ -217,8 +219,14 @@ int RunClosedForm(const std::vector<std::string>& args) {
     circles = LoadDrive(calibration_logs, load);
     PrintWarnings("calibration log", circles.metadata.warnings);
   }
-  const Drive drive = LoadDrive(drive_logs, load);
-  PrintWarnings("drive log", drive.metadata.warnings);
+  if (calibration_logs.empty() && drive_logs.empty()) {
+    throw Error("nothing to do: give --drive and/or --calibration");
+  }
+  Drive drive;
+  if (!drive_logs.empty()) {
+    drive = LoadDrive(drive_logs, load);
+    PrintWarnings("drive log", drive.metadata.warnings);
+  }
 
   closed_form::ClosedFormResult result;
   closed_form::ClosedFormPipeline(options).Run(calibration_logs.empty() ? nullptr : &circles, drive,

@@ -67,12 +67,25 @@ void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) co
 }
 
 void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFormResult* r) const {
-  if (drive.imu.size() < 2)
-    throw Error("closed-form pipeline: the driving recording has no IMU series");
   r->warnings.clear();
   r->calibrated = false;
   r->calibration = MagCalibrationResult{};
   Calibrate(circles, r);
+  if (drive.imu.size() < 2) {
+    if (circles == nullptr) {
+      throw Error("closed-form pipeline: neither a driving IMU series nor a circles recording");
+    }
+    // Calibration only (e.g. a log whose driving IMU is missing): every drive series stays empty.
+    ClosedFormResult calibration_only;
+    calibration_only.calibrated = r->calibrated;
+    calibration_only.circles = std::move(r->circles);
+    calibration_only.calibration = std::move(r->calibration);
+    calibration_only.warnings = std::move(r->warnings);
+    *r = std::move(calibration_only);
+    Warn(r, "no-drive-imu",
+         "the driving recording has no IMU series: only the calibration was computed");
+    return;
+  }
   const ClosedFormOptions& o = options_;
   r->t0_ns = drive.imu.samples.front().time_ns;
   ExtractImu(drive.imu, r->t0_ns, &r->imu);

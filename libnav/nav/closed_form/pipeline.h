@@ -72,8 +72,9 @@ struct ClosedFormResult {
 class ClosedFormPipeline {
  public:
   explicit ClosedFormPipeline(ClosedFormOptions options) : options_(std::move(options)) {}
-  // circles may be null (no calibration: identity, warned). Throws nav::Error when the driving
-  // recording has fewer than two IMU samples.
+  // circles may be null (no calibration: identity, warned). A driving recording without an IMU
+  // series gives a calibration-only result (warning "no-drive-imu"); throws nav::Error when there
+  // is neither. `result` may be reused across runs: its buffers are kept.
   void Run(const Drive* circles, const Drive& drive, ClosedFormResult* result) const;
   const ClosedFormOptions& options() const { return options_; }
 

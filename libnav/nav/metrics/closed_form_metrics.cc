@@ -131,6 +131,7 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
                                 const ClosedFormMetricsOptions& options) {
   MetricsTable table;
   AddMagQuality(table, r);
+  if (r.imu.size() < 2) return table;  // calibration only
   const bool has_gps = r.gps.size() >= 2;
   if (has_gps) {
     if (r.has_mag) {

@@ -36,6 +36,42 @@ std::vector<double> Flags(const std::vector<bool>& flags) {
   return std::vector<double>(flags.begin(), flags.end());
 }
 
+template <typename PathFn>
+void WriteSummaryFiles(const closed_form::ClosedFormResult& r, const MetricsTable& metrics,
+                       PathFn& path) {
+  {
+    const std::string p = path("constants.csv");
+    File file = Open(p);
+    std::fprintf(file.get(), "name,value,unit\n");
+    std::fprintf(file.get(), "t0_unix,%lld.%09lld,s\n",
+                 static_cast<long long>(r.t0_ns / kNanosPerSecond),
+                 static_cast<long long>(r.t0_ns % kNanosPerSecond));
+    std::fprintf(file.get(), "gps_origin_easting,%.3f,m\ngps_origin_northing,%.3f,m\n",
+                 r.gps.origin_easting_m, r.gps.origin_northing_m);
+    std::fprintf(file.get(), "gps_utm_zone,%d,-\n", r.gps.utm_zone);
+    for (const MetricsRow& row : ClosedFormConstants(r)) {
+      std::fprintf(file.get(), "%s,", row.metric.c_str());
+      WriteNumber(file.get(), row.value);
+      std::fprintf(file.get(), ",%s\n", row.unit.c_str());
+    }
+    Finish(file, p);
+  }
+  {
+    const std::string p = path("metrics.csv");
+    File file = Open(p);
+    std::fputs(metrics.ToCsv().c_str(), file.get());
+    Finish(file, p);
+  }
+  {
+    const std::string p = path("warnings.txt");
+    File file = Open(p);
+    for (const Warning& w : r.warnings) {
+      std::fprintf(file.get(), "%s: %s\n", w.code.c_str(), w.message.c_str());
+    }
+    Finish(file, p);
+  }
+}
+
 }  // namespace
 
 void WriteColumnsCsv(const std::string& path, const std::vector<std::string>& names,
@@ -75,6 +111,10 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
          "mag_x_calibrated_T", "mag_y_calibrated_T"},
         {&r.circles.t_s, &r.circles.mag_x_tesla, &r.circles.mag_y_tesla, &c.hard_iron.x_tesla,
          &c.hard_iron.y_tesla, &c.soft_iron.x_tesla, &c.soft_iron.y_tesla});
+  }
+  if (r.imu.size() < 2) {  // calibration only
+    WriteSummaryFiles(r, metrics, path);
+    return written;
   }
   WriteColumnsCsv(
       path("yaw.csv"),
@@ -119,37 +159,7 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
       {"t_s", "ve_mps", "vn_mps", "east_m", "north_m", "east_aligned_m", "north_aligned_m"},
       {&r.imu.t_s, &dr.ve_mps, &dr.vn_mps, &dr.east_m, &dr.north_m, &dr.east_aligned_m,
        &dr.north_aligned_m});
-  {
-    const std::string p = path("constants.csv");
-    File file = Open(p);
-    std::fprintf(file.get(), "name,value,unit\n");
-    std::fprintf(file.get(), "t0_unix,%lld.%09lld,s\n",
-                 static_cast<long long>(r.t0_ns / kNanosPerSecond),
-                 static_cast<long long>(r.t0_ns % kNanosPerSecond));
-    std::fprintf(file.get(), "gps_origin_easting,%.3f,m\ngps_origin_northing,%.3f,m\n",
-                 r.gps.origin_easting_m, r.gps.origin_northing_m);
-    std::fprintf(file.get(), "gps_utm_zone,%d,-\n", r.gps.utm_zone);
-    for (const MetricsRow& row : ClosedFormConstants(r)) {
-      std::fprintf(file.get(), "%s,", row.metric.c_str());
-      WriteNumber(file.get(), row.value);
-      std::fprintf(file.get(), ",%s\n", row.unit.c_str());
-    }
-    Finish(file, p);
-  }
-  {
-    const std::string p = path("metrics.csv");
-    File file = Open(p);
-    std::fputs(metrics.ToCsv().c_str(), file.get());
-    Finish(file, p);
-  }
-  {
-    const std::string p = path("warnings.txt");
-    File file = Open(p);
-    for (const Warning& w : r.warnings) {
-      std::fprintf(file.get(), "%s: %s\n", w.code.c_str(), w.message.c_str());
-    }
-    Finish(file, p);
-  }
+  WriteSummaryFiles(r, metrics, path);
   // The aligned track is rotated by phi: its heading is the dead-reckoning yaw + phi.
   std::vector<double> yaw_aligned = r.DeadReckoningYawSeries();
   for (double& yaw : yaw_aligned) yaw += dr.rotation_rad;
