@@ -129,6 +129,7 @@ struct SimulationConfig {
   double duration_s = 0.0;                // 0: the route's length; else truncate or park [s]
   double lead_in_s = 10.0;                // parked with the engine on before driving [s]
   double lead_out_s = 10.0;               // parked after the route [s]
+  bool raw_sentences = true;              // also produce $VNYMR and $GPGGA text per sample
   MotionConfig motion;
   ImuConfig imu;
   MagnetometerConfig mag;

@@ -5,7 +5,9 @@
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
+#include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
+#include "nav/io/nmea.h"
 #include "nav/sim/gps_model.h"
 #include "nav/sim/imu_model.h"
 #include "nav/sim/magnetometer_model.h"
@@ -43,6 +45,44 @@ StreamInfo Stream(const std::string& topic, const std::string& type, std::size_t
   info.rate_hz = rate_hz;
   info.duration_s = duration_s;
   return info;
+}
+
+// Geoid height above the WGS-84 ellipsoid written in $GPGGA (Boston, EGM96) [m].
+constexpr double kGeoidSeparationM = -33.2;
+
+// The $VNYMR a forward-mounted VN-100 would send for this sample: FRD axes, compass heading,
+// magnetometer in gauss (nav/io/nmea.h rounds to the sensor's digits).
+std::string VnymrFor(const ImuSample& sample) {
+  const Eigen::Matrix3d flu_to_frd =
+      SensorToVehicleRotation(SensorMounting::kForwardFrd).transpose();
+  const Eigen::Vector3d accel = flu_to_frd * sample.accel_mps2;
+  const Eigen::Vector3d gyro = flu_to_frd * sample.gyro_radps;
+  const Eigen::Vector3d mag = flu_to_frd * sample.mag_tesla * kTeslaToGauss;
+  VnymrSentence sentence;
+  sentence.yaw_deg = YawEnuToCompassHeading(sample.onboard.yaw_enu_rad) * kRadToDeg;
+  sentence.pitch_deg = sample.onboard.pitch_rad * kRadToDeg;
+  sentence.roll_deg = sample.onboard.roll_rad * kRadToDeg;
+  for (int i = 0; i < 3; ++i) {
+    sentence.accel_mps2[i] = accel[i];
+    sentence.gyro_radps[i] = gyro[i];
+    sentence.mag_gauss[i] = mag[i];
+  }
+  return FormatVnymr(sentence);
+}
+
+std::string GpggaFor(const GpsFix& fix) {
+  GgaSentence sentence;
+  const TimeNs day_ns = 86400 * kNanosPerSecond;
+  sentence.utc_time_of_day_s = NanosToSeconds(((fix.time_ns % day_ns) + day_ns) % day_ns);
+  sentence.latitude_deg = fix.latitude_deg;
+  sentence.longitude_deg = fix.longitude_deg;
+  sentence.fix_quality = fix.fix_quality;
+  sentence.satellites = fix.satellites;
+  sentence.hdop = fix.hdop;
+  sentence.altitude_m = fix.altitude_m;
+  sentence.geoid_separation_m = kGeoidSeparationM;
+  sentence.dgps_station = "0000";
+  return FormatGpgga(sentence);
 }
 
 }  // namespace
@@ -115,6 +155,7 @@ SimulatedDrive Simulate(const SimulationConfig& config, const Route& route) {
       fix.utm_zone = utm.zone;
       fix.utm_northern = utm.northern;
       drive.gps.fixes.push_back(fix);
+      if (config.raw_sentences) drive.gps.raw_sentences.push_back(GpggaFor(fix));
       truth.gps.push_back({fix.time_ns, state.position_enu_m, sample.error_enu_m, sample.outlier});
     }
   };
@@ -133,6 +174,7 @@ SimulatedDrive Simulate(const SimulationConfig& config, const Route& route) {
     sample.mag_tesla = mag.Sample(state);
     sample.onboard = reading.onboard;
     drive.imu.samples.push_back(sample);
+    if (config.raw_sentences) drive.imu.raw_sentences.push_back(VnymrFor(sample));
 
     TruthSample& record = truth.samples.emplace_back();
     record.time_ns = sample.time_ns;
