@@ -1,6 +1,8 @@
 #include "nav/io/csv.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -73,6 +75,26 @@ TEST(TextFields, SecondsToNanosIsExactAndIso8601IsUtc) {
   EXPECT_EQ(ParseDoubleField("  ", &v), NumberStatus::kEmpty);
 }
 
+TEST(TextFields, FastDecimalPathAgreesWithFromCharsBitForBit) {
+  // Random decimals of 1-19 digits with 0-19 of them after the point, both signs: the fast
+  // path (m / 10^k) must give exactly the double std::from_chars gives.
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int digits = 1 + static_cast<int>(rng() % 19);
+    const int fraction = static_cast<int>(rng() % (digits + 1));
+    std::string text = rng() % 2 ? "-" : "";
+    for (int i = 0; i < digits; ++i) {
+      if (i == digits - fraction) text += i == 0 ? "0." : ".";
+      text += static_cast<char>('0' + rng() % 10);
+    }
+    double expected = 0.0;
+    std::from_chars(text.data(), text.data() + text.size(), expected);
+    double actual = 1.0;
+    ASSERT_EQ(ParseDoubleField(text, &actual), NumberStatus::kOk) << text;
+    ASSERT_EQ(std::memcmp(&expected, &actual, sizeof(double)), 0) << text;
+  }
+}
+
 TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
   // GIVEN a bagpy message_by_topic export: Time in seconds, covariance tuples as quoted strings,
   // and the raw sentence quoted with its CR/LF inside the quotes.
@@ -108,6 +130,13 @@ TEST(Csv, BagpyExportKeepsTuplesAndQuotedSentencesWithCrLf) {
   EXPECT_EQ(sentence.texts[1], std::string(kVnymr) + "\r\n");
   EXPECT_TRUE(ParseVnymr(sentence.texts[1]).ok());
   EXPECT_EQ(contents.skipped.Total(), 0u);
+}
+
+TEST(Csv, BagpyTimeInIntegerNanosecondsIsAccepted) {
+  const LogContents contents = Read("Time,ax\n1678937272738054301,1\n1678937272.5,2\n");
+  ASSERT_EQ(contents.tables[0].size(), 2u);
+  EXPECT_EQ(contents.tables[0].record_time_ns[0], 1678937272738054301LL);
+  EXPECT_EQ(contents.tables[0].record_time_ns[1], 1678937272500000000LL);
 }
 
 TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
