@@ -4,11 +4,14 @@
 namespace nav::cli {
 
 int RunInspect(const std::vector<std::string>& args);
+int RunSimulate(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"inspect", "what a log holds: streams, types, counts, rates, clocks, units, warnings",
        RunInspect},
+      {"simulate", "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
+       RunSimulate},
   };
   return commands;
 }

@@ -34,7 +34,8 @@ void WriteVector(std::FILE* file, const char* key, const Eigen::Vector3d& v) {
 
 }  // namespace
 
-void WriteTruthCsv(const std::string& path, const Truth& truth) {
+void WriteTruthCsv(const std::string& path, const Truth& truth, std::size_t every) {
+  if (every == 0) throw Error("truth: 'every' must be at least 1");
   File file = Open(path);
   const TruthConstants& c = truth.constants;
   std::FILE* f = file.get();
@@ -57,7 +58,8 @@ void WriteTruthCsv(const std::string& path, const Truth& truth) {
   WriteVector(f, "earth_field_enu_tesla", c.earth_field_enu_tesla);
   std::fprintf(f, "# declination_deg = %.9g\n# gravity_mps2 = %.9g\n# gps_latency_s = %.9g\n",
                c.declination_rad * kRadToDeg, c.gravity_mps2, c.gps_latency_s);
-  std::fprintf(f, "# imu_rate_hz = %.9g\n", c.imu_rate_hz);
+  std::fprintf(f, "# imu_rate_hz = %.9g\n# rows_every_nth_imu_sample = %zu\n", c.imu_rate_hz,
+               every);
   std::fprintf(
       f,
       "time_ns,t_s,east_m,north_m,up_m,vel_east_mps,vel_north_mps,vel_up_mps,"
@@ -82,10 +84,12 @@ void WriteTruthCsv(const std::string& path, const Truth& truth) {
   Close(std::move(file), path);
 }
 
-void WriteTruthTum(const std::string& path, const Truth& truth) {
+void WriteTruthTum(const std::string& path, const Truth& truth, std::size_t every) {
+  if (every == 0) throw Error("truth: 'every' must be at least 1");
   File file = Open(path);
   std::fprintf(file.get(), "# timestamp tx ty tz qx qy qz qw\n");
-  for (const TruthSample& s : truth.samples) {
+  for (std::size_t i = 0; i < truth.samples.size(); i += every) {
+    const TruthSample& s = truth.samples[i];
     const Eigen::Quaterniond q = Eigen::AngleAxisd(s.yaw_enu_rad, Eigen::Vector3d::UnitZ()) *
                                  Eigen::AngleAxisd(-s.pitch_rad, Eigen::Vector3d::UnitY()) *
                                  Eigen::AngleAxisd(s.roll_rad, Eigen::Vector3d::UnitX());

@@ -12,14 +12,16 @@
 // emitted fix.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "nav/sim/simulator.h"
 
 namespace nav::sim {
 
-void WriteTruthCsv(const std::string& path, const Truth& truth);
-void WriteTruthTum(const std::string& path, const Truth& truth);
+// `every` > 1 writes every every-th IMU sample only (the first included), to keep files small.
+void WriteTruthCsv(const std::string& path, const Truth& truth, std::size_t every = 1);
+void WriteTruthTum(const std::string& path, const Truth& truth, std::size_t every = 1);
 void WriteGpsTruthCsv(const std::string& path, const Truth& truth);
 
 }  // namespace nav::sim

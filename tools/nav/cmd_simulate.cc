@@ -1,0 +1,413 @@
+// nav simulate: a drive with known ground truth (docs/simulator.md).
+//   nav simulate --donuts --out DIR [--format bag]
+//   nav simulate --route route.txt --duration 900 --seed 7 --out DIR
+//   nav simulate --route-from-gps drive.bag --out DIR
+// Writes DIR/NAME.<format> (the drive as the readers read it), DIR/NAME.truth.csv (per IMU
+// sample truth and the constants), DIR/NAME.truth.tum (trajectory) and DIR/NAME.truth_gps.csv.
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "command.h"
+#include "nav/core/error.h"
+#include "nav/core/units.h"
+#include "nav/geo/geodesy.h"
+#include "nav/io/load.h"
+#include "nav/sim/drive_files.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/sim/truth_io.h"
+
+namespace nav::cli {
+namespace {
+
+// Parses "a,b,c" (spaces allowed) into exactly `count` numbers.
+std::vector<double> ParseList(const std::string& text, std::size_t count, const std::string& what) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    char* end = nullptr;
+    const double value = std::strtod(item.c_str(), &end);
+    while (end && *end == ' ') ++end;
+    if (item.empty() || !end || *end != '\0' || !std::isfinite(value)) {
+      throw Error(what + ": '" + item + "' is not a number");
+    }
+    values.push_back(value);
+  }
+  if (values.size() != count) {
+    throw Error(what + ": expected " + std::to_string(count) + " comma-separated numbers, got '" +
+                text + "'");
+  }
+  return values;
+}
+
+// Values in the units the options use (deg, uT, mg, ...), converted into the config afterwards.
+struct UserUnits {
+  double mount_roll_deg, mount_pitch_deg, mount_yaw_deg;
+  double accel_density_ug, gyro_density_dps;
+  double onboard_yaw_deg, onboard_tilt_deg, onboard_noise_deg;
+  double field_ut, inclination_deg, declination_deg, mag_density_ugauss, disturbance_ut;
+  double road_pitch_deg, road_bank_deg;
+  std::string hard_iron_ut = "9,-14,6";
+  std::string soft_iron = "1.06,0.93,1.01,0.04,-0.02,0.03";
+  std::vector<std::string> outages;
+  std::uint64_t seed = 1;
+};
+
+void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnits& u,
+                sim::TrackOptions& track) {
+  const sim::SimulationConfig d;  // defaults
+  po::options_description general("Recording");
+  general.add_options()("seed", po::value<std::uint64_t>(&u.seed)->default_value(1),
+                        "random seed; every noise stream derives from it [-]")(
+      "duration", po::value<double>(&c.duration_s)->default_value(0.0),
+      "recording length; 0 = the route's own length, shorter truncates, longer parks at the "
+      "end [s]")(
+      "start-time",
+      po::value<double>(&c.start_time_unix_s)->default_value(d.start_time_unix_s, "1710601200"),
+      "time of the first sample, Unix time (default 2024-03-16 15:00:00 UTC) [s]")(
+      "lead-in", po::value<double>(&c.lead_in_s)->default_value(d.lead_in_s),
+      "parked, engine running, before driving [s]")(
+      "lead-out", po::value<double>(&c.lead_out_s)->default_value(d.lead_out_s),
+      "parked after the route [s]");
+
+  po::options_description motion("Motion");
+  motion.add_options()(
+      "max-speed",
+      po::value<double>(&c.motion.max_speed_mps)->default_value(d.motion.max_speed_mps),
+      "speed cap where the route sets none [m/s]")(
+      "max-reverse-speed",
+      po::value<double>(&c.motion.max_reverse_speed_mps)
+          ->default_value(d.motion.max_reverse_speed_mps),
+      "speed cap while reversing [m/s]")(
+      "max-accel",
+      po::value<double>(&c.motion.max_accel_mps2)->default_value(d.motion.max_accel_mps2),
+      "acceleration limit [m/s^2]")(
+      "max-brake",
+      po::value<double>(&c.motion.max_brake_mps2)->default_value(d.motion.max_brake_mps2),
+      "braking limit [m/s^2]")(
+      "max-lateral-accel",
+      po::value<double>(&c.motion.max_lateral_accel_mps2)
+          ->default_value(d.motion.max_lateral_accel_mps2),
+      "lateral acceleration limit in turns, v <= sqrt(a / |curvature|) [m/s^2]")(
+      "driver-time-constant",
+      po::value<double>(&c.motion.driver_time_constant_s)
+          ->default_value(d.motion.driver_time_constant_s),
+      "time constant of each of the three lags smoothing the planned speed [s]")(
+      "road-pitch-amplitude-deg", po::value<double>(&u.road_pitch_deg)->default_value(0.0),
+      "amplitude of each of the two sinusoids of road grade (0 = flat) [deg]")(
+      "road-pitch-wavelength",
+      po::value<double>(&c.motion.road_pitch_wavelength_m)
+          ->default_value(d.motion.road_pitch_wavelength_m),
+      "wavelength of the first grade sinusoid (the second: 0.37x) [m]")(
+      "road-bank-amplitude-deg", po::value<double>(&u.road_bank_deg)->default_value(0.0),
+      "amplitude of each of the two sinusoids of road bank [deg]")(
+      "road-bank-wavelength",
+      po::value<double>(&c.motion.road_bank_wavelength_m)
+          ->default_value(d.motion.road_bank_wavelength_m),
+      "wavelength of the first bank sinusoid (the second: 0.41x) [m]");
+
+  const sim::ImuConfig& di = d.imu;
+  po::options_description imu("IMU (VN-100-like)");
+  imu.add_options()("imu-rate", po::value<double>(&c.imu.rate_hz)->default_value(di.rate_hz),
+                    "sample rate [Hz]")(
+      "lever-arm-x", po::value<double>(&c.imu.lever_arm_x_m)->default_value(di.lever_arm_x_m),
+      "x_c: IMU ahead of the rotation centre (rear axle) [m]")(
+      "lever-arm-y", po::value<double>(&c.imu.lever_arm_y_m)->default_value(di.lever_arm_y_m),
+      "IMU left of the centre line [m]")(
+      "lever-arm-z", po::value<double>(&c.imu.lever_arm_z_m)->default_value(di.lever_arm_z_m),
+      "IMU above the rotation centre [m]")(
+      "mount-roll-deg", po::value<double>(&u.mount_roll_deg)->default_value(0.5),
+      "sensor case roll about vehicle x, right side down [deg]")(
+      "mount-pitch-deg", po::value<double>(&u.mount_pitch_deg)->default_value(-1.0),
+      "sensor case pitch, nose up [deg]")("mount-yaw-deg",
+                                          po::value<double>(&u.mount_yaw_deg)->default_value(1.5),
+                                          "sensor case yaw about vehicle z, left [deg]")(
+      "gravity", po::value<double>(&c.imu.gravity_mps2)->default_value(di.gravity_mps2),
+      "local gravity [m/s^2]")(
+      "accel-noise-density-ug", po::value<double>(&u.accel_density_ug)->default_value(140.0),
+      "accelerometer white noise density (VN-100: 0.14 mg/sqrt(Hz)) [ug/sqrt(Hz)]")(
+      "gyro-noise-density-dps", po::value<double>(&u.gyro_density_dps)->default_value(0.0035),
+      "gyroscope white noise density (VN-100) [deg/s/sqrt(Hz)]")(
+      "accel-bias-sigma",
+      po::value<double>(&c.imu.accel_bias_sigma_mps2)->default_value(di.accel_bias_sigma_mps2),
+      "turn-on accelerometer bias, per axis [m/s^2]")(
+      "gyro-bias-sigma",
+      po::value<double>(&c.imu.gyro_bias_sigma_radps)->default_value(di.gyro_bias_sigma_radps),
+      "turn-on gyroscope bias, per axis [rad/s]")(
+      "accel-bias-walk",
+      po::value<double>(&c.imu.accel_bias_walk)->default_value(di.accel_bias_walk),
+      "accelerometer bias random walk [m/s^2/sqrt(s)]")(
+      "gyro-bias-walk", po::value<double>(&c.imu.gyro_bias_walk)->default_value(di.gyro_bias_walk),
+      "gyroscope bias random walk [rad/s/sqrt(s)]")(
+      "bias-step-rate",
+      po::value<double>(&c.imu.bias_step_rate_per_hour)->default_value(di.bias_step_rate_per_hour),
+      "expected bias steps (temperature changes) per hour [1/h]")(
+      "accel-bias-step",
+      po::value<double>(&c.imu.accel_bias_step_sigma_mps2)
+          ->default_value(di.accel_bias_step_sigma_mps2),
+      "sigma of an accelerometer bias step [m/s^2]")(
+      "gyro-bias-step",
+      po::value<double>(&c.imu.gyro_bias_step_sigma_radps)
+          ->default_value(di.gyro_bias_step_sigma_radps),
+      "sigma of a gyroscope bias step [rad/s]")(
+      "accel-scale-sigma",
+      po::value<double>(&c.imu.accel_scale_sigma)->default_value(di.accel_scale_sigma),
+      "accelerometer scale-factor error, per axis [-]")(
+      "gyro-scale-sigma",
+      po::value<double>(&c.imu.gyro_scale_sigma)->default_value(di.gyro_scale_sigma),
+      "gyroscope scale-factor error, per axis [-]")(
+      "engine-start", po::value<double>(&c.imu.engine_start_s)->default_value(di.engine_start_s),
+      "engine vibration starts this long after the recording starts [s]")(
+      "vibration-frequency",
+      po::value<double>(&c.imu.vibration_frequency_hz)->default_value(di.vibration_frequency_hz),
+      "engine firing frequency at idle [Hz]")("vibration-frequency-per-speed",
+                                              po::value<double>(&c.imu.vibration_frequency_per_mps)
+                                                  ->default_value(di.vibration_frequency_per_mps),
+                                              "rise of the firing frequency with speed [Hz/(m/s)]")(
+      "vibration-accel",
+      po::value<double>(&c.imu.vibration_accel_amplitude_mps2)
+          ->default_value(di.vibration_accel_amplitude_mps2),
+      "vibration sinusoid amplitude on accel x, y (z: twice) [m/s^2]")(
+      "vibration-accel-noise",
+      po::value<double>(&c.imu.vibration_accel_noise_mps2)
+          ->default_value(di.vibration_accel_noise_mps2),
+      "broadband vibration noise per accelerometer sample [m/s^2]")(
+      "vibration-gyro",
+      po::value<double>(&c.imu.vibration_gyro_amplitude_radps)
+          ->default_value(di.vibration_gyro_amplitude_radps),
+      "vibration sinusoid amplitude on each gyro axis [rad/s]")(
+      "onboard-yaw-error-deg", po::value<double>(&u.onboard_yaw_deg)->default_value(4.0),
+      "sigma of the onboard yaw estimate's wandering error [deg]")(
+      "onboard-tilt-error-deg", po::value<double>(&u.onboard_tilt_deg)->default_value(0.3),
+      "sigma of the onboard pitch/roll wandering error [deg]")(
+      "onboard-error-time",
+      po::value<double>(&c.imu.onboard_error_time_s)->default_value(di.onboard_error_time_s),
+      "correlation time of the onboard attitude errors [s]")(
+      "onboard-noise-deg", po::value<double>(&u.onboard_noise_deg)->default_value(0.05),
+      "white noise of the onboard angles [deg]");
+
+  const sim::MagnetometerConfig& dm = d.mag;
+  po::options_description mag("Magnetometer");
+  mag.add_options()("field-ut", po::value<double>(&u.field_ut)->default_value(52.0),
+                    "Earth's field magnitude (Boston) [uT]")(
+      "inclination-deg", po::value<double>(&u.inclination_deg)->default_value(66.0),
+      "field inclination, down positive [deg]")(
+      "declination-deg", po::value<double>(&u.declination_deg)->default_value(-14.0),
+      "magnetic north east of true north [deg]")(
+      "hard-iron-ut", po::value<std::string>(&u.hard_iron_ut)->default_value(u.hard_iron_ut),
+      "hard-iron offset x,y,z in the stored (FLU) axes [uT]")(
+      "soft-iron", po::value<std::string>(&u.soft_iron)->default_value(u.soft_iron),
+      "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]")(
+      "mag-noise-density-ugauss", po::value<double>(&u.mag_density_ugauss)->default_value(140.0),
+      "magnetometer white noise density (VN-100) [ugauss/sqrt(Hz)]")(
+      "disturbance-rate",
+      po::value<double>(&c.mag.disturbance_rate_per_min)
+          ->default_value(dm.disturbance_rate_per_min),
+      "expected magnetic disturbance bursts per minute [1/min]")(
+      "disturbance-duration",
+      po::value<double>(&c.mag.disturbance_duration_s)->default_value(dm.disturbance_duration_s),
+      "length of a burst [s]")("disturbance-ut",
+                               po::value<double>(&u.disturbance_ut)->default_value(5.0),
+                               "peak amplitude of a burst [uT]");
+
+  const sim::GpsConfig& dg = d.gps;
+  po::options_description gps("GPS");
+  gps.add_options()("gps-rate", po::value<double>(&c.gps.rate_hz)->default_value(dg.rate_hz),
+                    "fix rate [Hz]")(
+      "gps-latency", po::value<double>(&c.gps.latency_s)->default_value(dg.latency_s),
+      "a fix stamped t reports the position at t - latency [s]")(
+      "hdop", po::value<double>(&c.gps.hdop)->default_value(dg.hdop), "mean HDOP [-]")(
+      "hdop-wander", po::value<double>(&c.gps.hdop_wander)->default_value(dg.hdop_wander),
+      "sigma of the slow HDOP variation [-]")(
+      "gps-white-sigma", po::value<double>(&c.gps.white_sigma_m)->default_value(dg.white_sigma_m),
+      "white position error per horizontal axis at HDOP 1 [m]")(
+      "gps-bias-sigma", po::value<double>(&c.gps.bias_sigma_m)->default_value(dg.bias_sigma_m),
+      "steady-state sigma of the wandering bias per axis [m]")(
+      "gps-bias-time", po::value<double>(&c.gps.bias_time_s)->default_value(dg.bias_time_s),
+      "correlation time of the bias [s]")(
+      "gps-vertical-factor",
+      po::value<double>(&c.gps.vertical_factor)->default_value(dg.vertical_factor),
+      "vertical errors relative to horizontal [-]")(
+      "gps-outlier-probability",
+      po::value<double>(&c.gps.outlier_probability)->default_value(dg.outlier_probability),
+      "chance that a fix is a multipath outlier [-]")(
+      "gps-outlier-sigma",
+      po::value<double>(&c.gps.outlier_sigma_m)->default_value(dg.outlier_sigma_m),
+      "sigma of an outlier's jump per horizontal axis [m]")(
+      "gps-dropout-probability",
+      po::value<double>(&c.gps.dropout_probability)->default_value(dg.dropout_probability),
+      "chance that a fix is missing [-]")(
+      "gps-outage", po::value<std::vector<std::string>>(&u.outages)->composing(),
+      "an outage START:DURATION from the recording start, repeatable [s:s]")(
+      "gps-outage-rate",
+      po::value<double>(&c.gps.outage_rate_per_hour)->default_value(dg.outage_rate_per_hour),
+      "random outages per hour [1/h]")(
+      "gps-outage-duration",
+      po::value<double>(&c.gps.outage_duration_s)->default_value(dg.outage_duration_s),
+      "length of a random outage [s]")(
+      "fix-quality", po::value<int>(&c.gps.fix_quality)->default_value(dg.fix_quality),
+      "GGA fix quality reported (1 GPS, 2 DGPS) [-]")(
+      "origin-lat",
+      po::value<double>(&c.gps.origin_latitude_deg)->default_value(dg.origin_latitude_deg),
+      "latitude of the ENU origin, where the route starts [deg]")(
+      "origin-lon",
+      po::value<double>(&c.gps.origin_longitude_deg)->default_value(dg.origin_longitude_deg),
+      "longitude of the ENU origin [deg]")(
+      "origin-alt",
+      po::value<double>(&c.gps.origin_altitude_m)->default_value(dg.origin_altitude_m),
+      "altitude of the ENU origin [m]");
+
+  po::options_description route_track("Route from a GPS track (--route-from-gps)");
+  route_track.add_options()(
+      "track-step", po::value<double>(&track.resample_step_m)->default_value(track.resample_step_m),
+      "arc-length resampling step [m]")(
+      "track-smoothing",
+      po::value<double>(&track.smoothing_sigma_m)->default_value(track.smoothing_sigma_m),
+      "Gaussian smoothing sigma along the path [m]")(
+      "track-min-radius", po::value<double>(&track.min_radius_m)->default_value(track.min_radius_m),
+      "smallest turn radius kept [m]")(
+      "track-stop-speed",
+      po::value<double>(&track.stop_speed_mps)->default_value(track.stop_speed_mps),
+      "slower than this counts as stopped [m/s]")(
+      "track-min-stop", po::value<double>(&track.min_stop_s)->default_value(track.min_stop_s),
+      "shorter stops are driven through [s]");
+  all.add(general).add(motion).add(imu).add(mag).add(gps).add(route_track);
+}
+
+void FinishConfig(const UserUnits& u, sim::SimulationConfig& c) {
+  c.seed = u.seed;
+  c.imu.mount_roll_rad = u.mount_roll_deg * kDegToRad;
+  c.imu.mount_pitch_rad = u.mount_pitch_deg * kDegToRad;
+  c.imu.mount_yaw_rad = u.mount_yaw_deg * kDegToRad;
+  c.imu.accel_noise_density = u.accel_density_ug * 1e-6 * kStandardGravityMps2;
+  c.imu.gyro_noise_density = u.gyro_density_dps * kDegToRad;
+  c.imu.onboard_yaw_error_sigma_rad = u.onboard_yaw_deg * kDegToRad;
+  c.imu.onboard_tilt_error_sigma_rad = u.onboard_tilt_deg * kDegToRad;
+  c.imu.onboard_noise_rad = u.onboard_noise_deg * kDegToRad;
+  c.mag.field_tesla = u.field_ut * kMicroteslaToTesla;
+  c.mag.inclination_rad = u.inclination_deg * kDegToRad;
+  c.mag.declination_rad = u.declination_deg * kDegToRad;
+  c.mag.noise_density_tesla = u.mag_density_ugauss * 1e-6 * kGaussToTesla;
+  c.mag.disturbance_tesla = u.disturbance_ut * kMicroteslaToTesla;
+  c.motion.road_pitch_amplitude_rad = u.road_pitch_deg * kDegToRad;
+  c.motion.road_bank_amplitude_rad = u.road_bank_deg * kDegToRad;
+  const std::vector<double> h = ParseList(u.hard_iron_ut, 3, "--hard-iron-ut");
+  c.mag.hard_iron_tesla = Eigen::Vector3d(h[0], h[1], h[2]) * kMicroteslaToTesla;
+  const std::vector<double> w = ParseList(u.soft_iron, 6, "--soft-iron");
+  c.mag.soft_iron << w[0], w[3], w[4], w[3], w[1], w[5], w[4], w[5], w[2];
+  for (const std::string& outage : u.outages) {
+    const std::size_t colon = outage.find(':');
+    if (colon == std::string::npos) {
+      throw Error("--gps-outage: expected START:DURATION in seconds, got '" + outage + "'");
+    }
+    const std::vector<double> start = ParseList(outage.substr(0, colon), 1, "--gps-outage start");
+    const std::vector<double> length =
+        ParseList(outage.substr(colon + 1), 1, "--gps-outage duration");
+    c.gps.outages.push_back({start[0], length[0]});
+  }
+}
+
+// The GPS track of any log LoadDrive reads, as ENU metres about its first fix; the simulation's
+// origin moves there too.
+sim::Route RouteFromLog(const std::vector<std::string>& paths, const LoadOptions& load,
+                        sim::TrackOptions track, sim::SimulationConfig& config) {
+  const Drive drive = LoadDrive(paths, load);
+  if (drive.gps.empty()) throw Error(paths.front() + ": the log has no GPS fixes to follow");
+  const GpsFix& first = drive.gps.fixes.front();
+  config.gps.origin_latitude_deg = first.latitude_deg;
+  config.gps.origin_longitude_deg = first.longitude_deg;
+  config.gps.origin_altitude_m = std::isfinite(first.altitude_m) ? first.altitude_m : 0.0;
+  const LocalEnu enu(first.latitude_deg, first.longitude_deg, config.gps.origin_altitude_m);
+  std::vector<Eigen::Vector2d> positions;
+  std::vector<double> times;
+  for (const GpsFix& fix : drive.gps.fixes) {
+    positions.push_back(enu.Forward(fix.latitude_deg, fix.longitude_deg).head<2>());
+    times.push_back(NanosToSeconds(fix.time_ns - first.time_ns));
+  }
+  track.max_speed_mps = config.motion.max_speed_mps;
+  return sim::RouteFromTrack(positions, times, track);
+}
+
+}  // namespace
+
+int RunSimulate(const std::vector<std::string>& args) {
+  sim::SimulationConfig config;
+  UserUnits units;
+  sim::TrackOptions track;
+  std::string route_file;
+  std::vector<std::string> gps_logs;
+  bool donuts = false;
+  int donut_circles = 5;
+  double donut_radius = 7.0;
+  double donut_speed = 2.5;
+  sim::DriveFileOptions output;
+  std::size_t truth_every = 1;
+  LoadOptions load;
+  std::string mounting;
+
+  po::options_description options("Route and output");
+  options.add_options()("route", po::value<std::string>(&route_file),
+                        "route file of segments (docs/simulator.md: straight, turn, stop, uturn, "
+                        "reverse, roundabout, circles, speed, laps)")(
+      "route-from-gps", po::value<std::vector<std::string>>(&gps_logs)->multitoken(),
+      "follow the GPS track of a log (any file LoadDrive reads), smoothed into a drivable path")(
+      "donuts", po::bool_switch(&donuts), "drive donuts at a car park (calibration recording)")(
+      "donut-circles", po::value<int>(&donut_circles)->default_value(5), "number of circles [-]")(
+      "donut-radius", po::value<double>(&donut_radius)->default_value(7.0), "circle radius [m]")(
+      "donut-speed", po::value<double>(&donut_speed)->default_value(2.5),
+      "speed on the circles [m/s]")(
+      "format", po::value<std::string>(&output.format)->default_value("bag"),
+      "drive file format: bag (ROS1), csv (bagpy-style NAME.imu.csv + NAME.gps.csv), db3 "
+      "(rosbag2 folder NAME/), mcap")(
+      "truth-every", po::value<std::size_t>(&truth_every)->default_value(1),
+      "write the truth of every N-th IMU sample only (NAME.truth.csv / .tum) [-]")(
+      "bag-compression", po::value<std::string>(&output.bag_compression)->default_value("bz2"),
+      "ROS1 bag chunk compression: none, bz2, lz4")(
+      "mag-unit", po::value<std::string>(&output.mag_unit)->default_value("gauss"),
+      "magnetometer unit in the drive file: gauss (like the real lab logs) or tesla")(
+      "out", po::value<std::string>(&output.directory)->required(),
+      "output folder (created if absent)")(
+      "name", po::value<std::string>(&output.name)->default_value("drive"),
+      "base name of the files: NAME.<format>, NAME.truth.csv, NAME.truth.tum, "
+      "NAME.truth_gps.csv");
+  AddOptions(options, config, units, track);
+  options.add(LoadOptionsDescription(load, mounting));
+  po::variables_map values;
+  if (!ParseCommandLine("simulate", "(--route FILE | --route-from-gps LOG... | --donuts) --out DIR",
+                        args, options, {}, values)) {
+    return 0;
+  }
+  FinishLoadOptions(mounting, load);
+  FinishConfig(units, config);
+  const int sources = (route_file.empty() ? 0 : 1) + (gps_logs.empty() ? 0 : 1) + (donuts ? 1 : 0);
+  if (sources != 1) {
+    throw po::error("give exactly one of --route, --route-from-gps and --donuts");
+  }
+  sim::CheckDriveFileOptions(output);
+  sim::Route route;
+  if (!route_file.empty()) {
+    route = sim::ReadRouteFile(route_file, config.motion.max_speed_mps);
+  } else if (!gps_logs.empty()) {
+    route = RouteFromLog(gps_logs, load, track, config);
+  } else {
+    route = sim::DonutsRoute(donut_circles, donut_radius, donut_speed);
+  }
+  const sim::SimulatedDrive sim = sim::Simulate(config, route);
+  const std::vector<std::string> written = sim::WriteDriveFiles(sim.drive, output);
+  const std::string base = (std::filesystem::path(output.directory) / output.name).string();
+  sim::WriteTruthCsv(base + ".truth.csv", sim.truth, truth_every);
+  sim::WriteTruthTum(base + ".truth.tum", sim.truth, truth_every);
+  sim::WriteGpsTruthCsv(base + ".truth_gps.csv", sim.truth);
+  const double duration =
+      NanosToSeconds(sim.drive.imu.samples.back().time_ns - sim.drive.imu.samples.front().time_ns);
+  std::cout << "simulated " << duration << " s: " << sim.drive.imu.size() << " IMU samples, "
+            << sim.drive.gps.size() << " GPS fixes, route " << route.total_length_m() << " m\n";
+  for (const std::string& file : written) std::cout << "  " << file << "\n";
+  std::cout << "  " << base << ".truth.csv\n  " << base << ".truth.tum\n  " << base
+            << ".truth_gps.csv\n";
+  return 0;
+}
+
+}  // namespace nav::cli
