@@ -41,7 +41,9 @@ void DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocit
   signal::MovingStdDev(imu.gyro_norm_radps, half, &out.gyro_std_radps);
   out.used_gps = options.use_gps && gps_velocity != nullptr && gps_velocity->t_s.size() >= 2;
   if (out.used_gps) {
-    signal::InterpolateAt(gps_velocity->t_s, gps_velocity->speed_mps, imu.t_s, &out.gps_speed_mps);
+    // Median of 3 first: one jittery or outlier fix must not break a stop into pieces.
+    signal::InterpolateAt(gps_velocity->t_s, signal::MedianOf3(gps_velocity->speed_mps), imu.t_s,
+                          &out.gps_speed_mps);
   } else {
     out.gps_speed_mps.assign(n, kNaN);
   }

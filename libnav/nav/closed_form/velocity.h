@@ -24,14 +24,15 @@ GpsVelocityResult GpsVelocity(const GpsArrays& gps);
 // ---- Stationary windows ------------------------------------------------------------------------
 // A sample is stationary when the IMU is quiet -- the moving standard deviation (over window_s) of
 // the accelerometer x and of the gyro norm are below their thresholds -- and, where GPS exists,
-// the GPS speed interpolated to the sample is below gps_speed_threshold. Runs of stationary
+// the GPS speed (median of 3 consecutive intervals) interpolated to the sample is below
+// gps_speed_threshold. Runs of stationary
 // samples lasting at least min_duration_s are the windows. No per-drive constant: every number
 // here is a physical threshold with a unit.
 struct StationaryOptions {
   double window_s = 1.0;                   // moving-variance window [s] (at least 3 samples)
   double accel_std_threshold_mps2 = 0.12;  // engine vibration at idle stays below [m/s^2]
   double gyro_std_threshold_radps = 0.02;  // [rad/s]
-  double gps_speed_threshold_mps = 1.0;    // GPS jitter at rest stays below [m/s]
+  double gps_speed_threshold_mps = 1.5;    // GPS jitter at rest stays below [m/s]
   double min_duration_s = 5.0;             // the report's minimum stop length [s]
   bool use_gps = true;                     // combine with GPS speed where available
 };

@@ -91,6 +91,7 @@ void AddHeading(MetricsTable& table, const ClosedFormResult& r, const std::strin
       HeadingAgainstCourse(r.imu.t_s, yaw, r.gps_velocity.t_s, r.gps_velocity.course_enu_rad,
                            r.gps_velocity.speed_mps, options);
   table.Add("heading", "count", name, static_cast<double>(h.count), "-");
+  table.Add("heading", "outliers", name, static_cast<double>(h.outliers), "-");
   table.Add("heading", "offset", name, h.offset_deg, "deg");
   table.Add("heading", "rms", name, h.rms_deg, "deg");
   table.Add("heading", "p95", name, h.p95_deg, "deg");
@@ -142,8 +143,19 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
     AddHeading(table, r, "complementary", r.complementary.yaw_enu_rad, options.heading);
     if (r.has_onboard) AddHeading(table, r, "onboard", r.onboard_yaw_rad, options.heading);
 
-    const SpeedMetrics speed = SpeedAgainstReference(r.imu.t_s, r.forward_velocity.speed_mps,
-                                                     r.gps_velocity.t_s, r.gps_velocity.speed_mps);
+    // Against the plausible GPS intervals only (the heading metric's outlier rule).
+    const std::vector<bool> plausible = PlausibleGpsIntervals(
+        r.gps_velocity.t_s, r.gps_velocity.speed_mps, options.heading.max_speed_change_mps2);
+    std::vector<double> ref_t, ref_v;
+    for (std::size_t i = 0; i < plausible.size(); ++i) {
+      if (!plausible[i]) continue;
+      ref_t.push_back(r.gps_velocity.t_s[i]);
+      ref_v.push_back(r.gps_velocity.speed_mps[i]);
+    }
+    const SpeedMetrics speed =
+        SpeedAgainstReference(r.imu.t_s, r.forward_velocity.speed_mps, ref_t, ref_v);
+    table.Add("speed", "gps_outlier_intervals", "gps",
+              static_cast<double>(plausible.size() - ref_t.size()), "-");
     table.Add("speed", "rmse", "accelerometer", speed.rmse_mps, "m/s");
     table.Add("speed", "mean_error", "accelerometer", speed.mean_error_mps, "m/s");
     table.Add("speed", "count", "accelerometer", static_cast<double>(speed.count), "-");

@@ -41,6 +41,23 @@ std::vector<double> Abs(std::vector<double> values) {
 
 }  // namespace
 
+std::vector<bool> PlausibleGpsIntervals(const std::vector<double>& t_s,
+                                        const std::vector<double>& speed_mps,
+                                        double max_speed_change_mps2) {
+  const std::size_t n = t_s.size();
+  std::vector<bool> ok(n, true);
+  if (!(max_speed_change_mps2 > 0.0)) return ok;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double dt = t_s[k] - t_s[k - 1];
+    if (!(dt > 0.0)) continue;
+    if (std::fabs(speed_mps[k] - speed_mps[k - 1]) / dt > max_speed_change_mps2) {
+      ok[k] = false;
+      ok[k - 1] = false;
+    }
+  }
+  return ok;
+}
+
 HeadingMetrics HeadingAgainstCourse(const std::vector<double>& t_s,
                                     const std::vector<double>& yaw_rad,
                                     const std::vector<double>& course_t_s,
@@ -52,8 +69,14 @@ HeadingMetrics HeadingAgainstCourse(const std::vector<double>& t_s,
   const std::vector<double> yaw_at = signal::InterpolateAt(t_s, yaw_unwrapped, course_t_s);
   std::vector<double> errors;
   errors.reserve(course_t_s.size());
+  const std::vector<bool> plausible =
+      PlausibleGpsIntervals(course_t_s, course_speed_mps, options.max_speed_change_mps2);
   for (std::size_t i = 0; i < course_t_s.size(); ++i) {
     if (!(course_speed_mps[i] > options.min_speed_mps) || !std::isfinite(yaw_at[i])) continue;
+    if (!plausible[i]) {
+      ++out.outliers;
+      continue;
+    }
     errors.push_back(WrapAngle(yaw_at[i] - course_rad[i]));  // e = wrap(yaw - course)
   }
   out.count = errors.size();

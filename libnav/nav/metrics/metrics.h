@@ -20,9 +20,19 @@ namespace nav::metrics {
 // wrap(e_i - c) summarised.
 struct HeadingOptions {
   double min_speed_mps = 3.0;  // [m/s]
+  // GPS intervals whose speed changes faster than this to a neighbour are outliers (a multipath
+  // jump makes two such intervals) and are left out [m/s^2] (<= 0: keep all).
+  double max_speed_change_mps2 = 6.0;
 };
+
+// Per GPS interval: false when |v_k - v_{k-1}| / (t_k - t_{k-1}) or the same towards k+1 exceeds
+// max_speed_change_mps2 (a car does not change speed that fast; a position outlier does).
+std::vector<bool> PlausibleGpsIntervals(const std::vector<double>& t_s,
+                                        const std::vector<double>& speed_mps,
+                                        double max_speed_change_mps2);
 struct HeadingMetrics {
   std::size_t count = 0;     // GPS intervals compared
+  std::size_t outliers = 0;  // fast-enough intervals left out as implausible
   double offset_deg = kNaN;  // removed constant
   double rms_deg = kNaN;     // RMS of the residual
   double p95_deg = kNaN;     // 95th percentile of |residual|

@@ -177,6 +177,15 @@ std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_
   return out;
 }
 
+std::vector<double> MedianOf3(const std::vector<double>& x) {
+  std::vector<double> out = x;
+  for (std::size_t k = 1; k + 1 < x.size(); ++k) {
+    const double a = x[k - 1], b = x[k], c = x[k + 1];
+    out[k] = std::max(std::min(a, b), std::min(std::max(a, b), c));
+  }
+  return out;
+}
+
 std::vector<Interval> RunsLongerThan(const std::vector<double>& t_s, const std::vector<bool>& flags,
                                      double min_duration_s) {
   std::vector<Interval> runs;

@@ -80,6 +80,10 @@ double TimeConstantFromCutoff(double cutoff_hz);
 std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window);
 void MovingStdDev(const std::vector<double>& x, std::size_t half_window, std::vector<double>* out);
 
+// Median of each sample and its two neighbours (the ends keep their value): removes single
+// spikes (a GPS outlier makes one) and keeps steps.
+std::vector<double> MedianOf3(const std::vector<double>& x);
+
 // Runs of consecutive true flags lasting at least min_duration_s (t[last] - t[first]).
 struct Interval {
   std::size_t begin = 0;  // first index inside
