@@ -48,7 +48,27 @@ TEST(HeadingMetricsTest, AConstantOffsetIsRemovedExactly) {
   EXPECT_NEAR(m.offset_deg, 25.0, 1e-6);
   EXPECT_NEAR(m.rms_deg, 0.0, 1e-6);
   EXPECT_NEAR(m.p95_deg, 0.0, 1e-6);
-  EXPECT_EQ(m.count, 280u);
+  // The 10 -> 1 m/s steps are faster than a car brakes: the two fast intervals next to them are
+  // left out as implausible.
+  EXPECT_EQ(m.count, 278u);
+  EXPECT_EQ(m.outliers, 2u);
+}
+
+TEST(HeadingMetricsTest, APositionOutlierRemovesTheTwoIntervalsAroundIt) {
+  // GIVEN 10 m/s east with one fix displaced by 15 m north (multipath)
+  std::vector<double> t, e, n;
+  for (int k = 0; k < 20; ++k) {
+    t.push_back(k);
+    e.push_back(10.0 * k);
+    n.push_back(k == 10 ? 15.0 : 0.0);
+  }
+  std::vector<double> mid, speed;
+  for (int k = 1; k < 20; ++k) {
+    mid.push_back(k - 0.5);
+    speed.push_back(std::hypot(e[k] - e[k - 1], n[k] - n[k - 1]));
+  }
+  const std::vector<bool> ok = PlausibleGpsIntervals(mid, speed, 6.0);
+  for (int k = 0; k < 19; ++k) EXPECT_EQ(ok[k], k < 8 || k > 11) << k;
 }
 
 TEST(HeadingMetricsTest, SinusoidalErrorHasRmsOfAmplitudeOverSqrt2) {

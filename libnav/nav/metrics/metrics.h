@@ -21,7 +21,8 @@ namespace nav::metrics {
 struct HeadingOptions {
   double min_speed_mps = 3.0;  // [m/s]
   // GPS intervals whose speed changes faster than this to a neighbour are outliers (a multipath
-  // jump makes two such intervals) and are left out [m/s^2] (<= 0: keep all).
+  // jump flags the two intervals touching the fix and their neighbours) and are left out [m/s^2]
+  // (<= 0: keep all).
   double max_speed_change_mps2 = 6.0;
 };
 
