@@ -36,7 +36,7 @@ TEST(ClosedFormOutputTest, WritesEveryStepsSeries) {
   const MetricsTable table = EvaluateClosedForm(result, ClosedFormMetricsOptions{});
   const std::string dir = nav::testing::ScratchDir("ClosedFormOutputTest") + "/out";
   const std::vector<std::string> written = WriteClosedFormFiles(result, table, dir);
-  EXPECT_EQ(written.size(), 12u);
+  EXPECT_EQ(written.size(), 13u);
   std::string header;
   EXPECT_EQ(CountLines(dir + "/yaw.csv", &header), result.imu.size() + 1);
   EXPECT_EQ(header,
@@ -52,6 +52,7 @@ TEST(ClosedFormOutputTest, WritesEveryStepsSeries) {
   EXPECT_EQ(CountLines(dir + "/metrics.csv", &header), table.rows.size() + 1);
   EXPECT_EQ(header, "group,metric,estimate,value,unit");
   EXPECT_EQ(CountLines(dir + "/trajectory_dead_reckoning.tum", &header), result.imu.size() + 1);
+  EXPECT_EQ(CountLines(dir + "/trajectory_gps.tum", &header), result.gps.size() + 1);
   std::ifstream constants(dir + "/constants.csv");
   const std::string text((std::istreambuf_iterator<char>(constants)), {});
   EXPECT_NE(text.find("hard_iron_x,4.99999"), std::string::npos) << text;

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "nav/core/error.h"
+#include "nav/signal/signal.h"
 
 namespace nav::metrics {
 
@@ -165,6 +166,12 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
   for (double& yaw : yaw_aligned) yaw += dr.rotation_rad;
   WriteTum(path("trajectory_dead_reckoning.tum"), r.t0_ns, r.imu.t_s, dr.east_aligned_m,
            dr.north_aligned_m, yaw_aligned);
+  // GPS as the reference trajectory, oriented by the course of the surrounding intervals.
+  std::vector<double> course = r.gps_velocity.course_enu_rad;
+  signal::UnwrapInPlace(course);
+  std::vector<double> gps_yaw;
+  signal::InterpolateAt(r.gps_velocity.t_s, course, r.gps.t_s, &gps_yaw);
+  WriteTum(path("trajectory_gps.tum"), r.t0_ns, r.gps.t_s, r.gps.east_m, r.gps.north_m, gps_yaw);
   return written;
 }
 
