@@ -70,16 +70,11 @@ TEST(RealDataTest, AmpomahCirclesAsADriveRunsEveryStep) {
 TEST(RealDataTest, RamirezOneHertzImuCompletesAndWarns) {
   NAV_REQUIRE_SHARED(circles_dir, "ramirez-adr/LAB4/src/data/data_going_in_circles");
   NAV_REQUIRE_SHARED(drive_dir, "ramirez-adr/LAB4/src/data/data_driving");
-  Drive circles, drive;
-  try {
-    circles = LoadDrive({circles_dir}, LoadOptions{});
-    drive = LoadDrive({drive_dir}, LoadOptions{});
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("not supported yet") != std::string::npos) {
-      GTEST_SKIP() << "this build has no rosbag2 reader yet: " << e.what();
-    }
-    throw;
-  }
+  NAV_REQUIRE_SHARED(msg_dir, "ramirez-adr/msg");  // the custom .msg definitions (no table)
+  LoadOptions load;
+  load.msg_paths = {msg_dir};
+  const Drive circles = LoadDrive({circles_dir}, load);
+  const Drive drive = LoadDrive({drive_dir}, load);
   // MANIFEST: driving bag 1258 IMU messages at 1.0 Hz, 1255 GPS fixes.
   EXPECT_EQ(drive.imu.size(), 1258u);
   EXPECT_EQ(drive.gps.size(), 1255u);
