@@ -37,10 +37,11 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
   LeverArmResult& out = *out_ptr;
   out.least_squares_m = kNaN;
   const std::size_t n = imu.size();
-  out.x_c_samples_m.assign(n, kNaN);
+  out.x_c_samples_m.resize(n);
   out.count = 0;
   double num = 0.0, den = 0.0, sum = 0.0, sum2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
+    out.x_c_samples_m[k] = kNaN;  // unless set below
     const double wdot = lateral.omega_dot_radps2[k];
     const double r = imu.accel_y_mps2[k] - lateral.omega_xdot_mps2[k];  // y_obs - omega Xdot
     if (!std::isfinite(wdot) || !std::isfinite(r)) continue;

@@ -34,21 +34,33 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
                                           &out.onboard_yaw_enu_rad,
                                           &out.onboard_pitch_rad};
   for (std::vector<double>* column : columns) column->resize(n);
+  // Raw pointers: stores through them cannot alias the vectors' own pointers, so the loop keeps
+  // them in registers.
+  double* const t = out.t_s.data();
+  double* const ax = out.accel_x_mps2.data();
+  double* const ay = out.accel_y_mps2.data();
+  double* const az = out.accel_z_mps2.data();
+  double* const gz = out.gyro_z_radps.data();
+  double* const gn = out.gyro_norm_radps.data();
+  double* const mx = out.mag_x_tesla.data();
+  double* const my = out.mag_y_tesla.data();
+  double* const yaw = out.onboard_yaw_enu_rad.data();
+  double* const pitch = out.onboard_pitch_rad.data();
   std::size_t k = 0;
   TimeNs last_ns = 0;
   for (const ImuSample& s : imu.samples) {
     if (k > 0 && s.time_ns <= last_ns) continue;  // non-increasing time: dropped
     last_ns = s.time_ns;
-    out.t_s[k] = NanosToSeconds(s.time_ns - t0_ns);
-    out.accel_x_mps2[k] = s.accel_mps2.x();
-    out.accel_y_mps2[k] = s.accel_mps2.y();
-    out.accel_z_mps2[k] = s.accel_mps2.z();
-    out.gyro_z_radps[k] = s.gyro_radps.z();
-    out.gyro_norm_radps[k] = s.gyro_radps.norm();
-    out.mag_x_tesla[k] = s.mag_tesla.x();
-    out.mag_y_tesla[k] = s.mag_tesla.y();
-    out.onboard_yaw_enu_rad[k] = s.onboard.yaw_enu_rad;
-    out.onboard_pitch_rad[k] = s.onboard.pitch_rad;
+    t[k] = NanosToSeconds(s.time_ns - t0_ns);
+    ax[k] = s.accel_mps2.x();
+    ay[k] = s.accel_mps2.y();
+    az[k] = s.accel_mps2.z();
+    gz[k] = s.gyro_radps.z();
+    gn[k] = s.gyro_radps.norm();
+    mx[k] = s.mag_tesla.x();
+    my[k] = s.mag_tesla.y();
+    yaw[k] = s.onboard.yaw_enu_rad;
+    pitch[k] = s.onboard.pitch_rad;
     ++k;
   }
   for (std::vector<double>* column : columns) column->resize(k);

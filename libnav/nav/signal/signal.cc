@@ -44,8 +44,11 @@ void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
               std::vector<double>* out_ptr) {
   std::vector<double>& out = *out_ptr;
   const std::size_t n = y.size();
-  out.assign(n, kNaN);
-  if (n < 2) return;
+  if (n < 2) {
+    out.assign(n, kNaN);
+    return;
+  }
+  out.resize(n);
   out[0] = (y[1] - y[0]) / (t_s[1] - t_s[0]);
   out[n - 1] = (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
   for (std::size_t k = 1; k + 1 < n; ++k) {
@@ -73,12 +76,18 @@ double Lerp(double t0, double y0, double t1, double y1, double t) {
 void InterpolateAt(const std::vector<double>& t_src, const std::vector<double>& y_src,
                    const std::vector<double>& t_query, std::vector<double>* out_ptr) {
   std::vector<double>& out = *out_ptr;
-  out.assign(t_query.size(), kNaN);
-  if (t_src.empty()) return;
+  out.resize(t_query.size());
+  if (t_src.empty()) {
+    std::fill(out.begin(), out.end(), kNaN);
+    return;
+  }
   std::size_t j = 0;
   for (std::size_t i = 0; i < t_query.size(); ++i) {
     const double t = t_query[i];
-    if (!(t >= t_src.front() && t <= t_src.back())) continue;
+    if (!(t >= t_src.front() && t <= t_src.back())) {
+      out[i] = kNaN;
+      continue;
+    }
     if (i > 0 && t < t_query[i - 1]) j = 0;  // queries out of order: restart the walk
     while (j + 1 < t_src.size() && t_src[j + 1] < t) ++j;
     if (j + 1 >= t_src.size()) {
@@ -265,7 +274,13 @@ double MedianInterval(const std::vector<double>& t_s) {
   if (t_s.size() < 2) return 0.0;
   std::vector<double> dt(t_s.size() - 1);
   for (std::size_t k = 1; k < t_s.size(); ++k) dt[k - 1] = t_s[k] - t_s[k - 1];
-  return Median(dt);
+  // Median by selection (times are finite: no NaN filtering needed); even count: mean of the two
+  // middle values, as numpy.median.
+  const std::size_t mid = dt.size() / 2;
+  std::nth_element(dt.begin(), dt.begin() + mid, dt.end());
+  if (dt.size() % 2 == 1) return dt[mid];
+  const double below = *std::max_element(dt.begin(), dt.begin() + mid);
+  return 0.5 * (below + dt[mid]);
 }
 
 }  // namespace nav::signal
