@@ -1,5 +1,7 @@
 #include "nav/metrics/sim_truth.h"
 
+#include <Eigen/SVD>
+
 namespace nav::metrics {
 
 Truth TruthFromSimulation(const sim::Truth& truth, TimeNs t0_ns,
@@ -24,7 +26,12 @@ Truth TruthFromSimulation(const sim::Truth& truth, TimeNs t0_ns,
 std::vector<ConstantError> ClosedFormConstantErrors(const closed_form::ClosedFormResult& result,
                                                     const sim::Truth& truth) {
   const sim::TruthConstants& c = truth.constants;
+  // The horizontal circle maps to an ellipse with semi-axes proportional to the singular values of
+  // the soft-iron matrix' horizontal block: its axis ratio is the true sigma.
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(c.soft_iron.topLeftCorner<2, 2>());
+  const double sigma_true = svd.singularValues()(0) / svd.singularValues()(1);
   return {
+      {"soft_iron_sigma", "-", result.calibration.calibration.sigma, sigma_true},
       {"hard_iron_x", "T", result.calibration.calibration.center_x_tesla, c.hard_iron_tesla.x()},
       {"hard_iron_y", "T", result.calibration.calibration.center_y_tesla, c.hard_iron_tesla.y()},
       {"x_c_mean", "m", result.lever_arm.x_c_m, c.lever_arm_m.x()},

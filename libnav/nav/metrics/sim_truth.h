@@ -16,7 +16,8 @@ namespace nav::metrics {
 Truth TruthFromSimulation(const sim::Truth& truth, TimeNs t0_ns,
                           const Eigen::Vector2d& gps_offset_enu_m);
 
-// Closed-form constants against the simulated ones: hard iron x/y [T], x_c [m] (mean and least
+// Closed-form constants against the simulated ones: soft-iron axis ratio sigma (the singular-value
+// ratio of the soft-iron matrix' horizontal block), hard iron x/y [T], x_c [m] (mean and least
 // squares), mean pitch against the mounting pitch [rad].
 std::vector<ConstantError> ClosedFormConstantErrors(const closed_form::ClosedFormResult& result,
                                                     const sim::Truth& truth);
