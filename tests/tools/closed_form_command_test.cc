@@ -1,0 +1,69 @@
+// `nav closed-form` through its command function: options, config file, printed metrics, files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "command.h"
+#include "common/test_support.h"
+#include "nav/core/error.h"
+
+namespace nav::cli {
+
+int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
+
+namespace {
+
+std::string ClosedForm(const std::vector<std::string>& args, int* status) {
+  ::testing::internal::CaptureStdout();
+  try {
+    *status = RunClosedForm(args);
+  } catch (...) {
+    ::testing::internal::GetCapturedStdout();
+    throw;
+  }
+  return ::testing::internal::GetCapturedStdout();
+}
+
+TEST(ClosedFormCommand, UnknownChoiceNamesTheOptionAndTheValues) {
+  int status = -1;
+  try {
+    ClosedForm({"--cf-mode", "bogus", "--out", "x"}, &status);
+    FAIL() << "expected nav::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--cf-mode: unknown value 'bogus' (expected report, "
+                                         "first-order)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ClosedForm({"--out", "x"}, &status), Error);  // neither --drive nor --calibration
+}
+
+TEST(ClosedFormCommand, AmpomahCirclesWithConfigFile) {
+  NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
+  const std::string dir = nav::testing::ScratchDir("ClosedFormCommand");
+  {
+    std::ofstream config(dir + "/closed-form.cfg");
+    config << "cf-mode = first-order\noutage-durations = 30\noutage-durations = 90\n";
+  }
+  int status = -1;
+  const std::string text =
+      ClosedForm({"--calibration", imu, "--calibration", gnss, "--drive", imu, "--drive", gnss,
+                  "--out", dir + "/out", "--config", dir + "/closed-form.cfg"},
+                 &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_NE(text.find("Metrics"), std::string::npos) << text;
+  EXPECT_NE(text.find("circles_cv"), std::string::npos) << text;
+  EXPECT_NE(text.find("outage_90s_mean"), std::string::npos) << text;  // from the config file
+  EXPECT_EQ(text.find("outage_120s_mean"), std::string::npos) << text;
+  for (const char* file :
+       {"calibration.csv", "yaw.csv", "forward_velocity.csv", "gps.csv", "gps_velocity.csv",
+        "lateral.csv", "dead_reckoning.csv", "constants.csv", "metrics.csv", "warnings.txt",
+        "trajectory_dead_reckoning.tum", "trajectory_gps.tum"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir + "/out/" + file)) << file;
+  }
+}
+
+}  // namespace
+}  // namespace nav::cli
