@@ -70,6 +70,7 @@ TEST_P(SimulatorRoundTrip, ReadsBackTheSameNumbers) {
   SimulationConfig config;
   config.duration_s = 120.0;
   config.gps.outages = {{50.0, 12.0}};
+  config.raw_sentences = true;
   const SimulatedDrive sim = Simulate(config, testing::MixedRoute());
   // WHEN it is written and loaded back
   DriveFileOptions options;
@@ -91,6 +92,22 @@ TEST_P(SimulatorRoundTrip, ReadsBackTheSameNumbers) {
   EXPECT_EQ(loaded.imu.raw_sentences[100], sim.drive.imu.raw_sentences[100]);
   EXPECT_EQ(loaded.metadata.skipped.Total(), 0u);
   EXPECT_EQ(loaded.metadata.gps.gaps.size(), 1u);
+}
+
+TEST(SimulatorRoundTripSentences, WritersFormatTheSameSentencesTheSimulatorKeeps) {
+  SimulationConfig config;
+  config.duration_s = 30.0;
+  const SimulatedDrive plain = Simulate(config, testing::MixedRoute());
+  config.raw_sentences = true;
+  const SimulatedDrive kept = Simulate(config, testing::MixedRoute());
+  DriveFileOptions options;
+  options.directory = nav::testing::ScratchDir("sim_roundtrip_sentences");
+  options.name = "plain";
+  const Drive loaded = LoadDrive(WriteDriveFiles(plain.drive, options), LoadOptions{});
+  ASSERT_EQ(loaded.imu.raw_sentences.size(), kept.drive.imu.raw_sentences.size());
+  for (std::size_t k = 0; k < kept.drive.imu.size(); ++k) {
+    ASSERT_EQ(loaded.imu.raw_sentences[k], kept.drive.imu.raw_sentences[k]) << k;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, SimulatorRoundTrip,

@@ -45,10 +45,11 @@ void RunSimulation(benchmark::State& state, bool raw_sentences) {
   }
 }
 
-void BM_Simulate4h200Hz(benchmark::State& state) { RunSimulation(state, true); }
-void BM_Simulate4h200HzNoSentences(benchmark::State& state) { RunSimulation(state, false); }
+// The default (no raw sentences kept; writers format them) and with $VNYMR/$GPGGA text kept.
+void BM_Simulate4h200Hz(benchmark::State& state) { RunSimulation(state, false); }
+void BM_Simulate4h200HzWithSentences(benchmark::State& state) { RunSimulation(state, true); }
 
 }  // namespace
 
 BENCHMARK(BM_Simulate4h200Hz)->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK(BM_Simulate4h200HzNoSentences)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Simulate4h200HzWithSentences)->Unit(benchmark::kSecond)->Iterations(1);

@@ -345,7 +345,6 @@ int RunSimulate(const std::vector<std::string>& args) {
   sim::DriveFileOptions output;
   std::size_t truth_every = 1;
   LoadOptions load;
-  std::string mounting;
 
   po::options_description options("Route and output");
   options.add_options()("route", po::value<std::string>(&route_file),
@@ -373,13 +372,23 @@ int RunSimulate(const std::vector<std::string>& args) {
       "base name of the files: NAME.<format>, NAME.truth.csv, NAME.truth.tum, "
       "NAME.truth_gps.csv");
   AddOptions(options, config, units, track);
-  options.add(LoadOptionsDescription(load, mounting));
+  // The loading options that matter for reading a GPS track (LoadOptionsDescription's own
+  // --mag-unit would clash with the output's --mag-unit; the IMU of that log is not used).
+  po::options_description loading("Loading the --route-from-gps log");
+  loading.add_options()("msg-path",
+                        po::value<std::vector<std::string>>(&load.msg_paths)->composing(),
+                        "folder searched for ROS .msg files (<dir>/<pkg>/msg/<Type>.msg); "
+                        "repeatable")("column-map", po::value<std::string>(&load.column_map_file),
+                                      "file mapping CSV columns to fields (docs/formats)")(
+      "gps-topic", po::value<std::string>(&load.gps_topic), "GPS topic (default: detected)")(
+      "gps-clock", po::value<std::string>(&load.gps_clock)->default_value("auto"),
+      "GPS time source: auto, header or record");
+  options.add(loading);
   po::variables_map values;
   if (!ParseCommandLine("simulate", "(--route FILE | --route-from-gps LOG... | --donuts) --out DIR",
                         args, options, {}, values)) {
     return 0;
   }
-  FinishLoadOptions(mounting, load);
   FinishConfig(units, config);
   const int sources = (route_file.empty() ? 0 : 1) + (gps_logs.empty() ? 0 : 1) + (donuts ? 1 : 0);
   if (sources != 1) {

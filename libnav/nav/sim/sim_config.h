@@ -129,7 +129,9 @@ struct SimulationConfig {
   double duration_s = 0.0;                // 0: the route's length; else truncate or park [s]
   double lead_in_s = 10.0;                // parked with the engine on before driving [s]
   double lead_out_s = 10.0;               // parked after the route [s]
-  bool raw_sentences = true;              // also produce $VNYMR and $GPGGA text per sample
+  // Also keep $VNYMR / $GPGGA text per sample in the Drive. Off by default: the writers format the
+  // same sentences from the samples (nav/io/drive_tables.h), and formatting costs ~2 us a sample.
+  bool raw_sentences = false;
   MotionConfig motion;
   ImuConfig imu;
   MagnetometerConfig mag;

@@ -67,7 +67,7 @@ std::string VnymrFor(const ImuSample& sample) {
     sentence.gyro_radps[i] = gyro[i];
     sentence.mag_gauss[i] = mag[i];
   }
-  return FormatVnymr(sentence);
+  return FormatVnymr(sentence) + "\r\n";  // as the VN-100 sends it (and drive_tables writes)
 }
 
 std::string GpggaFor(const GpsFix& fix) {
@@ -82,7 +82,7 @@ std::string GpggaFor(const GpsFix& fix) {
   sentence.altitude_m = fix.altitude_m;
   sentence.geoid_separation_m = kGeoidSeparationM;
   sentence.dgps_station = "0000";
-  return FormatGpgga(sentence);
+  return FormatGpgga(sentence) + "\r\n";
 }
 
 }  // namespace

@@ -68,7 +68,8 @@ void WriteTruthCsv(const std::string& path, const Truth& truth, std::size_t ever
       "accel_bias_z_mps2,gyro_bias_x_radps,gyro_bias_y_radps,gyro_bias_z_radps,"
       "mag_disturbance_x_tesla,mag_disturbance_y_tesla,mag_disturbance_z_tesla\n");
   const TimeNs t0 = truth.samples.empty() ? 0 : truth.samples.front().time_ns;
-  for (const TruthSample& s : truth.samples) {
+  for (std::size_t i = 0; i < truth.samples.size(); i += every) {
+    const TruthSample& s = truth.samples[i];
     std::fprintf(
         f,
         "%lld,%.6f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.7f,%.7f,%.7f,%.5f,%.5f,%.7g,%.9g,%.9g,%.9g,"
