@@ -4,8 +4,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/core/units.h"
+#include "nav/geo/geodesy.h"
+#include "nav/io/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "sim_test_support.h"
@@ -122,6 +125,44 @@ TEST(Route, GpsTrackBecomesASmoothDrivableRoute) {
   const SimulatedDrive again = Simulate(config, route);
   EXPECT_GT(again.drive.imu.size(), 1000u);
   EXPECT_THROW(RouteFromTrack({{0, 0}, {1, 0}}, {0, 1}, options), Error);
+}
+
+}  // namespace
+}  // namespace nav::sim
+
+namespace nav::sim {
+namespace {
+
+TEST(RouteRealData, AmpomahDrivingTrackBecomesARouteOnTheTrack) {
+  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
+  // GIVEN the real 868-fix GPS track (MANIFEST: path length 4312.9 m, loop closes to 1.1 m)
+  const Drive real = LoadDrive({path}, LoadOptions{});
+  ASSERT_EQ(real.gps.size(), 868u);
+  const GpsFix& first = real.gps.fixes.front();
+  const LocalEnu enu(first.latitude_deg, first.longitude_deg);
+  std::vector<Eigen::Vector2d> track;
+  std::vector<double> times;
+  for (const GpsFix& fix : real.gps.fixes) {
+    track.push_back(enu.Forward(fix.latitude_deg, fix.longitude_deg).head<2>());
+    times.push_back(NanosToSeconds(fix.time_ns - first.time_ns));
+  }
+  // WHEN it becomes a route and is driven
+  const Route route = RouteFromTrack(track, times, TrackOptions{});
+  SimulationConfig config = testing::IdealConfig();
+  config.imu.rate_hz = 10.0;
+  const SimulatedDrive sim = Simulate(config, route);
+  // THEN the route has about the track's length and the driven path stays near the track
+  EXPECT_NEAR(route.total_length_m(), 4312.9, 0.03 * 4312.9);
+  EXPECT_GE(route.legs.size(), 3u) << "the drive stopped at intersections";
+  double worst = 0.0;
+  for (std::size_t k = 0; k < sim.truth.samples.size(); k += 10) {
+    double nearest = 1e9;
+    for (const Eigen::Vector2d& p : track) {
+      nearest = std::min(nearest, (sim.truth.samples[k].position_enu_m.head<2>() - p).norm());
+    }
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_LT(worst, 15.0);
 }
 
 }  // namespace
