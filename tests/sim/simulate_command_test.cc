@@ -93,7 +93,10 @@ TEST(SimulateCommand, WritesTheDriveAndTruthFiles) {
 TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
   const std::string source = nav::testing::SourcePath("");
   const std::string out = nav::testing::ScratchDir("default_data");
-  const std::filesystem::path cwd = std::filesystem::current_path();
+  struct RestoreDirectory {
+    std::filesystem::path cwd = std::filesystem::current_path();
+    ~RestoreDirectory() { std::filesystem::current_path(cwd); }
+  } restore;
   std::filesystem::current_path(source);
   for (const std::string name : {"circles", "drive"}) {
     Simulate({"--config", "datasets/default/" + name + ".cfg", "--out", out});
@@ -105,7 +108,6 @@ TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
           << ".cfg generates: rerun tools/make_default_datasets.sh";
     }
   }
-  std::filesystem::current_path(cwd);
 }
 
 TEST(DefaultData, BagsLoadAsTheLabLogsDo) {

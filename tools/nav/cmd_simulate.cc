@@ -4,6 +4,7 @@
 //   nav simulate --route-from-gps drive.bag --out DIR
 // Writes DIR/NAME.<format> (the drive as the readers read it), DIR/NAME.truth.csv (per IMU
 // sample truth and the constants), DIR/NAME.truth.tum (trajectory) and DIR/NAME.truth_gps.csv.
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -42,6 +43,13 @@ std::vector<double> ParseList(const std::string& text, std::size_t count, const 
   return values;
 }
 
+// A double option whose default prints as written ("0.3", not "0.29999999999999999").
+po::typed_value<double>* Value(double* target, double default_value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.10g", default_value);
+  return po::value<double>(target)->default_value(default_value, text);
+}
+
 // Values in the units the options use (deg, uT, mg, ...), converted into the config afterwards.
 struct UserUnits {
   double mount_roll_deg, mount_pitch_deg, mount_yaw_deg;
@@ -61,218 +69,167 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
   po::options_description general("Recording");
   general.add_options()("seed", po::value<std::uint64_t>(&u.seed)->default_value(1),
                         "random seed; every noise stream derives from it [-]")(
-      "duration", po::value<double>(&c.duration_s)->default_value(0.0),
+      "duration", Value(&c.duration_s, 0.0),
       "recording length; 0 = the route's own length, shorter truncates, longer parks at the "
       "end [s]")(
       "start-time",
       po::value<double>(&c.start_time_unix_s)->default_value(d.start_time_unix_s, "1710601200"),
       "time of the first sample, Unix time (default 2024-03-16 15:00:00 UTC) [s]")(
-      "lead-in", po::value<double>(&c.lead_in_s)->default_value(d.lead_in_s),
-      "parked, engine running, before driving [s]")(
-      "lead-out", po::value<double>(&c.lead_out_s)->default_value(d.lead_out_s),
-      "parked after the route [s]");
+      "lead-in", Value(&c.lead_in_s, d.lead_in_s), "parked, engine running, before driving [s]")(
+      "lead-out", Value(&c.lead_out_s, d.lead_out_s), "parked after the route [s]");
 
   po::options_description motion("Motion");
-  motion.add_options()(
-      "max-speed",
-      po::value<double>(&c.motion.max_speed_mps)->default_value(d.motion.max_speed_mps),
-      "speed cap where the route sets none [m/s]")(
-      "max-reverse-speed",
-      po::value<double>(&c.motion.max_reverse_speed_mps)
-          ->default_value(d.motion.max_reverse_speed_mps),
-      "speed cap while reversing [m/s]")(
-      "max-accel",
-      po::value<double>(&c.motion.max_accel_mps2)->default_value(d.motion.max_accel_mps2),
-      "acceleration limit [m/s^2]")(
-      "max-brake",
-      po::value<double>(&c.motion.max_brake_mps2)->default_value(d.motion.max_brake_mps2),
+  motion.add_options()("max-speed", Value(&c.motion.max_speed_mps, d.motion.max_speed_mps),
+                       "speed cap where the route sets none [m/s]")(
+      "max-reverse-speed", Value(&c.motion.max_reverse_speed_mps, d.motion.max_reverse_speed_mps),
+      "speed cap while reversing [m/s]")("max-accel",
+                                         Value(&c.motion.max_accel_mps2, d.motion.max_accel_mps2),
+                                         "acceleration limit [m/s^2]")(
+      "max-brake", Value(&c.motion.max_brake_mps2, d.motion.max_brake_mps2),
       "braking limit [m/s^2]")(
-      "max-lateral-accel",
-      po::value<double>(&c.motion.max_lateral_accel_mps2)
-          ->default_value(d.motion.max_lateral_accel_mps2),
+      "max-lateral-accel", Value(&c.motion.max_lateral_accel_mps2, d.motion.max_lateral_accel_mps2),
       "lateral acceleration limit in turns, v <= sqrt(a / |curvature|) [m/s^2]")(
       "driver-time-constant",
-      po::value<double>(&c.motion.driver_time_constant_s)
-          ->default_value(d.motion.driver_time_constant_s),
+      Value(&c.motion.driver_time_constant_s, d.motion.driver_time_constant_s),
       "time constant of each of the three lags smoothing the planned speed [s]")(
-      "road-pitch-amplitude-deg", po::value<double>(&u.road_pitch_deg)->default_value(0.0),
+      "road-pitch-amplitude-deg", Value(&u.road_pitch_deg, 0.0),
       "amplitude of each of the two sinusoids of road grade (0 = flat) [deg]")(
       "road-pitch-wavelength",
-      po::value<double>(&c.motion.road_pitch_wavelength_m)
-          ->default_value(d.motion.road_pitch_wavelength_m),
+      Value(&c.motion.road_pitch_wavelength_m, d.motion.road_pitch_wavelength_m),
       "wavelength of the first grade sinusoid (the second: 0.37x) [m]")(
-      "road-bank-amplitude-deg", po::value<double>(&u.road_bank_deg)->default_value(0.0),
+      "road-bank-amplitude-deg", Value(&u.road_bank_deg, 0.0),
       "amplitude of each of the two sinusoids of road bank [deg]")(
       "road-bank-wavelength",
-      po::value<double>(&c.motion.road_bank_wavelength_m)
-          ->default_value(d.motion.road_bank_wavelength_m),
+      Value(&c.motion.road_bank_wavelength_m, d.motion.road_bank_wavelength_m),
       "wavelength of the first bank sinusoid (the second: 0.41x) [m]");
 
   const sim::ImuConfig& di = d.imu;
   po::options_description imu("IMU (VN-100-like)");
-  imu.add_options()("imu-rate", po::value<double>(&c.imu.rate_hz)->default_value(di.rate_hz),
-                    "sample rate [Hz]")(
-      "lever-arm-x", po::value<double>(&c.imu.lever_arm_x_m)->default_value(di.lever_arm_x_m),
+  imu.add_options()("imu-rate", Value(&c.imu.rate_hz, di.rate_hz), "sample rate [Hz]")(
+      "lever-arm-x", Value(&c.imu.lever_arm_x_m, di.lever_arm_x_m),
       "x_c: IMU ahead of the rotation centre (rear axle) [m]")(
-      "lever-arm-y", po::value<double>(&c.imu.lever_arm_y_m)->default_value(di.lever_arm_y_m),
-      "IMU left of the centre line [m]")(
-      "lever-arm-z", po::value<double>(&c.imu.lever_arm_z_m)->default_value(di.lever_arm_z_m),
-      "IMU above the rotation centre [m]")(
-      "mount-roll-deg", po::value<double>(&u.mount_roll_deg)->default_value(0.5),
+      "lever-arm-y", Value(&c.imu.lever_arm_y_m, di.lever_arm_y_m),
+      "IMU left of the centre line [m]")("lever-arm-z",
+                                         Value(&c.imu.lever_arm_z_m, di.lever_arm_z_m),
+                                         "IMU above the rotation centre [m]")(
+      "mount-roll-deg", Value(&u.mount_roll_deg, 0.5),
       "sensor case roll about vehicle x, right side down [deg]")(
-      "mount-pitch-deg", po::value<double>(&u.mount_pitch_deg)->default_value(-1.0),
-      "sensor case pitch, nose up [deg]")("mount-yaw-deg",
-                                          po::value<double>(&u.mount_yaw_deg)->default_value(1.5),
-                                          "sensor case yaw about vehicle z, left [deg]")(
-      "gravity", po::value<double>(&c.imu.gravity_mps2)->default_value(di.gravity_mps2),
-      "local gravity [m/s^2]")(
-      "accel-noise-density-ug", po::value<double>(&u.accel_density_ug)->default_value(140.0),
+      "mount-pitch-deg", Value(&u.mount_pitch_deg, -1.0), "sensor case pitch, nose up [deg]")(
+      "mount-yaw-deg", Value(&u.mount_yaw_deg, 1.5), "sensor case yaw about vehicle z, left [deg]")(
+      "gravity", Value(&c.imu.gravity_mps2, di.gravity_mps2), "local gravity [m/s^2]")(
+      "accel-noise-density-ug", Value(&u.accel_density_ug, 140.0),
       "accelerometer white noise density (VN-100: 0.14 mg/sqrt(Hz)) [ug/sqrt(Hz)]")(
-      "gyro-noise-density-dps", po::value<double>(&u.gyro_density_dps)->default_value(0.0035),
+      "gyro-noise-density-dps", Value(&u.gyro_density_dps, 0.0035),
       "gyroscope white noise density (VN-100) [deg/s/sqrt(Hz)]")(
-      "accel-bias-sigma",
-      po::value<double>(&c.imu.accel_bias_sigma_mps2)->default_value(di.accel_bias_sigma_mps2),
+      "accel-bias-sigma", Value(&c.imu.accel_bias_sigma_mps2, di.accel_bias_sigma_mps2),
       "turn-on accelerometer bias, per axis [m/s^2]")(
-      "gyro-bias-sigma",
-      po::value<double>(&c.imu.gyro_bias_sigma_radps)->default_value(di.gyro_bias_sigma_radps),
-      "turn-on gyroscope bias, per axis [rad/s]")(
-      "accel-bias-walk",
-      po::value<double>(&c.imu.accel_bias_walk)->default_value(di.accel_bias_walk),
-      "accelerometer bias random walk [m/s^2/sqrt(s)]")(
-      "gyro-bias-walk", po::value<double>(&c.imu.gyro_bias_walk)->default_value(di.gyro_bias_walk),
+      "gyro-bias-sigma", Value(&c.imu.gyro_bias_sigma_radps, di.gyro_bias_sigma_radps),
+      "turn-on gyroscope bias, per axis [rad/s]")("accel-bias-walk",
+                                                  Value(&c.imu.accel_bias_walk, di.accel_bias_walk),
+                                                  "accelerometer bias random walk [m/s^2/sqrt(s)]")(
+      "gyro-bias-walk", Value(&c.imu.gyro_bias_walk, di.gyro_bias_walk),
       "gyroscope bias random walk [rad/s/sqrt(s)]")(
-      "bias-step-rate",
-      po::value<double>(&c.imu.bias_step_rate_per_hour)->default_value(di.bias_step_rate_per_hour),
+      "bias-step-rate", Value(&c.imu.bias_step_rate_per_hour, di.bias_step_rate_per_hour),
       "expected bias steps (temperature changes) per hour [1/h]")(
-      "accel-bias-step",
-      po::value<double>(&c.imu.accel_bias_step_sigma_mps2)
-          ->default_value(di.accel_bias_step_sigma_mps2),
+      "accel-bias-step", Value(&c.imu.accel_bias_step_sigma_mps2, di.accel_bias_step_sigma_mps2),
       "sigma of an accelerometer bias step [m/s^2]")(
-      "gyro-bias-step",
-      po::value<double>(&c.imu.gyro_bias_step_sigma_radps)
-          ->default_value(di.gyro_bias_step_sigma_radps),
+      "gyro-bias-step", Value(&c.imu.gyro_bias_step_sigma_radps, di.gyro_bias_step_sigma_radps),
       "sigma of a gyroscope bias step [rad/s]")(
-      "accel-scale-sigma",
-      po::value<double>(&c.imu.accel_scale_sigma)->default_value(di.accel_scale_sigma),
+      "accel-scale-sigma", Value(&c.imu.accel_scale_sigma, di.accel_scale_sigma),
       "accelerometer scale-factor error, per axis [-]")(
-      "gyro-scale-sigma",
-      po::value<double>(&c.imu.gyro_scale_sigma)->default_value(di.gyro_scale_sigma),
+      "gyro-scale-sigma", Value(&c.imu.gyro_scale_sigma, di.gyro_scale_sigma),
       "gyroscope scale-factor error, per axis [-]")(
-      "engine-start", po::value<double>(&c.imu.engine_start_s)->default_value(di.engine_start_s),
+      "engine-start", Value(&c.imu.engine_start_s, di.engine_start_s),
       "engine vibration starts this long after the recording starts [s]")(
-      "vibration-frequency",
-      po::value<double>(&c.imu.vibration_frequency_hz)->default_value(di.vibration_frequency_hz),
-      "engine firing frequency at idle [Hz]")("vibration-frequency-per-speed",
-                                              po::value<double>(&c.imu.vibration_frequency_per_mps)
-                                                  ->default_value(di.vibration_frequency_per_mps),
-                                              "rise of the firing frequency with speed [Hz/(m/s)]")(
+      "vibration-frequency", Value(&c.imu.vibration_frequency_hz, di.vibration_frequency_hz),
+      "engine firing frequency at idle [Hz]")(
+      "vibration-frequency-per-speed",
+      Value(&c.imu.vibration_frequency_per_mps, di.vibration_frequency_per_mps),
+      "rise of the firing frequency with speed [Hz/(m/s)]")(
       "vibration-accel",
-      po::value<double>(&c.imu.vibration_accel_amplitude_mps2)
-          ->default_value(di.vibration_accel_amplitude_mps2),
+      Value(&c.imu.vibration_accel_amplitude_mps2, di.vibration_accel_amplitude_mps2),
       "vibration sinusoid amplitude on accel x, y (z: twice) [m/s^2]")(
       "vibration-accel-noise",
-      po::value<double>(&c.imu.vibration_accel_noise_mps2)
-          ->default_value(di.vibration_accel_noise_mps2),
+      Value(&c.imu.vibration_accel_noise_mps2, di.vibration_accel_noise_mps2),
       "broadband vibration noise per accelerometer sample [m/s^2]")(
       "vibration-gyro",
-      po::value<double>(&c.imu.vibration_gyro_amplitude_radps)
-          ->default_value(di.vibration_gyro_amplitude_radps),
+      Value(&c.imu.vibration_gyro_amplitude_radps, di.vibration_gyro_amplitude_radps),
       "vibration sinusoid amplitude on each gyro axis [rad/s]")(
-      "onboard-yaw-error-deg", po::value<double>(&u.onboard_yaw_deg)->default_value(4.0),
+      "onboard-yaw-error-deg", Value(&u.onboard_yaw_deg, 4.0),
       "sigma of the onboard yaw estimate's wandering error [deg]")(
-      "onboard-tilt-error-deg", po::value<double>(&u.onboard_tilt_deg)->default_value(0.3),
+      "onboard-tilt-error-deg", Value(&u.onboard_tilt_deg, 0.3),
       "sigma of the onboard pitch/roll wandering error [deg]")(
-      "onboard-error-time",
-      po::value<double>(&c.imu.onboard_error_time_s)->default_value(di.onboard_error_time_s),
+      "onboard-error-time", Value(&c.imu.onboard_error_time_s, di.onboard_error_time_s),
       "correlation time of the onboard attitude errors [s]")(
-      "onboard-noise-deg", po::value<double>(&u.onboard_noise_deg)->default_value(0.05),
+      "onboard-noise-deg", Value(&u.onboard_noise_deg, 0.05),
       "white noise of the onboard angles [deg]");
 
   const sim::MagnetometerConfig& dm = d.mag;
   po::options_description mag("Magnetometer");
-  mag.add_options()("field-ut", po::value<double>(&u.field_ut)->default_value(52.0),
-                    "Earth's field magnitude (Boston) [uT]")(
-      "inclination-deg", po::value<double>(&u.inclination_deg)->default_value(66.0),
-      "field inclination, down positive [deg]")(
-      "declination-deg", po::value<double>(&u.declination_deg)->default_value(-14.0),
+  mag.add_options()("field-ut", Value(&u.field_ut, 52.0), "Earth's field magnitude (Boston) [uT]")(
+      "inclination-deg", Value(&u.inclination_deg, 66.0), "field inclination, down positive [deg]")(
+      "declination-deg", Value(&u.declination_deg, -14.0),
       "magnetic north east of true north [deg]")(
       "hard-iron-ut", po::value<std::string>(&u.hard_iron_ut)->default_value(u.hard_iron_ut),
       "hard-iron offset x,y,z in the stored (FLU) axes [uT]")(
       "soft-iron", po::value<std::string>(&u.soft_iron)->default_value(u.soft_iron),
       "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]")(
-      "mag-noise-density-ugauss", po::value<double>(&u.mag_density_ugauss)->default_value(140.0),
+      "mag-noise-density-ugauss", Value(&u.mag_density_ugauss, 140.0),
       "magnetometer white noise density (VN-100) [ugauss/sqrt(Hz)]")(
-      "disturbance-rate",
-      po::value<double>(&c.mag.disturbance_rate_per_min)
-          ->default_value(dm.disturbance_rate_per_min),
+      "disturbance-rate", Value(&c.mag.disturbance_rate_per_min, dm.disturbance_rate_per_min),
       "expected magnetic disturbance bursts per minute [1/min]")(
-      "disturbance-duration",
-      po::value<double>(&c.mag.disturbance_duration_s)->default_value(dm.disturbance_duration_s),
-      "length of a burst [s]")("disturbance-ut",
-                               po::value<double>(&u.disturbance_ut)->default_value(5.0),
+      "disturbance-duration", Value(&c.mag.disturbance_duration_s, dm.disturbance_duration_s),
+      "length of a burst [s]")("disturbance-ut", Value(&u.disturbance_ut, 5.0),
                                "peak amplitude of a burst [uT]");
 
   const sim::GpsConfig& dg = d.gps;
   po::options_description gps("GPS");
-  gps.add_options()("gps-rate", po::value<double>(&c.gps.rate_hz)->default_value(dg.rate_hz),
-                    "fix rate [Hz]")(
-      "gps-latency", po::value<double>(&c.gps.latency_s)->default_value(dg.latency_s),
+  gps.add_options()("gps-rate", Value(&c.gps.rate_hz, dg.rate_hz), "fix rate [Hz]")(
+      "gps-latency", Value(&c.gps.latency_s, dg.latency_s),
       "a fix stamped t reports the position at t - latency [s]")(
-      "hdop", po::value<double>(&c.gps.hdop)->default_value(dg.hdop), "mean HDOP [-]")(
-      "hdop-wander", po::value<double>(&c.gps.hdop_wander)->default_value(dg.hdop_wander),
+      "hdop", Value(&c.gps.hdop, dg.hdop), "mean HDOP [-]")(
+      "hdop-wander", Value(&c.gps.hdop_wander, dg.hdop_wander),
       "sigma of the slow HDOP variation [-]")(
-      "gps-white-sigma", po::value<double>(&c.gps.white_sigma_m)->default_value(dg.white_sigma_m),
+      "gps-white-sigma", Value(&c.gps.white_sigma_m, dg.white_sigma_m),
       "white position error per horizontal axis at HDOP 1 [m]")(
-      "gps-bias-sigma", po::value<double>(&c.gps.bias_sigma_m)->default_value(dg.bias_sigma_m),
+      "gps-bias-sigma", Value(&c.gps.bias_sigma_m, dg.bias_sigma_m),
       "steady-state sigma of the wandering bias per axis [m]")(
-      "gps-bias-time", po::value<double>(&c.gps.bias_time_s)->default_value(dg.bias_time_s),
-      "correlation time of the bias [s]")(
-      "gps-vertical-factor",
-      po::value<double>(&c.gps.vertical_factor)->default_value(dg.vertical_factor),
-      "vertical errors relative to horizontal [-]")(
-      "gps-outlier-probability",
-      po::value<double>(&c.gps.outlier_probability)->default_value(dg.outlier_probability),
+      "gps-bias-time", Value(&c.gps.bias_time_s, dg.bias_time_s),
+      "correlation time of the bias [s]")("gps-vertical-factor",
+                                          Value(&c.gps.vertical_factor, dg.vertical_factor),
+                                          "vertical errors relative to horizontal [-]")(
+      "gps-outlier-probability", Value(&c.gps.outlier_probability, dg.outlier_probability),
       "chance that a fix is a multipath outlier [-]")(
-      "gps-outlier-sigma",
-      po::value<double>(&c.gps.outlier_sigma_m)->default_value(dg.outlier_sigma_m),
+      "gps-outlier-sigma", Value(&c.gps.outlier_sigma_m, dg.outlier_sigma_m),
       "sigma of an outlier's jump per horizontal axis [m]")(
-      "gps-dropout-probability",
-      po::value<double>(&c.gps.dropout_probability)->default_value(dg.dropout_probability),
+      "gps-dropout-probability", Value(&c.gps.dropout_probability, dg.dropout_probability),
       "chance that a fix is missing [-]")(
       "gps-outage", po::value<std::vector<std::string>>(&u.outages)->composing(),
       "an outage START:DURATION from the recording start, repeatable [s:s]")(
-      "gps-outage-rate",
-      po::value<double>(&c.gps.outage_rate_per_hour)->default_value(dg.outage_rate_per_hour),
-      "random outages per hour [1/h]")(
-      "gps-outage-duration",
-      po::value<double>(&c.gps.outage_duration_s)->default_value(dg.outage_duration_s),
-      "length of a random outage [s]")(
+      "gps-outage-rate", Value(&c.gps.outage_rate_per_hour, dg.outage_rate_per_hour),
+      "random outages per hour [1/h]")("gps-outage-duration",
+                                       Value(&c.gps.outage_duration_s, dg.outage_duration_s),
+                                       "length of a random outage [s]")(
       "fix-quality", po::value<int>(&c.gps.fix_quality)->default_value(dg.fix_quality),
       "GGA fix quality reported (1 GPS, 2 DGPS) [-]")(
-      "origin-lat",
-      po::value<double>(&c.gps.origin_latitude_deg)->default_value(dg.origin_latitude_deg),
+      "origin-lat", Value(&c.gps.origin_latitude_deg, dg.origin_latitude_deg),
       "latitude of the ENU origin, where the route starts [deg]")(
-      "origin-lon",
-      po::value<double>(&c.gps.origin_longitude_deg)->default_value(dg.origin_longitude_deg),
-      "longitude of the ENU origin [deg]")(
-      "origin-alt",
-      po::value<double>(&c.gps.origin_altitude_m)->default_value(dg.origin_altitude_m),
-      "altitude of the ENU origin [m]");
+      "origin-lon", Value(&c.gps.origin_longitude_deg, dg.origin_longitude_deg),
+      "longitude of the ENU origin [deg]")("origin-alt",
+                                           Value(&c.gps.origin_altitude_m, dg.origin_altitude_m),
+                                           "altitude of the ENU origin [m]");
 
   po::options_description route_track("Route from a GPS track (--route-from-gps)");
-  route_track.add_options()(
-      "track-step", po::value<double>(&track.resample_step_m)->default_value(track.resample_step_m),
-      "arc-length resampling step [m]")(
-      "track-smoothing",
-      po::value<double>(&track.smoothing_sigma_m)->default_value(track.smoothing_sigma_m),
-      "Gaussian smoothing sigma along the path [m]")(
-      "track-min-radius", po::value<double>(&track.min_radius_m)->default_value(track.min_radius_m),
-      "smallest turn radius kept [m]")(
-      "track-stop-speed",
-      po::value<double>(&track.stop_speed_mps)->default_value(track.stop_speed_mps),
-      "slower than this counts as stopped [m/s]")(
-      "track-min-stop", po::value<double>(&track.min_stop_s)->default_value(track.min_stop_s),
-      "shorter stops are driven through [s]");
+  route_track.add_options()("track-step", Value(&track.resample_step_m, track.resample_step_m),
+                            "arc-length resampling step [m]")(
+      "track-smoothing", Value(&track.smoothing_sigma_m, track.smoothing_sigma_m),
+      "Gaussian smoothing sigma along the path [m]")("track-min-radius",
+                                                     Value(&track.min_radius_m, track.min_radius_m),
+                                                     "smallest turn radius kept [m]")(
+      "track-stop-speed", Value(&track.stop_speed_mps, track.stop_speed_mps),
+      "slower than this counts as stopped [m/s]")("track-min-stop",
+                                                  Value(&track.min_stop_s, track.min_stop_s),
+                                                  "shorter stops are driven through [s]");
   all.add(general).add(motion).add(imu).add(mag).add(gps).add(route_track);
 }
 
@@ -354,9 +311,8 @@ int RunSimulate(const std::vector<std::string>& args) {
       "follow the GPS track of a log (any file LoadDrive reads), smoothed into a drivable path")(
       "donuts", po::bool_switch(&donuts), "drive donuts at a car park (calibration recording)")(
       "donut-circles", po::value<int>(&donut_circles)->default_value(5), "number of circles [-]")(
-      "donut-radius", po::value<double>(&donut_radius)->default_value(7.0), "circle radius [m]")(
-      "donut-speed", po::value<double>(&donut_speed)->default_value(2.5),
-      "speed on the circles [m/s]")(
+      "donut-radius", Value(&donut_radius, 7.0), "circle radius [m]")(
+      "donut-speed", Value(&donut_speed, 2.5), "speed on the circles [m/s]")(
       "format", po::value<std::string>(&output.format)->default_value("bag"),
       "drive file format: bag (ROS1), csv (bagpy-style NAME.imu.csv + NAME.gps.csv), db3 "
       "(rosbag2 folder NAME/), mcap")(
