@@ -214,7 +214,7 @@ TEST(SimulatorPhysics, SpeedStaysWithinTheLimits) {
     EXPECT_LE(s.forward_accel_mps2, config.motion.max_accel_mps2 + 1e-6);
     EXPECT_GE(s.forward_accel_mps2, -config.motion.max_brake_mps2 - 1e-6);
     EXPECT_LT(std::abs(s.omega_radps.z() * s.speed_mps),
-              1.25 * config.motion.max_lateral_accel_mps2);
+              1.01 * config.motion.max_lateral_accel_mps2);
     reversed = reversed || s.speed_mps < -0.5;
   }
   EXPECT_TRUE(reversed);

@@ -118,9 +118,9 @@ TEST(DefaultData, BagsLoadAsTheLabLogsDo) {
   EXPECT_EQ(circles.metadata.mag_unit_detected, "gauss");
   EXPECT_EQ(circles.imu.raw_sentences.size(), circles.imu.size());
   const Drive drive = LoadDrive({source + "drive.bag"}, LoadOptions{});
-  EXPECT_EQ(drive.imu.size(), 35162u);
-  EXPECT_EQ(drive.gps.size(), 855u);
-  EXPECT_NEAR(drive.metadata.imu.duration_s, 879.0, 0.1);
+  EXPECT_EQ(drive.imu.size(), 37521u);
+  EXPECT_EQ(drive.gps.size(), 913u);
+  EXPECT_NEAR(drive.metadata.imu.duration_s, 938.0, 0.1);
   EXPECT_EQ(drive.metadata.gps.gaps.size(), 1u);
 }
 

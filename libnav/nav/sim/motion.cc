@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 #include "nav/core/error.h"
 #include "nav/core/units.h"
@@ -47,6 +48,21 @@ Eigen::Matrix3d Attitude(double yaw, double pitch_nose_up, double roll) {
           Eigen::AngleAxisd(-pitch_nose_up, Eigen::Vector3d::UnitY()) *
           Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
       .toRotationMatrix();
+}
+
+// m_i = max of x over [i, i + reach] (forward) or [i - reach, i] (backward), with a monotone deque.
+std::vector<double> SlidingMaximum(const std::vector<double>& x, std::size_t reach, bool forward) {
+  const std::size_t n = x.size();
+  std::vector<double> out(n);
+  std::deque<std::size_t> window;  // indices of decreasing values
+  for (std::size_t step = 0; step < n; ++step) {
+    const std::size_t j = forward ? n - 1 - step : step;
+    while (!window.empty() && x[window.back()] <= x[j]) window.pop_back();
+    window.push_back(j);
+    while (forward ? window.front() > j + reach : window.front() + reach < j) window.pop_front();
+    out[j] = x[window.front()];
+  }
+  return out;
 }
 
 }  // namespace
@@ -142,15 +158,32 @@ MotionGenerator::MotionGenerator(const Route& route, const MotionConfig& config,
     const std::size_t n = std::max<std::size_t>(
         2, static_cast<std::size_t>(std::ceil(leg.length_m / config.profile_step_m)));
     plan.plan_step_m = leg.length_m / n;
-    std::vector<double> limit(n + 1);
+    // |k| per grid point, then its maximum within the lag distance on either side: the driven
+    // speed trails the plan by 3 tau on average (with a tail), so in position the car is behind
+    // the plan; the plan slows 5 tau v_max before a curve and speeds up 5 tau v_max after it.
+    std::vector<double> curvature(n + 1);
+    double cap = 0.0;
     for (std::size_t i = 0; i <= n; ++i) {
       const double s = i * plan.plan_step_m;
       double k = 0.0;
       for (double ds : {-0.5, 0.0, 0.5}) {
         k = std::max(k, std::abs(leg.Evaluate(s + ds * plan.plan_step_m).curvature_per_m));
       }
-      double v = leg.SpeedLimitAt(s);
+      curvature[i] = k;
+      cap = std::max(cap, leg.SpeedLimitAt(s));
+    }
+    if (leg.direction < 0) cap = std::min(cap, config.max_reverse_speed_mps);
+    const std::size_t reach = static_cast<std::size_t>(
+        std::ceil(5.0 * config.driver_time_constant_s * cap / plan.plan_step_m));
+    const std::vector<double> ahead = SlidingMaximum(curvature, reach, /*forward=*/true);
+    const std::vector<double> behind = SlidingMaximum(curvature, reach, /*forward=*/false);
+    std::vector<double> curvature_near(n + 1);
+    for (std::size_t i = 0; i <= n; ++i) curvature_near[i] = std::max(ahead[i], behind[i]);
+    std::vector<double> limit(n + 1);
+    for (std::size_t i = 0; i <= n; ++i) {
+      double v = leg.SpeedLimitAt(i * plan.plan_step_m);
       if (leg.direction < 0) v = std::min(v, config.max_reverse_speed_mps);
+      const double k = curvature_near[i];
       if (k > 0.0) v = std::min(v, std::sqrt(config.max_lateral_accel_mps2 / k));
       limit[i] = v;
     }
