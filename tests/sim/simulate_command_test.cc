@@ -1,5 +1,6 @@
 // `nav simulate` through its command function, and the embedded default data: the committed
 // datasets/default files are exactly what their configs regenerate, and they load.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -89,7 +90,9 @@ TEST(SimulateCommand, WritesTheDriveAndTruthFiles) {
 }
 
 // The committed default data is what its checked-in configs produce (run from the source folder,
-// where the configs' relative route path resolves).
+// where the configs' relative route path resolves): the truth files byte for byte, the bags
+// message for message through the reader (so a change of the writer's byte layout alone does not
+// fail this test, a change of the numbers does).
 TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
   const std::string source = nav::testing::SourcePath("");
   const std::string out = nav::testing::ScratchDir("default_data");
@@ -100,12 +103,35 @@ TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
   std::filesystem::current_path(source);
   for (const std::string name : {"circles", "drive"}) {
     Simulate({"--config", "datasets/default/" + name + ".cfg", "--out", out});
-    for (const std::string suffix : {".bag", ".truth.csv", ".truth.tum", ".truth_gps.csv"}) {
+    for (const std::string suffix : {".truth.csv", ".truth.tum", ".truth_gps.csv"}) {
       const std::string committed = ReadAll("datasets/default/" + name + suffix);
       ASSERT_FALSE(committed.empty()) << name << suffix;
       EXPECT_TRUE(committed == ReadAll(out + "/" + name + suffix))
           << name << suffix << " differs from what datasets/default/" << name
           << ".cfg generates: rerun tools/make_default_datasets.sh";
+    }
+    const LogContents committed = ReadLogs({"datasets/default/" + name + ".bag"}, LoadOptions{});
+    const LogContents fresh = ReadLogs({out + "/" + name + ".bag"}, LoadOptions{});
+    ASSERT_EQ(committed.tables.size(), fresh.tables.size()) << name;
+    for (std::size_t t = 0; t < fresh.tables.size(); ++t) {
+      const MessageTable& a = committed.tables[t];
+      const MessageTable& b = fresh.tables[t];
+      ASSERT_EQ(a.topic, b.topic);
+      ASSERT_EQ(a.size(), b.size()) << name << " " << a.topic;
+      EXPECT_EQ(a.record_time_ns, b.record_time_ns) << name << " " << a.topic;
+      ASSERT_EQ(a.columns.size(), b.columns.size()) << name << " " << a.topic;
+      for (std::size_t c = 0; c < a.columns.size(); ++c) {
+        const Column& x = a.columns[c];
+        const Column* y = b.Find(x.name);
+        ASSERT_NE(y, nullptr) << x.name;
+        bool same = x.texts == y->texts && x.numbers.size() == y->numbers.size();
+        for (std::size_t i = 0; same && i < x.numbers.size(); ++i) {
+          same = x.numbers[i] == y->numbers[i] ||
+                 (std::isnan(x.numbers[i]) && std::isnan(y->numbers[i]));
+        }
+        EXPECT_TRUE(same) << name << " " << a.topic << " column " << x.name
+                          << " differs: rerun tools/make_default_datasets.sh";
+      }
     }
   }
 }

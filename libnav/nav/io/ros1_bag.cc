@@ -4,6 +4,7 @@
 #include <lz4frame.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -196,7 +197,9 @@ class BagReader {
       *why = "index missing (index_pos is 0: the recording was not closed)";
       return false;
     }
-    if (index_pos_ < data_start_ || index_pos_ >= bytes_.size()) {
+    // An empty bag's index (no connections, no chunks) is empty: index_pos is the file size.
+    const bool empty_index = index_pos_ == bytes_.size() && chunk_count_ == 0 && conn_count_ == 0;
+    if (index_pos_ < data_start_ || (index_pos_ >= bytes_.size() && !empty_index)) {
       *why = "index missing (index_pos " + std::to_string(index_pos_) + " is past the end of the " +
              std::to_string(bytes_.size()) + "-byte file: it was cut off)";
       return false;
@@ -310,6 +313,11 @@ class BagReader {
         if (record.op == ros1_bag::kOpChunk) {
           ++chunks;
           ProcessChunk(record, data_truncated);
+          // Without an index the message counts are unknown: extrapolate from the first chunk
+          // so that columns are allocated once rather than grown by doubling.
+          if (chunks == 1)
+            ReserveExtrapolated(static_cast<double>(bytes_.size()) /
+                                static_cast<double>(record.end));
         } else if (record.op == ros1_bag::kOpConnection) {
           AddConnection(record);
         } else if (record.op == ros1_bag::kOpMessageData) {
@@ -480,7 +488,14 @@ class BagReader {
     if (!decoders_[static_cast<std::size_t>(connection->decoder)].Decode(record.data, table,
                                                                          &error_)) {
       contents_.skipped.Add("message not matching its definition");
-      if (connection->decode_failures++ == 0) connection->first_failure = error_;
+      if (connection->decode_failures++ == 0) {
+        char when[32];
+        std::snprintf(when, sizeof(when), "%lld.%09lld",
+                      static_cast<long long>(time_ns / kNanosPerSecond),
+                      static_cast<long long>(time_ns % kNanosPerSecond));
+        connection->first_failure =
+            "the message of record time " + std::string(when) + " s: " + error_;
+      }
       return;
     }
     table.record_time_ns.push_back(time_ns);
@@ -515,10 +530,8 @@ class BagReader {
     const Field* definition = ros1_bag::FindField(fields, "message_definition");
     Connection connection;
     connection.id = id;
+    if (topic == nullptr) topic = ros1_bag::FindField(fields, "topic");  // the data has it too
     connection.topic = topic != nullptr ? std::string(topic->value) : std::string();
-    if (const Field* data_topic = ros1_bag::FindField(fields, "topic"); topic == nullptr) {
-      if (data_topic != nullptr) connection.topic = std::string(data_topic->value);
-    }
     connection.type = type != nullptr ? std::string(type->value) : std::string();
     const std::string definition_text =
         definition != nullptr ? std::string(definition->value) : std::string();
@@ -594,6 +607,24 @@ class BagReader {
     for (std::size_t i = 0; i < rows.size(); ++i) {
       MessageTable& table = contents_.tables[i];
       const std::size_t wanted = table.record_time_ns.size() + rows[i];
+      table.record_time_ns.reserve(wanted);
+      for (Column& column : table.columns) {
+        if (column.kind == Column::Kind::kNumber) {
+          column.numbers.reserve(wanted);
+        } else {
+          column.texts.reserve(wanted);
+        }
+      }
+    }
+  }
+
+  void ReserveExtrapolated(double scale) {
+    for (MessageTable& table : contents_.tables) {
+      // Capped so that an unrepresentative first chunk cannot reserve more than twice the
+      // file's size for one table (8 bytes per value and column).
+      const std::size_t cap = 2 * bytes_.size() / (8 * (table.columns.size() + 1));
+      const std::size_t wanted = std::min<std::size_t>(
+          static_cast<std::size_t>(static_cast<double>(table.size()) * scale * 1.02) + 16, cap);
       table.record_time_ns.reserve(wanted);
       for (Column& column : table.columns) {
         if (column.kind == Column::Kind::kNumber) {
