@@ -14,7 +14,8 @@ const std::vector<Command>& Commands() {
       {"closed-form",
        "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
        RunClosedForm},
-      {"simulate", "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
+      {"simulate",
+       "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
        RunSimulate},
   };
   return commands;
