@@ -1,0 +1,106 @@
+// Lever arm x_c of the IMU ahead of the vehicle's centre of rotation, by robust least squares.
+//
+// The lateral specific force at a point x_c ahead of the rotation centre of a car that does not
+// slip sideways (lab report, section "x_c Estimation"):
+//   y_obs = omega * Xdot + omegadot * x_c + b_y + noise
+//   y_obs    lateral accelerometer [m/s^2] (vehicle frame, y left)
+//   omega    yaw rate [rad/s]; omegadot its derivative [rad/s^2]
+//   Xdot     forward speed [m/s] (e.g. from the accelerometer-bias problem)
+//   b_y      lateral accelerometer bias [m/s^2], estimated with x_c
+// Unknowns (x_c [m], b_y [m/s^2]); residual per sample, whitened by the lateral accelerometer's
+// per-sample sigma = density / sqrt(dt) and robustified (Huber by default) against pot holes and
+// kerbs. The covariance from ceres::Covariance is scaled by the a-posteriori variance factor
+// 2 cost / (N - 2), so the 95 % interval x_c +- 1.96 sigma reflects the actual scatter (speed and
+// omegadot errors included), not the datasheet noise. x_c is unobservable when omegadot never
+// varies (steady turning), and the report says so.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/solver.h>
+#include <Eigen/Core>
+
+#include "nav/solvers/observability.h"
+#include "nav/solvers/solver_settings.h"
+
+namespace nav::solvers {
+
+struct LeverArmSample {
+  double yaw_rate_radps = 0.0;      // omega
+  double yaw_accel_radps2 = 0.0;    // omegadot
+  double forward_speed_mps = 0.0;   // Xdot
+  double lateral_accel_mps2 = 0.0;  // y_obs
+};
+
+// Samples from time series at one rate: omegadot by a central difference over +-half_window
+// samples, omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h]) (h >= 1; a wider window
+// trades noise for bandwidth); the first and last h samples are left out. Throws nav::Error on
+// mismatched sizes or non-increasing times.
+std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
+                                                      const std::vector<double>& yaw_rate_radps,
+                                                      const std::vector<double>& forward_speed_mps,
+                                                      const std::vector<double>& lateral_accel_mps2,
+                                                      int half_window);
+
+// r = (y_obs - b_y - omega Xdot - omegadot x_c) / sigma   [dimensionless]
+// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2]; sigma [m/s^2] > 0.
+struct LateralAccelResidual {
+  template <typename T>
+  bool operator()(const T* x_c, const T* b_y, T* residual) const {
+    residual[0] = (T(sample.lateral_accel_mps2) - b_y[0] -
+                   T(sample.yaw_rate_radps * sample.forward_speed_mps) -
+                   T(sample.yaw_accel_radps2) * x_c[0]) /
+                  T(sigma_mps2);
+    return true;
+  }
+  static ceres::CostFunction* Create(const LeverArmSample& sample, double sigma_mps2) {
+    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1>(
+        new LateralAccelResidual{sample, sigma_mps2});
+  }
+  LeverArmSample sample;
+  double sigma_mps2;
+};
+
+struct LeverArmOptions {
+  // Lateral accelerometer white-noise density [m/s^2/sqrt(Hz)] (VN-100: 0.14 mg/sqrt(Hz)) and
+  // the sample interval [s].
+  double accel_noise_density_mps2_per_sqrt_hz = 1.4e-3;
+  double sample_interval_s = 0.025;
+  LossSettings loss{"huber", 3.0};
+  // Samples slower than this are left out (at rest the equation carries no x_c information and
+  // the speed estimate is least reliable).
+  double min_speed_mps = 1.0;
+  double initial_x_c_m = 0.0;
+  double initial_b_y_mps2 = 0.0;
+  // Observability tolerances: x_c [m], b_y [m/s^2].
+  double x_c_tolerance_m = 0.05;
+  double b_y_tolerance_mps2 = 0.05;
+  SolverSettings solver = DenseSolverSettings();
+};
+
+struct LeverArmResult {
+  double x_c_m = 0.0;
+  double b_y_mps2 = 0.0;
+  // Covariance of (x_c, b_y), scaled by the variance factor; empty when rank deficient.
+  std::optional<Eigen::Matrix2d> covariance;
+  std::string covariance_message;
+  double x_c_ci95_low_m = 0.0;  // x_c -+ 1.96 sigma (NaN without a covariance)
+  double x_c_ci95_high_m = 0.0;
+  double variance_factor = 1.0;
+  std::size_t samples_used = 0;
+  ObservabilityReport observability;
+  ceres::Solver::Summary summary;
+};
+
+LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
+                                const LeverArmOptions& options);
+
+// The report's closed form, for comparison: mean over samples of
+//   x_c = (y_obs - omega Xdot) / omegadot
+// (samples with |omegadot| below min_abs_yaw_accel left out; fragile where omegadot ~ 0).
+double LeverArmMeanOfRatio(const std::vector<LeverArmSample>& samples, double min_abs_yaw_accel);
+
+}  // namespace nav::solvers

@@ -1,0 +1,107 @@
+// Lever arm x_c: the residual against hand values, its Jacobian against numeric differences, and
+// recovery of a known x_c where the report's mean of ratios is badly off.
+#include "nav/solvers/lever_arm.h"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "nav/core/error.h"
+#include "solvers/jacobian_check.h"
+
+namespace nav::solvers {
+namespace {
+
+constexpr double kTrueXc = 0.35;
+constexpr double kTrueBy = 0.08;
+
+// A 10-minute drive at 40 Hz: speed 8-14 m/s, yaw rate a mix of slow and quick turns; the
+// lateral accelerometer sees omega v + omegadot x_c + b_y + noise (sigma 0.03 m/s^2), plus a
+// pot hole every 30 s (a 0.25 s kick of 3 m/s^2); the gyro has 0.002 rad/s of noise.
+std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> accel_noise(0.0, 0.03), gyro_noise(0.0, 0.002);
+  std::vector<double> t, omega, speed, lateral;
+  for (int k = 0; k < 24000; ++k) {
+    const double time = 0.025 * k;
+    const double v = 11.0 + 3.0 * std::sin(0.05 * time);
+    double w = 0.25 * std::sin(0.3 * time) + 0.1 * std::sin(1.1 * time);
+    double wdot = 0.075 * std::cos(0.3 * time) + 0.11 * std::cos(1.1 * time);
+    if (steady_turn) w = 0.2, wdot = 0.0;
+    double y = w * v + wdot * kTrueXc + kTrueBy + accel_noise(rng);
+    if (k % 1200 < 10) y += 3.0;
+    t.push_back(time);
+    // A noise-free gyro in the steady turn: omegadot is exactly zero (with noise, its scatter
+    // alone would give x_c a nominal, meaningless precision; see docs/solvers.md).
+    omega.push_back(steady_turn ? w : w + gyro_noise(rng));
+    speed.push_back(v);
+    lateral.push_back(y);
+  }
+  return LeverArmSamplesFromSeries(t, omega, speed, lateral, 8);
+}
+
+TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
+  const LeverArmSample s{0.2, 0.5, 10.0, 2.4};
+  // r = (2.4 - 0.1 - 0.2 * 10 - 0.5 * 0.3) / 0.05 = 3.0
+  double x_c = 0.3, b_y = 0.1, r = 0.0;
+  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &r);
+  EXPECT_NEAR(r, 3.0, 1e-12);
+  std::unique_ptr<ceres::CostFunction> cost(LateralAccelResidual::Create(s, 0.05));
+  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}});
+}
+
+TEST(LeverArmSamplesFromSeries, CentralDifferenceAndSizeChecks) {
+  const auto samples = LeverArmSamplesFromSeries({0.0, 0.1, 0.2, 0.3}, {0.0, 0.1, 0.4, 0.9},
+                                                 {5, 5, 5, 5}, {0, 0, 0, 0}, 1);
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_NEAR(samples[0].yaw_accel_radps2, (0.4 - 0.0) / 0.2, 1e-12);
+  EXPECT_NEAR(samples[1].yaw_accel_radps2, (0.9 - 0.1) / 0.2, 1e-12);
+  EXPECT_THROW(LeverArmSamplesFromSeries({0.0, 0.1}, {0.0}, {1, 1}, {0, 0}, 1), Error);
+  EXPECT_THROW(LeverArmSamplesFromSeries({0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, {0, 0, 0}, 1),
+               Error);
+}
+
+TEST(EstimateLeverArm, RecoversXcWhereMeanOfRatioFails) {
+  // GIVEN a drive with a lateral bias, gyro noise and pot holes
+  const auto samples = MakeDrive(1);
+  // WHEN estimating x_c by robust least squares and by the report's mean of ratios
+  const LeverArmOptions options;
+  const LeverArmResult result = EstimateLeverArm(samples, options);
+  const double ratio = LeverArmMeanOfRatio(samples, 1e-3);
+  std::cout << "[ metric ] x_c " << result.x_c_m << " m (95 % [" << result.x_c_ci95_low_m << ", "
+            << result.x_c_ci95_high_m << "]), b_y " << result.b_y_mps2 << ", mean of ratio "
+            << ratio << " m\n";
+  // THEN x_c is within 2 cm with a 95 % interval containing the truth; the ratio is far off
+  EXPECT_NEAR(result.x_c_m, kTrueXc, 0.02);
+  EXPECT_NEAR(result.b_y_mps2, kTrueBy, 0.01);
+  ASSERT_TRUE(result.covariance.has_value()) << result.covariance_message;
+  EXPECT_LT(result.x_c_ci95_low_m, kTrueXc);
+  EXPECT_GT(result.x_c_ci95_high_m, kTrueXc);
+  EXPECT_LT(result.x_c_ci95_high_m - result.x_c_ci95_low_m, 0.04);
+  EXPECT_GT(std::abs(ratio - kTrueXc), 0.05) << "the mean of ratio should be fragile here";
+  EXPECT_GT(std::abs(ratio - kTrueXc), 5.0 * std::abs(result.x_c_m - kTrueXc));
+  EXPECT_TRUE(result.observability.AllObservable()) << result.observability.message;
+}
+
+TEST(EstimateLeverArm, SteadyTurningReportsXcUnobservable) {
+  LeverArmOptions options;
+  const LeverArmResult result = EstimateLeverArm(MakeDrive(2, true), options);
+  ASSERT_EQ(result.observability.unobservable.size(), 1u) << result.observability.message;
+  EXPECT_EQ(result.observability.unobservable[0], "x_c");
+  EXPECT_FALSE(result.covariance.has_value());
+  EXPECT_NE(result.covariance_message.find("x_c"), std::string::npos);
+}
+
+TEST(EstimateLeverArm, RejectsNonPositiveNoiseAndTooFewSamples) {
+  LeverArmOptions options;
+  options.accel_noise_density_mps2_per_sqrt_hz = -1.0;
+  EXPECT_THROW(EstimateLeverArm(MakeDrive(3), options), Error);
+  const LeverArmOptions defaults;
+  EXPECT_THROW(EstimateLeverArm({}, defaults), Error);
+}
+
+}  // namespace
+}  // namespace nav::solvers
