@@ -1,0 +1,256 @@
+#include "nav/solvers/accel_bias.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <utility>
+
+#include <ceres/covariance.h>
+#include <ceres/problem.h>
+
+#include "nav/core/error.h"
+#include "nav/solvers/accel_bias_factors.h"
+#include "nav/solvers/priors.h"
+
+namespace nav::solvers {
+namespace {
+
+// Bias segment of each IMU sample (kRandomWalk: filled per keyframe interval later).
+std::vector<int> SegmentOfSamples(const AccelBiasInput& input, const AccelBiasOptions& options) {
+  const std::size_t n = input.time_s.size();
+  std::vector<int> segment(n, 0);
+  for (std::size_t k = 1; k < n; ++k) {
+    int next = segment[k - 1];
+    if (options.bias_model == BiasModel::kStops) {
+      // A new segment starts where the car leaves a stop.
+      if (!input.stationary.empty() && input.stationary[k - 1] && !input.stationary[k]) ++next;
+    } else if (options.bias_model == BiasModel::kFixed) {
+      next = static_cast<int>((input.time_s[k] - input.time_s[0]) / options.segment_length_s);
+    }
+    segment[k] = next;
+  }
+  return segment;
+}
+
+void CheckInput(const AccelBiasInput& input, const AccelBiasOptions& options) {
+  const std::size_t n = input.time_s.size();
+  if (n < 2) throw Error("speed/bias problem needs at least 2 IMU samples");
+  if (input.forward_accel_mps2.size() != n) {
+    throw Error("speed/bias problem: " + std::to_string(input.forward_accel_mps2.size()) +
+                " accelerations for " + std::to_string(n) + " times");
+  }
+  if (!input.stationary.empty() && input.stationary.size() != n) {
+    throw Error("speed/bias problem: stationary flags must be empty or one per IMU sample");
+  }
+  for (std::size_t k = 1; k < n; ++k) {
+    if (!(input.time_s[k] > input.time_s[k - 1])) {
+      throw Error("speed/bias problem: IMU times must increase (sample " + std::to_string(k) + ")");
+    }
+  }
+  if (options.keyframe_stride < 1) throw Error("keyframe stride must be at least 1");
+  if (options.bias_model == BiasModel::kFixed) {
+    RequirePositive(options.segment_length_s, "bias segment length");
+  }
+  RequirePositive(options.bias_prior_sigma_mps2, "bias prior sigma");
+  RequirePositive(options.zero_speed_sigma_mps, "zero-speed sigma");
+  RequirePositive(options.gps_speed_sigma_mps, "GPS speed sigma");
+  RequirePositive(options.non_negative_sigma_mps, "non-negative speed sigma");
+  RequirePositive(options.accel_noise_density_mps2_per_sqrt_hz, "accelerometer noise density");
+  if (options.bias_model == BiasModel::kRandomWalk) {
+    RequirePositive(options.bias_random_walk_mps3_per_sqrt_hz, "bias random walk density");
+  }
+}
+
+}  // namespace
+
+BiasModel ParseBiasModel(const std::string& name) {
+  if (name == "stops") return BiasModel::kStops;
+  if (name == "fixed") return BiasModel::kFixed;
+  if (name == "random-walk") return BiasModel::kRandomWalk;
+  throw Error("unknown bias model '" + name + "': expected stops, fixed or random-walk");
+}
+
+std::vector<bool> DetectStationary(const std::vector<double>& time_s,
+                                   const std::vector<double>& forward_accel_mps2,
+                                   const std::vector<double>& gyro_z_radps, double window_s,
+                                   double accel_std_threshold, double gyro_threshold) {
+  const std::size_t n = time_s.size();
+  if (forward_accel_mps2.size() != n || (!gyro_z_radps.empty() && gyro_z_radps.size() != n)) {
+    throw Error("stationary detection: series differ in length");
+  }
+  RequirePositive(window_s, "stationary window");
+  std::vector<bool> stationary(n, false);
+  // Running sums over a centred window [t - w/2, t + w/2] (two pointers).
+  std::size_t lo = 0, hi = 0;
+  double sum = 0.0, sum_sq = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    while (hi < n && time_s[hi] <= time_s[k] + window_s / 2) {
+      sum += forward_accel_mps2[hi], sum_sq += forward_accel_mps2[hi] * forward_accel_mps2[hi];
+      ++hi;
+    }
+    while (time_s[lo] < time_s[k] - window_s / 2) {
+      sum -= forward_accel_mps2[lo], sum_sq -= forward_accel_mps2[lo] * forward_accel_mps2[lo];
+      ++lo;
+    }
+    const double count = static_cast<double>(hi - lo);
+    const double variance = std::max(sum_sq / count - (sum / count) * (sum / count), 0.0);
+    const bool still_gyro = gyro_z_radps.empty() || std::abs(gyro_z_radps[k]) < gyro_threshold;
+    stationary[k] = std::sqrt(variance) < accel_std_threshold && still_gyro;
+  }
+  return stationary;
+}
+
+AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options) {
+  CheckInput(input, options);
+  const std::size_t n = input.time_s.size();
+  const std::vector<int> sample_segment = SegmentOfSamples(input, options);
+
+  // Keyframes: every stride samples and at every segment boundary; the last sample closes.
+  std::vector<std::size_t> keyframes = {0};
+  for (std::size_t k = 1; k < n; ++k) {
+    const bool boundary = sample_segment[k] != sample_segment[k - 1];
+    if (boundary || k - keyframes.back() >= static_cast<std::size_t>(options.keyframe_stride) ||
+        k == n - 1) {
+      keyframes.push_back(k);
+    }
+  }
+  const std::size_t intervals = keyframes.size() - 1;
+  std::vector<int> interval_bias(intervals);
+  for (std::size_t i = 0; i < intervals; ++i) {
+    interval_bias[i] = options.bias_model == BiasModel::kRandomWalk
+                           ? static_cast<int>(i)
+                           : sample_segment[keyframes[i]] - sample_segment[0];
+  }
+  const int bias_count = interval_bias.back() + 1;
+
+  AccelBiasResult result;
+  for (std::size_t index : keyframes) result.keyframe_time_s.push_back(input.time_s[index]);
+  result.speed_mps.assign(keyframes.size(), 0.0);
+  std::vector<double> bias(bias_count, 0.0);
+
+  ceres::Problem problem;
+  // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
+  for (std::size_t i = 0; i < intervals; ++i) {
+    double accel_sum = 0.0;  // S_i = sum a_k dt_k
+    for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
+      accel_sum += input.forward_accel_mps2[k] * (input.time_s[k + 1] - input.time_s[k]);
+    }
+    const double interval = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
+    const double sigma =
+        RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, interval, "accel noise");
+    problem.AddResidualBlock(SpeedProcessResidual::Create(accel_sum, interval, sigma), nullptr,
+                             &result.speed_mps[i], &result.speed_mps[i + 1],
+                             &bias[interval_bias[i]]);
+    result.speed_mps[i + 1] = std::max(result.speed_mps[i] + accel_sum, 0.0);
+  }
+  // Zero speed at stationary keyframes.
+  for (std::size_t i = 0; i < keyframes.size(); ++i) {
+    if (!input.stationary.empty() && input.stationary[keyframes[i]]) {
+      problem.AddResidualBlock(ZeroSpeedResidual::Create(options.zero_speed_sigma_mps), nullptr,
+                               &result.speed_mps[i]);
+      result.speed_mps[i] = 0.0;
+    }
+    if (options.non_negative_speed) {
+      problem.AddResidualBlock(NonNegativeSpeedResidual::Create(options.non_negative_sigma_mps),
+                               nullptr, &result.speed_mps[i]);
+    }
+  }
+  // GPS speed, interpolated within its keyframe interval.
+  const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
+  for (const auto& fix : input.gps_speed) {
+    if (!std::isfinite(fix.speed_mps)) continue;
+    const auto it =
+        std::upper_bound(result.keyframe_time_s.begin(), result.keyframe_time_s.end(), fix.time_s);
+    if (it == result.keyframe_time_s.begin() || it == result.keyframe_time_s.end()) continue;
+    const std::size_t i = static_cast<std::size_t>(it - result.keyframe_time_s.begin()) - 1;
+    const double w = (fix.time_s - result.keyframe_time_s[i]) /
+                     (result.keyframe_time_s[i + 1] - result.keyframe_time_s[i]);
+    problem.AddResidualBlock(
+        GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps),
+        gps_loss ? new ceres::ScaledLoss(gps_loss.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
+                 : nullptr,
+        &result.speed_mps[i], &result.speed_mps[i + 1]);
+  }
+  // Bias priors / random walk.
+  for (int j = 0; j < bias_count; ++j) {
+    if (options.bias_model != BiasModel::kRandomWalk || j == 0) {
+      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                   Eigen::Matrix<double, 1, 1>(0.0),
+                                   Eigen::Matrix<double, 1, 1>(options.bias_prior_sigma_mps2)),
+                               nullptr, &bias[j]);
+    }
+    if (options.bias_model == BiasModel::kRandomWalk && j > 0) {
+      const double dt = 0.5 * (result.keyframe_time_s[j + 1] - result.keyframe_time_s[j - 1]);
+      problem.AddResidualBlock(
+          BiasRandomWalkResidual::Create(
+              RandomWalkSigma(options.bias_random_walk_mps3_per_sqrt_hz, dt, "bias random walk")),
+          nullptr, &bias[j - 1], &bias[j]);
+    }
+  }
+
+  ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
+  if (!result.summary.IsSolutionUsable()) {
+    throw Error("speed/bias problem failed: " + result.summary.message);
+  }
+
+  // Segments with their posterior sigma (diagonal of the covariance only).
+  result.biases.resize(bias_count);
+  std::vector<bool> started(bias_count, false);
+  for (std::size_t i = 0; i < intervals; ++i) {
+    BiasSegment& segment = result.biases[interval_bias[i]];
+    if (!started[interval_bias[i]]) segment.start_s = result.keyframe_time_s[i];
+    started[interval_bias[i]] = true;
+    segment.end_s = result.keyframe_time_s[i + 1];
+  }
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (int j = 0; j < bias_count; ++j) pairs.emplace_back(&bias[j], &bias[j]);
+  const bool have_covariance = options.compute_covariance && covariance.Compute(pairs, &problem);
+  for (int j = 0; j < bias_count; ++j) {
+    BiasSegment& segment = result.biases[j];
+    segment.bias_mps2 = bias[j];
+    double variance = std::numeric_limits<double>::quiet_NaN();
+    if (have_covariance) covariance.GetCovarianceBlock(&bias[j], &bias[j], &variance);
+    segment.sigma_mps2 = std::sqrt(variance);
+    // Not determined to the tolerance by stops or GPS (e.g. only a combination of neighbouring
+    // segments is, or only the prior).
+    segment.observable = !options.compute_covariance ||
+                         (have_covariance && segment.sigma_mps2 <= options.bias_tolerance_mps2);
+    if (!segment.observable) result.unobservable_segments.push_back(static_cast<std::size_t>(j));
+  }
+  if (!options.compute_covariance) {
+    result.message = "bias covariance not computed (compute_covariance off)";
+  } else if (!have_covariance) {
+    result.message = "bias covariance unavailable (rank deficient)";
+  } else if (result.unobservable_segments.empty()) {
+    result.message = "every bias segment is determined by stops or GPS speed";
+  } else {
+    result.message = std::to_string(result.unobservable_segments.size()) + " of " +
+                     std::to_string(bias_count) + " bias segments are not determined to " +
+                     std::to_string(options.bias_tolerance_mps2) +
+                     " m/s^2 (neither a stop nor GPS speed pins them; the prior fills in)";
+  }
+  return result;
+}
+
+double AccelBiasResult::SpeedAt(double time_s) const {
+  if (keyframe_time_s.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto it = std::upper_bound(keyframe_time_s.begin(), keyframe_time_s.end(), time_s);
+  if (it == keyframe_time_s.begin()) return speed_mps.front();
+  if (it == keyframe_time_s.end()) return speed_mps.back();
+  const std::size_t i = static_cast<std::size_t>(it - keyframe_time_s.begin()) - 1;
+  const double w = (time_s - keyframe_time_s[i]) / (keyframe_time_s[i + 1] - keyframe_time_s[i]);
+  return (1.0 - w) * speed_mps[i] + w * speed_mps[i + 1];
+}
+
+double AccelBiasResult::BiasAt(double time_s) const {
+  for (const auto& segment : biases) {
+    if (time_s >= segment.start_s && time_s < segment.end_s) return segment.bias_mps2;
+  }
+  return biases.empty() ? std::numeric_limits<double>::quiet_NaN() : biases.back().bias_mps2;
+}
+
+}  // namespace nav::solvers

@@ -1,0 +1,96 @@
+// Forward speed and accelerometer bias over a drive, by batch least squares (Ceres).
+//
+// States: forward speed v_i [m/s] at keyframes t_i (every `keyframe_stride` IMU samples, plus a
+// keyframe at every bias-segment boundary), and accelerometer biases b_j [m/s^2].
+// Factors (each whitened by the sigma given next to it):
+//   process      v_{i+1} - v_i - (S_i - b_seg(i) T_i) = 0,   S_i = sum_k a_k dt_k over the IMU
+//                samples of the interval (the forward accelerometer as the process),
+//                T_i = t_{i+1} - t_i;  sigma = q_a sqrt(T_i) with q_a the accelerometer noise
+//                density [m/s^2/sqrt(Hz)] (white noise integrated over T_i).
+//   zero speed   v_i = 0 at keyframes inside detected stationary windows; sigma_zv [m/s].
+//   GPS speed    (1 - w) v_i + w v_{i+1} - s_gps = 0 at each fix (linear interpolation at the
+//                fix time), sigma_gps [m/s], robust loss (GPS speed spikes).
+//   bias         segments: one b_j per segment, split at detected stops (kStops) or every
+//                `segment_length_s` (kFixed), with a weak prior b_j ~ N(0, sigma_b0^2);
+//                random walk (kRandomWalk): one b_j per keyframe interval and
+//                b_{j+1} - b_j = 0 with sigma = q_b sqrt(dt), q_b [m/s^3/sqrt(Hz)].
+//   non-negative optional soft constraint max(0, -v_i) / sigma_neg (the car does not reverse).
+// A bias segment with neither a stop nor GPS speed in it is determined only by its prior or as a
+// combination with its neighbours; the result lists segments whose posterior sigma (from
+// ceres::Covariance) exceeds bias_tolerance_mps2 as unobservable.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ceres/solver.h>
+
+#include "nav/solvers/solver_settings.h"
+
+namespace nav::solvers {
+
+enum class BiasModel { kStops, kFixed, kRandomWalk };
+BiasModel ParseBiasModel(const std::string& name);  // "stops" | "fixed" | "random-walk"
+
+struct SpeedFix {
+  double time_s = 0.0;
+  double speed_mps = 0.0;
+};
+
+struct AccelBiasInput {
+  std::vector<double> time_s;              // IMU sample times, increasing
+  std::vector<double> forward_accel_mps2;  // forward specific force (gravity removed)
+  std::vector<bool> stationary;            // per IMU sample; empty: none known
+  std::vector<SpeedFix> gps_speed;         // optional
+};
+
+struct AccelBiasOptions {
+  BiasModel bias_model = BiasModel::kStops;
+  int keyframe_stride = 4;         // IMU samples per keyframe interval (40 Hz -> 10 Hz)
+  double segment_length_s = 60.0;  // kFixed
+  double accel_noise_density_mps2_per_sqrt_hz = 0.02;  // includes vibration, not just the chip
+  double bias_random_walk_mps3_per_sqrt_hz = 1e-3;     // kRandomWalk
+  double bias_prior_sigma_mps2 = 0.5;
+  double bias_tolerance_mps2 = 0.05;  // posterior sigma above this: segment unobservable
+  double zero_speed_sigma_mps = 0.01;
+  double gps_speed_sigma_mps = 0.2;
+  LossSettings gps_loss{"huber", 3.0};
+  bool non_negative_speed = true;
+  double non_negative_sigma_mps = 0.05;
+  // Posterior sigma of every bias from ceres::Covariance (SPARSE_QR). Costs about 2 s for the
+  // 6000 keyframe biases of a 10-minute random-walk problem; off: sigmas NaN, none flagged.
+  bool compute_covariance = true;
+  SolverSettings solver;  // sparse normal Cholesky
+};
+
+struct BiasSegment {
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double bias_mps2 = 0.0;
+  double sigma_mps2 = 0.0;  // posterior, NaN when the covariance failed
+  bool observable = true;   // false: the prior alone determines it
+};
+
+struct AccelBiasResult {
+  std::vector<double> keyframe_time_s;
+  std::vector<double> speed_mps;    // per keyframe
+  std::vector<BiasSegment> biases;  // per bias parameter, in time order
+  std::vector<std::size_t> unobservable_segments;
+  std::string message;
+  ceres::Solver::Summary summary;
+  // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).
+  double SpeedAt(double time_s) const;
+  double BiasAt(double time_s) const;
+};
+
+// Stationary samples: the standard deviation of the forward accelerometer over a centred window
+// of window_s below accel_std_threshold [m/s^2] and, when given, |gyro_z| below gyro_threshold.
+std::vector<bool> DetectStationary(const std::vector<double>& time_s,
+                                   const std::vector<double>& forward_accel_mps2,
+                                   const std::vector<double>& gyro_z_radps, double window_s,
+                                   double accel_std_threshold, double gyro_threshold);
+
+AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options);
+
+}  // namespace nav::solvers

@@ -1,0 +1,187 @@
+// Forward speed and accelerometer bias: functors against hand values and numeric derivatives,
+// and recovery of a known piecewise-constant bias on a synthetic stop-and-go drive.
+#include "nav/solvers/accel_bias.h"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "nav/core/error.h"
+#include "nav/solvers/accel_bias_factors.h"
+#include "solvers/jacobian_check.h"
+
+namespace nav::solvers {
+namespace {
+
+struct Drive {
+  AccelBiasInput input;
+  std::vector<double> true_speed_mps;
+  std::vector<double> true_bias_mps2;
+};
+
+// Ten minutes at 40 Hz of 75 s cycles: 15 s stopped, 8 s at +1.5 m/s^2, 40 s cruising with a
+// gentle +-0.3 m/s^2 swell, 6 s at -2 m/s^2, 6 s stopped. The bias changes each time the car
+// leaves a stop (uniform in +-0.2 m/s^2); accelerometer noise 0.05 m/s^2 per sample; GPS speed
+// at 1 Hz with 0.1 m/s noise and a 3 m/s spike every 100 s.
+Drive MakeDrive(unsigned seed, bool with_gps) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> accel_noise(0.0, 0.05), gps_noise(0.0, 0.1);
+  std::uniform_real_distribution<double> bias_draw(-0.2, 0.2);
+  Drive drive;
+  double v = 0.0, bias = bias_draw(rng);
+  bool was_stopped = true;
+  for (int k = 0; k < 24000; ++k) {
+    const double t = 0.025 * k;
+    const double phase = std::fmod(t, 75.0);
+    double a = 0.0;
+    const bool stopped = phase < 15.0 || phase >= 69.0;
+    if (phase >= 15.0 && phase < 23.0) a = 1.5;
+    if (phase >= 23.0 && phase < 63.0) a = 0.3 * std::sin(2.0 * M_PI * (phase - 23.0) / 20.0);
+    if (phase >= 63.0 && phase < 69.0) a = -2.0;
+    if (was_stopped && !stopped) bias = bias_draw(rng);
+    was_stopped = stopped;
+    drive.input.time_s.push_back(t);
+    drive.input.forward_accel_mps2.push_back(a + bias + accel_noise(rng));
+    drive.input.stationary.push_back(stopped);
+    drive.true_speed_mps.push_back(v);
+    drive.true_bias_mps2.push_back(bias);
+    if (with_gps && k % 40 == 0) {
+      const double spike = (k % 4000 == 2000) ? 3.0 : 0.0;
+      drive.input.gps_speed.push_back({t, std::max(0.0, v + gps_noise(rng)) + spike});
+    }
+    v = std::max(0.0, v + a * 0.025);
+  }
+  return drive;
+}
+
+double SpeedRmse(const Drive& drive, const AccelBiasResult& result) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < drive.input.time_s.size(); ++k) {
+    const double e = result.SpeedAt(drive.input.time_s[k]) - drive.true_speed_mps[k];
+    sum += e * e;
+  }
+  return std::sqrt(sum / drive.input.time_s.size());
+}
+
+double BiasRmse(const Drive& drive, const AccelBiasResult& result) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < drive.input.time_s.size(); ++k) {
+    const double e = result.BiasAt(drive.input.time_s[k]) - drive.true_bias_mps2[k];
+    sum += e * e;
+  }
+  return std::sqrt(sum / drive.input.time_s.size());
+}
+
+// The closed-form baseline: integrate the raw accelerometer, clamping at zero.
+double IntegratedSpeedRmse(const Drive& drive) {
+  double v = 0.0, sum = 0.0;
+  for (std::size_t k = 0; k < drive.input.time_s.size(); ++k) {
+    const double e = v - drive.true_speed_mps[k];
+    sum += e * e;
+    v = std::max(0.0, v + drive.input.forward_accel_mps2[k] * 0.025);
+  }
+  return std::sqrt(sum / drive.input.time_s.size());
+}
+
+TEST(AccelBiasFactors, MatchHandValuesAndNumericJacobians) {
+  double v0 = 2.0, v1 = 2.5, b = 0.1, r = 0.0;
+  // (2.5 - 2.0 - (0.7 - 0.1 * 2.0)) / 0.5 = 0
+  SpeedProcessResidual{0.7, 2.0, 0.5}(&v0, &v1, &b, &r);
+  EXPECT_NEAR(r, 0.0, 1e-12);
+  SpeedProcessResidual{0.3, 2.0, 0.5}(&v0, &v1, &b, &r);  // (0.5 - 0.1) / 0.5
+  EXPECT_NEAR(r, 0.8, 1e-12);
+  GpsSpeedResidual{0.25, 2.0, 0.2}(&v0, &v1, &r);  // (0.75 * 2 + 0.25 * 2.5 - 2) / 0.2
+  EXPECT_NEAR(r, 0.625, 1e-12);
+  double negative = -0.1;
+  NonNegativeSpeedResidual{0.05}(&negative, &r);
+  EXPECT_NEAR(r, 2.0, 1e-12);
+  NonNegativeSpeedResidual{0.05}(&v0, &r);
+  EXPECT_EQ(r, 0.0);
+  std::unique_ptr<ceres::CostFunction> process(SpeedProcessResidual::Create(0.7, 2.0, 0.5));
+  testing::ExpectJacobiansMatchNumeric(*process, {{2.0}, {2.5}, {0.1}});
+  std::unique_ptr<ceres::CostFunction> gps(GpsSpeedResidual::Create(0.25, 2.0, 0.2));
+  testing::ExpectJacobiansMatchNumeric(*gps, {{2.0}, {2.5}});
+  std::unique_ptr<ceres::CostFunction> walk(BiasRandomWalkResidual::Create(0.01));
+  testing::ExpectJacobiansMatchNumeric(*walk, {{0.1}, {0.12}});
+  std::unique_ptr<ceres::CostFunction> zero(ZeroSpeedResidual::Create(0.01));
+  testing::ExpectJacobiansMatchNumeric(*zero, {{0.3}});
+}
+
+TEST(EstimateSpeedAndBias, RecoversBiasSegmentsAndSpeedWithGps) {
+  const Drive drive = MakeDrive(1, true);
+  const AccelBiasOptions options;
+  const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
+  const double bias_rmse = BiasRmse(drive, result);
+  const double speed_rmse = SpeedRmse(drive, result);
+  const double integrated = IntegratedSpeedRmse(drive);
+  std::cout << "[ metric ] bias RMSE " << bias_rmse << " m/s^2, speed RMSE " << speed_rmse
+            << " m/s (raw integration " << integrated << " m/s), " << result.biases.size()
+            << " segments\n";
+  EXPECT_LE(bias_rmse, 0.02);
+  EXPECT_LE(speed_rmse, 0.1);
+  EXPECT_GT(integrated, 10.0 * speed_rmse);
+  EXPECT_EQ(result.biases.size(), 9u);  // the first stop, then one per departure (8)
+  EXPECT_TRUE(result.unobservable_segments.empty()) << result.message;
+  for (const auto& segment : result.biases) EXPECT_LT(segment.sigma_mps2, 0.02);
+}
+
+TEST(EstimateSpeedAndBias, StopsAloneDetermineTheBias) {
+  const Drive drive = MakeDrive(2, false);
+  const AccelBiasOptions options;
+  const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
+  EXPECT_LE(BiasRmse(drive, result), 0.02);
+  EXPECT_LE(SpeedRmse(drive, result), 0.3);
+}
+
+TEST(EstimateSpeedAndBias, SegmentsWithoutStopOrGpsAreReported) {
+  // Fixed 20 s segments without GPS: the segments inside the cruise never see a stop.
+  const Drive drive = MakeDrive(3, false);
+  AccelBiasOptions options;
+  options.bias_model = BiasModel::kFixed;
+  options.segment_length_s = 20.0;
+  const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
+  EXPECT_FALSE(result.unobservable_segments.empty()) << result.message;
+  EXPECT_LT(result.unobservable_segments.size(), result.biases.size());
+  EXPECT_NE(result.message.find("neither a stop nor GPS"), std::string::npos);
+}
+
+TEST(EstimateSpeedAndBias, RandomWalkBiasWithGps) {
+  const Drive drive = MakeDrive(4, true);
+  AccelBiasOptions options;
+  options.bias_model = BiasModel::kRandomWalk;
+  options.bias_random_walk_mps3_per_sqrt_hz = 0.01;
+  const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
+  EXPECT_LE(SpeedRmse(drive, result), 0.1);
+  std::cout << "[ metric ] random walk: solve " << result.summary.total_time_in_seconds << " s, "
+            << result.summary.iterations.size() << " iterations\n";
+  EXPECT_LE(BiasRmse(drive, result), 0.05);  // the steps are smoothed over tens of seconds
+}
+
+TEST(EstimateSpeedAndBias, RejectsBadInput) {
+  Drive drive = MakeDrive(5, false);
+  AccelBiasOptions options;
+  options.zero_speed_sigma_mps = 0.0;
+  EXPECT_THROW(EstimateSpeedAndBias(drive.input, options), Error);
+  options = AccelBiasOptions{};
+  drive.input.forward_accel_mps2.pop_back();
+  EXPECT_THROW(EstimateSpeedAndBias(drive.input, options), Error);
+}
+
+TEST(DetectStationary, FlagsQuietWindows) {
+  std::vector<double> t, a;
+  std::mt19937 rng(6);
+  std::normal_distribution<double> noise(0.0, 0.02), vibration(0.0, 0.5);
+  for (int k = 0; k < 400; ++k) {
+    t.push_back(0.025 * k);
+    a.push_back(k < 200 ? noise(rng) : vibration(rng));
+  }
+  const auto flags = DetectStationary(t, a, {}, 1.0, 0.1, 0.02);
+  EXPECT_TRUE(flags[100]);
+  EXPECT_FALSE(flags[300]);
+}
+
+}  // namespace
+}  // namespace nav::solvers
