@@ -111,7 +111,8 @@ TEST(SmoothYaw, BeatsGyroAloneAndMagnetometerAlone) {
     yaw += truth.input.gyro_z_radps[k] * 0.025;
   }
   for (std::size_t i = 0; i < result.keyframe_time_s.size(); ++i) {
-    const double e = result.gyro_bias_radps[i] - truth.bias_radps[i * options.keyframe_stride];
+    const auto k = static_cast<std::size_t>(std::lround(result.keyframe_time_s[i] / 0.025));
+    const double e = result.gyro_bias_radps[i] - truth.bias_radps[k];
     bias_sum += e * e;
   }
   const double n = static_cast<double>(truth.yaw_rad.size());
