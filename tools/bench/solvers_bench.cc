@@ -6,7 +6,10 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "nav/solvers/accel_bias.h"
+#include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/yaw_smoother.h"
 
 namespace {
 
@@ -65,5 +68,70 @@ void BM_MagEllipsoidSym(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MagEllipsoidSym)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// A stop-and-go drive of `minutes` at 40 Hz (75 s cycles, as in the tests) with GPS speed.
+nav::solvers::AccelBiasInput StopAndGo(int minutes) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  nav::solvers::AccelBiasInput input;
+  double v = 0.0;
+  for (int k = 0; k < minutes * 2400; ++k) {
+    const double t = 0.025 * k, phase = std::fmod(t, 75.0);
+    const bool stopped = phase < 15.0 || phase >= 69.0;
+    const double a = phase >= 15.0 && phase < 23.0   ? 1.5
+                     : phase >= 63.0 && phase < 69.0 ? -2.0
+                                                     : 0.0;
+    input.time_s.push_back(t);
+    input.forward_accel_mps2.push_back(a + 0.1 + noise(rng));
+    input.stationary.push_back(stopped);
+    if (k % 40 == 0) input.gps_speed.push_back({t, v + noise(rng)});
+    v = std::max(0.0, v + a * 0.025);
+  }
+  return input;
+}
+
+void BM_SpeedAndBiasStops(benchmark::State& state) {
+  const auto input = StopAndGo(static_cast<int>(state.range(0)));
+  nav::solvers::AccelBiasOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::EstimateSpeedAndBias(input, options));
+  }
+}
+BENCHMARK(BM_SpeedAndBiasStops)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
+
+void BM_LeverArm(benchmark::State& state) {
+  std::vector<nav::solvers::LeverArmSample> samples;
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  for (int k = 0; k < state.range(0) * 2400; ++k) {
+    const double t = 0.025 * k;
+    const double w = 0.25 * std::sin(0.3 * t), wdot = 0.075 * std::cos(0.3 * t);
+    samples.push_back({w, wdot, 11.0, w * 11.0 + wdot * 0.35 + 0.08 + noise(rng)});
+  }
+  nav::solvers::LeverArmOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::EstimateLeverArm(samples, options));
+  }
+}
+BENCHMARK(BM_LeverArm)->Arg(10)->Unit(benchmark::kMillisecond);
+
+void BM_YawSmoother(benchmark::State& state) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> gyro_noise(0.0, 0.005), mag_noise(0.0, 0.035);
+  nav::solvers::YawSmootherInput input;
+  double yaw = 0.0;
+  for (int k = 0; k < state.range(0) * 2400; ++k) {
+    const double t = 0.025 * k, rate = 0.5 * std::sin(0.07 * t);
+    input.time_s.push_back(t);
+    input.gyro_z_radps.push_back(rate + 0.02 + gyro_noise(rng));
+    input.mag_yaw_enu_rad.push_back(std::remainder(yaw + mag_noise(rng), 2.0 * M_PI));
+    yaw += rate * 0.025;
+  }
+  nav::solvers::YawSmootherOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::SmoothYaw(input, options));
+  }
+}
+BENCHMARK(BM_YawSmoother)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 
 }  // namespace
