@@ -24,6 +24,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake"
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GeographicLib REQUIRED)
 find_package(BZip2 REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(zstd REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -52,7 +53,7 @@ endif()
 
 # Exported package: find_package(nav) gives nav::nav and nav::solvers.
 include(CMakePackageConfigHelpers)
-install(TARGETS nav nav_solvers nav_warnings EXPORT navTargets
+install(TARGETS nav nav_solvers EXPORT navTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
