@@ -1,0 +1,91 @@
+// The solver problems on drives from the simulator (nav/sim), checked against its ground truth.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+#include "nav/core/frames.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/mag_calibration.h"
+
+namespace nav::solvers {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// RMS of the heading error after removing its circular mean (the constant declination + mounting
+// yaw, which a heading offset absorbs), over samples without a magnetic disturbance.
+template <typename YawFn>
+double HeadingRmsDeg(const sim::SimulatedDrive& sim, YawFn yaw_of) {
+  std::vector<double> errors;
+  double s = 0.0, c = 0.0;
+  for (std::size_t k = 0; k < sim.truth.samples.size(); ++k) {
+    if (sim.truth.samples[k].mag_disturbance_tesla.norm() > 0.2e-6) continue;
+    const double e = WrapAngle(yaw_of(k) - sim.truth.samples[k].yaw_enu_rad);
+    errors.push_back(e);
+    s += std::sin(e), c += std::cos(e);
+  }
+  const double mean = std::atan2(s, c);
+  double sum = 0.0;
+  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
+  return std::sqrt(sum / errors.size()) / kDeg;
+}
+
+TEST(SimulatedDonuts, MagEllipseFitBeatsReportCalibration) {
+  // GIVEN the simulator's donuts recording (5 circles of 12 m at 4 m/s, default distortion,
+  // noise and disturbance bursts)
+  sim::SimulationConfig config;
+  config.seed = 11;
+  config.mag.disturbance_rate_per_min = 3.0;
+  const sim::SimulatedDrive sim = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& sample : sim.drive.imu.samples) xy.push_back(sample.mag_tesla.head<2>());
+  // WHEN fitting the 2D ellipse (auto fit type)
+  MagCalibrationOptions options;
+  const auto result = FitMagEllipse(xy, options);
+  // THEN the hard iron matches the truth's effective 2D centre: the 3D offset plus the
+  // distorted vertical field, which is constant in the sensor frame of a level car
+  const auto& constants = sim.truth.constants;
+  const Eigen::Vector3d vertical_case =
+      constants.mount.transpose() * Eigen::Vector3d(0, 0, constants.earth_field_enu_tesla.z());
+  const Eigen::Vector2d centre_truth =
+      (constants.hard_iron_tesla + constants.soft_iron * vertical_case).head<2>();
+  const double field = constants.earth_field_enu_tesla.norm();
+  const double centre_error = (result.calibration.hard_iron_tesla - centre_truth).norm();
+  EXPECT_LT(centre_error, 0.01 * field)
+      << "centre " << result.calibration.hard_iron_tesla.transpose() << " truth "
+      << centre_truth.transpose();
+  EXPECT_EQ(result.fit_type, MagFitType::kSym);
+  // ... and the heading error is below 0.5 deg RMS and below the report-style calibration's
+  const double rms = HeadingRmsDeg(
+      sim, [&](std::size_t k) { return CalibratedYawEnu(result.calibration, xy[k]); });
+  Eigen::Vector2d lo = xy.front(), hi = xy.front();
+  for (const auto& p : xy) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector2d report_centre = (lo + hi) / 2.0;
+  double r_max = 0.0, r_min = 1.0, angle = 0.0;
+  for (const auto& p : xy) {
+    const double r = (p - report_centre).norm();
+    if (r > r_max)
+      r_max = r, angle = std::atan2(p.y() - report_centre.y(), p.x() - report_centre.x());
+    r_min = std::min(r_min, r);
+  }
+  const Eigen::Matrix2d rot = Eigen::Rotation2Dd(angle).toRotationMatrix();
+  const Eigen::Matrix2d report_soft =
+      rot * Eigen::Vector2d(r_min / r_max, 1.0).asDiagonal() * rot.transpose();
+  const double report_rms = HeadingRmsDeg(sim, [&](std::size_t k) {
+    const Eigen::Vector2d u = report_soft * (xy[k] - report_centre);
+    return MagneticYawEnu(u.x(), u.y());
+  });
+  std::cout << "[ metric ] simulated donuts: heading RMS " << rms << " deg (report-style "
+            << report_rms << " deg), centre error " << centre_error * 1e6 << " uT, "
+            << result.outliers << " outliers of " << result.samples << "\n";
+  EXPECT_LT(rms, 0.5);
+  EXPECT_LT(rms, report_rms);
+}
+
+}  // namespace
+}  // namespace nav::solvers
