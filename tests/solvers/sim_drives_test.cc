@@ -11,6 +11,7 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/yaw_smoother.h"
 
 namespace nav::solvers {
 namespace {
@@ -85,6 +86,47 @@ TEST(SimulatedDonuts, MagEllipseFitBeatsReportCalibration) {
             << result.outliers << " outliers of " << result.samples << "\n";
   EXPECT_LT(rms, 0.5);
   EXPECT_LT(rms, report_rms);
+}
+
+TEST(SimulatedDrive, YawSmootherWithDonutsCalibration) {
+  // GIVEN a donuts recording and a city drive of the same car (same distortion, other seeds)
+  sim::SimulationConfig config;
+  config.seed = 21;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
+  config.seed = 22;
+  const std::string route_text =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps 3\n";
+  const sim::SimulatedDrive drive =
+      sim::Simulate(config, sim::ParseRouteText(route_text, "city", 13.0));
+  std::vector<Eigen::Vector2d> donut_xy;
+  for (const auto& sample : donuts.drive.imu.samples)
+    donut_xy.push_back(sample.mag_tesla.head<2>());
+  MagCalibrationOptions mag_options;
+  const auto calibration = FitMagEllipse(donut_xy, mag_options).calibration;
+  // WHEN smoothing yaw from the gyro and the calibrated magnetometer (offset: the declination)
+  YawSmootherInput input;
+  for (const auto& sample : drive.drive.imu.samples) {
+    input.time_s.push_back(NanosToSeconds(sample.time_ns - drive.drive.imu.samples[0].time_ns));
+    input.gyro_z_radps.push_back(sample.gyro_radps.z());
+    input.mag_yaw_enu_rad.push_back(
+        CalibratedYawEnu(calibration, Eigen::Vector2d(sample.mag_tesla.head<2>())));
+  }
+  YawSmootherOptions options;
+  options.heading_offset_rad = -drive.truth.constants.declination_rad;
+  const YawSmootherResult result = SmoothYaw(input, options);
+  // THEN the yaw error (after its constant part, the mounting yaw) is below 0.5 deg RMS and
+  // far below the calibrated magnetometer's own
+  const double rms =
+      HeadingRmsDeg(drive, [&](std::size_t k) { return result.YawAt(input.time_s[k]); });
+  const double mag_rms = HeadingRmsDeg(
+      drive, [&](std::size_t k) { return input.mag_yaw_enu_rad[k] + options.heading_offset_rad; });
+  std::cout << "[ metric ] simulated city drive (" << input.time_s.back()
+            << " s): smoothed yaw RMS " << rms << " deg, calibrated magnetometer " << mag_rms
+            << " deg\n";
+  EXPECT_LT(rms, 0.5);
+  EXPECT_LT(rms, 0.5 * mag_rms);
 }
 
 }  // namespace
