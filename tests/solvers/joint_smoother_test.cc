@@ -149,7 +149,9 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
             << " m), heading RMSE " << e_all.heading_rmse_deg << " deg; 60 s outage: RMSE "
             << e_gap.position_rmse_m << " m inside the gap; no GPS: heading RMSE "
             << e_none.heading_rmse_deg << " deg; solve " << smoothed.summary.total_time_in_seconds
-            << " s\n";
+            << " s, " << smoothed.summary.iterations.size() << " iterations, linear solver "
+            << smoothed.summary.linear_solver_time_in_seconds << " s, jacobians "
+            << smoothed.summary.jacobian_evaluation_time_in_seconds << " s\n";
   EXPECT_LT(e_all.position_rmse_m, gps_rmse);
   EXPECT_LT(e_all.heading_rmse_deg, 0.5);
   EXPECT_LT(e_gap.position_rmse_m, 5.0);

@@ -6,7 +6,12 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "nav/core/time.h"
+#include "nav/geo/geodesy.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
 #include "nav/solvers/accel_bias.h"
+#include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
 #include "nav/solvers/yaw_smoother.h"
@@ -133,5 +138,57 @@ void BM_YawSmoother(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_YawSmoother)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
+
+// A simulated city drive of `minutes` (laps of the route of the joint-smoother test) as smoother
+// input; the magnetometer calibrated by the closed-form circle fit of the drive itself.
+nav::solvers::JointSmootherInput CityDrive(int minutes) {
+  nav::sim::SimulationConfig config;
+  config.seed = 5;
+  config.raw_sentences = false;
+  config.duration_s = 60.0 * minutes;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps " +
+      std::to_string(minutes / 3 + 1) + "\n";
+  const auto sim = nav::sim::Simulate(config, nav::sim::ParseRouteText(route, "city", 13.0));
+  const auto& imu = sim.drive.imu.samples;
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& s : imu) xy.push_back(s.mag_tesla.head<2>());
+  const auto calibration = nav::solvers::InitialCircleFit(xy);
+  nav::solvers::JointSmootherInput input;
+  const double t0 = nav::NanosToSeconds(imu.front().time_ns);
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    input.time_s.push_back(nav::NanosToSeconds(imu[k].time_ns) - t0);
+    input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
+    input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    input.mag_yaw_enu_rad.push_back(nav::solvers::CalibratedYawEnu(calibration, xy[k]));
+    input.stationary.push_back(std::abs(sim.truth.samples[k].speed_mps) < 1e-3);
+  }
+  const auto& c = sim.truth.constants;
+  const nav::LocalEnu enu(c.origin_latitude_deg, c.origin_longitude_deg, c.origin_altitude_m);
+  for (const auto& fix : sim.drive.gps.fixes) {
+    const Eigen::Vector3d p = enu.Forward(fix.latitude_deg, fix.longitude_deg, fix.altitude_m);
+    input.gps.push_back({nav::NanosToSeconds(fix.time_ns) - t0, p.head<2>(), fix.hdop});
+  }
+  return input;
+}
+
+void BM_JointSmoother(benchmark::State& state) {
+  const auto input = CityDrive(static_cast<int>(state.range(0)));
+  nav::solvers::JointSmootherOptions options;
+  options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
+  options.gps_latency_s = 0.1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::SmoothDrive(input, options));
+  }
+  state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
+}
+BENCHMARK(BM_JointSmoother)
+    ->Arg(10)
+    ->Arg(60)
+    ->Arg(240)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace

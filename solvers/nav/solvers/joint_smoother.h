@@ -31,6 +31,12 @@
 
 namespace nav::solvers {
 
+inline SolverSettings JointSolverSettings() {
+  SolverSettings settings;
+  settings.function_tolerance = 1e-6;
+  return settings;
+}
+
 struct PlanarGpsFix {
   double time_s = 0.0;
   Eigen::Vector2d enu_m = Eigen::Vector2d::Zero();
@@ -54,7 +60,7 @@ struct JointSmootherInput {
 enum class GpsMode { kAll, kOutages, kNone };
 
 struct JointSmootherOptions {
-  int keyframe_stride = 4;
+  int keyframe_stride = 8;  // IMU samples per keyframe interval (40 Hz -> 5 Hz)
   double motion_noise_density_m_per_sqrt_s = 0.05;
   double gyro_noise_density_radps_per_sqrt_hz = 1e-3;
   double gyro_bias_walk_radps2_per_sqrt_hz = 1e-4;
@@ -72,7 +78,9 @@ struct JointSmootherOptions {
   double zero_speed_sigma_mps = 0.01;
   GpsMode gps_mode = GpsMode::kAll;
   std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
-  SolverSettings solver;            // sparse normal Cholesky
+  // Sparse normal Cholesky; a relative cost change of 1e-6 ends the solve (the last iterations
+  // of a 1e-10 tolerance move positions by well under a millimetre and cost half the time).
+  SolverSettings solver = JointSolverSettings();
 };
 
 struct JointSmootherResult {
