@@ -165,9 +165,14 @@ std::vector<std::string> ShapeNames(MagFitType type) {
 // (a statistical, not a geometric, effect) picks one of them. So the thickness of the data along
 // its least principal axis n is compared with min_excitation_fraction * F; below it, the
 // offset along n, F and the soft-iron terms of n's row are reported unobservable.
-void AddExcitationCheck(const std::vector<Eigen::Vector3d>& data, double field,
-                        const MagCalibrationOptions& options,
-                        const std::vector<std::string>& free_names, ObservabilityReport* report) {
+struct Excitation {
+  bool planar = false;
+  int axis = 2;            // vehicle axis closest to the data's least principal axis
+  double thickness = 0.0;  // RMS spread along that axis [input unit]
+};
+
+Excitation MeasureExcitation(const std::vector<Eigen::Vector3d>& data, double field,
+                             const MagCalibrationOptions& options) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   int count = 0;
   for (const auto& m : data) {
@@ -179,11 +184,24 @@ void AddExcitationCheck(const std::vector<Eigen::Vector3d>& data, double field,
     if (m.allFinite()) scatter += (m - mean) * (m - mean).transpose();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter / std::max(count, 1));
-  const double thickness = std::sqrt(std::max(eigen.eigenvalues()(0), 0.0));
-  if (thickness >= options.min_excitation_fraction * field) return;
-  const Eigen::Vector3d normal = eigen.eigenvectors().col(0);
-  int axis = 0;
-  normal.cwiseAbs().maxCoeff(&axis);
+  Excitation excitation;
+  excitation.thickness = std::sqrt(std::max(eigen.eigenvalues()(0), 0.0));
+  excitation.planar = excitation.thickness < options.min_excitation_fraction * field;
+  eigen.eigenvectors().col(0).cwiseAbs().maxCoeff(&excitation.axis);
+  return excitation;
+}
+
+// Shape indices of the soft-iron terms coupling `axis` to the others (l21, l31, l32 = 2, 3, 4).
+std::vector<int> RowTermIndices(int axis) {
+  const std::vector<std::vector<int>> rows = {{2, 3}, {2, 4}, {3, 4}};
+  return rows[axis];
+}
+
+void AddExcitationCheck(const Excitation& excitation, const MagCalibrationOptions& options,
+                        const std::vector<std::string>& free_names, ObservabilityReport* report) {
+  if (!excitation.planar) return;
+  const int axis = excitation.axis;
+  const double thickness = excitation.thickness;
   const char* axis_names[] = {"x", "y", "z"};
   std::vector<std::string> names = {std::string("hard_iron_") + axis_names[axis], "field"};
   const std::vector<std::vector<std::string>> row_terms = {{"soft_iron_l21", "soft_iron_l31"},
@@ -263,7 +281,6 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
     problem.SetManifold(shape.data(), new ceres::SubsetManifold(kMagShapeSize<kDim>,
                                                                 OffDiagonalShapeIndices<kDim>()));
   }
-  problem.SetParameterLowerBound(&field, 0, 0.0);
   if (options.field_prior) {
     RequirePositive(options.field_prior->sigma, "field magnitude prior sigma");
     problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
@@ -277,6 +294,35 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
         GaussianPriorResidual<kMagShapeSize<kDim>>::Create(
             ShapeVector::Zero(), ShapeVector::Constant(options.soft_iron_prior_sigma)),
         nullptr, shape.data());
+  }
+
+  // 3D on planar data: weak priors (regularise_unexcited_sigma, in units of F) hold the offset
+  // along the unexcited axis, F and that axis' soft-iron terms near the initial guess, so the
+  // solver does not wander along the null space; they are still reported unobservable.
+  [[maybe_unused]] Excitation excitation;
+  if constexpr (kDim == 3) {
+    excitation = MeasureExcitation(data, initial.field_tesla, options);
+    const double sigma_prior = options.regularise_unexcited_sigma;
+    if (excitation.planar && sigma_prior > 0.0) {
+      constexpr double kFree = 1e9;  // no weight on the other coordinates
+      Eigen::Vector3d centre_sigma = Eigen::Vector3d::Constant(kFree);
+      centre_sigma(excitation.axis) = sigma_prior;
+      problem.AddResidualBlock(GaussianPriorResidual<3>::Create(centre, centre_sigma), nullptr,
+                               centre.data());
+      if (!options.field_prior) {
+        problem.AddResidualBlock(
+            GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(field),
+                                             Eigen::Matrix<double, 1, 1>(sigma_prior)),
+            nullptr, &field);
+      }
+      if (type == MagFitType::kSym) {
+        Eigen::Matrix<double, 5, 1> shape_sigma = Eigen::Matrix<double, 5, 1>::Constant(kFree);
+        for (int index : RowTermIndices(excitation.axis)) shape_sigma(index) = sigma_prior;
+        problem.AddResidualBlock(
+            GaussianPriorResidual<5>::Create(Eigen::Matrix<double, 5, 1>::Zero(), shape_sigma),
+            nullptr, shape.data());
+      }
+    }
   }
 
   MagCalibrationResult<kDim> result;
@@ -338,7 +384,7 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
   result.observability = AnalyseObservability(problem, {centre_info, shape_info, field_info},
                                               data_blocks, result.variance_factor);
   if constexpr (kDim == 3) {
-    AddExcitationCheck(data, field * unit, options, result.parameter_names, &result.observability);
+    AddExcitationCheck(excitation, options, result.parameter_names, &result.observability);
   }
   result.covariance =
       TangentCovariance(problem, {centre.data(), shape.data(), &field}, &result.covariance_message);

@@ -80,6 +80,9 @@ struct MagCalibrationOptions {
   // 3D only: data thinner than this fraction of F along their least principal axis are planar,
   // and the offset along that axis, F and that axis' soft-iron terms are reported unobservable.
   double min_excitation_fraction = 0.05;
+  // 3D on planar data: sigma (relative to F; 0 = off) of weak priors that hold those
+  // parameters near the initial guess instead of letting the solver wander along the null space.
+  double regularise_unexcited_sigma = 0.1;
   // Samples evaluated per residual block (speed only; the loss is per sample).
   int samples_per_block = 128;
   SolverSettings solver = DenseSolverSettings();
