@@ -179,10 +179,17 @@ void BM_JointSmoother(benchmark::State& state) {
   nav::solvers::JointSmootherOptions options;
   options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
   options.gps_latency_s = 0.1;
+  int iterations = 0;
+  double linear_s = 0.0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(nav::solvers::SmoothDrive(input, options));
+    const auto result = nav::solvers::SmoothDrive(input, options);
+    iterations = static_cast<int>(result.summary.iterations.size());
+    linear_s = result.summary.linear_solver_time_in_seconds;
+    benchmark::DoNotOptimize(result);
   }
   state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
+  state.counters["ceres_iterations"] = iterations;
+  state.counters["linear_solver_s"] = linear_s;
 }
 BENCHMARK(BM_JointSmoother)
     ->Arg(10)
