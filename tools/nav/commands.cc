@@ -4,11 +4,16 @@
 namespace nav::cli {
 
 int RunInspect(const std::vector<std::string>& args);
+int RunOptimise(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"inspect", "what a log holds: streams, types, counts, rates, clocks, units, warnings",
        RunInspect},
+      {"optimise",
+       "the Ceres problems on a circles recording and a drive: magnetometer calibration, yaw, "
+       "speed and bias, lever arm, joint smoother",
+       RunOptimise},
   };
   return commands;
 }

@@ -1,0 +1,83 @@
+// `nav optimise` end to end: simulated donuts and city drive written as ROS1 bags (lab4 layout,
+// gauss), optimised, and the written estimates compared with the simulator's truth.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/test_support.h"
+#include "nav/io/drive_tables.h"
+#include "nav/io/ros1_bag_writer.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+
+namespace nav::cli {
+int RunOptimise(const std::vector<std::string>& args);
+}
+
+namespace nav::solvers {
+namespace {
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+double ValueAfter(const std::string& text, const std::string& key) {
+  const auto at = text.find(key + " ");
+  if (at == std::string::npos) return std::nan("");
+  return std::stod(text.substr(at + key.size() + 1));
+}
+
+TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
+  const std::string dir = nav::testing::ScratchDir("OptimiseCommand");
+  sim::SimulationConfig config;
+  config.seed = 41;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
+  config.seed = 42;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps 2\n";
+  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13.0));
+  WriteRos1BagFile(dir + "/circles.bag", DriveToTables(donuts.drive));
+  WriteRos1BagFile(dir + "/drive.bag", DriveToTables(drive.drive));
+  const std::string out = dir + "/out";
+  ASSERT_EQ(cli::RunOptimise({"--calibration", dir + "/circles.bag", "--drive", dir + "/drive.bag",
+                              "--out", out, "--declination-deg", "-14"}),
+            0);
+  for (const char* name : {"mag_calibration.txt", "yaw.csv", "speed.csv", "lever_arm.txt",
+                           "trajectory.csv", "trajectory.tum", "summary.txt"}) {
+    EXPECT_FALSE(ReadText(out + "/" + name).empty()) << name;
+  }
+  const std::string mag = ReadText(out + "/mag_calibration.txt");
+  EXPECT_NE(mag.find("fit_type sym"), std::string::npos) << mag;
+  const std::string lever = ReadText(out + "/lever_arm.txt");
+  const double x_c = ValueAfter(lever, "x_c_m");
+  std::cout << "[ metric ] nav optimise on simulated bags: x_c " << x_c << " m (truth "
+            << drive.truth.constants.lever_arm_m.x() << ")\n"
+            << lever;
+  EXPECT_NEAR(x_c, drive.truth.constants.lever_arm_m.x(), 0.1);
+  // The TUM trajectory has one line per keyframe, time x y z qx qy qz qw.
+  std::istringstream tum(ReadText(out + "/trajectory.tum"));
+  std::string line;
+  int lines = 0;
+  while (std::getline(tum, line)) {
+    std::istringstream fields(line);
+    double value = 0.0;
+    int count = 0;
+    while (fields >> value) ++count;
+    EXPECT_EQ(count, 8) << line;
+    ++lines;
+  }
+  EXPECT_GT(lines, 100);
+}
+
+}  // namespace
+}  // namespace nav::solvers
