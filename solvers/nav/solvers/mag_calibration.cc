@@ -12,7 +12,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
