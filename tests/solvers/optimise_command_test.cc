@@ -58,6 +58,13 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   }
   const std::string mag = ReadText(out + "/mag_calibration.txt");
   EXPECT_NE(mag.find("fit_type sym"), std::string::npos) << mag;
+  const auto spread_at = mag.find("radius_spread closed_form ");
+  ASSERT_NE(spread_at, std::string::npos) << mag;
+  std::istringstream spread(mag.substr(spread_at + 26));
+  double closed_spread = 0.0, optimised_spread = 0.0;
+  std::string word;
+  spread >> closed_spread >> word >> optimised_spread;
+  EXPECT_LT(optimised_spread, closed_spread) << mag;
   const std::string lever = ReadText(out + "/lever_arm.txt");
   const double x_c = ValueAfter(lever, "x_c_m");
   std::cout << "[ metric ] nav optimise on simulated bags: x_c " << x_c << " m (truth "

@@ -86,6 +86,15 @@ TEST(SimulatedDonuts, MagEllipseFitBeatsReportCalibration) {
             << result.outliers << " outliers of " << result.samples << "\n";
   EXPECT_LT(rms, 0.5);
   EXPECT_LT(rms, report_rms);
+  // Started from the closed-form pipeline's calibration, the fit lands on the same solution.
+  std::vector<double> x, y;
+  for (const auto& p : xy) x.push_back(p.x()), y.push_back(p.y());
+  const closed_form::SoftIronOptions closed_options{closed_form::SoftIronAngleRule::kAtan2, true};
+  const auto closed = closed_form::CalibrateMagnetometer(x, y, closed_options).calibration;
+  const auto from_closed = FitMagEllipse(xy, options, InitialFromClosedForm(closed, xy));
+  EXPECT_LT((from_closed.calibration.hard_iron_tesla - result.calibration.hard_iron_tesla).norm(),
+            1e-9);
+  EXPECT_LT((from_closed.calibration.soft_iron - result.calibration.soft_iron).norm(), 1e-4);
 }
 
 TEST(SimulatedDrive, YawSmootherWithDonutsCalibration) {

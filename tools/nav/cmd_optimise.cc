@@ -1,6 +1,7 @@
 // nav optimise --calibration CIRCLES... --drive DRIVE... --out DIR: the Ceres problems of
 // nav::solvers on a circles recording and a drive (docs/solvers.md):
-//   1. magnetometer calibration on the circles (2D, horizontal components),
+//   1. magnetometer calibration on the circles (2D, horizontal components), started from the
+//      closed-form (report) calibration, both written side by side,
 //   2. yaw + gyro bias (gyro and calibrated magnetometer),
 //   3. forward speed + accelerometer bias segments (stops, GPS speed),
 //   4. lever arm x_c (lateral accelerometer, yaw rate, the speed of 3),
@@ -8,6 +9,7 @@
 // Writes mag_calibration.txt, lever_arm.txt, yaw.csv, speed.csv, trajectory.csv,
 // trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix) and summary.txt
 // (every Ceres summary).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +18,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "nav/closed_form/magnetometer.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
@@ -106,9 +109,37 @@ int Optimise(const OptimiseOptions& o, const LoadOptions& load) {
   mag_options.loss = o.mag_loss;
   mag_options.solver = o.solver;
   mag_options.solver.linear_solver = "dense_qr";
-  const auto mag = solvers::FitMagEllipse(circle_xy, mag_options);
+  // Started from the closed-form (report) calibration, with the true-angle rule and rotate-back.
+  std::vector<double> circle_x, circle_y;
+  for (const auto& m : circle_xy) circle_x.push_back(m.x()), circle_y.push_back(m.y());
+  const closed_form::SoftIronOptions closed_options{closed_form::SoftIronAngleRule::kAtan2, true};
+  const closed_form::MagCalibration closed =
+      closed_form::CalibrateMagnetometer(circle_x, circle_y, closed_options).calibration;
+  const auto mag = solvers::FitMagEllipse(circle_xy, mag_options,
+                                          solvers::InitialFromClosedForm(closed, circle_xy));
   std::ofstream mag_out = OpenOut(o.out_dir, "mag_calibration.txt");
   WriteMagCalibration(mag_out, mag);
+  // Side by side: the spread of the calibrated radius (std / mean over the circles; 0 for a
+  // perfect calibration) of the closed-form map and of the optimised one.
+  auto radius_spread = [&](auto correct) {
+    double sum = 0.0, sum_sq = 0.0;
+    for (const auto& m : circle_xy) {
+      const double r = correct(m);
+      sum += r, sum_sq += r * r;
+    }
+    const double n = static_cast<double>(circle_xy.size());
+    return std::sqrt(std::max(sum_sq / n - (sum / n) * (sum / n), 0.0)) / (sum / n);
+  };
+  mag_out << "closed_form centre_tesla " << closed.center_x_tesla << " " << closed.center_y_tesla
+          << " theta_rad " << closed.theta_rad << " sigma " << closed.sigma << "\n";
+  mag_out << "radius_spread closed_form " << radius_spread([&](const Eigen::Vector2d& m) {
+    double x = 0.0, y = 0.0;
+    closed.Apply(m.x(), m.y(), &x, &y);
+    return std::hypot(x, y);
+  }) << " optimised "
+          << radius_spread(
+                 [&](const Eigen::Vector2d& m) { return mag.calibration.Correct(m).norm(); })
+          << "\n";
   summary << "[magnetometer]\n" << mag.summary.BriefReport() << "\n";
 
   // The drive as plain series.

@@ -471,6 +471,26 @@ MagCalibration3d InitialSphereFit(const std::vector<Eigen::Vector3d>& mag_tesla)
   return RobustInitialFit<3>(mag_tesla);
 }
 
+MagCalibration2d InitialFromClosedForm(const closed_form::MagCalibration& closed_form,
+                                       const std::vector<Eigen::Vector2d>& samples) {
+  if (!(closed_form.sigma > 0.0)) throw Error("closed-form soft iron has sigma <= 0");
+  const double c = std::cos(closed_form.theta_rad), s = std::sin(closed_form.theta_rad);
+  Eigen::Matrix2d rotation;
+  rotation << c, s, -s, c;  // R(theta)
+  const Eigen::Matrix2d w =
+      rotation.transpose() * Eigen::Vector2d(1.0, closed_form.sigma).asDiagonal() * rotation;
+  MagCalibration2d calibration;
+  calibration.hard_iron_tesla = {closed_form.center_x_tesla, closed_form.center_y_tesla};
+  calibration.soft_iron = w / std::sqrt(w.determinant());
+  std::vector<double> radii;
+  for (const auto& m : samples) {
+    if (m.allFinite()) radii.push_back(calibration.Correct(m).norm());
+  }
+  if (radii.empty()) throw Error("closed-form initial guess: no finite magnetometer sample");
+  calibration.field_tesla = Median(radii);
+  return calibration;
+}
+
 RollPitch RollPitchFromGravity(const Eigen::Vector3d& accel_mps2) {
   return {std::atan2(accel_mps2.y(), accel_mps2.z()),
           std::atan2(-accel_mps2.x(), std::hypot(accel_mps2.y(), accel_mps2.z()))};

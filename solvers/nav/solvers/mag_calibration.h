@@ -32,6 +32,7 @@
 #include <ceres/solver.h>
 #include <Eigen/Core>
 
+#include "nav/closed_form/magnetometer.h"
 #include "nav/solvers/observability.h"
 #include "nav/solvers/solver_settings.h"
 
@@ -129,6 +130,13 @@ MagCalibrationResult<3> FitMagEllipsoid(const std::vector<Eigen::Vector3d>& mag_
 // Degenerate directions (planar data in 3D) take the minimum-norm solution.
 MagCalibration2d InitialCircleFit(const std::vector<Eigen::Vector2d>& mag_tesla);
 MagCalibration3d InitialSphereFit(const std::vector<Eigen::Vector3d>& mag_tesla);
+
+// The closed-form (report) calibration as an initial guess: its map B S R(theta) (m - C) with
+// rotate-back gives the symmetric W = R(theta)^T diag(1, sigma) R(theta), normalised to det 1;
+// without rotate-back the rotation is dropped (it only shifts the heading). F is the median of
+// |W (m - C)| over `samples`.
+MagCalibration2d InitialFromClosedForm(const closed_form::MagCalibration& closed_form,
+                                       const std::vector<Eigen::Vector2d>& samples);
 
 // Tilt from gravity: the accelerometer's specific force at rest is f = R_lv^T (0, 0, g) with
 // R_lv = Ry(pitch) Rx(roll), so roll = atan2(f_y, f_z), pitch = atan2(-f_x, hypot(f_y, f_z)).
