@@ -1,6 +1,7 @@
 // `nav optimise` end to end: simulated donuts and city drive written as ROS1 bags (lab4 layout,
 // gauss), optimised, and the written estimates compared with the simulator's truth.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "common/test_support.h"
+#include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
@@ -84,6 +86,24 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
     ++lines;
   }
   EXPECT_GT(lines, 100);
+}
+
+TEST(OptimiseCommand, OptionErrorsBeforeAnyWork) {
+  const std::string dir = nav::testing::ScratchDir("OptimiseCommandErrors");
+  const std::vector<std::string> base = {
+      "--calibration", dir + "/absent.bag", "--drive", dir + "/absent.bag", "--out", dir + "/out"};
+  auto run_with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return cli::RunOptimise(args);
+  };
+  EXPECT_THROW(run_with({"--gps-mode", "sometimes"}), Error);
+  EXPECT_THROW(run_with({"--gps-mode", "outages", "--outage", "20-10"}), Error);
+  EXPECT_THROW(run_with({"--outage", "30:10"}), Error);
+  EXPECT_THROW(run_with({"--mag-fit", "round"}), Error);
+  EXPECT_THROW(run_with({"--linear-solver", "magic"}), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
+  EXPECT_THROW(run_with({}), Error);  // the files do not exist
 }
 
 }  // namespace

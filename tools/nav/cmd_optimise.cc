@@ -92,7 +92,20 @@ void WriteMagCalibration(std::ostream& out, const solvers::MagCalibrationResult<
   if (r.covariance) out << *r.covariance << "\n";
 }
 
+solvers::GpsMode ParseGpsMode(const std::string& name) {
+  if (name == "all") return solvers::GpsMode::kAll;
+  if (name == "outages") return solvers::GpsMode::kOutages;
+  if (name == "none") return solvers::GpsMode::kNone;
+  throw Error("unknown --gps-mode '" + name + "': expected all, outages or none");
+}
+
 int Optimise(const OptimiseOptions& o, const LoadOptions& load) {
+  // Option errors first, before anything is loaded or written.
+  const solvers::GpsMode gps_mode = ParseGpsMode(o.gps_mode);
+  std::vector<solvers::TimeWindow> outages;
+  for (const auto& text : o.outages) outages.push_back(ParseOutage(text));
+  solvers::ParseMagFitType(o.mag_fit);
+  solvers::MakeSolverOptions(o.solver);
   std::filesystem::create_directories(o.out_dir);
   std::ofstream summary = OpenOut(o.out_dir, "summary.txt");
 
@@ -247,13 +260,8 @@ int Optimise(const OptimiseOptions& o, const LoadOptions& load) {
   joint_options.gps_sigma_m = o.gps_sigma_m;
   joint_options.gps_loss = o.gps_loss;
   joint_options.mag_loss = o.heading_loss;
-  joint_options.gps_mode =
-      o.gps_mode == "all"       ? solvers::GpsMode::kAll
-      : o.gps_mode == "outages" ? solvers::GpsMode::kOutages
-      : o.gps_mode == "none"
-          ? solvers::GpsMode::kNone
-          : throw Error("unknown --gps-mode '" + o.gps_mode + "': expected all, outages or none");
-  for (const auto& text : o.outages) joint_options.outages.push_back(ParseOutage(text));
+  joint_options.gps_mode = gps_mode;
+  joint_options.outages = outages;
   joint_options.solver = o.solver;
   const auto joint =
       solvers::SmoothDrive({t, gyro_z, accel_x, mag_yaw, stationary, gps}, joint_options);
