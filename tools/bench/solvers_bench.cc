@@ -6,7 +6,15 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "nav/core/time.h"
+#include "nav/geo/geodesy.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/accel_bias.h"
+#include "nav/solvers/joint_smoother.h"
+#include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/yaw_smoother.h"
 
 namespace {
 
@@ -65,5 +73,129 @@ void BM_MagEllipsoidSym(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MagEllipsoidSym)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// A stop-and-go drive of `minutes` at 40 Hz (75 s cycles, as in the tests) with GPS speed.
+nav::solvers::AccelBiasInput StopAndGo(int minutes) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  nav::solvers::AccelBiasInput input;
+  double v = 0.0;
+  for (int k = 0; k < minutes * 2400; ++k) {
+    const double t = 0.025 * k, phase = std::fmod(t, 75.0);
+    const bool stopped = phase < 15.0 || phase >= 69.0;
+    const double a = phase >= 15.0 && phase < 23.0   ? 1.5
+                     : phase >= 63.0 && phase < 69.0 ? -2.0
+                                                     : 0.0;
+    input.time_s.push_back(t);
+    input.forward_accel_mps2.push_back(a + 0.1 + noise(rng));
+    input.stationary.push_back(stopped);
+    if (k % 40 == 0) input.gps_speed.push_back({t, v + noise(rng)});
+    v = std::max(0.0, v + a * 0.025);
+  }
+  return input;
+}
+
+void BM_SpeedAndBiasStops(benchmark::State& state) {
+  const auto input = StopAndGo(static_cast<int>(state.range(0)));
+  nav::solvers::AccelBiasOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::EstimateSpeedAndBias(input, options));
+  }
+}
+BENCHMARK(BM_SpeedAndBiasStops)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
+
+void BM_LeverArm(benchmark::State& state) {
+  std::vector<nav::solvers::LeverArmSample> samples;
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  for (int k = 0; k < state.range(0) * 2400; ++k) {
+    const double t = 0.025 * k;
+    const double w = 0.25 * std::sin(0.3 * t), wdot = 0.075 * std::cos(0.3 * t);
+    samples.push_back({w, wdot, 11.0, w * 11.0 + wdot * 0.35 + 0.08 + noise(rng)});
+  }
+  nav::solvers::LeverArmOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::EstimateLeverArm(samples, options));
+  }
+}
+BENCHMARK(BM_LeverArm)->Arg(10)->Unit(benchmark::kMillisecond);
+
+void BM_YawSmoother(benchmark::State& state) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> gyro_noise(0.0, 0.005), mag_noise(0.0, 0.035);
+  nav::solvers::YawSmootherInput input;
+  double yaw = 0.0;
+  for (int k = 0; k < state.range(0) * 2400; ++k) {
+    const double t = 0.025 * k, rate = 0.5 * std::sin(0.07 * t);
+    input.time_s.push_back(t);
+    input.gyro_z_radps.push_back(rate + 0.02 + gyro_noise(rng));
+    input.mag_yaw_enu_rad.push_back(std::remainder(yaw + mag_noise(rng), 2.0 * M_PI));
+    yaw += rate * 0.025;
+  }
+  nav::solvers::YawSmootherOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav::solvers::SmoothYaw(input, options));
+  }
+}
+BENCHMARK(BM_YawSmoother)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
+
+// A simulated city drive of `minutes` (laps of the route of the joint-smoother test) as smoother
+// input; the magnetometer calibrated by the closed-form circle fit of the drive itself.
+nav::solvers::JointSmootherInput CityDrive(int minutes) {
+  nav::sim::SimulationConfig config;
+  config.seed = 5;
+  config.raw_sentences = false;
+  config.duration_s = 60.0 * minutes;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps " +
+      std::to_string(minutes / 3 + 1) + "\n";
+  const auto sim = nav::sim::Simulate(config, nav::sim::ParseRouteText(route, "city", 13.0));
+  const auto& imu = sim.drive.imu.samples;
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& s : imu) xy.push_back(s.mag_tesla.head<2>());
+  const auto calibration = nav::solvers::InitialCircleFit(xy);
+  nav::solvers::JointSmootherInput input;
+  const double t0 = nav::NanosToSeconds(imu.front().time_ns);
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    input.time_s.push_back(nav::NanosToSeconds(imu[k].time_ns) - t0);
+    input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
+    input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    input.mag_yaw_enu_rad.push_back(nav::solvers::CalibratedYawEnu(calibration, xy[k]));
+    input.stationary.push_back(std::abs(sim.truth.samples[k].speed_mps) < 1e-3);
+  }
+  const auto& c = sim.truth.constants;
+  const nav::LocalEnu enu(c.origin_latitude_deg, c.origin_longitude_deg, c.origin_altitude_m);
+  for (const auto& fix : sim.drive.gps.fixes) {
+    const Eigen::Vector3d p = enu.Forward(fix.latitude_deg, fix.longitude_deg, fix.altitude_m);
+    input.gps.push_back({nav::NanosToSeconds(fix.time_ns) - t0, p.head<2>(), fix.hdop});
+  }
+  return input;
+}
+
+void BM_JointSmoother(benchmark::State& state) {
+  const auto input = CityDrive(static_cast<int>(state.range(0)));
+  nav::solvers::JointSmootherOptions options;
+  options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
+  options.gps_latency_s = 0.1;
+  int iterations = 0;
+  double linear_s = 0.0;
+  for (auto _ : state) {
+    const auto result = nav::solvers::SmoothDrive(input, options);
+    iterations = static_cast<int>(result.summary.iterations.size());
+    linear_s = result.summary.linear_solver_time_in_seconds;
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
+  state.counters["ceres_iterations"] = iterations;
+  state.counters["linear_solver_s"] = linear_s;
+}
+BENCHMARK(BM_JointSmoother)
+    ->Arg(10)
+    ->Arg(60)
+    ->Arg(240)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace

@@ -6,6 +6,7 @@ namespace nav::cli {
 int RunInspect(const std::vector<std::string>& args);
 int RunClosedForm(const std::vector<std::string>& args);
 int RunSimulate(const std::vector<std::string>& args);
+int RunOptimise(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
@@ -16,6 +17,10 @@ const std::vector<Command>& Commands() {
       {"closed-form",
        "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
        RunClosedForm},
+      {"optimise",
+       "the Ceres problems on a circles recording and a drive: magnetometer calibration, yaw, "
+       "speed and bias, lever arm, joint smoother",
+       RunOptimise},
   };
   return commands;
 }

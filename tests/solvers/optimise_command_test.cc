@@ -1,0 +1,110 @@
+// `nav optimise` end to end: simulated donuts and city drive written as ROS1 bags (lab4 layout,
+// gauss), optimised, and the written estimates compared with the simulator's truth.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/test_support.h"
+#include "nav/core/error.h"
+#include "nav/io/drive_tables.h"
+#include "nav/io/ros1_bag_writer.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+
+namespace nav::cli {
+int RunOptimise(const std::vector<std::string>& args);
+}
+
+namespace nav::solvers {
+namespace {
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+double ValueAfter(const std::string& text, const std::string& key) {
+  const auto at = text.find(key + " ");
+  if (at == std::string::npos) return std::nan("");
+  return std::stod(text.substr(at + key.size() + 1));
+}
+
+TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
+  const std::string dir = nav::testing::ScratchDir("OptimiseCommand");
+  sim::SimulationConfig config;
+  config.seed = 41;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
+  config.seed = 42;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps 2\n";
+  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13.0));
+  WriteRos1BagFile(dir + "/circles.bag", DriveToTables(donuts.drive));
+  WriteRos1BagFile(dir + "/drive.bag", DriveToTables(drive.drive));
+  const std::string out = dir + "/out";
+  ASSERT_EQ(cli::RunOptimise({"--calibration", dir + "/circles.bag", "--drive", dir + "/drive.bag",
+                              "--out", out, "--declination-deg", "-14"}),
+            0);
+  for (const char* name : {"mag_calibration.txt", "yaw.csv", "speed.csv", "lever_arm.txt",
+                           "trajectory.csv", "trajectory.tum", "summary.txt"}) {
+    EXPECT_FALSE(ReadText(out + "/" + name).empty()) << name;
+  }
+  const std::string mag = ReadText(out + "/mag_calibration.txt");
+  EXPECT_NE(mag.find("fit_type sym"), std::string::npos) << mag;
+  const auto spread_at = mag.find("radius_spread closed_form ");
+  ASSERT_NE(spread_at, std::string::npos) << mag;
+  std::istringstream spread(mag.substr(spread_at + 26));
+  double closed_spread = 0.0, optimised_spread = 0.0;
+  std::string word;
+  spread >> closed_spread >> word >> optimised_spread;
+  EXPECT_LT(optimised_spread, closed_spread) << mag;
+  const std::string lever = ReadText(out + "/lever_arm.txt");
+  const double x_c = ValueAfter(lever, "x_c_m");
+  std::cout << "[ metric ] nav optimise on simulated bags: x_c " << x_c << " m (truth "
+            << drive.truth.constants.lever_arm_m.x() << ")\n"
+            << lever;
+  EXPECT_NEAR(x_c, drive.truth.constants.lever_arm_m.x(), 0.1);
+  // The TUM trajectory has one line per keyframe, time x y z qx qy qz qw.
+  std::istringstream tum(ReadText(out + "/trajectory.tum"));
+  std::string line;
+  int lines = 0;
+  while (std::getline(tum, line)) {
+    std::istringstream fields(line);
+    double value = 0.0;
+    int count = 0;
+    while (fields >> value) ++count;
+    EXPECT_EQ(count, 8) << line;
+    ++lines;
+  }
+  EXPECT_GT(lines, 100);
+}
+
+TEST(OptimiseCommand, OptionErrorsBeforeAnyWork) {
+  const std::string dir = nav::testing::ScratchDir("OptimiseCommandErrors");
+  const std::vector<std::string> base = {
+      "--calibration", dir + "/absent.bag", "--drive", dir + "/absent.bag", "--out", dir + "/out"};
+  auto run_with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return cli::RunOptimise(args);
+  };
+  EXPECT_THROW(run_with({"--gps-mode", "sometimes"}), Error);
+  EXPECT_THROW(run_with({"--gps-mode", "outages", "--outage", "20-10"}), Error);
+  EXPECT_THROW(run_with({"--outage", "30:10"}), Error);
+  EXPECT_THROW(run_with({"--mag-fit", "round"}), Error);
+  EXPECT_THROW(run_with({"--linear-solver", "magic"}), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
+  EXPECT_THROW(run_with({}), Error);  // the files do not exist
+}
+
+}  // namespace
+}  // namespace nav::solvers
