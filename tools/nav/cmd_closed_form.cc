@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "closed_form_options.h"
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
@@ -24,17 +25,6 @@ using closed_form::OffsetSource;
 using closed_form::PitchSource;
 using closed_form::SoftIronAngleRule;
 
-// The names given on the command line / config file for the enum options.
-struct Choices {
-  std::string angle_rule = "asin";
-  std::string initial_yaw = "magnetometer";
-  std::string cf_mode = "report";
-  std::string pitch_source = "auto";
-  std::string offset_source = "stationary";
-  std::string alignment = "estimated";
-  std::string dr_yaw = "complementary";
-};
-
 template <typename T>
 T Choose(const std::string& option, const std::string& value,
          const std::vector<std::pair<std::string, T>>& table) {
@@ -46,7 +36,9 @@ T Choose(const std::string& option, const std::string& value,
   throw Error("--" + option + ": unknown value '" + value + "' (expected " + names + ")");
 }
 
-void Finish(const Choices& c, ClosedFormOptions& o) {
+}  // namespace
+
+void FinishClosedFormOptions(const ClosedFormChoices& c, ClosedFormOptions& o) {
   o.soft_iron.angle_rule = Choose<SoftIronAngleRule>(
       "soft-iron-angle", c.angle_rule,
       {{"asin", SoftIronAngleRule::kAsin}, {"atan2", SoftIronAngleRule::kAtan2}});
@@ -80,8 +72,8 @@ void Finish(const Choices& c, ClosedFormOptions& o) {
                                 {"onboard", DeadReckoningYaw::kOnboard}});
 }
 
-po::options_description PipelineOptions(ClosedFormOptions& o, Choices& c,
-                                        metrics::ClosedFormMetricsOptions& m) {
+po::options_description ClosedFormOptionsDescription(ClosedFormOptions& o, ClosedFormChoices& c,
+                                                     metrics::ClosedFormMetricsOptions& m) {
   po::options_description d("Closed-form pipeline (defaults: the report's values)");
   auto& sv = o.stationary;
   auto& fv = o.forward_velocity;
@@ -176,6 +168,8 @@ po::options_description PipelineOptions(ClosedFormOptions& o, Choices& c,
   return d;
 }
 
+namespace {
+
 void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
   for (const Warning& w : warnings) {
     std::cout << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
@@ -189,7 +183,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
   std::string out_dir, mounting;
   LoadOptions load;
   ClosedFormOptions options;
-  Choices choices;
+  ClosedFormChoices choices;
   metrics::ClosedFormMetricsOptions metric_options;
 
   po::options_description io("Input and output");
@@ -203,7 +197,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))
-      .add(PipelineOptions(options, choices, metric_options));
+      .add(ClosedFormOptionsDescription(options, choices, metric_options));
   po::variables_map values;
   if (!ParseCommandLine("closed-form",
                         "[--calibration CIRCLES_LOG]... [--drive DRIVE_LOG]... --out DIR", args,
@@ -211,7 +205,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
     return 0;
   }
   FinishLoadOptions(mounting, load);
-  Finish(choices, options);
+  FinishClosedFormOptions(choices, options);
   options.min_imu_rate_hz = load.min_imu_rate_hz;
 
   Drive circles;

@@ -1,7 +1,12 @@
 #include "nav/sim/truth_io.h"
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
 #include <memory>
+#include <sstream>
 
 #include <Eigen/Geometry>
 
@@ -114,6 +119,128 @@ void WriteGpsTruthCsv(const std::string& path, const Truth& truth) {
                  g.outlier ? 1 : 0);
   }
   Close(std::move(file), path);
+}
+
+}  // namespace nav::sim
+
+namespace nav::sim {
+namespace {
+
+std::vector<double> SplitNumbers(const std::string& text, const std::string& path,
+                                 std::uint64_t line) {
+  std::vector<double> values;
+  std::string cleaned = text;
+  for (char& c : cleaned) {
+    if (c == ',' || c == ';') c = ' ';
+  }
+  std::istringstream in(cleaned);
+  std::string token;
+  while (in >> token) {
+    char* end = nullptr;
+    const double value = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0') {
+      throw FileErrorAtLine(path, line, "expected a number, got '" + token + "'");
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+// One '# key = value' line into the constants (unknown keys are ignored).
+void ReadConstant(const std::string& key, const std::vector<double>& v, const std::string& path,
+                  std::uint64_t line, TruthConstants* c) {
+  auto need = [&](std::size_t n) {
+    if (v.size() != n) {
+      throw FileErrorAtLine(path, line,
+                            "constant '" + key + "': expected " + std::to_string(n) + " values");
+    }
+  };
+  auto vec3 = [&](Eigen::Vector3d* out) { need(3), *out = Eigen::Vector3d(v[0], v[1], v[2]); };
+  if (key == "seed") need(1), c->seed = static_cast<std::uint64_t>(v[0]);
+  if (key == "origin_lat_deg") need(1), c->origin_latitude_deg = v[0];
+  if (key == "origin_lon_deg") need(1), c->origin_longitude_deg = v[0];
+  if (key == "origin_alt_m") need(1), c->origin_altitude_m = v[0];
+  if (key == "lever_arm_m") vec3(&c->lever_arm_m);
+  if (key == "mount_roll_deg") need(1), c->mount_roll_rad = v[0] * kDegToRad;
+  if (key == "mount_pitch_deg") need(1), c->mount_pitch_rad = v[0] * kDegToRad;
+  if (key == "mount_yaw_deg") need(1), c->mount_yaw_rad = v[0] * kDegToRad;
+  if (key == "accel_scale") vec3(&c->accel_scale);
+  if (key == "gyro_scale") vec3(&c->gyro_scale);
+  if (key == "hard_iron_tesla") vec3(&c->hard_iron_tesla);
+  if (key == "earth_field_enu_tesla") vec3(&c->earth_field_enu_tesla);
+  if (key == "declination_deg") need(1), c->declination_rad = v[0] * kDegToRad;
+  if (key == "gravity_mps2") need(1), c->gravity_mps2 = v[0];
+  if (key == "gps_latency_s") need(1), c->gps_latency_s = v[0];
+  if (key == "imu_rate_hz") need(1), c->imu_rate_hz = v[0];
+  if (key == "soft_iron") {
+    need(9);
+    c->soft_iron << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
+  }
+}
+
+}  // namespace
+
+Truth ReadTruthCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot open for reading");
+  Truth truth;
+  std::string text;
+  std::uint64_t line = 0;
+  std::map<std::string, std::size_t> column;
+  const char* const kNeeded[] = {"time_ns",           "east_m",
+                                 "north_m",           "up_m",
+                                 "yaw_enu_rad",       "pitch_rad",
+                                 "roll_rad",          "speed_mps",
+                                 "accel_bias_x_mps2", "accel_bias_y_mps2",
+                                 "accel_bias_z_mps2", "gyro_bias_x_radps",
+                                 "gyro_bias_y_radps", "gyro_bias_z_radps"};
+  while (std::getline(in, text)) {
+    ++line;
+    if (!text.empty() && text.back() == '\r') text.pop_back();
+    if (text.empty()) continue;
+    if (text[0] == '#') {
+      const auto eq = text.find('=');
+      if (eq == std::string::npos) continue;  // the title line
+      std::string key = text.substr(1, eq - 1);
+      key.erase(0, key.find_first_not_of(' '));
+      key.erase(key.find_last_not_of(' ') + 1);
+      ReadConstant(key, SplitNumbers(text.substr(eq + 1), path, line), path, line,
+                   &truth.constants);
+      continue;
+    }
+    if (column.empty()) {  // the header
+      std::istringstream header(text);
+      std::string name;
+      for (std::size_t i = 0; std::getline(header, name, ','); ++i) column[name] = i;
+      for (const char* needed : kNeeded) {
+        if (!column.count(needed)) {
+          throw FileErrorAtLine(path, line, std::string("header has no column '") + needed + "'");
+        }
+      }
+      continue;
+    }
+    const std::vector<double> v = SplitNumbers(text, path, line);
+    if (v.size() != column.size()) {
+      throw FileErrorAtLine(
+          path, line,
+          "expected " + std::to_string(column.size()) + " fields, got " + std::to_string(v.size()));
+    }
+    auto at = [&](const char* name) { return v[column.at(name)]; };
+    TruthSample s;
+    // time_ns exactly (a double would round it to ~0.3 us).
+    s.time_ns = column.at("time_ns") == 0 ? std::stoll(text.substr(0, text.find(',')))
+                                          : static_cast<TimeNs>(std::llround(at("time_ns")));
+    s.position_enu_m = {at("east_m"), at("north_m"), at("up_m")};
+    s.yaw_enu_rad = at("yaw_enu_rad");
+    s.pitch_rad = at("pitch_rad");
+    s.roll_rad = at("roll_rad");
+    s.speed_mps = at("speed_mps");
+    s.accel_bias_mps2 = {at("accel_bias_x_mps2"), at("accel_bias_y_mps2"), at("accel_bias_z_mps2")};
+    s.gyro_bias_radps = {at("gyro_bias_x_radps"), at("gyro_bias_y_radps"), at("gyro_bias_z_radps")};
+    truth.samples.push_back(s);
+  }
+  if (column.empty()) throw FileError(path, "no header line: not a nav truth.csv");
+  return truth;
 }
 
 }  // namespace nav::sim

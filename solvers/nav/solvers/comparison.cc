@@ -1,0 +1,372 @@
+#include "nav/solvers/comparison.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <Eigen/SVD>
+
+#include "nav/core/units.h"
+#include "nav/geo/geodesy.h"
+#include "nav/metrics/sim_truth.h"
+#include "nav/signal/signal.h"
+
+namespace nav::solvers {
+
+namespace {
+
+std::string Number(double value) {
+  if (!std::isfinite(value)) return "nan";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+  return buffer;
+}
+
+std::string Pad(const std::string& text, std::size_t width) {
+  return text + std::string(width > text.size() ? width - text.size() : 0, ' ');
+}
+
+}  // namespace
+
+const ComparisonRow* ComparisonTable::Find(const std::string& group,
+                                           const std::string& metric) const {
+  for (const ComparisonRow& row : rows) {
+    if (row.group == group && row.metric == metric) return &row;
+  }
+  return nullptr;
+}
+
+std::string ComparisonTable::ToCsv() const {
+  std::ostringstream s;
+  s << "group,metric,unit,closed_form,optimised\n";
+  for (const ComparisonRow& r : rows) {
+    s << r.group << ',' << r.metric << ',' << r.unit << ',' << Number(r.closed_form) << ','
+      << Number(r.optimised) << '\n';
+  }
+  return s.str();
+}
+
+std::string ComparisonTable::ToText() const {
+  std::size_t w_group = 5, w_metric = 6, w_unit = 4, w_closed = 11;
+  for (const ComparisonRow& r : rows) {
+    w_group = std::max(w_group, r.group.size());
+    w_metric = std::max(w_metric, r.metric.size());
+    w_unit = std::max(w_unit, r.unit.size());
+    w_closed = std::max(w_closed, Number(r.closed_form).size());
+  }
+  std::ostringstream s;
+  s << Pad("group", w_group) << "  " << Pad("metric", w_metric) << "  " << Pad("unit", w_unit)
+    << "  " << Pad("closed_form", w_closed) << "  optimised\n";
+  for (const ComparisonRow& r : rows) {
+    s << Pad(r.group, w_group) << "  " << Pad(r.metric, w_metric) << "  " << Pad(r.unit, w_unit)
+      << "  " << Pad(Number(r.closed_form), w_closed) << "  " << Number(r.optimised) << '\n';
+  }
+  return s.str();
+}
+
+std::string ComparisonTable::ToMarkdown() const {
+  std::ostringstream s;
+  s << "| group | metric | unit | closed-form | optimised |\n|---|---|---|---:|---:|\n";
+  for (const ComparisonRow& r : rows) {
+    s << "| " << r.group << " | " << r.metric << " | " << r.unit << " | " << Number(r.closed_form)
+      << " | " << Number(r.optimised) << " |\n";
+  }
+  return s.str();
+}
+
+metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised) {
+  return [&optimised](const metrics::Outage& outage, const std::vector<double>& t_s) {
+    JointSmootherOptions options = optimised.joint_options;
+    options.gps_mode = GpsMode::kOutages;
+    options.outages = {{outage.start_s, outage.end_s}};
+    const JointSmootherResult joint = SmoothDrive(optimised.JointInput(), options);
+    std::vector<metrics::Position2d> out;
+    for (double time : t_s) {
+      const Eigen::Vector2d p = joint.PositionAt(time);
+      out.push_back({p.x(), p.y()});
+    }
+    return out;
+  };
+}
+
+namespace {
+
+using closed_form::ClosedFormResult;
+
+std::vector<double> Map(const std::vector<double>& t, const std::function<double(double)>& f) {
+  std::vector<double> out;
+  out.reserve(t.size());
+  for (double time : t) out.push_back(f(time));
+  return out;
+}
+
+struct Series2d {
+  std::vector<double> east_m, north_m;
+};
+Series2d JointPositions(const JointSmootherResult& joint, const std::vector<double>& t) {
+  Series2d out;
+  for (double time : t) {
+    const Eigen::Vector2d p = joint.PositionAt(time);
+    out.east_m.push_back(p.x());
+    out.north_m.push_back(p.y());
+  }
+  return out;
+}
+
+struct GpsRef {
+  std::vector<double> t_s, east_m, north_m;
+};
+GpsRef OptimisedGps(const OptimiseResult& o) {
+  GpsRef ref;
+  for (const auto& fix : o.gps) {
+    ref.t_s.push_back(fix.time_s);
+    ref.east_m.push_back(fix.enu_m.x());
+    ref.north_m.push_back(fix.enu_m.y());
+  }
+  return ref;
+}
+
+void AddHeading(ComparisonTable& table, const ClosedFormResult& c, const std::string& name,
+                const std::vector<double>& closed_yaw, const std::vector<double>& optimised_t,
+                const std::vector<double>& optimised_yaw, const metrics::HeadingOptions& options) {
+  const auto& course = c.gps_velocity;
+  const metrics::HeadingMetrics hc = metrics::HeadingAgainstCourse(
+      c.imu.t_s, closed_yaw, course.t_s, course.course_enu_rad, course.speed_mps, options);
+  const metrics::HeadingMetrics ho = metrics::HeadingAgainstCourse(
+      optimised_t, optimised_yaw, course.t_s, course.course_enu_rad, course.speed_mps, options);
+  table.Add("heading", name + "_rms", "deg", hc.rms_deg, ho.rms_deg);
+  table.Add("heading", name + "_p95", "deg", hc.p95_deg, ho.p95_deg);
+  table.Add("heading", name + "_count", "-", static_cast<double>(hc.count),
+            static_cast<double>(ho.count));
+}
+
+void AddSpeed(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
+              const metrics::HeadingOptions& heading) {
+  // Against the plausible GPS intervals only (the heading metric's outlier rule).
+  const std::vector<bool> plausible = metrics::PlausibleGpsIntervals(
+      c.gps_velocity.t_s, c.gps_velocity.speed_mps, heading.max_speed_change_mps2);
+  std::vector<double> ref_t, ref_v;
+  for (std::size_t i = 0; i < plausible.size(); ++i) {
+    if (!plausible[i]) continue;
+    ref_t.push_back(c.gps_velocity.t_s[i]);
+    ref_v.push_back(c.gps_velocity.speed_mps[i]);
+  }
+  const auto closed =
+      metrics::SpeedAgainstReference(c.imu.t_s, c.forward_velocity.speed_mps, ref_t, ref_v);
+  const auto speed = metrics::SpeedAgainstReference(o.t_s, o.speed_series_mps, ref_t, ref_v);
+  const auto joint = metrics::SpeedAgainstReference(
+      o.t_s,
+      Map(o.t_s,
+          [&](double t) {
+            return signal::InterpolateOne(o.joint.keyframe_time_s, o.joint.speed_mps, t);
+          }),
+      ref_t, ref_v);
+  table.Add("speed", "rmse", "m/s", closed.rmse_mps, speed.rmse_mps);
+  table.Add("speed", "mean_error", "m/s", closed.mean_error_mps, speed.mean_error_mps);
+  table.Add("speed", "rmse_joint", "m/s", closed.rmse_mps, joint.rmse_mps);
+}
+
+// GPS-free from the end of the closed-form alignment stretch: the closed-form aligned dead
+// reckoning, and the joint smoother with every fix from there on withheld.
+void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
+              const metrics::DriftOptions& options) {
+  const auto& dr = c.dead_reckoning;
+  if (!dr.aligned || c.gps.size() < 2 || o.gps.size() < 2) return;
+  const double start = std::isfinite(dr.alignment_end_s) ? dr.alignment_end_s : c.gps.t_s.front();
+  const metrics::DriftMetrics closed =
+      metrics::DriftAgainstReference(c.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, c.gps.t_s,
+                                     c.gps.east_m, c.gps.north_m, start, options);
+  JointSmootherOptions joint_options = o.joint_options;
+  joint_options.gps_mode = GpsMode::kOutages;
+  joint_options.outages = {{start, o.t_s.back() + 1.0}};
+  const JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options);
+  const Series2d p = JointPositions(joint, o.t_s);
+  const GpsRef ref = OptimisedGps(o);
+  const metrics::DriftMetrics optimised = metrics::DriftAgainstReference(
+      o.t_s, p.east_m, p.north_m, ref.t_s, ref.east_m, ref.north_m, start, options);
+  for (std::size_t h = 0; h < closed.horizons_s.size(); ++h) {
+    table.Add("dead_reckoning", "error_at_" + Number(closed.horizons_s[h]) + "s", "m",
+              closed.error_m[h], optimised.error_m[h]);
+  }
+  table.Add("dead_reckoning", "final_error", "m", closed.final_error_m, optimised.final_error_m);
+  table.Add("dead_reckoning", "final_error_percent", "%", closed.final_error_percent,
+            optimised.final_error_percent);
+}
+
+void AddOutages(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
+                const metrics::OutageOptions& options) {
+  if (c.gps.size() < 2 || o.gps.size() < 2) return;
+  const auto closed = metrics::OutageErrors(c.gps.t_s, c.gps.east_m, c.gps.north_m,
+                                            metrics::DeadReckoningOutageEstimator(c), options);
+  const GpsRef ref = OptimisedGps(o);
+  const auto optimised =
+      metrics::OutageErrors(ref.t_s, ref.east_m, ref.north_m, JointOutageEstimator(o), options);
+  for (std::size_t i = 0; i < closed.size() && i < optimised.size(); ++i) {
+    const std::string name = "outage_" + Number(closed[i].duration_s) + "s";
+    table.Add("gps_outage", name + "_count", "-", static_cast<double>(closed[i].outages),
+              static_cast<double>(optimised[i].outages));
+    table.Add("gps_outage", name + "_mean", "m", closed[i].mean_error_m, optimised[i].mean_error_m);
+    table.Add("gps_outage", name + "_max", "m", closed[i].max_error_m, optimised[i].max_error_m);
+  }
+}
+
+// On the closed-form's circles arrays: CV of the calibrated horizontal magnitude and the heading
+// RMS against the integrated gyro (offset and linear drift removed), per calibration.
+void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o) {
+  if (!c.calibrated) return;
+  const closed_form::ImuArrays& circles = c.circles;
+  const std::vector<double> gyro = signal::CumulativeTrapezoid(circles.t_s, circles.gyro_z_radps);
+  const closed_form::MagYawResult yaw = closed_form::MagnetometerYaw(
+      circles.mag_x_tesla, circles.mag_y_tesla, c.calibration.calibration);
+  std::vector<double> x, y, yaw_opt;
+  for (std::size_t k = 0; k < circles.size(); ++k) {
+    const Eigen::Vector2d m(circles.mag_x_tesla[k], circles.mag_y_tesla[k]);
+    const Eigen::Vector2d corrected = o.mag.calibration.Correct(m);
+    x.push_back(corrected.x());
+    y.push_back(corrected.y());
+    yaw_opt.push_back(m.allFinite() ? CalibratedYawEnu(o.mag.calibration, m) : kNaN);
+  }
+  const metrics::MagQuality closed =
+      metrics::MagnetometerQuality(yaw.calibrated_x_tesla, yaw.calibrated_y_tesla, circles.t_s,
+                                   yaw.calibrated_yaw_enu_rad, gyro);
+  const metrics::MagQuality optimised =
+      metrics::MagnetometerQuality(x, y, circles.t_s, signal::Unwrap(yaw_opt), gyro);
+  table.Add("magnetometer", "circles_cv", "-", closed.cv, optimised.cv);
+  table.Add("magnetometer", "circles_heading_rms_vs_gyro", "deg", closed.heading_rms_deg,
+            optimised.heading_rms_deg);
+}
+
+void AddConstants(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o) {
+  const auto& cal = c.calibration.calibration;
+  table.Add("constant", "hard_iron_x", "T", cal.center_x_tesla,
+            o.mag.calibration.hard_iron_tesla.x());
+  table.Add("constant", "hard_iron_y", "T", cal.center_y_tesla,
+            o.mag.calibration.hard_iron_tesla.y());
+  const double x_c = o.lever ? o.lever->x_c_m : kNaN;
+  table.Add("constant", "x_c", "m", c.lever_arm.x_c_m, x_c);
+  table.Add("constant", "x_c_ci95_low", "m", kNaN, o.lever ? o.lever->x_c_ci95_low_m : kNaN);
+  table.Add("constant", "x_c_ci95_high", "m", kNaN, o.lever ? o.lever->x_c_ci95_high_m : kNaN);
+}
+
+// Axis ratio of an ellipse mapped by a 2x2 matrix: largest / smallest singular value.
+double AxisRatio(const Eigen::Matrix2d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(m);
+  return svd.singularValues()(0) / svd.singularValues()(1);
+}
+
+// The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
+// one's (ENU about its first fix).
+void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
+              const sim::Truth& truth) {
+  const sim::TruthConstants& k = truth.constants;
+  const double field = k.earth_field_enu_tesla.norm();
+  const Eigen::Vector2d hard_true = k.hard_iron_tesla.head<2>();
+  const Eigen::Vector2d hard_closed(c.calibration.calibration.center_x_tesla,
+                                    c.calibration.calibration.center_y_tesla);
+  const Eigen::Vector2d hard_opt = o.mag.calibration.hard_iron_tesla;
+  table.Add("truth", "hard_iron_error", "T", (hard_closed - hard_true).norm(),
+            (hard_opt - hard_true).norm());
+  table.Add("truth", "hard_iron_error_of_field", "%",
+            100.0 * (hard_closed - hard_true).norm() / field,
+            100.0 * (hard_opt - hard_true).norm() / field);
+  const double ratio_true = AxisRatio(k.soft_iron.topLeftCorner<2, 2>());
+  table.Add("truth", "soft_iron_axis_ratio_error", "-",
+            c.calibration.calibration.sigma - ratio_true,
+            AxisRatio(o.mag.calibration.soft_iron) - ratio_true);
+  const double x_c_true = k.lever_arm_m.x();
+  table.Add("truth", "x_c_error", "m", c.lever_arm.x_c_m - x_c_true,
+            o.lever ? o.lever->x_c_m - x_c_true : kNaN);
+  table.Add("truth", "x_c_ci95_contains_truth", "bool", kNaN,
+            o.lever ? (o.lever->x_c_ci95_low_m <= x_c_true && x_c_true <= o.lever->x_c_ci95_high_m)
+                    : kNaN);
+
+  // Truth in both frames.
+  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  metrics::Truth closed_truth =
+      metrics::TruthFromSimulation(truth, c.t0_ns, Eigen::Vector2d::Zero());
+  metrics::Truth opt_truth = closed_truth;
+  const bool frames = c.gps.size() >= 1 && o.gps_origin_lla.allFinite();
+  std::unique_ptr<LocalEnu> opt_enu;
+  if (frames) {
+    opt_enu = std::make_unique<LocalEnu>(o.gps_origin_lla.x(), o.gps_origin_lla.y(),
+                                         o.gps_origin_lla.z());
+  }
+  for (std::size_t i = 0; i < truth.samples.size() && frames; ++i) {
+    const Eigen::Vector3d lla = sim_enu.Reverse(truth.samples[i].position_enu_m);
+    const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
+    closed_truth.east_m[i] = utm.easting_m - c.gps.origin_easting_m;
+    closed_truth.north_m[i] = utm.northing_m - c.gps.origin_northing_m;
+    const Eigen::Vector3d enu = opt_enu->Forward(lla.x(), lla.y(), lla.z());
+    opt_truth.east_m[i] = enu.x();
+    opt_truth.north_m[i] = enu.y();
+  }
+  auto heading = [&](const std::string& name, const std::vector<double>& closed_yaw,
+                     const std::vector<double>& opt_yaw) {
+    const auto hc = metrics::AgainstTruth(closed_truth, c.imu.t_s, closed_yaw, {}, {}, {});
+    const auto ho = metrics::AgainstTruth(opt_truth, o.t_s, opt_yaw, {}, {}, {});
+    table.Add("truth", "heading_" + name + "_rms", "deg", hc.heading_rms_deg, ho.heading_rms_deg);
+  };
+  if (c.has_mag)
+    heading("mag", c.mag_yaw.calibrated_yaw_enu_rad, signal::Unwrap(o.mag_yaw_enu_rad));
+  heading("fused", c.complementary.yaw_enu_rad,
+          signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })));
+  heading("full", c.DeadReckoningYawSeries(),
+          signal::Unwrap(Map(o.t_s, [&](double t) { return o.joint.YawAt(t); })));
+  const auto sc =
+      metrics::AgainstTruth(closed_truth, c.imu.t_s, {}, c.forward_velocity.speed_mps, {}, {});
+  const auto so = metrics::AgainstTruth(opt_truth, o.t_s, {}, o.speed_series_mps, {}, {});
+  table.Add("truth", "speed_rmse", "m/s", sc.speed_rmse_mps, so.speed_rmse_mps);
+  if (!frames) return;
+  // Position: the closed-form's GPS-aligned dead reckoning against the joint smoother (all GPS).
+  const Series2d joint = JointPositions(o.joint, o.t_s);
+  const auto pc =
+      metrics::AgainstTruth(closed_truth, c.imu.t_s, {}, {}, c.dead_reckoning.east_aligned_m,
+                            c.dead_reckoning.north_aligned_m);
+  const auto po = metrics::AgainstTruth(opt_truth, o.t_s, {}, {}, joint.east_m, joint.north_m);
+  table.Add("truth", "position_rms", "m", pc.position_rms_m, po.position_rms_m);
+  // The GPS fixes themselves, for scale (the same fixes in both frames).
+  const GpsRef ref = OptimisedGps(o);
+  std::vector<double> distance;
+  for (std::size_t i = 0; i < ref.t_s.size(); ++i) {
+    const double e = signal::InterpolateOne(opt_truth.t_s, opt_truth.east_m, ref.t_s[i]);
+    const double n = signal::InterpolateOne(opt_truth.t_s, opt_truth.north_m, ref.t_s[i]);
+    const double d = std::hypot(ref.east_m[i] - e, ref.north_m[i] - n);
+    if (std::isfinite(d)) distance.push_back(d);
+  }
+  const double gps_rms = signal::Rms(distance);
+  table.Add("truth", "gps_fix_position_rms", "m", gps_rms, gps_rms);
+}
+
+}  // namespace
+
+ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
+                                              const OptimiseResult& optimised,
+                                              const CompareOptions& options,
+                                              const sim::Truth* truth) {
+  ComparisonTable table;
+  const auto& c = closed;
+  const auto& o = optimised;
+  const bool has_gps = c.gps.size() >= 2 && o.gps.size() >= 2;
+  if (has_gps) {
+    if (c.has_mag) {
+      AddHeading(table, c, "mag", c.mag_yaw.calibrated_yaw_enu_rad, o.t_s,
+                 signal::Unwrap(o.mag_yaw_enu_rad), options.metrics.heading);
+    }
+    AddHeading(table, c, "fused", c.complementary.yaw_enu_rad, o.t_s,
+               signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })),
+               options.metrics.heading);
+    AddHeading(table, c, "full", c.DeadReckoningYawSeries(), o.t_s,
+               signal::Unwrap(Map(o.t_s, [&](double t) { return o.joint.YawAt(t); })),
+               options.metrics.heading);
+    AddSpeed(table, c, o, options.metrics.heading);
+    AddDrift(table, c, o, options.metrics.drift);
+    if (options.outages) AddOutages(table, c, o, options.metrics.outage);
+  }
+  AddMagQuality(table, c, o);
+  AddConstants(table, c, o);
+  if (truth != nullptr) AddTruth(table, c, o, *truth);
+  return table;
+}
+
+}  // namespace nav::solvers

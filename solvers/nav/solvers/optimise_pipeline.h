@@ -1,0 +1,78 @@
+// The chain of Ceres problems `nav optimise` and `nav compare` run on a circles recording and a
+// drive (docs/solvers.md):
+//   1. magnetometer calibration on the circles (2D, horizontal components), started from the
+//      closed-form (report) calibration,
+//   2. yaw + gyro bias (gyro and calibrated magnetometer),
+//   3. forward speed + accelerometer bias segments (stops, GPS speed),
+//   4. lever arm x_c (lateral accelerometer, yaw rate, the speed of 3),
+//   5. the joint planar smoother (GPS: all / outages / none).
+// Inputs and series are kept so a caller can re-solve the joint smoother (e.g. with GPS outages).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nav/closed_form/magnetometer.h"
+#include "nav/core/drive.h"
+#include "nav/solvers/accel_bias.h"
+#include "nav/solvers/joint_smoother.h"
+#include "nav/solvers/lever_arm.h"
+#include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/yaw_smoother.h"
+
+namespace nav::solvers {
+
+struct OptimiseSettings {
+  std::string mag_fit = "auto";
+  double mag_noise_density = 1.4e-8;  // [T/sqrt(Hz)]
+  LossSettings mag_loss{"huber", 3.0};
+  LossSettings heading_loss{"cauchy", 2.0};
+  LossSettings gps_loss{"huber", 2.0};
+  double declination_deg = -14.0;  // east positive [deg]
+  int keyframe_stride = 8;
+  double gps_sigma_m = 2.0;  // per axis at HDOP 1 [m]
+  std::string gps_mode = "all";
+  std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
+  SolverSettings solver;
+};
+
+// "START:END" seconds, END > START; throws nav::Error otherwise.
+TimeWindow ParseOutageWindow(const std::string& text);
+// all, outages or none; throws nav::Error otherwise.
+GpsMode ParseGpsMode(const std::string& name);
+// Throws nav::Error on any bad option (GPS mode, outages, fit type, solver), before any work.
+void CheckOptimiseSettings(const OptimiseSettings& settings);
+
+struct OptimiseResult {
+  // 1. Magnetometer.
+  std::vector<Eigen::Vector2d> circle_xy_tesla;  // horizontal circles samples
+  closed_form::MagCalibration closed_form_mag;   // the initial guess (atan2 rule, rotate-back)
+  MagCalibrationResult<2> mag;
+  // The drive as plain series, times in seconds from its first IMU sample t0_ns.
+  TimeNs t0_ns = 0;
+  double imu_dt_s = 0.0;
+  std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad;
+  std::vector<PlanarGpsFix> gps;                                     // ENU about the first fix
+  Eigen::Vector3d gps_origin_lla = Eigen::Vector3d::Constant(kNaN);  // its lat/lon [deg], alt [m]
+  std::vector<SpeedFix> gps_speed;
+  std::vector<bool> stationary;
+  // 2-5.
+  YawSmootherResult yaw;
+  AccelBiasResult speed;
+  std::vector<double> speed_series_mps;  // speed of 3 at every IMU time
+  std::optional<LeverArmResult> lever;   // empty when not estimable (lever_message says why)
+  std::string lever_message;
+  double lever_mean_of_ratio_m = kNaN;
+  JointSmootherOptions joint_options;
+  JointSmootherResult joint;
+  JointSmootherInput JointInput() const {
+    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_enu_rad, stationary, gps};
+  }
+};
+
+// Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
+OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
+                                   const OptimiseSettings& settings);
+
+}  // namespace nav::solvers
