@@ -13,6 +13,7 @@
 #include "nav/core/error.h"
 #include "nav/core/time.h"
 #include "nav/core/units.h"
+#include "nav/sim/imu_model.h"
 
 namespace nav::sim {
 namespace {
@@ -240,6 +241,8 @@ Truth ReadTruthCsv(const std::string& path) {
     truth.samples.push_back(s);
   }
   if (column.empty()) throw FileError(path, "no header line: not a nav truth.csv");
+  const TruthConstants& c = truth.constants;
+  truth.constants.mount = MountRotation(c.mount_roll_rad, c.mount_pitch_rad, c.mount_yaw_rad);
   return truth;
 }
 

@@ -261,7 +261,12 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
               const sim::Truth& truth) {
   const sim::TruthConstants& k = truth.constants;
   const double field = k.earth_field_enu_tesla.norm();
-  const Eigen::Vector2d hard_true = k.hard_iron_tesla.head<2>();
+  // What a 2D fit of the horizontal components can determine on level circles: with the case
+  // reading m = S M^T R_z(psi)^T f + h (M the mount, case -> vehicle), the centre of the ellipse
+  // is (h + S M^T (0, 0, f_up))_xy and its shape the map (S M^T)_xy,xy of the horizontal field.
+  const Eigen::Matrix3d map = k.soft_iron * k.mount.transpose();
+  const Eigen::Vector2d hard_true =
+      (k.hard_iron_tesla + map * Eigen::Vector3d(0.0, 0.0, k.earth_field_enu_tesla.z())).head<2>();
   const Eigen::Vector2d hard_closed(c.calibration.calibration.center_x_tesla,
                                     c.calibration.calibration.center_y_tesla);
   const Eigen::Vector2d hard_opt = o.mag.calibration.hard_iron_tesla;
@@ -270,7 +275,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "hard_iron_error_of_field", "%",
             100.0 * (hard_closed - hard_true).norm() / field,
             100.0 * (hard_opt - hard_true).norm() / field);
-  const double ratio_true = AxisRatio(k.soft_iron.topLeftCorner<2, 2>());
+  const double ratio_true = AxisRatio(map.topLeftCorner<2, 2>());
   table.Add("truth", "soft_iron_axis_ratio_error", "-",
             c.calibration.calibration.sigma - ratio_true,
             AxisRatio(o.mag.calibration.soft_iron) - ratio_true);
@@ -317,6 +322,9 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
       metrics::AgainstTruth(closed_truth, c.imu.t_s, {}, c.forward_velocity.speed_mps, {}, {});
   const auto so = metrics::AgainstTruth(opt_truth, o.t_s, {}, o.speed_series_mps, {}, {});
   table.Add("truth", "speed_rmse", "m/s", sc.speed_rmse_mps, so.speed_rmse_mps);
+  const auto sj =
+      metrics::AgainstTruth(opt_truth, o.joint.keyframe_time_s, {}, o.joint.speed_mps, {}, {});
+  table.Add("truth", "speed_rmse_joint", "m/s", sc.speed_rmse_mps, sj.speed_rmse_mps);
   if (!frames) return;
   // Position: the closed-form's GPS-aligned dead reckoning against the joint smoother (all GPS).
   const Series2d joint = JointPositions(o.joint, o.t_s);

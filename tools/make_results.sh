@@ -1,0 +1,193 @@
+#!/usr/bin/env bash
+# Rewrites docs/results.md: `nav compare` (closed-form vs optimised, docs/solvers.md) on simulated
+# drives with ground truth (the embedded default data and drives simulated here with
+# `nav simulate`) and on the real data of ../shared/datasets/real, and the verdict on each of
+# issue 6's targets computed from the measured numbers. Everything below the line
+# "<!-- discussion -->" in docs/results.md is kept as it is (hand-written discussion).
+#   bash tools/make_results.sh [path/to/nav] [path/to/shared]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+nav="$(cd "$(dirname "${1:-$root/build/tools/nav}")" && pwd)/$(basename "${1:-$root/build/tools/nav}")"
+shared="${2:-$root/../shared}"
+real="$shared/datasets/real"
+out="$root/docs/results.md"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+cd "$root"
+
+sections="$work/sections.md"
+verdicts="$work/verdicts.md"
+: >"$sections"
+
+# run NAME TITLE ARGS...: nav compare into $work/NAME, its table appended to the sections. The
+# command is quoted with the machine's folders replaced by $WORK / $SHARED.
+run() {
+  local name="$1" title="$2"
+  shift 2
+  "$nav" compare "$@" --out "$work/$name" --markdown >"$work/$name.log" 2>&1 ||
+    { cat "$work/$name.log"; exit 1; }
+  {
+    echo "### $title"
+    echo
+    echo '```'
+    echo "nav compare $*" | sed -e "s|$work|\$WORK|g" -e "s|$shared|\$SHARED|g" -e "s|$root/||g"
+    echo '```'
+    echo
+    grep '^warning' "$work/$name.log" | sed 's/^/    /' || true
+    cat "$work/$name/comparison.md"
+    echo
+  } >>"$sections"
+}
+
+# Simulated drives: circles and drive from the same car (same constants), different seeds.
+simulate() {  # simulate NAME SEED ROUTE_ARGS...
+  local name="$1" seed="$2"
+  shift 2
+  "$nav" simulate --donuts --seed "$seed" --out "$work/$name" --name circles >/dev/null
+  "$nav" simulate "$@" --seed "$((seed + 1))" --truth-every 4 --out "$work/$name" --name drive \
+    >/dev/null
+}
+cat >"$work/ring_route.txt" <<'ROUTE'
+yaw_deg 0
+speed 14
+straight 400
+turn left 20 90
+straight 600
+stop 10
+roundabout 15 270
+straight 300
+uturn right 12
+straight 500
+turn right 25 90
+straight 400
+stop 8
+laps 2
+ROUTE
+
+sim_names=(default)
+run default "Simulated: embedded default data (datasets/default, ~15 min city loop)" \
+  --calibration datasets/default/circles.bag --drive datasets/default/drive.bag \
+  --truth datasets/default/drive.truth.csv
+simulate city 11 --route datasets/default/drive_route.txt
+sim_names+=(city)
+run city "Simulated: default route, seeds 11 (circles) / 12 (drive), simulator defaults" \
+  --calibration "$work/city/circles.bag" --drive "$work/city/drive.bag" \
+  --truth "$work/city/drive.truth.csv"
+simulate ring 21 --route "$work/ring_route.txt" --road-pitch-amplitude-deg 1.0
+sim_names+=(ring)
+run ring "Simulated: faster ring route with roundabout and U-turn, seeds 21 / 22, hilly road" \
+  --calibration "$work/ring/circles.bag" --drive "$work/ring/drive.bag" \
+  --truth "$work/ring/drive.truth.csv"
+if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
+  simulate track 31 --route-from-gps "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv"
+  sim_names+=(track)
+  run track "Simulated: along the real ampomah-i drive's GPS track, seeds 31 / 32" \
+    --calibration "$work/track/circles.bag" --drive "$work/track/drive.bag" \
+    --truth "$work/track/drive.truth.csv"
+fi
+
+real_names=()
+if [[ -d "$real" ]]; then
+  A="$real/ampomah-i/LAB4/Analysis/data_going_in_circles"
+  run ampomah "Real: ampomah-i circles (imu.csv + gnss.csv; no driving IMU exists: the circles are also the drive)" \
+    --calibration "$A/imu.csv" --calibration "$A/gnss.csv" --drive "$A/imu.csv" --drive "$A/gnss.csv"
+  R="$real/ramirez-adr/LAB4/src/data"
+  run ramirez "Real: ramirez-adr circles + driving (ROS2 db3, IMU at 1 Hz)" \
+    --calibration "$R/data_going_in_circles" --drive "$R/data_driving" \
+    --msg-path "$real/ramirez-adr/msg"
+  P="$real/patel-avish/LAB4/Data/donut.zip"
+  run patel "Real: patel-avish donut.zip (circles only: also the drive)" \
+    --calibration "$P" --drive "$P"
+  real_names=(ampomah ramirez patel)
+fi
+
+# value NAME GROUP METRIC COLUMN(4 closed-form, 5 optimised)
+value() {
+  awk -F, -v g="$2" -v m="$3" -v c="$4" '$1 == g && $2 == m { print $c }' \
+    "$work/$1/comparison.csv"
+}
+# check TITLE TEST: one verdict line per simulated drive; TEST is an awk condition on c (closed
+# form) and o (optimised) of one metric, or of a derived figure given as GROUP METRIC [SCALE].
+verdict_table() {
+  {
+    echo "| target | drive | closed-form | optimised | met |"
+    echo "|---|---|---:|---:|:---:|"
+  } >>"$verdicts"
+}
+verdict() {  # verdict TARGET NAME GROUP METRIC CONDITION
+  local target="$1" name="$2" c o met
+  c="$(value "$name" "$3" "$4" 4)"
+  o="$(value "$name" "$3" "$4" 5)"
+  met="$(awk -v c="${c:-nan}" -v o="${o:-nan}" "BEGIN { if (o == \"nan\" || o == \"\") print \"not measured\"; else if ($5) print \"yes\"; else print \"**no**\" }")"
+  echo "| $target | $name | ${c:-} | ${o:-} | $met |" >>"$verdicts"
+}
+
+: >"$verdicts"
+verdict_table
+for n in "${sim_names[@]}"; do
+  verdict "mag heading error <= 0.5 deg RMS and < closed-form" "$n" truth heading_mag_rms \
+    "o <= 0.5 && o < c"
+  verdict "hard iron within 1 % of the field" "$n" truth hard_iron_error_of_field "o <= 1.0"
+  verdict "x_c within 2 cm of the truth" "$n" truth x_c_error "o <= 0.02 && o >= -0.02"
+  verdict "x_c 95 % interval contains the truth" "$n" truth x_c_ci95_contains_truth "o == 1"
+  verdict "speed RMSE <= 0.1 m/s (speed + bias problem)" "$n" truth speed_rmse "o <= 0.1 && o < c"
+  verdict "speed RMSE <= 0.1 m/s (joint smoother)" "$n" truth speed_rmse_joint "o <= 0.1"
+  verdict "joint heading RMSE <= 0.5 deg" "$n" truth heading_full_rms "o <= 0.5"
+  gps="$(value "$n" truth gps_fix_position_rms 5)"
+  verdict "joint position RMSE <= half the GPS error (RMS $gps m)" "$n" truth position_rms \
+    "o <= 0.5 * $gps"
+  verdict "60 s outage mean error <= 5 m" "$n" gps_outage outage_60s_mean "o <= 5"
+done
+{
+  echo
+  echo "Not measured by \`nav compare\`: the accelerometer-bias RMS error against the truth (the"
+  echo "simulator's bias is the chip's; the solver's also absorbs gravity through the mounting and"
+  echo "road pitch and the lever-arm centripetal term, so the two are not the same quantity)."
+  echo
+  echo "Real data: optimised against closed-form on every metric measured against GPS (heading,"
+  echo "speed, dead reckoning, GPS outages, magnetometer quality; lower is better):"
+  echo
+  echo "| data | metrics | optimised better or equal | optimised worse (metric: closed-form / optimised) |"
+  echo "|---|---:|---:|---|"
+} >>"$verdicts"
+for n in "${real_names[@]}"; do
+  awk -F, -v n="$n" '
+    NR > 1 && ($1 == "heading" || $1 == "speed" || $1 == "dead_reckoning" || $1 == "gps_outage" ||
+               $1 == "magnetometer") && $2 !~ /count$/ && $4 != "nan" && $5 != "nan" {
+      a = ($2 == "mean_error") ? ($4 < 0 ? -$4 : $4) : $4
+      b = ($2 == "mean_error") ? ($5 < 0 ? -$5 : $5) : $5
+      total++
+      if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %s / %s", (worse == "" ? "" : "; "), $1, $2, $4, $5)
+    }
+    END { printf "| %s | %d | %d | %s |\n", n, total, better, worse }' \
+    "$work/$n/comparison.csv" >>"$verdicts"
+done
+
+discussion=""
+if [[ -f "$out" ]] && grep -q '^<!-- discussion -->' "$out"; then
+  discussion="$(sed -n '/^<!-- discussion -->/,$p' "$out")"
+fi
+{
+  echo "# Results: closed-form against optimised"
+  echo
+  echo "Written by \`bash tools/make_results.sh\` on $(date -u '+%Y-%m-%d %H:%M UTC') ($(git rev-parse --short HEAD 2>/dev/null || echo '?'))."
+  echo "Each table is \`nav compare\` (docs/solvers.md, \"nav compare\"; metrics: docs/metrics.md):"
+  echo "the closed-form pipeline (the report's method, defaults of \`nav closed-form\`) and the"
+  echo "Ceres problems (defaults of \`nav optimise\`) on the same circles and drive. Rows \`truth/*\`"
+  echo "are against the simulator's ground truth. \`\$WORK\` is a scratch folder, \`\$SHARED\` the"
+  echo "shared data folder (../shared)."
+  echo
+  echo "## Targets of issue 6 (computed from the tables below)"
+  echo
+  cat "$verdicts"
+  echo
+  echo "## Tables"
+  echo
+  cat "$sections"
+  if [[ -n "$discussion" ]]; then
+    echo "$discussion"
+  else
+    echo "<!-- discussion -->"
+  fi
+} >"$out"
+echo "wrote $out"
