@@ -301,3 +301,39 @@ TEST(FitMagEllipse, TiltCompensationKeepsHeadingOnSlopes) {
 
 }  // namespace
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+namespace {
+
+TEST(FitMagEllipse, NoiseScaleFromTheData) {
+  // GIVEN circles whose scatter is ten times the datasheet's (as on the real lab logs)
+  Eigen::Matrix3d distortion = Eigen::Matrix3d::Identity();
+  distortion.topLeftCorner<2, 2>() << 1.08, 0.05, 0.05, 0.94;
+  const Eigen::Vector3d hard_iron(-12e-6, 7e-6, 3e-6);
+  Synthetic data = MakeCircles(distortion, hard_iron, 4, 0.0, 0, 7);
+  std::mt19937 rng(8);
+  std::normal_distribution<double> extra(0.0, std::sqrt(99.0) * kSigmaT);
+  for (auto& m : data.mag_tesla) m += Eigen::Vector3d(extra(rng), extra(rng), 0.0);
+  const auto xy = Horizontal(data.mag_tesla);
+  // WHEN fitting with the datasheet sigma and with the sigma from the data
+  MagCalibrationOptions fixed = Options(MagFitType::kSym);
+  fixed.noise_from_data = false;
+  const auto datasheet = FitMagEllipse(xy, fixed);
+  const auto estimated = FitMagEllipse(xy, Options(MagFitType::kSym));
+  // THEN the datasheet sigma makes most samples outliers; the data's sigma is the true scatter
+  // (10 kSigmaT, within 15 %) and leaves about the Gaussian 0.3 % beyond 3 sigma
+  EXPECT_NEAR(datasheet.noise_sigma_tesla, kSigmaT, 1e-6 * kSigmaT);
+  EXPECT_GT(datasheet.outliers, xy.size() / 2);
+  EXPECT_NEAR(estimated.noise_sigma_tesla, 10.0 * kSigmaT, 1.5 * kSigmaT);
+  EXPECT_LT(estimated.outliers, xy.size() / 50);
+  EXPECT_LT((estimated.calibration.hard_iron_tesla - hard_iron.head<2>()).norm(),
+            0.01 * kHorizontalT);
+  // AND with datasheet-level scatter the datasheet sigma is kept (no second fit)
+  const Synthetic clean = MakeCircles(distortion, hard_iron, 4, 0.0, 0, 9);
+  EXPECT_NEAR(
+      FitMagEllipse(Horizontal(clean.mag_tesla), Options(MagFitType::kSym)).noise_sigma_tesla,
+      kSigmaT, 1e-6 * kSigmaT);
+}
+
+}  // namespace
+}  // namespace nav::solvers

@@ -52,6 +52,7 @@ void WriteMagCalibration(std::ostream& out, const solvers::MagCalibrationResult<
   out << "hard_iron_tesla " << r.calibration.hard_iron_tesla.transpose() << "\n";
   out << "soft_iron\n" << r.calibration.soft_iron << "\n";
   out << "field_tesla " << r.calibration.field_tesla << "\n";
+  out << "noise_sigma_tesla " << r.noise_sigma_tesla << "\n";
   out << "samples " << r.samples << " outliers " << r.outliers << " rms_distance_tesla "
       << r.rms_distance_tesla << " variance_factor " << r.variance_factor << "\n";
   for (const auto& c : r.candidates) {

@@ -236,12 +236,40 @@ int FreeParameters(int dim, MagFitType type) {
   return dim + shape + 1;
 }
 
+// The per-sample sigma [T]: the datasheet's density / sqrt(dt), or, with noise_from_data, at
+// least 1.4826 times the median absolute deviation of the geometric distances at the guess.
+template <int kDim>
+double NoiseSigma(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                  const MagCalibrationOptions& options, const MagCalibration<kDim>& guess) {
+  const double datasheet = SampleSigma(options.noise_density_tesla_per_sqrt_hz,
+                                       options.sample_interval_s, "magnetometer noise density");
+  if (!options.noise_from_data) return datasheet;
+  std::vector<double> samples;
+  for (const auto& m : data) {
+    if (m.allFinite()) samples.insert(samples.end(), m.data(), m.data() + kDim);
+  }
+  if (samples.size() < 3 * kDim) return datasheet;
+  const std::size_t count = samples.size() / kDim;
+  // Distances in tesla: sigma 1 (the functor divides by it), no loss.
+  const MagDistanceResidual<kDim> distance{std::move(samples), 1.0, RobustKind::kNone, 1.0};
+  std::array<double, kMagShapeSize<kDim>> shape = ShapeFromSoftIron<kDim>(guess.soft_iron);
+  double field = guess.field_tesla;
+  std::vector<double> d(count);
+  distance(guess.hard_iron_tesla.data(), shape.data(), &field, d.data());
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double centre = median(d);
+  for (double& value : d) value = std::abs(value - centre);
+  const double robust = 1.4826 * median(d);
+  return std::isfinite(robust) ? std::max(datasheet, robust) : datasheet;
+}
+
 template <int kDim>
 MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
                                    MagFitType type, const MagCalibrationOptions& options,
-                                   const MagCalibration<kDim>& initial) {
-  const double sigma = SampleSigma(options.noise_density_tesla_per_sqrt_hz,
-                                   options.sample_interval_s, "magnetometer noise density");
+                                   const MagCalibration<kDim>& initial, double sigma) {
   const RobustKind loss = RobustKindOf(options.loss);
   if (options.samples_per_block <= 0) throw Error("samples per block must be positive");
 
@@ -325,6 +353,7 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
   }
 
   MagCalibrationResult<kDim> result;
+  result.noise_sigma_tesla = sigma;
   result.initial_guess = initial;
   result.fit_type = type;
   result.samples = used;
@@ -406,15 +435,14 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
 }
 
 template <int kDim>
-MagCalibrationResult<kDim> Fit(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
-                               const MagCalibrationOptions& options,
-                               const std::optional<MagCalibration<kDim>>& initial) {
-  const MagCalibration<kDim> guess = initial ? *initial : RobustInitialFit<kDim>(data);
+MagCalibrationResult<kDim> FitWithSigma(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                                        const MagCalibrationOptions& options,
+                                        const MagCalibration<kDim>& guess, double sigma) {
   if (options.fit_type != MagFitType::kAuto)
-    return FitOnce<kDim>(data, options.fit_type, options, guess);
+    return FitOnce<kDim>(data, options.fit_type, options, guess, sigma);
   std::vector<MagCalibrationResult<kDim>> fits;
   for (MagFitType type : {MagFitType::kEye, MagFitType::kDiag, MagFitType::kSym}) {
-    fits.push_back(FitOnce<kDim>(data, type, options, guess));
+    fits.push_back(FitOnce<kDim>(data, type, options, guess, sigma));
   }
   std::size_t best = 0;
   std::vector<MagFitCandidate> candidates;
@@ -425,6 +453,23 @@ MagCalibrationResult<kDim> Fit(const std::vector<Eigen::Matrix<double, kDim, 1>>
   MagCalibrationResult<kDim> chosen = std::move(fits[best]);
   chosen.candidates = candidates;
   return chosen;
+}
+
+// With noise_from_data: fitted with the datasheet sigma, then, when the robust scatter of the
+// fitted distances (NoiseSigma at the fit) exceeds 1.5 times that sigma, fitted again from the
+// same guess with the data's sigma (every candidate of auto with the same one).
+template <int kDim>
+MagCalibrationResult<kDim> Fit(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                               const MagCalibrationOptions& options,
+                               const std::optional<MagCalibration<kDim>>& initial) {
+  const MagCalibration<kDim> guess = initial ? *initial : RobustInitialFit<kDim>(data);
+  const double datasheet = SampleSigma(options.noise_density_tesla_per_sqrt_hz,
+                                       options.sample_interval_s, "magnetometer noise density");
+  MagCalibrationResult<kDim> fit = FitWithSigma<kDim>(data, options, guess, datasheet);
+  if (!options.noise_from_data) return fit;
+  const double scatter = NoiseSigma<kDim>(data, options, fit.calibration);
+  if (!(scatter > 1.5 * datasheet)) return fit;
+  return FitWithSigma<kDim>(data, options, guess, scatter);
 }
 
 }  // namespace

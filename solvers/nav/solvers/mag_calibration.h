@@ -67,6 +67,13 @@ struct MagCalibrationOptions {
   // and the sample interval [s]; per-sample sigma = density / sqrt(dt).
   double noise_density_tesla_per_sqrt_hz = 1.4e-8;
   double sample_interval_s = 0.025;
+  // Noise scale from the data: after a fit with density / sqrt(dt), the robust scatter of the
+  // fitted geometric distances d, 1.4826 MAD(d) (median absolute deviation from the median: it
+  // ignores disturbance bursts); when that exceeds 1.5 times the datasheet sigma the fit is
+  // repeated with it (every candidate of `auto` with the same sigma, so their BICs stay
+  // comparable). Real circles scatter about ten times the datasheet density (vibration,
+  // wiring); without this most samples would sit in the loss' linear part.
+  bool noise_from_data = true;
   // Robust loss on the whitened distance (scale in sigmas).
   LossSettings loss{"huber", 3.0};
   // Optional prior on F (e.g. the WMM field magnitude at the site), and on the soft-iron shape
@@ -111,6 +118,7 @@ struct MagCalibrationResult {
   ObservabilityReport observability;
   ceres::Solver::Summary summary;
   std::size_t samples = 0;
+  double noise_sigma_tesla = 0.0;   // per-sample sigma used (see noise_from_data)
   std::size_t outliers = 0;         // samples with |d / sigma| above the loss scale
   double rms_distance_tesla = 0.0;  // RMS of d over the inliers
   double variance_factor = 1.0;     // 2 cost / (N - k)
