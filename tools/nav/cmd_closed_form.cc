@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "closed_form_parameters.h"
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
@@ -183,6 +184,28 @@ void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings
 }
 
 }  // namespace
+
+bool IsClosedFormParameter(const std::string& key) {
+  ClosedFormOptions options;
+  Choices choices;
+  metrics::ClosedFormMetricsOptions metric_options;
+  return PipelineOptions(options, choices, metric_options).find_nothrow(key, false) != nullptr;
+}
+
+void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::string>>& values,
+                               ClosedFormOptions* options,
+                               metrics::ClosedFormMetricsOptions* metric_options) {
+  *options = ClosedFormOptions{};
+  *metric_options = metrics::ClosedFormMetricsOptions{};
+  Choices choices;
+  po::options_description description = PipelineOptions(*options, choices, *metric_options);
+  std::vector<std::string> args;
+  for (const auto& [key, value] : values) args.push_back("--" + key + "=" + value);
+  po::variables_map map;
+  po::store(po::command_line_parser(args).options(description).run(), map);
+  po::notify(map);
+  Finish(choices, *options);
+}
 
 int RunClosedForm(const std::vector<std::string>& args) {
   std::vector<std::string> calibration_logs, drive_logs;

@@ -7,12 +7,14 @@ int RunInspect(const std::vector<std::string>& args);
 int RunClosedForm(const std::vector<std::string>& args);
 int RunSimulate(const std::vector<std::string>& args);
 int RunOptimise(const std::vector<std::string>& args);
+int RunSweep(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"inspect", "what a log holds: streams, types, counts, rates, clocks, units, warnings",
        RunInspect},
-      {"simulate", "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
+      {"simulate",
+       "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
        RunSimulate},
       {"closed-form",
        "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
@@ -21,6 +23,9 @@ const std::vector<Command>& Commands() {
        "the Ceres problems on a circles recording and a drive: magnetometer calibration, yaw, "
        "speed and bias, lever arm, joint smoother",
        RunOptimise},
+      {"sweep",
+       "parameter sensitivity studies over drives, locally in parallel or as a Slurm job array",
+       RunSweep},
   };
   return commands;
 }
