@@ -22,9 +22,11 @@
 
 #include "closed_form_parameters.h"
 #include "nav/core/error.h"
+#include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/sim_truth.h"
+#include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother.h"
 #include "sweep.h"
 
@@ -172,11 +174,13 @@ sim::Truth ReadTruth(const std::string& path, const std::string& gps_path) {
         const auto eq = line.find(" = ");
         if (eq == std::string::npos) continue;
         const std::string key = line.substr(2, eq - 2), value = line.substr(eq + 3);
-        if (key == "hard_iron_tesla")
-          truth.constants.hard_iron_tesla = Vector3(path, number, value);
-        if (key == "lever_arm_m") truth.constants.lever_arm_m = Vector3(path, number, value);
-        if (key == "mount_pitch_deg")
-          truth.constants.mount_pitch_rad = std::stod(value) * M_PI / 180;
+        sim::TruthConstants& c = truth.constants;
+        if (key == "hard_iron_tesla") c.hard_iron_tesla = Vector3(path, number, value);
+        if (key == "lever_arm_m") c.lever_arm_m = Vector3(path, number, value);
+        if (key == "mount_pitch_deg") c.mount_pitch_rad = std::stod(value) * M_PI / 180;
+        if (key == "origin_lat_deg") c.origin_latitude_deg = std::stod(value);
+        if (key == "origin_lon_deg") c.origin_longitude_deg = std::stod(value);
+        if (key == "origin_alt_m") c.origin_altitude_m = std::stod(value);
         continue;
       }
       const std::vector<std::string> f = Fields(line);
@@ -190,7 +194,8 @@ sim::Truth ReadTruth(const std::string& path, const std::string& gps_path) {
       }
       sim::TruthSample s;
       s.time_ns = std::stoll(f.at(column["time_ns"]));
-      s.position_enu_m = {std::stod(f.at(column["east_m"])), std::stod(f.at(column["north_m"])), 0};
+      s.position_enu_m = {std::stod(f.at(column["east_m"])), std::stod(f.at(column["north_m"])),
+                          column.count("up_m") ? std::stod(f.at(column["up_m"])) : 0.0};
       s.yaw_enu_rad = std::stod(f.at(column["yaw_enu_rad"]));
       s.speed_mps = std::stod(f.at(column["speed_mps"]));
       truth.samples.push_back(s);
@@ -247,15 +252,11 @@ void AddTruthMetrics(const metrics::TruthMetrics& m, KeyValues* out) {
 
 // GPS studies on a copy of the drive: keep every n-th fix (the first included), add Gaussian
 // noise of sigma metres to the UTM east and north of each kept fix (seeded by the run id).
-// Returns the noise added to the first kept fix (it moves the GPS frame's origin).
-Eigen::Vector2d ModifyGps(const RunParameters& p, const std::string& run_id, Drive* drive,
-                          std::vector<std::size_t>* kept) {
+void ModifyGps(const RunParameters& p, const std::string& run_id, Drive* drive) {
   std::vector<GpsFix> fixes;
   for (std::size_t i = 0; i < drive->gps.fixes.size(); i += p.gps_decimate) {
     fixes.push_back(drive->gps.fixes[i]);
-    kept->push_back(i);
   }
-  Eigen::Vector2d first_noise = Eigen::Vector2d::Zero();
   if (p.gps_noise_m > 0) {
     std::mt19937_64 rng(std::stoull(run_id, nullptr, 16));
     std::normal_distribution<double> normal(0.0, p.gps_noise_m);
@@ -263,11 +264,9 @@ Eigen::Vector2d ModifyGps(const RunParameters& p, const std::string& run_id, Dri
       const Eigen::Vector2d n(normal(rng), normal(rng));
       fixes[i].utm_easting_m += n.x();
       fixes[i].utm_northing_m += n.y();
-      if (i == 0) first_noise = n;
     }
   }
   drive->gps.fixes = std::move(fixes);
-  return first_noise;
 }
 
 // Outage windows of length L every L + 60 s, from 30 s after the first fix to 30 s before the
@@ -297,6 +296,9 @@ struct LoadedDrive {
   bool has_circles = false;
   bool has_truth = false;
   sim::Truth truth;
+  // The true positions in UTM (the GPS series' projection: comparing them with tangent-plane ENU
+  // would add the grid convergence, ~1.4 degrees in Boston, as a rotation error).
+  std::vector<double> truth_utm_east_m, truth_utm_north_m;
   closed_form::ClosedFormResult base;  // optimised: the closed-form result at the base parameters
 };
 
@@ -307,45 +309,66 @@ struct Evaluator::Shared {
 
 namespace {
 
-// The offset of the GPS frame (the first kept fix, as measured) in the simulator's ENU frame.
-Eigen::Vector2d GpsFrameOffset(const sim::Truth& truth, std::size_t first_fix,
-                               const Eigen::Vector2d& added_noise) {
-  if (first_fix >= truth.gps.size()) return Eigen::Vector2d::Zero();
-  const sim::GpsTruth& g = truth.gps[first_fix];
-  return g.true_enu_m.head<2>() + g.error_enu_m.head<2>() + added_noise;
+// The truth on the run's clock and in its GPS frame: UTM minus the UTM of its first fix (as
+// measured, so a run with added GPS noise has its own origin).
+metrics::Truth TruthInGpsFrame(const LoadedDrive& d, const closed_form::ClosedFormResult& r) {
+  metrics::Truth t;
+  for (std::size_t i = 0; i < d.truth.samples.size(); ++i) {
+    const sim::TruthSample& s = d.truth.samples[i];
+    t.t_s.push_back(NanosToSeconds(s.time_ns - r.t0_ns));
+    t.yaw_enu_rad.push_back(s.yaw_enu_rad);
+    t.speed_mps.push_back(s.speed_mps);
+    t.east_m.push_back(d.truth_utm_east_m[i] - r.gps.origin_easting_m);
+    t.north_m.push_back(d.truth_utm_north_m[i] - r.gps.origin_northing_m);
+  }
+  return t;
+}
+
+// Initial magnetometer heading offset h (psi = psi_mag + h): the circular mean of GPS course
+// minus magnetometer yaw over fix pairs faster than 3 m/s, h = atan2(sum sin e, sum cos e).
+double InitialHeadingOffset(const closed_form::ClosedFormResult& r) {
+  double s = 0, c = 0;
+  for (std::size_t k = 1, i = 0; k < r.gps.size(); ++k) {
+    const double dt = r.gps.t_s[k] - r.gps.t_s[k - 1];
+    const double de = r.gps.east_m[k] - r.gps.east_m[k - 1];
+    const double dn = r.gps.north_m[k] - r.gps.north_m[k - 1];
+    if (!(dt > 0 && dt < 3 && std::hypot(de, dn) / dt > 3.0)) continue;
+    const double mid = 0.5 * (r.gps.t_s[k] + r.gps.t_s[k - 1]);
+    while (i + 1 < r.imu.size() && r.imu.t_s[i + 1] <= mid) ++i;
+    if (i >= r.mag_yaw.calibrated_yaw_enu_rad.size()) break;
+    const double e = std::atan2(dn, de) - r.mag_yaw.calibrated_yaw_enu_rad[i];
+    if (!std::isfinite(e)) continue;
+    s += std::sin(e);
+    c += std::cos(e);
+  }
+  return s == 0 && c == 0 ? 0.0 : std::atan2(s, c);
 }
 
 void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::string& id,
-                   closed_form::ClosedFormResult* result, metrics::ClosedFormMetricsOptions* m,
-                   Eigen::Vector2d* gps_offset) {
+                   closed_form::ClosedFormResult* result, metrics::ClosedFormMetricsOptions* m) {
   closed_form::ClosedFormOptions options;
   cli::ApplyClosedFormParameters(p.closed_form, &options, m);
   if (p.gps_outage_s > 0) m->outage.durations_s = {p.gps_outage_s};
   const Drive* drive = &d.drive;
   Drive modified;
-  std::vector<std::size_t> kept = {0};
-  Eigen::Vector2d noise = Eigen::Vector2d::Zero();
   if (p.gps_decimate > 1 || p.gps_noise_m > 0) {
     modified = d.drive;
-    kept.clear();
-    noise = ModifyGps(p, id, &modified, &kept);
+    ModifyGps(p, id, &modified);
     drive = &modified;
   }
   closed_form::ClosedFormPipeline(options).Run(d.has_circles ? &d.circles : nullptr, *drive,
                                                result);
-  if (d.has_truth) *gps_offset = GpsFrameOffset(d.truth, kept.empty() ? 0 : kept[0], noise);
 }
 
 void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const std::string& id,
                            closed_form::ClosedFormResult* r, KeyValues* out) {
   metrics::ClosedFormMetricsOptions m;
-  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
-  RunClosedForm(d, p, id, r, &m, &offset);
+  RunClosedForm(d, p, id, r, &m);
   for (const metrics::MetricsRow& row : metrics::EvaluateClosedForm(*r, m).rows) {
     out->emplace_back(row.group + "." + row.metric + "." + row.estimate, Format(row.value));
   }
   if (!d.has_truth) return;
-  const metrics::Truth truth = metrics::TruthFromSimulation(d.truth, r->t0_ns, offset);
+  const metrics::Truth truth = TruthInGpsFrame(d, *r);
   AddTruthMetrics(
       metrics::AgainstTruth(truth, r->imu.t_s, r->complementary.yaw_enu_rad,
                             r->forward_velocity.speed_mps, r->dead_reckoning.east_aligned_m,
@@ -361,15 +384,13 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   // The closed-form result gives the smoother its inputs (calibrated magnetometer yaw, stops,
   // GPS in metres); it is shared unless this run changes it.
   const closed_form::ClosedFormResult* r = &d.base;
-  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
-  if (d.has_truth) offset = GpsFrameOffset(d.truth, 0, Eigen::Vector2d::Zero());
   if (!p.closed_form.empty() || p.gps_decimate > 1 || p.gps_noise_m > 0) {
     metrics::ClosedFormMetricsOptions m;
-    RunClosedForm(d, p, id, buffer, &m, &offset);
+    RunClosedForm(d, p, id, buffer, &m);
     r = buffer;
   }
   solvers::JointSmootherOptions o;
-  o.heading_offset_initial_rad = 14.0 * M_PI / 180.0;  // Boston declination -14 deg
+  o.heading_offset_initial_rad = InitialHeadingOffset(*r);
   for (const auto& [key, value] : p.joint) {
     if (!SetJointOption(key, value, &o)) throw Error("unknown parameter '" + key + "'");
   }
@@ -396,8 +417,7 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   out->emplace_back("joint.heading_offset_deg", Format(j.heading_offset_rad * 180.0 / M_PI));
   // RMS of |p(t_k) - g_k| over the fixes the smoother used; error at withheld fixes in outages
   // (against the truth on simulated drives, else against the withheld fixes).
-  const metrics::Truth truth =
-      d.has_truth ? metrics::TruthFromSimulation(d.truth, r->t0_ns, offset) : metrics::Truth{};
+  const metrics::Truth truth = d.has_truth ? TruthInGpsFrame(d, *r) : metrics::Truth{};
   double used_sq = 0, outage_sum = 0, outage_max = 0;
   std::size_t used = 0, withheld = 0;
   for (const solvers::PlanarGpsFix& g : input.gps) {
@@ -457,13 +477,20 @@ Evaluator::Evaluator(const SweepSpec& spec) : shared_(std::make_unique<Shared>()
       if (!s.truth_csv.empty()) {
         d.truth = ReadTruth(s.truth_csv, s.truth_gps_csv);
         d.has_truth = true;
+        const sim::TruthConstants& c = d.truth.constants;
+        const LocalEnu enu(c.origin_latitude_deg, c.origin_longitude_deg, c.origin_altitude_m);
+        for (const sim::TruthSample& t : d.truth.samples) {
+          const Eigen::Vector3d lla = enu.Reverse(t.position_enu_m);
+          const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
+          d.truth_utm_east_m.push_back(utm.easting_m);
+          d.truth_utm_north_m.push_back(utm.northing_m);
+        }
       }
       if (spec.pipeline == Pipeline::kOptimised) {
         RunParameters p = Split(spec.base);
         p.joint.clear();
         metrics::ClosedFormMetricsOptions m;
-        Eigen::Vector2d offset;
-        RunClosedForm(d, p, "0", &d.base, &m, &offset);
+        RunClosedForm(d, p, "0", &d.base, &m);
       }
     } catch (const std::exception& e) {
       d.error = std::string("drive ") + s.name + ": " + e.what();
