@@ -31,3 +31,10 @@ add_test(NAME package.find_package_nav
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(package.find_package_nav PROPERTIES TIMEOUT 300)
+
+# nav sweep's Slurm backend on a real single-node cluster (needs root; skips outside CI when the
+# cluster cannot start, fails in CI).
+add_test(NAME sweep.slurm_cluster
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_cluster.sh $<TARGET_FILE:nav_main>
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/slurm_cluster_test)
+set_tests_properties(sweep.slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
