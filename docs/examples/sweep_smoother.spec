@@ -3,7 +3,7 @@
 # 60 s GPS outages so the outage error measures how well the smoother bridges them.
 pipeline = optimised
 design = lhs
-samples = 4
+samples = 24
 seed = 7
 metrics = joint.*, outage.*, truth.*
 
