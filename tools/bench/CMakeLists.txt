@@ -8,4 +8,7 @@ endif()
 if(TARGET nav_bench)
   # Benchmarks build their inputs with the tests' header-only synthetic generators.
   target_include_directories(nav_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # The sweep benchmark runs nav sweep (tools/nav) over the embedded datasets/default drive.
+  target_link_libraries(nav_bench PRIVATE nav_cli)
+  target_compile_definitions(nav_bench PRIVATE NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -733,7 +733,7 @@ struct Row {
 //   grid: main effect, max_v mean(m | p = v) - min_v mean(m | p = v) over all runs;
 //   oat:  the same over the runs with every other parameter at its base value;
 //   lhs:  first-order index S = Var(E[m | p]) / Var(m), E[m | p] estimated in sqrt(n) bins of
-//         runs sorted by p (by value for non-numeric parameters).
+//         runs sorted by p (by value for non-numeric parameters), bias-corrected below.
 double Effect(const SweepSpec& spec, const std::vector<Row>& rows, std::size_t p,
               const std::string& metric) {
   std::vector<std::pair<std::string, double>> samples;  // parameter value, metric
@@ -776,13 +776,19 @@ double Effect(const SweepSpec& spec, const std::vector<Row>& rows, std::size_t p
     const auto [lo, hi] = std::minmax_element(means.begin(), means.end());
     return *hi - *lo;
   }
-  const double mean = total / samples.size();
-  double var = 0, var_between = 0;
-  for (const auto& s : samples) var += (s.second - mean) * (s.second - mean);
+  // Bias-corrected (epsilon squared): (SS_between - (k - 1) MS_within) / SS_total with
+  // MS_within = SS_within / (n - k); the raw ratio SS_between / SS_total of an irrelevant
+  // parameter is about (k - 1) / (n - 1), not 0. Clamped at 0.
+  const double n = static_cast<double>(samples.size()), k = static_cast<double>(groups.size());
+  const double mean = total / n;
+  double ss_total = 0, ss_between = 0;
+  for (const auto& s : samples) ss_total += (s.second - mean) * (s.second - mean);
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    var_between += groups[g].size() * (means[g] - mean) * (means[g] - mean);
+    ss_between += groups[g].size() * (means[g] - mean) * (means[g] - mean);
   }
-  return var > 0 ? var_between / var : 0.0;
+  if (!(ss_total > 0) || n <= k) return 0.0;
+  const double ms_within = (ss_total - ss_between) / (n - k);
+  return std::max(0.0, (ss_between - (k - 1) * ms_within) / ss_total);
 }
 
 }  // namespace
