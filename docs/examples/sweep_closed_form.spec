@@ -3,7 +3,7 @@
 # stationary-window length. Paths are relative to this file.
 pipeline = closed-form
 design = oat
-metrics = heading.rms.*, speed.*, drift.final_error_m.*, truth.*, error.*
+metrics = heading.rms.*, speed.*, dead_reckoning.final_error.*, truth.*, error.*
 
 [drive.embedded]
 calibration = ../../datasets/default/circles.bag

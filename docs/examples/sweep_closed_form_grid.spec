@@ -3,7 +3,7 @@
 # hand-set constants), for a heat map. Paths are relative to this file.
 pipeline = closed-form
 design = grid
-metrics = speed.rmse.*, truth.*, drift.final_error_m.*
+metrics = speed.rmse.*, truth.*, dead_reckoning.final_error.*
 
 [drive.embedded]
 calibration = ../../datasets/default/circles.bag

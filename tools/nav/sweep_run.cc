@@ -365,7 +365,14 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
   metrics::ClosedFormMetricsOptions m;
   RunClosedForm(d, p, id, r, &m);
   for (const metrics::MetricsRow& row : metrics::EvaluateClosedForm(*r, m).rows) {
-    out->emplace_back(row.group + "." + row.metric + "." + row.estimate, Format(row.value));
+    std::string metric = row.metric;
+    // With gps-outage the one outage length is the parameter: "outage_60s_mean" -> "mean", so
+    // runs of different lengths share a column.
+    const auto cut = metric.find("s_");
+    if (p.gps_outage_s > 0 && row.group == "gps_outage" && cut != std::string::npos) {
+      metric = metric.substr(cut + 2);
+    }
+    out->emplace_back(row.group + "." + metric + "." + row.estimate, Format(row.value));
   }
   if (!d.has_truth) return;
   const metrics::Truth truth = TruthInGpsFrame(d, *r);
