@@ -646,15 +646,16 @@ ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
   if (options.stop_after > 0 && todo.size() > options.stop_after) todo.resize(options.stop_after);
   if (todo.empty()) return summary;
 
-  const Evaluator evaluator(spec);
-  const std::string part = PartPath(out_dir, options.slice);
-  const int fd = OpenPart(part);
+  // Ctrl-C / SIGTERM from here on (loading included) stop the sweep between runs.
   g_stop_signal = 0;
   struct sigaction action = {}, old_int = {}, old_term = {};
   action.sa_handler = OnStopSignal;
   sigemptyset(&action.sa_mask);
   ::sigaction(SIGINT, &action, &old_int);
   ::sigaction(SIGTERM, &action, &old_term);
+  const Evaluator evaluator(spec);
+  const std::string part = PartPath(out_dir, options.slice);
+  const int fd = OpenPart(part);
 
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
