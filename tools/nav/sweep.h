@@ -114,7 +114,6 @@ struct ExecuteOptions {
   bool resume = false;
   Slice slice;
   bool progress = true;
-  std::size_t stop_after = 0;  // > 0: stop after this many new runs (tests)
 };
 struct ExecuteSummary {
   std::size_t total = 0;    // runs in the slice

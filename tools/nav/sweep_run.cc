@@ -643,7 +643,6 @@ ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
       todo.push_back(std::move(run));
     }
   }
-  if (options.stop_after > 0 && todo.size() > options.stop_after) todo.resize(options.stop_after);
   if (todo.empty()) return summary;
 
   // Ctrl-C / SIGTERM from here on (loading included) stop the sweep between runs.
@@ -859,9 +858,11 @@ std::size_t Collect(const std::string& out_dir) {
     std::stable_sort(effects.begin(), effects.end(), [](const auto& a, const auto& b) {
       return std::isfinite(a.first) && (!std::isfinite(b.first) || a.first > b.first);
     });
-    for (std::size_t k = 0; k < effects.size(); ++k) {
+    // Rank 1 = largest effect; equal effects share a rank (1 + the number strictly larger).
+    for (std::size_t k = 0, rank = 1; k < effects.size(); ++k) {
+      if (k > 0 && !(Format(effects[k].first) == Format(effects[k - 1].first))) rank = k + 1;
       summary << CsvField(m) << "," << spec.vary[effects[k].second].key << "," << method << ","
-              << Format(effects[k].first) << "," << k + 1 << "\n";
+              << Format(effects[k].first) << "," << rank << "\n";
     }
   }
   WriteAtomically((fs::path(out_dir) / "summary.csv").string(), summary.str());

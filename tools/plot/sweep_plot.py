@@ -159,7 +159,7 @@ def main():
     else:
         ranked = sorted((r for r in summary if r["rank"] == "1" and number(r["effect"])),
                         key=lambda r: -number(r["effect"]) if design == "lhs" else r["metric"])
-        metrics = [r["metric"] for r in ranked][:4]
+        metrics = list(dict.fromkeys(r["metric"] for r in ranked))[:4]
     out = args.out or os.path.join(args.sweep_dir, "figures")
     os.makedirs(out, exist_ok=True)
     metric_vs_parameter(rows, params, kinds, design, base_values(rows, params, base), metrics,
