@@ -382,7 +382,7 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
                             r->dead_reckoning.north_aligned_m),
       out);
   for (const metrics::ConstantError& e : metrics::ClosedFormConstantErrors(*r, d.truth)) {
-    out->emplace_back("error." + e.name + "_" + e.unit, Format(e.error()));
+    out->emplace_back("error." + e.name + (e.unit == "-" ? "" : "_" + e.unit), Format(e.error()));
   }
 }
 
