@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <random>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
 #include "nav/io/crc32.h"
+#include "nav/io/ros1_serialization.h"
 #include "nav/io/ros_standard_types.h"
 
 namespace nav {
@@ -265,6 +267,13 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
                             Le(4, 4) + "zstd" + Le(3, 8) + "abc";
   const LogContents huge = Read(RawFile({{0x06, chunk}}));
   EXPECT_EQ(huge.skipped.Count("mcap: corrupt chunk"), 1u);
+  EXPECT_THAT(huge.warnings.at(0).message, HasSubstr("is absurd"));
+  // 1 GiB claimed from 3 bytes of lz4: more than LZ4 can expand, rejected before allocating.
+  const std::string lz4 = Le(0, 8) + Le(0, 8) + Le(std::uint64_t{1} << 30, 8) + Le(0, 4) +
+                          Le(3, 4) + "lz4" + Le(3, 8) + "abc";
+  const LogContents impossible = Read(RawFile({{0x06, lz4}}));
+  EXPECT_EQ(impossible.skipped.Count("mcap: corrupt chunk"), 1u);
+  EXPECT_THAT(impossible.warnings.at(0).message, HasSubstr("is impossible for 3 bytes of lz4"));
   // A record whose length runs far past the end of the file.
   std::string file = RawFile({});
   file.insert(file.size() - 37, std::string("\x05", 1) + Le(std::uint64_t{1} << 62, 8));
@@ -286,14 +295,33 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
   EXPECT_TRUE(HasWarning(strings, "undecodable-message"));
 }
 
+TEST(McapTest, RandomDamageNeverCrashes) {
+  // GIVEN a small file in each compression mode, WHEN bytes are overwritten at random places,
+  // THEN reading either succeeds (keeping what it can) or throws nav::Error.
+  std::mt19937 rng(1234);
+  for (const char* compression : {"", "zstd", "lz4"}) {
+    const std::string bytes = EncodeMcap(testing::ImuAndGpsTables(3), Options(compression, 2048));
+    std::uniform_int_distribution<std::size_t> where(0, bytes.size() - 1);
+    std::uniform_int_distribution<int> value(0, 255);
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string damaged = bytes;
+      for (int k = 0; k < 1 + trial % 4; ++k) damaged[where(rng)] = static_cast<char>(value(rng));
+      try {
+        const LogContents contents = Read(damaged);
+        ASSERT_LE(Rows(contents), 3u * 41u);
+      } catch (const Error&) {
+      }
+    }
+  }
+}
+
 TEST(McapTest, Ros1SchemasAndMessagesAreDecoded) {
   const MessageRegistry registry = Ros1KnownTypes();
-  const MessageCodec codec(registry, "sensor_msgs/Imu", WireFormat::kRos1);
   MessageTable table;
   table.topic = "/vectornav";
   table.message_type = "sensor_msgs/Imu";
   table.message_definition = registry.Ros1FullDefinition("sensor_msgs/Imu");
-  codec.PrepareTable(table);
+  const Ros1Decoder columns(registry, "sensor_msgs/Imu", table);  // creates the columns
   for (int row = 0; row < 50; ++row) {
     table.record_time_ns.push_back(1'000'000'000LL + row * 25'000'000LL);
     for (Column& column : table.columns) {
@@ -306,7 +334,7 @@ TEST(McapTest, Ros1SchemasAndMessagesAreDecoded) {
   }
   ASSERT_NE(table.Find("header.stamp.nsecs"), nullptr);
   McapWriteOptions options = Options("lz4");
-  options.wire = WireFormat::kRos1;
+  options.message_encoding = "ros1";
   const LogContents contents = Read(EncodeMcap({table}, options));
   EXPECT_TRUE(contents.warnings.empty()) << contents.warnings.front().message;
   ASSERT_EQ(contents.tables.size(), 1u);
@@ -317,7 +345,13 @@ TEST(McapTest, SchemaWithoutDefinitionNamesTheTypeAndMsgPath) {
   const std::string schema =
       Le(1, 2) + Le(14, 4) + "my_pkg/msg/Foo" + Le(7, 4) + "ros2msg" + Le(0, 4);
   const std::string channel = Le(1, 2) + Le(1, 2) + Le(2, 4) + "/f" + Le(3, 4) + "cdr" + Le(0, 4);
-  const std::string error = ErrorOf([&] { Read(RawFile({{0x03, schema}, {0x04, channel}})); });
+  const std::string message = Le(1, 2) + Le(0, 4) + Le(5, 8) + Le(5, 8) + Le(0x100, 4);
+  const std::string error = ErrorOf([&] {
+    Read(RawFile({{0x03, schema}, {0x04, channel}, {0x05, message}}));
+  });
+  // Without messages on it, the channel only warns.
+  const LogContents empty = Read(RawFile({{0x03, schema}, {0x04, channel}}));
+  EXPECT_TRUE(HasWarning(empty, "mcap-no-definition"));
   EXPECT_THAT(error, HasSubstr("test.mcap"));
   EXPECT_THAT(error, HasSubstr("my_pkg/msg/Foo"));
   EXPECT_THAT(error, HasSubstr("--msg-path"));
