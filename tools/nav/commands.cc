@@ -5,6 +5,7 @@ namespace nav::cli {
 
 int RunInspect(const std::vector<std::string>& args);
 int RunClosedForm(const std::vector<std::string>& args);
+int RunSimulate(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
@@ -13,6 +14,8 @@ const std::vector<Command>& Commands() {
       {"closed-form",
        "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
        RunClosedForm},
+      {"simulate", "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
+       RunSimulate},
   };
   return commands;
 }
