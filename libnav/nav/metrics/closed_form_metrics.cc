@@ -72,10 +72,10 @@ OutageEstimator DeadReckoningOutageEstimator(const ClosedFormResult& result) {
     const double e_a = signal::InterpolateOne(t, dr.east_m, gps.t_s[a]);
     const double n_a = signal::InterpolateOne(t, dr.north_m, gps.t_s[a]);
     const double c = std::cos(dr.rotation_rad), s = std::sin(dr.rotation_rad);
-    const std::vector<double> e = signal::InterpolateAt(t, dr.east_m, t_s);
-    const std::vector<double> n = signal::InterpolateAt(t, dr.north_m, t_s);
     for (std::size_t q = 0; q < t_s.size(); ++q) {
-      const double de = e[q] - e_a, dn = n[q] - n_a;
+      // Binary search per query: an outage touches a few hundred of the drive's samples.
+      const double de = signal::InterpolateOne(t, dr.east_m, t_s[q]) - e_a;
+      const double dn = signal::InterpolateOne(t, dr.north_m, t_s[q]) - n_a;
       out[q].east_m = gps.east_m[a] + c * de - s * dn;  // g(t_a) + R(phi) (d(t) - d(t_a))
       out[q].north_m = gps.north_m[a] + s * de + c * dn;
     }
@@ -91,6 +91,7 @@ void AddHeading(MetricsTable& table, const ClosedFormResult& r, const std::strin
       HeadingAgainstCourse(r.imu.t_s, yaw, r.gps_velocity.t_s, r.gps_velocity.course_enu_rad,
                            r.gps_velocity.speed_mps, options);
   table.Add("heading", "count", name, static_cast<double>(h.count), "-");
+  table.Add("heading", "outliers", name, static_cast<double>(h.outliers), "-");
   table.Add("heading", "offset", name, h.offset_deg, "deg");
   table.Add("heading", "rms", name, h.rms_deg, "deg");
   table.Add("heading", "p95", name, h.p95_deg, "deg");
@@ -131,6 +132,7 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
                                 const ClosedFormMetricsOptions& options) {
   MetricsTable table;
   AddMagQuality(table, r);
+  if (r.imu.size() < 2) return table;  // calibration only
   const bool has_gps = r.gps.size() >= 2;
   if (has_gps) {
     if (r.has_mag) {
@@ -141,8 +143,19 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
     AddHeading(table, r, "complementary", r.complementary.yaw_enu_rad, options.heading);
     if (r.has_onboard) AddHeading(table, r, "onboard", r.onboard_yaw_rad, options.heading);
 
-    const SpeedMetrics speed = SpeedAgainstReference(r.imu.t_s, r.forward_velocity.speed_mps,
-                                                     r.gps_velocity.t_s, r.gps_velocity.speed_mps);
+    // Against the plausible GPS intervals only (the heading metric's outlier rule).
+    const std::vector<bool> plausible = PlausibleGpsIntervals(
+        r.gps_velocity.t_s, r.gps_velocity.speed_mps, options.heading.max_speed_change_mps2);
+    std::vector<double> ref_t, ref_v;
+    for (std::size_t i = 0; i < plausible.size(); ++i) {
+      if (!plausible[i]) continue;
+      ref_t.push_back(r.gps_velocity.t_s[i]);
+      ref_v.push_back(r.gps_velocity.speed_mps[i]);
+    }
+    const SpeedMetrics speed =
+        SpeedAgainstReference(r.imu.t_s, r.forward_velocity.speed_mps, ref_t, ref_v);
+    table.Add("speed", "gps_outlier_intervals", "gps",
+              static_cast<double>(plausible.size() - ref_t.size()), "-");
     table.Add("speed", "rmse", "accelerometer", speed.rmse_mps, "m/s");
     table.Add("speed", "mean_error", "accelerometer", speed.mean_error_mps, "m/s");
     table.Add("speed", "count", "accelerometer", static_cast<double>(speed.count), "-");

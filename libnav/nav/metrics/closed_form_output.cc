@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "nav/core/error.h"
+#include "nav/signal/signal.h"
 
 namespace nav::metrics {
 
@@ -34,6 +35,42 @@ void WriteNumber(std::FILE* f, double v) {
 
 std::vector<double> Flags(const std::vector<bool>& flags) {
   return std::vector<double>(flags.begin(), flags.end());
+}
+
+template <typename PathFn>
+void WriteSummaryFiles(const closed_form::ClosedFormResult& r, const MetricsTable& metrics,
+                       PathFn& path) {
+  {
+    const std::string p = path("constants.csv");
+    File file = Open(p);
+    std::fprintf(file.get(), "name,value,unit\n");
+    std::fprintf(file.get(), "t0_unix,%lld.%09lld,s\n",
+                 static_cast<long long>(r.t0_ns / kNanosPerSecond),
+                 static_cast<long long>(r.t0_ns % kNanosPerSecond));
+    std::fprintf(file.get(), "gps_origin_easting,%.3f,m\ngps_origin_northing,%.3f,m\n",
+                 r.gps.origin_easting_m, r.gps.origin_northing_m);
+    std::fprintf(file.get(), "gps_utm_zone,%d,-\n", r.gps.utm_zone);
+    for (const MetricsRow& row : ClosedFormConstants(r)) {
+      std::fprintf(file.get(), "%s,", row.metric.c_str());
+      WriteNumber(file.get(), row.value);
+      std::fprintf(file.get(), ",%s\n", row.unit.c_str());
+    }
+    Finish(file, p);
+  }
+  {
+    const std::string p = path("metrics.csv");
+    File file = Open(p);
+    std::fputs(metrics.ToCsv().c_str(), file.get());
+    Finish(file, p);
+  }
+  {
+    const std::string p = path("warnings.txt");
+    File file = Open(p);
+    for (const Warning& w : r.warnings) {
+      std::fprintf(file.get(), "%s: %s\n", w.code.c_str(), w.message.c_str());
+    }
+    Finish(file, p);
+  }
 }
 
 }  // namespace
@@ -76,6 +113,10 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
         {&r.circles.t_s, &r.circles.mag_x_tesla, &r.circles.mag_y_tesla, &c.hard_iron.x_tesla,
          &c.hard_iron.y_tesla, &c.soft_iron.x_tesla, &c.soft_iron.y_tesla});
   }
+  if (r.imu.size() < 2) {  // calibration only
+    WriteSummaryFiles(r, metrics, path);
+    return written;
+  }
   WriteColumnsCsv(
       path("yaw.csv"),
       {"t_s", "yaw_mag_raw_rad", "yaw_mag_calibrated_rad", "yaw_gyro_rad", "yaw_complementary_rad",
@@ -111,50 +152,26 @@ std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResul
   WriteColumnsCsv(path("lateral.csv"),
                   {"t_s", "omega_radps", "speed_mps", "omega_xdot_mps2", "y_obs_mps2",
                    "omega_dot_radps2", "x_c_sample_m"},
-                  {&r.imu.t_s, &r.lateral.omega_radps, &v.speed_mps, &r.lateral.omega_xdot_mps2,
-                   &r.lateral.y_obs_mps2, &r.lateral.omega_dot_radps2, &r.lever_arm.x_c_samples_m});
+                  {&r.imu.t_s, &r.imu.gyro_z_radps, &v.speed_mps, &r.lateral.omega_xdot_mps2,
+                   &r.imu.accel_y_mps2, &r.lateral.omega_dot_radps2, &r.lever_arm.x_c_samples_m});
   const auto& dr = r.dead_reckoning;
   WriteColumnsCsv(
       path("dead_reckoning.csv"),
       {"t_s", "ve_mps", "vn_mps", "east_m", "north_m", "east_aligned_m", "north_aligned_m"},
       {&r.imu.t_s, &dr.ve_mps, &dr.vn_mps, &dr.east_m, &dr.north_m, &dr.east_aligned_m,
        &dr.north_aligned_m});
-  {
-    const std::string p = path("constants.csv");
-    File file = Open(p);
-    std::fprintf(file.get(), "name,value,unit\n");
-    std::fprintf(file.get(), "t0_unix,%lld.%09lld,s\n",
-                 static_cast<long long>(r.t0_ns / kNanosPerSecond),
-                 static_cast<long long>(r.t0_ns % kNanosPerSecond));
-    std::fprintf(file.get(), "gps_origin_easting,%.3f,m\ngps_origin_northing,%.3f,m\n",
-                 r.gps.origin_easting_m, r.gps.origin_northing_m);
-    std::fprintf(file.get(), "gps_utm_zone,%d,-\n", r.gps.utm_zone);
-    for (const MetricsRow& row : ClosedFormConstants(r)) {
-      std::fprintf(file.get(), "%s,", row.metric.c_str());
-      WriteNumber(file.get(), row.value);
-      std::fprintf(file.get(), ",%s\n", row.unit.c_str());
-    }
-    Finish(file, p);
-  }
-  {
-    const std::string p = path("metrics.csv");
-    File file = Open(p);
-    std::fputs(metrics.ToCsv().c_str(), file.get());
-    Finish(file, p);
-  }
-  {
-    const std::string p = path("warnings.txt");
-    File file = Open(p);
-    for (const Warning& w : r.warnings) {
-      std::fprintf(file.get(), "%s: %s\n", w.code.c_str(), w.message.c_str());
-    }
-    Finish(file, p);
-  }
+  WriteSummaryFiles(r, metrics, path);
   // The aligned track is rotated by phi: its heading is the dead-reckoning yaw + phi.
   std::vector<double> yaw_aligned = r.DeadReckoningYawSeries();
   for (double& yaw : yaw_aligned) yaw += dr.rotation_rad;
   WriteTum(path("trajectory_dead_reckoning.tum"), r.t0_ns, r.imu.t_s, dr.east_aligned_m,
            dr.north_aligned_m, yaw_aligned);
+  // GPS as the reference trajectory, oriented by the course of the surrounding intervals.
+  std::vector<double> course = r.gps_velocity.course_enu_rad;
+  signal::UnwrapInPlace(course);
+  std::vector<double> gps_yaw;
+  signal::InterpolateAt(r.gps_velocity.t_s, course, r.gps.t_s, &gps_yaw);
+  WriteTum(path("trajectory_gps.tum"), r.t0_ns, r.gps.t_s, r.gps.east_m, r.gps.north_m, gps_yaw);
   return written;
 }
 
