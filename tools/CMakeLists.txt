@@ -10,6 +10,9 @@ add_executable(nav_main ${CMAKE_CURRENT_SOURCE_DIR}/nav/main.cc)
 set_target_properties(nav_main PROPERTIES OUTPUT_NAME nav)
 target_link_libraries(nav_main PRIVATE nav_cli nav_warnings)
 install(TARGETS nav_main RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# nav run finds these in <prefix>/share/nav (the plotting script, the embedded default data).
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/plot/nav_plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/nav)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/datasets/default DESTINATION ${CMAKE_INSTALL_DATADIR}/nav/datasets)
 
 if(NAV_BUILD_BENCHMARKS)
   add_subdirectory(bench)

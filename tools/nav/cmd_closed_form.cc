@@ -1,6 +1,8 @@
 // `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
 // and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -183,6 +185,16 @@ void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings
 }
 
 }  // namespace
+
+// Shared with `nav run` (run_pipeline.h): the same option names, defaults and help; `finish`
+// converts the enum names once the options are parsed.
+po::options_description ClosedFormPipelineOptions(ClosedFormOptions& options,
+                                                  metrics::ClosedFormMetricsOptions& metrics,
+                                                  std::function<void()>* finish) {
+  auto choices = std::make_shared<Choices>();
+  *finish = [choices, &options]() { Finish(*choices, options); };
+  return PipelineOptions(options, *choices, metrics);
+}
 
 int RunClosedForm(const std::vector<std::string>& args) {
   std::vector<std::string> calibration_logs, drive_logs;

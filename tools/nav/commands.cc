@@ -7,6 +7,7 @@ int RunInspect(const std::vector<std::string>& args);
 int RunClosedForm(const std::vector<std::string>& args);
 int RunSimulate(const std::vector<std::string>& args);
 int RunOptimise(const std::vector<std::string>& args);
+int RunRun(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
@@ -15,12 +16,17 @@ const std::vector<Command>& Commands() {
       {"closed-form",
        "the report's closed-form pipeline: calibration, yaw, speed, dead reckoning, x_c, metrics",
        RunClosedForm},
-      {"simulate", "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
+      {"simulate",
+       "a drive with ground truth: route, IMU, magnetometer, GPS, written in any format",
        RunSimulate},
       {"optimise",
        "the Ceres problems on a circles recording and a drive: magnetometer calibration, yaw, "
        "speed and bias, lever arm, joint smoother",
        RunOptimise},
+      {"run",
+       "the whole analysis: closed form, optimisation, comparison, exports, figures, report.html "
+       "(no inputs: the embedded default data)",
+       RunRun},
   };
   return commands;
 }

@@ -50,6 +50,12 @@ double RateHz(const std::vector<double>& t_s) {
 }  // namespace
 
 void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) const {
+  if ((circles == nullptr || circles->imu.empty()) && options_.given_calibration) {
+    r->calibration.calibration = *options_.given_calibration;
+    Warn(r, "calibration-from-file",
+         "no circles recording: the magnetometer calibration given in a file is applied");
+    return;
+  }
   if (circles == nullptr || circles->imu.empty()) {
     Warn(r, "no-calibration",
          "no circles recording: the magnetometer is used uncalibrated (identity calibration)");

@@ -4,6 +4,7 @@
 // report's figures 1-11) and says what could not be done (warnings).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ struct ClosedFormOptions {
   DeadReckoningOptions dead_reckoning;
   DeadReckoningYaw dead_reckoning_yaw = DeadReckoningYaw::kComplementary;
   double min_imu_rate_hz = 10.0;  // below this gyro integration is unreliable: warned [Hz]
+  // A calibration estimated earlier (nav run --calibration-file): used when no circles
+  // recording is given, instead of the identity (warning "calibration-from-file").
+  std::optional<MagCalibration> given_calibration;
 };
 
 struct ClosedFormResult {

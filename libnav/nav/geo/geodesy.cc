@@ -22,6 +22,19 @@ UtmCoordinate LatLonToUtm(double latitude_deg, double longitude_deg) {
   return utm;
 }
 
+Eigen::Vector2d UtmToLatLon(const UtmCoordinate& utm) {
+  if (utm.zone < 1 || utm.zone > 60 || !std::isfinite(utm.easting_m) ||
+      !std::isfinite(utm.northing_m)) {
+    throw Error("UTM coordinate (zone " + std::to_string(utm.zone) + ", " +
+                std::to_string(utm.easting_m) + ", " + std::to_string(utm.northing_m) +
+                ") is not a valid UTM position");
+  }
+  double latitude_deg = 0.0, longitude_deg = 0.0;
+  GeographicLib::UTMUPS::Reverse(utm.zone, utm.northern, utm.easting_m, utm.northing_m,
+                                 latitude_deg, longitude_deg);
+  return {latitude_deg, longitude_deg};
+}
+
 struct LocalEnu::Impl {
   GeographicLib::LocalCartesian projection;
 };

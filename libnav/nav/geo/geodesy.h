@@ -18,6 +18,9 @@ struct UtmCoordinate {
 // UTM in the standard zone of the point. Throws nav::Error for latitudes outside UTM's range
 // or non-finite input.
 UtmCoordinate LatLonToUtm(double latitude_deg, double longitude_deg);
+// The inverse: (latitude_deg, longitude_deg) of a UTM coordinate. Throws nav::Error for a zone
+// outside 1..60 or non-finite input.
+Eigen::Vector2d UtmToLatLon(const UtmCoordinate& utm);
 
 // Local east-north-up coordinates about an origin (GeographicLib::LocalCartesian).
 class LocalEnu {

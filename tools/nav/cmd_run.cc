@@ -1,0 +1,155 @@
+// `nav run`: the whole analysis of a drive as one command (docs/usage.md): load, closed-form
+// pipeline, Ceres problems, comparison, exports, figures and report.html. Without inputs it runs
+// on the embedded default data (datasets/default/circles.bag + drive.bag) into ./nav-run.
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "command.h"
+#include "nav/core/error.h"
+#include "run_pipeline.h"
+
+namespace nav::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// datasets/default next to the executable's source tree or in <prefix>/share/nav.
+std::string FindDefaultData() {
+  std::error_code error;
+  const fs::path exe = fs::canonical("/proc/self/exe", error);
+  std::vector<fs::path> starts = {fs::current_path()};
+  if (!error) starts.push_back(exe.parent_path());
+  for (const fs::path& start : starts) {
+    for (fs::path dir = start; !dir.empty(); dir = dir.parent_path()) {
+      for (const fs::path& c :
+           {dir / "datasets" / "default", dir / "share" / "nav" / "datasets" / "default"}) {
+        if (fs::exists(c / "circles.bag", error) && fs::exists(c / "drive.bag", error)) {
+          return c.string();
+        }
+      }
+      if (dir == dir.root_path()) break;
+    }
+  }
+  return "";
+}
+
+po::options_description OptimiseDescription(OptimiseSettings& o) {
+  po::options_description d("Optimisation (the Ceres problems, docs/solvers.md)");
+  d.add_options()("mag-fit", po::value(&o.mag_fit)->default_value(o.mag_fit),
+                  "magnetometer fit: eye, diag, sym or auto (lowest BIC)")(
+      "mag-noise-density", po::value(&o.mag_noise_density)->default_value(o.mag_noise_density),
+      "magnetometer white-noise density [T/sqrt(Hz)]")(
+      "mag-loss", po::value(&o.mag_loss.type)->default_value(o.mag_loss.type),
+      "loss of the magnetometer fit: none, huber, cauchy")(
+      "mag-loss-scale", po::value(&o.mag_loss.scale)->default_value(o.mag_loss.scale),
+      "its scale [sigmas]")("heading-loss",
+                            po::value(&o.heading_loss.type)->default_value(o.heading_loss.type),
+                            "loss of the magnetic heading factors")(
+      "heading-loss-scale", po::value(&o.heading_loss.scale)->default_value(o.heading_loss.scale),
+      "its scale [sigmas]")("gps-loss", po::value(&o.gps_loss.type)->default_value(o.gps_loss.type),
+                            "loss of the GPS factors")(
+      "gps-loss-scale", po::value(&o.gps_loss.scale)->default_value(o.gps_loss.scale),
+      "its scale [sigmas]")(
+      "declination-deg", po::value(&o.declination_deg)->default_value(o.declination_deg),
+      "magnetic declination, east positive [deg] (Boston: -14); the joint smoother refines it")(
+      "keyframe-stride", po::value(&o.keyframe_stride)->default_value(o.keyframe_stride),
+      "IMU samples per keyframe interval of the smoothers")(
+      "gps-sigma", po::value(&o.gps_sigma_m)->default_value(o.gps_sigma_m),
+      "GPS position sigma per axis at HDOP 1 [m]")(
+      "lever-arm-window", po::value(&o.lever_arm_window_s)->default_value(o.lever_arm_window_s),
+      "half window of the omegadot central difference for x_c [s]")(
+      "outage-solves", po::value(&o.outage_solves)->default_value(o.outage_solves),
+      "evaluate the joint smoother on GPS outages (one re-solve per group of outages) [bool]")(
+      "max-iterations", po::value(&o.solver.max_iterations)->default_value(o.solver.max_iterations),
+      "Ceres iterations per problem")(
+      "threads", po::value(&o.solver.threads)->default_value(o.solver.threads), "Ceres threads");
+  return d;
+}
+
+std::string AnyToString(const boost::any& value) {
+  std::ostringstream s;
+  if (const auto* text = boost::any_cast<std::string>(&value)) return *text;
+  if (const auto* real = boost::any_cast<double>(&value)) return (s << *real, s.str());
+  if (const auto* integer = boost::any_cast<int>(&value)) return (s << *integer, s.str());
+  if (const auto* flag = boost::any_cast<bool>(&value)) return *flag ? "true" : "false";
+  if (const auto* texts = boost::any_cast<std::vector<std::string>>(&value)) {
+    for (const auto& x : *texts) s << (s.tellp() > 0 ? " " : "") << x;
+    return s.str();
+  }
+  if (const auto* reals = boost::any_cast<std::vector<double>>(&value)) {
+    for (double x : *reals) s << (s.tellp() > 0 ? " " : "") << x;
+    return s.str();
+  }
+  return "(set)";
+}
+
+}  // namespace
+
+int RunRun(const std::vector<std::string>& args) {
+  RunOptions o;
+  std::string mounting;
+  bool quiet = false, verbose = false;
+  po::options_description io("Input and output");
+  io.add_options()("calibration", po::value(&o.calibration_logs)->composing(),
+                   "circles recording for the magnetometer calibration (repeatable: several "
+                   "files of one recording)")(
+      "calibration-file", po::value(&o.calibration_file),
+      "instead of --calibration: calibration.cfg written by an earlier nav run (dead-reckons a "
+      "later drive with it)")("drive", po::value(&o.drive_logs)->composing(),
+                              "driving recording (repeatable: several files of one recording)")(
+      "out", po::value(&o.out_dir)->default_value(o.out_dir),
+      "output folder (replaced when it holds an earlier nav run)")(
+      "figures", po::value(&o.figures)->default_value(true), "draw the figures [bool]")(
+      "python", po::value(&o.python)->default_value(o.python),
+      "Python interpreter with matplotlib for the figures")(
+      "plot-script", po::value(&o.plot_script),
+      "the plotting script (default: tools/plot/nav_plot.py or <prefix>/share/nav/nav_plot.py)")(
+      "quiet,q", po::bool_switch(&quiet), "print only errors and the final summary")(
+      "verbose,v", po::bool_switch(&verbose), "print every solver iteration too");
+  std::function<void()> finish_closed_form;
+  po::options_description all;
+  all.add(io)
+      .add(LoadOptionsDescription(o.load, mounting))
+      .add(ClosedFormPipelineOptions(o.closed_form, o.metrics, &finish_closed_form))
+      .add(OptimiseDescription(o.optimise));
+  po::variables_map values;
+  if (!ParseCommandLine("run",
+                        "[--calibration CIRCLES_LOG... | --calibration-file calibration.cfg] "
+                        "--drive DRIVE_LOG... [--out DIR]\n  (no inputs: the embedded default "
+                        "data datasets/default/circles.bag + drive.bag into ./nav-run)",
+                        args, all, po::positional_options_description(), values)) {
+    return 0;
+  }
+  FinishLoadOptions(mounting, o.load);
+  finish_closed_form();
+  o.closed_form.min_imu_rate_hz = o.load.min_imu_rate_hz;
+  o.verbosity = quiet ? 0 : verbose ? 2 : 1;
+  o.optimise.solver.report_progress = verbose;
+  if (!o.calibration_logs.empty() && !o.calibration_file.empty()) {
+    throw Error("give either --calibration (the circles) or --calibration-file, not both");
+  }
+  if (o.calibration_logs.empty() && o.calibration_file.empty() && o.drive_logs.empty()) {
+    const std::string data = FindDefaultData();
+    if (data.empty()) {
+      throw Error(
+          "no inputs given and the embedded default data (datasets/default/circles.bag, "
+          "drive.bag) was not found: give --calibration CIRCLES_LOG --drive DRIVE_LOG");
+    }
+    o.calibration_logs = {(fs::path(data) / "circles.bag").string()};
+    o.drive_logs = {(fs::path(data) / "drive.bag").string()};
+    if (o.verbosity >= 1) {
+      std::cout << "no inputs given: running on the embedded default data in " << data << "\n";
+    }
+  }
+  for (const auto& [name, value] : values) {
+    if (name == "help" || name == "config") continue;
+    o.parameters.push_back(
+        {name, AnyToString(value.value()) + (value.defaulted() ? "" : " (set)")});
+  }
+  RunPipeline(o, std::cout);
+  return 0;
+}
+
+}  // namespace nav::cli

@@ -1,0 +1,80 @@
+// `nav run` as a library: load -> closed-form pipeline -> Ceres problems -> comparison on the
+// metrics -> exports -> figures -> report.html (docs/usage.md). Every step reuses the library's
+// own functions (LoadDrive, ClosedFormPipeline, EvaluateClosedForm, WriteClosedFormFiles, the
+// solvers of nav::solvers); this file only wires them, times them and writes what they give.
+#pragma once
+
+#include <functional>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "nav/closed_form/pipeline.h"
+#include "nav/io/load.h"
+#include "nav/metrics/closed_form_metrics.h"
+#include "nav/solvers/solver_settings.h"
+
+namespace nav::cli {
+
+// The Ceres problems' settings a user can change (defaults as `nav optimise`).
+struct OptimiseSettings {
+  std::string mag_fit = "auto";       // eye | diag | sym | auto
+  double mag_noise_density = 1.4e-8;  // [T/sqrt(Hz)]
+  solvers::LossSettings mag_loss{"huber", 3.0};
+  solvers::LossSettings heading_loss{"cauchy", 2.0};
+  solvers::LossSettings gps_loss{"huber", 2.0};
+  double declination_deg = -14.0;   // east positive [deg] (Boston: -14)
+  int keyframe_stride = 8;          // IMU samples per keyframe interval
+  double gps_sigma_m = 2.0;         // per axis at HDOP 1 [m]
+  double lever_arm_window_s = 0.2;  // half window of the omegadot difference [s]
+  bool outage_solves = true;        // re-solve the joint smoother per outage group
+  solvers::SolverSettings solver;
+};
+
+struct RunOptions {
+  std::vector<std::string> calibration_logs;  // circles recording (several files of one)
+  std::string calibration_file;               // or a calibration written by an earlier run
+  std::vector<std::string> drive_logs;
+  std::string out_dir = "nav-run";
+  LoadOptions load;
+  closed_form::ClosedFormOptions closed_form;
+  metrics::ClosedFormMetricsOptions metrics;
+  OptimiseSettings optimise;
+  bool figures = true;
+  std::string python = "python3";  // the interpreter for tools/plot/nav_plot.py
+  std::string plot_script;         // "" = found next to the executable / in the share folder
+  std::string executable_path;     // argv[0]-like path used to find the plot script
+  int verbosity = 1;               // 0 quiet, 1 stages, 2 every solver iteration
+  // name = value of every option as used, for the report (filled by the command).
+  std::vector<std::pair<std::string, std::string>> parameters;
+};
+
+// Runs everything and writes into options.out_dir (built in a temporary sibling folder and
+// renamed at the end, so an interrupted or failed run never leaves a complete-looking folder).
+// Progress lines go to `log`. Throws nav::Error with a message for users (what is missing and
+// what to do) when an input cannot be used.
+void RunPipeline(const RunOptions& options, std::ostream& log);
+
+// The calibration file (`calibration.cfg`): key = value lines `nav run --calibration-file`
+// reads back. Throws nav::Error naming the file and line for a bad or missing key.
+struct SavedCalibration {
+  closed_form::MagCalibration closed_form;
+  double hard_iron_x_tesla = 0.0, hard_iron_y_tesla = 0.0;  // optimised 2D fit: c
+  double w11 = 1.0, w12 = 0.0, w22 = 1.0;                   // W (symmetric)
+  double field_tesla = 0.0;                                 // F
+  double heading_offset_rad = 0.0;                          // joint smoother's h
+  double lever_arm_m = 0.0;
+};
+void WriteCalibrationFile(const std::string& path, const SavedCalibration& calibration);
+SavedCalibration ReadCalibrationFile(const std::string& path);
+
+}  // namespace nav::cli
+
+namespace nav::cli {
+// The closed-form pipeline's options, shared with `nav closed-form` (defined in
+// cmd_closed_form.cc); call *finish after parsing.
+po::options_description ClosedFormPipelineOptions(closed_form::ClosedFormOptions& options,
+                                                  metrics::ClosedFormMetricsOptions& metrics,
+                                                  std::function<void()>* finish);
+}  // namespace nav::cli
