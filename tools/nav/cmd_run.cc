@@ -102,8 +102,9 @@ int RunRun(const std::vector<std::string>& args) {
       "out", po::value(&o.out_dir)->default_value(o.out_dir),
       "output folder (replaced when it holds an earlier nav run)")(
       "figures", po::value(&o.figures)->default_value(true), "draw the figures [bool]")(
-      "python", po::value(&o.python)->default_value(o.python),
-      "Python interpreter with matplotlib for the figures")(
+      "python", po::value(&o.python),
+      "Python interpreter with matplotlib for the figures (default: python3 on PATH, else "
+      "/usr/bin/python3, the first that has matplotlib)")(
       "plot-script", po::value(&o.plot_script),
       "the plotting script (default: tools/plot/nav_plot.py or <prefix>/share/nav/nav_plot.py)")(
       "quiet,q", po::bool_switch(&quiet), "print only errors and the final summary")(
