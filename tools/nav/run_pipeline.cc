@@ -554,8 +554,8 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
     // The first interpreter on the list that has matplotlib and numpy (a pyenv or venv python3
     // on PATH often has neither; Debian's /usr/bin/python3 with python3-matplotlib does).
     for (const char* candidate : {"python3", "/usr/bin/python3"}) {
-      const std::string probe = std::string("\"") + candidate +
-                                "\" -c \"import matplotlib, numpy\" > /dev/null 2>&1";
+      const std::string probe =
+          std::string("\"") + candidate + "\" -c \"import matplotlib, numpy\" > /dev/null 2>&1";
       if (std::system(probe.c_str()) == 0) {
         python = candidate;
         break;
@@ -570,8 +570,8 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
     }
   }
   const std::string log_path = (fs::path(dir) / "figures.log").string();
-  const std::string command = "\"" + python + "\" \"" + script + "\" \"" + dir + "\" > \"" +
-                              log_path + "\" 2>&1";
+  const std::string command =
+      "\"" + python + "\" \"" + script + "\" \"" + dir + "\" > \"" + log_path + "\" 2>&1";
   const int status = std::system(command.c_str());
   std::ifstream log(log_path);
   std::string line, last;
@@ -584,8 +584,7 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
     }
   }
   if (status != 0) {
-    d.figures_message = "the plotting script failed (" + python + " " + script +
-                        "): " + last +
+    d.figures_message = "the plotting script failed (" + python + " " + script + "): " + last +
                         ". Install python3 and matplotlib (Debian: apt-get install python3 "
                         "python3-matplotlib python3-numpy, or tools/install_deps.sh); "
                         "figures.log has the details";

@@ -43,9 +43,9 @@ struct RunOptions {
   OptimiseSettings optimise;
   bool figures = true;
   std::string python;  // interpreter for tools/plot/nav_plot.py ("": the first with matplotlib)
-  std::string plot_script;         // "" = found next to the executable / in the share folder
-  std::string executable_path;     // argv[0]-like path used to find the plot script
-  int verbosity = 1;               // 0 quiet, 1 stages, 2 every solver iteration
+  std::string plot_script;      // "" = found next to the executable / in the share folder
+  std::string executable_path;  // argv[0]-like path used to find the plot script
+  int verbosity = 1;            // 0 quiet, 1 stages, 2 every solver iteration
   // name = value of every option as used, for the report (filled by the command).
   std::vector<std::pair<std::string, std::string>> parameters;
 };

@@ -1,6 +1,7 @@
 // report.html: one self-contained page beside figures/ (relative paths, no network, no external
 // scripts or styles). The metrics cells carry data-value with the exact text of comparison.csv.
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -84,10 +85,16 @@ void Warnings(std::ostream& h, const std::string& title, const std::vector<Warni
   h << "</ul>\n";
 }
 
+std::string Rate(double hz) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.3g", hz);
+  return buffer;
+}
+
 void LowRateSection(std::ostream& h, const RunData& d) {
   const double rate = d.closed_form.imu_rate_hz;
-  h << "<section id=\"low-rate\" class=\"alert\"><h2>What a " << Number(rate)
-    << " Hz IMU limits</h2>\n<p>The loader warned that the drive's IMU ran at " << Number(rate)
+  h << "<section id=\"low-rate\" class=\"alert\"><h2>What a " << Rate(rate)
+    << " Hz IMU limits</h2>\n<p>The loader warned that the drive's IMU ran at " << Rate(rate)
     << " Hz (the VN-100 normally gives 40 Hz). With one sample every " << Number(1.0 / rate)
     << " s:</p><ul>\n"
        "<li><b>Gyro yaw</b>: the trapezoid integral sees a 90 degree turn (about 5 s) in a few "
@@ -204,9 +211,8 @@ void ParametersSection(std::ostream& h, const RunData& d,
   }
   h << "<br>Drive: ";
   for (const std::string& f : d.options->drive_logs) h << "<code>" << Escape(f) << "</code> ";
-  h << "<br>Drive: " << d.drive.imu.size() << " IMU samples at "
-    << Number(d.closed_form.imu_rate_hz) << " Hz, " << d.closed_form.gps.size() << " GPS fixes at "
-    << Number(d.closed_form.gps_rate_hz)
+  h << "<br>Drive: " << d.drive.imu.size() << " IMU samples at " << Rate(d.closed_form.imu_rate_hz)
+    << " Hz, " << d.closed_form.gps.size() << " GPS fixes at " << Number(d.closed_form.gps_rate_hz)
     << " Hz.</p>\n<table id=\"parameters\"><thead><tr><th>option</th><th>value</th></tr></thead>"
        "<tbody>\n";
   for (const auto& [name, value] : d.options->parameters) {
