@@ -299,6 +299,15 @@ TEST(Csv, RostopicEchoExportSplitsStampAndStripsFieldPrefix) {
   EXPECT_NE(table.Find("header.seq"), nullptr);
 }
 
+TEST(Csv, RostopicStampInDecimalSecondsIsSplitToo) {
+  const LogContents contents =
+      Read("%time,field.header.stamp,field.x\n1678937272738054301,1678937272.5,1\n");
+  const MessageTable& table = contents.tables[0];
+  ASSERT_EQ(table.size(), 1u);
+  EXPECT_EQ(Get(table, "header.stamp.secs").numbers[0], 1678937272.0);
+  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[0], 500000000.0);
+}
+
 TEST(Csv, ColumnMapRenamesColumnsToCanonicalNames) {
   const ColumnMap map = ParseColumnMap(
       "# my logger's names\n"
@@ -568,8 +577,10 @@ TEST(Csv, TwoThreadsGiveTheSameResultAsOne) {
     if (!stray) input.replace(input.find("ab\"c"), 4, "abxc");
     CsvReadOptions one;
     one.threads = 1;
+    CsvReadOptions two;
+    two.threads = 2;
     const LogContents a = Read(input, one);
-    const LogContents b = Read(input);
+    const LogContents b = Read(input, two);
     ASSERT_EQ(a.tables[0].size(), 24000u);
     EXPECT_EQ(a.tables[0].record_time_ns, b.tables[0].record_time_ns);
     EXPECT_EQ(Get(a.tables[0], "ax").numbers, Get(b.tables[0], "ax").numbers);
@@ -636,8 +647,10 @@ TEST(CsvRealData, AmpomahCirclesImuSameWithOneOrTwoThreads) {
   NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   CsvReadOptions one;
   one.threads = 1;
+  CsvReadOptions two;
+  two.threads = 2;
   const MessageTable a = ReadCsvFile(path, one).tables.at(0);
-  const MessageTable b = ReadCsvFile(path).tables.at(0);  // 4.2 MB: split in two halves
+  const MessageTable b = ReadCsvFile(path, two).tables.at(0);  // 4.2 MB: split in two halves
   EXPECT_EQ(a.record_time_ns, b.record_time_ns);
   ASSERT_EQ(a.columns.size(), b.columns.size());
   for (std::size_t c = 0; c < a.columns.size(); ++c) {

@@ -56,11 +56,13 @@ UnitDecision MagUnitFromMagnitude(double median_norm) {
   if (median_norm >= 5e-6 && median_norm <= 3e-4) {
     decision = {"tesla", 1.0, measured + ": tesla (Earth's field is 25-65 uT)", ""};
   } else if (median_norm >= 0.05 && median_norm <= 3.0) {
-    decision = {"gauss", kGaussToTesla, measured + ": gauss (Earth's field is 0.25-0.65 G)",
+    decision = {"gauss", kGaussToTesla,
+                measured + ": gauss (Earth's field is 0.25-0.65 G); converted to tesla (x 1e-4)",
                 "mag-unit-gauss"};
   } else if (median_norm >= 5.0 && median_norm <= 300.0) {
     decision = {"microtesla", kMicroteslaToTesla,
-                measured + ": microtesla (Earth's field is 25-65 uT)", "mag-unit-microtesla"};
+                measured + ": microtesla (Earth's field is 25-65 uT); converted to tesla (x 1e-6)",
+                "mag-unit-microtesla"};
   } else {
     decision = {"unknown", 1.0,
                 measured +
@@ -74,11 +76,16 @@ UnitDecision MagUnitFromMagnitude(double median_norm) {
 UnitDecision MagUnitFromSentenceRatio(double median_ratio) {
   const std::string measured = Format("decoded field / $VNYMR field (gauss) = %.4g", median_ratio);
   if (NearRatio(median_ratio, 1.0)) {
-    return {"gauss", kGaussToTesla, measured + ": the decoded field is in gauss", "mag-unit-gauss"};
+    return {"gauss", kGaussToTesla,
+            measured +
+                ": the decoded field is in gauss (sensor_msgs/MagneticField specifies tesla); "
+                "converted to tesla (x 1e-4)",
+            "mag-unit-gauss"};
   }
   if (NearRatio(median_ratio, 1e-4)) return {"tesla", 1.0, measured + ": tesla", ""};
   if (NearRatio(median_ratio, 100.0)) {
-    return {"microtesla", kMicroteslaToTesla, measured + ": microtesla", "mag-unit-microtesla"};
+    return {"microtesla", kMicroteslaToTesla,
+            measured + ": microtesla; converted to tesla (x 1e-6)", "mag-unit-microtesla"};
   }
   return {"", 1.0, measured + ": fits no unit", ""};
 }
@@ -154,6 +161,58 @@ UnitDecision GyroUnitFromMagnitude(const std::vector<double>& gyro_norms,
             "gyro-rad-twice-suspected"};
   }
   return {"rad/s", 1.0, Format("99.9th percentile |gyro| = %.3g rad/s: plausible", p999), ""};
+}
+
+UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps) {
+  double num = 0.0, den = 0.0;
+  std::size_t used = 0;
+  std::size_t k = 0;  // first IMU sample of the interval
+  for (std::size_t i = 1; i < gps.fixes.size(); ++i) {
+    const GpsFix& a = gps.fixes[i - 1];
+    const GpsFix& b = gps.fixes[i];
+    const double dt = NanosToSeconds(b.time_ns - a.time_ns);
+    if (!(dt > 0.0 && dt < 3.0)) continue;
+    // v = |delta UTM| / dt [m/s] (same zone assumed over one interval).
+    const double v =
+        std::hypot(b.utm_easting_m - a.utm_easting_m, b.utm_northing_m - a.utm_northing_m) / dt;
+    while (k < imu.size() && imu.samples[k].time_ns < a.time_ns) ++k;
+    double sum_ay = 0.0, sum_wz = 0.0;
+    std::size_t n = 0;
+    for (std::size_t j = k; j < imu.size() && imu.samples[j].time_ns < b.time_ns; ++j) {
+      sum_ay += imu.samples[j].accel_mps2.y();
+      sum_wz += imu.samples[j].gyro_radps.z();
+      ++n;
+    }
+    if (n == 0 || v < 3.0) continue;
+    const double centripetal = v * sum_wz / static_cast<double>(n);  // v * omega [m/s^2]
+    const double lateral = sum_ay / static_cast<double>(n);
+    if (std::abs(lateral) < 0.3 && std::abs(centripetal) < 0.3) continue;
+    num += lateral * centripetal;
+    den += centripetal * centripetal;
+    ++used;
+  }
+  if (used < 10 || den <= 0.0) {
+    return {"", 1.0, "too few turns at speed to compare the gyro with the lateral acceleration",
+            ""};
+  }
+  const double slope = num / den;
+  const std::string measured = Format("lateral accel / (GPS speed x gyro z) = %.4g", slope);
+  if (NearRatio(slope, 1.0, 1.5)) return {"rad/s", 1.0, measured, ""};
+  if (NearRatio(slope, kRadToDeg, 1.5)) {
+    return {"rad/s", 1.0,
+            measured +
+                ": the gyro looks pi/180 too small (rad/s converted twice?); kept as is, "
+                "use --gyro-unit rad/s-twice to correct it",
+            "gyro-scale-suspected"};
+  }
+  if (NearRatio(slope, kDegToRad, 1.5)) {
+    return {"rad/s", 1.0,
+            measured +
+                ": the gyro looks 180/pi too large (deg/s?); kept as is, use --gyro-unit "
+                "deg/s to correct it",
+            "gyro-scale-suspected"};
+  }
+  return {"", 1.0, measured + ": fits no unit", ""};
 }
 
 OnboardAttitude OnboardFromVn100(SensorMounting mounting, double heading_deg, double pitch_deg,
