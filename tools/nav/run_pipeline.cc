@@ -207,7 +207,9 @@ void FitMagnetometer(const RunData& data, const SavedCalibration* saved, Optimis
   options.loss = s.mag_loss;
   options.solver = s.solver;
   options.solver.linear_solver = "dense_qr";
-  o.mag_fit = solvers::FitMagEllipse(xy, options);
+  // Started from this run's closed-form calibration (the closed form is the initial guess).
+  o.mag_fit = solvers::FitMagEllipse(
+      xy, options, solvers::InitialFromClosedForm(data.closed_form.calibration.calibration, xy));
   o.mag_calibration = o.mag_fit->calibration;
   o.circles_mag_yaw_rad = MagYaw(o.mag_calibration, c.mag_x_tesla, c.mag_y_tesla);
   progress.Solver("magnetometer fit (" + solvers::MagFitTypeName(o.mag_fit->fit_type) + ")",
