@@ -65,7 +65,9 @@ void WriteBag(const std::string& path, const Drive& drive) {
 const Inputs& SimulatedInputs() {
   static const Inputs inputs = [] {
     Inputs in;
-    in.dir = testing::ScratchDir("RunInputs");
+    // One folder per test process (ctest runs each TEST as its own process, two at a time).
+    in.dir = testing::ScratchDir(std::string("RunInputs_") +
+                                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
     sim::SimulationConfig config;
     config.seed = 7;
     sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 10.0, 4.0));
@@ -114,17 +116,26 @@ std::vector<std::string> FastOptions() {
           testing::SourcePath("tools/plot/nav_plot.py")};
 }
 
-// The full run on the simulated bags, once for the suite.
+// The run on the simulated bags, once per process: with figures, and without (cheaper, for the
+// tests that only read the CSV files).
+std::string RunOnSimulatedBags(bool figures) {
+  const Inputs& in = SimulatedInputs();
+  const std::string dir = in.dir + (figures ? "/run" : "/run_no_figures");
+  std::vector<std::string> args = {
+      "--calibration", in.circles, "--drive",   in.drive,
+      "--out",         dir,        "--figures", figures ? "true" : "false"};
+  for (const std::string& a : FastOptions()) args.push_back(a);
+  EXPECT_EQ(cli::RunRun(args), 0);
+  return dir;
+}
+
 const std::string& FullRun() {
-  static const std::string out = [] {
-    const Inputs& in = SimulatedInputs();
-    const std::string dir = in.dir + "/run";
-    std::vector<std::string> args = {"--calibration", in.circles, "--drive",
-                                     in.drive,        "--out",    dir};
-    for (const std::string& a : FastOptions()) args.push_back(a);
-    EXPECT_EQ(cli::RunRun(args), 0);
-    return dir;
-  }();
+  static const std::string out = RunOnSimulatedBags(true);
+  return out;
+}
+
+const std::string& CsvRun() {
+  static const std::string out = RunOnSimulatedBags(false);
   return out;
 }
 
@@ -197,7 +208,7 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
 }
 
 TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
-  const std::string out = FullRun();
+  const std::string out = CsvRun();
   const auto rows = ReadCsv(out + "/comparison.csv");
   ASSERT_GT(rows.size(), 8u);
   std::map<std::string, std::vector<std::string>> by_key;
@@ -241,7 +252,7 @@ TEST(RunCommand, CalibrationFileDeadReckonsALaterDrive) {
   const Inputs& in = SimulatedInputs();
   const std::string out = in.dir + "/from_file";
   std::vector<std::string> args = {"--calibration-file",
-                                   FullRun() + "/calibration.cfg",
+                                   CsvRun() + "/calibration.cfg",
                                    "--drive",
                                    in.drive,
                                    "--out",
@@ -253,7 +264,7 @@ TEST(RunCommand, CalibrationFileDeadReckonsALaterDrive) {
                                    "--quiet"};
   ASSERT_EQ(cli::RunRun(args), 0);
   // The same calibration gives the same closed-form yaw as the run that estimated it.
-  const auto a = ReadCsv(FullRun() + "/closed_form/yaw.csv");
+  const auto a = ReadCsv(CsvRun() + "/closed_form/yaw.csv");
   const auto b = ReadCsv(out + "/closed_form/yaw.csv");
   ASSERT_EQ(a.size(), b.size());
   EXPECT_NEAR(std::stod(a[a.size() / 2][2]), std::stod(b[b.size() / 2][2]), 1e-6);
@@ -417,6 +428,16 @@ TEST(RunRealData, AmpomahCirclesRamirezOneHertzDrive) {
   EXPECT_NE(report.find("1258 IMU samples at 1 Hz"), std::string::npos);
   const auto rows = ReadCsv(out + "/comparison.csv");
   EXPECT_GT(rows.size(), 5u);
+  std::map<std::string, std::vector<std::string>> by_key;
+  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[5]] = r;
+  // The closed-form speed RMSE against GPS at 1 Hz (docs/closed-form.md: 10.7 m/s); the
+  // speed/bias problem, pinned by GPS speed, brings it under 2 m/s.
+  const auto& speed = by_key.at("speed/rmse/speed_bias_solver");
+  EXPECT_NEAR(std::stod(speed[4]), 10.7, 0.2);
+  EXPECT_LT(std::stod(speed[6]), 2.0);
+  // The ellipse fit makes ampomah-i's circles rounder than the report's calibration.
+  const auto& cv = by_key.at("magnetometer/circles_cv/ellipse_fit");
+  EXPECT_LT(std::stod(cv[6]), 0.5 * std::stod(cv[4]));
 }
 
 }  // namespace
