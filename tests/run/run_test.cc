@@ -273,6 +273,25 @@ TEST(RunCommand, CalibrationFileDeadReckonsALaterDrive) {
   EXPECT_NE(ReadText(out + "/report.html").find("figures were switched off"), std::string::npos);
 }
 
+TEST(RunCommand, ConfigFileOptionsReachThePipelineAndTheReport) {
+  const Inputs& in = SimulatedInputs();
+  const std::string config = in.dir + "/run.cfg";
+  std::ofstream(config) << "cf-alpha = 0.5\nmag-fit = eye\n";
+  const std::string out = in.dir + "/configured";
+  ASSERT_EQ(cli::RunRun({"--calibration", in.circles, "--drive", in.drive, "--out", out, "--config",
+                         config, "--figures", "false", "--outage-solves", "false", "--quiet"}),
+            0);
+  const std::string report = ReadText(out + "/report.html");
+  EXPECT_NE(report.find("<tr><td>cf-alpha</td><td>0.5 (set)</td></tr>"), std::string::npos);
+  EXPECT_NE(report.find("<tr><td>mag-fit</td><td>eye (set)</td></tr>"), std::string::npos);
+  EXPECT_NE(ReadText(out + "/optimised/mag_calibration.csv").find("fit_type,eye"),
+            std::string::npos);
+  // The report-blend complementary filter with alpha 0.5: CF = 0.5 gyro + 0.5 mag.
+  const auto yaw = ReadCsv(out + "/closed_form/yaw.csv");
+  const auto& row = yaw[yaw.size() / 2];
+  EXPECT_NEAR(std::stod(row[4]), 0.5 * std::stod(row[3]) + 0.5 * std::stod(row[2]), 1e-6);
+}
+
 // Runs and expects a nav::Error whose message contains every `needle`, and no output folder.
 void ExpectUserError(const std::vector<std::string>& args, const std::string& out,
                      const std::vector<std::string>& needles) {
