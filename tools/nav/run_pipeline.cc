@@ -11,6 +11,8 @@
 #include <map>
 #include <sstream>
 
+#include <sys/wait.h>
+
 #include "nav/closed_form/series.h"
 #include "nav/core/error.h"
 #include "nav/core/time.h"
@@ -585,7 +587,14 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
       progress.Verbose("plot: " + line);
     }
   }
-  if (status != 0) {
+  // nav_plot.py: 0 every figure drawn, 1 some skipped (their inputs absent), 3 no matplotlib.
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (code == 1 && !d.figures_written.empty()) {
+    d.figures_message = std::to_string(std::size_t{17} - d.figures_written.size()) +
+                        " figures could not be drawn (their inputs are absent, e.g. without a "
+                        "circles recording); figures.log names them: " +
+                        last;
+  } else if (code != 0) {
     d.figures_message = "the plotting script failed (" + python + " " + script + "): " + last +
                         ". Install python3 and matplotlib (Debian: apt-get install python3 "
                         "python3-matplotlib python3-numpy, or tools/install_deps.sh); "
