@@ -84,8 +84,13 @@ TEST_P(SimulatorRoundTrip, ReadsBackTheSameNumbers) {
   // THEN the numbers, units and raw sentences are the simulator's
   ExpectSameDrive(sim.drive, loaded);
   EXPECT_EQ(loaded.metadata.mag_unit_detected, options.mag_unit);
-  if (options.format != "csv") {  // a CSV export has no message type
+  // A CSV export has no message type; ROS1 bags carry lab4_driver/Vectornav and ROS2 files the
+  // ROS2 students' imu_msg/msg/IMUmsg (nav/io/drive_tables.h).
+  if (options.format == "bag") {
     EXPECT_NE(loaded.metadata.imu.message_type.find("Vectornav"), std::string::npos)
+        << loaded.metadata.imu.message_type;
+  } else if (options.format != "csv") {
+    EXPECT_NE(loaded.metadata.imu.message_type.find("IMUmsg"), std::string::npos)
         << loaded.metadata.imu.message_type;
   }
   ASSERT_EQ(loaded.imu.raw_sentences.size(), loaded.imu.size());

@@ -6,43 +6,10 @@
 #include "nav/io/csv_writer.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/mcap.h"
-#include "nav/io/message_definition.h"
 #include "nav/io/ros1_bag_writer.h"
-#include "nav/io/ros2_standard_types.h"
 #include "nav/io/rosbag2.h"
 
 namespace nav::sim {
-namespace {
-
-// The lab4_driver types in the ROS2 dialect (the ROS1 texts of nav/io/ros_standard_types.h with
-// std_msgs/Header spelled out). DriveToTables leaves ROS2 definitions empty and the ROS2 writers
-// need one, so the rosbag2 (message_definitions table) and MCAP (schema) files carry these.
-std::string Ros2Lab4Definition(const std::string& type) {
-  MessageRegistry registry(RosDialect::kRos2);
-  AddRos2StandardTypes(registry);
-  registry.AddDefinition("lab4_driver/msg/Vectornav",
-                         "std_msgs/Header header\n"
-                         "sensor_msgs/Imu imu\n"
-                         "sensor_msgs/MagneticField mag_field\n"
-                         "string VNYMR\n",
-                         "nav simulate");
-  registry.AddDefinition("lab4_driver/msg/gps_msg",
-                         "std_msgs/Header Header\n"
-                         "float64 Latitude\n"
-                         "float64 Longitude\n"
-                         "float64 HDOP\n"
-                         "float64 Altitude\n"
-                         "float64 UTM_easting\n"
-                         "float64 UTM_northing\n"
-                         "float64 UTC\n"
-                         "int32 Zone\n"
-                         "string Letter\n",
-                         "nav simulate");
-  return Ros2FullDefinition(registry, type);
-}
-
-}  // namespace
-
 void CheckDriveFileOptions(const DriveFileOptions& options) {
   const std::string& f = options.format;
   if (f != "bag" && f != "csv" && f != "db3" && f != "mcap") {
@@ -70,14 +37,8 @@ std::vector<std::string> WriteDriveFiles(const Drive& drive, const DriveFileOpti
   tables_options.source_file = options.name;
   tables_options.ros2 = options.format == "db3" || options.format == "mcap";
   tables_options.gps_sentence_column = options.format == "csv";
-  std::vector<MessageTable> tables = DriveToTables(drive, tables_options);
-  if (tables_options.ros2) {
-    for (MessageTable& table : tables) {
-      if (table.message_definition.empty()) {
-        table.message_definition = Ros2Lab4Definition(table.message_type);
-      }
-    }
-  }
+  // ROS2 formats get the ROS2 students' driver types with their definitions (drive_tables.h).
+  const std::vector<MessageTable> tables = DriveToTables(drive, tables_options);
   if (options.format == "bag") {
     Ros1BagWriteOptions bag;
     bag.compression = options.bag_compression == "bz2"   ? Ros1Compression::kBz2
