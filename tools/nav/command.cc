@@ -44,7 +44,7 @@ po::options_description LoadOptionsDescription(LoadOptions& load, std::string& m
       "msg-path", po::value<std::vector<std::string>>(&load.msg_paths)->composing(),
       "folder searched for ROS .msg files like a workspace (<dir>/<pkg>/msg/<Type>.msg); "
       "repeatable")("column-map", po::value<std::string>(&load.column_map_file),
-                    "file mapping CSV columns to fields (docs/formats.md)")(
+                    "file mapping CSV columns to fields (docs/formats/csv-nmea.md)")(
       "imu-topic", po::value<std::string>(&load.imu_topic), "IMU topic (default: detected)")(
       "gps-topic", po::value<std::string>(&load.gps_topic), "GPS topic (default: detected)")(
       "imu-clock", po::value<std::string>(&load.imu_clock)->default_value("auto"),

@@ -24,7 +24,8 @@ struct LoadOptions {
   SensorMounting mounting = SensorMounting::kForwardFrd;
   // Folders searched for ROS .msg files as in a ROS workspace: <dir>/<pkg>/msg/<Type>.msg.
   std::vector<std::string> msg_paths;
-  // Optional column-mapping file for CSVs whose columns are not recognised (docs/formats.md).
+  // Optional column-mapping file for CSVs whose columns are not recognised
+  // (docs/formats/csv-nmea.md).
   std::string column_map_file;
   // Topic names to use when a log holds several candidates ("" = choose automatically).
   std::string imu_topic;
