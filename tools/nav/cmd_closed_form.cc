@@ -1,6 +1,8 @@
 // `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
 // and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -205,6 +207,16 @@ void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::str
   po::store(po::command_line_parser(args).options(description).run(), map);
   po::notify(map);
   Finish(choices, *options);
+}
+
+// Shared with `nav run` (run_pipeline.h): the same option names, defaults and help; `finish`
+// converts the enum names once the options are parsed.
+po::options_description ClosedFormPipelineOptions(ClosedFormOptions& options,
+                                                  metrics::ClosedFormMetricsOptions& metrics,
+                                                  std::function<void()>* finish) {
+  auto choices = std::make_shared<Choices>();
+  *finish = [choices, &options]() { Finish(*choices, options); };
+  return PipelineOptions(options, *choices, metrics);
 }
 
 int RunClosedForm(const std::vector<std::string>& args) {
