@@ -1,10 +1,13 @@
 // `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
 // and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "closed_form_options.h"
+#include "closed_form_parameters.h"
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
@@ -177,6 +180,38 @@ void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings
 }
 
 }  // namespace
+
+bool IsClosedFormParameter(const std::string& key) {
+  ClosedFormOptions options;
+  ClosedFormChoices choices;
+  metrics::ClosedFormMetricsOptions metric_options;
+  return ClosedFormOptionsDescription(options, choices, metric_options).find_nothrow(key, false) != nullptr;
+}
+
+void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::string>>& values,
+                               ClosedFormOptions* options,
+                               metrics::ClosedFormMetricsOptions* metric_options) {
+  *options = ClosedFormOptions{};
+  *metric_options = metrics::ClosedFormMetricsOptions{};
+  ClosedFormChoices choices;
+  po::options_description description = ClosedFormOptionsDescription(*options, choices, *metric_options);
+  std::vector<std::string> args;
+  for (const auto& [key, value] : values) args.push_back("--" + key + "=" + value);
+  po::variables_map map;
+  po::store(po::command_line_parser(args).options(description).run(), map);
+  po::notify(map);
+  FinishClosedFormOptions(choices, *options);
+}
+
+// Shared with `nav run` (run_pipeline.h): the same option names, defaults and help; `finish`
+// converts the enum names once the options are parsed.
+po::options_description ClosedFormPipelineOptions(ClosedFormOptions& options,
+                                                  metrics::ClosedFormMetricsOptions& metrics,
+                                                  std::function<void()>* finish) {
+  auto choices = std::make_shared<ClosedFormChoices>();
+  *finish = [choices, &options]() { FinishClosedFormOptions(*choices, options); };
+  return ClosedFormOptionsDescription(options, *choices, metrics);
+}
 
 int RunClosedForm(const std::vector<std::string>& args) {
   std::vector<std::string> calibration_logs, drive_logs;
