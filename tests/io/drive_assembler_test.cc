@@ -317,6 +317,43 @@ TEST(DriveAssembler, GyroConvertedTwiceIsDetectedFromTheOnboardHeadingRate) {
   EXPECT_EQ(GyroUnitFromHeadingRate(down, heading, times).unit, "rad/s");
 }
 
+TEST(DriveAssembler, GyroConvertedTwiceIsSuspectedFromTheQuaternionHeading) {
+  // GIVEN standard sensor_msgs/Imu rows (no sentence) whose gyro is pi/180 too small, while the
+  // orientation quaternion turns at 0.3 rad/s.
+  const Drive reference = [] {
+    ImuSpec spec;
+    spec.sentence = false;
+    return AssembleDrive(Contents({ImuTable(spec)}), {});
+  }();
+  ImuSpec spec;
+  spec.sentence = false;
+  spec.gyro_scale = kDegToRad;
+  MessageTable table = ImuTable(spec);
+  std::vector<double> qx, qy, qz, qw;
+  for (int i = 0; i < spec.n; ++i) {
+    const double yaw = 0.3 * i / spec.rate_hz;  // clockwise heading, z-y-x with zero pitch/roll
+    qx.push_back(0.0);
+    qy.push_back(0.0);
+    qz.push_back(std::sin(yaw / 2));
+    qw.push_back(std::cos(yaw / 2));
+  }
+  Numbers(table, "imu.orientation.x").numbers = qx;
+  Numbers(table, "imu.orientation.y").numbers = qy;
+  Numbers(table, "imu.orientation.z").numbers = qz;
+  Numbers(table, "imu.orientation.w").numbers = qw;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  // THEN it is reported but not changed (the quaternion may be the scaled one), and
+  // --gyro-unit rad/s-twice repairs it.
+  EXPECT_EQ(drive.metadata.gyro_unit_detected, "rad/s");
+  EXPECT_TRUE(drive.metadata.HasWarning("gyro-scale-suspected"));
+  EXPECT_TRUE(drive.metadata.HasWarning("onboard-from-quaternion"));
+  LoadOptions options;
+  options.gyro_unit = "rad/s-twice";
+  const Drive repaired = AssembleDrive(Contents({table}), options);
+  EXPECT_NEAR(repaired.imu.samples[3].gyro_radps.z(), reference.imu.samples[3].gyro_radps.z(),
+              1e-9);
+}
+
 TEST(DriveAssembler, TinyGyroWhileMovingIsSuspected) {
   std::vector<double> gyro(1000, 0.003), accel;
   for (int i = 0; i < 1000; ++i) accel.push_back(std::sin(i * 0.05) * 2.0);
@@ -446,6 +483,47 @@ TEST(DriveAssembler, UnknownTopicOptionNamesTheTopicsAvailable) {
   }
   options.imu_topic = "imu";  // with or without the leading '/'
   EXPECT_EQ(AssembleDrive(Contents({ImuTable({})}), options).imu.size(), 400u);
+}
+
+TEST(DriveAssembler, TablesWithoutNavigationDataAreNamedAndForeignSentencesCounted) {
+  MessageTable rosout;
+  rosout.topic = "/rosout";
+  rosout.message_type = "rosgraph_msgs/Log";
+  Numbers(rosout, "level").numbers = {1, 2};
+  ImuSpec spec;
+  spec.decoded = false;
+  MessageTable sentences = ImuTable(spec);
+  sentences.Find("VNYMR")->texts[5] =
+      "$GPRMC,032753.00,A,4220.21676,N,07105.37628,W,0.1,,160323,,,D*7B";
+  const Drive drive = AssembleDrive(Contents({rosout, sentences}), {});
+  EXPECT_NE(WarningText(drive, "table-ignored").find("/rosout (rosgraph_msgs/Log)"),
+            std::string::npos);
+  EXPECT_EQ(drive.metadata.skipped.Count("row without a $VNYMR or GGA sentence"), 1u);
+  EXPECT_EQ(drive.imu.size(), 399u);
+  LoadOptions options;
+  options.imu_topic = "/rosout";
+  EXPECT_THROW(AssembleDrive(Contents({rosout, sentences}), options), Error);
+}
+
+TEST(ClockChoice, WithoutAnyUnixClockTheMonotoneOneIsUsedLoudly) {
+  // GIVEN a table whose only clock counts seconds from zero (e.g. a simulator).
+  MessageTable table;
+  table.topic = "/imu";
+  std::vector<double> t, a, g;
+  for (int i = 0; i < 100; ++i) {
+    t.push_back(i * 0.025);
+    a.push_back(-9.8);
+    g.push_back(0.0);
+  }
+  Numbers(table, "t").numbers = t;
+  for (const char* name : {"ax", "ay"}) Numbers(table, name).numbers = g;
+  Numbers(table, "az").numbers = a;
+  for (const char* name : {"gx", "gy", "gz"}) Numbers(table, name).numbers = g;
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.imu.size(), 100u);
+  EXPECT_EQ(drive.metadata.imu.clock, "t");
+  EXPECT_TRUE(drive.metadata.HasWarning("clock-not-unix-time-used"));
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
 }
 
 TEST(ClockChoice, TimeOfDayIsPlacedOnTheReferenceDay) {

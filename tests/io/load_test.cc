@@ -11,6 +11,7 @@
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
+#include "nav/io/crc32.h"
 #include "nav/io/nmea.h"
 
 namespace nav {
@@ -57,7 +58,8 @@ TEST(Load, UnknownFormatNamesTheFileOffsetAndWhatWasExpected) {
 TEST(Load, MissingPathAndPlainDirectoryAreClearErrors) {
   const std::string dir = testing::ScratchDir("Load.Dirs");
   EXPECT_NE(ErrorOf({dir + "/nothing.bag"}).find("no such file"), std::string::npos);
-  EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml)"), std::string::npos);
+  EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml and no .db3 / .mcap file)"),
+            std::string::npos);
   EXPECT_NE(ErrorOf({}).find("no log given"), std::string::npos);
 }
 
@@ -93,6 +95,64 @@ std::string NmeaLog(int seconds) {
     }
   }
   return text;
+}
+
+// A zip archive of stored (uncompressed) members: local headers, central directory, end record.
+std::string StoredZip(const std::vector<std::pair<std::string, std::string>>& members) {
+  const auto u16 = [](std::string& out, unsigned v) {
+    out += static_cast<char>(v & 0xff);
+    out += static_cast<char>((v >> 8) & 0xff);
+  };
+  const auto u32 = [&](std::string& out, std::uint32_t v) {
+    u16(out, v & 0xffff);
+    u16(out, v >> 16);
+  };
+  std::string zip, central;
+  for (const auto& [name, data] : members) {
+    const std::uint32_t offset = static_cast<std::uint32_t>(zip.size());
+    const std::uint32_t crc = Crc32(data);
+    const auto size = static_cast<std::uint32_t>(data.size());
+    u32(zip, 0x04034b50);
+    u16(zip, 20), u16(zip, 0), u16(zip, 0), u16(zip, 0),
+        u16(zip, 0);  // version, flags, method, time, date
+    u32(zip, crc), u32(zip, size), u32(zip, size);
+    u16(zip, static_cast<unsigned>(name.size())), u16(zip, 0);
+    zip += name + data;
+    u32(central, 0x02014b50);
+    u16(central, 20), u16(central, 20), u16(central, 0), u16(central, 0), u16(central, 0),
+        u16(central, 0);
+    u32(central, crc), u32(central, size), u32(central, size);
+    u16(central, static_cast<unsigned>(name.size())), u16(central, 0), u16(central, 0),
+        u16(central, 0), u16(central, 0);
+    u32(central, 0), u32(central, offset);
+    central += name;
+  }
+  const auto central_offset = static_cast<std::uint32_t>(zip.size());
+  zip += central;
+  u32(zip, 0x06054b50);
+  u16(zip, 0), u16(zip, 0), u16(zip, static_cast<unsigned>(members.size())),
+      u16(zip, static_cast<unsigned>(members.size()));
+  u32(zip, static_cast<std::uint32_t>(central.size())), u32(zip, central_offset);
+  u16(zip, 0);
+  return zip;
+}
+
+TEST(Load, ZipMembersAreSniffedAndUnknownOnesSkippedWithAWarning) {
+  const std::string dir = testing::ScratchDir("Load.Zip");
+  WriteFile(dir + "/log.zip", StoredZip({{"README.txt", "notes about the drive"},
+                                         {"__MACOSX/._drive.log", "resource fork"},
+                                         {"drive.log", NmeaLog(5)}}));
+  const Drive drive = LoadDrive({dir + "/log.zip"}, {});
+  EXPECT_EQ(drive.metadata.format, "zip(nmea-text)");
+  EXPECT_EQ(drive.imu.size(), 200u);
+  EXPECT_EQ(drive.gps.size(), 5u);
+  std::size_t skipped_members = 0;
+  for (const Warning& w : drive.metadata.warnings)
+    skipped_members += w.code == "zip-member-skipped";
+  EXPECT_EQ(skipped_members, 2u);
+  WriteFile(dir + "/empty.zip", StoredZip({{"README.txt", "no logs here"}}));
+  EXPECT_NE(ErrorOf({dir + "/empty.zip"}).find("zip archive holds no readable log"),
+            std::string::npos);
 }
 
 TEST(Load, NmeaTextLogIsSniffedAndAssembled) {
@@ -133,6 +193,33 @@ TEST(Load, SeparateImuAndGpsCsvFilesMergeIntoOneDrive) {
   EXPECT_EQ(drive.metadata.mag_unit_detected, "tesla");
   EXPECT_EQ(drive.metadata.imu.clock, "t");
   EXPECT_EQ(drive.metadata.segments.size(), 1u);
+}
+
+TEST(Load, HeaderlessCsvWithSpilledSentencesFindsItsStampByContent) {
+  // GIVEN a headerless export: seq, secs, nsecs, frame, then an unquoted $VNYMR over many fields.
+  const std::string dir = testing::ScratchDir("Load.Headerless");
+  std::string text;
+  for (int i = 0; i < 40; ++i) {
+    VnymrSentence s;
+    s.yaw_deg = 16.5;
+    s.pitch_deg = 2.9;
+    s.roll_deg = 1.5;
+    const double mag[3] = {0.2457, 0.0148, 0.5023}, accel[3] = {0.471, -0.248, -9.751};
+    for (int k = 0; k < 3; ++k) {
+      s.mag_gauss[k] = mag[k];
+      s.accel_mps2[k] = accel[k];
+      s.gyro_radps[k] = 0.001 * k;
+    }
+    text += std::to_string(i) + ",1678937272," + std::to_string(TimeNs{i} * 25000000) +
+            ",imu1_frame," + FormatVnymr(s) + "\n";
+  }
+  WriteFile(dir + "/imu_noheader.csv", text);
+  const Drive drive = LoadDrive({dir + "/imu_noheader.csv"}, {});
+  EXPECT_EQ(drive.imu.size(), 40u);
+  EXPECT_EQ(drive.metadata.imu.clock, "col1+col2 (secs, nsecs by content)");
+  EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+  EXPECT_TRUE(drive.metadata.HasWarning("csv-headerless"));
+  EXPECT_NEAR(drive.imu.samples[0].accel_mps2.z(), 9.751, 1e-9);
 }
 
 TEST(LoadRealData, AmpomahCirclesImuAndGnss) {
@@ -177,6 +264,87 @@ TEST(LoadRealData, AmpomahDrivingGnss) {
   EXPECT_EQ(drive.metadata.gps.clock, "record time");
   EXPECT_TRUE(drive.metadata.HasWarning("no-imu"));
   EXPECT_EQ(drive.gps.fixes.front().fix_quality, 2);
+}
+
+TEST(LoadRealData, PatelDonutZip) {
+  NAV_REQUIRE_SHARED(zip, "patel-avish/LAB4/Data/donut.zip");
+  const Drive drive = LoadDrive({zip}, {});
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: IMU 6206 msgs at 40.0 Hz over 155.14 s on header stamps; GPS 156 fixes at 1 Hz on
+  // record time (GPS Header.stamp = seconds since UTC midnight); magnetometer in gauss.
+  EXPECT_EQ(m.format, "zip(ros1-bag)");
+  EXPECT_EQ(drive.imu.size(), 6206u);
+  EXPECT_NEAR(m.imu.rate_hz, 40.0, 0.05);
+  EXPECT_NEAR(m.imu.duration_s, 155.14, 0.01);
+  EXPECT_EQ(m.imu.clock, "header.stamp");
+  EXPECT_TRUE(m.HasWarning("clock-record-bunched"));
+  EXPECT_EQ(drive.gps.size(), 156u);
+  EXPECT_NEAR(m.gps.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.gps.duration_s, 155.01, 0.01);
+  EXPECT_EQ(m.gps.clock, "record time");
+  EXPECT_TRUE(m.HasWarning("clock-seconds-since-midnight"));
+  EXPECT_EQ(m.mag_unit_detected, "gauss");
+  EXPECT_FALSE(m.HasWarning("gps-utm-mismatch"));
+  EXPECT_EQ(m.segments.size(), 1u);
+  // Raw sentences are kept as the bag stored them (Python bytes reprs) and parsed.
+  ASSERT_EQ(drive.imu.raw_sentences.size(), 6206u);
+  EXPECT_EQ(drive.imu.raw_sentences[0].rfind("b'$VNYMR,", 0), 0u);
+  EXPECT_FALSE(m.HasWarning("imu-sentence-unparsed"));
+  EXPECT_NEAR(PathLengthM(drive.gps), 515.2, 1.0);
+}
+
+TEST(LoadRealData, RamirezDrivingDb3OneHertzImu) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = LoadDrive({folder}, options);
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: 1258 IMU msgs (1.0 Hz), 1255 GPS fixes (1.0 Hz), 1257 s, GPS path 3.79 km, tesla.
+  EXPECT_EQ(m.format, "rosbag2-sqlite3");
+  EXPECT_EQ(drive.imu.size(), 1258u);
+  EXPECT_NEAR(m.imu.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.imu.duration_s, 1257.03, 0.01);
+  EXPECT_TRUE(m.HasWarning("imu-low-rate"));
+  EXPECT_EQ(drive.gps.size(), 1255u);
+  EXPECT_NEAR(m.gps.rate_hz, 1.0, 0.01);
+  EXPECT_NEAR(m.gps.duration_s, 1254.05, 0.01);
+  EXPECT_NEAR(PathLengthM(drive.gps), 3788.1, 2.0);
+  EXPECT_EQ(m.mag_unit_detected, "tesla");
+  EXPECT_EQ(m.segments.size(), 1u);
+  EXPECT_EQ(drive.imu.raw_sentences.size(), 1258u);
+  EXPECT_FALSE(m.HasWarning("imu-sentence-mismatch"));
+}
+
+TEST(LoadRealData, RamirezCirclesDb3TwoRecordings) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_going_in_circles");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = LoadDrive({folder}, options);
+  const DriveMetadata& m = drive.metadata;
+  // MANIFEST: 222 IMU + 221 GPS; 5017 s span with a 4797 s gap (two sessions); tesla; 1 Hz.
+  EXPECT_EQ(drive.imu.size(), 222u);
+  EXPECT_EQ(drive.gps.size(), 221u);
+  EXPECT_NEAR(m.imu.duration_s, 5017.21, 0.01);
+  ASSERT_EQ(m.imu.gaps.size(), 1u);
+  EXPECT_NEAR(m.imu.gaps[0].duration_s(), 4797.19, 0.01);
+  ASSERT_EQ(m.segments.size(), 2u);
+  EXPECT_TRUE(m.HasWarning("recording-segments"));
+  EXPECT_TRUE(m.HasWarning("imu-low-rate"));
+  EXPECT_EQ(m.mag_unit_detected, "tesla");
+}
+
+TEST(LoadRealData, RamirezWithoutMsgPathNamesTheTypeAndTheOption) {
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  try {
+    LoadDrive({folder}, {});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("imu_msg"), std::string::npos) << message;
+    EXPECT_NE(message.find("--msg-path"), std::string::npos) << message;
+  }
 }
 
 }  // namespace

@@ -8,10 +8,15 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <zstd.h>
 
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
+#include "nav/io/file_bytes.h"
+#include "nav/io/load.h"
+#include "nav/io/mcap.h"
 
 namespace nav {
 namespace {
@@ -133,6 +138,25 @@ TEST(Rosbag2RealTest, CirclesBagHasTheLongGap) {
   EXPECT_NEAR(MedianMagNorm(*imu), 5.4034824038297455e-05, 1e-9);
 }
 
+TEST(Rosbag2RealTest, DrivingBagAssemblesIntoADrive) {
+  // The tables feed the format-neutral assembler: the Drive every later command consumes.
+  NAV_REQUIRE_SHARED(folder, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = AssembleDrive(ReadRosbag2(folder, options.msg_paths), options);
+  EXPECT_EQ(drive.imu.size(), 1258u);
+  EXPECT_EQ(drive.gps.size(), 1255u);
+  EXPECT_TRUE(drive.metadata.HasWarning("imu-low-rate"));  // the manifest's 1 Hz IMU
+  std::vector<double> norms;
+  for (const ImuSample& sample : drive.imu.samples) {
+    if (sample.has_mag()) norms.push_back(sample.mag_tesla.norm());
+  }
+  ASSERT_EQ(norms.size(), 1258u);
+  std::sort(norms.begin(), norms.end());
+  EXPECT_NEAR(0.5 * (norms[628] + norms[629]), 4.3942785522684416e-05, 1e-9);  // tesla
+}
+
 TEST(Rosbag2RealTest, SingleDb3FileAndMissingMsgPath) {
   NAV_REQUIRE_SHARED(db3, "ramirez-adr/LAB4/src/data/data_driving/data_driving_0.db3");
   NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
@@ -145,6 +169,29 @@ TEST(Rosbag2RealTest, SingleDb3FileAndMissingMsgPath) {
   EXPECT_THAT(error, HasSubstr("--msg-path"));
   EXPECT_THAT(error, ::testing::AnyOf(HasSubstr("imu_msg/msg/IMUmsg"),
                                       HasSubstr("gps_driver_msgs/msg/GpsMsg")));
+}
+
+TEST(Rosbag2RealTest, Db3HeldInMemoryReadsLikeTheFile) {
+  NAV_REQUIRE_SHARED(db3, "ramirez-adr/LAB4/src/data/data_driving/data_driving_0.db3");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  std::ifstream in(db3, std::ios::binary);
+  const FileBytes bytes("archive.zip:data_driving_0.db3",
+                        std::string(std::istreambuf_iterator<char>(in), {}));
+  const LogContents contents = ReadRosbag2Db3(bytes.view(), {msg});
+  ASSERT_NE(FindTable(contents, "/imu"), nullptr);
+  EXPECT_EQ(FindTable(contents, "/imu")->size(), 1258u);
+  EXPECT_EQ(FindTable(contents, "/gps")->size(), 1255u);
+  EXPECT_EQ(FindTable(contents, "/imu")->source_file, "archive.zip:data_driving_0.db3");
+  // Cut in memory: the rows before the cut are kept (recovery mode), with a warning.
+  const FileBytes cut("cut.db3", std::string(bytes.bytes().substr(0, bytes.bytes().size() / 2)));
+  const LogContents half = ReadRosbag2Db3(cut.view(), {msg});
+  std::size_t rows = 0;
+  for (const MessageTable& table : half.tables) rows += table.size();
+  EXPECT_GT(rows, 800u);
+  EXPECT_LT(rows, 2513u);
+  EXPECT_TRUE(HasWarning(half, "corrupt-database"));
+  const FileBytes junk("junk.db3", std::string(5000, 'x'));
+  EXPECT_THAT(ErrorOf([&] { ReadRosbag2Db3(junk.view(), {}); }), HasSubstr("junk.db3"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -225,11 +272,139 @@ TEST(Rosbag2Test, CustomTypeComesFromMessageDefinitionsOrMsgPath) {
   EXPECT_THAT(error, HasSubstr("--msg-path"));
   EXPECT_THAT(error, HasSubstr("humble_0.db3"));
 
+  // With a decodable topic beside it, the custom one is skipped, counted and reported instead.
+  std::vector<MessageTable> mixed = testing::ImuAndGpsTables(2);
+  mixed.push_back(table);
+  WriteRosbag2(base + "/mixed", mixed);
+  const LogContents partial = ReadRosbag2(base + "/mixed", {});
+  EXPECT_EQ(FindTable(partial, "/imu")->size(), 80u);
+  EXPECT_EQ(FindTable(partial, "/thing"), nullptr);
+  EXPECT_EQ(partial.skipped.Count("rosbag2-sqlite3: message of a type without definition"), 3u);
+  ASSERT_TRUE(HasWarning(partial, "rosbag2-no-definition"));
+  EXPECT_THAT(partial.warnings.back().message, HasSubstr("my_pkg/msg/Thing"));
+  EXPECT_THAT(partial.warnings.back().message, HasSubstr("--msg-path"));
+
   fs::create_directories(base + "/msgs/my_pkg/msg");
   std::ofstream(base + "/msgs/my_pkg/msg/Thing.msg") << table.message_definition;
   const LogContents humble = ReadRosbag2(base + "/humble", {base + "/msgs"});
   ASSERT_EQ(humble.tables.size(), 1u);
   EXPECT_EQ(humble.tables[0].Find("note")->texts, (std::vector<std::string>{"a", "b", "c"}));
+}
+
+TEST(Rosbag2Test, McapStorageFolderIsReadThroughTheMcapReader) {
+  const std::vector<MessageTable> tables = testing::ImuAndGpsTables(4);
+  const std::string folder = testing::ScratchDir("Rosbag2Test.McapStorage");
+  McapWriteOptions options;
+  options.compression = "zstd";
+  WriteMcap(folder + "/rec_0.mcap", tables, options);
+  std::ofstream(folder + "/metadata.yaml") << "rosbag2_bagfile_information:\n"
+                                              "  version: 8\n"
+                                              "  storage_identifier: mcap\n"
+                                              "  message_count: 164\n"
+                                              "  topics_with_message_count:\n"
+                                              "  - topic_metadata:\n"
+                                              "      name: /imu\n"
+                                              "      type: sensor_msgs/msg/Imu\n"
+                                              "      serialization_format: cdr\n"
+                                              "    message_count: 160\n"
+                                              "  - topic_metadata:\n"
+                                              "      name: /gps\n"
+                                              "      type: sensor_msgs/msg/NavSatFix\n"
+                                              "      serialization_format: cdr\n"
+                                              "    message_count: 4\n"
+                                              "  compression_format: ''\n"
+                                              "  compression_mode: ''\n"
+                                              "  relative_file_paths:\n"
+                                              "  - rec_0.mcap\n";
+  const LogContents contents = ReadRosbag2(folder, {});
+  EXPECT_EQ(contents.format, "rosbag2-mcap");
+  EXPECT_TRUE(contents.warnings.empty()) << contents.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(contents, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(contents, expected.topic));
+  }
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Marks a recording as zstd-compressed in `mode` in its metadata.yaml (and renames files).
+void SetCompression(const std::string& folder, const std::string& mode,
+                    const std::string& old_file = "", const std::string& new_file = "") {
+  std::string yaml = ReadFile(folder + "/metadata.yaml");
+  const std::string format = "compression_format: \"\"\n  compression_mode: \"\"";
+  const std::size_t at = yaml.find(format);
+  ASSERT_NE(at, std::string::npos);
+  yaml.replace(at, format.size(), "compression_format: zstd\n  compression_mode: " + mode);
+  if (!old_file.empty()) {
+    const std::size_t file_at = yaml.find("- " + old_file);
+    ASSERT_NE(file_at, std::string::npos);
+    yaml.replace(file_at + 2, old_file.size(), new_file);
+  }
+  std::ofstream(folder + "/metadata.yaml") << yaml;
+}
+
+TEST(Rosbag2Test, ZstdMessageAndFileCompressionAreRead) {
+  const std::vector<MessageTable> tables = testing::ImuAndGpsTables(5);
+  const std::string base = testing::ScratchDir("Rosbag2Test.Zstd");
+  // MESSAGE mode: every blob one zstd frame (rewritten here through SQLite).
+  WriteRosbag2(base + "/message", tables);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(std::string(base + "/message/message_0.db3").c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* select = nullptr;
+    sqlite3_prepare_v2(db, "SELECT id, data FROM messages", -1, &select, nullptr);
+    std::vector<std::pair<std::int64_t, std::string>> rows;
+    while (sqlite3_step(select) == SQLITE_ROW) {
+      const auto* blob = static_cast<const char*>(sqlite3_column_blob(select, 1));
+      const std::string data(blob, static_cast<std::size_t>(sqlite3_column_bytes(select, 1)));
+      std::string packed(ZSTD_compressBound(data.size()), '\0');
+      packed.resize(ZSTD_compress(packed.data(), packed.size(), data.data(), data.size(), 1));
+      rows.emplace_back(sqlite3_column_int64(select, 0), packed);
+    }
+    sqlite3_finalize(select);
+    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+    sqlite3_stmt* update = nullptr;
+    sqlite3_prepare_v2(db, "UPDATE messages SET data = ? WHERE id = ?", -1, &update, nullptr);
+    for (const auto& [id, packed] : rows) {
+      sqlite3_bind_blob(update, 1, packed.data(), static_cast<int>(packed.size()),
+                        SQLITE_TRANSIENT);
+      sqlite3_bind_int64(update, 2, id);
+      ASSERT_EQ(sqlite3_step(update), SQLITE_DONE);
+      sqlite3_reset(update);
+    }
+    sqlite3_finalize(update);
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  SetCompression(base + "/message", "MESSAGE");
+  const LogContents message = ReadRosbag2(base + "/message", {});
+  EXPECT_TRUE(message.warnings.empty()) << message.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(message, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(message, expected.topic));
+  }
+
+  // FILE mode: the whole .db3 compressed to .db3.zstd.
+  WriteRosbag2(base + "/file", tables);
+  const std::string db3 = ReadFile(base + "/file/file_0.db3");
+  std::string packed(ZSTD_compressBound(db3.size()), '\0');
+  packed.resize(ZSTD_compress(packed.data(), packed.size(), db3.data(), db3.size(), 3));
+  std::ofstream(base + "/file/file_0.db3.zstd", std::ios::binary) << packed;
+  fs::remove(base + "/file/file_0.db3");
+  SetCompression(base + "/file", "FILE", "file_0.db3", "file_0.db3.zstd");
+  const LogContents file = ReadRosbag2(base + "/file", {});
+  EXPECT_TRUE(file.warnings.empty()) << file.warnings.front().message;
+  for (const MessageTable& expected : tables) {
+    ASSERT_NE(FindTable(file, expected.topic), nullptr);
+    testing::ExpectSameTable(expected, *FindTable(file, expected.topic));
+  }
+  // A cut compressed file is a clear error naming it.
+  std::ofstream(base + "/file/file_0.db3.zstd", std::ios::binary)
+      << packed.substr(0, packed.size() / 2);
+  EXPECT_THAT(ErrorOf([&] { ReadRosbag2(base + "/file", {}); }), HasSubstr("file_0.db3.zstd"));
 }
 
 // ---------------------------------------------------------------------------------------------

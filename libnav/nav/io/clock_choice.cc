@@ -150,9 +150,17 @@ void ApplyPlausibilityRules(std::vector<ClockCandidate>& candidates) {
   const std::vector<TimeNs>* reference = nullptr;
   for (ClockCandidate& candidate : candidates) {
     if (!candidate.problem.empty()) continue;
-    for (auto rule : {ZeroStamps, SecondsSinceMidnight, OutsideUnixEra}) {
+    using Rule = std::string (*)(const std::vector<TimeNs>&);
+    const std::pair<Rule, const char*> rules[] = {
+        {ZeroStamps, "clock-zero-stamps"},
+        {SecondsSinceMidnight, "clock-seconds-since-midnight"},
+        {OutsideUnixEra, "clock-not-unix-time"}};
+    for (const auto& [rule, code] : rules) {
       candidate.problem = rule(candidate.times);
-      if (!candidate.problem.empty()) break;
+      if (!candidate.problem.empty()) {
+        candidate.problem_code = code;
+        break;
+      }
     }
     if (candidate.problem.empty() && candidate.kind == ClockKind::kRecord) {
       reference = &candidate.times;
@@ -162,6 +170,7 @@ void ApplyPlausibilityRules(std::vector<ClockCandidate>& candidates) {
   for (ClockCandidate& candidate : candidates) {
     if (candidate.problem.empty() && &candidate.times != reference) {
       candidate.problem = DisagreesWithReference(candidate.times, *reference);
+      if (!candidate.problem.empty()) candidate.problem_code = "clock-off-by-days";
     }
   }
 }
@@ -220,6 +229,21 @@ ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std
     }
   }
   if (!found) {
+    // No Unix clock at all (a simulator counting from zero, a text log of times of day): the most
+    // preferred monotone candidate whose only fault is not being Unix time is used, loudly.
+    for (std::size_t i = 0; i < candidates.size() && !found; ++i) {
+      const std::string& code = candidates[i].problem_code;
+      if ((code == "clock-seconds-since-midnight" || code == "clock-not-unix-time") &&
+          stats[i].valid > 0 && IsMonotone(stats[i])) {
+        choice.index = i;
+        choice.name = candidates[i].name;
+        choice.reason = "no clock holds Unix time: using " + candidates[i].name + " although " +
+                        candidates[i].problem + " (" + Describe(stats[i]) + ")";
+        choice.rejected.push_back(
+            {"clock-not-unix-time-used", what + ": " + choice.reason + "; times are not dates"});
+        return choice;
+      }
+    }
     std::string why;
     for (const ClockCandidate& candidate : candidates) {
       why += "; " + candidate.name + ": " +
@@ -235,12 +259,22 @@ ClockChoice ChooseClock(const std::vector<ClockCandidate>& candidates, const std
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (i == c) continue;
     choice.reason += "; not " + candidates[i].name + ": ";
+    const std::string prefix = what + ": " + candidates[i].name + " not used: ";
+    const std::string suffix = "; using " + choice.name;
     if (!candidates[i].problem.empty()) {
       choice.reason += candidates[i].problem;
+      choice.rejected.push_back(
+          {candidates[i].problem_code.empty() ? "clock-unusable" : candidates[i].problem_code,
+           prefix + candidates[i].problem + suffix});
     } else if (stats[i].regular_fraction + 0.1 < best_regularity) {
       choice.reason += "irregular intervals (" + Describe(stats[i]) + ")";
+      choice.rejected.push_back(
+          {candidates[i].kind == ClockKind::kRecord ? "clock-record-bunched" : "clock-irregular",
+           prefix + "irregular intervals (" + Describe(stats[i]) + ")" + suffix});
     } else if (any_monotone && !IsMonotone(stats[i])) {
       choice.reason += "not monotonic (" + Describe(stats[i]) + ")";
+      choice.rejected.push_back(
+          {"clock-not-monotonic", prefix + "not monotonic (" + Describe(stats[i]) + ")" + suffix});
     } else {
       choice.reason += "also plausible (" + Describe(stats[i]) + "), less preferred";
     }

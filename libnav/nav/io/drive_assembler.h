@@ -39,7 +39,8 @@ UnitDecision GyroUnitFromSentenceRatio(double median_ratio);
 // Gyro scale from the onboard heading rate: the VN-100's yaw is integrated from its own gyro, so
 // d(heading)/dt (clockwise) should equal the down-axis rate (gyro z of the FRD sensor). The
 // least-squares slope k = sum(g h') / sum(h'^2) is 1 in rad/s, 180/pi for deg/s, pi/180 for
-// rad/s converted twice. Needs turning (rms heading rate > 0.05 rad/s); unit "" otherwise.
+// rad/s converted twice (|k| is used: an ENU yaw turns the other way). Needs turning (rms heading
+// rate > 0.05 rad/s) and 10 samples; unit "" otherwise.
 UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
                                      const std::vector<double>& heading_rad,
                                      const std::vector<TimeNs>& times);
@@ -49,6 +50,13 @@ UnitDecision GyroUnitFromHeadingRate(const std::vector<double>& gyro_down,
 // shows motion (horizontal std > 0.5 m/s^2) suggests rad/s converted twice (warned, not changed).
 UnitDecision GyroUnitFromMagnitude(const std::vector<double>& gyro_norms,
                                    const std::vector<double>& horizontal_accel);
+
+// Gyro scale from accel-consistent turning: in a steady turn the lateral specific force is the
+// centripetal acceleration, a_y = v * omega (vehicle frame, v the GPS speed). Per GPS interval with
+// v > 3 m/s, the slope k = sum(a_y v w) / sum((v w)^2) of a_y against v times the mean gyro z is 1
+// for rad/s, about 180/pi when the gyro is pi/180 too small and pi/180 when it is in deg/s.
+// Needs 10 turning intervals (|v w| > 0.3 m/s^2); unit "" otherwise. Only warned by the loader.
+UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps);
 
 // The VN-100 attitude (compass heading, pitch, roll, degrees, NED Euler angles of the sensor) as
 // the vehicle's: yaw_enu = pi/2 - heading; a backward-mounted sensor faces the other way (heading
