@@ -16,6 +16,7 @@ option(NAV_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(NAV_BUILD_BENCHMARKS "Build the Google Benchmark executable" ON)
 option(NAV_WERROR "Treat warnings in the project's own code as errors" ON)
 set(NAV_SANITIZE "" CACHE STRING "Sanitizers for the project's code, e.g. address,undefined")
+option(NAV_FUZZ "Build the libFuzzer targets (tools/fuzz/, clang only; docs/fuzzing.md)" OFF)
 
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake"
@@ -40,6 +41,13 @@ if(NAV_SANITIZE)
   target_compile_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE} -fno-omit-frame-pointer
                          -fno-sanitize-recover=all)
   target_link_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE})
+endif()
+if(NAV_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "NAV_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
+  endif()
+  # Coverage instrumentation of the project's code; the targets link libFuzzer's main.
+  target_compile_options(nav_warnings INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 add_subdirectory(libnav)

@@ -31,3 +31,6 @@ add_test(NAME package.find_package_nav
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(package.find_package_nav PROPERTIES TIMEOUT 300)
+
+# The fuzz regression inputs replay through the fuzz targets' entry points (tools/fuzz/).
+target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)

@@ -1,0 +1,11 @@
+// libFuzzer target: arbitrary bytes through the simple_yaml entry point (fuzz_targets.cc).
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz_targets.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const auto& target = nav::fuzz::FindFuzzTarget("simple_yaml");
+  target.run({reinterpret_cast<const char*>(data), size});
+  return 0;
+}
