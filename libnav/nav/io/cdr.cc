@@ -14,6 +14,10 @@ using Step = CdrCodec::Step;
 using Plan = CdrCodec::Plan;
 
 constexpr int kMaxNesting = 64;
+// Columns and compiled fields a type may have: a definition (from the file) declaring fixed
+// arrays of billions of elements is rejected before it is expanded.
+constexpr std::size_t kMaxColumns = 100000;
+constexpr std::size_t kMaxCompiledFields = 1000000;
 // Cap on the elements a variable array of zero-size elements may claim (nothing to bound it by).
 constexpr std::uint32_t kMaxEmptyElements = 1u << 20;
 // Cap on default elements written for a "<name>.size" column when encoding.
@@ -480,8 +484,20 @@ CdrCodec::CdrCodec(const MessageRegistry& registry, std::string_view type)
 
 int CdrCodec::AddColumn(const std::string& name, Column::Kind kind, bool keep) {
   if (!keep) return -1;
+  if (columns_.size() >= kMaxColumns) {
+    throw Error("message type " + type_ + " needs more than " + std::to_string(kMaxColumns) +
+                " columns (at field " + name + "): too large to flatten");
+  }
   columns_.push_back({name, kind});
   return static_cast<int>(columns_.size()) - 1;
+}
+
+void CdrCodec::CountCompiled(std::size_t steps, const std::string& name) {
+  compiled_fields_ += steps;
+  if (compiled_fields_ > kMaxCompiledFields) {
+    throw Error("message type " + type_ + " needs more than " + std::to_string(kMaxCompiledFields) +
+                " decode steps (at field " + name + "): too large to compile");
+  }
 }
 
 void CdrCodec::CompilePlan(const MessageRegistry& registry, const MessageSpec& spec,
@@ -505,6 +521,7 @@ void CdrCodec::CompilePlan(const MessageRegistry& registry, const MessageSpec& s
 
 void CdrCodec::AddField(const MessageRegistry& registry, const FieldSpec& field,
                         const std::string& name, bool keep, int depth, Plan& plan) {
+  CountCompiled(1, name);
   const bool sequence =
       field.array == RosArrayKind::kVariable || field.array == RosArrayKind::kBounded;
   const std::uint32_t copies = field.array == RosArrayKind::kFixed ? field.array_size : 1;
@@ -546,6 +563,7 @@ void CdrCodec::AddField(const MessageRegistry& registry, const FieldSpec& field,
     // ROS1 time: uint32 secs, uint32 nsecs; duration: int32 secs, int32 nsecs.
     const RosPrimitive part =
         field.primitive == RosPrimitive::kTime ? RosPrimitive::kUint32 : RosPrimitive::kInt32;
+    CountCompiled(copies, name);
     for (std::uint32_t i = 0; i < copies; ++i) {
       for (const char* suffix : {".secs", ".nsecs"}) {
         Step step;
@@ -568,7 +586,8 @@ void CdrCodec::AddField(const MessageRegistry& registry, const FieldSpec& field,
   }
   const Column::Kind kind =
       IsStringPrimitive(field.primitive) ? Column::Kind::kText : Column::Kind::kNumber;
-  for (std::uint32_t i = 0; i < copies; ++i) {
+  // Inside sequence elements nothing is kept: one step covers every copy.
+  for (std::uint32_t i = 0; keep && i < copies; ++i) {
     const int column = AddColumn(element_name(i), kind, keep);
     if (i == 0) step.column = column;
   }

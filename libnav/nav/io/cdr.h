@@ -86,6 +86,9 @@ class CdrCodec {
                 bool keep, int depth, Plan& plan);
   int AddColumn(const std::string& name, Column::Kind kind, bool keep);
   std::uint32_t MinBytes(const Plan& plan) const;
+  // Counts compiled fields/steps; throws nav::Error beyond the limit (absurd fixed arrays).
+  void CountCompiled(std::size_t steps, const std::string& name);
+  std::size_t compiled_fields_ = 0;
 
   std::string type_;
   std::vector<ColumnSpec> columns_;

@@ -41,7 +41,13 @@ struct Ros1Step {
 
 namespace {
 
-constexpr std::size_t kMaxColumns = 100000;
+// (Columns are looked up by name while compiling, so this also bounds the compile time.)
+constexpr std::size_t kMaxColumns = 10000;
+// Steps (kept or skipped fields, array elements) a type may compile to: a definition declaring
+// fixed arrays of billions of variable-size elements is rejected before it is expanded.
+constexpr std::size_t kMaxSteps = 1000000;
+// Minimum sizes saturate here (far above any 4 GiB message; no overflow when added).
+constexpr std::size_t kSizeCap = std::size_t{1} << 40;
 
 Ros1Op OpOf(RosPrimitive primitive) {
   switch (primitive) {
@@ -142,7 +148,12 @@ class Compiler {
     } else {
       element = {RosPrimitiveSize(field.primitive), true};
     }
-    if (field.array == RosArrayKind::kFixed) return {element.min * field.array_size, element.fixed};
+    if (field.array == RosArrayKind::kFixed) {
+      // Saturated at kSizeCap so that nested fixed arrays cannot wrap around.
+      const std::size_t n = std::max<std::size_t>(field.array_size, 1);
+      return {element.min > kSizeCap / n ? kSizeCap : element.min * field.array_size,
+              element.fixed};
+    }
     if (field.is_array()) return {4, false};
     return element;
   }
@@ -151,7 +162,7 @@ class Compiler {
     SizeInfo total;
     for (const FieldSpec& field : spec.fields) {
       const SizeInfo size = Size(field);
-      total.min += size.min;
+      total.min = std::min(kSizeCap, total.min + size.min);
       total.fixed = total.fixed && size.fixed;
     }
     return total;
@@ -159,6 +170,10 @@ class Compiler {
 
  private:
   std::uint32_t Name(const std::string& path) {
+    if (names.size() >= kMaxSteps) {
+      throw Error("message type needs more than " + std::to_string(kMaxSteps) +
+                  " decode steps (at field " + path + "): too large to compile");
+    }
     names.push_back(path);
     return static_cast<std::uint32_t>(names.size() - 1);
   }
@@ -244,6 +259,7 @@ class Compiler {
   void CompileSkip(const FieldSpec& field, const std::string& path, std::vector<Ros1Step>& steps) {
     const SizeInfo size = Size(field);
     if (size.fixed) {
+      if (size.min > 0xffffffffu) throw Error("field " + path + ": fixed size too large");
       if (size.min > 0) {
         if (!steps.empty() && steps.back().op == Ros1Op::kSkipBytes &&
             steps.back().element_size + size.min <= 0xffffffffu) {
