@@ -189,7 +189,13 @@ void ReadMessages(sqlite3* db, Db3Contents& out, LogContents& contents) {
       if (blob != nullptr && size > 0)
         out.arena.append(static_cast<const char*>(blob), message.size);
       out.messages.push_back(message);
-      next_id = id + 1;
+      // Never backwards (ids of another type in a damaged schema convert to any integer), and
+      // no overflow at the largest id.
+      if (id == std::numeric_limits<std::int64_t>::max()) {
+        rc = SQLITE_DONE;
+        break;
+      }
+      next_id = std::max(next_id, id + 1);
     }
     if (rc == SQLITE_DONE) break;
     // Corrupt or truncated: keep what was read, try further on.
@@ -198,13 +204,16 @@ void ReadMessages(sqlite3* db, Db3Contents& out, LogContents& contents) {
     bool resumed = false;
     for (std::int64_t jump = 1; jump > 0 && jump < (std::int64_t{1} << 40); jump *= 2) {
       if (next_id == std::numeric_limits<std::int64_t>::min()) next_id = 0;
+      if (next_id > std::numeric_limits<std::int64_t>::max() - jump) break;
       Statement probe =
           Prepare(db, "SELECT id FROM messages WHERE id >= ? ORDER BY id LIMIT 1", out.path);
       sqlite3_bind_int64(probe.get(), 1, next_id + jump);
       const int probe_rc = sqlite3_step(probe.get());
       if (probe_rc == SQLITE_ROW) {
-        next_id = sqlite3_column_int64(probe.get(), 0);
-        resumed = true;
+        // Resume only further on: each retry then passes at least one row, so it ends.
+        const std::int64_t found = sqlite3_column_int64(probe.get(), 0);
+        resumed = found > next_id;
+        if (resumed) next_id = found;
         break;
       }
       if (probe_rc == SQLITE_DONE) break;
