@@ -60,6 +60,26 @@ std::string StripSlash(const std::string& name) {
 // ---------------------------------------------------------------------------------------------
 // Clock candidates of a table.
 
+// Times read from a file as doubles: beyond +-4.6e18 ns (year 2116) a value is no time, so that
+// neither the conversion nor the difference of any two times overflows int64.
+constexpr double kMaxAbsTimeNs = 4.6e18;
+TimeNs SecondsOrNoTime(double t_s) {
+  return std::isfinite(t_s) && std::fabs(t_s) * 1e9 <= kMaxAbsTimeNs ? SecondsToNanos(t_s)
+                                                                     : kNoTime;
+}
+TimeNs NanosOrNoTime(double t_ns) {
+  return std::isfinite(t_ns) && std::fabs(t_ns) <= kMaxAbsTimeNs ? static_cast<TimeNs>(t_ns)
+                                                                 : kNoTime;
+}
+TimeNs StampOrNoTime(double secs, double nsecs) {
+  if (!std::isfinite(secs) || !std::isfinite(nsecs) || std::fabs(secs) * 1e9 > kMaxAbsTimeNs ||
+      std::fabs(nsecs) > kMaxAbsTimeNs) {
+    return kNoTime;
+  }
+  const TimeNs t = StampToNanos(static_cast<std::int64_t>(secs), static_cast<std::int64_t>(nsecs));
+  return std::abs(t) <= static_cast<TimeNs>(kMaxAbsTimeNs) ? t : kNoTime;
+}
+
 std::vector<ClockCandidate> StampCandidates(const MessageTable& table) {
   std::vector<ClockCandidate> candidates;
   for (const StampColumns& stamp : FindStampColumns(table)) {
@@ -69,10 +89,7 @@ std::vector<ClockCandidate> StampCandidates(const MessageTable& table) {
     for (std::size_t row = 0; row < table.size(); ++row) {
       const double secs = Value(stamp.seconds, row);
       const double nsecs = Value(stamp.nanoseconds, row);
-      candidate.times.push_back(
-          std::isfinite(secs) && std::isfinite(nsecs)
-              ? StampToNanos(static_cast<std::int64_t>(secs), static_cast<std::int64_t>(nsecs))
-              : kNoTime);
+      candidate.times.push_back(StampOrNoTime(secs, nsecs));
     }
     candidates.push_back(std::move(candidate));
   }
@@ -90,9 +107,9 @@ std::optional<ClockCandidate> TimeColumnCandidate(const MessageTable& table,
     if (!std::isfinite(value)) {
       candidate.times.push_back(kNoTime);
     } else if (nanos || value > 1e17) {  // a seconds column holding nanoseconds
-      candidate.times.push_back(static_cast<TimeNs>(value));
+      candidate.times.push_back(NanosOrNoTime(value));
     } else {
-      candidate.times.push_back(SecondsToNanos(value));
+      candidate.times.push_back(SecondsOrNoTime(value));
     }
   }
   return candidate;
@@ -138,10 +155,9 @@ std::vector<ClockCandidate> ContentTimeCandidates(const MessageTable& table) {
       if (!std::isfinite(v)) {
         candidate.times.push_back(kNoTime);
       } else if (stamp) {
-        candidate.times.push_back(StampToNanos(static_cast<std::int64_t>(v),
-                                               static_cast<std::int64_t>(next->numbers[row])));
+        candidate.times.push_back(StampOrNoTime(v, next->numbers[row]));
       } else {
-        candidate.times.push_back(nanos ? static_cast<TimeNs>(v) : SecondsToNanos(v));
+        candidate.times.push_back(nanos ? NanosOrNoTime(v) : SecondsOrNoTime(v));
       }
     }
     candidates.push_back(std::move(candidate));
@@ -183,7 +199,7 @@ std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
     if (!std::isfinite(value)) {
       candidate.times.push_back(kNoTime);
     } else if (value > 1e8) {
-      candidate.times.push_back(SecondsToNanos(value));
+      candidate.times.push_back(SecondsOrNoTime(value));
     } else if (value >= 0 && value < 240000 && row < reference.size() &&
                reference[row] != kNoTime) {
       // hhmmss.ss -> seconds of the day, dated by the reference clock.
