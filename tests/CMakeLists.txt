@@ -38,3 +38,6 @@ add_test(NAME sweep.slurm_cluster
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_cluster.sh $<TARGET_FILE:nav_main>
                  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/slurm_cluster_test)
 set_tests_properties(sweep.slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+
+# The fuzz regression inputs replay through the fuzz targets' entry points (tools/fuzz/).
+target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)
