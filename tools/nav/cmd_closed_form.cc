@@ -185,7 +185,8 @@ bool IsClosedFormParameter(const std::string& key) {
   ClosedFormOptions options;
   ClosedFormChoices choices;
   metrics::ClosedFormMetricsOptions metric_options;
-  return ClosedFormOptionsDescription(options, choices, metric_options).find_nothrow(key, false) != nullptr;
+  return ClosedFormOptionsDescription(options, choices, metric_options).find_nothrow(key, false) !=
+         nullptr;
 }
 
 void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::string>>& values,
@@ -194,7 +195,8 @@ void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::str
   *options = ClosedFormOptions{};
   *metric_options = metrics::ClosedFormMetricsOptions{};
   ClosedFormChoices choices;
-  po::options_description description = ClosedFormOptionsDescription(*options, choices, *metric_options);
+  po::options_description description =
+      ClosedFormOptionsDescription(*options, choices, *metric_options);
   std::vector<std::string> args;
   for (const auto& [key, value] : values) args.push_back("--" + key + "=" + value);
   po::variables_map map;
