@@ -41,3 +41,8 @@ set_tests_properties(sweep.slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 
 # The fuzz regression inputs replay through the fuzz targets' entry points (tools/fuzz/).
 target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)
+
+# The checked-in .clang-format holds for every C++ file of the project.
+add_test(NAME style.clang_format
+         COMMAND sh -c "find libnav solvers tools tests \\( -name '*.h' -o -name '*.cc' \\) -print0 | xargs -0 clang-format --dry-run -Werror"
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
