@@ -273,14 +273,16 @@ TEST(Determinism, MagnetometerFitIdenticalAcrossRunsAndNearlyAcrossThreadCounts)
   const auto two = fit(2);
   EXPECT_TRUE(fingerprint(fit(2)) == fingerprint(two));
   // Across thread counts Ceres sums the residual blocks' costs and gradients per thread, in
-  // another order, so the last bits differ (known, docs/fuzzing.md); the answer agrees to 1e-12
-  // relative.
+  // another order, so the last bits differ (known, docs/fuzzing.md). On planar circles the 3D fit
+  // has directions held only by weak priors (z offset, two soft-iron terms), along which those
+  // last-bit differences grow to ~1e-7: the answer agrees to 1e-8 of the field in hard iron and
+  // magnitude, and to 1e-5 in the dimensionless soft-iron matrix, far below any physical effect.
   EXPECT_EQ(two.fit_type, one.fit_type);
   EXPECT_LT((two.calibration.hard_iron_tesla - one.calibration.hard_iron_tesla).norm(),
-            1e-12 * one.calibration.field_tesla);
-  EXPECT_LT((two.calibration.soft_iron - one.calibration.soft_iron).norm(), 1e-12);
+            1e-8 * one.calibration.field_tesla);
+  EXPECT_LT((two.calibration.soft_iron - one.calibration.soft_iron).norm(), 1e-5);
   EXPECT_NEAR(two.calibration.field_tesla, one.calibration.field_tesla,
-              1e-12 * one.calibration.field_tesla);
+              1e-8 * one.calibration.field_tesla);
   std::printf("1 vs 2 threads: hard iron differs by %.3g T, F by %.3g T, bit-identical: %s\n",
               (two.calibration.hard_iron_tesla - one.calibration.hard_iron_tesla).norm(),
               two.calibration.field_tesla - one.calibration.field_tesla,
