@@ -38,8 +38,10 @@ add_library(nav_warnings INTERFACE)
 target_compile_options(nav_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        $<$<BOOL:${NAV_WERROR}>:-Werror>)
 if(NAV_SANITIZE)
+  # GCC 12's -Wmaybe-uninitialized reports false positives inside libstdc++'s <regex> when
+  # sanitizers instrument it (tests/run/run_test.cc); the normal build keeps the warning.
   target_compile_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE} -fno-omit-frame-pointer
-                         -fno-sanitize-recover=all)
+                         -fno-sanitize-recover=all -Wno-maybe-uninitialized)
   target_link_options(nav_warnings INTERFACE -fsanitize=${NAV_SANITIZE})
 endif()
 if(NAV_FUZZ)
