@@ -91,6 +91,10 @@ struct JointSmootherResult {
   std::vector<double> gyro_bias_radps;
   std::vector<double> accel_bias_mps2;
   double heading_offset_rad = 0.0;
+  // Marginal 2x2 covariances of position [m^2] (E, N order) at the keyframes listed in
+  // covariance_keyframes (indices into keyframe_time_s); empty when not computed.
+  std::vector<std::size_t> covariance_keyframes;
+  std::vector<Eigen::Matrix2d> position_covariance_m2;
   std::size_t gps_factors = 0;
   std::size_t mag_factors = 0;
   ceres::Solver::Summary summary;
