@@ -191,7 +191,9 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "optimised/trajectory.csv",
                            "optimised/trajectory_joint.tum",
                            "optimised/gps_fixes.csv",
-                           "optimised/residuals.csv"}) {
+                           "optimised/position_covariance.csv",
+                           "optimised/residuals.csv",
+                           "optimised/residual_rms.csv"}) {
     EXPECT_GT(fs::exists(out + "/" + name) ? fs::file_size(out + "/" + name) : 0u, 10u) << name;
   }
   // No temporary folder left beside the output.
@@ -220,7 +222,7 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   const auto& outage = by_key.at("gps_outage/outage_60s_mean/joint_smoother");
   EXPECT_LT(std::stod(outage[6]), std::stod(outage[4]));
   EXPECT_EQ(outage[8], "optimised");
-  const auto& speed = by_key.at("speed/rmse/joint_smoother");
+  const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
   EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
   // GeoJSON: WGS84 lon/lat of the three tracks near the simulator's origin.
   const std::string geo = ReadText(out + "/trajectories.geojson");
@@ -349,6 +351,37 @@ TEST(RunCommand, MissingPlotterIsReportedAndTheRunCompletes) {
   EXPECT_NE(report.find("Figures are missing"), std::string::npos);
   EXPECT_NE(report.find("matplotlib"), std::string::npos);
   EXPECT_TRUE(fs::exists(out + "/comparison.csv"));
+}
+
+// Figure 17 from hand-made CSVs: the smoother's ellipses when position_covariance.csv has rows,
+// a plain notice (and no GPS ellipses passed off as state covariances) when it is empty.
+std::string PlotCovariance(const std::string& dir, const std::string& covariance_rows) {
+  fs::create_directories(dir + "/optimised");
+  std::ofstream(dir + "/optimised/trajectory.csv")
+      << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n"
+         "0,0,0,0,0,0,0\n10,100,0,0,10,0,0\n20,100,100,1.57,10,0,0\n";
+  std::ofstream(dir + "/optimised/position_covariance.csv")
+      << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n"
+      << covariance_rows;
+  const std::string log = dir + "/plot.log";
+  std::system(("/usr/bin/python3 " + testing::SourcePath("tools/plot/nav_plot.py") + " " + dir +
+               " > " + log + " 2>&1")
+                  .c_str());
+  return ReadText(log);
+}
+
+TEST(RunPlot, CovarianceEllipsesFromTheFileOrAPlainNotice) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "/usr/bin/python3 with matplotlib is absent";
+  }
+  const std::string dir = testing::ScratchDir("RunPlotCovariance");
+  const std::string with = PlotCovariance(dir + "/with", "0,0,0,1,0,1\n10,100,0,4,1.5,1\n");
+  EXPECT_NE(with.find("wrote figures/17_trajectory_covariance.png"), std::string::npos) << with;
+  EXPECT_EQ(with.find("no position covariance"), std::string::npos) << with;
+  const std::string without = PlotCovariance(dir + "/without", "");
+  EXPECT_NE(without.find("wrote figures/17_trajectory_covariance.png"), std::string::npos)
+      << without;
+  EXPECT_NE(without.find("no position covariance"), std::string::npos) << without;
 }
 
 // ---- Headless Chromium ------------------------------------------------------------------------

@@ -1,13 +1,10 @@
 // `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
 // and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
-#include <functional>
 #include <iostream>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "closed_form_options.h"
-#include "closed_form_parameters.h"
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
@@ -203,16 +200,6 @@ void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::str
   po::store(po::command_line_parser(args).options(description).run(), map);
   po::notify(map);
   FinishClosedFormOptions(choices, *options);
-}
-
-// Shared with `nav run` (run_pipeline.h): the same option names, defaults and help; `finish`
-// converts the enum names once the options are parsed.
-po::options_description ClosedFormPipelineOptions(ClosedFormOptions& options,
-                                                  metrics::ClosedFormMetricsOptions& metrics,
-                                                  std::function<void()>* finish) {
-  auto choices = std::make_shared<ClosedFormChoices>();
-  *finish = [choices, &options]() { FinishClosedFormOptions(*choices, options); };
-  return ClosedFormOptionsDescription(options, *choices, metrics);
 }
 
 int RunClosedForm(const std::vector<std::string>& args) {

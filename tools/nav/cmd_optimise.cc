@@ -188,13 +188,15 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
                             po::value<std::string>(&s.gps_loss.type)->default_value("huber"),
                             "loss of the GPS factors")(
       "gps-loss-scale", po::value<double>(&s.gps_loss.scale)->default_value(2.0),
-      "its scale [sigmas]")("declination-deg",
-                            po::value<double>(&s.declination_deg)->default_value(-14.0),
-                            "magnetic declination, east positive [deg] (Boston: -14)")(
-      "keyframe-stride", po::value<int>(&s.keyframe_stride)->default_value(8),
-      "IMU samples per keyframe interval")("gps-sigma",
-                                           po::value<double>(&s.gps_sigma_m)->default_value(2.0),
-                                           "GPS position sigma per axis at HDOP 1 [m]")(
+      "its scale [sigmas]")(
+      "declination-deg", po::value<double>(&s.declination_deg)->default_value(-14.0),
+      "magnetic declination, east positive [deg] (Boston: -14); the joint smoother "
+      "refines it")("keyframe-stride", po::value<int>(&s.keyframe_stride)->default_value(8),
+                    "IMU samples per keyframe interval")(
+      "gps-sigma", po::value<double>(&s.gps_sigma_m)->default_value(2.0),
+      "GPS position sigma per axis at HDOP 1 [m]")(
+      "lever-arm-window", po::value<double>(&s.lever_arm_window_s)->default_value(0.2),
+      "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", po::value<std::string>(&s.gps_mode)->default_value("all"),
       "joint smoother GPS: all, outages or none")(
       "outage", po::value<std::vector<std::string>>(&s.outages)->composing(),

@@ -5,8 +5,10 @@
 #include <iostream>
 #include <sstream>
 
+#include "closed_form_options.h"
 #include "command.h"
 #include "nav/core/error.h"
+#include "optimise_options.h"
 #include "run_pipeline.h"
 
 namespace nav::cli {
@@ -35,36 +37,12 @@ std::string FindDefaultData() {
   return "";
 }
 
-po::options_description OptimiseDescription(OptimiseSettings& o) {
-  po::options_description d("Optimisation (the Ceres problems, docs/solvers.md)");
-  d.add_options()("mag-fit", po::value(&o.mag_fit)->default_value(o.mag_fit),
-                  "magnetometer fit: eye, diag, sym or auto (lowest BIC)")(
-      "mag-noise-density", po::value(&o.mag_noise_density)->default_value(o.mag_noise_density),
-      "magnetometer white-noise density [T/sqrt(Hz)]")(
-      "mag-loss", po::value(&o.mag_loss.type)->default_value(o.mag_loss.type),
-      "loss of the magnetometer fit: none, huber, cauchy")(
-      "mag-loss-scale", po::value(&o.mag_loss.scale)->default_value(o.mag_loss.scale),
-      "its scale [sigmas]")("heading-loss",
-                            po::value(&o.heading_loss.type)->default_value(o.heading_loss.type),
-                            "loss of the magnetic heading factors")(
-      "heading-loss-scale", po::value(&o.heading_loss.scale)->default_value(o.heading_loss.scale),
-      "its scale [sigmas]")("gps-loss", po::value(&o.gps_loss.type)->default_value(o.gps_loss.type),
-                            "loss of the GPS factors")(
-      "gps-loss-scale", po::value(&o.gps_loss.scale)->default_value(o.gps_loss.scale),
-      "its scale [sigmas]")(
-      "declination-deg", po::value(&o.declination_deg)->default_value(o.declination_deg),
-      "magnetic declination, east positive [deg] (Boston: -14); the joint smoother refines it")(
-      "keyframe-stride", po::value(&o.keyframe_stride)->default_value(o.keyframe_stride),
-      "IMU samples per keyframe interval of the smoothers")(
-      "gps-sigma", po::value(&o.gps_sigma_m)->default_value(o.gps_sigma_m),
-      "GPS position sigma per axis at HDOP 1 [m]")(
-      "lever-arm-window", po::value(&o.lever_arm_window_s)->default_value(o.lever_arm_window_s),
-      "half window of the omegadot central difference for x_c [s]")(
-      "outage-solves", po::value(&o.outage_solves)->default_value(o.outage_solves),
-      "evaluate the joint smoother on GPS outages (one re-solve per group of outages) [bool]")(
-      "max-iterations", po::value(&o.solver.max_iterations)->default_value(o.solver.max_iterations),
-      "Ceres iterations per problem")(
-      "threads", po::value(&o.solver.threads)->default_value(o.solver.threads), "Ceres threads");
+// The options only nav run has; the Ceres problems' own are nav optimise's (optimise_options.h).
+po::options_description RunOnlyOptimiseDescription(RunOptions& o) {
+  po::options_description d("GPS-outage evaluation");
+  d.add_options()("outage-solves", po::value(&o.outage_solves)->default_value(o.outage_solves),
+                  "evaluate the joint smoother on GPS outages (one re-solve per group of outages) "
+                  "[bool]");
   return d;
 }
 
@@ -109,12 +87,13 @@ int RunRun(const std::vector<std::string>& args) {
       "the plotting script (default: tools/plot/nav_plot.py or <prefix>/share/nav/nav_plot.py)")(
       "quiet,q", po::bool_switch(&quiet), "print only errors and the final summary")(
       "verbose,v", po::bool_switch(&verbose), "print every solver iteration too");
-  std::function<void()> finish_closed_form;
+  ClosedFormChoices choices;
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(o.load, mounting))
-      .add(ClosedFormPipelineOptions(o.closed_form, o.metrics, &finish_closed_form))
-      .add(OptimiseDescription(o.optimise));
+      .add(ClosedFormOptionsDescription(o.closed_form, choices, o.metrics))
+      .add(OptimiseSettingsDescription(o.optimise))
+      .add(RunOnlyOptimiseDescription(o));
   po::variables_map values;
   if (!ParseCommandLine("run",
                         "[--calibration CIRCLES_LOG... | --calibration-file calibration.cfg] "
@@ -124,7 +103,8 @@ int RunRun(const std::vector<std::string>& args) {
     return 0;
   }
   FinishLoadOptions(mounting, o.load);
-  finish_closed_form();
+  FinishClosedFormOptions(choices, o.closed_form);
+  solvers::CheckOptimiseSettings(o.optimise);
   o.closed_form.min_imu_rate_hz = o.load.min_imu_rate_hz;
   o.verbosity = quiet ? 0 : verbose ? 2 : 1;
   o.optimise.solver.report_progress = verbose;

@@ -1,4 +1,5 @@
 // The files `nav run` writes beside the closed-form ones (docs/usage.md lists every column).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,11 @@ namespace {
 constexpr double kDegPerRad = 180.0 / M_PI;
 
 double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+// The joint smoother's GPS sigma of a fix: sigma_gps HDOP (HDOP <= 0 or NaN taken as 1) [m].
+double GpsSigma(const solvers::OptimiseResult& r, const solvers::PlanarGpsFix& f) {
+  return r.joint_options.gps_sigma_m * (std::isfinite(f.hdop) && f.hdop > 0.0 ? f.hdop : 1.0);
+}
 
 std::ofstream Open(const std::string& path) {
   std::ofstream out(path);
@@ -50,23 +56,44 @@ class Writer {
   std::string dir_;
 };
 
+// Unwraps the finite values in place of a series with NaN gaps (the gaps keep their place).
+std::vector<double> UnwrapFinite(std::vector<double> yaw) {
+  std::vector<double> finite;
+  for (double v : yaw) {
+    if (std::isfinite(v)) finite.push_back(v);
+  }
+  signal::UnwrapInPlace(finite);
+  for (std::size_t i = 0, k = 0; i < yaw.size(); ++i) {
+    if (std::isfinite(yaw[i])) yaw[i] = finite[k++];
+  }
+  return yaw;
+}
+
+// The fit's geometric distance of a raw sample m: u = W (m - c), d = (|u| - F) |u| / |W u| [T].
+double MagDistance(const solvers::MagCalibration2d& c, const Eigen::Vector2d& m) {
+  const Eigen::Vector2d u = c.soft_iron * (m - c.hard_iron_tesla);
+  const double wu = (c.soft_iron * u).norm();
+  return wu > 0.0 ? (u.norm() - c.field_tesla) * u.norm() / wu : kNaN;
+}
+
 void WriteMagnetometer(const run::RunData& d, Writer& w) {
   const run::Optimised& o = d.optimised;
-  const solvers::MagCalibration2d& c = o.mag_calibration;
+  const solvers::MagCalibrationResult<2>& fit = o.result.mag;
+  const solvers::MagCalibration2d& c = fit.calibration;
   std::ofstream p = w.Open("optimised/mag_calibration.csv");
   p << "name,value,unit\n"
-    << "fit_type," << (o.mag_fit ? solvers::MagFitTypeName(o.mag_fit->fit_type) : "file")
+    << "fit_type," << (o.mag_fitted ? solvers::MagFitTypeName(fit.fit_type) : "file")
     << ",-\nhard_iron_x," << c.hard_iron_tesla.x() << ",T\nhard_iron_y," << c.hard_iron_tesla.y()
     << ",T\nsoft_iron_w11," << c.soft_iron(0, 0) << ",-\nsoft_iron_w12," << c.soft_iron(0, 1)
     << ",-\nsoft_iron_w22," << c.soft_iron(1, 1) << ",-\nfield_horizontal," << c.field_tesla
     << ",T\n";
-  if (o.mag_fit) {
-    p << "samples," << o.mag_fit->samples << ",-\noutliers," << o.mag_fit->outliers
-      << ",-\nrms_distance," << o.mag_fit->rms_distance_tesla << ",T\n";
+  if (o.mag_fitted) {
+    p << "samples," << fit.samples << ",-\noutliers," << fit.outliers << ",-\nrms_distance,"
+      << fit.rms_distance_tesla << ",T\nnoise_sigma," << fit.noise_sigma_tesla << ",T\n";
   }
   if (!d.has_circles) return;
-  // Per circles sample: raw, calibrated u = W (m - c), and the residual distance
-  // d = (|u| - F) |u| / |W u| [T] (the fit's residual before whitening).
+  // Per circles sample: raw, calibrated u = W (m - c), and the residual distance d [T] (the
+  // fit's residual before whitening).
   const closed_form::ImuArrays& ci = d.closed_form.circles;
   std::ofstream s = w.Open("optimised/mag_fit.csv");
   s << "t_s,mag_x_raw_T,mag_y_raw_T,mag_x_calibrated_T,mag_y_calibrated_T,distance_T\n";
@@ -74,41 +101,40 @@ void WriteMagnetometer(const run::RunData& d, Writer& w) {
     const Eigen::Vector2d m(ci.mag_x_tesla[i], ci.mag_y_tesla[i]);
     if (!m.allFinite()) continue;
     const Eigen::Vector2d u = c.soft_iron * (m - c.hard_iron_tesla);
-    const double wu = (c.soft_iron * u).norm();
-    const double dist = wu > 0.0 ? (u.norm() - c.field_tesla) * u.norm() / wu : kNaN;
-    s << ci.t_s[i] << ',' << m.x() << ',' << m.y() << ',' << u.x() << ',' << u.y() << ',' << dist
-      << '\n';
+    s << ci.t_s[i] << ',' << m.x() << ',' << m.y() << ',' << u.x() << ',' << u.y() << ','
+      << MagDistance(c, m) << '\n';
   }
 }
 
 void WriteDriveSeries(const run::RunData& d, Writer& w) {
   const run::Optimised& o = d.optimised;
-  const closed_form::ImuArrays& imu = d.closed_form.imu;
+  const solvers::OptimiseResult& r = o.result;
   {
+    const std::vector<double> yaw = UnwrapFinite(r.mag_yaw_enu_rad);
     std::ofstream s = w.Open("optimised/mag_yaw.csv");
     s << "t_s,yaw_mag_optimised_rad\n";
-    for (std::size_t i = 0; i < imu.size(); ++i) s << imu.t_s[i] << ',' << o.mag_yaw_rad[i] << '\n';
+    for (std::size_t i = 0; i < r.t_s.size(); ++i) s << r.t_s[i] << ',' << yaw[i] << '\n';
   }
   {
     std::ofstream s = w.Open("optimised/yaw.csv");
     s << "t_s,yaw_enu_rad,gyro_bias_radps\n";
-    for (std::size_t i = 0; i < o.yaw.keyframe_time_s.size(); ++i) {
-      s << o.yaw.keyframe_time_s[i] << ',' << o.yaw_unwrapped_rad[i] << ','
-        << o.yaw.gyro_bias_radps[i] << '\n';
+    for (std::size_t i = 0; i < r.yaw.keyframe_time_s.size(); ++i) {
+      s << r.yaw.keyframe_time_s[i] << ',' << o.yaw_unwrapped_rad[i] << ','
+        << r.yaw.gyro_bias_radps[i] << '\n';
     }
   }
   {
     std::ofstream s = w.Open("optimised/speed.csv");
     s << "t_s,speed_mps,accel_bias_mps2\n";
-    for (std::size_t i = 0; i < o.speed.keyframe_time_s.size(); ++i) {
-      s << o.speed.keyframe_time_s[i] << ',' << o.speed.speed_mps[i] << ','
-        << o.speed.BiasAt(o.speed.keyframe_time_s[i]) << '\n';
+    for (std::size_t i = 0; i < r.speed.keyframe_time_s.size(); ++i) {
+      s << r.speed.keyframe_time_s[i] << ',' << r.speed.speed_mps[i] << ','
+        << r.speed.BiasAt(r.speed.keyframe_time_s[i]) << '\n';
     }
   }
   {
     std::ofstream s = w.Open("optimised/bias_segments.csv");
     s << "start_s,end_s,bias_mps2,sigma_mps2,observable\n";
-    for (const solvers::BiasSegment& b : o.speed.biases) {
+    for (const solvers::BiasSegment& b : r.speed.biases) {
       s << b.start_s << ',' << b.end_s << ',' << b.bias_mps2 << ',' << b.sigma_mps2 << ','
         << (b.observable ? 1 : 0) << '\n';
     }
@@ -116,68 +142,127 @@ void WriteDriveSeries(const run::RunData& d, Writer& w) {
   {
     std::ofstream s = w.Open("optimised/trajectory.csv");
     s << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n";
-    for (std::size_t i = 0; i < o.joint.keyframe_time_s.size(); ++i) {
-      s << o.joint.keyframe_time_s[i] << ',' << o.joint_east_m[i] << ',' << o.joint_north_m[i]
-        << ',' << o.joint_yaw_unwrapped_rad[i] << ',' << o.joint.speed_mps[i] << ','
-        << o.joint.gyro_bias_radps[i] << ',' << o.joint.accel_bias_mps2[i] << '\n';
+    for (std::size_t i = 0; i < r.joint.keyframe_time_s.size(); ++i) {
+      s << r.joint.keyframe_time_s[i] << ',' << o.joint_east_m[i] << ',' << o.joint_north_m[i]
+        << ',' << o.joint_yaw_unwrapped_rad[i] << ',' << r.joint.speed_mps[i] << ','
+        << r.joint.gyro_bias_radps[i] << ',' << r.joint.accel_bias_mps2[i] << '\n';
+    }
+  }
+  {
+    // The joint smoother's marginal position covariance at the keyframes it was computed for
+    // (closed-form frame, like trajectory.csv); only the header when the smoother gave none.
+    std::ofstream s = w.Open("optimised/position_covariance.csv");
+    s << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n";
+    for (std::size_t i = 0; i < o.joint_position_covariance_m2.size(); ++i) {
+      const std::size_t k = r.joint.covariance_keyframes[i];
+      const Eigen::Matrix2d& c = o.joint_position_covariance_m2[i];
+      s << r.joint.keyframe_time_s[k] << ',' << o.joint_east_m[k] << ',' << o.joint_north_m[k]
+        << ',' << c(0, 0) << ',' << c(0, 1) << ',' << c(1, 1) << '\n';
     }
   }
   {
     std::ofstream s = w.Open("optimised/gps_fixes.csv");
     s << "t_s,east_m,north_m,hdop,sigma_m\n";
-    for (const solvers::PlanarGpsFix& f : o.gps) {
-      s << f.time_s << ',' << f.enu_m.x() << ',' << f.enu_m.y() << ',' << f.hdop << ','
-        << d.options->optimise.gps_sigma_m * f.hdop << '\n';
+    for (std::size_t i = 0; i < r.gps.size(); ++i) {
+      const solvers::PlanarGpsFix& f = r.gps[i];
+      s << f.time_s << ',' << o.gps_east_m[i] << ',' << o.gps_north_m[i] << ',' << f.hdop << ','
+        << GpsSigma(r, f) << '\n';
     }
   }
   metrics::WriteTum(w.Path("optimised/trajectory_joint.tum"), d.closed_form.t0_ns,
-                    o.joint.keyframe_time_s, o.joint_east_m, o.joint_north_m, o.joint.yaw_enu_rad);
+                    r.joint.keyframe_time_s, o.joint_east_m, o.joint_north_m, r.joint.yaw_enu_rad);
 }
 
-// Residuals at the solution, per factor family, in the factor's unit (recomputed from the
-// estimates; robust losses not applied).
-void WriteResiduals(const run::RunData& d, Writer& w) {
-  const run::Optimised& o = d.optimised;
-  std::ofstream s = w.Open("optimised/residuals.csv");
-  s << "family,residual,unit\n";
-  if (d.has_circles) {
-    const closed_form::ImuArrays& ci = d.closed_form.circles;
-    const solvers::MagCalibration2d& c = o.mag_calibration;
-    for (std::size_t i = 0; i < ci.size(); ++i) {
-      const Eigen::Vector2d m(ci.mag_x_tesla[i], ci.mag_y_tesla[i]);
-      if (!m.allFinite()) continue;
-      const Eigen::Vector2d u = c.soft_iron * (m - c.hard_iron_tesla);
-      const double wu = (c.soft_iron * u).norm();
-      if (wu > 0.0)
-        s << "magnetometer_distance," << (u.norm() - c.field_tesla) * u.norm() / wu * 1e6
-          << ",uT\n";
+// Residuals at the solution per factor family, recomputed from the estimates (robust losses not
+// applied), in the factor's unit and whitened by the sigma the problem weights it with
+// (whitened = residual / sigma, dimensionless: ~N(0, 1) for a family whose sigma fits the data).
+class Residuals {
+ public:
+  Residuals(std::ofstream out, std::vector<run::ResidualFamily>* families)
+      : out_(std::move(out)), families_(families) {
+    out_ << "family,residual,unit,sigma,whitened\n";
+  }
+  void Add(const std::string& family, double residual, const std::string& unit, double sigma) {
+    if (!std::isfinite(residual) || !(sigma > 0.0)) return;
+    const double whitened = residual / sigma;
+    out_ << family << ',' << residual << ',' << unit << ',' << sigma << ',' << whitened << '\n';
+    auto it = std::find_if(families_->begin(), families_->end(),
+                           [&](const run::ResidualFamily& f) { return f.name == family; });
+    if (it == families_->end()) {
+      families_->push_back({family, unit, 0, 0.0});
+      it = families_->end() - 1;
+    }
+    ++it->count;
+    it->rms_whitened += whitened * whitened;  // sum of squares until Finish
+  }
+  void Finish() {
+    for (run::ResidualFamily& f : *families_) {
+      f.rms_whitened = f.count > 0 ? std::sqrt(f.rms_whitened / f.count) : kNaN;
     }
   }
-  // Heading: wrap(psi_i - (psi_mag(t_i) + offset)).
+
+ private:
+  std::ofstream out_;
+  std::vector<run::ResidualFamily>* families_;
+};
+
+void WriteResiduals(run::RunData& d, Writer& w) {
+  const solvers::OptimiseResult& r = d.optimised.result;
+  d.residual_families.clear();
+  Residuals out(w.Open("optimised/residuals.csv"), &d.residual_families);
+  // 1. Magnetometer fit: d / sigma, sigma the fit's per-sample noise (datasheet or data-derived).
+  if (d.optimised.mag_fitted) {
+    for (const Eigen::Vector2d& m : r.circle_xy_tesla) {
+      out.Add("magnetometer_distance", MagDistance(r.mag.calibration, m) * 1e6, "uT",
+              r.mag.noise_sigma_tesla * 1e6);
+    }
+  }
+  // 2. Yaw smoother's magnetic heading at its keyframes: wrap(psi_k - (psi_mag_k + offset)) /
+  // sigma_m, sigma_m = q_m / sqrt(dt) (YawSmootherOptions defaults, as the pipeline uses).
+  const solvers::YawSmootherOptions yaw_options;
+  const double heading_sigma_deg =
+      solvers::SampleSigma(yaw_options.mag_heading_noise_density_rad_per_sqrt_hz, r.imu_dt_s,
+                           "magnetic heading noise density") *
+      kDegPerRad;
   const double offset = -d.options->optimise.declination_deg / kDegPerRad;
-  for (std::size_t i = 0; i < o.yaw.keyframe_time_s.size(); ++i) {
-    const double mag =
-        signal::InterpolateOne(d.closed_form.imu.t_s, o.mag_yaw_rad, o.yaw.keyframe_time_s[i]);
-    if (std::isfinite(mag)) {
-      s << "magnetic_heading," << Wrap(o.yaw.yaw_enu_rad[i] - mag - offset) * kDegPerRad
-        << ",deg\n";
+  for (std::size_t i = 0; i < r.yaw.keyframe_time_s.size(); ++i) {
+    const auto k = std::lower_bound(r.t_s.begin(), r.t_s.end(), r.yaw.keyframe_time_s[i]);
+    if (k == r.t_s.end()) continue;
+    const double mag = r.mag_yaw_enu_rad[static_cast<std::size_t>(k - r.t_s.begin())];
+    out.Add("magnetic_heading", Wrap(r.yaw.yaw_enu_rad[i] - mag - offset) * kDegPerRad, "deg",
+            heading_sigma_deg);
+  }
+  // 5. Joint smoother's GPS position, per axis: (p(t_fix) - z) / (sigma_gps HDOP).
+  for (const solvers::PlanarGpsFix& f : r.gps) {
+    const Eigen::Vector2d e = r.joint.PositionAt(f.time_s) - f.enu_m;
+    out.Add("gps_position_east", e.x(), "m", GpsSigma(r, f));
+    out.Add("gps_position_north", e.y(), "m", GpsSigma(r, f));
+  }
+  // 3. Speed problem's GPS speed: (v(t) - v_gps) / sigma_gps_speed.
+  const solvers::AccelBiasOptions speed_options;
+  for (const solvers::SpeedFix& f : r.gps_speed) {
+    out.Add("gps_speed", r.speed.SpeedAt(f.time_s) - f.speed_mps, "m/s",
+            speed_options.gps_speed_sigma_mps);
+  }
+  // 4. Lever arm: (y_obs - b_y - omega Xdot - omegadot x_c) / sigma, sigma = q / sqrt(dt), on
+  // the samples the solver uses (forward speed at least min_speed_mps).
+  if (r.lever) {
+    const solvers::LeverArmOptions lever_options;
+    const double sigma = solvers::SampleSigma(lever_options.accel_noise_density_mps2_per_sqrt_hz,
+                                              r.imu_dt_s, "lateral accelerometer noise density");
+    for (const solvers::LeverArmSample& l : r.lever_samples) {
+      if (!(l.forward_speed_mps >= lever_options.min_speed_mps)) continue;
+      out.Add("lateral_accel",
+              l.lateral_accel_mps2 - r.lever->b_y_mps2 - l.yaw_rate_radps * l.forward_speed_mps -
+                  l.yaw_accel_radps2 * r.lever->x_c_m,
+              "m/s^2", sigma);
     }
   }
-  for (const solvers::PlanarGpsFix& f : o.gps) {
-    const Eigen::Vector2d r = o.joint.PositionAt(f.time_s) - f.enu_m;
-    s << "gps_position_east," << r.x() << ",m\ngps_position_north," << r.y() << ",m\n";
-  }
-  for (const solvers::SpeedFix& f : o.gps_speed) {
-    s << "gps_speed," << o.speed.SpeedAt(f.time_s) - f.speed_mps << ",m/s\n";
-  }
-  if (o.lever) {
-    for (const solvers::LeverArmSample& l : o.lever_samples) {
-      if (l.forward_speed_mps < 1.0) continue;  // the solver's min_speed_mps
-      s << "lateral_accel,"
-        << l.lateral_accel_mps2 - o.lever->b_y_mps2 - l.yaw_rate_radps * l.forward_speed_mps -
-               l.yaw_accel_radps2 * o.lever->x_c_m
-        << ",m/s^2\n";
-    }
+  out.Finish();
+  std::ofstream s = w.Open("optimised/residual_rms.csv");
+  s << "family,count,rms_whitened,unit\n";
+  for (const run::ResidualFamily& f : d.residual_families) {
+    s << f.name << ',' << f.count << ',' << f.rms_whitened << ',' << f.unit << '\n';
   }
 }
 
@@ -185,6 +270,7 @@ void WriteResiduals(const run::RunData& d, Writer& w) {
 void WriteHeadingErrors(const run::RunData& d, Writer& w) {
   const closed_form::ClosedFormResult& cf = d.closed_form;
   const closed_form::GpsVelocityResult& v = cf.gps_velocity;
+  const solvers::OptimiseResult& r = d.optimised.result;
   const metrics::HeadingOptions& options = d.options->metrics.heading;
   std::ofstream s = w.Open("heading_error.csv");
   s << "source,t_s,error_deg\n";
@@ -210,13 +296,13 @@ void WriteHeadingErrors(const run::RunData& d, Writer& w) {
   if (cf.has_mag) {
     one("mag_raw", cf.imu.t_s, cf.mag_yaw.raw_yaw_enu_rad);
     one("mag_calibrated", cf.imu.t_s, cf.mag_yaw.calibrated_yaw_enu_rad);
-    one("mag_ellipse_fit", cf.imu.t_s, d.optimised.mag_yaw_rad);
+    one("mag_ellipse_fit", r.t_s, UnwrapFinite(r.mag_yaw_enu_rad));
   }
   one("gyro", cf.imu.t_s, cf.gyro_yaw_rad);
   one("complementary", cf.imu.t_s, cf.complementary.yaw_enu_rad);
   if (cf.has_onboard) one("onboard", cf.imu.t_s, cf.onboard_yaw_rad);
-  one("yaw_smoother", d.optimised.yaw.keyframe_time_s, d.optimised.yaw_unwrapped_rad);
-  one("joint_smoother", d.optimised.joint.keyframe_time_s, d.optimised.joint_yaw_unwrapped_rad);
+  one("yaw_smoother", r.yaw.keyframe_time_s, d.optimised.yaw_unwrapped_rad);
+  one("joint_smoother", r.joint.keyframe_time_s, d.optimised.joint_yaw_unwrapped_rad);
 }
 
 void WriteOutages(const run::RunData& d, Writer& w) {
@@ -289,7 +375,7 @@ void WriteGeoJson(const run::RunData& d, Writer& w) {
     line("closed_form_dead_reckoning", d.closed_form.imu.t_s, dr.east_aligned_m, dr.north_aligned_m,
          0.2);
   }
-  line("joint_smoother", d.optimised.joint.keyframe_time_s, d.optimised.joint_east_m,
+  line("joint_smoother", d.optimised.result.joint.keyframe_time_s, d.optimised.joint_east_m,
        d.optimised.joint_north_m, 0.0);
   s << "\n]}\n";
 }
@@ -382,15 +468,16 @@ void WriteExports(RunData& d, const std::string& dir) {
   WriteGeoJson(d, w);
   SavedCalibration saved;
   saved.closed_form = d.closed_form.calibration.calibration;
-  const solvers::MagCalibration2d& c = d.optimised.mag_calibration;
+  const solvers::OptimiseResult& r = d.optimised.result;
+  const solvers::MagCalibration2d& c = r.mag.calibration;
   saved.hard_iron_x_tesla = c.hard_iron_tesla.x();
   saved.hard_iron_y_tesla = c.hard_iron_tesla.y();
   saved.w11 = c.soft_iron(0, 0);
   saved.w12 = c.soft_iron(0, 1);
   saved.w22 = c.soft_iron(1, 1);
   saved.field_tesla = c.field_tesla;
-  saved.heading_offset_rad = d.optimised.joint.heading_offset_rad;
-  saved.lever_arm_m = d.optimised.lever ? d.optimised.lever->x_c_m : kNaN;
+  saved.heading_offset_rad = r.joint.heading_offset_rad;
+  saved.lever_arm_m = r.lever ? r.lever->x_c_m : kNaN;
   WriteCalibrationFile(w.Path("calibration.cfg"), saved);
   std::ofstream marker = w.Open("nav-run.txt");
   marker << "A complete nav run output folder (written last but the report).\n";

@@ -11,11 +11,7 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/drive.h"
 #include "nav/metrics/closed_form_metrics.h"
-#include "nav/solvers/accel_bias.h"
-#include "nav/solvers/joint_smoother.h"
-#include "nav/solvers/lever_arm.h"
-#include "nav/solvers/mag_calibration.h"
-#include "nav/solvers/yaw_smoother.h"
+#include "nav/solvers/optimise_pipeline.h"
 #include "run_pipeline.h"
 
 namespace nav::cli::run {
@@ -55,37 +51,42 @@ struct SolverRecord {
 };
 SolverRecord RecordSolver(const std::string& name, const ceres::Solver::Summary& summary);
 
-// The optimised estimates on the closed-form result's series (same times, same GPS frame: metres
-// east/north of the first fix in UTM).
+// The optimised estimates: solvers::RunOptimisePipeline (the problems of nav optimise), with its
+// positions also in the closed-form result's frame (metres east/north of the first GPS fix in
+// UTM; the pipeline's own frame is ENU about that fix) so both overlay in one figure. Times are
+// the closed form's (seconds from the drive's first IMU sample).
 struct Optimised {
-  std::optional<solvers::MagCalibrationResult<2>> mag_fit;  // absent: calibration from a file
-  solvers::MagCalibration2d mag_calibration;
-  std::vector<double> circles_mag_yaw_rad;  // optimised calibration on the circles (unwrapped)
-  std::vector<double> mag_yaw_rad;          // per drive IMU sample, unwrapped, NaN without mag
-  solvers::YawSmootherResult yaw;
-  std::vector<double> yaw_unwrapped_rad;  // yaw smoother, unwrapped
-  solvers::AccelBiasResult speed;
-  std::vector<solvers::LeverArmSample> lever_samples;
-  std::optional<solvers::LeverArmResult> lever;
-  std::string lever_message;  // why not estimated
-  double lever_mean_of_ratio_m = kNaN;
-  solvers::JointSmootherResult joint;
+  solvers::OptimiseResult result;
+  bool mag_fitted = false;                // false: the calibration came from a file
+  std::vector<double> yaw_unwrapped_rad;  // yaw smoother at its keyframes, unwrapped
   std::vector<double> joint_yaw_unwrapped_rad;
-  std::vector<double> joint_east_m, joint_north_m;
-  std::vector<solvers::PlanarGpsFix> gps;
-  std::vector<solvers::SpeedFix> gps_speed;
+  std::vector<double> joint_east_m, joint_north_m;  // joint smoother, closed-form frame
+  std::vector<double> gps_east_m, gps_north_m;      // result.gps, closed-form frame
+  // Joint smoother's marginal position covariances in the closed-form frame (J C J^T, J the
+  // Jacobian of ENU -> UTM offset), at result.joint.covariance_keyframes; empty when none.
+  std::vector<Eigen::Matrix2d> joint_position_covariance_m2;
   std::vector<metrics::OutageDurationMetrics> outages;  // joint smoother, GPS withheld
   std::size_t outage_solves = 0;
   std::vector<SolverRecord> solver_records;
 };
 
 // One row of the comparison: the same metric for the closed-form estimate, the optimised one and
-// the VN-100's onboard estimate where it applies (NaN where not). Lower is better for every row.
+// the VN-100's onboard estimate where it applies (NaN where not). Lower (in magnitude) is better
+// for every row but the counts.
 struct ComparisonRow {
   std::string group, metric, unit;
   std::string closed_form_name, optimised_name;
   double closed_form = kNaN, optimised = kNaN, onboard = kNaN;
-  std::string Best() const;  // "closed_form" | "optimised" | "onboard" | ""
+  bool lower_is_better = true;  // false for counts: no best value
+  std::string Best() const;     // "closed_form" | "optimised" | "onboard" | ""
+};
+
+// RMS of a factor family's whitened residuals (residual / sigma) at the solution: about 1 when
+// the family's sigma matches the data, well above when the problem trusts it too much.
+struct ResidualFamily {
+  std::string name, unit;  // unit of the residual before whitening
+  std::size_t count = 0;
+  double rms_whitened = kNaN;
 };
 
 // Everything the exports and the report need.
@@ -100,6 +101,7 @@ struct RunData {
   std::vector<ComparisonRow> comparison;
   std::vector<metrics::MetricsRow> constants;  // with 95 % intervals where known (see below)
   std::vector<std::pair<std::string, std::string>> intervals;  // constant name -> "[lo, hi]"
+  std::vector<ResidualFamily> residual_families;               // from the exports
   std::vector<std::string> figures_written;                    // file names under figures/
   std::string figures_message;     // why figures are missing ("" when made)
   std::vector<std::string> files;  // every file written, relative to the folder

@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <sys/wait.h>
@@ -16,8 +17,10 @@
 #include "nav/closed_form/series.h"
 #include "nav/core/error.h"
 #include "nav/core/time.h"
+#include "nav/geo/geodesy.h"
 #include "nav/metrics/closed_form_output.h"
 #include "nav/signal/signal.h"
+#include "nav/solvers/comparison.h"
 #include "run_internal.h"
 
 namespace nav::cli {
@@ -51,7 +54,7 @@ std::string ComparisonRow::Best() const {
       best = name;
     }
   }
-  return finite >= 2 ? best : "";
+  return finite >= 2 && lower_is_better ? best : "";
 }
 
 void Progress::Begin(const std::string& stage) {
@@ -167,101 +170,92 @@ solvers::MagCalibration2d FromSaved(const SavedCalibration& s) {
   return c;
 }
 
-std::vector<double> MagYaw(const solvers::MagCalibration2d& c, const std::vector<double>& x,
-                           const std::vector<double>& y) {
-  std::vector<double> yaw(x.size(), kNaN);
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (std::isfinite(x[i]) && std::isfinite(y[i])) {
-      yaw[i] = solvers::CalibratedYawEnu(c, Eigen::Vector2d(x[i], y[i]));
+// The optimise pipeline's ENU about its first GPS fix -> the closed form's frame (UTM offsets from
+// its first fix): p_cf = UTM(LLA(p_enu)) - UTM origin. The two differ by the meridian convergence
+// (about 1.3 deg in Boston) and the UTM scale, which over a kilometre is metres.
+class FrameMap {
+ public:
+  FrameMap(const solvers::OptimiseResult& r, const closed_form::GpsArrays& g) : g_(g) {
+    if (r.gps_origin_lla.allFinite() && g.size() > 0) {
+      enu_.emplace(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());
     }
   }
-  // Unwrap the finite part (NaN gaps keep their place).
-  std::vector<double> finite;
-  for (double v : yaw) {
-    if (std::isfinite(v)) finite.push_back(v);
+  Eigen::Vector2d operator()(const Eigen::Vector2d& p) const {
+    if (!enu_ || !p.allFinite()) return p;
+    const Eigen::Vector3d lla = enu_->Reverse(Eigen::Vector3d(p.x(), p.y(), 0.0));
+    const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
+    return {utm.easting_m - g_.origin_easting_m, utm.northing_m - g_.origin_northing_m};
   }
-  signal::UnwrapInPlace(finite);
-  for (std::size_t i = 0, k = 0; i < yaw.size(); ++i) {
-    if (std::isfinite(yaw[i])) yaw[i] = finite[k++];
+  // d p_cf / d p_enu by central differences over +-1 m (the map is smooth at that scale).
+  Eigen::Matrix2d Jacobian(const Eigen::Vector2d& p) const {
+    Eigen::Matrix2d j;
+    j.col(0) =
+        0.5 * ((*this)(p + Eigen::Vector2d::UnitX()) - (*this)(p - Eigen::Vector2d::UnitX()));
+    j.col(1) =
+        0.5 * ((*this)(p + Eigen::Vector2d::UnitY()) - (*this)(p - Eigen::Vector2d::UnitY()));
+    return j;
   }
-  return yaw;
-}
 
-void FitMagnetometer(const RunData& data, const SavedCalibration* saved, Optimised& o,
-                     Progress& progress) {
-  const OptimiseSettings& s = data.options->optimise;
-  if (!data.has_circles) {
-    o.mag_calibration = FromSaved(*saved);
-    progress.Note("magnetometer calibration from " + data.options->calibration_file);
-    return;
-  }
-  const closed_form::ImuArrays& c = data.closed_form.circles;
-  std::vector<Eigen::Vector2d> xy;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (std::isfinite(c.mag_x_tesla[i]) && std::isfinite(c.mag_y_tesla[i])) {
-      xy.emplace_back(c.mag_x_tesla[i], c.mag_y_tesla[i]);
-    }
-  }
-  solvers::MagCalibrationOptions options;
-  options.fit_type = solvers::ParseMagFitType(s.mag_fit);
-  options.noise_density_tesla_per_sqrt_hz = s.mag_noise_density;
-  options.sample_interval_s = c.median_dt_s > 0.0 ? c.median_dt_s : 0.025;
-  options.loss = s.mag_loss;
-  options.solver = s.solver;
-  options.solver.linear_solver = "dense_qr";
-  // Started from this run's closed-form calibration (the closed form is the initial guess).
-  o.mag_fit = solvers::FitMagEllipse(
-      xy, options, solvers::InitialFromClosedForm(data.closed_form.calibration.calibration, xy));
-  o.mag_calibration = o.mag_fit->calibration;
-  o.circles_mag_yaw_rad = MagYaw(o.mag_calibration, c.mag_x_tesla, c.mag_y_tesla);
-  progress.Solver("magnetometer fit (" + solvers::MagFitTypeName(o.mag_fit->fit_type) + ")",
-                  o.mag_fit->summary);
-  o.solver_records.push_back(run::RecordSolver("magnetometer fit", o.mag_fit->summary));
-}
+ private:
+  const closed_form::GpsArrays& g_;
+  std::optional<LocalEnu> enu_;
+};
 
-// Per GPS fix of the closed-form GPS series (metres east/north of the first fix, UTM), with the
-// HDOP of the Drive's fix at the same time.
-void GpsInputs(const RunData& data, Optimised& o) {
-  const closed_form::GpsArrays& g = data.closed_form.gps;
-  std::map<long long, double> hdop;
-  for (const GpsFix& fix : data.drive.gps.fixes) {
-    hdop[static_cast<long long>(fix.time_ns - data.closed_form.t0_ns)] = fix.hdop;
+// The Ceres problems of nav optimise (solvers::RunOptimisePipeline) on this run's recordings: the
+// magnetometer fit on the circles (or the calibration file's), then yaw, speed and bias, lever arm
+// and the joint smoother on the drive.
+void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
+  const RunOptions& options = *d.options;
+  Optimised& o = d.optimised;
+  o.mag_fitted = d.has_circles;
+  o.result = d.has_circles
+                 ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
+                 : solvers::RunOptimisePipeline(FromSaved(*saved), d.drive, options.optimise);
+  const solvers::OptimiseResult& r = o.result;
+  auto solved = [&](const std::string& name, const ceres::Solver::Summary& summary) {
+    progress.Solver(name, summary);
+    o.solver_records.push_back(run::RecordSolver(name, summary));
+  };
+  if (o.mag_fitted) {
+    solved("magnetometer fit (" + solvers::MagFitTypeName(r.mag.fit_type) + ")", r.mag.summary);
+  } else {
+    progress.Note("magnetometer calibration from " + options.calibration_file);
   }
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    const auto it = hdop.find(std::llround(g.t_s[i] * 1e9));
-    const double h = it != hdop.end() ? it->second : kNaN;
-    o.gps.push_back({g.t_s[i], Eigen::Vector2d(g.east_m[i], g.north_m[i]),
-                     std::isfinite(h) && h > 0.0 ? h : 1.0});
+  solved("yaw smoother", r.yaw.summary);
+  solved("speed and accelerometer bias", r.speed.summary);
+  progress.Note(r.speed.message);
+  if (r.lever) {
+    solved("lever arm", r.lever->summary);
+  } else {
+    progress.Note("lever arm not estimated: " + r.lever_message);
   }
-  // GPS speed between consecutive fixes (closed-form step 7's series), plausible intervals only.
-  const closed_form::GpsVelocityResult& v = data.closed_form.gps_velocity;
-  const std::vector<bool> plausible = metrics::PlausibleGpsIntervals(
-      v.t_s, v.speed_mps, data.options->metrics.heading.max_speed_change_mps2);
-  for (std::size_t i = 0; i < v.t_s.size(); ++i) {
-    if (plausible[i] && v.dt_s[i] < 3.0) o.gps_speed.push_back({v.t_s[i], v.speed_mps[i]});
+  solved("joint smoother", r.joint.summary);
+  o.yaw_unwrapped_rad = signal::Unwrap(r.yaw.yaw_enu_rad);
+  o.joint_yaw_unwrapped_rad = signal::Unwrap(r.joint.yaw_enu_rad);
+  const FrameMap map(r, d.closed_form.gps);
+  for (const Eigen::Vector2d& p : r.joint.position_enu_m) {
+    const Eigen::Vector2d q = map(p);
+    o.joint_east_m.push_back(q.x());
+    o.joint_north_m.push_back(q.y());
   }
-}
-
-solvers::JointSmootherOptions JointOptions(const RunOptions& options, double dt) {
-  const OptimiseSettings& s = options.optimise;
-  solvers::JointSmootherOptions j;
-  j.keyframe_stride = s.keyframe_stride;
-  j.mag_sample_interval_s = dt;
-  j.heading_offset_initial_rad = -s.declination_deg / kDegPerRad;
-  j.gps_sigma_m = s.gps_sigma_m;
-  j.gps_loss = s.gps_loss;
-  j.mag_loss = s.heading_loss;
-  j.solver = solvers::JointSolverSettings();
-  j.solver.max_iterations = s.solver.max_iterations;
-  j.solver.threads = s.solver.threads;
-  j.solver.report_progress = s.solver.report_progress;
-  return j;
+  for (const solvers::PlanarGpsFix& f : r.gps) {
+    const Eigen::Vector2d q = map(f.enu_m);
+    o.gps_east_m.push_back(q.x());
+    o.gps_north_m.push_back(q.y());
+  }
+  // Covariance in the closed-form frame: C' = J C J^T.
+  for (std::size_t i = 0;
+       i < r.joint.position_covariance_m2.size() && i < r.joint.covariance_keyframes.size(); ++i) {
+    const Eigen::Matrix2d j = map.Jacobian(r.joint.position_enu_m[r.joint.covariance_keyframes[i]]);
+    o.joint_position_covariance_m2.push_back(j * r.joint.position_covariance_m2[i] * j.transpose());
+  }
 }
 
 // The joint smoother as an OutageEstimator: outages of one duration are solved in groups of
 // windows at least `duration + 60 s` apart (one Ceres solve per group, GPS withheld in every
 // window of the group), so each outage's answer uses no GPS inside it and the nearest other
-// withheld window is a minute of GPS away. Results are cached per group.
+// withheld window is a minute of GPS away. Results are cached per group. (nav compare's
+// solvers::JointOutageEstimator solves once per outage; this groups them to save solves.)
 class JointOutageEstimator {
  public:
   JointOutageEstimator(const solvers::JointSmootherInput& input,
@@ -289,6 +283,7 @@ class JointOutageEstimator {
       solvers::JointSmootherOptions options = options_;
       options.gps_mode = solvers::GpsMode::kOutages;
       options.solver.report_progress = false;
+      options.outages.clear();
       for (long j = group; first_ + j * outage_.spacing_s + duration <= last_; j += group_count) {
         options.outages.push_back(
             {first_ + j * outage_.spacing_s, first_ + j * outage_.spacing_s + duration});
@@ -320,171 +315,80 @@ class JointOutageEstimator {
   std::map<std::pair<long, int>, solvers::JointSmootherResult> cache_;
 };
 
-void OptimiseDrive(RunData& data, Progress& progress) {
-  const RunOptions& options = *data.options;
-  const OptimiseSettings& s = options.optimise;
-  const closed_form::ClosedFormResult& cf = data.closed_form;
-  Optimised& o = data.optimised;
-  const closed_form::ImuArrays& imu = cf.imu;
-  const double dt = imu.median_dt_s > 0.0 ? imu.median_dt_s : 0.025;
-  o.mag_yaw_rad = MagYaw(o.mag_calibration, imu.mag_x_tesla, imu.mag_y_tesla);
-  GpsInputs(data, o);
-  // One stop detector for both methods: the closed-form pipeline's (IMU quiet and GPS slow).
-  const std::vector<bool>& stationary = cf.stationary.stationary;
-
-  // Yaw and gyro bias.
-  solvers::YawSmootherOptions yaw_options;
-  yaw_options.keyframe_stride = s.keyframe_stride;
-  yaw_options.mag_sample_interval_s = dt;
-  yaw_options.heading_offset_rad = -s.declination_deg / kDegPerRad;
-  yaw_options.mag_loss = s.heading_loss;
-  yaw_options.solver = s.solver;
-  o.yaw = solvers::SmoothYaw({imu.t_s, imu.gyro_z_radps, o.mag_yaw_rad}, yaw_options);
-  o.yaw_unwrapped_rad = signal::Unwrap(o.yaw.yaw_enu_rad);
-  progress.Solver("yaw smoother", o.yaw.summary);
-  o.solver_records.push_back(run::RecordSolver("yaw smoother", o.yaw.summary));
-
-  // Forward speed and accelerometer bias segments (the closed form's pitch-aligned accel).
-  solvers::AccelBiasOptions speed_options;
-  speed_options.keyframe_stride = s.keyframe_stride;
-  speed_options.gps_loss = s.gps_loss;
-  speed_options.solver = s.solver;
-  o.speed = solvers::EstimateSpeedAndBias(
-      {imu.t_s, cf.forward_velocity.accel_aligned_mps2, stationary, o.gps_speed}, speed_options);
-  progress.Solver("speed and accelerometer bias", o.speed.summary);
-  progress.Note(o.speed.message);
-  o.solver_records.push_back(run::RecordSolver("speed and accelerometer bias", o.speed.summary));
-
-  // Lever arm x_c with the optimised speed.
-  std::vector<double> speed_series;
-  for (double t : imu.t_s) speed_series.push_back(o.speed.SpeedAt(t));
-  const int half_window = std::max(1, static_cast<int>(std::lround(s.lever_arm_window_s / dt)));
-  o.lever_samples = solvers::LeverArmSamplesFromSeries(imu.t_s, imu.gyro_z_radps, speed_series,
-                                                       imu.accel_y_mps2, half_window);
-  solvers::LeverArmOptions lever_options;
-  lever_options.sample_interval_s = dt;
-  lever_options.initial_x_c_m = std::isfinite(cf.lever_arm.least_squares_m)
-                                    ? cf.lever_arm.least_squares_m
-                                    : 0.0;  // the closed form's LS value as initial guess
-  try {
-    o.lever = solvers::EstimateLeverArm(o.lever_samples, lever_options);
-    o.lever_mean_of_ratio_m = solvers::LeverArmMeanOfRatio(o.lever_samples, 1e-3);
-    progress.Solver("lever arm", o.lever->summary);
-    o.solver_records.push_back(run::RecordSolver("lever arm", o.lever->summary));
-  } catch (const Error& error) {
-    o.lever_message = error.what();
-    progress.Note("lever arm not estimated: " + o.lever_message);
-  }
-
-  // Joint smoother, all GPS.
-  const solvers::JointSmootherInput input{
-      imu.t_s,       imu.gyro_z_radps, cf.forward_velocity.accel_aligned_mps2,
-      o.mag_yaw_rad, stationary,       o.gps};
-  const solvers::JointSmootherOptions joint_options = JointOptions(options, dt);
-  o.joint = solvers::SmoothDrive(input, joint_options);
-  o.joint_yaw_unwrapped_rad = signal::Unwrap(o.joint.yaw_enu_rad);
-  for (const Eigen::Vector2d& p : o.joint.position_enu_m) {
-    o.joint_east_m.push_back(p.x());
-    o.joint_north_m.push_back(p.y());
-  }
-  progress.Solver("joint smoother", o.joint.summary);
-  o.solver_records.push_back(run::RecordSolver("joint smoother", o.joint.summary));
-}
-
+// Against the optimise pipeline's own GPS fixes (its ENU frame), as nav compare does.
 void OutageStage(RunData& data, Progress& progress) {
   Optimised& o = data.optimised;
-  const closed_form::ClosedFormResult& cf = data.closed_form;
-  const closed_form::ImuArrays& imu = cf.imu;
-  const double dt = imu.median_dt_s > 0.0 ? imu.median_dt_s : 0.025;
-  const solvers::JointSmootherInput input{
-      imu.t_s,       imu.gyro_z_radps,         cf.forward_velocity.accel_aligned_mps2,
-      o.mag_yaw_rad, cf.stationary.stationary, o.gps};
-  JointOutageEstimator estimator(input, JointOptions(*data.options, dt),
-                                 data.options->metrics.outage, cf.gps.t_s.front(),
-                                 cf.gps.t_s.back(), progress, &o.outage_solves);
+  const solvers::OptimiseResult& r = o.result;
+  if (r.gps.size() < 2) return;
+  std::vector<double> t, east, north;
+  for (const solvers::PlanarGpsFix& f : r.gps) {
+    t.push_back(f.time_s);
+    east.push_back(f.enu_m.x());
+    north.push_back(f.enu_m.y());
+  }
+  const solvers::JointSmootherInput input = r.JointInput();
+  JointOutageEstimator estimator(input, r.joint_options, data.options->metrics.outage, t.front(),
+                                 t.back(), progress, &o.outage_solves);
   o.outages = metrics::OutageErrors(
-      cf.gps.t_s, cf.gps.east_m, cf.gps.north_m,
-      [&estimator](const metrics::Outage& outage, const std::vector<double>& t) {
-        return estimator(outage, t);
+      t, east, north,
+      [&estimator](const metrics::Outage& outage, const std::vector<double>& times) {
+        return estimator(outage, times);
       },
       data.options->metrics.outage);
 }
 
 // ---- Comparison --------------------------------------------------------------------------------
 
-metrics::HeadingMetrics Heading(const RunData& d, const std::vector<double>& t,
-                                const std::vector<double>& yaw) {
-  const closed_form::GpsVelocityResult& v = d.closed_form.gps_velocity;
-  return metrics::HeadingAgainstCourse(t, yaw, v.t_s, v.course_enu_rad, v.speed_mps,
-                                       d.options->metrics.heading);
+bool StartsWith(const std::string& text, const std::string& prefix) {
+  return text.rfind(prefix, 0) == 0;
 }
 
+// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its docs/solvers.md
+// list), named for the report and comparison.csv.
+std::pair<std::string, std::string> EstimateNames(const std::string& group,
+                                                  const std::string& metric) {
+  if (group == "heading") {
+    if (StartsWith(metric, "mag_")) return {"mag_calibrated", "mag_ellipse_fit"};
+    if (StartsWith(metric, "fused_")) return {"complementary", "yaw_smoother"};
+    return {"dr_yaw", "joint_smoother"};
+  }
+  if (group == "speed") {
+    return {"accelerometer", metric == "rmse_joint" ? "joint_smoother" : "speed_bias_solver"};
+  }
+  if (group == "magnetometer") return {"calibrated", "ellipse_fit"};
+  return {"dr", "joint_smoother"};  // dead_reckoning, gps_outage
+}
+
+// nav compare's table (solvers::CompareClosedFormAndOptimised) with the VN-100's onboard yaw beside
+// the fused and full heading rows, and the GPS-outage rows of the grouped re-solves.
 void Compare(RunData& d) {
   const metrics::MetricsTable& m = d.closed_form_metrics;
-  const closed_form::ClosedFormResult& cf = d.closed_form;
   const Optimised& o = d.optimised;
-  auto add = [&d](ComparisonRow row) { d.comparison.push_back(std::move(row)); };
-  const double onboard_rms = m.Get("heading", "rms", "onboard");
-  const double onboard_p95 = m.Get("heading", "p95", "onboard");
-
-  if (cf.calibrated && o.mag_fit) {
-    const closed_form::ImuArrays& c = cf.circles;
-    const std::vector<double> gyro = signal::CumulativeTrapezoid(c.t_s, c.gyro_z_radps);
-    std::vector<double> ux, uy;
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      const Eigen::Vector2d u =
-          o.mag_calibration.soft_iron *
-          (Eigen::Vector2d(c.mag_x_tesla[i], c.mag_y_tesla[i]) - o.mag_calibration.hard_iron_tesla);
-      ux.push_back(u.x());
-      uy.push_back(u.y());
+  solvers::CompareOptions compare;
+  compare.metrics = d.options->metrics;
+  compare.outages = false;  // OutageStage's grouped solves give these rows
+  const solvers::ComparisonTable table =
+      solvers::CompareClosedFormAndOptimised(d.closed_form, o.result, compare);
+  for (const solvers::ComparisonRow& row : table.rows) {
+    if (row.group == "constant") continue;  // in the constants table, with the intervals
+    const auto [closed_name, optimised_name] = EstimateNames(row.group, row.metric);
+    ComparisonRow out{row.group,      row.metric,      row.unit,     closed_name,
+                      optimised_name, row.closed_form, row.optimised};
+    const bool count =
+        row.metric.size() > 6 && row.metric.compare(row.metric.size() - 6, 6, "_count") == 0;
+    out.lower_is_better = !count;
+    if (row.group == "heading" && !StartsWith(row.metric, "mag_") && !count) {
+      const bool p95 = row.metric.find("_p95") != std::string::npos;
+      out.onboard = m.Get("heading", p95 ? "p95" : "rms", "onboard");
     }
-    const metrics::MagQuality q =
-        metrics::MagnetometerQuality(ux, uy, c.t_s, o.circles_mag_yaw_rad, gyro);
-    add({"magnetometer", "circles_cv", "-", "calibrated", "ellipse_fit",
-         m.Get("magnetometer", "circles_cv", "calibrated"), q.cv, kNaN});
-    add({"magnetometer", "circles_heading_rms_vs_gyro", "deg", "calibrated", "ellipse_fit",
-         m.Get("magnetometer", "circles_heading_rms_vs_gyro", "calibrated"), q.heading_rms_deg,
-         kNaN});
+    d.comparison.push_back(out);
   }
-  if (cf.gps.size() < 2) return;
-  if (cf.has_mag) {
-    const metrics::HeadingMetrics h = Heading(d, cf.imu.t_s, o.mag_yaw_rad);
-    add({"heading", "rms", "deg", "mag_calibrated", "mag_ellipse_fit",
-         m.Get("heading", "rms", "mag_calibrated"), h.rms_deg, kNaN});
-  }
-  const metrics::HeadingMetrics yaw = Heading(d, o.yaw.keyframe_time_s, o.yaw_unwrapped_rad);
-  add({"heading", "rms", "deg", "complementary", "yaw_smoother",
-       m.Get("heading", "rms", "complementary"), yaw.rms_deg, onboard_rms});
-  add({"heading", "p95", "deg", "complementary", "yaw_smoother",
-       m.Get("heading", "p95", "complementary"), yaw.p95_deg, onboard_p95});
-  const metrics::HeadingMetrics joint =
-      Heading(d, o.joint.keyframe_time_s, o.joint_yaw_unwrapped_rad);
-  add({"heading", "rms", "deg", "complementary", "joint_smoother",
-       m.Get("heading", "rms", "complementary"), joint.rms_deg, onboard_rms});
-  add({"heading", "p95", "deg", "complementary", "joint_smoother",
-       m.Get("heading", "p95", "complementary"), joint.p95_deg, onboard_p95});
-
-  // Speed against the plausible GPS intervals (the closed-form metric's reference).
-  std::vector<double> ref_t, ref_v;
-  for (const solvers::SpeedFix& f : o.gps_speed) {
-    ref_t.push_back(f.time_s);
-    ref_v.push_back(f.speed_mps);
-  }
-  const metrics::SpeedMetrics speed =
-      metrics::SpeedAgainstReference(o.speed.keyframe_time_s, o.speed.speed_mps, ref_t, ref_v);
-  add({"speed", "rmse", "m/s", "accelerometer", "speed_bias_solver",
-       m.Get("speed", "rmse", "accelerometer"), speed.rmse_mps, kNaN});
-  const metrics::SpeedMetrics joint_speed =
-      metrics::SpeedAgainstReference(o.joint.keyframe_time_s, o.joint.speed_mps, ref_t, ref_v);
-  add({"speed", "rmse", "m/s", "accelerometer", "joint_smoother",
-       m.Get("speed", "rmse", "accelerometer"), joint_speed.rmse_mps, kNaN});
-
   for (const metrics::OutageDurationMetrics& out : o.outages) {
     const std::string name = "outage_" + run::Number(out.duration_s) + "s";
-    add({"gps_outage", name + "_mean", "m", "dr", "joint_smoother",
-         m.Get("gps_outage", name + "_mean", "dr"), out.mean_error_m, kNaN});
-    add({"gps_outage", name + "_max", "m", "dr", "joint_smoother",
-         m.Get("gps_outage", name + "_max", "dr"), out.max_error_m, kNaN});
+    d.comparison.push_back({"gps_outage", name + "_mean", "m", "dr", "joint_smoother",
+                            m.Get("gps_outage", name + "_mean", "dr"), out.mean_error_m, kNaN});
+    d.comparison.push_back({"gps_outage", name + "_max", "m", "dr", "joint_smoother",
+                            m.Get("gps_outage", name + "_max", "dr"), out.max_error_m, kNaN});
   }
 }
 
@@ -492,20 +396,24 @@ void Compare(RunData& d) {
 void Constants(RunData& d) {
   d.constants = metrics::ClosedFormConstants(d.closed_form);
   const Optimised& o = d.optimised;
+  const solvers::OptimiseResult& r = o.result;
   auto add = [&d](const std::string& name, double value, const std::string& unit) {
     d.constants.push_back({"constant", name, "optimised", value, unit});
   };
-  const solvers::MagCalibration2d& c = o.mag_calibration;
+  auto interval = [&d](const std::string& name, double low, double high) {
+    d.intervals.push_back({name, "[" + run::Number(low) + ", " + run::Number(high) + "]"});
+  };
+  const solvers::MagCalibration2d& c = r.mag.calibration;
   add("hard_iron_x", c.hard_iron_tesla.x(), "T");
   add("hard_iron_y", c.hard_iron_tesla.y(), "T");
   add("soft_iron_w11", c.soft_iron(0, 0), "-");
   add("soft_iron_w12", c.soft_iron(0, 1), "-");
   add("soft_iron_w22", c.soft_iron(1, 1), "-");
   add("field_horizontal", c.field_tesla, "T");
-  if (o.mag_fit && o.mag_fit->covariance) {
-    const Eigen::MatrixXd& cov = *o.mag_fit->covariance;
-    for (std::size_t i = 0; i < o.mag_fit->parameter_names.size(); ++i) {
-      const std::string& name = o.mag_fit->parameter_names[i];
+  if (o.mag_fitted && r.mag.covariance) {
+    const Eigen::MatrixXd& cov = *r.mag.covariance;
+    for (std::size_t i = 0; i < r.mag.parameter_names.size(); ++i) {
+      const std::string& name = r.mag.parameter_names[i];
       const double sigma =
           std::sqrt(cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)));
       // The hard-iron and field coordinates are in tesla: their 95 % interval is value -+ 1.96 s.
@@ -514,28 +422,25 @@ void Constants(RunData& d) {
       if (name == "hard_iron_y") value = c.hard_iron_tesla.y();
       if (name == "field") value = c.field_tesla;
       if (std::isfinite(value)) {
-        const std::string key = name == "field" ? "field_horizontal" : name;
-        d.intervals.push_back({key, "[" + run::Number(value - 1.96 * sigma) + ", " +
-                                        run::Number(value + 1.96 * sigma) + "]"});
+        interval(name == "field" ? "field_horizontal" : name, value - 1.96 * sigma,
+                 value + 1.96 * sigma);
       }
     }
   }
-  if (o.lever) {
-    add("x_c", o.lever->x_c_m, "m");
-    add("lateral_accel_bias", o.lever->b_y_mps2, "m/s^2");
-    if (std::isfinite(o.lever->x_c_ci95_low_m)) {
-      d.intervals.push_back({"x_c", "[" + run::Number(o.lever->x_c_ci95_low_m) + ", " +
-                                        run::Number(o.lever->x_c_ci95_high_m) + "]"});
+  if (r.lever) {
+    add("x_c", r.lever->x_c_m, "m");
+    add("lateral_accel_bias", r.lever->b_y_mps2, "m/s^2");
+    if (std::isfinite(r.lever->x_c_ci95_low_m)) {
+      interval("x_c", r.lever->x_c_ci95_low_m, r.lever->x_c_ci95_high_m);
     }
-    if (o.lever->covariance) {
-      const double sigma = std::sqrt((*o.lever->covariance)(1, 1));
-      d.intervals.push_back(
-          {"lateral_accel_bias", "[" + run::Number(o.lever->b_y_mps2 - 1.96 * sigma) + ", " +
-                                     run::Number(o.lever->b_y_mps2 + 1.96 * sigma) + "]"});
+    if (r.lever->covariance) {
+      const double sigma = std::sqrt((*r.lever->covariance)(1, 1));
+      interval("lateral_accel_bias", r.lever->b_y_mps2 - 1.96 * sigma,
+               r.lever->b_y_mps2 + 1.96 * sigma);
     }
   }
-  add("heading_offset", o.joint.heading_offset_rad * kDegPerRad, "deg");
-  add("accel_bias_segments", static_cast<double>(o.speed.biases.size()), "-");
+  add("heading_offset", r.joint.heading_offset_rad * kDegPerRad, "deg");
+  add("accel_bias_segments", static_cast<double>(r.speed.biases.size()), "-");
 }
 
 // ---- Figures -----------------------------------------------------------------------------------
@@ -695,15 +600,12 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
                run::Number(d.closed_form.lever_arm.x_c_m) + " m");
 
   // 3. Optimisation.
-  progress.Begin("magnetometer calibration");
-  FitMagnetometer(d, d.has_circles ? nullptr : &saved, d.optimised, progress);
-  progress.End();
-  progress.Begin("optimisation (drive)");
-  OptimiseDrive(d, progress);
-  progress.End("heading offset " + run::Number(d.optimised.joint.heading_offset_rad * kDegPerRad) +
-               " deg");
+  progress.Begin("optimisation (Ceres)");
+  Optimise(d, d.has_circles ? nullptr : &saved, progress);
+  progress.End("heading offset " +
+               run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) + " deg");
   progress.Begin("GPS-outage re-solves");
-  if (options.optimise.outage_solves) {
+  if (options.outage_solves) {
     OutageStage(d, progress);
     progress.End(std::to_string(d.optimised.outage_solves) + " joint-smoother solves");
   } else {
@@ -742,7 +644,7 @@ void RunPipeline(const RunOptions& options, std::ostream& log) {
   fs::create_directories(temp);
   RunData data;
   data.options = &options;
-  Progress progress(log, options.verbosity, 10);
+  Progress progress(log, options.verbosity, 9);
   try {
     RunStages(data, temp, progress);
   } catch (...) {

@@ -1,10 +1,11 @@
 // `nav run` as a library: load -> closed-form pipeline -> Ceres problems -> comparison on the
 // metrics -> exports -> figures -> report.html (docs/usage.md). Every step reuses the library's
-// own functions (LoadDrive, ClosedFormPipeline, EvaluateClosedForm, WriteClosedFormFiles, the
-// solvers of nav::solvers); this file only wires them, times them and writes what they give.
+// own functions (LoadDrive, ClosedFormPipeline, EvaluateClosedForm, WriteClosedFormFiles,
+// solvers::RunOptimisePipeline and solvers::CompareClosedFormAndOptimised, as nav closed-form,
+// nav optimise and nav compare do); this file only wires them, times them and writes what they
+// give.
 #pragma once
 
-#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -13,24 +14,9 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
-#include "nav/solvers/solver_settings.h"
+#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::cli {
-
-// The Ceres problems' settings a user can change (defaults as `nav optimise`).
-struct OptimiseSettings {
-  std::string mag_fit = "auto";       // eye | diag | sym | auto
-  double mag_noise_density = 1.4e-8;  // [T/sqrt(Hz)]
-  solvers::LossSettings mag_loss{"huber", 3.0};
-  solvers::LossSettings heading_loss{"cauchy", 2.0};
-  solvers::LossSettings gps_loss{"huber", 2.0};
-  double declination_deg = -14.0;   // east positive [deg] (Boston: -14)
-  int keyframe_stride = 8;          // IMU samples per keyframe interval
-  double gps_sigma_m = 2.0;         // per axis at HDOP 1 [m]
-  double lever_arm_window_s = 0.2;  // half window of the omegadot difference [s]
-  bool outage_solves = true;        // re-solve the joint smoother per outage group
-  solvers::SolverSettings solver;
-};
 
 struct RunOptions {
   std::vector<std::string> calibration_logs;  // circles recording (several files of one)
@@ -40,7 +26,8 @@ struct RunOptions {
   LoadOptions load;
   closed_form::ClosedFormOptions closed_form;
   metrics::ClosedFormMetricsOptions metrics;
-  OptimiseSettings optimise;
+  solvers::OptimiseSettings optimise;  // the options of nav optimise (optimise_options.h)
+  bool outage_solves = true;           // GPS-outage metric of the joint smoother (re-solves)
   bool figures = true;
   std::string python;  // interpreter for tools/plot/nav_plot.py ("": the first with matplotlib)
   std::string plot_script;      // "" = found next to the executable / in the share folder
@@ -69,12 +56,4 @@ struct SavedCalibration {
 void WriteCalibrationFile(const std::string& path, const SavedCalibration& calibration);
 SavedCalibration ReadCalibrationFile(const std::string& path);
 
-}  // namespace nav::cli
-
-namespace nav::cli {
-// The closed-form pipeline's options, shared with `nav closed-form` (defined in
-// cmd_closed_form.cc); call *finish after parsing.
-po::options_description ClosedFormPipelineOptions(closed_form::ClosedFormOptions& options,
-                                                  metrics::ClosedFormMetricsOptions& metrics,
-                                                  std::function<void()>* finish);
 }  // namespace nav::cli

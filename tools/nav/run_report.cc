@@ -64,8 +64,11 @@ constexpr FigureInfo kFigures[] = {
     {"13_bias_segments.png", "Accelerometer bias segments over time with 95 % intervals"},
     {"14_heading_error.png", "Heading error against the GPS course, every yaw source"},
     {"15_outage_error.png", "GPS-outage error against outage length"},
-    {"16_residual_histograms.png", "Residuals at the solution, per factor family"},
-    {"17_trajectory_covariance.png", "Joint-smoother trajectory with GPS 95 % ellipses"},
+    {"16_residual_histograms.png",
+     "Whitened residuals (residual / sigma) at the solution per factor family, against the "
+     "standard normal density"},
+    {"17_trajectory_covariance.png",
+     "Joint-smoother trajectory with the 95 % ellipses of its position covariance"},
 };
 
 bool LowRate(const RunData& d) {
@@ -162,24 +165,46 @@ void ConstantsSection(std::ostream& h, const RunData& d) {
   }
   h << "</tbody></table>\n";
   const Optimised& o = d.optimised;
-  if (o.mag_fit) {
-    h << "<p>Magnetometer fit: <code>" << Escape(solvers::MagFitTypeName(o.mag_fit->fit_type))
-      << "</code>; observability: " << Escape(o.mag_fit->observability.message) << "; covariance: "
-      << Escape(o.mag_fit->covariance_message.empty()
-                    ? std::string(o.mag_fit->covariance ? "computed" : "none")
-                    : o.mag_fit->covariance_message)
+  const solvers::OptimiseResult& r = o.result;
+  if (o.mag_fitted) {
+    h << "<p>Magnetometer fit: <code>" << Escape(solvers::MagFitTypeName(r.mag.fit_type))
+      << "</code>; observability: " << Escape(r.mag.observability.message) << "; covariance: "
+      << Escape(r.mag.covariance_message.empty()
+                    ? std::string(r.mag.covariance ? "computed" : "none")
+                    : r.mag.covariance_message)
       << ". The intervals of the hard iron and field are value &plusmn; 1.96 &sigma; of the "
          "covariance scaled by the a-posteriori variance factor.</p>\n";
   }
-  if (o.lever) {
-    h << "<p>Lever arm: " << Escape(o.lever->observability.message)
-      << "; covariance: " << Escape(o.lever->covariance_message)
+  if (r.lever) {
+    h << "<p>Lever arm: " << Escape(r.lever->observability.message)
+      << "; covariance: " << Escape(r.lever->covariance_message)
       << ". The report's mean of ratios on the same "
-      << "samples gives " << Number(o.lever_mean_of_ratio_m) << " m.</p>\n";
+      << "samples gives " << Number(r.lever_mean_of_ratio_m) << " m.</p>\n";
   } else {
-    h << "<p>Lever arm not estimated: " << Escape(o.lever_message) << "</p>\n";
+    h << "<p>Lever arm not estimated: " << Escape(r.lever_message) << "</p>\n";
   }
-  h << "<p>Accelerometer bias: " << Escape(o.speed.message) << "</p>\n";
+  h << "<p>Accelerometer bias: " << Escape(r.speed.message) << "</p>\n";
+}
+
+// Per factor family, the RMS of residual / sigma at the solution (optimised/residual_rms.csv).
+void ResidualsSection(std::ostream& h, const RunData& d) {
+  h << "<h2>Residuals: does each factor's sigma fit the data?</h2>\n<p>Each residual at the "
+       "solution divided by the sigma its problem weights it with (robust losses not applied). "
+       "For a family whose sigma matches the data the whitened residuals are roughly standard "
+       "normal and their RMS is about 1; well above 1 the problem trusts that sensor more than "
+       "the data warrant (its sigma is too small), well below 1 less. Histograms: figure "
+       "&ldquo;Whitened residuals&rdquo;; values in <a href=\"optimised/residuals.csv\">"
+       "optimised/residuals.csv</a>.</p>\n<table id=\"residuals\"><thead><tr><th>factor family"
+       "</th><th>residuals</th><th>RMS of residual / sigma</th><th>residual unit</th></tr>"
+       "</thead><tbody>\n";
+  for (const ResidualFamily& f : d.residual_families) {
+    const bool off =
+        std::isfinite(f.rms_whitened) && (f.rms_whitened > 2.0 || f.rms_whitened < 0.5);
+    h << "<tr><td>" << Escape(f.name) << "</td><td>" << f.count << "</td><td"
+      << (off ? " class=\"off\"" : "") << " data-value=\"" << Number(f.rms_whitened) << "\">"
+      << Number(f.rms_whitened) << "</td><td>" << Escape(f.unit) << "</td></tr>\n";
+  }
+  h << "</tbody></table>\n";
 }
 
 void FiguresSection(std::ostream& h, const RunData& d) {
@@ -246,7 +271,8 @@ void WriteReport(const RunData& d, const std::string& dir,
        "<title>nav run report</title>\n<style>\n"
        "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}\n"
        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 8px;"
-       "text-align:left}th{background:#eee}\ntd.best{background:#bfe8bf;font-weight:bold}\n"
+       "text-align:left}th{background:#eee}\ntd.best{background:#bfe8bf;font-weight:bold}\ntd.off{"
+       "background:#f8d7a8}\n"
        ".est{color:#777;font-size:80%}.alert{background:#fff3cd;border:1px solid #e0c060;"
        "padding:0.5em 1em}\n.missing{color:#a00}figure{margin:1em 0}img{max-width:100%;"
        "border:1px solid #ddd}\npre{background:#f6f6f6;padding:0.5em;font-size:80%;"
@@ -255,6 +281,7 @@ void WriteReport(const RunData& d, const std::string& dir,
   if (LowRate(d)) LowRateSection(h, d);
   MetricsSection(h, d);
   ConstantsSection(h, d);
+  ResidualsSection(h, d);
   h << "<h2>Warnings</h2>\n";
   if (d.has_circles) Warnings(h, "loading the calibration recording", d.circles.metadata.warnings);
   Warnings(h, "loading the drive", d.drive.metadata.warnings);

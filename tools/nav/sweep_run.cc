@@ -20,7 +20,7 @@
 #include <sstream>
 #include <thread>
 
-#include "closed_form_parameters.h"
+#include "closed_form_options.h"
 #include "nav/core/error.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/load.h"

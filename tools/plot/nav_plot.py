@@ -4,7 +4,7 @@
     python3 tools/plot/nav_plot.py RUN_DIR
 
 Reads the CSV files nav run wrote (closed_form/*.csv, optimised/*.csv, heading_error.csv,
-outage.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
+outage.csv, optimised/position_covariance.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
 optimised estimates overlaid where both exist, and six figures of what the optimisation adds.
 Prints "wrote figures/NAME.png" per figure; a figure whose inputs are missing is skipped with a
 message on stderr. Exit status 0 when every figure was drawn, 1 when some were skipped, 3 when
@@ -103,14 +103,30 @@ class Plotter:
 
     # ---- the report's figures ------------------------------------------------------------------
 
-    def hard_iron(self, name):
+    def mag_plane(self, name, title, layers, fit_label=None, extra=None):
+        """Circles samples in the horizontal magnetometer plane [uT]: `layers` are (column
+        prefix of closed_form/calibration.csv, colour, label); `fit_label` adds the ellipse fit's
+        calibrated samples; `extra(ax, c)` draws more."""
         c = self.csv("closed_form/calibration.csv")
         fig, ax = plt.subplots(figsize=(6.5, 6))
-        ax.plot(c["mag_x_raw_T"] * UT, c["mag_y_raw_T"] * UT, ".", ms=1.5, color="tab:gray",
-                label="raw")
-        ax.plot(c["mag_x_hard_iron_T"] * UT, c["mag_y_hard_iron_T"] * UT, ".", ms=1.5,
-                color=CF_COLOR, label="hard-iron corrected (closed form)")
-        if self.has("optimised/mag_calibration.csv"):
+        for prefix, color, label in layers:
+            ax.plot(c["mag_x_%s_T" % prefix] * UT,
+                    c["mag_y_%s_T" % prefix] * UT, ".", ms=1.5, color=color, label=label)
+        if fit_label and self.has("optimised/mag_fit.csv"):
+            o = self.csv("optimised/mag_fit.csv")
+            ax.plot(o["mag_x_calibrated_T"] * UT, o["mag_y_calibrated_T"] * UT, ".", ms=1.5,
+                    color=OPT_COLOR, label=fit_label)
+        if extra:
+            extra(ax, c)
+        ax.set_xlabel("magnetic field x (vehicle) [uT]")
+        ax.set_ylabel("magnetic field y (vehicle) [uT]")
+        ax.set_aspect("equal", "datalim")
+        self.save(fig, name, title)
+
+    def hard_iron(self, name):
+        def centres(ax, c):
+            if not self.has("optimised/mag_calibration.csv"):
+                return
             p = read_named_values(self.path("optimised/mag_calibration.csv"))
             cx = 0.5 * (np.nanmax(c["mag_x_raw_T"]) + np.nanmin(c["mag_x_raw_T"]))
             cy = 0.5 * (np.nanmax(c["mag_y_raw_T"]) + np.nanmin(c["mag_y_raw_T"]))
@@ -118,133 +134,104 @@ class Plotter:
                     label="centre, closed form")
             ax.plot([p["hard_iron_x"] * UT], [p["hard_iron_y"] * UT], "+", color=OPT_COLOR,
                     ms=14, mew=2, label="centre, ellipse fit")
-        ax.set_xlabel("magnetic field x (vehicle) [uT]")
-        ax.set_ylabel("magnetic field y (vehicle) [uT]")
-        ax.set_aspect("equal", "datalim")
-        self.save(fig, name, "Hard-iron calibration (circles)")
+
+        self.mag_plane(name, "Hard-iron calibration (circles)",
+                       [("raw", "tab:gray", "raw"),
+                        ("hard_iron", CF_COLOR, "hard-iron corrected (closed form)")],
+                       extra=centres)
 
     def soft_iron(self, name):
-        c = self.csv("closed_form/calibration.csv")
-        fig, ax = plt.subplots(figsize=(6.5, 6))
-        ax.plot(c["mag_x_hard_iron_T"] * UT, c["mag_y_hard_iron_T"] * UT, ".", ms=1.5,
-                color="tab:gray", label="hard-iron corrected")
-        ax.plot(c["mag_x_calibrated_T"] * UT, c["mag_y_calibrated_T"] * UT, ".", ms=1.5,
-                color=CF_COLOR, label="soft-iron calibrated (closed form)")
-        if self.has("optimised/mag_fit.csv"):
-            o = self.csv("optimised/mag_fit.csv")
-            ax.plot(o["mag_x_calibrated_T"] * UT, o["mag_y_calibrated_T"] * UT, ".", ms=1.5,
-                    color=OPT_COLOR, label="calibrated (ellipse fit)")
-        ax.set_xlabel("magnetic field x [uT]")
-        ax.set_ylabel("magnetic field y [uT]")
-        ax.set_aspect("equal", "datalim")
-        self.save(fig, name, "Soft-iron calibration (circles)")
+        self.mag_plane(name, "Soft-iron calibration (circles)",
+                       [("hard_iron", "tab:gray", "hard-iron corrected"),
+                        ("calibrated", CF_COLOR, "soft-iron calibrated (closed form)")],
+                       fit_label="calibrated (ellipse fit)")
 
     def mag_calibrated(self, name):
-        c = self.csv("closed_form/calibration.csv")
-        fig, ax = plt.subplots(figsize=(6.5, 6))
-        ax.plot(c["mag_x_raw_T"] * UT, c["mag_y_raw_T"] * UT, ".", ms=1.5, color="tab:gray",
-                label="uncalibrated")
-        ax.plot(c["mag_x_calibrated_T"] * UT, c["mag_y_calibrated_T"] * UT, ".", ms=1.5,
-                color=CF_COLOR, label="calibrated (closed form)")
-        if self.has("optimised/mag_fit.csv"):
-            o = self.csv("optimised/mag_fit.csv")
-            ax.plot(o["mag_x_calibrated_T"] * UT, o["mag_y_calibrated_T"] * UT, ".", ms=1.5,
-                    color=OPT_COLOR, label="calibrated (ellipse fit)")
-        ax.set_xlabel("magnetic field x [uT]")
-        ax.set_ylabel("magnetic field y [uT]")
-        ax.set_aspect("equal", "datalim")
-        self.save(fig, name, "Uncalibrated vs calibrated magnetometer")
+        self.mag_plane(name, "Uncalibrated vs calibrated magnetometer",
+                       [("raw", "tab:gray", "uncalibrated"),
+                        ("calibrated", CF_COLOR, "calibrated (closed form)")],
+                       fit_label="calibrated (ellipse fit)")
+
+    def time_series(self, name, title, ylabel, lines):
+        """One axes of series against t_s. `lines`: (CSV file, column, scale, label, style,
+        optional); an optional line is left out when its file is absent (the optimised files
+        without circles), and a column without a finite value is left out (no onboard yaw)."""
+        fig, ax = plt.subplots(figsize=(10, 4.5))
+        for path, column, scale, label, style, optional in lines:
+            if optional and not self.has(path):
+                continue
+            table = self.csv(path)
+            if not np.isfinite(table[column]).any():
+                continue
+            ax.plot(table["t_s"], table[column] * scale, label=label, **style)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(ylabel)
+        self.save(fig, name, title)
 
     def mag_yaw(self, name):
-        y = self.csv("closed_form/yaw.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(y["t_s"], y["yaw_mag_raw_rad"] * DEG, lw=0.8, color="tab:gray", label="raw")
-        ax.plot(y["t_s"], y["yaw_mag_calibrated_rad"] * DEG, lw=0.8, color=CF_COLOR,
-                label="calibrated (closed form)")
-        if self.has("optimised/mag_yaw.csv"):
-            o = self.csv("optimised/mag_yaw.csv")
-            ax.plot(o["t_s"], o["yaw_mag_optimised_rad"] * DEG, lw=0.8, color=OPT_COLOR,
-                    label="calibrated (ellipse fit)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("magnetometer yaw, ENU (unwrapped) [deg]")
-        self.save(fig, name, "Magnetometer yaw: calibrated vs raw (drive)")
+        self.time_series(name, "Magnetometer yaw: calibrated vs raw (drive)",
+                         "magnetometer yaw, ENU (unwrapped) [deg]", [
+                             ("closed_form/yaw.csv", "yaw_mag_raw_rad", DEG, "raw",
+                              dict(lw=0.8, color="tab:gray"), False),
+                             ("closed_form/yaw.csv", "yaw_mag_calibrated_rad", DEG,
+                              "calibrated (closed form)", dict(lw=0.8, color=CF_COLOR), False),
+                             ("optimised/mag_yaw.csv", "yaw_mag_optimised_rad", DEG,
+                              "calibrated (ellipse fit)", dict(lw=0.8, color=OPT_COLOR), True)])
 
     def complementary_parts(self, name):
-        y = self.csv("closed_form/yaw.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(y["t_s"], y["cf_mag_part_rad"] * DEG, lw=0.8, label="low-pass magnetometer yaw")
-        ax.plot(y["t_s"], y["cf_gyro_part_rad"] * DEG, lw=0.8, label="high-pass gyro yaw")
-        ax.plot(y["t_s"], y["yaw_complementary_rad"] * DEG, lw=1.2, color="black",
-                label="complementary filter")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("yaw, ENU (unwrapped) [deg]")
-        self.save(fig, name, "Low-pass magnetometer vs high-pass gyro vs complementary filter")
+        self.time_series(name, "Low-pass magnetometer vs high-pass gyro vs complementary filter",
+                         "yaw, ENU (unwrapped) [deg]", [
+                             ("closed_form/yaw.csv", "cf_mag_part_rad", DEG,
+                              "low-pass magnetometer yaw", dict(lw=0.8), False),
+                             ("closed_form/yaw.csv", "cf_gyro_part_rad", DEG, "high-pass gyro yaw",
+                              dict(lw=0.8), False),
+                             ("closed_form/yaw.csv", "yaw_complementary_rad", DEG,
+                              "complementary filter", dict(lw=1.2, color="black"), False)])
 
     def cf_vs_onboard(self, name):
-        y = self.csv("closed_form/yaw.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(y["t_s"], y["yaw_complementary_rad"] * DEG, lw=0.8, color=CF_COLOR,
-                label="complementary filter (closed form)")
-        if np.isfinite(y["yaw_onboard_rad"]).any():
-            ax.plot(y["t_s"], y["yaw_onboard_rad"] * DEG, lw=0.8, color=ONBOARD_COLOR,
-                    label="VN-100 onboard yaw")
-        if self.has("optimised/yaw.csv"):
-            o = self.csv("optimised/yaw.csv")
-            ax.plot(o["t_s"], o["yaw_enu_rad"] * DEG, lw=0.8, color=OPT_COLOR,
-                    label="yaw smoother (optimised)")
-        if self.has("optimised/trajectory.csv"):
-            j = self.csv("optimised/trajectory.csv")
-            ax.plot(j["t_s"], j["yaw_enu_rad"] * DEG, lw=0.8, ls="--", color="tab:purple",
-                    label="joint smoother (optimised)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("yaw, ENU (unwrapped) [deg]")
-        self.save(fig, name, "Complementary filter vs onboard IMU yaw")
+        self.time_series(name, "Complementary filter vs onboard IMU yaw",
+                         "yaw, ENU (unwrapped) [deg]", [
+                             ("closed_form/yaw.csv", "yaw_complementary_rad", DEG,
+                              "complementary filter (closed form)", dict(lw=0.8, color=CF_COLOR),
+                              False),
+                             ("closed_form/yaw.csv", "yaw_onboard_rad", DEG, "VN-100 onboard yaw",
+                              dict(lw=0.8, color=ONBOARD_COLOR), False),
+                             ("optimised/yaw.csv", "yaw_enu_rad", DEG, "yaw smoother (optimised)",
+                              dict(lw=0.8, color=OPT_COLOR), True),
+                             ("optimised/trajectory.csv", "yaw_enu_rad", DEG,
+                              "joint smoother (optimised)",
+                              dict(lw=0.8, ls="--", color="tab:purple"), True)])
 
     def velocity_raw(self, name):
-        v = self.csv("closed_form/forward_velocity.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(v["t_s"], v["speed_raw_mps"], lw=0.8, label="raw integral of accel x")
-        ax.plot(v["t_s"], v["speed_offset_removed_mps"], lw=0.8, label="after offset removal")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("forward velocity [m/s]")
-        self.save(fig, name, "Raw vs offset-corrected forward velocity")
+        self.time_series(name, "Raw vs offset-corrected forward velocity",
+                         "forward velocity [m/s]", [
+                             ("closed_form/forward_velocity.csv", "speed_raw_mps", 1.0,
+                              "raw integral of accel x", dict(lw=0.8), False),
+                             ("closed_form/forward_velocity.csv", "speed_offset_removed_mps", 1.0,
+                              "after offset removal", dict(lw=0.8), False)])
 
     def velocity_bias(self, name):
-        v = self.csv("closed_form/forward_velocity.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(v["t_s"], v["speed_mps"], lw=0.8, color=CF_COLOR,
-                label="bias-adjusted (closed form)")
-        if self.has("optimised/speed.csv"):
-            o = self.csv("optimised/speed.csv")
-            ax.plot(o["t_s"], o["speed_mps"], lw=0.8, color=OPT_COLOR,
-                    label="speed + bias segments (optimised)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("forward velocity [m/s]")
-        self.save(fig, name, "Bias-adjusted forward velocity")
+        self.time_series(name, "Bias-adjusted forward velocity", "forward velocity [m/s]", [
+            ("closed_form/forward_velocity.csv", "speed_mps", 1.0, "bias-adjusted (closed form)",
+             dict(lw=0.8, color=CF_COLOR), False),
+            ("optimised/speed.csv", "speed_mps", 1.0, "speed + bias segments (optimised)",
+             dict(lw=0.8, color=OPT_COLOR), True)])
 
     def gps_vs_imu_velocity(self, name):
-        v = self.csv("closed_form/forward_velocity.csv")
-        g = self.csv("closed_form/gps_velocity.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(g["t_s"], g["speed_mps"], ".", ms=2, color=GPS_COLOR, label="GPS")
-        ax.plot(v["t_s"], v["speed_mps"], lw=0.8, color=CF_COLOR, label="IMU (closed form)")
-        if self.has("optimised/trajectory.csv"):
-            j = self.csv("optimised/trajectory.csv")
-            ax.plot(j["t_s"], j["speed_mps"], lw=0.8, color=OPT_COLOR,
-                    label="joint smoother (optimised)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("forward velocity [m/s]")
-        self.save(fig, name, "GPS vs IMU velocity")
+        self.time_series(name, "GPS vs IMU velocity", "forward velocity [m/s]", [
+            ("closed_form/gps_velocity.csv", "speed_mps", 1.0, "GPS",
+             dict(ls="none", marker=".", ms=2, color=GPS_COLOR), False),
+            ("closed_form/forward_velocity.csv", "speed_mps", 1.0, "IMU (closed form)",
+             dict(lw=0.8, color=CF_COLOR), False),
+            ("optimised/trajectory.csv", "speed_mps", 1.0, "joint smoother (optimised)",
+             dict(lw=0.8, color=OPT_COLOR), True)])
 
     def lateral(self, name):
-        lat = self.csv("closed_form/lateral.csv")
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        ax.plot(lat["t_s"], lat["y_obs_mps2"], lw=0.6, color="tab:gray", label="y_obs (accel y)")
-        ax.plot(lat["t_s"], lat["omega_xdot_mps2"], lw=0.8, color=CF_COLOR,
-                label="omega * Xdot (closed-form speed)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("lateral acceleration [m/s^2]")
-        self.save(fig, name, "omega * Xdot vs y_obs")
+        self.time_series(name, "omega * Xdot vs y_obs", "lateral acceleration [m/s^2]", [
+            ("closed_form/lateral.csv", "y_obs_mps2", 1.0, "y_obs (accel y)",
+             dict(lw=0.6, color="tab:gray"), False),
+            ("closed_form/lateral.csv", "omega_xdot_mps2", 1.0, "omega * Xdot (closed-form speed)",
+             dict(lw=0.8, color=CF_COLOR), False)])
 
     def trajectory(self, name):
         g = self.csv("closed_form/gps.csv")
@@ -352,37 +339,68 @@ class Plotter:
         fig, axes = plt.subplots(rows, cols, figsize=(12, 3.4 * rows), squeeze=False)
         for ax, family in zip(axes.flat, families):
             mask = np.array([f == family for f in r["family"]])
-            values = r["residual"][mask]
+            values = r["whitened"][mask]
             values = values[np.isfinite(values)]
+            rms = math.sqrt(np.mean(values ** 2)) if len(values) else float("nan")
+            # Range: at least +-4 sigma, else what holds 99 % of the residuals (the rest clipped
+            # into the end bins, so every residual is counted).
+            half = max(4.0, float(np.percentile(np.abs(values), 99))) if len(values) else 4.0
+            ax.hist(np.clip(values, -half, half), bins=60, range=(-half, half), density=True,
+                    color=OPT_COLOR, alpha=0.7, label="%d residuals, RMS %.2f" % (len(values), rms))
+            x = np.linspace(-half, half, 400)
+            ax.plot(x, np.exp(-0.5 * x ** 2) / math.sqrt(2 * math.pi), color="black", lw=1.2,
+                    label="standard normal")
             unit = r["unit"][int(np.argmax(mask))]
-            lo, hi = np.percentile(values, [0.5, 99.5]) if len(values) else (0, 1)
-            ax.hist(np.clip(values, lo, hi), bins=60, color=OPT_COLOR, alpha=0.8,
-                    label="%d residuals" % len(values))
-            ax.set_title(family)
-            ax.set_xlabel("residual [%s]" % unit)
-            ax.set_ylabel("count")
+            ax.set_title("%s (residual in %s / sigma)" % (family, unit), fontsize="medium")
+            ax.set_xlabel("whitened residual, residual / sigma [-]")
+            ax.set_ylabel("density [-]")
         for ax in list(axes.flat)[len(families):]:
             ax.axis("off")
-        self.save(fig, name, "Residuals at the solution per factor family")
+        self.save(fig, name, "Whitened residuals per factor family (RMS ~1 when the sigma fits)")
 
     def trajectory_covariance(self, name):
         j = self.csv("optimised/trajectory.csv")
-        g = self.csv("optimised/gps_fixes.csv")
+        c = self.csv("optimised/position_covariance.csv")
         fig, ax = plt.subplots(figsize=(7.5, 7))
         ax.plot(j["east_m"], j["north_m"], lw=0.9, color=OPT_COLOR, label="joint smoother")
-        ax.plot(g["east_m"], g["north_m"], ".", ms=2, color=GPS_COLOR, label="GPS fixes")
-        # 95 % ellipse of a 2D Gaussian with sigma per axis: radius sqrt(5.991) sigma.
-        step = max(1, len(g["t_s"]) // 120)
-        for i in range(0, len(g["t_s"]), step):
-            r = 2.0 * math.sqrt(5.991) * g["sigma_m"][i]
-            ax.add_patch(Ellipse((g["east_m"][i], g["north_m"][i]), r, r, fill=False,
-                                 color="tab:gray", lw=0.6,
-                                 label="GPS 95 % ellipse (sigma x HDOP)" if i == 0 else None))
+        if self.has("optimised/gps_fixes.csv"):
+            g = self.csv("optimised/gps_fixes.csv")
+            ax.plot(g["east_m"], g["north_m"], ".", ms=2, color=GPS_COLOR, label="GPS fixes")
+        title = "Joint-smoother trajectory with 95 % position ellipses"
+        if len(c["t_s"]) == 0:
+            ax.text(0.5, 0.97, "no position covariance: the joint smoother gave none\n"
+                    "(optimised/position_covariance.csv is empty), so no ellipses are drawn",
+                    transform=ax.transAxes, ha="center", va="top", fontsize="medium",
+                    bbox=dict(facecolor="white", edgecolor="tab:gray"))
+            title = "Joint-smoother trajectory (no state covariance available)"
+            print("note %s: no position covariance in optimised/position_covariance.csv, "
+                  "no ellipses drawn" % name)
+        else:
+            # 95 % ellipse of a 2D Gaussian with covariance C: semi-axes sqrt(5.991 lambda_i)
+            # along C's eigenvectors (5.991 = chi-square quantile, 2 degrees of freedom, 0.95).
+            covs = [np.array([[c["cov_ee_m2"][i], c["cov_en_m2"][i]],
+                              [c["cov_en_m2"][i], c["cov_nn_m2"][i]]]) for i in range(len(c["t_s"]))]
+            axes = [np.sqrt(5.991 * np.clip(np.linalg.eigvalsh(m), 0, None)) for m in covs]
+            # Metre-sized ellipses vanish on a kilometre track: enlarge them all by one stated
+            # factor so the median major semi-axis is about 1 % of the track's extent.
+            extent = max(np.nanmax(j["east_m"]) - np.nanmin(j["east_m"]),
+                         np.nanmax(j["north_m"]) - np.nanmin(j["north_m"]), 1.0)
+            median_major = float(np.median([a[1] for a in axes])) or 1.0
+            scale = max(1.0, round(0.01 * extent / median_major))
+            step = max(1, len(covs) // 150)
+            for n, i in enumerate(range(0, len(covs), step)):
+                values, vectors = np.linalg.eigh(covs[i])
+                angle = math.degrees(math.atan2(vectors[1, 1], vectors[0, 1]))
+                ax.add_patch(Ellipse((c["east_m"][i], c["north_m"][i]), 2 * scale * axes[i][1],
+                                     2 * scale * axes[i][0], angle=angle, fill=False,
+                                     color="tab:purple", lw=0.7,
+                                     label=("95 % ellipse of the smoother's position" +
+                                            (" (axes x%g)" % scale if scale > 1 else ""))
+                                     if n == 0 else None))
         ax.set_xlabel("east [m]")
         ax.set_ylabel("north [m]")
         ax.set_aspect("equal", "datalim")
-        self.save(fig, name, "Trajectory with covariance ellipses (GPS measurement; the smoother "
-                  "gives no state covariance yet)")
+        self.save(fig, name, title)
 
 
 FIGURES = [

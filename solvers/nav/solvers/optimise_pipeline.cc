@@ -99,13 +99,15 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
 }
 
 // 4. Lever arm from the lateral accelerometer, the yaw rate and the speed of 3.
-void EstimateLever(OptimiseResult* r) {
+void EstimateLever(const OptimiseSettings& o, OptimiseResult* r) {
   for (double time : r->t_s) r->speed_series_mps.push_back(r->speed.SpeedAt(time));
   LeverArmOptions lever_options;
   lever_options.sample_interval_s = r->imu_dt_s;
-  const int half_window = std::max(1, static_cast<int>(std::lround(0.2 / r->imu_dt_s)));
-  const auto samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
-                                                 r->accel_y_mps2, half_window);
+  const int half_window =
+      std::max(1, static_cast<int>(std::lround(o.lever_arm_window_s / r->imu_dt_s)));
+  r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
+                                               r->accel_y_mps2, half_window);
+  const auto& samples = r->lever_samples;
   try {
     r->lever = EstimateLeverArm(samples, lever_options);
     r->lever_mean_of_ratio_m = LeverArmMeanOfRatio(samples, 1e-3);
@@ -114,14 +116,17 @@ void EstimateLever(OptimiseResult* r) {
   }
 }
 
-}  // namespace
-
-OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
-                                   const OptimiseSettings& o) {
+// Step 1 from the circles, or the calibration given when there are none.
+OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
+                   const OptimiseSettings& o) {
   CheckOptimiseSettings(o);
   if (drive.imu.size() < 2) throw Error("the drive has fewer than 2 IMU samples");
   OptimiseResult r;
-  CalibrateMagnetometer(circles, o, &r);
+  if (circles != nullptr) {
+    CalibrateMagnetometer(*circles, o, &r);
+  } else {
+    r.mag.calibration = *given;
+  }
   ExtractSeries(drive, &r);
 
   // 2. Yaw and gyro bias.
@@ -140,7 +145,7 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   speed_options.solver = o.solver;
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options);
 
-  EstimateLever(&r);
+  EstimateLever(o, &r);
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;
@@ -155,6 +160,18 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   joint_options.solver = o.solver;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   return r;
+}
+
+}  // namespace
+
+OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
+                                   const OptimiseSettings& o) {
+  return Run(&circles, nullptr, drive, o);
+}
+
+OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
+                                   const OptimiseSettings& o) {
+  return Run(nullptr, &calibration, drive, o);
 }
 
 }  // namespace nav::solvers

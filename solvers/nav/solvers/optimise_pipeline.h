@@ -31,7 +31,8 @@ struct OptimiseSettings {
   LossSettings gps_loss{"huber", 2.0};
   double declination_deg = -14.0;  // east positive [deg]
   int keyframe_stride = 8;
-  double gps_sigma_m = 2.0;  // per axis at HDOP 1 [m]
+  double gps_sigma_m = 2.0;         // per axis at HDOP 1 [m]
+  double lever_arm_window_s = 0.2;  // half window of the omegadot central difference [s]
   std::string gps_mode = "all";
   std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
   SolverSettings solver;
@@ -60,8 +61,9 @@ struct OptimiseResult {
   // 2-5.
   YawSmootherResult yaw;
   AccelBiasResult speed;
-  std::vector<double> speed_series_mps;  // speed of 3 at every IMU time
-  std::optional<LeverArmResult> lever;   // empty when not estimable (lever_message says why)
+  std::vector<double> speed_series_mps;       // speed of 3 at every IMU time
+  std::vector<LeverArmSample> lever_samples;  // the lever-arm problem's samples (4)
+  std::optional<LeverArmResult> lever;        // empty when not estimable (lever_message says why)
   std::string lever_message;
   double lever_mean_of_ratio_m = kNaN;
   JointSmootherOptions joint_options;
@@ -73,6 +75,10 @@ struct OptimiseResult {
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
+                                   const OptimiseSettings& settings);
+// Steps 2-5 with a magnetometer calibration given (e.g. read back from an earlier run) instead of
+// step 1: `mag` holds only that calibration, circle_xy_tesla stays empty.
+OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
                                    const OptimiseSettings& settings);
 
 }  // namespace nav::solvers
