@@ -195,7 +195,7 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
                     "IMU samples per keyframe interval")(
       "gps-sigma", po::value<double>(&s.gps_sigma_m)->default_value(2.0),
       "GPS position sigma per axis at HDOP 1 [m]")(
-      "lever-arm-window", po::value<double>(&s.lever_arm_window_s)->default_value(0.2),
+      "lever-arm-window", po::value<double>(&s.lever_arm_window_s)->default_value(0.2, "0.2"),
       "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", po::value<std::string>(&s.gps_mode)->default_value("all"),
       "joint smoother GPS: all, outages or none")(
@@ -207,7 +207,8 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
                              "Ceres threads")(
       "max-iterations", po::value<int>(&s.solver.max_iterations)->default_value(100),
       "Ceres iterations per problem")(
-      "function-tolerance", po::value<double>(&s.solver.function_tolerance)->default_value(1e-6),
+      "function-tolerance",
+      po::value<double>(&s.solver.function_tolerance)->default_value(1e-6, "1e-6"),
       "Ceres relative cost-change tolerance");
   return options;
 }
