@@ -63,173 +63,205 @@ struct UserUnits {
   std::uint64_t seed = 1;
 };
 
+// A double option of one group: its name, where it goes, its default and its help.
+struct DoubleOption {
+  const char* name;
+  double* target;
+  double default_value;
+  const char* help;
+};
+
+void AddDoubles(po::options_description& group, const std::vector<DoubleOption>& options) {
+  for (const DoubleOption& o : options) {
+    group.add_options()(o.name, Value(o.target, o.default_value), o.help);
+  }
+}
+
 void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnits& u,
                 sim::TrackOptions& track) {
   const sim::SimulationConfig d;  // defaults
+
   po::options_description general("Recording");
   general.add_options()("seed", po::value<std::uint64_t>(&u.seed)->default_value(1),
                         "random seed; every noise stream derives from it [-]")(
-      "duration", Value(&c.duration_s, 0.0),
-      "recording length; 0 = the route's own length, shorter truncates, longer parks at the "
-      "end [s]")(
       "start-time",
       po::value<double>(&c.start_time_unix_s)->default_value(d.start_time_unix_s, "1710601200"),
-      "time of the first sample, Unix time (default 2024-03-16 15:00:00 UTC) [s]")(
-      "lead-in", Value(&c.lead_in_s, d.lead_in_s), "parked, engine running, before driving [s]")(
-      "lead-out", Value(&c.lead_out_s, d.lead_out_s), "parked after the route [s]");
+      "time of the first sample, Unix time (default 2024-03-16 15:00:00 UTC) [s]");
+  AddDoubles(general, {
+                          {"duration", &c.duration_s, 0.0,
+                           "recording length; 0 = the route's own length, shorter truncates, "
+                           "longer parks at the end [s]"},
+                          {"lead-in", &c.lead_in_s, d.lead_in_s,
+                           "parked, engine running, before driving [s]"},
+                          {"lead-out", &c.lead_out_s, d.lead_out_s, "parked after the route [s]"},
+                      });
 
   po::options_description motion("Motion");
-  motion.add_options()("max-speed", Value(&c.motion.max_speed_mps, d.motion.max_speed_mps),
-                       "speed cap where the route sets none [m/s]")(
-      "max-reverse-speed", Value(&c.motion.max_reverse_speed_mps, d.motion.max_reverse_speed_mps),
-      "speed cap while reversing [m/s]")("max-accel",
-                                         Value(&c.motion.max_accel_mps2, d.motion.max_accel_mps2),
-                                         "acceleration limit [m/s^2]")(
-      "max-brake", Value(&c.motion.max_brake_mps2, d.motion.max_brake_mps2),
-      "braking limit [m/s^2]")(
-      "max-lateral-accel", Value(&c.motion.max_lateral_accel_mps2, d.motion.max_lateral_accel_mps2),
-      "lateral acceleration limit in turns, v <= sqrt(a / |curvature|) [m/s^2]")(
-      "driver-time-constant",
-      Value(&c.motion.driver_time_constant_s, d.motion.driver_time_constant_s),
-      "time constant of each of the three lags smoothing the planned speed [s]")(
-      "road-pitch-amplitude-deg", Value(&u.road_pitch_deg, 0.0),
-      "amplitude of each of the two sinusoids of road grade (0 = flat) [deg]")(
-      "road-pitch-wavelength",
-      Value(&c.motion.road_pitch_wavelength_m, d.motion.road_pitch_wavelength_m),
-      "wavelength of the first grade sinusoid (the second: 0.37x) [m]")(
-      "road-bank-amplitude-deg", Value(&u.road_bank_deg, 0.0),
-      "amplitude of each of the two sinusoids of road bank [deg]")(
-      "road-bank-wavelength",
-      Value(&c.motion.road_bank_wavelength_m, d.motion.road_bank_wavelength_m),
-      "wavelength of the first bank sinusoid (the second: 0.41x) [m]");
+  AddDoubles(
+      motion,
+      {
+          {"max-speed", &c.motion.max_speed_mps, d.motion.max_speed_mps,
+           "speed cap where the route sets none [m/s]"},
+          {"max-reverse-speed", &c.motion.max_reverse_speed_mps, d.motion.max_reverse_speed_mps,
+           "speed cap while reversing [m/s]"},
+          {"max-accel", &c.motion.max_accel_mps2, d.motion.max_accel_mps2,
+           "acceleration limit [m/s^2]"},
+          {"max-brake", &c.motion.max_brake_mps2, d.motion.max_brake_mps2, "braking limit [m/s^2]"},
+          {"max-lateral-accel", &c.motion.max_lateral_accel_mps2, d.motion.max_lateral_accel_mps2,
+           "lateral acceleration limit in turns, v <= sqrt(a / |curvature|) [m/s^2]"},
+          {"driver-time-constant", &c.motion.driver_time_constant_s,
+           d.motion.driver_time_constant_s,
+           "time constant of each of the three lags smoothing the planned speed [s]"},
+          {"road-pitch-amplitude-deg", &u.road_pitch_deg, 0.0,
+           "amplitude of each of the two sinusoids of road grade (0 = flat) [deg]"},
+          {"road-pitch-wavelength", &c.motion.road_pitch_wavelength_m,
+           d.motion.road_pitch_wavelength_m,
+           "wavelength of the first grade sinusoid (the second: 0.37x) [m]"},
+          {"road-bank-amplitude-deg", &u.road_bank_deg, 0.0,
+           "amplitude of each of the two sinusoids of road bank [deg]"},
+          {"road-bank-wavelength", &c.motion.road_bank_wavelength_m,
+           d.motion.road_bank_wavelength_m,
+           "wavelength of the first bank sinusoid (the second: 0.41x) [m]"},
+      });
 
   const sim::ImuConfig& di = d.imu;
   po::options_description imu("IMU (VN-100-like)");
-  imu.add_options()("imu-rate", Value(&c.imu.rate_hz, di.rate_hz), "sample rate [Hz]")(
-      "lever-arm-x", Value(&c.imu.lever_arm_x_m, di.lever_arm_x_m),
-      "x_c: IMU ahead of the rotation centre (rear axle) [m]")(
-      "lever-arm-y", Value(&c.imu.lever_arm_y_m, di.lever_arm_y_m),
-      "IMU left of the centre line [m]")("lever-arm-z",
-                                         Value(&c.imu.lever_arm_z_m, di.lever_arm_z_m),
-                                         "IMU above the rotation centre [m]")(
-      "mount-roll-deg", Value(&u.mount_roll_deg, 0.5),
-      "sensor case roll about vehicle x, right side down [deg]")(
-      "mount-pitch-deg", Value(&u.mount_pitch_deg, -1.0), "sensor case pitch, nose up [deg]")(
-      "mount-yaw-deg", Value(&u.mount_yaw_deg, 1.5), "sensor case yaw about vehicle z, left [deg]")(
-      "gravity", Value(&c.imu.gravity_mps2, di.gravity_mps2), "local gravity [m/s^2]")(
-      "accel-noise-density-ug", Value(&u.accel_density_ug, 140.0),
-      "accelerometer white noise density (VN-100: 0.14 mg/sqrt(Hz)) [ug/sqrt(Hz)]")(
-      "gyro-noise-density-dps", Value(&u.gyro_density_dps, 0.0035),
-      "gyroscope white noise density (VN-100) [deg/s/sqrt(Hz)]")(
-      "accel-bias-sigma", Value(&c.imu.accel_bias_sigma_mps2, di.accel_bias_sigma_mps2),
-      "turn-on accelerometer bias, per axis [m/s^2]")(
-      "gyro-bias-sigma", Value(&c.imu.gyro_bias_sigma_radps, di.gyro_bias_sigma_radps),
-      "turn-on gyroscope bias, per axis [rad/s]")("accel-bias-walk",
-                                                  Value(&c.imu.accel_bias_walk, di.accel_bias_walk),
-                                                  "accelerometer bias random walk [m/s^2/sqrt(s)]")(
-      "gyro-bias-walk", Value(&c.imu.gyro_bias_walk, di.gyro_bias_walk),
-      "gyroscope bias random walk [rad/s/sqrt(s)]")(
-      "bias-step-rate", Value(&c.imu.bias_step_rate_per_hour, di.bias_step_rate_per_hour),
-      "expected bias steps (temperature changes) per hour [1/h]")(
-      "accel-bias-step", Value(&c.imu.accel_bias_step_sigma_mps2, di.accel_bias_step_sigma_mps2),
-      "sigma of an accelerometer bias step [m/s^2]")(
-      "gyro-bias-step", Value(&c.imu.gyro_bias_step_sigma_radps, di.gyro_bias_step_sigma_radps),
-      "sigma of a gyroscope bias step [rad/s]")(
-      "accel-scale-sigma", Value(&c.imu.accel_scale_sigma, di.accel_scale_sigma),
-      "accelerometer scale-factor error, per axis [-]")(
-      "gyro-scale-sigma", Value(&c.imu.gyro_scale_sigma, di.gyro_scale_sigma),
-      "gyroscope scale-factor error, per axis [-]")(
-      "engine-start", Value(&c.imu.engine_start_s, di.engine_start_s),
-      "engine vibration starts this long after the recording starts [s]")(
-      "vibration-frequency", Value(&c.imu.vibration_frequency_hz, di.vibration_frequency_hz),
-      "engine firing frequency at idle [Hz]")(
-      "vibration-frequency-per-speed",
-      Value(&c.imu.vibration_frequency_per_mps, di.vibration_frequency_per_mps),
-      "rise of the firing frequency with speed [Hz/(m/s)]")(
-      "vibration-accel",
-      Value(&c.imu.vibration_accel_amplitude_mps2, di.vibration_accel_amplitude_mps2),
-      "vibration sinusoid amplitude on accel x, y (z: twice) [m/s^2]")(
-      "vibration-accel-noise",
-      Value(&c.imu.vibration_accel_noise_mps2, di.vibration_accel_noise_mps2),
-      "broadband vibration noise per accelerometer sample [m/s^2]")(
-      "vibration-gyro",
-      Value(&c.imu.vibration_gyro_amplitude_radps, di.vibration_gyro_amplitude_radps),
-      "vibration sinusoid amplitude on each gyro axis [rad/s]")(
-      "onboard-yaw-error-deg", Value(&u.onboard_yaw_deg, 4.0),
-      "sigma of the onboard yaw estimate's wandering error [deg]")(
-      "onboard-tilt-error-deg", Value(&u.onboard_tilt_deg, 0.3),
-      "sigma of the onboard pitch/roll wandering error [deg]")(
-      "onboard-error-time", Value(&c.imu.onboard_error_time_s, di.onboard_error_time_s),
-      "correlation time of the onboard attitude errors [s]")(
-      "onboard-noise-deg", Value(&u.onboard_noise_deg, 0.05),
-      "white noise of the onboard angles [deg]");
+  AddDoubles(
+      imu,
+      {
+          {"imu-rate", &c.imu.rate_hz, di.rate_hz, "sample rate [Hz]"},
+          {"lever-arm-x", &c.imu.lever_arm_x_m, di.lever_arm_x_m,
+           "x_c: IMU ahead of the rotation centre (rear axle) [m]"},
+          {"lever-arm-y", &c.imu.lever_arm_y_m, di.lever_arm_y_m,
+           "IMU left of the centre line [m]"},
+          {"lever-arm-z", &c.imu.lever_arm_z_m, di.lever_arm_z_m,
+           "IMU above the rotation centre [m]"},
+          {"mount-roll-deg", &u.mount_roll_deg, 0.5,
+           "sensor case roll about vehicle x, right side down [deg]"},
+          {"mount-pitch-deg", &u.mount_pitch_deg, -1.0, "sensor case pitch, nose up [deg]"},
+          {"mount-yaw-deg", &u.mount_yaw_deg, 1.5, "sensor case yaw about vehicle z, left [deg]"},
+          {"gravity", &c.imu.gravity_mps2, di.gravity_mps2, "local gravity [m/s^2]"},
+          {"accel-noise-density-ug", &u.accel_density_ug, 140.0,
+           "accelerometer white noise density (VN-100: 0.14 mg/sqrt(Hz)) [ug/sqrt(Hz)]"},
+          {"gyro-noise-density-dps", &u.gyro_density_dps, 0.0035,
+           "gyroscope white noise density (VN-100) [deg/s/sqrt(Hz)]"},
+          {"accel-bias-sigma", &c.imu.accel_bias_sigma_mps2, di.accel_bias_sigma_mps2,
+           "turn-on accelerometer bias, per axis [m/s^2]"},
+          {"gyro-bias-sigma", &c.imu.gyro_bias_sigma_radps, di.gyro_bias_sigma_radps,
+           "turn-on gyroscope bias, per axis [rad/s]"},
+          {"accel-bias-walk", &c.imu.accel_bias_walk, di.accel_bias_walk,
+           "accelerometer bias random walk [m/s^2/sqrt(s)]"},
+          {"gyro-bias-walk", &c.imu.gyro_bias_walk, di.gyro_bias_walk,
+           "gyroscope bias random walk [rad/s/sqrt(s)]"},
+          {"bias-step-rate", &c.imu.bias_step_rate_per_hour, di.bias_step_rate_per_hour,
+           "expected bias steps (temperature changes) per hour [1/h]"},
+          {"accel-bias-step", &c.imu.accel_bias_step_sigma_mps2, di.accel_bias_step_sigma_mps2,
+           "sigma of an accelerometer bias step [m/s^2]"},
+          {"gyro-bias-step", &c.imu.gyro_bias_step_sigma_radps, di.gyro_bias_step_sigma_radps,
+           "sigma of a gyroscope bias step [rad/s]"},
+          {"accel-scale-sigma", &c.imu.accel_scale_sigma, di.accel_scale_sigma,
+           "accelerometer scale-factor error, per axis [-]"},
+          {"gyro-scale-sigma", &c.imu.gyro_scale_sigma, di.gyro_scale_sigma,
+           "gyroscope scale-factor error, per axis [-]"},
+          {"engine-start", &c.imu.engine_start_s, di.engine_start_s,
+           "engine vibration starts this long after the recording starts [s]"},
+          {"vibration-frequency", &c.imu.vibration_frequency_hz, di.vibration_frequency_hz,
+           "engine firing frequency at idle [Hz]"},
+          {"vibration-frequency-per-speed", &c.imu.vibration_frequency_per_mps,
+           di.vibration_frequency_per_mps, "rise of the firing frequency with speed [Hz/(m/s)]"},
+          {"vibration-accel", &c.imu.vibration_accel_amplitude_mps2,
+           di.vibration_accel_amplitude_mps2,
+           "vibration sinusoid amplitude on accel x, y (z: twice) [m/s^2]"},
+          {"vibration-accel-noise", &c.imu.vibration_accel_noise_mps2,
+           di.vibration_accel_noise_mps2,
+           "broadband vibration noise per accelerometer sample [m/s^2]"},
+          {"vibration-gyro", &c.imu.vibration_gyro_amplitude_radps,
+           di.vibration_gyro_amplitude_radps,
+           "vibration sinusoid amplitude on each gyro axis [rad/s]"},
+          {"onboard-yaw-error-deg", &u.onboard_yaw_deg, 4.0,
+           "sigma of the onboard yaw estimate's wandering error [deg]"},
+          {"onboard-tilt-error-deg", &u.onboard_tilt_deg, 0.3,
+           "sigma of the onboard pitch/roll wandering error [deg]"},
+          {"onboard-error-time", &c.imu.onboard_error_time_s, di.onboard_error_time_s,
+           "correlation time of the onboard attitude errors [s]"},
+          {"onboard-noise-deg", &u.onboard_noise_deg, 0.05,
+           "white noise of the onboard angles [deg]"},
+      });
 
   const sim::MagnetometerConfig& dm = d.mag;
   po::options_description mag("Magnetometer");
-  mag.add_options()("field-ut", Value(&u.field_ut, 52.0), "Earth's field magnitude (Boston) [uT]")(
-      "inclination-deg", Value(&u.inclination_deg, 66.0), "field inclination, down positive [deg]")(
-      "declination-deg", Value(&u.declination_deg, -14.0),
-      "magnetic north east of true north [deg]")(
-      "hard-iron-ut", po::value<std::string>(&u.hard_iron_ut)->default_value(u.hard_iron_ut),
-      "hard-iron offset x,y,z in the stored (FLU) axes [uT]")(
+  mag.add_options()("hard-iron-ut",
+                    po::value<std::string>(&u.hard_iron_ut)->default_value(u.hard_iron_ut),
+                    "hard-iron offset x,y,z in the stored (FLU) axes [uT]")(
       "soft-iron", po::value<std::string>(&u.soft_iron)->default_value(u.soft_iron),
-      "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]")(
-      "mag-noise-density-ugauss", Value(&u.mag_density_ugauss, 140.0),
-      "magnetometer white noise density (VN-100) [ugauss/sqrt(Hz)]")(
-      "disturbance-rate", Value(&c.mag.disturbance_rate_per_min, dm.disturbance_rate_per_min),
-      "expected magnetic disturbance bursts per minute [1/min]")(
-      "disturbance-duration", Value(&c.mag.disturbance_duration_s, dm.disturbance_duration_s),
-      "length of a burst [s]")("disturbance-ut", Value(&u.disturbance_ut, 5.0),
-                               "peak amplitude of a burst [uT]");
+      "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]");
+  AddDoubles(
+      mag,
+      {
+          {"field-ut", &u.field_ut, 52.0, "Earth's field magnitude (Boston) [uT]"},
+          {"inclination-deg", &u.inclination_deg, 66.0, "field inclination, down positive [deg]"},
+          {"declination-deg", &u.declination_deg, -14.0, "magnetic north east of true north [deg]"},
+          {"mag-noise-density-ugauss", &u.mag_density_ugauss, 140.0,
+           "magnetometer white noise density (VN-100) [ugauss/sqrt(Hz)]"},
+          {"disturbance-rate", &c.mag.disturbance_rate_per_min, dm.disturbance_rate_per_min,
+           "expected magnetic disturbance bursts per minute [1/min]"},
+          {"disturbance-duration", &c.mag.disturbance_duration_s, dm.disturbance_duration_s,
+           "length of a burst [s]"},
+          {"disturbance-ut", &u.disturbance_ut, 5.0, "peak amplitude of a burst [uT]"},
+      });
 
   const sim::GpsConfig& dg = d.gps;
   po::options_description gps("GPS");
-  gps.add_options()("gps-rate", Value(&c.gps.rate_hz, dg.rate_hz), "fix rate [Hz]")(
-      "gps-latency", Value(&c.gps.latency_s, dg.latency_s),
-      "a fix stamped t reports the position at t - latency [s]")(
-      "hdop", Value(&c.gps.hdop, dg.hdop), "mean HDOP [-]")(
-      "hdop-wander", Value(&c.gps.hdop_wander, dg.hdop_wander),
-      "sigma of the slow HDOP variation [-]")(
-      "gps-white-sigma", Value(&c.gps.white_sigma_m, dg.white_sigma_m),
-      "white position error per horizontal axis at HDOP 1 [m]")(
-      "gps-bias-sigma", Value(&c.gps.bias_sigma_m, dg.bias_sigma_m),
-      "steady-state sigma of the wandering bias per axis [m]")(
-      "gps-bias-time", Value(&c.gps.bias_time_s, dg.bias_time_s),
-      "correlation time of the bias [s]")("gps-vertical-factor",
-                                          Value(&c.gps.vertical_factor, dg.vertical_factor),
-                                          "vertical errors relative to horizontal [-]")(
-      "gps-outlier-probability", Value(&c.gps.outlier_probability, dg.outlier_probability),
-      "chance that a fix is a multipath outlier [-]")(
-      "gps-outlier-sigma", Value(&c.gps.outlier_sigma_m, dg.outlier_sigma_m),
-      "sigma of an outlier's jump per horizontal axis [m]")(
-      "gps-dropout-probability", Value(&c.gps.dropout_probability, dg.dropout_probability),
-      "chance that a fix is missing [-]")(
-      "gps-outage", po::value<std::vector<std::string>>(&u.outages)->composing(),
-      "an outage START:DURATION from the recording start, repeatable [s:s]")(
-      "gps-outage-rate", Value(&c.gps.outage_rate_per_hour, dg.outage_rate_per_hour),
-      "random outages per hour [1/h]")("gps-outage-duration",
-                                       Value(&c.gps.outage_duration_s, dg.outage_duration_s),
-                                       "length of a random outage [s]")(
+  gps.add_options()("gps-outage", po::value<std::vector<std::string>>(&u.outages)->composing(),
+                    "an outage START:DURATION from the recording start, repeatable [s:s]")(
       "fix-quality", po::value<int>(&c.gps.fix_quality)->default_value(dg.fix_quality),
-      "GGA fix quality reported (1 GPS, 2 DGPS) [-]")(
-      "origin-lat", Value(&c.gps.origin_latitude_deg, dg.origin_latitude_deg),
-      "latitude of the ENU origin, where the route starts [deg]")(
-      "origin-lon", Value(&c.gps.origin_longitude_deg, dg.origin_longitude_deg),
-      "longitude of the ENU origin [deg]")("origin-alt",
-                                           Value(&c.gps.origin_altitude_m, dg.origin_altitude_m),
-                                           "altitude of the ENU origin [m]");
+      "GGA fix quality reported (1 GPS, 2 DGPS) [-]");
+  AddDoubles(gps, {
+                      {"gps-rate", &c.gps.rate_hz, dg.rate_hz, "fix rate [Hz]"},
+                      {"gps-latency", &c.gps.latency_s, dg.latency_s,
+                       "a fix stamped t reports the position at t - latency [s]"},
+                      {"hdop", &c.gps.hdop, dg.hdop, "mean HDOP [-]"},
+                      {"hdop-wander", &c.gps.hdop_wander, dg.hdop_wander,
+                       "sigma of the slow HDOP variation [-]"},
+                      {"gps-white-sigma", &c.gps.white_sigma_m, dg.white_sigma_m,
+                       "white position error per horizontal axis at HDOP 1 [m]"},
+                      {"gps-bias-sigma", &c.gps.bias_sigma_m, dg.bias_sigma_m,
+                       "steady-state sigma of the wandering bias per axis [m]"},
+                      {"gps-bias-time", &c.gps.bias_time_s, dg.bias_time_s,
+                       "correlation time of the bias [s]"},
+                      {"gps-vertical-factor", &c.gps.vertical_factor, dg.vertical_factor,
+                       "vertical errors relative to horizontal [-]"},
+                      {"gps-outlier-probability", &c.gps.outlier_probability,
+                       dg.outlier_probability, "chance that a fix is a multipath outlier [-]"},
+                      {"gps-outlier-sigma", &c.gps.outlier_sigma_m, dg.outlier_sigma_m,
+                       "sigma of an outlier's jump per horizontal axis [m]"},
+                      {"gps-dropout-probability", &c.gps.dropout_probability,
+                       dg.dropout_probability, "chance that a fix is missing [-]"},
+                      {"gps-outage-rate", &c.gps.outage_rate_per_hour, dg.outage_rate_per_hour,
+                       "random outages per hour [1/h]"},
+                      {"gps-outage-duration", &c.gps.outage_duration_s, dg.outage_duration_s,
+                       "length of a random outage [s]"},
+                      {"origin-lat", &c.gps.origin_latitude_deg, dg.origin_latitude_deg,
+                       "latitude of the ENU origin, where the route starts [deg]"},
+                      {"origin-lon", &c.gps.origin_longitude_deg, dg.origin_longitude_deg,
+                       "longitude of the ENU origin [deg]"},
+                      {"origin-alt", &c.gps.origin_altitude_m, dg.origin_altitude_m,
+                       "altitude of the ENU origin [m]"},
+                  });
 
   po::options_description route_track("Route from a GPS track (--route-from-gps)");
-  route_track.add_options()("track-step", Value(&track.resample_step_m, track.resample_step_m),
-                            "arc-length resampling step [m]")(
-      "track-smoothing", Value(&track.smoothing_sigma_m, track.smoothing_sigma_m),
-      "Gaussian smoothing sigma along the path [m]")("track-min-radius",
-                                                     Value(&track.min_radius_m, track.min_radius_m),
-                                                     "smallest turn radius kept [m]")(
-      "track-stop-speed", Value(&track.stop_speed_mps, track.stop_speed_mps),
-      "slower than this counts as stopped [m/s]")("track-min-stop",
-                                                  Value(&track.min_stop_s, track.min_stop_s),
-                                                  "shorter stops are driven through [s]");
+  AddDoubles(route_track, {
+                              {"track-step", &track.resample_step_m, track.resample_step_m,
+                               "arc-length resampling step [m]"},
+                              {"track-smoothing", &track.smoothing_sigma_m, track.smoothing_sigma_m,
+                               "Gaussian smoothing sigma along the path [m]"},
+                              {"track-min-radius", &track.min_radius_m, track.min_radius_m,
+                               "smallest turn radius kept [m]"},
+                              {"track-stop-speed", &track.stop_speed_mps, track.stop_speed_mps,
+                               "slower than this counts as stopped [m/s]"},
+                              {"track-min-stop", &track.min_stop_s, track.min_stop_s,
+                               "shorter stops are driven through [s]"},
+                          });
   all.add(general).add(motion).add(imu).add(mag).add(gps).add(route_track);
 }
 
@@ -328,17 +360,17 @@ int RunSimulate(const std::vector<std::string>& args) {
       "base name of the files: NAME.<format>, NAME.truth.csv, NAME.truth.tum, "
       "NAME.truth_gps.csv");
   AddOptions(options, config, units, track);
-  // The loading options that matter for reading a GPS track (LoadOptionsDescription's own
-  // --mag-unit would clash with the output's --mag-unit; the IMU of that log is not used).
+  // The loading options that matter for reading a GPS track, as LoadOptionsDescription defines
+  // them (its --mag-unit would clash with the output's --mag-unit; the IMU of that log is not
+  // used).
+  std::string mounting;
+  const po::options_description every_loading_option = LoadOptionsDescription(load, mounting);
   po::options_description loading("Loading the --route-from-gps log");
-  loading.add_options()("msg-path",
-                        po::value<std::vector<std::string>>(&load.msg_paths)->composing(),
-                        "folder searched for ROS .msg files (<dir>/<pkg>/msg/<Type>.msg); "
-                        "repeatable")("column-map", po::value<std::string>(&load.column_map_file),
-                                      "file mapping CSV columns to fields (docs/formats)")(
-      "gps-topic", po::value<std::string>(&load.gps_topic), "GPS topic (default: detected)")(
-      "gps-clock", po::value<std::string>(&load.gps_clock)->default_value("auto"),
-      "GPS time source: auto, header or record");
+  for (const std::string name : {"msg-path", "column-map", "gps-topic", "gps-clock"}) {
+    for (const auto& option : every_loading_option.options()) {
+      if (option->long_name() == name) loading.add(option);
+    }
+  }
   options.add(loading);
   po::variables_map values;
   if (!ParseCommandLine("simulate", "(--route FILE | --route-from-gps LOG... | --donuts) --out DIR",
