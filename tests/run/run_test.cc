@@ -224,6 +224,31 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_EQ(outage[8], "optimised");
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
   EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
+  // Count rows name no best value.
+  const auto& count_row = by_key.at("heading/fused_count/yaw_smoother");
+  EXPECT_TRUE(count_row.size() < 9 || count_row[8].empty());  // getline drops the empty last field
+  // Whitened residuals: the magnetometer fit's sigma comes from the data's scatter, so its
+  // residual / sigma has RMS ~1; the GPS sigma (2 m x HDOP) is of the simulated fixes' order.
+  std::map<std::string, double> rms;
+  for (const auto& r : ReadCsv(out + "/optimised/residual_rms.csv")) {
+    if (r.size() == 4 && r[0] != "family") rms[r[0]] = std::stod(r[2]);
+  }
+  for (const char* family : {"magnetometer_distance", "magnetic_heading", "gps_position_east",
+                             "gps_position_north", "gps_speed", "lateral_accel"}) {
+    EXPECT_TRUE(rms.count(family)) << family;
+  }
+  EXPECT_NEAR(rms["magnetometer_distance"], 1.0, 0.2);
+  EXPECT_GT(rms["gps_position_east"], 0.3);
+  EXPECT_LT(rms["gps_position_east"], 3.0);
+  const auto residuals = ReadCsv(out + "/optimised/residuals.csv");
+  ASSERT_GT(residuals.size(), 100u);
+  EXPECT_EQ(residuals[0],
+            (std::vector<std::string>{"family", "residual", "unit", "sigma", "whitened"}));
+  const auto& r = residuals[residuals.size() / 2];
+  EXPECT_NEAR(std::stod(r[4]), std::stod(r[1]) / std::stod(r[3]),
+              1e-6 * (1 + std::abs(std::stod(r[4]))));
+  EXPECT_NE(ReadText(out + "/report.html").find("<td>magnetometer_distance</td>"),
+            std::string::npos);
   // GeoJSON: WGS84 lon/lat of the three tracks near the simulator's origin.
   const std::string geo = ReadText(out + "/trajectories.geojson");
   for (const char* name : {"\"gps\"", "\"closed_form_dead_reckoning\"", "\"joint_smoother\""}) {
