@@ -289,6 +289,7 @@ class JointOutageEstimator {
       solvers::JointSmootherOptions options = options_;
       options.gps_mode = solvers::GpsMode::kOutages;
       options.solver.report_progress = false;
+      options.compute_covariance = false;
       for (long j = group; first_ + j * outage_.spacing_s + duration <= last_; j += group_count) {
         options.outages.push_back(
             {first_ + j * outage_.spacing_s, first_ + j * outage_.spacing_s + duration});
@@ -378,8 +379,9 @@ void OptimiseDrive(RunData& data, Progress& progress) {
 
   // Joint smoother, all GPS.
   const solvers::JointSmootherInput input{
-      imu.t_s,       imu.gyro_z_radps, cf.forward_velocity.accel_aligned_mps2,
-      o.mag_yaw_rad, stationary,       o.gps};
+      imu.t_s,          imu.gyro_z_radps, cf.forward_velocity.accel_aligned_mps2,
+      o.mag_yaw_rad,    stationary,       o.gps,
+      imu.accel_y_mps2, imu.gyro_x_radps, imu.gyro_y_radps};
   const solvers::JointSmootherOptions joint_options = JointOptions(options, dt);
   o.joint = solvers::SmoothDrive(input, joint_options);
   o.joint_yaw_unwrapped_rad = signal::Unwrap(o.joint.yaw_enu_rad);
@@ -397,8 +399,9 @@ void OutageStage(RunData& data, Progress& progress) {
   const closed_form::ImuArrays& imu = cf.imu;
   const double dt = imu.median_dt_s > 0.0 ? imu.median_dt_s : 0.025;
   const solvers::JointSmootherInput input{
-      imu.t_s,       imu.gyro_z_radps,         cf.forward_velocity.accel_aligned_mps2,
-      o.mag_yaw_rad, cf.stationary.stationary, o.gps};
+      imu.t_s,          imu.gyro_z_radps,         cf.forward_velocity.accel_aligned_mps2,
+      o.mag_yaw_rad,    cf.stationary.stationary, o.gps,
+      imu.accel_y_mps2, imu.gyro_x_radps,         imu.gyro_y_radps};
   JointOutageEstimator estimator(input, JointOptions(*data.options, dt),
                                  data.options->metrics.outage, cf.gps.t_s.front(),
                                  cf.gps.t_s.back(), progress, &o.outage_solves);

@@ -397,6 +397,7 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
     r = buffer;
   }
   solvers::JointSmootherOptions o;
+  o.compute_covariance = false;
   o.heading_offset_initial_rad = InitialHeadingOffset(*r);
   for (const auto& [key, value] : p.joint) {
     if (!SetJointOption(key, value, &o)) throw Error("unknown parameter '" + key + "'");
@@ -413,6 +414,9 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   input.forward_accel_mps2 = r->imu.accel_x_mps2;
   input.mag_yaw_enu_rad = r->mag_yaw.calibrated_yaw_enu_rad;
   input.stationary = r->stationary.stationary;
+  input.lateral_accel_mps2 = r->imu.accel_y_mps2;
+  input.gyro_x_radps = r->imu.gyro_x_radps;
+  input.gyro_y_radps = r->imu.gyro_y_radps;
   for (std::size_t i = 0; i < r->gps.size(); ++i) {
     input.gps.push_back({r->gps.t_s[i], {r->gps.east_m[i], r->gps.north_m[i]}, 1.0});
   }

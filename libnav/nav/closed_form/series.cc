@@ -23,16 +23,10 @@ bool ImuArrays::HasOnboard() const {
 void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
   ImuArrays& out = *out_ptr;
   const std::size_t n = imu.size();
-  std::vector<double>* const columns[] = {&out.t_s,
-                                          &out.accel_x_mps2,
-                                          &out.accel_y_mps2,
-                                          &out.accel_z_mps2,
-                                          &out.gyro_z_radps,
-                                          &out.gyro_norm_radps,
-                                          &out.mag_x_tesla,
-                                          &out.mag_y_tesla,
-                                          &out.onboard_yaw_enu_rad,
-                                          &out.onboard_pitch_rad};
+  std::vector<double>* const columns[] = {
+      &out.t_s,          &out.accel_x_mps2, &out.accel_y_mps2,        &out.accel_z_mps2,
+      &out.gyro_x_radps, &out.gyro_y_radps, &out.gyro_z_radps,        &out.gyro_norm_radps,
+      &out.mag_x_tesla,  &out.mag_y_tesla,  &out.onboard_yaw_enu_rad, &out.onboard_pitch_rad};
   for (std::vector<double>* column : columns) column->resize(n);
   // Raw pointers: stores through them cannot alias the vectors' own pointers, so the loop keeps
   // them in registers.
@@ -40,6 +34,8 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
   double* const ax = out.accel_x_mps2.data();
   double* const ay = out.accel_y_mps2.data();
   double* const az = out.accel_z_mps2.data();
+  double* const gx = out.gyro_x_radps.data();
+  double* const gy = out.gyro_y_radps.data();
   double* const gz = out.gyro_z_radps.data();
   double* const gn = out.gyro_norm_radps.data();
   double* const mx = out.mag_x_tesla.data();
@@ -55,6 +51,8 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
     ax[k] = s.accel_mps2.x();
     ay[k] = s.accel_mps2.y();
     az[k] = s.accel_mps2.z();
+    gx[k] = s.gyro_radps.x();
+    gy[k] = s.gyro_radps.y();
     gz[k] = s.gyro_radps.z();
     gn[k] = s.gyro_radps.norm();
     mx[k] = s.mag_tesla.x();

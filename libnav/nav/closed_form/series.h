@@ -13,7 +13,8 @@ namespace nav::closed_form {
 struct ImuArrays {
   std::vector<double> t_s;
   std::vector<double> accel_x_mps2, accel_y_mps2, accel_z_mps2;
-  std::vector<double> gyro_z_radps;  // yaw rate, left turn positive
+  std::vector<double> gyro_x_radps, gyro_y_radps;  // roll and pitch rates (FLU)
+  std::vector<double> gyro_z_radps;                // yaw rate, left turn positive
   std::vector<double> gyro_norm_radps;
   std::vector<double> mag_x_tesla, mag_y_tesla;  // NaN where the log has no magnetometer
   std::vector<double> onboard_yaw_enu_rad;       // NaN where the log has none

@@ -80,6 +80,7 @@ metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised) {
     JointSmootherOptions options = optimised.joint_options;
     options.gps_mode = GpsMode::kOutages;
     options.outages = {{outage.start_s, outage.end_s}};
+    options.compute_covariance = false;
     const JointSmootherResult joint = SmoothDrive(optimised.JointInput(), options);
     std::vector<metrics::Position2d> out;
     for (double time : t_s) {
@@ -180,6 +181,7 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   JointSmootherOptions joint_options = o.joint_options;
   joint_options.gps_mode = GpsMode::kOutages;
   joint_options.outages = {{start, o.t_s.back() + 1.0}};
+  joint_options.compute_covariance = false;
   const JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options);
   const Series2d p = JointPositions(joint, o.t_s);
   const GpsRef ref = OptimisedGps(o);

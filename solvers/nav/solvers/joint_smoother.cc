@@ -4,7 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
+#include <utility>
 
+#include <ceres/covariance.h>
+#include <ceres/crs_matrix.h>
 #include <ceres/problem.h>
 
 #include "nav/core/error.h"
@@ -25,6 +29,12 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
       (!input.stationary.empty() && input.stationary.size() != n)) {
     throw Error("joint smoother: the IMU series differ in length");
   }
+  for (const auto* series : {&input.lateral_accel_mps2, &input.gyro_x_radps, &input.gyro_y_radps}) {
+    if (!series->empty() && series->size() != n) {
+      throw Error(
+          "joint smoother: an optional IMU series (lateral accel, gyro x/y) differs in length");
+    }
+  }
   for (std::size_t k = 1; k < n; ++k) {
     if (!(input.time_s[k] > input.time_s[k - 1])) {
       throw Error("joint smoother: IMU times must increase (sample " + std::to_string(k) + ")");
@@ -36,6 +46,19 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
   RequirePositive(options.accel_bias_prior_sigma_mps2, "accel bias prior sigma");
   RequirePositive(options.gps_sigma_m, "GPS sigma");
   RequirePositive(options.zero_speed_sigma_mps, "zero-speed sigma");
+  RequirePositive(options.gravity_mps2, "gravity");
+  RequirePositive(options.lateral_accel_noise_density_mps2_per_sqrt_hz,
+                  "lateral accel noise density");
+  RequirePositive(options.tilt_gyro_noise_density_radps_per_sqrt_hz, "tilt gyro noise density");
+  RequirePositive(options.road_tilt_sigma_rad, "road tilt sigma");
+  RequirePositive(options.lever_arm_prior_sigma_m, "lever arm prior sigma");
+  RequirePositive(options.mount_yaw_prior_sigma_rad, "mounting yaw prior sigma");
+  RequirePositive(options.lateral_bias_prior_sigma_mps2, "lateral bias prior sigma");
+  RequirePositive(options.tilt_gyro_bias_prior_sigma_radps, "tilt gyro bias prior sigma");
+  RequirePositive(options.gps_delay_prior_sigma_s, "GPS delay prior sigma");
+  if (options.position_covariance_stride < 0) {
+    throw Error("position covariance stride must be 0 (none) or positive");
+  }
 }
 
 bool InOutage(double time_s, const JointSmootherOptions& options) {
@@ -49,6 +72,68 @@ std::size_t IntervalOf(const std::vector<double>& times, double t) {
   const auto it = std::upper_bound(times.begin(), times.end(), t);
   if (it == times.begin() || it == times.end()) return std::string::npos;
   return static_cast<std::size_t>(it - times.begin()) - 1;
+}
+
+// Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the 2x2 position
+// blocks. Returns "" on success, else a message naming the globals without information (a
+// Jacobian column of zero norm) or, when each has some, saying that they are not separable.
+std::string ComputeCovariances(ceres::Problem* problem, const std::vector<const double*>& globals,
+                               const std::vector<std::string>& names,
+                               const std::vector<const double*>& positions,
+                               std::vector<Eigen::MatrixXd>* global_covariance,
+                               std::vector<Eigen::Matrix2d>* position_covariance) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (const double* block : globals) pairs.emplace_back(block, block);
+  for (const double* block : positions) pairs.emplace_back(block, block);
+  if (covariance.Compute(pairs, problem)) {
+    for (const double* block : globals) {
+      const int size = problem->ParameterBlockTangentSize(block);
+      Eigen::MatrixXd c(size, size);
+      covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
+      global_covariance->push_back(c);
+    }
+    for (const double* block : positions) {
+      Eigen::Matrix2d c;
+      covariance.GetCovarianceBlock(block, block, c.data());
+      position_covariance->push_back(c);
+    }
+    return "";
+  }
+  // Which globals carry no information at all: their Jacobian columns.
+  ceres::Problem::EvaluateOptions evaluate;
+  for (const double* block : globals)
+    evaluate.parameter_blocks.push_back(const_cast<double*>(block));
+  ceres::CRSMatrix jacobian;
+  std::vector<std::string> empty;
+  if (!evaluate.parameter_blocks.empty() &&
+      problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) {
+    std::vector<double> norm(static_cast<std::size_t>(jacobian.num_cols), 0.0);
+    for (std::size_t v = 0; v < jacobian.values.size(); ++v) {
+      norm[static_cast<std::size_t>(jacobian.cols[v])] += jacobian.values[v] * jacobian.values[v];
+    }
+    int column = 0;
+    for (std::size_t b = 0; b < globals.size(); ++b) {
+      const int size = problem->ParameterBlockTangentSize(globals[b]);
+      bool none = true;
+      for (int j = 0; j < size; ++j)
+        none = none && norm[static_cast<std::size_t>(column + j)] < 1e-20;
+      if (none) empty.push_back(names[b]);
+      column += size;
+    }
+  }
+  std::string list;
+  for (const auto& name : (empty.empty() ? names : empty))
+    list += (list.empty() ? "" : ", ") + name;
+  return empty.empty()
+             ? "joint smoother covariance not computed: the Jacobian is rank-deficient (a "
+               "combination of the globals " +
+                   list + " and the states is not observable)"
+             : "joint smoother covariance not computed: the Jacobian is rank-deficient; no "
+               "information on: " +
+                   list;
 }
 
 }  // namespace
@@ -89,15 +174,35 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   std::sort(used.begin(), used.end(),
             [](const PlanarGpsFix& a, const PlanarGpsFix& b) { return a.time_s < b.time_s; });
 
-  // Preintegration per interval: G_i = sum w dt, S_i = sum a dt.
+  // Preintegration per interval: G_i = sum w dt, S_i = sum a dt, W2_i = sum w^2 dt, and the
+  // lateral accelerometer and gyro x/y sums; the yaw rate about each keyframe (mean of +-2
+  // samples) for dW_i = omega(t_{i+1}) - omega(t_i).
+  const bool has_lateral = !input.lateral_accel_mps2.empty();
+  const bool tilt_on =
+      options.estimate_tilt && !input.gyro_x_radps.empty() && !input.gyro_y_radps.empty();
   std::vector<double> rate_sum(count, 0.0), accel_sum(count, 0.0), interval(count, 0.0);
+  std::vector<double> rate_square_sum(count, 0.0), lateral_sum(count, 0.0);
+  std::vector<double> roll_rate_sum(count, 0.0), pitch_rate_sum(count, 0.0);
   for (std::size_t i = 0; i + 1 < count; ++i) {
     for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
       const double dt = input.time_s[k + 1] - input.time_s[k];
       rate_sum[i] += input.gyro_z_radps[k] * dt;
+      rate_square_sum[i] += input.gyro_z_radps[k] * input.gyro_z_radps[k] * dt;
       accel_sum[i] += input.forward_accel_mps2[k] * dt;
+      if (has_lateral) lateral_sum[i] += input.lateral_accel_mps2[k] * dt;
+      if (tilt_on) {
+        roll_rate_sum[i] += input.gyro_x_radps[k] * dt;
+        pitch_rate_sum[i] += input.gyro_y_radps[k] * dt;
+      }
     }
     interval[i] = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
+  }
+  std::vector<double> rate_at(count, 0.0);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t lo = keyframes[i] >= 2 ? keyframes[i] - 2 : 0;
+    const std::size_t hi = std::min(n - 1, keyframes[i] + 2);
+    for (std::size_t k = lo; k <= hi; ++k) rate_at[i] += input.gyro_z_radps[k];
+    rate_at[i] /= static_cast<double>(hi - lo + 1);
   }
 
   // Initial guess: yaw from the magnetometer (else the gyro), speed from consecutive GPS fixes
@@ -135,12 +240,20 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     if (stationary_at(i)) result.speed_mps[i] = 0.0;
   }
 
+  // Globals and tilt states.
+  std::vector<Eigen::Vector2d> tilt(count, Eigen::Vector2d::Zero());
+  Eigen::Vector3d geometry(options.lever_arm_initial_m, 0.0, 0.0);  // x_c, mu, b_y
+  Eigen::Vector2d mount_tilt = Eigen::Vector2d::Zero();             // pitch, roll
+  Eigen::Vector2d tilt_gyro_bias = Eigen::Vector2d::Zero();         // gyro x, y
+  double delay_s = 0.0;
+
   ceres::Problem problem;
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
   const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
   auto shared = [](ceres::LossFunction* loss) -> ceres::LossFunction* {
     return loss ? new ceres::ScaledLoss(loss, 1.0, ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
   };
+  const double g = options.gravity_mps2;
   for (std::size_t i = 0; i + 1 < count; ++i) {
     const double t = interval[i];
     problem.AddResidualBlock(
@@ -155,10 +268,28 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
             RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, t, "gyro noise")),
         nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i]);
     problem.AddResidualBlock(
-        SpeedProcessResidual::Create(
-            accel_sum[i], t,
+        ForwardAccelResidual::Create(
+            accel_sum[i], rate_sum[i], rate_square_sum[i], t, g,
             RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")),
-        nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &result.accel_bias_mps2[i]);
+        nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &result.accel_bias_mps2[i],
+        &result.gyro_bias_radps[i], tilt[i].data(), tilt[i + 1].data(), geometry.data());
+    if (has_lateral) {
+      problem.AddResidualBlock(
+          LateralAccelResidual::Create(
+              lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
+              RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
+                              "lateral accel noise")),
+          nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &result.gyro_bias_radps[i],
+          tilt[i].data(), tilt[i + 1].data(), geometry.data());
+    }
+    if (tilt_on) {
+      problem.AddResidualBlock(
+          TiltProcessResidual::Create(
+              roll_rate_sum[i], pitch_rate_sum[i], rate_sum[i], t,
+              RandomWalkSigma(options.tilt_gyro_noise_density_radps_per_sqrt_hz, t,
+                              "tilt gyro noise")),
+          nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data());
+    }
     problem.AddResidualBlock(GyroBiasWalkResidual::Create(RandomWalkSigma(
                                  options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")),
                              nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
@@ -178,31 +309,61 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
       problem.AddResidualBlock(ZeroSpeedResidual::Create(options.zero_speed_sigma_mps), nullptr,
                                &result.speed_mps[i]);
     }
+    if (tilt_on) {
+      problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad), nullptr,
+                               tilt[i].data(), mount_tilt.data());
+    }
   }
   for (const auto& fix : used) {
     const std::size_t i = IntervalOf(result.keyframe_time_s, fix.time_s);
     if (i == std::string::npos) continue;
     const double w = (fix.time_s - result.keyframe_time_s[i]) / interval[i];
-    problem.AddResidualBlock(
-        GpsPositionResidual::Create(w, fix.enu_m, options.gps_sigma_m * fix.hdop),
-        shared(gps_loss.get()), result.position_enu_m[i].data(),
-        result.position_enu_m[i + 1].data());
+    const double sigma = options.gps_sigma_m * fix.hdop;
+    if (options.estimate_gps_delay) {
+      problem.AddResidualBlock(GpsPositionDelayResidual::Create(w, interval[i], fix.enu_m, sigma),
+                               shared(gps_loss.get()), result.position_enu_m[i].data(),
+                               result.position_enu_m[i + 1].data(), &delay_s);
+    } else {
+      problem.AddResidualBlock(GpsPositionResidual::Create(w, fix.enu_m, sigma),
+                               shared(gps_loss.get()), result.position_enu_m[i].data(),
+                               result.position_enu_m[i + 1].data());
+    }
     ++result.gps_factors;
   }
-  problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                               Eigen::Matrix<double, 1, 1>(0.0),
-                               Eigen::Matrix<double, 1, 1>(options.gyro_bias_prior_sigma_radps)),
-                           nullptr, &result.gyro_bias_radps[0]);
-  problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                               Eigen::Matrix<double, 1, 1>(0.0),
-                               Eigen::Matrix<double, 1, 1>(options.accel_bias_prior_sigma_mps2)),
-                           nullptr, &result.accel_bias_mps2[0]);
+  auto prior1 = [&](double* x, double mean, double sigma) {
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(mean),
+                                                              Eigen::Matrix<double, 1, 1>(sigma)),
+                             nullptr, x);
+  };
+  prior1(&result.gyro_bias_radps[0], 0.0, options.gyro_bias_prior_sigma_radps);
+  prior1(&result.accel_bias_mps2[0], 0.0, options.accel_bias_prior_sigma_mps2);
+  problem.AddResidualBlock(
+      GaussianPriorResidual<3>::Create(
+          Eigen::Vector3d(options.lever_arm_initial_m, 0.0, 0.0),
+          Eigen::Vector3d(options.lever_arm_prior_sigma_m, options.mount_yaw_prior_sigma_rad,
+                          options.lateral_bias_prior_sigma_mps2)),
+      nullptr, geometry.data());
+  if (tilt_on) {
+    problem.AddResidualBlock(
+        GaussianPriorResidual<2>::Create(
+            Eigen::Vector2d::Zero(),
+            Eigen::Vector2d::Constant(options.tilt_gyro_bias_prior_sigma_radps)),
+        nullptr, tilt_gyro_bias.data());
+  }
+  if (options.estimate_gps_delay && result.gps_factors > 0) {
+    prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
+  }
   for (std::size_t i = 0; i < count; ++i) {
     problem.SetManifold(&result.yaw_enu_rad[i], AngleManifold::Create());
+    if (!tilt_on) problem.SetParameterBlockConstant(tilt[i].data());
   }
   if (result.mag_factors > 0) {
     problem.SetManifold(&result.heading_offset_rad, AngleManifold::Create());
   }
+  // The geometry needs the lateral accelerometer and, for x_c and the lateral bias to be told
+  // apart from the speed, GPS.
+  const bool geometry_on = options.estimate_geometry && has_lateral && result.gps_factors > 0;
+  if (!geometry_on) problem.SetParameterBlockConstant(geometry.data());
   if (result.gps_factors == 0) {
     // Without GPS the position origin and the heading offset are not observable: hold them.
     problem.SetParameterBlockConstant(result.position_enu_m[0].data());
@@ -214,6 +375,89 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("joint smoother failed: " + result.summary.message);
+  }
+
+  for (const auto& x : tilt) {
+    result.pitch_rad.push_back(x.x());
+    result.roll_rad.push_back(x.y());
+  }
+  result.heading_offset_rad = NormalizeAngle(result.heading_offset_rad);
+  result.lever_arm_m = geometry.x();
+  result.mount_yaw_rad = geometry.y();
+  result.lateral_accel_bias_mps2 = geometry.z();
+  result.mount_pitch_rad = mount_tilt.x();
+  result.mount_roll_rad = mount_tilt.y();
+  result.gyro_x_bias_radps = tilt_gyro_bias.x();
+  result.gyro_y_bias_radps = tilt_gyro_bias.y();
+  result.gps_latency_s = options.gps_latency_s + delay_s;
+
+  // Globals in a fixed order; the block, the index in it and whether it was estimated.
+  struct GlobalSlot {
+    const char* name;
+    const char* unit;
+    double* block;
+    int index;
+    bool estimated;
+  };
+  const std::vector<GlobalSlot> slots = {
+      {"heading_offset", "rad", &result.heading_offset_rad, 0,
+       result.mag_factors > 0 && result.gps_factors > 0},
+      {"lever_arm_x_c", "m", geometry.data(), 0, geometry_on},
+      {"mount_yaw", "rad", geometry.data(), 1, geometry_on},
+      {"lateral_accel_bias", "m/s^2", geometry.data(), 2, geometry_on},
+      {"mount_pitch", "rad", mount_tilt.data(), 0, tilt_on},
+      {"mount_roll", "rad", mount_tilt.data(), 1, tilt_on},
+      {"gyro_x_bias", "rad/s", tilt_gyro_bias.data(), 0, tilt_on},
+      {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, tilt_on},
+      {"gps_latency", "s", &delay_s, 0, options.estimate_gps_delay && result.gps_factors > 0}};
+  for (const auto& slot : slots) {
+    JointGlobalEstimate e;
+    e.name = slot.name;
+    e.unit = slot.unit;
+    e.value = slot.block[slot.index] + (slot.block == &delay_s ? options.gps_latency_s : 0.0);
+    e.sigma = std::numeric_limits<double>::quiet_NaN();
+    e.ci95_low = e.ci95_high = e.sigma;
+    e.estimated = slot.estimated;
+    result.globals.push_back(e);
+  }
+  if (options.compute_covariance) {
+    std::vector<const double*> global_blocks;
+    for (const auto& slot : slots) {
+      if (slot.estimated && std::find(global_blocks.begin(), global_blocks.end(), slot.block) ==
+                                global_blocks.end()) {
+        global_blocks.push_back(slot.block);
+      }
+    }
+    std::vector<const double*> position_blocks;
+    if (options.position_covariance_stride > 0) {
+      const auto stride = static_cast<std::size_t>(options.position_covariance_stride);
+      for (std::size_t i = 0; i < count; i += stride) {
+        result.covariance_keyframes.push_back(i);
+        position_blocks.push_back(result.position_enu_m[i].data());
+      }
+    }
+    std::vector<std::string> global_names;
+    for (const double* block : global_blocks) {
+      std::string names;
+      for (const auto& slot : slots) {
+        if (slot.block == block) names += (names.empty() ? "" : "/") + std::string(slot.name);
+      }
+      global_names.push_back(names);
+    }
+    std::vector<Eigen::MatrixXd> global_covariance;
+    result.covariance_message =
+        ComputeCovariances(&problem, global_blocks, global_names, position_blocks,
+                           &global_covariance, &result.position_covariance_m2);
+    if (!result.covariance_message.empty()) result.covariance_keyframes.clear();
+    for (std::size_t b = 0; b < global_covariance.size(); ++b) {
+      for (std::size_t s = 0; s < slots.size(); ++s) {
+        if (slots[s].block != global_blocks[b]) continue;
+        JointGlobalEstimate& e = result.globals[s];
+        e.sigma = std::sqrt(std::max(global_covariance[b](slots[s].index, slots[s].index), 0.0));
+        e.ci95_low = e.value - 1.96 * e.sigma;
+        e.ci95_high = e.value + 1.96 * e.sigma;
+      }
+    }
   }
   return result;
 }

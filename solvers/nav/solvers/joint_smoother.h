@@ -1,26 +1,37 @@
-// Joint planar smoother over a whole drive: position, yaw, forward speed and IMU biases at
-// keyframes, with the magnetometer heading offset as a global unknown, in one Ceres batch.
+// Joint planar smoother over a whole drive: position, yaw, forward speed, IMU biases and the IMU
+// case's tilt at keyframes, with the constants of the car and its sensors as global unknowns, in
+// one Ceres batch (docs/solvers.md, "Joint smoother", has every formula).
 //
 // States at keyframes t_i (every `keyframe_stride` IMU samples): p_i = (E, N) [m] in a local
 // ENU frame, yaw psi_i [rad] (AngleManifold), forward speed v_i [m/s], gyro z bias bg_i
-// [rad/s], forward accelerometer bias ba_i [m/s^2]. Global: heading offset h [rad]
-// (AngleManifold): psi = psi_mag + h.
-// Factors (IMU samples between keyframes preintegrated: G_i = sum w dt, S_i = sum a dt):
+// [rad/s], forward accelerometer bias ba_i [m/s^2], case tilt (theta_i, phi_i) [rad] (pitch nose
+// up, roll right side down: road grade/bank + mounting pitch/roll).
+// Globals: heading offset h [rad] (AngleManifold): psi = psi_mag + h; accelerometer geometry
+// (x_c [m] lever arm, mu [rad] mounting yaw, b_y [m/s^2] lateral bias); mounting tilt
+// (pitch, roll) [rad]; gyro x/y bias [rad/s]; GPS time offset d [s].
+// Factors (IMU samples between keyframes preintegrated):
 //   motion        PlanarMotionResidual    q_p sqrt(T)   non-holonomic: the car moves along psi
 //   gyro          GyroYawResidual         q_g sqrt(T)
-//   accelerometer SpeedProcessResidual    q_a sqrt(T)
+//   forward accel ForwardAccelResidual    q_a sqrt(T)   gravity through pitch, -omega^2 x_c, mu
+//   lateral accel LateralAccelResidual    q_y sqrt(T)   omega v + omegadot x_c + g sin(roll)
+//   tilt          TiltProcessResidual     q_t sqrt(T)   gyro x/y, small-angle kinematics
+//   road tilt     RoadTiltResidual        sigma_road    tilt scatters about the mounting tilt
 //   bias walks    GyroBiasWalkResidual / BiasRandomWalkResidual, q_bg sqrt(T), q_ba sqrt(T)
-//   GPS           GpsPositionResidual     sigma_gps HDOP, Huber; interpolated at fix time -
-//                                          latency; skipped inside outage windows
+//   GPS           GpsPositionDelayResidual sigma_gps HDOP, Huber; interpolated at fix time -
+//                                          latency - d; skipped inside outage windows
 //   magnetometer  MagHeadingOffsetResidual q_m / sqrt(dt_mag), Cauchy
 //   zero speed    ZeroSpeedResidual at stationary keyframes
-//   priors        bg_0, ba_0 (weak); without GPS p_0 and h are held at their initial values.
-// The normal equations are sparse and banded in time: sparse normal Cholesky (SuiteSparse)
-// solves them in time linear in the drive's length.
-// Not (yet) in the graph: the lever arm x_c, the accelerometer mounting pitch, the lateral
-// accelerometer, a GPS time offset, the magnetometer calibration itself.
+//   priors        bg_0, ba_0, the geometry, the gyro x/y bias, d (weak); without GPS p_0, h and
+//                 the geometry are held at their initial values.
+// The normal equations are sparse and banded in time plus a few dense global columns: sparse
+// normal Cholesky (SuiteSparse) solves them in time linear in the drive's length.
+// Covariances (ceres::Covariance, SPARSE_QR): every global, and the 2x2 position at every
+// `position_covariance_stride`-th keyframe.
+// Not in the graph: the magnetometer calibration itself (the input is an already-calibrated
+// magnetic yaw), the magnetometer's tilt error.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -55,6 +66,10 @@ struct JointSmootherInput {
   std::vector<double> mag_yaw_enu_rad;     // calibrated magnetic yaw (CalibratedYawEnu), or NaN
   std::vector<bool> stationary;            // per IMU sample; empty: none known
   std::vector<PlanarGpsFix> gps;
+  // Optional (empty: not available; the states and globals they inform are then held fixed):
+  std::vector<double> lateral_accel_mps2;  // vehicle-frame lateral (left) specific force
+  std::vector<double> gyro_x_radps;        // roll rate (forward axis)
+  std::vector<double> gyro_y_radps;        // pitch rate (left axis; nose down positive)
 };
 
 enum class GpsMode { kAll, kOutages, kNone };
@@ -77,10 +92,40 @@ struct JointSmootherOptions {
   LossSettings gps_loss{"huber", 2.0};
   double zero_speed_sigma_mps = 0.01;
   GpsMode gps_mode = GpsMode::kAll;
+  // Tilt and accelerometer geometry (need gyro x/y and the lateral accelerometer respectively).
+  bool estimate_tilt = true;
+  bool estimate_geometry = true;   // x_c, mounting yaw, lateral accelerometer bias
+  bool estimate_gps_delay = true;  // GPS time offset beyond gps_latency_s
+  double gravity_mps2 = 9.80665;
+  double lateral_accel_noise_density_mps2_per_sqrt_hz = 0.03;
+  double tilt_gyro_noise_density_radps_per_sqrt_hz = 5e-4;
+  double road_tilt_sigma_rad = 5.0 * M_PI / 180.0;  // road grade/bank per keyframe about 0
+  double lever_arm_initial_m = 0.0;
+  double lever_arm_prior_sigma_m = 1.0;
+  double mount_yaw_prior_sigma_rad = 0.1;
+  double lateral_bias_prior_sigma_mps2 = 0.5;
+  double tilt_gyro_bias_prior_sigma_radps = 0.05;
+  double gps_delay_prior_sigma_s = 1.0;
+  // Covariances after the solve: every global, and the position at every stride-th keyframe
+  // (0: no positions). Off for repeated solves (outage metrics, sweeps).
+  bool compute_covariance = true;
+  int position_covariance_stride = 25;  // 5 s at 5 Hz keyframes
   std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
   // Sparse normal Cholesky; a relative cost change of 1e-6 ends the solve (the last iterations
   // of a 1e-10 tolerance move positions by well under a millimetre and cost half the time).
   SolverSettings solver = JointSolverSettings();
+};
+
+// One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
+// sigma); sigma NaN when the covariance was not computed or the parameter was held fixed.
+struct JointGlobalEstimate {
+  std::string name;
+  std::string unit;
+  double value = 0.0;
+  double sigma = 0.0;
+  double ci95_low = 0.0;
+  double ci95_high = 0.0;
+  bool estimated = true;  // false: held at its initial value (no data for it)
 };
 
 struct JointSmootherResult {
@@ -90,7 +135,21 @@ struct JointSmootherResult {
   std::vector<double> speed_mps;
   std::vector<double> gyro_bias_radps;
   std::vector<double> accel_bias_mps2;
+  std::vector<double> pitch_rad;  // case tilt, see above
+  std::vector<double> roll_rad;
   double heading_offset_rad = 0.0;
+  double lever_arm_m = 0.0;
+  double mount_yaw_rad = 0.0;
+  double lateral_accel_bias_mps2 = 0.0;
+  double mount_pitch_rad = 0.0;
+  double mount_roll_rad = 0.0;
+  double gyro_x_bias_radps = 0.0;
+  double gyro_y_bias_radps = 0.0;
+  double gps_latency_s = 0.0;  // options.gps_latency_s + the estimated time offset
+  // Every global in a fixed order (heading_offset, x_c, mount_yaw, lateral_accel_bias,
+  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency), with intervals.
+  std::vector<JointGlobalEstimate> globals;
+  std::string covariance_message;  // empty when the covariances were computed (or not asked)
   // Marginal 2x2 covariances of position [m^2] (E, N order) at the keyframes listed in
   // covariance_keyframes (indices into keyframe_time_s); empty when not computed.
   std::vector<std::size_t> covariance_keyframes;

@@ -71,4 +71,152 @@ struct MagHeadingOffsetResidual {
   double sigma_rad;
 };
 
+// Globals of the accelerometer geometry, one parameter block: g = (x_c [m] lever arm along the
+// vehicle's x axis, mu [rad] mounting yaw of the accelerometer's axes against the direction of
+// motion, b_y [m/s^2] lateral accelerometer bias).
+// Tilt state per keyframe: (theta, phi) [rad], pitch (nose up) and roll (right side down) of the
+// IMU case against the horizontal: road grade + mounting pitch / road bank + mounting roll.
+
+// Forward accelerometer with gravity leakage, lever arm and mounting yaw between keyframes:
+//   a_x = dv/dt + g sin(theta) - omega^2 x_c + mu omega v + b_a          (specific force)
+//   r = (v1 - v0 - (S_x - b_a T - g sin(theta_m) T + x_c W2 - mu (G / T - b_g) vbar T)) / sigma
+// S_x = sum a_x dt [m/s], G = sum omega_z dt [rad], W2 = sum omega_z^2 dt [rad^2/s] (raw gyro),
+// theta_m = (theta0 + theta1) / 2, vbar = (v0 + v1) / 2, T [s]; sigma = q_a sqrt(T) [m/s].
+struct ForwardAccelResidual {
+  template <typename T>
+  bool operator()(const T* v0, const T* v1, const T* accel_bias, const T* gyro_bias, const T* tilt0,
+                  const T* tilt1, const T* geometry, T* residual) const {
+    using std::sin;
+    const T pitch = (tilt0[0] + tilt1[0]) / T(2.0);
+    const T vbar = (v0[0] + v1[0]) / T(2.0);
+    const T omega = T(rate_sum_rad / interval_s) - gyro_bias[0];
+    const T predicted = T(accel_sum_mps) - accel_bias[0] * T(interval_s) -
+                        T(gravity_mps2 * interval_s) * sin(pitch) +
+                        geometry[0] * T(rate_square_sum) -
+                        geometry[1] * omega * vbar * T(interval_s);
+    residual[0] = (v1[0] - v0[0] - predicted) / T(sigma_mps);
+    return true;
+  }
+  static ceres::CostFunction* Create(double accel_sum_mps, double rate_sum_rad,
+                                     double rate_square_sum, double interval_s, double gravity_mps2,
+                                     double sigma_mps) {
+    return new ceres::AutoDiffCostFunction<ForwardAccelResidual, 1, 1, 1, 1, 1, 2, 2, 3>(
+        new ForwardAccelResidual{accel_sum_mps, rate_sum_rad, rate_square_sum, interval_s,
+                                 gravity_mps2, sigma_mps});
+  }
+  double accel_sum_mps;
+  double rate_sum_rad;
+  double rate_square_sum;
+  double interval_s;
+  double gravity_mps2;
+  double sigma_mps;
+};
+
+// Lateral accelerometer (the lab report's y_obs = omega Xdot + omegadot x_c, with bias, roll and
+// mounting yaw):
+//   a_y = omega v + omegadot x_c + g sin(phi) - mu dv/dt + b_y
+//   r = (S_y - ((G / T - b_g) vbar T + x_c dW + g sin(phi_m) T - mu (v1 - v0) + b_y T)) / sigma
+// S_y = sum a_y dt [m/s], dW = omega(t1) - omega(t0) [rad/s] (the integral of omegadot, from the
+// gyro smoothed about each keyframe), phi_m = (phi0 + phi1) / 2; sigma = q_y sqrt(T) [m/s].
+struct LateralAccelResidual {
+  template <typename T>
+  bool operator()(const T* v0, const T* v1, const T* gyro_bias, const T* tilt0, const T* tilt1,
+                  const T* geometry, T* residual) const {
+    using std::sin;
+    const T roll = (tilt0[1] + tilt1[1]) / T(2.0);
+    const T vbar = (v0[0] + v1[0]) / T(2.0);
+    const T omega = T(rate_sum_rad / interval_s) - gyro_bias[0];
+    const T predicted = omega * vbar * T(interval_s) + geometry[0] * T(rate_change_radps) +
+                        T(gravity_mps2 * interval_s) * sin(roll) - geometry[1] * (v1[0] - v0[0]) +
+                        geometry[2] * T(interval_s);
+    residual[0] = (T(accel_sum_mps) - predicted) / T(sigma_mps);
+    return true;
+  }
+  static ceres::CostFunction* Create(double accel_sum_mps, double rate_sum_rad,
+                                     double rate_change_radps, double interval_s,
+                                     double gravity_mps2, double sigma_mps) {
+    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1, 2, 2, 3>(
+        new LateralAccelResidual{accel_sum_mps, rate_sum_rad, rate_change_radps, interval_s,
+                                 gravity_mps2, sigma_mps});
+  }
+  double accel_sum_mps;
+  double rate_sum_rad;
+  double rate_change_radps;
+  double interval_s;
+  double gravity_mps2;
+  double sigma_mps;
+};
+
+// Tilt kinematics between keyframes from the gyro's x and y axes (small angles; FLU body rates
+// omega = (phidot - psidot sin(-theta), -thetadot + psidot phi, ...)):
+//   theta1 - theta0 = -(X_y - b_y T) + phi_m G,   phi1 - phi0 = (X_x - b_x T) - theta_m G
+//   r = (theta1 - theta0 - ..., phi1 - phi0 - ...) / sigma      [2, dimensionless]
+// X_x, X_y = sum omega_{x,y} dt [rad], G = sum omega_z dt [rad], b = (b_x, b_y) global gyro bias
+// [rad/s]; sigma = q_t sqrt(T) [rad], q_t [rad/s/sqrt(Hz)].
+struct TiltProcessResidual {
+  template <typename T>
+  bool operator()(const T* tilt0, const T* tilt1, const T* bias, T* residual) const {
+    const T pitch = (tilt0[0] + tilt1[0]) / T(2.0);
+    const T roll = (tilt0[1] + tilt1[1]) / T(2.0);
+    const T yaw_change = T(yaw_sum_rad);
+    residual[0] = (tilt1[0] - tilt0[0] + (T(pitch_rate_sum_rad) - bias[1] * T(interval_s)) -
+                   roll * yaw_change) /
+                  T(sigma_rad);
+    residual[1] = (tilt1[1] - tilt0[1] - (T(roll_rate_sum_rad) - bias[0] * T(interval_s)) +
+                   pitch * yaw_change) /
+                  T(sigma_rad);
+    return true;
+  }
+  static ceres::CostFunction* Create(double roll_rate_sum_rad, double pitch_rate_sum_rad,
+                                     double yaw_sum_rad, double interval_s, double sigma_rad) {
+    return new ceres::AutoDiffCostFunction<TiltProcessResidual, 2, 2, 2, 2>(new TiltProcessResidual{
+        roll_rate_sum_rad, pitch_rate_sum_rad, yaw_sum_rad, interval_s, sigma_rad});
+  }
+  double roll_rate_sum_rad;
+  double pitch_rate_sum_rad;
+  double yaw_sum_rad;
+  double interval_s;
+  double sigma_rad;
+};
+
+// The road is level on average: the case tilt scatters about the mounting tilt m = (pitch, roll):
+//   r = (tilt - m) / sigma_road     [2, dimensionless]; sigma_road [rad] per keyframe.
+struct RoadTiltResidual {
+  template <typename T>
+  bool operator()(const T* tilt, const T* mount, T* residual) const {
+    residual[0] = (tilt[0] - mount[0]) / T(sigma_rad);
+    residual[1] = (tilt[1] - mount[1]) / T(sigma_rad);
+    return true;
+  }
+  static ceres::CostFunction* Create(double sigma_rad) {
+    return new ceres::AutoDiffCostFunction<RoadTiltResidual, 2, 2, 2>(
+        new RoadTiltResidual{sigma_rad});
+  }
+  double sigma_rad;
+};
+
+// GPS position with an estimated time offset d [s] (beyond the configured latency): the fix is
+// the position at t - d, the trajectory being linear between keyframes:
+//   r = ((1 - w) p0 + w p1 - d (p1 - p0) / T - z) / (sigma HDOP)     [2, dimensionless]
+struct GpsPositionDelayResidual {
+  template <typename T>
+  bool operator()(const T* p0, const T* p1, const T* delay, T* residual) const {
+    for (int i = 0; i < 2; ++i) {
+      residual[i] = (T(1.0 - weight) * p0[i] + T(weight) * p1[i] -
+                     delay[0] * (p1[i] - p0[i]) / T(interval_s) - T(fix_enu_m(i))) /
+                    T(sigma_m);
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create(double weight, double interval_s,
+                                     const Eigen::Vector2d& fix_enu_m, double sigma_m) {
+    return new ceres::AutoDiffCostFunction<GpsPositionDelayResidual, 2, 2, 2, 1>(
+        new GpsPositionDelayResidual{weight, interval_s, fix_enu_m, sigma_m});
+  }
+  double weight;
+  double interval_s;
+  Eigen::Vector2d fix_enu_m;
+  double sigma_m;
+};
+
 }  // namespace nav::solvers

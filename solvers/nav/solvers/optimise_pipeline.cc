@@ -69,6 +69,8 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
     r->gyro_z_radps.push_back(s.gyro_radps.z());
     r->accel_x_mps2.push_back(s.accel_mps2.x());
     r->accel_y_mps2.push_back(s.accel_mps2.y());
+    r->gyro_x_radps.push_back(s.gyro_radps.x());
+    r->gyro_y_radps.push_back(s.gyro_radps.y());
     r->mag_yaw_enu_rad.push_back(
         s.has_mag() ? CalibratedYawEnu(r->mag.calibration, Eigen::Vector2d(s.mag_tesla.head<2>()))
                     : kNaN);
@@ -152,6 +154,8 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   joint_options.mag_loss = o.heading_loss;
   joint_options.gps_mode = ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) joint_options.outages.push_back(ParseOutageWindow(text));
+  joint_options.gps_latency_s = 0.0;  // estimated (the GPS time offset)
+  joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
   joint_options.solver = o.solver;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   return r;

@@ -53,6 +53,7 @@ struct OptimiseResult {
   TimeNs t0_ns = 0;
   double imu_dt_s = 0.0;
   std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad;
+  std::vector<double> gyro_x_radps, gyro_y_radps;
   std::vector<PlanarGpsFix> gps;                                     // ENU about the first fix
   Eigen::Vector3d gps_origin_lla = Eigen::Vector3d::Constant(kNaN);  // its lat/lon [deg], alt [m]
   std::vector<SpeedFix> gps_speed;
@@ -67,7 +68,8 @@ struct OptimiseResult {
   JointSmootherOptions joint_options;
   JointSmootherResult joint;
   JointSmootherInput JointInput() const {
-    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_enu_rad, stationary, gps};
+    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_enu_rad, stationary,
+            gps, accel_y_mps2, gyro_x_radps, gyro_y_radps};
   }
 };
 
