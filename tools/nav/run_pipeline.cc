@@ -284,6 +284,7 @@ class JointOutageEstimator {
       options.gps_mode = solvers::GpsMode::kOutages;
       options.solver.report_progress = false;
       options.outages.clear();
+      options.compute_covariance = false;
       for (long j = group; first_ + j * outage_.spacing_s + duration <= last_; j += group_count) {
         options.outages.push_back(
             {first_ + j * outage_.spacing_s, first_ + j * outage_.spacing_s + duration});
@@ -439,7 +440,17 @@ void Constants(RunData& d) {
                r.lever->b_y_mps2 + 1.96 * sigma);
     }
   }
-  add("heading_offset", r.joint.heading_offset_rad * kDegPerRad, "deg");
+  // The joint smoother's globals (heading offset, x_c, mounting, GPS latency, ...) with their
+  // 95 % intervals where its covariance was computed; the globals it held fixed are left out.
+  if (r.joint.globals.empty())
+    add("heading_offset", r.joint.heading_offset_rad * kDegPerRad, "deg");
+  for (const solvers::JointGlobalEstimate& g : r.joint.globals) {
+    if (!g.estimated) continue;
+    add("joint_" + g.name, g.value, g.unit);
+    if (g.sigma > 0.0 && std::isfinite(g.ci95_low) && std::isfinite(g.ci95_high)) {
+      interval("joint_" + g.name, g.ci95_low, g.ci95_high);
+    }
+  }
   add("accel_bias_segments", static_cast<double>(r.speed.biases.size()), "-");
 }
 
