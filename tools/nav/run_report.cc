@@ -121,7 +121,8 @@ void LowRateSection(std::ostream& h, const RunData& d) {
 
 void MetricsSection(std::ostream& h, const RunData& d) {
   h << "<h2>Metrics: closed form vs optimised vs onboard</h2>\n"
-       "<p>Lower is better in every row; the best value of a row is highlighted. Heading against "
+       "<p>Lower (in magnitude) is better in every row but the counts; the best value of a row is "
+       "highlighted. Heading against "
        "the GPS course after removing one constant offset (docs/metrics.md); speed against GPS "
        "speed; GPS-outage errors with the fixes inside each outage withheld (closed form: dead "
        "reckoning from the last fix; optimised: the joint smoother re-solved without them). "
