@@ -16,6 +16,7 @@
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::cli {
 int RunOptimise(const std::vector<std::string>& args);
@@ -104,6 +105,36 @@ TEST(OptimiseCommand, OptionErrorsBeforeAnyWork) {
   EXPECT_THROW(run_with({"--linear-solver", "magic"}), Error);
   EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
   EXPECT_THROW(run_with({}), Error);  // the files do not exist
+}
+
+// The overload with a given calibration (nav run --calibration-file) skips the fit and, given the
+// fitted calibration, poses the drive's problems exactly as the run that fitted it; the lever-arm
+// window reaches the lever-arm samples.
+TEST(OptimisePipeline, GivenCalibrationSkipsTheFitAndMatchesTheFittedRun) {
+  sim::SimulationConfig config;
+  config.seed = 51;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 10.0, 4.0));
+  config.seed = 52;
+  const sim::SimulatedDrive drive = sim::Simulate(
+      config, sim::ParseRouteText("yaw_deg 90\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
+                                  "straight 150\nstop 6\n",
+                                  "short", 11.0));
+  OptimiseSettings settings;
+  const OptimiseResult fitted = RunOptimisePipeline(donuts.drive, drive.drive, settings);
+  const OptimiseResult given = RunOptimisePipeline(fitted.mag.calibration, drive.drive, settings);
+  EXPECT_FALSE(fitted.circle_xy_tesla.empty());
+  EXPECT_TRUE(given.circle_xy_tesla.empty());
+  EXPECT_EQ(given.mag.calibration.hard_iron_tesla, fitted.mag.calibration.hard_iron_tesla);
+  ASSERT_EQ(given.mag_yaw_enu_rad.size(), fitted.mag_yaw_enu_rad.size());
+  const std::size_t middle = given.mag_yaw_enu_rad.size() / 2;
+  EXPECT_DOUBLE_EQ(given.mag_yaw_enu_rad[middle], fitted.mag_yaw_enu_rad[middle]);
+  EXPECT_NEAR(given.joint.heading_offset_rad, fitted.joint.heading_offset_rad, 1e-9);
+  ASSERT_EQ(given.lever_samples.size(), fitted.lever_samples.size());
+  ASSERT_GT(given.lever_samples.size(), 100u);
+  settings.lever_arm_window_s = 0.5;
+  const OptimiseResult wide = RunOptimisePipeline(fitted.mag.calibration, drive.drive, settings);
+  // A wider central difference leaves out more samples at the ends and smooths omegadot.
+  EXPECT_LT(wide.lever_samples.size(), given.lever_samples.size());
 }
 
 }  // namespace
