@@ -11,6 +11,7 @@
 // (every Ceres summary).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -171,42 +172,48 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
 
 }  // namespace
 
+namespace {
+
+// An option whose default is the field's current value (OptimiseSettings' defaults: one
+// definition, the function tolerance below excepted); doubles print as written ("0.2", not
+// "0.20000000000000001").
+template <typename T>
+po::typed_value<T>* Default(T* target) {
+  return po::value<T>(target)->default_value(*target);
+}
+template <>
+po::typed_value<double>* Default(double* target) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.10g", *target);
+  return po::value<double>(target)->default_value(*target, text);
+}
+
+}  // namespace
+
 po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s) {
   po::options_description options("Ceres problems");
-  options.add_options()("mag-fit", po::value<std::string>(&s.mag_fit)->default_value("auto"),
-                        "magnetometer fit: eye, diag, sym or auto")(
-      "mag-noise-density", po::value<double>(&s.mag_noise_density)->default_value(1.4e-8),
+  options.add_options()("mag-fit", Default(&s.mag_fit), "magnetometer fit: eye, diag, sym or auto")(
+      "mag-noise-density", Default(&s.mag_noise_density),
       "magnetometer white-noise density [T/sqrt(Hz)]")(
-      "mag-loss", po::value<std::string>(&s.mag_loss.type)->default_value("huber"),
-      "loss of the magnetometer fit: none, huber, cauchy")(
-      "mag-loss-scale", po::value<double>(&s.mag_loss.scale)->default_value(3.0),
-      "its scale [sigmas]")("heading-loss",
-                            po::value<std::string>(&s.heading_loss.type)->default_value("cauchy"),
-                            "loss of the magnetic heading factors")(
-      "heading-loss-scale", po::value<double>(&s.heading_loss.scale)->default_value(2.0),
-      "its scale [sigmas]")("gps-loss",
-                            po::value<std::string>(&s.gps_loss.type)->default_value("huber"),
-                            "loss of the GPS factors")(
-      "gps-loss-scale", po::value<double>(&s.gps_loss.scale)->default_value(2.0),
-      "its scale [sigmas]")(
-      "declination-deg", po::value<double>(&s.declination_deg)->default_value(-14.0),
-      "magnetic declination, east positive [deg] (Boston: -14); the joint smoother "
-      "refines it")("keyframe-stride", po::value<int>(&s.keyframe_stride)->default_value(8),
-                    "IMU samples per keyframe interval")(
-      "gps-sigma", po::value<double>(&s.gps_sigma_m)->default_value(2.0),
-      "GPS position sigma per axis at HDOP 1 [m]")(
-      "lever-arm-window", po::value<double>(&s.lever_arm_window_s)->default_value(0.2, "0.2"),
+      "mag-loss", Default(&s.mag_loss.type), "loss of the magnetometer fit: none, huber, cauchy")(
+      "mag-loss-scale", Default(&s.mag_loss.scale), "its scale [sigmas]")(
+      "heading-loss", Default(&s.heading_loss.type), "loss of the magnetic heading factors")(
+      "heading-loss-scale", Default(&s.heading_loss.scale), "its scale [sigmas]")(
+      "gps-loss", Default(&s.gps_loss.type), "loss of the GPS factors")(
+      "gps-loss-scale", Default(&s.gps_loss.scale), "its scale [sigmas]")(
+      "declination-deg", Default(&s.declination_deg),
+      "magnetic declination, east positive [deg] (Boston: -14); the joint smoother refines it")(
+      "keyframe-stride", Default(&s.keyframe_stride), "IMU samples per keyframe interval")(
+      "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
+      "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(
-      "gps-mode", po::value<std::string>(&s.gps_mode)->default_value("all"),
-      "joint smoother GPS: all, outages or none")(
+      "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(
       "outage", po::value<std::vector<std::string>>(&s.outages)->composing(),
       "GPS outage START:END [s from the first IMU sample] (with --gps-mode outages); repeatable")(
-      "linear-solver",
-      po::value<std::string>(&s.solver.linear_solver)->default_value("sparse_normal_cholesky"),
-      "Ceres linear solver")("threads", po::value<int>(&s.solver.threads)->default_value(1),
-                             "Ceres threads")(
-      "max-iterations", po::value<int>(&s.solver.max_iterations)->default_value(100),
-      "Ceres iterations per problem")(
+      "linear-solver", Default(&s.solver.linear_solver), "Ceres linear solver")(
+      "threads", Default(&s.solver.threads), "Ceres threads")(
+      "max-iterations", Default(&s.solver.max_iterations), "Ceres iterations per problem")(
+      // Looser than SolverSettings' 1e-10: these problems converge to their noise long before.
       "function-tolerance",
       po::value<double>(&s.solver.function_tolerance)->default_value(1e-6, "1e-6"),
       "Ceres relative cost-change tolerance");
