@@ -11,7 +11,6 @@
 // (every Ceres summary).
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -183,9 +182,7 @@ po::typed_value<T>* Default(T* target) {
 }
 template <>
 po::typed_value<double>* Default(double* target) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.10g", *target);
-  return po::value<double>(target)->default_value(*target, text);
+  return DoubleValue(target, *target);
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 //   nav simulate --route-from-gps drive.bag --out DIR
 // Writes DIR/NAME.<format> (the drive as the readers read it), DIR/NAME.truth.csv (per IMU
 // sample truth and the constants), DIR/NAME.truth.tum (trajectory) and DIR/NAME.truth_gps.csv.
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -43,13 +42,6 @@ std::vector<double> ParseList(const std::string& text, std::size_t count, const 
   return values;
 }
 
-// A double option whose default prints as written ("0.3", not "0.29999999999999999").
-po::typed_value<double>* Value(double* target, double default_value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.10g", default_value);
-  return po::value<double>(target)->default_value(default_value, text);
-}
-
 // Values in the units the options use (deg, uT, mg, ...), converted into the config afterwards.
 struct UserUnits {
   double mount_roll_deg, mount_pitch_deg, mount_yaw_deg;
@@ -73,7 +65,7 @@ struct DoubleOption {
 
 void AddDoubles(po::options_description& group, const std::vector<DoubleOption>& options) {
   for (const DoubleOption& o : options) {
-    group.add_options()(o.name, Value(o.target, o.default_value), o.help);
+    group.add_options()(o.name, DoubleValue(o.target, o.default_value), o.help);
   }
 }
 
@@ -343,8 +335,8 @@ int RunSimulate(const std::vector<std::string>& args) {
       "follow the GPS track of a log (any file LoadDrive reads), smoothed into a drivable path")(
       "donuts", po::bool_switch(&donuts), "drive donuts at a car park (calibration recording)")(
       "donut-circles", po::value<int>(&donut_circles)->default_value(5), "number of circles [-]")(
-      "donut-radius", Value(&donut_radius, 7.0), "circle radius [m]")(
-      "donut-speed", Value(&donut_speed, 2.5), "speed on the circles [m/s]")(
+      "donut-radius", DoubleValue(&donut_radius, 7.0), "circle radius [m]")(
+      "donut-speed", DoubleValue(&donut_speed, 2.5), "speed on the circles [m/s]")(
       "format", po::value<std::string>(&output.format)->default_value("bag"),
       "drive file format: bag (ROS1), csv (bagpy-style NAME.imu.csv + NAME.gps.csv), db3 "
       "(rosbag2 folder NAME/), mcap")(

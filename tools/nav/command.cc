@@ -1,5 +1,6 @@
 #include "command.h"
 
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 
@@ -64,6 +65,12 @@ po::options_description LoadOptionsDescription(LoadOptions& load, std::string& m
       "gyro unit of the decoded fields: auto, rad/s, deg/s or rad/s-twice (converted to rad/s "
       "twice by a driver: pi/180 too small)");
   return description;
+}
+
+po::typed_value<double>* DoubleValue(double* target, double default_value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.10g", default_value);
+  return po::value<double>(target)->default_value(default_value, text);
 }
 
 void FinishLoadOptions(const std::string& mounting, LoadOptions& load) {

@@ -34,6 +34,10 @@ bool ParseCommandLine(const std::string& command, const std::string& usage,
 // The returned description writes into `load` and `mounting` when notified.
 po::options_description LoadOptionsDescription(LoadOptions& load, std::string& mounting);
 
+// A double option with a default that --help prints as written ("0.3", not
+// "0.29999999999999999").
+po::typed_value<double>* DoubleValue(double* target, double default_value);
+
 // Applies the parsed mounting name to `load` (throws nav::Error for an unknown name).
 void FinishLoadOptions(const std::string& mounting, LoadOptions& load);
 
