@@ -78,6 +78,14 @@ sim_names+=(ring)
 run ring "Simulated: faster ring route with roundabout and U-turn, seeds 21 / 22, hilly road" \
   --calibration "$work/ring/circles.bag" --drive "$work/ring/drive.bag" \
   --truth "$work/ring/drive.truth.csv"
+# White GPS error (no Gauss-Markov bias, no outliers): the only drive where "position RMSE at
+# most half the GPS error" can hold, a smoother cannot remove a slow bias common to all fixes.
+simulate white 41 --route datasets/default/drive_route.txt --gps-bias-sigma 0 \
+  --gps-outlier-probability 0
+sim_names+=(white)
+run white "Simulated: default route, seeds 41 / 42, GPS error white (no bias, no outliers)" \
+  --calibration "$work/white/circles.bag" --drive "$work/white/drive.bag" \
+  --truth "$work/white/drive.truth.csv" --gps-sigma 0.6
 if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
   simulate track 31 --route-from-gps "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv"
   sim_names+=(track)
@@ -130,6 +138,10 @@ for n in "${sim_names[@]}"; do
   verdict "hard iron within 1 % of the field" "$n" truth hard_iron_error_of_field "o <= 1.0"
   verdict "x_c within 2 cm of the truth" "$n" truth x_c_error "o <= 0.02 && o >= -0.02"
   verdict "x_c 95 % interval contains the truth" "$n" truth x_c_ci95_contains_truth "o == 1"
+  verdict "x_c within 2 cm of the truth (joint smoother)" "$n" truth x_c_error_joint \
+    "o <= 0.02 && o >= -0.02"
+  verdict "x_c 95 % interval contains the truth (joint smoother)" "$n" truth \
+    x_c_ci95_contains_truth_joint "o == 1"
   verdict "speed RMSE <= 0.1 m/s (speed + bias problem)" "$n" truth speed_rmse "o <= 0.1 && o < c"
   verdict "speed RMSE <= 0.1 m/s (joint smoother)" "$n" truth speed_rmse_joint "o <= 0.1"
   verdict "joint heading RMSE <= 0.5 deg" "$n" truth heading_full_rms "o <= 0.5"

@@ -2,11 +2,15 @@
 // simulated city drive with all GPS, with a 60 s outage and without GPS.
 #include "nav/solvers/joint_smoother.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -37,17 +41,72 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   GpsPositionResidual{0.25, Eigen::Vector2d(1.0, 3.0), 2.0}(p0, p1, r);
   EXPECT_NEAR(r[0], (0.75 * 1.0 + 0.25 * 1.1 - 1.0) / 2.0, 1e-12);
   EXPECT_NEAR(r[1], (0.75 * 2.0 + 0.25 * 7.0 - 3.0) / 2.0, 1e-12);
-  double offset = 0.2, yaw = 3.1;
-  MagHeadingOffsetResidual{-3.0, 0.05}(&yaw, &offset, r);  // wrap(3.1 + 3.0 - 0.2) / 0.05
+  double offset = 0.2, yaw = 3.1, level[2] = {0.0, 0.0}, gain = 2.0;
+  MagHeadingResidualTilted{-3.0, 0.05}(&yaw, &offset, level, &gain,
+                                       r);  // wrap(3.1 + 3.0 - 0.2) / 0.05
   EXPECT_NEAR(r[0], (5.9 - 2.0 * M_PI) / 0.05, 1e-9);
+  // Heading east (psi_mag 0, alpha = 90 deg): pitch 0.01 rad turns the reading by -k theta.
+  double pitched[2] = {0.01, 0.03}, east = 0.0, none = 0.0;
+  MagHeadingResidualTilted{0.0, 0.05}(&east, &none, pitched, &gain, r);
+  EXPECT_NEAR(r[0], -(2.0 * 0.01) / 0.05, 1e-9);
   std::unique_ptr<ceres::CostFunction> motion(PlanarMotionResidual::Create(0.5, 0.1));
   testing::ExpectJacobiansMatchNumeric(*motion,
                                        {{1.0, 2.0}, {1.1, 7.0}, {3.0}, {-3.1}, {9.0}, {11.0}});
   std::unique_ptr<ceres::CostFunction> gps(
       GpsPositionResidual::Create(0.25, Eigen::Vector2d(1.0, 3.0), 2.0));
   testing::ExpectJacobiansMatchNumeric(*gps, {{1.0, 2.0}, {1.1, 7.0}});
-  std::unique_ptr<ceres::CostFunction> mag(MagHeadingOffsetResidual::Create(-3.0, 0.05));
-  testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}});
+  std::unique_ptr<ceres::CostFunction> mag(MagHeadingResidualTilted::Create(-3.0, 0.05));
+  testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}, {0.01, -0.02}, {2.2}});
+}
+
+TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
+  const double g = 9.8;
+  // Forward: S_x = 1.2 m/s over T = 0.2 s, G = 0.1 rad, W2 = 0.06, pitch 0.02 rad, bias 0.05,
+  // gyro bias 0.01, x_c 0.3, mu 0.02, v 10 -> 10.5.
+  double v0 = 10.0, v1 = 10.5, ba = 0.05, bg = 0.01, tilt0[2] = {0.01, 0.0}, tilt1[2] = {0.03, 0.0};
+  double geometry[3] = {0.3, 0.02, 0.04}, r[2];
+  ForwardAccelResidual{1.2, 0.1, 0.06, 0.2, g, 0.1}(&v0, &v1, &ba, &bg, tilt0, tilt1, geometry, r);
+  const double omega = 0.1 / 0.2 - 0.01;
+  const double predicted =
+      1.2 - 0.05 * 0.2 - g * 0.2 * std::sin(0.02) + 0.3 * 0.06 - 0.02 * omega * 10.25 * 0.2;
+  EXPECT_NEAR(r[0], (0.5 - predicted) / 0.1, 1e-12);
+  // Lateral: S_y = 1.1 m/s, dW = 0.05 rad/s, roll 0.005 rad (both keyframes).
+  double roll0[2] = {0.0, 0.005}, roll1[2] = {0.0, 0.005};
+  LateralAccelResidual{1.1, 0.1, 0.05, 0.2, g, 0.1}(&v0, &v1, &bg, roll0, roll1, geometry, r);
+  const double lateral =
+      omega * 10.25 * 0.2 + 0.3 * 0.05 + g * 0.2 * std::sin(0.005) - 0.02 * 0.5 + 0.04 * 0.2;
+  EXPECT_NEAR(r[0], (1.1 - lateral) / 0.1, 1e-12);
+  // Tilt: X_x = 0.002, X_y = -0.004 rad, G = 0.1 rad, biases (1e-3, 2e-3) rad/s, T = 0.2 s.
+  double bias[2] = {1e-3, 2e-3}, a0[2] = {0.01, 0.02}, a1[2] = {0.016, 0.021};
+  TiltProcessResidual{0.002, -0.004, 0.1, 0.2, 0.001}(a0, a1, bias, r);
+  EXPECT_NEAR(r[0], (0.006 + (-0.004 - 2e-3 * 0.2) - 0.0205 * 0.1) / 0.001, 1e-9);
+  EXPECT_NEAR(r[1], (0.001 - (0.002 - 1e-3 * 0.2) + 0.013 * 0.1) / 0.001, 1e-9);
+  double mount[2] = {0.005, 0.01};
+  RoadTiltResidual{0.1}(a0, mount, r);
+  EXPECT_NEAR(r[0], 0.05, 1e-12);
+  EXPECT_NEAR(r[1], 0.1, 1e-12);
+  // GPS with a 0.1 s delay: 10 m east per 0.2 s interval, fix at w = 0.5 sees w - 0.5 (5 m).
+  double p0[2] = {0.0, 0.0}, p1[2] = {10.0, 0.0}, delay = 0.1;
+  GpsPositionDelayResidual{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}(p0, p1, &delay, r);
+  EXPECT_NEAR(r[0], 0.0, 1e-12);
+  EXPECT_NEAR(r[1], -0.5, 1e-12);
+
+  std::unique_ptr<ceres::CostFunction> forward(
+      ForwardAccelResidual::Create(1.2, 0.1, 0.06, 0.2, g, 0.1));
+  testing::ExpectJacobiansMatchNumeric(
+      *forward, {{10.0}, {10.5}, {0.05}, {0.01}, {0.01, 0.0}, {0.03, 0.01}, {0.3, 0.02, 0.04}});
+  std::unique_ptr<ceres::CostFunction> side(
+      LateralAccelResidual::Create(1.1, 0.1, 0.05, 0.2, g, 0.1));
+  testing::ExpectJacobiansMatchNumeric(
+      *side, {{10.0}, {10.5}, {0.01}, {0.01, 0.005}, {0.03, 0.004}, {0.3, 0.02, 0.04}});
+  std::unique_ptr<ceres::CostFunction> tilt(
+      TiltProcessResidual::Create(0.002, -0.004, 0.1, 0.2, 0.001));
+  testing::ExpectJacobiansMatchNumeric(*tilt, {{0.01, 0.02}, {0.016, 0.021}, {1e-3, 2e-3}});
+  std::unique_ptr<ceres::CostFunction> road(RoadTiltResidual::Create(0.1));
+  testing::ExpectJacobiansMatchNumeric(*road, {{0.01, 0.02}, {0.005, 0.01}});
+  std::unique_ptr<ceres::CostFunction> gps(
+      GpsPositionDelayResidual::Create(0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0));
+  testing::ExpectJacobiansMatchNumeric(*gps, {{0.0, 0.0}, {10.0, 0.0}, {0.1}});
 }
 
 struct SimCase {
@@ -58,8 +117,12 @@ struct SimCase {
 
 // A city drive (three laps with stops, turns, a roundabout and a U-turn) and the donuts
 // calibration of the same car; stationary windows from the truth (an input of the smoother).
-SimCase MakeCase() {
+SimCase MakeCase(bool hilly = false) {
   sim::SimulationConfig config;
+  if (hilly) {
+    config.motion.road_pitch_amplitude_rad = 1.0 * kDeg;
+    config.motion.road_bank_amplitude_rad = 0.5 * kDeg;
+  }
   config.seed = 31;
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
   std::vector<Eigen::Vector2d> xy;
@@ -78,6 +141,9 @@ SimCase MakeCase() {
     c.input.time_s.push_back(NanosToSeconds(imu[k].time_ns) - c.t0_s);
     c.input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
     c.input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    c.input.lateral_accel_mps2.push_back(imu[k].accel_mps2.y());
+    c.input.gyro_x_radps.push_back(imu[k].gyro_radps.x());
+    c.input.gyro_y_radps.push_back(imu[k].gyro_radps.y());
     c.input.mag_yaw_enu_rad.push_back(
         CalibratedYawEnu(calibration, Eigen::Vector2d(imu[k].mag_tesla.head<2>())));
     c.input.stationary.push_back(std::abs(c.drive.truth.samples[k].speed_mps) < 1e-3);
@@ -95,7 +161,7 @@ SimCase MakeCase() {
 JointSmootherOptions Options(const SimCase& c) {
   JointSmootherOptions options;
   options.heading_offset_initial_rad = -c.drive.truth.constants.declination_rad;
-  options.gps_latency_s = c.drive.truth.constants.gps_latency_s;
+  options.gps_latency_s = 0.0;  // estimated
   options.gps_sigma_m = 2.0;
   return options;
 }
@@ -160,6 +226,78 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
   EXPECT_LT(e_none.heading_rmse_deg, 1.0);
 }
 
+const JointGlobalEstimate& Global(const JointSmootherResult& result, const std::string& name) {
+  for (const auto& g : result.globals) {
+    if (g.name == name) return g;
+  }
+  throw Error("no global " + name);
+}
+
+// Largest standard deviation of a 2x2 position covariance [m].
+double Sigma(const Eigen::Matrix2d& covariance) {
+  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(covariance).eigenvalues()(1));
+}
+
+TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
+  // GIVEN the city drive on a hilly, banked road (grade 2 x 1 deg, bank 2 x 0.5 deg)
+  const SimCase c = MakeCase(true);
+  const auto& k = c.drive.truth.constants;
+  JointSmootherOptions options = Options(c);
+  options.outages = {{300.0, 360.0}};
+  options.gps_mode = GpsMode::kOutages;
+  // WHEN smoothing with a 60 s GPS outage
+  const JointSmootherResult result = SmoothDrive(c.input, options);
+  ASSERT_TRUE(result.covariance_message.empty()) << result.covariance_message;
+  // THEN x_c is within 3 cm of the truth and its 95 % interval holds it
+  const JointGlobalEstimate& x_c = Global(result, "lever_arm_x_c");
+  std::cout << "[ metric ] hilly drive: x_c " << x_c.value << " m [" << x_c.ci95_low << ", "
+            << x_c.ci95_high << "] (truth " << k.lever_arm_m.x() << "); GPS latency "
+            << result.gps_latency_s << " s (truth " << k.gps_latency_s << "); mount pitch "
+            << result.mount_pitch_rad / kDeg << " deg (truth " << k.mount_pitch_rad / kDeg
+            << "); magnetic tilt gain " << result.mag_tilt_gain << "\n";
+  EXPECT_NEAR(x_c.value, k.lever_arm_m.x(), 0.03);
+  EXPECT_LE(x_c.ci95_low, k.lever_arm_m.x());
+  EXPECT_GE(x_c.ci95_high, k.lever_arm_m.x());
+  EXPECT_NEAR(result.gps_latency_s, k.gps_latency_s, 0.05);
+  // ... the case pitch follows the road grade (after removing the mean, which the forward
+  // accelerometer bias shares) within 0.25 deg RMS
+  double mean_error = 0.0, sum = 0.0;
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < result.keyframe_time_s.size(); ++i) {
+    const std::size_t sample = static_cast<std::size_t>(
+        std::lower_bound(c.input.time_s.begin(), c.input.time_s.end(), result.keyframe_time_s[i]) -
+        c.input.time_s.begin());
+    errors.push_back(result.pitch_rad[i] - c.drive.truth.samples[sample].pitch_rad);
+    mean_error += errors.back() / static_cast<double>(result.keyframe_time_s.size());
+  }
+  for (double e : errors) sum += (e - mean_error) * (e - mean_error);
+  const double pitch_rms_deg = std::sqrt(sum / static_cast<double>(errors.size())) / kDeg;
+  std::cout << "[ metric ] hilly drive: case pitch RMS error " << pitch_rms_deg
+            << " deg after removing the mean " << mean_error / kDeg << " deg\n";
+  EXPECT_LT(pitch_rms_deg, 0.25);
+  // ... and the position covariances: below the GPS sigma with GPS, growing inside the outage
+  ASSERT_FALSE(result.covariance_keyframes.empty());
+  ASSERT_EQ(result.covariance_keyframes.size(), result.position_covariance_m2.size());
+  std::vector<double> with_gps;
+  double inside = 0.0;
+  for (std::size_t j = 0; j < result.covariance_keyframes.size(); ++j) {
+    const double t = result.keyframe_time_s[result.covariance_keyframes[j]];
+    const double sigma = Sigma(result.position_covariance_m2[j]);
+    EXPECT_GT(sigma, 0.0);
+    if (t > 100.0 && t < 290.0) {
+      EXPECT_LT(sigma, options.gps_sigma_m) << "at " << t << " s";
+      with_gps.push_back(sigma);
+    }
+    if (std::abs(t - 330.0) < 3.0) inside = sigma;
+  }
+  ASSERT_FALSE(with_gps.empty());
+  std::nth_element(with_gps.begin(), with_gps.begin() + with_gps.size() / 2, with_gps.end());
+  const double median = with_gps[with_gps.size() / 2];
+  std::cout << "[ metric ] position sigma: median " << median << " m with GPS, " << inside
+            << " m in the middle of the outage\n";
+  EXPECT_GT(inside, 1.5 * median);
+}
+
 TEST(SmoothDrive, RejectsBadInput) {
   JointSmootherInput input;
   input.time_s = {0.0, 0.1, 0.2};
@@ -170,6 +308,12 @@ TEST(SmoothDrive, RejectsBadInput) {
   EXPECT_THROW(SmoothDrive(input, options), Error);
   input.mag_yaw_enu_rad = {0, 0, 0};
   options.gps_sigma_m = 0.0;
+  EXPECT_THROW(SmoothDrive(input, options), Error);
+  options = JointSmootherOptions();
+  options.road_tilt_sigma_rad = -1.0;
+  EXPECT_THROW(SmoothDrive(input, options), Error);
+  options = JointSmootherOptions();
+  input.gyro_x_radps = {0.0};
   EXPECT_THROW(SmoothDrive(input, options), Error);
 }
 

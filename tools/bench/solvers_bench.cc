@@ -162,6 +162,9 @@ nav::solvers::JointSmootherInput CityDrive(int minutes) {
     input.time_s.push_back(nav::NanosToSeconds(imu[k].time_ns) - t0);
     input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
     input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    input.lateral_accel_mps2.push_back(imu[k].accel_mps2.y());
+    input.gyro_x_radps.push_back(imu[k].gyro_radps.x());
+    input.gyro_y_radps.push_back(imu[k].gyro_radps.y());
     input.mag_yaw_enu_rad.push_back(nav::solvers::CalibratedYawEnu(calibration, xy[k]));
     input.stationary.push_back(std::abs(sim.truth.samples[k].speed_mps) < 1e-3);
   }
@@ -174,11 +177,14 @@ nav::solvers::JointSmootherInput CityDrive(int minutes) {
   return input;
 }
 
-void BM_JointSmoother(benchmark::State& state) {
+// The solve alone (BM_JointSmoother) and with the covariances of the globals and of the position
+// every 5 s (BM_JointSmootherCovariance, what `nav run` / `nav optimise` do).
+void JointSmootherBench(benchmark::State& state, bool covariance) {
   const auto input = CityDrive(static_cast<int>(state.range(0)));
   nav::solvers::JointSmootherOptions options;
   options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
   options.gps_latency_s = 0.1;
+  options.compute_covariance = covariance;
   int iterations = 0;
   double linear_s = 0.0;
   for (auto _ : state) {
@@ -191,6 +197,13 @@ void BM_JointSmoother(benchmark::State& state) {
   state.counters["ceres_iterations"] = iterations;
   state.counters["linear_solver_s"] = linear_s;
 }
+void BM_JointSmoother(benchmark::State& state) { JointSmootherBench(state, false); }
+void BM_JointSmootherCovariance(benchmark::State& state) { JointSmootherBench(state, true); }
+BENCHMARK(BM_JointSmootherCovariance)
+    ->Arg(10)
+    ->Arg(60)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_JointSmoother)
     ->Arg(10)
     ->Arg(60)

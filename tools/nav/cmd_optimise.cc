@@ -7,8 +7,9 @@
 //   4. lever arm x_c (lateral accelerometer, yaw rate, the speed of 3),
 //   5. the joint planar smoother (GPS, all / outages / none).
 // Writes mag_calibration.txt, lever_arm.txt, yaw.csv, speed.csv, trajectory.csv,
-// trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix) and summary.txt
-// (every Ceres summary).
+// trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix), joint_globals.csv
+// (the joint smoother's globals with 95 % intervals), position_covariance.csv (2x2 ENU position
+// covariance every 5 s) and summary.txt (every Ceres summary).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -158,9 +159,28 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
         << " 0 0 0 " << std::sin(joint.yaw_enu_rad[i] / 2) << " "
         << std::cos(joint.yaw_enu_rad[i] / 2) << "\n";
   }
+  // name, unit, value, sigma, 95 % interval, estimated (0: held at its initial value)
+  std::ofstream globals_out = OpenOut(out_dir, "joint_globals.csv");
+  globals_out << "name,unit,value,sigma,ci95_low,ci95_high,estimated\n" << std::setprecision(9);
+  for (const auto& g : joint.globals) {
+    globals_out << g.name << "," << g.unit << "," << g.value << "," << g.sigma << "," << g.ci95_low
+                << "," << g.ci95_high << "," << (g.estimated ? 1 : 0) << "\n";
+  }
+  // time [s], covariance of (east, north) [m^2]: ee, en, nn
+  std::ofstream covariance_out = OpenOut(out_dir, "position_covariance.csv");
+  covariance_out << "time_s,cov_ee_m2,cov_en_m2,cov_nn_m2\n" << std::setprecision(9);
+  for (std::size_t j = 0; j < joint.position_covariance_m2.size(); ++j) {
+    const auto& c = joint.position_covariance_m2[j];
+    covariance_out << joint.keyframe_time_s[joint.covariance_keyframes[j]] << "," << c(0, 0) << ","
+                   << c(0, 1) << "," << c(1, 1) << "\n";
+  }
   summary << "[joint]\n"
           << joint.summary.BriefReport() << "\nheading_offset_rad " << joint.heading_offset_rad
           << " gps_factors " << joint.gps_factors << "\n";
+  if (!joint.covariance_message.empty()) {
+    summary << joint.covariance_message << "\n";
+    std::cerr << "warning: " << joint.covariance_message << "\n";
+  }
   std::cout << "magnetometer: " << solvers::MagFitTypeName(mag.fit_type) << " fit, "
             << mag.observability.message << "\nyaw: " << yaw.keyframe_time_s.size()
             << " keyframes\nspeed: " << speed.message << "\njoint: " << joint.gps_factors

@@ -239,6 +239,14 @@ void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const Opti
             optimised.heading_rms_deg);
 }
 
+// A global of the joint smoother by name (nullptr when absent or not estimated).
+const JointGlobalEstimate* JointGlobal(const OptimiseResult& o, const std::string& name) {
+  for (const auto& g : o.joint.globals) {
+    if (g.name == name && g.estimated) return &g;
+  }
+  return nullptr;
+}
+
 void AddConstants(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o) {
   const auto& cal = c.calibration.calibration;
   table.Add("constant", "hard_iron_x", "T", cal.center_x_tesla,
@@ -249,6 +257,13 @@ void AddConstants(ComparisonTable& table, const ClosedFormResult& c, const Optim
   table.Add("constant", "x_c", "m", c.lever_arm.x_c_m, x_c);
   table.Add("constant", "x_c_ci95_low", "m", kNaN, o.lever ? o.lever->x_c_ci95_low_m : kNaN);
   table.Add("constant", "x_c_ci95_high", "m", kNaN, o.lever ? o.lever->x_c_ci95_high_m : kNaN);
+  // The joint smoother's globals, with their 95 % intervals.
+  for (const auto& g : o.joint.globals) {
+    if (!g.estimated) continue;
+    table.Add("constant", g.name + "_joint", g.unit, kNaN, g.value);
+    table.Add("constant", g.name + "_joint_ci95_low", g.unit, kNaN, g.ci95_low);
+    table.Add("constant", g.name + "_joint_ci95_high", g.unit, kNaN, g.ci95_high);
+  }
 }
 
 // Axis ratio of an ellipse mapped by a 2x2 matrix: largest / smallest singular value.
@@ -287,6 +302,16 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "x_c_ci95_contains_truth", "bool", kNaN,
             o.lever ? (o.lever->x_c_ci95_low_m <= x_c_true && x_c_true <= o.lever->x_c_ci95_high_m)
                     : kNaN);
+  const JointGlobalEstimate* joint_x_c = JointGlobal(o, "lever_arm_x_c");
+  table.Add("truth", "x_c_error_joint", "m", c.lever_arm.x_c_m - x_c_true,
+            joint_x_c ? joint_x_c->value - x_c_true : kNaN);
+  table.Add("truth", "x_c_ci95_contains_truth_joint", "bool", kNaN,
+            joint_x_c && std::isfinite(joint_x_c->sigma)
+                ? (joint_x_c->ci95_low <= x_c_true && x_c_true <= joint_x_c->ci95_high)
+                : kNaN);
+  const JointGlobalEstimate* latency = JointGlobal(o, "gps_latency");
+  table.Add("truth", "gps_latency_error_joint", "s", kNaN,
+            latency ? latency->value - k.gps_latency_s : kNaN);
 
   // Truth in both frames.
   const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);

@@ -56,6 +56,7 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
   RequirePositive(options.lateral_bias_prior_sigma_mps2, "lateral bias prior sigma");
   RequirePositive(options.tilt_gyro_bias_prior_sigma_radps, "tilt gyro bias prior sigma");
   RequirePositive(options.gps_delay_prior_sigma_s, "GPS delay prior sigma");
+  RequirePositive(options.mag_tilt_gain_prior_sigma, "magnetic tilt gain prior sigma");
   if (options.position_covariance_stride < 0) {
     throw Error("position covariance stride must be 0 (none) or positive");
   }
@@ -246,6 +247,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   Eigen::Vector2d mount_tilt = Eigen::Vector2d::Zero();             // pitch, roll
   Eigen::Vector2d tilt_gyro_bias = Eigen::Vector2d::Zero();         // gyro x, y
   double delay_s = 0.0;
+  double mag_tilt_gain = options.mag_tilt_gain_initial;  // tan(inclination)
 
   ceres::Problem problem;
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
@@ -300,9 +302,9 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   for (std::size_t i = 0; i < count; ++i) {
     const double mag = input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
-      problem.AddResidualBlock(MagHeadingOffsetResidual::Create(mag, mag_sigma),
+      problem.AddResidualBlock(MagHeadingResidualTilted::Create(mag, mag_sigma),
                                shared(mag_loss.get()), &result.yaw_enu_rad[i],
-                               &result.heading_offset_rad);
+                               &result.heading_offset_rad, tilt[i].data(), &mag_tilt_gain);
       ++result.mag_factors;
     }
     if (stationary_at(i)) {
@@ -350,6 +352,12 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
             Eigen::Vector2d::Constant(options.tilt_gyro_bias_prior_sigma_radps)),
         nullptr, tilt_gyro_bias.data());
   }
+  // The tilt gain needs the tilt and a heading reference other than the magnetometer (GPS).
+  const bool gain_on = tilt_on && result.mag_factors > 0 && result.gps_factors > 0;
+  if (result.mag_factors > 0) {
+    prior1(&mag_tilt_gain, options.mag_tilt_gain_initial, options.mag_tilt_gain_prior_sigma);
+    if (!gain_on) problem.SetParameterBlockConstant(&mag_tilt_gain);
+  }
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
   }
@@ -390,6 +398,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   result.gyro_x_bias_radps = tilt_gyro_bias.x();
   result.gyro_y_bias_radps = tilt_gyro_bias.y();
   result.gps_latency_s = options.gps_latency_s + delay_s;
+  result.mag_tilt_gain = mag_tilt_gain;
 
   // Globals in a fixed order; the block, the index in it and whether it was estimated.
   struct GlobalSlot {
@@ -409,7 +418,8 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
       {"mount_roll", "rad", mount_tilt.data(), 1, tilt_on},
       {"gyro_x_bias", "rad/s", tilt_gyro_bias.data(), 0, tilt_on},
       {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, tilt_on},
-      {"gps_latency", "s", &delay_s, 0, options.estimate_gps_delay && result.gps_factors > 0}};
+      {"gps_latency", "s", &delay_s, 0, options.estimate_gps_delay && result.gps_factors > 0},
+      {"mag_tilt_gain", "-", &mag_tilt_gain, 0, gain_on}};
   for (const auto& slot : slots) {
     JointGlobalEstimate e;
     e.name = slot.name;

@@ -8,7 +8,7 @@
 // up, roll right side down: road grade/bank + mounting pitch/roll).
 // Globals: heading offset h [rad] (AngleManifold): psi = psi_mag + h; accelerometer geometry
 // (x_c [m] lever arm, mu [rad] mounting yaw, b_y [m/s^2] lateral bias); mounting tilt
-// (pitch, roll) [rad]; gyro x/y bias [rad/s]; GPS time offset d [s].
+// (pitch, roll) [rad]; gyro x/y bias [rad/s]; GPS time offset d [s]; magnetic tilt gain k.
 // Factors (IMU samples between keyframes preintegrated):
 //   motion        PlanarMotionResidual    q_p sqrt(T)   non-holonomic: the car moves along psi
 //   gyro          GyroYawResidual         q_g sqrt(T)
@@ -19,7 +19,8 @@
 //   bias walks    GyroBiasWalkResidual / BiasRandomWalkResidual, q_bg sqrt(T), q_ba sqrt(T)
 //   GPS           GpsPositionDelayResidual sigma_gps HDOP, Huber; interpolated at fix time -
 //                                          latency - d; skipped inside outage windows
-//   magnetometer  MagHeadingOffsetResidual q_m / sqrt(dt_mag), Cauchy
+//   magnetometer  MagHeadingResidualTilted q_m / sqrt(dt_mag), Cauchy; with the tilt error
+//                                          k (theta sin(alpha) - phi cos(alpha)), k estimated
 //   zero speed    ZeroSpeedResidual at stationary keyframes
 //   priors        bg_0, ba_0, the geometry, the gyro x/y bias, d (weak); without GPS p_0, h and
 //                 the geometry are held at their initial values.
@@ -28,7 +29,7 @@
 // Covariances (ceres::Covariance, SPARSE_QR): every global, and the 2x2 position at every
 // `position_covariance_stride`-th keyframe.
 // Not in the graph: the magnetometer calibration itself (the input is an already-calibrated
-// magnetic yaw), the magnetometer's tilt error.
+// magnetic yaw).
 #pragma once
 
 #include <cmath>
@@ -106,6 +107,9 @@ struct JointSmootherOptions {
   double lateral_bias_prior_sigma_mps2 = 0.5;
   double tilt_gyro_bias_prior_sigma_radps = 0.05;
   double gps_delay_prior_sigma_s = 1.0;
+  // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted (Boston: tan 66 deg).
+  double mag_tilt_gain_initial = 0.0;
+  double mag_tilt_gain_prior_sigma = 5.0;
   // Covariances after the solve: every global, and the position at every stride-th keyframe
   // (0: no positions). Off for repeated solves (outage metrics, sweeps).
   bool compute_covariance = true;
@@ -146,8 +150,10 @@ struct JointSmootherResult {
   double gyro_x_bias_radps = 0.0;
   double gyro_y_bias_radps = 0.0;
   double gps_latency_s = 0.0;  // options.gps_latency_s + the estimated time offset
+  double mag_tilt_gain = 0.0;  // tan(inclination) as estimated
   // Every global in a fixed order (heading_offset, x_c, mount_yaw, lateral_accel_bias,
-  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency), with intervals.
+  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain), with
+  // intervals.
   std::vector<JointGlobalEstimate> globals;
   std::string covariance_message;  // empty when the covariances were computed (or not asked)
   // Marginal 2x2 covariances of position [m^2] (E, N order) at the keyframes listed in

@@ -55,17 +55,24 @@ struct GpsPositionResidual {
   double sigma_m;
 };
 
-// Magnetic heading with an estimated offset (declination + mounting yaw):
-//   r = wrap(psi - (psi_mag + offset)) / sigma     [dimensionless]; angles [rad].
-struct MagHeadingOffsetResidual {
+// Magnetic heading with an estimated offset (declination + mounting yaw) and the tilt error of a
+// 2D (level-car) calibration: a case pitched by theta and rolled by phi adds the vertical field
+// m_up = -H tan(I) to the horizontal axes (m_x += theta m_up, m_y += phi m_up), which turns
+// psi_mag = atan2(m_x, m_y) by -k (theta sin(alpha) - phi cos(alpha)), alpha = pi/2 - psi_mag the
+// field's angle in the case and k = tan(I) (estimated, the "magnetic tilt gain"):
+//   r = wrap(psi - (psi_mag + offset) - k (theta sin(alpha) - phi cos(alpha))) / sigma
+// dimensionless; angles [rad], sigma [rad].
+struct MagHeadingResidualTilted {
   template <typename T>
-  bool operator()(const T* yaw, const T* offset, T* residual) const {
-    residual[0] = NormalizeAngle(yaw[0] - T(mag_yaw_rad) - offset[0]) / T(sigma_rad);
+  bool operator()(const T* yaw, const T* offset, const T* tilt, const T* gain, T* residual) const {
+    const double alpha = M_PI / 2.0 - mag_yaw_rad;
+    const T tilt_error = gain[0] * (tilt[0] * std::sin(alpha) - tilt[1] * std::cos(alpha));
+    residual[0] = NormalizeAngle(yaw[0] - T(mag_yaw_rad) - offset[0] - tilt_error) / T(sigma_rad);
     return true;
   }
   static ceres::CostFunction* Create(double mag_yaw_rad, double sigma_rad) {
-    return new ceres::AutoDiffCostFunction<MagHeadingOffsetResidual, 1, 1, 1>(
-        new MagHeadingOffsetResidual{mag_yaw_rad, sigma_rad});
+    return new ceres::AutoDiffCostFunction<MagHeadingResidualTilted, 1, 1, 1, 2, 1>(
+        new MagHeadingResidualTilted{mag_yaw_rad, sigma_rad});
   }
   double mag_yaw_rad;
   double sigma_rad;
