@@ -42,12 +42,13 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   EXPECT_NEAR(r[0], (0.75 * 1.0 + 0.25 * 1.1 - 1.0) / 2.0, 1e-12);
   EXPECT_NEAR(r[1], (0.75 * 2.0 + 0.25 * 7.0 - 3.0) / 2.0, 1e-12);
   double offset = 0.2, yaw = 3.1, level[2] = {0.0, 0.0}, gain = 2.0;
-  MagHeadingResidualTilted{-3.0, 0.05}(&yaw, &offset, level, &gain,
+  MagHeadingResidualTilted{-3.0, 0.05}(&yaw, &offset, level, level, &gain,
                                        r);  // wrap(3.1 + 3.0 - 0.2) / 0.05
   EXPECT_NEAR(r[0], (5.9 - 2.0 * M_PI) / 0.05, 1e-9);
-  // Heading east (psi_mag 0, alpha = 90 deg): pitch 0.01 rad turns the reading by -k theta.
-  double pitched[2] = {0.01, 0.03}, east = 0.0, none = 0.0;
-  MagHeadingResidualTilted{0.0, 0.05}(&east, &none, pitched, &gain, r);
+  // Heading east (psi_mag 0, alpha = 90 deg): a road pitch of 0.01 rad (case pitch 0.03, mounting
+  // pitch 0.02) turns the reading by -k 0.01; roll does not matter heading east.
+  double pitched[2] = {0.03, 0.03}, mounted[2] = {0.02, -0.01}, east = 0.0, none = 0.0;
+  MagHeadingResidualTilted{0.0, 0.05}(&east, &none, pitched, mounted, &gain, r);
   EXPECT_NEAR(r[0], -(2.0 * 0.01) / 0.05, 1e-9);
   std::unique_ptr<ceres::CostFunction> motion(PlanarMotionResidual::Create(0.5, 0.1));
   testing::ExpectJacobiansMatchNumeric(*motion,
@@ -56,7 +57,7 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
       GpsPositionResidual::Create(0.25, Eigen::Vector2d(1.0, 3.0), 2.0));
   testing::ExpectJacobiansMatchNumeric(*gps, {{1.0, 2.0}, {1.1, 7.0}});
   std::unique_ptr<ceres::CostFunction> mag(MagHeadingResidualTilted::Create(-3.0, 0.05));
-  testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}, {0.01, -0.02}, {2.2}});
+  testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}, {0.01, -0.02}, {-0.015, 0.005}, {2.2}});
 }
 
 TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {

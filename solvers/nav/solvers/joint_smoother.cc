@@ -304,7 +304,8 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     if (std::isfinite(mag)) {
       problem.AddResidualBlock(MagHeadingResidualTilted::Create(mag, mag_sigma),
                                shared(mag_loss.get()), &result.yaw_enu_rad[i],
-                               &result.heading_offset_rad, tilt[i].data(), &mag_tilt_gain);
+                               &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
+                               &mag_tilt_gain);
       ++result.mag_factors;
     }
     if (stationary_at(i)) {

@@ -107,9 +107,11 @@ struct JointSmootherOptions {
   double lateral_bias_prior_sigma_mps2 = 0.5;
   double tilt_gyro_bias_prior_sigma_radps = 0.05;
   double gps_delay_prior_sigma_s = 1.0;
-  // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted (Boston: tan 66 deg).
-  double mag_tilt_gain_initial = 0.0;
-  double mag_tilt_gain_prior_sigma = 5.0;
+  // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted: 2 +- 2 spans the
+  // inclinations of most inhabited latitudes (Boston: tan 66 deg = 2.25); a flat drive leaves k
+  // near its prior (it only matters on tilted roads), a hilly one determines it.
+  double mag_tilt_gain_initial = 2.0;
+  double mag_tilt_gain_prior_sigma = 2.0;
   // Covariances after the solve: every global, and the position at every stride-th keyframe
   // (0: no positions). Off for repeated solves (outage metrics, sweeps).
   bool compute_covariance = true;

@@ -56,22 +56,28 @@ struct GpsPositionResidual {
 };
 
 // Magnetic heading with an estimated offset (declination + mounting yaw) and the tilt error of a
-// 2D (level-car) calibration: a case pitched by theta and rolled by phi adds the vertical field
+// 2D calibration: a case pitched by theta and rolled by phi adds the vertical field
 // m_up = -H tan(I) to the horizontal axes (m_x += theta m_up, m_y += phi m_up), which turns
 // psi_mag = atan2(m_x, m_y) by -k (theta sin(alpha) - phi cos(alpha)), alpha = pi/2 - psi_mag the
-// field's angle in the case and k = tan(I) (estimated, the "magnetic tilt gain"):
-//   r = wrap(psi - (psi_mag + offset) - k (theta sin(alpha) - phi cos(alpha))) / sigma
+// field's angle in the case and k = tan(I) (estimated, the "magnetic tilt gain"). The circles
+// were driven on level ground with the same mounting tilt m, whose leak the calibration's centre
+// absorbed, so only the road's part (theta, phi) - m turns the heading:
+//   r = wrap(psi - (psi_mag + offset) - k ((theta - m_theta) sin(alpha) - (phi - m_phi)
+//   cos(alpha)))
+//       / sigma
 // dimensionless; angles [rad], sigma [rad].
 struct MagHeadingResidualTilted {
   template <typename T>
-  bool operator()(const T* yaw, const T* offset, const T* tilt, const T* gain, T* residual) const {
+  bool operator()(const T* yaw, const T* offset, const T* tilt, const T* mount, const T* gain,
+                  T* residual) const {
     const double alpha = M_PI / 2.0 - mag_yaw_rad;
-    const T tilt_error = gain[0] * (tilt[0] * std::sin(alpha) - tilt[1] * std::cos(alpha));
+    const T tilt_error =
+        gain[0] * ((tilt[0] - mount[0]) * std::sin(alpha) - (tilt[1] - mount[1]) * std::cos(alpha));
     residual[0] = NormalizeAngle(yaw[0] - T(mag_yaw_rad) - offset[0] - tilt_error) / T(sigma_rad);
     return true;
   }
   static ceres::CostFunction* Create(double mag_yaw_rad, double sigma_rad) {
-    return new ceres::AutoDiffCostFunction<MagHeadingResidualTilted, 1, 1, 1, 2, 1>(
+    return new ceres::AutoDiffCostFunction<MagHeadingResidualTilted, 1, 1, 1, 2, 2, 1>(
         new MagHeadingResidualTilted{mag_yaw_rad, sigma_rad});
   }
   double mag_yaw_rad;
@@ -86,9 +92,9 @@ struct MagHeadingResidualTilted {
 
 // Forward accelerometer with gravity leakage, lever arm and mounting yaw between keyframes:
 //   a_x = dv/dt + g sin(theta) - omega^2 x_c + mu omega v + b_a          (specific force)
-//   r = (v1 - v0 - (S_x - b_a T - g sin(theta_m) T + x_c W2 - mu (G / T - b_g) vbar T)) / sigma
+//   r = (v1 - v0 - (S_x - b_a T - g sin(thetabar) T + x_c W2 - mu (G / T - b_g) vbar T)) / sigma
 // S_x = sum a_x dt [m/s], G = sum omega_z dt [rad], W2 = sum omega_z^2 dt [rad^2/s] (raw gyro),
-// theta_m = (theta0 + theta1) / 2, vbar = (v0 + v1) / 2, T [s]; sigma = q_a sqrt(T) [m/s].
+// thetabar = (theta0 + theta1) / 2, vbar = (v0 + v1) / 2, T [s]; sigma = q_a sqrt(T) [m/s].
 struct ForwardAccelResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, const T* accel_bias, const T* gyro_bias, const T* tilt0,
@@ -122,9 +128,9 @@ struct ForwardAccelResidual {
 // Lateral accelerometer (the lab report's y_obs = omega Xdot + omegadot x_c, with bias, roll and
 // mounting yaw):
 //   a_y = omega v + omegadot x_c + g sin(phi) - mu dv/dt + b_y
-//   r = (S_y - ((G / T - b_g) vbar T + x_c dW + g sin(phi_m) T - mu (v1 - v0) + b_y T)) / sigma
+//   r = (S_y - ((G / T - b_g) vbar T + x_c dW + g sin(phibar) T - mu (v1 - v0) + b_y T)) / sigma
 // S_y = sum a_y dt [m/s], dW = omega(t1) - omega(t0) [rad/s] (the integral of omegadot, from the
-// gyro smoothed about each keyframe), phi_m = (phi0 + phi1) / 2; sigma = q_y sqrt(T) [m/s].
+// gyro smoothed about each keyframe), phibar = (phi0 + phi1) / 2; sigma = q_y sqrt(T) [m/s].
 struct LateralAccelResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, const T* gyro_bias, const T* tilt0, const T* tilt1,
@@ -156,7 +162,7 @@ struct LateralAccelResidual {
 
 // Tilt kinematics between keyframes from the gyro's x and y axes (small angles; FLU body rates
 // omega = (phidot - psidot sin(-theta), -thetadot + psidot phi, ...)):
-//   theta1 - theta0 = -(X_y - b_y T) + phi_m G,   phi1 - phi0 = (X_x - b_x T) - theta_m G
+//   theta1 - theta0 = -(X_y - b_y T) + phibar G,   phi1 - phi0 = (X_x - b_x T) - thetabar G
 //   r = (theta1 - theta0 - ..., phi1 - phi0 - ...) / sigma      [2, dimensionless]
 // X_x, X_y = sum omega_{x,y} dt [rad], G = sum omega_z dt [rad], b = (b_x, b_y) global gyro bias
 // [rad/s]; sigma = q_t sqrt(T) [rad], q_t [rad/s/sqrt(Hz)].
