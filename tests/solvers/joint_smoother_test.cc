@@ -246,6 +246,8 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   JointSmootherOptions options = Options(c);
   options.outages = {{300.0, 360.0}};
   options.gps_mode = GpsMode::kOutages;
+  options.estimate_mag_tilt_gain = true;
+  options.mag_tilt_gain_initial = 2.0;  // mid-latitude guess; the truth is tan(66 deg)
   // WHEN smoothing with a 60 s GPS outage
   const JointSmootherResult result = SmoothDrive(c.input, options);
   ASSERT_TRUE(result.covariance_message.empty()) << result.covariance_message;
@@ -260,6 +262,7 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   EXPECT_LE(x_c.ci95_low, k.lever_arm_m.x());
   EXPECT_GE(x_c.ci95_high, k.lever_arm_m.x());
   EXPECT_NEAR(result.gps_latency_s, k.gps_latency_s, 0.05);
+  EXPECT_NEAR(result.mag_tilt_gain, std::tan(66.0 * kDeg), 0.2);
   // ... the case pitch follows the road grade (after removing the mean, which the forward
   // accelerometer bias shares) within 0.25 deg RMS
   double mean_error = 0.0, sum = 0.0;

@@ -354,10 +354,13 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
         nullptr, tilt_gyro_bias.data());
   }
   // The tilt gain needs the tilt and a heading reference other than the magnetometer (GPS).
-  const bool gain_on = tilt_on && result.mag_factors > 0 && result.gps_factors > 0;
+  const bool gain_on =
+      options.estimate_mag_tilt_gain && tilt_on && result.mag_factors > 0 && result.gps_factors > 0;
   if (result.mag_factors > 0) {
     prior1(&mag_tilt_gain, options.mag_tilt_gain_initial, options.mag_tilt_gain_prior_sigma);
     if (!gain_on) problem.SetParameterBlockConstant(&mag_tilt_gain);
+    // Without tilt states the mounting tilt would only act as a magnetometer correction.
+    if (!tilt_on) problem.SetParameterBlockConstant(mount_tilt.data());
   }
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);

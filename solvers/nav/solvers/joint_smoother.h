@@ -45,7 +45,7 @@ namespace nav::solvers {
 
 inline SolverSettings JointSolverSettings() {
   SolverSettings settings;
-  settings.function_tolerance = 1e-6;
+  settings.function_tolerance = 1e-5;
   return settings;
 }
 
@@ -107,18 +107,23 @@ struct JointSmootherOptions {
   double lateral_bias_prior_sigma_mps2 = 0.5;
   double tilt_gyro_bias_prior_sigma_radps = 0.05;
   double gps_delay_prior_sigma_s = 1.0;
-  // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted: 2 +- 2 spans the
-  // inclinations of most inhabited latitudes (Boston: tan 66 deg = 2.25); a flat drive leaves k
-  // near its prior (it only matters on tilted roads), a hilly one determines it.
-  double mag_tilt_gain_initial = 2.0;
-  double mag_tilt_gain_prior_sigma = 2.0;
+  // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted. Default: held at
+  // tan(66 deg) = 2.25, Boston's inclination (the lab's data and the simulator's default); set
+  // tan(I) of a world magnetic model elsewhere, 0 switches the tilt correction off. Estimating it
+  // (prior k +- sigma) works with a good calibration on hilly roads (2.27 for 2.25) but is not
+  // the default: with a poor calibration k grows (22 on a flat drive calibrated by a plain circle
+  // fit) to turn the calibration's heading errors into tilt, and the solve needs 3x the
+  // iterations.
+  bool estimate_mag_tilt_gain = false;
+  double mag_tilt_gain_initial = 2.2460367739;  // tan(66 deg)
+  double mag_tilt_gain_prior_sigma = 0.5;
   // Covariances after the solve: every global, and the position at every stride-th keyframe
   // (0: no positions). Off for repeated solves (outage metrics, sweeps).
   bool compute_covariance = true;
   int position_covariance_stride = 25;  // 5 s at 5 Hz keyframes
   std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
-  // Sparse normal Cholesky; a relative cost change of 1e-6 ends the solve (the last iterations
-  // of a 1e-10 tolerance move positions by well under a millimetre and cost half the time).
+  // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
+  // of a smaller tolerance move positions by well under a millimetre and cost half the time).
   SolverSettings solver = JointSolverSettings();
 };
 
