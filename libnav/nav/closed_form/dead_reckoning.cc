@@ -13,16 +13,24 @@ void LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps,
   LateralResult& out = *out_ptr;
   const std::size_t n = imu.size();
   out.omega_xdot_mps2.resize(n);
+  if (n < 2) {
+    out.omega_dot_radps2.assign(n, kNaN);  // as signal::Gradient
+  } else {
+    out.omega_dot_radps2.resize(n);
+  }
   double sum2 = 0.0;
   std::size_t count = 0;
+  // One pass: omega Xdot, d omega / dt (signal::GradientAt) and the RMS of y_obs - omega Xdot.
   for (std::size_t k = 0; k < n; ++k) {
+    if (n >= 2) {
+      out.omega_dot_radps2[k] = signal::GradientAt(imu.t_s.data(), imu.gyro_z_radps.data(), n, k);
+    }
     out.omega_xdot_mps2[k] = imu.gyro_z_radps[k] * speed_mps[k];
     const double difference = imu.accel_y_mps2[k] - out.omega_xdot_mps2[k];
     if (!std::isfinite(difference)) continue;
     sum2 += difference * difference;
     ++count;
   }
-  signal::Gradient(imu.t_s, imu.gyro_z_radps, &out.omega_dot_radps2);
   out.rms_difference_mps2 = count ? std::sqrt(sum2 / static_cast<double>(count)) : kNaN;
 }
 
@@ -38,6 +46,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
   out.least_squares_m = kNaN;
   const std::size_t n = imu.size();
   out.x_c_samples_m.resize(n);
+  out.median_scratch_m.clear();
   out.count = 0;
   double num = 0.0, den = 0.0, sum = 0.0, sum2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -51,6 +60,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
     const double xc = r / wdot;  // x_c = (y_obs - omega Xdot) / omegadot
     if (!std::isfinite(xc)) continue;
     out.x_c_samples_m[k] = xc;
+    out.median_scratch_m.push_back(xc);  // the finite values, for the median
     sum += xc;
     sum2 += xc * xc;
     ++out.count;
@@ -59,7 +69,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
   out.std_m =
       std::sqrt(std::max(0.0, sum2 / static_cast<double>(out.count) - out.x_c_m * out.x_c_m));
   if (out.count == 0) out.x_c_m = out.std_m = kNaN;
-  out.median_m = signal::Median(out.x_c_samples_m);
+  out.median_m = signal::PercentileOfFiniteInPlace(&out.median_scratch_m, 50.0);
   if (den > 0.0) out.least_squares_m = num / den;
 }
 

@@ -35,6 +35,9 @@ struct LeverArmResult {
   double median_m = kNaN;         // a robust alternative
   double least_squares_m = kNaN;  // sum(omegadot r) / sum(omegadot^2): the LS fit of the same model
   std::vector<double> x_c_samples_m;  // per IMU sample (NaN where not used)
+  // LeverArm's buffer of the finite x_c values for the median (kept so a reused result allocates
+  // nothing); its order after the selection is unspecified.
+  std::vector<double> median_scratch_m;
 };
 LeverArmResult LeverArm(const ImuArrays& imu, const LateralResult& lateral,
                         const LeverArmOptions& options);

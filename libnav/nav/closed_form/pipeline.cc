@@ -123,8 +123,11 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
          "the driving recording has no magnetometer: the complementary filter uses the gyro only");
   }
   r->has_onboard = imu.HasOnboard();
-  r->onboard_yaw_rad.assign(imu.onboard_yaw_enu_rad.begin(), imu.onboard_yaw_enu_rad.end());
-  signal::UnwrapInPlace(r->onboard_yaw_rad);
+  r->onboard_yaw_rad.resize(n);
+  signal::Unwrapper onboard_unwrapper;  // copy and unwrap in one pass
+  for (std::size_t k = 0; k < n; ++k) {
+    r->onboard_yaw_rad[k] = onboard_unwrapper.Next(imu.onboard_yaw_enu_rad[k]);
+  }
   r->initial_yaw_rad = 0.0;
   if (o.initial_yaw == InitialYawSource::kMagnetometer) {
     const std::vector<double>& source =

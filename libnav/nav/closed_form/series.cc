@@ -34,6 +34,7 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
                                           &out.onboard_yaw_enu_rad,
                                           &out.onboard_pitch_rad};
   for (std::vector<double>* column : columns) column->resize(n);
+  out.interval_scratch_s.resize(n > 0 ? n - 1 : 0);
   // Raw pointers: stores through them cannot alias the vectors' own pointers, so the loop keeps
   // them in registers.
   double* const t = out.t_s.data();
@@ -46,6 +47,7 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
   double* const my = out.mag_y_tesla.data();
   double* const yaw = out.onboard_yaw_enu_rad.data();
   double* const pitch = out.onboard_pitch_rad.data();
+  double* const dt = out.interval_scratch_s.data();
   std::size_t k = 0;
   TimeNs last_ns = 0;
   for (const ImuSample& s : imu.samples) {
@@ -61,10 +63,12 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
     my[k] = s.mag_tesla.y();
     yaw[k] = s.onboard.yaw_enu_rad;
     pitch[k] = s.onboard.pitch_rad;
+    if (k > 0) dt[k - 1] = t[k] - t[k - 1];  // the intervals of the median, in the same pass
     ++k;
   }
   for (std::vector<double>* column : columns) column->resize(k);
-  out.median_dt_s = signal::MedianInterval(out.t_s);
+  out.interval_scratch_s.resize(k > 0 ? k - 1 : 0);
+  out.median_dt_s = signal::MedianOfIntervalsInPlace(&out.interval_scratch_s);
 }
 
 ImuArrays ExtractImu(const ImuSeries& imu, TimeNs t0_ns) {

@@ -19,6 +19,9 @@ struct ImuArrays {
   std::vector<double> onboard_yaw_enu_rad;       // NaN where the log has none
   std::vector<double> onboard_pitch_rad;
   double median_dt_s = 0.0;  // median sample interval, set by ExtractImu (0: unknown)
+  // ExtractImu's buffer of the sample intervals for the median (kept so a reused ImuArrays
+  // allocates nothing); its order after the selection is unspecified.
+  std::vector<double> interval_scratch_s;
   std::size_t size() const { return t_s.size(); }
   bool HasMag() const;      // any finite magnetometer sample
   bool HasOnboard() const;  // any finite onboard yaw

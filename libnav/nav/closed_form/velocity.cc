@@ -37,8 +37,6 @@ void DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocit
     half = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::lround(0.5 * options.window_s / dt)));
   }
-  signal::MovingStdDev(imu.accel_x_mps2, half, &out.accel_std_mps2);
-  signal::MovingStdDev(imu.gyro_norm_radps, half, &out.gyro_std_radps);
   out.used_gps = options.use_gps && gps_velocity != nullptr && gps_velocity->t_s.size() >= 2;
   if (out.used_gps) {
     // Median of 3 first: one jittery or outlier fix must not break a stop into pieces.
@@ -47,10 +45,29 @@ void DetectStationary(const ImuArrays& imu, const GpsVelocityResult* gps_velocit
   } else {
     out.gps_speed_mps.assign(n, kNaN);
   }
+  // One pass: both moving standard deviations (signal::MovingStdDev's running sums, in lockstep)
+  // and the per-sample decision.
+  out.accel_std_mps2.resize(n);
+  out.gyro_std_radps.resize(n);
   out.stationary.resize(n);
+  signal::RunningMoments accel(imu.accel_x_mps2.data(), n), gyro(imu.gyro_norm_radps.data(), n);
+  std::size_t lo = 0, hi = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const bool quiet = out.accel_std_mps2[k] < options.accel_std_threshold_mps2 &&
-                       out.gyro_std_radps[k] < options.gyro_std_threshold_radps;
+    signal::SlideCentredWindow(
+        k, n, half, &lo, &hi,
+        [&](std::size_t i) {
+          accel.Add(i);
+          gyro.Add(i);
+        },
+        [&](std::size_t i) {
+          accel.Remove(i);
+          gyro.Remove(i);
+        });
+    const double accel_std = accel.StdDev(), gyro_std = gyro.StdDev();
+    out.accel_std_mps2[k] = accel_std;
+    out.gyro_std_radps[k] = gyro_std;
+    const bool quiet =
+        accel_std < options.accel_std_threshold_mps2 && gyro_std < options.gyro_std_threshold_radps;
     const double v = out.gps_speed_mps[k];
     const bool gps_agrees = !std::isfinite(v) || v < options.gps_speed_threshold_mps;
     out.stationary[k] = quiet && gps_agrees;
@@ -128,11 +145,20 @@ void ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
   out.mean_pitch_rad = MeanPitch(imu, stationary, options.pitch_source, &out.pitch_from_onboard);
   const double cos_pitch = std::cos(out.mean_pitch_rad);
   out.accel_aligned_mps2.resize(n);
+  out.speed_raw_mps.resize(n);
+  // One pass: a_x cos(mean pitch) and its trapezoid integral (signal::CumulativeTrapezoid from 0).
+  double v_raw = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    out.accel_aligned_mps2[k] = imu.accel_x_mps2[k] * cos_pitch;  // a_x cos(mean pitch)
+    const double a = imu.accel_x_mps2[k] * cos_pitch;
+    out.accel_aligned_mps2[k] = a;
+    if (k > 0) {
+      const double increment =
+          signal::TrapezoidIncrement(out.accel_aligned_mps2[k - 1], a, imu.t_s[k] - imu.t_s[k - 1]);
+      if (std::isfinite(increment)) v_raw += increment;
+    }
+    out.speed_raw_mps[k] = v_raw;
   }
   out.accel_offset_mps2 = AccelOffset(out.accel_aligned_mps2, stationary, options.offset_source);
-  signal::CumulativeTrapezoid(imu.t_s, out.accel_aligned_mps2, 0.0, &out.speed_raw_mps);
 
   out.accel_corrected_mps2.resize(n);
   out.speed_offset_mps.resize(n);
@@ -160,11 +186,13 @@ void ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
     out.accel_corrected_mps2[k] = a;
     if (k > 0) {
       const double dt = imu.t_s[k] - imu.t_s[k - 1];
-      v_offset_only += 0.5 * (offset_removed(k - 1) + offset_removed(k)) * dt;
-      v_integrated += 0.5 * (out.accel_corrected_mps2[k - 1] + a) * dt;  // trapezoid
+      v_offset_only += signal::TrapezoidIncrement(offset_removed(k - 1), offset_removed(k), dt);
+      v_integrated += signal::TrapezoidIncrement(out.accel_corrected_mps2[k - 1], a, dt);
     }
     out.speed_offset_mps[k] = v_offset_only;
     out.speed_mps[k] = v_integrated - speed_offset;
+    // Negative speed is clamped to 0 once a sample is final: at once outside the windows, at the
+    // window's end (after its drift is removed) inside one.
     if (w < windows.size() && k + 1 == windows[w].end) {
       if (options.remove_window_velocity) {
         // The car is at rest: the mean speed over the window is drift; remove it from here on.
@@ -175,11 +203,15 @@ void ForwardVelocity(const ImuArrays& imu, const StationaryResult& stationary,
         for (std::size_t j = windows[w].begin; j < windows[w].end; ++j) out.speed_mps[j] -= drift;
         out.window_speed_offset_mps.push_back(drift);
       }
+      if (options.clamp_negative) {
+        for (std::size_t j = windows[w].begin; j < windows[w].end; ++j) {
+          out.speed_mps[j] = std::max(0.0, out.speed_mps[j]);
+        }
+      }
       ++w;
+    } else if (options.clamp_negative && !(w < windows.size() && k >= windows[w].begin)) {
+      out.speed_mps[k] = std::max(0.0, out.speed_mps[k]);
     }
-  }
-  if (options.clamp_negative) {
-    for (double& v : out.speed_mps) v = std::max(0.0, v);
   }
 }
 

@@ -27,7 +27,7 @@ void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<doubl
   double sum = initial;
   out[0] = sum;
   for (std::size_t k = 1; k < y.size(); ++k) {
-    const double increment = 0.5 * (y[k - 1] + y[k]) * (t_s[k] - t_s[k - 1]);
+    const double increment = TrapezoidIncrement(y[k - 1], y[k], t_s[k] - t_s[k - 1]);
     if (std::isfinite(increment)) sum += increment;
     out[k] = sum;
   }
@@ -49,15 +49,7 @@ void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
     return;
   }
   out.resize(n);
-  out[0] = (y[1] - y[0]) / (t_s[1] - t_s[0]);
-  out[n - 1] = (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
-  for (std::size_t k = 1; k + 1 < n; ++k) {
-    // Second-order accurate for uneven spacing (as numpy.gradient).
-    const double h1 = t_s[k] - t_s[k - 1];
-    const double h2 = t_s[k + 1] - t_s[k];
-    out[k] = (h1 * h1 * y[k + 1] - h2 * h2 * y[k - 1] + (h2 * h2 - h1 * h1) * y[k]) /
-             (h1 * h2 * (h1 + h2));
-  }
+  for (std::size_t k = 0; k < n; ++k) out[k] = GradientAt(t_s.data(), y.data(), n, k);
 }
 
 std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y) {
@@ -143,40 +135,33 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& t_s, const std
 
 double TimeConstantFromCutoff(double cutoff_hz) { return 1.0 / (2.0 * kPi * cutoff_hz); }
 
-void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
-                  std::vector<double>* out_ptr) {
-  std::vector<double>& out = *out_ptr;
-  // Running sums of x and x^2 over [k - h, k + h]: var = E[x^2] - E[x]^2 (values are centred on
-  // the first finite sample to keep the subtraction well conditioned).
-  const std::size_t n = x.size();
-  out.assign(n, kNaN);
-  double centre = 0.0;
-  for (double v : x) {
-    if (std::isfinite(v)) {
-      centre = v;
+RunningMoments::RunningMoments(const double* x, std::size_t n) : x_(x) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isfinite(x[i])) {
+      centre_ = x[i];
       break;
     }
   }
-  double sum = 0.0, sum2 = 0.0;
-  std::size_t count = 0;
-  auto add = [&](std::size_t i, int sign) {
-    const double v = x[i] - centre;
-    if (!std::isfinite(v)) return;
-    sum += sign * v;
-    sum2 += sign * v * v;
-    count = sign > 0 ? count + 1 : count - 1;
-  };
-  std::size_t hi = 0;  // one past the last index in the window
-  std::size_t lo = 0;  // first index in the window
+}
+
+double RunningMoments::StdDev() const {
+  if (count_ <= 1) return kNaN;
+  const double mean = sum_ / static_cast<double>(count_);
+  return std::sqrt(std::max(0.0, sum2_ / static_cast<double>(count_) - mean * mean));
+}
+
+void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
+                  std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
+  const std::size_t n = x.size();
+  out.resize(n);
+  RunningMoments moments(x.data(), n);
+  std::size_t lo = 0, hi = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t want_hi = std::min(n, k + half_window + 1);
-    while (hi < want_hi) add(hi++, +1);
-    const std::size_t want_lo = k > half_window ? k - half_window : 0;
-    while (lo < want_lo) add(lo++, -1);
-    if (count > 1) {
-      const double mean = sum / static_cast<double>(count);
-      out[k] = std::sqrt(std::max(0.0, sum2 / static_cast<double>(count) - mean * mean));
-    }
+    SlideCentredWindow(
+        k, n, half_window, &lo, &hi, [&](std::size_t i) { moments.Add(i); },
+        [&](std::size_t i) { moments.Remove(i); });
+    out[k] = moments.StdDev();
   }
 }
 
@@ -252,6 +237,11 @@ double Percentile(std::vector<double> values, double p) {
   values.erase(
       std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
       values.end());
+  return PercentileOfFiniteInPlace(&values, p);
+}
+
+double PercentileOfFiniteInPlace(std::vector<double>* values_ptr, double p) {
+  std::vector<double>& values = *values_ptr;
   if (values.empty()) return kNaN;
   // Selection instead of a full sort: O(n).
   const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
@@ -274,6 +264,12 @@ double MedianInterval(const std::vector<double>& t_s) {
   if (t_s.size() < 2) return 0.0;
   std::vector<double> dt(t_s.size() - 1);
   for (std::size_t k = 1; k < t_s.size(); ++k) dt[k - 1] = t_s[k] - t_s[k - 1];
+  return MedianOfIntervalsInPlace(&dt);
+}
+
+double MedianOfIntervalsInPlace(std::vector<double>* intervals) {
+  std::vector<double>& dt = *intervals;
+  if (dt.empty()) return 0.0;
   // Median by selection (times are finite: no NaN filtering needed); even count: mean of the two
   // middle values, as numpy.median.
   const std::size_t mid = dt.size() / 2;

@@ -3,6 +3,8 @@
 // seconds; every function makes one pass and allocates its output once.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -39,6 +41,10 @@ class Unwrapper {
   double previous_out_ = 0.0;
 };
 
+// One trapezoid step: (y0 + y1) / 2 * dt (the increment of CumulativeTrapezoid, for loops that
+// integrate as they go).
+inline double TrapezoidIncrement(double y0, double y1, double dt) { return 0.5 * (y0 + y1) * dt; }
+
 // Cumulative trapezoid integral: out[0] = initial, out[k] = out[k-1] + (y[k-1] + y[k])/2 *
 // (t[k] - t[k-1]). A non-finite y contributes nothing to the intervals it bounds.
 std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
@@ -48,6 +54,16 @@ void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<doubl
                          double initial, std::vector<double>* out);
 
 // Derivative by central differences (numpy.gradient with irregular spacing: one-sided at the ends).
+// GradientAt is sample k of it (n >= 2), for loops that compute it as they go.
+inline double GradientAt(const double* t_s, const double* y, std::size_t n, std::size_t k) {
+  if (k == 0) return (y[1] - y[0]) / (t_s[1] - t_s[0]);
+  if (k + 1 == n) return (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
+  // Second-order accurate for uneven spacing (as numpy.gradient).
+  const double h1 = t_s[k] - t_s[k - 1];
+  const double h2 = t_s[k + 1] - t_s[k];
+  return (h1 * h1 * y[k + 1] - h2 * h2 * y[k - 1] + (h2 * h2 - h1 * h1) * y[k]) /
+         (h1 * h2 * (h1 + h2));
+}
 std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y);
 void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
               std::vector<double>* out);
@@ -75,8 +91,48 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& t_s, const std
 // Time constant of a first-order filter with cutoff frequency fc [Hz]: tau = 1 / (2 pi fc).
 double TimeConstantFromCutoff(double cutoff_hz);
 
+// Running sums of x and x^2 over a sliding window of indices, for a moving standard deviation:
+//   var = E[(x - c)^2] - E[x - c]^2,
+// with the values centred on c = the series' first finite sample to keep the subtraction well
+// conditioned. Non-finite samples are left out of the sums. Several series can slide in lockstep
+// (one pass for several moving standard deviations).
+class RunningMoments {
+ public:
+  RunningMoments(const double* x, std::size_t n);
+  void Add(std::size_t i) { Update(i, +1); }
+  void Remove(std::size_t i) { Update(i, -1); }
+  // Over the samples in the window; NaN with fewer than two.
+  double StdDev() const;
+
+ private:
+  void Update(std::size_t i, int sign) {
+    const double v = x_[i] - centre_;
+    if (!std::isfinite(v)) return;
+    sum_ += sign * v;
+    sum2_ += sign * v * v;
+    count_ = sign > 0 ? count_ + 1 : count_ - 1;
+  }
+  const double* x_;
+  double centre_ = 0.0;
+  double sum_ = 0.0, sum2_ = 0.0;
+  std::size_t count_ = 0;
+};
+
+// The window of sample k of a centred moving window of `half_window` samples each side, clipped
+// at the ends: [k - h, k + h] as [lo, hi). Slides forward k = 0, 1, ..., calling add(i) for the
+// samples entering and remove(i) for those leaving (entering first).
+template <typename Add, typename Remove>
+void SlideCentredWindow(std::size_t k, std::size_t n, std::size_t half_window, std::size_t* lo,
+                        std::size_t* hi, Add add, Remove remove) {
+  const std::size_t want_hi = std::min(n, k + half_window + 1);
+  while (*hi < want_hi) add((*hi)++);
+  const std::size_t want_lo = k > half_window ? k - half_window : 0;
+  while (*lo < want_lo) remove((*lo)++);
+}
+
 // Standard deviation of x over a centred window of `half_window` samples each side (clipped at the
-// ends), by running sums: O(n). Non-finite samples are left out of the sums.
+// ends), by running sums (RunningMoments): O(n). NaN where the window has fewer than 2 finite
+// samples.
 std::vector<double> MovingStdDev(const std::vector<double>& x, std::size_t half_window);
 void MovingStdDev(const std::vector<double>& x, std::size_t half_window, std::vector<double>* out);
 
@@ -99,9 +155,14 @@ double Rms(const std::vector<double>& values);
 // Linear-interpolated percentile (numpy default), p in [0, 100].
 double Percentile(std::vector<double> values, double p);
 double Median(const std::vector<double>& values);
+// The same over values that are all finite, reordering them (no copy: for callers that gathered
+// the finite values into a buffer of their own). NaN when empty.
+double PercentileOfFiniteInPlace(std::vector<double>* values, double p);
 std::size_t CountFinite(const std::vector<double>& values);
 
 // Median interval of increasing times [s] (0 for fewer than two samples).
 double MedianInterval(const std::vector<double>& t_s);
+// The median of intervals dt[k] = t[k+1] - t[k] already computed into *intervals (reordered).
+double MedianOfIntervalsInPlace(std::vector<double>* intervals);
 
 }  // namespace nav::signal
