@@ -8,6 +8,21 @@
 
 namespace nav::closed_form {
 
+namespace {
+
+// sin and cos of one angle. glibc's sincos shares sin's and cos's argument reduction and
+// polynomials (the same results), computed once.
+inline void SinCos(double angle_rad, double* sin_out, double* cos_out) {
+#if defined(__GLIBC__)
+  ::sincos(angle_rad, sin_out, cos_out);
+#else
+  *sin_out = std::sin(angle_rad);
+  *cos_out = std::cos(angle_rad);
+#endif
+}
+
+}  // namespace
+
 void LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps,
                   LateralResult* out_ptr) {
   LateralResult& out = *out_ptr;
@@ -153,8 +168,10 @@ void DeadReckoning(const std::vector<double>& t_s, const std::vector<double>& ya
   out.north_m.resize(n);
   double e = 0.0, nn = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    out.ve_mps[k] = std::cos(yaw_enu_rad[k]) * speed_mps[k];  // Ve = cos(yaw) v
-    out.vn_mps[k] = std::sin(yaw_enu_rad[k]) * speed_mps[k];  // Vn = sin(yaw) v
+    double sin_yaw = 0.0, cos_yaw = 0.0;
+    SinCos(yaw_enu_rad[k], &sin_yaw, &cos_yaw);
+    out.ve_mps[k] = cos_yaw * speed_mps[k];  // Ve = cos(yaw) v
+    out.vn_mps[k] = sin_yaw * speed_mps[k];  // Vn = sin(yaw) v
     if (k > 0) {
       // Trapezoid, as signal::CumulativeTrapezoid (fused into this pass).
       const double dt = t_s[k] - t_s[k - 1];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "nav/core/drive.h"
 #include "nav/core/units.h"
@@ -240,16 +241,66 @@ double Percentile(std::vector<double> values, double p) {
   return PercentileOfFiniteInPlace(&values, p);
 }
 
+namespace {
+
+// Ranks r and r + 1 of [first, first + n) by std::nth_element.
+void SelectAdjacent(double* first, std::size_t n, std::size_t r, double* at_r, double* at_next) {
+  std::nth_element(first, first + r, first + n);
+  *at_r = first[r];
+  *at_next = r + 1 < n ? *std::min_element(first + r + 1, first + n) : *at_r;
+}
+
+// The order statistics of ranks r and r + 1 (0-based: the (r+1)-th and (r+2)-th smallest) of
+// non-empty values without NaN, reordering them: O(n). *at_next is the rank-r value when
+// r + 1 == n. Large inputs are first narrowed to a bracket of ranks estimated from a fixed sample
+// of the values (Floyd and Rivest's selection), so that std::nth_element runs on a few per cent of
+// them; the results are exactly those of std::nth_element on all of them.
+void AdjacentOrderStatistics(std::vector<double>* values_ptr, std::size_t r, double* at_r,
+                             double* at_next) {
+  std::vector<double>& v = *values_ptr;
+  const std::size_t n = v.size();
+  constexpr std::size_t kSample = 4096;
+  if (n >= 8 * kSample) {
+    // Sample every (n / kSample)-th value; the sample rank of the wanted quantile has a standard
+    // deviation of at most sqrt(kSample) / 2 = 32, so +-160 sample ranks (5 sigma) bracket it.
+    std::vector<double> sample(kSample);
+    for (std::size_t i = 0; i < kSample; ++i) sample[i] = v[i * (n / kSample)];
+    std::sort(sample.begin(), sample.end());
+    const double centre =
+        static_cast<double>(r) / static_cast<double>(n - 1) * static_cast<double>(kSample - 1);
+    constexpr double kMargin = 160.0;
+    const double lo_rank = std::floor(centre - kMargin), hi_rank = std::ceil(centre + kMargin);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    const double lo = lo_rank <= 0.0 ? -kInf : sample[static_cast<std::size_t>(lo_rank)];
+    const double hi = hi_rank >= static_cast<double>(kSample - 1)
+                          ? kInf
+                          : sample[static_cast<std::size_t>(hi_rank)];
+    // One pass: count the values below the bracket, move those inside it to the front.
+    std::size_t below = 0, inside = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = v[i];
+      below += x < lo ? 1 : 0;
+      if (x >= lo && x <= hi) std::swap(v[inside++], v[i]);
+    }
+    if (below <= r && r + 1 < below + inside) {  // both ranks inside the bracket
+      SelectAdjacent(v.data(), inside, r - below, at_r, at_next);
+      return;
+    }
+  }
+  SelectAdjacent(v.data(), n, r, at_r, at_next);  // small input, or the bracket missed
+}
+
+}  // namespace
+
 double PercentileOfFiniteInPlace(std::vector<double>* values_ptr, double p) {
   std::vector<double>& values = *values_ptr;
   if (values.empty()) return kNaN;
   // Selection instead of a full sort: O(n).
   const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
   const std::size_t below = static_cast<std::size_t>(std::floor(rank));
-  std::nth_element(values.begin(), values.begin() + below, values.end());
-  const double low = values[below];
+  double low = 0.0, high = 0.0;
+  AdjacentOrderStatistics(&values, below, &low, &high);
   if (below + 1 >= values.size()) return low;
-  const double high = *std::min_element(values.begin() + below + 1, values.end());
   return low + (high - low) * (rank - static_cast<double>(below));
 }
 
@@ -273,10 +324,14 @@ double MedianOfIntervalsInPlace(std::vector<double>* intervals) {
   // Median by selection (times are finite: no NaN filtering needed); even count: mean of the two
   // middle values, as numpy.median.
   const std::size_t mid = dt.size() / 2;
-  std::nth_element(dt.begin(), dt.begin() + mid, dt.end());
-  if (dt.size() % 2 == 1) return dt[mid];
-  const double below = *std::max_element(dt.begin(), dt.begin() + mid);
-  return 0.5 * (below + dt[mid]);
+  if (dt.size() % 2 == 1) {
+    double median = 0.0, next = 0.0;
+    AdjacentOrderStatistics(&dt, mid, &median, &next);
+    return median;
+  }
+  double below = 0.0, above = 0.0;
+  AdjacentOrderStatistics(&dt, mid - 1, &below, &above);
+  return 0.5 * (below + above);
 }
 
 }  // namespace nav::signal
