@@ -265,22 +265,34 @@ void AdjacentOrderStatistics(std::vector<double>* values_ptr, std::size_t r, dou
     // deviation of at most sqrt(kSample) / 2 = 32, so +-160 sample ranks (5 sigma) bracket it.
     std::vector<double> sample(kSample);
     for (std::size_t i = 0; i < kSample; ++i) sample[i] = v[i * (n / kSample)];
-    std::sort(sample.begin(), sample.end());
     const double centre =
         static_cast<double>(r) / static_cast<double>(n - 1) * static_cast<double>(kSample - 1);
     constexpr double kMargin = 160.0;
     const double lo_rank = std::floor(centre - kMargin), hi_rank = std::ceil(centre + kMargin);
     constexpr double kInf = std::numeric_limits<double>::infinity();
-    const double lo = lo_rank <= 0.0 ? -kInf : sample[static_cast<std::size_t>(lo_rank)];
-    const double hi = hi_rank >= static_cast<double>(kSample - 1)
-                          ? kInf
-                          : sample[static_cast<std::size_t>(hi_rank)];
-    // One pass: count the values below the bracket, move those inside it to the front.
+    double lo = -kInf, hi = kInf;
+    // The two sample order statistics by selection (the sample needs no full sort).
+    if (lo_rank > 0.0) {
+      const auto at = sample.begin() + static_cast<std::ptrdiff_t>(lo_rank);
+      std::nth_element(sample.begin(), at, sample.end());
+      lo = *at;
+    }
+    if (hi_rank < static_cast<double>(kSample - 1)) {
+      const auto at = sample.begin() + static_cast<std::ptrdiff_t>(hi_rank);
+      std::nth_element(sample.begin(), at, sample.end());
+      hi = *at;
+    }
+    // One pass: count the values below the bracket, move those inside it to the front. The swap
+    // is unconditional (branch-free): [0, inside) holds bracket values, [inside, i) the others.
     std::size_t below = 0, inside = 0;
+    double* const data = v.data();
     for (std::size_t i = 0; i < n; ++i) {
-      const double x = v[i];
+      const double x = data[i];
       below += x < lo ? 1 : 0;
-      if (x >= lo && x <= hi) std::swap(v[inside++], v[i]);
+      const std::size_t in = (x >= lo && x <= hi) ? 1 : 0;
+      data[i] = data[inside];
+      data[inside] = x;
+      inside += in;
     }
     if (below <= r && r + 1 < below + inside) {  // both ranks inside the bracket
       SelectAdjacent(v.data(), inside, r - below, at_r, at_next);
