@@ -16,9 +16,12 @@
 // resident set (writing "5" to /proc/self/clear_refs), then VmHWM of /proc/self/status is read
 // after the timed iterations: peak_rss_MB is the process' peak during the benchmark,
 // peak_extra_MB that minus the resident set before it (the stage's own working memory: inputs
-// prepared before the timed loop, e.g. the cached Drive, are not counted). Where clear_refs
-// cannot be written, peak_reset = 0 and the figures are the process' lifetime peak (getrusage).
+// prepared before the timed loop, e.g. the cached Drive, are not counted; malloc_trim first returns
+// freed heap memory, which the stage would otherwise reuse without raising the resident set).
+// Where clear_refs cannot be written, peak_reset = 0 and the figures are the process' lifetime
+// peak (getrusage).
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -81,6 +84,7 @@ long StatusKb(const std::string& field) {
 class PeakMemory {
  public:
   PeakMemory() {
+    malloc_trim(0);  // freed heap memory back to the system, so it is not reused unseen
     std::ofstream clear("/proc/self/clear_refs");
     clear << "5";  // resets VmHWM to the current VmRSS (Linux >= 4.0)
     clear.flush();
