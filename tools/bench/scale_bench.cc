@@ -541,11 +541,24 @@ nav::solvers::JointSmootherOptions JointOptions(const SolverInputs& in) {
   return options;
 }
 
-void RunJoint(benchmark::State& state, int size, const nav::solvers::SolverSettings* solver) {
+struct SolverChoice {
+  const char* name;
+  const char* linear_solver;
+  const char* backend;
+  int threads;
+};
+
+// choice: null for the defaults; else the smoother's default settings with this linear solver,
+// backend and thread count.
+void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   const SolverInputs& in = InputsOf(size);
   const nav::solvers::JointSmootherInput input = JointInput(in);
   nav::solvers::JointSmootherOptions options = JointOptions(in);
-  if (solver != nullptr) options.solver = *solver;
+  if (choice != nullptr) {
+    options.solver.linear_solver = choice->linear_solver;
+    options.solver.sparse_backend = choice->backend;
+    options.solver.threads = choice->threads;
+  }
   const PeakMemory peak;
   ceres::Solver::Summary summary;
   for (auto _ : state) {
@@ -564,12 +577,6 @@ void BM_JointSmoother(benchmark::State& state, int size) { RunJoint(state, size,
 // Linear-solver settings of the joint smoother (Ceres 2.1: the fill-reducing ordering is
 // CHOLMOD's / Eigen's AMD for sparse normal Cholesky; sparse Schur first eliminates an
 // independent set of parameter blocks found by Ceres).
-struct SolverChoice {
-  const char* name;
-  const char* linear_solver;
-  const char* backend;
-  int threads;
-};
 constexpr SolverChoice kSolverChoices[] = {
     {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse", 1},
     {"snc_suitesparse_t2", "sparse_normal_cholesky", "suite_sparse", 2},
@@ -580,11 +587,7 @@ constexpr SolverChoice kSolverChoices[] = {
 };
 
 void BM_JointSolver(benchmark::State& state, int size, const SolverChoice& choice) {
-  nav::solvers::SolverSettings settings;
-  settings.linear_solver = choice.linear_solver;
-  settings.sparse_backend = choice.backend;
-  settings.threads = choice.threads;
-  RunJoint(state, size, &settings);
+  RunJoint(state, size, &choice);
 }
 
 // ---- Sweep ---------------------------------------------------------------------------------
