@@ -576,14 +576,14 @@ void BM_JointSmoother(benchmark::State& state, int size) { RunJoint(state, size,
 
 // Linear-solver settings of the joint smoother (Ceres 2.1: the fill-reducing ordering is
 // CHOLMOD's / Eigen's AMD for sparse normal Cholesky; sparse Schur first eliminates an
-// independent set of parameter blocks found by Ceres).
+// independent set of parameter blocks found by Ceres). sparse_schur is not registered: on the
+// 1-hour drive it grew to 17.6 GB resident and the kernel killed it (out of memory)
+// (docs/benchmarks.md); dense solvers are out for 10^5 parameters.
 constexpr SolverChoice kSolverChoices[] = {
     {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse", 1},
     {"snc_suitesparse_t2", "sparse_normal_cholesky", "suite_sparse", 2},
     {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse", 1},
     {"snc_eigen_t2", "sparse_normal_cholesky", "eigen_sparse", 2},
-    {"schur_suitesparse_t1", "sparse_schur", "suite_sparse", 1},
-    {"schur_eigen_t1", "sparse_schur", "eigen_sparse", 1},
 };
 
 void BM_JointSolver(benchmark::State& state, int size, const SolverChoice& choice) {
