@@ -145,12 +145,6 @@ RunningMoments::RunningMoments(const double* x, std::size_t n) : x_(x) {
   }
 }
 
-double RunningMoments::StdDev() const {
-  if (count_ <= 1) return kNaN;
-  const double mean = sum_ / static_cast<double>(count_);
-  return std::sqrt(std::max(0.0, sum2_ / static_cast<double>(count_) - mean * mean));
-}
-
 void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
                   std::vector<double>* out_ptr) {
   std::vector<double>& out = *out_ptr;

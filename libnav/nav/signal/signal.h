@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace nav::signal {
@@ -101,8 +102,13 @@ class RunningMoments {
   RunningMoments(const double* x, std::size_t n);
   void Add(std::size_t i) { Update(i, +1); }
   void Remove(std::size_t i) { Update(i, -1); }
-  // Over the samples in the window; NaN with fewer than two.
-  double StdDev() const;
+  // Over the samples in the window; NaN with fewer than two. (Inline: called once a sample in the
+  // pipeline's hot loops.)
+  double StdDev() const {
+    if (count_ <= 1) return std::numeric_limits<double>::quiet_NaN();
+    const double mean = sum_ / static_cast<double>(count_);
+    return std::sqrt(std::max(0.0, sum2_ / static_cast<double>(count_) - mean * mean));
+  }
 
  private:
   void Update(std::size_t i, int sign) {
