@@ -8,21 +8,44 @@
 
 namespace nav::closed_form {
 
+namespace {
+
+// sin and cos of one angle. glibc's sincos shares sin's and cos's argument reduction and
+// polynomials (the same results), computed once.
+inline void SinCos(double angle_rad, double* sin_out, double* cos_out) {
+#if defined(__GLIBC__)
+  ::sincos(angle_rad, sin_out, cos_out);
+#else
+  *sin_out = std::sin(angle_rad);
+  *cos_out = std::cos(angle_rad);
+#endif
+}
+
+}  // namespace
+
 void LateralCheck(const ImuArrays& imu, const std::vector<double>& speed_mps,
                   LateralResult* out_ptr) {
   LateralResult& out = *out_ptr;
   const std::size_t n = imu.size();
   out.omega_xdot_mps2.resize(n);
+  if (n < 2) {
+    out.omega_dot_radps2.assign(n, kNaN);  // as signal::Gradient
+  } else {
+    out.omega_dot_radps2.resize(n);
+  }
   double sum2 = 0.0;
   std::size_t count = 0;
+  // One pass: omega Xdot, d omega / dt (signal::GradientAt) and the RMS of y_obs - omega Xdot.
   for (std::size_t k = 0; k < n; ++k) {
+    if (n >= 2) {
+      out.omega_dot_radps2[k] = signal::GradientAt(imu.t_s.data(), imu.gyro_z_radps.data(), n, k);
+    }
     out.omega_xdot_mps2[k] = imu.gyro_z_radps[k] * speed_mps[k];
     const double difference = imu.accel_y_mps2[k] - out.omega_xdot_mps2[k];
     if (!std::isfinite(difference)) continue;
     sum2 += difference * difference;
     ++count;
   }
-  signal::Gradient(imu.t_s, imu.gyro_z_radps, &out.omega_dot_radps2);
   out.rms_difference_mps2 = count ? std::sqrt(sum2 / static_cast<double>(count)) : kNaN;
 }
 
@@ -38,6 +61,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
   out.least_squares_m = kNaN;
   const std::size_t n = imu.size();
   out.x_c_samples_m.resize(n);
+  out.median_scratch_m.clear();
   out.count = 0;
   double num = 0.0, den = 0.0, sum = 0.0, sum2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -51,6 +75,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
     const double xc = r / wdot;  // x_c = (y_obs - omega Xdot) / omegadot
     if (!std::isfinite(xc)) continue;
     out.x_c_samples_m[k] = xc;
+    out.median_scratch_m.push_back(xc);  // the finite values, for the median
     sum += xc;
     sum2 += xc * xc;
     ++out.count;
@@ -59,7 +84,7 @@ void LeverArm(const ImuArrays& imu, const LateralResult& lateral, const LeverArm
   out.std_m =
       std::sqrt(std::max(0.0, sum2 / static_cast<double>(out.count) - out.x_c_m * out.x_c_m));
   if (out.count == 0) out.x_c_m = out.std_m = kNaN;
-  out.median_m = signal::Median(out.x_c_samples_m);
+  out.median_m = signal::PercentileOfFiniteInPlace(&out.median_scratch_m, 50.0);
   if (den > 0.0) out.least_squares_m = num / den;
 }
 
@@ -143,8 +168,10 @@ void DeadReckoning(const std::vector<double>& t_s, const std::vector<double>& ya
   out.north_m.resize(n);
   double e = 0.0, nn = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    out.ve_mps[k] = std::cos(yaw_enu_rad[k]) * speed_mps[k];  // Ve = cos(yaw) v
-    out.vn_mps[k] = std::sin(yaw_enu_rad[k]) * speed_mps[k];  // Vn = sin(yaw) v
+    double sin_yaw = 0.0, cos_yaw = 0.0;
+    SinCos(yaw_enu_rad[k], &sin_yaw, &cos_yaw);
+    out.ve_mps[k] = cos_yaw * speed_mps[k];  // Ve = cos(yaw) v
+    out.vn_mps[k] = sin_yaw * speed_mps[k];  // Vn = sin(yaw) v
     if (k > 0) {
       // Trapezoid, as signal::CumulativeTrapezoid (fused into this pass).
       const double dt = t_s[k] - t_s[k - 1];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "nav/core/drive.h"
 #include "nav/core/units.h"
@@ -27,7 +28,7 @@ void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<doubl
   double sum = initial;
   out[0] = sum;
   for (std::size_t k = 1; k < y.size(); ++k) {
-    const double increment = 0.5 * (y[k - 1] + y[k]) * (t_s[k] - t_s[k - 1]);
+    const double increment = TrapezoidIncrement(y[k - 1], y[k], t_s[k] - t_s[k - 1]);
     if (std::isfinite(increment)) sum += increment;
     out[k] = sum;
   }
@@ -49,15 +50,7 @@ void Gradient(const std::vector<double>& t_s, const std::vector<double>& y,
     return;
   }
   out.resize(n);
-  out[0] = (y[1] - y[0]) / (t_s[1] - t_s[0]);
-  out[n - 1] = (y[n - 1] - y[n - 2]) / (t_s[n - 1] - t_s[n - 2]);
-  for (std::size_t k = 1; k + 1 < n; ++k) {
-    // Second-order accurate for uneven spacing (as numpy.gradient).
-    const double h1 = t_s[k] - t_s[k - 1];
-    const double h2 = t_s[k + 1] - t_s[k];
-    out[k] = (h1 * h1 * y[k + 1] - h2 * h2 * y[k - 1] + (h2 * h2 - h1 * h1) * y[k]) /
-             (h1 * h2 * (h1 + h2));
-  }
+  for (std::size_t k = 0; k < n; ++k) out[k] = GradientAt(t_s.data(), y.data(), n, k);
 }
 
 std::vector<double> Gradient(const std::vector<double>& t_s, const std::vector<double>& y) {
@@ -143,40 +136,27 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& t_s, const std
 
 double TimeConstantFromCutoff(double cutoff_hz) { return 1.0 / (2.0 * kPi * cutoff_hz); }
 
-void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
-                  std::vector<double>* out_ptr) {
-  std::vector<double>& out = *out_ptr;
-  // Running sums of x and x^2 over [k - h, k + h]: var = E[x^2] - E[x]^2 (values are centred on
-  // the first finite sample to keep the subtraction well conditioned).
-  const std::size_t n = x.size();
-  out.assign(n, kNaN);
-  double centre = 0.0;
-  for (double v : x) {
-    if (std::isfinite(v)) {
-      centre = v;
+RunningMoments::RunningMoments(const double* x, std::size_t n) : x_(x) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isfinite(x[i])) {
+      centre_ = x[i];
       break;
     }
   }
-  double sum = 0.0, sum2 = 0.0;
-  std::size_t count = 0;
-  auto add = [&](std::size_t i, int sign) {
-    const double v = x[i] - centre;
-    if (!std::isfinite(v)) return;
-    sum += sign * v;
-    sum2 += sign * v * v;
-    count = sign > 0 ? count + 1 : count - 1;
-  };
-  std::size_t hi = 0;  // one past the last index in the window
-  std::size_t lo = 0;  // first index in the window
+}
+
+void MovingStdDev(const std::vector<double>& x, std::size_t half_window,
+                  std::vector<double>* out_ptr) {
+  std::vector<double>& out = *out_ptr;
+  const std::size_t n = x.size();
+  out.resize(n);
+  RunningMoments moments(x.data(), n);
+  std::size_t lo = 0, hi = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t want_hi = std::min(n, k + half_window + 1);
-    while (hi < want_hi) add(hi++, +1);
-    const std::size_t want_lo = k > half_window ? k - half_window : 0;
-    while (lo < want_lo) add(lo++, -1);
-    if (count > 1) {
-      const double mean = sum / static_cast<double>(count);
-      out[k] = std::sqrt(std::max(0.0, sum2 / static_cast<double>(count) - mean * mean));
-    }
+    SlideCentredWindow(
+        k, n, half_window, &lo, &hi, [&](std::size_t i) { moments.Add(i); },
+        [&](std::size_t i) { moments.Remove(i); });
+    out[k] = moments.StdDev();
   }
 }
 
@@ -252,14 +232,81 @@ double Percentile(std::vector<double> values, double p) {
   values.erase(
       std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
       values.end());
+  return PercentileOfFiniteInPlace(&values, p);
+}
+
+namespace {
+
+// Ranks r and r + 1 of [first, first + n) by std::nth_element.
+void SelectAdjacent(double* first, std::size_t n, std::size_t r, double* at_r, double* at_next) {
+  std::nth_element(first, first + r, first + n);
+  *at_r = first[r];
+  *at_next = r + 1 < n ? *std::min_element(first + r + 1, first + n) : *at_r;
+}
+
+// The order statistics of ranks r and r + 1 (0-based: the (r+1)-th and (r+2)-th smallest) of
+// non-empty values without NaN, reordering them: O(n). *at_next is the rank-r value when
+// r + 1 == n. Large inputs are first narrowed to a bracket of ranks estimated from a fixed sample
+// of the values (Floyd and Rivest's selection), so that std::nth_element runs on a few per cent of
+// them; the results are exactly those of std::nth_element on all of them.
+void AdjacentOrderStatistics(std::vector<double>* values_ptr, std::size_t r, double* at_r,
+                             double* at_next) {
+  std::vector<double>& v = *values_ptr;
+  const std::size_t n = v.size();
+  constexpr std::size_t kSample = 4096;
+  if (n >= 8 * kSample) {
+    // Sample every (n / kSample)-th value; the sample rank of the wanted quantile has a standard
+    // deviation of at most sqrt(kSample) / 2 = 32, so +-160 sample ranks (5 sigma) bracket it.
+    std::vector<double> sample(kSample);
+    for (std::size_t i = 0; i < kSample; ++i) sample[i] = v[i * (n / kSample)];
+    const double centre =
+        static_cast<double>(r) / static_cast<double>(n - 1) * static_cast<double>(kSample - 1);
+    constexpr double kMargin = 160.0;
+    const double lo_rank = std::floor(centre - kMargin), hi_rank = std::ceil(centre + kMargin);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    double lo = -kInf, hi = kInf;
+    // The two sample order statistics by selection (the sample needs no full sort).
+    if (lo_rank > 0.0) {
+      const auto at = sample.begin() + static_cast<std::ptrdiff_t>(lo_rank);
+      std::nth_element(sample.begin(), at, sample.end());
+      lo = *at;
+    }
+    if (hi_rank < static_cast<double>(kSample - 1)) {
+      const auto at = sample.begin() + static_cast<std::ptrdiff_t>(hi_rank);
+      std::nth_element(sample.begin(), at, sample.end());
+      hi = *at;
+    }
+    // One pass: count the values below the bracket, move those inside it to the front. The swap
+    // is unconditional (branch-free): [0, inside) holds bracket values, [inside, i) the others.
+    std::size_t below = 0, inside = 0;
+    double* const data = v.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = data[i];
+      below += x < lo ? 1 : 0;
+      const std::size_t in = (x >= lo && x <= hi) ? 1 : 0;
+      data[i] = data[inside];
+      data[inside] = x;
+      inside += in;
+    }
+    if (below <= r && r + 1 < below + inside) {  // both ranks inside the bracket
+      SelectAdjacent(v.data(), inside, r - below, at_r, at_next);
+      return;
+    }
+  }
+  SelectAdjacent(v.data(), n, r, at_r, at_next);  // small input, or the bracket missed
+}
+
+}  // namespace
+
+double PercentileOfFiniteInPlace(std::vector<double>* values_ptr, double p) {
+  std::vector<double>& values = *values_ptr;
   if (values.empty()) return kNaN;
   // Selection instead of a full sort: O(n).
   const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
   const std::size_t below = static_cast<std::size_t>(std::floor(rank));
-  std::nth_element(values.begin(), values.begin() + below, values.end());
-  const double low = values[below];
+  double low = 0.0, high = 0.0;
+  AdjacentOrderStatistics(&values, below, &low, &high);
   if (below + 1 >= values.size()) return low;
-  const double high = *std::min_element(values.begin() + below + 1, values.end());
   return low + (high - low) * (rank - static_cast<double>(below));
 }
 
@@ -274,13 +321,23 @@ double MedianInterval(const std::vector<double>& t_s) {
   if (t_s.size() < 2) return 0.0;
   std::vector<double> dt(t_s.size() - 1);
   for (std::size_t k = 1; k < t_s.size(); ++k) dt[k - 1] = t_s[k] - t_s[k - 1];
+  return MedianOfIntervalsInPlace(&dt);
+}
+
+double MedianOfIntervalsInPlace(std::vector<double>* intervals) {
+  std::vector<double>& dt = *intervals;
+  if (dt.empty()) return 0.0;
   // Median by selection (times are finite: no NaN filtering needed); even count: mean of the two
   // middle values, as numpy.median.
   const std::size_t mid = dt.size() / 2;
-  std::nth_element(dt.begin(), dt.begin() + mid, dt.end());
-  if (dt.size() % 2 == 1) return dt[mid];
-  const double below = *std::max_element(dt.begin(), dt.begin() + mid);
-  return 0.5 * (below + dt[mid]);
+  if (dt.size() % 2 == 1) {
+    double median = 0.0, next = 0.0;
+    AdjacentOrderStatistics(&dt, mid, &median, &next);
+    return median;
+  }
+  double below = 0.0, above = 0.0;
+  AdjacentOrderStatistics(&dt, mid - 1, &below, &above);
+  return 0.5 * (below + above);
 }
 
 }  // namespace nav::signal
