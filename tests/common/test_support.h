@@ -1,6 +1,7 @@
 // Helpers shared by the test suites: where the shared real recordings are, and scratch folders.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -17,9 +18,29 @@ std::string SourcePath(const std::string& relative);
 // under the build folder's test-output/ directory.
 std::string ScratchDir(const std::string& test_name);
 
+// The message of the nav::Error that `action` throws, or "(no error)".
+std::string ErrorOf(const std::function<void()>& action);
+
+// Whether this build can limit a child process' address space (not under AddressSanitizer, which
+// reserves terabytes of shadow memory; the fuzzers' -malloc_limit_mb stands in there).
+bool CanLimitAddressSpace();
+
+// Runs `read` in a child process (a death test) whose address space may grow by at most 256 MiB
+// beyond this process' (setrlimit RLIMIT_AS), and expects it to finish: returning or throwing
+// nav::Error is a pass; std::bad_alloc (the reader allocated what a file claims) or another
+// exception fails. Does nothing when !CanLimitAddressSpace().
+void ExpectReadWithinBudget(const std::function<void()>& read);
+
 }  // namespace nav::testing
 
 // Skips the current test with a clear message when a shared real recording is absent.
+// Skips the current test where CanLimitAddressSpace() is false (tests whose only check is
+// ExpectReadWithinBudget).
+#define NAV_REQUIRE_ADDRESS_SPACE_LIMIT()                                       \
+  if (!::nav::testing::CanLimitAddressSpace()) {                                \
+    GTEST_SKIP() << "RLIMIT_AS cannot be used under AddressSanitizer: skipped"; \
+  }
+
 #define NAV_REQUIRE_SHARED(path_var, relative)                                              \
   const std::string path_var = ::nav::testing::SharedRealDataPath(relative);                \
   if (path_var.empty()) {                                                                   \

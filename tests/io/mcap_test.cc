@@ -11,6 +11,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/byte_writer.h"
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
@@ -24,14 +25,7 @@ namespace {
 using testing::FindTable;
 using ::testing::HasSubstr;
 
-std::string ErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using testing::ErrorOf;
 
 bool HasWarning(const LogContents& contents, const std::string& code) {
   return std::any_of(contents.warnings.begin(), contents.warnings.end(),
@@ -238,44 +232,24 @@ TEST(McapTest, CorruptChunkIsSkippedCountedAndTheRestKept) {
   EXPECT_GT(Rows(damaged), 0u);
 }
 
-// Builds a file from raw records: magic, header, the given records, footer, magic.
-std::string RawFile(const std::vector<std::pair<std::uint8_t, std::string>>& records) {
-  std::string out(kMcapMagic, kMcapMagicSize);
-  auto put64 = [](std::string& s, std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) s += static_cast<char>((v >> (8 * i)) & 0xFF);
-  };
-  auto record = [&](std::uint8_t opcode, const std::string& content) {
-    out += static_cast<char>(opcode);
-    put64(out, content.size());
-    out += content;
-  };
-  record(0x01, std::string("\0\0\0\0\0\0\0\0", 8));
-  for (const auto& [opcode, content] : records) record(opcode, content);
-  record(0x02, std::string(20, '\0'));
-  return out + std::string(kMcapMagic, kMcapMagicSize);
-}
-
-std::string Le(std::uint64_t v, int bytes) {
-  std::string s;
-  for (int i = 0; i < bytes; ++i) s += static_cast<char>((v >> (8 * i)) & 0xFF);
-  return s;
-}
+using testing::Le;
+using testing::RawMcap;
 
 TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
   // A chunk claiming 2^60 uncompressed bytes.
   const std::string chunk = Le(0, 8) + Le(0, 8) + Le(std::uint64_t{1} << 60, 8) + Le(0, 4) +
                             Le(4, 4) + "zstd" + Le(3, 8) + "abc";
-  const LogContents huge = Read(RawFile({{0x06, chunk}}));
+  const LogContents huge = Read(RawMcap({{0x06, chunk}}));
   EXPECT_EQ(huge.skipped.Count("mcap: corrupt chunk"), 1u);
   EXPECT_THAT(huge.warnings.at(0).message, HasSubstr("is absurd"));
   // 1 GiB claimed from 3 bytes of lz4: more than LZ4 can expand, rejected before allocating.
   const std::string lz4 = Le(0, 8) + Le(0, 8) + Le(std::uint64_t{1} << 30, 8) + Le(0, 4) +
                           Le(3, 4) + "lz4" + Le(3, 8) + "abc";
-  const LogContents impossible = Read(RawFile({{0x06, lz4}}));
+  const LogContents impossible = Read(RawMcap({{0x06, lz4}}));
   EXPECT_EQ(impossible.skipped.Count("mcap: corrupt chunk"), 1u);
   EXPECT_THAT(impossible.warnings.at(0).message, HasSubstr("is impossible for 3 bytes of lz4"));
   // A record whose length runs far past the end of the file.
-  std::string file = RawFile({});
+  std::string file = RawMcap({});
   file.insert(file.size() - 37, std::string("\x05", 1) + Le(std::uint64_t{1} << 62, 8));
   const LogContents cut = Read(file);
   EXPECT_TRUE(HasWarning(cut, "mcap-truncated"));
@@ -288,7 +262,7 @@ TEST(McapTest, AbsurdLengthsAreRejectedBeforeAllocating) {
   const std::string good = Le(1, 2) + Le(1, 4) + Le(6, 8) + Le(6, 8) +
                            std::string("\x00\x01\x00\x00", 4) + Le(3, 4) + std::string("ok\0", 3);
   const LogContents strings =
-      Read(RawFile({{0x03, schema}, {0x04, channel}, {0x05, message}, {0x05, good}}));
+      Read(RawMcap({{0x03, schema}, {0x04, channel}, {0x05, message}, {0x05, good}}));
   EXPECT_EQ(strings.skipped.Count("mcap: undecodable message"), 1u);
   ASSERT_EQ(strings.tables.size(), 1u);
   EXPECT_EQ(strings.tables[0].Find("s")->texts, (std::vector<std::string>{"ok"}));
@@ -347,10 +321,10 @@ TEST(McapTest, SchemaWithoutDefinitionNamesTheTypeAndMsgPath) {
   const std::string channel = Le(1, 2) + Le(1, 2) + Le(2, 4) + "/f" + Le(3, 4) + "cdr" + Le(0, 4);
   const std::string message = Le(1, 2) + Le(0, 4) + Le(5, 8) + Le(5, 8) + Le(0x100, 4);
   const std::string error = ErrorOf([&] {
-    Read(RawFile({{0x03, schema}, {0x04, channel}, {0x05, message}}));
+    Read(RawMcap({{0x03, schema}, {0x04, channel}, {0x05, message}}));
   });
   // Without messages on it, the channel only warns.
-  const LogContents empty = Read(RawFile({{0x03, schema}, {0x04, channel}}));
+  const LogContents empty = Read(RawMcap({{0x03, schema}, {0x04, channel}}));
   EXPECT_TRUE(HasWarning(empty, "mcap-no-definition"));
   EXPECT_THAT(error, HasSubstr("test.mcap"));
   EXPECT_THAT(error, HasSubstr("my_pkg/msg/Foo"));

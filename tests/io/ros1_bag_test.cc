@@ -27,14 +27,7 @@ using ::testing::HasSubstr;
 
 constexpr TimeNs kStart = 1679683297273661600;
 
-std::string ErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using testing::ErrorOf;
 
 void SetNumbers(MessageTable& table, const std::string& name, std::vector<double> values) {
   table.GetOrAdd(name, Column::Kind::kNumber).numbers = std::move(values);

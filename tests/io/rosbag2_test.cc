@@ -8,9 +8,10 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 #include <zstd.h>
 
+#include "common/byte_writer.h"
+#include "common/db3_blobs.h"
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
@@ -25,14 +26,7 @@ namespace fs = std::filesystem;
 using testing::FindTable;
 using ::testing::HasSubstr;
 
-std::string ErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using testing::ErrorOf;
 
 bool HasWarning(const LogContents& contents, const std::string& code) {
   return std::any_of(contents.warnings.begin(), contents.warnings.end(),
@@ -346,39 +340,20 @@ void SetCompression(const std::string& folder, const std::string& mode,
   std::ofstream(folder + "/metadata.yaml") << yaml;
 }
 
+// One zstd frame of `data`.
+std::string Zstd(const std::string& data) {
+  std::string packed(ZSTD_compressBound(data.size()), '\0');
+  packed.resize(ZSTD_compress(packed.data(), packed.size(), data.data(), data.size(), 1));
+  return packed;
+}
+
 TEST(Rosbag2Test, ZstdMessageAndFileCompressionAreRead) {
   const std::vector<MessageTable> tables = testing::ImuAndGpsTables(5);
   const std::string base = testing::ScratchDir("Rosbag2Test.Zstd");
   // MESSAGE mode: every blob one zstd frame (rewritten here through SQLite).
   WriteRosbag2(base + "/message", tables);
-  {
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(std::string(base + "/message/message_0.db3").c_str(), &db), SQLITE_OK);
-    sqlite3_stmt* select = nullptr;
-    sqlite3_prepare_v2(db, "SELECT id, data FROM messages", -1, &select, nullptr);
-    std::vector<std::pair<std::int64_t, std::string>> rows;
-    while (sqlite3_step(select) == SQLITE_ROW) {
-      const auto* blob = static_cast<const char*>(sqlite3_column_blob(select, 1));
-      const std::string data(blob, static_cast<std::size_t>(sqlite3_column_bytes(select, 1)));
-      std::string packed(ZSTD_compressBound(data.size()), '\0');
-      packed.resize(ZSTD_compress(packed.data(), packed.size(), data.data(), data.size(), 1));
-      rows.emplace_back(sqlite3_column_int64(select, 0), packed);
-    }
-    sqlite3_finalize(select);
-    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
-    sqlite3_stmt* update = nullptr;
-    sqlite3_prepare_v2(db, "UPDATE messages SET data = ? WHERE id = ?", -1, &update, nullptr);
-    for (const auto& [id, packed] : rows) {
-      sqlite3_bind_blob(update, 1, packed.data(), static_cast<int>(packed.size()),
-                        SQLITE_TRANSIENT);
-      sqlite3_bind_int64(update, 2, id);
-      ASSERT_EQ(sqlite3_step(update), SQLITE_DONE);
-      sqlite3_reset(update);
-    }
-    sqlite3_finalize(update);
-    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
-    sqlite3_close(db);
-  }
+  testing::RewriteMessageBlobs(base + "/message/message_0.db3",
+                               [](std::int64_t, const std::string& data) { return Zstd(data); });
   SetCompression(base + "/message", "MESSAGE");
   const LogContents message = ReadRosbag2(base + "/message", {});
   EXPECT_TRUE(message.warnings.empty()) << message.warnings.front().message;
@@ -405,6 +380,23 @@ TEST(Rosbag2Test, ZstdMessageAndFileCompressionAreRead) {
   std::ofstream(base + "/file/file_0.db3.zstd", std::ios::binary)
       << packed.substr(0, packed.size() / 2);
   EXPECT_THAT(ErrorOf([&] { ReadRosbag2(base + "/file", {}); }), HasSubstr("file_0.db3.zstd"));
+}
+
+TEST(Rosbag2Test, ZstdMessageClaimingAGibibyteIsSkippedWithoutAllocatingIt) {
+  const std::vector<MessageTable> tables = testing::ImuAndGpsTables(5);
+  const std::string folder = testing::ScratchDir("Rosbag2Test.ZstdClaim") + "/bag";
+  WriteRosbag2(folder, tables);
+  // MESSAGE mode; message 1's frame declares 1 GiB over 40 KB of raw data (within zstd's 32768:1
+  // expansion, so only decompressing shows the data is not there).
+  testing::RewriteMessageBlobs(folder + "/bag_0.db3", [](std::int64_t id, const std::string& data) {
+    return id == 1 ? testing::ZstdFrameClaiming(std::uint64_t{1} << 30, 40000) : Zstd(data);
+  });
+  SetCompression(folder, "MESSAGE");
+  testing::ExpectReadWithinBudget([&] { ReadRosbag2(folder, {}); });
+  const LogContents contents = ReadRosbag2(folder, {});
+  EXPECT_EQ(contents.skipped.Count("rosbag2-sqlite3: message not decompressible (zstd)"), 1u);
+  EXPECT_EQ(FindTable(contents, "/imu")->size() + FindTable(contents, "/gps")->size(),
+            tables[0].size() + tables[1].size() - 1);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1005,10 +1005,14 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
                                                : ApplyColumnMap(options.column_map, file, &names);
   const Plan plan = MakePlan(layout, names, votes);
 
-  // Reserve for the rows the sample's bytes per row predict (+2 %).
+  // Reserve for the rows the sample's bytes per row predict (+2 %), but never for more rows than
+  // the data can hold: a row of N fields takes at least N bytes (N - 1 separators and a newline),
+  // so a header of many fields over short lines cannot reserve more than the file holds.
+  const double min_bytes_per_row = static_cast<double>(std::max<std::size_t>(names.size(), 1));
   const double bytes_per_row =
-      sampled_rows > 0 ? static_cast<double>(sampled_bytes) / static_cast<double>(sampled_rows)
-                       : 64.0;
+      std::max(min_bytes_per_row, sampled_rows > 0 ? static_cast<double>(sampled_bytes) /
+                                                         static_cast<double>(sampled_rows)
+                                                   : 64.0);
   const std::size_t estimated_rows = static_cast<std::size_t>(
       static_cast<double>(data.size() - layout.data_begin) / bytes_per_row * 1.02 + 16.0);
   Chunk rows = ParseRows(data, layout.data_begin, plan, options.threads, estimated_rows);

@@ -14,6 +14,7 @@
 #include "nav/core/error.h"
 #include "nav/io/cdr.h"
 #include "nav/io/crc32.h"
+#include "nav/io/decompress.h"
 #include "nav/io/message_definition.h"
 #include "nav/io/ros1_serialization.h"
 #include "nav/io/ros2_standard_types.h"
@@ -183,59 +184,25 @@ bool HandleMessage(std::string_view content, McapState& state) {
   return true;
 }
 
+// A chunk's records, decompressed (DecompressZstd / DecompressLz4Frame: memory follows the
+// output actually produced, not the declared size); exactly `size` bytes or an error.
 bool Decompress(std::string_view compression, std::string_view in, std::uint64_t size,
                 std::string* out, std::string* error) {
-  out->resize(static_cast<std::size_t>(size));
-  if (compression == "zstd") {
-    const std::size_t n = ZSTD_decompress(out->data(), out->size(), in.data(), in.size());
-    if (ZSTD_isError(n)) {
-      *error = std::string("zstd: ") + ZSTD_getErrorName(n);
-      return false;
-    }
-    if (n != size) {
-      *error = "zstd gave " + std::to_string(n) + " bytes, uncompressed_size says " +
-               std::to_string(size);
-      return false;
-    }
-    return true;
+  const char* codec = compression == "zstd" ? "zstd" : compression == "lz4" ? "lz4" : nullptr;
+  if (codec == nullptr) {
+    *error = "unknown compression '" + std::string(compression) + "' (nav reads \"\", zstd, lz4)";
+    return false;
   }
-  if (compression == "lz4") {
-    LZ4F_dctx* raw = nullptr;
-    if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {
-      *error = "lz4: cannot create a decompression context";
-      return false;
-    }
-    std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> context(
-        raw, &LZ4F_freeDecompressionContext);
-    std::size_t in_pos = 0;
-    std::size_t out_pos = 0;
-    for (;;) {
-      std::size_t in_size = in.size() - in_pos;
-      std::size_t out_size = out->size() - out_pos;
-      const std::size_t hint = LZ4F_decompress(context.get(), out->data() + out_pos, &out_size,
-                                               in.data() + in_pos, &in_size, nullptr);
-      if (LZ4F_isError(hint)) {
-        *error = std::string("lz4: ") + LZ4F_getErrorName(hint);
-        return false;
-      }
-      in_pos += in_size;
-      out_pos += out_size;
-      if (hint == 0) break;  // frame complete
-      if (in_size == 0 && out_size == 0) {
-        *error =
-            in_pos >= in.size() ? "lz4: frame ends early" : "lz4: more data than uncompressed_size";
-        return false;
-      }
-    }
-    if (out_pos != size) {
-      *error = "lz4 gave " + std::to_string(out_pos) + " bytes, uncompressed_size says " +
-               std::to_string(size);
-      return false;
-    }
-    return true;
+  const std::size_t want = static_cast<std::size_t>(size);
+  const bool ok = compression == "zstd" ? DecompressZstd(in, want, out, error)
+                                        : DecompressLz4Frame(in, want, out, error);
+  if (!ok) return false;
+  if (out->size() != want) {
+    *error = std::string(codec) + " gave " + std::to_string(out->size()) +
+             " bytes, uncompressed_size says " + std::to_string(size);
+    return false;
   }
-  *error = "unknown compression '" + std::string(compression) + "' (nav reads \"\", zstd, lz4)";
-  return false;
+  return true;
 }
 
 // Reads one Chunk record's content at file offset `offset`. A chunk that cannot be trusted is

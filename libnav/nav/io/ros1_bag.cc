@@ -1,8 +1,5 @@
 #include "nav/io/ros1_bag.h"
 
-#include <bzlib.h>
-#include <lz4frame.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <map>
@@ -10,6 +7,7 @@
 #include <numeric>
 
 #include "nav/core/error.h"
+#include "nav/io/decompress.h"
 #include "nav/io/message_definition.h"
 #include "nav/io/ros1_bag_records.h"
 #include "nav/io/ros1_serialization.h"
@@ -24,102 +22,6 @@ using ros1_bag::RecordStatus;
 // A chunk declaring more than this uncompressed is treated as corrupt (rosbag's default is 768
 // KiB).
 constexpr std::uint64_t kMaxChunkBytes = std::uint64_t{1} << 30;
-
-// Grows `out` towards `size` bytes as a decompressor needs room: memory follows real output, so a
-// corrupt size field cannot make us allocate what the data does not hold.
-bool GrowOutput(std::string* out, std::size_t size) {
-  if (out->size() >= size) return false;
-  out->resize(std::min<std::size_t>(size, std::max<std::size_t>(out->size() * 2, 1 << 16)));
-  return true;
-}
-
-// bz2 stream -> out (at most `size` bytes). Returns false with `error` when the stream is corrupt
-// or ends early; `out` then holds what could be recovered.
-bool DecompressBz2(std::string_view in, std::size_t size, std::string* out, std::string* error) {
-  out->resize(std::min<std::size_t>(size, in.size() * 8 + (1 << 16)));
-  bz_stream stream{};
-  if (BZ2_bzDecompressInit(&stream, 0, 0) != BZ_OK) {
-    *error = "bz2: cannot initialise the decompressor";
-    out->clear();
-    return false;
-  }
-  stream.next_in = const_cast<char*>(in.data());
-  stream.avail_in = static_cast<unsigned int>(in.size());
-  std::size_t produced = 0;
-  bool ok = false;
-  while (true) {
-    stream.next_out = out->data() + produced;
-    stream.avail_out = static_cast<unsigned int>(out->size() - produced);
-    const int status = BZ2_bzDecompress(&stream);
-    produced = out->size() - stream.avail_out;
-    if (status == BZ_STREAM_END) {
-      ok = true;
-      break;
-    }
-    if (status != BZ_OK) {
-      *error = "bz2 data corrupt (bzlib status " + std::to_string(status) + ") after " +
-               std::to_string(produced) + " bytes";
-      break;
-    }
-    if (stream.avail_out == 0) {
-      if (!GrowOutput(out, size)) {
-        *error = "bz2 data decompresses to more than the chunk's declared " + std::to_string(size) +
-                 " bytes";
-        break;
-      }
-    } else if (stream.avail_in == 0) {
-      *error = "bz2 data ends early (cut off) after " + std::to_string(produced) + " bytes";
-      break;
-    }
-  }
-  BZ2_bzDecompressEnd(&stream);
-  out->resize(produced);
-  return ok;
-}
-
-// LZ4 frame (what ROS1's roslz4 writes) -> out. Same contract as DecompressBz2.
-bool DecompressLz4(std::string_view in, std::size_t size, std::string* out, std::string* error) {
-  out->resize(std::min<std::size_t>(size, in.size() * 8 + (1 << 16)));
-  LZ4F_dctx* context = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&context, LZ4F_VERSION))) {
-    *error = "lz4: cannot initialise the decompressor";
-    out->clear();
-    return false;
-  }
-  std::size_t consumed = 0;
-  std::size_t produced = 0;
-  bool ok = false;
-  while (true) {
-    std::size_t in_size = in.size() - consumed;
-    std::size_t out_size = out->size() - produced;
-    const std::size_t hint = LZ4F_decompress(context, out->data() + produced, &out_size,
-                                             in.data() + consumed, &in_size, nullptr);
-    consumed += in_size;
-    produced += out_size;
-    if (LZ4F_isError(hint)) {
-      *error = std::string("lz4 data corrupt (") + LZ4F_getErrorName(hint) + ") after " +
-               std::to_string(produced) + " bytes";
-      break;
-    }
-    if (hint == 0) {
-      ok = true;
-      break;
-    }
-    if (produced == out->size()) {
-      if (!GrowOutput(out, size)) {
-        *error = "lz4 data decompresses to more than the chunk's declared " + std::to_string(size) +
-                 " bytes";
-        break;
-      }
-    } else if (consumed == in.size() && out_size == 0) {
-      *error = "lz4 data ends early (cut off) after " + std::to_string(produced) + " bytes";
-      break;
-    }
-  }
-  LZ4F_freeDecompressionContext(context);
-  out->resize(produced);
-  return ok;
-}
 
 struct Connection {
   std::uint32_t id = 0;
@@ -405,7 +307,7 @@ class BagReader {
     } else if (compression->value == "bz2" || compression->value == "lz4") {
       const bool ok = compression->value == "bz2"
                           ? DecompressBz2(record.data, size, &buffer_, &error)
-                          : DecompressLz4(record.data, size, &buffer_, &error);
+                          : DecompressLz4Frame(record.data, size, &buffer_, &error);
       complete = complete && ok;
       data = buffer_;
     } else {
@@ -598,6 +500,8 @@ class BagReader {
     return static_cast<int>(contents_.tables.size() - 1);
   }
 
+  // Reserves the columns of the tables for the messages the index lists. The counts come from
+  // the file, so each table's reservation is capped (ReserveCapped).
   void ReserveRows() {
     std::vector<std::uint64_t> rows(contents_.tables.size(), 0);
     for (const Connection& connection : connections_) {
@@ -606,32 +510,32 @@ class BagReader {
     }
     for (std::size_t i = 0; i < rows.size(); ++i) {
       MessageTable& table = contents_.tables[i];
-      const std::size_t wanted = table.record_time_ns.size() + rows[i];
-      table.record_time_ns.reserve(wanted);
-      for (Column& column : table.columns) {
-        if (column.kind == Column::Kind::kNumber) {
-          column.numbers.reserve(wanted);
-        } else {
-          column.texts.reserve(wanted);
-        }
-      }
+      ReserveCapped(
+          table, static_cast<double>(table.record_time_ns.size()) + static_cast<double>(rows[i]));
     }
   }
 
+  // Without an index: the first chunk's counts scaled to the file.
   void ReserveExtrapolated(double scale) {
     for (MessageTable& table : contents_.tables) {
-      // Capped so that an unrepresentative first chunk cannot reserve more than twice the
-      // file's size for one table (8 bytes per value and column).
-      const std::size_t cap = 2 * bytes_.size() / (8 * (table.columns.size() + 1));
-      const std::size_t wanted = std::min<std::size_t>(
-          static_cast<std::size_t>(static_cast<double>(table.size()) * scale * 1.02) + 16, cap);
-      table.record_time_ns.reserve(wanted);
-      for (Column& column : table.columns) {
-        if (column.kind == Column::Kind::kNumber) {
-          column.numbers.reserve(wanted);
-        } else {
-          column.texts.reserve(wanted);
-        }
+      ReserveCapped(table, static_cast<double>(table.size()) * scale * 1.02 + 16);
+    }
+  }
+
+  // Reserves `rows` rows in every column of `table`, capped so that counts claimed by the file
+  // (an index listing billions of messages, an unrepresentative first chunk) cannot reserve more
+  // than twice the file's size for one table (8 bytes per value and column); past the cap the
+  // columns grow with the messages actually present.
+  void ReserveCapped(MessageTable& table, double rows) const {
+    const std::size_t cap = 2 * bytes_.size() / (8 * (table.columns.size() + 1));
+    const std::size_t wanted =
+        rows < static_cast<double>(cap) ? static_cast<std::size_t>(rows) : cap;
+    table.record_time_ns.reserve(wanted);
+    for (Column& column : table.columns) {
+      if (column.kind == Column::Kind::kNumber) {
+        column.numbers.reserve(wanted);
+      } else {
+        column.texts.reserve(wanted);
       }
     }
   }

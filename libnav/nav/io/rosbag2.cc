@@ -15,6 +15,7 @@
 
 #include "nav/core/error.h"
 #include "nav/io/cdr.h"
+#include "nav/io/decompress.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/mcap.h"
 #include "nav/io/message_definition.h"
@@ -342,6 +343,7 @@ void DecompressMessages(Db3Contents& db, LogContents& contents) {
   std::vector<DbMessage> kept;
   kept.reserve(db.messages.size());
   std::uint64_t failed = 0;
+  std::string buffer;
   for (const DbMessage& message : db.messages) {
     const std::string_view data = std::string_view(db.arena).substr(message.offset, message.size);
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
@@ -350,17 +352,18 @@ void DecompressMessages(Db3Contents& db, LogContents& contents) {
       ++failed;
       continue;
     }
-    DbMessage out = message;
-    out.offset = arena.size();
-    out.size = static_cast<std::size_t>(size);
-    arena.resize(arena.size() + out.size);
-    const std::size_t n =
-        ZSTD_decompress(arena.data() + out.offset, out.size, data.data(), data.size());
-    if (ZSTD_isError(n) || n != out.size) {
-      arena.resize(out.offset);
+    // Decompressed into a buffer that grows with the real output (DecompressZstd), not to the
+    // size the frame header claims.
+    std::string error;
+    if (!DecompressZstd(data, static_cast<std::size_t>(size), &buffer, &error) ||
+        buffer.size() != size) {
       ++failed;
       continue;
     }
+    DbMessage out = message;
+    out.offset = arena.size();
+    out.size = buffer.size();
+    arena += buffer;
     kept.push_back(out);
   }
   if (failed > 0) {

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "nav/core/error.h"
+#include "nav/io/decompress.h"
 
 namespace nav {
 namespace {
@@ -172,35 +173,17 @@ class ZipReader {
                         " bytes from " + std::to_string(entry.compressed_size) +
                         " compressed: more than deflate can expand");
     }
-    std::string out(entry.size, '\0');
-    z_stream stream{};
-    if (inflateInit2(&stream, -MAX_WBITS) != Z_OK) Fail(data_at, "cannot initialise zlib");
-    stream.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-    stream.next_out = reinterpret_cast<Bytef*>(out.data());
-    // zlib counts in uInt: feed and drain in pieces of at most 1 GiB.
-    std::uint64_t in_left = data.size();
-    std::uint64_t out_left = out.size();
-    int status = Z_OK;
-    while (status == Z_OK) {
-      const uInt in_piece = static_cast<uInt>(std::min<std::uint64_t>(in_left, 1u << 30));
-      const uInt out_piece = static_cast<uInt>(std::min<std::uint64_t>(out_left, 1u << 30));
-      stream.avail_in = in_piece;
-      stream.avail_out = out_piece;
-      status = inflate(&stream, Z_NO_FLUSH);
-      in_left -= in_piece - stream.avail_in;
-      out_left -= out_piece - stream.avail_out;
-      if (status == Z_OK && in_piece == stream.avail_in && out_piece == stream.avail_out) {
-        status = Z_BUF_ERROR;  // no progress: input exhausted or output full
-      }
+    // The output grows with what inflates (DecompressDeflateRaw), not to the claimed size.
+    std::string out;
+    std::string error;
+    if (!DecompressDeflateRaw(data, static_cast<std::size_t>(entry.size), &out, &error)) {
+      Fail(data_at, "member " + entry.name + ": " + error + " (of " + std::to_string(entry.size) +
+                        " claimed)");
     }
-    inflateEnd(&stream);
-    if (status != Z_STREAM_END) {
-      Fail(data_at, "member " + entry.name + ": deflate data corrupt or cut off after " +
-                        std::to_string(out.size() - out_left) + " of " +
-                        std::to_string(out.size()) + " bytes");
-    }
-    if (out_left != 0) {
-      Fail(data_at, "member " + entry.name + " inflates to fewer bytes than its header says");
+    if (out.size() != entry.size) {
+      Fail(data_at, "member " + entry.name + " inflates to " + std::to_string(out.size()) +
+                        " bytes, fewer than the " + std::to_string(entry.size) +
+                        " its header says");
     }
     return out;
   }
