@@ -249,44 +249,46 @@ TEST(Determinism, ClosedFormPipelineIdenticalAcrossRuns) {
   EXPECT_TRUE(Of(a) == Of(b));
 }
 
-TEST(Determinism, MagnetometerFitIdenticalAcrossRunsAndNearlyAcrossThreadCounts) {
+template <int kDim>
+std::string Of(const solvers::MagCalibrationResult<kDim>& r) {
+  Fingerprint f;
+  f.Matrix(r.calibration.hard_iron_tesla);
+  f.Matrix(r.calibration.soft_iron);
+  f.Raw(r.calibration.field_tesla);
+  f.Raw(r.rms_distance_tesla);
+  f.Raw(r.noise_sigma_tesla);
+  f.Raw(r.variance_factor);
+  f.Raw(r.outliers);
+  f.Raw(static_cast<int>(r.fit_type));
+  f.Raw(r.summary.final_cost);
+  f.Raw(r.summary.iterations.size());
+  for (const solvers::MagFitCandidate& c : r.candidates) f.Raw(c.bic);
+  if (r.covariance) f.Matrix(*r.covariance);
+  return f.str();
+}
+
+// The magnetometer fits (dense, small: MakeSolverOptions evaluates them on one thread whatever
+// `threads` says) give the same bits with 1, 2 and 4 threads. Before, Ceres summed per-thread
+// partial costs, and the planar 3D fit's weakly held soft-iron terms differed by ~1e-7.
+TEST(Determinism, MagnetometerFitsIdenticalAcrossRunsAndThreadCounts) {
   std::vector<Eigen::Vector3d> mag;
-  for (const ImuSample& s : TestDrives().circles.imu.samples) mag.push_back(s.mag_tesla);
-  auto fit = [&](int threads) {
-    solvers::MagCalibrationOptions options;
-    options.solver.threads = threads;
-    return solvers::FitMagEllipsoid(mag, options);
+  std::vector<Eigen::Vector2d> horizontal;
+  for (const ImuSample& s : TestDrives().circles.imu.samples) {
+    mag.push_back(s.mag_tesla);
+    horizontal.push_back(s.mag_tesla.head<2>());
+  }
+  auto options = [](int threads) {
+    solvers::MagCalibrationOptions o;
+    o.solver.threads = threads;
+    return o;
   };
-  auto fingerprint = [](const solvers::MagCalibrationResult<3>& r) {
-    Fingerprint f;
-    f.Matrix(r.calibration.hard_iron_tesla);
-    f.Matrix(r.calibration.soft_iron);
-    f.Raw(r.calibration.field_tesla);
-    f.Raw(r.rms_distance_tesla);
-    f.Raw(r.outliers);
-    f.Raw(static_cast<int>(r.fit_type));
-    if (r.covariance) f.Matrix(*r.covariance);
-    return f.str();
-  };
-  const auto one = fit(1);
-  EXPECT_TRUE(fingerprint(fit(1)) == fingerprint(one));
-  const auto two = fit(2);
-  EXPECT_TRUE(fingerprint(fit(2)) == fingerprint(two));
-  // Across thread counts Ceres sums the residual blocks' costs and gradients per thread, in
-  // another order, so the last bits differ (known, docs/fuzzing.md). On planar circles the 3D fit
-  // has directions held only by weak priors (z offset, two soft-iron terms), along which those
-  // last-bit differences grow to ~1e-7: the answer agrees to 1e-8 of the field in hard iron and
-  // magnitude, and to 1e-5 in the dimensionless soft-iron matrix, far below any physical effect.
-  EXPECT_EQ(two.fit_type, one.fit_type);
-  EXPECT_LT((two.calibration.hard_iron_tesla - one.calibration.hard_iron_tesla).norm(),
-            1e-8 * one.calibration.field_tesla);
-  EXPECT_LT((two.calibration.soft_iron - one.calibration.soft_iron).norm(), 1e-5);
-  EXPECT_NEAR(two.calibration.field_tesla, one.calibration.field_tesla,
-              1e-8 * one.calibration.field_tesla);
-  std::printf("1 vs 2 threads: hard iron differs by %.3g T, F by %.3g T, bit-identical: %s\n",
-              (two.calibration.hard_iron_tesla - one.calibration.hard_iron_tesla).norm(),
-              two.calibration.field_tesla - one.calibration.field_tesla,
-              fingerprint(two) == fingerprint(one) ? "yes" : "no");
+  const std::string ellipsoid = Of(solvers::FitMagEllipsoid(mag, options(1)));
+  const std::string ellipse = Of(solvers::FitMagEllipse(horizontal, options(1)));
+  for (const int threads : {1, 2, 4}) {
+    SCOPED_TRACE(threads);
+    EXPECT_TRUE(Of(solvers::FitMagEllipsoid(mag, options(threads))) == ellipsoid);
+    EXPECT_TRUE(Of(solvers::FitMagEllipse(horizontal, options(threads))) == ellipse);
+  }
 }
 
 }  // namespace

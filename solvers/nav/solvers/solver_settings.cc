@@ -22,7 +22,16 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   if (settings.max_iterations <= 0) throw Error("max iterations must be positive");
   if (settings.threads <= 0) throw Error("threads must be positive");
   options.max_num_iterations = settings.max_iterations;
-  options.num_threads = settings.threads;
+  // Ceres evaluates residual blocks on `threads` threads and sums each thread's partial cost and
+  // gradient, so another thread count changes the last bits of every cost; the trust-region
+  // steps then follow, and on weakly held directions the difference grows (1e-7 in the soft-iron
+  // terms of the planar magnetometer fit). The dense solvers are those of the small problems
+  // (DenseSolverSettings: the magnetometer fit, the lever arm), where a thread buys
+  // nothing: they always evaluate on one thread, so their results are bit-identical whatever
+  // `threads` is. The sparse problems (the smoothers) use the threads.
+  const bool dense = options.linear_solver_type == ceres::DENSE_QR ||
+                     options.linear_solver_type == ceres::DENSE_NORMAL_CHOLESKY;
+  options.num_threads = dense ? 1 : settings.threads;
   options.function_tolerance = settings.function_tolerance;
   options.gradient_tolerance = settings.gradient_tolerance;
   options.parameter_tolerance = settings.parameter_tolerance;

@@ -17,7 +17,7 @@ struct SolverSettings {
   // solvers.
   std::string sparse_backend = "suite_sparse";
   int max_iterations = 100;
-  int threads = 1;
+  int threads = 1;  // Ceres threads; the dense solvers always use one (MakeSolverOptions)
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
