@@ -31,16 +31,7 @@ const Column& Get(const MessageTable& table, const std::string& name) {
   return *column;
 }
 
-// The error message of `fn`, or "" when it does not throw nav::Error.
-template <typename Fn>
-std::string ErrorOf(Fn fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::ErrorOf;
 
 constexpr const char* kVnymr =
     "$VNYMR,+016.479,+002.878,+001.528,+00.2457,+00.0148,+00.5023,+00.471,-00.248,-09.751,"

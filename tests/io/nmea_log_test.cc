@@ -22,15 +22,7 @@ constexpr const char* kGpgga =
 
 LogContents Read(const std::string& text) { return ReadNmeaLog(ByteView{"log.txt", text}); }
 
-template <typename Fn>
-std::string ErrorOf(Fn fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::ErrorOf;
 
 const MessageTable* TableOf(const LogContents& contents, const std::string& tag) {
   for (const MessageTable& table : contents.tables) {
