@@ -79,5 +79,24 @@ TEST(SimpleYamlTest, ErrorsNameTheFileAndLine) {
               HasSubstr("w.yaml: line 1: expected 'key: value'"));
 }
 
+TEST(SimpleYamlTest, DeepNestingIsAnErrorNotAStackOverflow) {
+  // 30,000 levels of "- - - ..." (60 KB): each level recursed once, which overflowed the stack.
+  std::string deep;
+  for (int i = 0; i < 30000; ++i) deep += "- ";
+  EXPECT_THAT(ErrorOf([&] { ParseYaml(deep + "x\n", "deep.yaml"); }),
+              HasSubstr("deep.yaml: line 1: blocks nested more than 100 levels deep"));
+  // 100 levels still parse, to the innermost scalar.
+  std::string hundred;
+  for (int i = 0; i < 100; ++i) hundred += "- ";
+  const YamlNode root = ParseYaml(hundred + "x\n", "ok.yaml");
+  const YamlNode* node = &root;
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_EQ(node->kind, YamlNode::Kind::kList) << i;
+    ASSERT_EQ(node->list.size(), 1u);
+    node = &node->list[0];
+  }
+  EXPECT_EQ(node->scalar, "x");
+}
+
 }  // namespace
 }  // namespace nav

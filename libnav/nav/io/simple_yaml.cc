@@ -7,6 +7,11 @@
 namespace nav {
 namespace {
 
+// Blocks nested deeper than this are an error: parsing (and destroying) a node recurses once per
+// level, so 30,000 levels of "- - - ..." in a 60 KB file would overflow the stack. Real documents
+// (rosbag2's metadata.yaml) nest about 5 levels.
+constexpr int kMaxDepth = 100;
+
 struct Line {
   int indent = 0;
   std::string text;  // content after the indentation, comment and trailing spaces removed
@@ -91,7 +96,26 @@ class Parser {
     return Map(indent);
   }
 
+  // Counts one level of nesting for the lifetime of a List or Map call.
+  class Level {
+   public:
+    Level(Parser& parser, int number) : parser_(parser) {
+      if (++parser_.depth_ > kMaxDepth) {
+        throw FileErrorAtLine(
+            parser_.name_, number,
+            "blocks nested more than " + std::to_string(kMaxDepth) + " levels deep");
+      }
+    }
+    ~Level() { --parser_.depth_; }
+    Level(const Level&) = delete;
+    Level& operator=(const Level&) = delete;
+
+   private:
+    Parser& parser_;
+  };
+
   YamlNode List(int indent) {
+    const Level level(*this, lines_[pos_].number);
     YamlNode node;
     node.kind = YamlNode::Kind::kList;
     node.line = lines_[pos_].number;
@@ -120,6 +144,7 @@ class Parser {
   }
 
   YamlNode Map(int indent) {
+    const Level level(*this, lines_[pos_].number);
     YamlNode node;
     node.kind = YamlNode::Kind::kMap;
     node.line = lines_[pos_].number;
@@ -300,6 +325,7 @@ class Parser {
   const std::string& name_;
   std::vector<Line> lines_;
   std::size_t pos_ = 0;
+  int depth_ = 0;  // List/Map calls active (Level)
 };
 
 }  // namespace
