@@ -108,6 +108,46 @@ TEST(ResourceLimitsTest, LargeButReasonableFixedArraysStillCompile) {
   EXPECT_EQ(cdr.columns().size(), 1000u + 10u * 10u);
 }
 
+// t/T0 .. t/T<levels - 1>, each holding two fields of the next type; the last holds a uint8.
+MessageRegistry Chain(RosDialect dialect, int levels, bool twice) {
+  MessageRegistry registry(dialect);
+  for (int i = 0; i < levels; ++i) {
+    const std::string next = "t/T" + std::to_string(i + 1);
+    registry.AddDefinition("t/T" + std::to_string(i), next + " a\n" + (twice ? next + " b\n" : ""),
+                           "test");
+  }
+  registry.AddDefinition("t/T" + std::to_string(levels), "uint8 v\n", "test");
+  return registry;
+}
+
+TEST(ResourceLimitsTest, TypesUsingTheNextOneTwiceAreCheckedOnceEach) {
+  // 40 levels of "two fields of the next type": 2^40 paths. The completeness check walked every
+  // path (a 2 KB definition hung); now each type once. The decoders then reject the 2^40 columns.
+  for (const RosDialect dialect : {RosDialect::kRos1, RosDialect::kRos2}) {
+    const MessageRegistry registry = Chain(dialect, 40, true);
+    EXPECT_EQ(ErrorOf([&] { registry.CheckComplete("t/T0"); }), "no error");
+    MessageTable table;
+    if (dialect == RosDialect::kRos1) {
+      EXPECT_EQ(ErrorOf([&] { registry.Ros1Md5("t/T0"); }), "no error");
+      EXPECT_THAT(ErrorOf([&] { Ros1Decoder(registry, "t/T0", table); }), HasSubstr("too large"));
+    } else {
+      EXPECT_THAT(ErrorOf([&] { CdrCodec(registry, "t/T0"); }), HasSubstr("too large"));
+    }
+  }
+}
+
+TEST(ResourceLimitsTest, MessageTypesNestedTooDeeplyAreRejected) {
+  // Every consumer of a definition recurses once per level: a chain of 50,000 types (5 MB of
+  // definition) overflowed the stack. 64 levels pass, 65 are an error.
+  EXPECT_EQ(ErrorOf([&] { Chain(RosDialect::kRos1, 63, false).CheckComplete("t/T0"); }),
+            "no error");
+  EXPECT_THAT(ErrorOf([&] { Chain(RosDialect::kRos1, 64, false).CheckComplete("t/T0"); }),
+              HasSubstr("message type t/T0 nests message types more than 64 levels deep (at "
+                        "t/T64)"));
+  EXPECT_THAT(ErrorOf([&] { Chain(RosDialect::kRos2, 50000, false).CheckComplete("t/T0"); }),
+              HasSubstr("more than 64 levels deep"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Sizes claimed by files
 

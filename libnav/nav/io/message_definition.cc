@@ -14,6 +14,9 @@ namespace nav {
 namespace {
 
 constexpr std::uint32_t kMaxArrayLength = 0x7fffffff;
+// Message types nested deeper than this are rejected by CheckComplete (the CDR codec allows as
+// many levels).
+constexpr std::size_t kMaxTypeNesting = 64;
 
 struct BuiltIn {
   std::string_view name;
@@ -515,8 +518,13 @@ const MessageSpec& MessageRegistry::Get(std::string_view full_name) const {
               " to the .msg search folders (msg_paths)");
 }
 
+// Depth-first over the message fields; `visiting` is the current path (a type on it again is a
+// recursive definition), `complete` the types already checked (each is walked once, so a type
+// using the next one twice, 30 levels deep, is not 2^30 walks).
 void MessageRegistry::CheckCompleteFrom(const std::string& full_name, const std::string& needed_by,
-                                        std::vector<std::string>& visiting) const {
+                                        std::vector<std::string>& visiting,
+                                        std::vector<std::string>& complete) const {
+  if (std::find(complete.begin(), complete.end(), full_name) != complete.end()) return;
   const MessageSpec* spec = Find(full_name);
   if (spec == nullptr) {
     try {
@@ -529,21 +537,29 @@ void MessageRegistry::CheckCompleteFrom(const std::string& full_name, const std:
   if (std::find(visiting.begin(), visiting.end(), full_name) != visiting.end()) {
     throw Error("message type " + full_name + " contains itself (recursive definition)");
   }
+  // The decoders and the MD5 recurse once per level: a chain of thousands of types (a damaged
+  // or hostile definition) would overflow the stack.
+  if (visiting.size() >= kMaxTypeNesting) {
+    throw Error("message type " + visiting.front() + " nests message types more than " +
+                std::to_string(kMaxTypeNesting) + " levels deep (at " + full_name + ")");
+  }
   visiting.push_back(full_name);
   for (const FieldSpec& field : spec->fields) {
     if (field.primitive == RosPrimitive::kMessage) {
       CheckCompleteFrom(
           field.message_type,
           spec->full_name + " (field " + field.name + ", line " + std::to_string(field.line) + ")",
-          visiting);
+          visiting, complete);
     }
   }
   visiting.pop_back();
+  complete.push_back(full_name);
 }
 
 void MessageRegistry::CheckComplete(std::string_view full_name) const {
   std::vector<std::string> visiting;
-  CheckCompleteFrom(NormaliseRosTypeName(full_name), "", visiting);
+  std::vector<std::string> complete;
+  CheckCompleteFrom(NormaliseRosTypeName(full_name), "", visiting, complete);
 }
 
 std::vector<std::string> MessageRegistry::Dependencies(std::string_view full_name) const {

@@ -131,7 +131,8 @@ class MessageRegistry {
   void LoadFile(const std::string& name, const std::vector<std::string>& msg_paths);
   std::string Ros1Md5Text(const MessageSpec& spec, std::map<std::string, std::string>& memo) const;
   void CheckCompleteFrom(const std::string& full_name, const std::string& needed_by,
-                         std::vector<std::string>& visiting) const;
+                         std::vector<std::string>& visiting,
+                         std::vector<std::string>& complete) const;
 
   RosDialect dialect_;
   std::map<std::string, MessageSpec, std::less<>> specs_;
