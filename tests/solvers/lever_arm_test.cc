@@ -44,13 +44,13 @@ std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
 }
 
 TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
-  const LeverArmSample s{0.2, 0.5, 10.0, 2.4};
-  // r = (2.4 - 0.1 - 0.2 * 10 - 0.5 * 0.3) / 0.05 = 3.0
-  double x_c = 0.3, b_y = 0.1, r = 0.0;
-  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &r);
-  EXPECT_NEAR(r, 3.0, 1e-12);
+  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5};
+  // r = (2.4 - 0.1 - 0.2 * 10 - 0.5 * 0.3 - 1.5 * (-0.02)) / 0.05 = 3.6
+  double x_c = 0.3, b_y = 0.1, kappa = -0.02, r = 0.0;
+  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, &r);
+  EXPECT_NEAR(r, 3.6, 1e-12);
   std::unique_ptr<ceres::CostFunction> cost(LateralAccelResidual::Create(s, 0.05));
-  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}});
+  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}});
 }
 
 TEST(LeverArmSamplesFromSeries, CentralDifferenceAndSizeChecks) {

@@ -172,6 +172,37 @@ TEST(MagDistanceResidual, JacobiansMatchNumericDifferentiation) {
                                        {1e-12, 1e-6, 1e-12});
 }
 
+// The analytic cost the solver uses: the same residuals as the automatic-differentiation functor
+// (outliers included: a huge sample is in Huber's and Cauchy's down-weighted part) and Jacobians
+// that match numeric differentiation and the functor's.
+TEST(MagDistanceCost, MatchesAutoDiffFunctorAndNumericJacobians) {
+  const std::vector<double> samples = {30e-6, 12e-6,  -40e-6, -5e-6, 25e-6, -44e-6,
+                                       8e-6,  -20e-6, -51e-6, 80e-6, 70e-6, -10e-6};
+  const std::vector<std::vector<double>> point = {
+      {2e-6, -3e-6, 1e-6}, {0.05, -0.03, 0.02, -0.01, 0.04}, {50e-6}};
+  for (RobustKind loss : {RobustKind::kNone, RobustKind::kHuber, RobustKind::kCauchy}) {
+    std::unique_ptr<ceres::CostFunction> analytic(
+        MagDistanceCost<3>::Create(samples, 5e-7, loss, 3.0));
+    std::unique_ptr<ceres::CostFunction> automatic(
+        MagDistanceResidual<3>::Create(samples, 5e-7, loss, 3.0));
+    testing::ExpectJacobiansMatchNumeric(*analytic, point, {1e-12, 1e-6, 1e-12});
+    std::vector<double> a(4), b(4), ja0(12), ja1(20), ja2(4), jb0(12), jb1(20), jb2(4);
+    const double* parameters[] = {point[0].data(), point[1].data(), point[2].data()};
+    double* ja[] = {ja0.data(), ja1.data(), ja2.data()};
+    double* jb[] = {jb0.data(), jb1.data(), jb2.data()};
+    ASSERT_TRUE(analytic->Evaluate(parameters, a.data(), ja));
+    ASSERT_TRUE(automatic->Evaluate(parameters, b.data(), jb));
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(a[i], b[i], 1e-9 * (1.0 + std::abs(b[i])));
+    for (int i = 0; i < 12; ++i) EXPECT_NEAR(ja0[i], jb0[i], 1e-6 * (1.0 + std::abs(jb0[i])));
+    for (int i = 0; i < 20; ++i) EXPECT_NEAR(ja1[i], jb1[i], 1e-6 * (1.0 + std::abs(jb1[i])));
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(ja2[i], jb2[i], 1e-6 * (1.0 + std::abs(jb2[i])));
+  }
+  std::unique_ptr<ceres::CostFunction> cost2(
+      MagDistanceCost<2>::Create({30e-6, 12e-6, -5e-6, 25e-6}, 5e-7, RobustKind::kCauchy, 3.0));
+  testing::ExpectJacobiansMatchNumeric(*cost2, {{2e-6, -3e-6}, {0.05, -0.03}, {28e-6}},
+                                       {1e-12, 1e-6, 1e-12});
+}
+
 TEST(RollPitchFromGravity, LevelsTheGravityVector) {
   const RollPitch tilt{4.0 * kDeg, -3.0 * kDeg};
   const Eigen::Matrix3d r_lv = (Eigen::AngleAxisd(tilt.pitch_rad, Eigen::Vector3d::UnitY()) *

@@ -68,9 +68,13 @@ void BM_MagEllipsoidSym(benchmark::State& state) {
   const auto samples = MagCircles(static_cast<int>(state.range(0)), 0.6);
   nav::solvers::MagCalibrationOptions options;
   options.fit_type = nav::solvers::MagFitType::kSym;
+  int iterations = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(nav::solvers::FitMagEllipsoid(samples, options));
+    const auto result = nav::solvers::FitMagEllipsoid(samples, options);
+    iterations = static_cast<int>(result.summary.iterations.size());
+    benchmark::DoNotOptimize(result);
   }
+  state.counters["ceres_iterations"] = iterations;
 }
 BENCHMARK(BM_MagEllipsoidSym)->Arg(10000)->Unit(benchmark::kMillisecond);
 
@@ -111,7 +115,7 @@ void BM_LeverArm(benchmark::State& state) {
   for (int k = 0; k < state.range(0) * 2400; ++k) {
     const double t = 0.025 * k;
     const double w = 0.25 * std::sin(0.3 * t), wdot = 0.075 * std::cos(0.3 * t);
-    samples.push_back({w, wdot, 11.0, w * 11.0 + wdot * 0.35 + 0.08 + noise(rng)});
+    samples.push_back({w, wdot, 11.0, w * 11.0 + wdot * 0.35 + 0.08 + noise(rng), 0.0});
   }
   nav::solvers::LeverArmOptions options;
   for (auto _ : state) {

@@ -18,15 +18,16 @@ namespace nav::solvers {
 namespace {
 
 // Bias segment of each IMU sample (kRandomWalk: filled per keyframe interval later).
-std::vector<int> SegmentOfSamples(const AccelBiasInput& input, const AccelBiasOptions& options) {
+std::vector<int> SegmentOfSamples(const AccelBiasInput& input, const AccelBiasOptions& options,
+                                  BiasModel model) {
   const std::size_t n = input.time_s.size();
   std::vector<int> segment(n, 0);
   for (std::size_t k = 1; k < n; ++k) {
     int next = segment[k - 1];
-    if (options.bias_model == BiasModel::kStops) {
+    if (model == BiasModel::kStops) {
       // A new segment starts where the car leaves a stop.
       if (!input.stationary.empty() && input.stationary[k - 1] && !input.stationary[k]) ++next;
-    } else if (options.bias_model == BiasModel::kFixed) {
+    } else if (model == BiasModel::kFixed) {
       next = static_cast<int>((input.time_s[k] - input.time_s[0]) / options.segment_length_s);
     }
     segment[k] = next;
@@ -34,7 +35,8 @@ std::vector<int> SegmentOfSamples(const AccelBiasInput& input, const AccelBiasOp
   return segment;
 }
 
-void CheckInput(const AccelBiasInput& input, const AccelBiasOptions& options) {
+void CheckInput(const AccelBiasInput& input, const PitchGyroInput& gyro,
+                const AccelBiasOptions& options) {
   const std::size_t n = input.time_s.size();
   if (n < 2) throw Error("speed/bias problem needs at least 2 IMU samples");
   if (input.forward_accel_mps2.size() != n) {
@@ -43,6 +45,21 @@ void CheckInput(const AccelBiasInput& input, const AccelBiasOptions& options) {
   }
   if (!input.stationary.empty() && input.stationary.size() != n) {
     throw Error("speed/bias problem: stationary flags must be empty or one per IMU sample");
+  }
+  if (gyro.pitch_rate_radps.size() != gyro.yaw_rate_radps.size() ||
+      (!gyro.pitch_rate_radps.empty() && gyro.pitch_rate_radps.size() != n)) {
+    throw Error("speed/bias problem: pitch and yaw rates must both be empty or one per IMU sample");
+  }
+  if (options.road_pitch && !gyro.pitch_rate_radps.empty()) {
+    RequirePositive(options.gravity_mps2, "gravity");
+    RequirePositive(options.gyro_noise_density_radps_per_sqrt_hz, "gyro noise density");
+    RequirePositive(options.pitch_random_walk_mps2_per_sqrt_s, "road pitch random walk");
+    RequirePositive(options.pitch_prior_sigma_mps2, "road pitch prior sigma");
+    RequirePositive(options.roll_coupling_prior_sigma, "roll coupling prior sigma");
+    RequirePositive(options.lever_prior_sigma_m, "lever arm prior sigma");
+  }
+  if (options.estimate_gps_latency) {
+    RequirePositive(options.gps_latency_prior_sigma_s, "GPS latency prior sigma");
   }
   for (std::size_t k = 1; k < n; ++k) {
     if (!(input.time_s[k] > input.time_s[k - 1])) {
@@ -102,15 +119,22 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
   return stationary;
 }
 
-AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options) {
-  CheckInput(input, options);
+AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options,
+                                     const PitchGyroInput* pitch_gyro) {
+  const PitchGyroInput no_gyro;
+  const PitchGyroInput& gyro = pitch_gyro != nullptr ? *pitch_gyro : no_gyro;
+  CheckInput(input, gyro, options);
   const std::size_t n = input.time_s.size();
-  const std::vector<int> sample_segment = SegmentOfSamples(input, options);
+  const std::vector<int> sample_segment = SegmentOfSamples(input, options, options.bias_model);
+  // The pitch-gyro bias is pinned at stops: one per stop-to-stop segment.
+  const bool pitch = options.road_pitch && !gyro.pitch_rate_radps.empty();
+  const std::vector<int> gyro_segment = SegmentOfSamples(input, options, BiasModel::kStops);
 
   // Keyframes: every stride samples and at every segment boundary; the last sample closes.
   std::vector<std::size_t> keyframes = {0};
   for (std::size_t k = 1; k < n; ++k) {
-    const bool boundary = sample_segment[k] != sample_segment[k - 1];
+    const bool boundary =
+        sample_segment[k] != sample_segment[k - 1] || gyro_segment[k] != gyro_segment[k - 1];
     if (boundary || k - keyframes.back() >= static_cast<std::size_t>(options.keyframe_stride) ||
         k == n - 1) {
       keyframes.push_back(k);
@@ -129,21 +153,75 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
   for (std::size_t index : keyframes) result.keyframe_time_s.push_back(input.time_s[index]);
   result.speed_mps.assign(keyframes.size(), 0.0);
   std::vector<double> bias(bias_count, 0.0);
+  const int gyro_count = gyro_segment.back() - gyro_segment.front() + 1;
+  std::vector<double> road(pitch ? keyframes.size() : 0, 0.0), gyro_bias(gyro_count, 0.0);
+  double mu = 0.0, tau = 0.0, lever = 0.0;
 
   ceres::Problem problem;
   // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
   for (std::size_t i = 0; i < intervals; ++i) {
-    double accel_sum = 0.0;  // S_i = sum a_k dt_k
+    double accel_sum = 0.0, pitch_sum = 0.0, yaw_sum = 0.0, yaw_squared = 0.0;  // S, Y, Z, W
+    bool still = !input.stationary.empty();
     for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
-      accel_sum += input.forward_accel_mps2[k] * (input.time_s[k + 1] - input.time_s[k]);
+      const double dt = input.time_s[k + 1] - input.time_s[k];
+      accel_sum += input.forward_accel_mps2[k] * dt;
+      if (pitch) {
+        pitch_sum += gyro.pitch_rate_radps[k] * dt;
+        yaw_sum += gyro.yaw_rate_radps[k] * dt;
+        yaw_squared += gyro.yaw_rate_radps[k] * gyro.yaw_rate_radps[k] * dt;
+      }
+      still = still && input.stationary[k];
     }
     const double interval = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
     const double sigma =
         RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, interval, "accel noise");
-    problem.AddResidualBlock(SpeedProcessResidual::Create(accel_sum, interval, sigma), nullptr,
-                             &result.speed_mps[i], &result.speed_mps[i + 1],
-                             &bias[interval_bias[i]]);
+    if (!pitch) {
+      problem.AddResidualBlock(SpeedProcessResidual::Create(accel_sum, interval, sigma), nullptr,
+                               &result.speed_mps[i], &result.speed_mps[i + 1],
+                               &bias[interval_bias[i]]);
+    } else {
+      problem.AddResidualBlock(
+          SpeedPitchProcessResidual::Create(accel_sum, yaw_squared, interval, sigma), nullptr,
+          &result.speed_mps[i], &result.speed_mps[i + 1], &bias[interval_bias[i]], &road[i],
+          &road[i + 1], &lever);
+      double* gyro_b = &gyro_bias[gyro_segment[keyframes[i]] - gyro_segment.front()];
+      const double gyro_sigma =
+          RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise");
+      // sigma_p = sqrt((g q_g)^2 + q_p^2) sqrt(T)
+      const double pitch_sigma =
+          std::hypot(options.gravity_mps2 * gyro_sigma,
+                     RandomWalkSigma(options.pitch_random_walk_mps2_per_sqrt_s, interval,
+                                     "road pitch random walk"));
+      problem.AddResidualBlock(PitchProcessResidual::Create(pitch_sum, yaw_sum, interval,
+                                                            options.gravity_mps2, pitch_sigma),
+                               nullptr, &road[i], &road[i + 1], gyro_b, &mu);
+      if (still) {
+        problem.AddResidualBlock(GyroStillResidual::Create(pitch_sum, interval, gyro_sigma),
+                                 nullptr, gyro_b);
+      }
+    }
     result.speed_mps[i + 1] = std::max(result.speed_mps[i] + accel_sum, 0.0);
+  }
+  if (pitch) {
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                 Eigen::Matrix<double, 1, 1>(0.0),
+                                 Eigen::Matrix<double, 1, 1>(options.pitch_prior_sigma_mps2)),
+                             nullptr, &road[0]);
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                 Eigen::Matrix<double, 1, 1>(0.0),
+                                 Eigen::Matrix<double, 1, 1>(options.roll_coupling_prior_sigma)),
+                             nullptr, &mu);
+    problem.AddResidualBlock(
+        GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(0.0),
+                                         Eigen::Matrix<double, 1, 1>(options.lever_prior_sigma_m)),
+        nullptr, &lever);
+    // A weak prior (0.01 rad/s, twenty times the turn-on sigma of a VN-100) for segments
+    // without a stop.
+    for (double& b : gyro_bias) {
+      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(0.0),
+                                                                Eigen::Matrix<double, 1, 1>(0.01)),
+                               nullptr, &b);
+    }
   }
   // Zero speed at stationary keyframes.
   for (std::size_t i = 0; i < keyframes.size(); ++i) {
@@ -167,11 +245,25 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
     const std::size_t i = static_cast<std::size_t>(it - result.keyframe_time_s.begin()) - 1;
     const double w = (fix.time_s - result.keyframe_time_s[i]) /
                      (result.keyframe_time_s[i + 1] - result.keyframe_time_s[i]);
-    problem.AddResidualBlock(
-        GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps),
+    ceres::LossFunction* loss =
         gps_loss ? new ceres::ScaledLoss(gps_loss.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
-                 : nullptr,
-        &result.speed_mps[i], &result.speed_mps[i + 1]);
+                 : nullptr;
+    if (options.estimate_gps_latency) {
+      problem.AddResidualBlock(GpsSpeedLatencyResidual::Create(
+                                   w, result.keyframe_time_s[i + 1] - result.keyframe_time_s[i],
+                                   fix.speed_mps, options.gps_speed_sigma_mps),
+                               loss, &result.speed_mps[i], &result.speed_mps[i + 1], &tau);
+    } else {
+      problem.AddResidualBlock(
+          GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps), loss,
+          &result.speed_mps[i], &result.speed_mps[i + 1]);
+    }
+  }
+  if (problem.HasParameterBlock(&tau)) {
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                 Eigen::Matrix<double, 1, 1>(0.0),
+                                 Eigen::Matrix<double, 1, 1>(options.gps_latency_prior_sigma_s)),
+                             nullptr, &tau);
   }
   // Bias priors / random walk.
   for (int j = 0; j < bias_count; ++j) {
@@ -194,6 +286,14 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
   if (!result.summary.IsSolutionUsable()) {
     throw Error("speed/bias problem failed: " + result.summary.message);
   }
+
+  if (pitch) {
+    result.road_gravity_mps2 = road;
+    result.pitch_gyro_bias_radps = gyro_bias;
+    result.roll_coupling = mu;
+    result.lever_arm_m = lever;
+  }
+  if (problem.HasParameterBlock(&tau)) result.gps_latency_s = tau;
 
   // Segments with their posterior sigma (diagonal of the covariance only).
   result.biases.resize(bias_count);

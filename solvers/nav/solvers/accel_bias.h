@@ -15,11 +15,27 @@
 //                random walk (kRandomWalk): one b_j per keyframe interval and
 //                b_{j+1} - b_j = 0 with sigma = q_b sqrt(dt), q_b [m/s^3/sqrt(Hz)].
 //   non-negative optional soft constraint max(0, -v_i) / sigma_neg (the car does not reverse).
+// Road pitch (when the pitch- and yaw-axis gyro series are given and `road_pitch` is on): on a
+// hilly road the forward accelerometer also reads p = g sin(theta), which changes far faster
+// than any chip bias (a 1 deg grade is 0.17 m/s^2). A state p_i per keyframe enters the process
+// as v_{i+1} - v_i - (S_i + x_c W_i - (b + (p_i + p_{i+1}) / 2) T_i) (W_i = sum omega_z^2 dt:
+// the lever arm's centripetal -omega^2 x_c, 0.3 m/s^2 in a 5 m turn at 5 m/s; x_c one unknown
+// per drive, prior N(0, 1 m^2)) and follows the pitch gyro:
+//   pitch        p_{i+1} - p_i + g (Y_i - b_g T_i) - g mu Z_i = 0,  sigma = g q_g sqrt(T) (+)
+//                q_p sqrt(T)   (Y, Z integrated gyro y and z; b_g the pitch-gyro bias of the
+//                segment, mu = sin(case roll): a turn seen by a rolled case tilts the y axis)
+//   still gyro   Y_i - b_g T_i = 0 in stationary intervals, sigma = q_g sqrt(T_i)
+//   priors       p_0 ~ N(0, sigma_p0^2) (a constant p trades with b), mu ~ N(0, sigma_mu^2)
+// GPS latency (estimate_gps_latency): the GPS speed factor becomes
+//   (1 - w) v_i + w v_{i+1} - tau (v_{i+1} - v_i) / T_i - s_gps, tau ~ N(0, sigma_tau^2) [s],
+// because a fix describes the car tau earlier than its stamp (a 0.1 s latency at 1.5 m/s^2
+// is a 0.15 m/s speed error).
 // A bias segment with neither a stop nor GPS speed in it is determined only by its prior or as a
 // combination with its neighbours; the result lists segments whose posterior sigma (from
 // ceres::Covariance) exceeds bias_tolerance_mps2 as unobservable.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +61,13 @@ struct AccelBiasInput {
   std::vector<SpeedFix> gps_speed;         // optional
 };
 
+// Optional gyro series for the road-pitch state, one per IMU sample: y (pitch axis) and z
+// [rad/s], vehicle (case) frame.
+struct PitchGyroInput {
+  std::vector<double> pitch_rate_radps;
+  std::vector<double> yaw_rate_radps;
+};
+
 struct AccelBiasOptions {
   BiasModel bias_model = BiasModel::kStops;
   int keyframe_stride = 4;         // IMU samples per keyframe interval (40 Hz -> 10 Hz)
@@ -58,6 +81,17 @@ struct AccelBiasOptions {
   LossSettings gps_loss{"huber", 3.0};
   bool non_negative_speed = true;
   double non_negative_sigma_mps = 0.05;
+  // Road pitch (used when the gyro series are given).
+  bool road_pitch = true;
+  double gravity_mps2 = 9.80665;
+  double gyro_noise_density_radps_per_sqrt_hz = 3e-4;  // vibration included (VN-100: 6.1e-5)
+  double pitch_random_walk_mps2_per_sqrt_s = 2e-3;
+  double pitch_prior_sigma_mps2 = 0.05;     // p_0
+  double roll_coupling_prior_sigma = 0.05;  // mu
+  double lever_prior_sigma_m = 1.0;         // x_c of the centripetal term, N(0, sigma^2)
+  // GPS latency tau [s], estimated with a prior N(0, sigma^2).
+  bool estimate_gps_latency = true;
+  double gps_latency_prior_sigma_s = 0.5;
   // Posterior sigma of every bias from ceres::Covariance (SPARSE_QR). Costs about 2 s for the
   // 6000 keyframe biases of a 10-minute random-walk problem; off: sigmas NaN, none flagged.
   bool compute_covariance = true;
@@ -78,6 +112,13 @@ struct AccelBiasResult {
   std::vector<BiasSegment> biases;  // per bias parameter, in time order
   std::vector<std::size_t> unobservable_segments;
   std::string message;
+  // Road pitch (empty / NaN when not modelled): p per keyframe [m/s^2], the pitch-gyro bias per
+  // bias segment [rad/s], mu [-]; the GPS latency [s] (NaN when not estimated).
+  std::vector<double> road_gravity_mps2;
+  std::vector<double> pitch_gyro_bias_radps;
+  double roll_coupling = std::numeric_limits<double>::quiet_NaN();
+  double lever_arm_m = std::numeric_limits<double>::quiet_NaN();  // x_c of -omega^2 x_c
+  double gps_latency_s = std::numeric_limits<double>::quiet_NaN();
   ceres::Solver::Summary summary;
   // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).
   double SpeedAt(double time_s) const;
@@ -91,6 +132,8 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
                                    const std::vector<double>& gyro_z_radps, double window_s,
                                    double accel_std_threshold, double gyro_threshold);
 
-AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options);
+// `gyro` (optional) enables the road-pitch state (with options.road_pitch).
+AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options,
+                                     const PitchGyroInput* gyro = nullptr);
 
 }  // namespace nav::solvers

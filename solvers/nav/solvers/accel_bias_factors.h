@@ -23,6 +23,100 @@ struct SpeedProcessResidual {
   double sigma_mps;
 };
 
+// Road-pitch variant of the process (accel_bias.h, "road pitch"): the forward accelerometer also
+// reads gravity along the road, p = g sin(theta) [m/s^2], a state at each keyframe, and the
+// centripetal acceleration of its lever arm, -omega^2 x_c:
+// r = (v1 - v0 - (S + x_c W - (b + (p0 + p1) / 2) T)) / sigma   [dimensionless]
+//   W = sum omega_z^2 dt [rad^2/s]; x_c [m] (trapezoid in p)
+struct SpeedPitchProcessResidual {
+  template <typename T>
+  bool operator()(const T* v0, const T* v1, const T* bias, const T* p0, const T* p1, const T* lever,
+                  T* residual) const {
+    residual[0] = (v1[0] - v0[0] -
+                   (T(accel_sum_mps) + lever[0] * T(yaw_rate_squared_sum) -
+                    (bias[0] + T(0.5) * (p0[0] + p1[0])) * T(interval_s))) /
+                  T(sigma_mps);
+    return true;
+  }
+  static ceres::CostFunction* Create(double accel_sum_mps, double yaw_rate_squared_sum,
+                                     double interval_s, double sigma_mps) {
+    return new ceres::AutoDiffCostFunction<SpeedPitchProcessResidual, 1, 1, 1, 1, 1, 1, 1>(
+        new SpeedPitchProcessResidual{accel_sum_mps, yaw_rate_squared_sum, interval_s, sigma_mps});
+  }
+  double accel_sum_mps;
+  double yaw_rate_squared_sum;
+  double interval_s;
+  double sigma_mps;
+};
+
+// Road-pitch gravity p = g sin(theta) driven by the pitch-axis gyro: with the Euler rate
+// theta_dot = -omega_y + psi_dot sin(phi) (y left, theta nose up, phi the case roll: mounting
+// roll plus the mean road bank),
+//   r = (p1 - p0 + g (Y - b_g T) - g mu Z) / sigma   [dimensionless]
+//   Y = sum omega_y dt [rad], Z = sum omega_z dt [rad] over the interval, T its length [s];
+//   b_g pitch-gyro bias [rad/s] (per bias segment), mu = sin(phi) [-] (one per drive);
+//   sigma = g q_g sqrt(T) (+) q_p sqrt(T) [m/s^2]: gyro noise density q_g [rad/s/sqrt(Hz)] and a
+//   random-walk allowance q_p [m/s^2/sqrt(s)] for what the model leaves out.
+struct PitchProcessResidual {
+  template <typename T>
+  bool operator()(const T* p0, const T* p1, const T* gyro_bias, const T* mu, T* residual) const {
+    residual[0] =
+        (p1[0] - p0[0] + T(gravity_mps2) * (T(pitch_sum_rad) - gyro_bias[0] * T(interval_s)) -
+         T(gravity_mps2) * mu[0] * T(yaw_sum_rad)) /
+        T(sigma_mps2);
+    return true;
+  }
+  static ceres::CostFunction* Create(double pitch_sum_rad, double yaw_sum_rad, double interval_s,
+                                     double gravity_mps2, double sigma_mps2) {
+    return new ceres::AutoDiffCostFunction<PitchProcessResidual, 1, 1, 1, 1, 1>(
+        new PitchProcessResidual{pitch_sum_rad, yaw_sum_rad, interval_s, gravity_mps2, sigma_mps2});
+  }
+  double pitch_sum_rad;
+  double yaw_sum_rad;
+  double interval_s;
+  double gravity_mps2;
+  double sigma_mps2;
+};
+
+// r = (Y - b_g T) / sigma: the pitch gyro reads its bias at a stop; Y = sum omega_y dt [rad],
+// sigma = q_g sqrt(T) [rad].
+struct GyroStillResidual {
+  template <typename T>
+  bool operator()(const T* gyro_bias, T* residual) const {
+    residual[0] = (T(pitch_sum_rad) - gyro_bias[0] * T(interval_s)) / T(sigma_rad);
+    return true;
+  }
+  static ceres::CostFunction* Create(double pitch_sum_rad, double interval_s, double sigma_rad) {
+    return new ceres::AutoDiffCostFunction<GyroStillResidual, 1, 1>(
+        new GyroStillResidual{pitch_sum_rad, interval_s, sigma_rad});
+  }
+  double pitch_sum_rad;
+  double interval_s;
+  double sigma_rad;
+};
+
+// GPS speed with its latency tau [s] (the fix describes the car tau earlier):
+// r = ((1 - w) v0 + w v1 - tau (v1 - v0) / T - s) / sigma, v(t - tau) ~ v(t) - tau dv/dt with
+// dv/dt the interval's mean acceleration; T [s] the keyframe interval.
+struct GpsSpeedLatencyResidual {
+  template <typename T>
+  bool operator()(const T* v0, const T* v1, const T* tau, T* residual) const {
+    residual[0] = (T(1.0 - weight) * v0[0] + T(weight) * v1[0] -
+                   tau[0] * (v1[0] - v0[0]) / T(interval_s) - T(speed_mps)) /
+                  T(sigma_mps);
+    return true;
+  }
+  static ceres::CostFunction* Create(double weight, double interval_s, double speed_mps,
+                                     double sigma_mps) {
+    return new ceres::AutoDiffCostFunction<GpsSpeedLatencyResidual, 1, 1, 1, 1>(
+        new GpsSpeedLatencyResidual{weight, interval_s, speed_mps, sigma_mps});
+  }
+  double weight;
+  double interval_s;
+  double speed_mps;
+  double sigma_mps;
+};
+
 // r = ((1 - w) v0 + w v1 - s) / sigma: GPS speed s [m/s] at a fraction w in [0, 1] of the
 // keyframe interval, sigma [m/s].
 struct GpsSpeedResidual {

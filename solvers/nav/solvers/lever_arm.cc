@@ -1,10 +1,13 @@
 #include "nav/solvers/lever_arm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 
+#include <ceres/loss_function.h>
 #include <ceres/problem.h>
+#include <Eigen/LU>
 
 #include "nav/core/error.h"
 
@@ -15,10 +18,21 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
                                                       const std::vector<double>& forward_speed_mps,
                                                       const std::vector<double>& lateral_accel_mps2,
                                                       int half_window) {
+  return LeverArmSamplesFromSeries(time_s, yaw_rate_radps, forward_speed_mps, lateral_accel_mps2,
+                                   std::vector<double>(time_s.size(), 0.0), half_window);
+}
+
+std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
+                                                      const std::vector<double>& yaw_rate_radps,
+                                                      const std::vector<double>& forward_speed_mps,
+                                                      const std::vector<double>& lateral_accel_mps2,
+                                                      const std::vector<double>& forward_accel_mps2,
+                                                      int half_window) {
   const std::size_t n = time_s.size();
   if (yaw_rate_radps.size() != n || forward_speed_mps.size() != n ||
-      lateral_accel_mps2.size() != n) {
-    throw Error("lever arm: time, yaw rate, speed and lateral accel series differ in length");
+      lateral_accel_mps2.size() != n || forward_accel_mps2.size() != n) {
+    throw Error(
+        "lever arm: time, yaw rate, speed, lateral and forward accel series differ in length");
   }
   if (half_window < 1) throw Error("lever arm: derivative half window must be at least 1");
   std::vector<LeverArmSample> samples;
@@ -34,63 +48,142 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
     sample.yaw_accel_radps2 = (yaw_rate_radps[k + h] - yaw_rate_radps[k - h]) / dt;
     sample.forward_speed_mps = forward_speed_mps[k];
     sample.lateral_accel_mps2 = lateral_accel_mps2[k];
+    sample.forward_accel_mps2 = forward_accel_mps2[k];
     samples.push_back(sample);
   }
   return samples;
 }
+
+namespace {
+
+// Huber/Cauchy influence psi(r) = rho'(r^2) r and its slope psi'(r) for the whitened residual r
+// (the loss as Ceres applies it: rho(s) with s = r^2).
+void Influence(const ceres::LossFunction* loss, double r, double* psi, double* slope) {
+  if (loss == nullptr) {
+    *psi = r, *slope = 1.0;
+    return;
+  }
+  double rho[3];
+  loss->Evaluate(r * r, rho);
+  *psi = rho[1] * r;
+  *slope = std::max(rho[1] + 2.0 * rho[2] * r * r, 0.0);  // d(rho'(r^2) r)/dr
+}
+
+// Sandwich covariance B^-1 S B^-1 of the M-estimator with a Bartlett-kernel (Newey-West)
+// long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of the free
+// parameters, r the whitened residuals. Returns false when B is singular.
+bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vector<double>& r,
+                        const ceres::LossFunction* loss, int free, int lags,
+                        Eigen::Matrix3d* covariance, Eigen::Matrix3d* naive_bread) {
+  const std::size_t n = rows.size();
+  std::vector<Eigen::Vector3d> score(n);
+  Eigen::Matrix3d bread = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    double psi = 0.0, slope = 0.0;
+    Influence(loss, r[i], &psi, &slope);
+    score[i] = psi * rows[i];
+    bread += slope * rows[i] * rows[i].transpose();
+  }
+  Eigen::Matrix3d meat = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) meat += score[i] * score[i].transpose();
+  for (int l = 1; l <= lags && static_cast<std::size_t>(l) < n; ++l) {
+    const double weight = 1.0 - static_cast<double>(l) / (lags + 1.0);
+    Eigen::Matrix3d lagged = Eigen::Matrix3d::Zero();
+    for (std::size_t i = 0; i + l < n; ++i) lagged += score[i] * score[i + l].transpose();
+    meat += weight * (lagged + lagged.transpose());
+  }
+  const auto b = bread.topLeftCorner(free, free);
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
+  if (!lu.isInvertible()) return false;
+  const Eigen::MatrixXd inverse = lu.inverse();
+  covariance->setZero();
+  covariance->topLeftCorner(free, free) = inverse * meat.topLeftCorner(free, free) * inverse;
+  naive_bread->setZero();
+  naive_bread->topLeftCorner(free, free) = inverse;
+  return true;
+}
+
+}  // namespace
 
 LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
                                 const LeverArmOptions& options) {
   const double sigma =
       SampleSigma(options.accel_noise_density_mps2_per_sqrt_hz, options.sample_interval_s,
                   "lateral accelerometer noise density");
+  RequirePositive(options.hac_bandwidth_s, "lever arm Newey-West bandwidth");
   LeverArmResult result;
   result.x_c_m = options.initial_x_c_m;
   result.b_y_mps2 = options.initial_b_y_mps2;
+  result.kappa = 0.0;
   const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options.loss));  // shared
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   std::vector<ceres::ResidualBlockId> data_blocks;
+  std::vector<const LeverArmSample*> used;
+  bool have_forward = false;
   for (const auto& sample : samples) {
     const bool finite =
         std::isfinite(sample.yaw_rate_radps) && std::isfinite(sample.yaw_accel_radps2) &&
-        std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2);
+        std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2) &&
+        std::isfinite(sample.forward_accel_mps2);
     if (!finite || std::abs(sample.forward_speed_mps) < options.min_speed_mps) continue;
     data_blocks.push_back(problem.AddResidualBlock(LateralAccelResidual::Create(sample, sigma),
-                                                   loss.get(), &result.x_c_m, &result.b_y_mps2));
+                                                   loss.get(), &result.x_c_m, &result.b_y_mps2,
+                                                   &result.kappa));
+    used.push_back(&sample);
+    have_forward = have_forward || sample.forward_accel_mps2 != 0.0;
   }
   result.samples_used = data_blocks.size();
-  if (result.samples_used < 3) {
+  if (result.samples_used < 4) {
     throw Error("lever arm: " + std::to_string(result.samples_used) +
                 " usable samples (moving faster than " + std::to_string(options.min_speed_mps) +
-                " m/s); need at least 3");
+                " m/s); need at least 4");
   }
+  const bool with_kappa = options.estimate_mount_yaw && have_forward;
+  if (!with_kappa) problem.SetParameterBlockConstant(&result.kappa);
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("lever arm fit failed: " + result.summary.message);
   }
+  const int free = with_kappa ? 3 : 2;
   const double n = static_cast<double>(result.samples_used);
-  result.variance_factor = 2.0 * result.summary.final_cost / (n - 2.0);
-  result.observability =
-      AnalyseObservability(problem,
-                           {{&result.x_c_m, {"x_c"}, {options.x_c_tolerance_m}},
-                            {&result.b_y_mps2, {"b_y"}, {options.b_y_tolerance_mps2}}},
-                           data_blocks, result.variance_factor);
-  const auto covariance =
-      TangentCovariance(problem, {&result.x_c_m, &result.b_y_mps2}, &result.covariance_message);
+  result.variance_factor = 2.0 * result.summary.final_cost / (n - free);
+  std::vector<ParameterBlockInfo> blocks = {
+      {&result.x_c_m, {"x_c"}, {options.x_c_tolerance_m}},
+      {&result.b_y_mps2, {"b_y"}, {options.b_y_tolerance_mps2}}};
+  if (with_kappa) blocks.push_back({&result.kappa, {"kappa"}, {options.kappa_tolerance}});
+  result.observability = AnalyseObservability(problem, blocks, data_blocks, result.variance_factor);
   result.x_c_ci95_low_m = result.x_c_ci95_high_m = std::numeric_limits<double>::quiet_NaN();
-  if (covariance && result.observability.AllObservable()) {
-    result.covariance = Eigen::Matrix2d(*covariance * result.variance_factor);
-    const double half_width = 1.96 * std::sqrt((*result.covariance)(0, 0));
-    result.x_c_ci95_low_m = result.x_c_m - half_width;
-    result.x_c_ci95_high_m = result.x_c_m + half_width;
-    result.covariance_message = "ok";
-  } else {
-    result.covariance_message =
-        (covariance ? std::string("covariance withheld") : result.covariance_message) + "; " +
-        result.observability.message;
+  if (!result.observability.AllObservable()) {
+    result.covariance_message = "covariance withheld; " + result.observability.message;
+    return result;
   }
+  // Whitened residuals and Jacobian rows (the model is linear: j = -(omegadot, 1, x_obs)/sigma).
+  std::vector<Eigen::Vector3d> rows;
+  std::vector<double> r;
+  rows.reserve(used.size()), r.reserve(used.size());
+  for (const LeverArmSample* s : used) {
+    double residual = 0.0;
+    LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa, &residual);
+    r.push_back(residual);
+    rows.push_back(-Eigen::Vector3d(s->yaw_accel_radps2, 1.0, s->forward_accel_mps2) / sigma);
+  }
+  const int lags =
+      static_cast<int>(std::lround(options.hac_bandwidth_s / options.sample_interval_s));
+  Eigen::Matrix3d covariance, naive;
+  if (!SandwichCovariance(rows, r, loss.get(), free, lags, &covariance, &naive)) {
+    result.covariance_message = "sandwich covariance: singular information matrix";
+    return result;
+  }
+  result.covariance = Eigen::Matrix2d(covariance.topLeftCorner<2, 2>());
+  if (with_kappa) result.kappa_sigma = std::sqrt(covariance(2, 2));
+  const double x_c_sigma = std::sqrt(covariance(0, 0));
+  result.x_c_sigma_inflation = x_c_sigma / std::sqrt(result.variance_factor * naive(0, 0));
+  result.x_c_ci95_low_m = result.x_c_m - 1.96 * x_c_sigma;
+  result.x_c_ci95_high_m = result.x_c_m + 1.96 * x_c_sigma;
+  result.covariance_message =
+      "ok (Newey-West sandwich, bandwidth " + std::to_string(options.hac_bandwidth_s) + " s)";
   return result;
 }
 

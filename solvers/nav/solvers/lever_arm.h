@@ -15,6 +15,7 @@
 // varies (steady turning), and the report says so.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,7 @@ struct LeverArmSample {
   double yaw_accel_radps2 = 0.0;    // omegadot
   double forward_speed_mps = 0.0;   // Xdot
   double lateral_accel_mps2 = 0.0;  // y_obs
+  double forward_accel_mps2 = 0.0;  // x_obs (mounting-yaw coupling; 0: term unused)
 };
 
 // Samples from time series at one rate: omegadot by a central difference over +-half_window
@@ -44,20 +46,27 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
                                                       const std::vector<double>& forward_speed_mps,
                                                       const std::vector<double>& lateral_accel_mps2,
                                                       int half_window);
+// The same with the forward accelerometer x_obs for the mounting-yaw term.
+std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
+                                                      const std::vector<double>& yaw_rate_radps,
+                                                      const std::vector<double>& forward_speed_mps,
+                                                      const std::vector<double>& lateral_accel_mps2,
+                                                      const std::vector<double>& forward_accel_mps2,
+                                                      int half_window);
 
-// r = (y_obs - b_y - omega Xdot - omegadot x_c) / sigma   [dimensionless]
-// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2]; sigma [m/s^2] > 0.
+// r = (y_obs - b_y - omega Xdot - omegadot x_c - kappa x_obs) / sigma   [dimensionless]
+// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2], kappa (1) [-]; sigma [m/s^2] > 0.
 struct LateralAccelResidual {
   template <typename T>
-  bool operator()(const T* x_c, const T* b_y, T* residual) const {
+  bool operator()(const T* x_c, const T* b_y, const T* kappa, T* residual) const {
     residual[0] = (T(sample.lateral_accel_mps2) - b_y[0] -
                    T(sample.yaw_rate_radps * sample.forward_speed_mps) -
-                   T(sample.yaw_accel_radps2) * x_c[0]) /
+                   T(sample.yaw_accel_radps2) * x_c[0] - T(sample.forward_accel_mps2) * kappa[0]) /
                   T(sigma_mps2);
     return true;
   }
   static ceres::CostFunction* Create(const LeverArmSample& sample, double sigma_mps2) {
-    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1>(
+    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1>(
         new LateralAccelResidual{sample, sigma_mps2});
   }
   LeverArmSample sample;
@@ -75,17 +84,28 @@ struct LeverArmOptions {
   double min_speed_mps = 1.0;
   double initial_x_c_m = 0.0;
   double initial_b_y_mps2 = 0.0;
-  // Observability tolerances: x_c [m], b_y [m/s^2].
+  // Mounting-yaw coupling kappa estimated (held at 0 when off or when every x_obs is 0).
+  bool estimate_mount_yaw = true;
+  // Newey-West bandwidth of the sandwich covariance [s] (> 0): the residuals' correlation time
+  // (speed errors of problem 3 last tens of seconds).
+  double hac_bandwidth_s = 20.0;
+  // Observability tolerances: x_c [m], b_y [m/s^2], kappa [-].
   double x_c_tolerance_m = 0.05;
   double b_y_tolerance_mps2 = 0.05;
+  double kappa_tolerance = 0.02;
   SolverSettings solver = DenseSolverSettings();
 };
 
 struct LeverArmResult {
   double x_c_m = 0.0;
   double b_y_mps2 = 0.0;
-  // Covariance of (x_c, b_y), scaled by the variance factor; empty when rank deficient.
+  double kappa = 0.0;  // -sin(mounting yaw); 0 when not estimated
+  // Sandwich (Newey-West) covariance of (x_c, b_y); empty when rank deficient.
   std::optional<Eigen::Matrix2d> covariance;
+  double kappa_sigma = std::numeric_limits<double>::quiet_NaN();
+  // sigma(x_c) of the sandwich over the naive i.i.d. sigma (sqrt of variance factor times the
+  // Gauss-Newton covariance): how much the residuals' correlation widens the interval.
+  double x_c_sigma_inflation = std::numeric_limits<double>::quiet_NaN();
   std::string covariance_message;
   double x_c_ci95_low_m = 0.0;  // x_c -+ 1.96 sigma (NaN without a covariance)
   double x_c_ci95_high_m = 0.0;

@@ -291,7 +291,7 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
   auto flush = [&]() {
     if (chunk.empty()) return;
     data_blocks.push_back(problem.AddResidualBlock(
-        MagDistanceResidual<kDim>::Create(std::move(chunk), sigma / unit, loss, options.loss.scale),
+        MagDistanceCost<kDim>::Create(std::move(chunk), sigma / unit, loss, options.loss.scale),
         nullptr, centre.data(), shape.data(), &field));
     chunk.clear();
   };
@@ -414,8 +414,8 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
   if constexpr (kDim == 3) {
     AddExcitationCheck(excitation, options, result.parameter_names, &result.observability);
   }
-  result.covariance =
-      TangentCovariance(problem, {centre.data(), shape.data(), &field}, &result.covariance_message);
+  result.covariance = TangentCovariance(problem, {centre.data(), shape.data(), &field},
+                                        &result.covariance_message, true);
   if (result.covariance && !result.observability.AllObservable()) {
     result.covariance.reset();
     result.covariance_message = "covariance withheld: it would reflect noise, not excitation";

@@ -39,6 +39,12 @@
 namespace nav::solvers {
 
 enum class MagFitType { kEye, kDiag, kSym, kAuto };
+
+inline SolverSettings MagSolverSettings() {
+  SolverSettings settings;
+  settings.linear_solver = "dense_normal_cholesky";
+  return settings;
+}
 MagFitType ParseMagFitType(const std::string& name);  // "eye" | "diag" | "sym" | "auto"
 std::string MagFitTypeName(MagFitType type);
 
@@ -93,7 +99,10 @@ struct MagCalibrationOptions {
   double regularise_unexcited_sigma = 0.1;
   // Samples evaluated per residual block (speed only; the loss is per sample).
   int samples_per_block = 128;
-  SolverSettings solver = DenseSolverSettings();
+  // Dense normal Cholesky: the Jacobian is tall and thin (N x at most 9) and well scaled (the
+  // problem is posed in units of F), so J^T J is cheap and accurate enough; dense QR costs about
+  // twice as much per iteration.
+  SolverSettings solver = MagSolverSettings();
 };
 
 struct MagFitCandidate {

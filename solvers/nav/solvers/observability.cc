@@ -110,7 +110,7 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
 
 std::optional<Eigen::MatrixXd> TangentCovariance(ceres::Problem& problem,
                                                  const std::vector<double*>& blocks,
-                                                 std::string* error) {
+                                                 std::string* error, bool dense) {
   std::vector<const double*> const_blocks;
   std::vector<int> sizes;
   int total = 0;
@@ -122,7 +122,7 @@ std::optional<Eigen::MatrixXd> TangentCovariance(ceres::Problem& problem,
   }
   ceres::Covariance::Options options;
   // SPARSE_QR fails on a rank-deficient Jacobian instead of hiding the null space.
-  options.algorithm_type = ceres::SPARSE_QR;
+  options.algorithm_type = dense ? ceres::DENSE_SVD : ceres::SPARSE_QR;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (std::size_t a = 0; a < const_blocks.size(); ++a) {

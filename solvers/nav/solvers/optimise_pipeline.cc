@@ -6,6 +6,7 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
+#include "nav/signal/signal.h"
 
 namespace nav::solvers {
 
@@ -37,6 +38,8 @@ void CheckOptimiseSettings(const OptimiseSettings& o) {
 
 namespace {
 
+constexpr double kGravityMps2 = 9.80665;  // standard gravity [m/s^2]
+
 // 1. Magnetometer calibration on the circles, started from the closed-form calibration (with the
 // true-angle rule and rotate-back).
 void CalibrateMagnetometer(const Drive& circles, const OptimiseSettings& o, OptimiseResult* r) {
@@ -49,7 +52,7 @@ void CalibrateMagnetometer(const Drive& circles, const OptimiseSettings& o, Opti
   mag_options.sample_interval_s = 1.0 / std::max(circles.metadata.imu.rate_hz, 1e-3);
   mag_options.loss = o.mag_loss;
   mag_options.solver = o.solver;
-  mag_options.solver.linear_solver = "dense_qr";
+  mag_options.solver.linear_solver = "dense_normal_cholesky";
   std::vector<double> circle_x, circle_y;
   for (const auto& m : r->circle_xy_tesla) circle_x.push_back(m.x()), circle_y.push_back(m.y());
   const closed_form::SoftIronOptions closed_options{closed_form::SoftIronAngleRule::kAtan2, true};
@@ -57,6 +60,28 @@ void CalibrateMagnetometer(const Drive& circles, const OptimiseSettings& o, Opti
       closed_form::CalibrateMagnetometer(circle_x, circle_y, closed_options).calibration;
   r->mag = FitMagEllipse(r->circle_xy_tesla, mag_options,
                          InitialFromClosedForm(r->closed_form_mag, r->circle_xy_tesla));
+}
+
+// Flags of runs of true shortened by margin_s at both ends, except at the recording's own start
+// and end (runs shorter than 2 margin_s vanish).
+std::vector<bool> ShrinkRuns(const std::vector<double>& t_s, const std::vector<bool>& flags,
+                             double margin_s) {
+  std::vector<bool> out(flags.size(), false);
+  for (std::size_t begin = 0; begin < flags.size();) {
+    if (!flags[begin]) {
+      ++begin;
+      continue;
+    }
+    std::size_t end = begin;
+    while (end < flags.size() && flags[end]) ++end;
+    for (std::size_t k = begin; k < end; ++k) {
+      // A run touching the start or the end of the recording has no departure there.
+      out[k] = (begin == 0 || t_s[k] - t_s[begin] >= margin_s) &&
+               (end == flags.size() || t_s[end - 1] - t_s[k] >= margin_s);
+    }
+    begin = end;
+  }
+  return out;
 }
 
 // The drive as plain series; GPS in ENU about its first fix, GPS speed between consecutive fixes.
@@ -67,11 +92,11 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
   for (const auto& s : imu) {
     r->t_s.push_back(NanosToSeconds(s.time_ns - r->t0_ns));
     r->gyro_z_radps.push_back(s.gyro_radps.z());
+    r->gyro_y_radps.push_back(s.gyro_radps.y());
     r->accel_x_mps2.push_back(s.accel_mps2.x());
     r->accel_y_mps2.push_back(s.accel_mps2.y());
-    r->mag_yaw_enu_rad.push_back(
-        s.has_mag() ? CalibratedYawEnu(r->mag.calibration, Eigen::Vector2d(s.mag_tesla.head<2>()))
-                    : kNaN);
+    r->mag_xy_tesla.push_back(s.has_mag() ? Eigen::Vector2d(s.mag_tesla.head<2>())
+                                          : Eigen::Vector2d::Constant(kNaN));
   }
   if (!drive.gps.empty()) {
     const auto& first = drive.gps.fixes.front();
@@ -90,12 +115,18 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
       }
     }
   }
-  // Stops: a quiet accelerometer and gyro, and GPS speed below 0.5 m/s where GPS exists.
+  // Stops: a quiet accelerometer and gyro, and the GPS speed of the fixes either side below 2 m/s
+  // where GPS exists; then every window is shrunk by 1 s at both ends. The speed from differenced
+  // fixes of a parked car is not small (0.5 m of white noise per axis gives |dp| / dt of about
+  // 0.9 m/s), so a tight threshold rejects real stops; a smooth departure (constant acceleration,
+  // no turning) looks quiet, hence the GPS check on both sides and the shrinking.
   r->stationary = DetectStationary(r->t_s, r->accel_x_mps2, r->gyro_z_radps, 1.0, 0.05, 0.01);
   for (std::size_t k = 0, g = 0; k < r->t_s.size() && !r->gps_speed.empty(); ++k) {
     while (g + 1 < r->gps_speed.size() && r->gps_speed[g + 1].time_s <= r->t_s[k]) ++g;
-    if (r->gps_speed[g].speed_mps > 0.5) r->stationary[k] = false;
+    const double next = g + 1 < r->gps_speed.size() ? r->gps_speed[g + 1].speed_mps : 0.0;
+    if (std::max(r->gps_speed[g].speed_mps, next) > 2.0) r->stationary[k] = false;
   }
+  r->stationary = ShrinkRuns(r->t_s, r->stationary, 1.0);
 }
 
 // 4. Lever arm from the lateral accelerometer, the yaw rate and the speed of 3.
@@ -105,12 +136,78 @@ void EstimateLever(OptimiseResult* r) {
   lever_options.sample_interval_s = r->imu_dt_s;
   const int half_window = std::max(1, static_cast<int>(std::lround(0.2 / r->imu_dt_s)));
   const auto samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
-                                                 r->accel_y_mps2, half_window);
+                                                 r->accel_y_mps2, r->accel_x_mps2, half_window);
   try {
     r->lever = EstimateLeverArm(samples, lever_options);
     r->lever_mean_of_ratio_m = LeverArmMeanOfRatio(samples, 1e-3);
   } catch (const Error& error) {
     r->lever_message = error.what();
+  }
+}
+
+// Centred moving average over +-half samples (clipped at the ends), non-finite samples left out.
+std::vector<double> CentredMean(const std::vector<double>& x, std::size_t half) {
+  std::vector<double> out(x.size(), kNaN);
+  double sum = 0.0;
+  std::size_t count = 0, lo = 0, hi = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    for (; hi < x.size() && hi <= k + half; ++hi) {
+      if (std::isfinite(x[hi])) sum += x[hi], ++count;
+    }
+    for (; lo + half < k; ++lo) {
+      if (std::isfinite(x[lo])) sum -= x[lo], --count;
+    }
+    if (count > 0) out[k] = sum / static_cast<double>(count);
+  }
+  return out;
+}
+
+// Tilt-compensated magnetometer heading of the drive from the 2D calibration of the level
+// circles. A road grade theta and bank phi (vehicle frame, relative to the level circles) move
+// the vertical field V into the horizontal axes: b_xy = h_xy - V (sin theta, sin phi), and the
+// accelerometer reads the same tilt as gravity, (g sin theta, g sin phi). So
+//   h_xy = W (m_xy - c) + (V / g) (gx, gy),   V = F_h tan(inclination)
+// with gx = the speed problem's road gravity p (pitch gyro, GPS speed) and gy = the lateral
+// accelerometer minus the lever-arm model (omega v + omegadot x_c + b_y + kappa a_x), averaged
+// over +-1 s (vibration). Without road pitch or lever arm the missing axis is left uncorrected.
+void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
+  const std::size_t n = r->t_s.size();
+  std::vector<double> gx(n, 0.0), gy(n, 0.0);
+  if (o.mag_tilt_compensation && !r->speed.road_gravity_mps2.empty()) {
+    for (std::size_t k = 0; k < n; ++k) {
+      gx[k] =
+          signal::InterpolateOne(r->speed.keyframe_time_s, r->speed.road_gravity_mps2, r->t_s[k]);
+      if (!std::isfinite(gx[k])) gx[k] = 0.0;
+    }
+    // Relative to the drive's mean grade: a constant p trades with the accelerometer bias (and
+    // the mounting pitch, which the level circles' calibration already contains).
+    const double mean = signal::Mean(gx);
+    for (double& value : gx) value -= mean;
+  }
+  if (o.mag_tilt_compensation && r->lever) {
+    const LeverArmResult& l = *r->lever;
+    const std::size_t h = std::max<std::size_t>(1, std::lround(0.2 / r->imu_dt_s));
+    std::vector<double> lateral(n, kNaN);
+    for (std::size_t k = h; k + h < n; ++k) {
+      const double yaw_accel =
+          (r->gyro_z_radps[k + h] - r->gyro_z_radps[k - h]) / (r->t_s[k + h] - r->t_s[k - h]);
+      lateral[k] = r->accel_y_mps2[k] - l.b_y_mps2 - l.kappa * r->accel_x_mps2[k] -
+                   r->gyro_z_radps[k] * r->speed_series_mps[k] - yaw_accel * l.x_c_m;
+    }
+    const std::size_t half = std::max<std::size_t>(1, std::lround(1.0 / r->imu_dt_s));
+    gy = CentredMean(lateral, half);
+    for (double& value : gy) {
+      if (!std::isfinite(value)) value = 0.0;
+    }
+  }
+  const double vertical_over_g =
+      r->mag.calibration.field_tesla * std::tan(o.inclination_deg * M_PI / 180.0) / kGravityMps2;
+  r->mag_yaw_enu_rad.assign(n, kNaN);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!r->mag_xy_tesla[k].allFinite()) continue;
+    const Eigen::Vector2d level = r->mag.calibration.Correct(r->mag_xy_tesla[k]) +
+                                  vertical_over_g * Eigen::Vector2d(gx[k], gy[k]);
+    r->mag_yaw_enu_rad[k] = MagneticYawEnu(level.x(), level.y());
   }
 }
 
@@ -124,6 +221,18 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   CalibrateMagnetometer(circles, o, &r);
   ExtractSeries(drive, &r);
 
+  // 3. Forward speed and accelerometer bias.
+  AccelBiasOptions speed_options;
+  speed_options.keyframe_stride = o.keyframe_stride;
+  speed_options.gps_loss = o.gps_loss;
+  speed_options.solver = o.solver;
+  const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
+  r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
+                                 &pitch_gyro);
+
+  EstimateLever(&r);
+  MagnetometerHeading(o, &r);
+
   // 2. Yaw and gyro bias.
   YawSmootherOptions yaw_options;
   yaw_options.keyframe_stride = o.keyframe_stride;
@@ -132,15 +241,6 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   yaw_options.mag_loss = o.heading_loss;
   yaw_options.solver = o.solver;
   r.yaw = SmoothYaw({r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad}, yaw_options);
-
-  // 3. Forward speed and accelerometer bias.
-  AccelBiasOptions speed_options;
-  speed_options.keyframe_stride = o.keyframe_stride;
-  speed_options.gps_loss = o.gps_loss;
-  speed_options.solver = o.solver;
-  r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options);
-
-  EstimateLever(&r);
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;

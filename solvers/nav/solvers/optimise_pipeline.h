@@ -30,6 +30,10 @@ struct OptimiseSettings {
   LossSettings heading_loss{"cauchy", 2.0};
   LossSettings gps_loss{"huber", 2.0};
   double declination_deg = -14.0;  // east positive [deg]
+  // Magnetic inclination (down positive) at the site [deg] (WMM, Boston: 66), for the tilt
+  // compensation of the magnetometer heading: V = F_h tan(inclination).
+  double inclination_deg = 66.0;
+  bool mag_tilt_compensation = true;
   int keyframe_stride = 8;
   double gps_sigma_m = 2.0;  // per axis at HDOP 1 [m]
   std::string gps_mode = "all";
@@ -53,7 +57,9 @@ struct OptimiseResult {
   TimeNs t0_ns = 0;
   double imu_dt_s = 0.0;
   std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad;
-  std::vector<PlanarGpsFix> gps;                                     // ENU about the first fix
+  std::vector<double> gyro_y_radps;           // pitch axis, for the speed problem's road pitch
+  std::vector<Eigen::Vector2d> mag_xy_tesla;  // raw horizontal magnetometer (NaN: no sample)
+  std::vector<PlanarGpsFix> gps;              // ENU about the first fix
   Eigen::Vector3d gps_origin_lla = Eigen::Vector3d::Constant(kNaN);  // its lat/lon [deg], alt [m]
   std::vector<SpeedFix> gps_speed;
   std::vector<bool> stationary;
