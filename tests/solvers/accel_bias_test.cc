@@ -185,3 +185,81 @@ TEST(DetectStationary, FlagsQuietWindows) {
 
 }  // namespace
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+namespace {
+
+TEST(RoadPitchFactors, MatchHandValuesAndNumericJacobians) {
+  double v0 = 2.0, v1 = 2.5, b = 0.1, p0 = 0.2, p1 = 0.4, x_c = 0.3, r = 0.0;
+  // (2.5 - 2.0 - (1.3 + 0.3 * 0.5 - (0.1 + 0.3) * 2.0)) / 0.5 = (0.5 - 0.65) / 0.5 = -0.3
+  SpeedPitchProcessResidual{1.3, 0.5, 2.0, 0.5}(&v0, &v1, &b, &p0, &p1, &x_c, &r);
+  EXPECT_NEAR(r, -0.3, 1e-12);
+  double gyro_bias = 0.001, mu = 0.01;
+  // (0.4 - 0.2 + 10 (0.01 - 0.001 * 2) - 10 * 0.01 * 1.5) / 0.1 = (0.2 + 0.08 - 0.15) / 0.1
+  PitchProcessResidual{0.01, 1.5, 2.0, 10.0, 0.1}(&p0, &p1, &gyro_bias, &mu, &r);
+  EXPECT_NEAR(r, 1.3, 1e-12);
+  GyroStillResidual{0.004, 2.0, 0.001}(&gyro_bias, &r);  // (0.004 - 0.002) / 0.001
+  EXPECT_NEAR(r, 2.0, 1e-12);
+  double tau = 0.1;
+  // (0.75 * 2 + 0.25 * 2.5 - 0.1 * 0.5 / 0.2 - 2) / 0.2 = (2.125 - 0.25 - 2) / 0.2
+  GpsSpeedLatencyResidual{0.25, 0.2, 2.0, 0.2}(&v0, &v1, &tau, &r);
+  EXPECT_NEAR(r, -0.625, 1e-12);
+  std::unique_ptr<ceres::CostFunction> process(
+      SpeedPitchProcessResidual::Create(1.3, 0.5, 2.0, 0.5));
+  testing::ExpectJacobiansMatchNumeric(*process, {{2.0}, {2.5}, {0.1}, {0.2}, {0.4}, {0.3}});
+  std::unique_ptr<ceres::CostFunction> pitch(PitchProcessResidual::Create(0.01, 1.5, 2.0, 10, 0.1));
+  testing::ExpectJacobiansMatchNumeric(*pitch, {{0.2}, {0.4}, {0.001}, {0.01}});
+  std::unique_ptr<ceres::CostFunction> still(GyroStillResidual::Create(0.004, 2.0, 0.001));
+  testing::ExpectJacobiansMatchNumeric(*still, {{0.001}});
+  std::unique_ptr<ceres::CostFunction> gps(GpsSpeedLatencyResidual::Create(0.25, 0.2, 2.0, 0.2));
+  testing::ExpectJacobiansMatchNumeric(*gps, {{2.0}, {2.5}, {0.1}});
+}
+
+// The stop-and-go drive of MakeDrive on a hilly road: grade theta(t) = 1.5 deg sin(2 pi t / 30 s)
+// while moving, so the accelerometer also reads g sin(theta); the pitch gyro reads -theta_dot plus
+// a 3e-4 rad/s bias and noise; the GPS speed is 0.1 s late.
+TEST(EstimateSpeedAndBias, RoadPitchStateFollowsTheGradeWithTheGyro) {
+  Drive drive = MakeDrive(5, true);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> gyro_noise(0.0, 4e-4);
+  PitchGyroInput gyro;
+  constexpr double kG = 9.80665, kAmplitude = 1.5 * M_PI / 180.0;
+  double theta = 0.0, distance = 0.0;
+  std::vector<double> true_grade;
+  for (std::size_t k = 0; k < drive.input.time_s.size(); ++k) {
+    const double v = drive.true_speed_mps[k];
+    const double next = kAmplitude * std::sin(2.0 * M_PI * (distance + v * 0.025) / 300.0);
+    gyro.pitch_rate_radps.push_back(-(next - theta) / 0.025 + 3e-4 + gyro_noise(rng));
+    gyro.yaw_rate_radps.push_back(0.0);
+    drive.input.forward_accel_mps2[k] += kG * std::sin(theta);
+    true_grade.push_back(kG * std::sin(theta));
+    theta = next;
+    distance += v * 0.025;
+  }
+  for (auto& fix : drive.input.gps_speed) {
+    const std::size_t k = static_cast<std::size_t>(std::lround(fix.time_s / 0.025));
+    if (k >= 4) fix.speed_mps += drive.true_speed_mps[k - 4] - drive.true_speed_mps[k];
+  }
+  AccelBiasOptions options;
+  const AccelBiasResult with = EstimateSpeedAndBias(drive.input, options, &gyro);
+  const AccelBiasResult without = EstimateSpeedAndBias(drive.input, options);
+  double grade_sum = 0.0;
+  for (std::size_t i = 0; i < with.keyframe_time_s.size(); ++i) {
+    const std::size_t k = static_cast<std::size_t>(std::lround(with.keyframe_time_s[i] / 0.025));
+    const double e = with.road_gravity_mps2[i] - true_grade[std::min(k, true_grade.size() - 1)];
+    grade_sum += e * e;
+  }
+  const double grade_rmse = std::sqrt(grade_sum / with.keyframe_time_s.size());
+  std::cout << "[ metric ] road pitch: speed RMSE " << SpeedRmse(drive, with) << " m/s (without "
+            << SpeedRmse(drive, without) << "), grade RMSE " << grade_rmse << " m/s^2, GPS latency "
+            << with.gps_latency_s << " s\n";
+  EXPECT_LT(SpeedRmse(drive, with), 0.05);
+  EXPECT_LT(SpeedRmse(drive, with), 0.5 * SpeedRmse(drive, without));
+  EXPECT_LT(grade_rmse, 0.03);  // of a 0.26 m/s^2 amplitude
+  EXPECT_NEAR(with.gps_latency_s, 0.1, 0.03);
+  EXPECT_EQ(with.pitch_gyro_bias_radps.size(), 9u);
+  for (double b : with.pitch_gyro_bias_radps) EXPECT_NEAR(b, 3e-4, 1e-4);
+}
+
+}  // namespace
+}  // namespace nav::solvers

@@ -105,3 +105,54 @@ TEST(EstimateLeverArm, RejectsNonPositiveNoiseAndTooFewSamples) {
 
 }  // namespace
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+namespace {
+
+// Residuals correlated over seconds (a first-order Gauss-Markov error of 0.05 m/s^2 with a 5 s
+// time constant, like a speed error times the yaw rate) and a case yawed by 1.5 deg (the lateral
+// axis reads -sin(1.5 deg) of the forward specific force): kappa is recovered, x_c stays within
+// 3 cm, and the Newey-West interval is several times wider than the i.i.d. one and contains the
+// truth in most of 20 seeds (the i.i.d. one would in far fewer).
+TEST(EstimateLeverArm, SandwichIntervalIsHonestUnderCorrelatedErrors) {
+  const double kappa_true = -std::sin(1.5 * M_PI / 180.0);
+  int covered = 0, covered_naive = 0;
+  for (unsigned seed = 0; seed < 20; ++seed) {
+    std::mt19937 rng(100 + seed);
+    std::normal_distribution<double> white(0.0, 1.0);
+    std::vector<double> t, omega, speed, lateral, forward;
+    double colored = 0.0;
+    const double rho = std::exp(-0.025 / 5.0);
+    for (int k = 0; k < 24000; ++k) {
+      const double time = 0.025 * k;
+      const double v = 11.0 + 3.0 * std::sin(0.05 * time);
+      const double w = 0.25 * std::sin(0.3 * time) + 0.1 * std::sin(1.1 * time);
+      const double wdot = 0.075 * std::cos(0.3 * time) + 0.11 * std::cos(1.1 * time);
+      const double x = 0.8 * std::sin(0.4 * time) + 0.3 * std::sin(0.9 * time + 1.0);
+      colored = rho * colored + 0.05 * std::sqrt(1.0 - rho * rho) * white(rng);
+      t.push_back(time);
+      omega.push_back(w);
+      speed.push_back(v);
+      forward.push_back(x);
+      lateral.push_back(w * v + wdot * kTrueXc + kTrueBy + kappa_true * x + colored +
+                        0.01 * white(rng));
+    }
+    const auto samples = LeverArmSamplesFromSeries(t, omega, speed, lateral, forward, 8);
+    const LeverArmResult result = EstimateLeverArm(samples, LeverArmOptions());
+    ASSERT_TRUE(result.covariance.has_value()) << result.covariance_message;
+    EXPECT_NEAR(result.x_c_m, kTrueXc, 0.03);
+    EXPECT_NEAR(result.kappa, kappa_true, 0.01);
+    EXPECT_GT(result.x_c_sigma_inflation, 3.0);
+    const double half = 1.96 * std::sqrt((*result.covariance)(0, 0));
+    const double half_naive = half / result.x_c_sigma_inflation;
+    covered += std::abs(result.x_c_m - kTrueXc) <= half;
+    covered_naive += std::abs(result.x_c_m - kTrueXc) <= half_naive;
+  }
+  std::cout << "[ metric ] 95 % interval covers x_c in " << covered
+            << " of 20 (i.i.d.: " << covered_naive << ")\n";
+  EXPECT_GE(covered, 16);
+  EXPECT_LT(covered_naive, covered);
+}
+
+}  // namespace
+}  // namespace nav::solvers

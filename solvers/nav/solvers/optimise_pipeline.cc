@@ -120,11 +120,15 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
   // fixes of a parked car is not small (0.5 m of white noise per axis gives |dp| / dt of about
   // 0.9 m/s), so a tight threshold rejects real stops; a smooth departure (constant acceleration,
   // no turning) looks quiet, hence the GPS check on both sides and the shrinking.
+  // The GPS speeds go through a median of 3 first (one outlier fix makes two speed spikes).
   r->stationary = DetectStationary(r->t_s, r->accel_x_mps2, r->gyro_z_radps, 1.0, 0.05, 0.01);
-  for (std::size_t k = 0, g = 0; k < r->t_s.size() && !r->gps_speed.empty(); ++k) {
-    while (g + 1 < r->gps_speed.size() && r->gps_speed[g + 1].time_s <= r->t_s[k]) ++g;
-    const double next = g + 1 < r->gps_speed.size() ? r->gps_speed[g + 1].speed_mps : 0.0;
-    if (std::max(r->gps_speed[g].speed_mps, next) > 2.0) r->stationary[k] = false;
+  std::vector<double> gps_speed;
+  for (const SpeedFix& fix : r->gps_speed) gps_speed.push_back(fix.speed_mps);
+  gps_speed = signal::MedianOf3(gps_speed);
+  for (std::size_t k = 0, g = 0; k < r->t_s.size() && !gps_speed.empty(); ++k) {
+    while (g + 1 < gps_speed.size() && r->gps_speed[g + 1].time_s <= r->t_s[k]) ++g;
+    const double next = g + 1 < gps_speed.size() ? gps_speed[g + 1] : 0.0;
+    if (std::max(gps_speed[g], next) > 2.0) r->stationary[k] = false;
   }
   r->stationary = ShrinkRuns(r->t_s, r->stationary, 1.0);
 }
@@ -167,9 +171,10 @@ std::vector<double> CentredMean(const std::vector<double>& x, std::size_t half) 
 // the vertical field V into the horizontal axes: b_xy = h_xy - V (sin theta, sin phi), and the
 // accelerometer reads the same tilt as gravity, (g sin theta, g sin phi). So
 //   h_xy = W (m_xy - c) + (V / g) (gx, gy),   V = F_h tan(inclination)
-// with gx = the speed problem's road gravity p (pitch gyro, GPS speed) and gy = the lateral
-// accelerometer minus the lever-arm model (omega v + omegadot x_c + b_y + kappa a_x), averaged
-// over +-1 s (vibration). Without road pitch or lever arm the missing axis is left uncorrected.
+// with gx = the speed problem's road gravity p (pitch gyro, GPS speed), high-passed, and gy = the
+// lateral accelerometer minus the lever-arm model (omega v + omegadot x_c + b_y + kappa a_x),
+// averaged over +-1 s (vibration). Without road pitch or lever arm the missing axis is left
+// uncorrected.
 void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
   const std::size_t n = r->t_s.size();
   std::vector<double> gx(n, 0.0), gy(n, 0.0);
@@ -179,10 +184,13 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
           signal::InterpolateOne(r->speed.keyframe_time_s, r->speed.road_gravity_mps2, r->t_s[k]);
       if (!std::isfinite(gx[k])) gx[k] = 0.0;
     }
-    // Relative to the drive's mean grade: a constant p trades with the accelerometer bias (and
-    // the mounting pitch, which the level circles' calibration already contains).
-    const double mean = signal::Mean(gx);
-    for (double& value : gx) value -= mean;
+    // High-passed: minus its centred mean over +-60 s. A constant p trades with the accelerometer
+    // bias (and the mounting pitch, which the level circles' calibration already contains), and
+    // p drifts slowly where the pitch-gyro bias or a bias segment is poorly pinned (measured on
+    // the simulated flat city drive: 0.5 deg of slow wander); road grades change faster.
+    const std::vector<double> slow =
+        CentredMean(gx, static_cast<std::size_t>(std::lround(60.0 / r->imu_dt_s)));
+    for (std::size_t k = 0; k < n; ++k) gx[k] -= slow[k];
   }
   if (o.mag_tilt_compensation && r->lever) {
     const LeverArmResult& l = *r->lever;
@@ -224,8 +232,11 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   // 3. Forward speed and accelerometer bias.
   AccelBiasOptions speed_options;
   speed_options.keyframe_stride = o.keyframe_stride;
-  speed_options.gps_loss = o.gps_loss;
+  // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
+  // still lets bend a bias segment that nothing else pins.
+  speed_options.gps_loss = {"cauchy", 3.0};
   speed_options.solver = o.solver;
+  speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
                                  &pitch_gyro);
