@@ -84,14 +84,20 @@ bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vec
     score[i] = psi * rows[i];
     bread += slope * rows[i] * rows[i].transpose();
   }
-  Eigen::Matrix3d meat = Eigen::Matrix3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) meat += score[i] * score[i].transpose();
-  for (int l = 1; l <= lags && static_cast<std::size_t>(l) < n; ++l) {
-    const double weight = 1.0 - static_cast<double>(l) / (lags + 1.0);
-    Eigen::Matrix3d lagged = Eigen::Matrix3d::Zero();
-    for (std::size_t i = 0; i + l < n; ++i) lagged += score[i] * score[i + l].transpose();
-    meat += weight * (lagged + lagged.transpose());
+  // Bartlett-kernel long-run variance as overlapping block sums (the two are the same estimator
+  // up to end effects): with B_t = sum_{i=t}^{t+L} s_i over the N - L windows,
+  //   S = N / ((N - L) (L + 1)) sum_t B_t B_t^T,
+  // O(N) with a running sum instead of O(N L) lagged products.
+  const std::size_t window = std::min<std::size_t>(static_cast<std::size_t>(lags) + 1, n);
+  Eigen::Vector3d block = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < window; ++i) block += score[i];
+  Eigen::Matrix3d meat = block * block.transpose();
+  for (std::size_t t = 1; t + window <= n; ++t) {
+    block += score[t + window - 1] - score[t - 1];
+    meat += block * block.transpose();
   }
+  const double windows = static_cast<double>(n - window + 1);
+  meat *= static_cast<double>(n) / (windows * static_cast<double>(window));
   const auto b = bread.topLeftCorner(free, free);
   Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
   if (!lu.isInvertible()) return false;

@@ -43,6 +43,9 @@ enum class MagFitType { kEye, kDiag, kSym, kAuto };
 inline SolverSettings MagSolverSettings() {
   SolverSettings settings;
   settings.linear_solver = "dense_normal_cholesky";
+  // Relative cost change 1e-8 (not 1e-10): the last iterations of a converged fit move the
+  // parameters by far less than their standard deviations.
+  settings.function_tolerance = 1e-8;
   return settings;
 }
 MagFitType ParseMagFitType(const std::string& name);  // "eye" | "diag" | "sym" | "auto"

@@ -1,5 +1,6 @@
 #include "nav/solvers/observability.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -120,9 +121,43 @@ std::optional<Eigen::MatrixXd> TangentCovariance(ceres::Problem& problem,
     sizes.push_back(problem.ParameterBlockTangentSize(block));
     total += sizes.back();
   }
+  if (dense) {
+    // (J^T J)^-1 of the whole problem's Jacobian in the tangent space (priors included), from its
+    // eigen-decomposition; rank deficient when the smallest eigenvalue is below 1e-14 of the
+    // largest (the reciprocal condition number DENSE_SVD would test, squared: eigenvalues of
+    // J^T J are squared singular values). One pass over a tall, thin Jacobian instead of a thin
+    // SVD that also forms U.
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.parameter_blocks.assign(blocks.begin(), blocks.end());
+    evaluate.parameter_blocks.erase(
+        std::remove_if(evaluate.parameter_blocks.begin(), evaluate.parameter_blocks.end(),
+                       [&](double* b) { return problem.IsParameterBlockConstant(b); }),
+        evaluate.parameter_blocks.end());
+    ceres::CRSMatrix crs;
+    if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) {
+      if (error) *error = "covariance unavailable: the problem could not be evaluated";
+      return std::nullopt;
+    }
+    Eigen::MatrixXd information = Eigen::MatrixXd::Zero(total, total);
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int a = crs.rows[r]; a < crs.rows[r + 1]; ++a) {
+        for (int b = crs.rows[r]; b < crs.rows[r + 1]; ++b) {
+          information(crs.cols[a], crs.cols[b]) += crs.values[a] * crs.values[b];
+        }
+      }
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(information);
+    const Eigen::VectorXd values = eigen.eigenvalues();
+    if (!(values(0) > 1e-14 * values(values.size() - 1))) {
+      if (error) *error = "covariance unavailable: the problem is rank deficient at the solution";
+      return std::nullopt;
+    }
+    return Eigen::MatrixXd(eigen.eigenvectors() * values.cwiseInverse().asDiagonal() *
+                           eigen.eigenvectors().transpose());
+  }
   ceres::Covariance::Options options;
   // SPARSE_QR fails on a rank-deficient Jacobian instead of hiding the null space.
-  options.algorithm_type = dense ? ceres::DENSE_SVD : ceres::SPARSE_QR;
+  options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (std::size_t a = 0; a < const_blocks.size(); ++a) {

@@ -56,8 +56,9 @@ ObservabilityReport AnalyseObservability(ceres::Problem& problem,
 // Joint covariance of `blocks` in their tangent spaces (rows and columns in block order), from
 // ceres::Covariance over the whole problem (priors included). Returns std::nullopt and sets
 // *error when Ceres finds the problem rank deficient or fails; never aborts.
-// `dense`: DENSE_SVD (rank deficiency detected by the reciprocal condition number, 1e-14)
-// instead of SPARSE_QR; much cheaper for a few parameters and many residuals.
+// `dense`: the inverse of J^T J from the problem's own Jacobian (observability.cc: rank
+// deficient below 1e-14 reciprocal condition) instead of ceres::Covariance with SPARSE_QR;
+// much cheaper for a few parameters and many residuals (the magnetometer fit).
 std::optional<Eigen::MatrixXd> TangentCovariance(ceres::Problem& problem,
                                                  const std::vector<double*>& blocks,
                                                  std::string* error, bool dense = false);
