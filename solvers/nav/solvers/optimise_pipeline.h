@@ -30,6 +30,10 @@ struct OptimiseSettings {
   LossSettings heading_loss{"cauchy", 2.0};
   LossSettings gps_loss{"huber", 2.0};
   double declination_deg = -14.0;  // east positive [deg]
+  // Magnetic inclination (down positive) at the site [deg] (WMM, Boston: 66), for the tilt
+  // compensation of the magnetometer heading: V = F_h tan(inclination).
+  double inclination_deg = 66.0;
+  bool mag_tilt_compensation = true;
   int keyframe_stride = 8;
   double gps_sigma_m = 2.0;         // per axis at HDOP 1 [m]
   double lever_arm_window_s = 0.2;  // half window of the omegadot central difference [s]
@@ -54,8 +58,9 @@ struct OptimiseResult {
   TimeNs t0_ns = 0;
   double imu_dt_s = 0.0;
   std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad;
-  std::vector<double> gyro_x_radps, gyro_y_radps;
-  std::vector<PlanarGpsFix> gps;                                     // ENU about the first fix
+  std::vector<double> gyro_x_radps, gyro_y_radps;  // roll and pitch axes
+  std::vector<Eigen::Vector2d> mag_xy_tesla;       // raw horizontal magnetometer (NaN: no sample)
+  std::vector<PlanarGpsFix> gps;                   // ENU about the first fix
   Eigen::Vector3d gps_origin_lla = Eigen::Vector3d::Constant(kNaN);  // its lat/lon [deg], alt [m]
   std::vector<SpeedFix> gps_speed;
   std::vector<bool> stationary;
@@ -69,8 +74,11 @@ struct OptimiseResult {
   double lever_mean_of_ratio_m = kNaN;
   JointSmootherOptions joint_options;
   JointSmootherResult joint;
+  // The 2D calibration's yaw without the tilt compensation above: the joint smoother estimates
+  // the case tilt itself and applies the tilt error in its magnetic heading factor.
+  std::vector<double> mag_yaw_untilted_enu_rad;
   JointSmootherInput JointInput() const {
-    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_enu_rad, stationary,
+    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_untilted_enu_rad, stationary,
             gps, accel_y_mps2, gyro_x_radps, gyro_y_radps};
   }
 };
