@@ -73,7 +73,7 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   EXPECT_NEAR(r[0], (0.5 - predicted) / 0.1, 1e-12);
   // Lateral: S_y = 1.1 m/s, dW = 0.05 rad/s, roll 0.005 rad (both keyframes).
   double roll0[2] = {0.0, 0.005}, roll1[2] = {0.0, 0.005};
-  LateralAccelResidual{1.1, 0.1, 0.05, 0.2, g, 0.1}(&v0, &v1, &bg, roll0, roll1, geometry, r);
+  JointLateralAccelResidual{1.1, 0.1, 0.05, 0.2, g, 0.1}(&v0, &v1, &bg, roll0, roll1, geometry, r);
   const double lateral =
       omega * 10.25 * 0.2 + 0.3 * 0.05 + g * 0.2 * std::sin(0.005) - 0.02 * 0.5 + 0.04 * 0.2;
   EXPECT_NEAR(r[0], (1.1 - lateral) / 0.1, 1e-12);
@@ -97,7 +97,7 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   testing::ExpectJacobiansMatchNumeric(
       *forward, {{10.0}, {10.5}, {0.05}, {0.01}, {0.01, 0.0}, {0.03, 0.01}, {0.3, 0.02, 0.04}});
   std::unique_ptr<ceres::CostFunction> side(
-      LateralAccelResidual::Create(1.1, 0.1, 0.05, 0.2, g, 0.1));
+      JointLateralAccelResidual::Create(1.1, 0.1, 0.05, 0.2, g, 0.1));
   testing::ExpectJacobiansMatchNumeric(
       *side, {{10.0}, {10.5}, {0.01}, {0.01, 0.005}, {0.03, 0.004}, {0.3, 0.02, 0.04}});
   std::unique_ptr<ceres::CostFunction> tilt(

@@ -9,7 +9,7 @@
 // Writes mag_calibration.txt, lever_arm.txt, yaw.csv, speed.csv, trajectory.csv,
 // trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix), joint_globals.csv
 // (the joint smoother's globals with 95 % intervals), position_covariance.csv (2x2 ENU position
-// covariance every 5 s) and summary.txt (every Ceres summary).
+// covariance every 10 s) and summary.txt (every Ceres summary).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

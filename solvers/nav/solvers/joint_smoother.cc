@@ -78,13 +78,15 @@ std::size_t IntervalOf(const std::vector<double>& times, double t) {
 // Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the 2x2 position
 // blocks. Returns "" on success, else a message naming the globals without information (a
 // Jacobian column of zero norm) or, when each has some, saying that they are not separable.
-std::string ComputeCovariances(ceres::Problem* problem, const std::vector<const double*>& globals,
+std::string ComputeCovariances(ceres::Problem* problem, int threads,
+                               const std::vector<const double*>& globals,
                                const std::vector<std::string>& names,
                                const std::vector<const double*>& positions,
                                std::vector<Eigen::MatrixXd>* global_covariance,
                                std::vector<Eigen::Matrix2d>* position_covariance) {
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::SPARSE_QR;
+  covariance_options.num_threads = std::max(1, threads);
   ceres::Covariance covariance(covariance_options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (const double* block : globals) pairs.emplace_back(block, block);
@@ -277,7 +279,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
         &result.gyro_bias_radps[i], tilt[i].data(), tilt[i + 1].data(), geometry.data());
     if (has_lateral) {
       problem.AddResidualBlock(
-          LateralAccelResidual::Create(
+          JointLateralAccelResidual::Create(
               lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
               RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
                               "lateral accel noise")),
@@ -460,8 +462,8 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     }
     std::vector<Eigen::MatrixXd> global_covariance;
     result.covariance_message =
-        ComputeCovariances(&problem, global_blocks, global_names, position_blocks,
-                           &global_covariance, &result.position_covariance_m2);
+        ComputeCovariances(&problem, options.solver.threads, global_blocks, global_names,
+                           position_blocks, &global_covariance, &result.position_covariance_m2);
     if (!result.covariance_message.empty()) result.covariance_keyframes.clear();
     for (std::size_t b = 0; b < global_covariance.size(); ++b) {
       for (std::size_t s = 0; s < slots.size(); ++s) {

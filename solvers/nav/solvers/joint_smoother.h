@@ -13,7 +13,7 @@
 //   motion        PlanarMotionResidual    q_p sqrt(T)   non-holonomic: the car moves along psi
 //   gyro          GyroYawResidual         q_g sqrt(T)
 //   forward accel ForwardAccelResidual    q_a sqrt(T)   gravity through pitch, -omega^2 x_c, mu
-//   lateral accel LateralAccelResidual    q_y sqrt(T)   omega v + omegadot x_c + g sin(roll)
+//   lateral accel JointLateralAccelResidual q_y sqrt(T)   omega v + omegadot x_c + g sin(roll)
 //   tilt          TiltProcessResidual     q_t sqrt(T)   gyro x/y, small-angle kinematics
 //   road tilt     RoadTiltResidual        sigma_road    tilt scatters about the mounting tilt
 //   bias walks    GyroBiasWalkResidual / BiasRandomWalkResidual, q_bg sqrt(T), q_ba sqrt(T)
@@ -118,9 +118,11 @@ struct JointSmootherOptions {
   double mag_tilt_gain_initial = 2.2460367739;  // tan(66 deg)
   double mag_tilt_gain_prior_sigma = 0.5;
   // Covariances after the solve: every global, and the position at every stride-th keyframe
-  // (0: no positions). Off for repeated solves (outage metrics, sweeps).
+  // (0: no positions). Off for repeated solves (outage metrics, sweeps). Each position block
+  // costs a pass over the whole factor (the cost grows with the square of the drive's length:
+  // docs/benchmarks.md), hence one every 10 s.
   bool compute_covariance = true;
-  int position_covariance_stride = 25;  // 5 s at 5 Hz keyframes
+  int position_covariance_stride = 50;  // 10 s at 5 Hz keyframes
   std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
   // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
   // of a smaller tolerance move positions by well under a millimetre and cost half the time).

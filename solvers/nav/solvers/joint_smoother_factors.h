@@ -131,7 +131,7 @@ struct ForwardAccelResidual {
 //   r = (S_y - ((G / T - b_g) vbar T + x_c dW + g sin(phibar) T - mu (v1 - v0) + b_y T)) / sigma
 // S_y = sum a_y dt [m/s], dW = omega(t1) - omega(t0) [rad/s] (the integral of omegadot, from the
 // gyro smoothed about each keyframe), phibar = (phi0 + phi1) / 2; sigma = q_y sqrt(T) [m/s].
-struct LateralAccelResidual {
+struct JointLateralAccelResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, const T* gyro_bias, const T* tilt0, const T* tilt1,
                   const T* geometry, T* residual) const {
@@ -148,9 +148,9 @@ struct LateralAccelResidual {
   static ceres::CostFunction* Create(double accel_sum_mps, double rate_sum_rad,
                                      double rate_change_radps, double interval_s,
                                      double gravity_mps2, double sigma_mps) {
-    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1, 2, 2, 3>(
-        new LateralAccelResidual{accel_sum_mps, rate_sum_rad, rate_change_radps, interval_s,
-                                 gravity_mps2, sigma_mps});
+    return new ceres::AutoDiffCostFunction<JointLateralAccelResidual, 1, 1, 1, 1, 2, 2, 3>(
+        new JointLateralAccelResidual{accel_sum_mps, rate_sum_rad, rate_change_radps, interval_s,
+                                      gravity_mps2, sigma_mps});
   }
   double accel_sum_mps;
   double rate_sum_rad;
