@@ -406,6 +406,7 @@ struct SolverInputs {
   double dt_s = 0.025;
   std::vector<Eigen::Vector2d> mag_xy_tesla;
   std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad, speed_mps;
+  std::vector<double> gyro_x_radps, gyro_y_radps;
   std::vector<bool> stationary;
   std::vector<nav::solvers::SpeedFix> gps_speed;
   std::vector<nav::solvers::PlanarGpsFix> gps;
@@ -427,6 +428,8 @@ const SolverInputs& InputsOf(int size) {
     in.gyro_z_radps.push_back(imu[k].gyro_radps.z());
     in.accel_x_mps2.push_back(imu[k].accel_mps2.x());
     in.accel_y_mps2.push_back(imu[k].accel_mps2.y());
+    in.gyro_x_radps.push_back(imu[k].gyro_radps.x());
+    in.gyro_y_radps.push_back(imu[k].gyro_radps.y());
     in.mag_yaw_enu_rad.push_back(nav::solvers::CalibratedYawEnu(calibration, in.mag_xy_tesla[k]));
   }
   {
@@ -530,7 +533,9 @@ void BM_YawSmoother(benchmark::State& state, int size) {
 }
 
 nav::solvers::JointSmootherInput JointInput(const SolverInputs& in) {
-  return {in.t_s, in.gyro_z_radps, in.accel_x_mps2, in.mag_yaw_enu_rad, in.stationary, in.gps};
+  // Every series the joint smoother uses: the full model (tilt states, lever arm, GPS delay).
+  return {in.t_s, in.gyro_z_radps, in.accel_x_mps2, in.mag_yaw_enu_rad, in.stationary,
+          in.gps, in.accel_y_mps2, in.gyro_x_radps, in.gyro_y_radps};
 }
 
 nav::solvers::JointSmootherOptions JointOptions(const SolverInputs& in) {
