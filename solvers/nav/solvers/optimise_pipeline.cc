@@ -181,7 +181,7 @@ std::vector<double> CentredMean(const std::vector<double>& x, std::size_t half) 
 void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
   const std::size_t n = r->t_s.size();
   std::vector<double> gx(n, 0.0), gy(n, 0.0);
-  if (o.mag_tilt_compensation && !r->speed.road_gravity_mps2.empty()) {
+  if (o.mag_tilt_compensation && r->tilt_modelled && !r->speed.road_gravity_mps2.empty()) {
     for (std::size_t k = 0; k < n; ++k) {
       gx[k] =
           signal::InterpolateOne(r->speed.keyframe_time_s, r->speed.road_gravity_mps2, r->t_s[k]);
@@ -195,7 +195,7 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
         CentredMean(gx, static_cast<std::size_t>(std::lround(60.0 / r->imu_dt_s)));
     for (std::size_t k = 0; k < n; ++k) gx[k] -= slow[k];
   }
-  if (o.mag_tilt_compensation && r->lever) {
+  if (o.mag_tilt_compensation && r->tilt_modelled && r->lever) {
     const LeverArmResult& l = *r->lever;
     const std::size_t h = std::max<std::size_t>(1, std::lround(0.2 / r->imu_dt_s));
     std::vector<double> lateral(n, kNaN);
@@ -245,9 +245,10 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   speed_options.gps_loss = {"cauchy", 3.0};
   speed_options.solver = o.solver;
   speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
+  r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
-                                 &pitch_gyro);
+                                 r.tilt_modelled ? &pitch_gyro : nullptr);
 
   EstimateLever(o, &r);
   MagnetometerHeading(o, &r);

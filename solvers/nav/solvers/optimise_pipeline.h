@@ -34,6 +34,10 @@ struct OptimiseSettings {
   // compensation of the magnetometer heading: V = F_h tan(inclination).
   double inclination_deg = 66.0;
   bool mag_tilt_compensation = true;
+  // Below this IMU rate the tilt is not modelled: no road-pitch state in the speed problem, no
+  // tilt compensation of the magnetometer, no tilt states in the joint smoother (integrating the
+  // gyro's x/y rates at 1 Hz gives noise, not attitude) [Hz].
+  double min_imu_rate_for_tilt_hz = 10.0;
   int keyframe_stride = 8;
   double gps_sigma_m = 2.0;         // per axis at HDOP 1 [m]
   double lever_arm_window_s = 0.2;  // half window of the omegadot central difference [s]
@@ -77,9 +81,18 @@ struct OptimiseResult {
   // The 2D calibration's yaw without the tilt compensation above: the joint smoother estimates
   // the case tilt itself and applies the tilt error in its magnetic heading factor.
   std::vector<double> mag_yaw_untilted_enu_rad;
+  bool tilt_modelled = true;  // false below OptimiseSettings::min_imu_rate_for_tilt_hz
   JointSmootherInput JointInput() const {
-    return {t_s, gyro_z_radps, accel_x_mps2, mag_yaw_untilted_enu_rad, stationary,
-            gps, accel_y_mps2, gyro_x_radps, gyro_y_radps};
+    const std::vector<double> none;
+    return {t_s,
+            gyro_z_radps,
+            accel_x_mps2,
+            mag_yaw_untilted_enu_rad,
+            stationary,
+            gps,
+            accel_y_mps2,
+            tilt_modelled ? gyro_x_radps : none,
+            tilt_modelled ? gyro_y_radps : none};
   }
 };
 
