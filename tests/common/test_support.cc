@@ -62,8 +62,8 @@ std::string SourcePath(const std::string& relative) {
 }
 
 std::string ScratchDir(const std::string& test_name) {
-  const std::filesystem::path dir =
-      std::filesystem::path(NAV_BINARY_DIR) / "test-output" / test_name;
+  const std::filesystem::path dir = std::filesystem::path(NAV_BINARY_DIR) / "test-output" /
+                                    (test_name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();

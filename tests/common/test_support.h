@@ -15,7 +15,9 @@ std::string SharedRealDataPath(const std::string& relative);
 std::string SourcePath(const std::string& relative);
 
 // A fresh, empty folder for one test, removed by the caller's fixture or left for inspection
-// under the build folder's test-output/ directory.
+// under the build folder's test-output/ directory. Named after the test and the process: CTest
+// runs each test of a suite in its own process, in parallel, and a suite's SetUpTestSuite must
+// not empty the folder a sibling is reading.
 std::string ScratchDir(const std::string& test_name);
 
 // The message of the nav::Error that `action` throws, or "(no error)".
