@@ -302,6 +302,25 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   EXPECT_GT(inside, 1.5 * median);
 }
 
+TEST(SmoothDrive, PositionCovarianceBlocksAreCappedOnLongDrives) {
+  // GIVEN the city drive and a cap of 6 position blocks, far fewer than one every 10 s
+  const SimCase c = MakeCase();
+  JointSmootherOptions options = Options(c);
+  options.position_covariance_max_blocks = 6;
+  // WHEN smoothed
+  const JointSmootherResult result = SmoothDrive(c.input, options);
+  // THEN at most 6 blocks, evenly strided from the first keyframe, each a valid covariance
+  ASSERT_FALSE(result.covariance_keyframes.empty());
+  EXPECT_LE(result.covariance_keyframes.size(), 6u);
+  EXPECT_GE(result.covariance_keyframes.size(), 5u);
+  EXPECT_EQ(result.covariance_keyframes.front(), 0u);
+  for (const Eigen::Matrix2d& covariance : result.position_covariance_m2) {
+    EXPECT_GT(Sigma(covariance), 0.0);
+  }
+  options.position_covariance_max_blocks = 0;
+  EXPECT_THROW(SmoothDrive(c.input, options), Error);
+}
+
 TEST(SmoothDrive, RejectsBadInput) {
   JointSmootherInput input;
   input.time_s = {0.0, 0.1, 0.2};

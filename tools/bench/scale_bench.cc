@@ -543,6 +543,8 @@ nav::solvers::JointSmootherOptions JointOptions(const SolverInputs& in) {
   options.keyframe_stride = kKeyframeStride;
   options.mag_sample_interval_s = in.dt_s;
   options.heading_offset_initial_rad = kHeadingOffsetRad;
+  // The solve only: covariances have their own benchmark (BM_JointSmootherCovariance).
+  options.compute_covariance = false;
   return options;
 }
 

@@ -60,6 +60,9 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
   if (options.position_covariance_stride < 0) {
     throw Error("position covariance stride must be 0 (none) or positive");
   }
+  if (options.position_covariance_max_blocks < 1) {
+    throw Error("position covariance max blocks must be at least 1");
+  }
 }
 
 bool InOutage(double time_s, const JointSmootherOptions& options) {
@@ -446,7 +449,9 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     }
     std::vector<const double*> position_blocks;
     if (options.position_covariance_stride > 0) {
-      const auto stride = static_cast<std::size_t>(options.position_covariance_stride);
+      const auto max_blocks = static_cast<std::size_t>(options.position_covariance_max_blocks);
+      const auto stride = std::max(static_cast<std::size_t>(options.position_covariance_stride),
+                                   (count + max_blocks - 1) / max_blocks);
       for (std::size_t i = 0; i < count; i += stride) {
         result.covariance_keyframes.push_back(i);
         position_blocks.push_back(result.position_enu_m[i].data());

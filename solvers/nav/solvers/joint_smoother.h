@@ -119,10 +119,12 @@ struct JointSmootherOptions {
   double mag_tilt_gain_prior_sigma = 0.5;
   // Covariances after the solve: every global, and the position at every stride-th keyframe
   // (0: no positions). Off for repeated solves (outage metrics, sweeps). Each position block
-  // costs a pass over the whole factor (the cost grows with the square of the drive's length:
-  // docs/benchmarks.md), hence one every 10 s.
+  // costs a pass over the whole factor (docs/benchmarks.md), hence one every 10 s, and at most
+  // position_covariance_max_blocks over the drive (the stride widens on long drives), so the
+  // cost stays linear in the drive's length.
   bool compute_covariance = true;
   int position_covariance_stride = 50;  // 10 s at 5 Hz keyframes
+  int position_covariance_max_blocks = 200;
   std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
   // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
   // of a smaller tolerance move positions by well under a millimetre and cost half the time).
