@@ -39,8 +39,9 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// The error message of `compile`, which must throw nav::Error within seconds (not after expanding
-// billions of steps).
+// The error message of `compile`, which must throw nav::Error within a minute: a guard against
+// expanding billions of steps (which never ends), not a timing test (a sanitizer build takes
+// several seconds for the 10,000 columns a decoder walks before it gives up).
 std::string ErrorOf(const std::function<void()>& compile) {
   const auto start = std::chrono::steady_clock::now();
   std::string message = "no error";
@@ -49,7 +50,7 @@ std::string ErrorOf(const std::function<void()>& compile) {
   } catch (const Error& error) {
     message = error.what();
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5)) << message;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << message;
   return message;
 }
 
