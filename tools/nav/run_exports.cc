@@ -245,7 +245,8 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     out.Add("gps_speed", r.speed.SpeedAt(f.time_s) - f.speed_mps, "m/s",
             speed_options.gps_speed_sigma_mps);
   }
-  // 4. Lever arm: (y_obs - b_y - omega Xdot - omegadot x_c) / sigma, sigma = q / sqrt(dt), on
+  // 4. Lever arm: (y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c) / sigma,
+  // sigma = q / sqrt(dt), on
   // the samples the solver uses (forward speed at least min_speed_mps).
   if (r.lever) {
     const solvers::LeverArmOptions lever_options;
@@ -253,10 +254,7 @@ void WriteResiduals(run::RunData& d, Writer& w) {
                                               r.imu_dt_s, "lateral accelerometer noise density");
     for (const solvers::LeverArmSample& l : r.lever_samples) {
       if (!(l.forward_speed_mps >= lever_options.min_speed_mps)) continue;
-      out.Add("lateral_accel",
-              l.lateral_accel_mps2 - r.lever->b_y_mps2 - l.yaw_rate_radps * l.forward_speed_mps -
-                  l.yaw_accel_radps2 * r.lever->x_c_m,
-              "m/s^2", sigma);
+      out.Add("lateral_accel", solvers::LateralAccelLeft(*r.lever, l), "m/s^2", sigma);
     }
   }
   out.Finish();

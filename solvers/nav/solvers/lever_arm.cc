@@ -54,6 +54,11 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
   return samples;
 }
 
+double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample) {
+  return sample.lateral_accel_mps2 - fit.b_y_mps2 - fit.kappa * sample.forward_accel_mps2 -
+         sample.yaw_rate_radps * sample.forward_speed_mps - sample.yaw_accel_radps2 * fit.x_c_m;
+}
+
 namespace {
 
 // Huber/Cauchy influence psi(r) = rho'(r^2) r and its slope psi'(r) for the whitened residual r

@@ -118,6 +118,11 @@ struct LeverArmResult {
 LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
                                 const LeverArmOptions& options);
 
+// What the fitted model leaves of one sample's lateral acceleration [m/s^2], unweighted:
+//   y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c
+// (the residual of LateralAccelResidual times its sigma).
+double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample);
+
 // The report's closed form, for comparison: mean over samples of
 //   x_c = (y_obs - omega Xdot) / omegadot
 // (samples with |omegadot| below min_abs_yaw_accel left out; fragile where omegadot ~ 0).

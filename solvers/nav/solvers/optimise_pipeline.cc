@@ -196,14 +196,11 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
     for (std::size_t k = 0; k < n; ++k) gx[k] -= slow[k];
   }
   if (o.mag_tilt_compensation && r->tilt_modelled && r->lever) {
-    const LeverArmResult& l = *r->lever;
-    const std::size_t h = std::max<std::size_t>(1, std::lround(0.2 / r->imu_dt_s));
+    // The lever-arm samples cover IMU samples h .. n - h - 1 (h: its derivative half window).
+    const std::size_t h = (n - r->lever_samples.size()) / 2;
     std::vector<double> lateral(n, kNaN);
-    for (std::size_t k = h; k + h < n; ++k) {
-      const double yaw_accel =
-          (r->gyro_z_radps[k + h] - r->gyro_z_radps[k - h]) / (r->t_s[k + h] - r->t_s[k - h]);
-      lateral[k] = r->accel_y_mps2[k] - l.b_y_mps2 - l.kappa * r->accel_x_mps2[k] -
-                   r->gyro_z_radps[k] * r->speed_series_mps[k] - yaw_accel * l.x_c_m;
+    for (std::size_t j = 0; j < r->lever_samples.size(); ++j) {
+      lateral[h + j] = LateralAccelLeft(*r->lever, r->lever_samples[j]);
     }
     const std::size_t half = std::max<std::size_t>(1, std::lround(1.0 / r->imu_dt_s));
     gy = CentredMean(lateral, half);
