@@ -1,6 +1,7 @@
 // Forward speed and accelerometer bias: functors against hand values and numeric derivatives,
 // and recovery of a known piecewise-constant bias on a synthetic stop-and-go drive.
 #include "nav/solvers/accel_bias.h"
+#include "nav/solvers/priors.h"
 
 #include <cmath>
 #include <iostream>
@@ -104,7 +105,7 @@ TEST(AccelBiasFactors, MatchHandValuesAndNumericJacobians) {
   testing::ExpectJacobiansMatchNumeric(*process, {{2.0}, {2.5}, {0.1}});
   std::unique_ptr<ceres::CostFunction> gps(GpsSpeedResidual::Create(0.25, 2.0, 0.2));
   testing::ExpectJacobiansMatchNumeric(*gps, {{2.0}, {2.5}});
-  std::unique_ptr<ceres::CostFunction> walk(BiasRandomWalkResidual::Create(0.01));
+  std::unique_ptr<ceres::CostFunction> walk(BiasWalkResidual::Create(0.01));
   testing::ExpectJacobiansMatchNumeric(*walk, {{0.1}, {0.12}});
   std::unique_ptr<ceres::CostFunction> zero(ZeroSpeedResidual::Create(0.01));
   testing::ExpectJacobiansMatchNumeric(*zero, {{0.3}});

@@ -1,6 +1,7 @@
 // Yaw smoother: angle handling, functors against hand values and numeric derivatives, and a
 // drive where gyro and magnetometer together beat each alone.
 #include "nav/solvers/yaw_smoother.h"
+#include "nav/solvers/priors.h"
 
 #include <cmath>
 #include <iostream>
@@ -91,7 +92,7 @@ TEST(YawFactors, MatchHandValuesAndNumericJacobians) {
   testing::ExpectJacobiansMatchNumeric(*gyro, {{3.1}, {-3.1}, {0.0042}});
   std::unique_ptr<ceres::CostFunction> mag(MagHeadingResidual::Create(-3.0, 0.2, 0.05));
   testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}});
-  std::unique_ptr<ceres::CostFunction> walk(GyroBiasWalkResidual::Create(1e-3));
+  std::unique_ptr<ceres::CostFunction> walk(BiasWalkResidual::Create(1e-3));
   testing::ExpectJacobiansMatchNumeric(*walk, {{0.01}, {0.011}});
 }
 

@@ -276,7 +276,7 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
     if (options.bias_model == BiasModel::kRandomWalk && j > 0) {
       const double dt = 0.5 * (result.keyframe_time_s[j + 1] - result.keyframe_time_s[j - 1]);
       problem.AddResidualBlock(
-          BiasRandomWalkResidual::Create(
+          BiasWalkResidual::Create(
               RandomWalkSigma(options.bias_random_walk_mps3_per_sqrt_hz, dt, "bias random walk")),
           nullptr, &bias[j - 1], &bias[j]);
     }

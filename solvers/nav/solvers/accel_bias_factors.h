@@ -162,18 +162,4 @@ struct NonNegativeSpeedResidual {
   double sigma_mps;
 };
 
-// r = (b1 - b0) / sigma, sigma = q_b sqrt(dt) [m/s^2]: bias random walk between intervals.
-struct BiasRandomWalkResidual {
-  template <typename T>
-  bool operator()(const T* b0, const T* b1, T* residual) const {
-    residual[0] = (b1[0] - b0[0]) / T(sigma_mps2);
-    return true;
-  }
-  static ceres::CostFunction* Create(double sigma_mps2) {
-    return new ceres::AutoDiffCostFunction<BiasRandomWalkResidual, 1, 1, 1>(
-        new BiasRandomWalkResidual{sigma_mps2});
-  }
-  double sigma_mps2;
-};
-
 }  // namespace nav::solvers

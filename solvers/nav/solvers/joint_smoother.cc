@@ -297,10 +297,10 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                               "tilt gyro noise")),
           nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data());
     }
-    problem.AddResidualBlock(GyroBiasWalkResidual::Create(RandomWalkSigma(
+    problem.AddResidualBlock(BiasWalkResidual::Create(RandomWalkSigma(
                                  options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")),
                              nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
-    problem.AddResidualBlock(BiasRandomWalkResidual::Create(RandomWalkSigma(
+    problem.AddResidualBlock(BiasWalkResidual::Create(RandomWalkSigma(
                                  options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")),
                              nullptr, &result.accel_bias_mps2[i], &result.accel_bias_mps2[i + 1]);
   }

@@ -16,7 +16,7 @@
 //   lateral accel JointLateralAccelResidual q_y sqrt(T)   omega v + omegadot x_c + g sin(roll)
 //   tilt          TiltProcessResidual     q_t sqrt(T)   gyro x/y, small-angle kinematics
 //   road tilt     RoadTiltResidual        sigma_road    tilt scatters about the mounting tilt
-//   bias walks    GyroBiasWalkResidual / BiasRandomWalkResidual, q_bg sqrt(T), q_ba sqrt(T)
+//   bias walks    BiasWalkResidual (priors.h), q_bg sqrt(T), q_ba sqrt(T)
 //   GPS           GpsPositionDelayResidual sigma_gps HDOP, Huber; interpolated at fix time -
 //                                          latency - d; skipped inside outage windows
 //   magnetometer  MagHeadingResidualTilted q_m / sqrt(dt_mag), Cauchy; with the tilt error

@@ -1,4 +1,5 @@
-// Gaussian priors on parameter blocks, for parameters the data may not determine.
+// Gaussian priors on parameter blocks, for parameters the data may not determine, and the random
+// walk between consecutive values of a slowly varying one.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
@@ -25,6 +26,21 @@ struct GaussianPriorResidual {
 
   Eigen::Matrix<double, kSize, 1> mean;
   Eigen::Matrix<double, kSize, 1> sigma;
+};
+
+// Random walk of a scalar bias between consecutive states: r = (b1 - b0) / sigma, dimensionless;
+// sigma = q sqrt(T) in b's unit (q the walk's density, T the interval: RandomWalkSigma), e.g.
+// [rad/s] for a gyro bias, [m/s^2] for an accelerometer bias.
+struct BiasWalkResidual {
+  template <typename T>
+  bool operator()(const T* b0, const T* b1, T* residual) const {
+    residual[0] = (b1[0] - b0[0]) / T(sigma);
+    return true;
+  }
+  static ceres::CostFunction* Create(double sigma) {
+    return new ceres::AutoDiffCostFunction<BiasWalkResidual, 1, 1, 1>(new BiasWalkResidual{sigma});
+  }
+  double sigma;
 };
 
 }  // namespace nav::solvers

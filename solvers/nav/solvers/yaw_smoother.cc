@@ -78,7 +78,7 @@ YawSmootherResult SmoothYaw(const YawSmootherInput& input, const YawSmootherOpti
             RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise")),
         nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i]);
     problem.AddResidualBlock(
-        GyroBiasWalkResidual::Create(
+        BiasWalkResidual::Create(
             RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, interval, "gyro bias walk")),
         nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
     // Initial guess: the magnetic yaw where there is one (an absolute reference a few degrees

@@ -41,18 +41,4 @@ struct MagHeadingResidual {
   double sigma_rad;
 };
 
-// r = (b1 - b0) / sigma, sigma [rad/s]: gyro bias random walk.
-struct GyroBiasWalkResidual {
-  template <typename T>
-  bool operator()(const T* b0, const T* b1, T* residual) const {
-    residual[0] = (b1[0] - b0[0]) / T(sigma_radps);
-    return true;
-  }
-  static ceres::CostFunction* Create(double sigma_radps) {
-    return new ceres::AutoDiffCostFunction<GyroBiasWalkResidual, 1, 1, 1>(
-        new GyroBiasWalkResidual{sigma_radps});
-  }
-  double sigma_radps;
-};
-
 }  // namespace nav::solvers
