@@ -61,6 +61,21 @@ TEST(Load, MissingPathAndPlainDirectoryAreClearErrors) {
   EXPECT_NE(ErrorOf({dir}).find("not a rosbag2 folder (no metadata.yaml and no .db3 / .mcap file)"),
             std::string::npos);
   EXPECT_NE(ErrorOf({}).find("no log given"), std::string::npos);
+  EXPECT_NE(ErrorOf({dir}).find("it holds no such file"), std::string::npos) << ErrorOf({dir});
+}
+
+// A folder of logs (not a rosbag2 folder) names the log files below it, sorted.
+TEST(Load, PlainDirectoryListsTheLogFilesBelowIt) {
+  const std::string dir = testing::ScratchDir("Load.DirList");
+  std::filesystem::create_directories(dir + "/LAB4/Data");
+  WriteFile(dir + "/LAB4/Data/drive.BAG", "x");
+  WriteFile(dir + "/LAB4/Data/donut.zip", "x");
+  WriteFile(dir + "/LAB4/readme.md", "x");
+  const std::string message = ErrorOf({dir});
+  EXPECT_NE(message.find("pass its log files instead: LAB4/Data/donut.zip, LAB4/Data/drive.BAG"),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(message.find("readme.md"), std::string::npos) << message;
 }
 
 // Writes a small NMEA text log: 40 Hz $VNYMR and 1 Hz $GPGGA with leading Unix timestamps.

@@ -2,6 +2,8 @@
 // the format-neutral assembly (nav/io/drive_assembler.cc).
 #include "nav/io/load.h"
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <memory>
 #include <string_view>
@@ -128,16 +130,46 @@ bool HoldsRosbag2Storage(const std::string& folder) {
   return false;
 }
 
+// The files below `folder` (three levels at most) whose extension names a format nav reads,
+// sorted, as "a, b, c (and N more)": what a user who passed a folder of logs probably meant.
+std::string LogFilesBelow(const std::string& folder) {
+  constexpr std::size_t kListed = 8;
+  const std::vector<std::string> extensions = {".bag", ".zip", ".mcap", ".db3",
+                                               ".csv", ".txt", ".log",  ".nmea"};
+  std::vector<std::string> found;
+  std::error_code error;
+  std::filesystem::recursive_directory_iterator it(folder, error), end;
+  for (; !error && it != end; it.increment(error)) {
+    if (it.depth() >= 3) it.disable_recursion_pending();
+    std::string extension = it->path().extension().string();
+    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (it->is_regular_file(error) &&
+        std::find(extensions.begin(), extensions.end(), extension) != extensions.end()) {
+      found.push_back(it->path().lexically_relative(folder).string());
+    }
+  }
+  std::sort(found.begin(), found.end());
+  std::string list;
+  for (std::size_t i = 0; i < found.size() && i < kListed; ++i) {
+    list += (i == 0 ? "" : ", ") + found[i];
+  }
+  if (found.size() > kListed) list += " (and " + std::to_string(found.size() - kListed) + " more)";
+  return list;
+}
+
 LogContents ReadPath(const std::string& path, const LoadOptions& options) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) throw FileError(path, "no such file or directory");
   if (std::filesystem::is_directory(path, error)) {
     if (!std::filesystem::exists(std::filesystem::path(path) / "metadata.yaml", error) &&
         !HoldsRosbag2Storage(path)) {
+      const std::string inside = LogFilesBelow(path);
       throw FileError(path,
                       "is a directory but not a rosbag2 folder (no metadata.yaml and no "
                       ".db3 / .mcap file): " +
-                          std::string(kExpected));
+                          std::string(kExpected) +
+                          (inside.empty() ? std::string("; it holds no such file")
+                                          : "; pass its log files instead: " + inside));
     }
     return ReadRosbag2(path, options.msg_paths);
   }
