@@ -340,5 +340,17 @@ TEST(SmoothDrive, RejectsBadInput) {
   EXPECT_THROW(SmoothDrive(input, options), Error);
 }
 
+// A fix stamped t describes the car at t - latency: PositionReportedAt applies the estimated
+// latency, PositionAt does not (metrics against GPS use the first, against truth the second).
+TEST(JointSmootherResult, PositionReportedAtAppliesTheEstimatedGpsLatency) {
+  JointSmootherResult result;
+  result.keyframe_time_s = {0.0, 1.0, 2.0};
+  result.position_enu_m = {{0.0, 0.0}, {10.0, 0.0}, {20.0, 5.0}};
+  result.gps_latency_s = 0.25;
+  EXPECT_DOUBLE_EQ(result.PositionAt(1.5).x(), 15.0);
+  EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).x(), 12.5);
+  EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).y(), 1.25);
+}
+
 }  // namespace
 }  // namespace nav::solvers

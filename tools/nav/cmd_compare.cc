@@ -51,7 +51,7 @@ int RunCompare(const std::vector<std::string>& args) {
       "out", po::value(&out_dir)->required(), "output folder")(
       "markdown", po::bool_switch(&markdown), "also write comparison.md (a markdown table)")(
       "outage-metric", po::value(&compare.outages)->default_value(true),
-      "evaluate GPS outages (one joint solve per outage placement) [bool]");
+      "evaluate GPS outages (joint solves, one per group of outage placements) [bool]");
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))

@@ -235,7 +235,7 @@ void WriteResiduals(run::RunData& d, Writer& w) {
   // 5. Joint smoother's GPS position, per axis: (p(t_fix - latency) - z) / (sigma_gps HDOP), the
   // latency its estimated GPS time offset.
   for (const solvers::PlanarGpsFix& f : r.gps) {
-    const Eigen::Vector2d e = r.joint.PositionAt(f.time_s - r.joint.gps_latency_s) - f.enu_m;
+    const Eigen::Vector2d e = r.joint.PositionReportedAt(f.time_s) - f.enu_m;
     out.Add("gps_position_east", e.x(), "m", GpsSigma(r, f));
     out.Add("gps_position_north", e.y(), "m", GpsSigma(r, f));
   }

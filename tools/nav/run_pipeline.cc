@@ -251,71 +251,6 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
   }
 }
 
-// The joint smoother as an OutageEstimator: outages of one duration are solved in groups of
-// windows at least `duration + 60 s` apart (one Ceres solve per group, GPS withheld in every
-// window of the group), so each outage's answer uses no GPS inside it and the nearest other
-// withheld window is a minute of GPS away. Results are cached per group. (nav compare's
-// solvers::JointOutageEstimator solves once per outage; this groups them to save solves.)
-class JointOutageEstimator {
- public:
-  JointOutageEstimator(const solvers::JointSmootherInput& input,
-                       solvers::JointSmootherOptions options, const metrics::OutageOptions& o,
-                       double first_fix_s, double last_fix_s, Progress& progress,
-                       std::size_t* solves)
-      : input_(input),
-        options_(std::move(options)),
-        outage_(o),
-        first_(first_fix_s + o.margin_s),
-        last_(last_fix_s),
-        progress_(progress),
-        solves_(solves) {}
-
-  std::vector<metrics::Position2d> operator()(const metrics::Outage& outage,
-                                              const std::vector<double>& t_s) {
-    const double duration = outage.end_s - outage.start_s;
-    const int group_count =
-        std::max(1, static_cast<int>(std::ceil((duration + 60.0) / outage_.spacing_s)));
-    const long k = std::lround((outage.start_s - first_) / outage_.spacing_s);
-    const int group = static_cast<int>(((k % group_count) + group_count) % group_count);
-    const std::pair<long, int> key{std::lround(duration * 1000.0), group};
-    auto it = cache_.find(key);
-    if (it == cache_.end()) {
-      solvers::JointSmootherOptions options = options_;
-      options.gps_mode = solvers::GpsMode::kOutages;
-      options.solver.report_progress = false;
-      options.outages.clear();
-      options.compute_covariance = false;
-      for (long j = group; first_ + j * outage_.spacing_s + duration <= last_; j += group_count) {
-        options.outages.push_back(
-            {first_ + j * outage_.spacing_s, first_ + j * outage_.spacing_s + duration});
-      }
-      // The outage asked for is always withheld (its placement is the caller's).
-      options.outages.push_back({outage.start_s, outage.end_s});
-      it = cache_.emplace(key, solvers::SmoothDrive(input_, options)).first;
-      ++*solves_;
-      progress_.Verbose("outage group " + run::Number(duration) + " s #" + std::to_string(group) +
-                        ": " + std::to_string(options.outages.size()) + " windows, " +
-                        std::to_string(it->second.summary.iterations.size()) +
-                        " iterations, cost " + run::Number(it->second.summary.final_cost));
-    }
-    std::vector<metrics::Position2d> out;
-    for (double t : t_s) {
-      const Eigen::Vector2d p = it->second.PositionAt(t);
-      out.push_back({p.x(), p.y()});
-    }
-    return out;
-  }
-
- private:
-  const solvers::JointSmootherInput& input_;
-  solvers::JointSmootherOptions options_;
-  metrics::OutageOptions outage_;
-  double first_, last_;
-  Progress& progress_;
-  std::size_t* solves_;
-  std::map<std::pair<long, int>, solvers::JointSmootherResult> cache_;
-};
-
 // Against the optimise pipeline's own GPS fixes (its ENU frame), as nav compare does.
 void OutageStage(RunData& data, Progress& progress) {
   Optimised& o = data.optimised;
@@ -327,15 +262,13 @@ void OutageStage(RunData& data, Progress& progress) {
     east.push_back(f.enu_m.x());
     north.push_back(f.enu_m.y());
   }
-  const solvers::JointSmootherInput input = r.JointInput();
-  JointOutageEstimator estimator(input, r.joint_options, data.options->metrics.outage, t.front(),
-                                 t.back(), progress, &o.outage_solves);
+  solvers::OutageSolveLog log;
+  log.line = [&progress](const std::string& line) { progress.Verbose(line); };
   o.outages = metrics::OutageErrors(
       t, east, north,
-      [&estimator](const metrics::Outage& outage, const std::vector<double>& times) {
-        return estimator(outage, times);
-      },
+      solvers::JointOutageEstimator(r, data.options->metrics.outage, t.front(), &log),
       data.options->metrics.outage);
+  o.outage_solves = log.solves;
 }
 
 // ---- Comparison --------------------------------------------------------------------------------

@@ -432,22 +432,22 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   double used_sq = 0, outage_sum = 0, outage_max = 0;
   std::size_t used = 0, withheld = 0;
   for (const solvers::PlanarGpsFix& g : input.gps) {
-    const Eigen::Vector2d e = j.PositionAt(g.time_s);
     const bool inside = std::any_of(outages.begin(), outages.end(), [&](const auto& w) {
       return g.time_s >= w.start_s && g.time_s < w.end_s;
     });
     if (!inside) {
-      used_sq += (e - g.enu_m).squaredNorm();
+      used_sq += (j.PositionReportedAt(g.time_s) - g.enu_m).squaredNorm();
       ++used;
       continue;
     }
-    Eigen::Vector2d reference = g.enu_m;
+    // Against the truth at the fix's instant, else against the withheld fix itself.
+    Eigen::Vector2d error_m = j.PositionReportedAt(g.time_s) - g.enu_m;
     if (d.has_truth && !truth.t_s.empty()) {
       const auto it = std::lower_bound(truth.t_s.begin(), truth.t_s.end(), g.time_s);
       const std::size_t k = std::min<std::size_t>(it - truth.t_s.begin(), truth.t_s.size() - 1);
-      reference = {truth.east_m[k], truth.north_m[k]};
+      error_m = j.PositionAt(g.time_s) - Eigen::Vector2d(truth.east_m[k], truth.north_m[k]);
     }
-    const double error = (e - reference).norm();
+    const double error = error_m.norm();
     outage_sum += error;
     outage_max = std::max(outage_max, error);
     ++withheld;

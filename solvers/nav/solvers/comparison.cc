@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <memory>
 #include <sstream>
 
 #include <Eigen/SVD>
@@ -75,19 +77,79 @@ std::string ComparisonTable::ToMarkdown() const {
   return s.str();
 }
 
-metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised) {
-  return [&optimised](const metrics::Outage& outage, const std::vector<double>& t_s) {
-    JointSmootherOptions options = optimised.joint_options;
-    options.gps_mode = GpsMode::kOutages;
-    options.outages = {{outage.start_s, outage.end_s}};
-    options.compute_covariance = false;
-    const JointSmootherResult joint = SmoothDrive(optimised.JointInput(), options);
+namespace {
+
+// Outage k of a duration starts at first + k spacing; with G = ceil((duration + 60 s) / spacing)
+// groups, group g holds k = g, g + G, g + 2G, ...
+class GroupedOutageSolves {
+ public:
+  GroupedOutageSolves(const OptimiseResult& optimised, const metrics::OutageOptions& options,
+                      double first_fix_s, OutageSolveLog* log)
+      : optimised_(optimised),
+        input_(optimised.JointInput()),
+        spacing_s_(options.spacing_s),
+        first_s_(first_fix_s + options.margin_s),
+        last_s_(optimised.gps.empty() ? first_s_ : optimised.gps.back().time_s),
+        log_(log) {}
+
+  std::vector<metrics::Position2d> operator()(const metrics::Outage& outage,
+                                              const std::vector<double>& t_s) {
+    const JointSmootherResult& joint = Solve(outage);
     std::vector<metrics::Position2d> out;
     for (double time : t_s) {
-      const Eigen::Vector2d p = joint.PositionAt(time);
+      const Eigen::Vector2d p = joint.PositionReportedAt(time);
       out.push_back({p.x(), p.y()});
     }
     return out;
+  }
+
+ private:
+  const JointSmootherResult& Solve(const metrics::Outage& outage) {
+    const double duration = outage.end_s - outage.start_s;
+    const int groups = std::max(1, static_cast<int>(std::ceil((duration + 60.0) / spacing_s_)));
+    const long k = std::lround((outage.start_s - first_s_) / spacing_s_);
+    const int group = static_cast<int>(((k % groups) + groups) % groups);
+    const std::pair<long, int> key{std::lround(duration * 1000.0), group};
+    const auto cached = cache_.find(key);
+    if (cached != cache_.end()) return cached->second;
+    JointSmootherOptions options = optimised_.joint_options;
+    options.gps_mode = GpsMode::kOutages;
+    options.solver.report_progress = false;
+    options.compute_covariance = false;
+    options.outages.clear();
+    for (long j = group; first_s_ + j * spacing_s_ + duration <= last_s_; j += groups) {
+      options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
+    }
+    options.outages.push_back({outage.start_s, outage.end_s});
+    const JointSmootherResult& joint =
+        cache_.emplace(key, SmoothDrive(input_, options)).first->second;
+    if (log_ != nullptr) {
+      ++log_->solves;
+      if (log_->line) {
+        log_->line("outage group " + Number(duration) + " s #" + std::to_string(group) + ": " +
+                   std::to_string(options.outages.size()) + " windows, " +
+                   std::to_string(joint.summary.iterations.size()) + " iterations, cost " +
+                   Number(joint.summary.final_cost));
+      }
+    }
+    return joint;
+  }
+
+  const OptimiseResult& optimised_;
+  const JointSmootherInput input_;
+  double spacing_s_, first_s_, last_s_;
+  OutageSolveLog* log_;
+  std::map<std::pair<long, int>, JointSmootherResult> cache_;
+};
+
+}  // namespace
+
+metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
+                                              const metrics::OutageOptions& options,
+                                              double first_fix_s, OutageSolveLog* log) {
+  auto solves = std::make_shared<GroupedOutageSolves>(optimised, options, first_fix_s, log);
+  return [solves](const metrics::Outage& outage, const std::vector<double>& t_s) {
+    return (*solves)(outage, t_s);
   };
 }
 
@@ -105,10 +167,15 @@ std::vector<double> Map(const std::vector<double>& t, const std::function<double
 struct Series2d {
   std::vector<double> east_m, north_m;
 };
-Series2d JointPositions(const JointSmootherResult& joint, const std::vector<double>& t) {
+// The smoother's positions at times t: as the GPS would report them (against GPS fixes: the
+// estimated GPS latency applied), or the true positions at t (against truth).
+enum class PositionReference { kGps, kTruth };
+Series2d JointPositions(const JointSmootherResult& joint, const std::vector<double>& t,
+                        PositionReference reference) {
   Series2d out;
   for (double time : t) {
-    const Eigen::Vector2d p = joint.PositionAt(time);
+    const Eigen::Vector2d p = reference == PositionReference::kGps ? joint.PositionReportedAt(time)
+                                                                   : joint.PositionAt(time);
     out.east_m.push_back(p.x());
     out.north_m.push_back(p.y());
   }
@@ -183,7 +250,7 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   joint_options.outages = {{start, o.t_s.back() + 1.0}};
   joint_options.compute_covariance = false;
   const JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options);
-  const Series2d p = JointPositions(joint, o.t_s);
+  const Series2d p = JointPositions(joint, o.t_s, PositionReference::kGps);
   const GpsRef ref = OptimisedGps(o);
   const metrics::DriftMetrics optimised = metrics::DriftAgainstReference(
       o.t_s, p.east_m, p.north_m, ref.t_s, ref.east_m, ref.north_m, start, options);
@@ -202,8 +269,8 @@ void AddOutages(ComparisonTable& table, const ClosedFormResult& c, const Optimis
   const auto closed = metrics::OutageErrors(c.gps.t_s, c.gps.east_m, c.gps.north_m,
                                             metrics::DeadReckoningOutageEstimator(c), options);
   const GpsRef ref = OptimisedGps(o);
-  const auto optimised =
-      metrics::OutageErrors(ref.t_s, ref.east_m, ref.north_m, JointOutageEstimator(o), options);
+  const auto optimised = metrics::OutageErrors(
+      ref.t_s, ref.east_m, ref.north_m, JointOutageEstimator(o, options, ref.t_s.front()), options);
   for (std::size_t i = 0; i < closed.size() && i < optimised.size(); ++i) {
     const std::string name = "outage_" + Number(closed[i].duration_s) + "s";
     table.Add("gps_outage", name + "_count", "-", static_cast<double>(closed[i].outages),
@@ -354,7 +421,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "speed_rmse_joint", "m/s", sc.speed_rmse_mps, sj.speed_rmse_mps);
   if (!frames) return;
   // Position: the closed-form's GPS-aligned dead reckoning against the joint smoother (all GPS).
-  const Series2d joint = JointPositions(o.joint, o.t_s);
+  const Series2d joint = JointPositions(o.joint, o.t_s, PositionReference::kTruth);
   const auto pc =
       metrics::AgainstTruth(closed_truth, c.imu.t_s, {}, {}, c.dead_reckoning.east_aligned_m,
                             c.dead_reckoning.north_aligned_m);

@@ -4,6 +4,7 @@
 // `nav compare` prints and writes this table (docs/solvers.md, "nav compare").
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,7 @@ struct ComparisonTable {
 
 struct CompareOptions {
   metrics::ClosedFormMetricsOptions metrics;  // heading, drift and outage options of both
-  bool outages = true;  // the GPS-outage metric (one joint solve per outage placement)
+  bool outages = true;  // the GPS-outage metric (grouped joint solves, JointOutageEstimator)
 };
 
 // The rows (docs/solvers.md lists them):
@@ -58,7 +59,19 @@ ComparisonTable CompareClosedFormAndOptimised(const closed_form::ClosedFormResul
                                               const sim::Truth* truth = nullptr);
 
 // The joint smoother of an optimise run with GPS withheld inside each outage: the GPS-outage
-// metric's estimator (one solve per call). The result must outlive the estimator.
-metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised);
+// metric's estimator. Outages of one duration placed by metrics::OutageErrors (every spacing_s
+// from margin_s after `first_fix_s`) are solved in groups: the windows of a group are at least
+// duration + 60 s apart and one Ceres solve withholds the GPS in all of them, so each answer
+// uses no GPS inside its own window and has a minute of GPS on either side before the next
+// withheld one. The outage asked for is always withheld. Results are cached per group; `log`
+// (optional) counts the solves and receives a line per solve. `optimised` and `log` must outlive
+// the estimator.
+struct OutageSolveLog {
+  std::size_t solves = 0;
+  std::function<void(const std::string&)> line;  // may be empty
+};
+metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
+                                              const metrics::OutageOptions& options,
+                                              double first_fix_s, OutageSolveLog* log = nullptr);
 
 }  // namespace nav::solvers

@@ -494,6 +494,10 @@ Eigen::Vector2d JointSmootherResult::PositionAt(double time_s) const {
   return (1.0 - w) * position_enu_m[i] + w * position_enu_m[i + 1];
 }
 
+Eigen::Vector2d JointSmootherResult::PositionReportedAt(double fix_stamp_s) const {
+  return PositionAt(fix_stamp_s - gps_latency_s);
+}
+
 double JointSmootherResult::YawAt(double time_s) const {
   if (keyframe_time_s.empty()) return std::numeric_limits<double>::quiet_NaN();
   const std::size_t i = IntervalOf(keyframe_time_s, time_s);

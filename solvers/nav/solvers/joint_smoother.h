@@ -175,6 +175,9 @@ struct JointSmootherResult {
   std::size_t mag_factors = 0;
   ceres::Solver::Summary summary;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
+  // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
+  // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
+  Eigen::Vector2d PositionReportedAt(double fix_stamp_s) const;
   double YawAt(double time_s) const;
 };
 

@@ -1,0 +1,80 @@
+// JointOutageEstimator (comparison.h): the GPS-outage metric's joint-smoother re-solves, grouped
+// so that one Ceres solve answers every outage of a group, against one solve per outage.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "nav/metrics/metrics.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/comparison.h"
+
+namespace nav::solvers {
+namespace {
+
+TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
+  // GIVEN donuts and a 6-minute drive with turns and stops
+  sim::SimulationConfig config;
+  config.seed = 51;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 8.0, 2.5));
+  config.seed = 52;
+  const std::string route =
+      "yaw_deg 0\nspeed 12\nstraight 500\nturn left 20 90\nstraight 400\nstop 8\n"
+      "roundabout 15 270\nstraight 600\nturn right 25 90\nstraight 500\nstop 6\n"
+      "uturn left 12\nstraight 700\n";
+  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "six", 12));
+  const OptimiseResult optimised = RunOptimisePipeline(donuts.drive, drive.drive, {});
+  std::vector<double> t, east, north;
+  for (const PlanarGpsFix& fix : optimised.gps) {
+    t.push_back(fix.time_s);
+    east.push_back(fix.enu_m.x());
+    north.push_back(fix.enu_m.y());
+  }
+  metrics::OutageOptions options;
+  options.durations_s = {30.0, 60.0};
+  // WHEN evaluating outages with the grouped estimator and with one solve per outage
+  OutageSolveLog log;
+  std::vector<std::string> lines;
+  log.line = [&lines](const std::string& line) { lines.push_back(line); };
+  const auto grouped = metrics::OutageErrors(
+      t, east, north, JointOutageEstimator(optimised, options, t.front(), &log), options);
+  std::size_t single_solves = 0;
+  const auto single = metrics::OutageErrors(
+      t, east, north,
+      [&](const metrics::Outage& outage, const std::vector<double>& times) {
+        JointSmootherOptions o = optimised.joint_options;
+        o.gps_mode = GpsMode::kOutages;
+        o.outages = {{outage.start_s, outage.end_s}};
+        o.compute_covariance = false;
+        const JointSmootherResult joint = SmoothDrive(optimised.JointInput(), o);
+        ++single_solves;
+        std::vector<metrics::Position2d> out;
+        for (double time : times) {
+          const Eigen::Vector2d p = joint.PositionReportedAt(time);
+          out.push_back({p.x(), p.y()});
+        }
+        return out;
+      },
+      options);
+  // THEN every placement is evaluated, with ceil((d + 60) / spacing) solves per duration at most,
+  // and the errors agree with the per-outage solves within a fraction of a metre
+  ASSERT_EQ(grouped.size(), 2u);
+  ASSERT_EQ(single.size(), 2u);
+  std::size_t most = 0;
+  for (std::size_t i = 0; i < grouped.size(); ++i) {
+    EXPECT_EQ(grouped[i].outages, single[i].outages);
+    EXPECT_GT(grouped[i].outages, 4u);
+    EXPECT_NEAR(grouped[i].mean_error_m, single[i].mean_error_m, 0.15)
+        << grouped[i].duration_s << " s outages";
+    EXPECT_LT(grouped[i].mean_error_m, 5.0);
+    most += static_cast<std::size_t>(std::ceil((grouped[i].duration_s + 60.0) / options.spacing_s));
+  }
+  EXPECT_LE(log.solves, most);
+  EXPECT_LT(log.solves, single_solves);
+  EXPECT_EQ(lines.size(), log.solves);
+}
+
+}  // namespace
+}  // namespace nav::solvers
