@@ -86,6 +86,11 @@ sim_names+=(white)
 run white "Simulated: default route, seeds 41 / 42, GPS error white (no bias, no outliers)" \
   --calibration "$work/white/circles.bag" --drive "$work/white/drive.bag" \
   --truth "$work/white/drive.truth.csv" --gps-sigma 0.6
+# The magnetometer calibrated from the drive alone (no --calibration: the closed form fits the
+# drive's samples, the joint smoother refines its fit; docs/solvers.md), on the city drive above.
+run city_drive_only "Simulated: the city drive (seed 12) without circles: magnetometer calibrated from the drive alone" \
+  --drive "$work/city/drive.bag" --truth "$work/city/drive.truth.csv"
+sim_names+=(city_drive_only)
 if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
   simulate track 31 --route-from-gps "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv"
   sim_names+=(track)
@@ -106,7 +111,9 @@ if [[ -d "$real" ]]; then
   P="$real/patel-avish/LAB4/Data/donut.zip"
   run patel "Real: patel-avish donut.zip (circles only: also the drive)" \
     --calibration "$P" --drive "$P"
-  real_names=(ampomah ramirez patel)
+  run ramirez_drive_only "Real: ramirez-adr driving without circles (magnetometer calibrated from the drive alone; IMU at 1 Hz)" \
+    --drive "$R/data_driving" --msg-path "$real/ramirez-adr/msg"
+  real_names=(ampomah ramirez patel ramirez_drive_only)
 fi
 
 # value NAME GROUP METRIC COLUMN(4 closed-form, 5 optimised)

@@ -1,7 +1,10 @@
-// `nav compare --calibration CIRCLES --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
+// `nav compare [--calibration CIRCLES] --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
 // closed-form pipeline (nav closed-form) and the Ceres problems (nav optimise) on the same
 // recordings, side by side on the metrics of docs/metrics.md, and against the simulator's truth
 // when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers.md "nav compare").
+// Without --calibration both sides calibrate the magnetometer from the drive itself (the
+// closed form fits the drive's samples as if they were circles; the optimised side refines its
+// fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
 // Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints the
 // table.
 #include <filesystem>
@@ -44,8 +47,9 @@ int RunCompare(const std::vector<std::string>& args) {
 
   po::options_description io("Input and output");
   io.add_options()("calibration", po::value(&calibration_logs)->composing(),
-                   "circles recording (files of one recording)")(
-      "drive", po::value(&drive_logs)->composing(), "driving recording (files of one recording)")(
+                   "circles recording (files of one recording); without it the magnetometer is "
+                   "calibrated from the drive alone")("drive", po::value(&drive_logs)->composing(),
+                                                      "driving recording (files of one recording)")(
       "truth", po::value(&truth_file),
       "the simulator's ground truth of the drive (NAME.truth.csv): adds the truth/* rows")(
       "out", po::value(&out_dir)->required(), "output folder")(
@@ -58,7 +62,7 @@ int RunCompare(const std::vector<std::string>& args) {
       .add(ClosedFormOptionsDescription(closed_options, choices, compare.metrics))
       .add(OptimiseSettingsDescription(settings));
   po::variables_map values;
-  if (!ParseCommandLine("compare", "--calibration CIRCLES --drive DRIVE [--truth FILE] --out DIR",
+  if (!ParseCommandLine("compare", "[--calibration CIRCLES] --drive DRIVE [--truth FILE] --out DIR",
                         args, all, po::positional_options_description(), values)) {
     return 0;
   }
@@ -66,20 +70,26 @@ int RunCompare(const std::vector<std::string>& args) {
   FinishClosedFormOptions(choices, closed_options);
   closed_options.min_imu_rate_hz = load.min_imu_rate_hz;
   solvers::CheckOptimiseSettings(settings);
-  if (calibration_logs.empty() || drive_logs.empty()) {
-    throw Error("nav compare needs --calibration and --drive (see nav compare --help)");
-  }
+  if (drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
+  const bool has_circles = !calibration_logs.empty();
   sim::Truth truth;
   if (!truth_file.empty()) truth = sim::ReadTruthCsv(truth_file);
 
-  const Drive circles = LoadDrive(calibration_logs, load);
+  const Drive circles = has_circles ? LoadDrive(calibration_logs, load) : Drive();
   const Drive drive = LoadDrive(drive_logs, load);
+  if (!has_circles) {
+    std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
+                 "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
+  }
   closed_form::ClosedFormResult closed;
-  closed_form::ClosedFormPipeline(closed_options).Run(&circles, drive, &closed);
+  closed_form::ClosedFormPipeline(closed_options)
+      .Run(has_circles ? &circles : &drive, drive, &closed);
   for (const Warning& w : closed.warnings) {
     std::cout << "warning (closed-form) " << w.code << ": " << w.message << "\n";
   }
-  const solvers::OptimiseResult optimised = solvers::RunOptimisePipeline(circles, drive, settings);
+  const solvers::OptimiseResult optimised =
+      has_circles ? solvers::RunOptimisePipeline(circles, drive, settings)
+                  : solvers::RunOptimisePipeline(drive, settings);
   const solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
       closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
 

@@ -1,5 +1,6 @@
-// nav optimise --calibration CIRCLES... --drive DRIVE... --out DIR: the Ceres problems of
-// nav::solvers on a circles recording and a drive (docs/solvers.md):
+// nav optimise [--calibration CIRCLES...] --drive DRIVE... --out DIR: the Ceres problems of
+// nav::solvers on a circles recording and a drive (docs/solvers.md); without --calibration step
+// 1 runs on the drive's own samples and the joint smoother refines the calibration:
 //   1. magnetometer calibration on the circles (2D, horizontal components), started from the
 //      closed-form (report) calibration, both written side by side,
 //   2. yaw + gyro bias (gyro and calibrated magnetometer),
@@ -75,15 +76,26 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   std::filesystem::create_directories(options.out_dir);
   const std::string& out_dir = options.out_dir;
   std::ofstream summary = OpenOut(out_dir, "summary.txt");
-  const Drive circles = LoadDrive(options.calibration_files, load);
+  const bool has_circles = !options.calibration_files.empty();
+  const Drive circles = has_circles ? LoadDrive(options.calibration_files, load) : Drive();
   const Drive drive = LoadDrive(options.drive_files, load);
-  const solvers::OptimiseResult r = solvers::RunOptimisePipeline(circles, drive, o);
+  const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
+                                                : solvers::RunOptimisePipeline(drive, o);
 
   // 1. Magnetometer calibration, with the closed-form initial guess side by side.
   const auto& mag = r.mag;
   const auto& closed = r.closed_form_mag;
   const auto& circle_xy = r.circle_xy_tesla;
   std::ofstream mag_out = OpenOut(out_dir, "mag_calibration.txt");
+  if (r.mag_from_drive) {
+    // No circles: the fit below ran on the drive's own samples ("circles" = the drive), and the
+    // calibration written is the joint smoother's refinement of it.
+    const auto& fit = r.mag_drive_fit;
+    mag_out << "calibrated_from drive (no circles recording; refined in the joint smoother)\n"
+            << "drive_fit hard_iron_tesla " << fit.hard_iron_tesla.transpose() << " soft_iron "
+            << fit.soft_iron(0, 0) << " " << fit.soft_iron(0, 1) << " " << fit.soft_iron(1, 1)
+            << "\njoint_observability " << r.joint.mag_observability.message << "\n";
+  }
   WriteMagCalibration(mag_out, mag);
   // Side by side: the spread of the calibrated radius (std / mean over the circles; 0 for a
   // perfect calibration) of the closed-form map and of the optimised one.
@@ -183,11 +195,15 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
     summary << joint.covariance_message << "\n";
     std::cerr << "warning: " << joint.covariance_message << "\n";
   }
-  std::cout << "magnetometer: " << solvers::MagFitTypeName(mag.fit_type) << " fit, "
-            << mag.observability.message << "\nyaw: " << yaw.keyframe_time_s.size()
-            << " keyframes\nspeed: " << speed.message << "\njoint: " << joint.gps_factors
-            << " GPS factors, heading offset " << joint.heading_offset_rad * 180.0 / M_PI
-            << " deg\nwritten to " << out_dir << "\n";
+  std::cout << "magnetometer: "
+            << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
+            << solvers::MagFitTypeName(mag.fit_type) << " fit, " << mag.observability.message
+            << (r.mag_from_drive
+                    ? "; refined in the joint smoother: " + r.joint.mag_observability.message
+                    : std::string())
+            << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
+            << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
+            << joint.heading_offset_rad * 180.0 / M_PI << " deg\nwritten to " << out_dir << "\n";
   return 0;
 }
 
@@ -246,7 +262,8 @@ int RunOptimise(const std::vector<std::string>& args) {
   po::options_description options("Optimise");
   options.add_options()("calibration",
                         po::value<std::vector<std::string>>(&o.calibration_files)->composing(),
-                        "the circles recording (files of one recording)")(
+                        "the circles recording (files of one recording); without it the "
+                        "magnetometer is calibrated from the drive alone")(
       "drive", po::value<std::vector<std::string>>(&o.drive_files)->composing(),
       "the drive (files of one recording)")("out", po::value<std::string>(&o.out_dir),
                                             "output folder");
@@ -254,13 +271,13 @@ int RunOptimise(const std::vector<std::string>& args) {
   options.add(LoadOptionsDescription(load, mounting));
   po::positional_options_description positional;
   po::variables_map values;
-  if (!ParseCommandLine("optimise", "--calibration FILE... --drive FILE... --out DIR", args,
+  if (!ParseCommandLine("optimise", "[--calibration FILE...] --drive FILE... --out DIR", args,
                         options, positional, values)) {
     return 0;
   }
   FinishLoadOptions(mounting, load);
-  if (o.calibration_files.empty() || o.drive_files.empty() || o.out_dir.empty()) {
-    throw Error("nav optimise needs --calibration, --drive and --out (see nav optimise --help)");
+  if (o.drive_files.empty() || o.out_dir.empty()) {
+    throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
   }
   return Optimise(o, load);
 }

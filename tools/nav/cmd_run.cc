@@ -72,7 +72,8 @@ int RunRun(const std::vector<std::string>& args) {
   po::options_description io("Input and output");
   io.add_options()("calibration", po::value(&o.calibration_logs)->composing(),
                    "circles recording for the magnetometer calibration (repeatable: several "
-                   "files of one recording)")(
+                   "files of one recording); without it and --calibration-file the magnetometer "
+                   "is calibrated from the drive alone")(
       "calibration-file", po::value(&o.calibration_file),
       "instead of --calibration: calibration.cfg written by an earlier nav run (dead-reckons a "
       "later drive with it)")("drive", po::value(&o.drive_logs)->composing(),
@@ -98,7 +99,8 @@ int RunRun(const std::vector<std::string>& args) {
   if (!ParseCommandLine("run",
                         "[--calibration CIRCLES_LOG... | --calibration-file calibration.cfg] "
                         "--drive DRIVE_LOG... [--out DIR]\n  (no inputs: the embedded default "
-                        "data datasets/default/circles.bag + drive.bag into ./nav-run)",
+                        "data datasets/default/circles.bag + drive.bag into ./nav-run; --drive "
+                        "alone: the magnetometer calibrated from the drive)",
                         args, all, po::positional_options_description(), values)) {
     return 0;
   }

@@ -207,10 +207,11 @@ class FrameMap {
 void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
   const RunOptions& options = *d.options;
   Optimised& o = d.optimised;
-  o.mag_fitted = d.has_circles;
-  o.result = d.has_circles
-                 ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
-                 : solvers::RunOptimisePipeline(FromSaved(*saved), d.drive, options.optimise);
+  o.mag_fitted = d.has_circles || saved == nullptr;
+  o.result = d.has_circles ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
+             : saved != nullptr
+                 ? solvers::RunOptimisePipeline(FromSaved(*saved), d.drive, options.optimise)
+                 : solvers::RunOptimisePipeline(d.drive, options.optimise);
   const solvers::OptimiseResult& r = o.result;
   auto solved = [&](const std::string& name, const ceres::Solver::Summary& summary) {
     progress.Solver(name, summary);
@@ -218,6 +219,12 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
   };
   if (o.mag_fitted) {
     solved("magnetometer fit (" + solvers::MagFitTypeName(r.mag.fit_type) + ")", r.mag.summary);
+    if (r.mag_from_drive) {
+      progress.Note(
+          "no circles recording: the magnetometer was calibrated from the drive alone (fit on its "
+          "own samples, refined in the joint smoother; " +
+          r.joint.mag_observability.message + ")");
+    }
   } else {
     progress.Note("magnetometer calibration from " + options.calibration_file);
   }
@@ -571,10 +578,14 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
     RequireTurning(c, "the calibration recording (" + options.calibration_logs.front() + ")");
     progress.End(std::to_string(d.circles.imu.size()) + " IMU samples, " +
                  std::to_string(d.circles.metadata.warnings.size()) + " warnings");
-  } else {
+  } else if (!options.calibration_file.empty()) {
     saved = ReadCalibrationFile(options.calibration_file);
     progress.End("calibration from " + options.calibration_file);
+  } else {
+    progress.End("none: the magnetometer is calibrated from the drive alone");
   }
+  // No circles and no calibration file: both pipelines calibrate on the drive's own samples.
+  const bool drive_only = !d.has_circles && options.calibration_file.empty();
   progress.Begin("load drive");
   RequireFilesExist(options.drive_logs, "--drive");
   d.drive = LoadDrive(options.drive_logs, options.load);
@@ -599,9 +610,12 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   // 2. Closed form.
   progress.Begin("closed-form pipeline");
   closed_form::ClosedFormOptions cf_options = options.closed_form;
-  if (!d.has_circles) cf_options.given_calibration = saved.closed_form;
+  if (!d.has_circles && !drive_only) cf_options.given_calibration = saved.closed_form;
   closed_form::ClosedFormPipeline(cf_options)
-      .Run(d.has_circles ? &d.circles : nullptr, d.drive, &d.closed_form);
+      .Run(d.has_circles ? &d.circles
+           : drive_only  ? &d.drive
+                         : nullptr,
+           d.drive, &d.closed_form);
   d.closed_form_metrics = metrics::EvaluateClosedForm(d.closed_form, options.metrics);
   for (const std::string& path : metrics::WriteClosedFormFiles(
            d.closed_form, d.closed_form_metrics, (fs::path(dir) / "closed_form").string())) {
@@ -612,7 +626,7 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
 
   // 3. Optimisation.
   progress.Begin("optimisation (Ceres)");
-  Optimise(d, d.has_circles ? nullptr : &saved, progress);
+  Optimise(d, d.has_circles || drive_only ? nullptr : &saved, progress);
   progress.End("heading offset " +
                run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) + " deg");
   progress.Begin("GPS-outage re-solves");
@@ -644,11 +658,6 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
 
 void RunPipeline(const RunOptions& options, std::ostream& log) {
   if (options.drive_logs.empty()) throw Error("nav run needs --drive (see nav run --help)");
-  if (options.calibration_logs.empty() && options.calibration_file.empty()) {
-    throw Error(
-        "nav run needs the circles recording (--calibration LOG) or a calibration written by an "
-        "earlier run (--calibration-file calibration.cfg)");
-  }
   const fs::path out = fs::path(options.out_dir);
   CheckReplaceable(out);
   const std::string temp = TempFolderFor(out);

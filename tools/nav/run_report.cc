@@ -175,6 +175,12 @@ void ConstantsSection(std::ostream& h, const RunData& d) {
                     : r.mag.covariance_message)
       << ". The intervals of the hard iron and field are value &plusmn; 1.96 &sigma; of the "
          "covariance scaled by the a-posteriori variance factor.</p>\n";
+    if (r.mag_from_drive) {
+      h << "<p>No circles recording: that fit ran on the drive's own samples and the joint "
+           "smoother refined the calibration (globals <code>mag_*</code>); from its heading "
+           "factors: "
+        << Escape(r.joint.mag_observability.message) << ".</p>\n";
+    }
   }
   if (r.lever) {
     h << "<p>Lever arm: " << Escape(r.lever->observability.message)
@@ -232,8 +238,11 @@ void ParametersSection(std::ostream& h, const RunData& d,
   if (d.has_circles) {
     for (const std::string& f : d.options->calibration_logs)
       h << "<code>" << Escape(f) << "</code> ";
-  } else {
+  } else if (!d.options->calibration_file.empty()) {
     h << "calibration file <code>" << Escape(d.options->calibration_file) << "</code>";
+  } else {
+    h << "none: the magnetometer was calibrated from the drive alone (a fit on its own samples, "
+         "refined in the joint smoother)";
   }
   h << "<br>Drive: ";
   for (const std::string& f : d.options->drive_logs) h << "<code>" << Escape(f) << "</code> ";

@@ -142,11 +142,84 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
                    list;
 }
 
+// Drive-only magnetometer calibration (estimate_mag_calibration): the raw series and the initial
+// guess.
+void CheckMagCalibrationInput(const JointSmootherInput& input,
+                              const JointSmootherOptions& options) {
+  if (!options.estimate_mag_calibration) return;
+  if (input.mag_xy_tesla.size() != input.time_s.size()) {
+    throw Error(
+        "joint smoother: estimating the magnetometer calibration needs the raw horizontal "
+        "magnetometer series (mag_xy_tesla) at every IMU sample");
+  }
+  const MagCalibration2d& initial = options.mag_calibration_initial;
+  if (!(initial.field_tesla > 0.0) || !initial.hard_iron_tesla.allFinite()) {
+    throw Error(
+        "joint smoother: the initial magnetometer calibration needs a positive field magnitude");
+  }
+  SoftIronShape2d(initial.soft_iron);  // throws unless SPD
+  RequirePositive(options.mag_hard_iron_prior_sigma_fraction, "magnetometer hard-iron prior sigma");
+  RequirePositive(options.mag_soft_iron_prior_sigma, "magnetometer soft-iron prior sigma");
+  RequirePositive(options.mag_hard_iron_tolerance_fraction, "magnetometer hard-iron tolerance");
+  RequirePositive(options.mag_soft_iron_tolerance, "magnetometer soft-iron tolerance");
+}
+
+// Magnetic yaw of IMU sample k for the initial guess: the input's calibrated yaw, or with
+// estimate_mag_calibration the initial calibration applied to the raw sample.
+double InitialMagYaw(const JointSmootherInput& input, const JointSmootherOptions& options,
+                     std::size_t k) {
+  if (!options.estimate_mag_calibration) return input.mag_yaw_enu_rad[k];
+  const Eigen::Vector2d& m = input.mag_xy_tesla[k];
+  return m.allFinite() ? CalibratedYawEnu(options.mag_calibration_initial, m)
+                       : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The calibration globals: hard iron c / F0 and the soft-iron shape (a, l21), and the ids of
+// their heading factors (for the observability analysis).
+struct MagCalibrationBlocks {
+  Eigen::Vector2d hard_iron = Eigen::Vector2d::Zero();
+  Eigen::Vector2d shape = Eigen::Vector2d::Zero();
+  std::vector<ceres::ResidualBlockId> factors;
+};
+
+// What the magnetic heading factors alone determine at the solution (the trajectory, tilt and
+// tilt gain taken as known): the calibration and the heading offset (when free).
+ObservabilityReport MagCalibrationObservability(ceres::Problem& problem,
+                                                const JointSmootherOptions& options,
+                                                MagCalibrationBlocks& blocks,
+                                                double* heading_offset) {
+  const double field = options.mag_calibration_initial.field_tesla;
+  const double hard = options.mag_hard_iron_tolerance_fraction;
+  const double shape = options.mag_soft_iron_tolerance;
+  const std::vector<ParameterBlockInfo> infos = {
+      {heading_offset, {"heading_offset"}, {0.5 * M_PI / 180.0}, 1.0},
+      {blocks.hard_iron.data(), {"mag_hard_iron_x", "mag_hard_iron_y"}, {hard, hard}, field},
+      {blocks.shape.data(), {"mag_soft_iron_a", "mag_soft_iron_l21"}, {shape, shape}, 1.0}};
+  return AnalyseObservability(problem, infos, blocks.factors);
+}
+
+// The estimated calibration into the result; the hard-iron globals from units of F0 to tesla.
+void FinishMagCalibration(const JointSmootherOptions& options, const MagCalibrationBlocks& blocks,
+                          JointSmootherResult* result) {
+  const double field = options.mag_calibration_initial.field_tesla;
+  result->mag_calibration.hard_iron_tesla = field * blocks.hard_iron;
+  result->mag_calibration.soft_iron = SoftIronFromShape<double, 2>(blocks.shape.data());
+  result->mag_calibration.field_tesla = field;
+  for (JointGlobalEstimate& e : result->globals) {
+    if (e.name.rfind("mag_hard_iron_", 0) != 0) continue;
+    e.value *= field;
+    e.sigma *= field;
+    e.ci95_low *= field;
+    e.ci95_high *= field;
+  }
+}
+
 }  // namespace
 
 JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options) {
   CheckInput(input, options);
+  CheckMagCalibrationInput(input, options);
   const double mag_sigma =
       SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz, options.mag_sample_interval_s,
                   "magnetic heading noise density");
@@ -221,7 +294,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   };
   for (std::size_t i = 0; i < count; ++i) {
     const double t = result.keyframe_time_s[i];
-    const double mag = input.mag_yaw_enu_rad[keyframes[i]];
+    const double mag = InitialMagYaw(input, options, keyframes[i]);
     if (std::isfinite(mag)) {
       result.yaw_enu_rad[i] = NormalizeAngle(mag + result.heading_offset_rad);
     } else if (i > 0) {
@@ -305,7 +378,8 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                              nullptr, &result.accel_bias_mps2[i], &result.accel_bias_mps2[i + 1]);
   }
   for (std::size_t i = 0; i < count; ++i) {
-    const double mag = input.mag_yaw_enu_rad[keyframes[i]];
+    const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
+                                                        : input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
       problem.AddResidualBlock(MagHeadingResidualTilted::Create(mag, mag_sigma),
                                shared(mag_loss.get()), &result.yaw_enu_rad[i],
@@ -320,6 +394,35 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     if (tilt_on) {
       problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad), nullptr,
                                tilt[i].data(), mount_tilt.data());
+    }
+  }
+  // Drive-only magnetometer calibration: the heading factors through the calibration globals,
+  // with weak priors about the initial guess.
+  MagCalibrationBlocks mag_calibration;
+  if (options.estimate_mag_calibration) {
+    const MagCalibration2d& initial = options.mag_calibration_initial;
+    mag_calibration.hard_iron = initial.hard_iron_tesla / initial.field_tesla;
+    mag_calibration.shape = SoftIronShape2d(initial.soft_iron);
+    for (std::size_t i = 0; i < count; ++i) {
+      const Eigen::Vector2d& m = input.mag_xy_tesla[keyframes[i]];
+      if (!m.allFinite()) continue;
+      mag_calibration.factors.push_back(problem.AddResidualBlock(
+          MagHeadingResidualCalibrated::Create(m / initial.field_tesla, mag_sigma),
+          shared(mag_loss.get()), &result.yaw_enu_rad[i], &result.heading_offset_rad,
+          tilt[i].data(), mount_tilt.data(), &mag_tilt_gain, mag_calibration.hard_iron.data(),
+          mag_calibration.shape.data()));
+      ++result.mag_factors;
+    }
+    if (!mag_calibration.factors.empty()) {
+      problem.AddResidualBlock(
+          GaussianPriorResidual<2>::Create(
+              mag_calibration.hard_iron,
+              Eigen::Vector2d::Constant(options.mag_hard_iron_prior_sigma_fraction)),
+          nullptr, mag_calibration.hard_iron.data());
+      problem.AddResidualBlock(
+          GaussianPriorResidual<2>::Create(
+              mag_calibration.shape, Eigen::Vector2d::Constant(options.mag_soft_iron_prior_sigma)),
+          nullptr, mag_calibration.shape.data());
     }
   }
   for (const auto& fix : used) {
@@ -417,7 +520,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     int index;
     bool estimated;
   };
-  const std::vector<GlobalSlot> slots = {
+  std::vector<GlobalSlot> slots = {
       {"heading_offset", "rad", &result.heading_offset_rad, 0,
        result.mag_factors > 0 && result.gps_factors > 0},
       {"lever_arm_x_c", "m", geometry.data(), 0, geometry_on},
@@ -429,6 +532,13 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
       {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, tilt_on},
       {"gps_latency", "s", &delay_s, 0, options.estimate_gps_delay && result.gps_factors > 0},
       {"mag_tilt_gain", "-", &mag_tilt_gain, 0, gain_on}};
+  const bool mag_calibration_on = !mag_calibration.factors.empty();
+  if (mag_calibration_on) {
+    slots.push_back({"mag_hard_iron_x", "T", mag_calibration.hard_iron.data(), 0, true});
+    slots.push_back({"mag_hard_iron_y", "T", mag_calibration.hard_iron.data(), 1, true});
+    slots.push_back({"mag_soft_iron_a", "-", mag_calibration.shape.data(), 0, true});
+    slots.push_back({"mag_soft_iron_l21", "-", mag_calibration.shape.data(), 1, true});
+  }
   for (const auto& slot : slots) {
     JointGlobalEstimate e;
     e.name = slot.name;
@@ -479,6 +589,11 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
         e.ci95_high = e.value + 1.96 * e.sigma;
       }
     }
+  }
+  if (mag_calibration_on) {
+    FinishMagCalibration(options, mag_calibration, &result);
+    result.mag_observability =
+        MagCalibrationObservability(problem, options, mag_calibration, &result.heading_offset_rad);
   }
   return result;
 }

@@ -28,8 +28,11 @@
 // normal Cholesky (SuiteSparse) solves them in time linear in the drive's length.
 // Covariances (ceres::Covariance, SPARSE_QR): every global, and the 2x2 position at every
 // `position_covariance_stride`-th keyframe.
-// Not in the graph: the magnetometer calibration itself (the input is an already-calibrated
-// magnetic yaw).
+// The magnetometer calibration is in the graph only with estimate_mag_calibration (no circles
+// recording): MagHeadingResidualCalibrated then takes the raw horizontal field and the globals
+// hard iron c (2, in units of the initial field magnitude) and soft-iron shape (a, l21) (symmetric
+// W, det 1), started from a fit on the drive's own samples. Otherwise the input is an
+// already-calibrated magnetic yaw.
 #pragma once
 
 #include <cmath>
@@ -39,6 +42,8 @@
 #include <ceres/solver.h>
 #include <Eigen/Core>
 
+#include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/observability.h"
 #include "nav/solvers/solver_settings.h"
 
 namespace nav::solvers {
@@ -71,6 +76,9 @@ struct JointSmootherInput {
   std::vector<double> lateral_accel_mps2;  // vehicle-frame lateral (left) specific force
   std::vector<double> gyro_x_radps;        // roll rate (forward axis)
   std::vector<double> gyro_y_radps;        // pitch rate (left axis; nose down positive)
+  // Raw horizontal magnetometer (vehicle frame) per IMU sample [T], NaN where none; needed (and
+  // used instead of mag_yaw_enu_rad) with JointSmootherOptions::estimate_mag_calibration.
+  std::vector<Eigen::Vector2d> mag_xy_tesla = {};
 };
 
 enum class GpsMode { kAll, kOutages, kNone };
@@ -129,6 +137,19 @@ struct JointSmootherOptions {
   // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
   // of a smaller tolerance move positions by well under a millimetre and cost half the time).
   SolverSettings solver = JointSolverSettings();
+  // Magnetometer calibrated from the drive itself (no circles recording): the heading factors
+  // take input.mag_xy_tesla through the calibration globals (MagHeadingResidualCalibrated),
+  // started from mag_calibration_initial (e.g. FitMagEllipse on the drive's own samples; its
+  // field_tesla F0 > 0 scales the hard iron), with weak priors about it: hard iron sigma as a
+  // fraction of F0, shape (a, l21) sigma dimensionless. mag_yaw_enu_rad is then not used.
+  bool estimate_mag_calibration = false;
+  MagCalibration2d mag_calibration_initial = {};
+  double mag_hard_iron_prior_sigma_fraction = 0.5;
+  double mag_soft_iron_prior_sigma = 0.5;
+  // Observability tolerances of the calibration from the magnetic heading factors alone (at the
+  // solved trajectory): hard iron as a fraction of F0 (1 %, the target), shape dimensionless.
+  double mag_hard_iron_tolerance_fraction = 0.01;
+  double mag_soft_iron_tolerance = 0.01;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -174,6 +195,12 @@ struct JointSmootherResult {
   std::size_t gps_factors = 0;
   std::size_t mag_factors = 0;
   ceres::Solver::Summary summary;
+  // With estimate_mag_calibration: the calibration as estimated (F = the initial F0), appended to
+  // `globals` as mag_hard_iron_x, mag_hard_iron_y [T], mag_soft_iron_a, mag_soft_iron_l21 [-];
+  // and which of them (and the heading offset) the magnetic heading factors determine at the
+  // solved trajectory (AnalyseObservability; tolerances in the options).
+  MagCalibration2d mag_calibration = {};
+  ObservabilityReport mag_observability = {};
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   double YawAt(double time_s) const;
 };

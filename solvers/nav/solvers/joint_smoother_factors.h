@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "nav/solvers/angle.h"
+#include "nav/solvers/mag_calibration_factors.h"
 
 namespace nav::solvers {
 
@@ -81,6 +82,44 @@ struct MagHeadingResidualTilted {
         new MagHeadingResidualTilted{mag_yaw_rad, sigma_rad});
   }
   double mag_yaw_rad;
+  double sigma_rad;
+};
+
+// Magnetic heading from the raw horizontal magnetometer through a calibration estimated with the
+// drive (no circles recording; JointSmootherOptions::estimate_mag_calibration):
+//   u = W(s) (m / F0 - c),   psi_mag = atan2(u_x, u_y)   (nav::MagneticYawEnu)
+//   r = wrap(psi - (psi_mag + offset) - k ((theta - m_theta) sin(alpha) - (phi - m_phi)
+//   cos(alpha))) / sigma,   alpha = pi / 2 - psi_mag
+// the tilt term as MagHeadingResidualTilted's, with alpha from the calibrated field. m [T] raw
+// horizontal sample (vehicle frame), F0 [T] the initial guess' field magnitude: c is the hard
+// iron in units of F0 (dimensionless, well scaled; heading does not depend on the field's
+// magnitude, so F is not a parameter), W(s) = L L^T the symmetric soft iron with det W = 1 and
+// shape s = (a, l21) (SoftIronFromShape). A rotation of W would be the heading offset, hence a
+// symmetric W; its scale does not change the heading, hence det W = 1. Dimensionless; sigma
+// [rad].
+struct MagHeadingResidualCalibrated {
+  template <typename T>
+  bool operator()(const T* yaw, const T* offset, const T* tilt, const T* mount, const T* gain,
+                  const T* hard_iron, const T* shape, T* residual) const {
+    using std::atan2;
+    using std::cos;
+    using std::sin;
+    const Eigen::Matrix<T, 2, 2> soft_iron = SoftIronFromShape<T, 2>(shape);
+    const Eigen::Matrix<T, 2, 1> u =
+        soft_iron * (mag_over_field.cast<T>() - Eigen::Matrix<T, 2, 1>(hard_iron[0], hard_iron[1]));
+    const T mag_yaw = atan2(u(0), u(1));
+    const T alpha = T(M_PI / 2.0) - mag_yaw;
+    const T tilt_error =
+        gain[0] * ((tilt[0] - mount[0]) * sin(alpha) - (tilt[1] - mount[1]) * cos(alpha));
+    residual[0] = NormalizeAngle(yaw[0] - mag_yaw - offset[0] - tilt_error) / T(sigma_rad);
+    return true;
+  }
+  // mag_over_field = m / F0 (dimensionless).
+  static ceres::CostFunction* Create(const Eigen::Vector2d& mag_over_field, double sigma_rad) {
+    return new ceres::AutoDiffCostFunction<MagHeadingResidualCalibrated, 1, 1, 1, 2, 2, 1, 2, 2>(
+        new MagHeadingResidualCalibrated{mag_over_field, sigma_rad});
+  }
+  Eigen::Vector2d mag_over_field;
   double sigma_rad;
 };
 

@@ -564,6 +564,11 @@ std::vector<Eigen::Vector2d> LevelledHorizontal(const std::vector<Eigen::Vector3
   return horizontal;
 }
 
+Eigen::Vector2d SoftIronShape2d(const Eigen::Matrix2d& soft_iron) {
+  const auto shape = ShapeFromSoftIron<2>(soft_iron);
+  return {shape[0], shape[1]};
+}
+
 double CalibratedYawEnu(const MagCalibration2d& calibration, const Eigen::Vector2d& horizontal) {
   const Eigen::Vector2d u = calibration.Correct(horizontal);
   return MagneticYawEnu(u.x(), u.y());

@@ -158,6 +158,10 @@ MagCalibration3d InitialSphereFit(const std::vector<Eigen::Vector3d>& mag_tesla)
 MagCalibration2d InitialFromClosedForm(const closed_form::MagCalibration& closed_form,
                                        const std::vector<Eigen::Vector2d>& samples);
 
+// The 2D shape parameters (a, l21) of an SPD soft iron W (normalised to det 1 first): the
+// inverse of SoftIronFromShape (mag_calibration_factors.h). Throws nav::Error if W is not SPD.
+Eigen::Vector2d SoftIronShape2d(const Eigen::Matrix2d& soft_iron);
+
 // Tilt from gravity: the accelerometer's specific force at rest is f = R_lv^T (0, 0, g) with
 // R_lv = Ry(pitch) Rx(roll), so roll = atan2(f_y, f_z), pitch = atan2(-f_x, hypot(f_y, f_z)).
 struct RollPitch {

@@ -221,6 +221,24 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
   }
 }
 
+// Step 1 without circles: the same fit on the drive's own horizontal samples (the joint smoother
+// refines it). A drive turns through every heading, but unevenly (long straights); the geometric
+// fit's distance residual with its robust loss does not weight the sample density the way the
+// algebraic circle fit does, and auto keeps a simpler fit (eye, diag) where the arcs do not
+// determine the full soft iron.
+void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseResult* r) {
+  const auto samples = std::count_if(r->mag_xy_tesla.begin(), r->mag_xy_tesla.end(),
+                                     [](const Eigen::Vector2d& m) { return m.allFinite(); });
+  if (samples < 10) {
+    throw Error("the drive has " + std::to_string(samples) +
+                " magnetometer samples: too few to calibrate the magnetometer without a circles "
+                "recording");
+  }
+  CalibrateMagnetometer(drive, o, r);
+  r->mag_from_drive = true;
+  r->mag_drive_fit = r->mag.calibration;
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -229,10 +247,11 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   OptimiseResult r;
   if (circles != nullptr) {
     CalibrateMagnetometer(*circles, o, &r);
-  } else {
+  } else if (given != nullptr) {
     r.mag.calibration = *given;
   }
   ExtractSeries(drive, &r);
+  if (circles == nullptr && given == nullptr) CalibrateFromDrive(drive, o, &r);
 
   // 3. Forward speed and accelerometer bias.
   AccelBiasOptions speed_options;
@@ -272,7 +291,15 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.gps_latency_s = 0.0;  // estimated (the GPS time offset)
   joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
   joint_options.solver = o.solver;
+  joint_options.estimate_mag_calibration = r.mag_from_drive;
+  joint_options.mag_calibration_initial = r.mag.calibration;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
+  if (r.mag_from_drive) {
+    // The refined calibration from here on; the magnetic yaw series again with it (the yaw
+    // smoother of step 2 keeps the drive fit's).
+    r.mag.calibration = r.joint.mag_calibration;
+    MagnetometerHeading(o, &r);
+  }
   return r;
 }
 
@@ -286,6 +313,10 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
 OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
                                    const OptimiseSettings& o) {
   return Run(nullptr, &calibration, drive, o);
+}
+
+OptimiseResult RunOptimisePipeline(const Drive& drive, const OptimiseSettings& o) {
+  return Run(nullptr, nullptr, drive, o);
 }
 
 }  // namespace nav::solvers

@@ -7,6 +7,9 @@
 //   4. lever arm x_c (lateral accelerometer, yaw rate, the speed of 3),
 //   5. the joint planar smoother (GPS: all / outages / none).
 // Inputs and series are kept so a caller can re-solve the joint smoother (e.g. with GPS outages).
+// Without a circles recording (RunOptimisePipeline(drive, settings)) step 1 runs on the drive's
+// own horizontal magnetometer samples and the joint smoother refines that calibration as global
+// unknowns (JointSmootherOptions::estimate_mag_calibration).
 #pragma once
 
 #include <optional>
@@ -82,6 +85,10 @@ struct OptimiseResult {
   // the case tilt itself and applies the tilt error in its magnetic heading factor.
   std::vector<double> mag_yaw_untilted_enu_rad;
   bool tilt_modelled = true;  // false below OptimiseSettings::min_imu_rate_for_tilt_hz
+  // No circles recording: step 1 fitted the drive's own samples (circle_xy_tesla holds them and
+  // mag_drive_fit that fit), and `mag.calibration` is the joint smoother's refinement of it.
+  bool mag_from_drive = false;
+  MagCalibration2d mag_drive_fit;
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
@@ -92,7 +99,8 @@ struct OptimiseResult {
             gps,
             accel_y_mps2,
             tilt_modelled ? gyro_x_radps : none,
-            tilt_modelled ? gyro_y_radps : none};
+            tilt_modelled ? gyro_y_radps : none,
+            mag_xy_tesla};
   }
 };
 
@@ -103,5 +111,7 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
 // step 1: `mag` holds only that calibration, circle_xy_tesla stays empty.
 OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
                                    const OptimiseSettings& settings);
+// No circles recording: the magnetometer calibrated from the drive alone (see above).
+OptimiseResult RunOptimisePipeline(const Drive& drive, const OptimiseSettings& settings);
 
 }  // namespace nav::solvers
