@@ -24,6 +24,7 @@
 #include "nav/solvers/joint_smoother_factors.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::cli {
 int RunOptimise(const std::vector<std::string>& args);
@@ -72,24 +73,6 @@ TEST(MagHeadingResidualCalibrated, MatchesHandValuesAndNumericJacobian) {
   std::unique_ptr<ceres::CostFunction> cost(MagHeadingResidualCalibrated::Create(m, 0.05));
   testing::ExpectJacobiansMatchNumeric(
       *cost, {{2.0}, {0.3}, {0.03, -0.01}, {0.02, 0.005}, {2.2}, {0.1, -0.2}, {0.2, -0.15}});
-}
-
-// RMS heading error of a per-sample yaw series after removing its circular mean (the heading
-// offset), skipping samples inside a simulated magnetic disturbance.
-double HeadingRmsDeg(const sim::SimulatedDrive& sim, const std::vector<double>& yaw) {
-  std::vector<double> errors;
-  double s = 0.0, c = 0.0;
-  for (std::size_t k = 0; k < sim.truth.samples.size() && k < yaw.size(); ++k) {
-    if (!std::isfinite(yaw[k]) || sim.truth.samples[k].mag_disturbance_tesla.norm() > 0.2e-6)
-      continue;
-    const double e = WrapAngle(yaw[k] - sim.truth.samples[k].yaw_enu_rad);
-    errors.push_back(e);
-    s += std::sin(e), c += std::cos(e);
-  }
-  const double mean = std::atan2(s, c);
-  double sum = 0.0;
-  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
-  return std::sqrt(sum / errors.size()) / kDeg;
 }
 
 // RMS error of the joint smoother's yaw against the truth [deg] (no offset removed).
@@ -146,8 +129,8 @@ void CityDriveWithoutCircles(bool hilly) {
   const double joint_error = 100.0 * (r.mag.calibration.hard_iron_tesla - truth).norm() / field;
   const double circles_error =
       100.0 * (circles.mag.calibration.hard_iron_tesla - truth).norm() / field;
-  const double heading = HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
-  const double heading_circles = HeadingRmsDeg(drive, circles.mag_yaw_enu_rad);
+  const double heading = testing::HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
+  const double heading_circles = testing::HeadingRmsDeg(drive, circles.mag_yaw_enu_rad);
   const double joint_yaw = JointYawRmseDeg(drive, r);
   const double joint_yaw_circles = JointYawRmseDeg(drive, circles);
   std::cout << "[ metric ] drive-only magnetometer, " << (hilly ? "hilly" : "flat") << " ("
@@ -223,13 +206,6 @@ TEST(DriveOnlyMagCalibration, RejectsMissingRawSeries) {
   EXPECT_THROW(SmoothDrive(input, options), Error);  // no scale
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // Captures std::cout while alive.
 class CaptureStdout {
  public:
@@ -263,8 +239,10 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos)
         << capture.Text();
   }
-  EXPECT_EQ(ReadText(dir + "/optimise/mag_calibration.txt").rfind("calibrated_from drive", 0), 0u);
-  const std::string globals = ReadText(dir + "/optimise/joint_globals.csv");
+  EXPECT_EQ(
+      testing::ReadText(dir + "/optimise/mag_calibration.txt").rfind("calibrated_from drive", 0),
+      0u);
+  const std::string globals = testing::ReadText(dir + "/optimise/joint_globals.csv");
   for (const char* name :
        {"mag_hard_iron_x,T,", "mag_hard_iron_y,T,", "mag_soft_iron_a,-,", "mag_soft_iron_l21,-,"}) {
     const auto at = globals.find(name);
@@ -281,7 +259,7 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
               0);
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos);
   }
-  const std::string table = ReadText(dir + "/compare/comparison.csv");
+  const std::string table = testing::ReadText(dir + "/compare/comparison.csv");
   const auto row = table.find("truth,hard_iron_error_of_field,%,");
   ASSERT_NE(row, std::string::npos) << table;
   std::stringstream fields(table.substr(row, table.find('\n', row) - row));
@@ -299,7 +277,7 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
               0);
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos);
   }
-  EXPECT_NE(ReadText(dir + "/run/report.html").find("calibrated from the drive alone"),
+  EXPECT_NE(testing::ReadText(dir + "/run/report.html").find("calibrated from the drive alone"),
             std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir + "/run/calibration.cfg"));
 }

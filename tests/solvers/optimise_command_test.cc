@@ -17,6 +17,7 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/optimise_pipeline.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::cli {
 int RunOptimise(const std::vector<std::string>& args);
@@ -25,12 +26,7 @@ int RunOptimise(const std::vector<std::string>& args);
 namespace nav::solvers {
 namespace {
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using testing::ReadText;
 
 double ValueAfter(const std::string& text, const std::string& key) {
   const auto at = text.find(key + " ");

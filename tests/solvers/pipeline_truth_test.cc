@@ -13,27 +13,10 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/optimise_pipeline.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::solvers {
 namespace {
-
-// RMS heading error of series yaw (per IMU sample) after removing its circular mean, skipping
-// samples inside a magnetic disturbance burst.
-double HeadingRmsDeg(const sim::SimulatedDrive& sim, const std::vector<double>& yaw) {
-  std::vector<double> errors;
-  double s = 0.0, c = 0.0;
-  for (std::size_t k = 0; k < sim.truth.samples.size() && k < yaw.size(); ++k) {
-    if (!std::isfinite(yaw[k]) || sim.truth.samples[k].mag_disturbance_tesla.norm() > 0.2e-6)
-      continue;
-    const double e = WrapAngle(yaw[k] - sim.truth.samples[k].yaw_enu_rad);
-    errors.push_back(e);
-    s += std::sin(e), c += std::cos(e);
-  }
-  const double mean = std::atan2(s, c);
-  double sum = 0.0;
-  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
-  return std::sqrt(sum / errors.size()) * 180.0 / M_PI;
-}
 
 TEST(OptimisePipeline, HillyDriveAgainstTruth) {
   // GIVEN donuts and a two-lap hilly drive (1 deg grades) of the same car, other seeds
@@ -62,8 +45,8 @@ TEST(OptimisePipeline, HillyDriveAgainstTruth) {
   const double speed_rmse = std::sqrt(sum / n);
   const double x_c = drive.truth.constants.lever_arm_m.x();
   ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
-  const double heading = HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
-  const double heading_flat = HeadingRmsDeg(drive, flat.mag_yaw_enu_rad);
+  const double heading = testing::HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
+  const double heading_flat = testing::HeadingRmsDeg(drive, flat.mag_yaw_enu_rad);
   std::cout << "[ metric ] hilly drive: speed RMSE " << speed_rmse << " m/s, x_c " << r.lever->x_c_m
             << " m [" << r.lever->x_c_ci95_low_m << ", " << r.lever->x_c_ci95_high_m << "] (truth "
             << x_c << "), kappa " << r.lever->kappa << ", GPS latency " << r.speed.gps_latency_s

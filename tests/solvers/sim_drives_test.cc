@@ -12,29 +12,14 @@
 #include "nav/sim/simulator.h"
 #include "nav/solvers/mag_calibration.h"
 #include "nav/solvers/yaw_smoother.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::solvers {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using testing::HeadingRmsDeg;
 
-// RMS of the heading error after removing its circular mean (the constant declination + mounting
-// yaw, which a heading offset absorbs), over samples without a magnetic disturbance.
-template <typename YawFn>
-double HeadingRmsDeg(const sim::SimulatedDrive& sim, YawFn yaw_of) {
-  std::vector<double> errors;
-  double s = 0.0, c = 0.0;
-  for (std::size_t k = 0; k < sim.truth.samples.size(); ++k) {
-    if (sim.truth.samples[k].mag_disturbance_tesla.norm() > 0.2e-6) continue;
-    const double e = WrapAngle(yaw_of(k) - sim.truth.samples[k].yaw_enu_rad);
-    errors.push_back(e);
-    s += std::sin(e), c += std::cos(e);
-  }
-  const double mean = std::atan2(s, c);
-  double sum = 0.0;
-  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
-  return std::sqrt(sum / errors.size()) / kDeg;
-}
+constexpr double kDeg = M_PI / 180.0;
 
 TEST(SimulatedDonuts, MagEllipseFitBeatsReportCalibration) {
   // GIVEN the simulator's donuts recording (5 circles of 12 m at 4 m/s, default distortion,

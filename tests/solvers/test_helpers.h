@@ -1,0 +1,48 @@
+// Helpers shared by the solver tests: a text file's contents, and the RMS heading error of a yaw
+// series against the simulator's truth.
+#pragma once
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "nav/core/frames.h"
+#include "nav/sim/simulator.h"
+
+namespace nav::solvers::testing {
+
+inline std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// RMS of the heading error [deg] after removing its circular mean (the constant declination +
+// mounting yaw, which a heading offset absorbs), over samples without a magnetic disturbance;
+// yaw_of(k) is the yaw at IMU sample k (non-finite: skipped).
+template <typename YawFn>
+double HeadingRmsDeg(const sim::SimulatedDrive& sim, YawFn yaw_of) {
+  std::vector<double> errors;
+  double s = 0.0, c = 0.0;
+  for (std::size_t k = 0; k < sim.truth.samples.size(); ++k) {
+    const double yaw = yaw_of(k);
+    if (!std::isfinite(yaw) || sim.truth.samples[k].mag_disturbance_tesla.norm() > 0.2e-6) continue;
+    const double e = WrapAngle(yaw - sim.truth.samples[k].yaw_enu_rad);
+    errors.push_back(e);
+    s += std::sin(e), c += std::cos(e);
+  }
+  const double mean = std::atan2(s, c);
+  double sum = 0.0;
+  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
+  return std::sqrt(sum / errors.size()) * 180.0 / M_PI;
+}
+
+// The same for a per-sample series (shorter than the truth: the rest skipped).
+inline double HeadingRmsDeg(const sim::SimulatedDrive& sim, const std::vector<double>& yaw) {
+  return HeadingRmsDeg(sim, [&](std::size_t k) { return k < yaw.size() ? yaw[k] : NAN; });
+}
+
+}  // namespace nav::solvers::testing
