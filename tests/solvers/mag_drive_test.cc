@@ -16,6 +16,7 @@
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
+#include "nav/geo/geodesy.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
@@ -171,6 +172,71 @@ TEST(DriveOnlyMagCalibration, SimulatedCityDriveWithoutCircles) { CityDriveWitho
 
 TEST(DriveOnlyMagCalibration, SimulatedHillyCityDriveWithoutCircles) {
   CityDriveWithoutCircles(true);
+}
+
+TEST(DriveOnlyMagCalibration, JointSmootherPullsAWrongInitialCalibrationBack) {
+  // GIVEN the flat city drive's series with the raw horizontal magnetometer, and an initial
+  // calibration 5 % of the field off in hard iron and with a wrong soft-iron shape
+  sim::SimulationConfig config;
+  config.seed = 55;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps 2\n";
+  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13));
+  const auto& imu = drive.drive.imu.samples;
+  const double t0 = NanosToSeconds(imu.front().time_ns);
+  JointSmootherInput input;
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    input.time_s.push_back(NanosToSeconds(imu[k].time_ns) - t0);
+    input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
+    input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    input.lateral_accel_mps2.push_back(imu[k].accel_mps2.y());
+    input.gyro_x_radps.push_back(imu[k].gyro_radps.x());
+    input.gyro_y_radps.push_back(imu[k].gyro_radps.y());
+    input.mag_xy_tesla.push_back(imu[k].mag_tesla.head<2>());
+    input.stationary.push_back(std::abs(drive.truth.samples[k].speed_mps) < 1e-3);
+  }
+  const sim::TruthConstants& k = drive.truth.constants;
+  const LocalEnu enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  for (const auto& fix : drive.drive.gps.fixes) {
+    const Eigen::Vector3d p = enu.Forward(fix.latitude_deg, fix.longitude_deg, fix.altitude_m);
+    input.gps.push_back({NanosToSeconds(fix.time_ns) - t0, p.head<2>(), fix.hdop});
+  }
+  const double field = k.earth_field_enu_tesla.head<2>().norm();
+  const Eigen::Vector2d truth = TrueHardIron(k);
+  MagCalibration2d wrong;
+  wrong.hard_iron_tesla = truth + field * Eigen::Vector2d(0.04, -0.03);
+  const double shape[2] = {0.05, -0.04};
+  wrong.soft_iron = SoftIronFromShape<double, 2>(shape);
+  wrong.field_tesla = field;
+  for (const Eigen::Vector2d& m : input.mag_xy_tesla) {
+    input.mag_yaw_enu_rad.push_back(CalibratedYawEnu(wrong, m));
+  }
+  JointSmootherOptions options;
+  options.heading_offset_initial_rad = -k.declination_rad;
+  // WHEN smoothing with the calibration held (the circles path's factor) and estimated
+  const JointSmootherResult held = SmoothDrive(input, options);
+  options.estimate_mag_calibration = true;
+  options.mag_calibration_initial = wrong;
+  const JointSmootherResult estimated = SmoothDrive(input, options);
+  // THEN the estimated hard iron is back within 1 % of the field and the heading better
+  auto yaw_rmse_deg = [&](const JointSmootherResult& r) {
+    double sum = 0.0;
+    for (std::size_t j = 0; j < input.time_s.size(); ++j) {
+      const double e = WrapAngle(r.YawAt(input.time_s[j]) - drive.truth.samples[j].yaw_enu_rad);
+      sum += e * e;
+    }
+    return std::sqrt(sum / static_cast<double>(input.time_s.size())) / kDeg;
+  };
+  const double error = 100.0 * (estimated.mag_calibration.hard_iron_tesla - truth).norm() / field;
+  std::cout << "[ metric ] joint smoother from a calibration 5 % off: hard iron error " << error
+            << " % of the horizontal field; yaw RMSE " << yaw_rmse_deg(estimated)
+            << " deg (calibration held: " << yaw_rmse_deg(held) << " deg)\n";
+  EXPECT_LT(error, 1.0);
+  EXPECT_LT(yaw_rmse_deg(estimated), 0.5);
+  EXPECT_LT(yaw_rmse_deg(estimated), yaw_rmse_deg(held));
+  EXPECT_TRUE(estimated.mag_observability.AllObservable()) << estimated.mag_observability.message;
 }
 
 TEST(DriveOnlyMagCalibration, StraightDriveReportsTheCalibrationUnobservable) {

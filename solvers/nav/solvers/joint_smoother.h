@@ -184,8 +184,9 @@ struct JointSmootherResult {
   double gps_latency_s = 0.0;  // options.gps_latency_s + the estimated time offset
   double mag_tilt_gain = 0.0;  // tan(inclination) as estimated
   // Every global in a fixed order (heading_offset, x_c, mount_yaw, lateral_accel_bias,
-  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain), with
-  // intervals.
+  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain; then, with
+  // estimate_mag_calibration only, mag_hard_iron_x, mag_hard_iron_y, mag_soft_iron_a,
+  // mag_soft_iron_l21), with intervals.
   std::vector<JointGlobalEstimate> globals;
   std::string covariance_message;  // empty when the covariances were computed (or not asked)
   // Marginal 2x2 covariances of position [m^2] (E, N order) at the keyframes listed in
