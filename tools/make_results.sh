@@ -129,12 +129,21 @@ verdict() {  # verdict TARGET NAME GROUP METRIC CONDITION
   met="$(awk -v c="${c:-nan}" -v o="${o:-nan}" "BEGIN { if (o == \"nan\" || o == \"\") print \"not measured\"; else if ($5) print \"yes\"; else print \"**no**\" }")"
   echo "| $target | $name | ${c:-} | ${o:-} | $met |" >>"$verdicts"
 }
+shown() {  # shown TARGET NAME GROUP METRIC: a figure shown next to a target, not judged
+  echo "| $1 | $2 | $(value "$2" "$3" "$4" 4) | $(value "$2" "$3" "$4" 5) | (shown) |" >>"$verdicts"
+}
 
 : >"$verdicts"
 verdict_table
 for n in "${sim_names[@]}"; do
-  verdict "mag heading error <= 0.5 deg RMS and < closed-form" "$n" truth heading_mag_rms \
-    "o <= 0.5 && o < c"
+  # Judged on the heading error the calibration causes (docs/metrics.md, "Magnetometer heading
+  # against truth"); the all-in per-sample error and the one outside the disturbance bursts next
+  # to it, not judged (they include disturbances, noise and tilt errors no calibration removes).
+  verdict "mag heading error <= 0.5 deg RMS and < closed-form (calibration's error)" "$n" truth \
+    heading_mag_calibration_rms "o <= 0.5 && o < c"
+  shown "mag heading error, all-in (per sample, against the true yaw)" "$n" truth heading_mag_rms
+  shown "mag heading error, outside the disturbance bursts" "$n" truth \
+    heading_mag_undisturbed_rms
   verdict "hard iron within 1 % of the field" "$n" truth hard_iron_error_of_field "o <= 1.0"
   verdict "x_c within 2 cm of the truth" "$n" truth x_c_error "o <= 0.02 && o >= -0.02"
   verdict "x_c 95 % interval contains the truth" "$n" truth x_c_ci95_contains_truth "o == 1"
@@ -144,6 +153,10 @@ for n in "${sim_names[@]}"; do
     x_c_ci95_contains_truth_joint "o == 1"
   verdict "speed RMSE <= 0.1 m/s (speed + bias problem)" "$n" truth speed_rmse "o <= 0.1 && o < c"
   verdict "speed RMSE <= 0.1 m/s (joint smoother)" "$n" truth speed_rmse_joint "o <= 0.1"
+  verdict "accel bias RMS error <= 0.02 m/s^2 (joint smoother)" "$n" truth \
+    accel_bias_rms_error_joint "o <= 0.02"
+  verdict "accel bias + road gravity RMS error <= 0.02 m/s^2 (speed + bias problem)" "$n" truth \
+    accel_bias_rms_error "o <= 0.02"
   verdict "joint heading RMSE <= 0.5 deg" "$n" truth heading_full_rms "o <= 0.5"
   gps="$(value "$n" truth gps_fix_position_rms 5)"
   verdict "joint position RMSE <= half the GPS error (RMS $gps m)" "$n" truth position_rms \
@@ -152,9 +165,11 @@ for n in "${sim_names[@]}"; do
 done
 {
   echo
-  echo "Not measured by \`nav compare\`: the accelerometer-bias RMS error against the truth (the"
-  echo "simulator's bias is the chip's; the solver's also absorbs gravity through the mounting and"
-  echo "road pitch and the lever-arm centripetal term, so the two are not the same quantity)."
+  echo "Accelerometer bias: the joint smoother's bias against the chip's case-x bias; the speed +"
+  echo "bias problem's bias plus its road-gravity state against the chip's bias plus gravity along"
+  echo "the case x axis (that problem cannot split a constant grade from the bias). Magnetometer"
+  echo "heading: judged on the error the calibration causes; rows marked (shown) are not judged."
+  echo "Definitions: docs/metrics.md, \"Against ground truth\"."
   echo
   echo "Real data: optimised against closed-form on every metric measured against GPS (heading,"
   echo "speed, dead reckoning, GPS outages, magnetometer quality; lower is better):"

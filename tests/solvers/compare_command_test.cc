@@ -1,6 +1,7 @@
 // `nav compare` end to end on a small simulated drive: every metric for both columns, the
 // optimised heading and speed errors lower than the closed-form ones, the truth rows with --truth;
 // and the truth.csv reader against the simulator's own truth.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -140,6 +141,23 @@ TEST_F(CompareCommand, TruthRowsWithTruthFile) {
   // The joint smoother with GPS is within the GPS fixes' own error.
   EXPECT_LT(rows.at("truth/position_rms").optimised,
             rows.at("truth/gps_fix_position_rms").optimised);
+  // The calibration's share of the magnetometer heading error is below the all-in figure, and the
+  // Ceres calibration's below the closed-form one; outside the disturbance bursts the all-in error
+  // is smaller than with them.
+  const auto& calibration = rows.at("truth/heading_mag_calibration_rms");
+  const auto& undisturbed = rows.at("truth/heading_mag_undisturbed_rms");
+  const auto& all_in = rows.at("truth/heading_mag_rms");
+  EXPECT_LT(calibration.optimised, calibration.closed_form);
+  EXPECT_LT(calibration.optimised, 0.5);
+  EXPECT_LT(calibration.optimised, undisturbed.optimised);
+  EXPECT_LE(undisturbed.optimised, all_in.optimised);
+  EXPECT_LE(undisturbed.closed_form, all_in.closed_form + 0.05);
+  // Accelerometer bias: the joint's against the chip's case-x bias within the 0.02 m/s^2 target;
+  // the speed + bias problem (bias plus road gravity) measured.
+  EXPECT_TRUE(std::isnan(rows.at("truth/accel_bias_rms_error_joint").closed_form));
+  EXPECT_LT(rows.at("truth/accel_bias_rms_error_joint").optimised, 0.02);
+  EXPECT_LT(rows.at("truth/accel_bias_gravity_rms_error_joint").optimised, 0.02);
+  EXPECT_LT(rows.at("truth/accel_bias_rms_error").optimised, 0.1);
   std::ifstream md(out + "/comparison.md");
   std::string first;
   std::getline(md, first);
@@ -161,6 +179,14 @@ TEST_F(CompareCommand, TruthCsvReadsBackTheSimulatorsTruth) {
   EXPECT_NEAR(a.yaw_enu_rad, b.yaw_enu_rad, 1e-6);
   EXPECT_NEAR((a.position_enu_m - b.position_enu_m).norm(), 0.0, 1e-3);
   EXPECT_NEAR(a.speed_mps, b.speed_mps, 1e-4);
+  EXPECT_NEAR((a.accel_bias_mps2 - b.accel_bias_mps2).norm(), 0.0, 1e-7);
+  double disturbance = 0.0;
+  for (std::size_t i = 0; i < read.samples.size(); ++i) {
+    const Eigen::Vector3d d = truth_->samples[4 * i].mag_disturbance_tesla;
+    EXPECT_NEAR((read.samples[i].mag_disturbance_tesla - d).norm(), 0.0, 1e-12 + 1e-3 * d.norm());
+    disturbance = std::max(disturbance, d.norm());
+  }
+  EXPECT_GT(disturbance, 1e-6);  // the drive has bursts, and they are read back
 }
 
 TEST_F(CompareCommand, BadTruthFileNamesTheLine) {

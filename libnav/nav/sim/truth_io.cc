@@ -227,6 +227,10 @@ Truth ReadTruthCsv(const std::string& path) {
           "expected " + std::to_string(column.size()) + " fields, got " + std::to_string(v.size()));
     }
     auto at = [&](const char* name) { return v[column.at(name)]; };
+    // Optional (older files lack them): zero when absent.
+    const bool has_disturbance = column.count("mag_disturbance_x_tesla") &&
+                                 column.count("mag_disturbance_y_tesla") &&
+                                 column.count("mag_disturbance_z_tesla");
     TruthSample s;
     // time_ns exactly (a double would round it to ~0.3 us).
     s.time_ns = column.at("time_ns") == 0 ? std::stoll(text.substr(0, text.find(',')))
@@ -238,6 +242,10 @@ Truth ReadTruthCsv(const std::string& path) {
     s.speed_mps = at("speed_mps");
     s.accel_bias_mps2 = {at("accel_bias_x_mps2"), at("accel_bias_y_mps2"), at("accel_bias_z_mps2")};
     s.gyro_bias_radps = {at("gyro_bias_x_radps"), at("gyro_bias_y_radps"), at("gyro_bias_z_radps")};
+    if (has_disturbance) {
+      s.mag_disturbance_tesla = {at("mag_disturbance_x_tesla"), at("mag_disturbance_y_tesla"),
+                                 at("mag_disturbance_z_tesla")};
+    }
     truth.samples.push_back(s);
   }
   if (column.empty()) throw FileError(path, "no header line: not a nav truth.csv");

@@ -27,7 +27,8 @@ void WriteGpsTruthCsv(const std::string& path, const Truth& truth);
 // Reads a truth.csv back: the constants (seed, origin, lever_arm_m, mount_*_deg, hard_iron_tesla,
 // soft_iron, earth_field_enu_tesla, declination_deg, gravity_mps2, gps_latency_s, imu_rate_hz)
 // and per row time_ns, east/north/up_m, yaw_enu_rad, pitch_rad, roll_rad, speed_mps,
-// accel_bias_x/y/z_mps2 and gyro_bias_x/y/z_radps (other columns are ignored; truth.gps stays
+// accel_bias_x/y/z_mps2, gyro_bias_x/y/z_radps and, when present, mag_disturbance_x/y/z_tesla
+// (zero when absent; other columns are ignored; truth.gps stays
 // empty; mount is rebuilt from the mount angles with MountRotation). Throws nav::Error naming the
 // file and line on a malformed constant or row.
 Truth ReadTruthCsv(const std::string& path);

@@ -272,6 +272,69 @@ double AxisRatio(const Eigen::Matrix2d& m) {
   return svd.singularValues()(0) / svd.singularValues()(1);
 }
 
+// Accelerometer bias against the truth (docs/metrics.md, "Accelerometer bias against truth"):
+// the joint smoother's b_a against the case x bias b_x; the speed + bias problem's b + p (its
+// road-gravity state p, 0 when not modelled) against b_x + g sin(case pitch), since that problem
+// cannot split a constant grade from the bias; the joint's b_a + g sin(theta) likewise.
+void AddAccelBiasTruth(ComparisonTable& table, const OptimiseResult& o, const sim::Truth& truth) {
+  const metrics::AccelBiasTruth b = metrics::AccelBiasTruthSeries(truth, o.t0_ns);
+  std::vector<double> with_gravity(b.t_s.size());
+  for (std::size_t i = 0; i < b.t_s.size(); ++i) {
+    with_gravity[i] = b.bias_x_mps2[i] + b.gravity_x_mps2[i];
+  }
+  const AccelBiasResult& speed = o.speed;
+  std::vector<double> standalone;
+  for (std::size_t i = 0; i < speed.keyframe_time_s.size(); ++i) {
+    const double p = speed.road_gravity_mps2.empty() ? 0.0 : speed.road_gravity_mps2[i];
+    standalone.push_back(speed.BiasAt(speed.keyframe_time_s[i]) + p);
+  }
+  const JointSmootherResult& j = o.joint;
+  std::vector<double> joint_with_gravity;
+  for (std::size_t i = 0; i < j.keyframe_time_s.size(); ++i) {
+    const double pitch = i < j.pitch_rad.size() ? j.pitch_rad[i] : kNaN;
+    joint_with_gravity.push_back(j.accel_bias_mps2[i] +
+                                 o.joint_options.gravity_mps2 * std::sin(pitch));
+  }
+  table.Add(
+      "truth", "accel_bias_rms_error_joint", "m/s^2", kNaN,
+      metrics::RmsErrorAtTruthTimes(j.keyframe_time_s, j.accel_bias_mps2, b.t_s, b.bias_x_mps2));
+  table.Add(
+      "truth", "accel_bias_gravity_rms_error_joint", "m/s^2", kNaN,
+      metrics::RmsErrorAtTruthTimes(j.keyframe_time_s, joint_with_gravity, b.t_s, with_gravity));
+  table.Add("truth", "accel_bias_rms_error", "m/s^2", kNaN,
+            metrics::RmsErrorAtTruthTimes(speed.keyframe_time_s, standalone, b.t_s, with_gravity));
+}
+
+// Magnetometer heading against the truth beyond the all-in heading_mag_rms (docs/metrics.md,
+// "Magnetometer heading against truth"): the error the calibration alone causes (estimated against
+// true calibration on the same level-equivalent readings) and the all-in error outside the
+// disturbance bursts.
+void AddMagTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
+                 const sim::Truth& truth, const metrics::Truth& closed_truth,
+                 const metrics::Truth& opt_truth) {
+  const metrics::LevelMagSamples level =
+      metrics::LevelMagnetometerSamples(truth, o.t0_ns, o.t_s, o.mag_xy_tesla);
+  std::vector<double> x, y, yaw_opt;
+  for (const Eigen::Vector2d& m : level.level_xy_tesla) {
+    x.push_back(m.x());
+    y.push_back(m.y());
+    yaw_opt.push_back(CalibratedYawEnu(o.mag.calibration, m));
+  }
+  const std::vector<double> yaw_closed =
+      closed_form::MagnetometerYaw(x, y, c.calibration.calibration).calibrated_yaw_enu_rad;
+  metrics::Truth reference;
+  reference.t_s = level.t_s;
+  reference.yaw_enu_rad = level.true_calibration_yaw_enu_rad;
+  const auto hc = metrics::AgainstTruth(reference, level.t_s, yaw_closed, {}, {}, {});
+  const auto ho = metrics::AgainstTruth(reference, level.t_s, yaw_opt, {}, {}, {});
+  table.Add("truth", "heading_mag_calibration_rms", "deg", hc.heading_rms_deg, ho.heading_rms_deg);
+  const auto qc = metrics::AgainstTruth(metrics::OutsideMagDisturbances(closed_truth, truth),
+                                        c.imu.t_s, c.mag_yaw.calibrated_yaw_enu_rad, {}, {}, {});
+  const auto qo = metrics::AgainstTruth(metrics::OutsideMagDisturbances(opt_truth, truth), o.t_s,
+                                        signal::Unwrap(o.mag_yaw_enu_rad), {}, {}, {});
+  table.Add("truth", "heading_mag_undisturbed_rms", "deg", qc.heading_rms_deg, qo.heading_rms_deg);
+}
+
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
 // one's (ENU about its first fix).
 void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
@@ -281,9 +344,8 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   // What a 2D fit of the horizontal components can determine on level circles: with the case
   // reading m = S M^T R_z(psi)^T f + h (M the mount, case -> vehicle), the centre of the ellipse
   // is (h + S M^T (0, 0, f_up))_xy and its shape the map (S M^T)_xy,xy of the horizontal field.
-  const Eigen::Matrix3d map = k.soft_iron * k.mount.transpose();
-  const Eigen::Vector2d hard_true =
-      (k.hard_iron_tesla + map * Eigen::Vector3d(0.0, 0.0, k.earth_field_enu_tesla.z())).head<2>();
+  const metrics::HorizontalMagTruth horizontal = metrics::TrueHorizontalCalibration(k);
+  const Eigen::Vector2d& hard_true = horizontal.center_tesla;
   const Eigen::Vector2d hard_closed(c.calibration.calibration.center_x_tesla,
                                     c.calibration.calibration.center_y_tesla);
   const Eigen::Vector2d hard_opt = o.mag.calibration.hard_iron_tesla;
@@ -292,7 +354,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "hard_iron_error_of_field", "%",
             100.0 * (hard_closed - hard_true).norm() / field,
             100.0 * (hard_opt - hard_true).norm() / field);
-  const double ratio_true = AxisRatio(map.topLeftCorner<2, 2>());
+  const double ratio_true = AxisRatio(horizontal.map);
   table.Add("truth", "soft_iron_axis_ratio_error", "-",
             c.calibration.calibration.sigma - ratio_true,
             AxisRatio(o.mag.calibration.soft_iron) - ratio_true);
@@ -339,8 +401,10 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
     const auto ho = metrics::AgainstTruth(opt_truth, o.t_s, opt_yaw, {}, {}, {});
     table.Add("truth", "heading_" + name + "_rms", "deg", hc.heading_rms_deg, ho.heading_rms_deg);
   };
-  if (c.has_mag)
+  if (c.has_mag) {
     heading("mag", c.mag_yaw.calibrated_yaw_enu_rad, signal::Unwrap(o.mag_yaw_enu_rad));
+    AddMagTruth(table, c, o, truth, closed_truth, opt_truth);
+  }
   heading("fused", c.complementary.yaw_enu_rad,
           signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })));
   heading("full", c.DeadReckoningYawSeries(),
@@ -352,6 +416,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const auto sj =
       metrics::AgainstTruth(opt_truth, o.joint.keyframe_time_s, {}, o.joint.speed_mps, {}, {});
   table.Add("truth", "speed_rmse_joint", "m/s", sc.speed_rmse_mps, sj.speed_rmse_mps);
+  AddAccelBiasTruth(table, o, truth);
   if (!frames) return;
   // Position: the closed-form's GPS-aligned dead reckoning against the joint smoother (all GPS).
   const Series2d joint = JointPositions(o.joint, o.t_s);
