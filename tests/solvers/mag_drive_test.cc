@@ -113,11 +113,7 @@ void CityDriveWithoutCircles(bool hilly) {
     config.motion.road_pitch_amplitude_rad = 1.0 * kDeg;
     config.motion.road_bank_amplitude_rad = 0.5 * kDeg;
   }
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
-      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 400\nstop 5\nlaps 3\n";
-  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13));
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 3);
   // WHEN the chain runs without the circles, and with them
   const OptimiseSettings settings;
   const OptimiseResult r = RunOptimisePipeline(drive.drive, settings);
@@ -179,11 +175,7 @@ TEST(DriveOnlyMagCalibration, JointSmootherPullsAWrongInitialCalibrationBack) {
   // calibration 5 % of the field off in hard iron and with a wrong soft-iron shape
   sim::SimulationConfig config;
   config.seed = 55;
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
-      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 400\nstop 5\nlaps 2\n";
-  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13));
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
   const auto& imu = drive.drive.imu.samples;
   const double t0 = NanosToSeconds(imu.front().time_ns);
   JointSmootherInput input;
@@ -289,11 +281,7 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
   const std::string dir = nav::testing::ScratchDir("DriveOnlyMagCommands");
   sim::SimulationConfig config;
   config.seed = 54;
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nstop 8\nturn left 15 90\nstraight 300\n"
-      "turn right 20 90\nstraight 250\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 300\nstop 5\nlaps 2\n";
-  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13));
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
   WriteRos1BagFile(dir + "/drive.bag", DriveToTables(drive.drive));
   sim::WriteTruthCsv(dir + "/drive.truth.csv", drive.truth, 4);
   const std::string bag = dir + "/drive.bag";

@@ -40,11 +40,7 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   config.seed = 41;
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
   config.seed = 42;
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
-      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 400\nstop 5\nlaps 2\n";
-  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "city", 13.0));
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
   WriteRos1BagFile(dir + "/circles.bag", DriveToTables(donuts.drive));
   WriteRos1BagFile(dir + "/drive.bag", DriveToTables(drive.drive));
   const std::string out = dir + "/out";

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "nav/core/frames.h"
+#include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 
 namespace nav::solvers::testing {
@@ -43,6 +44,17 @@ double HeadingRmsDeg(const sim::SimulatedDrive& sim, YawFn yaw_of) {
 // The same for a per-sample series (shorter than the truth: the rest skipped).
 inline double HeadingRmsDeg(const sim::SimulatedDrive& sim, const std::vector<double>& yaw) {
   return HeadingRmsDeg(sim, [&](std::size_t k) { return k < yaw.size() ? yaw[k] : NAN; });
+}
+
+// The simulated city drive of the solver tests: straights, turns, stops, a roundabout and a
+// U-turn at 12-13 m/s, `laps` times.
+inline sim::SimulatedDrive SimulateCity(const sim::SimulationConfig& config, int laps) {
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps " +
+      std::to_string(laps) + "\n";
+  return sim::Simulate(config, sim::ParseRouteText(route, "city", 13.0));
 }
 
 }  // namespace nav::solvers::testing
