@@ -32,6 +32,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(Ceres 2.1 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(Threads REQUIRED)
 
 # Warnings for the project's own targets only (dependencies are SYSTEM includes).
 add_library(nav_warnings INTERFACE)

@@ -9,7 +9,7 @@ target_include_directories(nav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_D
                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(nav SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(nav
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE $<BUILD_INTERFACE:nav_warnings> ${GeographicLib_LIBRARIES} BZip2::BZip2 ZLIB::ZLIB PkgConfig::LZ4
           zstd::libzstd_shared SQLite::SQLite3)
 set_target_properties(nav PROPERTIES POSITION_INDEPENDENT_CODE ON)

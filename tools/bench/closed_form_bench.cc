@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "common/synthetic_drive.h"
+#include "nav/closed_form/lanes.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/metrics/closed_form_metrics.h"
 
@@ -36,17 +37,52 @@ const Inputs& HourDrive() {
 
 // The result is reused across runs, as a caller running many drives or a parameter sweep does:
 // every series is written into its existing buffer (no allocation after the first run).
+// state.range(0): ClosedFormOptions::threads (0: the default, the hardware's capped at 2). The CPU
+// column is the process' (every thread's), the time column wall time.
 void BM_ClosedFormPipelineHour40Hz(benchmark::State& state) {
   const Inputs& in = HourDrive();
-  const nav::closed_form::ClosedFormPipeline pipeline{nav::closed_form::ClosedFormOptions{}};
+  nav::closed_form::ClosedFormOptions options;
+  options.threads = static_cast<int>(state.range(0));
+  const nav::closed_form::ClosedFormPipeline pipeline{options};
   nav::closed_form::ClosedFormResult result;
+  nav::closed_form::PipelineCpu cpu;
+  // Summed over the runs [s]: the longest chain, each lane of the three two-lane parts.
+  double critical_path_s = 0.0;
+  double lane_s[3][2] = {};
   for (auto _ : state) {
-    pipeline.Run(&in.circles.drive, in.drive.drive, &result);
+    pipeline.Run(&in.circles.drive, in.drive.drive, &result, &cpu);
     benchmark::DoNotOptimize(result.dead_reckoning.east_aligned_m.data());
+    critical_path_s += cpu.CriticalPathS();
+    const nav::closed_form::LaneCpu* parts[] = {&cpu.extraction, &cpu.heading_speed,
+                                                &cpu.reckoning_lateral};
+    for (int p = 0; p < 3; ++p) {
+      lane_s[p][0] += parts[p]->first_s;
+      lane_s[p][1] += parts[p]->second_s;
+    }
+  }
+  // Per run [ms]: the CPU time of the longest chain of steps (what two idle cores need: see
+  // PipelineCpu) and of each lane.
+  const auto per_run_ms = [&](double total_s) {
+    return benchmark::Counter(1e3 * total_s, benchmark::Counter::kAvgIterations);
+  };
+  state.counters["critical_path_ms"] = per_run_ms(critical_path_s);
+  const char* const lane_names[3][2] = {{"extract_1st_half_ms", "extract_2nd_half_ms"},
+                                        {"heading_ms", "speed_ms"},
+                                        {"reckoning_ms", "lateral_lever_ms"}};
+  for (int p = 0; p < 3; ++p) {
+    for (int l = 0; l < 2; ++l) state.counters[lane_names[p][l]] = per_run_ms(lane_s[p][l]);
   }
   state.counters["imu_samples"] = static_cast<double>(in.drive.drive.imu.size());
+  state.counters["threads"] =
+      options.threads > 0 ? options.threads : nav::closed_form::DefaultPipelineThreads();
 }
-BENCHMARK(BM_ClosedFormPipelineHour40Hz)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedFormPipelineHour40Hz)
+    ->ArgName("threads")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMillisecond);
 
 // A fresh result each run: a one-off run pays for its first touch of ~40 MB of series.
 void BM_ClosedFormPipelineHour40HzFreshResult(benchmark::State& state) {
@@ -58,7 +94,9 @@ void BM_ClosedFormPipelineHour40HzFreshResult(benchmark::State& state) {
     benchmark::DoNotOptimize(result.dead_reckoning.east_aligned_m.data());
   }
 }
-BENCHMARK(BM_ClosedFormPipelineHour40HzFreshResult)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedFormPipelineHour40HzFreshResult)
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ClosedFormMetricsHour40Hz(benchmark::State& state) {
   const Inputs& in = HourDrive();

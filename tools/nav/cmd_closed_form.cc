@@ -164,7 +164,10 @@ po::options_description ClosedFormOptionsDescription(ClosedFormOptions& o, Close
           "outage-spacing", po::value(&m.outage.spacing_s)->default_value(m.outage.spacing_s),
           "outages start every [s]")(
           "outage-margin", po::value(&m.outage.margin_s)->default_value(m.outage.margin_s),
-          "first/last outage this far from the drive's ends [s]");
+          "first/last outage this far from the drive's ends [s]")(
+          "closed-form-threads", po::value(&o.threads)->default_value(o.threads),
+          "threads of one pipeline run: 1, 2, or 0 for the hardware's capped at 2 (the results "
+          "do not depend on it)");
   return d;
 }
 

@@ -348,6 +348,7 @@ void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::stri
                    closed_form::ClosedFormResult* result, metrics::ClosedFormMetricsOptions* m) {
   closed_form::ClosedFormOptions options;
   cli::ApplyClosedFormParameters(p.closed_form, &options, m);
+  options.threads = 1;  // the sweep's worker threads already use the cores
   if (p.gps_outage_s > 0) m->outage.durations_s = {p.gps_outage_s};
   const Drive* drive = &d.drive;
   Drive modified;

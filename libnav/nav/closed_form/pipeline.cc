@@ -1,5 +1,6 @@
 #include "nav/closed_form/pipeline.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -72,12 +73,23 @@ void ClosedFormPipeline::Calibrate(const Drive* circles, ClosedFormResult* r) co
   r->calibrated = true;
 }
 
-void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFormResult* r) const {
+double PipelineCpu::CriticalPathS() const {
+  double path = total_s;
+  for (const LaneCpu* part : {&extraction, &heading_speed, &reckoning_lateral}) {
+    path -= std::min(part->first_s, part->second_s);
+  }
+  return path;
+}
+
+void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFormResult* r,
+                             PipelineCpu* cpu) const {
+  const double start_cpu_s = ThreadCpuSeconds();
+  if (cpu != nullptr) *cpu = PipelineCpu{};
   r->warnings.clear();
   r->calibrated = false;
   r->calibration = MagCalibrationResult{};
-  Calibrate(circles, r);
   if (drive.imu.size() < 2) {
+    Calibrate(circles, r);
     if (circles == nullptr) {
       throw Error("closed-form pipeline: neither a driving IMU series nor a circles recording");
     }
@@ -93,19 +105,31 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
     return;
   }
   const ClosedFormOptions& o = options_;
+  const int threads = o.threads > 0 ? o.threads : DefaultPipelineThreads();
   r->t0_ns = drive.imu.samples.front().time_ns;
-  ExtractImu(drive.imu, r->t0_ns, &r->imu);
-  ExtractGps(drive.gps, r->t0_ns, &r->gps);
+  ExtractImuColumns(drive.imu, r->t0_ns, threads, &r->imu, cpu ? &cpu->extraction : nullptr);
   const ImuArrays& imu = r->imu;
-  const std::size_t n = imu.size();
-  r->imu_rate_hz = imu.median_dt_s > 0.0 ? 1.0 / imu.median_dt_s : 0.0;
-  r->gps_rate_hz = RateHz(r->gps.t_s);
+  r->has_mag = imu.HasMag();
+  r->has_onboard = imu.HasOnboard();
+
+  // The heading lane (steps 1-5: calibration, yaw) reads the circles and the IMU columns; the
+  // speed lane (GPS, median interval, onboard yaw, stop detection, steps 6-7) the IMU columns and
+  // the GPS fixes. Each writes its own members of *r (only the heading lane warnings).
+  RunTwoLanes(
+      threads,
+      [&] {
+        Calibrate(circles, r);
+        Heading(r);
+      },
+      [&] { Speed(drive.gps, r); }, cpu ? &cpu->heading_speed : nullptr);
+  const bool has_gps = r->gps.size() >= 2;
+
+  // Warnings in the order of the steps.
   if (r->imu_rate_hz < o.min_imu_rate_hz) {
     Warn(r, "imu-low-rate",
          "IMU rate " + Format(r->imu_rate_hz) + " Hz is below " + Format(o.min_imu_rate_hz) +
              " Hz: too low for gyro integration (yaw and speed integrals are unreliable)");
   }
-  const bool has_gps = r->gps.size() >= 2;
   if (!has_gps) Warn(r, "no-gps", "no GPS fixes with a position: no alignment, no GPS metrics");
   if (r->gps.skipped_non_finite + r->gps.skipped_zone_change + r->gps.skipped_non_increasing > 0) {
     Warn(r, "gps-fixes-skipped",
@@ -113,21 +137,71 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
              std::to_string(r->gps.skipped_zone_change) + " in another UTM zone, " +
              std::to_string(r->gps.skipped_non_increasing) + " with non-increasing time skipped");
   }
-  r->gps_velocity = GpsVelocity(r->gps);
-
-  // Steps 3-5: yaw.
-  r->has_mag = imu.HasMag();
-  MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration, &r->mag_yaw);
   if (!r->has_mag) {
     Warn(r, "no-magnetometer",
          "the driving recording has no magnetometer: the complementary filter uses the gyro only");
   }
-  r->has_onboard = imu.HasOnboard();
-  r->onboard_yaw_rad.resize(n);
-  signal::Unwrapper onboard_unwrapper;  // copy and unwrap in one pass
-  for (std::size_t k = 0; k < n; ++k) {
-    r->onboard_yaw_rad[k] = onboard_unwrapper.Next(imu.onboard_yaw_enu_rad[k]);
+  if (r->stationary.windows.empty()) {
+    Warn(r, "no-stationary-window",
+         "no stationary window longer than " + Format(o.stationary.min_duration_s) +
+             " s was found: the accelerometer bias is removed only once (constant offset)");
   }
+
+  // Step 9 (dead reckoning) beside steps 8 and 10 (lateral check, lever arm): both read the
+  // speed, only the dead reckoning the yaw.
+  r->dead_reckoning_yaw_source = o.dead_reckoning_yaw;
+  if (o.dead_reckoning_yaw == DeadReckoningYaw::kOnboard && !r->has_onboard) {
+    Warn(r, "no-onboard-attitude", "no onboard yaw: dead reckoning uses the complementary filter");
+    r->dead_reckoning_yaw_source = DeadReckoningYaw::kComplementary;
+  }
+  RunTwoLanes(
+      threads,
+      [&] {
+        DeadReckoning(imu.t_s, r->DeadReckoningYawSeries(), r->forward_velocity.speed_mps,
+                      has_gps ? &r->gps : nullptr, has_gps ? &r->gps_velocity : nullptr,
+                      o.dead_reckoning, &r->dead_reckoning);
+      },
+      [&] {
+        LateralCheck(imu, r->forward_velocity.speed_mps, &r->lateral);
+        LeverArm(imu, r->lateral, o.lever_arm, &r->lever_arm);
+      },
+      cpu ? &cpu->reckoning_lateral : nullptr);
+  if (o.dead_reckoning.alignment == AlignmentMode::kEstimated && !r->dead_reckoning.aligned) {
+    Warn(r, "alignment-failed",
+         "no moving stretch of GPS faster than " + Format(o.dead_reckoning.moving_speed_mps) +
+             " m/s: the dead-reckoning track is not aligned to GPS");
+  }
+  if (cpu != nullptr) {
+    // The caller's thread, plus the second lanes when they ran on the other thread.
+    cpu->total_s = ThreadCpuSeconds() - start_cpu_s;
+    for (const LaneCpu* part : {&cpu->extraction, &cpu->heading_speed, &cpu->reckoning_lateral}) {
+      if (part->second_on_worker) cpu->total_s += part->second_s;
+    }
+  }
+}
+
+namespace {
+
+// The onboard yaw, copied and unwrapped in one pass.
+void UnwrapOnboardYaw(ClosedFormResult* r) {
+  const std::size_t n = r->imu.size();
+  r->onboard_yaw_rad.resize(n);
+  signal::Unwrapper unwrapper;
+  for (std::size_t k = 0; k < n; ++k) {
+    r->onboard_yaw_rad[k] = unwrapper.Next(r->imu.onboard_yaw_enu_rad[k]);
+  }
+}
+
+}  // namespace
+
+void ClosedFormPipeline::Heading(ClosedFormResult* r) const {
+  const ClosedFormOptions& o = options_;
+  const ImuArrays& imu = r->imu;
+  const std::size_t n = imu.size();
+  MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration, &r->mag_yaw);
+  // Without a magnetometer the initial yaw comes from the onboard yaw: it is unwrapped here, else
+  // in the speed lane.
+  if (!r->has_mag) UnwrapOnboardYaw(r);
   r->initial_yaw_rad = 0.0;
   if (o.initial_yaw == InitialYawSource::kMagnetometer) {
     const std::vector<double>& source =
@@ -144,34 +218,19 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
   GyroYaw(imu.t_s, imu.gyro_z_radps, r->initial_yaw_rad, &r->gyro_yaw_rad);
   ComplementaryFilter(imu.t_s, r->gyro_yaw_rad, r->mag_yaw.calibrated_yaw_enu_rad, o.complementary,
                       &r->complementary);
+}
 
-  // Steps 6-7: speed.
-  DetectStationary(imu, has_gps ? &r->gps_velocity : nullptr, o.stationary, &r->stationary);
-  if (r->stationary.windows.empty()) {
-    Warn(r, "no-stationary-window",
-         "no stationary window longer than " + Format(o.stationary.min_duration_s) +
-             " s was found: the accelerometer bias is removed only once (constant offset)");
-  }
-  ForwardVelocity(imu, r->stationary, o.forward_velocity, &r->forward_velocity);
-
-  // Steps 8 and 10: lateral check, lever arm.
-  LateralCheck(imu, r->forward_velocity.speed_mps, &r->lateral);
-  LeverArm(imu, r->lateral, o.lever_arm, &r->lever_arm);
-
-  // Step 9: dead reckoning.
-  r->dead_reckoning_yaw_source = o.dead_reckoning_yaw;
-  if (o.dead_reckoning_yaw == DeadReckoningYaw::kOnboard && !r->has_onboard) {
-    Warn(r, "no-onboard-attitude", "no onboard yaw: dead reckoning uses the complementary filter");
-    r->dead_reckoning_yaw_source = DeadReckoningYaw::kComplementary;
-  }
-  DeadReckoning(imu.t_s, r->DeadReckoningYawSeries(), r->forward_velocity.speed_mps,
-                has_gps ? &r->gps : nullptr, has_gps ? &r->gps_velocity : nullptr, o.dead_reckoning,
-                &r->dead_reckoning);
-  if (o.dead_reckoning.alignment == AlignmentMode::kEstimated && !r->dead_reckoning.aligned) {
-    Warn(r, "alignment-failed",
-         "no moving stretch of GPS faster than " + Format(o.dead_reckoning.moving_speed_mps) +
-             " m/s: the dead-reckoning track is not aligned to GPS");
-  }
+void ClosedFormPipeline::Speed(const GpsSeries& gps, ClosedFormResult* r) const {
+  const ClosedFormOptions& o = options_;
+  ExtractGps(gps, r->t0_ns, &r->gps);
+  r->gps_rate_hz = RateHz(r->gps.t_s);
+  r->gps_velocity = GpsVelocity(r->gps);
+  const bool has_gps = r->gps.size() >= 2;
+  SetMedianInterval(&r->imu);
+  r->imu_rate_hz = r->imu.median_dt_s > 0.0 ? 1.0 / r->imu.median_dt_s : 0.0;
+  if (r->has_mag) UnwrapOnboardYaw(r);
+  DetectStationary(r->imu, has_gps ? &r->gps_velocity : nullptr, o.stationary, &r->stationary);
+  ForwardVelocity(r->imu, r->stationary, o.forward_velocity, &r->forward_velocity);
 }
 
 }  // namespace nav::closed_form

@@ -10,6 +10,7 @@
 
 #include "nav/closed_form/dead_reckoning.h"
 #include "nav/closed_form/heading.h"
+#include "nav/closed_form/lanes.h"
 #include "nav/closed_form/magnetometer.h"
 #include "nav/closed_form/series.h"
 #include "nav/closed_form/velocity.h"
@@ -39,6 +40,12 @@ struct ClosedFormOptions {
   // A calibration estimated earlier (nav run --calibration-file): used when no circles
   // recording is given, instead of the identity (warning "calibration-from-file").
   std::optional<MagCalibration> given_calibration;
+  // Threads of one Run: 1 runs every step in order; 2 runs the independent steps side by side
+  // (the extraction's two halves; the heading chain beside the stop detection and the speed;
+  // dead reckoning beside the lateral check and the lever arm). Every output is bit-identical
+  // for every value. 0: DefaultPipelineThreads() (the hardware's, at most 2). Callers that
+  // already run several pipelines in parallel (nav sweep) set 1.
+  int threads = 0;
 };
 
 struct ClosedFormResult {
@@ -73,17 +80,32 @@ struct ClosedFormResult {
   const std::vector<double>& DeadReckoningYawSeries() const;
 };
 
+// Where one Run's CPU time goes, to see what the second thread gains (the benchmarks report it):
+// the whole Run's CPU time over every thread, and each lane's of the three two-lane parts.
+struct PipelineCpu {
+  double total_s = 0.0;
+  LaneCpu extraction, heading_speed, reckoning_lateral;
+  // The CPU time on the longest chain: total minus the shorter lane of each part (what a Run
+  // takes on two idle cores, less the threads' start and their contention for memory).
+  double CriticalPathS() const;
+};
+
 class ClosedFormPipeline {
  public:
   explicit ClosedFormPipeline(ClosedFormOptions options) : options_(std::move(options)) {}
   // circles may be null (no calibration: identity, warned). A driving recording without an IMU
   // series gives a calibration-only result (warning "no-drive-imu"); throws nav::Error when there
   // is neither. `result` may be reused across runs: its buffers are kept.
-  void Run(const Drive* circles, const Drive& drive, ClosedFormResult* result) const;
+  // `cpu`, when not null, receives the CPU times of the run.
+  void Run(const Drive* circles, const Drive& drive, ClosedFormResult* result,
+           PipelineCpu* cpu = nullptr) const;
   const ClosedFormOptions& options() const { return options_; }
 
  private:
   void Calibrate(const Drive* circles, ClosedFormResult* result) const;
+  // Steps 3-5 (yaw) and steps 6-7 with the GPS ones (stop detection, speed): the two lanes.
+  void Heading(ClosedFormResult* result) const;
+  void Speed(const GpsSeries& gps, ClosedFormResult* result) const;
   ClosedFormOptions options_;
 };
 

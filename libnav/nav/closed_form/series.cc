@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "nav/closed_form/lanes.h"
 #include "nav/signal/signal.h"
 
 namespace nav::closed_form {
@@ -20,36 +21,32 @@ bool ImuArrays::HasOnboard() const {
   return false;
 }
 
-void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
-  ImuArrays& out = *out_ptr;
-  const std::size_t n = imu.size();
-  std::vector<double>* const columns[] = {
-      &out.t_s,          &out.accel_x_mps2, &out.accel_y_mps2,        &out.accel_z_mps2,
-      &out.gyro_x_radps, &out.gyro_y_radps, &out.gyro_z_radps,        &out.gyro_norm_radps,
-      &out.mag_x_tesla,  &out.mag_y_tesla,  &out.onboard_yaw_enu_rad, &out.onboard_pitch_rad};
-  for (std::vector<double>* column : columns) column->resize(n);
-  out.interval_scratch_s.resize(n > 0 ? n - 1 : 0);
-  // Raw pointers: stores through them cannot alias the vectors' own pointers, so the loop keeps
-  // them in registers.
-  double* const t = out.t_s.data();
-  double* const ax = out.accel_x_mps2.data();
-  double* const ay = out.accel_y_mps2.data();
-  double* const az = out.accel_z_mps2.data();
-  double* const gx = out.gyro_x_radps.data();
-  double* const gy = out.gyro_y_radps.data();
-  double* const gz = out.gyro_z_radps.data();
-  double* const gn = out.gyro_norm_radps.data();
-  double* const mx = out.mag_x_tesla.data();
-  double* const my = out.mag_y_tesla.data();
-  double* const yaw = out.onboard_yaw_enu_rad.data();
-  double* const pitch = out.onboard_pitch_rad.data();
-  double* const dt = out.interval_scratch_s.data();
-  std::size_t k = 0;
-  TimeNs last_ns = 0;
-  for (const ImuSample& s : imu.samples) {
-    if (k > 0 && s.time_ns <= last_ns) continue;  // non-increasing time: dropped
-    last_ns = s.time_ns;
-    t[k] = NanosToSeconds(s.time_ns - t0_ns);
+namespace {
+
+// Raw pointers to the columns: stores through them cannot alias the vectors' own pointers, so
+// the loops keep them in registers.
+struct ImuColumns {
+  double *t, *ax, *ay, *az, *gx, *gy, *gz, *gn, *mx, *my, *yaw, *pitch;
+  double* dt;  // dt[k - 1] = t[k] - t[k - 1]
+
+  explicit ImuColumns(ImuArrays* out)
+      : t(out->t_s.data()),
+        ax(out->accel_x_mps2.data()),
+        ay(out->accel_y_mps2.data()),
+        az(out->accel_z_mps2.data()),
+        gx(out->gyro_x_radps.data()),
+        gy(out->gyro_y_radps.data()),
+        gz(out->gyro_z_radps.data()),
+        gn(out->gyro_norm_radps.data()),
+        mx(out->mag_x_tesla.data()),
+        my(out->mag_y_tesla.data()),
+        yaw(out->onboard_yaw_enu_rad.data()),
+        pitch(out->onboard_pitch_rad.data()),
+        dt(out->interval_scratch_s.data()) {}
+
+  // Sample s into row k (t_s of it: t).
+  void Store(std::size_t k, const ImuSample& s, double t_s) const {
+    t[k] = t_s;
     ax[k] = s.accel_mps2.x();
     ay[k] = s.accel_mps2.y();
     az[k] = s.accel_mps2.z();
@@ -61,12 +58,79 @@ void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out_ptr) {
     my[k] = s.mag_tesla.y();
     yaw[k] = s.onboard.yaw_enu_rad;
     pitch[k] = s.onboard.pitch_rad;
-    if (k > 0) dt[k - 1] = t[k] - t[k - 1];  // the intervals of the median, in the same pass
+  }
+};
+
+void ResizeColumns(ImuArrays* out, std::size_t n) {
+  std::vector<double>* const columns[] = {
+      &out->t_s,          &out->accel_x_mps2, &out->accel_y_mps2,        &out->accel_z_mps2,
+      &out->gyro_x_radps, &out->gyro_y_radps, &out->gyro_z_radps,        &out->gyro_norm_radps,
+      &out->mag_x_tesla,  &out->mag_y_tesla,  &out->onboard_yaw_enu_rad, &out->onboard_pitch_rad};
+  for (std::vector<double>* column : columns) column->resize(n);
+  out->interval_scratch_s.resize(n > 0 ? n - 1 : 0);
+}
+
+// Every sample, dropping those whose time does not increase; returns the samples kept.
+std::size_t ExtractDropping(const ImuSeries& imu, TimeNs t0_ns, const ImuColumns& c) {
+  std::size_t k = 0;
+  TimeNs last_ns = 0;
+  for (const ImuSample& s : imu.samples) {
+    if (k > 0 && s.time_ns <= last_ns) continue;  // non-increasing time: dropped
+    last_ns = s.time_ns;
+    c.Store(k, s, NanosToSeconds(s.time_ns - t0_ns));
+    if (k > 0) c.dt[k - 1] = c.t[k] - c.t[k - 1];  // the intervals of the median, in the same pass
     ++k;
   }
-  for (std::vector<double>* column : columns) column->resize(k);
-  out.interval_scratch_s.resize(k > 0 ? k - 1 : 0);
-  out.median_dt_s = signal::MedianOfIntervalsInPlace(&out.interval_scratch_s);
+  return k;
+}
+
+// Samples [begin, end) into rows [begin, end), all kept; false when a sample's time does not
+// increase on its predecessor's (then ExtractDropping must run instead). Reads no row another
+// range writes: the interval at `begin` comes from the predecessor sample itself.
+bool ExtractRangeKeepingAll(const ImuSeries& imu, TimeNs t0_ns, std::size_t begin, std::size_t end,
+                            const ImuColumns& c) {
+  const ImuSample* const samples = imu.samples.data();
+  bool increasing = true;
+  TimeNs last_ns = begin > 0 ? samples[begin - 1].time_ns : 0;
+  double last_t = begin > 0 ? NanosToSeconds(last_ns - t0_ns) : 0.0;
+  for (std::size_t k = begin; k < end; ++k) {
+    const ImuSample& s = samples[k];
+    increasing &= k == 0 || s.time_ns > last_ns;
+    last_ns = s.time_ns;
+    const double t = NanosToSeconds(s.time_ns - t0_ns);
+    c.Store(k, s, t);
+    if (k > 0) c.dt[k - 1] = t - last_t;
+    last_t = t;
+  }
+  return increasing;
+}
+
+}  // namespace
+
+void ExtractImuColumns(const ImuSeries& imu, TimeNs t0_ns, int threads, ImuArrays* out,
+                       LaneCpu* cpu) {
+  const std::size_t n = imu.size();
+  ResizeColumns(out, n);
+  const ImuColumns columns(out);
+  // Halves only pay for the thread above a few thousand samples.
+  constexpr std::size_t kMinSamplesForTwoThreads = 8192;
+  if (threads >= 2 && n >= kMinSamplesForTwoThreads) {
+    bool first_ok = false, second_ok = false;
+    RunTwoLanes(
+        threads, [&] { first_ok = ExtractRangeKeepingAll(imu, t0_ns, 0, n / 2, columns); },
+        [&] { second_ok = ExtractRangeKeepingAll(imu, t0_ns, n / 2, n, columns); }, cpu);
+    if (first_ok && second_ok) return;  // no sample to drop: every row is final
+  }
+  ResizeColumns(out, ExtractDropping(imu, t0_ns, columns));
+}
+
+void SetMedianInterval(ImuArrays* out) {
+  out->median_dt_s = signal::MedianOfIntervalsInPlace(&out->interval_scratch_s);
+}
+
+void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out) {
+  ExtractImuColumns(imu, t0_ns, 1, out);
+  SetMedianInterval(out);
 }
 
 ImuArrays ExtractImu(const ImuSeries& imu, TimeNs t0_ns) {

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "nav/closed_form/lanes.h"
 #include "nav/core/drive.h"
 
 namespace nav::closed_form {
@@ -45,6 +46,12 @@ ImuArrays ExtractImu(const ImuSeries& imu, TimeNs t0_ns);
 GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns);
 // Into *out, reusing its buffers (the pipeline's form: no allocation when run again).
 void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out);
+// ExtractImu in two parts, as the pipeline runs it: the columns and the sample intervals
+// (median_dt_s left as it was), on two threads when threads >= 2 (each writes one half of the
+// samples; the same values as one thread), then the median interval.
+void ExtractImuColumns(const ImuSeries& imu, TimeNs t0_ns, int threads, ImuArrays* out,
+                       LaneCpu* cpu = nullptr);
+void SetMedianInterval(ImuArrays* out);
 void ExtractGps(const GpsSeries& gps, TimeNs t0_ns, GpsArrays* out);
 
 }  // namespace nav::closed_form
