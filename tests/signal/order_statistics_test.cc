@@ -2,6 +2,7 @@
 // large inputs (Floyd and Rivest's selection, signal.cc); they must equal the sorted values'.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -70,6 +71,29 @@ TEST(OrderStatistics, MedianIntervalOfLongJitteredSeries) {
     const double expected = dt.size() % 2 == 1 ? dt[mid] : 0.5 * (dt[mid - 1] + dt[mid]);
     EXPECT_EQ(MedianInterval(t), expected) << n;
   }
+}
+
+TEST(OrderStatistics, HeavyTiesCollapseTheBracket) {
+  // Intervals of a regular 40 Hz series from integer nanoseconds: a few distinct values a few
+  // ulps apart, one of them holding most samples (the bracket collapses onto it: no selection).
+  std::vector<double> t(144361);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    t[i] = static_cast<double>(static_cast<std::int64_t>(i) * 25'000'000) * 1e-9;
+  }
+  std::vector<double> dt(t.size() - 1);
+  for (std::size_t i = 1; i < t.size(); ++i) dt[i - 1] = t[i] - t[i - 1];
+  EXPECT_EQ(MedianInterval(t), SortedPercentile(dt, 50.0));
+  for (double p : {1.0, 10.0, 50.0, 90.0, 99.0}) {
+    EXPECT_EQ(Percentile(dt, p), SortedPercentile(dt, p)) << p;
+  }
+  // Two equal halves of two values: the two middle ranks fall in different tie groups.
+  std::vector<double> halves(100000);
+  for (std::size_t i = 0; i < halves.size(); ++i) halves[i] = i % 2 == 0 ? 1.0 : 2.0;
+  EXPECT_EQ(Median(halves), 1.5);
+  halves.push_back(2.0);  // odd count: the middle rank is the first 2.0
+  EXPECT_EQ(Median(halves), 2.0);
+  std::vector<double> constant(50000, 0.025);
+  EXPECT_EQ(Percentile(constant, 37.0), 0.025);
 }
 
 }  // namespace

@@ -111,4 +111,15 @@ void BM_ClosedFormMetricsHour40Hz(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedFormMetricsHour40Hz)->Unit(benchmark::kMillisecond);
 
+// The cost of one two-lane part of the pipeline with nothing to do (thread start and join), to
+// set against the lanes' CPU times.
+void BM_ClosedFormRunTwoLanesEmpty(benchmark::State& state) {
+  int count = 0;
+  for (auto _ : state) {
+    nav::closed_form::RunTwoLanes(
+        2, [&] { benchmark::DoNotOptimize(++count); }, [] {});
+  }
+}
+BENCHMARK(BM_ClosedFormRunTwoLanesEmpty)->MeasureProcessCPUTime()->Unit(benchmark::kMicrosecond);
+
 }  // namespace

@@ -349,7 +349,9 @@ std::vector<const std::vector<double>*> SampleSeries(const nav::closed_form::Clo
 // The pipeline into a reused result (as a sweep runs it), loading excluded.
 void BM_ClosedForm(benchmark::State& state, int size) {
   const nav::Drive& drive = DriveOf(size);
-  const nav::closed_form::ClosedFormPipeline pipeline{nav::closed_form::ClosedFormOptions{}};
+  nav::closed_form::ClosedFormOptions options;
+  options.threads = 1;  // the CPU time measured is this thread's: compared with the one-pass bound
+  const nav::closed_form::ClosedFormPipeline pipeline{options};
   const PeakMemory peak;
   nav::closed_form::ClosedFormResult result;
   for (auto _ : state) {

@@ -43,6 +43,16 @@ void Warn(ClosedFormResult* r, const std::string& code, const std::string& messa
   r->warnings.push_back({code, message});
 }
 
+// The onboard yaw, copied and unwrapped in one pass.
+void UnwrapOnboardYaw(ClosedFormResult* r) {
+  const std::size_t n = r->imu.size();
+  r->onboard_yaw_rad.resize(n);
+  signal::Unwrapper unwrapper;
+  for (std::size_t k = 0; k < n; ++k) {
+    r->onboard_yaw_rad[k] = unwrapper.Next(r->imu.onboard_yaw_enu_rad[k]);
+  }
+}
+
 double RateHz(const std::vector<double>& t_s) {
   const double dt = signal::MedianInterval(t_s);
   return dt > 0.0 ? 1.0 / dt : 0.0;
@@ -107,21 +117,22 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
   const ClosedFormOptions& o = options_;
   const int threads = o.threads > 0 ? o.threads : DefaultPipelineThreads();
   r->t0_ns = drive.imu.samples.front().time_ns;
-  ExtractImuColumns(drive.imu, r->t0_ns, threads, &r->imu, cpu ? &cpu->extraction : nullptr);
+  // The calibration (steps 1-2, on the circles recording) beside the drive's extraction; it costs
+  // about a tenth of the extraction on the benchmark's drive (3-minute circles, 1-hour drive).
+  constexpr double kCalibrationShare = 0.1;
+  ExtractImuColumns(
+      drive.imu, r->t0_ns, threads, &r->imu, cpu ? &cpu->extraction : nullptr,
+      [&] { Calibrate(circles, r); }, kCalibrationShare);
   const ImuArrays& imu = r->imu;
   r->has_mag = imu.HasMag();
   r->has_onboard = imu.HasOnboard();
 
-  // The heading lane (steps 1-5: calibration, yaw) reads the circles and the IMU columns; the
-  // speed lane (GPS, median interval, onboard yaw, stop detection, steps 6-7) the IMU columns and
-  // the GPS fixes. Each writes its own members of *r (only the heading lane warnings).
+  // The heading lane (steps 3-5, yaw) reads the calibration and the IMU columns; the speed lane
+  // (GPS, median interval, stop detection, steps 6-7) the IMU columns and the GPS fixes. Each
+  // writes its own members of *r; neither warns (the warnings follow, in the order of the steps).
   RunTwoLanes(
-      threads,
-      [&] {
-        Calibrate(circles, r);
-        Heading(r);
-      },
-      [&] { Speed(drive.gps, r); }, cpu ? &cpu->heading_speed : nullptr);
+      threads, [&] { Heading(r); }, [&] { Speed(drive.gps, r); },
+      cpu ? &cpu->heading_speed : nullptr);
   const bool has_gps = r->gps.size() >= 2;
 
   // Warnings in the order of the steps.
@@ -162,6 +173,7 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
                       o.dead_reckoning, &r->dead_reckoning);
       },
       [&] {
+        if (OnboardYawPart(*r) == Part::kLast) UnwrapOnboardYaw(r);
         LateralCheck(imu, r->forward_velocity.speed_mps, &r->lateral);
         LeverArm(imu, r->lateral, o.lever_arm, &r->lever_arm);
       },
@@ -180,28 +192,20 @@ void ClosedFormPipeline::Run(const Drive* circles, const Drive& drive, ClosedFor
   }
 }
 
-namespace {
-
-// The onboard yaw, copied and unwrapped in one pass.
-void UnwrapOnboardYaw(ClosedFormResult* r) {
-  const std::size_t n = r->imu.size();
-  r->onboard_yaw_rad.resize(n);
-  signal::Unwrapper unwrapper;
-  for (std::size_t k = 0; k < n; ++k) {
-    r->onboard_yaw_rad[k] = unwrapper.Next(r->imu.onboard_yaw_enu_rad[k]);
-  }
+// Where the onboard yaw is unwrapped: in the heading lane when the initial yaw needs it (no
+// magnetometer), in the speed lane when the dead reckoning does, else beside the dead reckoning.
+ClosedFormPipeline::Part ClosedFormPipeline::OnboardYawPart(const ClosedFormResult& r) const {
+  if (!r.has_mag) return Part::kHeading;
+  if (options_.dead_reckoning_yaw == DeadReckoningYaw::kOnboard) return Part::kSpeed;
+  return Part::kLast;
 }
-
-}  // namespace
 
 void ClosedFormPipeline::Heading(ClosedFormResult* r) const {
   const ClosedFormOptions& o = options_;
   const ImuArrays& imu = r->imu;
   const std::size_t n = imu.size();
   MagnetometerYaw(imu.mag_x_tesla, imu.mag_y_tesla, r->calibration.calibration, &r->mag_yaw);
-  // Without a magnetometer the initial yaw comes from the onboard yaw: it is unwrapped here, else
-  // in the speed lane.
-  if (!r->has_mag) UnwrapOnboardYaw(r);
+  if (OnboardYawPart(*r) == Part::kHeading) UnwrapOnboardYaw(r);
   r->initial_yaw_rad = 0.0;
   if (o.initial_yaw == InitialYawSource::kMagnetometer) {
     const std::vector<double>& source =
@@ -228,7 +232,7 @@ void ClosedFormPipeline::Speed(const GpsSeries& gps, ClosedFormResult* r) const 
   const bool has_gps = r->gps.size() >= 2;
   SetMedianInterval(&r->imu);
   r->imu_rate_hz = r->imu.median_dt_s > 0.0 ? 1.0 / r->imu.median_dt_s : 0.0;
-  if (r->has_mag) UnwrapOnboardYaw(r);
+  if (OnboardYawPart(*r) == Part::kSpeed) UnwrapOnboardYaw(r);
   DetectStationary(r->imu, has_gps ? &r->gps_velocity : nullptr, o.stationary, &r->stationary);
   ForwardVelocity(r->imu, r->stationary, o.forward_velocity, &r->forward_velocity);
 }

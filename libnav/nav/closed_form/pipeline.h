@@ -106,6 +106,8 @@ class ClosedFormPipeline {
   // Steps 3-5 (yaw) and steps 6-7 with the GPS ones (stop detection, speed): the two lanes.
   void Heading(ClosedFormResult* result) const;
   void Speed(const GpsSeries& gps, ClosedFormResult* result) const;
+  enum class Part { kHeading, kSpeed, kLast };
+  Part OnboardYawPart(const ClosedFormResult& result) const;
   ClosedFormOptions options_;
 };
 

@@ -1,5 +1,6 @@
 #include "nav/closed_form/series.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nav/closed_form/lanes.h"
@@ -108,18 +109,28 @@ bool ExtractRangeKeepingAll(const ImuSeries& imu, TimeNs t0_ns, std::size_t begi
 }  // namespace
 
 void ExtractImuColumns(const ImuSeries& imu, TimeNs t0_ns, int threads, ImuArrays* out,
-                       LaneCpu* cpu) {
+                       LaneCpu* cpu, const std::function<void()>& beside, double beside_share) {
   const std::size_t n = imu.size();
   ResizeColumns(out, n);
   const ImuColumns columns(out);
-  // Halves only pay for the thread above a few thousand samples.
+  // Two lanes only pay for the thread above a few thousand samples.
   constexpr std::size_t kMinSamplesForTwoThreads = 8192;
   if (threads >= 2 && n >= kMinSamplesForTwoThreads) {
+    // Lane 1: beside() and rows [0, split); lane 2: rows [split, n). Equal when
+    // share + split / n = 1 - split / n.
+    const double first_rows = 0.5 * (1.0 - std::clamp(beside_share, 0.0, 0.9));
+    const std::size_t split = static_cast<std::size_t>(first_rows * static_cast<double>(n));
     bool first_ok = false, second_ok = false;
     RunTwoLanes(
-        threads, [&] { first_ok = ExtractRangeKeepingAll(imu, t0_ns, 0, n / 2, columns); },
-        [&] { second_ok = ExtractRangeKeepingAll(imu, t0_ns, n / 2, n, columns); }, cpu);
+        threads,
+        [&] {
+          if (beside) beside();
+          first_ok = ExtractRangeKeepingAll(imu, t0_ns, 0, split, columns);
+        },
+        [&] { second_ok = ExtractRangeKeepingAll(imu, t0_ns, split, n, columns); }, cpu);
     if (first_ok && second_ok) return;  // no sample to drop: every row is final
+  } else if (beside) {
+    beside();
   }
   ResizeColumns(out, ExtractDropping(imu, t0_ns, columns));
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "nav/closed_form/lanes.h"
@@ -47,10 +48,14 @@ GpsArrays ExtractGps(const GpsSeries& gps, TimeNs t0_ns);
 // Into *out, reusing its buffers (the pipeline's form: no allocation when run again).
 void ExtractImu(const ImuSeries& imu, TimeNs t0_ns, ImuArrays* out);
 // ExtractImu in two parts, as the pipeline runs it: the columns and the sample intervals
-// (median_dt_s left as it was), on two threads when threads >= 2 (each writes one half of the
-// samples; the same values as one thread), then the median interval.
+// (median_dt_s left as it was), on two threads when threads >= 2 (each writes one part of the
+// samples; the same values as one thread), then the median interval. `beside`, when given, runs
+// first on the first lane (the pipeline's calibration), which then takes fewer rows: the rows
+// are split so that both lanes take about as long when beside() costs `beside_share` of one
+// whole extraction. `cpu` receives the lanes' CPU times.
 void ExtractImuColumns(const ImuSeries& imu, TimeNs t0_ns, int threads, ImuArrays* out,
-                       LaneCpu* cpu = nullptr);
+                       LaneCpu* cpu = nullptr, const std::function<void()>& beside = nullptr,
+                       double beside_share = 0.0);
 void SetMedianInterval(ImuArrays* out);
 void ExtractGps(const GpsSeries& gps, TimeNs t0_ns, GpsArrays* out);
 

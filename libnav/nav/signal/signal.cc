@@ -289,6 +289,12 @@ void AdjacentOrderStatistics(std::vector<double>* values_ptr, std::size_t r, dou
       inside += in;
     }
     if (below <= r && r + 1 < below + inside) {  // both ranks inside the bracket
+      if (lo == hi) {
+        // A collapsed bracket (heavy ties, as the intervals of a regular-rate series): every
+        // value inside it equals lo, so both order statistics are lo without a selection.
+        *at_r = *at_next = lo;
+        return;
+      }
       SelectAdjacent(v.data(), inside, r - below, at_r, at_next);
       return;
     }
