@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/synthetic_drive.h"
+#include "closed_form/city_drive.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/signal/signal.h"
 
@@ -24,22 +24,14 @@ void ExpectSameBits(const std::vector<double>& a, const std::vector<double>& b) 
 }
 
 struct DriveRun {
-  nav::testing::SyntheticDrive circles, drive;
+  const nav::testing::SyntheticDrive &circles, &drive;
   ClosedFormResult result;
 };
 
-// A 12-minute stop-and-go drive with noise and biases (so there are stops, negative speed to
-// clamp and NaN-free series).
 const DriveRun& CityRun() {
   static const DriveRun run = [] {
-    nav::testing::SyntheticOptions o;
-    o.accel_noise_mps2 = 0.05;
-    o.gyro_noise_radps = 0.002;
-    o.accel_x_bias_mps2 = 0.15;
-    o.gps_noise_m = 0.3;
-    DriveRun r;
-    r.circles = nav::testing::MakeCircles(o);
-    r.drive = nav::testing::MakeSyntheticDrive(nav::testing::CityDrive(12.0), o);
+    const CityDrives& city = City12Minutes();
+    DriveRun r{city.circles, city.drive, {}};
     ClosedFormPipeline(ClosedFormOptions{}).Run(&r.circles.drive, r.drive.drive, &r.result);
     return r;
   }();

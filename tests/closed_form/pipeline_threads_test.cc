@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/synthetic_drive.h"
+#include "closed_form/city_drive.h"
 #include "nav/closed_form/lanes.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
@@ -130,24 +130,7 @@ void ExpectSameResult(const ClosedFormResult& a, const ClosedFormResult& b) {
   }
 }
 
-struct Drives {
-  nav::testing::SyntheticDrive circles, drive;
-};
-
-const Drives& City() {
-  static const Drives drives = [] {
-    nav::testing::SyntheticOptions o;
-    o.accel_noise_mps2 = 0.05;
-    o.gyro_noise_radps = 0.002;
-    o.accel_x_bias_mps2 = 0.15;
-    o.gps_noise_m = 0.3;
-    Drives d;
-    d.circles = nav::testing::MakeCircles(o);
-    d.drive = nav::testing::MakeSyntheticDrive(nav::testing::CityDrive(12.0), o);
-    return d;
-  }();
-  return drives;
-}
+const CityDrives& City() { return City12Minutes(); }
 
 // One run per thread count (two runs on two threads into one reused result, as a sweep does);
 // all three must agree.
