@@ -22,16 +22,15 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   if (settings.max_iterations <= 0) throw Error("max iterations must be positive");
   if (settings.threads <= 0) throw Error("threads must be positive");
   options.max_num_iterations = settings.max_iterations;
-  // Ceres evaluates residual blocks on `threads` threads and sums each thread's partial cost and
-  // gradient, so another thread count changes the last bits of every cost; the trust-region
-  // steps then follow, and on weakly held directions the difference grows (1e-7 in the soft-iron
-  // terms of the planar magnetometer fit). The dense solvers are those of the small problems
-  // (DenseSolverSettings: the magnetometer fit, the lever arm), where a thread buys
-  // nothing: they always evaluate on one thread, so their results are bit-identical whatever
-  // `threads` is. The sparse problems (the smoothers) use the threads.
-  const bool dense = options.linear_solver_type == ceres::DENSE_QR ||
-                     options.linear_solver_type == ceres::DENSE_NORMAL_CHOLESKY;
-  options.num_threads = dense ? 1 : settings.threads;
+  // Determinism: Ceres evaluates the residual blocks on num_threads threads and adds up each
+  // thread's partial cost and gradient in an order that depends on the thread count and the
+  // scheduling, so a second thread changes the last bits of every cost; the trust-region steps
+  // follow, and on weakly held directions the difference grows (1e-7 in the soft-iron terms of
+  // the planar magnetometer fit). Every solve therefore evaluates on one thread, and its result
+  // is bit-identical whatever `threads` is; `threads` goes to work whose result does not depend
+  // on it (the covariance columns, joint_smoother.cc). One thread is also the fastest for the
+  // smoothers (docs/benchmarks.md, "Determinism and threads").
+  options.num_threads = 1;
   options.function_tolerance = settings.function_tolerance;
   options.gradient_tolerance = settings.gradient_tolerance;
   options.parameter_tolerance = settings.parameter_tolerance;

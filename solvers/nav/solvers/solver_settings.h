@@ -17,7 +17,10 @@ struct SolverSettings {
   // solvers.
   std::string sparse_backend = "suite_sparse";
   int max_iterations = 100;
-  int threads = 1;  // Ceres threads; the dense solvers always use one (MakeSolverOptions)
+  // Threads for work whose result does not depend on their number (the joint smoother's
+  // covariance columns). Ceres' minimizer always evaluates on one thread (MakeSolverOptions), so
+  // results are bit-identical for every value.
+  int threads = 1;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
