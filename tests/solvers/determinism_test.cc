@@ -1,6 +1,7 @@
-// Determinism (issue 9): the same inputs and options give bit-identical outputs whatever the
-// thread count. The optimise chain runs on a small simulated drive at 1 and 2 threads, in memory
-// (every estimate compared as doubles, exactly) and through `nav optimise` (every file written
+// Determinism (issue 9): the same inputs and options give bit-identical outputs across runs and
+// thread counts. The optimise chain runs on a small simulated drive at 1 thread, 2 threads and 1
+// thread again, in memory (every estimate compared byte for byte; the covariances to 1e-10, see
+// ExpectBitIdentical) and through `nav optimise` at --threads 1 and 2 (every file written
 // compared byte for byte).
 #include <algorithm>
 #include <cmath>
