@@ -552,11 +552,10 @@ struct SolverChoice {
   const char* name;
   const char* linear_solver;
   const char* backend;
-  int threads;
 };
 
-// choice: null for the defaults; else the smoother's default settings with this linear solver,
-// backend and thread count.
+// choice: null for the defaults; else the smoother's default settings with this linear solver
+// and backend.
 void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   const SolverInputs& in = InputsOf(size);
   const nav::solvers::JointSmootherInput input = JointInput(in);
@@ -564,7 +563,6 @@ void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   if (choice != nullptr) {
     options.solver.linear_solver = choice->linear_solver;
     options.solver.sparse_backend = choice->backend;
-    options.solver.threads = choice->threads;
   }
   const PeakMemory peak;
   ceres::Solver::Summary summary;
@@ -585,12 +583,12 @@ void BM_JointSmoother(benchmark::State& state, int size) { RunJoint(state, size,
 // CHOLMOD's / Eigen's AMD for sparse normal Cholesky; sparse Schur first eliminates an
 // independent set of parameter blocks found by Ceres). sparse_schur is not registered: on the
 // 1-hour drive it grew to 17.6 GB resident and the kernel killed it (out of memory)
-// (docs/benchmarks.md); dense solvers are out for 10^5 parameters.
+// (docs/benchmarks.md); dense solvers are out for 10^5 parameters. No thread variants: every
+// solve evaluates on one thread (MakeSolverOptions, for determinism), so they would measure the
+// same (docs/benchmarks.md has the 2-thread figures from before).
 constexpr SolverChoice kSolverChoices[] = {
-    {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse", 1},
-    {"snc_suitesparse_t2", "sparse_normal_cholesky", "suite_sparse", 2},
-    {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse", 1},
-    {"snc_eigen_t2", "sparse_normal_cholesky", "eigen_sparse", 2},
+    {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse"},
+    {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse"},
 };
 
 void BM_JointSolver(benchmark::State& state, int size, const SolverChoice& choice) {
