@@ -33,7 +33,7 @@ struct Drives {
   sim::SimulatedDrive drive;
 };
 
-// Donuts and a short city drive of one car (about 4 minutes: enough for every factor family,
+// Donuts and a short city drive of one car (about 5 minutes: enough for every factor family,
 // stops, turns and GPS).
 const Drives& TestDrives() {
   static const Drives drives = [] {
