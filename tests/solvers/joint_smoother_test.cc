@@ -225,6 +225,19 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
   EXPECT_LT(gap.gps_factors, smoothed.gps_factors);
   EXPECT_EQ(reckoned.gps_factors, 0u);
   EXPECT_LT(e_none.heading_rmse_deg, 1.0);
+
+  // Warm-started from the all-GPS solve, the outage solve reaches the same trajectory (within
+  // the solver tolerance: a few centimetres) in fewer iterations; other keyframes are an error.
+  const JointSmootherResult warm = SmoothDrive(c.input, outage, smoothed);
+  double largest_m = 0.0;
+  for (std::size_t i = 0; i < gap.keyframe_time_s.size(); ++i) {
+    largest_m = std::max(largest_m, (warm.position_enu_m[i] - gap.position_enu_m[i]).norm());
+  }
+  EXPECT_LT(largest_m, 0.03);
+  EXPECT_LT(warm.summary.iterations.size(), gap.summary.iterations.size());
+  JointSmootherResult other = smoothed;
+  other.keyframe_time_s.pop_back();
+  EXPECT_THROW(SmoothDrive(c.input, outage, other), Error);
 }
 
 const JointGlobalEstimate& Global(const JointSmootherResult& result, const std::string& name) {

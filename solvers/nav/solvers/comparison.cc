@@ -121,8 +121,9 @@ class GroupedOutageSolves {
       options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
     }
     options.outages.push_back({outage.start_s, outage.end_s});
+    // Warm-started from the all-GPS solve: only the gaps move.
     const JointSmootherResult& joint =
-        cache_.emplace(key, SmoothDrive(input_, options)).first->second;
+        cache_.emplace(key, SmoothDrive(input_, options, optimised_.joint)).first->second;
     if (log_ != nullptr) {
       ++log_->solves;
       if (log_->line) {

@@ -214,10 +214,8 @@ void FinishMagCalibration(const JointSmootherOptions& options, const MagCalibrat
   }
 }
 
-}  // namespace
-
-JointSmootherResult SmoothDrive(const JointSmootherInput& input,
-                                const JointSmootherOptions& options) {
+JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherOptions& options,
+                           const JointSmootherResult* start) {
   CheckInput(input, options);
   CheckMagCalibrationInput(input, options);
   const double mag_sigma =
@@ -492,6 +490,41 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   if (result.mag_factors == 0 && result.gps_factors == 0) {
     problem.SetParameterBlockConstant(&result.yaw_enu_rad[0]);
   }
+  if (start != nullptr) {
+    // Warm start: the free blocks at the earlier solve's values (copied into the blocks).
+    if (start->keyframe_time_s != result.keyframe_time_s) {
+      throw Error("joint smoother: the warm start is a solve of other keyframes");
+    }
+    auto set_free = [&problem](double* block, std::initializer_list<double> values) {
+      if (!problem.HasParameterBlock(block) || problem.IsParameterBlockConstant(block)) return;
+      std::copy(values.begin(), values.end(), block);
+    };
+    for (std::size_t i = 0; i < count; ++i) {
+      set_free(result.position_enu_m[i].data(),
+               {start->position_enu_m[i].x(), start->position_enu_m[i].y()});
+      set_free(&result.yaw_enu_rad[i], {start->yaw_enu_rad[i]});
+      set_free(&result.speed_mps[i], {start->speed_mps[i]});
+      set_free(&result.gyro_bias_radps[i], {start->gyro_bias_radps[i]});
+      set_free(&result.accel_bias_mps2[i], {start->accel_bias_mps2[i]});
+      if (i < start->pitch_rad.size()) {
+        set_free(tilt[i].data(), {start->pitch_rad[i], start->roll_rad[i]});
+      }
+    }
+    set_free(&result.heading_offset_rad, {start->heading_offset_rad});
+    set_free(geometry.data(),
+             {start->lever_arm_m, start->mount_yaw_rad, start->lateral_accel_bias_mps2});
+    set_free(mount_tilt.data(), {start->mount_pitch_rad, start->mount_roll_rad});
+    set_free(tilt_gyro_bias.data(), {start->gyro_x_bias_radps, start->gyro_y_bias_radps});
+    set_free(&delay_s, {start->gps_latency_s - options.gps_latency_s});
+    set_free(&mag_tilt_gain, {start->mag_tilt_gain});
+    if (options.estimate_mag_calibration && start->mag_calibration.field_tesla > 0.0) {
+      const Eigen::Vector2d hard =
+          start->mag_calibration.hard_iron_tesla / options.mag_calibration_initial.field_tesla;
+      const Eigen::Vector2d shape = SoftIronShape2d(start->mag_calibration.soft_iron);
+      set_free(mag_calibration.hard_iron.data(), {hard.x(), hard.y()});
+      set_free(mag_calibration.shape.data(), {shape.x(), shape.y()});
+    }
+  }
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("joint smoother failed: " + result.summary.message);
@@ -596,6 +629,19 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
         MagCalibrationObservability(problem, options, mag_calibration, &result.heading_offset_rad);
   }
   return result;
+}
+
+}  // namespace
+
+JointSmootherResult SmoothDrive(const JointSmootherInput& input,
+                                const JointSmootherOptions& options) {
+  return Smooth(input, options, nullptr);
+}
+
+JointSmootherResult SmoothDrive(const JointSmootherInput& input,
+                                const JointSmootherOptions& options,
+                                const JointSmootherResult& start) {
+  return Smooth(input, options, &start);
 }
 
 Eigen::Vector2d JointSmootherResult::PositionAt(double time_s) const {

@@ -212,4 +212,13 @@ struct JointSmootherResult {
 JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options);
 
+// The same problem warm-started from `start`, an earlier solve of the same input and keyframes
+// (e.g. the all-GPS solve, when re-solving with GPS withheld in outages): every state and global
+// that the problem estimates begins at its value in `start` instead of the initial guess (held
+// ones keep their options' values). The problem is the same, so is its minimum where it has one;
+// the solve takes fewer iterations. Throws nav::Error if `start` has other keyframes.
+JointSmootherResult SmoothDrive(const JointSmootherInput& input,
+                                const JointSmootherOptions& options,
+                                const JointSmootherResult& start);
+
 }  // namespace nav::solvers
