@@ -154,11 +154,60 @@ TEST(EstimateSpeedAndBias, RandomWalkBiasWithGps) {
   AccelBiasOptions options;
   options.bias_model = BiasModel::kRandomWalk;
   options.bias_random_walk_mps3_per_sqrt_hz = 0.01;
+  options.gps_speed_sigma_mps = 0.1;  // this drive's GPS speed noise (MakeDrive)
   const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
   EXPECT_LE(SpeedRmse(drive, result), 0.1);
   std::cout << "[ metric ] random walk: solve " << result.summary.total_time_in_seconds << " s, "
             << result.summary.iterations.size() << " iterations\n";
   EXPECT_LE(BiasRmse(drive, result), 0.05);  // the steps are smoothed over tens of seconds
+}
+
+// Two minutes at 40 Hz: 10 s stopped, a reverse (3 s at -0.8 m/s^2, 4 s at -2.4 m/s, 3 s back to
+// rest), 10 s stopped, then forward (8 s at +1.5 m/s^2, cruise, 6 s at -2 m/s^2) to a stop; one
+// bias 0.1 m/s^2, noise 0.05 m/s^2 per sample; GPS speed |v| + N(0, 0.1^2) at 1 Hz (a magnitude,
+// as differenced fixes give).
+Drive MakeReversingDrive() {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> accel_noise(0.0, 0.05), gps_noise(0.0, 0.1);
+  Drive drive;
+  double v = 0.0;
+  for (int k = 0; k < 4800; ++k) {
+    const double t = 0.025 * k;
+    double a = 0.0;
+    if (t >= 10.0 && t < 13.0) a = -0.8;
+    if (t >= 17.0 && t < 20.0) a = 0.8;
+    if (t >= 30.0 && t < 38.0) a = 1.5;
+    if (t >= 100.0 && t < 106.0) a = -2.0;
+    const bool stopped = t < 10.0 || (t >= 20.0 && t < 30.0) || t >= 106.0;
+    drive.input.time_s.push_back(t);
+    drive.input.forward_accel_mps2.push_back(a + 0.1 + accel_noise(rng));
+    drive.input.stationary.push_back(stopped);
+    drive.true_speed_mps.push_back(v);
+    drive.true_bias_mps2.push_back(0.1);
+    if (k % 40 == 0) drive.input.gps_speed.push_back({t, std::abs(v) + gps_noise(rng)});
+    v = stopped && a == 0.0 ? 0.0 : v + a * 0.025;
+  }
+  return drive;
+}
+
+TEST(EstimateSpeedAndBias, ReversingKeepsANegativeSpeedWithUnsignedGpsSpeed) {
+  // GIVEN a drive that reverses before driving forward, GPS speed a magnitude
+  const Drive drive = MakeReversingDrive();
+  // WHEN solving with the defaults (v free in sign, GPS speed compared with |v|) and with the
+  // non-negativity and a signed GPS speed
+  AccelBiasOptions options;
+  options.gps_speed_sigma_mps = 0.1;
+  const AccelBiasResult result = EstimateSpeedAndBias(drive.input, options);
+  options.non_negative_speed = true;
+  options.gps_speed_unsigned = false;
+  const AccelBiasResult forced = EstimateSpeedAndBias(drive.input, options);
+  // THEN the default follows the reverse (-2.4 m/s in the middle) and the bias, the forced one
+  // does neither
+  EXPECT_NEAR(result.SpeedAt(15.0), -2.4, 0.1);
+  EXPECT_LT(SpeedRmse(drive, result), 0.05);
+  EXPECT_LT(BiasRmse(drive, result), 0.01);
+  EXPECT_GT(forced.SpeedAt(15.0), -0.5);
+  EXPECT_GT(SpeedRmse(drive, forced), 2.0 * SpeedRmse(drive, result));
 }
 
 TEST(EstimateSpeedAndBias, RejectsBadInput) {
@@ -191,10 +240,11 @@ namespace nav::solvers {
 namespace {
 
 TEST(RoadPitchFactors, MatchHandValuesAndNumericJacobians) {
-  double v0 = 2.0, v1 = 2.5, b = 0.1, p0 = 0.2, p1 = 0.4, x_c = 0.3, r = 0.0;
-  // (2.5 - 2.0 - (1.3 + 0.3 * 0.5 - (0.1 + 0.3) * 2.0)) / 0.5 = (0.5 - 0.65) / 0.5 = -0.3
-  SpeedPitchProcessResidual{1.3, 0.5, 2.0, 0.5}(&v0, &v1, &b, &p0, &p1, &x_c, &r);
-  EXPECT_NEAR(r, -0.3, 1e-12);
+  double v0 = 2.0, v1 = 2.5, b = 0.1, p0 = 0.2, p1 = 0.4, x_c = 0.3, m = 0.05, r = 0.0;
+  // (2.5 - 2.0 - (1.3 + 0.3 * 0.5 - 0.05 * 2.25 * 0.4 - (0.1 + 0.3) * 2.0)) / 0.5
+  //   = (0.5 - 0.605) / 0.5 = -0.21
+  SpeedPitchProcessResidual{1.3, 0.5, 0.4, 2.0, 0.5}(&v0, &v1, &b, &p0, &p1, &x_c, &m, &r);
+  EXPECT_NEAR(r, -0.21, 1e-12);
   double gyro_bias = 0.001, mu = 0.01;
   // (0.4 - 0.2 + 10 (0.01 - 0.001 * 2) - 10 * 0.01 * 1.5) / 0.1 = (0.2 + 0.08 - 0.15) / 0.1
   PitchProcessResidual{0.01, 1.5, 2.0, 10.0, 0.1}(&p0, &p1, &gyro_bias, &mu, &r);
@@ -205,9 +255,21 @@ TEST(RoadPitchFactors, MatchHandValuesAndNumericJacobians) {
   // (0.75 * 2 + 0.25 * 2.5 - 0.1 * 0.5 / 0.2 - 2) / 0.2 = (2.125 - 0.25 - 2) / 0.2
   GpsSpeedLatencyResidual{0.25, 0.2, 2.0, 0.2}(&v0, &v1, &tau, &r);
   EXPECT_NEAR(r, -0.625, 1e-12);
+  // Unsigned (a GPS speed is |dp| / dt): reversing at -2.125 m/s compares as 2.125.
+  double back0 = -2.0, back1 = -2.5;
+  GpsSpeedLatencyResidual{0.25, 0.2, 2.0, 0.2, true}(&back0, &back1, &tau, &r);
+  EXPECT_NEAR(r, (std::abs(-2.125 + 0.25) - 2.0) / 0.2, 1e-12);
+  GpsSpeedResidual{0.25, 2.0, 0.2, true}(&back0, &back1, &r);  // |-2.125| - 2 = 0.125
+  EXPECT_NEAR(r, 0.625, 1e-12);
+  GpsSpeedResidual{0.25, 2.0, 0.2, false}(&back0, &back1, &r);
+  EXPECT_NEAR(r, (-2.125 - 2.0) / 0.2, 1e-12);
+  std::unique_ptr<ceres::CostFunction> unsigned_gps(
+      GpsSpeedLatencyResidual::Create(0.25, 0.2, 2.0, 0.2, true));
+  testing::ExpectJacobiansMatchNumeric(*unsigned_gps, {{-2.0}, {-2.5}, {0.1}});
   std::unique_ptr<ceres::CostFunction> process(
-      SpeedPitchProcessResidual::Create(1.3, 0.5, 2.0, 0.5));
-  testing::ExpectJacobiansMatchNumeric(*process, {{2.0}, {2.5}, {0.1}, {0.2}, {0.4}, {0.3}});
+      SpeedPitchProcessResidual::Create(1.3, 0.5, 0.4, 2.0, 0.5));
+  testing::ExpectJacobiansMatchNumeric(*process,
+                                       {{2.0}, {2.5}, {0.1}, {0.2}, {0.4}, {0.3}, {0.05}});
   std::unique_ptr<ceres::CostFunction> pitch(PitchProcessResidual::Create(0.01, 1.5, 2.0, 10, 0.1));
   testing::ExpectJacobiansMatchNumeric(*pitch, {{0.2}, {0.4}, {0.001}, {0.01}});
   std::unique_ptr<ceres::CostFunction> still(GyroStillResidual::Create(0.004, 2.0, 0.001));

@@ -56,6 +56,7 @@ void CheckInput(const AccelBiasInput& input, const PitchGyroInput& gyro,
     RequirePositive(options.pitch_random_walk_mps2_per_sqrt_s, "road pitch random walk");
     RequirePositive(options.pitch_prior_sigma_mps2, "road pitch prior sigma");
     RequirePositive(options.roll_coupling_prior_sigma, "roll coupling prior sigma");
+    RequirePositive(options.mount_yaw_prior_sigma, "mounting yaw prior sigma");
     RequirePositive(options.lever_prior_sigma_m, "lever arm prior sigma");
   }
   if (options.estimate_gps_latency) {
@@ -155,7 +156,7 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
   std::vector<double> bias(bias_count, 0.0);
   const int gyro_count = gyro_segment.back() - gyro_segment.front() + 1;
   std::vector<double> road(pitch ? keyframes.size() : 0, 0.0), gyro_bias(gyro_count, 0.0);
-  double mu = 0.0, tau = 0.0, lever = 0.0;
+  double mu = 0.0, tau = 0.0, lever = 0.0, mount_yaw = 0.0;
 
   ceres::Problem problem;
   // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
@@ -181,9 +182,9 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
                                &bias[interval_bias[i]]);
     } else {
       problem.AddResidualBlock(
-          SpeedPitchProcessResidual::Create(accel_sum, yaw_squared, interval, sigma), nullptr,
-          &result.speed_mps[i], &result.speed_mps[i + 1], &bias[interval_bias[i]], &road[i],
-          &road[i + 1], &lever);
+          SpeedPitchProcessResidual::Create(accel_sum, yaw_squared, yaw_sum, interval, sigma),
+          nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &bias[interval_bias[i]],
+          &road[i], &road[i + 1], &lever, &mount_yaw);
       double* gyro_b = &gyro_bias[gyro_segment[keyframes[i]] - gyro_segment.front()];
       const double gyro_sigma =
           RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise");
@@ -215,6 +216,10 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
         GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(0.0),
                                          Eigen::Matrix<double, 1, 1>(options.lever_prior_sigma_m)),
         nullptr, &lever);
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                 Eigen::Matrix<double, 1, 1>(0.0),
+                                 Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_sigma)),
+                             nullptr, &mount_yaw);
     // A weak prior (0.01 rad/s, twenty times the turn-on sigma of a VN-100) for segments
     // without a stop.
     for (double& b : gyro_bias) {
@@ -249,14 +254,16 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
         gps_loss ? new ceres::ScaledLoss(gps_loss.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
                  : nullptr;
     if (options.estimate_gps_latency) {
-      problem.AddResidualBlock(GpsSpeedLatencyResidual::Create(
-                                   w, result.keyframe_time_s[i + 1] - result.keyframe_time_s[i],
-                                   fix.speed_mps, options.gps_speed_sigma_mps),
-                               loss, &result.speed_mps[i], &result.speed_mps[i + 1], &tau);
+      problem.AddResidualBlock(
+          GpsSpeedLatencyResidual::Create(
+              w, result.keyframe_time_s[i + 1] - result.keyframe_time_s[i], fix.speed_mps,
+              options.gps_speed_sigma_mps, options.gps_speed_unsigned),
+          loss, &result.speed_mps[i], &result.speed_mps[i + 1], &tau);
     } else {
       problem.AddResidualBlock(
-          GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps), loss,
-          &result.speed_mps[i], &result.speed_mps[i + 1]);
+          GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps,
+                                   options.gps_speed_unsigned),
+          loss, &result.speed_mps[i], &result.speed_mps[i + 1]);
     }
   }
   if (problem.HasParameterBlock(&tau)) {
@@ -292,6 +299,7 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
     result.pitch_gyro_bias_radps = gyro_bias;
     result.roll_coupling = mu;
     result.lever_arm_m = lever;
+    result.mount_yaw = mount_yaw;
   }
   if (problem.HasParameterBlock(&tau)) result.gps_latency_s = tau;
 

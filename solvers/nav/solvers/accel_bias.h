@@ -18,9 +18,12 @@
 // Road pitch (when the pitch- and yaw-axis gyro series are given and `road_pitch` is on): on a
 // hilly road the forward accelerometer also reads p = g sin(theta), which changes far faster
 // than any chip bias (a 1 deg grade is 0.17 m/s^2). A state p_i per keyframe enters the process
-// as v_{i+1} - v_i - (S_i + x_c W_i - (b + (p_i + p_{i+1}) / 2) T_i) (W_i = sum omega_z^2 dt:
-// the lever arm's centripetal -omega^2 x_c, 0.3 m/s^2 in a 5 m turn at 5 m/s; x_c one unknown
-// per drive, prior N(0, 1 m^2)) and follows the pitch gyro:
+// as v_{i+1} - v_i - (S_i + x_c W_i - m vbar_i Z_i - (b + (p_i + p_{i+1}) / 2) T_i)
+// (W_i = sum omega_z^2 dt: the lever arm's centripetal -omega^2 x_c, 0.3 m/s^2 in a 5 m turn at
+// 5 m/s; x_c one unknown per drive, prior N(0, 1 m^2); Z_i = sum omega_z dt, vbar_i the mean speed:
+// a case yawed by m = sin(mounting yaw) reads m omega v of the centripetal acceleration, 0.08 m/s^2
+// at 1.5 deg in a 0.3 rad/s turn at 10 m/s; one unknown per drive, prior N(0, sigma_m^2)) and
+// follows the pitch gyro:
 //   pitch        p_{i+1} - p_i + g (Y_i - b_g T_i) - g mu Z_i = 0,  sigma = g q_g sqrt(T) (+)
 //                q_p sqrt(T)   (Y, Z integrated gyro y and z; b_g the pitch-gyro bias of the
 //                segment, mu = sin(case roll): a turn seen by a rolled case tilts the y axis)
@@ -77,9 +80,17 @@ struct AccelBiasOptions {
   double bias_prior_sigma_mps2 = 0.5;
   double bias_tolerance_mps2 = 0.05;  // posterior sigma above this: segment unobservable
   double zero_speed_sigma_mps = 0.01;
+  // GPS speed from differenced 1 Hz fixes scatters by ~0.7 m/s (0.4 m of white error per axis
+  // at HDOP 1.2), so 0.2 is tight (whitened RMS 14.7); 0.5 measured better speed on 4 of the 5
+  // simulated drives but moved the lever-arm fit downstream (docs/solvers.md, section 3).
   double gps_speed_sigma_mps = 0.2;
+  // The GPS speeds are magnitudes (|dp| / dt): compared with |v|, so a reversing car keeps v < 0
+  // (the accelerometer, starting from a stop, sets the sign).
+  bool gps_speed_unsigned = true;
   LossSettings gps_loss{"huber", 3.0};
-  bool non_negative_speed = true;
+  // Off by default: cars reverse (parking), and a forced v >= 0 there bends the biases and the
+  // drive's globals (mu, x_c), which showed as 0.3 m/s speed errors in every later turn.
+  bool non_negative_speed = false;
   double non_negative_sigma_mps = 0.05;
   // Road pitch (used when the gyro series are given).
   bool road_pitch = true;
@@ -89,6 +100,7 @@ struct AccelBiasOptions {
   double pitch_prior_sigma_mps2 = 0.05;     // p_0
   double roll_coupling_prior_sigma = 0.05;  // mu
   double lever_prior_sigma_m = 1.0;         // x_c of the centripetal term, N(0, sigma^2)
+  double mount_yaw_prior_sigma = 0.05;      // m = sin(mounting yaw) [-], N(0, sigma^2)
   // GPS latency tau [s], estimated with a prior N(0, sigma^2).
   bool estimate_gps_latency = true;
   double gps_latency_prior_sigma_s = 0.5;
@@ -118,6 +130,7 @@ struct AccelBiasResult {
   std::vector<double> pitch_gyro_bias_radps;
   double roll_coupling = std::numeric_limits<double>::quiet_NaN();
   double lever_arm_m = std::numeric_limits<double>::quiet_NaN();  // x_c of -omega^2 x_c
+  double mount_yaw = std::numeric_limits<double>::quiet_NaN();    // m of m omega v
   double gps_latency_s = std::numeric_limits<double>::quiet_NaN();
   ceres::Solver::Summary summary;
   // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).

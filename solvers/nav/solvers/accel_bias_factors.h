@@ -1,6 +1,8 @@
 // Cost functors of the forward-speed / accelerometer-bias problem (accel_bias.h has the model).
 #pragma once
 
+#include <cmath>
+
 #include <ceres/autodiff_cost_function.h>
 
 namespace nav::solvers {
@@ -24,27 +26,33 @@ struct SpeedProcessResidual {
 };
 
 // Road-pitch variant of the process (accel_bias.h, "road pitch"): the forward accelerometer also
-// reads gravity along the road, p = g sin(theta) [m/s^2], a state at each keyframe, and the
-// centripetal acceleration of its lever arm, -omega^2 x_c:
-// r = (v1 - v0 - (S + x_c W - (b + (p0 + p1) / 2) T)) / sigma   [dimensionless]
-//   W = sum omega_z^2 dt [rad^2/s]; x_c [m] (trapezoid in p)
+// reads gravity along the road, p = g sin(theta) [m/s^2], a state at each keyframe, the
+// centripetal acceleration of its lever arm, -omega^2 x_c, and, through the case's mounting yaw
+// m = sin(mounting yaw) [-], a share of the lateral (centripetal) acceleration omega v:
+// r = (v1 - v0 - (S + x_c W - m vbar Z - (b + (p0 + p1) / 2) T)) / sigma   [dimensionless]
+//   W = sum omega_z^2 dt [rad^2/s]; Z = sum omega_z dt [rad]; vbar = (v0 + v1) / 2; x_c [m]
+//   (trapezoid in p and v)
 struct SpeedPitchProcessResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, const T* bias, const T* p0, const T* p1, const T* lever,
-                  T* residual) const {
+                  const T* mount_yaw, T* residual) const {
+    const T vbar = T(0.5) * (v0[0] + v1[0]);
     residual[0] = (v1[0] - v0[0] -
                    (T(accel_sum_mps) + lever[0] * T(yaw_rate_squared_sum) -
+                    mount_yaw[0] * vbar * T(yaw_sum_rad) -
                     (bias[0] + T(0.5) * (p0[0] + p1[0])) * T(interval_s))) /
                   T(sigma_mps);
     return true;
   }
   static ceres::CostFunction* Create(double accel_sum_mps, double yaw_rate_squared_sum,
-                                     double interval_s, double sigma_mps) {
-    return new ceres::AutoDiffCostFunction<SpeedPitchProcessResidual, 1, 1, 1, 1, 1, 1, 1>(
-        new SpeedPitchProcessResidual{accel_sum_mps, yaw_rate_squared_sum, interval_s, sigma_mps});
+                                     double yaw_sum_rad, double interval_s, double sigma_mps) {
+    return new ceres::AutoDiffCostFunction<SpeedPitchProcessResidual, 1, 1, 1, 1, 1, 1, 1, 1>(
+        new SpeedPitchProcessResidual{accel_sum_mps, yaw_rate_squared_sum, yaw_sum_rad, interval_s,
+                                      sigma_mps});
   }
   double accel_sum_mps;
   double yaw_rate_squared_sum;
+  double yaw_sum_rad;
   double interval_s;
   double sigma_mps;
 };
@@ -95,43 +103,56 @@ struct GyroStillResidual {
   double sigma_rad;
 };
 
+// The speed a GPS speed fix compares with: the signed forward speed, or its magnitude when the
+// fix is unsigned (|dp| / dt between fixes cannot tell reversing from driving forward).
+template <typename T>
+T GpsComparableSpeed(const T& v, bool unsigned_speed) {
+  using std::abs;
+  return unsigned_speed ? abs(v) : v;
+}
+
 // GPS speed with its latency tau [s] (the fix describes the car tau earlier):
-// r = ((1 - w) v0 + w v1 - tau (v1 - v0) / T - s) / sigma, v(t - tau) ~ v(t) - tau dv/dt with
-// dv/dt the interval's mean acceleration; T [s] the keyframe interval.
+// r = (u((1 - w) v0 + w v1 - tau (v1 - v0) / T) - s) / sigma, v(t - tau) ~ v(t) - tau dv/dt with
+// dv/dt the interval's mean acceleration; T [s] the keyframe interval; u(v) = |v| for an unsigned
+// fix, v otherwise.
 struct GpsSpeedLatencyResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, const T* tau, T* residual) const {
-    residual[0] = (T(1.0 - weight) * v0[0] + T(weight) * v1[0] -
-                   tau[0] * (v1[0] - v0[0]) / T(interval_s) - T(speed_mps)) /
-                  T(sigma_mps);
+    const T v =
+        T(1.0 - weight) * v0[0] + T(weight) * v1[0] - tau[0] * (v1[0] - v0[0]) / T(interval_s);
+    residual[0] = (GpsComparableSpeed(v, unsigned_speed) - T(speed_mps)) / T(sigma_mps);
     return true;
   }
   static ceres::CostFunction* Create(double weight, double interval_s, double speed_mps,
-                                     double sigma_mps) {
+                                     double sigma_mps, bool unsigned_speed = false) {
     return new ceres::AutoDiffCostFunction<GpsSpeedLatencyResidual, 1, 1, 1, 1>(
-        new GpsSpeedLatencyResidual{weight, interval_s, speed_mps, sigma_mps});
+        new GpsSpeedLatencyResidual{weight, interval_s, speed_mps, sigma_mps, unsigned_speed});
   }
   double weight;
   double interval_s;
   double speed_mps;
   double sigma_mps;
+  bool unsigned_speed = false;
 };
 
-// r = ((1 - w) v0 + w v1 - s) / sigma: GPS speed s [m/s] at a fraction w in [0, 1] of the
-// keyframe interval, sigma [m/s].
+// r = (u((1 - w) v0 + w v1) - s) / sigma: GPS speed s [m/s] at a fraction w in [0, 1] of the
+// keyframe interval, sigma [m/s]; u as above.
 struct GpsSpeedResidual {
   template <typename T>
   bool operator()(const T* v0, const T* v1, T* residual) const {
-    residual[0] = ((T(1.0 - weight) * v0[0] + T(weight) * v1[0]) - T(speed_mps)) / T(sigma_mps);
+    const T v = T(1.0 - weight) * v0[0] + T(weight) * v1[0];
+    residual[0] = (GpsComparableSpeed(v, unsigned_speed) - T(speed_mps)) / T(sigma_mps);
     return true;
   }
-  static ceres::CostFunction* Create(double weight, double speed_mps, double sigma_mps) {
+  static ceres::CostFunction* Create(double weight, double speed_mps, double sigma_mps,
+                                     bool unsigned_speed = false) {
     return new ceres::AutoDiffCostFunction<GpsSpeedResidual, 1, 1, 1>(
-        new GpsSpeedResidual{weight, speed_mps, sigma_mps});
+        new GpsSpeedResidual{weight, speed_mps, sigma_mps, unsigned_speed});
   }
   double weight;
   double speed_mps;
   double sigma_mps;
+  bool unsigned_speed = false;
 };
 
 // r = v / sigma (zero speed at a stop), sigma [m/s].
