@@ -51,7 +51,9 @@ struct CompareOptions {
 //   magnetometer/*: circles CV of |m_h| and heading RMS against the integrated gyro,
 //   constant/*: hard iron, x_c (closed-form mean | Ceres), x_c 95 % interval.
 // With a truth (the drive's, sim::ReadTruthCsv): truth/* errors of hard iron (also as % of the
-// field), soft-iron axis ratio, x_c, heading (per source), speed and position RMSE.
+// field), soft-iron axis ratio, x_c, heading (per source; for the magnetometer also the
+// calibration's share and outside the disturbance bursts), speed, accelerometer bias and position
+// (docs/metrics.md, "Against ground truth").
 ComparisonTable CompareClosedFormAndOptimised(const closed_form::ClosedFormResult& closed,
                                               const OptimiseResult& optimised,
                                               const CompareOptions& options,
