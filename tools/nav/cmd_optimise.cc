@@ -223,6 +223,10 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "declination-deg", Default(&s.declination_deg),
       "magnetic declination, east positive [deg] (Boston: -14); the joint smoother refines it")(
       "keyframe-stride", Default(&s.keyframe_stride), "IMU samples per keyframe interval")(
+      "max-keyframe-interval", Default(&s.max_keyframe_interval_s),
+      "longest keyframe interval [s]: the stride is lowered on low-rate logs")(
+      "rate-aware-noise", Default(&s.rate_aware_noise),
+      "raise the joint IMU noise densities to the sampling's discretisation error [bool]")(
       "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(

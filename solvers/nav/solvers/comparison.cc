@@ -169,7 +169,11 @@ void AddSpeed(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
 }
 
 // GPS-free from the end of the closed-form alignment stretch: the closed-form aligned dead
-// reckoning, and the joint smoother with every fix from there on withheld.
+// reckoning, and the joint smoother with every fix from there on withheld and its globals held
+// at the values the all-GPS solve learned (GPS-free dead reckoning with the constants it
+// learned; re-estimating them from the few fixes before the start is what the closed form's
+// alignment does not have to do either: on ramirez-adr's 50 s stretch, mostly parked, the GPS
+// time offset went to 4.5 s and the heading offset 45 deg away from the all-GPS value).
 void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
               const metrics::DriftOptions& options) {
   const auto& dr = c.dead_reckoning;
@@ -178,15 +182,20 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const metrics::DriftMetrics closed =
       metrics::DriftAgainstReference(c.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, c.gps.t_s,
                                      c.gps.east_m, c.gps.north_m, start, options);
-  JointSmootherOptions joint_options = o.joint_options;
+  JointSmootherOptions joint_options = WithGlobalsHeld(o.joint_options, o.joint);
   joint_options.gps_mode = GpsMode::kOutages;
   joint_options.outages = {{start, o.t_s.back() + 1.0}};
   joint_options.compute_covariance = false;
   const JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options);
   const Series2d p = JointPositions(joint, o.t_s);
   const GpsRef ref = OptimisedGps(o);
+  // Each fix against the position at the time it measured: the smoother's model of a fix
+  // stamped t is p(t - d), d its GPS time offset (learned, held above), so the estimate's times
+  // go in as t + d. Without this a d of 0.5 s costs 2 m at 4 m/s (patel-avish's circles).
+  std::vector<double> fix_clock_t_s = o.t_s;
+  for (double& time : fix_clock_t_s) time += joint.gps_latency_s;
   const metrics::DriftMetrics optimised = metrics::DriftAgainstReference(
-      o.t_s, p.east_m, p.north_m, ref.t_s, ref.east_m, ref.north_m, start, options);
+      fix_clock_t_s, p.east_m, p.north_m, ref.t_s, ref.east_m, ref.north_m, start, options);
   for (std::size_t h = 0; h < closed.horizons_s.size(); ++h) {
     table.Add("dead_reckoning", "error_at_" + Number(closed.horizons_s[h]) + "s", "m",
               closed.error_m[h], optimised.error_m[h]);

@@ -12,6 +12,7 @@
 #include <ceres/problem.h>
 
 #include "nav/core/error.h"
+#include "nav/signal/signal.h"
 #include "nav/solvers/accel_bias_factors.h"
 #include "nav/solvers/angle.h"
 #include "nav/solvers/joint_smoother_factors.h"
@@ -248,9 +249,10 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
 
   // Globals and tilt states.
   std::vector<Eigen::Vector2d> tilt(count, Eigen::Vector2d::Zero());
-  Eigen::Vector3d geometry(options.lever_arm_initial_m, 0.0, 0.0);  // x_c, mu, b_y
-  Eigen::Vector2d mount_tilt = Eigen::Vector2d::Zero();             // pitch, roll
-  Eigen::Vector2d tilt_gyro_bias = Eigen::Vector2d::Zero();         // gyro x, y
+  Eigen::Vector3d geometry(options.lever_arm_initial_m, options.mount_yaw_initial_rad,
+                           options.lateral_bias_initial_mps2);            // x_c, mu, b_y
+  Eigen::Vector2d mount_tilt = options.mount_tilt_initial_rad;            // pitch, roll
+  Eigen::Vector2d tilt_gyro_bias = options.tilt_gyro_bias_initial_radps;  // gyro x, y
   double delay_s = 0.0;
   double mag_tilt_gain = options.mag_tilt_gain_initial;  // tan(inclination)
 
@@ -389,6 +391,13 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   if (result.mag_factors == 0 && result.gps_factors == 0) {
     problem.SetParameterBlockConstant(&result.yaw_enu_rad[0]);
   }
+  const bool held = options.hold_globals;
+  if (held) {
+    for (double* block : {&result.heading_offset_rad, geometry.data(), mount_tilt.data(),
+                          tilt_gyro_bias.data(), &delay_s, &mag_tilt_gain}) {
+      if (problem.HasParameterBlock(block)) problem.SetParameterBlockConstant(block);
+    }
+  }
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("joint smoother failed: " + result.summary.message);
@@ -419,16 +428,17 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
   };
   const std::vector<GlobalSlot> slots = {
       {"heading_offset", "rad", &result.heading_offset_rad, 0,
-       result.mag_factors > 0 && result.gps_factors > 0},
-      {"lever_arm_x_c", "m", geometry.data(), 0, geometry_on},
-      {"mount_yaw", "rad", geometry.data(), 1, geometry_on},
-      {"lateral_accel_bias", "m/s^2", geometry.data(), 2, geometry_on},
-      {"mount_pitch", "rad", mount_tilt.data(), 0, tilt_on},
-      {"mount_roll", "rad", mount_tilt.data(), 1, tilt_on},
-      {"gyro_x_bias", "rad/s", tilt_gyro_bias.data(), 0, tilt_on},
-      {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, tilt_on},
-      {"gps_latency", "s", &delay_s, 0, options.estimate_gps_delay && result.gps_factors > 0},
-      {"mag_tilt_gain", "-", &mag_tilt_gain, 0, gain_on}};
+       !held && result.mag_factors > 0 && result.gps_factors > 0},
+      {"lever_arm_x_c", "m", geometry.data(), 0, !held && geometry_on},
+      {"mount_yaw", "rad", geometry.data(), 1, !held && geometry_on},
+      {"lateral_accel_bias", "m/s^2", geometry.data(), 2, !held && geometry_on},
+      {"mount_pitch", "rad", mount_tilt.data(), 0, !held && tilt_on},
+      {"mount_roll", "rad", mount_tilt.data(), 1, !held && tilt_on},
+      {"gyro_x_bias", "rad/s", tilt_gyro_bias.data(), 0, !held && tilt_on},
+      {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, !held && tilt_on},
+      {"gps_latency", "s", &delay_s, 0,
+       !held && options.estimate_gps_delay && result.gps_factors > 0},
+      {"mag_tilt_gain", "-", &mag_tilt_gain, 0, !held && gain_on}};
   for (const auto& slot : slots) {
     JointGlobalEstimate e;
     e.name = slot.name;
@@ -438,6 +448,19 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     e.ci95_low = e.ci95_high = e.sigma;
     e.estimated = slot.estimated;
     result.globals.push_back(e);
+  }
+  std::vector<double> mag_residual;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double mag = input.mag_yaw_enu_rad[keyframes[i]];
+    if (std::isfinite(mag)) {
+      mag_residual.push_back(
+          NormalizeAngle(result.yaw_enu_rad[i] - mag - result.heading_offset_rad));
+    }
+  }
+  if (!mag_residual.empty()) {
+    const double median = signal::Median(mag_residual);
+    for (double& r : mag_residual) r -= median;
+    result.mag_heading_scatter_rad = signal::Rms(mag_residual);
   }
   if (options.compute_covariance) {
     std::vector<const double*> global_blocks;
@@ -481,6 +504,26 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
     }
   }
   return result;
+}
+
+JointSmootherOptions WithGlobalsHeld(JointSmootherOptions options,
+                                     const JointSmootherResult& learned) {
+  options.heading_offset_initial_rad = learned.heading_offset_rad;
+  options.lever_arm_initial_m = learned.lever_arm_m;
+  options.mount_yaw_initial_rad = learned.mount_yaw_rad;
+  options.lateral_bias_initial_mps2 = learned.lateral_accel_bias_mps2;
+  options.mount_tilt_initial_rad = {learned.mount_pitch_rad, learned.mount_roll_rad};
+  options.tilt_gyro_bias_initial_radps = {learned.gyro_x_bias_radps, learned.gyro_y_bias_radps};
+  options.gps_latency_s = learned.gps_latency_s;
+  options.estimate_gps_delay = false;
+  options.mag_tilt_gain_initial = learned.mag_tilt_gain;
+  options.hold_globals = true;
+  if (std::isfinite(learned.mag_heading_scatter_rad)) {
+    options.mag_heading_noise_density_rad_per_sqrt_hz =
+        std::max(options.mag_heading_noise_density_rad_per_sqrt_hz,
+                 learned.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s));
+  }
+  return options;
 }
 
 Eigen::Vector2d JointSmootherResult::PositionAt(double time_s) const {

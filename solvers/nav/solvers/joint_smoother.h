@@ -33,6 +33,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,16 @@ struct JointSmootherOptions {
   // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
   // of a smaller tolerance move positions by well under a millimetre and cost half the time).
   SolverSettings solver = JointSolverSettings();
+  // Initial values of the other globals (the heading offset, x_c, the GPS latency and the tilt
+  // gain have theirs above), and hold_globals: every global held at its initial value, none
+  // estimated. WithGlobalsHeld sets both from an earlier solve: GPS-free dead reckoning "with the
+  // constants it learned" (a short GPS stretch cannot pin the GPS time offset or the heading
+  // offset: docs/solvers.md, "GPS-free dead reckoning").
+  double mount_yaw_initial_rad = 0.0;
+  double lateral_bias_initial_mps2 = 0.0;
+  Eigen::Vector2d mount_tilt_initial_rad = Eigen::Vector2d::Zero();        // pitch, roll
+  Eigen::Vector2d tilt_gyro_bias_initial_radps = Eigen::Vector2d::Zero();  // gyro x, y
+  bool hold_globals = false;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -174,11 +185,25 @@ struct JointSmootherResult {
   std::size_t gps_factors = 0;
   std::size_t mag_factors = 0;
   ceres::Solver::Summary summary;
+  // Scatter of the magnetic heading residuals wrap(psi_i - psi_mag - h) at the solution: their
+  // RMS about their median [rad] (the tilt term left out; NaN without magnetometer factors), how
+  // far the calibrated magnetometer really is from the smoothed heading. An RMS, not a robust
+  // scale: the slow excursions of a poor calibration (15 deg on ramirez-adr) are what matter
+  // once GPS is gone, and a median absolute deviation ignores them (0.2 deg there).
+  double mag_heading_scatter_rad = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   double YawAt(double time_s) const;
 };
 
 JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options);
+
+// The options with every global of `learned` as its initial value and held there (GPS time
+// offset included: gps_latency_s = learned.gps_latency_s, not re-estimated), and the magnetic
+// heading noise density raised to learned.mag_heading_scatter_rad where that is larger
+// (sigma = q / sqrt(dt_mag), so q = scatter sqrt(dt_mag)): without GPS nothing else tells a
+// poorly calibrated magnetometer's slow heading errors from turns.
+JointSmootherOptions WithGlobalsHeld(JointSmootherOptions options,
+                                     const JointSmootherResult& learned);
 
 }  // namespace nav::solvers

@@ -29,7 +29,15 @@ GpsMode ParseGpsMode(const std::string& name) {
   throw Error("unknown --gps-mode '" + name + "': expected all, outages or none");
 }
 
+int KeyframeStride(const OptimiseSettings& o, double dt_s) {
+  const double fit = std::floor(o.max_keyframe_interval_s / dt_s + 1e-9);
+  return std::max(1, std::min(o.keyframe_stride, static_cast<int>(std::min(fit, 1e6))));
+}
+
 void CheckOptimiseSettings(const OptimiseSettings& o) {
+  if (!(o.max_keyframe_interval_s > 0.0)) {
+    throw Error("max keyframe interval must be positive (seconds)");
+  }
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
   ParseMagFitType(o.mag_fit);
@@ -221,6 +229,31 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
   }
 }
 
+// Noise density [unit sqrt(s)] for a point-sampled rate or specific force x summed by the
+// rectangle rule (sum x dt) over sample intervals dt: the sensor's own density, or, when larger,
+// the discretisation error the samples show. Over one interval the rule misses about
+// (x[k+1] - x[k]) dt / 2 (the trapezoid correction), a variance RMS(dx)^2 dt^2 / 4 per interval,
+// that is a density q = RMS(dx) sqrt(dt) / 2. At 40 Hz it stays below the VN-100's noise (no
+// change); on a 1 Hz log the samples are seconds apart and q is 10-50 times the sensor's.
+double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s) {
+  std::vector<double> dx;
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    if (std::isfinite(x[k]) && std::isfinite(x[k - 1])) dx.push_back(x[k] - x[k - 1]);
+  }
+  if (dx.empty()) return sensor_density;
+  return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
+}
+
+// The joint smoother's IMU noise densities following the IMU rate (RateAwareDensity).
+void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options) {
+  options->gyro_noise_density_radps_per_sqrt_hz =
+      RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  options->accel_noise_density_mps2_per_sqrt_hz =
+      RateAwareDensity(options->accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
+  options->lateral_accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
+      options->lateral_accel_noise_density_mps2_per_sqrt_hz, r.accel_y_mps2, r.imu_dt_s);
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -233,10 +266,11 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
     r.mag.calibration = *given;
   }
   ExtractSeries(drive, &r);
+  r.keyframe_stride = KeyframeStride(o, r.imu_dt_s);
 
   // 3. Forward speed and accelerometer bias.
   AccelBiasOptions speed_options;
-  speed_options.keyframe_stride = o.keyframe_stride;
+  speed_options.keyframe_stride = r.keyframe_stride;
   // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
   // still lets bend a bias segment that nothing else pins.
   speed_options.gps_loss = {"cauchy", 3.0};
@@ -252,7 +286,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 
   // 2. Yaw and gyro bias.
   YawSmootherOptions yaw_options;
-  yaw_options.keyframe_stride = o.keyframe_stride;
+  yaw_options.keyframe_stride = r.keyframe_stride;
   yaw_options.mag_sample_interval_s = r.imu_dt_s;
   yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
   yaw_options.mag_loss = o.heading_loss;
@@ -261,7 +295,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;
-  joint_options.keyframe_stride = o.keyframe_stride;
+  joint_options.keyframe_stride = r.keyframe_stride;
   joint_options.mag_sample_interval_s = r.imu_dt_s;
   joint_options.heading_offset_initial_rad = yaw_options.heading_offset_rad;
   joint_options.gps_sigma_m = o.gps_sigma_m;
@@ -272,6 +306,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.gps_latency_s = 0.0;  // estimated (the GPS time offset)
   joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
   joint_options.solver = o.solver;
+  if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   return r;
 }

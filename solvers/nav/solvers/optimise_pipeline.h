@@ -44,6 +44,14 @@ struct OptimiseSettings {
   std::string gps_mode = "all";
   std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
   SolverSettings solver;
+  // The joint smoother's gyro and accelerometer noise densities raised to the rectangle rule's
+  // discretisation error measured on the drive's samples where that is larger (low-rate logs;
+  // docs/solvers.md, "Low-rate IMU logs").
+  bool rate_aware_noise = true;
+  // Longest keyframe interval [s]: keyframe_stride is lowered on a low-rate log so that
+  // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
+  // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
+  double max_keyframe_interval_s = 2.0;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
@@ -82,6 +90,7 @@ struct OptimiseResult {
   // the case tilt itself and applies the tilt error in its magnetic heading factor.
   std::vector<double> mag_yaw_untilted_enu_rad;
   bool tilt_modelled = true;  // false below OptimiseSettings::min_imu_rate_for_tilt_hz
+  int keyframe_stride = 0;    // the stride used (KeyframeStride)
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
@@ -95,6 +104,10 @@ struct OptimiseResult {
             tilt_modelled ? gyro_y_radps : none};
   }
 };
+
+// The keyframe stride for IMU samples dt_s apart: settings.keyframe_stride, lowered (to 1 at
+// least) so that the keyframe interval is at most settings.max_keyframe_interval_s.
+int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
