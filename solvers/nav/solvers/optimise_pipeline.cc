@@ -34,6 +34,15 @@ int KeyframeStride(const OptimiseSettings& o, double dt_s) {
   return std::max(1, std::min(o.keyframe_stride, static_cast<int>(std::min(fit, 1e6))));
 }
 
+double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s) {
+  std::vector<double> dx;
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    if (std::isfinite(x[k]) && std::isfinite(x[k - 1])) dx.push_back(x[k] - x[k - 1]);
+  }
+  if (dx.empty()) return sensor_density;
+  return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
+}
+
 void CheckOptimiseSettings(const OptimiseSettings& o) {
   if (!(o.max_keyframe_interval_s > 0.0)) {
     throw Error("max keyframe interval must be positive (seconds)");
@@ -227,21 +236,6 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
     r->mag_yaw_enu_rad[k] = MagneticYawEnu(level.x(), level.y());
     r->mag_yaw_untilted_enu_rad[k] = MagneticYawEnu(calibrated.x(), calibrated.y());
   }
-}
-
-// Noise density [unit sqrt(s)] for a point-sampled rate or specific force x summed by the
-// rectangle rule (sum x dt) over sample intervals dt: the sensor's own density, or, when larger,
-// the discretisation error the samples show. Over one interval the rule misses about
-// (x[k+1] - x[k]) dt / 2 (the trapezoid correction), a variance RMS(dx)^2 dt^2 / 4 per interval,
-// that is a density q = RMS(dx) sqrt(dt) / 2. At 40 Hz it stays below the VN-100's noise (no
-// change); on a 1 Hz log the samples are seconds apart and q is 10-50 times the sensor's.
-double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s) {
-  std::vector<double> dx;
-  for (std::size_t k = 1; k < x.size(); ++k) {
-    if (std::isfinite(x[k]) && std::isfinite(x[k - 1])) dx.push_back(x[k] - x[k - 1]);
-  }
-  if (dx.empty()) return sensor_density;
-  return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
 }
 
 // The joint smoother's IMU noise densities following the IMU rate (RateAwareDensity).

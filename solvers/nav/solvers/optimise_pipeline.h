@@ -109,6 +109,14 @@ struct OptimiseResult {
 // least) so that the keyframe interval is at most settings.max_keyframe_interval_s.
 int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 
+// Noise density for a point-sampled rate or specific force x summed by the rectangle rule
+// (sum x dt) over sample intervals dt_s: sensor_density, or, when larger, the discretisation
+// error the samples show. Over one interval the rule misses about (x[k+1] - x[k]) dt / 2 (the
+// trapezoid correction), a variance RMS(dx)^2 dt^2 / 4 per interval, that is a density
+// q = RMS(dx) sqrt(dt) / 2 [unit sqrt(s)]. At 40 Hz it stays below the VN-100's noise (no
+// change); on a 1 Hz log the samples are a second apart and q is 10-50 times the sensor's.
+double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
+
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
                                    const OptimiseSettings& settings);

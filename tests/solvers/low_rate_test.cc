@@ -1,0 +1,182 @@
+// GPS-free dead reckoning and low IMU rates (docs/solvers.md, "GPS-free dead reckoning" and
+// "Low-rate IMU logs"): the held globals, the keyframe stride and noise densities that follow the
+// IMU rate, and the real logs (ramirez-adr's 1 Hz IMU, patel-avish, ampomah-i), on which the
+// optimised dead reckoning must be at least as good as the closed form's at every horizon.
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/test_support.h"
+#include "nav/closed_form/pipeline.h"
+#include "nav/geo/geodesy.h"
+#include "nav/io/load.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/comparison.h"
+#include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/optimise_pipeline.h"
+
+namespace nav::solvers {
+namespace {
+
+TEST(LowRate, KeyframeStrideKeepsTheIntervalAtMostTheLimit) {
+  OptimiseSettings s;                      // stride 8, at most 2 s
+  EXPECT_EQ(KeyframeStride(s, 0.025), 8);  // 40 Hz: 0.2 s, unchanged
+  EXPECT_EQ(KeyframeStride(s, 0.1), 8);    // 10 Hz: 0.8 s
+  EXPECT_EQ(KeyframeStride(s, 0.5), 4);    // 2 Hz: 2 s
+  EXPECT_EQ(KeyframeStride(s, 1.0), 2);    // 1 Hz: 2 s
+  EXPECT_EQ(KeyframeStride(s, 5.0), 1);    // never below 1
+  s.max_keyframe_interval_s = 0.0;
+  EXPECT_THROW(CheckOptimiseSettings(s), Error);
+}
+
+TEST(LowRate, RateAwareDensityIsTheRectangleRulesDiscretisationError) {
+  // dx = (1, -1, 1, -1): RMS 1; q = 1 * sqrt(1 s) / 2 = 0.5 at 1 Hz.
+  const std::vector<double> x = {0.0, 1.0, 0.0, 1.0, 0.0};
+  EXPECT_DOUBLE_EQ(RateAwareDensity(1e-3, x, 1.0), 0.5);
+  // At 40 Hz the same steps give 1 * sqrt(0.025) / 2 = 0.079; a larger sensor density wins.
+  EXPECT_NEAR(RateAwareDensity(1e-3, x, 0.025), std::sqrt(0.025) / 2.0, 1e-12);
+  EXPECT_DOUBLE_EQ(RateAwareDensity(0.2, x, 0.025), 0.2);
+  // Non-finite samples are skipped; nothing usable leaves the sensor's density.
+  EXPECT_DOUBLE_EQ(RateAwareDensity(0.02, {kNaN, 1.0, kNaN}, 1.0), 0.02);
+}
+
+// A short simulated drive (40 Hz) as joint smoother input, GPS in the simulator's ENU frame.
+JointSmootherInput SimulatedInput(sim::SimulatedDrive* out) {
+  sim::SimulationConfig config;
+  config.seed = 5;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 12.0, 4.0));
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& s : donuts.drive.imu.samples) xy.push_back(s.mag_tesla.head<2>());
+  const MagCalibrationOptions mag_options;
+  const MagCalibration2d calibration = FitMagEllipse(xy, mag_options).calibration;
+  config.seed = 6;
+  *out = sim::Simulate(config, sim::ParseRouteText("yaw_deg 0\nspeed 10\nstraight 300\n"
+                                                   "turn left 20 90\nstraight 300\nstop 5\n"
+                                                   "turn right 15 90\nstraight 200\nlaps 2\n",
+                                                   "test", 10.0));
+  JointSmootherInput input;
+  const auto& imu = out->drive.imu.samples;
+  const double t0 = NanosToSeconds(imu.front().time_ns);
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    input.time_s.push_back(NanosToSeconds(imu[k].time_ns) - t0);
+    input.gyro_z_radps.push_back(imu[k].gyro_radps.z());
+    input.forward_accel_mps2.push_back(imu[k].accel_mps2.x());
+    input.lateral_accel_mps2.push_back(imu[k].accel_mps2.y());
+    input.mag_yaw_enu_rad.push_back(
+        CalibratedYawEnu(calibration, Eigen::Vector2d(imu[k].mag_tesla.head<2>())));
+  }
+  const auto& k = out->truth.constants;
+  const LocalEnu enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  for (const auto& fix : out->drive.gps.fixes) {
+    const Eigen::Vector3d p = enu.Forward(fix.latitude_deg, fix.longitude_deg, fix.altitude_m);
+    input.gps.push_back({NanosToSeconds(fix.time_ns) - t0, p.head<2>(), fix.hdop});
+  }
+  return input;
+}
+
+TEST(LowRate, GlobalsHeldAtTheLearnedValues) {
+  sim::SimulatedDrive drive;
+  const JointSmootherInput input = SimulatedInput(&drive);
+  JointSmootherOptions options;
+  options.heading_offset_initial_rad = -drive.truth.constants.declination_rad;
+  options.compute_covariance = false;
+  const JointSmootherResult learned = SmoothDrive(input, options);
+  ASSERT_TRUE(std::isfinite(learned.mag_heading_scatter_rad));
+  EXPECT_GT(learned.mag_heading_scatter_rad, 0.0);
+  EXPECT_LT(learned.mag_heading_scatter_rad, 0.1);  // a good simulated calibration: a few deg
+
+  JointSmootherOptions held = WithGlobalsHeld(options, learned);
+  EXPECT_TRUE(held.hold_globals);
+  EXPECT_FALSE(held.estimate_gps_delay);
+  EXPECT_DOUBLE_EQ(held.gps_latency_s, learned.gps_latency_s);
+  // sigma = q / sqrt(dt_mag): the density is raised to the scatter only where that is larger.
+  EXPECT_DOUBLE_EQ(
+      held.mag_heading_noise_density_rad_per_sqrt_hz,
+      std::max(options.mag_heading_noise_density_rad_per_sqrt_hz,
+               learned.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s)));
+  held.gps_mode = GpsMode::kOutages;
+  held.outages = {{60.0, input.time_s.back() + 1.0}};  // GPS for the first minute only
+  const JointSmootherResult reckoned = SmoothDrive(input, held);
+  EXPECT_LT(reckoned.gps_factors, learned.gps_factors);
+  ASSERT_EQ(reckoned.globals.size(), learned.globals.size());
+  for (std::size_t g = 0; g < learned.globals.size(); ++g) {
+    EXPECT_FALSE(reckoned.globals[g].estimated) << learned.globals[g].name;
+    EXPECT_NEAR(reckoned.globals[g].value, learned.globals[g].value, 1e-12)
+        << learned.globals[g].name;
+  }
+}
+
+// Closed-form and optimised on one recording, the dead-reckoning rows of nav compare.
+ComparisonTable Compare(const Drive& circles, const Drive& drive, OptimiseResult* optimised) {
+  closed_form::ClosedFormResult closed;
+  closed_form::ClosedFormPipeline(closed_form::ClosedFormOptions{}).Run(&circles, drive, &closed);
+  *optimised = RunOptimisePipeline(circles, drive, OptimiseSettings{});
+  CompareOptions options;
+  options.outages = false;
+  return CompareClosedFormAndOptimised(closed, *optimised, options, nullptr);
+}
+
+// Every measured dead-reckoning row: optimised at most the closed form's.
+void ExpectDeadReckoningAtLeastAsGood(const ComparisonTable& table, const std::string& name,
+                                      int expected_rows) {
+  int rows = 0;
+  for (const ComparisonRow& row : table.rows) {
+    if (row.group != "dead_reckoning" || std::isnan(row.closed_form)) continue;
+    ++rows;
+    std::cout << "[ metric ] " << name << " dead_reckoning/" << row.metric << ": closed-form "
+              << row.closed_form << ", optimised " << row.optimised << "\n";
+    EXPECT_LE(row.optimised, row.closed_form) << name << " " << row.metric;
+  }
+  EXPECT_EQ(rows, expected_rows) << name;
+}
+
+TEST(LowRate, RamirezOneHertzDeadReckoningAtLeastAsGoodAsClosedForm) {
+  NAV_REQUIRE_SHARED(circles_dir, "ramirez-adr/LAB4/src/data/data_going_in_circles");
+  NAV_REQUIRE_SHARED(drive_dir, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg_dir, "ramirez-adr/msg");
+  LoadOptions load;
+  load.msg_paths = {msg_dir};
+  const Drive circles = LoadDrive({circles_dir}, load);
+  const Drive drive = LoadDrive({drive_dir}, load);
+  // MANIFEST: driving bag 1258 IMU messages at 1.0 Hz, 1255 GPS fixes.
+  ASSERT_EQ(drive.imu.size(), 1258u);
+  ASSERT_EQ(drive.gps.size(), 1255u);
+  OptimiseResult o;
+  const ComparisonTable table = Compare(circles, drive, &o);
+  EXPECT_NEAR(o.imu_dt_s, 1.0, 0.01);
+  EXPECT_EQ(o.keyframe_stride, 2);  // 8 samples would be 8 s
+  EXPECT_FALSE(o.tilt_modelled);
+  // The 1 Hz gyro's rectangle-rule error is far above the VN-100's noise density.
+  EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
+            10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
+  // 10, 30, 60, 120, 300 s and the final error (m, %): the 1257 s drive has them all.
+  ExpectDeadReckoningAtLeastAsGood(table, "ramirez", 7);
+}
+
+TEST(LowRate, PatelCirclesDeadReckoningAtLeastAsGoodAsClosedForm) {
+  NAV_REQUIRE_SHARED(path, "patel-avish/LAB4/Data/donut.zip");
+  const Drive drive = LoadDrive({path}, LoadOptions{});
+  ASSERT_EQ(drive.imu.size(), 6206u);  // MANIFEST: 6206 IMU messages at 40 Hz
+  OptimiseResult o;
+  const ComparisonTable table = Compare(drive, drive, &o);
+  EXPECT_EQ(o.keyframe_stride, 8);
+  // 155 s of circles: 10, 30, 60 s and the final error (m, %).
+  ExpectDeadReckoningAtLeastAsGood(table, "patel", 5);
+}
+
+TEST(LowRate, AmpomahCirclesDeadReckoningAtLeastAsGoodAsClosedForm) {
+  NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
+  const Drive drive = LoadDrive({imu, gnss}, LoadOptions{});
+  ASSERT_EQ(drive.imu.size(), 6982u);  // MANIFEST: 6982 rows at 40 Hz
+  OptimiseResult o;
+  const ComparisonTable table = Compare(drive, drive, &o);
+  ExpectDeadReckoningAtLeastAsGood(table, "ampomah", 5);
+}
+
+}  // namespace
+}  // namespace nav::solvers
