@@ -47,17 +47,19 @@ TEST(LowRate, RateAwareDensityIsTheRectangleRulesDiscretisationError) {
 // A short simulated drive (40 Hz) as joint smoother input, GPS in the simulator's ENU frame.
 JointSmootherInput SimulatedInput(sim::SimulatedDrive* out) {
   sim::SimulationConfig config;
-  config.seed = 5;
-  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 12.0, 4.0));
-  std::vector<Eigen::Vector2d> xy;
-  for (const auto& s : donuts.drive.imu.samples) xy.push_back(s.mag_tesla.head<2>());
-  const MagCalibrationOptions mag_options;
-  const MagCalibration2d calibration = FitMagEllipse(xy, mag_options).calibration;
   config.seed = 6;
   *out = sim::Simulate(config, sim::ParseRouteText("yaw_deg 0\nspeed 10\nstraight 300\n"
                                                    "turn left 20 90\nstraight 300\nstop 5\n"
                                                    "turn right 15 90\nstraight 200\nlaps 2\n",
                                                    "test", 10.0));
+  // The magnetometer calibrated on donuts of the same car (another seed).
+  config.seed = 5;
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& s : sim::Simulate(config, sim::DonutsRoute(3, 12.0, 4.0)).drive.imu.samples) {
+    xy.push_back(s.mag_tesla.head<2>());
+  }
+  const MagCalibrationOptions mag_options;
+  const MagCalibration2d calibration = FitMagEllipse(xy, mag_options).calibration;
   JointSmootherInput input;
   const auto& imu = out->drive.imu.samples;
   const double t0 = NanosToSeconds(imu.front().time_ns);
@@ -139,14 +141,13 @@ TEST(LowRate, RamirezOneHertzDeadReckoningAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(drive_dir, "ramirez-adr/LAB4/src/data/data_driving");
   NAV_REQUIRE_SHARED(msg_dir, "ramirez-adr/msg");
   LoadOptions load;
-  load.msg_paths = {msg_dir};
-  const Drive circles = LoadDrive({circles_dir}, load);
+  load.msg_paths = {msg_dir};  // the custom .msg definitions (the bags have none)
   const Drive drive = LoadDrive({drive_dir}, load);
   // MANIFEST: driving bag 1258 IMU messages at 1.0 Hz, 1255 GPS fixes.
   ASSERT_EQ(drive.imu.size(), 1258u);
   ASSERT_EQ(drive.gps.size(), 1255u);
   OptimiseResult o;
-  const ComparisonTable table = Compare(circles, drive, &o);
+  const ComparisonTable table = Compare(LoadDrive({circles_dir}, load), drive, &o);
   EXPECT_NEAR(o.imu_dt_s, 1.0, 0.01);
   EXPECT_EQ(o.keyframe_stride, 2);  // 8 samples would be 8 s
   EXPECT_FALSE(o.tilt_modelled);
