@@ -109,8 +109,10 @@ void LowRateSection(std::ostream& h, const RunData& d) {
        "<li><b>Lever arm x_c</b>: omegadot is a difference of yaw rates a second or more apart; "
        "the closed-form x_c and the least-squares x_c are not meaningful.</li>\n"
        "<li><b>Smoothers</b>: keyframes every "
-    << d.options->optimise.keyframe_stride
-    << " IMU samples are that many seconds apart, longer than the GPS interval; the joint "
+    << d.optimised.result.keyframe_stride
+    << " IMU samples (the stride lowered to keep keyframes at most "
+    << Number(d.options->optimise.max_keyframe_interval_s)
+    << " s apart) are that many seconds apart, longer than the GPS interval; the joint "
        "smoother then mostly follows GPS, and its GPS-outage errors show what the IMU cannot "
        "bridge.</li>\n"
        "<li><b>Magnetometer</b>: heading from the magnetometer does not depend on the rate, so "

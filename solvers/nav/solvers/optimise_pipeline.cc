@@ -270,6 +270,10 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   speed_options.gps_loss = {"cauchy", 3.0};
   speed_options.solver = o.solver;
   speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
+  if (o.rate_aware_noise) {
+    speed_options.accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
+        speed_options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
+  }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
@@ -285,6 +289,10 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
   yaw_options.mag_loss = o.heading_loss;
   yaw_options.solver = o.solver;
+  if (o.rate_aware_noise) {
+    yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
+        yaw_options.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  }
   r.yaw = SmoothYaw({r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad}, yaw_options);
 
   // 5. Joint smoother.
