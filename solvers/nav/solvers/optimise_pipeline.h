@@ -44,9 +44,9 @@ struct OptimiseSettings {
   std::string gps_mode = "all";
   std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
   SolverSettings solver;
-  // The joint smoother's gyro and accelerometer noise densities raised to the rectangle rule's
-  // discretisation error measured on the drive's samples where that is larger (low-rate logs;
-  // docs/solvers.md, "Low-rate IMU logs").
+  // The gyro and accelerometer noise densities of the speed, yaw and joint problems raised to
+  // the rectangle rule's discretisation error measured on the drive's samples where that is
+  // larger (RateAwareDensity: low-rate logs; docs/solvers.md, "Low-rate IMU logs").
   bool rate_aware_noise = true;
   // Longest keyframe interval [s]: keyframe_stride is lowered on a low-rate log so that
   // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
