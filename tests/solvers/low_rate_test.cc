@@ -1,7 +1,7 @@
 // GPS-free dead reckoning and low IMU rates (docs/solvers.md, "GPS-free dead reckoning" and
 // "Low-rate IMU logs"): the held globals, the keyframe stride and noise densities that follow the
 // IMU rate, and the real logs (ramirez-adr's 1 Hz IMU, patel-avish, ampomah-i), on which the
-// optimised dead reckoning must be at least as good as the closed form's at every horizon.
+// optimised estimates must be at least as good as the closed form's on every GPS metric.
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -122,21 +122,30 @@ ComparisonTable Compare(const Drive& circles, const Drive& drive, OptimiseResult
   return CompareClosedFormAndOptimised(closed, *optimised, options, nullptr);
 }
 
-// Every measured dead-reckoning row: optimised at most the closed form's.
-void ExpectDeadReckoningAtLeastAsGood(const ComparisonTable& table, const std::string& name,
-                                      int expected_rows) {
+// Every row measured against GPS on both sides (heading, speed, dead reckoning, magnetometer
+// quality; the counts left out, the mean speed error by magnitude: tools/make_results.sh's real
+// data verdict without the outage rows): optimised at most the closed form's.
+void ExpectAtLeastAsGoodAsClosedForm(const ComparisonTable& table, const std::string& name,
+                                     int expected_rows) {
   int rows = 0;
   for (const ComparisonRow& row : table.rows) {
-    if (row.group != "dead_reckoning" || std::isnan(row.closed_form)) continue;
+    const bool measured = row.group == "heading" || row.group == "speed" ||
+                          row.group == "dead_reckoning" || row.group == "magnetometer";
+    const bool count =
+        row.metric.size() >= 5 && row.metric.compare(row.metric.size() - 5, 5, "count") == 0;
+    if (!measured || count || std::isnan(row.closed_form) || std::isnan(row.optimised)) continue;
     ++rows;
-    std::cout << "[ metric ] " << name << " dead_reckoning/" << row.metric << ": closed-form "
+    const bool signed_error = row.metric == "mean_error";
+    const double closed = signed_error ? std::fabs(row.closed_form) : row.closed_form;
+    const double optimised = signed_error ? std::fabs(row.optimised) : row.optimised;
+    std::cout << "[ metric ] " << name << " " << row.group << "/" << row.metric << ": closed-form "
               << row.closed_form << ", optimised " << row.optimised << "\n";
-    EXPECT_LE(row.optimised, row.closed_form) << name << " " << row.metric;
+    EXPECT_LE(optimised, closed) << name << " " << row.group << "/" << row.metric;
   }
   EXPECT_EQ(rows, expected_rows) << name;
 }
 
-TEST(LowRate, RamirezOneHertzDeadReckoningAtLeastAsGoodAsClosedForm) {
+TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(circles_dir, "ramirez-adr/LAB4/src/data/data_going_in_circles");
   NAV_REQUIRE_SHARED(drive_dir, "ramirez-adr/LAB4/src/data/data_driving");
   NAV_REQUIRE_SHARED(msg_dir, "ramirez-adr/msg");
@@ -154,29 +163,30 @@ TEST(LowRate, RamirezOneHertzDeadReckoningAtLeastAsGoodAsClosedForm) {
   // The 1 Hz gyro's rectangle-rule error is far above the VN-100's noise density.
   EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
             10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
-  // 10, 30, 60, 120, 300 s and the final error (m, %): the 1257 s drive has them all.
-  ExpectDeadReckoningAtLeastAsGood(table, "ramirez", 7);
+  // Heading 6, speed 3, magnetometer 2, dead reckoning 7 (10, 30, 60, 120, 300 s and the final
+  // error in m and %: the 1257 s drive has them all).
+  ExpectAtLeastAsGoodAsClosedForm(table, "ramirez", 18);
 }
 
-TEST(LowRate, PatelCirclesDeadReckoningAtLeastAsGoodAsClosedForm) {
+TEST(LowRate, PatelCirclesAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(path, "patel-avish/LAB4/Data/donut.zip");
   const Drive drive = LoadDrive({path}, LoadOptions{});
   ASSERT_EQ(drive.imu.size(), 6206u);  // MANIFEST: 6206 IMU messages at 40 Hz
   OptimiseResult o;
   const ComparisonTable table = Compare(drive, drive, &o);
   EXPECT_EQ(o.keyframe_stride, 8);
-  // 155 s of circles: 10, 30, 60 s and the final error (m, %).
-  ExpectDeadReckoningAtLeastAsGood(table, "patel", 5);
+  // 155 s of circles: dead reckoning at 10, 30, 60 s and the final error (m, %).
+  ExpectAtLeastAsGoodAsClosedForm(table, "patel", 16);
 }
 
-TEST(LowRate, AmpomahCirclesDeadReckoningAtLeastAsGoodAsClosedForm) {
+TEST(LowRate, AmpomahCirclesAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
   const Drive drive = LoadDrive({imu, gnss}, LoadOptions{});
   ASSERT_EQ(drive.imu.size(), 6982u);  // MANIFEST: 6982 rows at 40 Hz
   OptimiseResult o;
   const ComparisonTable table = Compare(drive, drive, &o);
-  ExpectDeadReckoningAtLeastAsGood(table, "ampomah", 5);
+  ExpectAtLeastAsGoodAsClosedForm(table, "ampomah", 16);
 }
 
 }  // namespace
