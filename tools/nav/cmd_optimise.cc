@@ -226,8 +226,8 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "max-keyframe-interval", Default(&s.max_keyframe_interval_s),
       "longest keyframe interval [s]: the stride is lowered on low-rate logs")(
       "rate-aware-noise", Default(&s.rate_aware_noise),
-      "raise the IMU noise densities (speed, yaw, joint) to the sampling's discretisation error "
-      "[bool]")("gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
+      "raise the IMU noise densities to the sampling's discretisation error [bool]")(
+      "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(
