@@ -36,6 +36,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -150,6 +151,16 @@ struct JointSmootherOptions {
   // solved trajectory): hard iron as a fraction of F0 (1 %, the target), shape dimensionless.
   double mag_hard_iron_tolerance_fraction = 0.01;
   double mag_soft_iron_tolerance = 0.01;
+  // Initial values of the other globals (the heading offset, x_c, the GPS latency and the tilt
+  // gain have theirs above), and hold_globals: every global held at its initial value, none
+  // estimated. WithGlobalsHeld sets both from an earlier solve: GPS-free dead reckoning "with the
+  // constants it learned" (a short GPS stretch cannot pin the GPS time offset or the heading
+  // offset: docs/solvers.md, "GPS-free dead reckoning").
+  double mount_yaw_initial_rad = 0.0;
+  double lateral_bias_initial_mps2 = 0.0;
+  Eigen::Vector2d mount_tilt_initial_rad = Eigen::Vector2d::Zero();        // pitch, roll
+  Eigen::Vector2d tilt_gyro_bias_initial_radps = Eigen::Vector2d::Zero();  // gyro x, y
+  bool hold_globals = false;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -202,6 +213,12 @@ struct JointSmootherResult {
   // solved trajectory (AnalyseObservability; tolerances in the options).
   MagCalibration2d mag_calibration = {};
   ObservabilityReport mag_observability = {};
+  // Scatter of the magnetic heading residuals wrap(psi_i - psi_mag - h) at the solution: their
+  // RMS about their median [rad] (the tilt term left out; NaN without magnetometer factors), how
+  // far the calibrated magnetometer really is from the smoothed heading. An RMS, not a robust
+  // scale: the slow excursions of a poor calibration (15 deg on ramirez-adr) are what matter
+  // once GPS is gone, and a median absolute deviation ignores them (0.2 deg there).
+  double mag_heading_scatter_rad = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
   // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
@@ -220,5 +237,12 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
 JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options,
                                 const JointSmootherResult& start);
+// The options with every global of `learned` as its initial value and held there (GPS time
+// offset included: gps_latency_s = learned.gps_latency_s, not re-estimated), and the magnetic
+// heading noise density raised to learned.mag_heading_scatter_rad where that is larger
+// (sigma = q / sqrt(dt_mag), so q = scatter sqrt(dt_mag)): without GPS nothing else tells a
+// poorly calibrated magnetometer's slow heading errors from turns.
+JointSmootherOptions WithGlobalsHeld(JointSmootherOptions options,
+                                     const JointSmootherResult& learned);
 
 }  // namespace nav::solvers

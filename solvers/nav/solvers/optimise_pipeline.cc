@@ -29,7 +29,24 @@ GpsMode ParseGpsMode(const std::string& name) {
   throw Error("unknown --gps-mode '" + name + "': expected all, outages or none");
 }
 
+int KeyframeStride(const OptimiseSettings& o, double dt_s) {
+  const double fit = std::floor(o.max_keyframe_interval_s / dt_s + 1e-9);
+  return std::max(1, std::min(o.keyframe_stride, static_cast<int>(std::min(fit, 1e6))));
+}
+
+double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s) {
+  std::vector<double> dx;
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    if (std::isfinite(x[k]) && std::isfinite(x[k - 1])) dx.push_back(x[k] - x[k - 1]);
+  }
+  if (dx.empty()) return sensor_density;
+  return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
+}
+
 void CheckOptimiseSettings(const OptimiseSettings& o) {
+  if (!(o.max_keyframe_interval_s > 0.0)) {
+    throw Error("max keyframe interval must be positive (seconds)");
+  }
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
   ParseMagFitType(o.mag_fit);
@@ -239,6 +256,16 @@ void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseR
   r->mag_drive_fit = r->mag.calibration;
 }
 
+// The joint smoother's IMU noise densities following the IMU rate (RateAwareDensity).
+void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options) {
+  options->gyro_noise_density_radps_per_sqrt_hz =
+      RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  options->accel_noise_density_mps2_per_sqrt_hz =
+      RateAwareDensity(options->accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
+  options->lateral_accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
+      options->lateral_accel_noise_density_mps2_per_sqrt_hz, r.accel_y_mps2, r.imu_dt_s);
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -252,15 +279,20 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   }
   ExtractSeries(drive, &r);
   if (circles == nullptr && given == nullptr) CalibrateFromDrive(drive, o, &r);
+  r.keyframe_stride = KeyframeStride(o, r.imu_dt_s);
 
   // 3. Forward speed and accelerometer bias.
   AccelBiasOptions speed_options;
-  speed_options.keyframe_stride = o.keyframe_stride;
+  speed_options.keyframe_stride = r.keyframe_stride;
   // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
   // still lets bend a bias segment that nothing else pins.
   speed_options.gps_loss = {"cauchy", 3.0};
   speed_options.solver = o.solver;
   speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
+  if (o.rate_aware_noise) {
+    speed_options.accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
+        speed_options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
+  }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
@@ -271,16 +303,20 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 
   // 2. Yaw and gyro bias.
   YawSmootherOptions yaw_options;
-  yaw_options.keyframe_stride = o.keyframe_stride;
+  yaw_options.keyframe_stride = r.keyframe_stride;
   yaw_options.mag_sample_interval_s = r.imu_dt_s;
   yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
   yaw_options.mag_loss = o.heading_loss;
   yaw_options.solver = o.solver;
+  if (o.rate_aware_noise) {
+    yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
+        yaw_options.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  }
   r.yaw = SmoothYaw({r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad}, yaw_options);
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;
-  joint_options.keyframe_stride = o.keyframe_stride;
+  joint_options.keyframe_stride = r.keyframe_stride;
   joint_options.mag_sample_interval_s = r.imu_dt_s;
   joint_options.heading_offset_initial_rad = yaw_options.heading_offset_rad;
   joint_options.gps_sigma_m = o.gps_sigma_m;
@@ -293,6 +329,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.solver = o.solver;
   joint_options.estimate_mag_calibration = r.mag_from_drive;
   joint_options.mag_calibration_initial = r.mag.calibration;
+  if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw

@@ -47,6 +47,14 @@ struct OptimiseSettings {
   std::string gps_mode = "all";
   std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
   SolverSettings solver;
+  // The gyro and accelerometer noise densities of the speed, yaw and joint problems raised to
+  // the rectangle rule's discretisation error measured on the drive's samples where that is
+  // larger (RateAwareDensity: low-rate logs; docs/solvers.md, "Low-rate IMU logs").
+  bool rate_aware_noise = true;
+  // Longest keyframe interval [s]: keyframe_stride is lowered on a low-rate log so that
+  // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
+  // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
+  double max_keyframe_interval_s = 2.0;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
@@ -89,6 +97,7 @@ struct OptimiseResult {
   // mag_drive_fit that fit), and `mag.calibration` is the joint smoother's refinement of it.
   bool mag_from_drive = false;
   MagCalibration2d mag_drive_fit;
+  int keyframe_stride = 0;  // the stride used (KeyframeStride)
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
@@ -103,6 +112,18 @@ struct OptimiseResult {
             mag_xy_tesla};
   }
 };
+
+// The keyframe stride for IMU samples dt_s apart: settings.keyframe_stride, lowered (to 1 at
+// least) so that the keyframe interval is at most settings.max_keyframe_interval_s.
+int KeyframeStride(const OptimiseSettings& settings, double dt_s);
+
+// Noise density for a point-sampled rate or specific force x summed by the rectangle rule
+// (sum x dt) over sample intervals dt_s: sensor_density, or, when larger, the discretisation
+// error the samples show. Over one interval the rule misses about (x[k+1] - x[k]) dt / 2 (the
+// trapezoid correction), a variance RMS(dx)^2 dt^2 / 4 per interval, that is a density
+// q = RMS(dx) sqrt(dt) / 2 [unit sqrt(s)]. At 40 Hz it stays below the VN-100's noise (no
+// change); on a 1 Hz log the samples are a second apart and q is 10-50 times the sensor's.
+double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
