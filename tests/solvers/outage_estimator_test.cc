@@ -1,7 +1,6 @@
 // JointOutageEstimator (comparison.h): the GPS-outage metric's joint-smoother re-solves, grouped
 // so that one Ceres solve answers every outage of a group, against one solve per outage.
 #include <cmath>
-#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -10,21 +9,18 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/comparison.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::solvers {
 namespace {
 
 TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
-  // GIVEN donuts and a 6-minute drive with turns and stops
+  // GIVEN donuts and two laps of the solver tests' city drive (about 5 minutes)
   sim::SimulationConfig config;
   config.seed = 51;
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 8.0, 2.5));
   config.seed = 52;
-  const std::string route =
-      "yaw_deg 0\nspeed 12\nstraight 500\nturn left 20 90\nstraight 400\nstop 8\n"
-      "roundabout 15 270\nstraight 600\nturn right 25 90\nstraight 500\nstop 6\n"
-      "uturn left 12\nstraight 700\n";
-  const sim::SimulatedDrive drive = sim::Simulate(config, sim::ParseRouteText(route, "six", 12));
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
   const OptimiseResult optimised = RunOptimisePipeline(donuts.drive, drive.drive, {});
   std::vector<double> t, east, north;
   for (const PlanarGpsFix& fix : optimised.gps) {
