@@ -323,6 +323,8 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
   std::cout << "[ metric ] nav compare without circles: hard iron error closed form " << cells[3]
             << " %, optimised " << cells[4] << " % of the field\n";
   EXPECT_LT(std::stod(cells[4]), 1.0);
+  EXPECT_NE(table.find("magnetometer,circles_cv,"), std::string::npos) << table;
+  EXPECT_EQ(table.find("circles_heading_rms_vs_gyro"), std::string::npos) << table;
   // ... and nav run end to end (no figures, no outage re-solves), its report saying so
   {
     CaptureStdout capture;

@@ -311,6 +311,9 @@ void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const Opti
   const metrics::MagQuality optimised =
       metrics::MagnetometerQuality(x, y, circles.t_s, signal::Unwrap(yaw_opt), gyro);
   table.Add("magnetometer", "circles_cv", "-", closed.cv, optimised.cv);
+  // Without circles (the drive stands in for them) the gyro integral drifts over the drive's
+  // length far beyond the linear drift the heading row removes: that row would measure the gyro.
+  if (o.mag_from_drive) return;
   table.Add("magnetometer", "circles_heading_rms_vs_gyro", "deg", closed.heading_rms_deg,
             optimised.heading_rms_deg);
 }
