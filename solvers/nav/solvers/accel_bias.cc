@@ -337,10 +337,14 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
   } else if (result.unobservable_segments.empty()) {
     result.message = "every bias segment is determined by stops or GPS speed";
   } else {
+    // With the road-pitch state the data determine bias + g sin(grade) (the speed), and a
+    // segment's bias alone only as far as the road's gyro-driven grade changes separate them.
     result.message = std::to_string(result.unobservable_segments.size()) + " of " +
                      std::to_string(bias_count) + " bias segments are not determined to " +
-                     std::to_string(options.bias_tolerance_mps2) +
-                     " m/s^2 (neither a stop nor GPS speed pins them; the prior fills in)";
+                     std::to_string(options.bias_tolerance_mps2) + " m/s^2" +
+                     (pitch ? " apart from the road grade (the speed data fix their sum with "
+                              "g sin(grade); the priors split it)"
+                            : " (neither a stop nor GPS speed pins them; the prior fills in)");
   }
   return result;
 }
