@@ -1,6 +1,7 @@
 #include "nav/solvers/joint_smoother.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -16,6 +17,7 @@
 #include "nav/solvers/accel_bias_factors.h"
 #include "nav/solvers/angle.h"
 #include "nav/solvers/joint_smoother_factors.h"
+#include "nav/solvers/joint_state_factors.h"
 #include "nav/solvers/priors.h"
 #include "nav/solvers/yaw_smoother_factors.h"
 
@@ -79,13 +81,14 @@ std::size_t IntervalOf(const std::vector<double>& times, double t) {
   return static_cast<std::size_t>(it - times.begin()) - 1;
 }
 
-// Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the 2x2 position
-// blocks. Returns "" on success, else a message naming the globals without information (a
-// Jacobian column of zero norm) or, when each has some, saying that they are not separable.
+// Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the positions (the
+// 2x2 top-left of the given state blocks' marginals). Returns "" on success, else a message naming
+// the globals without information (a Jacobian column of zero norm) or, when each has some, saying
+// that they are not separable.
 std::string ComputeCovariances(ceres::Problem* problem, int threads,
                                const std::vector<const double*>& globals,
                                const std::vector<std::string>& names,
-                               const std::vector<const double*>& positions,
+                               const std::vector<const double*>& states,
                                std::vector<Eigen::MatrixXd>* global_covariance,
                                std::vector<Eigen::Matrix2d>* position_covariance) {
   ceres::Covariance::Options covariance_options;
@@ -94,7 +97,7 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
   ceres::Covariance covariance(covariance_options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (const double* block : globals) pairs.emplace_back(block, block);
-  for (const double* block : positions) pairs.emplace_back(block, block);
+  for (const double* block : states) pairs.emplace_back(block, block);
   if (covariance.Compute(pairs, problem)) {
     for (const double* block : globals) {
       const int size = problem->ParameterBlockTangentSize(block);
@@ -102,10 +105,10 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
       covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
       global_covariance->push_back(c);
     }
-    for (const double* block : positions) {
-      Eigen::Matrix2d c;
+    for (const double* block : states) {
+      Eigen::Matrix<double, kStateSize, kStateSize, Eigen::RowMajor> c;
       covariance.GetCovarianceBlock(block, block, c.data());
-      position_covariance->push_back(c);
+      position_covariance->push_back(c.block<2, 2>(kStatePosition, kStatePosition));
     }
     return "";
   }
@@ -333,34 +336,38 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   auto shared = [](ceres::LossFunction* loss) -> ceres::LossFunction* {
     return loss ? new ceres::ScaledLoss(loss, 1.0, ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
   };
+  // One state block x_i = [E, N, yaw, v, b_g, b_a] per keyframe (joint_state_factors.h), from
+  // the initial guess.
+  std::vector<JointState> states(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    states[i] << result.position_enu_m[i], result.yaw_enu_rad[i], result.speed_mps[i],
+        result.gyro_bias_radps[i], result.accel_bias_mps2[i];
+  }
   const double g = options.gravity_mps2;
   for (std::size_t i = 0; i + 1 < count; ++i) {
     const double t = interval[i];
     problem.AddResidualBlock(
-        PlanarMotionResidual::Create(
-            t, RandomWalkSigma(options.motion_noise_density_m_per_sqrt_s, t, "motion noise")),
-        nullptr, result.position_enu_m[i].data(), result.position_enu_m[i + 1].data(),
-        &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.speed_mps[i],
-        &result.speed_mps[i + 1]);
+        IntervalOnStates::Create(
+            {{t, RandomWalkSigma(options.motion_noise_density_m_per_sqrt_s, t, "motion noise")},
+             {rate_sum[i], t,
+              RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, t, "gyro noise")},
+             {RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")},
+             {RandomWalkSigma(options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
+        nullptr, states[i].data(), states[i + 1].data());
     problem.AddResidualBlock(
-        GyroYawResidual::Create(
-            rate_sum[i], t,
-            RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, t, "gyro noise")),
-        nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i]);
-    problem.AddResidualBlock(
-        ForwardAccelResidual::Create(
-            accel_sum[i], rate_sum[i], rate_square_sum[i], t, g,
-            RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")),
-        nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &result.accel_bias_mps2[i],
-        &result.gyro_bias_radps[i], tilt[i].data(), tilt[i + 1].data(), geometry.data());
+        ForwardAccelOnStates::Create(
+            {accel_sum[i], rate_sum[i], rate_square_sum[i], t, g,
+             RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")}),
+        nullptr, states[i].data(), states[i + 1].data(), tilt[i].data(), tilt[i + 1].data(),
+        geometry.data());
     if (has_lateral) {
       problem.AddResidualBlock(
-          JointLateralAccelResidual::Create(
-              lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
-              RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
-                              "lateral accel noise")),
-          nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &result.gyro_bias_radps[i],
-          tilt[i].data(), tilt[i + 1].data(), geometry.data());
+          LateralAccelOnStates::Create(
+              {lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
+               RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
+                               "lateral accel noise")}),
+          nullptr, states[i].data(), states[i + 1].data(), tilt[i].data(), tilt[i + 1].data(),
+          geometry.data());
     }
     if (tilt_on) {
       problem.AddResidualBlock(
@@ -370,26 +377,19 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
                               "tilt gyro noise")),
           nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data());
     }
-    problem.AddResidualBlock(BiasWalkResidual::Create(RandomWalkSigma(
-                                 options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")),
-                             nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
-    problem.AddResidualBlock(BiasWalkResidual::Create(RandomWalkSigma(
-                                 options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")),
-                             nullptr, &result.accel_bias_mps2[i], &result.accel_bias_mps2[i + 1]);
   }
   for (std::size_t i = 0; i < count; ++i) {
     const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
                                                         : input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
-      problem.AddResidualBlock(MagHeadingResidualTilted::Create(mag, mag_sigma),
-                               shared(mag_loss.get()), &result.yaw_enu_rad[i],
-                               &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
-                               &mag_tilt_gain);
+      problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), shared(mag_loss.get()),
+                               states[i].data(), &result.heading_offset_rad, tilt[i].data(),
+                               mount_tilt.data(), &mag_tilt_gain);
       ++result.mag_factors;
     }
     if (stationary_at(i)) {
-      problem.AddResidualBlock(ZeroSpeedResidual::Create(options.zero_speed_sigma_mps), nullptr,
-                               &result.speed_mps[i]);
+      problem.AddResidualBlock(ZeroSpeedOnState::Create({options.zero_speed_sigma_mps}), nullptr,
+                               states[i].data());
     }
     if (tilt_on) {
       problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad), nullptr,
@@ -407,9 +407,9 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       const Eigen::Vector2d& m = input.mag_xy_tesla[keyframes[i]];
       if (!m.allFinite()) continue;
       mag_calibration.factors.push_back(problem.AddResidualBlock(
-          MagHeadingResidualCalibrated::Create(m / initial.field_tesla, mag_sigma),
-          shared(mag_loss.get()), &result.yaw_enu_rad[i], &result.heading_offset_rad,
-          tilt[i].data(), mount_tilt.data(), &mag_tilt_gain, mag_calibration.hard_iron.data(),
+          MagCalibratedOnState::Create({m / initial.field_tesla, mag_sigma}),
+          shared(mag_loss.get()), states[i].data(), &result.heading_offset_rad, tilt[i].data(),
+          mount_tilt.data(), &mag_tilt_gain, mag_calibration.hard_iron.data(),
           mag_calibration.shape.data()));
       ++result.mag_factors;
     }
@@ -431,13 +431,12 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     const double w = (fix.time_s - result.keyframe_time_s[i]) / interval[i];
     const double sigma = options.gps_sigma_m * fix.hdop;
     if (options.estimate_gps_delay) {
-      problem.AddResidualBlock(GpsPositionDelayResidual::Create(w, interval[i], fix.enu_m, sigma),
-                               shared(gps_loss.get()), result.position_enu_m[i].data(),
-                               result.position_enu_m[i + 1].data(), &delay_s);
+      problem.AddResidualBlock(GpsDelayOnStates::Create({w, interval[i], fix.enu_m, sigma}),
+                               shared(gps_loss.get()), states[i].data(), states[i + 1].data(),
+                               &delay_s);
     } else {
-      problem.AddResidualBlock(GpsPositionResidual::Create(w, fix.enu_m, sigma),
-                               shared(gps_loss.get()), result.position_enu_m[i].data(),
-                               result.position_enu_m[i + 1].data());
+      problem.AddResidualBlock(GpsOnStates::Create({w, fix.enu_m, sigma}), shared(gps_loss.get()),
+                               states[i].data(), states[i + 1].data());
     }
     ++result.gps_factors;
   }
@@ -446,8 +445,11 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
                                                               Eigen::Matrix<double, 1, 1>(sigma)),
                              nullptr, x);
   };
-  prior1(&result.gyro_bias_radps[0], 0.0, options.gyro_bias_prior_sigma_radps);
-  prior1(&result.accel_bias_mps2[0], 0.0, options.accel_bias_prior_sigma_mps2);
+  using Scalar = Eigen::Matrix<double, 1, 1>;
+  problem.AddResidualBlock(
+      BiasPriorsOnState::Create({{Scalar(0.0), Scalar(options.gyro_bias_prior_sigma_radps)},
+                                 {Scalar(0.0), Scalar(options.accel_bias_prior_sigma_mps2)}}),
+      nullptr, states[0].data());
   problem.AddResidualBlock(
       GaussianPriorResidual<3>::Create(
           Eigen::Vector3d(options.lever_arm_initial_m, 0.0, 0.0),
@@ -473,8 +475,16 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
   }
+  // Without GPS the position origin is not observable, nor, without the magnetometer either, the
+  // initial yaw: x_0's manifold holds them. One manifold shared by the other states (the problem
+  // deletes each once).
+  std::array<bool, kStateSize> held0{};
+  held0[kStatePosition] = held0[kStatePosition + 1] = result.gps_factors == 0;
+  held0[kStateYaw] = result.mag_factors == 0 && result.gps_factors == 0;
+  problem.SetManifold(states[0].data(), new JointStateManifold(held0));
+  ceres::Manifold* const state_manifold = new JointStateManifold();
   for (std::size_t i = 0; i < count; ++i) {
-    problem.SetManifold(&result.yaw_enu_rad[i], AngleManifold::Create());
+    if (i > 0) problem.SetManifold(states[i].data(), state_manifold);
     if (!tilt_on) problem.SetParameterBlockConstant(tilt[i].data());
   }
   if (result.mag_factors > 0) {
@@ -485,12 +495,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   const bool geometry_on = options.estimate_geometry && has_lateral && result.gps_factors > 0;
   if (!geometry_on) problem.SetParameterBlockConstant(geometry.data());
   if (result.gps_factors == 0) {
-    // Without GPS the position origin and the heading offset are not observable: hold them.
-    problem.SetParameterBlockConstant(result.position_enu_m[0].data());
+    // Without GPS the heading offset is not observable either: hold it.
     if (result.mag_factors > 0) problem.SetParameterBlockConstant(&result.heading_offset_rad);
-  }
-  if (result.mag_factors == 0 && result.gps_factors == 0) {
-    problem.SetParameterBlockConstant(&result.yaw_enu_rad[0]);
   }
   const bool held = options.hold_globals;
   if (held) {
@@ -510,12 +516,12 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       std::copy(values.begin(), values.end(), block);
     };
     for (std::size_t i = 0; i < count; ++i) {
-      set_free(result.position_enu_m[i].data(),
-               {start->position_enu_m[i].x(), start->position_enu_m[i].y()});
-      set_free(&result.yaw_enu_rad[i], {start->yaw_enu_rad[i]});
-      set_free(&result.speed_mps[i], {start->speed_mps[i]});
-      set_free(&result.gyro_bias_radps[i], {start->gyro_bias_radps[i]});
-      set_free(&result.accel_bias_mps2[i], {start->accel_bias_mps2[i]});
+      JointState x;
+      x << start->position_enu_m[i], start->yaw_enu_rad[i], start->speed_mps[i],
+          start->gyro_bias_radps[i], start->accel_bias_mps2[i];
+      for (int c = 0; c < kStateSize; ++c) {
+        if (i > 0 || !held0[static_cast<std::size_t>(c)]) states[i](c) = x(c);
+      }
       if (i < start->pitch_rad.size()) {
         set_free(tilt[i].data(), {start->pitch_rad[i], start->roll_rad[i]});
       }
@@ -540,6 +546,13 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     throw Error("joint smoother failed: " + result.summary.message);
   }
 
+  for (std::size_t i = 0; i < count; ++i) {
+    result.position_enu_m[i] = states[i].segment<2>(kStatePosition);
+    result.yaw_enu_rad[i] = states[i](kStateYaw);
+    result.speed_mps[i] = states[i](kStateSpeed);
+    result.gyro_bias_radps[i] = states[i](kStateGyroBias);
+    result.accel_bias_mps2[i] = states[i](kStateAccelBias);
+  }
   for (const auto& x : tilt) {
     result.pitch_rad.push_back(x.x());
     result.roll_rad.push_back(x.y());
@@ -608,7 +621,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
                                    (count + max_blocks - 1) / max_blocks);
       for (std::size_t i = 0; i < count; i += stride) {
         result.covariance_keyframes.push_back(i);
-        position_blocks.push_back(result.position_enu_m[i].data());
+        position_blocks.push_back(states[i].data());
       }
     }
     std::vector<std::string> global_names;
