@@ -354,21 +354,22 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
              {RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")},
              {RandomWalkSigma(options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
         nullptr, states[i].data(), states[i + 1].data());
+    const ForwardAccelResidual forward{
+        accel_sum[i],
+        rate_sum[i],
+        rate_square_sum[i],
+        t,
+        g,
+        RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")};
     problem.AddResidualBlock(
-        ForwardAccelOnStates::Create(
-            {accel_sum[i], rate_sum[i], rate_square_sum[i], t, g,
-             RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")}),
+        has_lateral
+            ? AccelerometersOnStates::Create(
+                  forward, {lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
+                            RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
+                                            "lateral accel noise")})
+            : ForwardAccelOnStates::Create(forward),
         nullptr, states[i].data(), states[i + 1].data(), tilt[i].data(), tilt[i + 1].data(),
         geometry.data());
-    if (has_lateral) {
-      problem.AddResidualBlock(
-          LateralAccelOnStates::Create(
-              {lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
-               RandomWalkSigma(options.lateral_accel_noise_density_mps2_per_sqrt_hz, t,
-                               "lateral accel noise")}),
-          nullptr, states[i].data(), states[i + 1].data(), tilt[i].data(), tilt[i + 1].data(),
-          geometry.data());
-    }
     if (tilt_on) {
       problem.AddResidualBlock(
           TiltProcessResidual::Create(

@@ -98,6 +98,24 @@ struct LateralAccelOnStates {
   JointLateralAccelResidual f;
 };
 
+// Both accelerometer axes on (x_i, x_j, tilt_i, tilt_j, geometry) in one block (the same
+// parameters): r = [r_forward; r_lateral].
+struct AccelerometersOnStates {
+  template <typename T>
+  bool operator()(const T* xi, const T* xj, const T* tilt0, const T* tilt1, const T* geometry,
+                  T* r) const {
+    return forward(xi, xj, tilt0, tilt1, geometry, r) &&
+           lateral(xi, xj, tilt0, tilt1, geometry, r + 1);
+  }
+  static ceres::CostFunction* Create(const ForwardAccelResidual& forward,
+                                     const JointLateralAccelResidual& lateral) {
+    return new ceres::AutoDiffCostFunction<AccelerometersOnStates, 2, kStateSize, kStateSize, 2, 2,
+                                           3>(new AccelerometersOnStates{{forward}, {lateral}});
+  }
+  ForwardAccelOnStates forward;
+  LateralAccelOnStates lateral;
+};
+
 // GpsPositionResidual on the positions of (x_i, x_j).
 struct GpsOnStates {
   template <typename T>
