@@ -102,10 +102,12 @@ TEST(JointStateAdapters, AccelerometerAdaptersPickSpeedAndBiases) {
   forward(xi + 3, xj + 3, xi + 5, xi + 4, tilt0, tilt1, geometry, &expected);
   EXPECT_DOUBLE_EQ(r, expected);
   const JointLateralAccelResidual lateral{0.2, 0.05, 0.01, 0.5, 9.81, 0.03};
-  ASSERT_TRUE(LateralAccelOnStates{lateral}(xi, xj, tilt0, tilt1, geometry, &r));
+  double both[2] = {0.0, 0.0};
+  ASSERT_TRUE((AccelerometersOnStates{{forward}, lateral}(xi, xj, tilt0, tilt1, geometry, both)));
+  EXPECT_DOUBLE_EQ(both[0], r);
   lateral(xi + 3, xj + 3, xi + 4, tilt0, tilt1, geometry, &expected);
-  EXPECT_DOUBLE_EQ(r, expected);
-  const std::unique_ptr<ceres::CostFunction> cost(ForwardAccelOnStates::Create(forward));
+  EXPECT_DOUBLE_EQ(both[1], expected);
+  const std::unique_ptr<ceres::CostFunction> cost(AccelerometersOnStates::Create(forward, lateral));
   testing::ExpectJacobiansMatchNumeric(*cost, {{xi, xi + 6},
                                                {xj, xj + 6},
                                                {tilt0, tilt0 + 2},

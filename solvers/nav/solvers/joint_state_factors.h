@@ -84,28 +84,16 @@ struct ForwardAccelOnStates {
   ForwardAccelResidual f;
 };
 
-// JointLateralAccelResidual on (x_i, x_j, tilt_i, tilt_j, geometry).
-struct LateralAccelOnStates {
-  template <typename T>
-  bool operator()(const T* xi, const T* xj, const T* tilt0, const T* tilt1, const T* geometry,
-                  T* r) const {
-    return f(xi + kStateSpeed, xj + kStateSpeed, xi + kStateGyroBias, tilt0, tilt1, geometry, r);
-  }
-  static ceres::CostFunction* Create(const JointLateralAccelResidual& f) {
-    return new ceres::AutoDiffCostFunction<LateralAccelOnStates, 1, kStateSize, kStateSize, 2, 2,
-                                           3>(new LateralAccelOnStates{f});
-  }
-  JointLateralAccelResidual f;
-};
-
 // Both accelerometer axes on (x_i, x_j, tilt_i, tilt_j, geometry) in one block (the same
-// parameters): r = [r_forward; r_lateral].
+// parameters): r = [r_forward; r_lateral], the lateral JointLateralAccelResidual on the speeds and
+// x_i's gyro bias.
 struct AccelerometersOnStates {
   template <typename T>
   bool operator()(const T* xi, const T* xj, const T* tilt0, const T* tilt1, const T* geometry,
                   T* r) const {
     return forward(xi, xj, tilt0, tilt1, geometry, r) &&
-           lateral(xi, xj, tilt0, tilt1, geometry, r + 1);
+           lateral(xi + kStateSpeed, xj + kStateSpeed, xi + kStateGyroBias, tilt0, tilt1, geometry,
+                   r + 1);
   }
   static ceres::CostFunction* Create(const ForwardAccelResidual& forward,
                                      const JointLateralAccelResidual& lateral) {
@@ -113,7 +101,7 @@ struct AccelerometersOnStates {
                                            3>(new AccelerometersOnStates{{forward}, {lateral}});
   }
   ForwardAccelOnStates forward;
-  LateralAccelOnStates lateral;
+  JointLateralAccelResidual lateral;
 };
 
 // GpsPositionResidual on the positions of (x_i, x_j).
