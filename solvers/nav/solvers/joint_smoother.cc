@@ -105,9 +105,17 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
       covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
       global_covariance->push_back(c);
     }
+    // In the tangent space (the state manifold's Plus is the identity on the free coordinates,
+    // so it is the ambient covariance of those). A state with held coordinates holds its position
+    // (position is held whenever anything is: no GPS), whose covariance is then zero.
     for (const double* block : states) {
+      const int size = problem->ParameterBlockTangentSize(block);
+      if (size != kStateSize) {
+        position_covariance->push_back(Eigen::Matrix2d::Zero());
+        continue;
+      }
       Eigen::Matrix<double, kStateSize, kStateSize, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(block, block, c.data());
+      covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
       position_covariance->push_back(c.block<2, 2>(kStatePosition, kStatePosition));
     }
     return "";
