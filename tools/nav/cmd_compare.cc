@@ -90,6 +90,9 @@ int RunCompare(const std::vector<std::string>& args) {
   const solvers::OptimiseResult optimised =
       has_circles ? solvers::RunOptimisePipeline(circles, drive, settings)
                   : solvers::RunOptimisePipeline(drive, settings);
+  for (const Warning& w : optimised.warnings) {
+    std::cout << "warning (optimised) " << w.code << ": " << w.message << "\n";
+  }
   const solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
       closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
 

@@ -81,6 +81,7 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   const Drive drive = LoadDrive(options.drive_files, load);
   const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
                                                 : solvers::RunOptimisePipeline(drive, o);
+  for (const Warning& w : r.warnings) std::cerr << "warning " << w.code << ": " << w.message << "\n";
 
   // 1. Magnetometer calibration, with the closed-form initial guess side by side.
   const auto& mag = r.mag;
@@ -243,6 +244,12 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "longest keyframe interval [s]: the stride is lowered on low-rate logs")(
       "rate-aware-noise", Default(&s.rate_aware_noise),
       "raise the IMU noise densities to the sampling's discretisation error [bool]")(
+      "mag-reweight", Default(&s.mag_reweight),
+      "re-weight the magnetic heading by its scatter against the GPS-aided heading [bool]")(
+      "mag-reweight-threshold", Default(&s.mag_reweight_threshold),
+      "whitened RMS of the magnetic heading residuals above which it is re-weighted")(
+      "mag-reweight-passes", Default(&s.mag_reweight_passes),
+      "most joint-smoother re-solves of the re-weighting")(
       "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(

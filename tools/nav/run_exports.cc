@@ -218,10 +218,10 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     }
   }
   // 2. Yaw smoother's magnetic heading at its keyframes: wrap(psi_k - (psi_mag_k + offset)) /
-  // sigma_m, sigma_m = q_m / sqrt(dt) (YawSmootherOptions defaults, as the pipeline uses).
-  const solvers::YawSmootherOptions yaw_options;
+  // sigma_m, sigma_m = q_m / sqrt(dt) (the density the pipeline solved with: re-weighted when the
+  // magnetometer did not fit, OptimiseSettings::mag_reweight).
   const double heading_sigma_deg =
-      solvers::SampleSigma(yaw_options.mag_heading_noise_density_rad_per_sqrt_hz, r.imu_dt_s,
+      solvers::SampleSigma(r.yaw_options.mag_heading_noise_density_rad_per_sqrt_hz, r.imu_dt_s,
                            "magnetic heading noise density") *
       kDegPerRad;
   const double offset = -d.options->optimise.declination_deg / kDegPerRad;

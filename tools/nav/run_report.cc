@@ -298,6 +298,7 @@ void WriteReport(const RunData& d, const std::string& dir,
   if (d.has_circles) Warnings(h, "loading the calibration recording", d.circles.metadata.warnings);
   Warnings(h, "loading the drive", d.drive.metadata.warnings);
   Warnings(h, "closed-form pipeline", d.closed_form.warnings);
+  Warnings(h, "optimised pipeline", d.optimised.result.warnings);
   FiguresSection(h, d);
   ParametersSection(h, d, timings);
   h << "<h2>Files</h2><ul>\n";

@@ -16,6 +16,7 @@
 #include "nav/signal/signal.h"
 #include "nav/solvers/accel_bias_factors.h"
 #include "nav/solvers/angle.h"
+#include "nav/solvers/initial_yaw.h"
 #include "nav/solvers/joint_smoother_factors.h"
 #include "nav/solvers/joint_state_factors.h"
 #include "nav/solvers/priors.h"
@@ -302,14 +303,13 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   auto stationary_at = [&](std::size_t i) {
     return !input.stationary.empty() && input.stationary[keyframes[i]];
   };
+  // The yaw: a complementary filter of the gyro and the magnetic yaw (InitialYawGuess: no
+  // disturbance burst's jump of more than 180 deg between keyframes, read as a 2 pi winding).
+  std::vector<double> mag_at(count);
+  for (std::size_t i = 0; i < count; ++i) mag_at[i] = InitialMagYaw(input, options, keyframes[i]);
+  result.yaw_enu_rad = InitialYawGuess(mag_at, rate_sum, interval, result.heading_offset_rad);
   for (std::size_t i = 0; i < count; ++i) {
     const double t = result.keyframe_time_s[i];
-    const double mag = InitialMagYaw(input, options, keyframes[i]);
-    if (std::isfinite(mag)) {
-      result.yaw_enu_rad[i] = NormalizeAngle(mag + result.heading_offset_rad);
-    } else if (i > 0) {
-      result.yaw_enu_rad[i] = NormalizeAngle(result.yaw_enu_rad[i - 1] + rate_sum[i - 1]);
-    }
     const std::size_t g = IntervalOf(gps_times, t);
     const bool gps_near = g != std::string::npos && gps_times[g + 1] - gps_times[g] < 3.0;
     if (gps_near) {

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -46,6 +48,11 @@ double RateAwareDensity(double sensor_density, const std::vector<double>& x, dou
 void CheckOptimiseSettings(const OptimiseSettings& o) {
   if (!(o.max_keyframe_interval_s > 0.0)) {
     throw Error("max keyframe interval must be positive (seconds)");
+  }
+  if (!(o.mag_reweight_threshold > 0.0) || o.mag_reweight_passes < 0) {
+    throw Error(
+        "magnetometer re-weighting: the threshold must be positive (whitened RMS) and the passes "
+        "at least 0");
   }
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
@@ -266,6 +273,110 @@ void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options)
       options->lateral_accel_noise_density_mps2_per_sqrt_hz, r.accel_y_mps2, r.imu_dt_s);
 }
 
+// Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].
+double MagHeadingSigma(const JointSmootherOptions& options) {
+  return options.mag_heading_noise_density_rad_per_sqrt_hz /
+         std::sqrt(options.mag_sample_interval_s);
+}
+
+std::string Fixed(double value, int digits) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
+// The motion model p_{i+1} - p_i = T vbar (cos psi, sin psi) is symmetric under (v, psi) ->
+// (-v, psi + pi); the accelerometers and the gyro tell the branches apart, but a solve started
+// from a wrong magnetic heading can stay on the reversed one (ramirez-adr with ampomah-i's
+// circles: 77 of 630 keyframes at down to -12 m/s). Each run of keyframes with v < 0 that reaches
+// v < -min_speed_mps (faster than a car reverses) is moved to the other branch; returns how many
+// keyframes were.
+std::size_t FlipReversedRuns(JointSmootherResult* joint, double min_speed_mps) {
+  std::vector<double>& v = joint->speed_mps;
+  std::size_t flipped = 0;
+  for (std::size_t begin = 0; begin < v.size();) {
+    if (!(v[begin] < 0.0)) {
+      ++begin;
+      continue;
+    }
+    std::size_t end = begin;
+    double slowest = 0.0;
+    for (; end < v.size() && v[end] < 0.0; ++end) slowest = std::min(slowest, v[end]);
+    if (slowest < -min_speed_mps) {
+      for (std::size_t i = begin; i < end; ++i) {
+        v[i] = -v[i];
+        joint->yaw_enu_rad[i] = WrapAngle(joint->yaw_enu_rad[i] + M_PI);
+      }
+      flipped += end - begin;
+    }
+    begin = end;
+  }
+  return flipped;
+}
+
+// The joint smoother from `start`, and, when that solution reverses at speed, again from it with
+// those runs on the forward branch (FlipReversedRuns); the solve of lower cost.
+JointSmootherResult SolveForward(const JointSmootherInput& input,
+                                 const JointSmootherOptions& options,
+                                 const JointSmootherResult& start, std::size_t* flipped) {
+  constexpr double kMaxReverseSpeedMps = 2.0;  // faster backwards than this: the wrong branch
+  JointSmootherResult solved = SmoothDrive(input, options, start);
+  JointSmootherResult forward_start = solved;
+  const std::size_t count = FlipReversedRuns(&forward_start, kMaxReverseSpeedMps);
+  if (count == 0) return solved;
+  JointSmootherResult forward = SmoothDrive(input, options, forward_start);
+  if (!(forward.summary.final_cost < solved.summary.final_cost)) return solved;
+  *flipped += count;
+  return forward;
+}
+
+// The magnetic heading re-weighting (OptimiseSettings::mag_reweight): while the whitened RMS
+// s / sigma_m of the joint smoother's magnetic heading residuals is above the threshold (first
+// solve) or not within 10 % of 1 (re-solves), sigma_m := s, i.e. q_m := s sqrt(dt_mag), never
+// below the configured density, and the joint smoother is re-solved from the previous solution.
+// s is measured against the GPS-aided heading (the RMS about the median of
+// wrap(psi_i - psi_mag - h)), so this is a fixed-point (maximum-likelihood) estimate of the
+// magnetometer's noise; the yaw smoother, which has no GPS, takes the final density.
+void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_input,
+                        OptimiseResult* r) {
+  JointSmootherOptions& options = r->joint_options;
+  OptimiseResult::MagReweight& w = r->mag_reweight;
+  w.whitened_rms_before = MagHeadingWhitenedRms(r->joint, options);
+  w.sigma_before_rad = MagHeadingSigma(options);
+  w.whitened_rms_after = w.whitened_rms_before;
+  w.sigma_after_rad = w.sigma_before_rad;
+  if (!o.mag_reweight || r->joint.gps_factors == 0 ||
+      !(w.whitened_rms_before > o.mag_reweight_threshold)) {
+    return;
+  }
+  const double configured = options.mag_heading_noise_density_rad_per_sqrt_hz;
+  while (w.passes < o.mag_reweight_passes && !(std::fabs(w.whitened_rms_after - 1.0) < 0.1)) {
+    options.mag_heading_noise_density_rad_per_sqrt_hz = std::max(
+        configured, r->joint.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s));
+    r->joint = SolveForward(r->JointInput(), options, r->joint, &w.flipped_keyframes);
+    ++w.passes;
+    w.whitened_rms_after = MagHeadingWhitenedRms(r->joint, options);
+    w.sigma_after_rad = MagHeadingSigma(options);
+  }
+  r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz =
+      std::max(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
+               options.mag_heading_noise_density_rad_per_sqrt_hz);
+  r->yaw = SmoothYaw(yaw_input, r->yaw_options);
+  constexpr double kDeg = 180.0 / M_PI;
+  std::string message =
+      "magnetic heading factors (joint smoother, yaw smoother) down-weighted: whitened RMS " +
+      Fixed(w.whitened_rms_before, 1) + " at sigma " + Fixed(w.sigma_before_rad * kDeg, 2) +
+      " deg per factor, " + Fixed(w.whitened_rms_after, 2) + " at sigma " +
+      Fixed(w.sigma_after_rad * kDeg, 2) + " deg after " + std::to_string(w.passes) +
+      " re-solve(s) (the residuals' scatter against the GPS-aided heading; is the magnetometer "
+      "calibration from this car and mounting?)";
+  if (w.flipped_keyframes > 0) {
+    message += "; " + std::to_string(w.flipped_keyframes) +
+               " keyframes solved as driving backwards at speed moved to the forward branch";
+  }
+  r->warnings.push_back({"mag-heading-reweighted", message});
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -302,7 +413,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   MagnetometerHeading(o, &r);
 
   // 2. Yaw and gyro bias.
-  YawSmootherOptions yaw_options;
+  YawSmootherOptions& yaw_options = r.yaw_options;
   yaw_options.keyframe_stride = r.keyframe_stride;
   yaw_options.mag_sample_interval_s = r.imu_dt_s;
   yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
@@ -312,7 +423,8 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
     yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
         yaw_options.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
   }
-  r.yaw = SmoothYaw({r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad}, yaw_options);
+  const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
+  r.yaw = SmoothYaw(yaw_input, yaw_options);
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;
@@ -331,6 +443,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   r.joint = SmoothDrive(r.JointInput(), joint_options);
+  ReweightMagHeading(o, yaw_input, &r);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
     // smoother of step 2 keeps the drive fit's).
@@ -341,6 +454,11 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 }
 
 }  // namespace
+
+double MagHeadingWhitenedRms(const JointSmootherResult& joint,
+                             const JointSmootherOptions& options) {
+  return joint.mag_heading_scatter_rad / MagHeadingSigma(options);
+}
 
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
                                    const OptimiseSettings& o) {

@@ -55,6 +55,17 @@ struct OptimiseSettings {
   // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
   // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
   double max_keyframe_interval_s = 2.0;
+  // Magnetic heading re-weighting (docs/solvers.md, "Magnetometer re-weighting"): after the
+  // joint solve with GPS, when the magnetic heading residuals' whitened RMS s / sigma_m (s the
+  // JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag)) exceeds
+  // mag_reweight_threshold, q_m is raised to s sqrt(dt_mag) and the joint smoother re-solved
+  // (warm-started), until the whitened RMS is within 10 % of 1 or after mag_reweight_passes
+  // re-solves; the yaw smoother is then re-solved with the same density, and a warning
+  // "mag-heading-reweighted" says by how much. A calibration that does not belong to the drive
+  // (another car's circles) then no longer outweighs the GPS course and the gyro.
+  bool mag_reweight = true;
+  double mag_reweight_threshold = 3.0;
+  int mag_reweight_passes = 4;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
@@ -98,6 +109,24 @@ struct OptimiseResult {
   bool mag_from_drive = false;
   MagCalibration2d mag_drive_fit;
   int keyframe_stride = 0;  // the stride used (KeyframeStride)
+  // The yaw smoother's options as solved (the re-weighted heading density included).
+  YawSmootherOptions yaw_options;
+  // What the magnetic heading re-weighting did (OptimiseSettings::mag_reweight): the whitened
+  // RMS of the joint smoother's magnetic heading residuals and their sigma per factor at the
+  // first solve and at the last, and the re-solves made (0: not triggered).
+  struct MagReweight {
+    int passes = 0;
+    double whitened_rms_before = kNaN;
+    double whitened_rms_after = kNaN;
+    double sigma_before_rad = kNaN;
+    double sigma_after_rad = kNaN;
+    // Keyframes of a solve that drove backwards faster than 2 m/s, moved to the forward branch
+    // (v, psi) -> (-v, psi + pi) of the motion model's symmetry because that solve's cost was
+    // lower (a start from a wrong magnetic heading can end on the reversed branch).
+    std::size_t flipped_keyframes = 0;
+  } mag_reweight;
+  // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
+  std::vector<Warning> warnings;
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
@@ -124,6 +153,11 @@ int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 // q = RMS(dx) sqrt(dt) / 2 [unit sqrt(s)]. At 40 Hz it stays below the VN-100's noise (no
 // change); on a 1 Hz log the samples are a second apart and q is 10-50 times the sensor's.
 double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
+
+// Whitened RMS of the joint smoother's magnetic heading residuals: s / sigma_m with s its
+// mag_heading_scatter_rad and sigma_m = q_m / sqrt(dt_mag) of the options it was solved with
+// (about 1 where the density fits the magnetometer; NaN without magnetometer factors).
+double MagHeadingWhitenedRms(const JointSmootherResult& joint, const JointSmootherOptions& options);
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,

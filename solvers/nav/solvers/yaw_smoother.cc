@@ -9,6 +9,7 @@
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
+#include "nav/solvers/initial_yaw.h"
 #include "nav/solvers/priors.h"
 #include "nav/solvers/yaw_smoother_factors.h"
 
@@ -54,40 +55,32 @@ YawSmootherResult SmoothYaw(const YawSmootherInput& input, const YawSmootherOpti
   result.yaw_enu_rad.assign(count, 0.0);
   result.gyro_bias_radps.assign(count, 0.0);
 
-  // Initial yaw of the first keyframe: the first magnetic yaw (or 0).
-  double start = 0.0;
-  for (double yaw : input.mag_yaw_enu_rad) {
-    if (std::isfinite(yaw)) {
-      start = yaw + options.heading_offset_rad;
-      break;
+  // Preintegration G_i = sum w_k dt_k over each interval T_i, and the initial guess: a
+  // complementary filter of the gyro and the magnetic yaw (InitialYawGuess: an absolute reference
+  // a few degrees off, so no gyro-drift-sized error puts a state on the wrong 2 pi branch, nor a
+  // magnetic disturbance burst a 2 pi winding into the guess).
+  std::vector<double> rate_sum(count - 1, 0.0), interval(count - 1, 0.0), mag_at(count);
+  for (std::size_t i = 0; i + 1 < count; ++i) {
+    for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
+      rate_sum[i] += input.gyro_z_radps[k] * (input.time_s[k + 1] - input.time_s[k]);
     }
+    interval[i] = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
   }
-  result.yaw_enu_rad[0] = NormalizeAngle(start);
+  for (std::size_t i = 0; i < count; ++i) mag_at[i] = input.mag_yaw_enu_rad[keyframes[i]];
+  result.yaw_enu_rad = InitialYawGuess(mag_at, rate_sum, interval, options.heading_offset_rad);
 
   ceres::Problem problem;
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
   for (std::size_t i = 0; i + 1 < count; ++i) {
-    double rate_sum = 0.0;  // G_i = sum w_k dt_k
-    for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
-      rate_sum += input.gyro_z_radps[k] * (input.time_s[k + 1] - input.time_s[k]);
-    }
-    const double interval = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
     problem.AddResidualBlock(
-        GyroYawResidual::Create(
-            rate_sum, interval,
-            RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise")),
+        GyroYawResidual::Create(rate_sum[i], interval[i],
+                                RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz,
+                                                interval[i], "gyro noise")),
         nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i]);
     problem.AddResidualBlock(
-        BiasWalkResidual::Create(
-            RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, interval, "gyro bias walk")),
+        BiasWalkResidual::Create(RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz,
+                                                 interval[i], "gyro bias walk")),
         nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
-    // Initial guess: the magnetic yaw where there is one (an absolute reference a few degrees
-    // off, so no gyro-drift-sized error can put a state on the wrong 2 pi branch), else the
-    // gyro integrated from the previous state.
-    const double mag_yaw = input.mag_yaw_enu_rad[keyframes[i + 1]];
-    result.yaw_enu_rad[i + 1] =
-        NormalizeAngle(std::isfinite(mag_yaw) ? mag_yaw + options.heading_offset_rad
-                                              : result.yaw_enu_rad[i] + rate_sum);
   }
   for (std::size_t i = 0; i < count; ++i) {
     const double mag_yaw = input.mag_yaw_enu_rad[keyframes[i]];
