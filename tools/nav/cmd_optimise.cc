@@ -81,7 +81,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   const Drive drive = LoadDrive(options.drive_files, load);
   const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
                                                 : solvers::RunOptimisePipeline(drive, o);
-  for (const Warning& w : r.warnings) std::cerr << "warning " << w.code << ": " << w.message << "\n";
+  for (const Warning& w : r.warnings)
+    std::cerr << "warning " << w.code << ": " << w.message << "\n";
 
   // 1. Magnetometer calibration, with the closed-form initial guess side by side.
   const auto& mag = r.mag;
@@ -250,6 +251,8 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "whitened RMS of the magnetic heading residuals above which it is re-weighted")(
       "mag-reweight-passes", Default(&s.mag_reweight_passes),
       "most joint-smoother re-solves of the re-weighting")(
+      "mag-reweight-correlation", Default(&s.mag_reweight_correlation),
+      "inflate the re-weighted sigma for the residuals' lag-one correlation [bool]")(
       "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(

@@ -227,6 +227,17 @@ void FinishMagCalibration(const JointSmootherOptions& options, const MagCalibrat
   }
 }
 
+// Lag-one autocorrelation sum x_k x_{k+1} / sum x_k^2 of a zero-median series (NaN: fewer than 3
+// samples or all zero).
+double Lag1Correlation(const std::vector<double>& x) {
+  double lagged = 0.0, square = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    square += x[k] * x[k];
+    if (k + 1 < x.size()) lagged += x[k] * x[k + 1];
+  }
+  return x.size() >= 3 && square > 0.0 ? lagged / square : std::numeric_limits<double>::quiet_NaN();
+}
+
 JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherOptions& options,
                            const JointSmootherResult* start) {
   CheckInput(input, options);
@@ -678,6 +689,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     const double median = signal::Median(mag_residual);
     for (double& r : mag_residual) r -= median;
     result.mag_heading_scatter_rad = signal::Rms(mag_residual);
+    result.mag_heading_lag1_correlation = Lag1Correlation(mag_residual);
   }
   return result;
 }

@@ -219,6 +219,11 @@ struct JointSmootherResult {
   // scale: the slow excursions of a poor calibration (15 deg on ramirez-adr) are what matter
   // once GPS is gone, and a median absolute deviation ignores them (0.2 deg there).
   double mag_heading_scatter_rad = std::numeric_limits<double>::quiet_NaN();
+  // Lag-one autocorrelation of those residuals (consecutive keyframes with a magnetometer
+  // heading; NaN with fewer than 3): near 0 for white magnetometer noise, near 1 for the slow,
+  // heading-dependent errors of a calibration that does not fit (OptimiseSettings::
+  // mag_reweight_correlation).
+  double mag_heading_lag1_correlation = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
   // Use it to compare with GPS fixes; PositionAt for truth at the same instant.

@@ -330,13 +330,24 @@ JointSmootherResult SolveForward(const JointSmootherInput& input,
   return forward;
 }
 
-// The magnetic heading re-weighting (OptimiseSettings::mag_reweight): while the whitened RMS
-// s / sigma_m of the joint smoother's magnetic heading residuals is above the threshold (first
-// solve) or not within 10 % of 1 (re-solves), sigma_m := s, i.e. q_m := s sqrt(dt_mag), never
-// below the configured density, and the joint smoother is re-solved from the previous solution.
-// s is measured against the GPS-aided heading (the RMS about the median of
-// wrap(psi_i - psi_mag - h)), so this is a fixed-point (maximum-likelihood) estimate of the
-// magnetometer's noise; the yaw smoother, which has no GPS, takes the final density.
+// sigma_m for residuals of scatter s and lag-one correlation rho: s sqrt((1 + rho) / (1 - rho)),
+// rho clamped to [0, 0.9] (at most 4.4 s). For AR(1) errors the mean of N residuals has the
+// variance s^2 (1 + rho) / ((1 - rho) N): N independent factors of this sigma carry as much
+// information about the heading as the correlated ones really do.
+double CorrelatedSigma(double scatter_rad, double rho) {
+  const double r = std::isfinite(rho) ? std::clamp(rho, 0.0, 0.9) : 0.0;
+  return scatter_rad * std::sqrt((1.0 + r) / (1.0 - r));
+}
+
+// The magnetic heading re-weighting (OptimiseSettings::mag_reweight). When the whitened RMS
+// s / sigma_m of the joint smoother's magnetic heading residuals is above the threshold, sigma_m
+// := CorrelatedSigma(s, rho) (with mag_reweight_correlation, else s), i.e. q_m := sigma_m
+// sqrt(dt_mag), never below the configured density, and the joint smoother is re-solved from
+// the previous solution (SolveForward); again with the new s and rho until sigma_m changes by
+// less than 10 % or after mag_reweight_passes re-solves. s is the RMS about the median of
+// wrap(psi_i - psi_mag - h), measured against the GPS-aided heading: a fixed-point estimate of
+// the magnetometer's noise. The yaw smoother, which has no GPS (the magnetometer is its only
+// absolute heading), is re-solved with the final s as its sigma, not inflated.
 void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_input,
                         OptimiseResult* r) {
   JointSmootherOptions& options = r->joint_options;
@@ -349,27 +360,37 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
       !(w.whitened_rms_before > o.mag_reweight_threshold)) {
     return;
   }
-  const double configured = options.mag_heading_noise_density_rad_per_sqrt_hz;
-  while (w.passes < o.mag_reweight_passes && !(std::fabs(w.whitened_rms_after - 1.0) < 0.1)) {
-    options.mag_heading_noise_density_rad_per_sqrt_hz = std::max(
-        configured, r->joint.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s));
+  const double root_dt = std::sqrt(options.mag_sample_interval_s);
+  for (; w.passes < o.mag_reweight_passes; ++w.passes) {
+    const double rho = o.mag_reweight_correlation ? r->joint.mag_heading_lag1_correlation : 0.0;
+    const double sigma =
+        std::max(w.sigma_before_rad, CorrelatedSigma(r->joint.mag_heading_scatter_rad, rho));
+    if (w.passes > 0 && std::fabs(sigma / w.sigma_after_rad - 1.0) < 0.1) break;
+    options.mag_heading_noise_density_rad_per_sqrt_hz = sigma * root_dt;
     r->joint = SolveForward(r->JointInput(), options, r->joint, &w.flipped_keyframes);
-    ++w.passes;
-    w.whitened_rms_after = MagHeadingWhitenedRms(r->joint, options);
-    w.sigma_after_rad = MagHeadingSigma(options);
+    w.sigma_after_rad = sigma;
   }
+  w.whitened_rms_after = MagHeadingWhitenedRms(r->joint, options);
+  w.correlation = r->joint.mag_heading_lag1_correlation;
   r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz =
       std::max(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
-               options.mag_heading_noise_density_rad_per_sqrt_hz);
+               r->joint.mag_heading_scatter_rad * root_dt);
   r->yaw = SmoothYaw(yaw_input, r->yaw_options);
   constexpr double kDeg = 180.0 / M_PI;
   std::string message =
-      "magnetic heading factors (joint smoother, yaw smoother) down-weighted: whitened RMS " +
+      "magnetic heading factors down-weighted (the residuals' scatter against the GPS-aided "
+      "heading; is the magnetometer calibration from this car and mounting?): joint smoother "
+      "whitened RMS " +
       Fixed(w.whitened_rms_before, 1) + " at sigma " + Fixed(w.sigma_before_rad * kDeg, 2) +
       " deg per factor, " + Fixed(w.whitened_rms_after, 2) + " at sigma " +
       Fixed(w.sigma_after_rad * kDeg, 2) + " deg after " + std::to_string(w.passes) +
-      " re-solve(s) (the residuals' scatter against the GPS-aided heading; is the magnetometer "
-      "calibration from this car and mounting?)";
+      " re-solve(s) (residual scatter " + Fixed(r->joint.mag_heading_scatter_rad * kDeg, 2) +
+      " deg, lag-one correlation " + Fixed(w.correlation, 2) + "); yaw smoother sigma " +
+      Fixed(SampleSigma(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
+                        r->yaw_options.mag_sample_interval_s, "magnetic heading noise density") *
+                kDeg,
+            2) +
+      " deg";
   if (w.flipped_keyframes > 0) {
     message += "; " + std::to_string(w.flipped_keyframes) +
                " keyframes solved as driving backwards at speed moved to the forward branch";

@@ -58,14 +58,17 @@ struct OptimiseSettings {
   // Magnetic heading re-weighting (docs/solvers.md, "Magnetometer re-weighting"): after the
   // joint solve with GPS, when the magnetic heading residuals' whitened RMS s / sigma_m (s the
   // JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag)) exceeds
-  // mag_reweight_threshold, q_m is raised to s sqrt(dt_mag) and the joint smoother re-solved
-  // (warm-started), until the whitened RMS is within 10 % of 1 or after mag_reweight_passes
-  // re-solves; the yaw smoother is then re-solved with the same density, and a warning
-  // "mag-heading-reweighted" says by how much. A calibration that does not belong to the drive
-  // (another car's circles) then no longer outweighs the GPS course and the gyro.
+  // mag_reweight_threshold, sigma_m is raised to s (inflated for the residuals' correlation,
+  // below) and the joint smoother re-solved (warm-started), until sigma_m settles within 10 % or
+  // after mag_reweight_passes re-solves; the yaw smoother is then re-solved with sigma_m = s, and
+  // a warning "mag-heading-reweighted" says by how much. A calibration that does not belong to
+  // the drive (another car's circles) then no longer outweighs the GPS course and the gyro.
   bool mag_reweight = true;
   double mag_reweight_threshold = 3.0;
   int mag_reweight_passes = 4;
+  // The joint smoother's sigma inflated for the residuals' lag-one correlation rho:
+  // s sqrt((1 + rho) / (1 - rho)) (a wrong calibration's errors are slow, not white).
+  bool mag_reweight_correlation = true;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
@@ -124,6 +127,7 @@ struct OptimiseResult {
     // (v, psi) -> (-v, psi + pi) of the motion model's symmetry because that solve's cost was
     // lower (a start from a wrong magnetic heading can end on the reversed branch).
     std::size_t flipped_keyframes = 0;
+    double correlation = kNaN;  // lag-one correlation of the residuals at the last solve
   } mag_reweight;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
