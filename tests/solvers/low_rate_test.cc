@@ -163,6 +163,11 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   // The 1 Hz gyro's rectangle-rule error is far above the VN-100's noise density.
   EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
             10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
+  // Its magnetometer scatters 15 deg about the GPS-aided heading, far above 0.34 deg per factor:
+  // re-weighted (docs/solvers.md, "Magnetometer re-weighting").
+  EXPECT_GT(o.mag_reweight.passes, 0);
+  EXPECT_GT(o.mag_reweight.whitened_rms_before, 10.0);
+  EXPECT_GT(o.mag_reweight.sigma_after_rad, 5.0 * M_PI / 180.0);
   // Heading 6, speed 3, magnetometer 2, dead reckoning 7 (10, 30, 60, 120, 300 s and the final
   // error in m and %: the 1257 s drive has them all).
   ExpectAtLeastAsGoodAsClosedForm(table, "ramirez", 18);
@@ -175,6 +180,7 @@ TEST(LowRate, PatelCirclesAtLeastAsGoodAsClosedForm) {
   OptimiseResult o;
   const ComparisonTable table = Compare(drive, drive, &o);
   EXPECT_EQ(o.keyframe_stride, 8);
+  EXPECT_EQ(o.mag_reweight.passes, 0);  // a matched calibration at 40 Hz
   // 155 s of circles: dead reckoning at 10, 30, 60 s and the final error (m, %).
   ExpectAtLeastAsGoodAsClosedForm(table, "patel", 16);
 }
@@ -186,6 +192,7 @@ TEST(LowRate, AmpomahCirclesAtLeastAsGoodAsClosedForm) {
   ASSERT_EQ(drive.imu.size(), 6982u);  // MANIFEST: 6982 rows at 40 Hz
   OptimiseResult o;
   const ComparisonTable table = Compare(drive, drive, &o);
+  EXPECT_EQ(o.mag_reweight.passes, 0);
   ExpectAtLeastAsGoodAsClosedForm(table, "ampomah", 16);
 }
 
