@@ -1,7 +1,6 @@
 #include "nav/solvers/joint_smoother.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -10,6 +9,7 @@
 
 #include <ceres/covariance.h>
 #include <ceres/crs_matrix.h>
+#include <ceres/manifold.h>
 #include <ceres/problem.h>
 
 #include "nav/core/error.h"
@@ -81,14 +81,14 @@ std::size_t IntervalOf(const std::vector<double>& times, double t) {
   return static_cast<std::size_t>(it - times.begin()) - 1;
 }
 
-// Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the positions (the
-// 2x2 top-left of the given state blocks' marginals). Returns "" on success, else a message naming
+// Marginal covariances (SPARSE_QR on the Jacobian) of the global blocks and of the given position
+// blocks (2x2; zero for a held position). Returns "" on success, else a message naming
 // the globals without information (a Jacobian column of zero norm) or, when each has some, saying
 // that they are not separable.
 std::string ComputeCovariances(ceres::Problem* problem, int threads,
                                const std::vector<const double*>& globals,
                                const std::vector<std::string>& names,
-                               const std::vector<const double*>& states,
+                               const std::vector<const double*>& positions,
                                std::vector<Eigen::MatrixXd>* global_covariance,
                                std::vector<Eigen::Matrix2d>* position_covariance) {
   ceres::Covariance::Options covariance_options;
@@ -97,7 +97,11 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
   ceres::Covariance covariance(covariance_options);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (const double* block : globals) pairs.emplace_back(block, block);
-  for (const double* block : states) pairs.emplace_back(block, block);
+  for (const double* block : positions) {
+    if (!problem->IsParameterBlockConstant(const_cast<double*>(block))) {
+      pairs.emplace_back(block, block);
+    }
+  }
   if (covariance.Compute(pairs, problem)) {
     for (const double* block : globals) {
       const int size = problem->ParameterBlockTangentSize(block);
@@ -105,18 +109,13 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
       covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
       global_covariance->push_back(c);
     }
-    // In the tangent space (the state manifold's Plus is the identity on the free coordinates,
-    // so it is the ambient covariance of those). A state with held coordinates holds its position
-    // (position is held whenever anything is: no GPS), whose covariance is then zero.
-    for (const double* block : states) {
-      const int size = problem->ParameterBlockTangentSize(block);
-      if (size != kStateSize) {
-        position_covariance->push_back(Eigen::Matrix2d::Zero());
-        continue;
+    // The positions have no manifold (tangent = ambient); a held one (no GPS) has none.
+    for (const double* block : positions) {
+      Eigen::Matrix2d c = Eigen::Matrix2d::Zero();
+      if (!problem->IsParameterBlockConstant(const_cast<double*>(block))) {
+        covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
       }
-      Eigen::Matrix<double, kStateSize, kStateSize, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlockInTangentSpace(block, block, c.data());
-      position_covariance->push_back(c.block<2, 2>(kStatePosition, kStatePosition));
+      position_covariance->push_back(c);
     }
     return "";
   }
@@ -344,12 +343,13 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   auto shared = [](ceres::LossFunction* loss) -> ceres::LossFunction* {
     return loss ? new ceres::ScaledLoss(loss, 1.0, ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
   };
-  // One state block x_i = [E, N, yaw, v, b_g, b_a] per keyframe (joint_state_factors.h), from
-  // the initial guess.
+  // Per keyframe a position block p_i = [E, N] and a state block x_i = [yaw, v, b_g, b_a]
+  // (joint_state_factors.h), from the initial guess.
+  std::vector<Eigen::Vector2d> positions = result.position_enu_m;
   std::vector<JointState> states(count);
   for (std::size_t i = 0; i < count; ++i) {
-    states[i] << result.position_enu_m[i], result.yaw_enu_rad[i], result.speed_mps[i],
-        result.gyro_bias_radps[i], result.accel_bias_mps2[i];
+    states[i] << result.yaw_enu_rad[i], result.speed_mps[i], result.gyro_bias_radps[i],
+        result.accel_bias_mps2[i];
   }
   const double g = options.gravity_mps2;
   for (std::size_t i = 0; i + 1 < count; ++i) {
@@ -361,7 +361,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
               RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, t, "gyro noise")},
              {RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")},
              {RandomWalkSigma(options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
-        nullptr, states[i].data(), states[i + 1].data());
+        nullptr, positions[i].data(), positions[i + 1].data(), states[i].data(),
+        states[i + 1].data());
     const ForwardAccelResidual forward{
         accel_sum[i],
         rate_sum[i],
@@ -440,12 +441,13 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     const double w = (fix.time_s - result.keyframe_time_s[i]) / interval[i];
     const double sigma = options.gps_sigma_m * fix.hdop;
     if (options.estimate_gps_delay) {
-      problem.AddResidualBlock(GpsDelayOnStates::Create({w, interval[i], fix.enu_m, sigma}),
-                               shared(gps_loss.get()), states[i].data(), states[i + 1].data(),
+      problem.AddResidualBlock(GpsPositionDelayResidual::Create(w, interval[i], fix.enu_m, sigma),
+                               shared(gps_loss.get()), positions[i].data(), positions[i + 1].data(),
                                &delay_s);
     } else {
-      problem.AddResidualBlock(GpsOnStates::Create({w, fix.enu_m, sigma}), shared(gps_loss.get()),
-                               states[i].data(), states[i + 1].data());
+      problem.AddResidualBlock(GpsPositionResidual::Create(w, fix.enu_m, sigma),
+                               shared(gps_loss.get()), positions[i].data(),
+                               positions[i + 1].data());
     }
     ++result.gps_factors;
   }
@@ -484,17 +486,16 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
   }
-  // Without GPS the position origin is not observable, nor, without the magnetometer either, the
-  // initial yaw: x_0's manifold holds them. One manifold shared by the other states (the problem
-  // deletes each once).
-  std::array<bool, kStateSize> held0{};
-  held0[kStatePosition] = held0[kStatePosition + 1] = result.gps_factors == 0;
-  held0[kStateYaw] = result.mag_factors == 0 && result.gps_factors == 0;
-  problem.SetManifold(states[0].data(), new JointStateManifold(held0));
-  ceres::Manifold* const state_manifold = new JointStateManifold();
-  for (std::size_t i = 0; i < count; ++i) {
-    if (i > 0) problem.SetManifold(states[i].data(), state_manifold);
-    if (!tilt_on) problem.SetParameterBlockConstant(tilt[i].data());
+  // Without GPS the position origin is not observable (p_0 held), nor, without the magnetometer
+  // either, the initial yaw (held by x_0's manifold).
+  const bool position0_held = result.gps_factors == 0;
+  const bool yaw0_held = result.mag_factors == 0 && result.gps_factors == 0;
+  if (position0_held) problem.SetParameterBlockConstant(positions[0].data());
+  if (yaw0_held) {
+    problem.SetManifold(states[0].data(), new ceres::SubsetManifold(kStateSize, {kStateYaw}));
+  }
+  for (std::size_t i = 0; i < count && !tilt_on; ++i) {
+    problem.SetParameterBlockConstant(tilt[i].data());
   }
   if (result.mag_factors > 0) {
     problem.SetManifold(&result.heading_offset_rad, AngleManifold::Create());
@@ -525,12 +526,10 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       std::copy(values.begin(), values.end(), block);
     };
     for (std::size_t i = 0; i < count; ++i) {
-      JointState x;
-      x << start->position_enu_m[i], start->yaw_enu_rad[i], start->speed_mps[i],
-          start->gyro_bias_radps[i], start->accel_bias_mps2[i];
-      for (int c = 0; c < kStateSize; ++c) {
-        if (i > 0 || !held0[static_cast<std::size_t>(c)]) states[i](c) = x(c);
-      }
+      if (i > 0 || !position0_held) positions[i] = start->position_enu_m[i];
+      if (i > 0 || !yaw0_held) states[i](kStateYaw) = start->yaw_enu_rad[i];
+      states[i].tail<kStateSize - 1>() << start->speed_mps[i], start->gyro_bias_radps[i],
+          start->accel_bias_mps2[i];
       if (i < start->pitch_rad.size()) {
         set_free(tilt[i].data(), {start->pitch_rad[i], start->roll_rad[i]});
       }
@@ -556,8 +555,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   }
 
   for (std::size_t i = 0; i < count; ++i) {
-    result.position_enu_m[i] = states[i].segment<2>(kStatePosition);
-    result.yaw_enu_rad[i] = states[i](kStateYaw);
+    result.position_enu_m[i] = positions[i];
+    result.yaw_enu_rad[i] = NormalizeAngle(states[i](kStateYaw));
     result.speed_mps[i] = states[i](kStateSpeed);
     result.gyro_bias_radps[i] = states[i](kStateGyroBias);
     result.accel_bias_mps2[i] = states[i](kStateAccelBias);
@@ -630,7 +629,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
                                    (count + max_blocks - 1) / max_blocks);
       for (std::size_t i = 0; i < count; i += stride) {
         result.covariance_keyframes.push_back(i);
-        position_blocks.push_back(states[i].data());
+        position_blocks.push_back(positions[i].data());
       }
     }
     std::vector<std::string> global_names;

@@ -1,14 +1,10 @@
-// The joint smoother's per-keyframe state block x = [E, N, yaw, v, b_g, b_a] (one Ceres
-// parameter block per keyframe instead of five), its manifold, and adapters that wire the
+// The joint smoother's per-keyframe blocks, a position p = [E, N] and a state x = [yaw, v, b_g,
+// b_a] (two Ceres parameter blocks per keyframe instead of five), and adapters that wire the
 // existing cost functors (joint_smoother_factors.h, yaw_smoother_factors.h, accel_bias_factors.h,
 // priors.h) to the state blocks by forwarding pointers into them. The maths is the functors'.
 #pragma once
 
-#include <array>
-#include <vector>
-
 #include <ceres/autodiff_cost_function.h>
-#include <ceres/manifold.h>
 #include <Eigen/Core>
 
 #include "nav/solvers/accel_bias_factors.h"
@@ -18,49 +14,33 @@
 
 namespace nav::solvers {
 
-// Offsets of the components in a state block.
-constexpr int kStateSize = 6;
-constexpr int kStatePosition = 0;   // E, N [m]
-constexpr int kStateYaw = 2;        // ENU yaw [rad]
-constexpr int kStateSpeed = 3;      // forward speed [m/s]
-constexpr int kStateGyroBias = 4;   // gyro z bias [rad/s]
-constexpr int kStateAccelBias = 5;  // forward accelerometer bias [m/s^2]
+// Offsets of the components in a state block x = [yaw, v, b_g, b_a]; the position p = [E, N] [m]
+// is its own 2-double block (so that its marginal covariance is a 2x2 block of its own).
+constexpr int kStateSize = 4;
+constexpr int kStateYaw = 0;        // ENU yaw [rad]
+constexpr int kStateSpeed = 1;      // forward speed [m/s]
+constexpr int kStateGyroBias = 2;   // gyro z bias [rad/s]
+constexpr int kStateAccelBias = 3;  // forward accelerometer bias [m/s^2]
 using JointState = Eigen::Matrix<double, kStateSize, 1>;
 
-// Euclidean on the state with the yaw wrapped to (-pi, pi] in Plus and Minus (as AngleManifold),
-// and the coordinates marked held left out of the tangent space (held at their value):
-//   Plus(x, d)_c = x_c + d_{t(c)} for free c (yaw wrapped), x_c for held c; PlusJacobian is the
-//   6 x k selection matrix of the k free coordinates, MinusJacobian its transpose.
-class JointStateManifold final : public ceres::Manifold {
- public:
-  explicit JointStateManifold(const std::array<bool, kStateSize>& held = {});
-  int AmbientSize() const override { return kStateSize; }
-  int TangentSize() const override { return static_cast<int>(free_.size()); }
-  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
-  bool PlusJacobian(const double* x, double* jacobian) const override;
-  bool RightMultiplyByPlusJacobian(const double* x, int num_rows, const double* ambient_matrix,
-                                   double* tangent_matrix) const override;
-  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
-  bool MinusJacobian(const double* x, double* jacobian) const override;
+// No manifold on the states: every factor on the yaw is 2 pi-periodic in it (NormalizeAngle of
+// its differences, cos / sin), so the yaw may leave (-pi, pi] during the solve and is wrapped
+// afterwards, and Ceres does not lift every Jacobian through a Plus Jacobian.
 
- private:
-  std::vector<int> free_;  // the free coordinates, in order
-};
-
-// Between consecutive states i, j: the planar motion (PlanarMotionResidual, 2 rows), the gyro yaw
-// increment (GyroYawResidual, 1 row) and the gyro and accelerometer bias random walks
-// (BiasWalkResidual, 2 rows), all without loss: r = [r_motion; r_gyro; r_bg; r_ba].
+// Between consecutive keyframes i, j: the planar motion (PlanarMotionResidual, 2 rows), the gyro
+// yaw increment (GyroYawResidual, 1 row) and the gyro and accelerometer bias random walks
+// (BiasWalkResidual, 2 rows), all without loss: r = [r_motion; r_gyro; r_bg; r_ba], on
+// (p_i, p_j, x_i, x_j).
 struct IntervalOnStates {
   template <typename T>
-  bool operator()(const T* xi, const T* xj, T* r) const {
-    return motion(xi + kStatePosition, xj + kStatePosition, xi + kStateYaw, xj + kStateYaw,
-                  xi + kStateSpeed, xj + kStateSpeed, r) &&
+  bool operator()(const T* pi, const T* pj, const T* xi, const T* xj, T* r) const {
+    return motion(pi, pj, xi + kStateYaw, xj + kStateYaw, xi + kStateSpeed, xj + kStateSpeed, r) &&
            gyro(xi + kStateYaw, xj + kStateYaw, xi + kStateGyroBias, r + 2) &&
            gyro_bias_walk(xi + kStateGyroBias, xj + kStateGyroBias, r + 3) &&
            accel_bias_walk(xi + kStateAccelBias, xj + kStateAccelBias, r + 4);
   }
   static ceres::CostFunction* Create(const IntervalOnStates& f) {
-    return new ceres::AutoDiffCostFunction<IntervalOnStates, 5, kStateSize, kStateSize>(
+    return new ceres::AutoDiffCostFunction<IntervalOnStates, 5, 2, 2, kStateSize, kStateSize>(
         new IntervalOnStates(f));
   }
   PlanarMotionResidual motion;
@@ -102,32 +82,6 @@ struct AccelerometersOnStates {
   }
   ForwardAccelOnStates forward;
   JointLateralAccelResidual lateral;
-};
-
-// GpsPositionResidual on the positions of (x_i, x_j).
-struct GpsOnStates {
-  template <typename T>
-  bool operator()(const T* xi, const T* xj, T* r) const {
-    return f(xi + kStatePosition, xj + kStatePosition, r);
-  }
-  static ceres::CostFunction* Create(const GpsPositionResidual& f) {
-    return new ceres::AutoDiffCostFunction<GpsOnStates, 2, kStateSize, kStateSize>(
-        new GpsOnStates{f});
-  }
-  GpsPositionResidual f;
-};
-
-// GpsPositionDelayResidual on the positions of (x_i, x_j) and the delay.
-struct GpsDelayOnStates {
-  template <typename T>
-  bool operator()(const T* xi, const T* xj, const T* delay, T* r) const {
-    return f(xi + kStatePosition, xj + kStatePosition, delay, r);
-  }
-  static ceres::CostFunction* Create(const GpsPositionDelayResidual& f) {
-    return new ceres::AutoDiffCostFunction<GpsDelayOnStates, 2, kStateSize, kStateSize, 1>(
-        new GpsDelayOnStates{f});
-  }
-  GpsPositionDelayResidual f;
 };
 
 // MagHeadingResidualTilted on (x_i's yaw, offset, tilt, mount, gain).
