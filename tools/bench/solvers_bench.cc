@@ -14,9 +14,14 @@
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/solver_settings.h"
 #include "nav/solvers/yaw_smoother.h"
 
 namespace {
+
+// The allocator policy `nav` sets at its start (tools/nav/main.cc), for every benchmark of this
+// executable (set before main, so before any benchmark allocates).
+[[maybe_unused]] const bool kHeapPolicy = (nav::solvers::KeepLargeBuffersInTheHeap(), true);
 
 // n samples of circles (30 s per turn at 40 Hz, rolled by tilt_rad sin(0.05 k)) with a skewed
 // soft iron, hard iron and magnetometer noise: raw = D b + c + noise.

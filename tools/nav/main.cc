@@ -6,6 +6,7 @@
 
 #include "command.h"
 #include "nav/core/error.h"
+#include "nav/solvers/solver_settings.h"
 
 namespace {
 
@@ -23,6 +24,7 @@ void PrintHelp() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  nav::solvers::KeepLargeBuffersInTheHeap();  // before any allocation of a solve
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
       std::string(argv[1]) == "help") {
     PrintHelp();

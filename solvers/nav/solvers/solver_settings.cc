@@ -5,6 +5,10 @@
 
 #include "nav/core/error.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace nav::solvers {
 
 ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
@@ -66,6 +70,17 @@ double RandomWalkSigma(double density, double dt_s, const std::string& what) {
   RequirePositive(density, what);
   RequirePositive(dt_s, "interval for " + what);
   return density * std::sqrt(dt_s);
+}
+
+}  // namespace nav::solvers
+
+namespace nav::solvers {
+
+void KeepLargeBuffersInTheHeap() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_MAX, 0);              // no mmap per large block: the heap serves them
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);  // return the heap's free top to the kernel above 1 GiB
+#endif
 }
 
 }  // namespace nav::solvers

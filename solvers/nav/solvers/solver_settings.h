@@ -72,3 +72,17 @@ inline SolverSettings DenseSolverSettings() {
   return settings;
 }
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+// Process-wide allocator policy for large solves: call once at the start of main(), before
+// any thread. glibc serves every block above its mmap threshold (at most 32 MB) with a fresh
+// mmap and unmaps it on free, so a buffer that a solver allocates and frees once per
+// iteration comes back as new zeroed pages every time: CHOLMOD's transposed copy of J^T J
+// (about 120 MB per Ceres iteration at 4 hours of 40 Hz driving, 20 MB at 1 hour: only above
+// 32 MB) made the 4-hour joint smoother page-fault 7x as often as the 1-hour one for 4x the
+// data. With glibc this serves large blocks from the heap (M_MMAP_MAX 0) and keeps up to
+// 1 GiB of freed memory at its top (M_TRIM_THRESHOLD) instead of returning it to the kernel
+// at once; peak memory is unchanged. Elsewhere it does nothing. (docs/benchmarks.md,
+// "Session 4: joint smoother growth and covariances".)
+void KeepLargeBuffersInTheHeap();
+}  // namespace nav::solvers
