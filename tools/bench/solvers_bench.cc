@@ -194,17 +194,20 @@ void JointSmootherBench(benchmark::State& state, bool covariance) {
   options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
   options.gps_latency_s = 0.1;
   options.compute_covariance = covariance;
-  int iterations = 0;
-  double linear_s = 0.0;
+  ceres::Solver::Summary summary;
   for (auto _ : state) {
     const auto result = nav::solvers::SmoothDrive(input, options);
-    iterations = static_cast<int>(result.summary.iterations.size());
-    linear_s = result.summary.linear_solver_time_in_seconds;
+    summary = result.summary;
     benchmark::DoNotOptimize(result);
   }
+  // Ceres' split of its time (wall-clock seconds: equal to CPU on an idle machine).
   state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
-  state.counters["ceres_iterations"] = iterations;
-  state.counters["linear_solver_s"] = linear_s;
+  state.counters["ceres_iterations"] = static_cast<double>(summary.iterations.size());
+  state.counters["linear_solver_s"] = summary.linear_solver_time_in_seconds;
+  state.counters["jacobian_s"] = summary.jacobian_evaluation_time_in_seconds;
+  state.counters["residual_s"] = summary.residual_evaluation_time_in_seconds;
+  state.counters["preprocessor_s"] = summary.preprocessor_time_in_seconds;
+  state.counters["ceres_total_s"] = summary.total_time_in_seconds;
 }
 void BM_JointSmoother(benchmark::State& state) { JointSmootherBench(state, false); }
 void BM_JointSmootherCovariance(benchmark::State& state) { JointSmootherBench(state, true); }
