@@ -49,6 +49,7 @@
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
 #include "nav/solvers/yaw_smoother.h"
+#include "solver_counters.h"
 #include "sweep.h"
 
 namespace {
@@ -459,21 +460,6 @@ const SolverInputs& InputsOf(int size) {
 constexpr double kHeadingOffsetRad = 14.0 * M_PI / 180.0;  // declination -14 deg, as nav optimise
 constexpr int kKeyframeStride = 8;                         // nav optimise's default
 
-void SolverCounters(benchmark::State& state, const ceres::Solver::Summary& summary) {
-  state.counters["ceres_iterations"] = static_cast<double>(summary.iterations.size());
-  state.counters["jacobian_s"] = summary.jacobian_evaluation_time_in_seconds;
-  state.counters["residual_s"] = summary.residual_evaluation_time_in_seconds;
-  state.counters["linear_solver_s"] = summary.linear_solver_time_in_seconds;
-  state.counters["preprocessor_s"] = summary.preprocessor_time_in_seconds;
-  state.counters["ceres_total_s"] = summary.total_time_in_seconds;
-  if (summary.total_time_in_seconds > 0.0) {
-    state.counters["jacobian_share"] =
-        summary.jacobian_evaluation_time_in_seconds / summary.total_time_in_seconds;
-    state.counters["linear_solver_share"] =
-        summary.linear_solver_time_in_seconds / summary.total_time_in_seconds;
-  }
-}
-
 void BM_MagFit(benchmark::State& state, int size) {
   const SolverInputs& in = InputsOf(size);
   nav::solvers::MagCalibrationOptions options;
@@ -575,7 +561,7 @@ void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   }
   peak.Report(state);
   SetSize(state, size, in.t_s.size());
-  SolverCounters(state, summary);
+  nav::bench::SolverCounters(state, summary);
   state.counters["final_cost"] = summary.final_cost;
 }
 

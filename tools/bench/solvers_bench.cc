@@ -16,6 +16,7 @@
 #include "nav/solvers/mag_calibration.h"
 #include "nav/solvers/solver_settings.h"
 #include "nav/solvers/yaw_smoother.h"
+#include "solver_counters.h"
 
 namespace {
 
@@ -200,14 +201,8 @@ void JointSmootherBench(benchmark::State& state, bool covariance) {
     summary = result.summary;
     benchmark::DoNotOptimize(result);
   }
-  // Ceres' split of its time (wall-clock seconds: equal to CPU on an idle machine).
   state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
-  state.counters["ceres_iterations"] = static_cast<double>(summary.iterations.size());
-  state.counters["linear_solver_s"] = summary.linear_solver_time_in_seconds;
-  state.counters["jacobian_s"] = summary.jacobian_evaluation_time_in_seconds;
-  state.counters["residual_s"] = summary.residual_evaluation_time_in_seconds;
-  state.counters["preprocessor_s"] = summary.preprocessor_time_in_seconds;
-  state.counters["ceres_total_s"] = summary.total_time_in_seconds;
+  nav::bench::SolverCounters(state, summary);
 }
 void BM_JointSmoother(benchmark::State& state) { JointSmootherBench(state, false); }
 void BM_JointSmootherCovariance(benchmark::State& state) { JointSmootherBench(state, true); }
