@@ -14,9 +14,15 @@
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/solver_settings.h"
 #include "nav/solvers/yaw_smoother.h"
+#include "solver_counters.h"
 
 namespace {
+
+// The allocator policy `nav` sets at its start (tools/nav/main.cc), for every benchmark of this
+// executable (set before main, so before any benchmark allocates).
+[[maybe_unused]] const bool kHeapPolicy = (nav::solvers::KeepLargeBuffersInTheHeap(), true);
 
 // n samples of circles (30 s per turn at 40 Hz, rolled by tilt_rad sin(0.05 k)) with a skewed
 // soft iron, hard iron and magnetometer noise: raw = D b + c + noise.
@@ -189,17 +195,14 @@ void JointSmootherBench(benchmark::State& state, bool covariance) {
   options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
   options.gps_latency_s = 0.1;
   options.compute_covariance = covariance;
-  int iterations = 0;
-  double linear_s = 0.0;
+  ceres::Solver::Summary summary;
   for (auto _ : state) {
     const auto result = nav::solvers::SmoothDrive(input, options);
-    iterations = static_cast<int>(result.summary.iterations.size());
-    linear_s = result.summary.linear_solver_time_in_seconds;
+    summary = result.summary;
     benchmark::DoNotOptimize(result);
   }
   state.counters["imu_samples"] = static_cast<double>(input.time_s.size());
-  state.counters["ceres_iterations"] = iterations;
-  state.counters["linear_solver_s"] = linear_s;
+  nav::bench::SolverCounters(state, summary);
 }
 void BM_JointSmoother(benchmark::State& state) { JointSmootherBench(state, false); }
 void BM_JointSmootherCovariance(benchmark::State& state) { JointSmootherBench(state, true); }
