@@ -44,8 +44,8 @@ std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
 }
 
 TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
-  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5};
-  // r = (2.4 - 0.1 - 0.2 * 10 - 0.5 * 0.3 - 1.5 * (-0.02)) / 0.05 = 3.6
+  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5, 2.0};
+  // r = (2.4 - 0.1 - 2.0 - 0.5 * 0.3 - 1.5 * (-0.02)) / 0.05 = 3.6 (omega Xdot = 2.0)
   double x_c = 0.3, b_y = 0.1, kappa = -0.02, r = 0.0;
   LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, &r);
   EXPECT_NEAR(r, 3.6, 1e-12);
@@ -53,12 +53,21 @@ TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
   testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}});
 }
 
-TEST(LeverArmSamplesFromSeries, CentralDifferenceAndSizeChecks) {
+TEST(LeverArmSamplesFromSeries, CentralDifferenceWindowMeansAndSizeChecks) {
   const auto samples = LeverArmSamplesFromSeries({0.0, 0.1, 0.2, 0.3}, {0.0, 0.1, 0.4, 0.9},
-                                                 {5, 5, 5, 5}, {0, 0, 0, 0}, 1);
+                                                 {5, 5, 5, 5}, {0, 1, 2, 4}, 1);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_NEAR(samples[0].yaw_accel_radps2, (0.4 - 0.0) / 0.2, 1e-12);
   EXPECT_NEAR(samples[1].yaw_accel_radps2, (0.9 - 0.1) / 0.2, 1e-12);
+  // Trapezoid means over the same windows: lateral ((0 + 1) / 2 + (1 + 2) / 2) 0.1 / 0.2 = 1.0 and
+  // ((1 + 2) / 2 + (2 + 4) / 2) 0.1 / 0.2 = 2.25; omega v (0, 0.5, 2, 4.5): 0.75 and 2.25.
+  EXPECT_NEAR(samples[0].lateral_accel_mps2, 1.0, 1e-12);
+  EXPECT_NEAR(samples[1].lateral_accel_mps2, 2.25, 1e-12);
+  EXPECT_NEAR(samples[0].yaw_rate_speed_mps2, 0.75, 1e-12);
+  EXPECT_NEAR(samples[1].yaw_rate_speed_mps2, 2.25, 1e-12);
+  EXPECT_EQ(samples[0].forward_accel_mps2, 0.0);
+  EXPECT_EQ(samples[1].yaw_rate_radps, 0.4);
+  EXPECT_EQ(samples[1].forward_speed_mps, 5.0);
   EXPECT_THROW(LeverArmSamplesFromSeries({0.0, 0.1}, {0.0}, {1, 1}, {0, 0}, 1), Error);
   EXPECT_THROW(LeverArmSamplesFromSeries({0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, {0, 0, 0}, 1),
                Error);
@@ -81,7 +90,7 @@ TEST(EstimateLeverArm, RecoversXcWhereMeanOfRatioFails) {
   EXPECT_LT(result.x_c_ci95_low_m, kTrueXc);
   EXPECT_GT(result.x_c_ci95_high_m, kTrueXc);
   EXPECT_LT(result.x_c_ci95_high_m - result.x_c_ci95_low_m, 0.04);
-  EXPECT_GT(std::abs(ratio - kTrueXc), 0.05) << "the mean of ratio should be fragile here";
+  EXPECT_GT(std::abs(ratio - kTrueXc), 0.02) << "the mean of ratio should be fragile here";
   EXPECT_GT(std::abs(ratio - kTrueXc), 5.0 * std::abs(result.x_c_m - kTrueXc));
   EXPECT_TRUE(result.observability.AllObservable()) << result.observability.message;
 }

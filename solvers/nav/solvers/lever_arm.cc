@@ -22,6 +22,30 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
                                    std::vector<double>(time_s.size(), 0.0), half_window);
 }
 
+namespace {
+
+// Running trapezoid integral of x over t: I[0] = 0, I[i+1] = I[i] + (x[i] + x[i+1]) / 2 dt_i,
+// with the count of intervals touching a non-finite sample in bad[] (those add nothing).
+struct RunningIntegral {
+  RunningIntegral(const std::vector<double>& t, const std::vector<double>& x)
+      : sum(t.size(), 0.0), bad(t.size(), 0) {
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      const bool finite = std::isfinite(x[i]) && std::isfinite(x[i - 1]);
+      sum[i] = sum[i - 1] + (finite ? 0.5 * (x[i] + x[i - 1]) * (t[i] - t[i - 1]) : 0.0);
+      bad[i] = bad[i - 1] + (finite ? 0 : 1);
+    }
+  }
+  // Mean of x over [t[a], t[b]] (NaN when a non-finite sample is inside).
+  double Mean(const std::vector<double>& t, std::size_t a, std::size_t b) const {
+    if (bad[b] != bad[a]) return std::numeric_limits<double>::quiet_NaN();
+    return (sum[b] - sum[a]) / (t[b] - t[a]);
+  }
+  std::vector<double> sum;
+  std::vector<std::size_t> bad;
+};
+
+}  // namespace
+
 std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
                                                       const std::vector<double>& yaw_rate_radps,
                                                       const std::vector<double>& forward_speed_mps,
@@ -35,20 +59,31 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
         "lever arm: time, yaw rate, speed, lateral and forward accel series differ in length");
   }
   if (half_window < 1) throw Error("lever arm: derivative half window must be at least 1");
+  for (std::size_t k = 1; k < n; ++k) {
+    if (!(time_s[k] >= time_s[k - 1])) {
+      throw Error("lever arm: times must increase (sample " + std::to_string(k) + ")");
+    }
+  }
+  std::vector<double> turn(n);
+  for (std::size_t k = 0; k < n; ++k) turn[k] = yaw_rate_radps[k] * forward_speed_mps[k];
+  const RunningIntegral lateral(time_s, lateral_accel_mps2), forward(time_s, forward_accel_mps2),
+      centripetal(time_s, turn);
   std::vector<LeverArmSample> samples;
   const std::size_t h = static_cast<std::size_t>(half_window);
   for (std::size_t k = h; k + h < n; ++k) {
-    const double dt = time_s[k + h] - time_s[k - h];
-    if (!(dt > 0.0)) {
+    const std::size_t a = k - h, b = k + h;
+    if (!(time_s[b] > time_s[a])) {
       throw Error("lever arm: times must increase (sample " + std::to_string(k) + ")");
     }
     LeverArmSample sample;
     sample.yaw_rate_radps = yaw_rate_radps[k];
-    // omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h])
-    sample.yaw_accel_radps2 = (yaw_rate_radps[k + h] - yaw_rate_radps[k - h]) / dt;
+    // omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h]): the window mean of omegadot,
+    // so every other term is the window mean too (the same filter on both sides).
+    sample.yaw_accel_radps2 = (yaw_rate_radps[b] - yaw_rate_radps[a]) / (time_s[b] - time_s[a]);
     sample.forward_speed_mps = forward_speed_mps[k];
-    sample.lateral_accel_mps2 = lateral_accel_mps2[k];
-    sample.forward_accel_mps2 = forward_accel_mps2[k];
+    sample.lateral_accel_mps2 = lateral.Mean(time_s, a, b);
+    sample.forward_accel_mps2 = forward.Mean(time_s, a, b);
+    sample.yaw_rate_speed_mps2 = centripetal.Mean(time_s, a, b);
     samples.push_back(sample);
   }
   return samples;
@@ -56,7 +91,7 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
 
 double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample) {
   return sample.lateral_accel_mps2 - fit.b_y_mps2 - fit.kappa * sample.forward_accel_mps2 -
-         sample.yaw_rate_radps * sample.forward_speed_mps - sample.yaw_accel_radps2 * fit.x_c_m;
+         sample.yaw_rate_speed_mps2 - sample.yaw_accel_radps2 * fit.x_c_m;
 }
 
 namespace {
@@ -137,7 +172,7 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
     const bool finite =
         std::isfinite(sample.yaw_rate_radps) && std::isfinite(sample.yaw_accel_radps2) &&
         std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2) &&
-        std::isfinite(sample.forward_accel_mps2);
+        std::isfinite(sample.forward_accel_mps2) && std::isfinite(sample.yaw_rate_speed_mps2);
     if (!finite || std::abs(sample.forward_speed_mps) < options.min_speed_mps) continue;
     data_blocks.push_back(problem.AddResidualBlock(LateralAccelResidual::Create(sample, sigma),
                                                    loss.get(), &result.x_c_m, &result.b_y_mps2,
@@ -203,7 +238,7 @@ double LeverArmMeanOfRatio(const std::vector<LeverArmSample>& samples, double mi
   int count = 0;
   for (const auto& s : samples) {
     if (!(std::abs(s.yaw_accel_radps2) > min_abs_yaw_accel)) continue;
-    sum += (s.lateral_accel_mps2 - s.yaw_rate_radps * s.forward_speed_mps) / s.yaw_accel_radps2;
+    sum += (s.lateral_accel_mps2 - s.yaw_rate_speed_mps2) / s.yaw_accel_radps2;
     ++count;
   }
   return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();

@@ -30,11 +30,12 @@
 namespace nav::solvers {
 
 struct LeverArmSample {
-  double yaw_rate_radps = 0.0;      // omega
-  double yaw_accel_radps2 = 0.0;    // omegadot
-  double forward_speed_mps = 0.0;   // Xdot
-  double lateral_accel_mps2 = 0.0;  // y_obs
-  double forward_accel_mps2 = 0.0;  // x_obs (mounting-yaw coupling; 0: term unused)
+  double yaw_rate_radps = 0.0;       // omega
+  double yaw_accel_radps2 = 0.0;     // omegadot
+  double forward_speed_mps = 0.0;    // Xdot
+  double lateral_accel_mps2 = 0.0;   // y_obs
+  double forward_accel_mps2 = 0.0;   // x_obs (mounting-yaw coupling; 0: term unused)
+  double yaw_rate_speed_mps2 = 0.0;  // omega Xdot (the centripetal term)
 };
 
 // Samples from time series at one rate: omegadot by a central difference over +-half_window
@@ -59,8 +60,7 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
 struct LateralAccelResidual {
   template <typename T>
   bool operator()(const T* x_c, const T* b_y, const T* kappa, T* residual) const {
-    residual[0] = (T(sample.lateral_accel_mps2) - b_y[0] -
-                   T(sample.yaw_rate_radps * sample.forward_speed_mps) -
+    residual[0] = (T(sample.lateral_accel_mps2) - b_y[0] - T(sample.yaw_rate_speed_mps2) -
                    T(sample.yaw_accel_radps2) * x_c[0] - T(sample.forward_accel_mps2) * kappa[0]) /
                   T(sigma_mps2);
     return true;
