@@ -44,13 +44,15 @@ std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
 }
 
 TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
-  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5, 2.0};
-  // r = (2.4 - 0.1 - 2.0 - 0.5 * 0.3 - 1.5 * (-0.02)) / 0.05 = 3.6 (omega Xdot = 2.0)
+  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5, 2.0, 0.1, -0.5};
+  // r = (2.4 - 0.1 - 2.0 - 0.5 * 0.3 - 1.5 * (-0.02) - 0.1 * 0.9 - (-0.5) * 0.02) / 0.05 = 2.0
+  // (omega Xdot = 2.0, road-tilt regressors 0.1 and -0.5 with gains 0.9 and 0.02)
   double x_c = 0.3, b_y = 0.1, kappa = -0.02, r = 0.0;
-  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, &r);
-  EXPECT_NEAR(r, 3.6, 1e-12);
+  const double tilt[2] = {0.9, 0.02};
+  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, tilt, &r);
+  EXPECT_NEAR(r, 2.0, 1e-12);
   std::unique_ptr<ceres::CostFunction> cost(LateralAccelResidual::Create(s, 0.05));
-  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}});
+  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}, {0.9, 0.02}});
 }
 
 TEST(LeverArmSamplesFromSeries, CentralDifferenceWindowMeansAndSizeChecks) {

@@ -89,6 +89,51 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
   return samples;
 }
 
+namespace {
+
+// g times the trapezoid integral of w, minus its centred mean over +-half_s (clipped at the ends).
+std::vector<double> HighPassedIntegral(const std::vector<double>& t, const std::vector<double>& w,
+                                       double half_s, double gravity) {
+  const std::size_t n = t.size();
+  std::vector<double> angle(n, 0.0), out(n, 0.0);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double step = 0.5 * (w[k] + w[k - 1]) * (t[k] - t[k - 1]);
+    angle[k] = angle[k - 1] + (std::isfinite(step) ? step : 0.0);
+  }
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + angle[k];
+  for (std::size_t k = 0, lo = 0, hi = 0; k < n; ++k) {
+    while (t[k] - t[lo] > half_s) ++lo;
+    while (hi < n && t[hi] - t[k] <= half_s) ++hi;
+    out[k] = gravity * (angle[k] - (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo));
+  }
+  return out;
+}
+
+}  // namespace
+
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples) {
+  const std::size_t n = time_s.size();
+  const std::size_t h = static_cast<std::size_t>(std::max(half_window, 1));
+  if (gyro_x_radps.size() != n || gyro_z_radps.size() != n ||
+      samples->size() != (n > 2 * h ? n - 2 * h : 0)) {
+    throw Error("lever arm: road-tilt gyro series and samples differ in length");
+  }
+  RequirePositive(highpass_half_s, "lever arm road-tilt high-pass half window");
+  const RunningIntegral roll(
+      time_s, HighPassedIntegral(time_s, gyro_x_radps, highpass_half_s, gravity_mps2));
+  const RunningIntegral heading(
+      time_s, HighPassedIntegral(time_s, gyro_z_radps, highpass_half_s, gravity_mps2));
+  for (std::size_t j = 0; j < samples->size(); ++j) {
+    (*samples)[j].roll_gravity_mps2 = roll.Mean(time_s, j, j + 2 * h);
+    (*samples)[j].heading_gravity_mps2 = heading.Mean(time_s, j, j + 2 * h);
+  }
+}
+
 double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample) {
   return sample.lateral_accel_mps2 - fit.b_y_mps2 - fit.kappa * sample.forward_accel_mps2 -
          sample.yaw_rate_speed_mps2 - sample.yaw_accel_radps2 * fit.x_c_m;
@@ -112,12 +157,13 @@ void Influence(const ceres::LossFunction* loss, double r, double* psi, double* s
 // Sandwich covariance B^-1 S B^-1 of the M-estimator with a Bartlett-kernel (Newey-West)
 // long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of the free
 // parameters, r the whitened residuals. Returns false when B is singular.
-bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vector<double>& r,
-                        const ceres::LossFunction* loss, int free, int lags,
-                        Eigen::Matrix3d* covariance, Eigen::Matrix3d* naive_bread) {
+bool SandwichCovariance(const std::vector<Eigen::VectorXd>& rows, const std::vector<double>& r,
+                        const ceres::LossFunction* loss, int lags, Eigen::MatrixXd* covariance,
+                        Eigen::MatrixXd* naive_bread) {
   const std::size_t n = rows.size();
-  std::vector<Eigen::Vector3d> score(n);
-  Eigen::Matrix3d bread = Eigen::Matrix3d::Zero();
+  const Eigen::Index p = rows.front().size();
+  std::vector<Eigen::VectorXd> score(n);
+  Eigen::MatrixXd bread = Eigen::MatrixXd::Zero(p, p);
   for (std::size_t i = 0; i < n; ++i) {
     double psi = 0.0, slope = 0.0;
     Influence(loss, r[i], &psi, &slope);
@@ -129,23 +175,19 @@ bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vec
   //   S = N / ((N - L) (L + 1)) sum_t B_t B_t^T,
   // O(N) with a running sum instead of O(N L) lagged products.
   const std::size_t window = std::min<std::size_t>(static_cast<std::size_t>(lags) + 1, n);
-  Eigen::Vector3d block = Eigen::Vector3d::Zero();
+  Eigen::VectorXd block = Eigen::VectorXd::Zero(p);
   for (std::size_t i = 0; i < window; ++i) block += score[i];
-  Eigen::Matrix3d meat = block * block.transpose();
+  Eigen::MatrixXd meat = block * block.transpose();
   for (std::size_t t = 1; t + window <= n; ++t) {
     block += score[t + window - 1] - score[t - 1];
     meat += block * block.transpose();
   }
   const double windows = static_cast<double>(n - window + 1);
   meat *= static_cast<double>(n) / (windows * static_cast<double>(window));
-  const auto b = bread.topLeftCorner(free, free);
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(bread);
   if (!lu.isInvertible()) return false;
-  const Eigen::MatrixXd inverse = lu.inverse();
-  covariance->setZero();
-  covariance->topLeftCorner(free, free) = inverse * meat.topLeftCorner(free, free) * inverse;
-  naive_bread->setZero();
-  naive_bread->topLeftCorner(free, free) = inverse;
+  *naive_bread = lu.inverse();
+  *covariance = *naive_bread * meat * *naive_bread;
   return true;
 }
 
@@ -167,18 +209,20 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   ceres::Problem problem(problem_options);
   std::vector<ceres::ResidualBlockId> data_blocks;
   std::vector<const LeverArmSample*> used;
-  bool have_forward = false;
+  bool have_forward = false, have_tilt = false;
   for (const auto& sample : samples) {
     const bool finite =
         std::isfinite(sample.yaw_rate_radps) && std::isfinite(sample.yaw_accel_radps2) &&
         std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2) &&
-        std::isfinite(sample.forward_accel_mps2) && std::isfinite(sample.yaw_rate_speed_mps2);
+        std::isfinite(sample.forward_accel_mps2) && std::isfinite(sample.yaw_rate_speed_mps2) &&
+        std::isfinite(sample.roll_gravity_mps2) && std::isfinite(sample.heading_gravity_mps2);
     if (!finite || std::abs(sample.forward_speed_mps) < options.min_speed_mps) continue;
     data_blocks.push_back(problem.AddResidualBlock(LateralAccelResidual::Create(sample, sigma),
                                                    loss.get(), &result.x_c_m, &result.b_y_mps2,
-                                                   &result.kappa));
+                                                   &result.kappa, result.road_tilt.data()));
     used.push_back(&sample);
     have_forward = have_forward || sample.forward_accel_mps2 != 0.0;
+    have_tilt = have_tilt || sample.roll_gravity_mps2 != 0.0 || sample.heading_gravity_mps2 != 0.0;
   }
   result.samples_used = data_blocks.size();
   if (result.samples_used < 4) {
@@ -188,42 +232,63 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   }
   const bool with_kappa = options.estimate_mount_yaw && have_forward;
   if (!with_kappa) problem.SetParameterBlockConstant(&result.kappa);
+  const bool with_tilt = options.estimate_road_tilt && have_tilt;
+  if (!with_tilt) problem.SetParameterBlockConstant(result.road_tilt.data());
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("lever arm fit failed: " + result.summary.message);
   }
-  const int free = with_kappa ? 3 : 2;
+  // The free parameters' columns of (x_c, b_y, kappa, t_0, t_1).
+  std::vector<int> free = {0, 1};
+  if (with_kappa) free.push_back(2);
+  if (with_tilt) free.push_back(3), free.push_back(4);
   const double n = static_cast<double>(result.samples_used);
-  result.variance_factor = 2.0 * result.summary.final_cost / (n - free);
+  result.variance_factor = 2.0 * result.summary.final_cost / (n - static_cast<double>(free.size()));
   std::vector<ParameterBlockInfo> blocks = {
       {&result.x_c_m, {"x_c"}, {options.x_c_tolerance_m}},
       {&result.b_y_mps2, {"b_y"}, {options.b_y_tolerance_mps2}}};
   if (with_kappa) blocks.push_back({&result.kappa, {"kappa"}, {options.kappa_tolerance}});
+  if (with_tilt) {
+    blocks.push_back({result.road_tilt.data(),
+                      {"road_tilt_roll", "road_tilt_heading"},
+                      {options.road_tilt_tolerance, options.road_tilt_tolerance}});
+  }
   result.observability = AnalyseObservability(problem, blocks, data_blocks, result.variance_factor);
   result.x_c_ci95_low_m = result.x_c_ci95_high_m = std::numeric_limits<double>::quiet_NaN();
   if (!result.observability.AllObservable()) {
     result.covariance_message = "covariance withheld; " + result.observability.message;
     return result;
   }
-  // Whitened residuals and Jacobian rows (the model is linear: j = -(omegadot, 1, x_obs)/sigma).
-  std::vector<Eigen::Vector3d> rows;
+  // Whitened residuals and Jacobian rows of the free parameters (the model is linear:
+  // j = -(omegadot, 1, x_obs, R_phi, R_psi) / sigma).
+  std::vector<Eigen::VectorXd> rows;
   std::vector<double> r;
   rows.reserve(used.size()), r.reserve(used.size());
   for (const LeverArmSample* s : used) {
     double residual = 0.0;
-    LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa, &residual);
+    LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa,
+                                    result.road_tilt.data(), &residual);
     r.push_back(residual);
-    rows.push_back(-Eigen::Vector3d(s->yaw_accel_radps2, 1.0, s->forward_accel_mps2) / sigma);
+    const double all[5] = {s->yaw_accel_radps2, 1.0, s->forward_accel_mps2, s->roll_gravity_mps2,
+                           s->heading_gravity_mps2};
+    Eigen::VectorXd row(free.size());
+    for (std::size_t c = 0; c < free.size(); ++c) row[c] = -all[free[c]] / sigma;
+    rows.push_back(row);
   }
   const int lags =
       static_cast<int>(std::lround(options.hac_bandwidth_s / options.sample_interval_s));
-  Eigen::Matrix3d covariance, naive;
-  if (!SandwichCovariance(rows, r, loss.get(), free, lags, &covariance, &naive)) {
+  Eigen::MatrixXd covariance, naive;
+  if (!SandwichCovariance(rows, r, loss.get(), lags, &covariance, &naive)) {
     result.covariance_message = "sandwich covariance: singular information matrix";
     return result;
   }
   result.covariance = Eigen::Matrix2d(covariance.topLeftCorner<2, 2>());
   if (with_kappa) result.kappa_sigma = std::sqrt(covariance(2, 2));
+  if (with_tilt) {
+    const Eigen::Index last = covariance.rows() - 1;
+    result.road_tilt_sigma = Eigen::Vector2d(std::sqrt(covariance(last - 1, last - 1)),
+                                             std::sqrt(covariance(last, last)));
+  }
   const double x_c_sigma = std::sqrt(covariance(0, 0));
   result.x_c_sigma_inflation = x_c_sigma / std::sqrt(result.variance_factor * naive(0, 0));
   result.x_c_ci95_low_m = result.x_c_m - 1.96 * x_c_sigma;

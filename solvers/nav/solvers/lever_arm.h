@@ -36,6 +36,11 @@ struct LeverArmSample {
   double lateral_accel_mps2 = 0.0;   // y_obs
   double forward_accel_mps2 = 0.0;   // x_obs (mounting-yaw coupling; 0: term unused)
   double yaw_rate_speed_mps2 = 0.0;  // omega Xdot (the centripetal term)
+  // Road-tilt regressors (AddRoadTiltRegressors; 0: terms unused): g times the high-passed
+  // integrals of the case x and z gyros [m/s^2] (road bank, and the case's pitch reading yaw rate
+  // as roll rate).
+  double roll_gravity_mps2 = 0.0;
+  double heading_gravity_mps2 = 0.0;
 };
 
 // Samples from time series at one rate: omegadot by a central difference over +-half_window
@@ -55,18 +60,32 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
                                                       const std::vector<double>& forward_accel_mps2,
                                                       int half_window);
 
-// r = (y_obs - b_y - omega Xdot - omegadot x_c - kappa x_obs) / sigma   [dimensionless]
-// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2], kappa (1) [-]; sigma [m/s^2] > 0.
+// Fills the road-tilt regressors of samples made by LeverArmSamplesFromSeries with the same
+// series and half window: with Phi(t) = int gyro_x dt and Psi(t) = int gyro_z dt (trapezoid),
+// each minus its centred mean over +-highpass_half_s (which removes a constant gyro bias' ramp and
+// the slow part the constant b_y takes), roll_gravity = g Phi_hp and heading_gravity = g Psi_hp,
+// averaged over each sample's window. Throws nav::Error on mismatched sizes.
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples);
+
+// r = (y_obs - b_y - omega Xdot - omegadot x_c - kappa x_obs - t_0 R_phi - t_1 R_psi) / sigma
+// [dimensionless], R_phi / R_psi the road-tilt regressors (roll_gravity, heading_gravity).
+// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2], kappa (1) [-], t (2) [-]; sigma [m/s^2] > 0.
 struct LateralAccelResidual {
   template <typename T>
-  bool operator()(const T* x_c, const T* b_y, const T* kappa, T* residual) const {
-    residual[0] = (T(sample.lateral_accel_mps2) - b_y[0] - T(sample.yaw_rate_speed_mps2) -
-                   T(sample.yaw_accel_radps2) * x_c[0] - T(sample.forward_accel_mps2) * kappa[0]) /
-                  T(sigma_mps2);
+  bool operator()(const T* x_c, const T* b_y, const T* kappa, const T* tilt, T* residual) const {
+    residual[0] =
+        (T(sample.lateral_accel_mps2) - b_y[0] - T(sample.yaw_rate_speed_mps2) -
+         T(sample.yaw_accel_radps2) * x_c[0] - T(sample.forward_accel_mps2) * kappa[0] -
+         T(sample.roll_gravity_mps2) * tilt[0] - T(sample.heading_gravity_mps2) * tilt[1]) /
+        T(sigma_mps2);
     return true;
   }
   static ceres::CostFunction* Create(const LeverArmSample& sample, double sigma_mps2) {
-    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1>(
+    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1, 2>(
         new LateralAccelResidual{sample, sigma_mps2});
   }
   LeverArmSample sample;
@@ -86,13 +105,16 @@ struct LeverArmOptions {
   double initial_b_y_mps2 = 0.0;
   // Mounting-yaw coupling kappa estimated (held at 0 when off or when every x_obs is 0).
   bool estimate_mount_yaw = true;
+  // Road-tilt gains t estimated (held at 0 when off or when every regressor is 0).
+  bool estimate_road_tilt = true;
   // Newey-West bandwidth of the sandwich covariance [s] (> 0): the residuals' correlation time
   // (speed errors of problem 3 last tens of seconds).
   double hac_bandwidth_s = 20.0;
-  // Observability tolerances: x_c [m], b_y [m/s^2], kappa [-].
+  // Observability tolerances: x_c [m], b_y [m/s^2], kappa [-], road tilt gains [-].
   double x_c_tolerance_m = 0.05;
   double b_y_tolerance_mps2 = 0.05;
   double kappa_tolerance = 0.02;
+  double road_tilt_tolerance = 0.5;  // t [-]
   SolverSettings solver = DenseSolverSettings();
 };
 
@@ -100,9 +122,14 @@ struct LeverArmResult {
   double x_c_m = 0.0;
   double b_y_mps2 = 0.0;
   double kappa = 0.0;  // -sin(mounting yaw); 0 when not estimated
+  // Road-tilt gains (t_0 about 1: the roll angle's gravity; t_1 about sin(case pitch)); 0 when
+  // not estimated.
+  Eigen::Vector2d road_tilt = Eigen::Vector2d::Zero();
   // Sandwich (Newey-West) covariance of (x_c, b_y); empty when rank deficient.
   std::optional<Eigen::Matrix2d> covariance;
   double kappa_sigma = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector2d road_tilt_sigma =
+      Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   // sigma(x_c) of the sandwich over the naive i.i.d. sigma (sqrt of variance factor times the
   // Gauss-Newton covariance): how much the residuals' correlation widens the interval.
   double x_c_sigma_inflation = std::numeric_limits<double>::quiet_NaN();
@@ -120,7 +147,7 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
 
 // What the fitted model leaves of one sample's lateral acceleration [m/s^2], unweighted:
 //   y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c
-// (the residual of LateralAccelResidual times its sigma).
+// (the road-tilt terms stay in: the caller reads the road's lateral gravity from it).
 double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample);
 
 // The report's closed form, for comparison: mean over samples of

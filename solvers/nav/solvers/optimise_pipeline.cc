@@ -160,6 +160,11 @@ void EstimateLever(const OptimiseSettings& o, OptimiseResult* r) {
       std::max(1, static_cast<int>(std::lround(o.lever_arm_window_s / r->imu_dt_s)));
   r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
                                                r->accel_y_mps2, r->accel_x_mps2, half_window);
+  // Road bank from the roll gyro where the IMU rate resolves the road's tilt (docs/solvers.md).
+  if (r->tilt_modelled) {
+    AddRoadTiltRegressors(r->t_s, r->gyro_x_radps, r->gyro_z_radps, half_window, 30.0, kGravityMps2,
+                          &r->lever_samples);
+  }
   const auto& samples = r->lever_samples;
   try {
     r->lever = EstimateLeverArm(samples, lever_options);
