@@ -44,15 +44,16 @@ std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
 }
 
 TEST(LateralAccelResidual, MatchesHandValueAndNumericJacobian) {
-  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5, 2.0, 0.1, -0.5};
-  // r = (2.4 - 0.1 - 2.0 - 0.5 * 0.3 - 1.5 * (-0.02) - 0.1 * 0.9 - (-0.5) * 0.02) / 0.05 = 2.0
-  // (omega Xdot = 2.0, road-tilt regressors 0.1 and -0.5 with gains 0.9 and 0.02)
-  double x_c = 0.3, b_y = 0.1, kappa = -0.02, r = 0.0;
+  const LeverArmSample s{0.2, 0.5, 10.0, 2.4, 1.5, 2.0, 0.1, -0.5, 0.05};
+  // r = (2.4 - 0.1 - 2.0 - 0.5 * 0.3 - 1.5 * (-0.02) - 0.1 * 0.9 - (-0.5) * 0.02
+  //      - 0.05 * (-1)) / 0.05 = 3.0
+  // (omega Xdot = 2.0, road-tilt regressors 0.1, -0.5, 0.05 with gains 0.9, 0.02, -1)
+  double x_c = 0.3, b_y = 0.1, kappa = -0.02, grade = -1.0, r = 0.0;
   const double tilt[2] = {0.9, 0.02};
-  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, tilt, &r);
-  EXPECT_NEAR(r, 2.0, 1e-12);
+  LateralAccelResidual{s, 0.05}(&x_c, &b_y, &kappa, tilt, &grade, &r);
+  EXPECT_NEAR(r, 3.0, 1e-12);
   std::unique_ptr<ceres::CostFunction> cost(LateralAccelResidual::Create(s, 0.05));
-  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}, {0.9, 0.02}});
+  testing::ExpectJacobiansMatchNumeric(*cost, {{0.3}, {0.1}, {-0.02}, {0.9, 0.02}, {-1.0}});
 }
 
 TEST(LeverArmSamplesFromSeries, CentralDifferenceWindowMeansAndSizeChecks) {

@@ -117,9 +117,20 @@ void AddRoadTiltRegressors(const std::vector<double>& time_s,
                            const std::vector<double>& gyro_z_radps, int half_window,
                            double highpass_half_s, double gravity_mps2,
                            std::vector<LeverArmSample>* samples) {
+  AddRoadTiltRegressors(time_s, gyro_x_radps, gyro_z_radps, {}, half_window, highpass_half_s,
+                        gravity_mps2, samples);
+}
+
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps,
+                           const std::vector<double>& road_gravity_mps2, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples) {
   const std::size_t n = time_s.size();
   const std::size_t h = static_cast<std::size_t>(std::max(half_window, 1));
   if (gyro_x_radps.size() != n || gyro_z_radps.size() != n ||
+      (!road_gravity_mps2.empty() && road_gravity_mps2.size() != n) ||
       samples->size() != (n > 2 * h ? n - 2 * h : 0)) {
     throw Error("lever arm: road-tilt gyro series and samples differ in length");
   }
@@ -128,9 +139,17 @@ void AddRoadTiltRegressors(const std::vector<double>& time_s,
       time_s, HighPassedIntegral(time_s, gyro_x_radps, highpass_half_s, gravity_mps2));
   const RunningIntegral heading(
       time_s, HighPassedIntegral(time_s, gyro_z_radps, highpass_half_s, gravity_mps2));
+  std::vector<double> turn_gravity(n, 0.0);
+  for (std::size_t k = 0; k < n && !road_gravity_mps2.empty(); ++k) {
+    if (std::isfinite(road_gravity_mps2[k]))
+      turn_gravity[k] = gyro_z_radps[k] * road_gravity_mps2[k];
+  }
+  const RunningIntegral grade(time_s,
+                              HighPassedIntegral(time_s, turn_gravity, highpass_half_s, 1.0));
   for (std::size_t j = 0; j < samples->size(); ++j) {
     (*samples)[j].roll_gravity_mps2 = roll.Mean(time_s, j, j + 2 * h);
     (*samples)[j].heading_gravity_mps2 = heading.Mean(time_s, j, j + 2 * h);
+    (*samples)[j].grade_turn_mps2 = grade.Mean(time_s, j, j + 2 * h);
   }
 }
 
@@ -209,20 +228,22 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   ceres::Problem problem(problem_options);
   std::vector<ceres::ResidualBlockId> data_blocks;
   std::vector<const LeverArmSample*> used;
-  bool have_forward = false, have_tilt = false;
+  bool have_forward = false, have_tilt = false, have_grade = false;
   for (const auto& sample : samples) {
     const bool finite =
         std::isfinite(sample.yaw_rate_radps) && std::isfinite(sample.yaw_accel_radps2) &&
         std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2) &&
         std::isfinite(sample.forward_accel_mps2) && std::isfinite(sample.yaw_rate_speed_mps2) &&
-        std::isfinite(sample.roll_gravity_mps2) && std::isfinite(sample.heading_gravity_mps2);
+        std::isfinite(sample.roll_gravity_mps2) && std::isfinite(sample.heading_gravity_mps2) &&
+        std::isfinite(sample.grade_turn_mps2);
     if (!finite || std::abs(sample.forward_speed_mps) < options.min_speed_mps) continue;
-    data_blocks.push_back(problem.AddResidualBlock(LateralAccelResidual::Create(sample, sigma),
-                                                   loss.get(), &result.x_c_m, &result.b_y_mps2,
-                                                   &result.kappa, result.road_tilt.data()));
+    data_blocks.push_back(problem.AddResidualBlock(
+        LateralAccelResidual::Create(sample, sigma), loss.get(), &result.x_c_m, &result.b_y_mps2,
+        &result.kappa, result.road_tilt.data(), &result.grade_turn));
     used.push_back(&sample);
     have_forward = have_forward || sample.forward_accel_mps2 != 0.0;
     have_tilt = have_tilt || sample.roll_gravity_mps2 != 0.0 || sample.heading_gravity_mps2 != 0.0;
+    have_grade = have_grade || sample.grade_turn_mps2 != 0.0;
   }
   result.samples_used = data_blocks.size();
   if (result.samples_used < 4) {
@@ -234,14 +255,17 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   if (!with_kappa) problem.SetParameterBlockConstant(&result.kappa);
   const bool with_tilt = options.estimate_road_tilt && have_tilt;
   if (!with_tilt) problem.SetParameterBlockConstant(result.road_tilt.data());
+  const bool with_grade = with_tilt && have_grade;
+  if (!with_grade) problem.SetParameterBlockConstant(&result.grade_turn);
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("lever arm fit failed: " + result.summary.message);
   }
-  // The free parameters' columns of (x_c, b_y, kappa, t_0, t_1).
+  // The free parameters' columns of (x_c, b_y, kappa, t_0, t_1, t_2).
   std::vector<int> free = {0, 1};
   if (with_kappa) free.push_back(2);
   if (with_tilt) free.push_back(3), free.push_back(4);
+  if (with_grade) free.push_back(5);
   const double n = static_cast<double>(result.samples_used);
   result.variance_factor = 2.0 * result.summary.final_cost / (n - static_cast<double>(free.size()));
   std::vector<ParameterBlockInfo> blocks = {
@@ -253,6 +277,8 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
                       {"road_tilt_roll", "road_tilt_heading"},
                       {options.road_tilt_tolerance, options.road_tilt_tolerance}});
   }
+  if (with_grade)
+    blocks.push_back({&result.grade_turn, {"grade_turn"}, {options.road_tilt_tolerance}});
   result.observability = AnalyseObservability(problem, blocks, data_blocks, result.variance_factor);
   result.x_c_ci95_low_m = result.x_c_ci95_high_m = std::numeric_limits<double>::quiet_NaN();
   if (!result.observability.AllObservable()) {
@@ -260,17 +286,18 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
     return result;
   }
   // Whitened residuals and Jacobian rows of the free parameters (the model is linear:
-  // j = -(omegadot, 1, x_obs, R_phi, R_psi) / sigma).
+  // j = -(omegadot, 1, x_obs, R_phi, R_psi, R_p) / sigma).
   std::vector<Eigen::VectorXd> rows;
   std::vector<double> r;
   rows.reserve(used.size()), r.reserve(used.size());
   for (const LeverArmSample* s : used) {
     double residual = 0.0;
     LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa,
-                                    result.road_tilt.data(), &residual);
+                                    result.road_tilt.data(), &result.grade_turn, &residual);
     r.push_back(residual);
-    const double all[5] = {s->yaw_accel_radps2, 1.0, s->forward_accel_mps2, s->roll_gravity_mps2,
-                           s->heading_gravity_mps2};
+    const double all[6] = {s->yaw_accel_radps2,     1.0,
+                           s->forward_accel_mps2,   s->roll_gravity_mps2,
+                           s->heading_gravity_mps2, s->grade_turn_mps2};
     Eigen::VectorXd row(free.size());
     for (std::size_t c = 0; c < free.size(); ++c) row[c] = -all[free[c]] / sigma;
     rows.push_back(row);
@@ -285,9 +312,9 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   result.covariance = Eigen::Matrix2d(covariance.topLeftCorner<2, 2>());
   if (with_kappa) result.kappa_sigma = std::sqrt(covariance(2, 2));
   if (with_tilt) {
-    const Eigen::Index last = covariance.rows() - 1;
-    result.road_tilt_sigma = Eigen::Vector2d(std::sqrt(covariance(last - 1, last - 1)),
-                                             std::sqrt(covariance(last, last)));
+    const Eigen::Index at = with_kappa ? 3 : 2;  // t_0's column among the free parameters
+    result.road_tilt_sigma =
+        Eigen::Vector2d(std::sqrt(covariance(at, at)), std::sqrt(covariance(at + 1, at + 1)));
   }
   const double x_c_sigma = std::sqrt(covariance(0, 0));
   result.x_c_sigma_inflation = x_c_sigma / std::sqrt(result.variance_factor * naive(0, 0));

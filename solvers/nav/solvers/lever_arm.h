@@ -41,6 +41,9 @@ struct LeverArmSample {
   // as roll rate).
   double roll_gravity_mps2 = 0.0;
   double heading_gravity_mps2 = 0.0;
+  // High-passed integral of gyro_z times the road's forward gravity p = g sin(grade) [rad m/s^2]:
+  // the roll gyro reads yaw rate times the grade.
+  double grade_turn_mps2 = 0.0;
 };
 
 // Samples from time series at one rate: omegadot by a central difference over +-half_window
@@ -70,22 +73,33 @@ void AddRoadTiltRegressors(const std::vector<double>& time_s,
                            const std::vector<double>& gyro_z_radps, int half_window,
                            double highpass_half_s, double gravity_mps2,
                            std::vector<LeverArmSample>* samples);
+// The same with the road's forward gravity p per IMU sample [m/s^2] (NaN: 0) for grade_turn, the
+// high-passed integral of gyro_z p.
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps,
+                           const std::vector<double>& road_gravity_mps2, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples);
 
-// r = (y_obs - b_y - omega Xdot - omegadot x_c - kappa x_obs - t_0 R_phi - t_1 R_psi) / sigma
-// [dimensionless], R_phi / R_psi the road-tilt regressors (roll_gravity, heading_gravity).
-// Parameter blocks: x_c (1) [m], b_y (1) [m/s^2], kappa (1) [-], t (2) [-]; sigma [m/s^2] > 0.
+// r = (y_obs - b_y - omega Xdot - omegadot x_c - kappa x_obs - t_0 R_phi - t_1 R_psi - t_2 R_p)
+//     / sigma   [dimensionless], R_phi / R_psi / R_p the road-tilt regressors (roll_gravity,
+// heading_gravity, grade_turn). Parameter blocks: x_c (1) [m], b_y (1) [m/s^2], kappa (1) [-],
+// t_0..1 (2) [-], t_2 (1) [-]; sigma [m/s^2] > 0.
 struct LateralAccelResidual {
   template <typename T>
-  bool operator()(const T* x_c, const T* b_y, const T* kappa, const T* tilt, T* residual) const {
+  bool operator()(const T* x_c, const T* b_y, const T* kappa, const T* tilt, const T* grade,
+                  T* residual) const {
     residual[0] =
         (T(sample.lateral_accel_mps2) - b_y[0] - T(sample.yaw_rate_speed_mps2) -
          T(sample.yaw_accel_radps2) * x_c[0] - T(sample.forward_accel_mps2) * kappa[0] -
-         T(sample.roll_gravity_mps2) * tilt[0] - T(sample.heading_gravity_mps2) * tilt[1]) /
+         T(sample.roll_gravity_mps2) * tilt[0] - T(sample.heading_gravity_mps2) * tilt[1] -
+         T(sample.grade_turn_mps2) * grade[0]) /
         T(sigma_mps2);
     return true;
   }
   static ceres::CostFunction* Create(const LeverArmSample& sample, double sigma_mps2) {
-    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1, 2>(
+    return new ceres::AutoDiffCostFunction<LateralAccelResidual, 1, 1, 1, 1, 2, 1>(
         new LateralAccelResidual{sample, sigma_mps2});
   }
   LeverArmSample sample;
@@ -125,6 +139,7 @@ struct LeverArmResult {
   // Road-tilt gains (t_0 about 1: the roll angle's gravity; t_1 about sin(case pitch)); 0 when
   // not estimated.
   Eigen::Vector2d road_tilt = Eigen::Vector2d::Zero();
+  double grade_turn = 0.0;  // t_2 (about -t_0); 0 when not estimated
   // Sandwich (Newey-West) covariance of (x_c, b_y); empty when rank deficient.
   std::optional<Eigen::Matrix2d> covariance;
   double kappa_sigma = std::numeric_limits<double>::quiet_NaN();

@@ -161,9 +161,17 @@ void EstimateLever(const OptimiseSettings& o, OptimiseResult* r) {
   r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
                                                r->accel_y_mps2, r->accel_x_mps2, half_window);
   // Road bank from the roll gyro where the IMU rate resolves the road's tilt (docs/solvers.md).
+  // The roll gyro also reads the yaw rate times the grade: the speed problem's g sin(grade).
   if (r->tilt_modelled) {
-    AddRoadTiltRegressors(r->t_s, r->gyro_x_radps, r->gyro_z_radps, half_window, 30.0, kGravityMps2,
-                          &r->lever_samples);
+    std::vector<double> road_gravity;  // NaN where the speed problem has none
+    for (double time : r->t_s) {
+      road_gravity.push_back(
+          r->speed.road_gravity_mps2.empty()
+              ? kNaN
+              : signal::InterpolateOne(r->speed.keyframe_time_s, r->speed.road_gravity_mps2, time));
+    }
+    AddRoadTiltRegressors(r->t_s, r->gyro_x_radps, r->gyro_z_radps, road_gravity, half_window, 30.0,
+                          kGravityMps2, &r->lever_samples);
   }
   const auto& samples = r->lever_samples;
   try {
