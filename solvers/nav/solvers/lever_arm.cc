@@ -173,16 +173,19 @@ void Influence(const ceres::LossFunction* loss, double r, double* psi, double* s
   *slope = std::max(rho[1] + 2.0 * rho[2] * r * r, 0.0);  // d(rho'(r^2) r)/dr
 }
 
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
 // Sandwich covariance B^-1 S B^-1 of the M-estimator with a Bartlett-kernel (Newey-West)
-// long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of the free
-// parameters, r the whitened residuals. Returns false when B is singular.
-bool SandwichCovariance(const std::vector<Eigen::VectorXd>& rows, const std::vector<double>& r,
-                        const ceres::LossFunction* loss, int lags, Eigen::MatrixXd* covariance,
-                        Eigen::MatrixXd* naive_bread) {
+// long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of all six
+// parameters, r the whitened residuals; the covariance is of the `free` ones (indices into the
+// six, in that order). Returns false when B is singular.
+bool SandwichCovariance(const std::vector<Vector6d>& rows, const std::vector<double>& r,
+                        const ceres::LossFunction* loss, int lags, const std::vector<int>& free,
+                        Eigen::MatrixXd* covariance, Eigen::MatrixXd* naive_bread) {
   const std::size_t n = rows.size();
-  const Eigen::Index p = rows.front().size();
-  std::vector<Eigen::VectorXd> score(n);
-  Eigen::MatrixXd bread = Eigen::MatrixXd::Zero(p, p);
+  std::vector<Vector6d> score(n);
+  Matrix6d bread = Matrix6d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     double psi = 0.0, slope = 0.0;
     Influence(loss, r[i], &psi, &slope);
@@ -194,19 +197,25 @@ bool SandwichCovariance(const std::vector<Eigen::VectorXd>& rows, const std::vec
   //   S = N / ((N - L) (L + 1)) sum_t B_t B_t^T,
   // O(N) with a running sum instead of O(N L) lagged products.
   const std::size_t window = std::min<std::size_t>(static_cast<std::size_t>(lags) + 1, n);
-  Eigen::VectorXd block = Eigen::VectorXd::Zero(p);
+  Vector6d block = Vector6d::Zero();
   for (std::size_t i = 0; i < window; ++i) block += score[i];
-  Eigen::MatrixXd meat = block * block.transpose();
+  Matrix6d meat = block * block.transpose();
   for (std::size_t t = 1; t + window <= n; ++t) {
     block += score[t + window - 1] - score[t - 1];
     meat += block * block.transpose();
   }
   const double windows = static_cast<double>(n - window + 1);
   meat *= static_cast<double>(n) / (windows * static_cast<double>(window));
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(bread);
+  const Eigen::Index p = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd b(p, p), m(p, p);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    for (Eigen::Index j = 0; j < p; ++j)
+      b(i, j) = bread(free[i], free[j]), m(i, j) = meat(free[i], free[j]);
+  }
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
   if (!lu.isInvertible()) return false;
   *naive_bread = lu.inverse();
-  *covariance = *naive_bread * meat * *naive_bread;
+  *covariance = *naive_bread * m * *naive_bread;
   return true;
 }
 
@@ -287,7 +296,7 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   }
   // Whitened residuals and Jacobian rows of the free parameters (the model is linear:
   // j = -(omegadot, 1, x_obs, R_phi, R_psi, R_p) / sigma).
-  std::vector<Eigen::VectorXd> rows;
+  std::vector<Vector6d> rows;
   std::vector<double> r;
   rows.reserve(used.size()), r.reserve(used.size());
   for (const LeverArmSample* s : used) {
@@ -295,17 +304,15 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
     LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa,
                                     result.road_tilt.data(), &result.grade_turn, &residual);
     r.push_back(residual);
-    const double all[6] = {s->yaw_accel_radps2,     1.0,
-                           s->forward_accel_mps2,   s->roll_gravity_mps2,
-                           s->heading_gravity_mps2, s->grade_turn_mps2};
-    Eigen::VectorXd row(free.size());
-    for (std::size_t c = 0; c < free.size(); ++c) row[c] = -all[free[c]] / sigma;
-    rows.push_back(row);
+    Vector6d row;
+    row << s->yaw_accel_radps2, 1.0, s->forward_accel_mps2, s->roll_gravity_mps2,
+        s->heading_gravity_mps2, s->grade_turn_mps2;
+    rows.push_back(-row / sigma);
   }
   const int lags =
       static_cast<int>(std::lround(options.hac_bandwidth_s / options.sample_interval_s));
   Eigen::MatrixXd covariance, naive;
-  if (!SandwichCovariance(rows, r, loss.get(), lags, &covariance, &naive)) {
+  if (!SandwichCovariance(rows, r, loss.get(), lags, free, &covariance, &naive)) {
     result.covariance_message = "sandwich covariance: singular information matrix";
     return result;
   }
