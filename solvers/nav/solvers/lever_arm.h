@@ -1,18 +1,23 @@
 // Lever arm x_c of the IMU ahead of the vehicle's centre of rotation, by robust least squares.
 //
 // The lateral specific force at a point x_c ahead of the rotation centre of a car that does not
-// slip sideways (lab report, section "x_c Estimation"):
-//   y_obs = omega * Xdot + omegadot * x_c + b_y + noise
+// slip sideways (lab report, section "x_c Estimation"), read by a slightly yawed case on a tilted
+// road:
+//   y_obs = omega * Xdot + omegadot * x_c + b_y + kappa x_obs + g sin(road roll) + noise
 //   y_obs    lateral accelerometer [m/s^2] (vehicle frame, y left)
 //   omega    yaw rate [rad/s]; omegadot its derivative [rad/s^2]
 //   Xdot     forward speed [m/s] (e.g. from the accelerometer-bias problem)
 //   b_y      lateral accelerometer bias [m/s^2], estimated with x_c
-// Unknowns (x_c [m], b_y [m/s^2]); residual per sample, whitened by the lateral accelerometer's
-// per-sample sigma = density / sqrt(dt) and robustified (Huber by default) against pot holes and
-// kerbs. The covariance from ceres::Covariance is scaled by the a-posteriori variance factor
-// 2 cost / (N - 2), so the 95 % interval x_c +- 1.96 sigma reflects the actual scatter (speed and
-// omegadot errors included), not the datasheet noise. x_c is unobservable when omegadot never
-// varies (steady turning), and the report says so.
+//   kappa    -sin(mounting yaw), x_obs the forward accelerometer
+//   road roll: from the high-passed roll-gyro integral with estimated gains (AddRoadTiltRegressors)
+// Every term is its mean over the window of the omegadot central difference (which is exactly
+// omegadot's window mean), so the equation holds for the filtered quantities. Residual per
+// sample whitened by the lateral accelerometer's per-sample sigma = density / sqrt(dt) and
+// robustified (Huber by default) against pot holes and kerbs. The covariance is a Newey-West
+// sandwich (the residuals are correlated over tens of seconds), so the 95 % interval
+// x_c +- 1.96 sigma reflects the actual scatter (speed and omegadot errors included), not the
+// datasheet noise. x_c is unobservable when omegadot never varies (steady turning), and the
+// report says so. docs/solvers.md, section 2.
 #pragma once
 
 #include <limits>
@@ -48,8 +53,10 @@ struct LeverArmSample {
 
 // Samples from time series at one rate: omegadot by a central difference over +-half_window
 // samples, omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h]) (h >= 1; a wider window
-// trades noise for bandwidth); the first and last h samples are left out. Throws nav::Error on
-// mismatched sizes or non-increasing times.
+// trades noise for bandwidth), and y_obs, x_obs and omega Xdot as their trapezoid means over
+// [t[k-h], t[k+h]] (NaN when a non-finite sample is inside); yaw_rate_radps and
+// forward_speed_mps are the centre sample's. The first and last h samples are left out. Throws
+// nav::Error on mismatched sizes or decreasing times (or an empty window).
 std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
                                                       const std::vector<double>& yaw_rate_radps,
                                                       const std::vector<double>& forward_speed_mps,
