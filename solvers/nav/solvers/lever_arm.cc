@@ -22,6 +22,30 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
                                    std::vector<double>(time_s.size(), 0.0), half_window);
 }
 
+namespace {
+
+// Running trapezoid integral of x over t: I[0] = 0, I[i+1] = I[i] + (x[i] + x[i+1]) / 2 dt_i,
+// with the count of intervals touching a non-finite sample in bad[] (those add nothing).
+struct RunningIntegral {
+  RunningIntegral(const std::vector<double>& t, const std::vector<double>& x)
+      : sum(t.size(), 0.0), bad(t.size(), 0) {
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      const bool finite = std::isfinite(x[i]) && std::isfinite(x[i - 1]);
+      sum[i] = sum[i - 1] + (finite ? 0.5 * (x[i] + x[i - 1]) * (t[i] - t[i - 1]) : 0.0);
+      bad[i] = bad[i - 1] + (finite ? 0 : 1);
+    }
+  }
+  // Mean of x over [t[a], t[b]] (NaN when a non-finite sample is inside).
+  double Mean(const std::vector<double>& t, std::size_t a, std::size_t b) const {
+    if (bad[b] != bad[a]) return std::numeric_limits<double>::quiet_NaN();
+    return (sum[b] - sum[a]) / (t[b] - t[a]);
+  }
+  std::vector<double> sum;
+  std::vector<std::size_t> bad;
+};
+
+}  // namespace
+
 std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>& time_s,
                                                       const std::vector<double>& yaw_rate_radps,
                                                       const std::vector<double>& forward_speed_mps,
@@ -35,28 +59,103 @@ std::vector<LeverArmSample> LeverArmSamplesFromSeries(const std::vector<double>&
         "lever arm: time, yaw rate, speed, lateral and forward accel series differ in length");
   }
   if (half_window < 1) throw Error("lever arm: derivative half window must be at least 1");
+  for (std::size_t k = 1; k < n; ++k) {
+    if (!(time_s[k] >= time_s[k - 1])) {
+      throw Error("lever arm: times must increase (sample " + std::to_string(k) + ")");
+    }
+  }
+  std::vector<double> turn(n);
+  for (std::size_t k = 0; k < n; ++k) turn[k] = yaw_rate_radps[k] * forward_speed_mps[k];
+  const RunningIntegral lateral(time_s, lateral_accel_mps2), forward(time_s, forward_accel_mps2),
+      centripetal(time_s, turn);
   std::vector<LeverArmSample> samples;
   const std::size_t h = static_cast<std::size_t>(half_window);
   for (std::size_t k = h; k + h < n; ++k) {
-    const double dt = time_s[k + h] - time_s[k - h];
-    if (!(dt > 0.0)) {
+    const std::size_t a = k - h, b = k + h;
+    if (!(time_s[b] > time_s[a])) {
       throw Error("lever arm: times must increase (sample " + std::to_string(k) + ")");
     }
     LeverArmSample sample;
     sample.yaw_rate_radps = yaw_rate_radps[k];
-    // omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h])
-    sample.yaw_accel_radps2 = (yaw_rate_radps[k + h] - yaw_rate_radps[k - h]) / dt;
+    // omegadot[k] = (omega[k+h] - omega[k-h]) / (t[k+h] - t[k-h]): the window mean of omegadot,
+    // so every other term is the window mean too (the same filter on both sides).
+    sample.yaw_accel_radps2 = (yaw_rate_radps[b] - yaw_rate_radps[a]) / (time_s[b] - time_s[a]);
     sample.forward_speed_mps = forward_speed_mps[k];
-    sample.lateral_accel_mps2 = lateral_accel_mps2[k];
-    sample.forward_accel_mps2 = forward_accel_mps2[k];
+    sample.lateral_accel_mps2 = lateral.Mean(time_s, a, b);
+    sample.forward_accel_mps2 = forward.Mean(time_s, a, b);
+    sample.yaw_rate_speed_mps2 = centripetal.Mean(time_s, a, b);
     samples.push_back(sample);
   }
   return samples;
 }
 
+namespace {
+
+// g times the trapezoid integral of w, minus its centred mean over +-half_s (clipped at the ends).
+std::vector<double> HighPassedIntegral(const std::vector<double>& t, const std::vector<double>& w,
+                                       double half_s, double gravity) {
+  const std::size_t n = t.size();
+  std::vector<double> angle(n, 0.0), out(n, 0.0);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double step = 0.5 * (w[k] + w[k - 1]) * (t[k] - t[k - 1]);
+    angle[k] = angle[k - 1] + (std::isfinite(step) ? step : 0.0);
+  }
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + angle[k];
+  for (std::size_t k = 0, lo = 0, hi = 0; k < n; ++k) {
+    while (t[k] - t[lo] > half_s) ++lo;
+    while (hi < n && t[hi] - t[k] <= half_s) ++hi;
+    out[k] = gravity * (angle[k] - (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo));
+  }
+  return out;
+}
+
+}  // namespace
+
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples) {
+  AddRoadTiltRegressors(time_s, gyro_x_radps, gyro_z_radps, {}, half_window, highpass_half_s,
+                        gravity_mps2, samples);
+}
+
+void AddRoadTiltRegressors(const std::vector<double>& time_s,
+                           const std::vector<double>& gyro_x_radps,
+                           const std::vector<double>& gyro_z_radps,
+                           const std::vector<double>& road_gravity_mps2, int half_window,
+                           double highpass_half_s, double gravity_mps2,
+                           std::vector<LeverArmSample>* samples) {
+  const std::size_t n = time_s.size();
+  const std::size_t h = static_cast<std::size_t>(std::max(half_window, 1));
+  if (gyro_x_radps.size() != n || gyro_z_radps.size() != n ||
+      (!road_gravity_mps2.empty() && road_gravity_mps2.size() != n) ||
+      samples->size() != (n > 2 * h ? n - 2 * h : 0)) {
+    throw Error("lever arm: road-tilt gyro series and samples differ in length");
+  }
+  RequirePositive(highpass_half_s, "lever arm road-tilt high-pass half window");
+  const RunningIntegral roll(
+      time_s, HighPassedIntegral(time_s, gyro_x_radps, highpass_half_s, gravity_mps2));
+  const RunningIntegral heading(
+      time_s, HighPassedIntegral(time_s, gyro_z_radps, highpass_half_s, gravity_mps2));
+  std::vector<double> turn_gravity(n, 0.0);
+  for (std::size_t k = 0; k < n && !road_gravity_mps2.empty(); ++k) {
+    if (std::isfinite(road_gravity_mps2[k]))
+      turn_gravity[k] = gyro_z_radps[k] * road_gravity_mps2[k];
+  }
+  const RunningIntegral grade(time_s,
+                              HighPassedIntegral(time_s, turn_gravity, highpass_half_s, 1.0));
+  for (std::size_t j = 0; j < samples->size(); ++j) {
+    (*samples)[j].roll_gravity_mps2 = roll.Mean(time_s, j, j + 2 * h);
+    (*samples)[j].heading_gravity_mps2 = heading.Mean(time_s, j, j + 2 * h);
+    (*samples)[j].grade_turn_mps2 = grade.Mean(time_s, j, j + 2 * h);
+  }
+}
+
 double LateralAccelLeft(const LeverArmResult& fit, const LeverArmSample& sample) {
   return sample.lateral_accel_mps2 - fit.b_y_mps2 - fit.kappa * sample.forward_accel_mps2 -
-         sample.yaw_rate_radps * sample.forward_speed_mps - sample.yaw_accel_radps2 * fit.x_c_m;
+         sample.yaw_rate_speed_mps2 - sample.yaw_accel_radps2 * fit.x_c_m;
 }
 
 namespace {
@@ -74,15 +173,19 @@ void Influence(const ceres::LossFunction* loss, double r, double* psi, double* s
   *slope = std::max(rho[1] + 2.0 * rho[2] * r * r, 0.0);  // d(rho'(r^2) r)/dr
 }
 
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
 // Sandwich covariance B^-1 S B^-1 of the M-estimator with a Bartlett-kernel (Newey-West)
-// long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of the free
-// parameters, r the whitened residuals. Returns false when B is singular.
-bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vector<double>& r,
-                        const ceres::LossFunction* loss, int free, int lags,
-                        Eigen::Matrix3d* covariance, Eigen::Matrix3d* naive_bread) {
+// long-run score variance over `lags` neighbours; rows are the whitened Jacobians j_i of all six
+// parameters, r the whitened residuals; the covariance is of the `free` ones (indices into the
+// six, in that order). Returns false when B is singular.
+bool SandwichCovariance(const std::vector<Vector6d>& rows, const std::vector<double>& r,
+                        const ceres::LossFunction* loss, int lags, const std::vector<int>& free,
+                        Eigen::MatrixXd* covariance, Eigen::MatrixXd* naive_bread) {
   const std::size_t n = rows.size();
-  std::vector<Eigen::Vector3d> score(n);
-  Eigen::Matrix3d bread = Eigen::Matrix3d::Zero();
+  std::vector<Vector6d> score(n);
+  Matrix6d bread = Matrix6d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     double psi = 0.0, slope = 0.0;
     Influence(loss, r[i], &psi, &slope);
@@ -94,23 +197,25 @@ bool SandwichCovariance(const std::vector<Eigen::Vector3d>& rows, const std::vec
   //   S = N / ((N - L) (L + 1)) sum_t B_t B_t^T,
   // O(N) with a running sum instead of O(N L) lagged products.
   const std::size_t window = std::min<std::size_t>(static_cast<std::size_t>(lags) + 1, n);
-  Eigen::Vector3d block = Eigen::Vector3d::Zero();
+  Vector6d block = Vector6d::Zero();
   for (std::size_t i = 0; i < window; ++i) block += score[i];
-  Eigen::Matrix3d meat = block * block.transpose();
+  Matrix6d meat = block * block.transpose();
   for (std::size_t t = 1; t + window <= n; ++t) {
     block += score[t + window - 1] - score[t - 1];
     meat += block * block.transpose();
   }
   const double windows = static_cast<double>(n - window + 1);
   meat *= static_cast<double>(n) / (windows * static_cast<double>(window));
-  const auto b = bread.topLeftCorner(free, free);
+  const Eigen::Index p = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd b(p, p), m(p, p);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    for (Eigen::Index j = 0; j < p; ++j)
+      b(i, j) = bread(free[i], free[j]), m(i, j) = meat(free[i], free[j]);
+  }
   Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
   if (!lu.isInvertible()) return false;
-  const Eigen::MatrixXd inverse = lu.inverse();
-  covariance->setZero();
-  covariance->topLeftCorner(free, free) = inverse * meat.topLeftCorner(free, free) * inverse;
-  naive_bread->setZero();
-  naive_bread->topLeftCorner(free, free) = inverse;
+  *naive_bread = lu.inverse();
+  *covariance = *naive_bread * m * *naive_bread;
   return true;
 }
 
@@ -132,18 +237,22 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   ceres::Problem problem(problem_options);
   std::vector<ceres::ResidualBlockId> data_blocks;
   std::vector<const LeverArmSample*> used;
-  bool have_forward = false;
+  bool have_forward = false, have_tilt = false, have_grade = false;
   for (const auto& sample : samples) {
     const bool finite =
         std::isfinite(sample.yaw_rate_radps) && std::isfinite(sample.yaw_accel_radps2) &&
         std::isfinite(sample.forward_speed_mps) && std::isfinite(sample.lateral_accel_mps2) &&
-        std::isfinite(sample.forward_accel_mps2);
+        std::isfinite(sample.forward_accel_mps2) && std::isfinite(sample.yaw_rate_speed_mps2) &&
+        std::isfinite(sample.roll_gravity_mps2) && std::isfinite(sample.heading_gravity_mps2) &&
+        std::isfinite(sample.grade_turn_mps2);
     if (!finite || std::abs(sample.forward_speed_mps) < options.min_speed_mps) continue;
-    data_blocks.push_back(problem.AddResidualBlock(LateralAccelResidual::Create(sample, sigma),
-                                                   loss.get(), &result.x_c_m, &result.b_y_mps2,
-                                                   &result.kappa));
+    data_blocks.push_back(problem.AddResidualBlock(
+        LateralAccelResidual::Create(sample, sigma), loss.get(), &result.x_c_m, &result.b_y_mps2,
+        &result.kappa, result.road_tilt.data(), &result.grade_turn));
     used.push_back(&sample);
     have_forward = have_forward || sample.forward_accel_mps2 != 0.0;
+    have_tilt = have_tilt || sample.roll_gravity_mps2 != 0.0 || sample.heading_gravity_mps2 != 0.0;
+    have_grade = have_grade || sample.grade_turn_mps2 != 0.0;
   }
   result.samples_used = data_blocks.size();
   if (result.samples_used < 4) {
@@ -153,42 +262,67 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   }
   const bool with_kappa = options.estimate_mount_yaw && have_forward;
   if (!with_kappa) problem.SetParameterBlockConstant(&result.kappa);
+  const bool with_tilt = options.estimate_road_tilt && have_tilt;
+  if (!with_tilt) problem.SetParameterBlockConstant(result.road_tilt.data());
+  const bool with_grade = with_tilt && have_grade;
+  if (!with_grade) problem.SetParameterBlockConstant(&result.grade_turn);
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("lever arm fit failed: " + result.summary.message);
   }
-  const int free = with_kappa ? 3 : 2;
+  // The free parameters' columns of (x_c, b_y, kappa, t_0, t_1, t_2).
+  std::vector<int> free = {0, 1};
+  if (with_kappa) free.push_back(2);
+  if (with_tilt) free.push_back(3), free.push_back(4);
+  if (with_grade) free.push_back(5);
   const double n = static_cast<double>(result.samples_used);
-  result.variance_factor = 2.0 * result.summary.final_cost / (n - free);
+  result.variance_factor = 2.0 * result.summary.final_cost / (n - static_cast<double>(free.size()));
   std::vector<ParameterBlockInfo> blocks = {
       {&result.x_c_m, {"x_c"}, {options.x_c_tolerance_m}},
       {&result.b_y_mps2, {"b_y"}, {options.b_y_tolerance_mps2}}};
   if (with_kappa) blocks.push_back({&result.kappa, {"kappa"}, {options.kappa_tolerance}});
+  if (with_tilt) {
+    blocks.push_back({result.road_tilt.data(),
+                      {"road_tilt_roll", "road_tilt_heading"},
+                      {options.road_tilt_tolerance, options.road_tilt_tolerance}});
+  }
+  if (with_grade)
+    blocks.push_back({&result.grade_turn, {"grade_turn"}, {options.road_tilt_tolerance}});
   result.observability = AnalyseObservability(problem, blocks, data_blocks, result.variance_factor);
   result.x_c_ci95_low_m = result.x_c_ci95_high_m = std::numeric_limits<double>::quiet_NaN();
   if (!result.observability.AllObservable()) {
     result.covariance_message = "covariance withheld; " + result.observability.message;
     return result;
   }
-  // Whitened residuals and Jacobian rows (the model is linear: j = -(omegadot, 1, x_obs)/sigma).
-  std::vector<Eigen::Vector3d> rows;
+  // Whitened residuals and Jacobian rows of the free parameters (the model is linear:
+  // j = -(omegadot, 1, x_obs, R_phi, R_psi, R_p) / sigma).
+  std::vector<Vector6d> rows;
   std::vector<double> r;
   rows.reserve(used.size()), r.reserve(used.size());
   for (const LeverArmSample* s : used) {
     double residual = 0.0;
-    LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa, &residual);
+    LateralAccelResidual{*s, sigma}(&result.x_c_m, &result.b_y_mps2, &result.kappa,
+                                    result.road_tilt.data(), &result.grade_turn, &residual);
     r.push_back(residual);
-    rows.push_back(-Eigen::Vector3d(s->yaw_accel_radps2, 1.0, s->forward_accel_mps2) / sigma);
+    Vector6d row;
+    row << s->yaw_accel_radps2, 1.0, s->forward_accel_mps2, s->roll_gravity_mps2,
+        s->heading_gravity_mps2, s->grade_turn_mps2;
+    rows.push_back(-row / sigma);
   }
   const int lags =
       static_cast<int>(std::lround(options.hac_bandwidth_s / options.sample_interval_s));
-  Eigen::Matrix3d covariance, naive;
-  if (!SandwichCovariance(rows, r, loss.get(), free, lags, &covariance, &naive)) {
+  Eigen::MatrixXd covariance, naive;
+  if (!SandwichCovariance(rows, r, loss.get(), lags, free, &covariance, &naive)) {
     result.covariance_message = "sandwich covariance: singular information matrix";
     return result;
   }
   result.covariance = Eigen::Matrix2d(covariance.topLeftCorner<2, 2>());
   if (with_kappa) result.kappa_sigma = std::sqrt(covariance(2, 2));
+  if (with_tilt) {
+    const Eigen::Index at = with_kappa ? 3 : 2;  // t_0's column among the free parameters
+    result.road_tilt_sigma =
+        Eigen::Vector2d(std::sqrt(covariance(at, at)), std::sqrt(covariance(at + 1, at + 1)));
+  }
   const double x_c_sigma = std::sqrt(covariance(0, 0));
   result.x_c_sigma_inflation = x_c_sigma / std::sqrt(result.variance_factor * naive(0, 0));
   result.x_c_ci95_low_m = result.x_c_m - 1.96 * x_c_sigma;
@@ -203,7 +337,7 @@ double LeverArmMeanOfRatio(const std::vector<LeverArmSample>& samples, double mi
   int count = 0;
   for (const auto& s : samples) {
     if (!(std::abs(s.yaw_accel_radps2) > min_abs_yaw_accel)) continue;
-    sum += (s.lateral_accel_mps2 - s.yaw_rate_radps * s.forward_speed_mps) / s.yaw_accel_radps2;
+    sum += (s.lateral_accel_mps2 - s.yaw_rate_speed_mps2) / s.yaw_accel_radps2;
     ++count;
   }
   return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
