@@ -14,6 +14,7 @@
 #include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
 #include "nav/sim/drive_files.h"
+#include "nav/sim/quirks.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"
@@ -311,6 +312,17 @@ sim::Route RouteFromLog(const std::vector<std::string>& paths, const LoadOptions
   return sim::RouteFromTrack(positions, times, track);
 }
 
+// The --quirk help: every quirk with what real logs did.
+std::string QuirkHelp() {
+  std::string help =
+      "a quirk of real recordings to reproduce, repeatable (docs/loading.md, \"Real-log "
+      "quirks\"):";
+  for (const sim::QuirkInfo& q : sim::Quirks()) {
+    help += std::string("\n  ") + q.name + ": " + q.what + (q.csv_only ? " (csv)" : "");
+  }
+  return help;
+}
+
 }  // namespace
 
 int RunSimulate(const std::vector<std::string>& args) {
@@ -346,8 +358,9 @@ int RunSimulate(const std::vector<std::string>& args) {
       "ROS1 bag chunk compression: none, bz2, lz4")(
       "mag-unit", po::value<std::string>(&output.mag_unit)->default_value("gauss"),
       "magnetometer unit in the drive file: gauss (like the real lab logs) or tesla")(
-      "out", po::value<std::string>(&output.directory)->required(),
-      "output folder (created if absent)")(
+      "quirk", po::value<std::vector<std::string>>(&output.quirks)->composing(),
+      QuirkHelp().c_str())("out", po::value<std::string>(&output.directory)->required(),
+                           "output folder (created if absent)")(
       "name", po::value<std::string>(&output.name)->default_value("drive"),
       "base name of the files: NAME.<format>, NAME.truth.csv, NAME.truth.tum, "
       "NAME.truth_gps.csv");
@@ -383,7 +396,7 @@ int RunSimulate(const std::vector<std::string>& args) {
   } else {
     route = sim::DonutsRoute(donut_circles, donut_radius, donut_speed);
   }
-  const sim::SimulatedDrive sim = sim::Simulate(config, route);
+  const sim::SimulatedDrive sim = sim::SimulateWithQuirks(config, route, output.quirks);
   const std::vector<std::string> written = sim::WriteDriveFiles(sim.drive, output);
   const std::string base = (std::filesystem::path(output.directory) / output.name).string();
   sim::WriteTruthCsv(base + ".truth.csv", sim.truth, truth_every);

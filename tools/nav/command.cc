@@ -54,6 +54,9 @@ po::options_description LoadOptionsDescription(LoadOptions& load, std::string& m
       "GPS time source: auto, header or record")(
       "segment-gap", po::value<double>(&load.segment_gap_s)->default_value(60.0),
       "a pause longer than this splits the log into recording segments [s]")(
+      "segment", po::value<int>(&load.segment)->default_value(0),
+      "use only this recording segment of the log (1 = the first; nav inspect lists them); 0 "
+      "uses the whole log [-]")(
       "gap-factor", po::value<double>(&load.gap_factor)->default_value(5.0),
       "an interval longer than this many nominal periods is reported as a gap [-]")(
       "min-imu-rate", po::value<double>(&load.min_imu_rate_hz)->default_value(10.0),

@@ -25,9 +25,9 @@ void AppendNumber(std::string* out, double value) {
   out->append(buffer, ec == std::errc() ? ptr : buffer);
 }
 
-void AppendText(std::string* out, const std::string& text) {
-  const bool quote = text.find_first_of(",\"\r\n") != std::string::npos ||
-                     (!text.empty() && (text.front() == ' ' || text.back() == ' '));
+void AppendText(std::string* out, const std::string& text, bool quote_text = true) {
+  const bool quote = quote_text && (text.find_first_of(",\"\r\n") != std::string::npos ||
+                                    (!text.empty() && (text.front() == ' ' || text.back() == ' ')));
   if (!quote) {
     out->append(text);
     return;
@@ -82,7 +82,7 @@ std::vector<OutColumn> OutputColumns(const MessageTable& table, CsvStyle style) 
   return out;
 }
 
-void AppendValue(std::string* out, const OutColumn& column, std::size_t row) {
+void AppendValue(std::string* out, const OutColumn& column, std::size_t row, bool quote_text) {
   if (column.nsecs != nullptr) {
     const double secs = column.column->numbers[row];
     const double nsecs = column.nsecs->numbers[row];
@@ -95,7 +95,7 @@ void AppendValue(std::string* out, const OutColumn& column, std::size_t row) {
   if (column.column->kind == Column::Kind::kNumber) {
     AppendNumber(out, column.column->numbers[row]);
   } else {
-    AppendText(out, column.column->texts[row]);
+    AppendText(out, column.column->texts[row], quote_text);
   }
 }
 
@@ -150,7 +150,7 @@ std::string WriteCsv(const MessageTable& table, const CsvWriteOptions& options) 
     }
     for (const OutColumn& column : columns) {
       if (!first) out.push_back(',');
-      AppendValue(&out, column, row);
+      AppendValue(&out, column, row, options.quote_text);
       first = false;
     }
     out.append(options.line_ending);

@@ -22,6 +22,9 @@ enum class CsvStyle {
 struct CsvWriteOptions {
   CsvStyle style = CsvStyle::kBagpy;
   std::string line_ending = "\n";
+  // false: text fields are written as they are, never quoted (a raw sentence then spills over
+  // several fields, as a hand-made export does; docs/loading.md "Real-log quirks").
+  bool quote_text = true;
 };
 
 // The CSV text of `table`. Numbers use the shortest representation that reads back to the same

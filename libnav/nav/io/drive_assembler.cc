@@ -1090,10 +1090,66 @@ void ReportSegments(const Drive& drive, const LoadOptions& options, DriveMetadat
                        NanosToSeconds(s.start_ns - metadata.segments[i - 1].end_ns));
       }
     }
-    metadata.Warn("recording-segments", Count(metadata.segments.size()) +
-                                            " recordings in one log, split at pauses longer than " +
-                                            Format("%.0f", options.segment_gap_s) + " s: " + list);
+    metadata.Warn("recording-segments",
+                  Count(metadata.segments.size()) +
+                      " recordings in one log, split at pauses longer than " +
+                      Format("%.0f", options.segment_gap_s) + " s: " + list +
+                      (options.segment == 0
+                           ? "; the estimators treat the log as one recording across the pauses: "
+                             "use --segment N to analyse one"
+                           : ""));
   }
+}
+
+// Keeps the items (and their parallel raw sentences) inside [start, end].
+template <typename Item>
+void KeepWithin(std::vector<Item>& items, std::vector<std::string>& raw, TimeNs start, TimeNs end) {
+  std::vector<Item> kept;
+  std::vector<std::string> kept_raw;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (items[i].time_ns < start || items[i].time_ns > end) continue;
+    kept.push_back(items[i]);
+    if (i < raw.size()) kept_raw.push_back(raw[i]);
+  }
+  items = std::move(kept);
+  raw = std::move(kept_raw);
+}
+
+// The stream summary of the samples left.
+template <typename Item>
+void RefreshStreamInfo(const std::vector<Item>& items, const LoadOptions& options,
+                       StreamInfo& info) {
+  std::vector<TimeNs> times;
+  for (const Item& item : items) times.push_back(item.time_ns);
+  info.count = times.size();
+  info.rate_hz = MedianRateHz(times);
+  info.duration_s = times.size() > 1 ? NanosToSeconds(times.back() - times.front()) : 0.0;
+  info.gaps = FindGaps(times, options.gap_factor);
+}
+
+// --segment N: only the N-th recording of the log is kept; what is left out is reported.
+void SelectSegment(const LoadOptions& options, Drive& drive) {
+  DriveMetadata& metadata = drive.metadata;
+  if (options.segment == 0) return;
+  const std::string file = metadata.source_files.empty() ? "log" : metadata.source_files.front();
+  if (options.segment < 0 || static_cast<std::size_t>(options.segment) > metadata.segments.size()) {
+    throw Error(file + ": --segment " + std::to_string(options.segment) +
+                ": expected 0 (the whole log) or 1.." + std::to_string(metadata.segments.size()) +
+                ", the log's recording segments");
+  }
+  const RecordingSegment segment = metadata.segments[static_cast<std::size_t>(options.segment - 1)];
+  const std::size_t imu_before = drive.imu.size(), gps_before = drive.gps.size();
+  KeepWithin(drive.imu.samples, drive.imu.raw_sentences, segment.start_ns, segment.end_ns);
+  KeepWithin(drive.gps.fixes, drive.gps.raw_sentences, segment.start_ns, segment.end_ns);
+  if (imu_before > 0) RefreshStreamInfo(drive.imu.samples, options, metadata.imu);
+  if (gps_before > 0) RefreshStreamInfo(drive.gps.fixes, options, metadata.gps);
+  metadata.Warn("segment-selected", "recording segment " + std::to_string(options.segment) +
+                                        " of " + Count(metadata.segments.size()) +
+                                        Format(" used (%.1f s); left out: ",
+                                               NanosToSeconds(segment.end_ns - segment.start_ns)) +
+                                        Count(imu_before - drive.imu.size()) + " IMU samples, " +
+                                        Count(gps_before - drive.gps.size()) + " GPS fixes");
+  metadata.segments = {segment};
 }
 
 void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
@@ -1119,6 +1175,14 @@ void CheckGyroAgainstTurning(const Drive& drive, const LoadOptions& options,
     if (s.has_onboard()) return;
   }
   const UnitDecision decision = GyroUnitFromTurning(drive.imu, drive.gps);
+  if (!decision.warning.empty()) metadata.Warn(decision.warning, decision.reason);
+}
+
+// A sensor mounted the other way round than --mounting says: accel x against the GPS speed
+// changes (MountingFromSpeedChanges); warned, not changed.
+void CheckMountingAgainstGps(const Drive& drive, DriveMetadata& metadata) {
+  if (drive.imu.empty() || drive.gps.empty()) return;
+  const UnitDecision decision = MountingFromSpeedChanges(drive.imu, drive.gps);
   if (!decision.warning.empty()) metadata.Warn(decision.warning, decision.reason);
 }
 
@@ -1203,7 +1267,9 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   if (!gps_tables.empty()) AssembleGps(gps_tables, options, drive);
   if (gps_tables.empty()) metadata.Warn("no-gps", "the log has no GPS stream");
   CheckGyroAgainstTurning(drive, options, metadata);
+  CheckMountingAgainstGps(drive, metadata);
   ReportSegments(drive, options, metadata);
+  SelectSegment(options, drive);
   CheckOverlap(drive, metadata);
   if (metadata.skipped.Total() > 0) {
     std::string list;

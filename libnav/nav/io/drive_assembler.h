@@ -58,6 +58,17 @@ UnitDecision GyroUnitFromMagnitude(const std::vector<double>& gyro_norms,
 // Needs 10 turning intervals (|v w| > 0.3 m/s^2); unit "" otherwise. Only warned by the loader.
 UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps);
 
+// Sensor x direction from speed changes: over windows of 4-8 s between GPS speeds (each from the
+// fixes two before and two after, 4 s baselines at 1 Hz), the integral of the vehicle-frame accel
+// x, dv_imu = integral(a_x dt) [m/s], should follow the GPS speed change dv_gps [m/s]. The
+// centred least-squares slope k = cov(dv_imu, dv_gps) / var(dv_gps) (the intercept absorbs
+// accelerometer bias and road grade) is about +1 when the mounting is right and about -1 when the
+// sensor's x points the other way (a sensor mounted backward read with --mounting forward, or the
+// reverse). Needs 10 windows with |dv_gps| > 1 m/s and |correlation| > 0.7; unit "" otherwise.
+// Returns unit "forward" (as configured) or "reversed" (warning mounting-backward-suspected).
+// A drive mostly in reverse gear would look reversed: the loader only warns.
+UnitDecision MountingFromSpeedChanges(const ImuSeries& imu, const GpsSeries& gps);
+
 // The VN-100 attitude (compass heading, pitch, roll, degrees, NED Euler angles of the sensor) as
 // the vehicle's: yaw_enu = pi/2 - heading; a backward-mounted sensor faces the other way (heading
 // + 180 deg) and sees pitch and roll negated.

@@ -215,6 +215,99 @@ UnitDecision GyroUnitFromTurning(const ImuSeries& imu, const GpsSeries& gps) {
   return {"", 1.0, measured + ": fits no unit", ""};
 }
 
+namespace {
+
+// GPS speed at fix i from the fixes two before and two after, when they are 1-3 s apart each
+// (v = |p(i+2) - p(i-2)| / (t(i+2) - t(i-2)) [m/s]); NaN otherwise.
+double CentredGpsSpeed(const GpsSeries& gps, std::size_t i) {
+  if (i < 2 || i + 2 >= gps.fixes.size()) return kNaN;
+  for (std::size_t k = i - 1; k <= i + 2; ++k) {
+    const double dt = NanosToSeconds(gps.fixes[k].time_ns - gps.fixes[k - 1].time_ns);
+    if (!(dt > 0.0 && dt < 3.0)) return kNaN;
+  }
+  const GpsFix& a = gps.fixes[i - 2];
+  const GpsFix& b = gps.fixes[i + 2];
+  return std::hypot(b.utm_easting_m - a.utm_easting_m, b.utm_northing_m - a.utm_northing_m) /
+         NanosToSeconds(b.time_ns - a.time_ns);
+}
+
+// Running integral of accel x over the IMU samples, I(t_k) = sum_{j<k} a_x(j) (t_{j+1} - t_j)
+// [m/s], with steps longer than 2 s (gaps) counted as zero.
+std::vector<double> AccelXIntegral(const ImuSeries& imu) {
+  std::vector<double> integral(imu.size(), 0.0);
+  for (std::size_t k = 1; k < imu.size(); ++k) {
+    const double dt = NanosToSeconds(imu.samples[k].time_ns - imu.samples[k - 1].time_ns);
+    integral[k] = integral[k - 1] + (dt < 2.0 ? imu.samples[k - 1].accel_mps2.x() * dt : 0.0);
+  }
+  return integral;
+}
+
+// The running integral at time t, linearly interpolated; NaN outside the IMU's span.
+double IntegralAt(const ImuSeries& imu, const std::vector<double>& integral, TimeNs t) {
+  if (imu.empty() || t < imu.samples.front().time_ns || t > imu.samples.back().time_ns) return kNaN;
+  const auto it = std::lower_bound(imu.samples.begin(), imu.samples.end(), t,
+                                   [](const ImuSample& s, TimeNs v) { return s.time_ns < v; });
+  const std::size_t k = static_cast<std::size_t>(it - imu.samples.begin());
+  if (k == 0 || imu.samples[k].time_ns == t) return integral[k];
+  const double span = NanosToSeconds(imu.samples[k].time_ns - imu.samples[k - 1].time_ns);
+  const double w = NanosToSeconds(t - imu.samples[k - 1].time_ns) / span;
+  return integral[k - 1] + w * (integral[k] - integral[k - 1]);
+}
+
+}  // namespace
+
+UnitDecision MountingFromSpeedChanges(const ImuSeries& imu, const GpsSeries& gps) {
+  const std::vector<double> integral = AccelXIntegral(imu);
+  std::vector<double> dv_gps, dv_imu;
+  std::size_t moving = 0;
+  for (std::size_t i = 0; i < gps.fixes.size(); ++i) {
+    // The first later fix 4-8 s after fix i.
+    std::size_t j = i + 1;
+    while (j < gps.fixes.size() &&
+           NanosToSeconds(gps.fixes[j].time_ns - gps.fixes[i].time_ns) < 4.0) {
+      ++j;
+    }
+    if (j >= gps.fixes.size() ||
+        NanosToSeconds(gps.fixes[j].time_ns - gps.fixes[i].time_ns) > 8.0) {
+      continue;
+    }
+    const double dv = CentredGpsSpeed(gps, j) - CentredGpsSpeed(gps, i);
+    const double di = IntegralAt(imu, integral, gps.fixes[j].time_ns) -
+                      IntegralAt(imu, integral, gps.fixes[i].time_ns);
+    if (!std::isfinite(dv) || !std::isfinite(di)) continue;
+    dv_gps.push_back(dv);
+    dv_imu.push_back(di);
+    moving += std::abs(dv) > 1.0;
+  }
+  if (moving < 10) return {"", 1.0, "too few speed changes to check the sensor's x direction", ""};
+  const double n = static_cast<double>(dv_gps.size());
+  double mean_g = 0.0, mean_i = 0.0;
+  for (std::size_t k = 0; k < dv_gps.size(); ++k) {
+    mean_g += dv_gps[k] / n;
+    mean_i += dv_imu[k] / n;
+  }
+  double cov = 0.0, var_g = 0.0, var_i = 0.0;
+  for (std::size_t k = 0; k < dv_gps.size(); ++k) {
+    cov += (dv_imu[k] - mean_i) * (dv_gps[k] - mean_g);
+    var_g += (dv_gps[k] - mean_g) * (dv_gps[k] - mean_g);
+    var_i += (dv_imu[k] - mean_i) * (dv_imu[k] - mean_i);
+  }
+  if (!(var_g > 0.0 && var_i > 0.0)) return {"", 1.0, "no speed changes", ""};
+  const double slope = cov / var_g, correlation = cov / std::sqrt(var_g * var_i);
+  const std::string measured =
+      Format("integrated accel x / GPS speed change = %.3g (correlation %.2f)", slope, correlation);
+  if (correlation > 0.7 && slope > 0.5 && slope < 2.0) return {"forward", 1.0, measured, ""};
+  if (correlation < -0.7 && slope < -0.5 && slope > -2.0) {
+    return {"reversed", 1.0,
+            measured +
+                ": the accelerometer's x axis points the other way than the mounting assumes "
+                "(the IMU looks mounted with x pointing backward: use --mounting backward, or "
+                "--mounting forward if it is already given)",
+            "mounting-backward-suspected"};
+  }
+  return {"", 1.0, measured + ": unclear", ""};
+}
+
 OnboardAttitude OnboardFromVn100(SensorMounting mounting, double heading_deg, double pitch_deg,
                                  double roll_deg) {
   OnboardAttitude attitude;

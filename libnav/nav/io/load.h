@@ -45,6 +45,10 @@ struct LoadOptions {
   // Gyro unit of the decoded fields: "auto" (cross-check / onboard yaw rate / magnitude), "rad/s",
   // "deg/s", "rad/s-twice" (a driver that converted rad/s to rad/s again: pi/180 too small).
   std::string gyro_unit = "auto";
+  // Recording segment to keep (1 = the first, as drive.metadata.segments lists them); 0 keeps the
+  // whole log. The estimators treat a Drive as one recording, so a log of several should be
+  // analysed one segment at a time (warning recording-segments says so).
+  int segment = 0;
 };
 
 // Reads every path into format-neutral tables. File-level problems throw nav::Error.

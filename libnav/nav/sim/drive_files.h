@@ -20,9 +20,12 @@ struct DriveFileOptions {
   std::string directory = ".";
   std::string name = "drive";
   std::string bag_compression = "bz2";  // bag only: none | bz2 | lz4
+  // Real-log quirks of the stored form (nav/sim/quirks.h): mag-tesla, split-files (NAME.imu.* and
+  // NAME.gps.*), csv-headerless-spill, csv-crlf and every quirk ApplyTableQuirks knows.
+  std::vector<std::string> quirks;
 };
 
-// Throws nav::Error for an unknown format, unit or compression.
+// Throws nav::Error for an unknown format, unit, compression or quirk.
 void CheckDriveFileOptions(const DriveFileOptions& options);
 
 // Writes the drive; returns the paths written (a folder for db3). Throws nav::Error.
