@@ -535,5 +535,63 @@ TEST(ClockChoice, TimeOfDayIsPlacedOnTheReferenceDay) {
   EXPECT_EQ(TimeOfDayNear(86395.0, after_midnight), after_midnight - 15 * kNanosPerSecond);
 }
 
+// A straight drive east, v = 5 + 4 cos(w t) m/s (period 20 s): 40 Hz accel x = dv/dt (sign
+// `accel_sign`), 1 Hz GPS positions in UTM metres.
+Drive SpeedSwingDrive(double accel_sign, double seconds) {
+  Drive drive;
+  const double w = 2.0 * kPi / 20.0;
+  for (int i = 0; i < static_cast<int>(seconds * 40); ++i) {
+    const double t = i / 40.0;
+    ImuSample s;
+    s.time_ns = kT0 + SecondsToNanos(t);
+    s.accel_mps2 = {-accel_sign * 4.0 * w * std::sin(w * t), 0.0, 9.8};  // dv/dt
+    drive.imu.samples.push_back(s);
+  }
+  for (int i = 0; i < static_cast<int>(seconds); ++i) {
+    GpsFix f;
+    f.time_ns = kT0 + SecondsToNanos(i);
+    f.utm_easting_m = 5.0 * i + 4.0 * std::sin(w * i) / w;  // integral of 5 + 4 cos(w t)
+    f.utm_northing_m = 4690000.0;
+    drive.gps.fixes.push_back(f);
+  }
+  return drive;
+}
+
+TEST(DriveAssembler, SensorXPointingBackwardIsSuspectedFromTheGpsSpeedChanges) {
+  const Drive forward = SpeedSwingDrive(1.0, 120.0);
+  const UnitDecision ok = MountingFromSpeedChanges(forward.imu, forward.gps);
+  EXPECT_EQ(ok.unit, "forward") << ok.reason;
+  EXPECT_EQ(ok.warning, "");
+  const Drive backward = SpeedSwingDrive(-1.0, 120.0);
+  const UnitDecision reversed = MountingFromSpeedChanges(backward.imu, backward.gps);
+  EXPECT_EQ(reversed.unit, "reversed") << reversed.reason;
+  EXPECT_EQ(reversed.warning, "mounting-backward-suspected");
+  EXPECT_NE(reversed.reason.find("--mounting backward"), std::string::npos) << reversed.reason;
+  // Too short to decide: no verdict, no warning.
+  const Drive brief = SpeedSwingDrive(-1.0, 12.0);
+  EXPECT_EQ(MountingFromSpeedChanges(brief.imu, brief.gps).unit, "");
+}
+
+TEST(DriveAssembler, SentencesWithoutChecksumOrAsBytesReprAreParsedAndSaidSo) {
+  MessageTable table = ImuTable({});
+  std::vector<std::string>& texts = table.Find("VNYMR")->texts;
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    std::string sentence = texts[i].substr(0, texts[i].find('*'));
+    if (i % 2 == 0) texts[i] = sentence;                     // no checksum
+    if (i % 4 == 1) texts[i] = "b'" + texts[i] + "\\r\\n'";  // a bytes repr
+  }
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  EXPECT_EQ(drive.imu.size(), texts.size());
+  EXPECT_EQ(drive.metadata.skipped.Total(), 0u);
+  EXPECT_FALSE(drive.metadata.HasWarning("imu-sentence-unparsed"));
+  std::string no_checksum, bytes_repr;
+  for (const Warning& w : drive.metadata.warnings) {
+    if (w.code == "imu-sentence-no-checksum") no_checksum = w.message;
+    if (w.code == "imu-sentence-bytes-repr") bytes_repr = w.message;
+  }
+  EXPECT_NE(no_checksum.find("200 of 400 $VNYMR"), std::string::npos) << no_checksum;
+  EXPECT_NE(bytes_repr.find("100 of 400 $VNYMR"), std::string::npos) << bytes_repr;
+}
+
 }  // namespace
 }  // namespace nav

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "command.h"
+#include "common/command_output.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 
@@ -15,14 +16,7 @@ int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
 namespace {
 
 std::string ClosedForm(const std::vector<std::string>& args, int* status) {
-  ::testing::internal::CaptureStdout();
-  try {
-    *status = RunClosedForm(args);
-  } catch (...) {
-    ::testing::internal::GetCapturedStdout();
-    throw;
-  }
-  return ::testing::internal::GetCapturedStdout();
+  return nav::testing::CommandOutput(RunClosedForm, args, status);
 }
 
 TEST(ClosedFormCommand, UnknownChoiceNamesTheOptionAndTheValues) {

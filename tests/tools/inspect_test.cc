@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "command.h"
+#include "common/command_output.h"
 #include "common/test_support.h"
 #include "json_writer.h"
 #include "nav/core/error.h"
@@ -17,16 +18,7 @@ int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc (regist
 namespace {
 
 std::string Inspect(const std::vector<std::string>& args, int* status = nullptr) {
-  ::testing::internal::CaptureStdout();
-  int rc = -1;
-  try {
-    rc = RunInspect(args);
-  } catch (...) {
-    ::testing::internal::GetCapturedStdout();  // release the capture, then report the error
-    throw;
-  }
-  if (status) *status = rc;
-  return ::testing::internal::GetCapturedStdout();
+  return nav::testing::CommandOutput(RunInspect, args, status);
 }
 
 bool Contains(const std::string& text, const std::string& part) {

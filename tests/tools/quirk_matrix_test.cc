@@ -15,7 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "common/command_output.h"
 #include "common/test_support.h"
+#include "nav/io/drive_assembler.h"
 #include "nav/io/load.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/quirks.h"
@@ -24,7 +26,8 @@
 
 namespace nav::cli {
 int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc
-}
+int RunCompare(const std::vector<std::string>& args);  // cmd_compare.cc
+}  // namespace nav::cli
 
 namespace nav {
 namespace {
@@ -115,17 +118,6 @@ Written Write(const std::string& name, const std::string& format,
   options.quirks = quirks;
   out.paths = sim::WriteDriveFiles(out.sim->drive, options);
   return out;
-}
-
-std::string Inspect(const std::vector<std::string>& paths, int* status) {
-  ::testing::internal::CaptureStdout();
-  try {
-    *status = cli::RunInspect(paths);
-  } catch (...) {
-    ::testing::internal::GetCapturedStdout();
-    throw;
-  }
-  return ::testing::internal::GetCapturedStdout();
 }
 
 // The clean drive in one format: the reference every quirk is held to.
@@ -225,7 +217,7 @@ TEST_P(QuirkMatrix, IsDetectedAndTheEstimatesMatchTheCleanDrive) {
             c.quirk.empty() ? std::vector<std::string>{} : std::vector<std::string>{c.quirk});
   // WHEN a user inspects it
   int status = -1;
-  const std::string report = Inspect(written.paths, &status);
+  const std::string report = testing::CommandOutput(cli::RunInspect, written.paths, &status);
   EXPECT_EQ(status, 0);
   for (const std::string& code : c.warnings) {
     EXPECT_NE(report.find("[" + code + "]"), std::string::npos) << code << "\n" << report;
@@ -266,6 +258,18 @@ TEST_P(QuirkMatrix, IsDetectedAndTheEstimatesMatchTheCleanDrive) {
     EXPECT_LE(got.heading_opt_deg, kDegradedHeadingDeg);
     EXPECT_LE(got.speed_opt_mps, kDegradedSpeedMps);
     EXPECT_LE(got.position_opt_m, kDegradedPositionM);
+  }
+  if (c.result == QuirkCase::Result::kWrong) {
+    // nav compare itself says so before its table (the user may never run nav inspect).
+    std::vector<std::string> args = {"--out", written.paths.front() + ".compare", "--outage-metric",
+                                     "false"};
+    for (const std::string& path : written.paths) {
+      args.insert(args.end(), {"--drive", path});
+    }
+    const std::string compare = testing::CommandOutput(cli::RunCompare, args, &status);
+    for (const std::string& code : c.warnings) {
+      EXPECT_NE(compare.find("warning (drive log) " + code + ": "), std::string::npos) << code;
+    }
   }
   if (!c.fix_mounting.empty()) {
     LoadOptions fixed;
@@ -334,6 +338,18 @@ INSTANTIATE_TEST_SUITE_P(
         QuirkCase{"csv-headerless-spill", "csv", {"csv-headerless", "csv-sentence-rejoined"}},
         QuirkCase{"csv-crlf", "csv", {}}),
     CaseName);
+
+// The backward-mounting rule on real drives: each reads forward, none is flagged.
+TEST(QuirkMatrixRealData, RealDrivesAreNotSuspectedOfBackwardMounting) {
+  NAV_REQUIRE_SHARED(ramirez, "ramirez-adr/LAB4/src/data/data_driving");
+  NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
+  LoadOptions options;
+  options.msg_paths = {msg};
+  const Drive drive = LoadDrive({ramirez}, options);
+  EXPECT_FALSE(drive.metadata.HasWarning("mounting-backward-suspected"));
+  const UnitDecision decision = MountingFromSpeedChanges(drive.imu, drive.gps);
+  EXPECT_EQ(decision.unit, "forward") << decision.reason;
+}
 
 TEST(QuirkOptions, UnknownAndMisplacedQuirksAreErrorsNamingTheChoices) {
   EXPECT_NE(testing::ErrorOf([] {

@@ -171,16 +171,6 @@ po::options_description ClosedFormOptionsDescription(ClosedFormOptions& o, Close
   return d;
 }
 
-namespace {
-
-void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
-  for (const Warning& w : warnings) {
-    std::cout << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
-  }
-}
-
-}  // namespace
-
 bool IsClosedFormParameter(const std::string& key) {
   ClosedFormOptions options;
   ClosedFormChoices choices;

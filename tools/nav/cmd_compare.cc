@@ -77,6 +77,8 @@ int RunCompare(const std::vector<std::string>& args) {
 
   const Drive circles = has_circles ? LoadDrive(calibration_logs, load) : Drive();
   const Drive drive = LoadDrive(drive_logs, load);
+  if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
+  PrintWarnings("drive log", drive.metadata.warnings);
   if (!has_circles) {
     std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
                  "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";

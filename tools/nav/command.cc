@@ -80,4 +80,10 @@ void FinishLoadOptions(const std::string& mounting, LoadOptions& load) {
   load.mounting = ParseSensorMounting(mounting);
 }
 
+void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
+  for (const Warning& w : warnings) {
+    std::cout << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
+  }
+}
+
 }  // namespace nav::cli

@@ -41,4 +41,7 @@ po::typed_value<double>* DoubleValue(double* target, double default_value);
 // Applies the parsed mounting name to `load` (throws nav::Error for an unknown name).
 void FinishLoadOptions(const std::string& mounting, LoadOptions& load);
 
+// Prints every warning as "warning (WHAT) code: message" on stdout (the loader's decisions).
+void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings);
+
 }  // namespace nav::cli

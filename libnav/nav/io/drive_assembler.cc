@@ -222,6 +222,37 @@ void WarnClock(const ClockChoice& choice, DriveMetadata& metadata) {
 // ---------------------------------------------------------------------------------------------
 // IMU rows of one table, in the log's units and the sensor frame.
 
+// How a stream's parsed sentences were stored: without the *hh checksum (so unverified) or as a
+// Python bytes repr b'...' (unwrapped by nmea.h).
+struct SentenceForms {
+  std::size_t parsed = 0, without_checksum = 0, bytes_repr = 0;
+  void Count(std::string_view text, bool has_checksum) {
+    ++parsed;
+    without_checksum += !has_checksum;
+    const std::size_t start = text.find_first_not_of(" \t\"");
+    bytes_repr += start != std::string_view::npos && text.compare(start, 2, "b'") == 0;
+  }
+};
+
+// Says what the loader did with sentences in an unusual form (codes <stream>-sentence-no-checksum,
+// <stream>-sentence-bytes-repr).
+void ReportSentenceForms(const SentenceForms& forms, const std::string& stream,
+                         const std::string& sentence, const std::string& what,
+                         DriveMetadata& metadata) {
+  if (forms.without_checksum > 0) {
+    metadata.Warn(stream + "-sentence-no-checksum",
+                  what + ": " + std::to_string(forms.without_checksum) + " of " +
+                      std::to_string(forms.parsed) + " " + sentence +
+                      " sentences have no *hh checksum: parsed without verification");
+  }
+  if (forms.bytes_repr > 0) {
+    metadata.Warn(stream + "-sentence-bytes-repr",
+                  what + ": " + std::to_string(forms.bytes_repr) + " of " +
+                      std::to_string(forms.parsed) + " " + sentence +
+                      " sentences are Python bytes reprs (b'...\\r\\n'): unwrapped and parsed");
+  }
+}
+
 struct ImuRows {
   const MessageTable* table = nullptr;
   std::vector<std::size_t> rows;  // table rows that belong to the IMU stream
@@ -236,6 +267,7 @@ struct ImuRows {
   SkipCounts skipped;
   std::size_t sentence_failures = 0;  // rows with decoded fields whose sentence did not parse
   std::map<std::string, std::size_t> sentence_failure_kinds;
+  SentenceForms forms;  // how the parsed sentences were stored
 };
 
 bool IsImuTable(const MessageTable& table, const FieldColumns& fields) {
@@ -320,6 +352,7 @@ ImuRows GatherImuRows(const MessageTable& table) {
       const VnymrResult result = ParseVnymr(text);
       if (result.ok()) {
         parsed = result.value;
+        imu.forms.Count(text, result.has_checksum);
       } else if (!sentence_only && !text.empty()) {
         ++imu.sentence_failures;
         ++imu.sentence_failure_kinds[NmeaStatusName(result.status)];
@@ -552,6 +585,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
                                                "sentence (" +
                                                kinds + "); their decoded fields are kept");
   }
+  ReportSentenceForms(imu.forms, "imu", "$VNYMR", what, metadata);
   const bool quaternion_usable = QuaternionUsable(imu, what, metadata);
   const SensorMounting mounting = options.mounting;
   const bool sentence_only = !imu.has_accel && !imu.has_gyro;
@@ -726,9 +760,13 @@ GpsPart BuildGpsPart(const MessageTable& table, const LoadOptions& options, cons
   const std::vector<std::size_t> rows = StreamRows(table, sentences, has_decoded, "GGA,");
 
   std::vector<GgaResult> parsed;
+  SentenceForms forms;
   for (std::size_t row : rows) {
-    if (sentences) parsed.push_back(ParseGga(sentences->texts[row]));
+    if (!sentences) continue;
+    parsed.push_back(ParseGga(sentences->texts[row]));
+    if (parsed.back().ok()) forms.Count(sentences->texts[row], parsed.back().has_checksum);
   }
+  ReportSentenceForms(forms, "gps", "GGA", what, metadata);
   std::vector<ClockCandidate> clocks = GpsClockCandidates(table, fields, rows, parsed);
   ApplyPlausibilityRules(clocks);
   part.clock = ChooseClock(clocks, options.gps_clock, what);
