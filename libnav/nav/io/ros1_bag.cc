@@ -75,14 +75,14 @@ class BagReader {
       Fail(0, "not a ROS1 bag: expected \"#ROSBAG V2.0\" at the start");
     }
     const std::uint64_t offset = ros1_bag::kMagic.size();
-    Record record;
-    bool data_truncated = false;
-    std::string error;
-    const RecordStatus status =
-        ros1_bag::ReadRecord(bytes_, offset, &record, &data_truncated, &error);
-    if (status == RecordStatus::kEnd) Fail(offset, "file ends after the magic line: no bag header");
-    if (status == RecordStatus::kBadHeader) Fail(offset, "bad bag header record: " + error);
-    if (status == RecordStatus::kTruncated) Fail(offset, "bag header record cut off: " + error);
+    ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(bytes_, offset);
+    Record& record = read.record;
+    if (read.status == RecordStatus::kEnd)
+      Fail(offset, "file ends after the magic line: no bag header");
+    if (read.status == RecordStatus::kBadHeader)
+      Fail(offset, "bad bag header record: " + read.error);
+    if (read.status == RecordStatus::kTruncated)
+      Fail(offset, "bag header record cut off: " + read.error);
     if (record.op != ros1_bag::kOpBagHeader) {
       Fail(offset, "expected the bag header record (op 3), found op " + std::to_string(record.op));
     }
@@ -110,14 +110,11 @@ class BagReader {
     std::vector<Record> connections;
     std::uint64_t offset = index_pos_;
     while (true) {
-      Record record;
-      bool data_truncated = false;
-      std::string error;
-      const RecordStatus status =
-          ros1_bag::ReadRecord(bytes_, offset, &record, &data_truncated, &error);
-      if (status == RecordStatus::kEnd) break;
-      if (status != RecordStatus::kOk) {
-        *why = "index corrupt at byte " + std::to_string(offset) + " (" + error + ")";
+      ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(bytes_, offset);
+      Record& record = read.record;
+      if (read.status == RecordStatus::kEnd) break;
+      if (read.status != RecordStatus::kOk) {
+        *why = "index corrupt at byte " + std::to_string(offset) + " (" + read.error + ")";
         return false;
       }
       if (record.op == ros1_bag::kOpConnection) {
@@ -171,21 +168,18 @@ class BagReader {
     for (const ChunkInfo& chunk : chunks_) {
       std::uint64_t expected = 0;
       for (const auto& entry : chunk.counts) expected += entry.second;
-      Record record;
-      bool data_truncated = false;
-      std::string error;
-      const RecordStatus status =
-          ros1_bag::ReadRecord(bytes_, chunk.position, &record, &data_truncated, &error);
+      ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(bytes_, chunk.position);
+      Record& record = read.record;
       std::uint64_t found = 0;
       // The index says where the chunk ends (the next chunk, the index): a chunk whose lengths
       // run past the file is corrupt here, not truncated.
-      if (status == RecordStatus::kOk && record.op == ros1_bag::kOpChunk) {
+      if (read.status == RecordStatus::kOk && record.op == ros1_bag::kOpChunk) {
         found = ProcessChunk(record, false);
       } else {
         contents_.skipped.Add("corrupt chunk");
-        Warn("ros1-corrupt-chunk", "chunk at byte " + std::to_string(chunk.position) +
-                                       " is unreadable (" +
-                                       (error.empty() ? "not a chunk record" : error) + ")");
+        Warn("ros1-corrupt-chunk",
+             "chunk at byte " + std::to_string(chunk.position) + " is unreadable (" +
+                 (read.error.empty() ? "not a chunk record" : read.error) + ")");
       }
       if (found < expected) {
         contents_.skipped.Add("message lost in a damaged chunk", expected - found);
@@ -197,24 +191,21 @@ class BagReader {
     std::uint64_t offset = data_start_;
     std::size_t chunks = 0;
     while (true) {
-      Record record;
-      bool data_truncated = false;
-      std::string error;
-      const RecordStatus status =
-          ros1_bag::ReadRecord(bytes_, offset, &record, &data_truncated, &error);
-      if (status == RecordStatus::kEnd) break;
-      if (status == RecordStatus::kTruncated && !data_truncated &&
+      ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(bytes_, offset);
+      Record& record = read.record;
+      if (read.status == RecordStatus::kEnd) break;
+      if (read.status == RecordStatus::kTruncated && !read.data_truncated &&
           FindNextChunk(offset + 1) >= bytes_.size()) {
         // The file ends inside a record's header (no chunk follows): a recording cut off.
         contents_.skipped.Add("truncated record");
-        Warn("ros1-truncated",
-             "file ends inside the record at byte " + std::to_string(offset) + " (" + error + ")");
+        Warn("ros1-truncated", "file ends inside the record at byte " + std::to_string(offset) +
+                                   " (" + read.error + ")");
         break;
       }
-      if (status == RecordStatus::kOk || data_truncated) {
+      if (read.usable()) {
         if (record.op == ros1_bag::kOpChunk) {
           ++chunks;
-          ProcessChunk(record, data_truncated);
+          ProcessChunk(record, read.data_truncated);
           // Without an index the message counts are unknown: extrapolate from the first chunk
           // so that columns are allocated once rather than grown by doubling.
           if (chunks == 1)
@@ -227,13 +218,13 @@ class BagReader {
         } else if (record.op != ros1_bag::kOpIndexData && record.op != ros1_bag::kOpChunkInfo) {
           contents_.skipped.Add("record of unknown kind");
         }
-        if (data_truncated && record.op != ros1_bag::kOpChunk) {
+        if (read.data_truncated && record.op != ros1_bag::kOpChunk) {
           contents_.skipped.Add(record.op == ros1_bag::kOpMessageData ? "truncated message record"
                                                                       : "truncated index record");
           Warn("ros1-truncated",
-               "file ends inside a record at byte " + std::to_string(offset) + ": " + error);
+               "file ends inside a record at byte " + std::to_string(offset) + ": " + read.error);
         }
-        if (data_truncated) break;
+        if (read.data_truncated) break;
         offset = record.end;
         continue;
       }
@@ -241,7 +232,7 @@ class BagReader {
       const std::uint64_t next = FindNextChunk(offset + 1);
       contents_.skipped.Add("bad record");
       Warn("ros1-bad-record",
-           "unreadable record at byte " + std::to_string(offset) + " (" + error + "); " +
+           "unreadable record at byte " + std::to_string(offset) + " (" + read.error + "); " +
                (next < bytes_.size()
                     ? "resumed at the chunk at byte " + std::to_string(next) + " (" +
                           std::to_string(next - offset) + " bytes skipped)"
@@ -261,12 +252,9 @@ class BagReader {
       // The op field's length (7) precedes it; the record starts up to a few fields earlier.
       const std::uint64_t earliest = hit >= 256 + from ? hit - 256 : from;
       for (std::uint64_t start = hit >= 8 ? hit - 8 : 0; start + 1 > earliest; --start) {
-        Record record;
-        bool data_truncated = false;
-        std::string error;
-        const RecordStatus status =
-            ros1_bag::ReadRecord(bytes_, start, &record, &data_truncated, &error);
-        if ((status == RecordStatus::kOk || data_truncated) && record.op == ros1_bag::kOpChunk &&
+        ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(bytes_, start);
+        Record& record = read.record;
+        if (read.usable() && record.op == ros1_bag::kOpChunk &&
             record.header.data() <= bytes_.data() + hit &&
             record.header.data() + record.header.size() > bytes_.data() + hit) {
           return start;
@@ -320,19 +308,16 @@ class BagReader {
     std::uint64_t messages = 0;
     std::uint64_t offset = 0;
     while (true) {
-      Record inner;
-      bool inner_truncated = false;
-      std::string inner_error;
-      const RecordStatus status =
-          ros1_bag::ReadRecord(data, offset, &inner, &inner_truncated, &inner_error);
-      if (status == RecordStatus::kEnd) break;
-      if (status != RecordStatus::kOk) {
+      ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(data, offset);
+      Record& inner = read.record;
+      if (read.status == RecordStatus::kEnd) break;
+      if (read.status != RecordStatus::kOk) {
         if (complete) {
           contents_.skipped.Add("bad record in chunk");
           Warn("ros1-bad-record", where + ": unreadable record at chunk byte " +
-                                      std::to_string(offset) + " (" + inner_error +
+                                      std::to_string(offset) + " (" + read.error +
                                       "); the rest of the chunk is lost");
-        } else if (inner_truncated && inner.op == ros1_bag::kOpMessageData) {
+        } else if (read.data_truncated && inner.op == ros1_bag::kOpMessageData) {
           contents_.skipped.Add("truncated message record");
         }
         break;

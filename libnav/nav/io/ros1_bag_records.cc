@@ -93,6 +93,12 @@ RecordStatus ReadRecord(std::string_view bytes, std::uint64_t offset, Record* re
   return RecordStatus::kOk;
 }
 
+RecordRead ReadRecordAt(std::string_view bytes, std::uint64_t offset) {
+  RecordRead read;
+  read.status = ReadRecord(bytes, offset, &read.record, &read.data_truncated, &read.error);
+  return read;
+}
+
 void AppendField(std::string* header, std::string_view name, std::string_view value) {
   const std::uint32_t length = static_cast<std::uint32_t>(name.size() + 1 + value.size());
   header->append(reinterpret_cast<const char*>(&length), 4);

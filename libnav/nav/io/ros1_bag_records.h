@@ -73,6 +73,17 @@ enum class RecordStatus {
 RecordStatus ReadRecord(std::string_view bytes, std::uint64_t offset, Record* record,
                         bool* data_truncated, std::string* error);
 
+// ReadRecord's results as one value, for the reader's record walks.
+struct RecordRead {
+  RecordStatus status = RecordStatus::kEnd;
+  Record record;
+  bool data_truncated = false;
+  std::string error;
+  // The header was read: the whole record, or its data cut off by the end of the bytes.
+  bool usable() const { return status == RecordStatus::kOk || data_truncated; }
+};
+RecordRead ReadRecordAt(std::string_view bytes, std::uint64_t offset);
+
 // Appends a header field / a whole record (writer side).
 void AppendField(std::string* header, std::string_view name, std::string_view value);
 template <typename T, typename = std::enable_if_t<std::is_arithmetic_v<T>>>
