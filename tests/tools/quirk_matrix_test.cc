@@ -183,8 +183,14 @@ struct QuirkCase {
   std::vector<std::string> texts = {};
 };
 
+// How gtest and ctest name a case's parameter (instead of its bytes).
+void PrintTo(const QuirkCase& c, std::ostream* out) {
+  *out << (c.quirk.empty() ? "clean" : c.quirk) << " (" << c.format << ")";
+}
+
 std::string CaseName(const ::testing::TestParamInfo<QuirkCase>& info) {
-  std::string name = info.param.quirk + "_" + info.param.format;
+  std::string name =
+      (info.param.quirk.empty() ? "clean" : info.param.quirk) + "_" + info.param.format;
   for (char& c : name) {
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   }
