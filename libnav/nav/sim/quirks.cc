@@ -1,5 +1,6 @@
 #include "nav/sim/quirks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -23,8 +24,8 @@ std::vector<std::pair<Column*, Column*>> StampPairs(MessageTable& table) {
     for (const auto& [secs, nsecs] : {std::pair<std::string, std::string>{".stamp.secs", ".nsecs"},
                                       {".stamp.sec", ".nanosec"}}) {
       if (!EndsWith(column.name, secs)) continue;
-      const std::string base = column.name.substr(0, column.name.size() - secs.size() + 6);
-      if (Column* n = table.Find(base + nsecs)) pairs.emplace_back(&column, n);
+      const std::string stamp = column.name.substr(0, column.name.size() - secs.size()) + ".stamp";
+      if (Column* n = table.Find(stamp + nsecs)) pairs.emplace_back(&column, n);
     }
   }
   return pairs;
@@ -111,8 +112,11 @@ void UtcDayOff(MessageTable& table) {
 void GarbageCovariances(MessageTable& table) {
   if (!IsImuTable(table)) return;
   const std::size_t rows = table.size();
-  Column& memory = table.GetOrAdd("imu.orientation_covariance", Column::Kind::kText);
-  Column& tuple = table.GetOrAdd("imu.angular_velocity_covariance", Column::Kind::kText);
+  table.GetOrAdd("imu.orientation_covariance", Column::Kind::kText);
+  table.GetOrAdd("imu.angular_velocity_covariance", Column::Kind::kText);
+  // Found after both are added: adding a column may move the others.
+  Column& memory = *table.Find("imu.orientation_covariance");
+  Column& tuple = *table.Find("imu.angular_velocity_covariance");
   for (std::size_t i = 0; i < rows; ++i) {
     char text[48];
     std::snprintf(text, sizeof(text), "<memory at 0x7f3a%08zx>", 0x5c2e1d80 + 16 * i);
