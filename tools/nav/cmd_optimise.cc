@@ -79,6 +79,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   const bool has_circles = !options.calibration_files.empty();
   const Drive circles = has_circles ? LoadDrive(options.calibration_files, load) : Drive();
   const Drive drive = LoadDrive(options.drive_files, load);
+  if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
+  PrintWarnings("drive log", drive.metadata.warnings);
   const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
                                                 : solvers::RunOptimisePipeline(drive, o);
 
