@@ -345,16 +345,23 @@ INSTANTIATE_TEST_SUITE_P(
         QuirkCase{"csv-crlf", "csv", {}}),
     CaseName);
 
-// The backward-mounting rule on real drives: each reads forward, none is flagged.
-TEST(QuirkMatrixRealData, RealDrivesAreNotSuspectedOfBackwardMounting) {
+// The backward-mounting rule on a real drive: read as recorded it is forward and not flagged;
+// read as if the sensor faced backward it is flagged.
+TEST(QuirkMatrixRealData, RealDriveReadsForwardAndIsFlaggedWhenReadBackward) {
   NAV_REQUIRE_SHARED(ramirez, "ramirez-adr/LAB4/src/data/data_driving");
   NAV_REQUIRE_SHARED(msg, "ramirez-adr/msg");
-  LoadOptions options;
-  options.msg_paths = {msg};
-  const Drive drive = LoadDrive({ramirez}, options);
-  EXPECT_FALSE(drive.metadata.HasWarning("mounting-backward-suspected"));
-  const UnitDecision decision = MountingFromSpeedChanges(drive.imu, drive.gps);
-  EXPECT_EQ(decision.unit, "forward") << decision.reason;
+  for (const SensorMounting mounting :
+       {SensorMounting::kForwardFrd, SensorMounting::kBackwardFrd}) {
+    const bool backward = mounting == SensorMounting::kBackwardFrd;
+    SCOPED_TRACE(backward ? "--mounting backward" : "--mounting forward");
+    LoadOptions options;
+    options.mounting = mounting;
+    options.msg_paths.push_back(msg);
+    const Drive drive = LoadDrive({ramirez}, options);
+    EXPECT_EQ(drive.metadata.HasWarning("mounting-backward-suspected"), backward);
+    const UnitDecision decision = MountingFromSpeedChanges(drive.imu, drive.gps);
+    EXPECT_EQ(decision.unit, backward ? "reversed" : "forward") << decision.reason;
+  }
 }
 
 TEST(QuirkOptions, UnknownAndMisplacedQuirksAreErrorsNamingTheChoices) {
