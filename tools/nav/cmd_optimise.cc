@@ -133,10 +133,13 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   // 3. Forward speed and accelerometer bias.
   const auto& speed = r.speed;
   std::ofstream speed_out = OpenOut(out_dir, "speed.csv");
-  speed_out << "time_s,speed_mps,accel_bias_mps2\n";
+  // road_gravity_mps2: the road-pitch state p = g sin(grade), empty when not modelled.
+  speed_out << "time_s,speed_mps,accel_bias_mps2,road_gravity_mps2\n";
   for (std::size_t i = 0; i < speed.keyframe_time_s.size(); ++i) {
     speed_out << speed.keyframe_time_s[i] << "," << speed.speed_mps[i] << ","
-              << speed.BiasAt(speed.keyframe_time_s[i]) << "\n";
+              << speed.BiasAt(speed.keyframe_time_s[i]) << ",";
+    if (i < speed.road_gravity_mps2.size()) speed_out << speed.road_gravity_mps2[i];
+    speed_out << "\n";
   }
   summary << "[speed]\n" << speed.summary.BriefReport() << "\n" << speed.message << "\n";
 
@@ -255,7 +258,12 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       // Looser than SolverSettings' 1e-10: these problems converge to their noise long before.
       "function-tolerance",
       po::value<double>(&s.solver.function_tolerance)->default_value(1e-6, "1e-6"),
-      "Ceres relative cost-change tolerance");
+      "Ceres relative cost-change tolerance")(
+      "speed-gps-sigma", Default(&s.speed_gps_sigma_mps),
+      "speed + bias problem: sigma of the GPS speed from differenced fixes [m/s]")(
+      "speed-roll-from-lateral", Default(&s.speed_roll_from_lateral_accel),
+      "speed + bias problem: the case roll of the road-pitch process from the lateral "
+      "accelerometer (else one constant per drive) [bool]");
   return options;
 }
 

@@ -240,10 +240,9 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     out.Add("gps_position_north", e.y(), "m", GpsSigma(r, f));
   }
   // 3. Speed problem's GPS speed: (v(t) - v_gps) / sigma_gps_speed.
-  const solvers::AccelBiasOptions speed_options;
   for (const solvers::SpeedFix& f : r.gps_speed) {
     out.Add("gps_speed", r.speed.SpeedAt(f.time_s) - f.speed_mps, "m/s",
-            speed_options.gps_speed_sigma_mps);
+            r.speed.gps_speed_sigma_mps);
   }
   // 4. Lever arm: (y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c) / sigma,
   // sigma = q / sqrt(dt), on

@@ -50,6 +50,9 @@ void CheckInput(const AccelBiasInput& input, const PitchGyroInput& gyro,
       (!gyro.pitch_rate_radps.empty() && gyro.pitch_rate_radps.size() != n)) {
     throw Error("speed/bias problem: pitch and yaw rates must both be empty or one per IMU sample");
   }
+  if (!gyro.lateral_accel_mps2.empty() && gyro.lateral_accel_mps2.size() != n) {
+    throw Error("speed/bias problem: lateral accelerations must be empty or one per IMU sample");
+  }
   if (options.road_pitch && !gyro.pitch_rate_radps.empty()) {
     RequirePositive(options.gravity_mps2, "gravity");
     RequirePositive(options.gyro_noise_density_radps_per_sqrt_hz, "gyro noise density");
@@ -120,15 +123,17 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
   return stationary;
 }
 
-AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options,
-                                     const PitchGyroInput* pitch_gyro) {
-  const PitchGyroInput no_gyro;
-  const PitchGyroInput& gyro = pitch_gyro != nullptr ? *pitch_gyro : no_gyro;
-  CheckInput(input, gyro, options);
+namespace {
+
+// One solve of the problem with the options' GPS-speed sigma.
+AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& options,
+                          const PitchGyroInput& gyro) {
   const std::size_t n = input.time_s.size();
   const std::vector<int> sample_segment = SegmentOfSamples(input, options, options.bias_model);
   // The pitch-gyro bias is pinned at stops: one per stop-to-stop segment.
   const bool pitch = options.road_pitch && !gyro.pitch_rate_radps.empty();
+  const bool roll_from_lateral =
+      pitch && options.roll_from_lateral_accel && !gyro.lateral_accel_mps2.empty();
   const std::vector<int> gyro_segment = SegmentOfSamples(input, options, BiasModel::kStops);
 
   // Keyframes: every stride samples and at every segment boundary; the last sample closes.
@@ -162,6 +167,7 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
   // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
   for (std::size_t i = 0; i < intervals; ++i) {
     double accel_sum = 0.0, pitch_sum = 0.0, yaw_sum = 0.0, yaw_squared = 0.0;  // S, Y, Z, W
+    double yaw_lateral = 0.0;                                                   // A
     bool still = !input.stationary.empty();
     for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
       const double dt = input.time_s[k + 1] - input.time_s[k];
@@ -170,6 +176,8 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
         pitch_sum += gyro.pitch_rate_radps[k] * dt;
         yaw_sum += gyro.yaw_rate_radps[k] * dt;
         yaw_squared += gyro.yaw_rate_radps[k] * gyro.yaw_rate_radps[k] * dt;
+        if (roll_from_lateral)
+          yaw_lateral += gyro.yaw_rate_radps[k] * gyro.lateral_accel_mps2[k] * dt;
       }
       still = still && input.stationary[k];
     }
@@ -193,9 +201,21 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
           std::hypot(options.gravity_mps2 * gyro_sigma,
                      RandomWalkSigma(options.pitch_random_walk_mps2_per_sqrt_s, interval,
                                      "road pitch random walk"));
-      problem.AddResidualBlock(PitchProcessResidual::Create(pitch_sum, yaw_sum, interval,
-                                                            options.gravity_mps2, pitch_sigma),
-                               nullptr, &road[i], &road[i + 1], gyro_b, &mu);
+      if (roll_from_lateral) {
+        // H = (omega_1^2 - omega_0^2) / 2 at the interval's keyframes.
+        const double yaw_rate_change =
+            0.5 * (gyro.yaw_rate_radps[keyframes[i + 1]] * gyro.yaw_rate_radps[keyframes[i + 1]] -
+                   gyro.yaw_rate_radps[keyframes[i]] * gyro.yaw_rate_radps[keyframes[i]]);
+        problem.AddResidualBlock(PitchBankProcessResidual::Create(
+                                     pitch_sum, yaw_sum, yaw_lateral, yaw_squared, yaw_rate_change,
+                                     interval, options.gravity_mps2, pitch_sigma),
+                                 nullptr, &road[i], &road[i + 1], gyro_b, &mu, &result.speed_mps[i],
+                                 &result.speed_mps[i + 1], &lever);
+      } else {
+        problem.AddResidualBlock(PitchProcessResidual::Create(pitch_sum, yaw_sum, interval,
+                                                              options.gravity_mps2, pitch_sigma),
+                                 nullptr, &road[i], &road[i + 1], gyro_b, &mu);
+      }
       if (still) {
         problem.AddResidualBlock(GyroStillResidual::Create(pitch_sum, interval, gyro_sigma),
                                  nullptr, gyro_b);
@@ -346,7 +366,89 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
                               "g sin(grade); the priors split it)"
                             : " (neither a stop nor GPS speed pins them; the prior fills in)");
   }
+  result.gps_speed_sigma_mps = options.gps_speed_sigma_mps;
+  std::ostringstream globals;
+  globals << "; GPS speed sigma " << result.gps_speed_sigma_mps << " m/s";
+  if (problem.HasParameterBlock(&tau)) globals << ", GPS latency " << tau << " s";
+  if (pitch) globals << ", x_c " << lever << " m, m " << mount_yaw << ", mu " << mu;
+  result.message += globals.str();
   return result;
+}
+
+// 1.4826 median |u(v(t - tau)) - s| over the finite GPS speeds inside the keyframes (NaN: none);
+// u(v) = |v| for unsigned speeds.
+double RobustGpsSpeedSigma(const AccelBiasInput& input, const AccelBiasOptions& options,
+                           const AccelBiasResult& result) {
+  const double tau = std::isfinite(result.gps_latency_s) ? result.gps_latency_s : 0.0;
+  std::vector<double> residuals;
+  for (const auto& fix : input.gps_speed) {
+    if (!std::isfinite(fix.speed_mps) || fix.time_s < result.keyframe_time_s.front() ||
+        fix.time_s > result.keyframe_time_s.back()) {
+      continue;
+    }
+    const double v = result.SpeedAt(fix.time_s - tau);
+    residuals.push_back(
+        std::abs(GpsComparableSpeed(v, options.gps_speed_unsigned) - fix.speed_mps));
+  }
+  if (residuals.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
+  return 1.4826 * residuals[residuals.size() / 2];
+}
+
+}  // namespace
+
+AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options,
+                                     const PitchGyroInput* pitch_gyro) {
+  const PitchGyroInput no_gyro;
+  const PitchGyroInput& gyro = pitch_gyro != nullptr ? *pitch_gyro : no_gyro;
+  CheckInput(input, gyro, options);
+  if (!options.estimate_gps_speed_sigma || input.gps_speed.empty()) {
+    return SolveOnce(input, options, gyro);
+  }
+  RequirePositive(options.gps_speed_sigma_floor_mps, "GPS speed sigma floor");
+  AccelBiasOptions first = options;
+  first.compute_covariance = false;
+  const AccelBiasResult initial = SolveOnce(input, first, gyro);
+  const double sigma = RobustGpsSpeedSigma(input, options, initial);
+  if (!std::isfinite(sigma)) return SolveOnce(input, options, gyro);
+  AccelBiasOptions second = options;
+  second.gps_speed_sigma_mps = std::max(sigma, options.gps_speed_sigma_floor_mps);
+  return SolveOnce(input, second, gyro);
+}
+
+std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
+                                      const std::vector<Eigen::Vector2d>& enu_m, double max_span_s,
+                                      double outlier_jump_mps, std::size_t* outlier_fixes) {
+  if (time_s.size() != enu_m.size()) throw Error("GPS speeds: times and positions differ in count");
+  RequirePositive(max_span_s, "GPS speed span");
+  RequirePositive(outlier_jump_mps, "GPS outlier jump");
+  const std::size_t n = time_s.size();
+  // speed(i, j) = |p_j - p_i| / (t_j - t_i) for 0 < t_j - t_i < max_span_s, else NaN.
+  const auto speed = [&](std::size_t i, std::size_t j) {
+    const double span = time_s[j] - time_s[i];
+    return span > 0.0 && span < max_span_s ? (enu_m[j] - enu_m[i]).norm() / span
+                                           : std::numeric_limits<double>::quiet_NaN();
+  };
+  std::vector<bool> outlier(n, false);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const double skip_span = time_s[i + 1] - time_s[i - 1];
+    if (!(skip_span > 0.0)) continue;
+    const double skip = (enu_m[i + 1] - enu_m[i - 1]).norm() / skip_span;
+    outlier[i] = std::min(speed(i - 1, i), speed(i, i + 1)) - skip > outlier_jump_mps;
+  }
+  std::vector<SpeedFix> out;
+  std::size_t dropped = 0;
+  for (std::size_t j = 1; j < n; ++j) {
+    if (outlier[j]) {
+      ++dropped;
+      continue;  // the span (j - 1, j + 1) is added at j + 1
+    }
+    const std::size_t i = outlier[j - 1] && j >= 2 ? j - 2 : j - 1;
+    const double s = speed(i, j);
+    if (std::isfinite(s)) out.push_back({0.5 * (time_s[i] + time_s[j]), s});
+  }
+  if (outlier_fixes != nullptr) *outlier_fixes = dropped;
+  return out;
 }
 
 double AccelBiasResult::SpeedAt(double time_s) const {

@@ -44,6 +44,7 @@
 #include <vector>
 
 #include <ceres/solver.h>
+#include <Eigen/Core>
 
 #include "nav/solvers/solver_settings.h"
 
@@ -57,6 +58,17 @@ struct SpeedFix {
   double speed_mps = 0.0;
 };
 
+// GPS speed between consecutive fixes, |p_i - p_{i-1}| / (t_i - t_{i-1}) at the midpoint time,
+// for spans shorter than max_span_s [s]. A fix that jumps away and back (a multipath outlier:
+// both of its speeds exceed the speed over the two spans that skip it by more than
+// outlier_jump_mps [m/s]) gives no speeds; the skipping span's speed replaces them. (A median of
+// 3 does not remove it: one outlier fix makes two neighbouring spikes.) `outlier_fixes`, when
+// given, receives the count of fixes dropped.
+std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
+                                      const std::vector<Eigen::Vector2d>& enu_m, double max_span_s,
+                                      double outlier_jump_mps,
+                                      std::size_t* outlier_fixes = nullptr);
+
 struct AccelBiasInput {
   std::vector<double> time_s;              // IMU sample times, increasing
   std::vector<double> forward_accel_mps2;  // forward specific force (gravity removed)
@@ -69,6 +81,9 @@ struct AccelBiasInput {
 struct PitchGyroInput {
   std::vector<double> pitch_rate_radps;
   std::vector<double> yaw_rate_radps;
+  // Optional (empty: not used): the lateral (case y, left) specific force [m/s^2], one per IMU
+  // sample, for the case roll of the pitch process (roll_from_lateral_accel).
+  std::vector<double> lateral_accel_mps2;
 };
 
 struct AccelBiasOptions {
@@ -84,6 +99,11 @@ struct AccelBiasOptions {
   // at HDOP 1.2), so 0.2 is tight (whitened RMS 14.7); 0.5 measured better speed on 4 of the 5
   // simulated drives but moved the lever-arm fit downstream (docs/solvers.md, section 3).
   double gps_speed_sigma_mps = 0.2;
+  // Re-estimate that sigma from the data: solve once with gps_speed_sigma_mps, take 1.4826 times
+  // the median absolute GPS-speed residual (robust to outlier fixes) as the sigma, no lower than
+  // gps_speed_sigma_floor_mps, and solve again (the whitened residuals then have unit scale).
+  bool estimate_gps_speed_sigma = true;
+  double gps_speed_sigma_floor_mps = 0.05;
   // The GPS speeds are magnitudes (|dp| / dt): compared with |v|, so a reversing car keeps v < 0
   // (the accelerometer, starting from a stop, sets the sign).
   bool gps_speed_unsigned = true;
@@ -101,6 +121,9 @@ struct AccelBiasOptions {
   double roll_coupling_prior_sigma = 0.05;  // mu
   double lever_prior_sigma_m = 1.0;         // x_c of the centripetal term, N(0, sigma^2)
   double mount_yaw_prior_sigma = 0.05;      // m = sin(mounting yaw) [-], N(0, sigma^2)
+  // The case roll of the pitch process from the lateral accelerometer, per interval, instead of
+  // the one constant mu (PitchBankProcessResidual; used when lateral_accel_mps2 is given).
+  bool roll_from_lateral_accel = true;
   // GPS latency tau [s], estimated with a prior N(0, sigma^2).
   bool estimate_gps_latency = true;
   double gps_latency_prior_sigma_s = 0.5;
@@ -132,6 +155,8 @@ struct AccelBiasResult {
   double lever_arm_m = std::numeric_limits<double>::quiet_NaN();  // x_c of -omega^2 x_c
   double mount_yaw = std::numeric_limits<double>::quiet_NaN();    // m of m omega v
   double gps_latency_s = std::numeric_limits<double>::quiet_NaN();
+  // The GPS-speed sigma the final solve used [m/s] (estimated or the option's).
+  double gps_speed_sigma_mps = std::numeric_limits<double>::quiet_NaN();
   ceres::Solver::Summary summary;
   // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).
   double SpeedAt(double time_s) const;

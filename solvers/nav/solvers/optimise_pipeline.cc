@@ -125,13 +125,14 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
                                             std::isfinite(fix.altitude_m) ? fix.altitude_m : 0.0);
       r->gps.push_back({NanosToSeconds(fix.time_ns - r->t0_ns), p.head<2>(), fix.hdop});
     }
-    for (std::size_t i = 1; i < r->gps.size(); ++i) {
-      const double span = r->gps[i].time_s - r->gps[i - 1].time_s;
-      if (span > 0.0 && span < 3.0) {
-        r->gps_speed.push_back({0.5 * (r->gps[i].time_s + r->gps[i - 1].time_s),
-                                (r->gps[i].enu_m - r->gps[i - 1].enu_m).norm() / span});
-      }
+    std::vector<double> fix_time_s;
+    std::vector<Eigen::Vector2d> fix_enu_m;
+    for (const PlanarGpsFix& fix : r->gps) {
+      fix_time_s.push_back(fix.time_s);
+      fix_enu_m.push_back(fix.enu_m);
     }
+    // Spans under 3 s; a fix 5 m/s off the speed over the spans skipping it is an outlier.
+    r->gps_speed = SpeedsFromFixes(fix_time_s, fix_enu_m, 3.0, 5.0);
   }
   // Stops: a quiet accelerometer and gyro, and the GPS speed of the fixes either side below 2 m/s
   // where GPS exists; then every window is shrunk by 1 s at both ends. The speed from differenced
@@ -287,6 +288,8 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
   // still lets bend a bias segment that nothing else pins.
   speed_options.gps_loss = {"cauchy", 3.0};
+  speed_options.gps_speed_sigma_mps = o.speed_gps_sigma_mps;
+  speed_options.roll_from_lateral_accel = o.speed_roll_from_lateral_accel;
   speed_options.solver = o.solver;
   speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
   if (o.rate_aware_noise) {
@@ -294,7 +297,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
         speed_options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
   }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
-  const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps};
+  const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
   r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
                                  r.tilt_modelled ? &pitch_gyro : nullptr);
 
