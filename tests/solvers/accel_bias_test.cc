@@ -278,6 +278,52 @@ TEST(RoadPitchFactors, MatchHandValuesAndNumericJacobians) {
   testing::ExpectJacobiansMatchNumeric(*gps, {{2.0}, {2.5}, {0.1}});
 }
 
+TEST(SpeedsFromFixes, DropsAnOutlierFixAndBridgesIt) {
+  // East at 10 m/s, one fix a second; the fix at 3 s jumps 18 m off; a 5 s gap at the end.
+  const std::vector<double> t = {0, 1, 2, 3, 4, 5, 10};
+  std::vector<Eigen::Vector2d> p;
+  for (double time : t) p.emplace_back(10.0 * time, 0.0);
+  p[3] += Eigen::Vector2d(15.0, -10.0);
+  std::size_t outliers = 0;
+  const std::vector<SpeedFix> speeds = SpeedsFromFixes(t, p, 3.0, 5.0, &outliers);
+  EXPECT_EQ(outliers, 1u);
+  // (0, 1), (1, 2), (2, 4) bridging the outlier, (4, 5); (5, 10) is longer than 3 s.
+  ASSERT_EQ(speeds.size(), 4u);
+  const double times[] = {0.5, 1.5, 3.0, 4.5};
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    EXPECT_DOUBLE_EQ(speeds[i].time_s, times[i]);
+    EXPECT_NEAR(speeds[i].speed_mps, 10.0, 1e-12);
+  }
+  // A real turn (90 deg on a 10 m radius over the two spans: the middle fix is 2.9 m off the
+  // line of its neighbours) is kept.
+  const std::vector<double> turn_t = {0, 1, 2};
+  const std::vector<Eigen::Vector2d> turn = {{0, 0}, {7.07, 2.93}, {10, 10}};
+  EXPECT_EQ(SpeedsFromFixes(turn_t, turn, 3.0, 5.0).size(), 2u);
+  EXPECT_THROW(SpeedsFromFixes(t, turn, 3.0, 5.0), Error);
+}
+
+// GPS speeds scattered by 0.7 m/s (as from differenced 1 Hz fixes) instead of the drive's 0.1:
+// the re-estimated sigma follows the scatter, and the speed is better than with a 0.2 m/s sigma.
+TEST(EstimateSpeedAndBias, GpsSpeedSigmaIsReestimatedFromTheResiduals) {
+  Drive drive = MakeDrive(3, true);
+  std::mt19937 rng(17);
+  std::normal_distribution<double> scatter(0.0, 0.7);
+  for (auto& fix : drive.input.gps_speed) fix.speed_mps += scatter(rng);
+  AccelBiasOptions options;
+  const AccelBiasResult estimated = EstimateSpeedAndBias(drive.input, options);
+  options.estimate_gps_speed_sigma = false;
+  const AccelBiasResult fixed = EstimateSpeedAndBias(drive.input, options);
+  std::cout << "[ metric ] GPS speed sigma " << estimated.gps_speed_sigma_mps
+            << " m/s (scatter 0.71): speed RMSE " << SpeedRmse(drive, estimated)
+            << " m/s (sigma 0.2: " << SpeedRmse(drive, fixed) << ")\n";
+  EXPECT_NEAR(estimated.gps_speed_sigma_mps, 0.71, 0.1);
+  EXPECT_DOUBLE_EQ(fixed.gps_speed_sigma_mps, 0.2);
+  EXPECT_LT(SpeedRmse(drive, estimated), SpeedRmse(drive, fixed));
+  options.gps_speed_sigma_floor_mps = 0.0;
+  options.estimate_gps_speed_sigma = true;
+  EXPECT_THROW(EstimateSpeedAndBias(drive.input, options), Error);
+}
+
 TEST(RoadPitchFactors, BankedRollFromTheLateralAccelerometer) {
   double p0 = 0.2, p1 = 0.4, gyro_bias = 0.001, mu = 0.01, v0 = 8.0, v1 = 10.0, x_c = 0.3, r = 0.0;
   // Y = 0.01 rad, Z = 0.6 rad, A = 1.5 m/s^2, W = 0.12 rad^2/s, H = 0.02 rad^2/s^2, T = 2 s,

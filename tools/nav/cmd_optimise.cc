@@ -260,7 +260,11 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       po::value<double>(&s.solver.function_tolerance)->default_value(1e-6, "1e-6"),
       "Ceres relative cost-change tolerance")(
       "speed-gps-sigma", Default(&s.speed_gps_sigma_mps),
-      "speed + bias problem: sigma of the GPS speed from differenced fixes [m/s]")(
+      "speed + bias problem: sigma of the GPS speed from differenced fixes [m/s] (of the first "
+      "solve when re-estimated)")(
+      "speed-gps-sigma-estimate", Default(&s.speed_gps_sigma_estimate),
+      "speed + bias problem: re-estimate that sigma from the GPS-speed residuals (1.4826 times "
+      "their median absolute value) and solve again [bool]")(
       "speed-roll-from-lateral", Default(&s.speed_roll_from_lateral_accel),
       "speed + bias problem: the case roll of the road-pitch process from the lateral "
       "accelerometer (else one constant per drive) [bool]");

@@ -418,10 +418,10 @@ AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBia
 
 std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
                                       const std::vector<Eigen::Vector2d>& enu_m, double max_span_s,
-                                      double outlier_jump_mps, std::size_t* outlier_fixes) {
+                                      double outlier_distance_m, std::size_t* outlier_fixes) {
   if (time_s.size() != enu_m.size()) throw Error("GPS speeds: times and positions differ in count");
   RequirePositive(max_span_s, "GPS speed span");
-  RequirePositive(outlier_jump_mps, "GPS outlier jump");
+  RequirePositive(outlier_distance_m, "GPS outlier distance");
   const std::size_t n = time_s.size();
   // speed(i, j) = |p_j - p_i| / (t_j - t_i) for 0 < t_j - t_i < max_span_s, else NaN.
   const auto speed = [&](std::size_t i, std::size_t j) {
@@ -429,12 +429,20 @@ std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
     return span > 0.0 && span < max_span_s ? (enu_m[j] - enu_m[i]).norm() / span
                                            : std::numeric_limits<double>::quiet_NaN();
   };
-  std::vector<bool> outlier(n, false);
+  // Distance of p_i from the line of its neighbours at t_i (0 where those span max_span_s or
+  // more: the curvature of a turn is not negligible over a gap).
+  std::vector<double> deviation(n, 0.0);
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const double skip_span = time_s[i + 1] - time_s[i - 1];
-    if (!(skip_span > 0.0)) continue;
-    const double skip = (enu_m[i + 1] - enu_m[i - 1]).norm() / skip_span;
-    outlier[i] = std::min(speed(i - 1, i), speed(i, i + 1)) - skip > outlier_jump_mps;
+    if (!(skip_span > 0.0 && skip_span < max_span_s)) continue;
+    const double w = (time_s[i] - time_s[i - 1]) / skip_span;
+    deviation[i] = (enu_m[i] - ((1.0 - w) * enu_m[i - 1] + w * enu_m[i + 1])).norm();
+  }
+  // An outlier's neighbours deviate by about half its jump: only the local maximum counts.
+  std::vector<bool> outlier(n, false);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    outlier[i] = deviation[i] > outlier_distance_m && deviation[i] >= deviation[i - 1] &&
+                 deviation[i] >= deviation[i + 1];
   }
   std::vector<SpeedFix> out;
   std::size_t dropped = 0;

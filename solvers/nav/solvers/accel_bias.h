@@ -59,14 +59,16 @@ struct SpeedFix {
 };
 
 // GPS speed between consecutive fixes, |p_i - p_{i-1}| / (t_i - t_{i-1}) at the midpoint time,
-// for spans shorter than max_span_s [s]. A fix that jumps away and back (a multipath outlier:
-// both of its speeds exceed the speed over the two spans that skip it by more than
-// outlier_jump_mps [m/s]) gives no speeds; the skipping span's speed replaces them. (A median of
-// 3 does not remove it: one outlier fix makes two neighbouring spikes.) `outlier_fixes`, when
-// given, receives the count of fixes dropped.
+// for spans shorter than max_span_s [s]. A fix farther than outlier_distance_m [m] from the line
+// between its neighbours (interpolated at its time; when those span less than max_span_s) is a
+// multipath outlier: it gives no speeds,
+// the span between its neighbours does. (A median of 3 of the speeds does not remove it: one
+// outlier fix makes two neighbouring spikes.) A genuine fix deviates by its noise (sqrt(1.5)
+// sigma_white) plus a t^2 / 2 of acceleration: about 1 m at 2 m/s^2 over 1 s spans.
+// `outlier_fixes`, when given, receives the count of fixes dropped.
 std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
                                       const std::vector<Eigen::Vector2d>& enu_m, double max_span_s,
-                                      double outlier_jump_mps,
+                                      double outlier_distance_m,
                                       std::size_t* outlier_fixes = nullptr);
 
 struct AccelBiasInput {

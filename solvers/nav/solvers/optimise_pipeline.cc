@@ -131,7 +131,7 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
       fix_time_s.push_back(fix.time_s);
       fix_enu_m.push_back(fix.enu_m);
     }
-    // Spans under 3 s; a fix 5 m/s off the speed over the spans skipping it is an outlier.
+    // Spans under 3 s; a fix 5 m off the line of its neighbours is an outlier.
     r->gps_speed = SpeedsFromFixes(fix_time_s, fix_enu_m, 3.0, 5.0);
   }
   // Stops: a quiet accelerometer and gyro, and the GPS speed of the fixes either side below 2 m/s
@@ -290,6 +290,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   speed_options.gps_loss = {"cauchy", 3.0};
   speed_options.gps_speed_sigma_mps = o.speed_gps_sigma_mps;
   speed_options.roll_from_lateral_accel = o.speed_roll_from_lateral_accel;
+  speed_options.estimate_gps_speed_sigma = o.speed_gps_sigma_estimate;
   speed_options.solver = o.solver;
   speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
   if (o.rate_aware_noise) {

@@ -55,9 +55,11 @@ struct OptimiseSettings {
   // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
   // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
   double max_keyframe_interval_s = 2.0;
-  // Speed + bias problem (3): sigma of its GPS speed from differenced fixes [m/s], and the case
-  // roll of its road-pitch process from the lateral accelerometer (AccelBiasOptions).
+  // Speed + bias problem (3, AccelBiasOptions): sigma of its GPS speed from differenced fixes
+  // [m/s] (the first solve's when re-estimated from the residuals), whether it is re-estimated,
+  // and the case roll of its road-pitch process from the lateral accelerometer.
   double speed_gps_sigma_mps = 0.2;
+  bool speed_gps_sigma_estimate = true;
   bool speed_roll_from_lateral_accel = true;
 };
 
