@@ -52,7 +52,7 @@ TEST(OptimisePipeline, HillyDriveAgainstTruth) {
             << x_c << "), kappa " << r.lever->kappa << ", GPS latency " << r.speed.gps_latency_s
             << " s, magnetometer heading " << heading << " deg (without tilt compensation "
             << heading_flat << ")\n";
-  EXPECT_LT(speed_rmse, 0.15);
+  EXPECT_LT(speed_rmse, 0.1);
   EXPECT_NEAR(r.lever->x_c_m, x_c, 0.03);
   EXPECT_LE(r.lever->x_c_ci95_low_m, x_c);
   EXPECT_GE(r.lever->x_c_ci95_high_m, x_c);

@@ -33,6 +33,13 @@
 //   (1 - w) v_i + w v_{i+1} - tau (v_{i+1} - v_i) / T_i - s_gps, tau ~ N(0, sigma_tau^2) [s],
 // because a fix describes the car tau earlier than its stamp (a 0.1 s latency at 1.5 m/s^2
 // is a 0.15 m/s speed error).
+// Case roll from the lateral accelerometer (roll_from_lateral_accel, with
+// PitchGyroInput::lateral_accel_mps2): the roll of the pitch factor follows the road bank; the
+// case y axis reads f_y = omega v + omegadot x_c + g sin(phi), so g mu Z_i becomes
+// A_i - vbar_i W_i - x_c H_i + g mu Z_i (A_i = sum omega_z f_y dt, H_i = (omega_{i+1}^2 -
+// omega_i^2) / 2; mu then absorbs the lateral bias b_y / g): PitchBankProcessResidual.
+// GPS-speed sigma (estimate_gps_speed_sigma): solved once with gps_speed_sigma_mps, then again
+// with 1.4826 median |GPS-speed residual| (differenced 1 Hz fixes scatter by 0.7-0.9 m/s).
 // A bias segment with neither a stop nor GPS speed in it is determined only by its prior or as a
 // combination with its neighbours; the result lists segments whose posterior sigma (from
 // ceres::Covariance) exceeds bias_tolerance_mps2 as unobservable.
@@ -60,8 +67,8 @@ struct SpeedFix {
 
 // GPS speed between consecutive fixes, |p_i - p_{i-1}| / (t_i - t_{i-1}) at the midpoint time,
 // for spans shorter than max_span_s [s]. A fix farther than outlier_distance_m [m] from the line
-// between its neighbours (interpolated at its time; when those span less than max_span_s) is a
-// multipath outlier: it gives no speeds,
+// between its neighbours (interpolated at its time; when those span less than max_span_s), and
+// farther than they are from theirs, is a multipath outlier: it gives no speeds,
 // the span between its neighbours does. (A median of 3 of the speeds does not remove it: one
 // outlier fix makes two neighbouring spikes.) A genuine fix deviates by its noise (sqrt(1.5)
 // sigma_white) plus a t^2 / 2 of acceleration: about 1 m at 2 m/s^2 over 1 s spans.
