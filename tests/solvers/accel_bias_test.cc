@@ -325,18 +325,23 @@ TEST(EstimateSpeedAndBias, GpsSpeedSigmaIsReestimatedFromTheResiduals) {
 }
 
 TEST(RoadPitchFactors, BankedRollFromTheLateralAccelerometer) {
-  double p0 = 0.2, p1 = 0.4, gyro_bias = 0.001, mu = 0.01, v0 = 8.0, v1 = 10.0, x_c = 0.3, r = 0.0;
+  double p0 = 0.2, p1 = 0.4, gyro_bias = 0.001, mu = 0.01, v0 = 8.0, v1 = 10.0, x_c = 0.3, k = 1.0;
+  double r = 0.0;
   // Y = 0.01 rad, Z = 0.6 rad, A = 1.5 m/s^2, W = 0.12 rad^2/s, H = 0.02 rad^2/s^2, T = 2 s,
   // g = 10, sigma = 0.1:
   // (0.4 - 0.2 + 10 (0.01 - 0.002) - (1.5 - 9 * 0.12 - 0.3 * 0.02) - 10 * 0.01 * 0.6) / 0.1
   //   = (0.2 + 0.08 - 0.414 - 0.06) / 0.1 = -1.94
   PitchBankProcessResidual{0.01, 0.6, 1.5, 0.12, 0.02, 2.0, 10.0, 0.1}(&p0, &p1, &gyro_bias, &mu,
-                                                                       &v0, &v1, &x_c, &r);
+                                                                       &v0, &v1, &x_c, &k, &r);
   EXPECT_NEAR(r, -1.94, 1e-12);
+  k = 0.5;  // (0.2 + 0.08 - 0.207 - 0.06) / 0.1
+  PitchBankProcessResidual{0.01, 0.6, 1.5, 0.12, 0.02, 2.0, 10.0, 0.1}(&p0, &p1, &gyro_bias, &mu,
+                                                                       &v0, &v1, &x_c, &k, &r);
+  EXPECT_NEAR(r, 0.13, 1e-12);
   std::unique_ptr<ceres::CostFunction> bank(
       PitchBankProcessResidual::Create(0.01, 0.6, 1.5, 0.12, 0.02, 2.0, 10.0, 0.1));
-  testing::ExpectJacobiansMatchNumeric(*bank,
-                                       {{0.2}, {0.4}, {0.001}, {0.01}, {8.0}, {10.0}, {0.3}});
+  testing::ExpectJacobiansMatchNumeric(
+      *bank, {{0.2}, {0.4}, {0.001}, {0.01}, {8.0}, {10.0}, {0.3}, {0.8}});
 }
 
 // The stop-and-go drive of MakeDrive on a hilly road: grade theta(t) = 1.5 deg sin(2 pi t / 30 s)

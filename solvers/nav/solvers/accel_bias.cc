@@ -61,6 +61,7 @@ void CheckInput(const AccelBiasInput& input, const PitchGyroInput& gyro,
     RequirePositive(options.roll_coupling_prior_sigma, "roll coupling prior sigma");
     RequirePositive(options.mount_yaw_prior_sigma, "mounting yaw prior sigma");
     RequirePositive(options.lever_prior_sigma_m, "lever arm prior sigma");
+    RequirePositive(options.roll_gain_prior_sigma, "roll gain prior sigma");
   }
   if (options.estimate_gps_latency) {
     RequirePositive(options.gps_latency_prior_sigma_s, "GPS latency prior sigma");
@@ -161,7 +162,7 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
   std::vector<double> bias(bias_count, 0.0);
   const int gyro_count = gyro_segment.back() - gyro_segment.front() + 1;
   std::vector<double> road(pitch ? keyframes.size() : 0, 0.0), gyro_bias(gyro_count, 0.0);
-  double mu = 0.0, tau = 0.0, lever = 0.0, mount_yaw = 0.0;
+  double mu = 0.0, tau = 0.0, lever = 0.0, mount_yaw = 0.0, roll_gain = 1.0;
 
   ceres::Problem problem;
   // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
@@ -210,7 +211,7 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
                                      pitch_sum, yaw_sum, yaw_lateral, yaw_squared, yaw_rate_change,
                                      interval, options.gravity_mps2, pitch_sigma),
                                  nullptr, &road[i], &road[i + 1], gyro_b, &mu, &result.speed_mps[i],
-                                 &result.speed_mps[i + 1], &lever);
+                                 &result.speed_mps[i + 1], &lever, &roll_gain);
       } else {
         problem.AddResidualBlock(PitchProcessResidual::Create(pitch_sum, yaw_sum, interval,
                                                               options.gravity_mps2, pitch_sigma),
@@ -240,6 +241,12 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
                                  Eigen::Matrix<double, 1, 1>(0.0),
                                  Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_sigma)),
                              nullptr, &mount_yaw);
+    if (roll_from_lateral) {
+      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                   Eigen::Matrix<double, 1, 1>(1.0),
+                                   Eigen::Matrix<double, 1, 1>(options.roll_gain_prior_sigma)),
+                               nullptr, &roll_gain);
+    }
     // A weak prior (0.01 rad/s, twenty times the turn-on sigma of a VN-100) for segments
     // without a stop.
     for (double& b : gyro_bias) {
@@ -371,6 +378,7 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
   globals << "; GPS speed sigma " << result.gps_speed_sigma_mps << " m/s";
   if (problem.HasParameterBlock(&tau)) globals << ", GPS latency " << tau << " s";
   if (pitch) globals << ", x_c " << lever << " m, m " << mount_yaw << ", mu " << mu;
+  if (roll_from_lateral) globals << ", roll gain " << roll_gain;
   result.message += globals.str();
   return result;
 }

@@ -133,6 +133,7 @@ struct AccelBiasOptions {
   // The case roll of the pitch process from the lateral accelerometer, per interval, instead of
   // the one constant mu (PitchBankProcessResidual; used when lateral_accel_mps2 is given).
   bool roll_from_lateral_accel = true;
+  double roll_gain_prior_sigma = 0.5;  // k of that roll term [-], N(1, sigma^2)
   // GPS latency tau [s], estimated with a prior N(0, sigma^2).
   bool estimate_gps_latency = true;
   double gps_latency_prior_sigma_s = 0.5;

@@ -89,20 +89,22 @@ struct PitchProcessResidual {
 // Road-pitch gravity with the case roll taken from the lateral accelerometer instead of one
 // constant: the case y axis reads f_y = omega v + omegadot x_c + g sin(phi) (+ bias), so the
 // roll term g psi_dot sin(phi) of theta_dot integrates to A - vbar W - x_c H, and
-//   r = (p1 - p0 + g (Y - b_g T) - (A - vbar W - x_c H) - g mu Z) / sigma   [dimensionless]
+//   r = (p1 - p0 + g (Y - b_g T) - k (A - vbar W - x_c H) - g mu Z) / sigma   [dimensionless]
 //   A = sum omega_z f_y dt [m/s^2]; W = sum omega_z^2 dt [rad^2/s]; H = (omega_1^2 - omega_0^2) / 2
 //   [rad^2/s^2] (sum omega omegadot dt, the keyframes' yaw rates); vbar = (v0 + v1) / 2 [m/s];
 //   x_c [m]; mu [-] now absorbs what stays constant (the lateral bias b_y / g); Y, Z, T, b_g and
-//   sigma as in PitchProcessResidual. A banked road (the roll follows the bank, 0.5 deg
-//   amplitude on the default drive) otherwise tilts p by g omega dphi T: 0.08 m/s^2 in a 5 s
-//   turn at 0.3 rad/s with dphi = 0.5 deg.
+//   sigma as in PitchProcessResidual. The roll term is scaled by a gain k [-] (one per drive,
+//   prior N(1, sigma_k^2)): a case whose y axis is not the car's lateral axis (a mounting the
+//   model does not know, body roll the case reads otherwise) turns it down. A banked road (the roll
+//   follows the bank, 0.5 deg amplitude on the default drive) otherwise tilts p by g omega dphi T:
+//   0.08 m/s^2 in a 5 s turn at 0.3 rad/s with dphi = 0.5 deg.
 struct PitchBankProcessResidual {
   template <typename T>
   bool operator()(const T* p0, const T* p1, const T* gyro_bias, const T* mu, const T* v0,
-                  const T* v1, const T* lever, T* residual) const {
+                  const T* v1, const T* lever, const T* gain, T* residual) const {
     const T vbar = T(0.5) * (v0[0] + v1[0]);
-    const T roll_term =
-        T(yaw_lateral_sum_mps2) - vbar * T(yaw_rate_squared_sum) - lever[0] * T(yaw_rate_change);
+    const T roll_term = gain[0] * (T(yaw_lateral_sum_mps2) - vbar * T(yaw_rate_squared_sum) -
+                                   lever[0] * T(yaw_rate_change));
     residual[0] =
         (p1[0] - p0[0] + T(gravity_mps2) * (T(pitch_sum_rad) - gyro_bias[0] * T(interval_s)) -
          roll_term - T(gravity_mps2) * mu[0] * T(yaw_sum_rad)) /
@@ -113,7 +115,7 @@ struct PitchBankProcessResidual {
                                      double yaw_lateral_sum_mps2, double yaw_rate_squared_sum,
                                      double yaw_rate_change, double interval_s, double gravity_mps2,
                                      double sigma_mps2) {
-    return new ceres::AutoDiffCostFunction<PitchBankProcessResidual, 1, 1, 1, 1, 1, 1, 1, 1>(
+    return new ceres::AutoDiffCostFunction<PitchBankProcessResidual, 1, 1, 1, 1, 1, 1, 1, 1, 1>(
         new PitchBankProcessResidual{pitch_sum_rad, yaw_sum_rad, yaw_lateral_sum_mps2,
                                      yaw_rate_squared_sum, yaw_rate_change, interval_s,
                                      gravity_mps2, sigma_mps2});
