@@ -36,8 +36,9 @@
 // Case roll from the lateral accelerometer (roll_from_lateral_accel, with
 // PitchGyroInput::lateral_accel_mps2): the roll of the pitch factor follows the road bank; the
 // case y axis reads f_y = omega v + omegadot x_c + g sin(phi), so g mu Z_i becomes
-// A_i - vbar_i W_i - x_c H_i + g mu Z_i (A_i = sum omega_z f_y dt, H_i = (omega_{i+1}^2 -
-// omega_i^2) / 2; mu then absorbs the lateral bias b_y / g): PitchBankProcessResidual.
+// k (A_i - vbar_i W_i - x_c H_i) + g mu Z_i (A_i = sum omega_z f_y dt, H_i = (omega_{i+1}^2 -
+// omega_i^2) / 2; mu then absorbs the lateral bias b_y / g; k a gain per drive, prior
+// N(1, roll_gain_prior_sigma^2)): PitchBankProcessResidual.
 // GPS-speed sigma (estimate_gps_speed_sigma): solved once with gps_speed_sigma_mps, then again
 // with 1.4826 median |GPS-speed residual| (differenced 1 Hz fixes scatter by 0.7-0.9 m/s).
 // A bias segment with neither a stop nor GPS speed in it is determined only by its prior or as a
