@@ -33,6 +33,14 @@
 //   (1 - w) v_i + w v_{i+1} - tau (v_{i+1} - v_i) / T_i - s_gps, tau ~ N(0, sigma_tau^2) [s],
 // because a fix describes the car tau earlier than its stamp (a 0.1 s latency at 1.5 m/s^2
 // is a 0.15 m/s speed error).
+// Case roll from the lateral accelerometer (roll_from_lateral_accel, with
+// PitchGyroInput::lateral_accel_mps2): the roll of the pitch factor follows the road bank; the
+// case y axis reads f_y = omega v + omegadot x_c + g sin(phi), so g mu Z_i becomes
+// k (A_i - vbar_i W_i - x_c H_i) + g mu Z_i (A_i = sum omega_z f_y dt, H_i = (omega_{i+1}^2 -
+// omega_i^2) / 2; mu then absorbs the lateral bias b_y / g; k a gain per drive, prior
+// N(1, roll_gain_prior_sigma^2)): PitchBankProcessResidual.
+// GPS-speed sigma (estimate_gps_speed_sigma): solved once with gps_speed_sigma_mps, then again
+// with 1.4826 median |GPS-speed residual| (differenced 1 Hz fixes scatter by 0.7-0.9 m/s).
 // A bias segment with neither a stop nor GPS speed in it is determined only by its prior or as a
 // combination with its neighbours; the result lists segments whose posterior sigma (from
 // ceres::Covariance) exceeds bias_tolerance_mps2 as unobservable.
@@ -44,6 +52,7 @@
 #include <vector>
 
 #include <ceres/solver.h>
+#include <Eigen/Core>
 
 #include "nav/solvers/solver_settings.h"
 
@@ -57,6 +66,19 @@ struct SpeedFix {
   double speed_mps = 0.0;
 };
 
+// GPS speed between consecutive fixes, |p_i - p_{i-1}| / (t_i - t_{i-1}) at the midpoint time,
+// for spans shorter than max_span_s [s]. A fix farther than outlier_distance_m [m] from the line
+// between its neighbours (interpolated at its time; when those span less than max_span_s), and
+// farther than they are from theirs, is a multipath outlier: it gives no speeds,
+// the span between its neighbours does. (A median of 3 of the speeds does not remove it: one
+// outlier fix makes two neighbouring spikes.) A genuine fix deviates by its noise (sqrt(1.5)
+// sigma_white) plus a t^2 / 2 of acceleration: about 1 m at 2 m/s^2 over 1 s spans.
+// `outlier_fixes`, when given, receives the count of fixes dropped.
+std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
+                                      const std::vector<Eigen::Vector2d>& enu_m, double max_span_s,
+                                      double outlier_distance_m,
+                                      std::size_t* outlier_fixes = nullptr);
+
 struct AccelBiasInput {
   std::vector<double> time_s;              // IMU sample times, increasing
   std::vector<double> forward_accel_mps2;  // forward specific force (gravity removed)
@@ -69,6 +91,9 @@ struct AccelBiasInput {
 struct PitchGyroInput {
   std::vector<double> pitch_rate_radps;
   std::vector<double> yaw_rate_radps;
+  // Optional (empty: not used): the lateral (case y, left) specific force [m/s^2], one per IMU
+  // sample, for the case roll of the pitch process (roll_from_lateral_accel).
+  std::vector<double> lateral_accel_mps2;
 };
 
 struct AccelBiasOptions {
@@ -84,6 +109,11 @@ struct AccelBiasOptions {
   // at HDOP 1.2), so 0.2 is tight (whitened RMS 14.7); 0.5 measured better speed on 4 of the 5
   // simulated drives but moved the lever-arm fit downstream (docs/solvers.md, section 3).
   double gps_speed_sigma_mps = 0.2;
+  // Re-estimate that sigma from the data: solve once with gps_speed_sigma_mps, take 1.4826 times
+  // the median absolute GPS-speed residual (robust to outlier fixes) as the sigma, no lower than
+  // gps_speed_sigma_floor_mps, and solve again (the whitened residuals then have unit scale).
+  bool estimate_gps_speed_sigma = true;
+  double gps_speed_sigma_floor_mps = 0.05;
   // The GPS speeds are magnitudes (|dp| / dt): compared with |v|, so a reversing car keeps v < 0
   // (the accelerometer, starting from a stop, sets the sign).
   bool gps_speed_unsigned = true;
@@ -101,6 +131,10 @@ struct AccelBiasOptions {
   double roll_coupling_prior_sigma = 0.05;  // mu
   double lever_prior_sigma_m = 1.0;         // x_c of the centripetal term, N(0, sigma^2)
   double mount_yaw_prior_sigma = 0.05;      // m = sin(mounting yaw) [-], N(0, sigma^2)
+  // The case roll of the pitch process from the lateral accelerometer, per interval, instead of
+  // the one constant mu (PitchBankProcessResidual; used when lateral_accel_mps2 is given).
+  bool roll_from_lateral_accel = true;
+  double roll_gain_prior_sigma = 0.5;  // k of that roll term [-], N(1, sigma^2)
   // GPS latency tau [s], estimated with a prior N(0, sigma^2).
   bool estimate_gps_latency = true;
   double gps_latency_prior_sigma_s = 0.5;
@@ -132,6 +166,8 @@ struct AccelBiasResult {
   double lever_arm_m = std::numeric_limits<double>::quiet_NaN();  // x_c of -omega^2 x_c
   double mount_yaw = std::numeric_limits<double>::quiet_NaN();    // m of m omega v
   double gps_latency_s = std::numeric_limits<double>::quiet_NaN();
+  // The GPS-speed sigma the final solve used [m/s] (estimated or the option's).
+  double gps_speed_sigma_mps = std::numeric_limits<double>::quiet_NaN();
   ceres::Solver::Summary summary;
   // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).
   double SpeedAt(double time_s) const;

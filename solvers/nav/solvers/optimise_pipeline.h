@@ -69,6 +69,12 @@ struct OptimiseSettings {
   // The joint smoother's sigma inflated for the residuals' lag-one correlation rho:
   // s sqrt((1 + rho) / (1 - rho)) (a wrong calibration's errors are slow, not white).
   bool mag_reweight_correlation = true;
+  // Speed + bias problem (3, AccelBiasOptions): sigma of its GPS speed from differenced fixes
+  // [m/s] (the first solve's when re-estimated from the residuals), whether it is re-estimated,
+  // and the case roll of its road-pitch process from the lateral accelerometer.
+  double speed_gps_sigma_mps = 0.2;
+  bool speed_gps_sigma_estimate = true;
+  bool speed_roll_from_lateral_accel = true;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
