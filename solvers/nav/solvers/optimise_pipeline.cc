@@ -159,24 +159,26 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
   r->stationary = ShrinkRuns(r->t_s, r->stationary, 1.0);
 }
 
-// 4. Lever arm from the lateral accelerometer, the yaw rate and the speed of 3.
-void EstimateLever(const OptimiseSettings& o, OptimiseResult* r) {
-  for (double time : r->t_s) r->speed_series_mps.push_back(r->speed.SpeedAt(time));
+// 4. Lever arm from the lateral accelerometer, the yaw rate and a speed of 3 (`speed`: one solved
+// without the lateral accelerometer, see Run).
+void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, OptimiseResult* r) {
+  std::vector<double> speed_mps;
+  for (double time : r->t_s) speed_mps.push_back(speed.SpeedAt(time));
   LeverArmOptions lever_options;
   lever_options.sample_interval_s = r->imu_dt_s;
   const int half_window =
       std::max(1, static_cast<int>(std::lround(o.lever_arm_window_s / r->imu_dt_s)));
-  r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, r->speed_series_mps,
-                                               r->accel_y_mps2, r->accel_x_mps2, half_window);
+  r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, speed_mps, r->accel_y_mps2,
+                                               r->accel_x_mps2, half_window);
   // Road bank from the roll gyro where the IMU rate resolves the road's tilt (docs/solvers.md).
   // The roll gyro also reads the yaw rate times the grade: the speed problem's g sin(grade).
   if (r->tilt_modelled) {
     std::vector<double> road_gravity;  // NaN where the speed problem has none
     for (double time : r->t_s) {
       road_gravity.push_back(
-          r->speed.road_gravity_mps2.empty()
+          speed.road_gravity_mps2.empty()
               ? kNaN
-              : signal::InterpolateOne(r->speed.keyframe_time_s, r->speed.road_gravity_mps2, time));
+              : signal::InterpolateOne(speed.keyframe_time_s, speed.road_gravity_mps2, time));
     }
     AddRoadTiltRegressors(r->t_s, r->gyro_x_radps, r->gyro_z_radps, road_gravity, half_window, 30.0,
                           kGravityMps2, &r->lever_samples);
@@ -444,10 +446,22 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
-  r.speed = EstimateSpeedAndBias({r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed}, speed_options,
-                                 r.tilt_modelled ? &pitch_gyro : nullptr);
+  const AccelBiasInput speed_input{r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed};
+  r.speed =
+      EstimateSpeedAndBias(speed_input, speed_options, r.tilt_modelled ? &pitch_gyro : nullptr);
+  for (double time : r.t_s) r.speed_series_mps.push_back(r.speed.SpeedAt(time));
 
-  EstimateLever(o, &r);
+  // The lever arm regresses the lateral accelerometer on omega v: a speed whose case roll came
+  // from that same accelerometer carries its errors into the regressor, and x_c is biased
+  // (measured on the simulated track drive: -2.8 cm, against -1.5 cm with a speed solved without
+  // it). So the lever arm gets a speed solved without the lateral accelerometer.
+  if (r.tilt_modelled && speed_options.roll_from_lateral_accel) {
+    AccelBiasOptions independent = speed_options;
+    independent.roll_from_lateral_accel = false;
+    EstimateLever(o, EstimateSpeedAndBias(speed_input, independent, &pitch_gyro), &r);
+  } else {
+    EstimateLever(o, r.speed, &r);
+  }
   MagnetometerHeading(o, &r);
 
   // 2. Yaw and gyro bias.
