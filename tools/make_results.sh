@@ -19,6 +19,9 @@ sections="$work/sections.md"
 verdicts="$work/verdicts.md"
 : >"$sections"
 
+# The machine's folders in a quoted command or message replaced by $WORK / $SHARED / nothing.
+anonymise() { sed -e "s|$work|\$WORK|g" -e "s|$shared|\$SHARED|g" -e "s|$root/||g"; }
+
 # run NAME TITLE ARGS...: nav compare into $work/NAME, its table appended to the sections. The
 # command is quoted with the machine's folders replaced by $WORK / $SHARED.
 run() {
@@ -30,10 +33,10 @@ run() {
     echo "### $title"
     echo
     echo '```'
-    echo "nav compare $*" | sed -e "s|$work|\$WORK|g" -e "s|$shared|\$SHARED|g" -e "s|$root/||g"
+    echo "nav compare $*" | anonymise
     echo '```'
     echo
-    grep '^warning' "$work/$name.log" | sed 's/^/    /' || true
+    grep '^warning' "$work/$name.log" | anonymise | sed 's/^/    /' || true
     cat "$work/$name/comparison.md"
     echo
   } >>"$sections"
