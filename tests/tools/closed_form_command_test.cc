@@ -12,6 +12,7 @@
 namespace nav::cli {
 
 int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
+int RunSimulate(const std::vector<std::string>& args);    // cmd_simulate.cc
 
 namespace {
 
@@ -56,6 +57,41 @@ TEST(ClosedFormCommand, AmpomahCirclesWithConfigFile) {
         "lateral.csv", "dead_reckoning.csv", "constants.csv", "metrics.csv", "warnings.txt",
         "trajectory_dead_reckoning.tum", "trajectory_gps.tum"}) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/out/" + file)) << file;
+  }
+}
+
+// GIVEN one bag holding two recordings an hour apart (nav simulate --quirk hour-gap), WHEN its
+// first is given as the calibration and its second as the drive (--calibration-segment 1
+// --drive-segment 2), THEN each role loads only its own segment, and a segment beyond the log's
+// is an error naming the options.
+TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
+  const std::string dir = nav::testing::ScratchDir("ClosedFormSegments");
+  const std::string route = dir + "/route.txt";
+  std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
+                          "straight 100\nstop 12\nturn right 15 90\nstraight 150\nstop 6\n";
+  nav::testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "7",
+                                            "--out", dir, "--name", "both"});
+  const std::string log = dir + "/both.bag";
+  int status = -1;
+  const std::string output =
+      ClosedForm({"--calibration", log, "--calibration-segment", "1", "--drive", log,
+                  "--drive-segment", "2", "--out", dir + "/out"},
+                 &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_NE(output.find("warning (calibration log) segment-selected: recording segment 1 of 2"),
+            std::string::npos)
+      << output;
+  EXPECT_NE(output.find("warning (drive log) segment-selected: recording segment 2 of 2"),
+            std::string::npos)
+      << output;
+  try {
+    ClosedForm({"--drive", log, "--drive-segment", "3", "--out", dir + "/out"}, &status);
+    FAIL() << "expected nav::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("recording segment 3 (--segment, --calibration-segment or "
+                                         "--drive-segment): expected 0 (the whole log) or 1..2"),
+              std::string::npos)
+        << e.what();
   }
 }
 

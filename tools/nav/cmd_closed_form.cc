@@ -199,6 +199,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
   std::vector<std::string> calibration_logs, drive_logs;
   std::string out_dir, mounting;
   LoadOptions load;
+  RoleSegments segments;
   ClosedFormOptions options;
   ClosedFormChoices choices;
   metrics::ClosedFormMetricsOptions metric_options;
@@ -214,6 +215,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))
+      .add(RoleSegmentsDescription(segments))
       .add(ClosedFormOptionsDescription(options, choices, metric_options));
   po::variables_map values;
   if (!ParseCommandLine("closed-form",
@@ -227,7 +229,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
 
   Drive circles;
   if (!calibration_logs.empty()) {
-    circles = LoadDrive(calibration_logs, load);
+    circles = LoadDrive(calibration_logs, WithSegment(load, segments.calibration));
     PrintWarnings("calibration log", circles.metadata.warnings);
   }
   if (calibration_logs.empty() && drive_logs.empty()) {
@@ -235,7 +237,7 @@ int RunClosedForm(const std::vector<std::string>& args) {
   }
   Drive drive;
   if (!drive_logs.empty()) {
-    drive = LoadDrive(drive_logs, load);
+    drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
     PrintWarnings("drive log", drive.metadata.warnings);
   }
 

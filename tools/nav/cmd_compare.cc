@@ -40,6 +40,7 @@ int RunCompare(const std::vector<std::string>& args) {
   std::string out_dir, truth_file, mounting;
   bool markdown = false;
   LoadOptions load;
+  RoleSegments segments;
   closed_form::ClosedFormOptions closed_options;
   ClosedFormChoices choices;
   solvers::CompareOptions compare;
@@ -59,6 +60,7 @@ int RunCompare(const std::vector<std::string>& args) {
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))
+      .add(RoleSegmentsDescription(segments))
       .add(ClosedFormOptionsDescription(closed_options, choices, compare.metrics))
       .add(OptimiseSettingsDescription(settings));
   po::variables_map values;
@@ -75,8 +77,9 @@ int RunCompare(const std::vector<std::string>& args) {
   sim::Truth truth;
   if (!truth_file.empty()) truth = sim::ReadTruthCsv(truth_file);
 
-  const Drive circles = has_circles ? LoadDrive(calibration_logs, load) : Drive();
-  const Drive drive = LoadDrive(drive_logs, load);
+  const Drive circles =
+      has_circles ? LoadDrive(calibration_logs, WithSegment(load, segments.calibration)) : Drive();
+  const Drive drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
   if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
   PrintWarnings("drive log", drive.metadata.warnings);
   if (!has_circles) {

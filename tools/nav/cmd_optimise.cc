@@ -69,7 +69,8 @@ void WriteMagCalibration(std::ostream& out, const solvers::MagCalibrationResult<
   if (r.covariance) out << *r.covariance << "\n";
 }
 
-int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
+int Optimise(const OptimiseOptions& options, const LoadOptions& load,
+             const RoleSegments& segments) {
   const solvers::OptimiseSettings& o = options.settings;
   // Option errors first, before anything is loaded or written.
   solvers::CheckOptimiseSettings(o);
@@ -77,8 +78,10 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load) {
   const std::string& out_dir = options.out_dir;
   std::ofstream summary = OpenOut(out_dir, "summary.txt");
   const bool has_circles = !options.calibration_files.empty();
-  const Drive circles = has_circles ? LoadDrive(options.calibration_files, load) : Drive();
-  const Drive drive = LoadDrive(options.drive_files, load);
+  const Drive circles =
+      has_circles ? LoadDrive(options.calibration_files, WithSegment(load, segments.calibration))
+                  : Drive();
+  const Drive drive = LoadDrive(options.drive_files, WithSegment(load, segments.drive));
   if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
   PrintWarnings("drive log", drive.metadata.warnings);
   const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
@@ -286,6 +289,7 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
 int RunOptimise(const std::vector<std::string>& args) {
   OptimiseOptions o;
   LoadOptions load;
+  RoleSegments segments;
   std::string mounting;
   po::options_description options("Optimise");
   options.add_options()("calibration",
@@ -296,7 +300,7 @@ int RunOptimise(const std::vector<std::string>& args) {
       "the drive (files of one recording)")("out", po::value<std::string>(&o.out_dir),
                                             "output folder");
   options.add(OptimiseSettingsDescription(o.settings));
-  options.add(LoadOptionsDescription(load, mounting));
+  options.add(LoadOptionsDescription(load, mounting)).add(RoleSegmentsDescription(segments));
   po::positional_options_description positional;
   po::variables_map values;
   if (!ParseCommandLine("optimise", "[--calibration FILE...] --drive FILE... --out DIR", args,
@@ -307,7 +311,7 @@ int RunOptimise(const std::vector<std::string>& args) {
   if (o.drive_files.empty() || o.out_dir.empty()) {
     throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
   }
-  return Optimise(o, load);
+  return Optimise(o, load, segments);
 }
 
 }  // namespace nav::cli

@@ -92,6 +92,7 @@ int RunRun(const std::vector<std::string>& args) {
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(o.load, mounting))
+      .add(RoleSegmentsDescription(o.segments))
       .add(ClosedFormOptionsDescription(o.closed_form, choices, o.metrics))
       .add(OptimiseSettingsDescription(o.optimise))
       .add(RunOnlyOptimiseDescription(o));

@@ -70,6 +70,22 @@ po::options_description LoadOptionsDescription(LoadOptions& load, std::string& m
   return description;
 }
 
+po::options_description RoleSegmentsDescription(RoleSegments& segments) {
+  po::options_description description("Recording segments per role");
+  description.add_options()(
+      "calibration-segment", po::value<int>(&segments.calibration)->default_value(0),
+      "use only this recording segment of the calibration logs (0: as --segment) [-]")(
+      "drive-segment", po::value<int>(&segments.drive)->default_value(0),
+      "use only this recording segment of the drive logs (0: as --segment) [-]");
+  return description;
+}
+
+LoadOptions WithSegment(const LoadOptions& load, int segment) {
+  LoadOptions role = load;
+  if (segment != 0) role.segment = segment;
+  return role;
+}
+
 po::typed_value<double>* DoubleValue(double* target, double default_value) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.10g", default_value);

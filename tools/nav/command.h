@@ -34,6 +34,18 @@ bool ParseCommandLine(const std::string& command, const std::string& usage,
 // The returned description writes into `load` and `mounting` when notified.
 po::options_description LoadOptionsDescription(LoadOptions& load, std::string& mounting);
 
+// The recording segment of each role's logs, for one log that holds both recordings (the circles,
+// then after a pause the drive): --calibration-segment / --drive-segment N (1 = the first, as
+// nav inspect lists them; 0: --segment's choice).
+struct RoleSegments {
+  int calibration = 0;
+  int drive = 0;
+};
+po::options_description RoleSegmentsDescription(RoleSegments& segments);
+
+// `load` with its recording segment replaced by `segment` when that is not 0.
+LoadOptions WithSegment(const LoadOptions& load, int segment);
+
 // A double option with a default that --help prints as written ("0.3", not
 // "0.29999999999999999").
 po::typed_value<double>* DoubleValue(double* target, double default_value);

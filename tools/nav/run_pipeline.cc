@@ -494,7 +494,8 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.Begin("load calibration");
   if (!options.calibration_logs.empty()) {
     RequireFilesExist(options.calibration_logs, "--calibration");
-    d.circles = LoadDrive(options.calibration_logs, options.load);
+    d.circles = LoadDrive(options.calibration_logs,
+                          WithSegment(options.load, options.segments.calibration));
     d.has_circles = true;
     if (d.circles.imu.empty()) {
       throw Error("the calibration recording (" + options.calibration_logs.front() +
@@ -521,7 +522,7 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   const bool drive_only = !d.has_circles && options.calibration_file.empty();
   progress.Begin("load drive");
   RequireFilesExist(options.drive_logs, "--drive");
-  d.drive = LoadDrive(options.drive_logs, options.load);
+  d.drive = LoadDrive(options.drive_logs, WithSegment(options.load, options.segments.drive));
   if (d.drive.imu.size() < 2) {
     throw Error("the drive (" + options.drive_logs.front() +
                 ") has no IMU samples: nav run needs the VN-100's accelerometer and gyro on the "

@@ -24,6 +24,7 @@ struct RunOptions {
   std::vector<std::string> drive_logs;
   std::string out_dir = "nav-run";
   LoadOptions load;
+  RoleSegments segments;  // --calibration-segment / --drive-segment over load.segment
   closed_form::ClosedFormOptions closed_form;
   metrics::ClosedFormMetricsOptions metrics;
   solvers::OptimiseSettings optimise;  // the options of nav optimise (optimise_options.h)

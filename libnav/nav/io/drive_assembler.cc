@@ -1128,14 +1128,14 @@ void ReportSegments(const Drive& drive, const LoadOptions& options, DriveMetadat
                        NanosToSeconds(s.start_ns - metadata.segments[i - 1].end_ns));
       }
     }
-    metadata.Warn("recording-segments",
-                  Count(metadata.segments.size()) +
-                      " recordings in one log, split at pauses longer than " +
-                      Format("%.0f", options.segment_gap_s) + " s: " + list +
-                      (options.segment == 0
-                           ? "; the estimators treat the log as one recording across the pauses: "
-                             "use --segment N to analyse one"
-                           : ""));
+    metadata.Warn(
+        "recording-segments",
+        Count(metadata.segments.size()) + " recordings in one log, split at pauses longer than " +
+            Format("%.0f", options.segment_gap_s) + " s: " + list +
+            (options.segment == 0
+                 ? "; the estimators treat the log as one recording across the pauses: "
+                   "use --segment N (or --calibration-segment / --drive-segment N) to analyse one"
+                 : ""));
   }
 }
 
@@ -1171,9 +1171,10 @@ void SelectSegment(const LoadOptions& options, Drive& drive) {
   if (options.segment == 0) return;
   const std::string file = metadata.source_files.empty() ? "log" : metadata.source_files.front();
   if (options.segment < 0 || static_cast<std::size_t>(options.segment) > metadata.segments.size()) {
-    throw Error(file + ": --segment " + std::to_string(options.segment) +
-                ": expected 0 (the whole log) or 1.." + std::to_string(metadata.segments.size()) +
-                ", the log's recording segments");
+    throw Error(file + ": recording segment " + std::to_string(options.segment) +
+                " (--segment, --calibration-segment or --drive-segment): expected 0 (the whole "
+                "log) or 1.." +
+                std::to_string(metadata.segments.size()) + ", the log's recording segments");
   }
   const RecordingSegment segment = metadata.segments[static_cast<std::size_t>(options.segment - 1)];
   const std::size_t imu_before = drive.imu.size(), gps_before = drive.gps.size();
