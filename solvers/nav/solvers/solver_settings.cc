@@ -72,10 +72,6 @@ double RandomWalkSigma(double density, double dt_s, const std::string& what) {
   return density * std::sqrt(dt_s);
 }
 
-}  // namespace nav::solvers
-
-namespace nav::solvers {
-
 void KeepLargeBuffersInTheHeap() {
 #if defined(__GLIBC__)
   mallopt(M_MMAP_MAX, 0);              // no mmap per large block: the heap serves them
