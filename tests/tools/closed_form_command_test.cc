@@ -84,15 +84,13 @@ TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
   EXPECT_NE(output.find("warning (drive log) segment-selected: recording segment 2 of 2"),
             std::string::npos)
       << output;
-  try {
+  const std::string error = nav::testing::ErrorOf([&] {
     ClosedForm({"--drive", log, "--drive-segment", "3", "--out", dir + "/out"}, &status);
-    FAIL() << "expected nav::Error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("recording segment 3 (--segment, --calibration-segment or "
-                                         "--drive-segment): expected 0 (the whole log) or 1..2"),
-              std::string::npos)
-        << e.what();
-  }
+  });
+  EXPECT_NE(error.find("recording segment 3 (--segment, --calibration-segment or "
+                       "--drive-segment): expected 0 (the whole log) or 1..2"),
+            std::string::npos)
+      << error;
 }
 
 }  // namespace

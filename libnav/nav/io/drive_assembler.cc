@@ -958,6 +958,15 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
 // ---------------------------------------------------------------------------------------------
 // Stream summaries.
 
+// The count, median rate, duration and gaps of a stream's sample times.
+void FillStreamTiming(const std::vector<TimeNs>& times, const LoadOptions& options,
+                      StreamInfo& info) {
+  info.count = times.size();
+  info.rate_hz = MedianRateHz(times);
+  info.duration_s = times.size() > 1 ? NanosToSeconds(times.back() - times.front()) : 0.0;
+  info.gaps = FindGaps(times, options.gap_factor);
+}
+
 void FillStreamInfo(const std::vector<const MessageTable*>& tables,
                     const std::vector<TimeNs>& times, const ClockChoice& clock,
                     const LoadOptions& options, StreamInfo& info) {
@@ -971,10 +980,7 @@ void FillStreamInfo(const std::vector<const MessageTable*>& tables,
   info.message_type = tables.front()->message_type;
   info.clock = clock.name;
   info.clock_reason = clock.reason;
-  info.count = times.size();
-  info.rate_hz = MedianRateHz(times);
-  info.duration_s = times.size() > 1 ? NanosToSeconds(times.back() - times.front()) : 0.0;
-  info.gaps = FindGaps(times, options.gap_factor);
+  FillStreamTiming(times, options, info);
 }
 
 // Merges parts of several tables by time; a time already present is a cross-file duplicate.
@@ -1159,10 +1165,7 @@ void RefreshStreamInfo(const std::vector<Item>& items, const LoadOptions& option
                        StreamInfo& info) {
   std::vector<TimeNs> times;
   for (const Item& item : items) times.push_back(item.time_ns);
-  info.count = times.size();
-  info.rate_hz = MedianRateHz(times);
-  info.duration_s = times.size() > 1 ? NanosToSeconds(times.back() - times.front()) : 0.0;
-  info.gaps = FindGaps(times, options.gap_factor);
+  FillStreamTiming(times, options, info);
 }
 
 // --segment N: only the N-th recording of the log is kept; what is left out is reported.

@@ -6,6 +6,7 @@
 
 #include "nav/core/error.h"
 #include "nav/core/units.h"
+#include "nav/io/field_aliases.h"
 
 namespace nav::sim {
 namespace {
@@ -13,32 +14,25 @@ namespace {
 constexpr TimeNs kHourNs = 3600 * kNanosPerSecond;
 constexpr TimeNs kDayNs = 86400 * kNanosPerSecond;
 
-bool EndsWith(const std::string& text, const std::string& end) {
-  return text.size() >= end.size() && text.compare(text.size() - end.size(), end.size(), end) == 0;
-}
-
-// The header stamp pairs of a table: (seconds column, nanoseconds column), ROS1 or ROS2 names.
+// The header stamp pairs of a table as the loader finds them (FindStampColumns): (seconds
+// column, nanoseconds column), ROS1 or ROS2 names.
 std::vector<std::pair<Column*, Column*>> StampPairs(MessageTable& table) {
   std::vector<std::pair<Column*, Column*>> pairs;
-  for (Column& column : table.columns) {
-    for (const auto& [secs, nsecs] : {std::pair<std::string, std::string>{".stamp.secs", ".nsecs"},
-                                      {".stamp.sec", ".nanosec"}}) {
-      if (!EndsWith(column.name, secs)) continue;
-      const std::string stamp = column.name.substr(0, column.name.size() - secs.size()) + ".stamp";
-      if (Column* n = table.Find(stamp + nsecs)) pairs.emplace_back(&column, n);
-    }
+  for (const StampColumns& stamp : FindStampColumns(table)) {
+    if (stamp.nanoseconds == nullptr) continue;
+    pairs.emplace_back(table.Find(stamp.seconds->name), table.Find(stamp.nanoseconds->name));
   }
   return pairs;
 }
 
-// Text columns holding raw sentences ($VNYMR or GGA in their first value).
+// Text columns holding raw sentences, as the loader finds them (FindSentenceColumn).
 std::vector<Column*> SentenceColumns(MessageTable& table) {
   std::vector<Column*> columns;
-  for (Column& column : table.columns) {
-    if (column.kind != Column::Kind::kText || column.texts.empty()) continue;
-    const std::string& first = column.texts.front();
-    if (first.find("$VNYMR") != std::string::npos || first.find("GGA,") != std::string::npos) {
-      columns.push_back(&column);
+  for (const char* tag : {"VNYMR", "GGA"}) {
+    const Column* found = FindSentenceColumn(table, tag);
+    Column* column = found ? table.Find(found->name) : nullptr;
+    if (column && std::find(columns.begin(), columns.end(), column) == columns.end()) {
+      columns.push_back(column);
     }
   }
   return columns;

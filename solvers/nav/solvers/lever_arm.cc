@@ -10,6 +10,7 @@
 #include <Eigen/LU>
 
 #include "nav/core/error.h"
+#include "nav/signal/signal.h"
 
 namespace nav::solvers {
 
@@ -28,11 +29,9 @@ namespace {
 // with the count of intervals touching a non-finite sample in bad[] (those add nothing).
 struct RunningIntegral {
   RunningIntegral(const std::vector<double>& t, const std::vector<double>& x)
-      : sum(t.size(), 0.0), bad(t.size(), 0) {
+      : sum(signal::CumulativeTrapezoid(t, x)), bad(t.size(), 0) {
     for (std::size_t i = 1; i < t.size(); ++i) {
-      const bool finite = std::isfinite(x[i]) && std::isfinite(x[i - 1]);
-      sum[i] = sum[i - 1] + (finite ? 0.5 * (x[i] + x[i - 1]) * (t[i] - t[i - 1]) : 0.0);
-      bad[i] = bad[i - 1] + (finite ? 0 : 1);
+      bad[i] = bad[i - 1] + (std::isfinite(x[i]) && std::isfinite(x[i - 1]) ? 0 : 1);
     }
   }
   // Mean of x over [t[a], t[b]] (NaN when a non-finite sample is inside).
@@ -95,11 +94,8 @@ namespace {
 std::vector<double> HighPassedIntegral(const std::vector<double>& t, const std::vector<double>& w,
                                        double half_s, double gravity) {
   const std::size_t n = t.size();
-  std::vector<double> angle(n, 0.0), out(n, 0.0);
-  for (std::size_t k = 1; k < n; ++k) {
-    const double step = 0.5 * (w[k] + w[k - 1]) * (t[k] - t[k - 1]);
-    angle[k] = angle[k - 1] + (std::isfinite(step) ? step : 0.0);
-  }
+  const std::vector<double> angle = signal::CumulativeTrapezoid(t, w);
+  std::vector<double> out(n, 0.0);
   std::vector<double> prefix(n + 1, 0.0);
   for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + angle[k];
   for (std::size_t k = 0, lo = 0, hi = 0; k < n; ++k) {

@@ -291,8 +291,8 @@ void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options)
 
 // Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].
 double MagHeadingSigma(const JointSmootherOptions& options) {
-  return options.mag_heading_noise_density_rad_per_sqrt_hz /
-         std::sqrt(options.mag_sample_interval_s);
+  return SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
+                     options.mag_sample_interval_s, "magnetic heading noise density");
 }
 
 std::string Fixed(double value, int digits) {
