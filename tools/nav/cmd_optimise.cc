@@ -261,7 +261,15 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "most joint-smoother re-solves of the re-weighting")(
       "mag-reweight-correlation", Default(&s.mag_reweight_correlation),
       "inflate the re-weighted sigma for the residuals' lag-one correlation [bool]")(
-      "gps-sigma", Default(&s.gps_sigma_m), "GPS position sigma per axis at HDOP 1 [m]")(
+      "gps-sigma", Default(&s.gps_sigma_m),
+      "GPS position sigma per axis at HDOP 1 [m] (with GPS error states: the white part)")(
+      "gps-bias-sigma", Default(&s.gps_bias_sigma_m),
+      "joint smoother GPS error states: stationary sigma per axis of a Gauss-Markov GPS error "
+      "per fix [m] (0: off, fixes independent)")("gps-bias-tau", Default(&s.gps_bias_tau_s),
+                                                 "correlation time of that GPS error [s]")(
+      "gps-bias-estimate", Default(&s.gps_bias_estimate),
+      "estimate the GPS error model (white sigma, bias sigma and correlation time) from the "
+      "residuals of the solve without error states, and re-solve with them [bool]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(

@@ -232,10 +232,10 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     out.Add("magnetic_heading", Wrap(r.yaw.yaw_enu_rad[i] - mag - offset) * kDegPerRad, "deg",
             heading_sigma_deg);
   }
-  // 5. Joint smoother's GPS position, per axis: (p(t_fix - latency) - z) / (sigma_gps HDOP), the
-  // latency its estimated GPS time offset.
+  // 5. Joint smoother's GPS position, per axis: (p(t_fix - latency) + b - z) / (sigma_gps HDOP),
+  // the latency its estimated GPS time offset, b the fix's GPS error state (0 without them).
   for (const solvers::PlanarGpsFix& f : r.gps) {
-    const Eigen::Vector2d e = r.joint.PositionReportedAt(f.time_s) - f.enu_m;
+    const Eigen::Vector2d e = r.joint.GpsFixResidual(f);
     out.Add("gps_position_east", e.x(), "m", GpsSigma(r, f));
     out.Add("gps_position_north", e.y(), "m", GpsSigma(r, f));
   }

@@ -97,7 +97,7 @@ class GroupedOutageSolves {
     const JointSmootherResult& joint = Solve(outage);
     std::vector<metrics::Position2d> out;
     for (double time : t_s) {
-      const Eigen::Vector2d p = joint.PositionReportedAt(time);
+      const Eigen::Vector2d p = joint.GpsReadingAt(time);
       out.push_back({p.x(), p.y()});
     }
     return out;
@@ -175,8 +175,8 @@ Series2d JointPositions(const JointSmootherResult& joint, const std::vector<doub
                         PositionReference reference) {
   Series2d out;
   for (double time : t) {
-    const Eigen::Vector2d p = reference == PositionReference::kGps ? joint.PositionReportedAt(time)
-                                                                   : joint.PositionAt(time);
+    const Eigen::Vector2d p =
+        reference == PositionReference::kGps ? joint.GpsReadingAt(time) : joint.PositionAt(time);
     out.east_m.push_back(p.x());
     out.north_m.push_back(p.y());
   }
@@ -414,6 +414,56 @@ void AddMagTruth(ComparisonTable& table, const ClosedFormResult& c, const Optimi
   table.Add("truth", "heading_mag_undisturbed_rms", "deg", qc.heading_rms_deg, qo.heading_rms_deg);
 }
 
+// How well the joint smoother's position covariance P covers its error e against the truth, at
+// the keyframes with a covariance: the share of e inside the 95 % ellipse (e^T P^-1 e <= 5.991,
+// chi^2 with 2 degrees of freedom; 0.95 for an honest P), the RMS of the reported sigma per axis
+// sqrt(trace P / 2) and the RMS error per axis at the same keyframes [m].
+void AddPositionCovarianceTruth(ComparisonTable& table, const JointSmootherResult& joint,
+                                const metrics::Truth& truth) {
+  constexpr double kChiSquare2Dof95 = 5.991;
+  double inside = 0.0, sigma_sq = 0.0, error_sq = 0.0, count = 0.0;
+  for (std::size_t j = 0; j < joint.covariance_keyframes.size(); ++j) {
+    const std::size_t i = joint.covariance_keyframes[j];
+    const double t = joint.keyframe_time_s[i];
+    const Eigen::Vector2d e = joint.position_enu_m[i] -
+                              Eigen::Vector2d(signal::InterpolateOne(truth.t_s, truth.east_m, t),
+                                              signal::InterpolateOne(truth.t_s, truth.north_m, t));
+    const Eigen::Matrix2d& p = joint.position_covariance_m2[j];
+    const double det = p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0);  // e^T P^-1 e by the 2x2 inverse
+    if (!e.allFinite() || !(det > 0.0)) continue;
+    const double mahalanobis_sq =
+        (p(1, 1) * e.x() * e.x() - 2.0 * p(0, 1) * e.x() * e.y() + p(0, 0) * e.y() * e.y()) / det;
+    inside += mahalanobis_sq <= kChiSquare2Dof95 ? 1.0 : 0.0;
+    sigma_sq += p.trace() / 2.0;
+    error_sq += e.squaredNorm() / 2.0;
+    count += 1.0;
+  }
+  if (count == 0.0) return;
+  table.Add("truth", "position_ci95_coverage", "-", kNaN, inside / count);
+  table.Add("truth", "position_sigma_rms", "m", kNaN, std::sqrt(sigma_sq / count));
+  table.Add("truth", "position_error_rms_at_sigma", "m", kNaN, std::sqrt(error_sq / count));
+}
+
+// The joint smoother's GPS factors at the solution: RMS of the whitened residuals
+// GpsFixResidual / (sigma_gps HDOP) over both axes of every fix (no robust loss: outliers count),
+// and 1.4826 times their median absolute value (robust; about 1 when sigma_gps fits the white
+// error the smoother leaves).
+void AddGpsResiduals(ComparisonTable& table, const OptimiseResult& o) {
+  std::vector<double> whitened, magnitude;
+  for (const PlanarGpsFix& fix : o.gps) {
+    const double hdop = std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0;
+    const Eigen::Vector2d r = o.joint.GpsFixResidual(fix) / (o.joint_options.gps_sigma_m * hdop);
+    if (!r.allFinite()) continue;
+    for (int a = 0; a < 2; ++a) {
+      whitened.push_back(r(a));
+      magnitude.push_back(std::fabs(r(a)));
+    }
+  }
+  if (whitened.empty()) return;
+  table.Add("gps_residual", "whitened_rms", "-", kNaN, signal::Rms(whitened));
+  table.Add("gps_residual", "whitened_robust_sigma", "-", kNaN, 1.4826 * signal::Median(magnitude));
+}
+
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
 // one's (ENU about its first fix).
 void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
@@ -504,6 +554,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
                             c.dead_reckoning.north_aligned_m);
   const auto po = metrics::AgainstTruth(opt_truth, o.t_s, {}, {}, joint.east_m, joint.north_m);
   table.Add("truth", "position_rms", "m", pc.position_rms_m, po.position_rms_m);
+  AddPositionCovarianceTruth(table, o.joint, opt_truth);
   // The GPS fixes themselves, for scale (the same fixes in both frames).
   const GpsRef ref = OptimisedGps(o);
   std::vector<double> distance;
@@ -542,6 +593,7 @@ ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
     AddDrift(table, c, o, options.metrics.drift);
     if (options.outages) AddOutages(table, c, o, options.metrics.outage);
   }
+  if (has_gps) AddGpsResiduals(table, o);
   AddMagQuality(table, c, o);
   AddConstants(table, c, o);
   if (truth != nullptr) AddTruth(table, c, o, *truth);

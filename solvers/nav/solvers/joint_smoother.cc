@@ -237,10 +237,55 @@ double Lag1Correlation(const std::vector<double>& x) {
   return x.size() >= 3 && square > 0.0 ? lagged / square : std::numeric_limits<double>::quiet_NaN();
 }
 
+// GPS error states: gps_bias_sigma_m 0 (off) or positive with a positive correlation time.
+bool GpsBiasOn(const JointSmootherOptions& options) {
+  if (options.gps_bias_sigma_m == 0.0) return false;
+  RequirePositive(options.gps_bias_sigma_m, "GPS bias sigma (0: no GPS error states)");
+  RequirePositive(options.gps_bias_tau_s, "GPS bias correlation time");
+  return true;
+}
+
+// The GPS error states of gps_bias_sigma_m > 0 (JointSmootherOptions): one 2D bias b_j per fix
+// of `used` (fixes less than 1 ms apart share one), zero or `start`'s value at first, the prior
+// b_0 ~ N(0, sigma_b^2) and the Gauss-Markov factor between consecutive states. `bias` is sized
+// here and must not be resized while `problem` uses it; `stamps` gets the states' stamps (input
+// clock: fix time + latency). Returns the state of each fix.
+std::vector<std::size_t> AddGpsBiasStates(ceres::Problem& problem,
+                                          const std::vector<PlanarGpsFix>& used,
+                                          const JointSmootherOptions& options,
+                                          const JointSmootherResult* start,
+                                          std::vector<double>* stamps,
+                                          std::vector<Eigen::Vector2d>* bias) {
+  constexpr double kSameFixS = 1e-3;
+  std::vector<std::size_t> state_of;
+  for (const PlanarGpsFix& fix : used) {
+    const double stamp = fix.time_s + options.gps_latency_s;
+    if (stamps->empty() || stamp - stamps->back() > kSameFixS) stamps->push_back(stamp);
+    state_of.push_back(stamps->size() - 1);
+  }
+  bias->assign(stamps->size(), Eigen::Vector2d::Zero());
+  for (std::size_t j = 0; j < stamps->size(); ++j) {
+    if (start != nullptr) (*bias)[j] = start->GpsBiasAt((*stamps)[j]);
+    if (j == 0) {
+      problem.AddResidualBlock(
+          GaussianPriorResidual<2>::Create(Eigen::Vector2d::Zero(),
+                                           Eigen::Vector2d::Constant(options.gps_bias_sigma_m)),
+          nullptr, (*bias)[0].data());
+    } else {
+      problem.AddResidualBlock(
+          GpsBiasProcessResidual::Create((*stamps)[j] - (*stamps)[j - 1], options.gps_bias_sigma_m,
+                                         options.gps_bias_tau_s),
+          nullptr, (*bias)[j - 1].data(), (*bias)[j].data());
+    }
+  }
+  return state_of;
+}
+
 JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherOptions& options,
                            const JointSmootherResult* start) {
   CheckInput(input, options);
   CheckMagCalibrationInput(input, options);
+  const bool gps_bias_on = GpsBiasOn(options);
   const double mag_sigma =
       SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz, options.mag_sample_interval_s,
                   "magnetic heading noise density");
@@ -446,12 +491,22 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
           nullptr, mag_calibration.shape.data());
     }
   }
+  std::vector<Eigen::Vector2d> gps_bias;  // GPS error states (gps_bias_sigma_m > 0)
+  const std::vector<std::size_t> gps_bias_of =
+      gps_bias_on
+          ? AddGpsBiasStates(problem, used, options, start, &result.gps_bias_stamp_s, &gps_bias)
+          : std::vector<std::size_t>();
   for (const auto& fix : used) {
     const std::size_t i = IntervalOf(result.keyframe_time_s, fix.time_s);
     if (i == std::string::npos) continue;
     const double w = (fix.time_s - result.keyframe_time_s[i]) / interval[i];
     const double sigma = options.gps_sigma_m * fix.hdop;
-    if (options.estimate_gps_delay) {
+    if (gps_bias_on) {
+      const std::size_t j = gps_bias_of[static_cast<std::size_t>(&fix - used.data())];
+      problem.AddResidualBlock(GpsPositionBiasResidual::Create(w, interval[i], fix.enu_m, sigma),
+                               shared(gps_loss.get()), positions[i].data(), positions[i + 1].data(),
+                               &delay_s, gps_bias[j].data());
+    } else if (options.estimate_gps_delay) {
       problem.AddResidualBlock(GpsPositionDelayResidual::Create(w, interval[i], fix.enu_m, sigma),
                                shared(gps_loss.get()), positions[i].data(), positions[i + 1].data(),
                                &delay_s);
@@ -496,6 +551,10 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   }
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
+  }
+  // The GPS error factors carry the time offset; held at 0 when it is not estimated.
+  if (!options.estimate_gps_delay && problem.HasParameterBlock(&delay_s)) {
+    problem.SetParameterBlockConstant(&delay_s);
   }
   // Without GPS the position origin is not observable (p_0 held), nor, without the magnetometer
   // either, the initial yaw (held by x_0's manifold).
@@ -586,6 +645,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   result.gyro_y_bias_radps = tilt_gyro_bias.y();
   result.gps_latency_s = options.gps_latency_s + delay_s;
   result.mag_tilt_gain = mag_tilt_gain;
+  result.gps_bias_enu_m = gps_bias;
+  result.gps_bias_tau_s = options.gps_bias_tau_s;
 
   // Globals in a fixed order; the block, the index in it and whether it was estimated.
   struct GlobalSlot {
@@ -742,6 +803,29 @@ Eigen::Vector2d JointSmootherResult::PositionAt(double time_s) const {
 
 Eigen::Vector2d JointSmootherResult::PositionReportedAt(double fix_stamp_s) const {
   return PositionAt(fix_stamp_s - gps_latency_s);
+}
+
+Eigen::Vector2d JointSmootherResult::GpsBiasAt(double fix_stamp_s) const {
+  if (gps_bias_stamp_s.empty()) return Eigen::Vector2d::Zero();
+  const std::size_t j = IntervalOf(gps_bias_stamp_s, fix_stamp_s);
+  if (j == std::string::npos) {
+    const bool before = fix_stamp_s < gps_bias_stamp_s.front();
+    const double dt =
+        before ? gps_bias_stamp_s.front() - fix_stamp_s : fix_stamp_s - gps_bias_stamp_s.back();
+    return std::exp(-dt / gps_bias_tau_s) *
+           (before ? gps_bias_enu_m.front() : gps_bias_enu_m.back());
+  }
+  const double w =
+      (fix_stamp_s - gps_bias_stamp_s[j]) / (gps_bias_stamp_s[j + 1] - gps_bias_stamp_s[j]);
+  return (1.0 - w) * gps_bias_enu_m[j] + w * gps_bias_enu_m[j + 1];
+}
+
+Eigen::Vector2d JointSmootherResult::GpsReadingAt(double fix_stamp_s) const {
+  return PositionReportedAt(fix_stamp_s) + GpsBiasAt(fix_stamp_s);
+}
+
+Eigen::Vector2d JointSmootherResult::GpsFixResidual(const PlanarGpsFix& fix) const {
+  return GpsReadingAt(fix.time_s) - fix.enu_m;
 }
 
 double JointSmootherResult::YawAt(double time_s) const {

@@ -161,6 +161,14 @@ struct JointSmootherOptions {
   Eigen::Vector2d mount_tilt_initial_rad = Eigen::Vector2d::Zero();        // pitch, roll
   Eigen::Vector2d tilt_gyro_bias_initial_radps = Eigen::Vector2d::Zero();  // gyro x, y
   bool hold_globals = false;
+  // GPS error states (docs/solvers.md, "GPS error states"): with gps_bias_sigma_m > 0 every fix j
+  // used gets a 2D error b_j [m] (E, N), a first-order Gauss-Markov process between consecutive
+  // fixes (GpsBiasProcessResidual: stationary sigma gps_bias_sigma_m per axis, correlation time
+  // gps_bias_tau_s > 0), prior b_0 ~ N(0, gps_bias_sigma_m^2), and the GPS factor on p + b
+  // (GpsPositionBiasResidual) with gps_sigma_m then the white part of the error. 0: off (the
+  // fixes independent, gps_sigma_m their whole error).
+  double gps_bias_sigma_m = 0.0;
+  double gps_bias_tau_s = 120.0;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -224,11 +232,28 @@ struct JointSmootherResult {
   // heading-dependent errors of a calibration that does not fit (OptimiseSettings::
   // mag_reweight_correlation).
   double mag_heading_lag1_correlation = std::numeric_limits<double>::quiet_NaN();
+  // GPS error states (JointSmootherOptions::gps_bias_sigma_m > 0): b_j [m] (E, N) of each fix
+  // used, at the fix's stamp (input clock), increasing; empty when off. gps_bias_tau_s: the
+  // options' correlation time (GpsBiasAt's decay outside the states).
+  std::vector<double> gps_bias_stamp_s;
+  std::vector<Eigen::Vector2d> gps_bias_enu_m;
+  double gps_bias_tau_s = 0.0;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
   // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
   Eigen::Vector2d PositionReportedAt(double fix_stamp_s) const;
   double YawAt(double time_s) const;
+  // The GPS error at a fix stamp as the smoother predicts it: linear interpolation of
+  // gps_bias_enu_m between states (across a gap too), and before the first / after the last
+  // state that state's value decaying as the Gauss-Markov mean, b exp(-|dt| / tau); zero when
+  // there are no error states.
+  Eigen::Vector2d GpsBiasAt(double fix_stamp_s) const;
+  // What the GPS would read at a fix stamp: PositionReportedAt(stamp) + GpsBiasAt(stamp) (the
+  // position alone without error states). Compare GPS fixes with this.
+  Eigen::Vector2d GpsReadingAt(double fix_stamp_s) const;
+  // What the smoother leaves of a fix as its white error [m] (E, N): GpsReadingAt(stamp) - z
+  // (the GPS factor's residual times its sigma, no robust loss).
+  Eigen::Vector2d GpsFixResidual(const PlanarGpsFix& fix) const;
 };
 
 JointSmootherResult SmoothDrive(const JointSmootherInput& input,

@@ -271,4 +271,47 @@ struct GpsPositionDelayResidual {
   double sigma_m;
 };
 
+// GPS position with a GPS error state b = (b_E, b_N) [m] of this fix (JointSmootherOptions::
+// gps_bias_sigma_m > 0): the fix measures the position at t - d plus the receiver's slowly varying
+// error b, and only the white rest of the error is the factor's noise:
+//   r = ((1 - w) p0 + w p1 - d (p1 - p0) / T + b - z) / (sigma_w HDOP)     [2, dimensionless]
+// GpsPositionDelayResidual's residual plus b / (sigma_w HDOP); sigma_w [m] the white part per axis
+// at HDOP 1 (gps_sigma_m when the error states are on).
+struct GpsPositionBiasResidual {
+  template <typename T>
+  bool operator()(const T* p0, const T* p1, const T* delay, const T* bias, T* residual) const {
+    position(p0, p1, delay, residual);
+    for (int i = 0; i < 2; ++i) residual[i] += bias[i] / T(position.sigma_m);
+    return true;
+  }
+  static ceres::CostFunction* Create(double weight, double interval_s,
+                                     const Eigen::Vector2d& fix_enu_m, double sigma_m) {
+    return new ceres::AutoDiffCostFunction<GpsPositionBiasResidual, 2, 2, 2, 1, 2>(
+        new GpsPositionBiasResidual{{weight, interval_s, fix_enu_m, sigma_m}});
+  }
+  GpsPositionDelayResidual position;
+};
+
+// First-order Gauss-Markov GPS error between consecutive fixes dt [s] apart, per axis:
+//   b1 = phi b0 + n,   phi = exp(-dt / tau),   n ~ N(0, sigma_b^2 (1 - phi^2))
+//   r = (b1 - phi b0) / (sigma_b sqrt(1 - phi^2))      [2, dimensionless]
+// sigma_b [m] the error's stationary sigma per axis, tau [s] its correlation time. With the prior
+// b_0 ~ N(0, sigma_b^2) every b_j has the stationary N(0, sigma_b^2); over a gap (an outage) dt
+// is long, phi small and the factor weak.
+struct GpsBiasProcessResidual {
+  template <typename T>
+  bool operator()(const T* b0, const T* b1, T* residual) const {
+    for (int i = 0; i < 2; ++i) residual[i] = (b1[i] - T(phi) * b0[i]) / T(sigma_m);
+    return true;
+  }
+  // dt > 0, sigma_b > 0, tau > 0 (the caller checks).
+  static ceres::CostFunction* Create(double dt_s, double sigma_b_m, double tau_s) {
+    const double phi = std::exp(-dt_s / tau_s);
+    return new ceres::AutoDiffCostFunction<GpsBiasProcessResidual, 2, 2, 2>(
+        new GpsBiasProcessResidual{phi, sigma_b_m * std::sqrt(-std::expm1(-2.0 * dt_s / tau_s))});
+  }
+  double phi;
+  double sigma_m;  // sigma_b sqrt(1 - phi^2), 1 - phi^2 = -expm1(-2 dt / tau) (exact for small dt)
+};
+
 }  // namespace nav::solvers
