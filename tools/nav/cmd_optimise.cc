@@ -267,9 +267,6 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "joint smoother GPS error states: stationary sigma per axis of a Gauss-Markov GPS error "
       "per fix [m] (0: off, fixes independent)")("gps-bias-tau", Default(&s.gps_bias_tau_s),
                                                  "correlation time of that GPS error [s]")(
-      "gps-bias-estimate", Default(&s.gps_bias_estimate),
-      "estimate the GPS error model (white sigma, bias sigma and correlation time) from the "
-      "residuals of the solve without error states, and re-solve with them [bool]")(
       "lever-arm-window", Default(&s.lever_arm_window_s),
       "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(

@@ -419,23 +419,6 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   r->warnings.push_back({"mag-heading-reweighted", message});
 }
 
-// OptimiseSettings::gps_bias_estimate: the GPS error model from the residuals of the solve
-// without error states, the joint smoother re-solved with them (warm-started), and a warning
-// "gps-error-model" with the model (or why there is none: the solve is then kept).
-void EstimateGpsBias(OptimiseResult* r) {
-  if (r->joint.gps_factors == 0 || r->joint_options.gps_bias_sigma_m > 0.0) return;
-  GpsErrorModel& m = r->gps_error_model;
-  m = EstimateGpsErrorModel(r->gps, r->joint);
-  if (m.valid) {
-    JointSmootherOptions& options = r->joint_options;
-    options.gps_sigma_m = m.white_sigma_m;
-    options.gps_bias_sigma_m = m.bias_sigma_m;
-    options.gps_bias_tau_s = m.bias_tau_s;
-    r->joint = SmoothDrive(r->JointInput(), options, r->joint);
-  }
-  r->warnings.push_back({"gps-error-model", m.message});
-}
-
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -519,7 +502,6 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
-  if (o.gps_bias_estimate) EstimateGpsBias(&r);
   ReweightMagHeading(o, yaw_input, &r);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
@@ -531,99 +513,6 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 }
 
 }  // namespace
-
-GpsErrorModel EstimateGpsErrorModel(const std::vector<PlanarGpsFix>& gps,
-                                    const JointSmootherResult& joint, double max_lag_s) {
-  GpsErrorModel m;
-  struct Residual {
-    double t_s;
-    Eigen::Vector2d e_m;
-    double hdop;
-  };
-  std::vector<Residual> all;
-  for (const PlanarGpsFix& fix : gps) {
-    const Eigen::Vector2d e = -joint.GpsFixResidual(fix);
-    const double hdop = std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0;
-    if (e.allFinite()) all.push_back({fix.time_s, e, hdop});
-  }
-  constexpr std::size_t kMinFixes = 30;
-  if (all.size() < kMinFixes) {
-    m.message = "GPS error model not estimated: " + std::to_string(all.size()) + " fixes (need " +
-                std::to_string(kMinFixes) + ")";
-    return m;
-  }
-  // Outliers: beyond 5 robust sigmas of the median, per axis.
-  Eigen::Vector2d median, scale;
-  for (int a = 0; a < 2; ++a) {
-    std::vector<double> x;
-    for (const Residual& r : all) x.push_back(r.e_m(a));
-    median(a) = signal::Median(x);
-    for (double& v : x) v = std::fabs(v - median(a));
-    scale(a) = 1.4826 * signal::Median(x);
-  }
-  std::vector<Residual> kept;
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  double hdop_sq = 0.0;
-  for (const Residual& r : all) {
-    if (((r.e_m - median).cwiseAbs().array() > 5.0 * scale.array()).any()) continue;
-    kept.push_back(r);
-    mean += r.e_m;
-    hdop_sq += r.hdop * r.hdop;
-  }
-  std::sort(kept.begin(), kept.end(),
-            [](const Residual& a, const Residual& b) { return a.t_s < b.t_s; });
-  const double n = static_cast<double>(kept.size());
-  mean /= n;
-  hdop_sq /= n;
-  // C(k) per axis over pairs about k s apart.
-  const int lags = std::max(1, static_cast<int>(std::lround(max_lag_s)));
-  std::vector<double> sum(static_cast<std::size_t>(lags) + 1, 0.0), pairs(sum.size(), 0.0);
-  for (std::size_t i = 0; i < kept.size(); ++i) {
-    const Eigen::Vector2d ei = kept[i].e_m - mean;
-    sum[0] += ei.squaredNorm();
-    pairs[0] += 2.0;
-    for (std::size_t j = i + 1; j < kept.size(); ++j) {
-      const long k = std::lround(kept[j].t_s - kept[i].t_s);
-      if (k > lags) break;
-      if (k == 0) continue;
-      sum[static_cast<std::size_t>(k)] += ei.dot(kept[j].e_m - mean);
-      pairs[static_cast<std::size_t>(k)] += 2.0;
-    }
-  }
-  std::vector<double> c(sum.size(), kNaN);
-  for (std::size_t k = 0; k < sum.size(); ++k) {
-    if (pairs[k] > 0.0) c[k] = sum[k] / pairs[k];
-  }
-  // Weighted least squares of ln C(k) = ln A - k / tau over k = 1 .. where C(k) < C(1) / e^2.
-  double sw = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
-  m.fixes = kept.size();
-  for (std::size_t k = 1; k < c.size(); ++k) {
-    if (!std::isfinite(c[k])) continue;
-    if (!(c[k] > 0.0) || !(c[k] >= c[1] * std::exp(-2.0))) break;
-    const double w = pairs[k], x = static_cast<double>(k), y = std::log(c[k]);
-    sw += w, sx += w * x, sy += w * y, sxx += w * x * x, sxy += w * x * y;
-    ++m.lags;
-  }
-  const double det = sw * sxx - sx * sx;
-  const double slope = m.lags >= 3 && det > 0.0 ? (sw * sxy - sx * sy) / det : kNaN;
-  if (!(slope < 0.0)) {
-    m.message = "GPS error model not estimated: the residuals of " + std::to_string(m.fixes) +
-                " fixes show no correlation decaying over time (" + std::to_string(m.lags) +
-                " lags)";
-    return m;
-  }
-  const double a = std::min(std::exp((sy - slope * sx) / sw), c[0]);
-  m.valid = true;
-  m.bias_tau_s = -1.0 / slope;
-  m.bias_sigma_m = std::sqrt(a);
-  m.white_sigma_m = std::sqrt(std::max(c[0] - a, 0.01 * c[0]) / hdop_sq);
-  m.message = "GPS error model from the residuals of " + std::to_string(m.fixes) +
-              " fixes (joint smoother re-solved with GPS error states): white " +
-              Fixed(m.white_sigma_m, 2) + " m per axis at HDOP 1, bias " +
-              Fixed(m.bias_sigma_m, 2) + " m per axis correlated over " + Fixed(m.bias_tau_s, 1) +
-              " s (fit over " + std::to_string(m.lags) + " lags)";
-  return m;
-}
 
 double MagHeadingWhitenedRms(const JointSmootherResult& joint,
                              const JointSmootherOptions& options) {

@@ -78,12 +78,8 @@ struct OptimiseSettings {
   // GPS error states in the joint smoother (JointSmootherOptions::gps_bias_sigma_m, _tau_s;
   // docs/solvers.md, "GPS error states"): stationary sigma per axis [m] (0: off) and correlation
   // time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white part of the error.
-  // gps_bias_estimate: sigma_b, tau and the white sigma estimated from the residuals of the
-  // all-GPS solve without them (EstimateGpsErrorModel), and the joint smoother re-solved with the
-  // error states (gps_bias_sigma_m, gps_bias_tau_s and gps_sigma_m then unused).
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
-  bool gps_bias_estimate = false;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
@@ -92,30 +88,6 @@ TimeWindow ParseOutageWindow(const std::string& text);
 GpsMode ParseGpsMode(const std::string& name);
 // Throws nav::Error on any bad option (GPS mode, outages, fit type, solver), before any work.
 void CheckOptimiseSettings(const OptimiseSettings& settings);
-
-// A GPS error model: white error per axis at HDOP 1 plus a first-order Gauss-Markov bias
-// (JointSmootherOptions::gps_sigma_m, gps_bias_sigma_m, gps_bias_tau_s).
-struct GpsErrorModel {
-  bool valid = false;
-  double white_sigma_m = kNaN;  // per axis at HDOP 1 [m]
-  double bias_sigma_m = kNaN;   // stationary sigma per axis [m]
-  double bias_tau_s = kNaN;     // correlation time [s]
-  std::size_t fixes = 0;        // fixes used (outliers left out)
-  int lags = 0;                 // lags of the exponential fit
-  std::string message;          // what was estimated, or why nothing
-};
-
-// The GPS error model from the residuals e_j = z_j - p(t_j - d) of a joint solve without GPS
-// error states (docs/solvers.md, "GPS error states"): fixes beyond 5 robust sigmas (1.4826 x the
-// median absolute deviation, per axis) left out, e demeaned; the autocovariance per axis
-// C(k) = mean e_i . e_j / 2 over pairs |t_j - t_i| within 0.5 s of k s (k = 1 .. max_lag_s),
-// C(0) = mean |e|^2 / 2; ln C(k) = ln A - k / tau fitted (weighted by the pair counts) over
-// k = 1 .. the first lag where C drops below C(1) / e^2 (at least 3 lags); then sigma_b^2 = A,
-// tau, and sigma_w^2 = (C(0) - A) / mean(HDOP^2) (at least 1 % of C(0)). The solve absorbs the
-// error's slowest part into the trajectory, so sigma_b and tau come out low: an estimate of what
-// the residuals show, not of the receiver.
-GpsErrorModel EstimateGpsErrorModel(const std::vector<PlanarGpsFix>& gps,
-                                    const JointSmootherResult& joint, double max_lag_s = 300.0);
 
 struct OptimiseResult {
   // 1. Magnetometer.
@@ -170,9 +142,6 @@ struct OptimiseResult {
   } mag_reweight;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
-  // With OptimiseSettings::gps_bias_estimate: the GPS error model estimated (valid false: none,
-  // the joint smoother then without error states).
-  GpsErrorModel gps_error_model;
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,

@@ -1,0 +1,186 @@
+// GPS error states of the joint smoother (JointSmootherOptions::gps_bias_sigma_m): the functors
+// against hand values and numeric derivatives, GpsBiasAt, the option checks, and a simulated
+// drive whose GPS error is mostly a Gauss-Markov bias (the simulator's default GPS), solved with
+// and without the error states.
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/LU>
+
+#include "nav/core/error.h"
+#include "nav/core/time.h"
+#include "nav/geo/geodesy.h"
+#include "nav/sim/route.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/joint_smoother.h"
+#include "nav/solvers/joint_smoother_factors.h"
+#include "nav/solvers/optimise_pipeline.h"
+#include "solvers/jacobian_check.h"
+#include "solvers/test_helpers.h"
+
+namespace nav::solvers {
+namespace {
+
+TEST(GpsBiasFactors, MatchHandValuesAndNumericJacobians) {
+  // Keyframes (0, 0) and (2, 0) 0.2 s apart, the fix at w = 0.5 with a time offset of 0.1 s: the
+  // position (1, 0) - 0.1 (2, 0) / 0.2 = (0, 0); fix (0, 1), error state (1, 0.5), sigma 2:
+  // r = ((0, 0) + (1, 0.5) - (0, 1)) / 2 = (0.5, -0.25).
+  const double p0[2] = {0.0, 0.0}, p1[2] = {2.0, 0.0}, delay = 0.1, bias[2] = {1.0, 0.5};
+  double r[2];
+  const GpsPositionBiasResidual gps{{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}};
+  ASSERT_TRUE(gps(p0, p1, &delay, bias, r));
+  EXPECT_NEAR(r[0], 0.5, 1e-12);
+  EXPECT_NEAR(r[1], -0.25, 1e-12);
+  // Fixes 60 s apart, tau 120 s, sigma_b 2 m: phi = exp(-0.5) = 0.6065307, sigma = 2 sqrt(1 -
+  // exp(-1)) = 1.5901202; b0 = (1, 2), b1 = (0.5, 1): r = (b1 - phi b0) / sigma.
+  std::unique_ptr<ceres::CostFunction> process(GpsBiasProcessResidual::Create(60.0, 2.0, 120.0));
+  const double b0[2] = {1.0, 2.0}, b1[2] = {0.5, 1.0};
+  const double* blocks[2] = {b0, b1};
+  ASSERT_TRUE(process->Evaluate(blocks, r, nullptr));
+  EXPECT_NEAR(r[0], -0.0669953504, 1e-9);
+  EXPECT_NEAR(r[1], -0.1339907009, 1e-9);
+  // The stationary variance is kept: phi^2 sigma_b^2 + sigma^2 = sigma_b^2, also at 1 s.
+  std::unique_ptr<ceres::CostFunction> one_second(GpsBiasProcessResidual::Create(1.0, 2.0, 120.0));
+  const double zero[2] = {0.0, 0.0}, unit[2] = {1.0, 1.0};
+  const double* unit_blocks[2] = {zero, unit};
+  ASSERT_TRUE(one_second->Evaluate(unit_blocks, r, nullptr));
+  const double sigma_1s = 1.0 / r[0];
+  const double phi_1s = std::exp(-1.0 / 120.0);
+  EXPECT_NEAR(phi_1s * phi_1s * 4.0 + sigma_1s * sigma_1s, 4.0, 1e-12);
+
+  std::unique_ptr<ceres::CostFunction> gps_cost(
+      GpsPositionBiasResidual::Create(0.3, 0.2, Eigen::Vector2d(0.5, 1.0), 0.5));
+  testing::ExpectJacobiansMatchNumeric(*gps_cost, {{0.0, 0.1}, {2.0, 0.3}, {0.07}, {0.8, -1.2}});
+  testing::ExpectJacobiansMatchNumeric(*process, {{1.0, 2.0}, {0.5, 1.0}});
+}
+
+TEST(GpsBiasAt, InterpolatesBetweenStatesAndDecaysOutside) {
+  JointSmootherResult result;
+  EXPECT_EQ(result.GpsBiasAt(5.0), Eigen::Vector2d::Zero());  // no error states
+  result.gps_bias_stamp_s = {10.0, 20.0};
+  result.gps_bias_enu_m = {Eigen::Vector2d(1.0, -2.0), Eigen::Vector2d(3.0, 0.0)};
+  result.gps_bias_tau_s = 100.0;
+  EXPECT_NEAR((result.GpsBiasAt(15.0) - Eigen::Vector2d(2.0, -1.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((result.GpsBiasAt(20.0) - Eigen::Vector2d(3.0, 0.0)).norm(), 0.0, 1e-12);
+  const double decay = std::exp(-0.5);  // 50 s at tau 100 s
+  EXPECT_NEAR((result.GpsBiasAt(70.0) - decay * Eigen::Vector2d(3.0, 0.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((result.GpsBiasAt(-40.0) - decay * Eigen::Vector2d(1.0, -2.0)).norm(), 0.0, 1e-12);
+}
+
+TEST(GpsBiasOptions, BadValuesThrow) {
+  JointSmootherInput input;
+  input.time_s = {0.0, 0.1, 0.2};
+  input.gyro_z_radps = input.forward_accel_mps2 = input.mag_yaw_enu_rad = {0.0, 0.0, 0.0};
+  input.gps = {{0.05, Eigen::Vector2d::Zero(), 1.0}};
+  JointSmootherOptions options;
+  options.gps_bias_sigma_m = -1.0;
+  EXPECT_THROW(SmoothDrive(input, options), Error);
+  options.gps_bias_sigma_m = 2.0;
+  options.gps_bias_tau_s = 0.0;
+  EXPECT_THROW(SmoothDrive(input, options), Error);
+  OptimiseSettings settings;
+  settings.gps_bias_sigma_m = 2.0;
+  settings.gps_bias_tau_s = -5.0;
+  EXPECT_THROW(CheckOptimiseSettings(settings), Error);
+}
+
+// Per-axis RMS [m] of a series of 2D errors.
+double AxisRms(const std::vector<Eigen::Vector2d>& errors) {
+  double sum = 0.0;
+  for (const auto& e : errors) sum += e.squaredNorm();
+  return std::sqrt(sum / (2.0 * static_cast<double>(errors.size())));
+}
+
+// The truth positions at the joint smoother's keyframes, in the pipeline's frame (ENU about the
+// first GPS fix).
+std::vector<Eigen::Vector2d> TruthAtKeyframes(const sim::SimulatedDrive& drive,
+                                              const OptimiseResult& r) {
+  const auto& k = drive.truth.constants;
+  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  const LocalEnu gps_enu(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());
+  std::vector<Eigen::Vector2d> out;
+  const auto& samples = drive.truth.samples;
+  for (double t : r.joint.keyframe_time_s) {
+    const auto index = static_cast<std::size_t>(std::lround(t / r.imu_dt_s));
+    const Eigen::Vector3d lla =
+        sim_enu.Reverse(samples[std::min(index, samples.size() - 1)].position_enu_m);
+    out.push_back(gps_enu.Forward(lla.x(), lla.y(), lla.z()).head<2>());
+  }
+  return out;
+}
+
+struct DriveErrors {
+  double position_rms_m = 0.0;  // per axis, at the keyframes
+  double coverage = 0.0;        // share of covariance keyframes inside the 95 % ellipse
+  double sigma_rms_m = 0.0;     // reported position sigma per axis, RMS
+};
+
+DriveErrors Evaluate(const JointSmootherResult& joint, const std::vector<Eigen::Vector2d>& truth) {
+  DriveErrors d;
+  std::vector<Eigen::Vector2d> errors;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    errors.push_back(joint.position_enu_m[i] - truth[i]);
+  d.position_rms_m = AxisRms(errors);
+  double inside = 0.0, sigma_sq = 0.0;
+  for (std::size_t j = 0; j < joint.covariance_keyframes.size(); ++j) {
+    const Eigen::Vector2d& e = errors[joint.covariance_keyframes[j]];
+    const Eigen::Matrix2d& p = joint.position_covariance_m2[j];
+    inside += e.dot(p.inverse() * e) <= 5.991 ? 1.0 : 0.0;
+    sigma_sq += p.trace() / 2.0;
+  }
+  const double n = static_cast<double>(joint.covariance_keyframes.size());
+  d.coverage = inside / n;
+  d.sigma_rms_m = std::sqrt(sigma_sq / n);
+  return d;
+}
+
+TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
+  // GIVEN donuts and a two-lap city drive with the simulator's default GPS (Gauss-Markov bias
+  // 2 m per axis over 120 s, white 0.4 m at HDOP 1, outliers)
+  sim::SimulationConfig config;
+  config.seed = 51;
+  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
+  config.seed = 52;
+  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
+  // WHEN solving without GPS error states (the default) and with them at the simulator's values
+  const OptimiseResult off = RunOptimisePipeline(donuts.drive, drive.drive, OptimiseSettings());
+  JointSmootherOptions on_options = off.joint_options;
+  on_options.gps_sigma_m = 0.4;
+  on_options.gps_bias_sigma_m = 2.0;
+  on_options.gps_bias_tau_s = 120.0;
+  const JointSmootherResult on = SmoothDrive(off.JointInput(), on_options, off.joint);
+  // THEN
+  const std::vector<Eigen::Vector2d> truth = TruthAtKeyframes(drive, off);
+  const DriveErrors e_off = Evaluate(off.joint, truth);
+  const DriveErrors e_on = Evaluate(on, truth);
+  // The error states follow the GPS's own error (measured - true, outliers left out).
+  std::vector<Eigen::Vector2d> gps_error, bias_error;
+  for (const auto& g : drive.truth.gps) {
+    if (g.outlier) continue;
+    const double stamp = NanosToSeconds(g.time_ns) - NanosToSeconds(off.t0_ns);
+    gps_error.push_back(g.error_enu_m.head<2>());
+    bias_error.push_back(on.GpsBiasAt(stamp) - g.error_enu_m.head<2>());
+  }
+  std::cout << "[ metric ] city drive, GPS error " << AxisRms(gps_error)
+            << " m per axis: position RMSE per axis without / with GPS error states "
+            << e_off.position_rms_m << " / " << e_on.position_rms_m << " m, reported sigma "
+            << e_off.sigma_rms_m << " / " << e_on.sigma_rms_m << " m, 95 % ellipse coverage "
+            << e_off.coverage << " / " << e_on.coverage << "; error states against the GPS error "
+            << AxisRms(bias_error) << " m\n";
+  // ... the position is closer to the truth (1.60 against 1.88 m per axis when written), and
+  // its covariance now covers the error (without the states the fixes' error is taken as
+  // independent and the reported sigma, 0.43 m, is a quarter of the error)
+  EXPECT_LT(e_on.position_rms_m, 0.9 * e_off.position_rms_m);
+  EXPECT_GT(e_on.coverage, 0.9);
+  EXPECT_LT(e_off.coverage, 0.5);
+  EXPECT_GT(e_on.sigma_rms_m, 2.0 * e_off.sigma_rms_m);
+  // ... and the error states are what the fixes hold beyond the position: z = p + b + white, so
+  // b - (z - p_true) is the position's error again (and no smaller than the white part)
+  EXPECT_LT(AxisRms(bias_error), AxisRms(gps_error));
+}
+
+}  // namespace
+}  // namespace nav::solvers
