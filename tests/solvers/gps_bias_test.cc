@@ -140,13 +140,11 @@ DriveErrors Evaluate(const JointSmootherResult& joint, const std::vector<Eigen::
 TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   // GIVEN donuts and a two-lap city drive with the simulator's default GPS (Gauss-Markov bias
   // 2 m per axis over 120 s, white 0.4 m at HDOP 1, outliers)
-  sim::SimulationConfig config;
-  config.seed = 51;
-  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
-  config.seed = 52;
-  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
+  const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 5, 12.0, 4.0, 2);
+  const sim::SimulatedDrive& drive = recorded.drive;
   // WHEN solving without GPS error states (the default) and with them at the simulator's values
-  const OptimiseResult off = RunOptimisePipeline(donuts.drive, drive.drive, OptimiseSettings());
+  const OptimiseResult off =
+      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, OptimiseSettings());
   JointSmootherOptions on_options = off.joint_options;
   on_options.gps_sigma_m = 0.4;
   on_options.gps_bias_sigma_m = 2.0;

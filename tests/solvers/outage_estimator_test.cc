@@ -16,12 +16,9 @@ namespace {
 
 TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
   // GIVEN donuts and two laps of the solver tests' city drive (about 5 minutes)
-  sim::SimulationConfig config;
-  config.seed = 51;
-  const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(3, 8.0, 2.5));
-  config.seed = 52;
-  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
-  const OptimiseResult optimised = RunOptimisePipeline(donuts.drive, drive.drive, {});
+  const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 3, 8.0, 2.5, 2);
+  const OptimiseResult optimised =
+      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, {});
   std::vector<double> t, east, north;
   for (const PlanarGpsFix& fix : optimised.gps) {
     t.push_back(fix.time_s);

@@ -1,8 +1,9 @@
-// Helpers shared by the solver tests: a text file's contents, and the RMS heading error of a yaw
-// series against the simulator's truth.
+// Helpers shared by the solver tests: a text file's contents, the RMS heading error of a yaw
+// series against the simulator's truth, and the simulated city drive (with its donuts).
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -55,6 +56,23 @@ inline sim::SimulatedDrive SimulateCity(const sim::SimulationConfig& config, int
       "straight 400\nstop 5\nlaps " +
       std::to_string(laps) + "\n";
   return sim::Simulate(config, sim::ParseRouteText(route, "city", 13.0));
+}
+
+// Donuts (DonutsRoute(circles, radius_m, speed_mps), seed `seed`) and the city drive above
+// (`laps`, seed `seed` + 1) of the same car, the simulator's defaults otherwise.
+struct DonutsAndCity {
+  sim::SimulatedDrive donuts;
+  sim::SimulatedDrive drive;
+};
+inline DonutsAndCity SimulateDonutsAndCity(std::uint64_t seed, int circles, double radius_m,
+                                           double speed_mps, int laps) {
+  sim::SimulationConfig config;
+  config.seed = seed;
+  DonutsAndCity out;
+  out.donuts = sim::Simulate(config, sim::DonutsRoute(circles, radius_m, speed_mps));
+  config.seed = seed + 1;
+  out.drive = SimulateCity(config, laps);
+  return out;
 }
 
 }  // namespace nav::solvers::testing

@@ -427,8 +427,9 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
                     j.summary.termination_type == ceres::CONVERGENCE ? "1" : "0");
   out->emplace_back("joint.final_cost", Format(j.summary.final_cost));
   out->emplace_back("joint.heading_offset_deg", Format(j.heading_offset_rad * 180.0 / M_PI));
-  // RMS of |p(t_k) - g_k| over the fixes the smoother used; error at withheld fixes in outages
-  // (against the truth on simulated drives, else against the withheld fixes).
+  // RMS of |p(t_k) + b_k - g_k| over the fixes the smoother used (b_k its GPS error state, 0
+  // without them); error at withheld fixes in outages (the position against the truth on
+  // simulated drives, else what the GPS would read against the withheld fixes).
   const metrics::Truth truth = d.has_truth ? TruthInGpsFrame(d, *r) : metrics::Truth{};
   double used_sq = 0, outage_sum = 0, outage_max = 0;
   std::size_t used = 0, withheld = 0;
@@ -437,12 +438,12 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
       return g.time_s >= w.start_s && g.time_s < w.end_s;
     });
     if (!inside) {
-      used_sq += (j.PositionReportedAt(g.time_s) - g.enu_m).squaredNorm();
+      used_sq += j.GpsFixResidual(g).squaredNorm();
       ++used;
       continue;
     }
     // Against the truth at the fix's instant, else against the withheld fix itself.
-    Eigen::Vector2d error_m = j.PositionReportedAt(g.time_s) - g.enu_m;
+    Eigen::Vector2d error_m = j.GpsFixResidual(g);
     if (d.has_truth && !truth.t_s.empty()) {
       const auto it = std::lower_bound(truth.t_s.begin(), truth.t_s.end(), g.time_s);
       const std::size_t k = std::min<std::size_t>(it - truth.t_s.begin(), truth.t_s.size() - 1);
