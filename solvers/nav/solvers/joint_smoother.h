@@ -19,6 +19,9 @@
 //   bias walks    BiasWalkResidual (priors.h), q_bg sqrt(T), q_ba sqrt(T)
 //   GPS           GpsPositionDelayResidual sigma_gps HDOP, Huber; interpolated at fix time -
 //                                          latency - d; skipped inside outage windows
+//   GPS error     GpsBiasProcessResidual  sigma_b sqrt(1 - phi^2)  with gps_bias_sigma_m > 0 only:
+//                                          a Gauss-Markov b_j per fix, the GPS factor on p + b_j
+//                                          (GpsPositionBiasResidual, sigma_gps the white part)
 //   magnetometer  MagHeadingResidualTilted q_m / sqrt(dt_mag), Cauchy; with the tilt error
 //                                          k (theta sin(alpha) - phi cos(alpha)), k estimated
 //   zero speed    ZeroSpeedResidual at stationary keyframes
