@@ -102,6 +102,24 @@ if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
     --truth "$work/track/drive.truth.csv"
 fi
 
+# The same drives with the joint smoother's GPS error states (docs/solvers.md, "GPS error
+# states"; off by default): told the simulator's GPS model (white 0.4 m, Gauss-Markov 2 m / 120 s).
+states=(--gps-sigma 0.4 --gps-bias-sigma 2 --gps-bias-tau 120)
+run default_gps_states "Simulated: embedded default data, joint smoother with GPS error states" \
+  --calibration datasets/default/circles.bag --drive datasets/default/drive.bag \
+  --truth datasets/default/drive.truth.csv "${states[@]}"
+sim_names+=(default_gps_states)
+run ring_gps_states "Simulated: the ring drive (seeds 21 / 22), joint smoother with GPS error states" \
+  --calibration "$work/ring/circles.bag" --drive "$work/ring/drive.bag" \
+  --truth "$work/ring/drive.truth.csv" "${states[@]}"
+sim_names+=(ring_gps_states)
+if [[ -d "$work/track" ]]; then
+  run track_gps_states "Simulated: the track drive (seeds 31 / 32), joint smoother with GPS error states" \
+    --calibration "$work/track/circles.bag" --drive "$work/track/drive.bag" \
+    --truth "$work/track/drive.truth.csv" "${states[@]}"
+  sim_names+=(track_gps_states)
+fi
+
 real_names=()
 if [[ -d "$real" ]]; then
   A="$real/ampomah-i/LAB4/Analysis/data_going_in_circles"
