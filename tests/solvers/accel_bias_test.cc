@@ -390,5 +390,68 @@ TEST(EstimateSpeedAndBias, RoadPitchStateFollowsTheGradeWithTheGyro) {
   for (double b : with.pitch_gyro_bias_radps) EXPECT_NEAR(b, 3e-4, 1e-4);
 }
 
+// A one-minute cruise at 40 Hz whose model is exact (white accelerometer noise of the options'
+// density, one constant bias, white GPS speed noise of the options' sigma, no robust loss): the
+// propagated variance of a turn-weighted speed functional, g^T Sigma_v g from SpeedCovarianceAlong,
+// against the scatter of 300 noise draws.
+TEST(EstimateSpeedAndBias, SpeedPosteriorPropagatesToAFunctional) {
+  AccelBiasOptions options;
+  options.accel_noise_density_mps2_per_sqrt_hz = 0.02;
+  options.gps_speed_sigma_mps = 0.5;
+  options.estimate_gps_speed_sigma = false;
+  options.estimate_gps_latency = false;
+  options.gps_loss = {"none", 1.0};
+  options.compute_covariance = false;
+  options.keep_speed_posterior = true;
+  const double dt = 0.025, bias = 0.05;
+  std::vector<double> time_s, true_speed;
+  for (int k = 0; k < 2400; ++k) {
+    time_s.push_back(dt * k);
+    true_speed.push_back(10.0 + 2.0 * std::sin(2.0 * M_PI * k * dt / 30.0));
+  }
+  // The functional: omega-like weights over a 10 s "turn", f = sum_k w_k v(t_k).
+  Eigen::MatrixXd weight = Eigen::MatrixXd::Zero(2400, 1);
+  double truth = 0.0;
+  for (int k = 800; k < 1200; ++k) {
+    weight(k, 0) = 0.3 * std::sin(M_PI * (k - 800) / 400.0) * dt;
+    truth += weight(k, 0) * true_speed[k];
+  }
+  std::mt19937 rng(5);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const auto draw = [&]() {
+    AccelBiasInput input;
+    input.time_s = time_s;
+    for (int k = 0; k < 2400; ++k) {
+      const double accel = (true_speed[std::min(k + 1, 2399)] - true_speed[k]) / dt;
+      input.forward_accel_mps2.push_back(
+          accel + bias + options.accel_noise_density_mps2_per_sqrt_hz / std::sqrt(dt) * unit(rng));
+      if (k % 40 == 20)
+        input.gps_speed.push_back(
+            {time_s[k], true_speed[k] + options.gps_speed_sigma_mps * unit(rng)});
+    }
+    return EstimateSpeedAndBias(input, options);
+  };
+  const AccelBiasResult first = draw();
+  ASSERT_TRUE(first.speed_posterior);
+  const double propagated = first.SpeedCovarianceAlong(time_s, weight)(0, 0);
+  double sum = 0.0, sum_sq = 0.0;
+  const int runs = 300;
+  for (int run = 0; run < runs; ++run) {
+    const AccelBiasResult r = run == 0 ? first : draw();
+    double f = 0.0;
+    for (int k = 0; k < 2400; ++k) f += weight(k, 0) * r.SpeedAt(time_s[k]);
+    sum += f - truth, sum_sq += (f - truth) * (f - truth);
+  }
+  const double mean = sum / runs, scatter = sum_sq / runs - mean * mean;
+  std::cout << "[ metric ] speed functional: propagated sigma " << std::sqrt(propagated)
+            << ", Monte Carlo " << std::sqrt(scatter) << " (mean " << mean << ")\n";
+  EXPECT_NEAR(std::sqrt(propagated), std::sqrt(scatter), 0.1 * std::sqrt(scatter));
+  EXPECT_LT(std::abs(mean), 3.0 * std::sqrt(propagated / runs) + 1e-9);
+  EXPECT_THROW(first.SpeedCovarianceAlong({0.0}, weight), Error);
+  AccelBiasResult without = first;
+  without.speed_posterior.reset();
+  EXPECT_THROW(without.SpeedCovarianceAlong(time_s, weight), Error);
+}
+
 }  // namespace
 }  // namespace nav::solvers

@@ -10,9 +10,12 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
+#include "nav/geo/geodesy.h"
+#include "nav/io/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/lever_arm.h"
+#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::solvers {
 namespace {
@@ -115,6 +118,47 @@ TEST(AddRoadTiltRegressors, HighPassRemovesAConstantGyroBiasAndChecksSizes) {
   EXPECT_NEAR(samples[1049].heading_gravity_mps2, 0.0, 1e-12);
   samples.pop_back();
   EXPECT_THROW(AddRoadTiltRegressors(t, gx, gz, 1, 10.0, 10.0, &samples), Error);
+}
+
+// The whole chain (RunOptimisePipeline) on the drive make_results.sh calls `track`: the car
+// driven along the real ampomah-i GPS track (seed 32; circles seed 31). Before the speed
+// problem's x_c and m took the lateral fit's values and the speed's posterior was propagated,
+// x_c was -1.5 cm off with a sandwich interval [-2.9, -0.1] cm that missed the truth.
+TEST(LeverArmOnSimulatedDrive, TrackDriveIntervalCarriesTheSpeedsUncertainty) {
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
+  const Drive log = LoadDrive({gnss}, LoadOptions());
+  ASSERT_FALSE(log.gps.empty());
+  sim::SimulationConfig config;
+  config.seed = 31;
+  const sim::SimulatedDrive circles = sim::Simulate(config, sim::DonutsRoute(5, 7.0, 2.5));
+  const GpsFix& first = log.gps.fixes.front();
+  config.gps.origin_latitude_deg = first.latitude_deg;
+  config.gps.origin_longitude_deg = first.longitude_deg;
+  config.gps.origin_altitude_m = std::isfinite(first.altitude_m) ? first.altitude_m : 0.0;
+  const LocalEnu enu(first.latitude_deg, first.longitude_deg, config.gps.origin_altitude_m);
+  std::vector<Eigen::Vector2d> track;
+  std::vector<double> times;
+  for (const GpsFix& fix : log.gps.fixes) {
+    track.push_back(enu.Forward(fix.latitude_deg, fix.longitude_deg).head<2>());
+    times.push_back(NanosToSeconds(fix.time_ns - first.time_ns));
+  }
+  sim::TrackOptions track_options;
+  track_options.max_speed_mps = config.motion.max_speed_mps;
+  config.seed = 32;
+  const sim::SimulatedDrive drive =
+      sim::Simulate(config, sim::RouteFromTrack(track, times, track_options));
+  const OptimiseResult r = RunOptimisePipeline(circles.drive, drive.drive, OptimiseSettings());
+  ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
+  const double truth = drive.truth.constants.lever_arm_m.x();
+  const LeverArmResult& fit = *r.lever;
+  Print("track drive, whole chain", fit, truth);
+  std::cout << "[ metric ] sigma(x_c): sandwich " << fit.x_c_sandwich_sigma_m * 100
+            << " cm, speed's propagated " << std::sqrt(fit.speed_covariance(0, 0)) * 100 << " cm\n";
+  EXPECT_NEAR(fit.x_c_m, truth, 0.01);
+  EXPECT_LE(fit.x_c_ci95_low_m, truth);
+  EXPECT_GE(fit.x_c_ci95_high_m, truth);
+  EXPECT_GT(fit.speed_covariance(0, 0), 0.0);
+  EXPECT_LT(fit.x_c_ci95_high_m - fit.x_c_ci95_low_m, 0.06);  // not uselessly wide
 }
 
 }  // namespace

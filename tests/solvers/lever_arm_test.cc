@@ -168,3 +168,107 @@ TEST(EstimateLeverArm, SandwichIntervalIsHonestUnderCorrelatedErrors) {
 
 }  // namespace
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+namespace {
+
+// Errors in variables: a speed error dv enters x_c through omega dv; LeverArmSpeedSensitivity's
+// S gives dx_c = S^T dv. Three minutes of the turning drive with an exact lateral accelerometer
+// and gyro, the speed off by a Gauss-Markov error (sigma 0.1 m/s, 10 s), no robust loss: S^T dv
+// against refits (finite difference, Huber on) and S^T Sigma_v S against the scatter of x_c over
+// 200 draws of dv.
+struct TurningSeries {
+  std::vector<double> t, omega, speed, lateral;
+};
+
+TurningSeries MakeTurningSeries() {
+  TurningSeries s;
+  for (int k = 0; k < 7200; ++k) {
+    const double time = 0.025 * k;
+    const double v = 11.0 + 3.0 * std::sin(0.05 * time);
+    const double w = 0.25 * std::sin(0.3 * time) + 0.1 * std::sin(1.1 * time);
+    const double wdot = 0.075 * std::cos(0.3 * time) + 0.11 * std::cos(1.1 * time);
+    s.t.push_back(time);
+    s.omega.push_back(w);
+    s.speed.push_back(v);
+    s.lateral.push_back(w * v + wdot * kTrueXc + kTrueBy);
+  }
+  return s;
+}
+
+LeverArmResult FitWithSpeed(const TurningSeries& s, const std::vector<double>& speed,
+                            const LeverArmOptions& options) {
+  return EstimateLeverArm(LeverArmSamplesFromSeries(s.t, s.omega, speed, s.lateral, 8), options);
+}
+
+TEST(LeverArmSpeedSensitivity, MatchesRefitsAndMonteCarlo) {
+  const TurningSeries s = MakeTurningSeries();
+  const double sigma_v = 0.1, rho = std::exp(-0.025 / 10.0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> white(0.0, 1.0);
+  const auto draw = [&]() {  // v + a Gauss-Markov error
+    std::vector<double> v = s.speed;
+    double e = sigma_v * white(rng);
+    for (double& x : v) {
+      x += e;
+      e = rho * e + sigma_v * std::sqrt(1.0 - rho * rho) * white(rng);
+    }
+    return v;
+  };
+  // Finite difference with the default Huber loss: a 1 mm/s-scale error.
+  const LeverArmOptions huber;
+  const LeverArmResult base = FitWithSpeed(s, s.speed, huber);
+  const Eigen::MatrixXd sensitivity = LeverArmSpeedSensitivity(s.t, s.omega, 8, base);
+  ASSERT_EQ(sensitivity.rows(), 7200);
+  std::vector<double> small = draw();
+  double predicted = 0.0;
+  for (std::size_t k = 0; k < small.size(); ++k) {
+    small[k] = s.speed[k] + 0.01 * (small[k] - s.speed[k]);
+    predicted += sensitivity(static_cast<Eigen::Index>(k), 0) * (small[k] - s.speed[k]);
+  }
+  const double refit = FitWithSpeed(s, small, huber).x_c_m - base.x_c_m;
+  std::cout << "[ metric ] x_c change: refit " << refit << " m, S^T dv " << predicted << " m\n";
+  EXPECT_NEAR(refit, predicted, 0.02 * std::abs(predicted) + 1e-7);
+  // S^T Sigma_v S for Sigma_v(k, l) = sigma^2 rho^|k - l|: with a_k = rho a_{k-1} + S_k,
+  // sum_kl S_k S_l rho^|k-l| = 2 sum_k S_k a_k - sum_k S_k^2.
+  LeverArmOptions plain;
+  plain.loss = {"none", 1.0};
+  const Eigen::VectorXd g =
+      LeverArmSpeedSensitivity(s.t, s.omega, 8, FitWithSpeed(s, s.speed, plain)).col(0);
+  double a = 0.0, cross = 0.0;
+  for (Eigen::Index k = 0; k < g.size(); ++k) a = rho * a + g(k), cross += g(k) * a;
+  const double propagated = sigma_v * std::sqrt(2.0 * cross - g.squaredNorm());
+  double sum_sq = 0.0;
+  const int runs = 200;
+  for (int run = 0; run < runs; ++run) {
+    const double e = FitWithSpeed(s, draw(), plain).x_c_m - kTrueXc;
+    sum_sq += e * e;
+  }
+  const double scatter = std::sqrt(sum_sq / runs);
+  std::cout << "[ metric ] x_c from speed errors: propagated sigma " << propagated
+            << " m, Monte Carlo " << scatter << " m\n";
+  EXPECT_NEAR(propagated, scatter, 0.15 * scatter);
+  EXPECT_GT(propagated, 1e-3);  // not negligible: 0.1 m/s over turns of 0.25 rad/s
+  EXPECT_THROW(LeverArmSpeedSensitivity({0.0, 1.0}, {0.0, 1.0}, 8, base), Error);
+}
+
+// AddSpeedCovariance widens the interval by the propagated variance and keeps it centred.
+TEST(AddSpeedCovariance, WidensTheIntervalByThePropagatedVariance) {
+  const TurningSeries s = MakeTurningSeries();
+  std::vector<double> v = s.speed;
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] += 0.05 * std::sin(0.3 * s.t[k]);
+  LeverArmResult fit = FitWithSpeed(s, v, LeverArmOptions());
+  ASSERT_TRUE(fit.covariance.has_value()) << fit.covariance_message;
+  const double sandwich = (*fit.covariance)(0, 0);
+  Eigen::Matrix2d speed;
+  speed << 4e-6, 1e-7, 1e-7, 1e-6;
+  AddSpeedCovariance(speed, &fit);
+  EXPECT_NEAR((*fit.covariance)(0, 0), sandwich + 4e-6, 1e-15);
+  EXPECT_NEAR(fit.x_c_ci95_high_m - fit.x_c_m, 1.96 * std::sqrt(sandwich + 4e-6), 1e-12);
+  EXPECT_NEAR(fit.x_c_m - fit.x_c_ci95_low_m, 1.96 * std::sqrt(sandwich + 4e-6), 1e-12);
+  EXPECT_NEAR(fit.x_c_sandwich_sigma_m, std::sqrt(sandwich), 1e-12);
+  EXPECT_NE(fit.covariance_message.find("propagated"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace nav::solvers

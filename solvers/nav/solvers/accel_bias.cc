@@ -8,7 +8,9 @@
 #include <utility>
 
 #include <ceres/covariance.h>
+#include <ceres/crs_matrix.h>
 #include <ceres/problem.h>
+#include <Eigen/SparseCore>
 
 #include "nav/core/error.h"
 #include "nav/solvers/accel_bias_factors.h"
@@ -126,6 +128,39 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
 
 namespace {
 
+// The posterior of the solved problem's speed states: H = J^T J over every parameter, the speeds
+// first (SpeedPosterior).
+std::shared_ptr<const SpeedPosterior> PosteriorOfSpeeds(ceres::Problem& problem,
+                                                        std::vector<double>& speed_mps) {
+  ceres::Problem::EvaluateOptions evaluate;
+  for (double& v : speed_mps) evaluate.parameter_blocks.push_back(&v);
+  std::vector<double*> all;
+  problem.GetParameterBlocks(&all);
+  for (double* block : all) {
+    if (block < speed_mps.data() || block >= speed_mps.data() + speed_mps.size())
+      evaluate.parameter_blocks.push_back(block);
+  }
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) {
+    throw Error("speed/bias problem: the Jacobian could not be evaluated at the solution");
+  }
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(crs.values.size());
+  for (int row = 0; row < crs.num_rows; ++row) {
+    for (int k = crs.rows[row]; k < crs.rows[row + 1]; ++k)
+      entries.emplace_back(row, crs.cols[k], crs.values[k]);
+  }
+  Eigen::SparseMatrix<double> jacobian(crs.num_rows, crs.num_cols);
+  jacobian.setFromTriplets(entries.begin(), entries.end());
+  auto posterior = std::make_shared<SpeedPosterior>();
+  posterior->speed_count = static_cast<Eigen::Index>(speed_mps.size());
+  posterior->information.compute(Eigen::SparseMatrix<double>(jacobian.transpose() * jacobian));
+  if (posterior->information.info() != Eigen::Success) {
+    throw Error("speed/bias problem: the information matrix J^T J is singular");
+  }
+  return posterior;
+}
+
 // One solve of the problem with the options' GPS-speed sigma.
 AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& options,
                           const PitchGyroInput& gyro) {
@@ -234,11 +269,11 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
                                  Eigen::Matrix<double, 1, 1>(options.roll_coupling_prior_sigma)),
                              nullptr, &mu);
     problem.AddResidualBlock(
-        GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(0.0),
+        GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(options.lever_prior_mean_m),
                                          Eigen::Matrix<double, 1, 1>(options.lever_prior_sigma_m)),
         nullptr, &lever);
     problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(0.0),
+                                 Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_mean),
                                  Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_sigma)),
                              nullptr, &mount_yaw);
     if (roll_from_lateral) {
@@ -329,6 +364,8 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
     result.mount_yaw = mount_yaw;
   }
   if (problem.HasParameterBlock(&tau)) result.gps_latency_s = tau;
+  if (options.keep_speed_posterior)
+    result.speed_posterior = PosteriorOfSpeeds(problem, result.speed_mps);
 
   // Segments with their posterior sigma (diagonal of the covariance only).
   result.biases.resize(bias_count);
@@ -467,14 +504,56 @@ std::vector<SpeedFix> SpeedsFromFixes(const std::vector<double>& time_s,
   return out;
 }
 
+namespace {
+
+// SpeedAt's interpolation: v(t) = (1 - w) v_i + w v_{i + 1} (held at the ends: w = 0 there, and
+// i + 1 clipped to the last keyframe). Non-empty keyframes.
+std::pair<std::size_t, double> Interpolation(const std::vector<double>& keyframe_time_s,
+                                             double time_s) {
+  const auto it = std::upper_bound(keyframe_time_s.begin(), keyframe_time_s.end(), time_s);
+  if (it == keyframe_time_s.begin()) return {0, 0.0};
+  if (it == keyframe_time_s.end()) return {keyframe_time_s.size() - 1, 0.0};
+  const std::size_t i = static_cast<std::size_t>(it - keyframe_time_s.begin()) - 1;
+  return {i, (time_s - keyframe_time_s[i]) / (keyframe_time_s[i + 1] - keyframe_time_s[i])};
+}
+
+}  // namespace
+
 double AccelBiasResult::SpeedAt(double time_s) const {
   if (keyframe_time_s.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const auto it = std::upper_bound(keyframe_time_s.begin(), keyframe_time_s.end(), time_s);
-  if (it == keyframe_time_s.begin()) return speed_mps.front();
-  if (it == keyframe_time_s.end()) return speed_mps.back();
-  const std::size_t i = static_cast<std::size_t>(it - keyframe_time_s.begin()) - 1;
-  const double w = (time_s - keyframe_time_s[i]) / (keyframe_time_s[i + 1] - keyframe_time_s[i]);
-  return (1.0 - w) * speed_mps[i] + w * speed_mps[i + 1];
+  const auto [i, w] = Interpolation(keyframe_time_s, time_s);
+  return w == 0.0 ? speed_mps[i] : (1.0 - w) * speed_mps[i] + w * speed_mps[i + 1];
+}
+
+Eigen::MatrixXd SpeedPosterior::Covariance(const Eigen::MatrixXd& g) const {
+  if (g.rows() != speed_count) {
+    throw Error("speed posterior: " + std::to_string(g.rows()) + " sensitivities for " +
+                std::to_string(speed_count) + " speed states");
+  }
+  // z = H^-1 G (G: g on the speed columns, 0 elsewhere); G^T z = g^T z_v.
+  Eigen::MatrixXd padded = Eigen::MatrixXd::Zero(information.rows(), g.cols());
+  padded.topRows(speed_count) = g;
+  const Eigen::MatrixXd z = information.solve(padded);
+  return g.transpose() * z.topRows(speed_count);
+}
+
+Eigen::MatrixXd AccelBiasResult::SpeedCovarianceAlong(const std::vector<double>& time_s,
+                                                      const Eigen::MatrixXd& weight) const {
+  if (!speed_posterior) throw Error("speed posterior not kept (keep_speed_posterior off)");
+  if (weight.rows() != static_cast<Eigen::Index>(time_s.size())) {
+    throw Error("speed covariance: " + std::to_string(weight.rows()) + " weight rows for " +
+                std::to_string(time_s.size()) + " times");
+  }
+  // W_v(j, c) = sum_k weight(k, c) phi_j(t_k)
+  Eigen::MatrixXd keyframe_weight =
+      Eigen::MatrixXd::Zero(speed_posterior->speed_count, weight.cols());
+  for (std::size_t k = 0; k < time_s.size(); ++k) {
+    const auto [i, w] = Interpolation(keyframe_time_s, time_s[k]);
+    const Eigen::Index row = static_cast<Eigen::Index>(k);
+    keyframe_weight.row(static_cast<Eigen::Index>(i)) += (1.0 - w) * weight.row(row);
+    if (w != 0.0) keyframe_weight.row(static_cast<Eigen::Index>(i + 1)) += w * weight.row(row);
+  }
+  return speed_posterior->Covariance(keyframe_weight);
 }
 
 double AccelBiasResult::BiasAt(double time_s) const {

@@ -47,12 +47,14 @@
 #pragma once
 
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <ceres/solver.h>
 #include <Eigen/Core>
+#include <Eigen/SparseCholesky>
 
 #include "nav/solvers/solver_settings.h"
 
@@ -142,6 +144,14 @@ struct AccelBiasOptions {
   // 6000 keyframe biases of a 10-minute random-walk problem; off: sigmas NaN, none flagged.
   bool compute_covariance = true;
   SolverSettings solver;  // sparse normal Cholesky
+  // Keep the speed states' posterior (AccelBiasResult::speed_posterior, for SpeedCovarianceAlong):
+  // one Jacobian evaluation and one sparse LDL^T factorisation of J^T J after the solve.
+  bool keep_speed_posterior = false;
+  // Prior means of x_c [m] and m [-] (with lever_prior_sigma_m, mount_yaw_prior_sigma): e.g. the
+  // lateral lever-arm fit's x_c and -kappa, which the lateral accelerometer determines far better
+  // than this problem does (docs/solvers.md, section 2).
+  double lever_prior_mean_m = 0.0;
+  double mount_yaw_prior_mean = 0.0;
 };
 
 struct BiasSegment {
@@ -150,6 +160,19 @@ struct BiasSegment {
   double bias_mps2 = 0.0;
   double sigma_mps2 = 0.0;  // posterior, NaN when the covariance failed
   bool observable = true;   // false: the prior alone determines it
+};
+
+// The Gauss-Newton posterior of a solved speed problem, Sigma = H^-1 with H = J^T J the whitened
+// Jacobian's information over every parameter at the solution (robust losses applied as the
+// solver applies them), kept as its sparse LDL^T factor (AMD ordering: the speed states are a
+// chain, the few globals add dense rows). Columns 0..speed_count-1 are the keyframe speeds.
+// Var(g^T v) = g^T Sigma_vv g = G^T H^-1 G (G = g padded with zeros for the other states) by one
+// sparse solve z = H^-1 G, never forming H^-1.
+struct SpeedPosterior {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> information;
+  Eigen::Index speed_count = 0;
+  // G^T Sigma_vv G for the columns of g (rows: keyframe speeds) [(m/s)^2 times g's units].
+  Eigen::MatrixXd Covariance(const Eigen::MatrixXd& g) const;
 };
 
 struct AccelBiasResult {
@@ -169,9 +192,17 @@ struct AccelBiasResult {
   // The GPS-speed sigma the final solve used [m/s] (estimated or the option's).
   double gps_speed_sigma_mps = std::numeric_limits<double>::quiet_NaN();
   ceres::Solver::Summary summary;
+  // Set when keep_speed_posterior (shared: results stay cheap to copy).
+  std::shared_ptr<const SpeedPosterior> speed_posterior;
   // Bias and speed at an arbitrary time (linear interpolation of speed, the segment's bias).
   double SpeedAt(double time_s) const;
   double BiasAt(double time_s) const;
+  // Posterior covariance of the linear functionals f_c = sum_k weight(k, c) SpeedAt(time_s[k])
+  // (one column of `weight` per functional, one row per time): W_v^T Sigma_vv W_v with
+  // W_v(j, c) = sum_k weight(k, c) phi_j(time_s[k]), phi_j SpeedAt's interpolation weight of
+  // keyframe j. Throws nav::Error without a speed_posterior or on mismatched sizes.
+  Eigen::MatrixXd SpeedCovarianceAlong(const std::vector<double>& time_s,
+                                       const Eigen::MatrixXd& weight) const;
 };
 
 // Stationary samples: the standard deviation of the forward accelerometer over a centred window

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <sstream>
 
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
@@ -313,6 +314,17 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
     return result;
   }
   result.covariance = Eigen::Matrix2d(covariance.topLeftCorner<2, 2>());
+  // d theta / d c_i = psi'(r_i) B^-1 j_i / sigma (implicit function theorem on the estimating
+  // equation sum_i psi(r_i) j_i = 0 with dr_i / dc_i = -1 / sigma), its (x_c, b_y) part.
+  result.centripetal_influence.assign(samples.size(), Eigen::Vector2d::Zero());
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    double psi = 0.0, slope = 0.0;
+    Influence(loss.get(), r[i], &psi, &slope);
+    Eigen::VectorXd j(free.size());
+    for (std::size_t c = 0; c < free.size(); ++c) j(c) = rows[i](free[c]);
+    result.centripetal_influence[static_cast<std::size_t>(used[i] - samples.data())] =
+        (slope / sigma) * (naive * j).head<2>();
+  }
   if (with_kappa) result.kappa_sigma = std::sqrt(covariance(2, 2));
   if (with_tilt) {
     const Eigen::Index at = with_kappa ? 3 : 2;  // t_0's column among the free parameters
@@ -320,12 +332,52 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
         Eigen::Vector2d(std::sqrt(covariance(at, at)), std::sqrt(covariance(at + 1, at + 1)));
   }
   const double x_c_sigma = std::sqrt(covariance(0, 0));
+  result.x_c_sandwich_sigma_m = x_c_sigma;
   result.x_c_sigma_inflation = x_c_sigma / std::sqrt(result.variance_factor * naive(0, 0));
   result.x_c_ci95_low_m = result.x_c_m - 1.96 * x_c_sigma;
   result.x_c_ci95_high_m = result.x_c_m + 1.96 * x_c_sigma;
   result.covariance_message =
       "ok (Newey-West sandwich, bandwidth " + std::to_string(options.hac_bandwidth_s) + " s)";
   return result;
+}
+
+Eigen::MatrixXd LeverArmSpeedSensitivity(const std::vector<double>& time_s,
+                                         const std::vector<double>& yaw_rate_radps, int half_window,
+                                         const LeverArmResult& fit) {
+  const std::size_t n = time_s.size();
+  const std::size_t h = static_cast<std::size_t>(std::max(half_window, 1));
+  if (yaw_rate_radps.size() != n ||
+      fit.centripetal_influence.size() != (n > 2 * h ? n - 2 * h : 0)) {
+    throw Error("lever arm speed sensitivity: series, samples and influences differ in length");
+  }
+  Eigen::MatrixXd sensitivity = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), 2);
+  for (std::size_t i = 0; i < fit.centripetal_influence.size(); ++i) {
+    const Eigen::Vector2d& u = fit.centripetal_influence[i];
+    if (u.isZero()) continue;
+    // Window [a, b] = [i, i + 2h]: c_i = sum_{k=a}^{b-1} (omega_k v_k + omega_{k+1} v_{k+1}) dt_k
+    // / (2 (t_b - t_a)).
+    const std::size_t a = i, b = i + 2 * h;
+    const double scale = 0.5 / (time_s[b] - time_s[a]);
+    for (std::size_t k = a; k < b; ++k) {
+      const double dt = time_s[k + 1] - time_s[k];
+      sensitivity.row(static_cast<Eigen::Index>(k)) += (scale * dt * yaw_rate_radps[k]) * u;
+      sensitivity.row(static_cast<Eigen::Index>(k + 1)) += (scale * dt * yaw_rate_radps[k + 1]) * u;
+    }
+  }
+  return sensitivity;
+}
+
+void AddSpeedCovariance(const Eigen::Matrix2d& speed_covariance, LeverArmResult* fit) {
+  if (!fit->covariance) return;
+  fit->speed_covariance = speed_covariance;
+  *fit->covariance += speed_covariance;
+  const double sigma = std::sqrt((*fit->covariance)(0, 0));
+  fit->x_c_ci95_low_m = fit->x_c_m - 1.96 * sigma;
+  fit->x_c_ci95_high_m = fit->x_c_m + 1.96 * sigma;
+  std::ostringstream message;
+  message << "; with the speed's propagated sigma(x_c) " << std::sqrt(speed_covariance(0, 0))
+          << " m (sandwich " << fit->x_c_sandwich_sigma_m << " m)";
+  fit->covariance_message += message.str();
 }
 
 double LeverArmMeanOfRatio(const std::vector<LeverArmSample>& samples, double min_abs_yaw_accel) {

@@ -159,6 +159,14 @@ struct LeverArmResult {
   double x_c_ci95_low_m = 0.0;  // x_c -+ 1.96 sigma (NaN without a covariance)
   double x_c_ci95_high_m = 0.0;
   double variance_factor = 1.0;
+  // d(x_c, b_y) / d(omega Xdot)_i of the fit, one per input sample (0 for samples left out), for
+  // the speed's errors-in-variables covariance (LeverArmSpeedSensitivity); empty without a
+  // covariance.
+  std::vector<Eigen::Vector2d> centripetal_influence;
+  // The speed's propagated covariance of (x_c, b_y) (AddSpeedCovariance; zero until added) and
+  // sigma(x_c) of the sandwich alone.
+  Eigen::Matrix2d speed_covariance = Eigen::Matrix2d::Zero();
+  double x_c_sandwich_sigma_m = std::numeric_limits<double>::quiet_NaN();
   std::size_t samples_used = 0;
   ObservabilityReport observability;
   ceres::Solver::Summary summary;
@@ -166,6 +174,25 @@ struct LeverArmResult {
 
 LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
                                 const LeverArmOptions& options);
+
+// Errors in variables: the fit treats the speed Xdot as known, but it is an estimate with a
+// posterior covariance Sigma_v (the speed problem's). A speed error dv_k at the series sample k
+// moves the centripetal window means c_i = mean(omega Xdot) by dc_i = sum_k D_ik dv_k, D_ik =
+// omega_k's trapezoid weight in window i (dt_{k-1} [k > a] + dt_k [k < b]) / (2 (t_b - t_a)), and
+// the estimate by d(x_c, b_y) = sum_i u_i dc_i with u_i = centripetal_influence (the linearised
+// M-estimator: u_i = psi'(r_i) [B^-1 j_i]_{x_c, b_y} / sigma). Returns the N x 2 sensitivity
+// S(k, :) = sum_i u_i D_ik of (x_c, b_y) to the speed series given to LeverArmSamplesFromSeries
+// (same time_s, yaw rate and half window); then Cov_v(x_c, b_y) = S^T Sigma_v S. Throws nav::Error
+// on mismatched sizes or a fit without influences.
+Eigen::MatrixXd LeverArmSpeedSensitivity(const std::vector<double>& time_s,
+                                         const std::vector<double>& yaw_rate_radps, int half_window,
+                                         const LeverArmResult& fit);
+
+// Adds the speed's propagated covariance (S^T Sigma_v S above) to the fit's sandwich covariance
+// (independent error sources: the lateral accelerometer and gyro against the speed problem's
+// forward accelerometer and GPS) and widens the 95 % interval to x_c -+ 1.96 sqrt(C_00). No-op
+// without a covariance.
+void AddSpeedCovariance(const Eigen::Matrix2d& speed_covariance, LeverArmResult* fit);
 
 // What the fitted model leaves of one sample's lateral acceleration [m/s^2], unweighted:
 //   y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c

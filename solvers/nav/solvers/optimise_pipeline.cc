@@ -187,6 +187,12 @@ void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, Opti
   try {
     r->lever = EstimateLeverArm(samples, lever_options);
     r->lever_mean_of_ratio_m = LeverArmMeanOfRatio(samples, 1e-3);
+    // Errors in variables: the speed's posterior covariance through x_c's sensitivity to it.
+    if (r->lever->covariance && speed.speed_posterior) {
+      const Eigen::MatrixXd sensitivity =
+          LeverArmSpeedSensitivity(r->t_s, r->gyro_z_radps, half_window, *r->lever);
+      AddSpeedCovariance(speed.SpeedCovarianceAlong(r->t_s, sensitivity), &*r->lever);
+    }
   } catch (const Error& error) {
     r->lever_message = error.what();
   }
@@ -454,13 +460,35 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // The lever arm regresses the lateral accelerometer on omega v: a speed whose case roll came
   // from that same accelerometer carries its errors into the regressor, and x_c is biased
   // (measured on the simulated track drive: -2.8 cm, against -1.5 cm with a speed solved without
-  // it). So the lever arm gets a speed solved without the lateral accelerometer.
-  if (r.tilt_modelled && speed_options.roll_from_lateral_accel) {
-    AccelBiasOptions independent = speed_options;
-    independent.roll_from_lateral_accel = false;
-    EstimateLever(o, EstimateSpeedAndBias(speed_input, independent, &pitch_gyro), &r);
-  } else {
-    EstimateLever(o, r.speed, &r);
+  // it). So the lever arm gets a speed solved without the lateral accelerometer, keeping its
+  // posterior for the errors-in-variables covariance (EstimateLever).
+  // (Its bias sigmas are not used: no ceres::Covariance.)
+  AccelBiasOptions lever_speed = speed_options;
+  lever_speed.roll_from_lateral_accel = false;
+  lever_speed.compute_covariance = false;
+  const PitchGyroInput* gyro = r.tilt_modelled ? &pitch_gyro : nullptr;
+  lever_speed.keep_speed_posterior = gyro == nullptr;  // else kept by the second solve below
+  const AccelBiasResult first = EstimateSpeedAndBias(speed_input, lever_speed, gyro);
+  EstimateLever(o, first, &r);
+  // That speed problem's own x_c (-omega^2 x_c) and mounting yaw m (m omega v) are barely
+  // determined by the forward data (posterior sigma of x_c decimetres), and their errors make a
+  // speed error in every turn that biases the lateral x_c (track drive: -1.5 cm; -0.4 cm with
+  // both at the truth). The lateral fit determines both (x_c, m = -kappa) to millimetres: solved
+  // again with those as priors (their sandwich sigmas) and the first solve's GPS-speed sigma,
+  // and the lever arm refitted.
+  if (gyro != nullptr && r.lever && r.lever->covariance) {
+    lever_speed.lever_prior_mean_m = r.lever->x_c_m;
+    lever_speed.lever_prior_sigma_m = r.lever->x_c_sandwich_sigma_m;
+    if (std::isfinite(r.lever->kappa_sigma)) {
+      lever_speed.mount_yaw_prior_mean = -r.lever->kappa;
+      lever_speed.mount_yaw_prior_sigma = r.lever->kappa_sigma;
+    }
+    if (std::isfinite(first.gps_speed_sigma_mps)) {
+      lever_speed.gps_speed_sigma_mps = first.gps_speed_sigma_mps;
+      lever_speed.estimate_gps_speed_sigma = false;
+    }
+    lever_speed.keep_speed_posterior = true;
+    EstimateLever(o, EstimateSpeedAndBias(speed_input, lever_speed, gyro), &r);
   }
   MagnetometerHeading(o, &r);
 
