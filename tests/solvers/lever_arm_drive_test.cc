@@ -1,6 +1,7 @@
 // Lever arm x_c on simulated drives with the TRUE forward speed (so that only the lateral model is
 // tested, not the speed problem): the window-mean form of the lateral equation and the road-tilt
-// regressors, against the simulator's x_c; and AddRoadTiltRegressors' high-pass.
+// regressors, against the simulator's x_c; and AddRoadTiltRegressors' high-pass. Last, the whole
+// chain with the estimated speed on the simulated `track` drive (errors in variables).
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -10,12 +11,16 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "nav/sim/truth_io.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/optimise_pipeline.h"
+
+namespace nav::cli {
+int RunSimulate(const std::vector<std::string>& args);  // cmd_simulate.cc
+}
 
 namespace nav::solvers {
 namespace {
@@ -120,36 +125,24 @@ TEST(AddRoadTiltRegressors, HighPassRemovesAConstantGyroBiasAndChecksSizes) {
   EXPECT_THROW(AddRoadTiltRegressors(t, gx, gz, 1, 10.0, 10.0, &samples), Error);
 }
 
-// The whole chain (RunOptimisePipeline) on the drive make_results.sh calls `track`: the car
-// driven along the real ampomah-i GPS track (seed 32; circles seed 31). Before the speed
-// problem's x_c and m took the lateral fit's values and the speed's posterior was propagated,
-// x_c was -1.5 cm off with a sandwich interval [-2.9, -0.1] cm that missed the truth.
+// The whole chain (RunOptimisePipeline) on the drive make_results.sh calls `track`, simulated by
+// `nav simulate` as that script does: the car driven along the real ampomah-i GPS track (seed
+// 32; circles seed 31). Before the speed problem's x_c and m took the lateral fit's values and the
+// speed's posterior was propagated, x_c was -1.5 cm off with a sandwich interval [-2.9, -0.1] cm
+// that missed the truth.
 TEST(LeverArmOnSimulatedDrive, TrackDriveIntervalCarriesTheSpeedsUncertainty) {
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
-  const Drive log = LoadDrive({gnss}, LoadOptions());
-  ASSERT_FALSE(log.gps.empty());
-  sim::SimulationConfig config;
-  config.seed = 31;
-  const sim::SimulatedDrive circles = sim::Simulate(config, sim::DonutsRoute(5, 7.0, 2.5));
-  const GpsFix& first = log.gps.fixes.front();
-  config.gps.origin_latitude_deg = first.latitude_deg;
-  config.gps.origin_longitude_deg = first.longitude_deg;
-  config.gps.origin_altitude_m = std::isfinite(first.altitude_m) ? first.altitude_m : 0.0;
-  const LocalEnu enu(first.latitude_deg, first.longitude_deg, config.gps.origin_altitude_m);
-  std::vector<Eigen::Vector2d> track;
-  std::vector<double> times;
-  for (const GpsFix& fix : log.gps.fixes) {
-    track.push_back(enu.Forward(fix.latitude_deg, fix.longitude_deg).head<2>());
-    times.push_back(NanosToSeconds(fix.time_ns - first.time_ns));
-  }
-  sim::TrackOptions track_options;
-  track_options.max_speed_mps = config.motion.max_speed_mps;
-  config.seed = 32;
-  const sim::SimulatedDrive drive =
-      sim::Simulate(config, sim::RouteFromTrack(track, times, track_options));
-  const OptimiseResult r = RunOptimisePipeline(circles.drive, drive.drive, OptimiseSettings());
+  const std::string dir = testing::ScratchDir("TrackDriveLeverArm");
+  ::testing::internal::CaptureStdout();
+  cli::RunSimulate({"--donuts", "--seed", "31", "--out", dir, "--name", "circles"});
+  cli::RunSimulate({"--route-from-gps", gnss, "--seed", "32", "--truth-every", "4", "--out", dir,
+                    "--name", "drive"});
+  ::testing::internal::GetCapturedStdout();
+  const Drive circles = LoadDrive({dir + "/circles.bag"}, LoadOptions());
+  const Drive drive = LoadDrive({dir + "/drive.bag"}, LoadOptions());
+  const OptimiseResult r = RunOptimisePipeline(circles, drive, OptimiseSettings());
   ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
-  const double truth = drive.truth.constants.lever_arm_m.x();
+  const double truth = sim::ReadTruthCsv(dir + "/drive.truth.csv").constants.lever_arm_m.x();
   const LeverArmResult& fit = *r.lever;
   Print("track drive, whole chain", fit, truth);
   std::cout << "[ metric ] sigma(x_c): sandwich " << fit.x_c_sandwich_sigma_m * 100

@@ -15,8 +15,9 @@
 // sample whitened by the lateral accelerometer's per-sample sigma = density / sqrt(dt) and
 // robustified (Huber by default) against pot holes and kerbs. The covariance is a Newey-West
 // sandwich (the residuals are correlated over tens of seconds), so the 95 % interval
-// x_c +- 1.96 sigma reflects the actual scatter (speed and omegadot errors included), not the
-// datasheet noise. x_c is unobservable when omegadot never varies (steady turning), and the
+// x_c +- 1.96 sigma reflects the actual scatter, not the datasheet noise; the speed's own
+// posterior covariance can be added to it (errors in variables: LeverArmSpeedSensitivity,
+// AddSpeedCovariance). x_c is unobservable when omegadot never varies (steady turning), and the
 // report says so. docs/solvers.md, section 2.
 #pragma once
 
