@@ -129,16 +129,18 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
 namespace {
 
 // The posterior of the solved problem's speed states: H = J^T J over every parameter, the speeds
-// first (SpeedPosterior).
+// first, then `others` (in a fixed order: Problem::GetParameterBlocks orders by address, which
+// would make the factorisation's rounding differ from run to run) (SpeedPosterior).
 std::shared_ptr<const SpeedPosterior> PosteriorOfSpeeds(ceres::Problem& problem,
-                                                        std::vector<double>& speed_mps) {
+                                                        std::vector<double>& speed_mps,
+                                                        const std::vector<double*>& others) {
   ceres::Problem::EvaluateOptions evaluate;
   for (double& v : speed_mps) evaluate.parameter_blocks.push_back(&v);
-  std::vector<double*> all;
-  problem.GetParameterBlocks(&all);
-  for (double* block : all) {
-    if (block < speed_mps.data() || block >= speed_mps.data() + speed_mps.size())
-      evaluate.parameter_blocks.push_back(block);
+  for (double* block : others) {
+    if (problem.HasParameterBlock(block)) evaluate.parameter_blocks.push_back(block);
+  }
+  if (static_cast<int>(evaluate.parameter_blocks.size()) != problem.NumParameterBlocks()) {
+    throw Error("speed/bias problem: the posterior misses some of the problem's states");
   }
   ceres::CRSMatrix crs;
   if (!problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) {
@@ -364,8 +366,14 @@ AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& o
     result.mount_yaw = mount_yaw;
   }
   if (problem.HasParameterBlock(&tau)) result.gps_latency_s = tau;
-  if (options.keep_speed_posterior)
-    result.speed_posterior = PosteriorOfSpeeds(problem, result.speed_mps);
+  if (options.keep_speed_posterior) {
+    std::vector<double*> others;
+    for (double& b : bias) others.push_back(&b);
+    for (double& p : road) others.push_back(&p);
+    for (double& b : gyro_bias) others.push_back(&b);
+    for (double* global : {&mu, &tau, &lever, &mount_yaw, &roll_gain}) others.push_back(global);
+    result.speed_posterior = PosteriorOfSpeeds(problem, result.speed_mps, others);
+  }
 
   // Segments with their posterior sigma (diagonal of the covariance only).
   result.biases.resize(bias_count);

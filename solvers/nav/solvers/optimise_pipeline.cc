@@ -184,6 +184,8 @@ void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, Opti
                           kGravityMps2, &r->lever_samples);
   }
   const auto& samples = r->lever_samples;
+  r->lever.reset();  // a refit (Run) replaces the first fit, also when it fails
+  r->lever_message.clear();
   try {
     r->lever = EstimateLeverArm(samples, lever_options);
     r->lever_mean_of_ratio_m = LeverArmMeanOfRatio(samples, 1e-3);
