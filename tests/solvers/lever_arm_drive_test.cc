@@ -1,6 +1,7 @@
 // Lever arm x_c on simulated drives with the TRUE forward speed (so that only the lateral model is
 // tested, not the speed problem): the window-mean form of the lateral equation and the road-tilt
-// regressors, against the simulator's x_c; and AddRoadTiltRegressors' high-pass.
+// regressors, against the simulator's x_c; and AddRoadTiltRegressors' high-pass. Last, the whole
+// chain with the estimated speed on the simulated `track` drive (errors in variables).
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -10,9 +11,16 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
+#include "nav/io/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "nav/sim/truth_io.h"
 #include "nav/solvers/lever_arm.h"
+#include "nav/solvers/optimise_pipeline.h"
+
+namespace nav::cli {
+int RunSimulate(const std::vector<std::string>& args);  // cmd_simulate.cc
+}
 
 namespace nav::solvers {
 namespace {
@@ -115,6 +123,35 @@ TEST(AddRoadTiltRegressors, HighPassRemovesAConstantGyroBiasAndChecksSizes) {
   EXPECT_NEAR(samples[1049].heading_gravity_mps2, 0.0, 1e-12);
   samples.pop_back();
   EXPECT_THROW(AddRoadTiltRegressors(t, gx, gz, 1, 10.0, 10.0, &samples), Error);
+}
+
+// The whole chain (RunOptimisePipeline) on the drive make_results.sh calls `track`, simulated by
+// `nav simulate` as that script does: the car driven along the real ampomah-i GPS track (seed
+// 32; circles seed 31). Before the speed problem's x_c and m took the lateral fit's values and the
+// speed's posterior was propagated, x_c was -1.5 cm off with a sandwich interval [-2.9, -0.1] cm
+// that missed the truth.
+TEST(LeverArmOnSimulatedDrive, TrackDriveIntervalCarriesTheSpeedsUncertainty) {
+  NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
+  const std::string dir = testing::ScratchDir("TrackDriveLeverArm");
+  ::testing::internal::CaptureStdout();
+  cli::RunSimulate({"--donuts", "--seed", "31", "--out", dir, "--name", "circles"});
+  cli::RunSimulate({"--route-from-gps", gnss, "--seed", "32", "--truth-every", "4", "--out", dir,
+                    "--name", "drive"});
+  ::testing::internal::GetCapturedStdout();
+  const Drive circles = LoadDrive({dir + "/circles.bag"}, LoadOptions());
+  const Drive drive = LoadDrive({dir + "/drive.bag"}, LoadOptions());
+  const OptimiseResult r = RunOptimisePipeline(circles, drive, OptimiseSettings());
+  ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
+  const double truth = sim::ReadTruthCsv(dir + "/drive.truth.csv").constants.lever_arm_m.x();
+  const LeverArmResult& fit = *r.lever;
+  Print("track drive, whole chain", fit, truth);
+  std::cout << "[ metric ] sigma(x_c): sandwich " << fit.x_c_sandwich_sigma_m * 100
+            << " cm, speed's propagated " << std::sqrt(fit.speed_covariance(0, 0)) * 100 << " cm\n";
+  EXPECT_NEAR(fit.x_c_m, truth, 0.01);
+  EXPECT_LE(fit.x_c_ci95_low_m, truth);
+  EXPECT_GE(fit.x_c_ci95_high_m, truth);
+  EXPECT_GT(fit.speed_covariance(0, 0), 0.0);
+  EXPECT_LT(fit.x_c_ci95_high_m - fit.x_c_ci95_low_m, 0.06);  // not uselessly wide
 }
 
 }  // namespace
