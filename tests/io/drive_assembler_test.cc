@@ -189,6 +189,62 @@ TEST(DriveAssembler, UtcFieldOneDayOffIsRejected) {
       << drive.metadata.gps.clock_reason;
 }
 
+// The ROS2 GPS drivers (ramirez-adr's gps_driver_msgs/msg/GpsMsg) store `string utc`: hhmmss.ss
+// as text is the same time-of-day clock as the numeric hhmmss UTC and GGA's time field.
+TEST(DriveAssembler, UtcFieldAsTextIsATimeOfDayClock) {
+  // GIVEN a GPS table whose header is seconds since midnight and whose record time alternates
+  // 0.6 s / 1.4 s steps (irregular), with a text utc of each fix's time of day; four cells
+  // cannot be a time (not a number, minute 61, hour 24, empty).
+  MessageTable table = GpsTable(20);
+  std::vector<std::string> utc;
+  for (std::size_t i = 0; i < table.record_time_ns.size(); ++i) {
+    const double tod = NanosToSeconds(table.record_time_ns[i] % (86400 * kNanosPerSecond));
+    char text[32];
+    std::snprintf(text, sizeof(text), "%09.2f",
+                  std::floor(tod / 3600) * 10000 + std::floor(std::fmod(tod, 3600) / 60) * 100 +
+                      std::fmod(tod, 60));
+    utc.push_back(text);
+    if (i % 2 == 1) table.record_time_ns[i] -= 400'000'000;
+  }
+  utc[3] = "n/a";
+  utc[5] = "036137.00";
+  utc[7] = "246137.00";
+  utc[9] = "";
+  Texts(table, "utc").texts = utc;
+  // WHEN assembled
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  // THEN the regular utc text is the clock, dated by the record time; the rows without a time
+  // of day are skipped and counted
+  EXPECT_EQ(drive.metadata.gps.clock, "utc field") << drive.metadata.gps.clock_reason;
+  ASSERT_EQ(drive.gps.size(), 16u);
+  EXPECT_NEAR(static_cast<double>(drive.gps.fixes[0].time_ns - (kT0 + 80'000'000)), 0.0, 1e3);
+  EXPECT_NEAR(static_cast<double>(drive.gps.fixes[3].time_ns - (kT0 + 4'080'000'000)), 0.0, 1e3);
+  EXPECT_EQ(drive.metadata.skipped.Total(), 4u);
+  EXPECT_EQ(drive.metadata.skipped.Count("gps: missing time stamp"), 4u);
+
+  // GIVEN the text a day off as Unix seconds (ampomah-i's quirk, as nav simulate writes it in
+  // ROS2), THEN it is rejected with the rule's code
+  MessageTable day_off = GpsTable(20);
+  std::vector<std::string> unix_text;
+  for (TimeNs t : day_off.record_time_ns) {
+    unix_text.push_back(std::to_string(NanosToSeconds(t) - 86400.0));
+  }
+  Texts(day_off, "utc").texts = unix_text;
+  const Drive rejected = AssembleDrive(Contents({day_off}), {});
+  EXPECT_EQ(rejected.metadata.gps.clock, "record time");
+  EXPECT_TRUE(rejected.metadata.HasWarning("clock-off-by-days"));
+  EXPECT_EQ(rejected.gps.size(), 20u);
+}
+
+TEST(Nmea, HhmmssAsANumberFollowsTheGgaTimeRule) {
+  EXPECT_DOUBLE_EQ(SecondsOfDayFromHhmmss(184137.0), 18 * 3600 + 41 * 60 + 37.0);
+  EXPECT_NEAR(SecondsOfDayFromHhmmss(235960.5), 86400.5, 1e-9);  // a leap second
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(186137.0)));     // minute 61
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(240000.0)));
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(-1.0)));
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(kNaN)));
+}
+
 TEST(DriveAssembler, BunchedRecordTimeLosesToCleanHeaderStamps) {
   ImuSpec spec;
   spec.record_bunched = true;

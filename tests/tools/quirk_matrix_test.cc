@@ -327,8 +327,11 @@ INSTANTIATE_TEST_SUITE_P(
                   "record time",
                   "record time"},
         QuirkCase{"record-bunched", "bag", {"clock-record-bunched"}, {}, "header.stamp"},
-        QuirkCase{"utc-day-off", "bag", {"clock-off-by-days"}}, QuirkCase{"split-files", "bag", {}},
-        QuirkCase{"topic-no-slash", "mcap", {}},
+        QuirkCase{"utc-day-off", "bag", {"clock-off-by-days"}},
+        // The ROS2 drivers store `string utc`: read as text, the same rule rejects it.
+        QuirkCase{"utc-day-off", "db3", {"clock-off-by-days"}, {}, "header.stamp", "header.stamp"},
+        QuirkCase{"utc-day-off", "mcap", {"clock-off-by-days"}, {}, "header.stamp", "header.stamp"},
+        QuirkCase{"split-files", "bag", {}}, QuirkCase{"topic-no-slash", "mcap", {}},
         QuirkCase{"hour-gap", "bag", {"recording-segments"}, {}, "", "", R::kWrong, "", 2},
         QuirkCase{"imu-1hz", "bag", {"imu-low-rate"}, {}, "", "", R::kDegraded},
         QuirkCase{"gps-sparse", "bag", {}, {}, "", "", R::kClean, "", 0, {"rate 0.78 Hz"}},

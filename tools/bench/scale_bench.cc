@@ -36,6 +36,7 @@
 
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/drive_tables.h"
@@ -166,7 +167,7 @@ void WriteNmeaLog(const nav::Drive& drive, const std::string& path) {
   for (const nav::MessageTable& table : tables) {
     for (const nav::Column& column : table.columns) {
       if (column.kind == nav::Column::Kind::kText && !column.texts.empty() &&
-          column.texts.front().rfind('$', 0) == 0) {
+          nav::StartsWith(column.texts.front(), "$")) {
         streams.push_back({&table.record_time_ns, &column.texts, 0});
       }
     }

@@ -8,6 +8,7 @@
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/closed_form_output.h"
@@ -31,7 +32,7 @@ T Choose(const std::string& option, const std::string& value,
   std::string names;
   for (const auto& [name, choice] : table) {
     if (name == value) return choice;
-    names += (names.empty() ? "" : ", ") + name;
+    AppendToList(names, name);
   }
   throw Error("--" + option + ": unknown value '" + value + "' (expected " + names + ")");
 }

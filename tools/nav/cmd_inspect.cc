@@ -10,6 +10,7 @@
 #include "command.h"
 #include "json_writer.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/load.h"
 
 namespace nav::cli {
@@ -31,12 +32,6 @@ std::string FormatUtc(TimeNs t_ns) {
                 tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
                 static_cast<int>((t_ns % kNanosPerSecond) / 1000000));
   return buffer;
-}
-
-std::string Join(const std::vector<std::string>& items) {
-  std::string joined;
-  for (const std::string& item : items) joined += (joined.empty() ? "" : ", ") + item;
-  return joined;
 }
 
 std::string FrameDescription(SensorMounting mounting) {

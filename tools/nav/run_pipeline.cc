@@ -15,6 +15,7 @@
 
 #include "nav/closed_form/series.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
 #include "nav/metrics/closed_form_output.h"
@@ -280,10 +281,6 @@ void OutageStage(RunData& data, Progress& progress) {
 
 // ---- Comparison --------------------------------------------------------------------------------
 
-bool StartsWith(const std::string& text, const std::string& prefix) {
-  return text.rfind(prefix, 0) == 0;
-}
-
 // The estimates a row of solvers::CompareClosedFormAndOptimised compares (its docs/solvers.md
 // list), named for the report and comparison.csv.
 std::pair<std::string, std::string> EstimateNames(const std::string& group,
@@ -436,7 +433,7 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
   std::ifstream log(log_path);
   std::string line, last;
   while (std::getline(log, line)) {
-    if (line.rfind("wrote ", 0) == 0) {
+    if (StartsWith(line, "wrote ")) {
       d.figures_written.push_back(line.substr(6));
     } else if (!line.empty()) {
       last = line;

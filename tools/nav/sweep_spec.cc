@@ -11,6 +11,7 @@
 #include <boost/program_options.hpp>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "sweep.h"
 
 namespace nav::sweep {
@@ -18,18 +19,14 @@ namespace {
 
 namespace po = boost::program_options;
 
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
+// Spaces, tabs and the CR of a CRLF spec file around a value.
+constexpr std::string_view kValueSpaces = " \t\r";
 
 std::vector<std::string> Split(const std::string& s, char separator) {
   std::vector<std::string> parts;
   std::string part;
   std::istringstream in(s);
-  while (std::getline(in, part, separator)) parts.push_back(Trim(part));
+  while (std::getline(in, part, separator)) parts.emplace_back(Trim(part, kValueSpaces));
   return parts;
 }
 
@@ -204,7 +201,8 @@ SweepSpec ParseSpecText(const std::string& text, const std::string& path) {
   std::string design = "grid";
   for (const po::option& o : parsed.options) {
     const std::string& key = o.string_key;
-    const std::string value = o.value.empty() ? "" : Trim(o.value.front());
+    const std::string value =
+        o.value.empty() ? "" : std::string(Trim(o.value.front(), kValueSpaces));
     const auto dot = key.find('.');
     const std::string section = dot == std::string::npos ? "" : key.substr(0, dot);
     const std::string name = dot == std::string::npos ? key : key.substr(dot + 1);

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/text_fields.h"
 
 namespace nav {
@@ -146,7 +147,7 @@ class RecordScanner {
 };
 
 bool IsBlankRecord(const std::vector<Field>& fields) {
-  return fields.size() == 1 && !fields[0].quoted && TrimSpaces(fields[0].view()).empty();
+  return fields.size() == 1 && !fields[0].quoted && Trim(fields[0].view()).empty();
 }
 
 std::string Unescape(const Field& field) {
@@ -169,7 +170,7 @@ bool IsAlnum(char c) {
 
 // "$VNYMR...", "b'$VNYMR...", "b\"$VNYMR..." (a Python bytes repr), optionally after spaces.
 std::size_t SentenceStart(std::string_view value) {
-  value = TrimSpaces(value);
+  value = Trim(value);
   std::size_t at = 0;
   if (value.size() > 2 && value[0] == 'b' && (value[1] == '\'' || value[1] == '"')) at = 2;
   if (value.size() > at + 1 && value[at] == '$' && IsAlnum(value[at + 1])) return at;
@@ -190,7 +191,7 @@ std::size_t KnownSentenceFields(std::string_view value) {
 bool OpensTuple(std::string_view v) { return !v.empty() && (v.front() == '(' || v.front() == '['); }
 
 bool ClosesTuple(std::string_view v) {
-  v = TrimSpaces(v);
+  v = Trim(v);
   return !v.empty() && (v.back() == ')' || v.back() == ']');
 }
 
@@ -220,7 +221,7 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
       last = i;
       while (last < limit && raw[last].view().find('*') == std::string_view::npos) ++last;
       if (last > i) ++joined_sentences;
-    } else if (OpensTuple(TrimSpaces(f.view())) && !ClosesTuple(f.view())) {
+    } else if (OpensTuple(Trim(f.view())) && !ClosesTuple(f.view())) {
       std::size_t k = i + 1;
       while (k < n && !raw[k].quoted && !ClosesTuple(raw[k].view())) ++k;
       if (k < n && !raw[k].quoted) last = k;
@@ -244,7 +245,7 @@ int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
 constexpr int kMaxTupleSize = 64;
 
 int ParseTuple(std::string_view value, double* out, int max) {
-  value = TrimSpaces(value);
+  value = Trim(value);
   if (value.size() < 2) return -1;
   const char close = value.front() == '(' ? ')' : value.front() == '[' ? ']' : '\0';
   if (close == '\0' || value.back() != close) return -1;
@@ -412,7 +413,7 @@ class ChunkParser {
         case Role::kStampNanos: {
           // One column of ns: secs = floor(ns / 1e9), nsecs = ns - 1e9 secs (both exact).
           std::int64_t ns = 0;
-          if (TrimSpaces(field.view()).empty()) {
+          if (Trim(field.view()).empty()) {
             row_numbers_[column.slot] = row_numbers_[column.slot + 1] = kNaN;
             break;
           }
@@ -443,7 +444,7 @@ class ChunkParser {
             std::copy(last, last + column.tuple_size, out);
             break;
           }
-          const bool empty = TrimSpaces(field.view()).empty();
+          const bool empty = Trim(field.view()).empty();
           if (!empty && ParseTuple(field.view(), out, column.tuple_size) == column.tuple_size) {
             last_text = field.view();
             std::copy(out, out + column.tuple_size, last);
@@ -508,13 +509,9 @@ bool IsHeader(const std::vector<Field>& fields) {
     const std::string_view v = field.view();
     const NumberStatus status = ParseDoubleField(v, &value);
     if (status == NumberStatus::kOk || status == NumberStatus::kNonFinite) return false;
-    if (IsSentence(v) || OpensTuple(TrimSpaces(v))) return false;
+    if (IsSentence(v) || OpensTuple(Trim(v))) return false;
   }
   return true;
-}
-
-bool StartsWith(std::string_view text, std::string_view prefix) {
-  return text.size() >= prefix.size() && text.substr(0, prefix.size()) == prefix;
 }
 
 // rostopic echo -p flattens fixed arrays as name0, name1...: "orientation_covariance3" ->
@@ -609,7 +606,7 @@ std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
     ++rows;
     for (std::size_t c = 0; c < columns; ++c) {
       const std::string_view v = logical[c].view();
-      if (TrimSpaces(v).empty()) continue;
+      if (Trim(v).empty()) continue;
       double value = 0.0;
       const NumberStatus status = ParseDoubleField(v, &value);
       if (status == NumberStatus::kOk || status == NumberStatus::kNonFinite) {
@@ -725,7 +722,7 @@ ColumnMap ParseColumnMap(std::string_view text, const std::string& name) {
   int line_number = 0;
   std::size_t pos = 0;
   const auto unquote = [](std::string_view v) {
-    v = TrimSpaces(v);
+    v = Trim(v);
     if (v.size() >= 2 && v.front() == '"' && v.back() == '"') v = v.substr(1, v.size() - 2);
     return std::string(v);
   };
@@ -737,7 +734,7 @@ ColumnMap ParseColumnMap(std::string_view text, const std::string& name) {
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     const std::size_t hash = line.find('#');
     if (hash != std::string_view::npos) line = line.substr(0, hash);
-    if (TrimSpaces(line).empty()) continue;
+    if (Trim(line).empty()) continue;
     const std::size_t equals = line.find('=');
     if (equals == std::string_view::npos) {
       throw FileErrorAtLine(name, line_number,
@@ -783,7 +780,7 @@ namespace {
 // Throws for an empty file or binary data; returns the size of a UTF-8 byte order mark.
 std::size_t CheckCsvText(const std::string& file, std::string_view data) {
   const std::size_t bom = StartsWith(data, "\xEF\xBB\xBF") ? 3 : 0;
-  if (TrimSpaces(data.substr(bom)).find_first_not_of("\r\n") == std::string_view::npos) {
+  if (Trim(data.substr(bom)).find_first_not_of("\r\n") == std::string_view::npos) {
     throw FileError(file, "empty file, expected CSV text (a header row or data rows)");
   }
   const std::size_t binary = FirstBinaryByte(data, 1 << 16);
@@ -828,7 +825,7 @@ Layout ReadLayout(const std::string& file, std::string_view data, std::size_t bo
   layout.names.resize(first.size());
   if (!layout.header) return layout;
   for (std::size_t i = 0; i < first.size(); ++i) {
-    layout.names[i] = std::string(TrimSpaces(Unescape(first[i])));
+    layout.names[i] = std::string(Trim(Unescape(first[i])));
   }
   // The line after the header (which may end without a newline at the end of the file).
   const std::uint64_t next_line = std::max(scanner.newlines() + 1, layout.data_first_line + 1);

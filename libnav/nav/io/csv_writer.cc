@@ -9,14 +9,10 @@
 #include <vector>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 
 namespace nav {
 namespace {
-
-bool EndsWith(const std::string& text, const std::string& suffix) {
-  return text.size() >= suffix.size() &&
-         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 void AppendNumber(std::string* out, double value) {
   if (std::isnan(value)) return;

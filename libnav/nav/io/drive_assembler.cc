@@ -12,6 +12,7 @@
 #include <map>
 #include <optional>
 
+#include "nav/core/strings.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/clock_choice.h"
@@ -19,6 +20,7 @@
 #include "nav/io/field_aliases.h"
 #include "nav/io/load.h"
 #include "nav/io/nmea.h"
+#include "nav/io/text_fields.h"
 
 namespace nav {
 namespace {
@@ -51,6 +53,11 @@ Eigen::Vector3d Vector(const FieldColumns& fields, NavField x, std::size_t row) 
 
 std::string TableName(const MessageTable& table) {
   return table.topic.empty() ? table.source_file : table.topic;
+}
+
+// "/imu (lab4_driver/Vectornav)": the table's name and its message type when known.
+std::string TableNameAndType(const MessageTable& table) {
+  return TableName(table) + (table.message_type.empty() ? "" : " (" + table.message_type + ")");
 }
 
 std::string StripSlash(const std::string& name) {
@@ -188,23 +195,41 @@ std::vector<TimeNs> DateReference(const std::vector<ClockCandidate>& candidates)
   return {};
 }
 
-// lab4 gps_msg "UTC": a Unix time (ampomah-i, one day off) or hhmmss.ss as a number
-// (patel-avish: 184137.0).
-std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
-                                                const std::vector<TimeNs>& reference) {
-  if (!utc) return std::nullopt;
-  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, "", ""};
-  for (std::size_t row = 0; row < utc->numbers.size(); ++row) {
-    const double value = utc->numbers[row];
+// The GPS UTC field of the selected rows as numbers: a numeric column (lab4 ROS1 gps_msg "UTC")
+// or the ROS2 drivers' `string utc` ("184137.00", or a Unix time as text) read by the text
+// readers' number rule; a cell that is not a number is NaN (that row has no UTC time).
+std::optional<Column> UtcFieldNumbers(const MessageTable& table, const FieldColumns& fields,
+                                      const std::vector<std::size_t>& rows) {
+  const Column* numeric = fields.Get(NavField::kUtcField);
+  const Column* text = numeric ? nullptr : FindTextFieldColumn(table, NavField::kUtcField);
+  if (!numeric && !text) return std::nullopt;
+  Column selected{(numeric ? numeric : text)->name, Column::Kind::kNumber, {}, {}};
+  for (std::size_t row : rows) {
+    double value = kNaN;
+    if (numeric) {
+      value = Value(numeric, row);
+    } else if (row >= text->texts.size() ||
+               ParseDoubleField(text->texts[row], &value) != NumberStatus::kOk) {
+      value = kNaN;
+    }
+    selected.numbers.push_back(value);
+  }
+  return selected;
+}
+
+// lab4 gps_msg "UTC": a Unix time (ampomah-i, one day off) or hhmmss.ss (patel-avish: 184137.0;
+// ramirez-adr's ROS2 driver as text), the time of day dated by the reference clock.
+ClockCandidate UtcFieldCandidate(const Column& utc, const std::vector<TimeNs>& reference) {
+  ClockCandidate candidate{utc.name + " field", ClockKind::kUtcField, {}, "", ""};
+  for (std::size_t row = 0; row < utc.numbers.size(); ++row) {
+    const double value = utc.numbers[row];
+    const double seconds_of_day = SecondsOfDayFromHhmmss(value);
     if (!std::isfinite(value)) {
       candidate.times.push_back(kNoTime);
     } else if (value > 1e8) {
       candidate.times.push_back(SecondsOrNoTime(value));
-    } else if (value >= 0 && value < 240000 && row < reference.size() &&
+    } else if (std::isfinite(seconds_of_day) && row < reference.size() &&
                reference[row] != kNoTime) {
-      // hhmmss.ss -> seconds of the day, dated by the reference clock.
-      const double hh = std::floor(value / 10000), mm = std::floor(std::fmod(value, 10000) / 100);
-      const double seconds_of_day = hh * 3600 + mm * 60 + std::fmod(value, 100);
       candidate.times.push_back(TimeOfDayNear(seconds_of_day, reference[row]));
     } else {
       candidate.times.push_back(value == 0 ? 0 : kNoTime);
@@ -579,7 +604,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   if (imu.sentence_failures > 0) {
     std::string kinds;
     for (const auto& [kind, n] : imu.sentence_failure_kinds)
-      kinds += (kinds.empty() ? "" : ", ") + Count(n) + " " + kind;
+      AppendToList(kinds, Count(n) + " " + kind);
     metadata.Warn("imu-sentence-unparsed", what + ": " + Count(imu.sentence_failures) +
                                                " rows have decoded fields but an unusable $VNYMR "
                                                "sentence (" +
@@ -732,11 +757,8 @@ std::vector<ClockCandidate> GpsClockCandidates(const MessageTable& table,
                                                const std::vector<GgaResult>& parsed) {
   std::vector<ClockCandidate> clocks = SelectRows(TableClocks(table, fields), rows);
   const std::vector<TimeNs> reference = DateReference(clocks);
-  if (const Column* utc = fields.Get(NavField::kUtcField)) {
-    Column selected = *utc;
-    selected.numbers.clear();
-    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
-    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
+  if (const std::optional<Column> utc = UtcFieldNumbers(table, fields, rows)) {
+    clocks.push_back(UtcFieldCandidate(*utc, reference));
   }
   if (!parsed.empty() && !reference.empty()) {
     ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
@@ -895,8 +917,7 @@ bool TopicMatches(const MessageTable& table, const std::string& wanted) {
 std::string ListTopics(const LogContents& contents) {
   std::string list;
   for (const MessageTable& table : contents.tables) {
-    list += (list.empty() ? "" : ", ") + TableName(table) +
-            (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+    AppendToList(list, TableNameAndType(table));
   }
   return list.empty() ? "none" : list;
 }
@@ -944,7 +965,7 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
     if (TableName(*table) == best) {
       chosen.push_back(table);
     } else {
-      ignored += (ignored.empty() ? "" : ", ") + TableName(*table);
+      AppendToList(ignored, TableName(*table));
     }
   }
   if (!ignored.empty()) {
@@ -1239,8 +1260,7 @@ void ReportIgnoredTables(const LogContents& contents,
       is_used = is_used || std::find(list.begin(), list.end(), &table) != list.end();
     }
     if (!is_used) {
-      ignored += (ignored.empty() ? "" : ", ") + TableName(table) +
-                 (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+      AppendToList(ignored, TableNameAndType(table));
     }
   }
   if (!ignored.empty()) {
@@ -1316,7 +1336,7 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   if (metadata.skipped.Total() > 0) {
     std::string list;
     for (const auto& [kind, n] : metadata.skipped.counts()) {
-      list += (list.empty() ? "" : ", ") + Count(n) + " " + kind;
+      AppendToList(list, Count(n) + " " + kind);
     }
     metadata.Warn("records-skipped", "skipped records: " + list);
   }

@@ -1,7 +1,8 @@
 #include "nav/io/field_aliases.h"
 
 #include <algorithm>
-#include <cctype>
+
+#include "nav/core/strings.h"
 
 namespace nav {
 namespace {
@@ -74,10 +75,6 @@ const AliasEntry& Entry(NavField field) {
   return AliasTable().front();  // unreachable: every field has a row
 }
 
-bool EndsWith(std::string_view text, std::string_view suffix) {
-  return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;
-}
-
 }  // namespace
 
 const char* NavFieldName(NavField field) { return Entry(field).name; }
@@ -85,11 +82,9 @@ const char* NavFieldName(NavField field) { return Entry(field).name; }
 const std::vector<std::string>& FieldAliases(NavField field) { return Entry(field).aliases; }
 
 std::string NormalizeColumnName(std::string_view name) {
-  std::string lower(name);
-  std::transform(lower.begin(), lower.end(), lower.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (!lower.empty() && lower.front() == '/') lower.erase(0, 1);
-  if (lower.rfind("field.", 0) == 0) lower.erase(0, 6);
+  std::string lower = ToLower(name);
+  if (StartsWith(lower, "/")) lower.erase(0, 1);
+  if (StartsWith(lower, "field.")) lower.erase(0, 6);
   return lower;
 }
 
@@ -98,21 +93,32 @@ bool FieldColumns::HasVector(NavField x) const {
   return columns[i] && columns[i + 1] && columns[i + 2];
 }
 
+namespace {
+
+// The first column of `kind` named as one of the entry's aliases (in alias order).
+const Column* FindAliasColumn(const MessageTable& table, const AliasEntry& entry,
+                              Column::Kind kind) {
+  for (const std::string& alias : entry.aliases) {
+    for (const Column& column : table.columns) {
+      if (column.kind == kind && NormalizeColumnName(column.name) == alias) return &column;
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 FieldColumns FindFieldColumns(const MessageTable& table) {
   FieldColumns found;
   for (const AliasEntry& entry : AliasTable()) {
-    for (const std::string& alias : entry.aliases) {
-      for (const Column& column : table.columns) {
-        if (column.kind != Column::Kind::kNumber) continue;
-        if (NormalizeColumnName(column.name) == alias) {
-          found.columns[static_cast<int>(entry.field)] = &column;
-          break;
-        }
-      }
-      if (found.columns[static_cast<int>(entry.field)]) break;
-    }
+    found.columns[static_cast<int>(entry.field)] =
+        FindAliasColumn(table, entry, Column::Kind::kNumber);
   }
   return found;
+}
+
+const Column* FindTextFieldColumn(const MessageTable& table, NavField field) {
+  return FindAliasColumn(table, Entry(field), Column::Kind::kText);
 }
 
 std::vector<StampColumns> FindStampColumns(const MessageTable& table) {

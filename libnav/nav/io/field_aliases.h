@@ -45,7 +45,7 @@ enum class NavField {
   kSatellites,
   kUtmEasting,
   kUtmNorthing,
-  kUtcField,     // lab4 gps_msg "UTC": an epoch value or hhmmss as a number
+  kUtcField,     // lab4 gps_msg "UTC": an epoch value or hhmmss, as a number or as text
   kTimeSeconds,  // a plain time column in seconds (t, time, timestamp)
   kTimeNanos,    // a time column in nanoseconds (%time of rostopic echo -p)
   kCount
@@ -69,6 +69,10 @@ struct FieldColumns {
   bool HasVector(NavField x) const;
 };
 FieldColumns FindFieldColumns(const MessageTable& table);
+
+// The text column of `table` named as one of `field`'s aliases (nullptr when absent): a field a
+// driver stores as a string (the ROS2 GPS drivers' `string utc`, "184137.00").
+const Column* FindTextFieldColumn(const MessageTable& table, NavField field);
 
 // A ROS time split in two numeric columns (prefix.secs + prefix.nsecs, or ROS2 prefix.sec +
 // prefix.nanosec), or a single numeric column in seconds.

@@ -3,12 +3,12 @@
 #include "nav/io/load.h"
 
 #include <algorithm>
-#include <cctype>
 #include <filesystem>
 #include <memory>
 #include <string_view>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/csv.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/mcap.h"
@@ -27,10 +27,6 @@ const char* const kExpected =
     "(SQLite), a CSV export or an NMEA text log";
 
 enum class Format { kRos1Bag, kZip, kMcap, kSqlite, kNmeaText, kCsv, kUnknown };
-
-bool StartsWith(std::string_view bytes, std::string_view magic) {
-  return bytes.substr(0, magic.size()) == magic;
-}
 
 Format Sniff(std::string_view bytes) {
   if (LooksLikeRos1Bag(bytes)) return Format::kRos1Bag;  // "#ROSBAG V" (the reader checks 2.0)
@@ -65,7 +61,7 @@ LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth)
   for (const ZipEntry& entry : ListZipEntries(view)) {
     if (entry.is_directory()) continue;
     const std::string member = view.name + ":" + entry.name;
-    if (entry.name.rfind("__MACOSX/", 0) == 0 || entry.size == 0) {
+    if (StartsWith(entry.name, "__MACOSX/") || entry.size == 0) {
       skipped_members.push_back(
           {"zip-member-skipped", member + ": skipped (empty or macOS metadata)"});
       continue;
@@ -141,8 +137,7 @@ std::string LogFilesBelow(const std::string& folder) {
   std::filesystem::recursive_directory_iterator it(folder, error), end;
   for (; !error && it != end; it.increment(error)) {
     if (it.depth() >= 3) it.disable_recursion_pending();
-    std::string extension = it->path().extension().string();
-    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::string extension = ToLower(it->path().extension().string());
     if (it->is_regular_file(error) &&
         std::find(extensions.begin(), extensions.end(), extension) != extensions.end()) {
       found.push_back(it->path().lexically_relative(folder).string());
@@ -151,7 +146,7 @@ std::string LogFilesBelow(const std::string& folder) {
   std::sort(found.begin(), found.end());
   std::string list;
   for (std::size_t i = 0; i < found.size() && i < kListed; ++i) {
-    list += (i == 0 ? "" : ", ") + found[i];
+    AppendToList(list, found[i]);
   }
   if (found.size() > kListed) list += " (and " + std::to_string(found.size() - kListed) + " more)";
   return list;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/md5.h"
 
 namespace nav {
@@ -55,13 +56,6 @@ bool IsIdentifier(std::string_view text) {
   return std::all_of(text.begin(), text.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
   });
-}
-
-std::string_view Trim(std::string_view text) {
-  const auto is_space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
-  while (!text.empty() && is_space(text.front())) text.remove_prefix(1);
-  while (!text.empty() && is_space(text.back())) text.remove_suffix(1);
-  return text;
 }
 
 // The line without its comment. ROS2 default values may hold '#' inside quotes.
@@ -148,21 +142,21 @@ class SpecParser {
   }
 
   void ParseLine(std::string_view line) {
-    const std::string_view clean = Trim(StripComment(line, dialect_));
+    const std::string_view clean = Trim(StripComment(line, dialect_), kWhitespace);
     if (clean.empty()) return;
     std::size_t type_end = 0;
     while (type_end < clean.size() && !std::isspace(static_cast<unsigned char>(clean[type_end]))) {
       ++type_end;
     }
     const std::string_view type_token = clean.substr(0, type_end);
-    const std::string_view rest = Trim(clean.substr(type_end));
+    const std::string_view rest = Trim(clean.substr(type_end), kWhitespace);
     if (rest.empty()) Fail("expected 'TYPE NAME', found only '" + std::string(clean) + "'");
     std::size_t name_end = 0;
     while (name_end < rest.size() &&
            (std::isalnum(static_cast<unsigned char>(rest[name_end])) || rest[name_end] == '_')) {
       ++name_end;
     }
-    const std::string_view after_name = Trim(rest.substr(name_end));
+    const std::string_view after_name = Trim(rest.substr(name_end), kWhitespace);
     if (!after_name.empty() && after_name.front() == '=') {
       ParseConstant(type_token, rest.substr(0, name_end), line);
     } else {
@@ -185,7 +179,8 @@ class SpecParser {
     // Strings take everything right of '=' (comments included, as genmsg does).
     const std::string_view source_line =
         constant.primitive == RosPrimitive::kString ? line : StripComment(line, dialect_);
-    constant.value_text = std::string(Trim(source_line.substr(source_line.find('=') + 1)));
+    constant.value_text =
+        std::string(Trim(source_line.substr(source_line.find('=') + 1), kWhitespace));
     if (!IsValidConstantValue(constant.primitive, constant.value_text)) {
       Fail("constant " + constant.name + " has value '" + constant.value_text +
            "', which is not a valid " + constant.type_text);
@@ -295,7 +290,7 @@ class SpecParser {
 };
 
 bool IsSeparatorLine(std::string_view line) {
-  line = Trim(line);
+  line = Trim(line, kWhitespace);
   return line.size() >= 3 && std::all_of(line.begin(), line.end(), [](char c) { return c == '='; });
 }
 
@@ -356,7 +351,7 @@ std::string MessageSpec::package() const {
 }
 
 std::string NormaliseRosTypeName(std::string_view name) {
-  std::string result(Trim(name));
+  std::string result(Trim(name, kWhitespace));
   const std::size_t first = result.find('/');
   if (first != std::string::npos) {
     const std::size_t second = result.find('/', first + 1);
@@ -414,7 +409,7 @@ const MessageSpec& MessageRegistry::AddConnectionDefinition(std::string_view ful
     if (end == std::string_view::npos) end = text.size();
     const std::string_view line = text.substr(position, end - position);
     if (expect_msg_line) {
-      const std::string_view trimmed = Trim(line);
+      const std::string_view trimmed = Trim(line, kWhitespace);
       if (!trimmed.empty()) {
         if (trimmed.substr(0, 4) != "MSG:") {
           throw FileErrorAtLine(std::string(source), static_cast<std::uint64_t>(line_number),
@@ -422,8 +417,8 @@ const MessageSpec& MessageRegistry::AddConnectionDefinition(std::string_view ful
                                     ": expected 'MSG: pkg/Type' after a line of '=', found '" +
                                     std::string(trimmed) + "'");
         }
-        sections.push_back(
-            {NormaliseRosTypeName(Trim(trimmed.substr(4))), next, text.size(), line_number + 1});
+        sections.push_back({NormaliseRosTypeName(Trim(trimmed.substr(4), kWhitespace)), next,
+                            text.size(), line_number + 1});
         expect_msg_line = false;
       }
     } else if (IsSeparatorLine(line)) {
@@ -483,7 +478,7 @@ void MessageRegistry::LoadFile(const std::string& name, const std::vector<std::s
       if (found.empty() && std::filesystem::is_regular_file(candidate, error)) {
         found = candidate.string();
       }
-      looked += (looked.empty() ? "" : ", ") + candidate.string();
+      AppendToList(looked, candidate.string());
     }
   }
   if (found.empty()) {

@@ -103,6 +103,15 @@ NmeaStatus ParseOptionalInt(std::string_view field, int* value) {
   return NmeaStatus::kOk;
 }
 
+// 3600 hh + 60 mm + ss, or NaN outside 00:00:00 .. 23:59:60.999 (a leap second).
+double SecondsOfDay(int hours, int minutes, double seconds) {
+  if (hours < 0 || hours > 23 || minutes < 0 || minutes > 59 || !(seconds >= 0.0) ||
+      seconds >= 61.0) {
+    return kNaN;
+  }
+  return hours * 3600.0 + minutes * 60.0 + seconds;
+}
+
 // hhmmss(.sss) -> seconds since UTC midnight: 3600 hh + 60 mm + ss.
 NmeaStatus ParseTimeOfDay(std::string_view field, double* seconds) {
   if (field.empty()) {
@@ -119,9 +128,8 @@ NmeaStatus ParseTimeOfDay(std::string_view field, double* seconds) {
   if (field[4] == '+' || field[4] == '-') return NmeaStatus::kNonNumericField;
   const NmeaStatus status = ParseNumber(field.substr(4), &secs);
   if (status != NmeaStatus::kOk) return status;
-  if (hours > 23 || minutes > 59 || secs < 0.0 || secs >= 61.0) return NmeaStatus::kInvalidField;
-  *seconds = hours * 3600.0 + minutes * 60.0 + secs;
-  return NmeaStatus::kOk;
+  *seconds = SecondsOfDay(hours, minutes, secs);
+  return std::isnan(*seconds) ? NmeaStatus::kInvalidField : NmeaStatus::kOk;
 }
 
 // (d)ddmm.mmmm + hemisphere -> signed degrees: sign * (dd + mm.mmmm / 60).
@@ -218,6 +226,13 @@ void AppendAngle(std::string* out, double degrees, int degree_digits, char posit
 }
 
 }  // namespace
+
+double SecondsOfDayFromHhmmss(double hhmmss) {
+  if (!(hhmmss >= 0.0 && hhmmss < 240000.0)) return kNaN;
+  const int hours = static_cast<int>(std::floor(hhmmss / 10000.0));
+  const int minutes = static_cast<int>(std::floor(std::fmod(hhmmss, 10000.0) / 100.0));
+  return SecondsOfDay(hours, minutes, std::fmod(hhmmss, 100.0));
+}
 
 const char* NmeaStatusName(NmeaStatus status) {
   switch (status) {

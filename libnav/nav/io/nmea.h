@@ -100,6 +100,11 @@ struct GgaResult {
 VnymrResult ParseVnymr(std::string_view text);
 GgaResult ParseGga(std::string_view text);
 
+// hhmmss.ss as a number (the lab GPS drivers' UTC field: 184137.25, or the text "184137.25"
+// read as a number) -> seconds since UTC midnight (3600 hh + 60 mm + ss), by the rule of GGA's
+// time field: NaN unless 0 <= hh <= 23, mm <= 59 and ss < 61.
+double SecondsOfDayFromHhmmss(double hhmmss);
+
 // Valid sentences with a checksum and without a line ending ("$VNYMR,...*HH"), in the VN-100's
 // own fixed-point layout (+016.479 / +00.2457 / +00.471 / +00.000720) and a BU-353S4 style GGA
 // (hhmmss.ss, ddmm.mmmmm, hdop %.2f, altitudes %.1f). Values are rounded to those digits.

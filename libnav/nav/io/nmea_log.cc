@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/nmea.h"
 #include "nav/io/text_fields.h"
 
@@ -31,7 +32,7 @@ std::string_view TimestampPrefix(std::string_view prefix) {
                              prefix.back() == ',' || prefix.back() == ';')) {
     prefix.remove_suffix(1);
   }
-  return TrimSpaces(prefix);
+  return Trim(prefix);
 }
 
 // Unix seconds ("1678937272.738") or ISO-8601.
@@ -55,7 +56,7 @@ bool NextLine(std::string_view data, std::size_t* pos, std::uint64_t* number, Li
 }
 
 bool IsIgnorable(std::string_view text) {
-  text = TrimSpaces(text);
+  text = Trim(text);
   return text.empty() || text.front() == '#';
 }
 
@@ -64,7 +65,7 @@ bool IsIgnorable(std::string_view text) {
 LogContents ReadNmeaLog(const ByteView& input) {
   const std::string& file = input.name;
   const std::string_view data = input.bytes;
-  if (TrimSpaces(data).find_first_not_of("\r\n") == std::string_view::npos) {
+  if (Trim(data).find_first_not_of("\r\n") == std::string_view::npos) {
     throw FileError(file, "empty file, expected NMEA sentences, one a line");
   }
   for (std::size_t i = 0; i < std::min<std::size_t>(data.size(), 1 << 16); ++i) {
@@ -127,7 +128,7 @@ LogContents ReadNmeaLog(const ByteView& input) {
     std::string_view rest = line.text.substr(start);
     while (found != NmeaStatus::kNoSentence) {
       const bool delimited = found == NmeaStatus::kOk || found == NmeaStatus::kBadChecksum;
-      const std::string_view sentence = delimited ? span.sentence : TrimSpaces(rest);
+      const std::string_view sentence = delimited ? span.sentence : Trim(rest);
       const std::string tag(span.tag);
       auto [it, inserted] = table_of_tag.emplace(tag, contents.tables.size());
       if (inserted) {

@@ -4,7 +4,6 @@
 #include <zstd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -14,6 +13,7 @@
 #include <sstream>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/cdr.h"
 #include "nav/io/decompress.h"
 #include "nav/io/file_bytes.h"
@@ -395,11 +395,6 @@ std::string ReadText(const std::string& path) {
   return text.str();
 }
 
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 // Storage files of a folder without metadata.yaml, in split order (name_0, name_1, ..., name_10).
 std::vector<std::string> StorageFilesIn(const std::string& folder) {
   std::vector<std::string> files;
@@ -747,9 +742,7 @@ LogContents ReadRosbag2(const std::string& path_or_folder,
   const Recording recording = FindRecording(path_or_folder, contents);
   std::string compression_mode;  // "", "FILE" or "MESSAGE" (zstd)
   if (recording.has_metadata && !recording.metadata.compression_mode.empty()) {
-    compression_mode = recording.metadata.compression_mode;
-    for (char& c : compression_mode)
-      c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    compression_mode = ToUpper(recording.metadata.compression_mode);
     if (recording.metadata.compression_format != "zstd" ||
         (compression_mode != "FILE" && compression_mode != "MESSAGE")) {
       throw FileError(recording.metadata_path,

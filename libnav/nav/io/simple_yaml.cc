@@ -3,6 +3,7 @@
 #include <cstddef>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 
 namespace nav {
 namespace {
@@ -38,17 +39,12 @@ std::string StripComment(const std::string& s) {
   return s;
 }
 
-std::string TrimRight(std::string s) {
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.pop_back();
-  return s;
-}
+// What ends a YAML line's content: spaces, tabs and the CR of a CRLF file.
+constexpr std::string_view kLineEndSpaces = " \t\r";
 
-std::string Trim(std::string_view s) {
-  std::size_t b = 0;
-  std::size_t e = s.size();
-  while (b < e && (s[b] == ' ' || s[b] == '\t')) ++b;
-  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
-  return std::string(s.substr(b, e - b));
+// A token without the spaces and tabs before it and the spaces, tabs and CR after it.
+std::string TrimToken(std::string_view s) {
+  return std::string(TrimRight(TrimLeft(s), kLineEndSpaces));
 }
 
 class Parser {
@@ -67,7 +63,7 @@ class Parser {
       if (indent < raw.size() && raw[indent] == '\t') {
         throw FileErrorAtLine(name_, number, "tab used for indentation (YAML forbids it)");
       }
-      std::string content = TrimRight(StripComment(raw.substr(indent)));
+      std::string content(TrimRight(StripComment(raw.substr(indent)), kLineEndSpaces));
       if (content.empty() || content == "---" || content == "...") {
         if (end == text.size()) break;
         continue;
@@ -121,7 +117,7 @@ class Parser {
     node.line = lines_[pos_].number;
     while (pos_ < lines_.size() && lines_[pos_].indent == indent && IsListItem(lines_[pos_].text)) {
       Line& line = lines_[pos_];
-      const std::string rest = line.text == "-" ? std::string() : Trim(line.text.substr(2));
+      const std::string rest = line.text == "-" ? std::string() : TrimToken(line.text.substr(2));
       if (rest.empty()) {
         ++pos_;
         node.list.push_back(NestedOrNull(indent, line.number, /*same_indent_list=*/false));
@@ -130,7 +126,7 @@ class Parser {
       // "- key: value" opens a map whose keys sit at the column of "key" ("- - x" a list): re-read
       // the rest of the line as a line of its own at that column.
       const int column =
-          indent + static_cast<int>(line.text.size() - Trim(line.text.substr(1)).size());
+          indent + static_cast<int>(line.text.size() - TrimToken(line.text.substr(1)).size());
       if (LooksLikeKey(rest) || IsListItem(rest)) {
         line.indent = column;
         line.text = rest;
@@ -156,8 +152,8 @@ class Parser {
         throw FileErrorAtLine(name_, line.number,
                               "expected 'key: value', found '" + line.text + "'");
       }
-      std::string key = Unquote(Trim(line.text.substr(0, colon)), line.number);
-      const std::string value = Trim(line.text.substr(colon + 1));
+      std::string key = Unquote(TrimToken(line.text.substr(0, colon)), line.number);
+      const std::string value = TrimToken(line.text.substr(colon + 1));
       ++pos_;
       YamlNode child;
       if (value.empty()) {
@@ -248,7 +244,7 @@ class Parser {
     YamlNode node;
     node.line = number;
     node.kind = close == ']' ? YamlNode::Kind::kList : YamlNode::Kind::kMap;
-    const std::string inner = Trim(std::string_view(value).substr(1, value.size() - 2));
+    const std::string inner = TrimToken(std::string_view(value).substr(1, value.size() - 2));
     if (inner.empty()) return node;
     std::size_t start = 0;
     char quote = 0;
@@ -263,7 +259,7 @@ class Parser {
       } else if (c == '[' || c == '{') {
         throw FileErrorAtLine(name_, number, "nested flow collections are not supported");
       } else if (c == ',') {
-        const std::string item = Trim(std::string_view(inner).substr(start, i - start));
+        const std::string item = TrimToken(std::string_view(inner).substr(start, i - start));
         start = i + 1;
         if (node.kind == YamlNode::Kind::kList) {
           node.list.push_back(Scalar(item, number));
@@ -272,8 +268,8 @@ class Parser {
           if (colon == std::string::npos) {
             throw FileErrorAtLine(name_, number, "expected 'key: value' in flow map");
           }
-          node.map.emplace_back(Unquote(Trim(item.substr(0, colon)), number),
-                                Scalar(Trim(item.substr(colon + 1)), number));
+          node.map.emplace_back(Unquote(TrimToken(item.substr(0, colon)), number),
+                                Scalar(TrimToken(item.substr(colon + 1)), number));
         }
       }
     }

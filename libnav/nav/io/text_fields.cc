@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "nav/core/strings.h"
+
 namespace nav {
 namespace {
 
@@ -86,7 +88,7 @@ bool ParseSimpleDecimal(std::string_view text, double* value) {
 }  // namespace
 
 NumberStatus ParseDoubleField(std::string_view field, double* value) {
-  if (!field.empty() && (field.front() == ' ' || field.back() == ' ')) field = TrimSpaces(field);
+  if (!field.empty() && (field.front() == ' ' || field.back() == ' ')) field = Trim(field);
   if (field.empty()) return NumberStatus::kEmpty;
   if (field.front() == '+') field.remove_prefix(1);
   if (ParseSimpleDecimal(field, value)) return NumberStatus::kOk;
@@ -109,7 +111,7 @@ NumberStatus ParseDoubleField(std::string_view field, double* value) {
 }
 
 bool ParseInt64Field(std::string_view field, std::int64_t* value) {
-  field = TrimSpaces(field);
+  field = Trim(field);
   if (!field.empty() && field.front() == '+') field.remove_prefix(1);
   if (field.empty()) return false;
   const char* end = field.data() + field.size();
@@ -118,7 +120,7 @@ bool ParseInt64Field(std::string_view field, std::int64_t* value) {
 }
 
 std::optional<TimeNs> ParseSecondsToNanos(std::string_view field) {
-  field = TrimSpaces(field);
+  field = Trim(field);
   std::size_t pos = 0;
   bool negative = false;
   if (pos < field.size() && (field[pos] == '+' || field[pos] == '-')) {
@@ -163,7 +165,7 @@ std::optional<TimeNs> ParseSecondsToNanos(std::string_view field) {
 }
 
 std::optional<TimeNs> ParseIso8601ToNanos(std::string_view field) {
-  field = TrimSpaces(field);
+  field = Trim(field);
   std::size_t pos = 0;
   int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0;
   if (!ReadDigits(field, &pos, 4, &year) || !Expect(field, &pos, '-') ||

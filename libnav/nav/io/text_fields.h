@@ -32,11 +32,4 @@ std::optional<TimeNs> ParseSecondsToNanos(std::string_view field);
 // the 'T'; no zone means UTC) to nanoseconds since the Unix epoch. nullopt when malformed.
 std::optional<TimeNs> ParseIso8601ToNanos(std::string_view field);
 
-// Strips spaces and tabs at both ends.
-inline std::string_view TrimSpaces(std::string_view text) {
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
-  return text;
-}
-
 }  // namespace nav

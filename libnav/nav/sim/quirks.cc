@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/core/units.h"
 #include "nav/io/field_aliases.h"
 
@@ -217,7 +218,7 @@ void CheckQuirks(const std::vector<std::string>& quirks, const std::string& form
     std::string known;
     for (const QuirkInfo& q : Quirks()) {
       if (q.name == name) found = &q;
-      known += (known.empty() ? "" : ", ") + std::string(q.name);
+      AppendToList(known, q.name);
     }
     if (!found) throw Error("unknown quirk '" + name + "': expected one of " + known);
     if (found->csv_only && format != "csv") {
