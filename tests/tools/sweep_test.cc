@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -16,6 +17,10 @@
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "sweep.h"
+
+namespace nav::cli {
+int RunSweep(const std::vector<std::string>& args);  // cmd_sweep.cc
+}  // namespace nav::cli
 
 namespace nav::sweep {
 namespace {
@@ -228,6 +233,70 @@ TEST(SweepExecuteTest, FailingRunIsRecordedAndSlicesMerge) {
   }
   EXPECT_EQ(Collect(dir + "/sliced"), 0u);
   EXPECT_EQ(WithoutTimes(Read(dir + "/sliced/results.csv")), WithoutTimes(results));
+}
+
+// nav sweep takes the loading options of nav optimise / nav compare (one shared definition): they
+// reach the loader per role, are kept with the sweep so that a resume cannot mix two ways of
+// loading, and are passed on to every Slurm task.
+TEST(SweepLoadingTest, LoadingOptionsReachTheLoaderAndArePassedOnToResumesAndSlurmTasks) {
+  const std::string dir = nav::testing::ScratchDir("SweepLoading.Options");
+  const SweepSpec spec = WriteSpec(
+      dir, "design = grid\nmetrics = heading.rms.complementary\n[vary]\ncf-cutoff = 0.05,0.1\n");
+  const auto sweep = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"--spec",        spec.path, "--out", dir + "/" + out,
+                                     "--no-progress", "--jobs",  "1"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return cli::RunSweep(args);
+  };
+  // GIVEN the embedded drive (one recording in each log): a second segment does not exist, and
+  // the error names the role's log.
+  EXPECT_EQ(sweep("drive_segment", {"--drive-segment", "2"}), 0);
+  const std::string drive_segment = Read(dir + "/drive_segment/results.csv");
+  EXPECT_NE(drive_segment.find("drive.bag: recording segment 2"), std::string::npos)
+      << drive_segment;
+  EXPECT_EQ(drive_segment.find(",ok,"), std::string::npos);
+  EXPECT_EQ(sweep("calibration_segment", {"--calibration-segment", "2"}), 0);
+  EXPECT_NE(Read(dir + "/calibration_segment/results.csv").find("circles.bag: recording segment 2"),
+            std::string::npos);
+  EXPECT_EQ(sweep("unknown_topic", {"--imu-topic", "/no_such_imu"}), 0);
+  EXPECT_NE(Read(dir + "/unknown_topic/results.csv").find("no_such_imu"), std::string::npos);
+  // The bag's own topics (given without the '/') and the segment that exists: the default result.
+  EXPECT_EQ(sweep("default", {}), 0);
+  EXPECT_EQ(sweep("topics", {"--gps-topic", "gps", "--segment", "1"}), 0);
+  EXPECT_EQ(WithoutTimes(Read(dir + "/topics/results.csv")),
+            WithoutTimes(Read(dir + "/default/results.csv")));
+  EXPECT_EQ(Read(dir + "/topics/loading.args"), "--gps-topic\ngps\n--segment\n1\n");
+  EXPECT_FALSE(fs::exists(dir + "/default/loading.args"));
+  // WHEN resumed with other loading options (or none), THEN refused, naming the recorded ones.
+  const std::string other = nav::testing::ErrorOf([&] {
+    sweep("topics", {"--gps-topic", "gps", "--resume"});
+  });
+  EXPECT_NE(other.find("loading.args"), std::string::npos) << other;
+  EXPECT_NE(other.find("--segment"), std::string::npos) << other;
+  EXPECT_NE(nav::testing::ErrorOf([&] {
+              sweep("default", {"--segment", "1", "--resume"});
+            }).find("with other options (none)"),
+            std::string::npos);
+  EXPECT_EQ(sweep("topics", {"--gps-topic", "gps", "--segment", "1", "--resume"}), 0);
+
+  // AND a Slurm task is given the same options (sbatch replaced by a script that prints a job id).
+  const std::string bin = dir + "/bin";
+  fs::create_directories(bin);
+  std::ofstream(bin + "/sbatch") << "#!/bin/sh\necho 4242\n";
+  fs::permissions(bin + "/sbatch", fs::perms::owner_all);
+  const std::string path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  ::setenv("PATH", (bin + ":" + path).c_str(), 1);
+  const int submitted = sweep("slurm", {"--backend", "slurm", "--msg-path", "a b", "--msg-path",
+                                        "it's", "--min-imu-rate", "0.5"});
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_EQ(submitted, 0);
+  const std::string script = Read(dir + "/slurm/slurm/sweep.sbatch");
+  EXPECT_NE(script.find("--no-progress '--msg-path' 'a b' '--msg-path' 'it'\\''s' "
+                        "'--min-imu-rate' '0.5'\n"),
+            std::string::npos)
+      << script;
+  EXPECT_EQ(Read(dir + "/slurm/loading.args"),
+            "--msg-path\na b\n--msg-path\nit's\n--min-imu-rate\n0.5\n");
 }
 
 }  // namespace

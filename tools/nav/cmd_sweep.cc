@@ -48,11 +48,21 @@ int RunSweep(const std::vector<std::string>& args) {
       "tasks", po::value(&slurm.tasks)->default_value(0), "slurm: array tasks (0: min(runs, 64))")(
       "sbatch-args", po::value(&sbatch_args), "slurm: extra sbatch arguments")(
       "wait", po::bool_switch(&slurm.wait), "slurm: wait for the array, then collect");
+  LoadOptions load;
+  std::string mounting;
+  RoleSegments segments;
+  po::options_description loading = LoadOptionsDescription(load, mounting);
+  loading.add(RoleSegmentsDescription(segments));
+  d.add(loading);
   po::variables_map values;
   if (!ParseCommandLine("sweep", "--spec SWEEP_FILE --out DIR | --collect DIR", args, d,
                         po::positional_options_description(), values)) {
     return 0;
   }
+  FinishLoadOptions(mounting, load);
+  options.loading = {WithSegment(load, segments.calibration), WithSegment(load, segments.drive),
+                     SetOptionsAsArguments(values, loading)};
+  slurm.loading_args = options.loading.args;
   if (!collect.empty()) {
     PrintCollected(collect, sweep::Collect(collect));
     return 0;

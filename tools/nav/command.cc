@@ -86,6 +86,32 @@ LoadOptions WithSegment(const LoadOptions& load, int segment) {
   return role;
 }
 
+std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
+                                               const po::options_description& description) {
+  std::vector<std::string> args;
+  for (const auto& option : description.options()) {
+    const std::string name = option->long_name();
+    if (!values.count(name) || values[name].defaulted()) continue;
+    const boost::any& value = values[name].value();
+    std::vector<std::string> texts;
+    if (const auto* text = boost::any_cast<std::string>(&value)) {
+      texts = {*text};
+    } else if (const auto* list = boost::any_cast<std::vector<std::string>>(&value)) {
+      texts = *list;
+    } else if (const auto* integer = boost::any_cast<int>(&value)) {
+      texts = {std::to_string(*integer)};
+    } else if (const auto* number = boost::any_cast<double>(&value)) {
+      char buffer[32];
+      std::snprintf(buffer, sizeof(buffer), "%.17g", *number);
+      texts = {buffer};
+    } else {
+      throw Error("--" + name + ": cannot be passed on (not a string, list, int or double)");
+    }
+    for (const std::string& text : texts) args.insert(args.end(), {"--" + name, text});
+  }
+  return args;
+}
+
 po::typed_value<double>* DoubleValue(double* target, double default_value) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.10g", default_value);

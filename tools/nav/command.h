@@ -46,6 +46,13 @@ po::options_description RoleSegmentsDescription(RoleSegments& segments);
 // `load` with its recording segment replaced by `segment` when that is not 0.
 LoadOptions WithSegment(const LoadOptions& load, int segment);
 
+// The options of `description` that the user set (command line or --config), as arguments that
+// give them again ("--imu-topic", "/imu", "--msg-path", "a", "--msg-path", "b"), in the
+// description's order. Options of types other than string, string list, int and double are an
+// error (a programming error: every loading option is one of those).
+std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
+                                               const po::options_description& description);
+
 // A double option with a default that --help prints as written ("0.3", not
 // "0.29999999999999999").
 po::typed_value<double>* DoubleValue(double* target, double default_value);

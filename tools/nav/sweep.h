@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "nav/closed_form/pipeline.h"
+#include "nav/io/load.h"
 
 namespace nav::sweep {
 
@@ -86,10 +87,20 @@ struct RunRecord {
 std::string FormatRecord(const RunRecord& record);
 bool ParseRecord(const std::string& line, RunRecord* record);
 
+// How the drives' logs are loaded: nav sweep's loading options (those of nav optimise and
+// nav compare: --mounting, --segment, --calibration-segment / --drive-segment, --imu-topic, ...).
+struct LoadingOptions {
+  LoadOptions calibration;  // the circles recordings'
+  LoadOptions drive;        // the driving recordings'
+  // The options as given ("--imu-topic", "/imu", ...): kept in out_dir/loading.args so that a
+  // resumed sweep or a Slurm task loads the logs the same way.
+  std::vector<std::string> args;
+};
+
 // Evaluates runs; loads and preprocesses each drive once (shared by every run and thread).
 class Evaluator {
  public:
-  explicit Evaluator(const SweepSpec& spec);
+  explicit Evaluator(const SweepSpec& spec, const LoadingOptions& loading = {});
   ~Evaluator();
   Evaluator(const Evaluator&) = delete;
   Evaluator& operator=(const Evaluator&) = delete;
@@ -114,6 +125,7 @@ struct ExecuteOptions {
   bool resume = false;
   Slice slice;
   bool progress = true;
+  LoadingOptions loading;
 };
 struct ExecuteSummary {
   std::size_t total = 0;    // runs in the slice
@@ -123,7 +135,9 @@ struct ExecuteSummary {
   bool interrupted = false;
 };
 // Runs the slice into out_dir/parts/part-<i>-of-<n>.tsv (appending, fsync per record) after
-// writing out_dir/sweep.spec. Without resume, a folder already holding results is an error.
+// writing out_dir/sweep.spec (and out_dir/loading.args when loading options were given; a folder
+// whose sweep was loaded with other options is an error). Without resume, a folder already
+// holding results is an error.
 // SIGINT / SIGTERM stop it after the runs in progress (their records are kept).
 ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
                        const ExecuteOptions& options);
@@ -142,6 +156,7 @@ struct SlurmOptions {
   std::string nav_binary;
   std::string sbatch_args;  // extra arguments, e.g. "--partition=debug"
   bool wait = false;
+  std::vector<std::string> loading_args;  // LoadingOptions::args, passed on to every task
 };
 std::string SubmitSlurm(const SweepSpec& spec, const std::string& out_dir,
                         const SlurmOptions& options);

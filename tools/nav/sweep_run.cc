@@ -22,6 +22,7 @@
 
 #include "closed_form_options.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
@@ -170,7 +171,7 @@ sim::Truth ReadTruth(const std::string& path, const std::string& gps_path) {
   while (std::getline(in, line)) {
     ++number;
     try {
-      if (line.rfind("# ", 0) == 0) {
+      if (StartsWith(line, "# ")) {
         const auto eq = line.find(" = ");
         if (eq == std::string::npos) continue;
         const std::string key = line.substr(2, eq - 2), value = line.substr(eq + 3);
@@ -236,7 +237,7 @@ std::string Format(double value) {
 bool Wanted(const std::vector<std::string>& patterns, const std::string& name) {
   if (patterns.empty()) return true;
   for (const std::string& p : patterns) {
-    if (!p.empty() && p.back() == '*' ? name.rfind(p.substr(0, p.size() - 1), 0) == 0 : name == p) {
+    if (!p.empty() && p.back() == '*' ? StartsWith(name, p.substr(0, p.size() - 1)) : name == p) {
       return true;
     }
   }
@@ -473,19 +474,19 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
 
 }  // namespace
 
-Evaluator::Evaluator(const SweepSpec& spec) : shared_(std::make_unique<Shared>()) {
+Evaluator::Evaluator(const SweepSpec& spec, const LoadingOptions& loading)
+    : shared_(std::make_unique<Shared>()) {
   shared_->spec = spec;
   shared_->drives.resize(spec.drives.size());
   for (std::size_t i = 0; i < spec.drives.size(); ++i) {
     const DriveSpec& s = spec.drives[i];
     LoadedDrive& d = shared_->drives[i];
     try {
-      const LoadOptions load;
       if (!s.calibration.empty()) {
-        d.circles = LoadDrive(s.calibration, load);
+        d.circles = LoadDrive(s.calibration, loading.calibration);
         d.has_circles = true;
       }
-      d.drive = LoadDrive(s.logs, load);
+      d.drive = LoadDrive(s.logs, loading.drive);
       if (!s.truth_csv.empty()) {
         d.truth = ReadTruth(s.truth_csv, s.truth_gps_csv);
         d.has_truth = true;
@@ -565,6 +566,30 @@ void WriteAtomically(const std::string& path, const std::string& text) {
   if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) throw FileError(path, "cannot write");
 }
 
+// out_dir/loading.args: the loading options of the sweep in out_dir, one argument a line. A
+// folder whose sweep exists (`existing`) was loaded with the recorded options (none when the file
+// is absent); another set is an error, so that one sweep's runs all load the logs alike.
+void RecordLoadingArgs(const std::string& out_dir, const std::vector<std::string>& args,
+                       bool existing) {
+  const std::string path = (fs::path(out_dir) / "loading.args").string();
+  std::string text;
+  for (const std::string& arg : args) text += arg + "\n";
+  const std::string recorded = fs::exists(path) ? ReadFile(path) : "";
+  if (existing && recorded != text) {
+    throw FileError(path, "the folder's sweep loaded its logs with other options (" +
+                              (recorded.empty() ? std::string("none") : recorded) +
+                              "): give the same loading options or use a new --out");
+  }
+  if (!existing && !text.empty()) WriteAtomically(path, text);
+}
+
+// `text` in single quotes for sh ('\'' for a quote inside).
+std::string ShellQuoted(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
 std::string PartPath(const std::string& out_dir, const Slice& s) {
   return (fs::path(out_dir) / "parts" /
           ("part-" + std::to_string(s.index) + "-of-" + std::to_string(s.count) + ".tsv"))
@@ -625,14 +650,15 @@ ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
   fs::create_directories(fs::path(out_dir) / "parts");
   const std::string spec_copy = (fs::path(out_dir) / "sweep.spec").string();
   std::map<std::string, RunRecord> finished = ReadRecords(out_dir);
-  if (fs::exists(spec_copy)) {
+  const bool existing = fs::exists(spec_copy);
+  if (existing) {
     if (ReadFile(spec_copy) != spec.text) {
       throw FileError(spec_copy, "the folder holds another sweep (its spec differs from " +
                                      spec.path + "): use a new --out");
     }
-  } else {
-    WriteAtomically(spec_copy, spec.text);
   }
+  RecordLoadingArgs(out_dir, options.loading.args, existing);
+  if (!existing) WriteAtomically(spec_copy, spec.text);
   if (!options.resume && !finished.empty()) {
     throw Error(out_dir + " already holds " + std::to_string(finished.size()) +
                 " finished runs: continue with --resume or use a new --out");
@@ -657,7 +683,7 @@ ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
   sigemptyset(&action.sa_mask);
   ::sigaction(SIGINT, &action, &old_int);
   ::sigaction(SIGTERM, &action, &old_term);
-  const Evaluator evaluator(spec);
+  const Evaluator evaluator(spec, options.loading);
   const std::string part = PartPath(out_dir, options.slice);
   const int fd = OpenPart(part);
 
@@ -885,10 +911,14 @@ std::string SubmitSlurm(const SweepSpec& spec, const std::string& out_dir,
   fs::create_directories(out / "slurm");
   fs::create_directories(out / "parts");
   const std::string spec_copy = (out / "sweep.spec").string();
-  if (fs::exists(spec_copy) && ReadFile(spec_copy) != spec.text) {
+  const bool existing = fs::exists(spec_copy);
+  if (existing && ReadFile(spec_copy) != spec.text) {
     throw FileError(spec_copy, "the folder holds another sweep: use a new --out");
   }
+  RecordLoadingArgs(out.string(), options.loading_args, existing);
   WriteAtomically(spec_copy, spec.text);
+  std::string loading;
+  for (const std::string& arg : options.loading_args) loading += " " + ShellQuoted(arg);
   const std::string spec_path = fs::absolute(spec.path).string();
   std::ostringstream script;
   script << "#!/bin/sh\n"
@@ -900,7 +930,7 @@ std::string SubmitSlurm(const SweepSpec& spec, const std::string& out_dir,
          << ".tsv; --resume makes a requeued task skip the runs it already finished.\n"
          << "exec '" << options.nav_binary << "' sweep --spec '" << spec_path << "' --out '"
          << out.string() << "' --slice \"${SLURM_ARRAY_TASK_ID}/" << tasks
-         << "\" --jobs 1 --resume --no-progress\n";
+         << "\" --jobs 1 --resume --no-progress" << loading << "\n";
   const std::string script_path = (out / "slurm" / "sweep.sbatch").string();
   WriteAtomically(script_path, script.str());
   const std::string command = "sbatch --parsable " + std::string(options.wait ? "--wait " : "") +
