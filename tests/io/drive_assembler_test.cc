@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/io/clock_choice.h"
 #include "nav/io/load.h"
@@ -254,6 +255,49 @@ TEST(DriveAssembler, BunchedRecordTimeLosesToCleanHeaderStamps) {
             std::string::npos)
       << drive.metadata.imu.clock_reason;
   EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+}
+
+// A topic recorded but never published, or whose messages a truncated file lost: its columns are
+// there, no row is. It is no stream (before: "no usable clock; header.stamp: no row has a
+// value", which hid both the GPS and the damage).
+TEST(DriveAssembler, EmptyTopicIsNamedAndNotChosen) {
+  ImuSpec none;
+  none.n = 0;
+  // GIVEN an empty /imu and a GPS stream, WHEN assembled, THEN the GPS is kept and the empty
+  // topic named
+  const Drive drive = AssembleDrive(Contents({ImuTable(none), GpsTable(20)}), {});
+  EXPECT_TRUE(drive.imu.empty());
+  EXPECT_EQ(drive.gps.size(), 20u);
+  EXPECT_TRUE(drive.metadata.HasWarning("no-imu"));
+  EXPECT_NE(WarningText(drive, "imu-topic-empty").find("/imu (lab4_driver/Vectornav)"),
+            std::string::npos);
+  EXPECT_FALSE(drive.metadata.HasWarning("table-ignored"));
+  // An empty IMU topic beside a full one on another topic: the full one, without a choice warning
+  MessageTable other = ImuTable({});
+  other.topic = "/vectornav";
+  const Drive two = AssembleDrive(Contents({ImuTable(none), other}), {});
+  EXPECT_EQ(two.imu.size(), 400u);
+  EXPECT_EQ(two.metadata.imu.topic, "/vectornav");
+  EXPECT_FALSE(two.metadata.HasWarning("imu-several-topics"));
+  // Asking for the empty topic says so
+  LoadOptions options;
+  options.imu_topic = "imu";
+  EXPECT_NE(testing::ErrorOf([&] {
+              AssembleDrive(Contents({ImuTable(none), GpsTable(5)}), options);
+            }).find("--imu-topic 'imu' holds no messages"),
+            std::string::npos);
+  // Only empty topics, in a file the reader found damaged: the error says both
+  MessageTable empty_gps = GpsTable(0);
+  LogContents damaged = Contents({ImuTable(none), empty_gps});
+  damaged.warnings.push_back({"corrupt-database", "test: SQLite3 could not read part of it"});
+  damaged.skipped.Add("rosbag2-sqlite3: unreadable message rows", 3);
+  const std::string error = testing::ErrorOf([&] { AssembleDrive(damaged, {}); });
+  EXPECT_NE(error.find("/imu (lab4_driver/Vectornav) (no messages)"), std::string::npos) << error;
+  EXPECT_NE(error.find("the reader reported: corrupt-database: test: SQLite3 could not read"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("3 skipped: rosbag2-sqlite3: unreadable message rows"), std::string::npos)
+      << error;
 }
 
 TEST(DriveAssembler, ForcedRecordClockIsUsed) {

@@ -917,9 +917,42 @@ bool TopicMatches(const MessageTable& table, const std::string& wanted) {
 std::string ListTopics(const LogContents& contents) {
   std::string list;
   for (const MessageTable& table : contents.tables) {
-    AppendToList(list, TableNameAndType(table));
+    AppendToList(list, TableNameAndType(table) + (table.size() == 0 ? " (no messages)" : ""));
   }
   return list.empty() ? "none" : list;
+}
+
+// What the readers said about a damaged container (truncated, corrupt chunks, skipped records):
+// appended to "no stream" errors, which would otherwise hide why the streams are missing.
+std::string ReaderRemarks(const LogContents& contents) {
+  std::string remarks;
+  for (const Warning& warning : contents.warnings) {
+    AppendToList(remarks, warning.code + ": " + warning.message, "; ");
+  }
+  for (const auto& [kind, n] : contents.skipped.counts()) {
+    AppendToList(remarks, Count(n) + " skipped: " + kind, "; ");
+  }
+  return remarks.empty() ? "" : " (the reader reported: " + remarks + ")";
+}
+
+// Tables of a stream's type without a single message (a topic recorded but never published, or
+// whose messages a damaged file lost) are no stream: they are named, not chosen.
+std::vector<const MessageTable*> WithoutEmptyTables(
+    const std::vector<const MessageTable*>& candidates, const std::string& stream,
+    DriveMetadata& metadata) {
+  std::vector<const MessageTable*> kept;
+  std::string empty;
+  for (const MessageTable* table : candidates) {
+    if (table->size() > 0) {
+      kept.push_back(table);
+    } else {
+      AppendToList(empty, TableNameAndType(*table));
+    }
+  }
+  if (!empty.empty()) {
+    metadata.Warn(stream + "-topic-empty", stream + " topics without messages, not used: " + empty);
+  }
+  return kept;
 }
 
 // The tables of one stream: the topic requested, else every table of the most frequent topic
@@ -931,12 +964,18 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
   std::vector<const MessageTable*> chosen;
   if (!wanted.empty()) {
     bool matched = false;
+    std::string empty;  // matching topics without messages
     for (const MessageTable& table : contents.tables) {
       if (!TopicMatches(table, wanted)) continue;
       matched = true;
+      if (table.size() == 0) AppendToList(empty, TableNameAndType(table));
       if (std::find(candidates.begin(), candidates.end(), &table) != candidates.end()) {
         chosen.push_back(&table);
       }
+    }
+    if (matched && chosen.empty() && !empty.empty()) {
+      throw Error("--" + stream + "-topic '" + wanted + "' holds no messages (an empty topic: " +
+                  empty + "); the log holds: " + ListTopics(contents));
     }
     if (matched && chosen.empty()) {
       throw Error("--" + stream + "-topic '" + wanted + "' holds no " + stream +
@@ -1308,6 +1347,11 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
     if (IsMagOnlyTable(table, fields)) mag_candidates.push_back(&table);
     if (IsGpsTable(table, fields)) gps_candidates.push_back(&table);
   }
+  // Empty topics of a stream's type are warned about here, not again as tables without data.
+  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
+  imu_candidates = WithoutEmptyTables(imu_candidates, "imu", metadata);
+  mag_candidates = WithoutEmptyTables(mag_candidates, "mag", metadata);
+  gps_candidates = WithoutEmptyTables(gps_candidates, "gps", metadata);
   const std::vector<const MessageTable*> imu_tables =
       imu_candidates.empty() && options.imu_topic.empty()
           ? imu_candidates
@@ -1320,9 +1364,8 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
     throw Error((contents.files.empty() ? std::string("log") : contents.files.front()) +
                 ": no IMU or GPS stream found (expected accelerometer/gyro columns, $VNYMR "
                 "sentences, latitude/longitude columns or GGA sentences); it holds: " +
-                ListTopics(contents));
+                ListTopics(contents) + ReaderRemarks(contents));
   }
-  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
   CountForeignSentenceRows(contents, metadata);
   if (!imu_tables.empty()) AssembleImu(imu_tables, mag_candidates, options, drive);
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
