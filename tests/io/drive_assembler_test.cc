@@ -300,6 +300,18 @@ TEST(DriveAssembler, EmptyTopicIsNamedAndNotChosen) {
       << error;
 }
 
+TEST(DriveAssembler, StreamsThatDoNotOverlapNameBothRanges) {
+  // GIVEN GPS an hour after the IMU (clocks that disagree), THEN both ranges are in the warning
+  // (before: the GPS range printed as "0..0 s" and repeated at the end).
+  const Drive drive =
+      AssembleDrive(Contents({ImuTable({}), GpsTable(20, kT0 + 3600 * kNanosPerSecond)}), {});
+  EXPECT_NE(WarningText(drive, "streams-do-not-overlap")
+                .find("the IMU (1678937272..1678937282 s) and GPS (1678940872..1678940891 s) time "
+                      "ranges do not overlap"),
+            std::string::npos)
+      << WarningText(drive, "streams-do-not-overlap");
+}
+
 TEST(DriveAssembler, ForcedRecordClockIsUsed) {
   LoadOptions options;
   options.imu_clock = "record";

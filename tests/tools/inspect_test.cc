@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <iomanip>
 
 #include "command.h"
 #include "common/command_output.h"
@@ -45,6 +46,29 @@ TEST(Inspect, FileErrorsThrowNamingTheFile) {
     EXPECT_TRUE(Contains(error.what(), "empty.csv")) << error.what();
   }
   EXPECT_THROW(Inspect({}), Error);
+}
+
+// GIVEN an IMU file and a GPS file whose every fix has quality 0 (a receiver without a fix),
+// WHEN inspected together, THEN each is reported (the GPS file holds no time range, so it is a
+// recording of its own) with the skipped fixes counted; it used to crash (SIGSEGV) while grouping.
+TEST(Inspect, FileWhoseOnlyStreamLostEveryRowIsReportedNotACrash) {
+  const std::string dir = nav::testing::ScratchDir("Inspect.AllSkipped");
+  std::ofstream imu(dir + "/imu.csv");
+  imu << std::fixed << std::setprecision(3) << "t,ax,ay,az,gx,gy,gz\n";
+  for (int i = 0; i < 80; ++i) {
+    imu << 1710601200.0 + 0.025 * i << ",0.1,0.2,-9.8,0.01,0.02,0.03\n";
+  }
+  imu.close();
+  std::ofstream gps(dir + "/gps.csv");
+  gps << std::fixed << std::setprecision(3) << "t,lat,lon,fix_quality\n";
+  for (int i = 0; i < 3; ++i) gps << 1710601200.0 + i << ",42.3369,-71.0896,0\n";
+  gps.close();
+  int status = -1;
+  const std::string text = Inspect({dir + "/imu.csv", dir + "/gps.csv"}, &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_TRUE(Contains(text, "3 gps: fix quality 0")) << text;
+  EXPECT_TRUE(Contains(text, "[no-gps]")) << text;
+  EXPECT_TRUE(Contains(text, "count 80")) << text;
 }
 
 TEST(InspectRealData, AmpomahCirclesReportsManifestNumbersAndQuirks) {

@@ -240,6 +240,11 @@ int RunClosedForm(const std::vector<std::string>& args) {
   if (!drive_logs.empty()) {
     drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
     PrintWarnings("drive log", drive.metadata.warnings);
+    // With circles, a drive without IMU still gives the calibration (warning no-drive-imu).
+    if (calibration_logs.empty()) {
+      RequireDriveImu(drive, drive_logs, "closed-form",
+                      "at least 2 (or --calibration alone for the calibration only)");
+    }
   }
 
   closed_form::ClosedFormResult result;

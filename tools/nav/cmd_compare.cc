@@ -82,6 +82,8 @@ int RunCompare(const std::vector<std::string>& args) {
   const Drive drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
   if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
   PrintWarnings("drive log", drive.metadata.warnings);
+  RequireDriveImu(drive, drive_logs, "compare",
+                  "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)");
   if (!has_circles) {
     std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
                  "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";

@@ -181,6 +181,9 @@ FileSummary Summarise(const Drive& drive) {
     ends.push_back(drive.gps.fixes.front().time_ns);
     ends.push_back(drive.gps.fixes.back().time_ns);
   }
+  // A file whose stream lost every row (all fixes quality 0, every IMU row unreadable) holds no
+  // time range: it complements nothing and stands alone.
+  if (ends.empty()) return summary;
   summary.first = *std::min_element(ends.begin(), ends.end());
   summary.last = *std::max_element(ends.begin(), ends.end());
   return summary;

@@ -84,6 +84,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
   const Drive drive = LoadDrive(options.drive_files, WithSegment(load, segments.drive));
   if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
   PrintWarnings("drive log", drive.metadata.warnings);
+  RequireDriveImu(drive, options.drive_files, "optimise",
+                  "at least 2 (the Ceres problems integrate the drive's IMU)");
   const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
                                                 : solvers::RunOptimisePipeline(drive, o);
   for (const Warning& w : r.warnings)

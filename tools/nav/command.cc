@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 
 namespace nav::cli {
 
@@ -110,6 +111,20 @@ std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
     for (const std::string& text : texts) args.insert(args.end(), {"--" + name, text});
   }
   return args;
+}
+
+void RequireDriveImu(const Drive& drive, const std::vector<std::string>& files,
+                     const std::string& command, const std::string& needs) {
+  const std::size_t n = drive.imu.size();
+  if (n >= 2) return;
+  std::string skipped;
+  for (const auto& [kind, count] : drive.metadata.skipped.counts()) {
+    AppendToList(skipped, std::to_string(count) + " " + kind);
+  }
+  throw Error("the drive (" + Join(files) + ") has " + std::to_string(n) +
+              (n == 1 ? " IMU sample" : " IMU samples") +
+              (skipped.empty() ? std::string() : " (skipped: " + skipped + ")") + ": nav " +
+              command + " needs " + needs);
 }
 
 po::typed_value<double>* DoubleValue(double* target, double default_value) {

@@ -53,6 +53,12 @@ LoadOptions WithSegment(const LoadOptions& load, int segment);
 std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
                                                const po::options_description& description);
 
+// Throws nav::Error when the drive loaded from `files` has fewer than 2 IMU samples, naming the
+// files, the count and the loader's skips (a stream whose every row was unreadable, a truncated
+// log): "the drive (a.csv, b.csv) has 1 IMU sample (...): nav compare needs <needs>".
+void RequireDriveImu(const Drive& drive, const std::vector<std::string>& files,
+                     const std::string& command, const std::string& needs);
+
 // A double option with a default that --help prints as written ("0.3", not
 // "0.29999999999999999").
 po::typed_value<double>* DoubleValue(double* target, double default_value);

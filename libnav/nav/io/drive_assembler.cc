@@ -1259,11 +1259,12 @@ void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
   const TimeNs imu0 = drive.imu.samples.front().time_ns, imu1 = drive.imu.samples.back().time_ns;
   const TimeNs gps0 = drive.gps.fixes.front().time_ns, gps1 = drive.gps.fixes.back().time_ns;
   if (gps1 < imu0 || gps0 > imu1) {
-    metadata.Warn("streams-do-not-overlap",
-                  Format("the IMU (%.0f..%.0f s) and GPS (%.0f..%.0f s) time ranges do not "
-                         "overlap: the clocks disagree (see --imu-clock / --gps-clock)",
-                         NanosToSeconds(imu0), NanosToSeconds(imu1)) +
-                      Format(" GPS %.0f..%.0f", NanosToSeconds(gps0), NanosToSeconds(gps1)));
+    metadata.Warn(
+        "streams-do-not-overlap",
+        Format("the IMU (%.0f..%.0f s) and ", NanosToSeconds(imu0), NanosToSeconds(imu1)) +
+            Format("GPS (%.0f..%.0f s) time ranges do not overlap: the clocks disagree "
+                   "(see --imu-clock / --gps-clock)",
+                   NanosToSeconds(gps0), NanosToSeconds(gps1)));
   }
 }
 
