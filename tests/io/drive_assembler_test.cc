@@ -2,6 +2,7 @@
 // WHEN assembled, THEN the rule's decision, warning and counts).
 #include "nav/io/drive_assembler.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -298,6 +299,34 @@ TEST(DriveAssembler, EmptyTopicIsNamedAndNotChosen) {
       << error;
   EXPECT_NE(error.find("3 skipped: rosbag2-sqlite3: unreadable message rows"), std::string::npos)
       << error;
+}
+
+// A CSV export that lost one column of a vector: the rows would all fail as non-finite, so the
+// missing column is named (with the names it could have had).
+TEST(DriveAssembler, MissingVectorColumnIsNamed) {
+  for (const bool sentence : {false, true}) {
+    SCOPED_TRACE(sentence ? "with $VNYMR" : "decoded fields only");
+    ImuSpec spec;
+    spec.sentence = sentence;
+    MessageTable table = ImuTable(spec);
+    table.columns.erase(
+        std::find_if(table.columns.begin(), table.columns.end(),
+                     [](const Column& c) { return c.name == "imu.linear_acceleration.z"; }));
+    const Drive drive = AssembleDrive(Contents({table, GpsTable(10)}), {});
+    const std::string warning = WarningText(drive, "imu-column-missing");
+    EXPECT_NE(warning.find("accelerometer column(s) imu.linear_acceleration.x, "
+                           "imu.linear_acceleration.y without accel.z (imu.linear_acceleration.z / "
+                           "linear_acceleration.z / az / accel_z / acc_z / accel.z)"),
+              std::string::npos)
+        << warning;
+    if (sentence) {
+      EXPECT_NE(warning.find("the $VNYMR sentence gives the vector"), std::string::npos);
+      EXPECT_EQ(drive.imu.size(), 400u);
+    } else {
+      EXPECT_NE(warning.find("no row has a complete vector"), std::string::npos);
+      EXPECT_EQ(drive.metadata.skipped.Count("imu: non-finite field"), 400u);
+    }
+  }
 }
 
 TEST(DriveAssembler, StreamsThatDoNotOverlapNameBothRanges) {

@@ -334,6 +334,34 @@ std::vector<ClockCandidate> SelectRows(std::vector<ClockCandidate> clocks,
   return clocks;
 }
 
+// A vector with one or two of its three columns (a CSV export that lost
+// "imu.linear_acceleration.z") is no vector: its rows would all fail as non-finite, so the missing
+// column is named.
+void WarnIncompleteVectors(const MessageTable& table, const std::string& what,
+                           DriveMetadata& metadata) {
+  const FieldColumns fields = FindFieldColumns(table);
+  const bool sentences = FindSentenceColumn(table, "VNYMR") != nullptr;
+  for (const auto& [x, name] :
+       {std::pair{NavField::kAccelX, "accelerometer"}, std::pair{NavField::kGyroX, "gyro"},
+        std::pair{NavField::kMagX, "magnetometer"}}) {
+    std::string present, missing;
+    for (int k = 0; k < 3; ++k) {
+      const NavField axis = static_cast<NavField>(static_cast<int>(x) + k);
+      if (fields.Has(axis)) {
+        AppendToList(present, fields.Get(axis)->name);
+      } else {
+        AppendToList(missing, NavFieldName(axis) + std::string(" (") +
+                                  Join(FieldAliases(axis), " / ") + ")");
+      }
+    }
+    if (present.empty() || missing.empty()) continue;
+    metadata.Warn(
+        "imu-column-missing",
+        what + ": " + name + " column(s) " + present + " without " + missing + ": " +
+            (sentences ? "the $VNYMR sentence gives the vector" : "no row has a complete vector"));
+  }
+}
+
 ImuRows GatherImuRows(const MessageTable& table) {
   ImuRows imu;
   imu.table = &table;
@@ -1126,6 +1154,7 @@ void AssembleImu(const std::vector<const MessageTable*>& imu_tables,
   ClockChoice first_clock;
   for (const MessageTable* table : imu_tables) {
     const std::string what = TableLabel(*table);
+    WarnIncompleteVectors(*table, what, metadata);
     ImuRows rows = GatherImuRows(*table);
     ImuPart part = BuildImuPart(rows, options, what, metadata);
     if (table == imu_tables.front()) {
