@@ -13,6 +13,8 @@
 #include "nav/geo/geodesy.h"
 #include "nav/io/crc32.h"
 #include "nav/io/nmea.h"
+#include "nav/io/ros1_bag_writer.h"
+#include "nav/io/ros_standard_types.h"
 
 namespace nav {
 namespace {
@@ -28,6 +30,10 @@ std::string ErrorOf(const std::vector<std::string>& paths, const LoadOptions& op
     return error.what();
   }
   return "";
+}
+
+void SetNumbers(MessageTable& table, const std::string& name, std::vector<double> values) {
+  table.GetOrAdd(name, Column::Kind::kNumber).numbers = std::move(values);
 }
 
 double PathLengthM(const GpsSeries& gps) {
@@ -150,6 +156,59 @@ std::string StoredZip(const std::vector<std::pair<std::string, std::string>>& me
   u32(zip, static_cast<std::uint32_t>(central.size())), u32(zip, central_offset);
   u16(zip, 0);
   return zip;
+}
+
+// GIVEN a ROS1 bag whose only topic is of a type that holds no navigation data (a student's
+// /chatter), THEN the error names the file, what was expected and what the bag holds; GIVEN the
+// same bag with an /imu connection that never got a message beside a GPS topic, THEN the GPS
+// loads and the empty topic is named.
+TEST(Load, BagOfAnUnknownTypeOnlyOrWithAnEmptyTopicIsExplained) {
+  const std::string dir = testing::ScratchDir("Load.UnknownType");
+  MessageTable chatter;
+  chatter.topic = "/chatter";
+  chatter.message_type = "std_msgs/String";
+  chatter.message_definition = "string data\n";
+  chatter.GetOrAdd("data", Column::Kind::kText).texts = {"hello", "world"};
+  chatter.record_time_ns = {1678937272 * kNanosPerSecond, 1678937273 * kNanosPerSecond};
+  WriteRos1BagFile(dir + "/chatter.bag", {chatter});
+  const std::string error = ErrorOf({dir + "/chatter.bag"});
+  EXPECT_NE(error.find("chatter.bag: no IMU or GPS stream found (expected accelerometer/gyro "
+                       "columns, $VNYMR sentences, latitude/longitude columns or GGA sentences); "
+                       "it holds: /chatter (std_msgs/String)"),
+            std::string::npos)
+      << error;
+
+  MessageTable imu;
+  imu.topic = "/imu";
+  imu.message_type = "sensor_msgs/Imu";
+  imu.message_definition = Ros1KnownTypes().Ros1FullDefinition("sensor_msgs/Imu");
+  MessageTable gps;
+  gps.topic = "/fix";
+  gps.message_type = "sensor_msgs/NavSatFix";
+  gps.message_definition = Ros1KnownTypes().Ros1FullDefinition("sensor_msgs/NavSatFix");
+  std::vector<double> secs, zeros, lat, lon, alt;
+  for (int i = 0; i < 5; ++i) {
+    gps.record_time_ns.push_back((1678937272 + i) * kNanosPerSecond);
+    secs.push_back(1678937272 + i);
+    zeros.push_back(0.0);
+    lat.push_back(42.3369 + 1e-5 * i);
+    lon.push_back(-71.0896);
+    alt.push_back(14.0);
+  }
+  SetNumbers(gps, "header.stamp.secs", secs);
+  SetNumbers(gps, "header.stamp.nsecs", zeros);
+  SetNumbers(gps, "status.status", zeros);
+  SetNumbers(gps, "latitude", lat);
+  SetNumbers(gps, "longitude", lon);
+  SetNumbers(gps, "altitude", alt);
+  WriteRos1BagFile(dir + "/empty_imu.bag", {imu, gps});
+  const Drive drive = LoadDrive({dir + "/empty_imu.bag"}, {});
+  std::string report;
+  for (const Warning& w : drive.metadata.warnings) report += w.code + ": " + w.message + "\n";
+  EXPECT_EQ(drive.gps.size(), 5u) << report;
+  EXPECT_TRUE(drive.imu.empty());
+  EXPECT_TRUE(drive.metadata.HasWarning("imu-topic-empty"));
+  EXPECT_TRUE(drive.metadata.HasWarning("no-imu"));
 }
 
 TEST(Load, ZipMembersAreSniffedAndUnknownOnesSkippedWithAWarning) {
