@@ -229,6 +229,26 @@ TEST(Load, ZipMembersAreSniffedAndUnknownOnesSkippedWithAWarning) {
             std::string::npos);
 }
 
+// A zip cut off inside its member (patel-avish's donut.zip shape; a truncated download): the
+// member's prefix is read as a log cut off there, loudly; it used to be an error ("no zip
+// end-of-central-directory record") that lost every sample.
+TEST(Load, CutOffZipKeepsTheSamplesBeforeTheCut) {
+  const std::string dir = testing::ScratchDir("Load.CutZip");
+  const std::string log = NmeaLog(20);
+  std::string zip = StoredZip({{"drive.log", log}});
+  const std::size_t data_at = 30 + std::string("drive.log").size();
+  WriteFile(dir + "/cut.zip", zip.substr(0, data_at + log.size() / 2));
+  const Drive drive = LoadDrive({dir + "/cut.zip"}, {});
+  EXPECT_TRUE(drive.metadata.HasWarning("zip-damaged"));
+  EXPECT_GT(drive.imu.size(), 300u);
+  EXPECT_LT(drive.imu.size(), 800u);
+  EXPECT_GE(drive.gps.size(), 8u);
+  // Cut inside the local header: still the archive's error.
+  WriteFile(dir + "/header.zip", zip.substr(0, 25));
+  EXPECT_NE(ErrorOf({dir + "/header.zip"}).find("no zip end-of-central-directory record"),
+            std::string::npos);
+}
+
 TEST(Load, NmeaTextLogIsSniffedAndAssembled) {
   const std::string dir = testing::ScratchDir("Load.Nmea");
   WriteFile(dir + "/drive.log", NmeaLog(10));

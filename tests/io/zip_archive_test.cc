@@ -81,6 +81,44 @@ TEST(ZipArchiveTest, DamagedMembersAreErrorsNamingTheMember) {
               HasSubstr("member c.txt uses compression method 12"));
 }
 
+// A zip cut off (a truncated download: no central directory) or with a damaged member: the
+// members are found by their local headers and what inflates before the cut or the damage is
+// kept; every byte kept is the member's own (after damage, only the blocks before it).
+TEST(ZipArchiveTest, CutOffOrDamagedArchiveGivesTheMembersPrefix) {
+  const std::string first = Repeated(3000), second = Repeated(400000);
+  const std::string zip = MakeZip({{"a.txt", first, 8}, {"b.txt", second, 8}});
+  const std::size_t b_at = zip.find("PK\x03\x04", 10);
+  ASSERT_NE(b_at, std::string::npos);
+  const std::string cut = zip.substr(0, b_at + (zip.find("PK\x01\x02") - b_at) / 2);
+  EXPECT_THAT(ErrorOf([&] { ListZipEntries({"z.zip", cut}); }), HasSubstr("cut off"));
+  const std::vector<RecoveredZipMember> members = RecoverZipMembers({"z.zip", cut});
+  ASSERT_EQ(members.size(), 2u);
+  EXPECT_EQ(members[0].bytes->name(), "z.zip:a.txt");
+  EXPECT_EQ(members[0].bytes->bytes(), first);
+  EXPECT_EQ(members[0].damage, "");
+  const std::string_view b = members[1].bytes->bytes();
+  EXPECT_GT(b.size(), 10000u);
+  EXPECT_LT(b.size(), second.size());
+  EXPECT_EQ(b, std::string_view(second).substr(0, b.size()));
+  EXPECT_THAT(members[1].damage, HasSubstr(" of 400000 bytes recovered (deflate data ends early"));
+
+  // Damage in b's deflate data, at several places: deflate has no check of its own, so a damaged
+  // member gives nothing (rather than garbage); the intact member before it is kept.
+  const std::size_t data_end = zip.find("PK\x01\x02");
+  for (int k = 1; k < 8; ++k) {
+    std::string damaged = zip;
+    const std::size_t at = b_at + 50 + (data_end - b_at - 100) * k / 8;
+    for (std::size_t i = at; i < at + 64; ++i) damaged[i] = static_cast<char>(k * 37);
+    const std::vector<RecoveredZipMember> repaired = RecoverZipMembers({"z.zip", damaged});
+    ASSERT_EQ(repaired.size(), 2u);
+    EXPECT_EQ(repaired[0].bytes->bytes(), first);
+    EXPECT_TRUE(repaired[1].bytes->bytes().empty()) << "damage at " << at;
+    EXPECT_THAT(repaired[1].damage, HasSubstr("damaged")) << "damage at " << at;
+  }
+  // Nothing before a local header: nothing recovered.
+  EXPECT_TRUE(RecoverZipMembers({"z.zip", "PK\x03\x04"}).empty());
+}
+
 TEST(ZipArchiveTest, AbsurdSizeIsAnErrorBeforeAllocating) {
   std::string zip = MakeZip({{"a.txt", Repeated(5000), 8}});
   const std::size_t central = zip.find("PK\x01\x02");

@@ -178,7 +178,8 @@ bool DecompressZstd(std::string_view in, std::size_t size, std::string* out, std
 }
 
 bool DecompressDeflateRaw(std::string_view in, std::size_t size, std::string* out,
-                          std::string* error) {
+                          std::string* error, bool* cut_off) {
+  if (cut_off != nullptr) *cut_off = false;
   StartOutput(in, size, out);
   z_stream stream{};
   if (inflateInit2(&stream, -MAX_WBITS) != Z_OK) {
@@ -217,6 +218,7 @@ bool DecompressDeflateRaw(std::string_view in, std::size_t size, std::string* ou
       }
     } else if (consumed == in.size()) {
       *error = EndsEarly("deflate", produced);
+      if (cut_off != nullptr) *cut_off = true;
       break;
     } else if (stream.avail_in == in_piece && stream.avail_out == out_piece) {
       *error = "deflate data makes no progress after " + std::to_string(produced) + " bytes";

@@ -21,7 +21,10 @@ bool DecompressBz2(std::string_view in, std::size_t size, std::string* out, std:
 bool DecompressLz4Frame(std::string_view in, std::size_t size, std::string* out,
                         std::string* error);
 bool DecompressZstd(std::string_view in, std::size_t size, std::string* out, std::string* error);
+// `cut_off`, when given, is set when the data ends before the stream does (a file cut off there):
+// `out` then holds only genuine bytes. After damage (zlib reports corrupt data) even the bytes
+// already produced may be garbage, since a damaged deflate block can decode before zlib notices.
 bool DecompressDeflateRaw(std::string_view in, std::size_t size, std::string* out,
-                          std::string* error);
+                          std::string* error, bool* cut_off = nullptr);
 
 }  // namespace nav

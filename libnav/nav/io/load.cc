@@ -54,19 +54,56 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
 
 // A zip archive (patel-avish donut.zip holds donut.bag): every member is sniffed and read like a
 // file; members of no known format (README, __MACOSX resource forks) are skipped with a warning.
+// The members of a zip worth reading (not directories, empty or macOS metadata members: those are
+// named in `skipped`). An archive cut off (no central directory) or with a damaged member is read
+// from its local headers instead (RecoverZipMembers): what inflates before the cut or the damage
+// is kept, as a file cut off there, and `recovered` says what was lost; when nothing can be
+// recovered the archive's error stands.
+std::vector<std::unique_ptr<FileBytes>> ZipMembers(const ByteView& view,
+                                                   std::vector<Warning>& skipped,
+                                                   std::vector<Warning>& recovered) {
+  const auto wanted = [&](const std::string& name, std::uint64_t size) {
+    if (!EndsWith(name, "/") && (StartsWith(name, "__MACOSX/") || size == 0)) {
+      skipped.push_back(
+          {"zip-member-skipped", view.name + ":" + name + ": skipped (empty or macOS metadata)"});
+      return false;
+    }
+    return !EndsWith(name, "/");
+  };
+  std::vector<std::unique_ptr<FileBytes>> members;
+  try {
+    for (const ZipEntry& entry : ListZipEntries(view)) {
+      if (wanted(entry.name, entry.size)) members.push_back(ReadZipEntry(view, entry));
+    }
+    return members;
+  } catch (const Error& error) {
+    members.clear();
+    skipped.clear();
+    for (RecoveredZipMember& member : RecoverZipMembers(view)) {
+      const std::string name = member.bytes->name().substr(view.name.size() + 1);
+      if (!wanted(name, member.bytes->bytes().size())) continue;
+      if (!member.damage.empty()) {
+        recovered.push_back({"zip-damaged", std::string(error.what()) + "; member " + name +
+                                                " read from its local header: " + member.damage +
+                                                ", read as a file cut off there"});
+      }
+      members.push_back(std::move(member.bytes));
+    }
+    if (members.empty()) throw;
+    if (recovered.empty()) {
+      recovered.push_back({"zip-damaged", std::string(error.what()) +
+                                              "; every member read intact from its local header"});
+    }
+    return members;
+  }
+}
+
 LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
   if (depth > 1) throw FileError(view.name, "zip archive nested inside another archive");
   LogContents all;
-  std::vector<Warning> skipped_members;
-  for (const ZipEntry& entry : ListZipEntries(view)) {
-    if (entry.is_directory()) continue;
-    const std::string member = view.name + ":" + entry.name;
-    if (StartsWith(entry.name, "__MACOSX/") || entry.size == 0) {
-      skipped_members.push_back(
-          {"zip-member-skipped", member + ": skipped (empty or macOS metadata)"});
-      continue;
-    }
-    const std::unique_ptr<FileBytes> bytes = ReadZipEntry(view, entry);
+  std::vector<Warning> skipped_members, recovered;
+  for (const std::unique_ptr<FileBytes>& bytes : ZipMembers(view, skipped_members, recovered)) {
+    const std::string member = bytes->name();
     if (Sniff(bytes->bytes()) == Format::kUnknown) {
       skipped_members.push_back({"zip-member-skipped", member + ": skipped (not a log format)"});
       continue;
@@ -76,6 +113,7 @@ LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth)
   if (all.tables.empty()) {
     throw FileError(view.name, std::string("zip archive holds no readable log: ") + kExpected);
   }
+  all.warnings.insert(all.warnings.begin(), recovered.begin(), recovered.end());
   for (Warning& warning : skipped_members) all.warnings.push_back(std::move(warning));
   all.format = "zip(" + all.format + ")";
   return all;

@@ -40,4 +40,18 @@ std::unique_ptr<FileBytes> ReadZipEntry(const ByteView& zip, const ZipEntry& ent
 // Every file (not directory) member, in archive order.
 std::vector<std::unique_ptr<FileBytes>> ReadZipMembers(const ByteView& zip);
 
+// For an archive that the calls above reject (cut off, so without its central directory; or a
+// member whose data is damaged): the members found by their local file headers from the start of
+// the file, each with what inflates before the cut (a prefix of the member, which the log readers
+// take as a file cut off there). A member whose data is damaged (deflate errors, CRC-32 mismatch)
+// is empty: deflate has no check of its own, so bytes decoded before the damage showed may be
+// garbage. `damage` says what was lost, "" when the member is intact (sizes and CRC-32 as its
+// header says). The scan stops at the first member whose end cannot be known (cut, damaged, or
+// sizes in a data descriptor).
+struct RecoveredZipMember {
+  std::unique_ptr<FileBytes> bytes;
+  std::string damage;
+};
+std::vector<RecoveredZipMember> RecoverZipMembers(const ByteView& zip);
+
 }  // namespace nav
