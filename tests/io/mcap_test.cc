@@ -195,6 +195,41 @@ TEST(McapTest, FileCutAtManyOffsetsKeepsCompleteMessagesAndNeverCrashes) {
               HasSubstr("test.mcap: at byte 0: not an MCAP file"));
 }
 
+// A recording cut off inside its only chunk (a partial copy of the file): the chunk's compressed
+// prefix is decoded and its complete messages kept, exactly the first ones of each topic (it used
+// to lose the whole chunk, so a cut inside the first chunk kept nothing).
+TEST(McapTest, CutInsideAChunkKeepsItsCompleteMessages) {
+  for (const char* compression : {"", "zstd", "lz4"}) {
+    SCOPED_TRACE(std::string("compression '") + compression + "'");
+    const std::vector<MessageTable> tables = testing::ImuAndGpsTables(20);
+    const std::string bytes = EncodeMcap(tables, Options(compression, 1 << 22));
+    const std::vector<RecordAt> records = Records(bytes);
+    ASSERT_EQ(std::count_if(records.begin(), records.end(),
+                            [](const RecordAt& r) { return r.opcode == 0x06; }),
+              1);
+    const LogContents contents = Read(bytes.substr(0, bytes.size() * 6 / 10));
+    const std::size_t rows = Rows(contents);
+    EXPECT_GT(rows, 100u);
+    EXPECT_LT(rows, 20u * 41u);
+    for (const MessageTable& table : contents.tables) {
+      const MessageTable* expected = nullptr;
+      for (const MessageTable& t : tables) {
+        if (t.topic == table.topic) expected = &t;
+      }
+      ASSERT_NE(expected, nullptr);
+      EXPECT_TRUE(std::equal(table.record_time_ns.begin(), table.record_time_ns.end(),
+                             expected->record_time_ns.begin()));
+    }
+    bool said = false;
+    for (const Warning& w : contents.warnings) {
+      said = said ||
+             (w.code == "mcap-truncated" &&
+              w.message.find("complete messages of the cut-off chunk kept") != std::string::npos);
+    }
+    EXPECT_TRUE(said);
+  }
+}
+
 TEST(McapTest, CorruptChunkIsSkippedCountedAndTheRestKept) {
   const std::vector<MessageTable> tables = testing::ImuAndGpsTables(20);
   for (const bool summary : {true, false}) {

@@ -206,8 +206,12 @@ bool Decompress(std::string_view compression, std::string_view in, std::uint64_t
 }
 
 // Reads one Chunk record's content at file offset `offset`. A chunk that cannot be trusted is
-// skipped and counted; the messages of a good chunk are kept.
-void HandleChunk(std::string_view content, std::uint64_t offset, McapState& state) {
+// skipped and counted; the messages of a good chunk are kept. `cut`: the file ends inside this
+// chunk (a recording cut off), `content` is what the file still holds: its compressed prefix is
+// decompressed as far as it goes (a decoder that runs out of input has produced only genuine
+// bytes) and the complete records in it are kept; the CRC cannot be checked.
+void HandleChunk(std::string_view content, std::uint64_t offset, McapState& state,
+                 bool cut = false) {
   Cursor c(content);
   std::uint64_t start_time = 0;
   std::uint64_t end_time = 0;
@@ -222,11 +226,15 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
     }
     state.Skip("corrupt chunk");
   };
+  std::uint64_t records_length = 0;
   if (!c.Read(&start_time) || !c.Read(&end_time) || !c.Read(&uncompressed_size) || !c.Read(&crc) ||
-      !c.String(&compression) || !c.Bytes64(&records)) {
-    corrupt("chunk header fields run past the record");
+      !c.String(&compression) || !c.Read(&records_length) ||
+      (!cut && records_length > c.remaining())) {
+    if (!cut) corrupt("chunk header fields run past the record");
     return;
   }
+  const std::uint64_t available = std::min<std::uint64_t>(records_length, c.remaining());
+  records = c.Rest().substr(0, static_cast<std::size_t>(available));
   ++state.chunk_count;
   if (uncompressed_size > kMaxChunkBytes) {
     corrupt("uncompressed_size " + std::to_string(uncompressed_size) + " is absurd");
@@ -235,12 +243,12 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
   // Neither codec expands data beyond a fixed ratio (LZ4: 255 per byte; zstd: an RLE block of
   // 4 bytes gives at most 128 KiB), so a larger claim is corrupt: rejected before allocating.
   const std::uint64_t max_ratio = compression == "lz4" ? 256 : 32768;
-  if (!compression.empty() && uncompressed_size > records.size() * max_ratio + 65536) {
+  if (!cut && !compression.empty() && uncompressed_size > records.size() * max_ratio + 65536) {
     corrupt("uncompressed_size " + std::to_string(uncompressed_size) + " is impossible for " +
             std::to_string(records.size()) + " bytes of " + std::string(compression));
     return;
   }
-  if (compression == "zstd") {
+  if (compression == "zstd" && !cut) {
     const unsigned long long declared = ZSTD_getFrameContentSize(records.data(), records.size());
     if (declared == ZSTD_CONTENTSIZE_ERROR) {
       corrupt("not a zstd frame");
@@ -253,7 +261,18 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
     }
   }
   std::string_view data = records;
-  if (!compression.empty()) {
+  if (cut) {
+    std::string buffer, error;
+    if (compression == "zstd") {
+      DecompressZstd(records, static_cast<std::size_t>(uncompressed_size), &buffer, &error);
+    } else if (compression == "lz4") {
+      DecompressLz4Frame(records, static_cast<std::size_t>(uncompressed_size), &buffer, &error);
+    } else if (compression.empty()) {
+      buffer.assign(records.substr(0, static_cast<std::size_t>(uncompressed_size)));
+    }
+    state.buffers.push_back(std::move(buffer));
+    data = state.buffers.back();
+  } else if (!compression.empty()) {
     std::string buffer;
     std::string error;
     if (!Decompress(compression, records, uncompressed_size, &buffer, &error)) {
@@ -267,7 +286,7 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
             " bytes but uncompressed_size " + std::to_string(uncompressed_size));
     return;
   }
-  if (crc != 0 && Crc32(data) != crc) {
+  if (!cut && crc != 0 && Crc32(data) != crc) {
     corrupt("CRC-32 of the records does not match uncompressed_crc");
     return;
   }
@@ -277,8 +296,9 @@ void HandleChunk(std::string_view content, std::uint64_t offset, McapState& stat
     std::uint8_t opcode = 0;
     std::uint64_t length = 0;
     if (!r.Read(&opcode) || !r.Read(&length) || length > r.remaining()) {
-      corrupt("record at byte " + std::to_string(pos) + " of the chunk runs past its end");
-      return;
+      if (!cut)
+        corrupt("record at byte " + std::to_string(pos) + " of the chunk runs past its end");
+      return;  // (cut: the record the file's end cut off)
     }
     const std::string_view body =
         data.substr(pos + kRecordPrefix, static_cast<std::size_t>(length));
@@ -429,10 +449,17 @@ void Scan(std::string_view bytes, McapState& state) {
     std::uint8_t opcode = 0;
     std::uint64_t length = 0;
     if (!r.Read(&opcode) || !r.Read(&length) || length > r.remaining()) {
+      std::string recovered;
+      if (opcode == kChunk && bytes.size() - pos > kRecordPrefix) {
+        const std::uint64_t before = state.message_count;
+        HandleChunk(bytes.substr(pos + kRecordPrefix), pos, state, /*cut=*/true);
+        recovered = "; the " + std::to_string(state.message_count - before) +
+                    " complete messages of the cut-off chunk kept";
+      }
       state.Warn("mcap-truncated", state.file->name + ": record at byte " + std::to_string(pos) +
                                        " is cut off (file ends after " +
                                        std::to_string(bytes.size()) +
-                                       " bytes): messages before it kept");
+                                       " bytes): messages before it kept" + recovered);
       state.Skip("truncated record");
       return;
     }
