@@ -395,6 +395,28 @@ TEST(Csv, BadRowsAreCountedByKindAndGoodRowsAroundThemKept) {
   EXPECT_NE(message.find("1 unterminated quote (line 12)"), std::string::npos) << message;
 }
 
+// A block of NUL bytes past the first 64 KiB (a damaged copy: the sniffing rejects binary data
+// only at the start) that begins inside one row's quoted sentence and ends inside a later row's
+// has the field count of one row: the rows it swallowed used to vanish without a count.
+TEST(Csv, RowWithNulBytesIsSkippedAndCounted) {
+  std::string text = "Time,ax,sentence,az\n";
+  std::vector<std::size_t> sentence_at;
+  for (int i = 0; i < 2000; ++i) {
+    text += std::to_string(1678937272 + i) + ".5,0.1,";
+    sentence_at.push_back(text.size() + 10);
+    text += "\"$VNYMR,+016.479,-001.114,+000.478,+00.2516,-00.0387,+00.4921*62\",-9.8\n";
+  }
+  ASSERT_GT(sentence_at[1500], std::size_t{1} << 16);
+  for (std::size_t i = sentence_at[1500]; i < sentence_at[1504]; ++i) text[i] = '\0';
+  const LogContents contents = Read(text);
+  EXPECT_EQ(contents.tables[0].size(), 1995u);
+  EXPECT_EQ(contents.skipped.Count("NUL bytes (damaged data)"), 1u);
+  ASSERT_FALSE(contents.warnings.empty());
+  EXPECT_NE(contents.warnings.back().message.find("1 NUL bytes (damaged data) (line 1502)"),
+            std::string::npos)
+      << contents.warnings.back().message;
+}
+
 TEST(Csv, UnterminatedQuoteLosesOnlyItsLine) {
   const LogContents contents = Read("Time,ax,name\n1,0.1,a\n2,0.2,\"open\n3,0.3,c\n4,0.4,d\n");
   const MessageTable& table = contents.tables[0];

@@ -303,6 +303,8 @@ constexpr const char* kSkipNonFinite = "non-finite field";
 constexpr const char* kSkipBadTime = "bad time";
 constexpr const char* kSkipUnterminated = "unterminated quote";
 constexpr const char* kSkipMalformedQuote = "malformed quoting";
+// NUL bytes inside a row: a zeroed block of a damaged file (its rows, line ends included, merged).
+constexpr const char* kSkipNulBytes = "NUL bytes (damaged data)";
 constexpr std::size_t kMaxLinesPerKind = 5;
 
 // What one range of rows produced.
@@ -342,7 +344,12 @@ class ChunkParser {
     RecordProblem problem = RecordProblem::kNone;
     while (scanner.pos() < stop) {
       const std::uint64_t line = scanner.newlines();
+      const std::size_t record_begin = scanner.pos();
       if (!scanner.Next(&raw, &problem)) break;
+      if (std::memchr(data.data() + record_begin, '\0', scanner.pos() - record_begin) != nullptr) {
+        Skip(kSkipNulBytes, line);
+        continue;
+      }
       if (IsBlankRecord(raw)) continue;
       if (problem != RecordProblem::kNone) {
         Skip(problem == RecordProblem::kUnterminatedQuote ? kSkipUnterminated : kSkipMalformedQuote,
