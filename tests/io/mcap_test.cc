@@ -160,6 +160,22 @@ INSTANTIATE_TEST_SUITE_P(AllModes, McapCompressionTest, ::testing::Values("", "z
                            return param_info.param.empty() ? std::string("none") : param_info.param;
                          });
 
+// True when every table read holds exactly the first messages of the written table of its topic.
+bool KeepsTheFirstRowsOf(const std::vector<MessageTable>& written, const LogContents& read) {
+  for (const MessageTable& table : read.tables) {
+    const MessageTable* expected = nullptr;
+    for (const MessageTable& t : written) {
+      if (t.topic == table.topic) expected = &t;
+    }
+    if (expected == nullptr || table.size() > expected->size() ||
+        !std::equal(table.record_time_ns.begin(), table.record_time_ns.end(),
+                    expected->record_time_ns.begin())) {
+      return false;
+    }
+  }
+  return true;
+}
+
 TEST(McapTest, FileCutAtManyOffsetsKeepsCompleteMessagesAndNeverCrashes) {
   for (const char* compression : {"", "zstd"}) {
     const std::vector<MessageTable> tables = testing::ImuAndGpsTables(20);
@@ -173,15 +189,7 @@ TEST(McapTest, FileCutAtManyOffsetsKeepsCompleteMessagesAndNeverCrashes) {
       ASSERT_LT(rows, total + 1);
       ASSERT_TRUE(HasWarning(contents, "mcap-no-footer")) << cut;
       // What is kept is exact: the first rows of each topic.
-      for (const MessageTable& table : contents.tables) {
-        const MessageTable* expected = nullptr;
-        for (const MessageTable& t : tables) {
-          if (t.topic == table.topic) expected = &t;
-        }
-        ASSERT_NE(expected, nullptr);
-        ASSERT_TRUE(std::equal(table.record_time_ns.begin(), table.record_time_ns.end(),
-                               expected->record_time_ns.begin()));
-      }
+      ASSERT_TRUE(KeepsTheFirstRowsOf(tables, contents)) << compression << " cut " << cut;
       previous = rows;
     }
     // Cut just before the summary: every message is there.
@@ -211,15 +219,7 @@ TEST(McapTest, CutInsideAChunkKeepsItsCompleteMessages) {
     const std::size_t rows = Rows(contents);
     EXPECT_GT(rows, 100u);
     EXPECT_LT(rows, 20u * 41u);
-    for (const MessageTable& table : contents.tables) {
-      const MessageTable* expected = nullptr;
-      for (const MessageTable& t : tables) {
-        if (t.topic == table.topic) expected = &t;
-      }
-      ASSERT_NE(expected, nullptr);
-      EXPECT_TRUE(std::equal(table.record_time_ns.begin(), table.record_time_ns.end(),
-                             expected->record_time_ns.begin()));
-    }
+    EXPECT_TRUE(KeepsTheFirstRowsOf(tables, contents));
     bool said = false;
     for (const Warning& w : contents.warnings) {
       said = said ||
