@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,8 @@ namespace nav::cli {
 int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
 int RunOptimise(const std::vector<std::string>& args);    // cmd_optimise.cc
 int RunCompare(const std::vector<std::string>& args);     // cmd_compare.cc
+int RunSimulate(const std::vector<std::string>& args);    // cmd_simulate.cc
+int RunRun(const std::vector<std::string>& args);         // cmd_run.cc
 }  // namespace nav::cli
 
 namespace nav {
@@ -74,6 +77,35 @@ TEST(DamagedInputs, DriveWithoutTwoImuSamplesIsAClearErrorInEveryCommand) {
   EXPECT_NE(error.find("imu.csv: line 2: no valid data rows"), std::string::npos) << error;
   EXPECT_NE(error.find("skipped 200 of 200 rows: 200 non-finite field"), std::string::npos)
       << error;
+}
+
+// GIVEN a log holding two recordings an hour apart (the hour-gap quirk), WHEN nav run analyses it
+// whole (the loader warns recording-segments), THEN the run completes: the closed-form dead
+// reckoning drifts across the pause beyond UTM's range, and those points are left out of
+// trajectories.geojson and counted. It used to stop with "internal error: Easting 1177.74km not
+// in UTM range" after every estimate was made.
+TEST(DamagedInputs, RunAcrossAnHourGapWritesItsExports) {
+  const std::string dir = testing::ScratchDir("DamagedInputs.HourGapRun");
+  std::ofstream(dir + "/route.txt") << "yaw_deg 30\nspeed 12\nstop 6\nstraight 120\nturn left 15 "
+                                       "90\nstraight 150\nturn right 20 90\nstraight 120\nstop 5\n";
+  testing::CommandOutput(cli::RunSimulate,
+                         {"--route", dir + "/route.txt", "--format", "bag", "--out", dir,
+                          "--lead-in", "8", "--lead-out", "4", "--quirk", "hour-gap"});
+  int status = -1;
+  testing::CommandOutput(cli::RunRun,
+                         {"--drive", dir + "/drive.bag", "--out", dir + "/run", "--quiet",
+                          "--outage-solves", "false", "--figures", "false"},
+                         &status);
+  EXPECT_EQ(status, 0);
+  std::ifstream geojson(dir + "/run/trajectories.geojson");
+  std::stringstream text;
+  text << geojson.rdbuf();
+  const std::string geo = text.str();
+  const std::string key = "\"name\":\"closed_form_dead_reckoning\",\"points_outside_utm\":";
+  const std::size_t dr = geo.find(key);
+  ASSERT_NE(dr, std::string::npos) << geo.substr(0, 300);
+  EXPECT_GT(std::stoul(geo.substr(dr + key.size(), 12)), 0u);
+  EXPECT_NE(geo.find("\"name\":\"gps\",\"points_outside_utm\":0}"), std::string::npos);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <sstream>
 
@@ -347,25 +348,39 @@ void WriteGeoJson(const run::RunData& d, Writer& w) {
   std::ofstream s = w.Open("trajectories.geojson");
   s << std::setprecision(10) << "{\"type\":\"FeatureCollection\",\"features\":[";
   bool first_feature = true;
+  // A point UTM cannot hold (an estimate that drifted hundreds of km, e.g. dead reckoning across
+  // the pause between two recordings of one log) is left out, counted in the feature's
+  // `points_outside_utm` and said on stderr.
   auto line = [&](const std::string& name, const std::vector<double>& t,
                   const std::vector<double>& east, const std::vector<double>& north,
                   double min_spacing_s) {
-    s << (first_feature ? "" : ",") << "\n{\"type\":\"Feature\",\"properties\":{\"name\":\"" << name
-      << "\"},\"geometry\":{\"type\":\"LineString\",\"coordinates\":[";
-    first_feature = false;
-    bool first = true;
+    std::ostringstream coordinates;
+    coordinates << std::setprecision(10);
+    std::size_t outside = 0;
     double last_t = -INFINITY;
     for (std::size_t i = 0; i < east.size(); ++i) {
       if (!std::isfinite(east[i]) || !std::isfinite(north[i]) || t[i] - last_t < min_spacing_s) {
         continue;
       }
       last_t = t[i];
-      const Eigen::Vector2d ll = UtmToLatLon(
-          {g.origin_easting_m + east[i], g.origin_northing_m + north[i], g.utm_zone, northern});
-      s << (first ? "" : ",") << '[' << ll.y() << ',' << ll.x() << ']';
-      first = false;
+      Eigen::Vector2d ll;
+      try {
+        ll = UtmToLatLon(
+            {g.origin_easting_m + east[i], g.origin_northing_m + north[i], g.utm_zone, northern});
+      } catch (const std::exception&) {  // GeographicLib: outside the zone's range
+        ++outside;
+        continue;
+      }
+      coordinates << (coordinates.tellp() > 0 ? "," : "") << '[' << ll.y() << ',' << ll.x() << ']';
     }
-    s << "]}}";
+    if (outside > 0) {
+      std::cerr << "warning: trajectories.geojson: " << outside << " points of " << name
+                << " lie outside UTM's range (a drifted estimate) and are left out\n";
+    }
+    s << (first_feature ? "" : ",") << "\n{\"type\":\"Feature\",\"properties\":{\"name\":\"" << name
+      << "\",\"points_outside_utm\":" << outside
+      << "},\"geometry\":{\"type\":\"LineString\",\"coordinates\":[" << coordinates.str() << "]}}";
+    first_feature = false;
   };
   line("gps", g.t_s, g.east_m, g.north_m, 0.0);
   const closed_form::DeadReckoningResult& dr = d.closed_form.dead_reckoning;
