@@ -2,10 +2,12 @@
 // WHEN assembled, THEN the rule's decision, warning and counts).
 #include "nav/io/drive_assembler.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
 
+#include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/io/clock_choice.h"
 #include "nav/io/load.h"
@@ -189,6 +191,62 @@ TEST(DriveAssembler, UtcFieldOneDayOffIsRejected) {
       << drive.metadata.gps.clock_reason;
 }
 
+// The ROS2 GPS drivers (ramirez-adr's gps_driver_msgs/msg/GpsMsg) store `string utc`: hhmmss.ss
+// as text is the same time-of-day clock as the numeric hhmmss UTC and GGA's time field.
+TEST(DriveAssembler, UtcFieldAsTextIsATimeOfDayClock) {
+  // GIVEN a GPS table whose header is seconds since midnight and whose record time alternates
+  // 0.6 s / 1.4 s steps (irregular), with a text utc of each fix's time of day; four cells
+  // cannot be a time (not a number, minute 61, hour 24, empty).
+  MessageTable table = GpsTable(20);
+  std::vector<std::string> utc;
+  for (std::size_t i = 0; i < table.record_time_ns.size(); ++i) {
+    const double tod = NanosToSeconds(table.record_time_ns[i] % (86400 * kNanosPerSecond));
+    char text[32];
+    std::snprintf(text, sizeof(text), "%09.2f",
+                  std::floor(tod / 3600) * 10000 + std::floor(std::fmod(tod, 3600) / 60) * 100 +
+                      std::fmod(tod, 60));
+    utc.push_back(text);
+    if (i % 2 == 1) table.record_time_ns[i] -= 400'000'000;
+  }
+  utc[3] = "n/a";
+  utc[5] = "036137.00";
+  utc[7] = "246137.00";
+  utc[9] = "";
+  Texts(table, "utc").texts = utc;
+  // WHEN assembled
+  const Drive drive = AssembleDrive(Contents({table}), {});
+  // THEN the regular utc text is the clock, dated by the record time; the rows without a time
+  // of day are skipped and counted
+  EXPECT_EQ(drive.metadata.gps.clock, "utc field") << drive.metadata.gps.clock_reason;
+  ASSERT_EQ(drive.gps.size(), 16u);
+  EXPECT_NEAR(static_cast<double>(drive.gps.fixes[0].time_ns - (kT0 + 80'000'000)), 0.0, 1e3);
+  EXPECT_NEAR(static_cast<double>(drive.gps.fixes[3].time_ns - (kT0 + 4'080'000'000)), 0.0, 1e3);
+  EXPECT_EQ(drive.metadata.skipped.Total(), 4u);
+  EXPECT_EQ(drive.metadata.skipped.Count("gps: missing time stamp"), 4u);
+
+  // GIVEN the text a day off as Unix seconds (ampomah-i's quirk, as nav simulate writes it in
+  // ROS2), THEN it is rejected with the rule's code
+  MessageTable day_off = GpsTable(20);
+  std::vector<std::string> unix_text;
+  for (TimeNs t : day_off.record_time_ns) {
+    unix_text.push_back(std::to_string(NanosToSeconds(t) - 86400.0));
+  }
+  Texts(day_off, "utc").texts = unix_text;
+  const Drive rejected = AssembleDrive(Contents({day_off}), {});
+  EXPECT_EQ(rejected.metadata.gps.clock, "record time");
+  EXPECT_TRUE(rejected.metadata.HasWarning("clock-off-by-days"));
+  EXPECT_EQ(rejected.gps.size(), 20u);
+}
+
+TEST(Nmea, HhmmssAsANumberFollowsTheGgaTimeRule) {
+  EXPECT_DOUBLE_EQ(SecondsOfDayFromHhmmss(184137.0), 18 * 3600 + 41 * 60 + 37.0);
+  EXPECT_NEAR(SecondsOfDayFromHhmmss(235960.5), 86400.5, 1e-9);  // a leap second
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(186137.0)));     // minute 61
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(240000.0)));
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(-1.0)));
+  EXPECT_TRUE(std::isnan(SecondsOfDayFromHhmmss(kNaN)));
+}
+
 TEST(DriveAssembler, BunchedRecordTimeLosesToCleanHeaderStamps) {
   ImuSpec spec;
   spec.record_bunched = true;
@@ -198,6 +256,89 @@ TEST(DriveAssembler, BunchedRecordTimeLosesToCleanHeaderStamps) {
             std::string::npos)
       << drive.metadata.imu.clock_reason;
   EXPECT_NEAR(drive.metadata.imu.rate_hz, 40.0, 1e-6);
+}
+
+// A topic recorded but never published, or whose messages a truncated file lost: its columns are
+// there, no row is. It is no stream (before: "no usable clock; header.stamp: no row has a
+// value", which hid both the GPS and the damage).
+TEST(DriveAssembler, EmptyTopicIsNamedAndNotChosen) {
+  ImuSpec none;
+  none.n = 0;
+  // GIVEN an empty /imu and a GPS stream, WHEN assembled, THEN the GPS is kept and the empty
+  // topic named
+  const Drive drive = AssembleDrive(Contents({ImuTable(none), GpsTable(20)}), {});
+  EXPECT_TRUE(drive.imu.empty());
+  EXPECT_EQ(drive.gps.size(), 20u);
+  EXPECT_TRUE(drive.metadata.HasWarning("no-imu"));
+  EXPECT_NE(WarningText(drive, "imu-topic-empty").find("/imu (lab4_driver/Vectornav)"),
+            std::string::npos);
+  EXPECT_FALSE(drive.metadata.HasWarning("table-ignored"));
+  // An empty IMU topic beside a full one on another topic: the full one, without a choice warning
+  MessageTable other = ImuTable({});
+  other.topic = "/vectornav";
+  const Drive two = AssembleDrive(Contents({ImuTable(none), other}), {});
+  EXPECT_EQ(two.imu.size(), 400u);
+  EXPECT_EQ(two.metadata.imu.topic, "/vectornav");
+  EXPECT_FALSE(two.metadata.HasWarning("imu-several-topics"));
+  // Asking for the empty topic says so
+  LoadOptions options;
+  options.imu_topic = "imu";
+  EXPECT_NE(testing::ErrorOf([&] {
+              AssembleDrive(Contents({ImuTable(none), GpsTable(5)}), options);
+            }).find("--imu-topic 'imu' holds no messages"),
+            std::string::npos);
+  // Only empty topics, in a file the reader found damaged: the error says both
+  MessageTable empty_gps = GpsTable(0);
+  LogContents damaged = Contents({ImuTable(none), empty_gps});
+  damaged.warnings.push_back({"corrupt-database", "test: SQLite3 could not read part of it"});
+  damaged.skipped.Add("rosbag2-sqlite3: unreadable message rows", 3);
+  const std::string error = testing::ErrorOf([&] { AssembleDrive(damaged, {}); });
+  EXPECT_NE(error.find("/imu (lab4_driver/Vectornav) (no messages)"), std::string::npos) << error;
+  EXPECT_NE(error.find("the reader reported: corrupt-database: test: SQLite3 could not read"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("3 skipped: rosbag2-sqlite3: unreadable message rows"), std::string::npos)
+      << error;
+}
+
+// A CSV export that lost one column of a vector: the rows would all fail as non-finite, so the
+// missing column is named (with the names it could have had).
+TEST(DriveAssembler, MissingVectorColumnIsNamed) {
+  for (const bool sentence : {false, true}) {
+    SCOPED_TRACE(sentence ? "with $VNYMR" : "decoded fields only");
+    ImuSpec spec;
+    spec.sentence = sentence;
+    MessageTable table = ImuTable(spec);
+    table.columns.erase(
+        std::find_if(table.columns.begin(), table.columns.end(),
+                     [](const Column& c) { return c.name == "imu.linear_acceleration.z"; }));
+    const Drive drive = AssembleDrive(Contents({table, GpsTable(10)}), {});
+    const std::string warning = WarningText(drive, "imu-column-missing");
+    EXPECT_NE(warning.find("accelerometer column(s) imu.linear_acceleration.x, "
+                           "imu.linear_acceleration.y without accel.z (imu.linear_acceleration.z / "
+                           "linear_acceleration.z / az / accel_z / acc_z / accel.z)"),
+              std::string::npos)
+        << warning;
+    if (sentence) {
+      EXPECT_NE(warning.find("the $VNYMR sentence gives the vector"), std::string::npos);
+      EXPECT_EQ(drive.imu.size(), 400u);
+    } else {
+      EXPECT_NE(warning.find("no row has a complete vector"), std::string::npos);
+      EXPECT_EQ(drive.metadata.skipped.Count("imu: non-finite field"), 400u);
+    }
+  }
+}
+
+TEST(DriveAssembler, StreamsThatDoNotOverlapNameBothRanges) {
+  // GIVEN GPS an hour after the IMU (clocks that disagree), THEN both ranges are in the warning
+  // (before: the GPS range printed as "0..0 s" and repeated at the end).
+  const Drive drive =
+      AssembleDrive(Contents({ImuTable({}), GpsTable(20, kT0 + 3600 * kNanosPerSecond)}), {});
+  EXPECT_NE(WarningText(drive, "streams-do-not-overlap")
+                .find("the IMU (1678937272..1678937282 s) and GPS (1678940872..1678940891 s) time "
+                      "ranges do not overlap"),
+            std::string::npos)
+      << WarningText(drive, "streams-do-not-overlap");
 }
 
 TEST(DriveAssembler, ForcedRecordClockIsUsed) {

@@ -8,6 +8,7 @@
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/closed_form_output.h"
@@ -31,7 +32,7 @@ T Choose(const std::string& option, const std::string& value,
   std::string names;
   for (const auto& [name, choice] : table) {
     if (name == value) return choice;
-    names += (names.empty() ? "" : ", ") + name;
+    AppendToList(names, name);
   }
   throw Error("--" + option + ": unknown value '" + value + "' (expected " + names + ")");
 }
@@ -239,6 +240,11 @@ int RunClosedForm(const std::vector<std::string>& args) {
   if (!drive_logs.empty()) {
     drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
     PrintWarnings("drive log", drive.metadata.warnings);
+    // With circles, a drive without IMU still gives the calibration (warning no-drive-imu).
+    if (calibration_logs.empty()) {
+      RequireDriveImu(drive, drive_logs, "closed-form",
+                      "at least 2 (or --calibration alone for the calibration only)");
+    }
   }
 
   closed_form::ClosedFormResult result;

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 
 namespace nav::cli {
 
@@ -84,6 +85,46 @@ LoadOptions WithSegment(const LoadOptions& load, int segment) {
   LoadOptions role = load;
   if (segment != 0) role.segment = segment;
   return role;
+}
+
+std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
+                                               const po::options_description& description) {
+  std::vector<std::string> args;
+  for (const auto& option : description.options()) {
+    const std::string name = option->long_name();
+    if (!values.count(name) || values[name].defaulted()) continue;
+    const boost::any& value = values[name].value();
+    std::vector<std::string> texts;
+    if (const auto* text = boost::any_cast<std::string>(&value)) {
+      texts = {*text};
+    } else if (const auto* list = boost::any_cast<std::vector<std::string>>(&value)) {
+      texts = *list;
+    } else if (const auto* integer = boost::any_cast<int>(&value)) {
+      texts = {std::to_string(*integer)};
+    } else if (const auto* number = boost::any_cast<double>(&value)) {
+      char buffer[32];
+      std::snprintf(buffer, sizeof(buffer), "%.17g", *number);
+      texts = {buffer};
+    } else {
+      throw Error("--" + name + ": cannot be passed on (not a string, list, int or double)");
+    }
+    for (const std::string& text : texts) args.insert(args.end(), {"--" + name, text});
+  }
+  return args;
+}
+
+void RequireDriveImu(const Drive& drive, const std::vector<std::string>& files,
+                     const std::string& command, const std::string& needs) {
+  const std::size_t n = drive.imu.size();
+  if (n >= 2) return;
+  std::string skipped;
+  for (const auto& [kind, count] : drive.metadata.skipped.counts()) {
+    AppendToList(skipped, std::to_string(count) + " " + kind);
+  }
+  throw Error("the drive (" + Join(files) + ") has " + std::to_string(n) +
+              (n == 1 ? " IMU sample" : " IMU samples") +
+              (skipped.empty() ? std::string() : " (skipped: " + skipped + ")") + ": nav " +
+              command + " needs " + needs);
 }
 
 po::typed_value<double>* DoubleValue(double* target, double default_value) {

@@ -12,6 +12,7 @@
 #include <map>
 #include <optional>
 
+#include "nav/core/strings.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/clock_choice.h"
@@ -19,6 +20,7 @@
 #include "nav/io/field_aliases.h"
 #include "nav/io/load.h"
 #include "nav/io/nmea.h"
+#include "nav/io/text_fields.h"
 
 namespace nav {
 namespace {
@@ -51,6 +53,11 @@ Eigen::Vector3d Vector(const FieldColumns& fields, NavField x, std::size_t row) 
 
 std::string TableName(const MessageTable& table) {
   return table.topic.empty() ? table.source_file : table.topic;
+}
+
+// "/imu (lab4_driver/Vectornav)": the table's name and its message type when known.
+std::string TableNameAndType(const MessageTable& table) {
+  return TableName(table) + (table.message_type.empty() ? "" : " (" + table.message_type + ")");
 }
 
 std::string StripSlash(const std::string& name) {
@@ -188,23 +195,41 @@ std::vector<TimeNs> DateReference(const std::vector<ClockCandidate>& candidates)
   return {};
 }
 
-// lab4 gps_msg "UTC": a Unix time (ampomah-i, one day off) or hhmmss.ss as a number
-// (patel-avish: 184137.0).
-std::optional<ClockCandidate> UtcFieldCandidate(const Column* utc,
-                                                const std::vector<TimeNs>& reference) {
-  if (!utc) return std::nullopt;
-  ClockCandidate candidate{utc->name + " field", ClockKind::kUtcField, {}, "", ""};
-  for (std::size_t row = 0; row < utc->numbers.size(); ++row) {
-    const double value = utc->numbers[row];
+// The GPS UTC field of the selected rows as numbers: a numeric column (lab4 ROS1 gps_msg "UTC")
+// or the ROS2 drivers' `string utc` ("184137.00", or a Unix time as text) read by the text
+// readers' number rule; a cell that is not a number is NaN (that row has no UTC time).
+std::optional<Column> UtcFieldNumbers(const MessageTable& table, const FieldColumns& fields,
+                                      const std::vector<std::size_t>& rows) {
+  const Column* numeric = fields.Get(NavField::kUtcField);
+  const Column* text = numeric ? nullptr : FindTextFieldColumn(table, NavField::kUtcField);
+  if (!numeric && !text) return std::nullopt;
+  Column selected{(numeric ? numeric : text)->name, Column::Kind::kNumber, {}, {}};
+  for (std::size_t row : rows) {
+    double value = kNaN;
+    if (numeric) {
+      value = Value(numeric, row);
+    } else if (row >= text->texts.size() ||
+               ParseDoubleField(text->texts[row], &value) != NumberStatus::kOk) {
+      value = kNaN;
+    }
+    selected.numbers.push_back(value);
+  }
+  return selected;
+}
+
+// lab4 gps_msg "UTC": a Unix time (ampomah-i, one day off) or hhmmss.ss (patel-avish: 184137.0;
+// ramirez-adr's ROS2 driver as text), the time of day dated by the reference clock.
+ClockCandidate UtcFieldCandidate(const Column& utc, const std::vector<TimeNs>& reference) {
+  ClockCandidate candidate{utc.name + " field", ClockKind::kUtcField, {}, "", ""};
+  for (std::size_t row = 0; row < utc.numbers.size(); ++row) {
+    const double value = utc.numbers[row];
+    const double seconds_of_day = SecondsOfDayFromHhmmss(value);
     if (!std::isfinite(value)) {
       candidate.times.push_back(kNoTime);
     } else if (value > 1e8) {
       candidate.times.push_back(SecondsOrNoTime(value));
-    } else if (value >= 0 && value < 240000 && row < reference.size() &&
+    } else if (std::isfinite(seconds_of_day) && row < reference.size() &&
                reference[row] != kNoTime) {
-      // hhmmss.ss -> seconds of the day, dated by the reference clock.
-      const double hh = std::floor(value / 10000), mm = std::floor(std::fmod(value, 10000) / 100);
-      const double seconds_of_day = hh * 3600 + mm * 60 + std::fmod(value, 100);
       candidate.times.push_back(TimeOfDayNear(seconds_of_day, reference[row]));
     } else {
       candidate.times.push_back(value == 0 ? 0 : kNoTime);
@@ -307,6 +332,34 @@ std::vector<ClockCandidate> SelectRows(std::vector<ClockCandidate> clocks,
     clock.times = std::move(selected);
   }
   return clocks;
+}
+
+// A vector with one or two of its three columns (a CSV export that lost
+// "imu.linear_acceleration.z") is no vector: its rows would all fail as non-finite, so the missing
+// column is named.
+void WarnIncompleteVectors(const MessageTable& table, const std::string& what,
+                           DriveMetadata& metadata) {
+  const FieldColumns fields = FindFieldColumns(table);
+  const bool sentences = FindSentenceColumn(table, "VNYMR") != nullptr;
+  for (const auto& [x, name] :
+       {std::pair{NavField::kAccelX, "accelerometer"}, std::pair{NavField::kGyroX, "gyro"},
+        std::pair{NavField::kMagX, "magnetometer"}}) {
+    std::string present, missing;
+    for (int k = 0; k < 3; ++k) {
+      const NavField axis = static_cast<NavField>(static_cast<int>(x) + k);
+      if (fields.Has(axis)) {
+        AppendToList(present, fields.Get(axis)->name);
+      } else {
+        AppendToList(missing, NavFieldName(axis) + std::string(" (") +
+                                  Join(FieldAliases(axis), " / ") + ")");
+      }
+    }
+    if (present.empty() || missing.empty()) continue;
+    metadata.Warn(
+        "imu-column-missing",
+        what + ": " + name + " column(s) " + present + " without " + missing + ": " +
+            (sentences ? "the $VNYMR sentence gives the vector" : "no row has a complete vector"));
+  }
 }
 
 ImuRows GatherImuRows(const MessageTable& table) {
@@ -579,7 +632,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   if (imu.sentence_failures > 0) {
     std::string kinds;
     for (const auto& [kind, n] : imu.sentence_failure_kinds)
-      kinds += (kinds.empty() ? "" : ", ") + Count(n) + " " + kind;
+      AppendToList(kinds, Count(n) + " " + kind);
     metadata.Warn("imu-sentence-unparsed", what + ": " + Count(imu.sentence_failures) +
                                                " rows have decoded fields but an unusable $VNYMR "
                                                "sentence (" +
@@ -732,11 +785,8 @@ std::vector<ClockCandidate> GpsClockCandidates(const MessageTable& table,
                                                const std::vector<GgaResult>& parsed) {
   std::vector<ClockCandidate> clocks = SelectRows(TableClocks(table, fields), rows);
   const std::vector<TimeNs> reference = DateReference(clocks);
-  if (const Column* utc = fields.Get(NavField::kUtcField)) {
-    Column selected = *utc;
-    selected.numbers.clear();
-    for (std::size_t row : rows) selected.numbers.push_back(Value(utc, row));
-    if (auto candidate = UtcFieldCandidate(&selected, reference)) clocks.push_back(*candidate);
+  if (const std::optional<Column> utc = UtcFieldNumbers(table, fields, rows)) {
+    clocks.push_back(UtcFieldCandidate(*utc, reference));
   }
   if (!parsed.empty() && !reference.empty()) {
     ClockCandidate gga{"GGA time of day", ClockKind::kSentence, {}, "", ""};
@@ -895,10 +945,42 @@ bool TopicMatches(const MessageTable& table, const std::string& wanted) {
 std::string ListTopics(const LogContents& contents) {
   std::string list;
   for (const MessageTable& table : contents.tables) {
-    list += (list.empty() ? "" : ", ") + TableName(table) +
-            (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+    AppendToList(list, TableNameAndType(table) + (table.size() == 0 ? " (no messages)" : ""));
   }
   return list.empty() ? "none" : list;
+}
+
+// What the readers said about a damaged container (truncated, corrupt chunks, skipped records):
+// appended to "no stream" errors, which would otherwise hide why the streams are missing.
+std::string ReaderRemarks(const LogContents& contents) {
+  std::string remarks;
+  for (const Warning& warning : contents.warnings) {
+    AppendToList(remarks, warning.code + ": " + warning.message, "; ");
+  }
+  for (const auto& [kind, n] : contents.skipped.counts()) {
+    AppendToList(remarks, Count(n) + " skipped: " + kind, "; ");
+  }
+  return remarks.empty() ? "" : " (the reader reported: " + remarks + ")";
+}
+
+// Tables of a stream's type without a single message (a topic recorded but never published, or
+// whose messages a damaged file lost) are no stream: they are named, not chosen.
+std::vector<const MessageTable*> WithoutEmptyTables(
+    const std::vector<const MessageTable*>& candidates, const std::string& stream,
+    DriveMetadata& metadata) {
+  std::vector<const MessageTable*> kept;
+  std::string empty;
+  for (const MessageTable* table : candidates) {
+    if (table->size() > 0) {
+      kept.push_back(table);
+    } else {
+      AppendToList(empty, TableNameAndType(*table));
+    }
+  }
+  if (!empty.empty()) {
+    metadata.Warn(stream + "-topic-empty", stream + " topics without messages, not used: " + empty);
+  }
+  return kept;
 }
 
 // The tables of one stream: the topic requested, else every table of the most frequent topic
@@ -910,12 +992,18 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
   std::vector<const MessageTable*> chosen;
   if (!wanted.empty()) {
     bool matched = false;
+    std::string empty;  // matching topics without messages
     for (const MessageTable& table : contents.tables) {
       if (!TopicMatches(table, wanted)) continue;
       matched = true;
+      if (table.size() == 0) AppendToList(empty, TableNameAndType(table));
       if (std::find(candidates.begin(), candidates.end(), &table) != candidates.end()) {
         chosen.push_back(&table);
       }
+    }
+    if (matched && chosen.empty() && !empty.empty()) {
+      throw Error("--" + stream + "-topic '" + wanted + "' holds no messages (an empty topic: " +
+                  empty + "); the log holds: " + ListTopics(contents));
     }
     if (matched && chosen.empty()) {
       throw Error("--" + stream + "-topic '" + wanted + "' holds no " + stream +
@@ -944,7 +1032,7 @@ std::vector<const MessageTable*> SelectTables(const LogContents& contents,
     if (TableName(*table) == best) {
       chosen.push_back(table);
     } else {
-      ignored += (ignored.empty() ? "" : ", ") + TableName(*table);
+      AppendToList(ignored, TableName(*table));
     }
   }
   if (!ignored.empty()) {
@@ -1066,6 +1154,7 @@ void AssembleImu(const std::vector<const MessageTable*>& imu_tables,
   ClockChoice first_clock;
   for (const MessageTable* table : imu_tables) {
     const std::string what = TableLabel(*table);
+    WarnIncompleteVectors(*table, what, metadata);
     ImuRows rows = GatherImuRows(*table);
     ImuPart part = BuildImuPart(rows, options, what, metadata);
     if (table == imu_tables.front()) {
@@ -1199,11 +1288,12 @@ void CheckOverlap(const Drive& drive, DriveMetadata& metadata) {
   const TimeNs imu0 = drive.imu.samples.front().time_ns, imu1 = drive.imu.samples.back().time_ns;
   const TimeNs gps0 = drive.gps.fixes.front().time_ns, gps1 = drive.gps.fixes.back().time_ns;
   if (gps1 < imu0 || gps0 > imu1) {
-    metadata.Warn("streams-do-not-overlap",
-                  Format("the IMU (%.0f..%.0f s) and GPS (%.0f..%.0f s) time ranges do not "
-                         "overlap: the clocks disagree (see --imu-clock / --gps-clock)",
-                         NanosToSeconds(imu0), NanosToSeconds(imu1)) +
-                      Format(" GPS %.0f..%.0f", NanosToSeconds(gps0), NanosToSeconds(gps1)));
+    metadata.Warn(
+        "streams-do-not-overlap",
+        Format("the IMU (%.0f..%.0f s) and ", NanosToSeconds(imu0), NanosToSeconds(imu1)) +
+            Format("GPS (%.0f..%.0f s) time ranges do not overlap: the clocks disagree "
+                   "(see --imu-clock / --gps-clock)",
+                   NanosToSeconds(gps0), NanosToSeconds(gps1)));
   }
 }
 
@@ -1239,8 +1329,7 @@ void ReportIgnoredTables(const LogContents& contents,
       is_used = is_used || std::find(list.begin(), list.end(), &table) != list.end();
     }
     if (!is_used) {
-      ignored += (ignored.empty() ? "" : ", ") + TableName(table) +
-                 (table.message_type.empty() ? "" : " (" + table.message_type + ")");
+      AppendToList(ignored, TableNameAndType(table));
     }
   }
   if (!ignored.empty()) {
@@ -1288,6 +1377,11 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
     if (IsMagOnlyTable(table, fields)) mag_candidates.push_back(&table);
     if (IsGpsTable(table, fields)) gps_candidates.push_back(&table);
   }
+  // Empty topics of a stream's type are warned about here, not again as tables without data.
+  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
+  imu_candidates = WithoutEmptyTables(imu_candidates, "imu", metadata);
+  mag_candidates = WithoutEmptyTables(mag_candidates, "mag", metadata);
+  gps_candidates = WithoutEmptyTables(gps_candidates, "gps", metadata);
   const std::vector<const MessageTable*> imu_tables =
       imu_candidates.empty() && options.imu_topic.empty()
           ? imu_candidates
@@ -1300,9 +1394,8 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
     throw Error((contents.files.empty() ? std::string("log") : contents.files.front()) +
                 ": no IMU or GPS stream found (expected accelerometer/gyro columns, $VNYMR "
                 "sentences, latitude/longitude columns or GGA sentences); it holds: " +
-                ListTopics(contents));
+                ListTopics(contents) + ReaderRemarks(contents));
   }
-  ReportIgnoredTables(contents, {imu_candidates, mag_candidates, gps_candidates}, metadata);
   CountForeignSentenceRows(contents, metadata);
   if (!imu_tables.empty()) AssembleImu(imu_tables, mag_candidates, options, drive);
   if (imu_tables.empty()) metadata.Warn("no-imu", "the log has no IMU stream");
@@ -1316,7 +1409,7 @@ Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   if (metadata.skipped.Total() > 0) {
     std::string list;
     for (const auto& [kind, n] : metadata.skipped.counts()) {
-      list += (list.empty() ? "" : ", ") + Count(n) + " " + kind;
+      AppendToList(list, Count(n) + " " + kind);
     }
     metadata.Warn("records-skipped", "skipped records: " + list);
   }
