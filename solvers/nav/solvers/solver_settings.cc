@@ -8,6 +8,10 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+#if defined(__linux__)
+#include <dlfcn.h>
+#include <suitesparse/cholmod.h>
+#endif
 
 namespace nav::solvers {
 
@@ -80,3 +84,36 @@ void KeepLargeBuffersInTheHeap() {
 }
 
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+
+double CholmodSupernodalSwitch(double matrix_nonzeros) {
+  // CHOLMOD's default: supernodal from 40 flops per entry of L.
+  return matrix_nonzeros >= kCholmodLargeMatrixNonzeros ? 10.0 : 40.0;
+}
+
+}  // namespace nav::solvers
+
+#if defined(__linux__)
+// Ceres' sparse normal Cholesky analyses J^T J with cholmod_analyze (CHOLMOD's natural ordering
+// after Ceres' own AMD) and leaves CHOLMOD's choice between its simplicial and supernodal
+// factorisations at "auto"; Ceres 2.1 has no setting for it. This definition takes precedence
+// over libcholmod's (Ceres is linked into the executable and calls it by name), sets CHOLMOD's
+// switch by CholmodSupernodalSwitch and calls libcholmod's cholmod_analyze, found with
+// dlsym(RTLD_NEXT). Every other CHOLMOD setting stays Ceres'. (docs/benchmarks.md, "Session 5:
+// joint smoother growth (scale6)".)
+extern "C" cholmod_factor* cholmod_analyze(cholmod_sparse* matrix, cholmod_common* common) {
+  using Analyze = cholmod_factor* (*)(cholmod_sparse*, cholmod_common*);
+  static const auto library_analyze =
+      reinterpret_cast<Analyze>(dlsym(RTLD_NEXT, "cholmod_analyze"));
+  if (library_analyze == nullptr) {
+    if (common != nullptr) common->status = CHOLMOD_NOT_INSTALLED;
+    return nullptr;
+  }
+  if (matrix != nullptr && common != nullptr) {
+    common->supernodal_switch =
+        nav::solvers::CholmodSupernodalSwitch(static_cast<double>(cholmod_nnz(matrix, common)));
+  }
+  return library_analyze(matrix, common);
+}
+#endif

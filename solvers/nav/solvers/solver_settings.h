@@ -86,3 +86,20 @@ namespace nav::solvers {
 // "Session 4: joint smoother growth and covariances".)
 void KeepLargeBuffersInTheHeap();
 }  // namespace nav::solvers
+
+namespace nav::solvers {
+// CHOLMOD's choice between its simplicial (up-looking, row by row) and supernodal (dense blocks,
+// BLAS) sparse Cholesky: supernodal when the analysis' flops per entry of the factor L reach
+// this switch. CHOLMOD's default is 40; the joint smoother's J^T J has about 21 (chained
+// keyframe states and ten global parameters coupled to every keyframe), so CHOLMOD factors it
+// row by row, and each global parameter's row sweeps all of L; once L outgrows the caches
+// (about 36 MB for 1 hour of 40 Hz driving, 145 MB for 4 hours) that costs memory bandwidth
+// per keyframe. From kCholmodLargeMatrixNonzeros entries of the matrix (its stored triangle,
+// about 2.5 M for that hour) the switch is 10: the joint smoother's large solves factor
+// supernodally (7-12 % faster, 6 % less memory, docs/benchmarks.md "Session 5"), while the
+// yaw and speed smoothers' chains (3-4 flops per entry, slower supernodally) and every smaller
+// problem keep CHOLMOD's default. Applied by nav's definition of cholmod_analyze
+// (solver_settings.cc, Linux), which every sparse Cholesky of Ceres in the process calls.
+constexpr double kCholmodLargeMatrixNonzeros = 2.0e6;
+double CholmodSupernodalSwitch(double matrix_nonzeros);
+}  // namespace nav::solvers
