@@ -237,6 +237,34 @@ double Lag1Correlation(const std::vector<double>& x) {
   return x.size() >= 3 && square > 0.0 ? lagged / square : std::numeric_limits<double>::quiet_NaN();
 }
 
+// The joint problem owns neither its cost functions nor its losses (the losses are the
+// caller's, one per factor family; the cost functions are CostFunctionsOf's): with ownership
+// Ceres counts the references of every cost function and loss in a std::map, a node of 48 bytes
+// and an O(log n) insertion per residual block, which the problem neither needs nor frees before
+// its end. Each cost function here serves exactly one residual block.
+ceres::Problem::Options ProblemOwningNothing() {
+  ceres::Problem::Options options;
+  options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return options;
+}
+
+// Deletes the cost functions of the problem's residual blocks (one each) at the end of its
+// scope; declared after the problem, so it runs before the problem's destructor.
+struct CostFunctionsOf {
+  explicit CostFunctionsOf(ceres::Problem& p) : problem(p) {}
+  CostFunctionsOf(const CostFunctionsOf&) = delete;
+  CostFunctionsOf& operator=(const CostFunctionsOf&) = delete;
+  ~CostFunctionsOf() {
+    std::vector<ceres::ResidualBlockId> blocks;
+    problem.GetResidualBlocks(&blocks);
+    for (const ceres::ResidualBlockId block : blocks) {
+      delete problem.GetCostFunctionForResidualBlock(block);
+    }
+  }
+  ceres::Problem& problem;
+};
+
 JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherOptions& options,
                            const JointSmootherResult* start) {
   CheckInput(input, options);
@@ -348,12 +376,12 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   double delay_s = 0.0;
   double mag_tilt_gain = options.mag_tilt_gain_initial;  // tan(inclination)
 
-  ceres::Problem problem;
+  ceres::Problem problem(ProblemOwningNothing());
+  const CostFunctionsOf cost_functions(problem);
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
   const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
-  auto shared = [](ceres::LossFunction* loss) -> ceres::LossFunction* {
-    return loss ? new ceres::ScaledLoss(loss, 1.0, ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
-  };
+  // The problem does not own the losses: every factor of a family shares its family's one.
+  auto shared = [](ceres::LossFunction* loss) { return loss; };
   // Per keyframe a position block p_i = [E, N] and a state block x_i = [yaw, v, b_g, b_a]
   // (joint_state_factors.h), from the initial guess.
   std::vector<Eigen::Vector2d> positions = result.position_enu_m;
