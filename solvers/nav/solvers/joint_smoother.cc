@@ -425,7 +425,6 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
   const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
   // The problem does not own the losses: every factor of a family shares its family's one.
-  auto shared = [](ceres::LossFunction* loss) { return loss; };
   // Per keyframe a position block p_i = [E, N] and a state block x_i = [yaw, v, b_g, b_a]
   // (joint_state_factors.h), from the initial guess.
   std::vector<Eigen::Vector2d> positions = result.position_enu_m;
@@ -475,7 +474,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
                                                         : input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
-      problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), shared(mag_loss.get()),
+      problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), mag_loss.get(),
                                states[i].data(), &result.heading_offset_rad, tilt[i].data(),
                                mount_tilt.data(), &mag_tilt_gain);
       ++result.mag_factors;
@@ -500,10 +499,9 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       const Eigen::Vector2d& m = input.mag_xy_tesla[keyframes[i]];
       if (!m.allFinite()) continue;
       mag_calibration.factors.push_back(problem.AddResidualBlock(
-          MagCalibratedOnState::Create({m / initial.field_tesla, mag_sigma}),
-          shared(mag_loss.get()), states[i].data(), &result.heading_offset_rad, tilt[i].data(),
-          mount_tilt.data(), &mag_tilt_gain, mag_calibration.hard_iron.data(),
-          mag_calibration.shape.data()));
+          MagCalibratedOnState::Create({m / initial.field_tesla, mag_sigma}), mag_loss.get(),
+          states[i].data(), &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
+          &mag_tilt_gain, mag_calibration.hard_iron.data(), mag_calibration.shape.data()));
       ++result.mag_factors;
     }
     if (!mag_calibration.factors.empty()) {
@@ -531,16 +529,15 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     if (gps_bias_on) {
       const std::size_t j = gps_bias_of[static_cast<std::size_t>(&fix - used.data())];
       problem.AddResidualBlock(GpsPositionBiasResidual::Create(w, interval[i], fix.enu_m, sigma),
-                               shared(gps_loss.get()), positions[i].data(), positions[i + 1].data(),
+                               gps_loss.get(), positions[i].data(), positions[i + 1].data(),
                                &delay_s, gps_bias[j].data());
     } else if (options.estimate_gps_delay) {
       problem.AddResidualBlock(GpsPositionDelayResidual::Create(w, interval[i], fix.enu_m, sigma),
-                               shared(gps_loss.get()), positions[i].data(), positions[i + 1].data(),
+                               gps_loss.get(), positions[i].data(), positions[i + 1].data(),
                                &delay_s);
     } else {
-      problem.AddResidualBlock(GpsPositionResidual::Create(w, fix.enu_m, sigma),
-                               shared(gps_loss.get()), positions[i].data(),
-                               positions[i + 1].data());
+      problem.AddResidualBlock(GpsPositionResidual::Create(w, fix.enu_m, sigma), gps_loss.get(),
+                               positions[i].data(), positions[i + 1].data());
     }
     ++result.gps_factors;
   }
