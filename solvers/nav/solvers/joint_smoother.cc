@@ -434,7 +434,11 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
         result.accel_bias_mps2[i];
   }
   const double g = options.gravity_mps2;
-  for (std::size_t i = 0; i + 1 < count; ++i) {
+  // The factors of interval [t_i, t_{i+1}], added after keyframe i's own factors (the loop
+  // below): residual blocks in time order, so that each pass of Ceres over the Jacobian and
+  // J^T J (evaluation, products, factorisation) sweeps the keyframes once, in memory order
+  // (docs/benchmarks.md, "Session 5: joint smoother growth (scale6)").
+  auto interval_factors = [&](std::size_t i) {
     const double t = interval[i];
     problem.AddResidualBlock(
         IntervalOnStates::Create(
@@ -469,7 +473,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
                               "tilt gyro noise")),
           nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data());
     }
-  }
+  };
   for (std::size_t i = 0; i < count; ++i) {
     const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
                                                         : input.mag_yaw_enu_rad[keyframes[i]];
@@ -487,6 +491,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad), nullptr,
                                tilt[i].data(), mount_tilt.data());
     }
+    if (i + 1 < count) interval_factors(i);
   }
   // Drive-only magnetometer calibration: the heading factors through the calibration globals,
   // with weak priors about the initial guess.
