@@ -5,6 +5,7 @@
 // compared byte for byte).
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -160,6 +161,57 @@ std::string ReadBytes(const std::filesystem::path& path) {
   return bytes.str();
 }
 
+// One unit of the last digit a number was written with ("0.00161560812" -> 1e-11, "1.5e-3" ->
+// 1e-4); 0 when the token is not a number.
+double LastDigitUnit(const std::string& token) {
+  char* end = nullptr;
+  std::strtod(token.c_str(), &end);
+  if (token.empty() || end != token.c_str() + token.size()) return 0.0;
+  const std::size_t e = token.find_first_of("eE");
+  const std::string mantissa = token.substr(0, e);
+  const std::size_t point = mantissa.find('.');
+  const int decimals =
+      point == std::string::npos ? 0 : static_cast<int>(mantissa.size() - point - 1);
+  const int exponent = e == std::string::npos ? 0 : std::atoi(token.c_str() + e + 1);
+  return std::pow(10.0, exponent - decimals);
+}
+
+// The files' tokens (split at commas, spaces and line ends) are equal, or are numbers that differ
+// by at most one unit of their last written digit: the covariances (SuiteSparseQR) scatter by
+// about 1e-12 relative between runs at any thread count, which can flip a last written digit
+// (docs/benchmarks.md, "... threads and determinism"); every estimate is checked bit for bit in
+// memory above.
+void ExpectSameWrittenValues(const std::string& a, const std::string& b, const std::string& what) {
+  auto tokens = [](const std::string& text) {
+    std::vector<std::string> out(1);
+    for (char c : text) {
+      if (c == ',' || c == ' ' || c == '\n' || c == '\t') {
+        if (!out.back().empty()) out.emplace_back();
+      } else {
+        out.back() += c;
+      }
+    }
+    return out;
+  };
+  const std::vector<std::string> ta = tokens(a), tb = tokens(b);
+  ASSERT_EQ(ta.size(), tb.size()) << what;
+  for (std::size_t k = 0; k < ta.size(); ++k) {
+    if (ta[k] == tb[k]) continue;
+    const double unit = std::max(LastDigitUnit(ta[k]), LastDigitUnit(tb[k]));
+    EXPECT_TRUE(unit > 0.0 && std::abs(std::strtod(ta[k].c_str(), nullptr) -
+                                       std::strtod(tb[k].c_str(), nullptr)) <= 1.01 * unit)
+        << what << ", token " << k << ": " << ta[k] << " against " << tb[k];
+  }
+}
+
+TEST(Determinism, LastDigitUnitOfWrittenNumbers) {
+  EXPECT_DOUBLE_EQ(LastDigitUnit("0.00161560812"), 1e-11);
+  EXPECT_DOUBLE_EQ(LastDigitUnit("1.5e-3"), 1e-4);
+  EXPECT_DOUBLE_EQ(LastDigitUnit("42"), 1.0);
+  EXPECT_EQ(LastDigitUnit("yaw_rad"), 0.0);
+  EXPECT_EQ(LastDigitUnit(""), 0.0);
+}
+
 TEST(Determinism, NavOptimiseFilesIdenticalAtOneAndTwoThreads) {
   // GIVEN the drives as ROS1 bags
   const Drives& d = TestDrives();
@@ -173,12 +225,14 @@ TEST(Determinism, NavOptimiseFilesIdenticalAtOneAndTwoThreads) {
                           "--out", dir + "/out" + threads, "--threads", threads}),
         0);
   }
-  // THEN every file it wrote is the same, byte for byte
+  // THEN every file it wrote holds the same values, to the last written digit (the covariances'
+  // to one unit of it)
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir + "/out1")) {
     const auto other = std::filesystem::path(dir + "/out2") / entry.path().filename();
     ASSERT_TRUE(std::filesystem::exists(other)) << other;
-    EXPECT_EQ(ReadBytes(entry.path()), ReadBytes(other)) << entry.path().filename();
+    ExpectSameWrittenValues(ReadBytes(entry.path()), ReadBytes(other),
+                            entry.path().filename().string());
     ++files;
   }
   EXPECT_GE(files, 7);
