@@ -24,11 +24,6 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 
 double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
-// The joint smoother's GPS sigma of a fix: sigma_gps HDOP (HDOP <= 0 or NaN taken as 1) [m].
-double GpsSigma(const solvers::OptimiseResult& r, const solvers::PlanarGpsFix& f) {
-  return r.joint_options.gps_sigma_m * (std::isfinite(f.hdop) && f.hdop > 0.0 ? f.hdop : 1.0);
-}
-
 std::ofstream Open(const std::string& path) {
   std::ofstream out(path);
   if (!out) throw FileError(path, "cannot open for writing");
@@ -167,7 +162,7 @@ void WriteDriveSeries(const run::RunData& d, Writer& w) {
     for (std::size_t i = 0; i < r.gps.size(); ++i) {
       const solvers::PlanarGpsFix& f = r.gps[i];
       s << f.time_s << ',' << o.gps_east_m[i] << ',' << o.gps_north_m[i] << ',' << f.hdop << ','
-        << GpsSigma(r, f) << '\n';
+        << r.GpsFixSigma(f) << '\n';
     }
   }
   metrics::WriteTum(w.Path("optimised/trajectory_joint.tum"), d.closed_form.t0_ns,
@@ -237,8 +232,8 @@ void WriteResiduals(run::RunData& d, Writer& w) {
   // the latency its estimated GPS time offset, b the fix's GPS error state (0 without them).
   for (const solvers::PlanarGpsFix& f : r.gps) {
     const Eigen::Vector2d e = r.joint.GpsFixResidual(f);
-    out.Add("gps_position_east", e.x(), "m", GpsSigma(r, f));
-    out.Add("gps_position_north", e.y(), "m", GpsSigma(r, f));
+    out.Add("gps_position_east", e.x(), "m", r.GpsFixSigma(f));
+    out.Add("gps_position_north", e.y(), "m", r.GpsFixSigma(f));
   }
   // 3. Speed problem's GPS speed: (v(t) - v_gps) / sigma_gps_speed.
   for (const solvers::SpeedFix& f : r.gps_speed) {

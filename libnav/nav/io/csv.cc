@@ -968,9 +968,8 @@ void Report(const std::string& file, const Layout& layout, const std::vector<std
                              JoinLines(lines, rows.tuple_mismatches) + ")"});
   }
   if (!renames.empty()) {
-    std::string message = file + ": column map " + map.source + " renamed ";
-    for (std::size_t i = 0; i < renames.size(); ++i) message += (i ? ", " : "") + renames[i];
-    warnings->push_back({"csv-column-map", message});
+    warnings->push_back(
+        {"csv-column-map", file + ": column map " + map.source + " renamed " + Join(renames)});
   } else if (!map.empty()) {
     warnings->push_back({"csv-column-map-unused", file + ": no column of the column map " +
                                                       map.source + " is in this file"});

@@ -451,8 +451,7 @@ void AddPositionCovarianceTruth(ComparisonTable& table, const JointSmootherResul
 void AddGpsResiduals(ComparisonTable& table, const OptimiseResult& o) {
   std::vector<double> whitened, magnitude;
   for (const PlanarGpsFix& fix : o.gps) {
-    const double hdop = std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0;
-    const Eigen::Vector2d r = o.joint.GpsFixResidual(fix) / (o.joint_options.gps_sigma_m * hdop);
+    const Eigen::Vector2d r = o.joint.GpsFixResidual(fix) / o.GpsFixSigma(fix);
     if (!r.allFinite()) continue;
     for (int a = 0; a < 2; ++a) {
       whitened.push_back(r(a));

@@ -13,6 +13,7 @@
 #include <ceres/problem.h>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/signal/signal.h"
 #include "nav/solvers/accel_bias_factors.h"
 #include "nav/solvers/angle.h"
@@ -142,9 +143,7 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
       column += size;
     }
   }
-  std::string list;
-  for (const auto& name : (empty.empty() ? names : empty))
-    list += (list.empty() ? "" : ", ") + name;
+  const std::string list = Join(empty.empty() ? names : empty);
   return empty.empty()
              ? "joint smoother covariance not computed: the Jacobian is rank-deficient (a "
                "combination of the globals " +
@@ -422,9 +421,9 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
 
   ceres::Problem problem(ProblemOwningNothing());
   const CostFunctionsOf cost_functions(problem);
+  // The problem does not own the losses: every factor of a family shares its family's one.
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
   const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
-  // The problem does not own the losses: every factor of a family shares its family's one.
   // Per keyframe a position block p_i = [E, N] and a state block x_i = [yaw, v, b_g, b_a]
   // (joint_state_factors.h), from the initial guess.
   std::vector<Eigen::Vector2d> positions = result.position_enu_m;

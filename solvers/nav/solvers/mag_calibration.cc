@@ -15,6 +15,7 @@
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
+#include "nav/core/strings.h"
 #include "nav/solvers/mag_calibration_factors.h"
 #include "nav/solvers/priors.h"
 
@@ -216,7 +217,7 @@ void AddExcitationCheck(const Excitation& excitation, const MagCalibrationOption
     if (std::find(report->unobservable.begin(), report->unobservable.end(), name) ==
         report->unobservable.end()) {
       report->unobservable.push_back(name);
-      added += (added.empty() ? "" : ", ") + name;
+      AppendToList(added, name);
     }
   }
   std::ostringstream message;

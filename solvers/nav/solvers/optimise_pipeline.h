@@ -12,6 +12,7 @@
 // unknowns (JointSmootherOptions::estimate_mag_calibration).
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -142,6 +143,11 @@ struct OptimiseResult {
   } mag_reweight;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
+  // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:
+  // joint_options.gps_sigma_m times the fix's HDOP (1 where the HDOP is missing).
+  double GpsFixSigma(const PlanarGpsFix& fix) const {
+    return joint_options.gps_sigma_m * (std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0);
+  }
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
