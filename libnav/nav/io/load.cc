@@ -3,6 +3,7 @@
 #include "nav/io/load.h"
 
 #include <algorithm>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string_view>
@@ -52,63 +53,82 @@ void Append(LogContents&& part, LogContents& all) {
 
 LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth);
 
-// A zip archive (patel-avish donut.zip holds donut.bag): every member is sniffed and read like a
-// file; members of no known format (README, __MACOSX resource forks) are skipped with a warning.
-// The members of a zip worth reading (not directories, empty or macOS metadata members: those are
-// named in `skipped`). An archive cut off (no central directory) or with a damaged member is read
-// from its local headers instead (RecoverZipMembers): what inflates before the cut or the damage
-// is kept, as a file cut off there, and `recovered` says what was lost; when nothing can be
-// recovered the archive's error stands.
-std::vector<std::unique_ptr<FileBytes>> ZipMembers(const ByteView& view,
-                                                   std::vector<Warning>& skipped,
-                                                   std::vector<Warning>& recovered) {
-  const auto wanted = [&](const std::string& name, std::uint64_t size) {
-    if (!EndsWith(name, "/") && (StartsWith(name, "__MACOSX/") || size == 0)) {
-      skipped.push_back(
-          {"zip-member-skipped", view.name + ":" + name + ": skipped (empty or macOS metadata)"});
-      return false;
-    }
-    return !EndsWith(name, "/");
-  };
-  std::vector<std::unique_ptr<FileBytes>> members;
-  try {
-    for (const ZipEntry& entry : ListZipEntries(view)) {
-      if (wanted(entry.name, entry.size)) members.push_back(ReadZipEntry(view, entry));
-    }
-    return members;
-  } catch (const Error& error) {
-    members.clear();
-    skipped.clear();
-    for (RecoveredZipMember& member : RecoverZipMembers(view)) {
-      const std::string name = member.bytes->name().substr(view.name.size() + 1);
-      if (!wanted(name, member.bytes->bytes().size())) continue;
-      if (!member.damage.empty()) {
-        recovered.push_back({"zip-damaged", std::string(error.what()) + "; member " + name +
-                                                " read from its local header: " + member.damage +
-                                                ", read as a file cut off there"});
-      }
-      members.push_back(std::move(member.bytes));
-    }
-    if (members.empty()) throw;
-    if (recovered.empty()) {
-      recovered.push_back({"zip-damaged", std::string(error.what()) +
-                                              "; every member read intact from its local header"});
-    }
-    return members;
+// A zip member worth reading: not a directory, not empty, not macOS metadata (those two are named
+// in `skipped`).
+bool WantedZipMember(const ByteView& zip, const std::string& name, std::uint64_t size,
+                     std::vector<Warning>& skipped) {
+  if (EndsWith(name, "/")) return false;
+  if (StartsWith(name, "__MACOSX/") || size == 0) {
+    skipped.push_back(
+        {"zip-member-skipped", zip.name + ":" + name + ": skipped (empty or macOS metadata)"});
+    return false;
   }
+  return true;
 }
 
+// A zip archive (patel-avish donut.zip holds donut.bag): every member is sniffed and read like a
+// file, one at a time; members of no known format (README, __MACOSX resource forks) are skipped
+// with a warning. An archive cut off (no central directory) or with a damaged member is read
+// again from its local headers (RecoverZipMembers): what inflates before the cut or the damage is
+// kept, as a file cut off there, and a `zip-damaged` warning says what was lost; when nothing can
+// be recovered the archive's error stands.
 LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
   if (depth > 1) throw FileError(view.name, "zip archive nested inside another archive");
   LogContents all;
   std::vector<Warning> skipped_members, recovered;
-  for (const std::unique_ptr<FileBytes>& bytes : ZipMembers(view, skipped_members, recovered)) {
-    const std::string member = bytes->name();
-    if (Sniff(bytes->bytes()) == Format::kUnknown) {
-      skipped_members.push_back({"zip-member-skipped", member + ": skipped (not a log format)"});
-      continue;
+  const auto read_member = [&](const FileBytes& bytes) {
+    if (Sniff(bytes.bytes()) == Format::kUnknown) {
+      skipped_members.push_back(
+          {"zip-member-skipped", bytes.name() + ": skipped (not a log format)"});
+      return;
     }
-    Append(ReadBytes(bytes->view(), options, depth + 1), all);
+    Append(ReadBytes(bytes.view(), options, depth + 1), all);
+  };
+  // The archive's own errors (listing, inflating), not those of reading a member's log.
+  std::exception_ptr zip_error;
+  std::vector<ZipEntry> entries;
+  try {
+    entries = ListZipEntries(view);
+  } catch (const Error&) {
+    zip_error = std::current_exception();
+  }
+  for (const ZipEntry& entry : entries) {
+    if (!WantedZipMember(view, entry.name, entry.size, skipped_members)) continue;
+    std::unique_ptr<FileBytes> bytes;
+    try {
+      bytes = ReadZipEntry(view, entry);
+    } catch (const Error&) {
+      zip_error = std::current_exception();
+      break;
+    }
+    read_member(*bytes);
+  }
+  if (zip_error) {
+    std::string what;
+    try {
+      std::rethrow_exception(zip_error);
+    } catch (const Error& error) {
+      what = error.what();
+    }
+    all = LogContents{};
+    skipped_members.clear();
+    bool any = false;
+    for (RecoveredZipMember& member : RecoverZipMembers(view)) {
+      const std::string name = member.bytes->name().substr(view.name.size() + 1);
+      if (!WantedZipMember(view, name, member.bytes->bytes().size(), skipped_members)) continue;
+      if (!member.damage.empty()) {
+        recovered.push_back({"zip-damaged", what + "; member " + name +
+                                                " read from its local header: " + member.damage +
+                                                ", read as a file cut off there"});
+      }
+      any = true;
+      read_member(*member.bytes);
+    }
+    if (!any) std::rethrow_exception(zip_error);
+    if (recovered.empty()) {
+      recovered.push_back(
+          {"zip-damaged", what + "; every member read intact from its local header"});
+    }
   }
   if (all.tables.empty()) {
     throw FileError(view.name, std::string("zip archive holds no readable log: ") + kExpected);
