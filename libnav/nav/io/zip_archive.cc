@@ -1,11 +1,10 @@
 #include "nav/io/zip_archive.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cstring>
 
 #include "nav/core/error.h"
+#include "nav/io/crc32.h"
 #include "nav/io/decompress.h"
 
 namespace nav {
@@ -27,6 +26,12 @@ T Get(std::string_view bytes, std::uint64_t offset) {
   T value;
   std::memcpy(&value, bytes.data() + offset, sizeof(T));
   return value;
+}
+
+// Where a member's data starts: after its local header, file name and extra field.
+std::uint64_t LocalDataOffset(std::string_view bytes, std::uint64_t header_at) {
+  return header_at + kLocalHeaderSize + Get<std::uint16_t>(bytes, header_at + 26) +
+         Get<std::uint16_t>(bytes, header_at + 28);
 }
 
 class ZipReader {
@@ -75,8 +80,7 @@ class ZipReader {
       Fail(at, "member " + entry.name + ": no local file header here");
     }
     if ((entry.flags & 1) != 0) Fail(at, "member " + entry.name + " is encrypted");
-    const std::uint64_t data_at = at + kLocalHeaderSize + Get<std::uint16_t>(bytes_, at + 26) +
-                                  Get<std::uint16_t>(bytes_, at + 28);
+    const std::uint64_t data_at = LocalDataOffset(bytes_, at);
     if (data_at > bytes_.size() || entry.compressed_size > bytes_.size() - data_at) {
       Fail(at, "member " + entry.name + ": its " + std::to_string(entry.compressed_size) +
                    " compressed bytes run past the end of the archive");
@@ -94,9 +98,8 @@ class ZipReader {
       Fail(at, "member " + entry.name + " uses compression method " + std::to_string(entry.method) +
                    " (nav reads stored and deflate)");
     }
-    const std::uint32_t crc = static_cast<std::uint32_t>(
-        crc32_z(0L, reinterpret_cast<const Bytef*>(contents.data()), contents.size()));
-    if (crc != entry.crc32) Fail(data_at, "member " + entry.name + " fails its CRC-32 check");
+    if (Crc32(contents) != entry.crc32)
+      Fail(data_at, "member " + entry.name + " fails its CRC-32 check");
     return std::make_unique<FileBytes>(zip_.name + ":" + entry.name, std::move(contents));
   }
 
@@ -217,8 +220,7 @@ std::vector<RecoveredZipMember> RecoverZipMembers(const ByteView& zip) {
     const std::uint64_t compressed = Get<std::uint32_t>(bytes, at + 18);
     const std::uint64_t size = Get<std::uint32_t>(bytes, at + 22);
     const std::uint64_t name_at = at + kLocalHeaderSize;
-    const std::uint64_t data_at =
-        name_at + Get<std::uint16_t>(bytes, at + 26) + Get<std::uint16_t>(bytes, at + 28);
+    const std::uint64_t data_at = LocalDataOffset(bytes, at);
     if (data_at > bytes.size() || (flags & 1) != 0 || (method != 0 && method != 8)) break;
     // Sizes in a data descriptor after the data (flag 3) or in a zip64 extra: unknown here.
     const bool sizes_known = (flags & 8) == 0 && compressed != 0xffffffffu && size != 0xffffffffu;
@@ -245,9 +247,7 @@ std::vector<RecoveredZipMember> RecoverZipMembers(const ByteView& zip) {
         contents.clear();
       }
     }
-    if (complete &&
-        static_cast<std::uint32_t>(
-            crc32_z(0L, reinterpret_cast<const Bytef*>(contents.data()), contents.size())) != crc) {
+    if (complete && Crc32(contents) != crc) {
       // Damage that inflated without an error: where it starts is unknown, so nothing is kept.
       complete = false;
       error = "CRC-32 mismatch: the member's data is damaged somewhere, not used";
