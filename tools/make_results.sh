@@ -102,6 +102,17 @@ if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
     --truth "$work/track/drive.truth.csv"
 fi
 
+# A 1-hour drive (the default route driven 4 times): the drive-mean GPS bias, which no smoother
+# can tell from a shift of the trajectory (docs/solvers.md, "GPS error states"), shrinks with the
+# drive's length (about 0.5 m per axis over an hour against 0.94 m over 15 minutes at 2 m / 120 s),
+# so "half the GPS error" becomes reachable with the GPS error states.
+{ cat datasets/default/drive_route.txt; echo "laps 4"; } >"$work/long_route.txt"
+simulate long 51 --route "$work/long_route.txt"
+sim_names+=(long)
+run long "Simulated: default route driven 4 times (~1 h), seeds 51 / 52, simulator defaults" \
+  --calibration "$work/long/circles.bag" --drive "$work/long/drive.bag" \
+  --truth "$work/long/drive.truth.csv"
+
 # The same drives with the joint smoother's GPS error states (docs/solvers.md, "GPS error
 # states"; off by default): told the simulator's GPS model (white 0.4 m, Gauss-Markov 2 m / 120 s).
 states=(--gps-sigma 0.4 --gps-bias-sigma 2 --gps-bias-tau 120)
@@ -119,6 +130,10 @@ if [[ -d "$work/track" ]]; then
     --truth "$work/track/drive.truth.csv" "${states[@]}"
   sim_names+=(track_gps_states)
 fi
+run long_gps_states "Simulated: the 1-hour drive (seeds 51 / 52), joint smoother with GPS error states" \
+  --calibration "$work/long/circles.bag" --drive "$work/long/drive.bag" \
+  --truth "$work/long/drive.truth.csv" "${states[@]}"
+sim_names+=(long_gps_states)
 
 real_names=()
 if [[ -d "$real" ]]; then
@@ -189,6 +204,12 @@ for n in "${sim_names[@]}"; do
   gps="$(value "$n" truth gps_fix_position_rms 5)"
   verdict "joint position RMSE <= half the GPS error (RMS $gps m)" "$n" truth position_rms \
     "o <= 0.5 * $gps"
+  # The joint smoother's own expectation for that error (docs/metrics.md, "Position covariance
+  # against truth"): a miss with a sigma near the target is the model's bound, not the estimator.
+  shown "joint position: posterior sigma per axis, RMS (x 1.41 = its expected 2D RMSE)" "$n" truth \
+    position_sigma_rms
+  shown "joint position: share of errors inside the posterior's 95 % ellipse (0.95 if honest)" \
+    "$n" truth position_ci95_coverage
   verdict "60 s outage mean error <= 5 m" "$n" gps_outage outage_60s_mean "o <= 5"
 done
 {
@@ -197,6 +218,12 @@ done
   echo "bias problem's bias plus its road-gravity state against the chip's bias plus gravity along"
   echo "the case x axis (that problem cannot split a constant grade from the bias). Magnetometer"
   echo "heading: judged on the error the calibration causes; rows marked (shown) are not judged."
+  echo "Position: under each position target, the joint smoother's own expectation of that error"
+  echo "from its posterior covariance (at the keyframes that have one). When 1.41 x sigma is near or"
+  echo "above the target and about 0.95 or more of the errors lie inside the ellipse, a miss is the"
+  echo "bound of the model (mostly the drive-mean GPS bias, which no smoother can tell from a shift"
+  echo "of the trajectory), not the estimator; a share far below 0.95 means the covariance leaves"
+  echo "that error out (without GPS error states the GPS error is assumed white)."
   echo "Definitions: docs/metrics.md, \"Against ground truth\"."
   echo
   echo "Real data: optimised against closed-form on every metric measured against GPS (heading,"
