@@ -253,6 +253,10 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     }
   }
   out.Finish();
+  // 6. Joint smoother's IMU, magnetometer and zero-speed factors, whitened by the solver.
+  for (const solvers::JointFactorFamily& f : r.joint.factor_families) {
+    d.residual_families.push_back({"joint_" + f.name, "-", f.rows, f.rms_whitened});
+  }
   std::ofstream s = w.Open("optimised/residual_rms.csv");
   s << "family,count,rms_whitened,unit\n";
   for (const run::ResidualFamily& f : d.residual_families) {

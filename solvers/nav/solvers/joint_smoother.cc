@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -279,6 +280,69 @@ std::vector<std::size_t> AddGpsBiasStates(ceres::Problem& problem,
   }
   return state_of;
 }
+// The factor families of JointSmootherResult::factor_families, in their order.
+enum Family : std::uint8_t {
+  kMotion,
+  kGyro,
+  kGyroBiasWalk,
+  kAccelBiasWalk,
+  kForwardAccel,
+  kLateralAccel,
+  kTilt,
+  kRoadTilt,
+  kMagHeading,
+  kZeroSpeed,
+  kFamilies
+};
+constexpr const char* kFamilyName[kFamilies] = {
+    "motion",        "gyro", "gyro_bias_walk", "accel_bias_walk",  "forward_accel",
+    "lateral_accel", "tilt", "road_tilt",      "magnetic_heading", "zero_speed"};
+constexpr int kMaxRows = 5;  // IntervalOnStates'
+// A residual block's rows: all of one family (a Family), or IntervalOnStates' (motion E, N, gyro,
+// gyro and accelerometer bias walks) or AccelerometersOnStates' (forward, lateral).
+constexpr std::uint8_t kIntervalRows = kFamilies;
+constexpr std::uint8_t kAccelRows = kFamilies + 1;
+constexpr Family kIntervalFamily[kMaxRows] = {kMotion, kMotion, kGyro, kGyroBiasWalk,
+                                              kAccelBiasWalk};
+constexpr Family kAccelFamily[2] = {kForwardAccel, kLateralAccel};
+
+// The factors' residual blocks and their rows' layout; FamilyRms evaluates them at the solution
+// (every factor is already whitened: r = (measured - predicted) / sigma), robust losses not
+// applied.
+class FactorFamilies {
+ public:
+  void Add(ceres::ResidualBlockId id, std::uint8_t rows) {
+    blocks_.push_back(id);
+    rows_.push_back(rows);
+  }
+  std::vector<JointFactorFamily> FamilyRms(const ceres::Problem& problem) const {
+    std::vector<double> square(kFamilies, 0.0);
+    std::vector<std::size_t> rows(kFamilies, 0);
+    double r[kMaxRows];
+    for (std::size_t b = 0; b < blocks_.size(); ++b) {
+      problem.EvaluateResidualBlock(blocks_[b], false, nullptr, r, nullptr);
+      const int n = problem.GetCostFunctionForResidualBlock(blocks_[b])->num_residuals();
+      for (int k = 0; k < n; ++k) {
+        std::uint8_t f = rows_[b];
+        if (f == kIntervalRows) f = kIntervalFamily[k];
+        if (f == kAccelRows) f = kAccelFamily[k];
+        square[f] += r[k] * r[k];
+        ++rows[f];
+      }
+    }
+    std::vector<JointFactorFamily> families;
+    for (int f = 0; f < kFamilies; ++f) {
+      if (rows[f] == 0) continue;
+      families.push_back({kFamilyName[f], rows[f], std::sqrt(square[f] / rows[f])});
+    }
+    return families;
+  }
+
+ private:
+  std::vector<ceres::ResidualBlockId> blocks_;
+  std::vector<std::uint8_t> rows_;
+};
+
 // The joint problem owns neither its cost functions nor its losses (the losses are the
 // caller's, one per factor family; the cost functions are CostFunctionsOf's): with ownership
 // Ceres counts the references of every cost function and loss in a std::map, a node of 48 bytes
@@ -433,13 +497,14 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
         result.accel_bias_mps2[i];
   }
   const double g = options.gravity_mps2;
+  FactorFamilies families;  // the factors' blocks (not the priors) for factor_families
   // The factors of interval [t_i, t_{i+1}], added after keyframe i's own factors (the loop
   // below): residual blocks in time order, so that each pass of Ceres over the Jacobian and
   // J^T J (evaluation, products, factorisation) sweeps the keyframes once, in memory order
   // (docs/benchmarks.md, "Session 5: joint smoother growth (scale6)").
   auto interval_factors = [&](std::size_t i) {
     const double t = interval[i];
-    problem.AddResidualBlock(
+    const ceres::ResidualBlockId motion = problem.AddResidualBlock(
         IntervalOnStates::Create(
             {{t, RandomWalkSigma(options.motion_noise_density_m_per_sqrt_s, t, "motion noise")},
              {rate_sum[i], t,
@@ -448,6 +513,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
              {RandomWalkSigma(options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
         nullptr, positions[i].data(), positions[i + 1].data(), states[i].data(),
         states[i + 1].data());
+    families.Add(motion, kIntervalRows);
     const ForwardAccelResidual forward{
         accel_sum[i],
         rate_sum[i],
@@ -455,7 +521,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
         t,
         g,
         RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, t, "accel noise")};
-    problem.AddResidualBlock(
+    const ceres::ResidualBlockId accel = problem.AddResidualBlock(
         has_lateral
             ? AccelerometersOnStates::Create(
                   forward, {lateral_sum[i], rate_sum[i], rate_at[i + 1] - rate_at[i], t, g,
@@ -464,31 +530,38 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
             : ForwardAccelOnStates::Create(forward),
         nullptr, states[i].data(), states[i + 1].data(), tilt[i].data(), tilt[i + 1].data(),
         geometry.data());
+    families.Add(accel, has_lateral ? kAccelRows : std::uint8_t{kForwardAccel});
     if (tilt_on) {
-      problem.AddResidualBlock(
-          TiltProcessResidual::Create(
-              roll_rate_sum[i], pitch_rate_sum[i], rate_sum[i], t,
-              RandomWalkSigma(options.tilt_gyro_noise_density_radps_per_sqrt_hz, t,
-                              "tilt gyro noise")),
-          nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data());
+      families.Add(problem.AddResidualBlock(
+                       TiltProcessResidual::Create(
+                           roll_rate_sum[i], pitch_rate_sum[i], rate_sum[i], t,
+                           RandomWalkSigma(options.tilt_gyro_noise_density_radps_per_sqrt_hz, t,
+                                           "tilt gyro noise")),
+                       nullptr, tilt[i].data(), tilt[i + 1].data(), tilt_gyro_bias.data()),
+                   kTilt);
     }
   };
   for (std::size_t i = 0; i < count; ++i) {
     const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
                                                         : input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
-      problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), mag_loss.get(),
-                               states[i].data(), &result.heading_offset_rad, tilt[i].data(),
-                               mount_tilt.data(), &mag_tilt_gain);
+      families.Add(
+          problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), mag_loss.get(),
+                                   states[i].data(), &result.heading_offset_rad, tilt[i].data(),
+                                   mount_tilt.data(), &mag_tilt_gain),
+          kMagHeading);
       ++result.mag_factors;
     }
     if (stationary_at(i)) {
-      problem.AddResidualBlock(ZeroSpeedOnState::Create({options.zero_speed_sigma_mps}), nullptr,
-                               states[i].data());
+      families.Add(
+          problem.AddResidualBlock(ZeroSpeedOnState::Create({options.zero_speed_sigma_mps}),
+                                   nullptr, states[i].data()),
+          kZeroSpeed);
     }
     if (tilt_on) {
-      problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad), nullptr,
-                               tilt[i].data(), mount_tilt.data());
+      families.Add(problem.AddResidualBlock(RoadTiltResidual::Create(options.road_tilt_sigma_rad),
+                                            nullptr, tilt[i].data(), mount_tilt.data()),
+                   kRoadTilt);
     }
     if (i + 1 < count) interval_factors(i);
   }
@@ -506,6 +579,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
           MagCalibratedOnState::Create({m / initial.field_tesla, mag_sigma}), mag_loss.get(),
           states[i].data(), &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
           &mag_tilt_gain, mag_calibration.hard_iron.data(), mag_calibration.shape.data()));
+      families.Add(mag_calibration.factors.back(), kMagHeading);
       ++result.mag_factors;
     }
     if (!mag_calibration.factors.empty()) {
@@ -675,6 +749,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   result.mag_tilt_gain = mag_tilt_gain;
   result.gps_bias_enu_m = gps_bias;
   result.gps_bias_tau_s = options.gps_bias_tau_s;
+  result.factor_families = families.FamilyRms(problem);
 
   // Globals in a fixed order; the block, the index in it and whether it was estimated.
   struct GlobalSlot {

@@ -186,6 +186,14 @@ struct JointGlobalEstimate {
   bool estimated = true;  // false: held at its initial value (no data for it)
 };
 
+// One factor family's whitened residuals at the solution: RMS of residual / sigma over its rows
+// (robust losses not applied), about 1 when the family's sigma fits the data.
+struct JointFactorFamily {
+  std::string name;  // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, ...
+  std::size_t rows = 0;
+  double rms_whitened = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct JointSmootherResult {
   std::vector<double> keyframe_time_s;
   std::vector<Eigen::Vector2d> position_enu_m;
@@ -241,6 +249,11 @@ struct JointSmootherResult {
   std::vector<double> gps_bias_stamp_s;
   std::vector<Eigen::Vector2d> gps_bias_enu_m;
   double gps_bias_tau_s = 0.0;
+  // The IMU, magnetometer and zero-speed factor families with rows in the problem, in the order
+  // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, lateral_accel, tilt, road_tilt,
+  // magnetic_heading, zero_speed (docs/solvers.md, "Noise densities against the data"); the GPS
+  // factors' whitened residuals are GpsFixResidual / (sigma_gps HDOP).
+  std::vector<JointFactorFamily> factor_families;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
   // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
