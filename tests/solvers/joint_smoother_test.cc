@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,7 @@
 #include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother_factors.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
 
 namespace nav::solvers {
@@ -363,6 +366,111 @@ TEST(JointSmootherResult, PositionReportedAtAppliesTheEstimatedGpsLatency) {
   EXPECT_DOUBLE_EQ(result.PositionAt(1.5).x(), 15.0);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).x(), 12.5);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).y(), 1.25);
+}
+
+// The joint smoother's states and globals from the simulator's truth, as a warm start that the
+// solve keeps (no iterations): the factors evaluated at the truth. The heading offset is the
+// solved one (the circles' calibration leaves its own offset, no truth of it).
+JointSmootherResult TruthAsStart(const SimCase& c, const JointSmootherResult& solved) {
+  const auto& k = c.drive.truth.constants;
+  JointSmootherResult truth = solved;
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero(), gyro_bias = Eigen::Vector3d::Zero();
+  for (const auto& s : c.drive.truth.samples) {
+    accel_bias += s.accel_bias_mps2 / static_cast<double>(c.drive.truth.samples.size());
+    gyro_bias += s.gyro_bias_radps / static_cast<double>(c.drive.truth.samples.size());
+  }
+  for (std::size_t i = 0; i < truth.keyframe_time_s.size(); ++i) {
+    const auto sample = static_cast<std::size_t>(
+        std::lower_bound(c.input.time_s.begin(), c.input.time_s.end(), truth.keyframe_time_s[i]) -
+        c.input.time_s.begin());
+    const auto& s = c.drive.truth.samples[sample];
+    truth.position_enu_m[i] = s.position_enu_m.head<2>();
+    truth.yaw_enu_rad[i] = s.yaw_enu_rad;
+    truth.speed_mps[i] = s.speed_mps;
+    truth.gyro_bias_radps[i] = s.gyro_bias_radps.z();
+    truth.accel_bias_mps2[i] = s.accel_bias_mps2.x();
+    truth.pitch_rad[i] = s.pitch_rad + k.mount_pitch_rad;
+    truth.roll_rad[i] = s.roll_rad + k.mount_roll_rad;
+  }
+  truth.lever_arm_m = k.lever_arm_m.x();
+  truth.mount_yaw_rad = k.mount_yaw_rad;
+  truth.lateral_accel_bias_mps2 = accel_bias.y();
+  truth.mount_pitch_rad = k.mount_pitch_rad;
+  truth.mount_roll_rad = k.mount_roll_rad;
+  truth.gyro_x_bias_radps = gyro_bias.x();
+  truth.gyro_y_bias_radps = gyro_bias.y();
+  truth.gps_latency_s = k.gps_latency_s;
+  return truth;
+}
+
+double FamilyRms(const JointSmootherResult& result, const std::string& name) {
+  for (const JointFactorFamily& f : result.factor_families) {
+    if (f.name == name) return f.rms_whitened;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) {
+  // GIVEN the hilly city drive, its accelerometer densities from the keyframe windows' scatter
+  // (WindowMeanDensity, as nav optimise sets them)
+  const SimCase c = MakeCase(true);
+  JointSmootherOptions options = Options(c);
+  options.compute_covariance = false;
+  const double dt = c.input.time_s[1] - c.input.time_s[0];
+  options.accel_noise_density_mps2_per_sqrt_hz =
+      WindowMeanDensity(c.input.forward_accel_mps2, dt, options.keyframe_stride);
+  options.lateral_accel_noise_density_mps2_per_sqrt_hz =
+      WindowMeanDensity(c.input.lateral_accel_mps2, dt, options.keyframe_stride);
+  const JointSmootherResult solved = SmoothDrive(c.input, options);
+  // WHEN the same factors are evaluated at the simulator's truth (no solve)
+  JointSmootherOptions at_truth = options;
+  at_truth.solve = false;
+  const JointSmootherResult truth = SmoothDrive(c.input, at_truth, TruthAsStart(c, solved));
+  for (const JointFactorFamily& f : solved.factor_families) {
+    std::cout << "[ metric ] " << f.name << ": whitened RMS " << f.rms_whitened
+              << " at the solution, " << FamilyRms(truth, f.name) << " at the truth (" << f.rows
+              << " rows)\n";
+    // THEN no family is over-weighted at the solution
+    EXPECT_LT(f.rms_whitened, 2.0) << f.name;
+  }
+  std::cout << "[ metric ] accelerometer densities from the data: forward "
+            << options.accel_noise_density_mps2_per_sqrt_hz << ", lateral "
+            << options.lateral_accel_noise_density_mps2_per_sqrt_hz << " m/s^2/sqrt(Hz)\n";
+  // ... both accelerometers' whitened RMS at the truth is within [0.5, 2] (the density is the
+  // data's; at the fixed 0.02 / 0.03 it was 0.34 / 0.25), and the lateral one's at the solution
+  // too (its rows have little leverage: the speed comes from the forward axis and GPS; the
+  // forward rows' residuals are absorbed by the speed states, 0.05 at the solution)
+  for (const char* name : {"forward_accel", "lateral_accel"}) {
+    EXPECT_GT(FamilyRms(truth, name), 0.5) << name;
+    EXPECT_LT(FamilyRms(truth, name), 2.0) << name;
+  }
+  EXPECT_GT(FamilyRms(solved, "lateral_accel"), 0.5);
+  EXPECT_LT(FamilyRms(solved, "lateral_accel"), 2.0);
+  // ... and the fixed densities leave both under-weighted at the truth (the test can fail)
+  JointSmootherOptions fixed = at_truth;
+  fixed.accel_noise_density_mps2_per_sqrt_hz =
+      JointSmootherOptions().accel_noise_density_mps2_per_sqrt_hz;
+  fixed.lateral_accel_noise_density_mps2_per_sqrt_hz =
+      JointSmootherOptions().lateral_accel_noise_density_mps2_per_sqrt_hz;
+  const JointSmootherResult fixed_truth = SmoothDrive(c.input, fixed, TruthAsStart(c, solved));
+  EXPECT_LT(FamilyRms(fixed_truth, "lateral_accel"), 0.5);
+}
+
+TEST(WindowMeanDensity, IsTheWindowIntegralsWhiteNoiseDensity) {
+  // GIVEN white noise of sigma 0.1 per sample at 40 Hz on a slow sinusoid (a driving signal)
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 0.1);
+  std::vector<double> x;
+  for (int k = 0; k < 40000; ++k) x.push_back(2.0 * std::sin(0.2 * k * 0.025) + normal(rng));
+  // THEN the density is the noise's, sigma sqrt(dt) = 0.0158 (within 5 %), per sample and per
+  // keyframe window
+  for (int stride : {1, 8}) {
+    EXPECT_NEAR(WindowMeanDensity(x, 0.025, stride), 0.1 * std::sqrt(0.025), 0.0008) << stride;
+  }
+  // ... NaN samples skip their windows; too few windows: NaN
+  x[100] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NEAR(WindowMeanDensity(x, 0.025, 8), 0.1 * std::sqrt(0.025), 0.0008);
+  EXPECT_TRUE(std::isnan(WindowMeanDensity({1.0, 2.0, 3.0}, 0.025, 2)));
 }
 
 }  // namespace

@@ -721,8 +721,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       set_free(mag_calibration.shape.data(), {shape.x(), shape.y()});
     }
   }
-  ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
-  if (!result.summary.IsSolutionUsable()) {
+  if (options.solve) ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
+  if (options.solve && !result.summary.IsSolutionUsable()) {
     throw Error("joint smoother failed: " + result.summary.message);
   }
 

@@ -172,6 +172,9 @@ struct JointSmootherOptions {
   // fixes independent, gps_sigma_m their whole error).
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
+  // false: no solve, the result is the initial guess (or the warm start) with its
+  // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
+  bool solve = true;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "nav/core/error.h"
@@ -43,6 +44,23 @@ double RateAwareDensity(double sensor_density, const std::vector<double>& x, dou
   }
   if (dx.empty()) return sensor_density;
   return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
+}
+
+double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride) {
+  const auto n = static_cast<std::size_t>(std::max(stride, 1));
+  std::vector<double> mean;  // m_i, NaN for a window with a NaN sample
+  for (std::size_t start = 0; start + n <= x.size(); start += n) {
+    double sum = 0.0;
+    for (std::size_t k = start; k < start + n; ++k) sum += x[k];
+    mean.push_back(sum / static_cast<double>(n));
+  }
+  std::vector<double> d;
+  for (std::size_t i = 1; i + 1 < mean.size(); ++i) {
+    const double second = mean[i + 1] - 2.0 * mean[i] + mean[i - 1];
+    if (std::isfinite(second)) d.push_back(second);
+  }
+  if (d.empty()) return std::numeric_limits<double>::quiet_NaN();
+  return signal::Rms(d) / std::sqrt(6.0) * std::sqrt(static_cast<double>(n) * dt_s);
 }
 
 void CheckOptimiseSettings(const OptimiseSettings& o) {
@@ -292,14 +310,23 @@ void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseR
   r->mag_drive_fit = r->mag.calibration;
 }
 
-// The joint smoother's IMU noise densities following the IMU rate (RateAwareDensity).
+// The joint smoother's IMU noise densities following the IMU rate (RateAwareDensity), and both
+// accelerometer axes' from the data at the keyframe scale: the VN-100's density (0.14 mg/sqrt(Hz))
+// or, where larger, the scatter of the keyframe windows' means (WindowMeanDensity: in a car
+// mostly vibration, 30-50 times the chip's on the real logs, 7 on the simulator's) or the
+// rectangle rule's error (a 1 Hz log). The options' fixed densities (0.02, 0.03) had the real
+// lateral accelerometer over-weighted 1.3-2x and the simulated one under-weighted 3x.
 void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options) {
   options->gyro_noise_density_radps_per_sqrt_hz =
       RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
-  options->accel_noise_density_mps2_per_sqrt_hz =
-      RateAwareDensity(options->accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
-  options->lateral_accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
-      options->lateral_accel_noise_density_mps2_per_sqrt_hz, r.accel_y_mps2, r.imu_dt_s);
+  constexpr double kChipAccelDensity = 0.14e-3 * kGravityMps2;  // VN-100 [m/s^2/sqrt(Hz)]
+  const auto accel = [&](const std::vector<double>& x) {
+    const double window = WindowMeanDensity(x, r.imu_dt_s, options->keyframe_stride);
+    const double rate = RateAwareDensity(kChipAccelDensity, x, r.imu_dt_s);
+    return std::isfinite(window) ? std::max(window, rate) : rate;
+  };
+  options->accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_x_mps2);
+  options->lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
 }
 
 // Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].

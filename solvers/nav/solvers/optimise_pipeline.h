@@ -175,6 +175,19 @@ int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 // change); on a 1 Hz log the samples are a second apart and q is 10-50 times the sensor's.
 double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
 
+// Noise density of x's keyframe-window integrals S_i = sum x dt over `stride` samples dt_s apart
+// (T = stride dt_s) as the data show it: m_i = S_i / T the window means, d_i = m_{i+1} - 2 m_i +
+// m_{i-1} their second differences (a driving signal smooth over a few windows cancels; white
+// window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m sqrt(T)
+// (S_i then has sigma q sqrt(T), the factors' RandomWalkSigma). It holds whatever is white at
+// the keyframe scale: the chip's noise, engine vibration aliased by the sampling, road texture.
+// An RMS, not a robust scale (the factors have no robust loss; a 1.4826 MAD read 0.6x the
+// simulator's truth-level scatter, whose aliased vibration comes in bursts): the turns' and
+// stops' onsets that the second difference does not cancel make it conservative (the lateral
+// factors' whitened RMS at the simulator's truth 0.65).
+// NaN samples are skipped with their windows; fewer than 3 windows: NaN.
+double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride);
+
 // Whitened RMS of the joint smoother's magnetic heading residuals: s / sigma_m with s its
 // mag_heading_scatter_rad and sigma_m = q_m / sqrt(dt_mag) of the options it was solved with
 // (about 1 where the density fits the magnetometer; NaN without magnetometer factors).
