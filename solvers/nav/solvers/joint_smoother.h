@@ -92,6 +92,9 @@ struct JointSmootherOptions {
   double motion_noise_density_m_per_sqrt_s = 0.05;
   double gyro_noise_density_radps_per_sqrt_hz = 1e-3;
   double gyro_bias_walk_radps2_per_sqrt_hz = 1e-4;
+  // Both accelerometer densities: nav optimise sets them from the drive's data (WindowMeanDensity
+  // in optimise_pipeline.h; docs/solvers.md, "Noise densities against the data"); these fixed
+  // values are for direct use.
   double accel_noise_density_mps2_per_sqrt_hz = 0.02;
   double accel_bias_walk_mps3_per_sqrt_hz = 1e-3;
   double gyro_bias_prior_sigma_radps = 0.05;
