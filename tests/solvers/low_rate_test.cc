@@ -4,6 +4,7 @@
 // optimised estimates must be at least as good as the closed form's on every GPS metric.
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -145,6 +146,22 @@ void ExpectAtLeastAsGoodAsClosedForm(const ComparisonTable& table, const std::st
   EXPECT_EQ(rows, expected_rows) << name;
 }
 
+// The joint smoother's lateral accelerometer factors (little leverage: their whitened RMS at the
+// solution is the noise's) weighted as the data scatter, with the densities nav optimise takes
+// from the drive (docs/solvers.md, "Noise densities against the data"): RMS within [0.5, 1.25].
+// The fixed 0.03 m/s^2/sqrt(Hz) gave 1.55 (ramirez-adr), 2.02 (patel-avish), 1.33 (ampomah-i).
+void ExpectLateralAccelFitsTheData(const OptimiseResult& o, const std::string& name) {
+  double rms = std::numeric_limits<double>::quiet_NaN();
+  for (const JointFactorFamily& f : o.joint.factor_families) {
+    if (f.name == "lateral_accel") rms = f.rms_whitened;
+  }
+  std::cout << "[ metric ] " << name << " joint lateral accelerometer: whitened RMS " << rms
+            << " at q_y " << o.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz
+            << " m/s^2/sqrt(Hz)\n";
+  EXPECT_GT(rms, 0.5) << name;
+  EXPECT_LT(rms, 1.25) << name;
+}
+
 TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(circles_dir, "ramirez-adr/LAB4/src/data/data_going_in_circles");
   NAV_REQUIRE_SHARED(drive_dir, "ramirez-adr/LAB4/src/data/data_driving");
@@ -171,6 +188,7 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   // Heading 6, speed 3, magnetometer 2, dead reckoning 7 (10, 30, 60, 120, 300 s and the final
   // error in m and %: the 1257 s drive has them all).
   ExpectAtLeastAsGoodAsClosedForm(table, "ramirez", 18);
+  ExpectLateralAccelFitsTheData(o, "ramirez");
 }
 
 TEST(LowRate, PatelCirclesAtLeastAsGoodAsClosedForm) {
@@ -183,6 +201,7 @@ TEST(LowRate, PatelCirclesAtLeastAsGoodAsClosedForm) {
   EXPECT_EQ(o.mag_reweight.passes, 0);  // a matched calibration at 40 Hz
   // 155 s of circles: dead reckoning at 10, 30, 60 s and the final error (m, %).
   ExpectAtLeastAsGoodAsClosedForm(table, "patel", 16);
+  ExpectLateralAccelFitsTheData(o, "patel");
 }
 
 TEST(LowRate, AmpomahCirclesAtLeastAsGoodAsClosedForm) {
@@ -194,6 +213,7 @@ TEST(LowRate, AmpomahCirclesAtLeastAsGoodAsClosedForm) {
   const ComparisonTable table = Compare(drive, drive, &o);
   EXPECT_EQ(o.mag_reweight.passes, 0);
   ExpectAtLeastAsGoodAsClosedForm(table, "ampomah", 16);
+  ExpectLateralAccelFitsTheData(o, "ampomah");
 }
 
 }  // namespace
