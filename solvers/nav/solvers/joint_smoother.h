@@ -92,6 +92,9 @@ struct JointSmootherOptions {
   double motion_noise_density_m_per_sqrt_s = 0.05;
   double gyro_noise_density_radps_per_sqrt_hz = 1e-3;
   double gyro_bias_walk_radps2_per_sqrt_hz = 1e-4;
+  // Both accelerometer densities: nav optimise sets them from the drive's data (WindowMeanDensity
+  // in optimise_pipeline.h; docs/solvers.md, "Noise densities against the data"); these fixed
+  // values are for direct use.
   double accel_noise_density_mps2_per_sqrt_hz = 0.02;
   double accel_bias_walk_mps3_per_sqrt_hz = 1e-3;
   double gyro_bias_prior_sigma_radps = 0.05;
@@ -172,6 +175,9 @@ struct JointSmootherOptions {
   // fixes independent, gps_sigma_m their whole error).
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
+  // false: no solve, the result is the initial guess (or the warm start) with its
+  // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
+  bool solve = true;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -184,6 +190,14 @@ struct JointGlobalEstimate {
   double ci95_low = 0.0;
   double ci95_high = 0.0;
   bool estimated = true;  // false: held at its initial value (no data for it)
+};
+
+// One factor family's whitened residuals at the solution: RMS of residual / sigma over its rows
+// (robust losses not applied), about 1 when the family's sigma fits the data.
+struct JointFactorFamily {
+  std::string name;  // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, ...
+  std::size_t rows = 0;
+  double rms_whitened = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct JointSmootherResult {
@@ -241,6 +255,11 @@ struct JointSmootherResult {
   std::vector<double> gps_bias_stamp_s;
   std::vector<Eigen::Vector2d> gps_bias_enu_m;
   double gps_bias_tau_s = 0.0;
+  // The IMU, magnetometer and zero-speed factor families with rows in the problem, in the order
+  // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, lateral_accel, tilt, road_tilt,
+  // magnetic_heading, zero_speed (docs/solvers.md, "Noise densities against the data"); the GPS
+  // factors' whitened residuals are GpsFixResidual / (sigma_gps HDOP).
+  std::vector<JointFactorFamily> factor_families;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
   // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
