@@ -269,8 +269,12 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "joint smoother GPS error states: stationary sigma per axis of a Gauss-Markov GPS error "
       "per fix [m] (0: off, fixes independent)")("gps-bias-tau", Default(&s.gps_bias_tau_s),
                                                  "correlation time of that GPS error [s]")(
-      "lever-arm-window", Default(&s.lever_arm_window_s),
-      "half window of the omegadot central difference for x_c [s]")(
+      "gps-error-model", Default(&s.gps_error_model),
+      "joint smoother GPS error model: white (independent fixes; --gps-bias-sigma > 0 switches "
+      "the error states on), gauss-markov (--gps-bias-sigma / --gps-bias-tau) or auto (found "
+      "from the data: white sigma, whether the error is time-correlated, its sigma and "
+      "correlation time)")("lever-arm-window", Default(&s.lever_arm_window_s),
+                           "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(
       "outage", po::value<std::vector<std::string>>(&s.outages)->composing(),
       "GPS outage START:END [s from the first IMU sample] (with --gps-mode outages); repeatable")(

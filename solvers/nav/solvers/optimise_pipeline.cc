@@ -45,6 +45,14 @@ double RateAwareDensity(double sensor_density, const std::vector<double>& x, dou
   return std::max(sensor_density, signal::Rms(dx) * std::sqrt(dt_s) / 2.0);
 }
 
+GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
+  GpsErrorModelSettings s;
+  s.model = ParseGpsErrorModel(o.gps_error_model);
+  s.bias_sigma_m = o.gps_bias_sigma_m;
+  s.bias_tau_s = o.gps_bias_tau_s;
+  return s;
+}
+
 void CheckOptimiseSettings(const OptimiseSettings& o) {
   if (!(o.max_keyframe_interval_s > 0.0)) {
     throw Error("max keyframe interval must be positive (seconds)");
@@ -59,6 +67,7 @@ void CheckOptimiseSettings(const OptimiseSettings& o) {
         "GPS error states: the bias sigma must be 0 (off) or positive (metres), and then the "
         "correlation time positive (seconds)");
   }
+  CheckGpsErrorModelSettings(GpsErrorSettings(o));
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
   ParseMagFitType(o.mag_fit);
@@ -529,10 +538,14 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.estimate_mag_calibration = r.mag_from_drive;
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
-  joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
+  const GpsErrorModelSettings gps_error = GpsErrorSettings(o);
+  // auto: the white solve first (ApplyGpsErrorModel below).
+  joint_options.gps_bias_sigma_m =
+      gps_error.model == GpsErrorModel::kAuto ? 0.0 : o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   ReweightMagHeading(o, yaw_input, &r);
+  r.gps_error_model = ApplyGpsErrorModel(gps_error, r.JointInput(), &joint_options, &r.joint);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
     // smoother of step 2 keeps the drive fit's).

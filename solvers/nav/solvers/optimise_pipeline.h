@@ -20,6 +20,7 @@
 #include "nav/closed_form/magnetometer.h"
 #include "nav/core/drive.h"
 #include "nav/solvers/accel_bias.h"
+#include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
@@ -81,12 +82,19 @@ struct OptimiseSettings {
   // time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white part of the error.
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
+  // GPS error model (gps_error_model.h; docs/solvers.md, "GPS error states"): white (no error
+  // states; gps_bias_sigma_m > 0 then still switches them on, as gauss-markov), gauss-markov
+  // (gps_bias_sigma_m and gps_bias_tau_s as given, both positive) or auto (found from the data
+  // after the white solve: white sigma, whether the error is correlated, sigma_b and tau).
+  std::string gps_error_model = "white";
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
 TimeWindow ParseOutageWindow(const std::string& text);
 // all, outages or none; throws nav::Error otherwise.
 GpsMode ParseGpsMode(const std::string& name);
+// The GPS error model's settings of these options (ParseGpsErrorModel: throws on a bad name).
+GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& settings);
 // Throws nav::Error on any bad option (GPS mode, outages, fit type, solver), before any work.
 void CheckOptimiseSettings(const OptimiseSettings& settings);
 
@@ -148,6 +156,8 @@ struct OptimiseResult {
   double GpsFixSigma(const PlanarGpsFix& fix) const {
     return joint_options.gps_sigma_m * (std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0);
   }
+  // The GPS error model as applied (and, with auto, as found).
+  GpsErrorModelEstimate gps_error_model;
   JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,

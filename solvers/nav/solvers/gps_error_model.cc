@@ -1,0 +1,295 @@
+#include "nav/solvers/gps_error_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "nav/core/error.h"
+#include "nav/signal/signal.h"
+
+namespace nav::solvers {
+
+namespace {
+
+constexpr double kMadToSigma = 1.4826;  // sigma of a normal per median absolute deviation
+
+std::string Fixed(double value, int digits) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
+// 1.4826 median |x - median x|: a normal sample's sigma, insensitive to outlier fixes.
+double RobustSigma(const std::vector<double>& x) {
+  const double centre = signal::Median(x);
+  std::vector<double> deviation;
+  for (double v : x) deviation.push_back(std::fabs(v - centre));
+  return kMadToSigma * signal::Median(deviation);
+}
+
+struct TimedResidual {
+  double time_s;
+  Eigen::Vector2d r_m;  // z - GpsReadingAt
+  double hdop;          // 1 where missing
+};
+
+// The fixes the smoother used (GPS mode, outages, inside the keyframes' span), as residuals of
+// the solve per HDOP, in time order.
+std::vector<TimedResidual> UsedResiduals(const JointSmootherResult& joint,
+                                         const std::vector<PlanarGpsFix>& gps,
+                                         const JointSmootherOptions& options) {
+  std::vector<TimedResidual> out;
+  if (options.gps_mode == GpsMode::kNone || joint.keyframe_time_s.empty()) return out;
+  for (const PlanarGpsFix& fix : gps) {
+    const double t = fix.time_s - joint.gps_latency_s;
+    const bool withheld =
+        options.gps_mode == GpsMode::kOutages &&
+        std::any_of(options.outages.begin(), options.outages.end(),
+                    [&](const TimeWindow& w) { return t >= w.start_s && t <= w.end_s; });
+    if (withheld || !fix.enu_m.allFinite() || t < joint.keyframe_time_s.front() ||
+        t > joint.keyframe_time_s.back()) {
+      continue;
+    }
+    const double hdop = std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0;
+    out.push_back({fix.time_s, -joint.GpsFixResidual(fix), hdop});
+  }
+  std::sort(out.begin(), out.end(),
+            [](const TimedResidual& a, const TimedResidual& b) { return a.time_s < b.time_s; });
+  return out;
+}
+
+// Both axes' components of a list of 2D values, pooled.
+std::vector<double> Components(const std::vector<Eigen::Vector2d>& v) {
+  std::vector<double> out;
+  for (const auto& x : v) out.push_back(x.x()), out.push_back(x.y());
+  return out;
+}
+
+// Mean of b_j . b_k over the pairs of states (j, k) with s_k - s_j within 0.5 s of lag_s, and
+// the mean of (|b_j|^2 + |b_k|^2) / 2 over the same pairs (both per axis); false without pairs.
+bool LagMoments(const JointSmootherResult& joint, double lag_s, double* cross, double* power) {
+  const auto& s = joint.gps_bias_stamp_s;
+  const auto& b = joint.gps_bias_enu_m;
+  double sum_cross = 0.0, sum_power = 0.0;
+  std::size_t pairs = 0;
+  for (std::size_t j = 0, k = 0; j < s.size(); ++j) {
+    k = std::max(k, j);
+    while (k < s.size() && s[k] - s[j] < lag_s - 0.5) ++k;
+    if (k == s.size()) break;
+    if (s[k] - s[j] > lag_s + 0.5) continue;
+    sum_cross += b[j].dot(b[k]);
+    sum_power += (b[j].squaredNorm() + b[k].squaredNorm()) / 2.0;
+    ++pairs;
+  }
+  if (pairs == 0) return false;
+  *cross = sum_cross / (2.0 * static_cast<double>(pairs));
+  *power = sum_power / (2.0 * static_cast<double>(pairs));
+  return true;
+}
+
+// Least-squares line y = a + b x; false with fewer than two distinct x.
+bool FitLine(const std::vector<double>& x, const std::vector<double>& y, double* a, double* b) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
+  }
+  const double det = n * sxx - sx * sx;
+  if (x.size() < 2 || !(det > 0.0)) return false;
+  *b = (n * sxy - sx * sy) / det;
+  *a = (sy - *b * sx) / n;
+  return true;
+}
+
+// Var(r_{j+L} - r_j) / 2 per axis over the residual pairs lag_s +- 0.5 s apart (robust: 1.4826
+// MAD of the differences, squared), and in *hdop_sq the pairs' mean (h_j^2 + h_k^2) / 2 (the
+// white part's variance is sigma_w^2 times it); NaN with fewer than 10 pairs.
+double StructureFunction(const std::vector<TimedResidual>& r, double lag_s, double* hdop_sq) {
+  std::vector<double> d;
+  double sum_hdop_sq = 0.0;
+  for (std::size_t j = 0, k = 0; j < r.size(); ++j) {
+    k = std::max(k, j);
+    while (k < r.size() && r[k].time_s - r[j].time_s < lag_s - 0.5) ++k;
+    if (k == r.size()) break;
+    if (r[k].time_s - r[j].time_s > lag_s + 0.5) continue;
+    d.push_back(r[k].r_m.x() - r[j].r_m.x());
+    d.push_back(r[k].r_m.y() - r[j].r_m.y());
+    sum_hdop_sq += (r[j].hdop * r[j].hdop + r[k].hdop * r[k].hdop) / 2.0;
+  }
+  if (d.size() < 20) return std::numeric_limits<double>::quiet_NaN();
+  *hdop_sq = sum_hdop_sq / static_cast<double>(d.size() / 2);
+  const double sigma = RobustSigma(d);
+  return sigma * sigma / 2.0;
+}
+
+}  // namespace
+
+GpsErrorModel ParseGpsErrorModel(const std::string& name) {
+  if (name == "white") return GpsErrorModel::kWhite;
+  if (name == "gauss-markov") return GpsErrorModel::kGaussMarkov;
+  if (name == "auto") return GpsErrorModel::kAuto;
+  throw Error("unknown --gps-error-model '" + name + "': expected white, gauss-markov or auto");
+}
+
+void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
+  if (s.model == GpsErrorModel::kGaussMarkov && !(s.bias_sigma_m > 0.0 && s.bias_tau_s > 0.0)) {
+    throw Error(
+        "GPS error model gauss-markov: the bias sigma (--gps-bias-sigma, metres) and correlation "
+        "time (--gps-bias-tau, seconds) must be positive");
+  }
+  const auto positive = [](const std::vector<double>& lags) {
+    return lags.size() >= 2 &&
+           std::all_of(lags.begin(), lags.end(), [](double v) { return v > 0; });
+  };
+  if (!(s.max_pair_gap_s > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
+      !(s.significance > 0.0) || !(s.start_tau_s > 0.0) || !positive(s.structure_lags_s) ||
+      !positive(s.correlation_lags_s)) {
+    throw Error(
+        "GPS error model auto: the pair gap, significance and start correlation time must be "
+        "positive, the minimum correlation in (0, 1), and the structure and correlation lags at "
+        "least two positive values each (seconds)");
+  }
+}
+
+// Residuals r_j = z_j - p(t_j) per HDOP of a white solve hold the white error w_j and what the
+// trajectory left of a slow error b_j: r_j = w_j + b_j - e(t_j). Over a few seconds the
+// IMU-driven trajectory error e barely changes, so for short lags L the structure function
+// S(L) = Var(r_{j+L} - r_j) / 2 = sigma_w^2 + sigma_b^2 (1 - exp(-L / tau)) ~ sigma_w^2 + q L,
+// q = sigma_b^2 / tau (Gauss-Markov; 0 for a white GPS): a line fit over 1-10 s gives sigma_w
+// (intercept) and q (slope), each lag's S robust (1.4826 MAD of the differences). (Over longer
+// lags the trajectory follows the slow error and S flattens: tau and sigma_b are not in the
+// white solve's residuals separately.) White GPS gives residuals with a lag-one correlation
+// rho ~ N(0, 1 / n) (slightly negative: the smoother follows some of the noise); a slow error
+// gives rho well above it, so rho > max(min_correlation, significance / sqrt(n)) and q > 0 is
+// "correlated".
+GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
+                                          const std::vector<PlanarGpsFix>& gps,
+                                          const JointSmootherOptions& options,
+                                          const GpsErrorModelSettings& settings) {
+  GpsResidualStatistics stats;
+  const std::vector<TimedResidual> r = UsedResiduals(joint, gps, options);
+  stats.fixes = r.size();
+  std::vector<Eigen::Vector2d> all;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t j = 0; j < r.size(); ++j) {
+    all.push_back(r[j].r_m / r[j].hdop);
+    if (j + 1 < r.size() && r[j + 1].time_s - r[j].time_s <= settings.max_pair_gap_s) {
+      pairs.emplace_back(j, j + 1);
+    }
+  }
+  stats.pairs = pairs.size();
+  if (pairs.size() < 3) return stats;
+  stats.residual_sigma_m = RobustSigma(Components(all));
+  // S(L) = sigma_w^2 H(L) + q L, H the pairs' mean HDOP^2: the line S / H = sigma_w^2 + q L / H.
+  std::vector<double> lags, structure;
+  for (double lag : settings.structure_lags_s) {
+    double hdop_sq = 1.0;
+    const double value = StructureFunction(r, lag, &hdop_sq);
+    if (std::isfinite(value)) lags.push_back(lag / hdop_sq), structure.push_back(value / hdop_sq);
+  }
+  double a = 0.0, q = 0.0;
+  if (FitLine(lags, structure, &a, &q)) {
+    stats.white_sigma_m = std::sqrt(std::max(a, 0.0));
+    stats.diffusion_m2_per_s = q;
+  }
+  // rho = sum c_j . c_{j+1} / sqrt(sum |c_j|^2 sum |c_{j+1}|^2), c = r - median(r) per axis
+  // clipped to +-4 sigma (an outlier fix would otherwise dominate both sums).
+  std::vector<double> ex, ny;
+  for (const auto& v : all) ex.push_back(v.x()), ny.push_back(v.y());
+  const Eigen::Vector2d centre(signal::Median(ex), signal::Median(ny));
+  const double clip = 4.0 * stats.residual_sigma_m;
+  auto c = [&](std::size_t j) { return (all[j] - centre).cwiseMax(-clip).cwiseMin(clip).eval(); };
+  double cross = 0.0, first = 0.0, second = 0.0;
+  for (const auto& [j, k] : pairs) {
+    cross += c(j).dot(c(k));
+    first += c(j).squaredNorm();
+    second += c(k).squaredNorm();
+  }
+  stats.lag1_correlation = cross / std::sqrt(first * second);
+  stats.threshold = std::max(settings.min_correlation,
+                             settings.significance / std::sqrt(static_cast<double>(pairs.size())));
+  return stats;
+}
+
+// The states m_j of a solve with generous error states hold the slow error b and a fast part
+// (white noise and trajectory wiggle the states took), which decorrelates within seconds: beyond
+// ~20 s their correlation is rho(L) = (1 - f) exp(-L / tau), f the fast part's share. The slope
+// of ln rho(L) against L over correlation_lags_s (rho > 0.05) is -1 / tau whatever f is.
+double BiasStatesCorrelationTime(const JointSmootherResult& joint,
+                                 const std::vector<double>& lags_s) {
+  std::vector<double> lags, log_rho;
+  for (double lag : lags_s) {
+    double cross = 0.0, power = 0.0;
+    if (!LagMoments(joint, lag, &cross, &power) || !(cross > 0.05 * power)) continue;
+    lags.push_back(lag);
+    log_rho.push_back(std::log(cross / power));
+  }
+  double c = 0.0, slope = 0.0;
+  if (!FitLine(lags, log_rho, &c, &slope) || !(slope < 0.0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return -1.0 / slope;
+}
+
+GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
+                                         const JointSmootherInput& input,
+                                         JointSmootherOptions* options,
+                                         JointSmootherResult* joint) {
+  CheckGpsErrorModelSettings(s);
+  GpsErrorModelEstimate e;
+  e.requested = s.model == GpsErrorModel::kAuto          ? "auto"
+                : s.model == GpsErrorModel::kGaussMarkov ? "gauss-markov"
+                                                         : "white";
+  e.white_sigma_m = options->gps_sigma_m;
+  if (s.model != GpsErrorModel::kAuto) {
+    if (options->gps_bias_sigma_m > 0.0) {
+      e.chosen = "gauss-markov";
+      e.bias_sigma_m = options->gps_bias_sigma_m;
+      e.bias_tau_s = options->gps_bias_tau_s;
+    }
+    return e;
+  }
+  e.residuals = AnalyseGpsResiduals(*joint, input.gps, *options, s);
+  const GpsResidualStatistics& stats = e.residuals;
+  if (std::isfinite(stats.white_sigma_m)) e.white_sigma_m = stats.white_sigma_m;
+  if (!stats.Correlated()) return e;
+  // Correlated: a first solve with generous states (long tau, sigma_b = sqrt(q tau)) for tau,
+  // then the final one with sigma_b = sqrt(q tau) and the white sigma of the fit.
+  const bool covariance = options->compute_covariance;
+  options->gps_sigma_m = e.white_sigma_m;
+  options->gps_bias_tau_s = s.start_tau_s;
+  options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * s.start_tau_s);
+  options->compute_covariance = false;
+  *joint = SmoothDrive(input, *options, *joint);
+  const double tau = BiasStatesCorrelationTime(*joint, s.correlation_lags_s);
+  if (std::isfinite(tau)) {
+    options->gps_bias_tau_s = tau;
+    options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
+  }
+  options->compute_covariance = covariance;
+  *joint = SmoothDrive(input, *options, *joint);
+  e.passes = 2;
+  e.chosen = "gauss-markov";
+  e.bias_sigma_m = options->gps_bias_sigma_m;
+  e.bias_tau_s = options->gps_bias_tau_s;
+  return e;
+}
+
+std::string GpsErrorModelEstimate::Describe() const {
+  std::string line = "GPS error model " + chosen + " (" + requested + "): white sigma " +
+                     Fixed(white_sigma_m, 2) + " m at HDOP 1";
+  if (chosen == "gauss-markov") {
+    line += ", bias sigma " + Fixed(bias_sigma_m, 2) + " m, correlation time " +
+            Fixed(bias_tau_s, 0) + " s";
+  }
+  if (std::isfinite(residuals.lag1_correlation)) {
+    line += "; white solve's residuals: lag-one correlation " +
+            Fixed(residuals.lag1_correlation, 2) + " (threshold " + Fixed(residuals.threshold, 2) +
+            "), scale " + Fixed(residuals.residual_sigma_m, 2) + " m, diffusion " +
+            Fixed(residuals.diffusion_m2_per_s * 1e3, 1) + " mm^2/s";
+  }
+  if (passes > 0) line += "; " + std::to_string(passes) + " solve(s) with error states";
+  return line;
+}
+
+}  // namespace nav::solvers

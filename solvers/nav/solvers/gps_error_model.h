@@ -1,0 +1,91 @@
+// The GPS error model of the joint smoother chosen from the data (docs/solvers.md, "GPS error
+// states"): white (independent fixes), Gauss-Markov with given sigma / tau, or auto: whether the
+// GPS error is time-correlated, its white sigma, bias sigma and correlation time found from the
+// residuals of the white solve and from solves with GPS error states, then solved with them.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "nav/solvers/joint_smoother.h"
+
+namespace nav::solvers {
+
+enum class GpsErrorModel { kWhite, kGaussMarkov, kAuto };
+
+// white, gauss-markov or auto; throws nav::Error otherwise.
+GpsErrorModel ParseGpsErrorModel(const std::string& name);
+
+// The white solve's GPS residuals r_j = z_j - GpsReadingAt(t_j) of the fixes the smoother used
+// (see AnalyseGpsResiduals).
+struct GpsResidualStatistics {
+  std::size_t fixes = 0;  // residuals
+  std::size_t pairs = 0;  // consecutive pairs at most max_pair_gap_s apart
+  // The robust scale of r_j / HDOP_j per axis (1.4826 MAD) [m].
+  double residual_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  // The structure function S(L) = Var(r_{j+L} - r_j) / 2 per axis fitted as a HDOP^2 + q L over
+  // the short lags (structure_lags_s): the white sigma at HDOP 1 sqrt(a) [m] and the slow
+  // error's diffusion q = sigma_b^2 / tau [m^2/s].
+  double white_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  double diffusion_m2_per_s = std::numeric_limits<double>::quiet_NaN();
+  // Lag-one correlation of r_j / HDOP_j (winsorised at 4 robust sigma) and the value above
+  // which it counts as correlated for this many pairs.
+  double lag1_correlation = std::numeric_limits<double>::quiet_NaN();
+  double threshold = std::numeric_limits<double>::quiet_NaN();
+  bool Correlated() const { return lag1_correlation > threshold && diffusion_m2_per_s > 0.0; }
+};
+
+struct GpsErrorModelSettings {
+  GpsErrorModel model = GpsErrorModel::kWhite;
+  double bias_sigma_m = 0.0;  // gauss-markov: the given model
+  double bias_tau_s = 120.0;
+  double max_pair_gap_s = 1.5;  // consecutive fixes further apart are no lag-one pair
+  // Lag-one correlation above max(min_correlation, significance / sqrt(pairs)): correlated.
+  double min_correlation = 0.2;
+  double significance = 5.0;
+  // Lags of the structure-function fit [s]: short enough that the IMU-driven trajectory does
+  // not follow a slow error over them.
+  std::vector<double> structure_lags_s = {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0};
+  // auto: the first solve with error states has this correlation time and sigma_b =
+  // sqrt(q tau): generous, so the states take what the trajectory cannot explain.
+  double start_tau_s = 300.0;
+  // Lags of the correlation fit of the error states [s] (BiasStatesCorrelationTime).
+  std::vector<double> correlation_lags_s = {20.0, 30.0, 45.0, 60.0, 90.0, 120.0};
+};
+
+// What the model is and how it was found, for the user (stdout, summary.txt, the comparison).
+struct GpsErrorModelEstimate {
+  std::string requested = "white";  // the settings' model
+  std::string chosen = "white";     // white or gauss-markov
+  GpsResidualStatistics residuals;  // of the white solve (auto only)
+  double white_sigma_m = std::numeric_limits<double>::quiet_NaN();  // per axis at HDOP 1
+  double bias_sigma_m = 0.0;                                        // per axis, 0 when white
+  double bias_tau_s = std::numeric_limits<double>::quiet_NaN();
+  int passes = 0;                // solves with error states made by auto
+  std::string Describe() const;  // one line
+};
+
+// Residual statistics of `joint` against the fixes it used (GPS mode, outages of `options`).
+GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
+                                          const std::vector<PlanarGpsFix>& gps,
+                                          const JointSmootherOptions& options,
+                                          const GpsErrorModelSettings& settings);
+
+// The correlation time [s] of a solve's GPS error states (see the .cc); NaN without states.
+double BiasStatesCorrelationTime(const JointSmootherResult& joint,
+                                 const std::vector<double>& lags_s);
+
+// Throws nav::Error on bad settings (sigma, tau, passes, thresholds).
+void CheckGpsErrorModelSettings(const GpsErrorModelSettings& settings);
+
+// Applies the model to `options` (white: its gps_sigma_m alone; gauss-markov: the given sigma_b,
+// tau) and, for auto, starts from `*joint`, the solve with `*options` as given (white), and
+// re-solves with error states when the residuals are correlated: `*options` and `*joint` are then
+// the final model's. White GPS costs no further solve.
+GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& settings,
+                                         const JointSmootherInput& input,
+                                         JointSmootherOptions* options, JointSmootherResult* joint);
+
+}  // namespace nav::solvers
