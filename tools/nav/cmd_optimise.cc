@@ -10,7 +10,8 @@
 // Writes mag_calibration.txt, lever_arm.txt, yaw.csv, speed.csv, trajectory.csv,
 // trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix), joint_globals.csv
 // (the joint smoother's globals with 95 % intervals), position_covariance.csv (2x2 ENU position
-// covariance every 10 s) and summary.txt (every Ceres summary).
+// covariance every 10 s), summary.txt (every Ceres summary; the GPS error model) and, with GPS
+// error states, gps_error.csv (t_s, bias_east_m, bias_north_m).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -25,6 +26,7 @@
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
+#include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "optimise_options.h"
 
@@ -207,6 +209,12 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
     summary << joint.covariance_message << "\n";
     std::cerr << "warning: " << joint.covariance_message << "\n";
   }
+  const std::string gps_model = r.gps_error_model.Describe();
+  summary << "[gps error model]\n" << gps_model << "\n";
+  if (!joint.gps_bias_enu_m.empty()) {
+    std::ofstream gps_error_out = OpenOut(out_dir, "gps_error.csv");
+    solvers::WriteGpsErrorStates(joint, gps_error_out);
+  }
   std::cout << "magnetometer: "
             << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
             << solvers::MagFitTypeName(mag.fit_type) << " fit, " << mag.observability.message
@@ -215,7 +223,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
                     : std::string())
             << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
             << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
-            << joint.heading_offset_rad * 180.0 / M_PI << " deg\nwritten to " << out_dir << "\n";
+            << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
+            << gps_model << "\nwritten to " << out_dir << "\n";
   return 0;
 }
 

@@ -12,6 +12,7 @@
 #include "nav/geo/geodesy.h"
 #include "nav/metrics/closed_form_output.h"
 #include "nav/signal/signal.h"
+#include "nav/solvers/gps_error_model.h"
 #include "run_internal.h"
 
 namespace nav::cli {
@@ -155,6 +156,10 @@ void WriteDriveSeries(const run::RunData& d, Writer& w) {
       s << r.joint.keyframe_time_s[k] << ',' << o.joint_east_m[k] << ',' << o.joint_north_m[k]
         << ',' << c(0, 0) << ',' << c(0, 1) << ',' << c(1, 1) << '\n';
     }
+  }
+  if (!r.joint.gps_bias_enu_m.empty()) {
+    std::ofstream s = w.Open("optimised/gps_error.csv");
+    solvers::WriteGpsErrorStates(r.joint, s);
   }
   {
     std::ofstream s = w.Open("optimised/gps_fixes.csv");

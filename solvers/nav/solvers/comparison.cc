@@ -463,6 +463,20 @@ void AddGpsResiduals(ComparisonTable& table, const OptimiseResult& o) {
   table.Add("gps_residual", "whitened_robust_sigma", "-", kNaN, 1.4826 * signal::Median(magnitude));
 }
 
+// The joint smoother's GPS error model as applied (OptimiseResult::gps_error_model): whether it
+// has Gauss-Markov error states (1) or not (0), its white sigma at HDOP 1, bias sigma and
+// correlation time, and with auto the white solve's residual lag-one correlation and diffusion.
+void AddGpsErrorModel(ComparisonTable& table, const OptimiseResult& o) {
+  const GpsErrorModelEstimate& e = o.gps_error_model;
+  table.Add("gps_error", "gauss_markov", "bool", kNaN, e.chosen == "gauss-markov" ? 1.0 : 0.0);
+  table.Add("gps_error", "white_sigma", "m", kNaN, e.white_sigma_m);
+  table.Add("gps_error", "bias_sigma", "m", kNaN, e.bias_sigma_m);
+  table.Add("gps_error", "bias_tau", "s", kNaN, e.bias_tau_s);
+  if (!std::isfinite(e.residuals.lag1_correlation)) return;
+  table.Add("gps_error", "residual_lag1_correlation", "-", kNaN, e.residuals.lag1_correlation);
+  table.Add("gps_error", "diffusion", "m^2/s", kNaN, e.residuals.diffusion_m2_per_s);
+}
+
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
 // one's (ENU about its first fix).
 void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
@@ -593,6 +607,7 @@ ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
     if (options.outages) AddOutages(table, c, o, options.metrics.outage);
   }
   if (has_gps) AddGpsResiduals(table, o);
+  if (has_gps) AddGpsErrorModel(table, o);
   AddMagQuality(table, c, o);
   AddConstants(table, c, o);
   if (truth != nullptr) AddTruth(table, c, o, *truth);

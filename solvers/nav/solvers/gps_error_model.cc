@@ -29,12 +29,12 @@ double RobustSigma(const std::vector<double>& x) {
 
 struct TimedResidual {
   double time_s;
-  Eigen::Vector2d r_m;  // z - GpsReadingAt
+  Eigen::Vector2d r_m;  // z - PositionReportedAt: the fix's whole error against the solve
   double hdop;          // 1 where missing
 };
 
 // The fixes the smoother used (GPS mode, outages, inside the keyframes' span), as residuals of
-// the solve per HDOP, in time order.
+// the solve's position (error states left out), in time order.
 std::vector<TimedResidual> UsedResiduals(const JointSmootherResult& joint,
                                          const std::vector<PlanarGpsFix>& gps,
                                          const JointSmootherOptions& options) {
@@ -51,7 +51,7 @@ std::vector<TimedResidual> UsedResiduals(const JointSmootherResult& joint,
       continue;
     }
     const double hdop = std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0;
-    out.push_back({fix.time_s, -joint.GpsFixResidual(fix), hdop});
+    out.push_back({fix.time_s, fix.enu_m - joint.PositionReportedAt(fix.time_s), hdop});
   }
   std::sort(out.begin(), out.end(),
             [](const TimedResidual& a, const TimedResidual& b) { return a.time_s < b.time_s; });
@@ -122,6 +122,22 @@ double StructureFunction(const std::vector<TimedResidual>& r, double lag_s, doub
   return sigma * sigma / 2.0;
 }
 
+// S(L) = sigma_w^2 H(L) + q L over the lags (H the pairs' mean HDOP^2): the line
+// S / H = sigma_w^2 + q L / H; leaves the outputs as they are when it cannot be fitted.
+void FitStructure(const std::vector<TimedResidual>& r, const std::vector<double>& lags_s,
+                  double* white_sigma_m, double* diffusion_m2_per_s) {
+  std::vector<double> x, y;
+  for (double lag : lags_s) {
+    double hdop_sq = 1.0;
+    const double value = StructureFunction(r, lag, &hdop_sq);
+    if (std::isfinite(value)) x.push_back(lag / hdop_sq), y.push_back(value / hdop_sq);
+  }
+  double a = 0.0, q = 0.0;
+  if (!FitLine(x, y, &a, &q)) return;
+  *white_sigma_m = std::sqrt(std::max(a, 0.0));
+  *diffusion_m2_per_s = q;
+}
+
 }  // namespace
 
 GpsErrorModel ParseGpsErrorModel(const std::string& name) {
@@ -151,17 +167,18 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
   }
 }
 
-// Residuals r_j = z_j - p(t_j) per HDOP of a white solve hold the white error w_j and what the
-// trajectory left of a slow error b_j: r_j = w_j + b_j - e(t_j). Over a few seconds the
+// Residuals r_j = z_j - p(t_j) of a white solve hold the white error w_j (sigma_w HDOP_j) and
+// what the trajectory left of a slow error b_j: r_j = w_j + b_j - e(t_j). Over a few seconds the
 // IMU-driven trajectory error e barely changes, so for short lags L the structure function
-// S(L) = Var(r_{j+L} - r_j) / 2 = sigma_w^2 + sigma_b^2 (1 - exp(-L / tau)) ~ sigma_w^2 + q L,
-// q = sigma_b^2 / tau (Gauss-Markov; 0 for a white GPS): a line fit over 1-10 s gives sigma_w
-// (intercept) and q (slope), each lag's S robust (1.4826 MAD of the differences). (Over longer
-// lags the trajectory follows the slow error and S flattens: tau and sigma_b are not in the
-// white solve's residuals separately.) White GPS gives residuals with a lag-one correlation
-// rho ~ N(0, 1 / n) (slightly negative: the smoother follows some of the noise); a slow error
-// gives rho well above it, so rho > max(min_correlation, significance / sqrt(n)) and q > 0 is
-// "correlated".
+// S(L) = Var(r_{j+L} - r_j) / 2 = sigma_w^2 HDOP^2 + sigma_b^2 (1 - exp(-L / tau))
+//      ~ sigma_w^2 HDOP^2 + q L,  q = sigma_b^2 / tau (Gauss-Markov; 0 for a white GPS),
+// each lag's S robust (1.4826 MAD of the differences): a line fit over 1-5 s gives sigma_w
+// (intercept) and q (slope). On the simulated drives S follows the GPS error's own up to ~5 s
+// and falls below it by 8-10 s, where the trajectory begins to follow the slow error: tau and
+// sigma_b are not in these residuals separately. White GPS gives residuals r_j / HDOP_j with a
+// lag-one correlation rho ~ N(0, 1 / n) (slightly negative: the smoother follows some of the
+// noise); a slow error gives rho well above it, so rho > max(min_correlation, significance /
+// sqrt(n)) and q > 0 is "correlated".
 GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
                                           const std::vector<PlanarGpsFix>& gps,
                                           const JointSmootherOptions& options,
@@ -180,18 +197,7 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
   stats.pairs = pairs.size();
   if (pairs.size() < 3) return stats;
   stats.residual_sigma_m = RobustSigma(Components(all));
-  // S(L) = sigma_w^2 H(L) + q L, H the pairs' mean HDOP^2: the line S / H = sigma_w^2 + q L / H.
-  std::vector<double> lags, structure;
-  for (double lag : settings.structure_lags_s) {
-    double hdop_sq = 1.0;
-    const double value = StructureFunction(r, lag, &hdop_sq);
-    if (std::isfinite(value)) lags.push_back(lag / hdop_sq), structure.push_back(value / hdop_sq);
-  }
-  double a = 0.0, q = 0.0;
-  if (FitLine(lags, structure, &a, &q)) {
-    stats.white_sigma_m = std::sqrt(std::max(a, 0.0));
-    stats.diffusion_m2_per_s = q;
-  }
+  FitStructure(r, settings.structure_lags_s, &stats.white_sigma_m, &stats.diffusion_m2_per_s);
   // rho = sum c_j . c_{j+1} / sqrt(sum |c_j|^2 sum |c_{j+1}|^2), c = r - median(r) per axis
   // clipped to +-4 sigma (an outlier fix would otherwise dominate both sums).
   std::vector<double> ex, ny;
@@ -290,6 +296,16 @@ std::string GpsErrorModelEstimate::Describe() const {
   }
   if (passes > 0) line += "; " + std::to_string(passes) + " solve(s) with error states";
   return line;
+}
+
+void WriteGpsErrorStates(const JointSmootherResult& joint, std::ostream& out) {
+  out << "t_s,bias_east_m,bias_north_m\n";
+  for (std::size_t j = 0; j < joint.gps_bias_enu_m.size(); ++j) {
+    char row[96];
+    std::snprintf(row, sizeof(row), "%.3f,%.4f,%.4f\n", joint.gps_bias_stamp_s[j],
+                  joint.gps_bias_enu_m[j].x(), joint.gps_bias_enu_m[j].y());
+    out << row;
+  }
 }
 
 }  // namespace nav::solvers

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <limits>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,7 @@ struct GpsErrorModelSettings {
   double significance = 5.0;
   // Lags of the structure-function fit [s]: short enough that the IMU-driven trajectory does
   // not follow a slow error over them.
-  std::vector<double> structure_lags_s = {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0};
+  std::vector<double> structure_lags_s = {1.0, 2.0, 3.0, 4.0, 5.0};
   // auto: the first solve with error states has this correlation time and sigma_b =
   // sqrt(q tau): generous, so the states take what the trajectory cannot explain.
   double start_tau_s = 300.0;
@@ -87,5 +88,9 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& settings);
 GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& settings,
                                          const JointSmootherInput& input,
                                          JointSmootherOptions* options, JointSmootherResult* joint);
+
+// gps_error.csv: "t_s,bias_east_m,bias_north_m" and a row per GPS error state (stamp on the
+// input clock, b_j [m]); callers write it only when the states are on.
+void WriteGpsErrorStates(const JointSmootherResult& joint, std::ostream& out);
 
 }  // namespace nav::solvers
