@@ -279,11 +279,12 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "per fix [m] (0: off, fixes independent)")("gps-bias-tau", Default(&s.gps_bias_tau_s),
                                                  "correlation time of that GPS error [s]")(
       "gps-error-model", Default(&s.gps_error_model),
-      "joint smoother GPS error model: white (independent fixes; --gps-bias-sigma > 0 switches "
-      "the error states on), gauss-markov (--gps-bias-sigma / --gps-bias-tau) or auto (found "
-      "from the data: white sigma, whether the error is time-correlated, its sigma and "
-      "correlation time)")("lever-arm-window", Default(&s.lever_arm_window_s),
-                           "half window of the omegadot central difference for x_c [s]")(
+      "joint smoother GPS error model: white (independent fixes), gauss-markov (error states "
+      "with --gps-bias-sigma / --gps-bias-tau) or auto (found from the data: the white sigma, "
+      "whether the error is time-correlated, its sigma and correlation time); --gps-bias-sigma > "
+      "0 means gauss-markov whatever this says")(
+      "lever-arm-window", Default(&s.lever_arm_window_s),
+      "half window of the omegadot central difference for x_c [s]")(
       "gps-mode", Default(&s.gps_mode), "joint smoother GPS: all, outages or none")(
       "outage", po::value<std::vector<std::string>>(&s.outages)->composing(),
       "GPS outage START:END [s from the first IMU sample] (with --gps-mode outages); repeatable")(

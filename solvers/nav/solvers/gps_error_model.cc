@@ -158,11 +158,12 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
            std::all_of(lags.begin(), lags.end(), [](double v) { return v > 0; });
   };
   if (!(s.max_pair_gap_s > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
-      !(s.significance > 0.0) || !(s.start_tau_s > 0.0) || !positive(s.structure_lags_s) ||
-      !positive(s.correlation_lags_s)) {
+      !(s.significance > 0.0) || !(s.start_tau_s > 0.0) || !(s.min_white_sigma_m > 0.0) ||
+      !positive(s.structure_lags_s) || !positive(s.correlation_lags_s)) {
     throw Error(
         "GPS error model auto: the pair gap, significance and start correlation time must be "
-        "positive, the minimum correlation in (0, 1), and the structure and correlation lags at "
+        "positive, the minimum white sigma positive, the minimum correlation in (0, 1), and the "
+        "structure and correlation lags at "
         "least two positive values each (seconds)");
   }
 }
@@ -257,7 +258,7 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   }
   e.residuals = AnalyseGpsResiduals(*joint, input.gps, *options, s);
   const GpsResidualStatistics& stats = e.residuals;
-  if (std::isfinite(stats.white_sigma_m)) e.white_sigma_m = stats.white_sigma_m;
+  if (stats.white_sigma_m >= s.min_white_sigma_m) e.white_sigma_m = stats.white_sigma_m;
   if (!stats.Correlated()) return e;
   // Correlated: a first solve with generous states (long tau, sigma_b = sqrt(q tau)) for tau,
   // then the final one with sigma_b = sqrt(q tau) and the white sigma of the fit.

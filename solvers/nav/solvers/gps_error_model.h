@@ -49,6 +49,9 @@ struct GpsErrorModelSettings {
   // Lags of the structure-function fit [s]: short enough that the IMU-driven trajectory does
   // not follow a slow error over them.
   std::vector<double> structure_lags_s = {1.0, 2.0, 3.0, 4.0, 5.0};
+  // A fitted white sigma below this [m] (repeated fixes of a stationary receiver, an intercept
+  // at or below 0) is not used: the configured gps_sigma_m stays the white part.
+  double min_white_sigma_m = 0.05;
   // auto: the first solve with error states has this correlation time and sigma_b =
   // sqrt(q tau): generous, so the states take what the trajectory cannot explain.
   double start_tau_s = 300.0;

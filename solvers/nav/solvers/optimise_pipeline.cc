@@ -47,7 +47,9 @@ double RateAwareDensity(double sensor_density, const std::vector<double>& x, dou
 
 GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
   GpsErrorModelSettings s;
+  // Error states given explicitly (gps_bias_sigma_m > 0) are the model, whatever the name.
   s.model = ParseGpsErrorModel(o.gps_error_model);
+  if (o.gps_bias_sigma_m > 0.0) s.model = GpsErrorModel::kGaussMarkov;
   s.bias_sigma_m = o.gps_bias_sigma_m;
   s.bias_tau_s = o.gps_bias_tau_s;
   return s;
@@ -538,14 +540,13 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.estimate_mag_calibration = r.mag_from_drive;
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
-  const GpsErrorModelSettings gps_error = GpsErrorSettings(o);
-  // auto: the white solve first (ApplyGpsErrorModel below).
-  joint_options.gps_bias_sigma_m =
-      gps_error.model == GpsErrorModel::kAuto ? 0.0 : o.gps_bias_sigma_m;
+  // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
+  joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   ReweightMagHeading(o, yaw_input, &r);
-  r.gps_error_model = ApplyGpsErrorModel(gps_error, r.JointInput(), &joint_options, &r.joint);
+  r.gps_error_model =
+      ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
     // smoother of step 2 keeps the drive fit's).

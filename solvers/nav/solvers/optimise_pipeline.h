@@ -83,10 +83,11 @@ struct OptimiseSettings {
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
   // GPS error model (gps_error_model.h; docs/solvers.md, "GPS error states"): white (no error
-  // states; gps_bias_sigma_m > 0 then still switches them on, as gauss-markov), gauss-markov
-  // (gps_bias_sigma_m and gps_bias_tau_s as given, both positive) or auto (found from the data
-  // after the white solve: white sigma, whether the error is correlated, sigma_b and tau).
-  std::string gps_error_model = "white";
+  // states), gauss-markov (gps_bias_sigma_m and gps_bias_tau_s as given, both positive) or auto
+  // (found from the data after the white solve: white sigma, whether the error is correlated,
+  // sigma_b and tau). gps_bias_sigma_m > 0 means gauss-markov whatever the name (error states
+  // given explicitly win).
+  std::string gps_error_model = "auto";
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
