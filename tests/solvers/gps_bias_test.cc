@@ -142,9 +142,12 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   // 2 m per axis over 120 s, white 0.4 m at HDOP 1, outliers)
   const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 5, 12.0, 4.0, 2);
   const sim::SimulatedDrive& drive = recorded.drive;
-  // WHEN solving without GPS error states (the default) and with them at the simulator's values
+  // WHEN solving without GPS error states (the white model) and with them at the simulator's
+  // values
+  OptimiseSettings white;
+  white.gps_error_model = "white";
   const OptimiseResult off =
-      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, OptimiseSettings());
+      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
   JointSmootherOptions on_options = off.joint_options;
   on_options.gps_sigma_m = 0.4;
   on_options.gps_bias_sigma_m = 2.0;

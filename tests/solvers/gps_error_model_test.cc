@@ -70,6 +70,16 @@ TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {
   EXPECT_LT(e.white_sigma_m, gps.white_sigma_m * 1.5);
 }
 
+TEST(GpsErrorModel, ExplicitErrorStatesAreGaussMarkov) {
+  OptimiseSettings settings;
+  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kAuto);  // the default
+  settings.gps_error_model = "white";
+  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kWhite);
+  settings.gps_error_model = "auto";
+  settings.gps_bias_sigma_m = 2.0;  // given: the model, whatever the name
+  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kGaussMarkov);
+}
+
 TEST(GpsErrorModel, BadValuesThrow) {
   EXPECT_THROW(ParseGpsErrorModel("markov"), Error);
   OptimiseSettings settings;

@@ -45,7 +45,7 @@ TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
         ++single_solves;
         std::vector<metrics::Position2d> out;
         for (double time : times) {
-          const Eigen::Vector2d p = joint.PositionReportedAt(time);
+          const Eigen::Vector2d p = joint.GpsReadingAt(time);  // as the metric: against GPS
           out.push_back({p.x(), p.y()});
         }
         return out;

@@ -58,7 +58,8 @@ Errors Estimate(const Drive& drive, const sim::Truth& truth) {
   closed_options.threads = 1;
   closed_form::ClosedFormResult closed;
   closed_form::ClosedFormPipeline(closed_options).Run(&drive, drive, &closed);
-  const solvers::OptimiseResult optimised = solvers::RunOptimisePipeline(drive, {});
+  const solvers::OptimiseSettings settings;  // not `{}`: GCC 12 warns maybe-uninitialized
+  const solvers::OptimiseResult optimised = solvers::RunOptimisePipeline(drive, settings);
   solvers::CompareOptions compare;
   compare.outages = false;
   const solvers::ComparisonTable table =
