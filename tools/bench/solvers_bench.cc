@@ -1,4 +1,5 @@
 // Benchmarks of the Ceres problems in nav::solvers on synthetic data of known size.
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/accel_bias.h"
+#include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
@@ -150,10 +152,12 @@ void BM_YawSmoother(benchmark::State& state) {
 BENCHMARK(BM_YawSmoother)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 
 // A simulated city drive of `minutes` (laps of the route of the joint-smoother test) as smoother
-// input; the magnetometer calibrated by the closed-form circle fit of the drive itself.
-nav::solvers::JointSmootherInput CityDrive(int minutes) {
+// input; the magnetometer calibrated by the closed-form circle fit of the drive itself. The
+// simulator's default GPS (Gauss-Markov bias), or with white_gps a white one (no bias, outliers).
+nav::solvers::JointSmootherInput CityDrive(int minutes, bool white_gps = false) {
   nav::sim::SimulationConfig config;
   config.seed = 5;
+  if (white_gps) config.gps.bias_sigma_m = config.gps.outlier_probability = 0.0;
   config.raw_sentences = false;
   config.duration_s = 60.0 * minutes;
   const std::string route =
@@ -217,5 +221,36 @@ BENCHMARK(BM_JointSmoother)
     ->Arg(240)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// The joint smoother with covariances, then the automatic GPS error model (ApplyGpsErrorModel,
+// auto) on 10 minutes of the city drive with the default GPS (arg 0: correlated, two more solves)
+// or a white one (arg 1: detected white, no further solve): its cost against
+// BM_JointSmootherCovariance/10 (the white solve alone).
+void BM_GpsErrorModelAuto(benchmark::State& state) {
+  const auto input = CityDrive(10, state.range(0) == 1);
+  nav::solvers::JointSmootherOptions options;
+  options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
+  options.gps_latency_s = 0.1;
+  nav::solvers::GpsErrorModelSettings settings;
+  settings.model = nav::solvers::GpsErrorModel::kAuto;
+  nav::solvers::GpsErrorModelEstimate estimate;
+  using Clock = std::chrono::steady_clock;
+  double white_s = 0.0, model_s = 0.0;  // wall time of the white solve and of the model
+  for (auto _ : state) {
+    nav::solvers::JointSmootherOptions solved = options;
+    const auto start = Clock::now();
+    nav::solvers::JointSmootherResult joint = nav::solvers::SmoothDrive(input, solved);
+    const auto white = Clock::now();
+    estimate = nav::solvers::ApplyGpsErrorModel(settings, input, &solved, &joint);
+    white_s += std::chrono::duration<double>(white - start).count();
+    model_s += std::chrono::duration<double>(Clock::now() - white).count();
+    benchmark::DoNotOptimize(joint);
+  }
+  state.counters["gauss_markov"] = estimate.chosen == "gauss-markov" ? 1.0 : 0.0;
+  state.counters["white_solve_s"] = white_s;
+  // (white solve + model) / white solve: the budget is 3 (correlated) and 1.3 (white).
+  state.counters["auto_over_white"] = (white_s + model_s) / white_s;
+}
+BENCHMARK(BM_GpsErrorModelAuto)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
