@@ -196,6 +196,10 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "optimised/residual_rms.csv"}) {
     EXPECT_GT(fs::exists(out + "/" + name) ? fs::file_size(out + "/" + name) : 0u, 10u) << name;
   }
+  // The simulator's GPS error is Gauss-Markov: the default auto model finds it and the error
+  // states are exported.
+  EXPECT_EQ(ReadText(out + "/optimised/gps_error.csv").rfind("t_s,bias_east_m,bias_north_m\n", 0),
+            0u);
   // No temporary folder left beside the output.
   for (const auto& entry : fs::directory_iterator(fs::path(out).parent_path())) {
     EXPECT_EQ(entry.path().filename().string().find(".run.incomplete"), std::string::npos);
