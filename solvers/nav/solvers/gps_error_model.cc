@@ -268,10 +268,14 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * s.start_tau_s);
   options->compute_covariance = false;
   *joint = SmoothDrive(input, *options, *joint);
+  // tau kept between half the shortest and ten times the longest lag fitted (beyond, the fit
+  // extrapolates); not found (no decay over the lags): the generous values stay.
   const double tau = BiasStatesCorrelationTime(*joint, s.correlation_lags_s);
   if (std::isfinite(tau)) {
-    options->gps_bias_tau_s = tau;
-    options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
+    const auto [shortest, longest] =
+        std::minmax_element(s.correlation_lags_s.begin(), s.correlation_lags_s.end());
+    options->gps_bias_tau_s = std::clamp(tau, *shortest / 2.0, *longest * 10.0);
+    options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * options->gps_bias_tau_s);
   }
   options->compute_covariance = covariance;
   *joint = SmoothDrive(input, *options, *joint);
