@@ -223,11 +223,11 @@ BENCHMARK(BM_JointSmoother)
     ->Iterations(1);
 
 // The joint smoother with covariances, then the automatic GPS error model (ApplyGpsErrorModel,
-// auto) on 10 minutes of the city drive with the default GPS (arg 0: correlated, two more solves)
-// or a white one (arg 1: detected white, no further solve): its cost against
-// BM_JointSmootherCovariance/10 (the white solve alone).
+// auto) on args (GPS, minutes) of the city drive with the default GPS (GPS 0: correlated, two
+// more solves) or a white one (GPS 1: detected white, no further solve): its cost against the
+// white solve alone (counter auto_over_white).
 void BM_GpsErrorModelAuto(benchmark::State& state) {
-  const auto input = CityDrive(10, state.range(0) == 1);
+  const auto input = CityDrive(static_cast<int>(state.range(1)), state.range(0) == 1);
   nav::solvers::JointSmootherOptions options;
   options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
   options.gps_latency_s = 0.1;
@@ -251,6 +251,11 @@ void BM_GpsErrorModelAuto(benchmark::State& state) {
   // (white solve + model) / white solve: the budget is 3 (correlated) and 1.3 (white).
   state.counters["auto_over_white"] = (white_s + model_s) / white_s;
 }
-BENCHMARK(BM_GpsErrorModelAuto)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_GpsErrorModelAuto)
+    ->Args({0, 10})
+    ->Args({1, 10})
+    ->Args({0, 60})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
