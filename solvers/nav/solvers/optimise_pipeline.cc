@@ -63,6 +63,16 @@ double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride) 
   return signal::Rms(d) / std::sqrt(6.0) * std::sqrt(static_cast<double>(n) * dt_s);
 }
 
+GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
+  GpsErrorModelSettings s;
+  // Error states given explicitly (gps_bias_sigma_m > 0) are the model, whatever the name.
+  s.model = ParseGpsErrorModel(o.gps_error_model);
+  if (o.gps_bias_sigma_m > 0.0) s.model = GpsErrorModel::kGaussMarkov;
+  s.bias_sigma_m = o.gps_bias_sigma_m;
+  s.bias_tau_s = o.gps_bias_tau_s;
+  return s;
+}
+
 void CheckOptimiseSettings(const OptimiseSettings& o) {
   if (!(o.max_keyframe_interval_s > 0.0)) {
     throw Error("max keyframe interval must be positive (seconds)");
@@ -77,6 +87,7 @@ void CheckOptimiseSettings(const OptimiseSettings& o) {
         "GPS error states: the bias sigma must be 0 (off) or positive (metres), and then the "
         "correlation time positive (seconds)");
   }
+  CheckGpsErrorModelSettings(GpsErrorSettings(o));
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
   ParseMagFitType(o.mag_fit);
@@ -556,10 +567,13 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.estimate_mag_calibration = r.mag_from_drive;
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
+  // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   ReweightMagHeading(o, yaw_input, &r);
+  r.gps_error_model =
+      ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
     // smoother of step 2 keeps the drive fit's).
