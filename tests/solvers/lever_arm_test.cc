@@ -152,10 +152,24 @@ TEST(EstimateLeverArm, SandwichIntervalIsHonestUnderCorrelatedErrors) {
     const auto samples = LeverArmSamplesFromSeries(t, omega, speed, lateral, forward, 8);
     const LeverArmResult result = EstimateLeverArm(samples, LeverArmOptions());
     ASSERT_TRUE(result.covariance.has_value()) << result.covariance_message;
-    EXPECT_NEAR(result.x_c_m, kTrueXc, 0.03);
-    EXPECT_NEAR(result.kappa, kappa_true, 0.01);
+    // Within 3 of its sandwich sigmas, which are a few centimetres (the coloured error's).
+    const double x_c_sigma = std::sqrt((*result.covariance)(0, 0));
+    EXPECT_LT(x_c_sigma, 0.035);
+    EXPECT_NEAR(result.x_c_m, kTrueXc, 3.0 * x_c_sigma);
+    EXPECT_LT(result.kappa_sigma, 0.01);
+    EXPECT_NEAR(result.kappa, kappa_true, 3.0 * result.kappa_sigma);
     EXPECT_GT(result.x_c_sigma_inflation, 3.0);
-    const double half = 1.96 * std::sqrt((*result.covariance)(0, 0));
+    // The loss' scale from the residuals (the coloured error's 0.05 m/s^2), not the datasheet's
+    // 0.009 m/s^2 (noise_sigma_passes 0).
+    EXPECT_NEAR(result.noise_sigma_mps2, 0.05, 0.01);
+    if (seed == 0) {
+      LeverArmOptions datasheet;
+      datasheet.noise_sigma_passes = 0;
+      EXPECT_DOUBLE_EQ(EstimateLeverArm(samples, datasheet).noise_sigma_mps2,
+                       SampleSigma(datasheet.accel_noise_density_mps2_per_sqrt_hz,
+                                   datasheet.sample_interval_s, "density"));
+    }
+    const double half = 1.96 * x_c_sigma;
     const double half_naive = half / result.x_c_sigma_inflation;
     covered += std::abs(result.x_c_m - kTrueXc) <= half;
     covered_naive += std::abs(result.x_c_m - kTrueXc) <= half_naive;

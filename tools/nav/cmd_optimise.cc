@@ -159,7 +159,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
     lever_out << "x_c_m " << lever.x_c_m << "\nb_y_mps2 " << lever.b_y_mps2 << "\nx_c_ci95_m "
               << lever.x_c_ci95_low_m << " " << lever.x_c_ci95_high_m << "\nsamples "
               << lever.samples_used << "\nkappa " << lever.kappa << " sigma " << lever.kappa_sigma
-              << "\nx_c_sigma_inflation " << lever.x_c_sigma_inflation << "\ncovariance ("
+              << "\nx_c_sigma_inflation " << lever.x_c_sigma_inflation << "\nnoise_sigma_mps2 "
+              << lever.noise_sigma_mps2 << "\ncovariance ("
               << lever.covariance_message << ")\n";
     if (lever.covariance) lever_out << *lever.covariance << "\n";
     lever_out << "mean_of_ratio_m " << r.lever_mean_of_ratio_m << "\n";

@@ -240,16 +240,15 @@ void WriteResiduals(run::RunData& d, Writer& w) {
     out.Add("gps_speed", r.speed.SpeedAt(f.time_s) - f.speed_mps, "m/s",
             r.speed.gps_speed_sigma_mps);
   }
-  // 4. Lever arm: (y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c) / sigma,
-  // sigma = q / sqrt(dt), on
-  // the samples the solver uses (forward speed at least min_speed_mps).
+  // 4. Lever arm: (y_obs - b_y - kappa x_obs - omega Xdot - omegadot x_c) / sigma, sigma the
+  // fit's (LeverArmResult::noise_sigma_mps2), on the samples the solver uses (forward speed at
+  // least min_speed_mps).
   if (r.lever) {
     const solvers::LeverArmOptions lever_options;
-    const double sigma = solvers::SampleSigma(lever_options.accel_noise_density_mps2_per_sqrt_hz,
-                                              r.imu_dt_s, "lateral accelerometer noise density");
     for (const solvers::LeverArmSample& l : r.lever_samples) {
       if (!(l.forward_speed_mps >= lever_options.min_speed_mps)) continue;
-      out.Add("lateral_accel", solvers::LateralAccelLeft(*r.lever, l), "m/s^2", sigma);
+      out.Add("lateral_accel", solvers::LateralAccelLeft(*r.lever, l), "m/s^2",
+              r.lever->noise_sigma_mps2);
     }
   }
   out.Finish();

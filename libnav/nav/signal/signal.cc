@@ -318,6 +318,15 @@ double PercentileOfFiniteInPlace(std::vector<double>* values_ptr, double p) {
 
 double Median(const std::vector<double>& values) { return Percentile(values, 50.0); }
 
+double RobustSigmaAboutZero(const std::vector<double>& residuals) {
+  std::vector<double> magnitude;
+  magnitude.reserve(residuals.size());
+  for (double r : residuals) {
+    if (std::isfinite(r)) magnitude.push_back(std::abs(r));
+  }
+  return 1.4826 * PercentileOfFiniteInPlace(&magnitude, 50.0);
+}
+
 std::size_t CountFinite(const std::vector<double>& values) {
   return static_cast<std::size_t>(
       std::count_if(values.begin(), values.end(), [](double v) { return std::isfinite(v); }));

@@ -161,6 +161,9 @@ double Rms(const std::vector<double>& values);
 // Linear-interpolated percentile (numpy default), p in [0, 100].
 double Percentile(std::vector<double> values, double p);
 double Median(const std::vector<double>& values);
+// 1.4826 median |r| over the finite residuals (NaN when there are none): the sigma of zero-mean
+// Gaussian residuals, robust to a minority of outliers.
+double RobustSigmaAboutZero(const std::vector<double>& residuals);
 // The same over values that are all finite, reordering them (no copy: for callers that gathered
 // the finite values into a buffer of their own). NaN when empty.
 double PercentileOfFiniteInPlace(std::vector<double>* values, double p);

@@ -13,6 +13,7 @@
 #include <Eigen/SparseCore>
 
 #include "nav/core/error.h"
+#include "nav/signal/signal.h"
 #include "nav/solvers/accel_bias_factors.h"
 #include "nav/solvers/priors.h"
 
@@ -440,12 +441,9 @@ double RobustGpsSpeedSigma(const AccelBiasInput& input, const AccelBiasOptions& 
       continue;
     }
     const double v = result.SpeedAt(fix.time_s - tau);
-    residuals.push_back(
-        std::abs(GpsComparableSpeed(v, options.gps_speed_unsigned) - fix.speed_mps));
+    residuals.push_back(GpsComparableSpeed(v, options.gps_speed_unsigned) - fix.speed_mps);
   }
-  if (residuals.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
-  return 1.4826 * residuals[residuals.size() / 2];
+  return signal::RobustSigmaAboutZero(residuals);
 }
 
 }  // namespace

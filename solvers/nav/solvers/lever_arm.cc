@@ -216,15 +216,11 @@ bool SandwichCovariance(const std::vector<Vector6d>& rows, const std::vector<dou
   return true;
 }
 
-}  // namespace
-
-LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
-                                const LeverArmOptions& options) {
-  const double sigma =
-      SampleSigma(options.accel_noise_density_mps2_per_sqrt_hz, options.sample_interval_s,
-                  "lateral accelerometer noise density");
-  RequirePositive(options.hac_bandwidth_s, "lever arm Newey-West bandwidth");
+// The fit with the per-sample sigma [m/s^2] of the residuals (the loss' scale).
+LeverArmResult FitLeverArm(const std::vector<LeverArmSample>& samples,
+                           const LeverArmOptions& options, double sigma) {
   LeverArmResult result;
+  result.noise_sigma_mps2 = sigma;
   result.x_c_m = options.initial_x_c_m;
   result.b_y_mps2 = options.initial_b_y_mps2;
   result.kappa = 0.0;
@@ -267,6 +263,15 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   if (!result.summary.IsSolutionUsable()) {
     throw Error("lever arm fit failed: " + result.summary.message);
   }
+  std::vector<double> leftover;  // unweighted residuals [m/s^2]
+  leftover.reserve(used.size());
+  for (const LeverArmSample* s : used) {
+    double residual = 0.0;
+    LateralAccelResidual{*s, 1.0}(&result.x_c_m, &result.b_y_mps2, &result.kappa,
+                                  result.road_tilt.data(), &result.grade_turn, &residual);
+    leftover.push_back(residual);
+  }
+  result.residual_robust_sigma_mps2 = signal::RobustSigmaAboutZero(leftover);
   // The free parameters' columns of (x_c, b_y, kappa, t_0, t_1, t_2).
   std::vector<int> free = {0, 1};
   if (with_kappa) free.push_back(2);
@@ -338,6 +343,32 @@ LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
   result.x_c_ci95_high_m = result.x_c_m + 1.96 * x_c_sigma;
   result.covariance_message =
       "ok (Newey-West sandwich, bandwidth " + std::to_string(options.hac_bandwidth_s) + " s)";
+  return result;
+}
+
+}  // namespace
+
+// The loss' scale from the data (estimate_noise_sigma): the datasheet density leaves out the
+// car's vibration (the residuals scatter 10-20x wider on the simulated and real drives), which
+// put the Huber threshold inside the noise and made the fit a least-absolute-deviation one. So
+// sigma := max(datasheet sigma, 1.4826 median |residual|) and refit, until sigma changes by less
+// than 10 % (at most noise_sigma_passes refits): Huber's M-estimator with a concurrent scale. The
+// sandwich covariance does not depend on sigma's level, only on which samples the loss clips.
+LeverArmResult EstimateLeverArm(const std::vector<LeverArmSample>& samples,
+                                const LeverArmOptions& options) {
+  const double datasheet_sigma =
+      SampleSigma(options.accel_noise_density_mps2_per_sqrt_hz, options.sample_interval_s,
+                  "lateral accelerometer noise density");
+  RequirePositive(options.hac_bandwidth_s, "lever arm Newey-West bandwidth");
+  if (options.noise_sigma_passes < 0) {
+    throw Error("lever arm noise sigma passes must be 0 (datasheet sigma) or more");
+  }
+  LeverArmResult result = FitLeverArm(samples, options, datasheet_sigma);
+  for (int pass = 0; pass < options.noise_sigma_passes; ++pass) {
+    const double sigma = std::max(datasheet_sigma, result.residual_robust_sigma_mps2);
+    if (!std::isfinite(sigma) || std::abs(sigma / result.noise_sigma_mps2 - 1.0) < 0.1) break;
+    result = FitLeverArm(samples, options, sigma);
+  }
   return result;
 }
 

@@ -12,8 +12,9 @@
 //   road roll: from the high-passed roll-gyro integral with estimated gains (AddRoadTiltRegressors)
 // Every term is its mean over the window of the omegadot central difference (which is exactly
 // omegadot's window mean), so the equation holds for the filtered quantities. Residual per
-// sample whitened by the lateral accelerometer's per-sample sigma = density / sqrt(dt) and
-// robustified (Huber by default) against pot holes and kerbs. The covariance is a Newey-West
+// sample whitened by a per-sample sigma and robustified (Huber by default) against pot holes and
+// kerbs; sigma is the datasheet's density / sqrt(dt) raised to the residuals' robust scatter
+// (the car's vibration; EstimateLeverArm). The covariance is a Newey-West
 // sandwich (the residuals are correlated over tens of seconds), so the 95 % interval
 // x_c +- 1.96 sigma reflects the actual scatter, not the datasheet noise; the speed's own
 // posterior covariance can be added to it (errors in variables: LeverArmSpeedSensitivity,
@@ -120,6 +121,9 @@ struct LeverArmOptions {
   double accel_noise_density_mps2_per_sqrt_hz = 1.4e-3;
   double sample_interval_s = 0.025;
   LossSettings loss{"huber", 3.0};
+  // Refits with sigma = max(datasheet sigma, 1.4826 median |residual|) until it changes by less
+  // than 10 %, at most this many (0: the datasheet sigma only).
+  int noise_sigma_passes = 3;
   // Samples slower than this are left out (at rest the equation carries no x_c information and
   // the speed estimate is least reliable).
   double min_speed_mps = 1.0;
@@ -160,6 +164,10 @@ struct LeverArmResult {
   double x_c_ci95_low_m = 0.0;  // x_c -+ 1.96 sigma (NaN without a covariance)
   double x_c_ci95_high_m = 0.0;
   double variance_factor = 1.0;
+  // The per-sample sigma the fit weighted with [m/s^2] (the loss' scale), and 1.4826 median
+  // |residual| of its unweighted residuals [m/s^2].
+  double noise_sigma_mps2 = std::numeric_limits<double>::quiet_NaN();
+  double residual_robust_sigma_mps2 = std::numeric_limits<double>::quiet_NaN();
   // d(x_c, b_y) / d(omega Xdot)_i of the fit, one per input sample (0 for samples left out), for
   // the speed's errors-in-variables covariance (LeverArmSpeedSensitivity); empty without a
   // covariance.
