@@ -1,5 +1,6 @@
-// The pipeline computes several series in fused single passes (docs/benchmarks.md, "Closed-form
-// pipeline"); each must equal, bit for bit, the series of the one-purpose function it replaces.
+// The pipeline computes several series in fused single passes (docs/benchmarks-history.md,
+// "Closed-form pipeline"); each must equal, bit for bit, the series of the one-purpose function it
+// replaces.
 #include <algorithm>
 #include <cmath>
 #include <cstring>

@@ -179,8 +179,8 @@ double LastDigitUnit(const std::string& token) {
 // The files' tokens (split at commas, spaces and line ends) are equal, or are numbers that differ
 // by at most one unit of their last written digit: the covariances (SuiteSparseQR) scatter by
 // about 1e-12 relative between runs at any thread count, which can flip a last written digit
-// (docs/benchmarks.md, "... threads and determinism"); every estimate is checked bit for bit in
-// memory above.
+// (docs/benchmarks-history.md, "... threads and determinism"); every estimate is checked bit for
+// bit in memory above.
 void ExpectSameWrittenValues(const std::string& a, const std::string& b, const std::string& what) {
   auto tokens = [](const std::string& text) {
     std::vector<std::string> out(1);

@@ -1,4 +1,4 @@
-// CSV and NMEA reading speed (docs/benchmarks.md, "CSV and NMEA reading").
+// CSV and NMEA reading speed (docs/benchmarks-history.md, "CSV and NMEA reading").
 //
 // BM_ReadBagpyImuCsv writes a 1-hour, 40 Hz bagpy-style IMU export with the columns of the
 // ampomah-i imu.csv (covariance tuples, the quoted $VNYMR with CR/LF: ~600 bytes a row, ~86 MB)

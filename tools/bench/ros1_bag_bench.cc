@@ -1,4 +1,4 @@
-// ROS1 bag reading speed and memory (docs/benchmarks.md, "ROS1 bag reading").
+// ROS1 bag reading speed and memory (docs/benchmarks-history.md, "ROS1 bag reading").
 //
 // Each benchmark first writes itself a 1-hour recording like the lab's: /imu
 // lab4_driver/Vectornav at 40 Hz (every field filled, a ~130-character $VNYMR bytes-repr string)

@@ -1,4 +1,4 @@
-// ROS2 reading speed (docs/benchmarks.md, "ROS2 reading").
+// ROS2 reading speed (docs/benchmarks-history.md, "ROS2 reading").
 //
 // A 1-hour recording of a VN-100 driver at 40 Hz (imu_msg/msg/IMUmsg as in the ramirez-adr bags:
 // Header + sensor_msgs/Imu + sensor_msgs/MagneticField + the raw $VNYMR string, ~690 bytes of

@@ -1,7 +1,7 @@
-// Benchmarks at scale (docs/benchmarks.md, "Scale"): every stage on simulated drives of 10 min,
-// 1 h, 4 h and 24 h at 40 Hz and 1 h at 200 Hz, with peak memory, and the physical-limit
-// references (cat of the same file, one streaming pass over the pipeline's bytes, the smoother's
-// Jacobian / linear-solver split and its linear-solver settings).
+// Benchmarks at scale (docs/benchmarks-history.md, "Scale (issue 9)"): every stage on simulated
+// drives of 10 min, 1 h, 4 h and 24 h at 40 Hz and 1 h at 200 Hz, with peak memory, and the
+// physical-limit references (cat of the same file, one streaming pass over the pipeline's bytes,
+// the smoother's Jacobian / linear-solver split and its linear-solver settings).
 //
 //   ./build/tools/bench/nav_bench --benchmark_filter='BM_Scale/'           every stage, every size
 //   ./build/tools/bench/nav_bench --benchmark_filter='BM_Scale/.*/1h_40Hz'  one size
@@ -572,9 +572,9 @@ void BM_JointSmoother(benchmark::State& state, int size) { RunJoint(state, size,
 // CHOLMOD's / Eigen's AMD for sparse normal Cholesky; sparse Schur first eliminates an
 // independent set of parameter blocks found by Ceres). sparse_schur is not registered: on the
 // 1-hour drive it grew to 17.6 GB resident and the kernel killed it (out of memory)
-// (docs/benchmarks.md); dense solvers are out for 10^5 parameters. No thread variants: every
-// solve evaluates on one thread (MakeSolverOptions, for determinism), so they would measure the
-// same (docs/benchmarks.md has the 2-thread figures from before).
+// (docs/benchmarks-history.md); dense solvers are out for 10^5 parameters. No thread variants:
+// every solve evaluates on one thread (MakeSolverOptions, for determinism), so they would measure
+// the same (docs/benchmarks-history.md has the 2-thread figures from before).
 constexpr SolverChoice kSolverChoices[] = {
     {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse"},
     {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse"},

@@ -37,7 +37,8 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   // the planar magnetometer fit). Every solve therefore evaluates on one thread, and its result
   // is bit-identical whatever `threads` is; `threads` goes to work whose result does not depend
   // on it (the covariance columns, joint_smoother.cc). One thread is also the fastest for the
-  // smoothers (docs/benchmarks.md, "Determinism and threads").
+  // smoothers (docs/benchmarks-history.md, "Joint smoother growth, orderings,
+  // threads and determinism (session 3)").
   options.num_threads = 1;
   options.function_tolerance = settings.function_tolerance;
   options.gradient_tolerance = settings.gradient_tolerance;
@@ -100,8 +101,8 @@ double CholmodSupernodalSwitch(double matrix_nonzeros) {
 // factorisations at "auto"; Ceres 2.1 has no setting for it. This definition takes precedence
 // over libcholmod's (Ceres is linked into the executable and calls it by name), sets CHOLMOD's
 // switch by CholmodSupernodalSwitch and calls libcholmod's cholmod_analyze, found with
-// dlsym(RTLD_NEXT). Every other CHOLMOD setting stays Ceres'. (docs/benchmarks.md, "Session 5:
-// joint smoother growth (scale6)".)
+// dlsym(RTLD_NEXT). Every other CHOLMOD setting stays Ceres'. (docs/benchmarks-history.md,
+// "Session 5: joint smoother growth (scale6)".)
 extern "C" cholmod_factor* cholmod_analyze(cholmod_sparse* matrix, cholmod_common* common) {
   using Analyze = cholmod_factor* (*)(cholmod_sparse*, cholmod_common*);
   static const auto library_analyze =

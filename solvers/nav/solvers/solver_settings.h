@@ -82,7 +82,7 @@ namespace nav::solvers {
 // 32 MB) made the 4-hour joint smoother page-fault 7x as often as the 1-hour one for 4x the
 // data. With glibc this serves large blocks from the heap (M_MMAP_MAX 0) and keeps up to
 // 1 GiB of freed memory at its top (M_TRIM_THRESHOLD) instead of returning it to the kernel
-// at once; peak memory is unchanged. Elsewhere it does nothing. (docs/benchmarks.md,
+// at once; peak memory is unchanged. Elsewhere it does nothing. (docs/benchmarks-history.md,
 // "Session 4: joint smoother growth and covariances".)
 void KeepLargeBuffersInTheHeap();
 }  // namespace nav::solvers
@@ -96,7 +96,7 @@ namespace nav::solvers {
 // (about 36 MB for 1 hour of 40 Hz driving, 145 MB for 4 hours) that costs memory bandwidth
 // per keyframe. From kCholmodLargeMatrixNonzeros entries of the matrix (its stored triangle,
 // about 2.5 M for that hour) the switch is 10: the joint smoother's large solves factor
-// supernodally (7-12 % faster, 6 % less memory, docs/benchmarks.md "Session 5"), while the
+// supernodally (7-12 % faster, 6 % less memory, docs/benchmarks-history.md "Session 5"), while the
 // yaw and speed smoothers' chains (3-4 flops per entry, slower supernodally) and every smaller
 // problem keep CHOLMOD's default. Applied by nav's definition of cholmod_analyze
 // (solver_settings.cc, Linux), which every sparse Cholesky of Ceres in the process calls.
