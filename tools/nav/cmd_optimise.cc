@@ -162,8 +162,7 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
               << lever.x_c_ci95_low_m << " " << lever.x_c_ci95_high_m << "\nsamples "
               << lever.samples_used << "\nkappa " << lever.kappa << " sigma " << lever.kappa_sigma
               << "\nx_c_sigma_inflation " << lever.x_c_sigma_inflation << "\nnoise_sigma_mps2 "
-              << lever.noise_sigma_mps2 << "\ncovariance ("
-              << lever.covariance_message << ")\n";
+              << lever.noise_sigma_mps2 << "\ncovariance (" << lever.covariance_message << ")\n";
     if (lever.covariance) lever_out << *lever.covariance << "\n";
     lever_out << "mean_of_ratio_m " << r.lever_mean_of_ratio_m << "\n";
     summary << "[lever arm]\n" << lever.summary.BriefReport() << "\n";

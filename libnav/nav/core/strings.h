@@ -1,8 +1,9 @@
 // The small string helpers every module uses (prefix and suffix tests, ASCII case, trimming,
-// comma lists): one definition here instead of a copy in each reader. All work on string_views
-// without allocating, except those that return a new string.
+// comma lists, fixed decimals): one definition here instead of a copy in each reader. All work on
+// string_views without allocating, except those that return a new string.
 #pragma once
 
+#include <cstdio>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -70,6 +71,13 @@ inline std::string Join(const std::vector<std::string>& items, std::string_view 
   std::string joined;
   for (const std::string& item : items) AppendToList(joined, item, separator);
   return joined;
+}
+
+// value with `digits` decimals ("%.*f"), for messages.
+inline std::string Fixed(double value, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
 }
 
 }  // namespace nav

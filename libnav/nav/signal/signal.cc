@@ -327,6 +327,16 @@ double RobustSigmaAboutZero(const std::vector<double>& residuals) {
   return 1.4826 * PercentileOfFiniteInPlace(&magnitude, 50.0);
 }
 
+double RobustSigmaAboutMedian(const std::vector<double>& values) {
+  const double centre = Median(values);
+  std::vector<double> deviation;
+  deviation.reserve(values.size());
+  for (double v : values) {
+    if (std::isfinite(v)) deviation.push_back(v - centre);
+  }
+  return RobustSigmaAboutZero(deviation);
+}
+
 std::size_t CountFinite(const std::vector<double>& values) {
   return static_cast<std::size_t>(
       std::count_if(values.begin(), values.end(), [](double v) { return std::isfinite(v); }));

@@ -164,6 +164,8 @@ double Median(const std::vector<double>& values);
 // 1.4826 median |r| over the finite residuals (NaN when there are none): the sigma of zero-mean
 // Gaussian residuals, robust to a minority of outliers.
 double RobustSigmaAboutZero(const std::vector<double>& residuals);
+// 1.4826 median |x - median x| over the finite values (NaN when there are none).
+double RobustSigmaAboutMedian(const std::vector<double>& values);
 // The same over values that are all finite, reordering them (no copy: for callers that gathered
 // the finite values into a buffer of their own). NaN when empty.
 double PercentileOfFiniteInPlace(std::vector<double>* values, double p);

@@ -5,27 +5,12 @@
 #include <cstdio>
 
 #include "nav/core/error.h"
+#include "nav/core/strings.h"
 #include "nav/signal/signal.h"
 
 namespace nav::solvers {
 
 namespace {
-
-constexpr double kMadToSigma = 1.4826;  // sigma of a normal per median absolute deviation
-
-std::string Fixed(double value, int digits) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
-}
-
-// 1.4826 median |x - median x|: a normal sample's sigma, insensitive to outlier fixes.
-double RobustSigma(const std::vector<double>& x) {
-  const double centre = signal::Median(x);
-  std::vector<double> deviation;
-  for (double v : x) deviation.push_back(std::fabs(v - centre));
-  return kMadToSigma * signal::Median(deviation);
-}
 
 struct TimedResidual {
   double time_s;
@@ -118,7 +103,7 @@ double StructureFunction(const std::vector<TimedResidual>& r, double lag_s, doub
   }
   if (d.size() < 20) return std::numeric_limits<double>::quiet_NaN();
   *hdop_sq = sum_hdop_sq / static_cast<double>(d.size() / 2);
-  const double sigma = RobustSigma(d);
+  const double sigma = signal::RobustSigmaAboutMedian(d);
   return sigma * sigma / 2.0;
 }
 
@@ -197,7 +182,7 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
   }
   stats.pairs = pairs.size();
   if (pairs.size() < 3) return stats;
-  stats.residual_sigma_m = RobustSigma(Components(all));
+  stats.residual_sigma_m = signal::RobustSigmaAboutMedian(Components(all));
   FitStructure(r, settings.structure_lags_s, &stats.white_sigma_m, &stats.diffusion_m2_per_s);
   // rho = sum c_j . c_{j+1} / sqrt(sum |c_j|^2 sum |c_{j+1}|^2), c = r - median(r) per axis
   // clipped to +-4 sigma (an outlier fix would otherwise dominate both sums).

@@ -16,6 +16,7 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/core/strings.h"
+#include "nav/signal/signal.h"
 #include "nav/solvers/mag_calibration_factors.h"
 #include "nav/solvers/priors.h"
 
@@ -257,13 +258,7 @@ double NoiseSigma(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
   double field = guess.field_tesla;
   std::vector<double> d(count);
   distance(guess.hard_iron_tesla.data(), shape.data(), &field, d.data());
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  const double centre = median(d);
-  for (double& value : d) value = std::abs(value - centre);
-  const double robust = 1.4826 * median(d);
+  const double robust = signal::RobustSigmaAboutMedian(d);
   return std::isfinite(robust) ? std::max(datasheet, robust) : datasheet;
 }
 

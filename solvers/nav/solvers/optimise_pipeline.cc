@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
+#include "nav/core/strings.h"
 #include "nav/geo/geodesy.h"
 #include "nav/signal/signal.h"
 
@@ -344,12 +344,6 @@ void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options)
 double MagHeadingSigma(const JointSmootherOptions& options) {
   return SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
                      options.mag_sample_interval_s, "magnetic heading noise density");
-}
-
-std::string Fixed(double value, int digits) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
 }
 
 // The motion model p_{i+1} - p_i = T vbar (cos psi, sin psi) is symmetric under (v, psi) ->
