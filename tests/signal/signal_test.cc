@@ -1,6 +1,7 @@
 #include "nav/signal/signal.h"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -115,6 +116,24 @@ TEST(StatisticsTest, MatchNumpyDefinitions) {
   EXPECT_EQ(CountFinite(v), 4u);
   EXPECT_TRUE(std::isnan(Mean({kNaN})));
   EXPECT_DOUBLE_EQ(MedianInterval({0.0, 1.0, 3.0, 4.0}), 1.0);
+}
+
+}  // namespace
+}  // namespace nav::signal
+
+namespace nav::signal {
+namespace {
+
+// 1.4826 times the median absolute residual: about zero, and about the values' median; NaN and
+// infinite values left out, NaN when nothing is left.
+TEST(RobustSigma, MedianAbsoluteDeviationScaledToANormalSigma) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_DOUBLE_EQ(RobustSigmaAboutZero({1.0, -1.0, 2.0, -2.0, nan}), 1.4826 * 1.5);
+  EXPECT_DOUBLE_EQ(RobustSigmaAboutZero({-3.0, 0.5, 100.0}), 1.4826 * 3.0);  // one outlier
+  EXPECT_DOUBLE_EQ(RobustSigmaAboutMedian({10.0, 11.0, 12.0, 13.0, 1e9, nan}), 1.4826);
+  EXPECT_DOUBLE_EQ(RobustSigmaAboutMedian({10.0, 11.0, 13.0, 16.0}), 1.4826 * 1.5);
+  EXPECT_TRUE(std::isnan(RobustSigmaAboutZero({})));
+  EXPECT_TRUE(std::isnan(RobustSigmaAboutMedian({nan})));
 }
 
 }  // namespace
