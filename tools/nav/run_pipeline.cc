@@ -559,7 +559,8 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.Begin("optimisation (Ceres)");
   Optimise(d, d.has_circles || drive_only ? nullptr : &saved, progress);
   progress.End("heading offset " +
-               run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) + " deg");
+               run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) +
+               " deg, GPS error " + d.optimised.result.gps_error_model.Brief());
   progress.Begin("GPS-outage re-solves");
   if (options.outage_solves) {
     OutageStage(d, progress);

@@ -288,6 +288,11 @@ std::string GpsErrorModelEstimate::Describe() const {
   return line;
 }
 
+std::string GpsErrorModelEstimate::Brief() const {
+  if (chosen != "gauss-markov") return chosen;
+  return chosen + " (bias " + Fixed(bias_sigma_m, 2) + " m, " + Fixed(bias_tau_s, 0) + " s)";
+}
+
 void WriteGpsErrorStates(const JointSmootherResult& joint, std::ostream& out) {
   out << "t_s,bias_east_m,bias_north_m\n";
   for (std::size_t j = 0; j < joint.gps_bias_enu_m.size(); ++j) {

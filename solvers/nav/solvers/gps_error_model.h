@@ -69,6 +69,7 @@ struct GpsErrorModelEstimate {
   double bias_tau_s = std::numeric_limits<double>::quiet_NaN();
   int passes = 0;                // solves with error states made by auto
   std::string Describe() const;  // one line
+  std::string Brief() const;     // "white" or "gauss-markov (bias 1.32 m, 62 s)"
 };
 
 // Residual statistics of `joint` against the fixes it used (GPS mode, outages of `options`).
