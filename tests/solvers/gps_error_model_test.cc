@@ -56,6 +56,22 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   EXPECT_FALSE(r.joint.gps_bias_enu_m.empty());
 }
 
+TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
+  // GIVEN the simulator's default error from a receiver giving a fix every 2 s
+  sim::GpsConfig gps;
+  gps.rate_hz = 0.5;
+  // WHEN the model is found (the lags and the lag-one pairs in fix intervals)
+  const OptimiseResult r = SolveAuto(61, gps, 4);
+  // THEN the error is found correlated, its diffusion q = sigma_b^2 / tau within 1.5x of the
+  // truth (at 1 s lags and pairs of at most 1.5 s there were none: it stayed white)
+  const GpsErrorModelEstimate& e = r.gps_error_model;
+  EXPECT_TRUE(e.residuals.Correlated());
+  EXPECT_EQ(e.chosen, "gauss-markov");
+  const double q_true = gps.bias_sigma_m * gps.bias_sigma_m / gps.bias_time_s;
+  EXPECT_GT(e.residuals.diffusion_m2_per_s, q_true / 1.5);
+  EXPECT_LT(e.residuals.diffusion_m2_per_s, q_true * 1.5);
+}
+
 TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {
   sim::GpsConfig gps;
   gps.bias_sigma_m = 0.0;

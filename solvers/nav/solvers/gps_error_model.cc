@@ -86,36 +86,43 @@ bool FitLine(const std::vector<double>& x, const std::vector<double>& y, double*
   return true;
 }
 
-// Var(r_{j+L} - r_j) / 2 per axis over the residual pairs lag_s +- 0.5 s apart (robust: 1.4826
-// MAD of the differences, squared), and in *hdop_sq the pairs' mean (h_j^2 + h_k^2) / 2 (the
-// white part's variance is sigma_w^2 times it); NaN with fewer than 10 pairs.
-double StructureFunction(const std::vector<TimedResidual>& r, double lag_s, double* hdop_sq) {
+// Var(r_{j+L} - r_j) / 2 per axis over the residual pairs lag_s +- half_bin_s apart (robust:
+// 1.4826 MAD of the differences, squared), in *hdop_sq the pairs' mean (h_j^2 + h_k^2) / 2 (the
+// white part's variance is sigma_w^2 times it) and in *mean_lag_s their mean time apart (the
+// lag the value belongs to when the fixes are irregular); NaN with fewer than 10 pairs.
+double StructureFunction(const std::vector<TimedResidual>& r, double lag_s, double half_bin_s,
+                         double* hdop_sq, double* mean_lag_s) {
   std::vector<double> d;
-  double sum_hdop_sq = 0.0;
+  double sum_hdop_sq = 0.0, sum_lag = 0.0;
   for (std::size_t j = 0, k = 0; j < r.size(); ++j) {
     k = std::max(k, j);
-    while (k < r.size() && r[k].time_s - r[j].time_s < lag_s - 0.5) ++k;
+    while (k < r.size() && r[k].time_s - r[j].time_s < lag_s - half_bin_s) ++k;
     if (k == r.size()) break;
-    if (r[k].time_s - r[j].time_s > lag_s + 0.5) continue;
+    if (r[k].time_s - r[j].time_s > lag_s + half_bin_s) continue;
     d.push_back(r[k].r_m.x() - r[j].r_m.x());
     d.push_back(r[k].r_m.y() - r[j].r_m.y());
     sum_hdop_sq += (r[j].hdop * r[j].hdop + r[k].hdop * r[k].hdop) / 2.0;
+    sum_lag += r[k].time_s - r[j].time_s;
   }
   if (d.size() < 20) return std::numeric_limits<double>::quiet_NaN();
-  *hdop_sq = sum_hdop_sq / static_cast<double>(d.size() / 2);
+  const auto pairs = static_cast<double>(d.size() / 2);
+  *hdop_sq = sum_hdop_sq / pairs;
+  *mean_lag_s = sum_lag / pairs;
   const double sigma = signal::RobustSigmaAboutMedian(d);
   return sigma * sigma / 2.0;
 }
 
 // S(L) = sigma_w^2 H(L) + q L over the lags (H the pairs' mean HDOP^2): the line
-// S / H = sigma_w^2 + q L / H; leaves the outputs as they are when it cannot be fitted.
-void FitStructure(const std::vector<TimedResidual>& r, const std::vector<double>& lags_s,
-                  double* white_sigma_m, double* diffusion_m2_per_s) {
+// S / H = sigma_w^2 + q L / H, L each bin's mean lag; leaves the outputs as they are when it
+// cannot be fitted. The lags and the bins' half width (0.5) are in units of `interval_s`.
+void FitStructure(const std::vector<TimedResidual>& r, const std::vector<double>& lags,
+                  double interval_s, double* white_sigma_m, double* diffusion_m2_per_s) {
   std::vector<double> x, y;
-  for (double lag : lags_s) {
-    double hdop_sq = 1.0;
-    const double value = StructureFunction(r, lag, &hdop_sq);
-    if (std::isfinite(value)) x.push_back(lag / hdop_sq), y.push_back(value / hdop_sq);
+  for (double lag : lags) {
+    double hdop_sq = 1.0, mean_lag_s = 0.0;
+    const double value =
+        StructureFunction(r, lag * interval_s, 0.5 * interval_s, &hdop_sq, &mean_lag_s);
+    if (std::isfinite(value)) x.push_back(mean_lag_s / hdop_sq), y.push_back(value / hdop_sq);
   }
   double a = 0.0, q = 0.0;
   if (!FitLine(x, y, &a, &q)) return;
@@ -142,7 +149,7 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
     return lags.size() >= 2 &&
            std::all_of(lags.begin(), lags.end(), [](double v) { return v > 0; });
   };
-  if (!(s.max_pair_gap_s > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
+  if (!(s.max_pair_gap_intervals > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
       !(s.significance > 0.0) || !(s.start_tau_s > 0.0) || !(s.min_white_sigma_m > 0.0) ||
       !positive(s.structure_lags_s) || !positive(s.correlation_lags_s)) {
     throw Error(
@@ -174,16 +181,23 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
   stats.fixes = r.size();
   std::vector<Eigen::Vector2d> all;
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  // The lags and the pair gap in fix intervals when the fixes are sparser than 1 Hz (0.5 Hz, the
+  // 0.78 Hz receivers with gaps): the median interval, at least 1 s.
+  std::vector<double> stamps;
+  for (const TimedResidual& t : r) stamps.push_back(t.time_s);
+  const double interval_s = std::max(1.0, signal::MedianInterval(stamps));
   for (std::size_t j = 0; j < r.size(); ++j) {
     all.push_back(r[j].r_m / r[j].hdop);
-    if (j + 1 < r.size() && r[j + 1].time_s - r[j].time_s <= settings.max_pair_gap_s) {
+    if (j + 1 < r.size() &&
+        r[j + 1].time_s - r[j].time_s <= settings.max_pair_gap_intervals * interval_s) {
       pairs.emplace_back(j, j + 1);
     }
   }
   stats.pairs = pairs.size();
   if (pairs.size() < 3) return stats;
   stats.residual_sigma_m = signal::RobustSigmaAboutMedian(Components(all));
-  FitStructure(r, settings.structure_lags_s, &stats.white_sigma_m, &stats.diffusion_m2_per_s);
+  FitStructure(r, settings.structure_lags_s, interval_s, &stats.white_sigma_m,
+               &stats.diffusion_m2_per_s);
   // rho = sum c_j . c_{j+1} / sqrt(sum |c_j|^2 sum |c_{j+1}|^2), c = r - median(r) per axis
   // clipped to +-4 sigma (an outlier fix would otherwise dominate both sums).
   std::vector<double> ex, ny;

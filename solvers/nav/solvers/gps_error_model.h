@@ -23,7 +23,7 @@ GpsErrorModel ParseGpsErrorModel(const std::string& name);
 // (see AnalyseGpsResiduals).
 struct GpsResidualStatistics {
   std::size_t fixes = 0;  // residuals
-  std::size_t pairs = 0;  // consecutive pairs at most max_pair_gap_s apart
+  std::size_t pairs = 0;  // consecutive pairs at most max_pair_gap_intervals apart
   // The robust scale of r_j / HDOP_j per axis (1.4826 MAD) [m].
   double residual_sigma_m = std::numeric_limits<double>::quiet_NaN();
   // The structure function S(L) = Var(r_{j+L} - r_j) / 2 per axis fitted as a HDOP^2 + q L over
@@ -42,12 +42,15 @@ struct GpsErrorModelSettings {
   GpsErrorModel model = GpsErrorModel::kWhite;
   double bias_sigma_m = 0.0;  // gauss-markov: the given model
   double bias_tau_s = 120.0;
-  double max_pair_gap_s = 1.5;  // consecutive fixes further apart are no lag-one pair
+  // Consecutive fixes further apart than this many fix intervals (the median interval, at least
+  // 1 s) are no lag-one pair.
+  double max_pair_gap_intervals = 1.5;
   // Lag-one correlation above max(min_correlation, significance / sqrt(pairs)): correlated.
   double min_correlation = 0.2;
   double significance = 5.0;
-  // Lags of the structure-function fit [s]: short enough that the IMU-driven trajectory does
-  // not follow a slow error over them.
+  // Lags of the structure-function fit [s] (in fix intervals, bins +-0.5 wide, when the fixes are
+  // sparser than 1 Hz): short enough that the IMU-driven trajectory does not follow a slow error
+  // over them.
   std::vector<double> structure_lags_s = {1.0, 2.0, 3.0, 4.0, 5.0};
   // A fitted white sigma below this [m] (repeated fixes of a stationary receiver, an intercept
   // at or below 0) is not used: the configured gps_sigma_m stays the white part.
