@@ -1,7 +1,8 @@
 // GPS-free dead reckoning and low IMU rates (docs/solvers.md, "GPS-free dead reckoning" and
 // "Low-rate IMU logs"): the held globals, the keyframe stride and noise densities that follow the
-// IMU rate, and the real logs (ramirez-adr's 1 Hz IMU, patel-avish, ampomah-i), on which the
-// optimised estimates must be at least as good as the closed form's on every GPS metric.
+// IMU rate (and the joint densities given instead), and the real logs (ramirez-adr's 1 Hz IMU,
+// patel-avish, ampomah-i), on which the optimised estimates must be at least as good as the closed
+// form's on every GPS metric.
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -19,6 +20,7 @@
 #include "nav/solvers/comparison.h"
 #include "nav/solvers/mag_calibration.h"
 #include "nav/solvers/optimise_pipeline.h"
+#include "solvers/test_helpers.h"
 
 namespace nav::solvers {
 namespace {
@@ -43,6 +45,29 @@ TEST(LowRate, RateAwareDensityIsTheRectangleRulesDiscretisationError) {
   EXPECT_DOUBLE_EQ(RateAwareDensity(0.2, x, 0.025), 0.2);
   // Non-finite samples are skipped; nothing usable leaves the sensor's density.
   EXPECT_DOUBLE_EQ(RateAwareDensity(0.02, {kNaN, 1.0, kNaN}, 1.0), 0.02);
+}
+
+TEST(LowRate, GivenJointDensitiesReplaceTheDataOnes) {
+  // GIVEN a one-lap simulated city drive and its donuts
+  const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(17, 3, 12.0, 4.0, 1);
+  OptimiseSettings s;
+  s.gps_error_model = "white";
+  // WHEN the pipeline runs with its densities from the data and with two of them given
+  const OptimiseResult from_data =
+      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
+  s.joint_densities.gyro_radps_per_sqrt_hz = 2e-4;
+  s.joint_densities.accel_mps2_per_sqrt_hz = 0.05;
+  const OptimiseResult given = RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
+  // THEN the given ones are the joint smoother's, the others as from the data
+  EXPECT_EQ(given.joint_options.gyro_noise_density_radps_per_sqrt_hz, 2e-4);
+  EXPECT_EQ(given.joint_options.accel_noise_density_mps2_per_sqrt_hz, 0.05);
+  EXPECT_NE(from_data.joint_options.accel_noise_density_mps2_per_sqrt_hz, 0.05);
+  EXPECT_EQ(given.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz,
+            from_data.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz);
+  EXPECT_NE(given.joint.summary.final_cost, from_data.joint.summary.final_cost);
+  // ... and a negative one is refused
+  s.joint_densities.motion_m_per_sqrt_s = -0.05;
+  EXPECT_THROW(CheckOptimiseSettings(s), Error);
 }
 
 // A short simulated drive (40 Hz) as joint smoother input, GPS in the simulator's ENU frame.

@@ -264,6 +264,21 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "longest keyframe interval [s]: the stride is lowered on low-rate logs")(
       "rate-aware-noise", Default(&s.rate_aware_noise),
       "raise the IMU noise densities to the sampling's discretisation error [bool]")(
+      "motion-noise", Default(&s.joint_densities.motion_m_per_sqrt_s),
+      "joint smoother motion-model density [m/sqrt(s)] (0: the default)")(
+      "gyro-noise", Default(&s.joint_densities.gyro_radps_per_sqrt_hz),
+      "joint smoother gyro noise density [rad/s/sqrt(Hz)] (0: the default, raised on "
+      "low-rate logs)")("gyro-bias-walk",
+                        Default(&s.joint_densities.gyro_bias_walk_radps2_per_sqrt_hz),
+                        "joint smoother gyro bias random walk [rad/s^2/sqrt(Hz)] (0: the default)")(
+      "accel-noise", Default(&s.joint_densities.accel_mps2_per_sqrt_hz),
+      "joint smoother forward accelerometer density [m/s^2/sqrt(Hz)] (0: from the data)")(
+      "lateral-accel-noise", Default(&s.joint_densities.lateral_accel_mps2_per_sqrt_hz),
+      "joint smoother lateral accelerometer density [m/s^2/sqrt(Hz)] (0: from the data)")(
+      "accel-bias-walk", Default(&s.joint_densities.accel_bias_walk_mps3_per_sqrt_hz),
+      "joint smoother accelerometer bias random walk [m/s^3/sqrt(Hz)] (0: the default)")(
+      "mag-heading-noise", Default(&s.joint_densities.mag_heading_rad_per_sqrt_hz),
+      "joint smoother magnetic heading density [rad/sqrt(Hz)] (0: the default)")(
       "mag-reweight", Default(&s.mag_reweight),
       "re-weight the magnetic heading by its scatter against the GPS-aided heading [bool]")(
       "mag-reweight-threshold", Default(&s.mag_reweight_threshold),

@@ -88,6 +88,16 @@ void CheckOptimiseSettings(const OptimiseSettings& o) {
         "correlation time positive (seconds)");
   }
   CheckGpsErrorModelSettings(GpsErrorSettings(o));
+  const OptimiseSettings::JointDensities& d = o.joint_densities;
+  for (const double q :
+       {d.motion_m_per_sqrt_s, d.gyro_radps_per_sqrt_hz, d.gyro_bias_walk_radps2_per_sqrt_hz,
+        d.accel_mps2_per_sqrt_hz, d.lateral_accel_mps2_per_sqrt_hz,
+        d.accel_bias_walk_mps3_per_sqrt_hz, d.mag_heading_rad_per_sqrt_hz}) {
+    if (!(q >= 0.0)) {
+      throw Error(
+          "joint smoother noise densities must be positive (0: the default / from the data)");
+    }
+  }
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
   ParseMagFitType(o.mag_fit);
@@ -340,6 +350,20 @@ void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options)
   options->lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
 }
 
+// The densities given explicitly (> 0) over the defaults and the data's.
+void GivenJointDensities(const OptimiseSettings::JointDensities& d, JointSmootherOptions* o) {
+  const auto set = [](double given, double* density) {
+    if (given > 0.0) *density = given;
+  };
+  set(d.motion_m_per_sqrt_s, &o->motion_noise_density_m_per_sqrt_s);
+  set(d.gyro_radps_per_sqrt_hz, &o->gyro_noise_density_radps_per_sqrt_hz);
+  set(d.gyro_bias_walk_radps2_per_sqrt_hz, &o->gyro_bias_walk_radps2_per_sqrt_hz);
+  set(d.accel_mps2_per_sqrt_hz, &o->accel_noise_density_mps2_per_sqrt_hz);
+  set(d.lateral_accel_mps2_per_sqrt_hz, &o->lateral_accel_noise_density_mps2_per_sqrt_hz);
+  set(d.accel_bias_walk_mps3_per_sqrt_hz, &o->accel_bias_walk_mps3_per_sqrt_hz);
+  set(d.mag_heading_rad_per_sqrt_hz, &o->mag_heading_noise_density_rad_per_sqrt_hz);
+}
+
 // Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].
 double MagHeadingSigma(const JointSmootherOptions& options) {
   return SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
@@ -561,6 +585,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.estimate_mag_calibration = r.mag_from_drive;
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
+  GivenJointDensities(o.joint_densities, &joint_options);
   // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;

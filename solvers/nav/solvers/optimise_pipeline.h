@@ -53,6 +53,18 @@ struct OptimiseSettings {
   // the rectangle rule's discretisation error measured on the drive's samples where that is
   // larger (RateAwareDensity: low-rate logs; docs/solvers.md, "Low-rate IMU logs").
   bool rate_aware_noise = true;
+  // The joint smoother's densities given explicitly (> 0; 0: not given), in place of its
+  // defaults and of the values rate_aware_noise takes from the data (JointSmootherOptions: the
+  // same quantities and units; the magnetic heading re-weighting may still raise mag_heading).
+  struct JointDensities {
+    double motion_m_per_sqrt_s = 0.0;
+    double gyro_radps_per_sqrt_hz = 0.0;
+    double gyro_bias_walk_radps2_per_sqrt_hz = 0.0;
+    double accel_mps2_per_sqrt_hz = 0.0;
+    double lateral_accel_mps2_per_sqrt_hz = 0.0;
+    double accel_bias_walk_mps3_per_sqrt_hz = 0.0;
+    double mag_heading_rad_per_sqrt_hz = 0.0;
+  } joint_densities;
   // Longest keyframe interval [s]: keyframe_stride is lowered on a low-rate log so that
   // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
   // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
