@@ -87,31 +87,6 @@ TEST(GpsBiasOptions, BadValuesThrow) {
   EXPECT_THROW(CheckOptimiseSettings(settings), Error);
 }
 
-// Per-axis RMS [m] of a series of 2D errors.
-double AxisRms(const std::vector<Eigen::Vector2d>& errors) {
-  double sum = 0.0;
-  for (const auto& e : errors) sum += e.squaredNorm();
-  return std::sqrt(sum / (2.0 * static_cast<double>(errors.size())));
-}
-
-// The truth positions at the joint smoother's keyframes, in the pipeline's frame (ENU about the
-// first GPS fix).
-std::vector<Eigen::Vector2d> TruthAtKeyframes(const sim::SimulatedDrive& drive,
-                                              const OptimiseResult& r) {
-  const auto& k = drive.truth.constants;
-  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
-  const LocalEnu gps_enu(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());
-  std::vector<Eigen::Vector2d> out;
-  const auto& samples = drive.truth.samples;
-  for (double t : r.joint.keyframe_time_s) {
-    const auto index = static_cast<std::size_t>(std::lround(t / r.imu_dt_s));
-    const Eigen::Vector3d lla =
-        sim_enu.Reverse(samples[std::min(index, samples.size() - 1)].position_enu_m);
-    out.push_back(gps_enu.Forward(lla.x(), lla.y(), lla.z()).head<2>());
-  }
-  return out;
-}
-
 struct DriveErrors {
   double position_rms_m = 0.0;  // per axis, at the keyframes
   double coverage = 0.0;        // share of covariance keyframes inside the 95 % ellipse
@@ -123,7 +98,7 @@ DriveErrors Evaluate(const JointSmootherResult& joint, const std::vector<Eigen::
   std::vector<Eigen::Vector2d> errors;
   for (std::size_t i = 0; i < truth.size(); ++i)
     errors.push_back(joint.position_enu_m[i] - truth[i]);
-  d.position_rms_m = AxisRms(errors);
+  d.position_rms_m = testing::AxisRms(errors);
   double inside = 0.0, sigma_sq = 0.0;
   for (std::size_t j = 0; j < joint.covariance_keyframes.size(); ++j) {
     const Eigen::Vector2d& e = errors[joint.covariance_keyframes[j]];
@@ -154,7 +129,7 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   on_options.gps_bias_tau_s = 120.0;
   const JointSmootherResult on = SmoothDrive(off.JointInput(), on_options, off.joint);
   // THEN
-  const std::vector<Eigen::Vector2d> truth = TruthAtKeyframes(drive, off);
+  const std::vector<Eigen::Vector2d> truth = testing::TruthAtKeyframes(drive, off);
   const DriveErrors e_off = Evaluate(off.joint, truth);
   const DriveErrors e_on = Evaluate(on, truth);
   // The error states follow the GPS's own error (measured - true, outliers left out).
@@ -165,12 +140,12 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
     gps_error.push_back(g.error_enu_m.head<2>());
     bias_error.push_back(on.GpsBiasAt(stamp) - g.error_enu_m.head<2>());
   }
-  std::cout << "[ metric ] city drive, GPS error " << AxisRms(gps_error)
+  std::cout << "[ metric ] city drive, GPS error " << testing::AxisRms(gps_error)
             << " m per axis: position RMSE per axis without / with GPS error states "
             << e_off.position_rms_m << " / " << e_on.position_rms_m << " m, reported sigma "
             << e_off.sigma_rms_m << " / " << e_on.sigma_rms_m << " m, 95 % ellipse coverage "
             << e_off.coverage << " / " << e_on.coverage << "; error states against the GPS error "
-            << AxisRms(bias_error) << " m\n";
+            << testing::AxisRms(bias_error) << " m\n";
   // ... the position is closer to the truth (1.60 against 1.88 m per axis when written), and
   // its covariance now covers the error (without the states the fixes' error is taken as
   // independent and the reported sigma, 0.43 m, is a quarter of the error)
@@ -180,7 +155,37 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   EXPECT_GT(e_on.sigma_rms_m, 2.0 * e_off.sigma_rms_m);
   // ... and the error states are what the fixes hold beyond the position: z = p + b + white, so
   // b - (z - p_true) is the position's error again (and no smaller than the white part)
-  EXPECT_LT(AxisRms(bias_error), AxisRms(gps_error));
+  EXPECT_LT(testing::AxisRms(bias_error), testing::AxisRms(gps_error));
+}
+
+TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
+  // GIVEN the two-lap city drive with the simulator's Gauss-Markov GPS error (2 m, 120 s)
+  const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 5, 12.0, 4.0, 2);
+  OptimiseSettings white;
+  white.gps_error_model = "white";
+  const OptimiseResult r = RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
+  EXPECT_TRUE(std::isnan(r.joint.gps_log_evidence));  // not asked
+  // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
+  const auto evidence = [&](double sigma_b_m, double tau_s) {
+    JointSmootherOptions o = r.joint_options;
+    o.compute_covariance = false;
+    o.compute_gps_log_evidence = true;
+    o.gps_sigma_m = 0.4;
+    o.gps_bias_sigma_m = sigma_b_m;
+    o.gps_bias_tau_s = tau_s;
+    return SmoothDrive(r.JointInput(), o, r.joint).gps_log_evidence;
+  };
+  const double truth = evidence(2.0, 120.0);
+  const double small = evidence(0.5, 120.0);
+  const double large = evidence(8.0, 120.0);
+  std::cout << "[ metric ] log evidence: sigma_b 0.5 / 2 / 8 m at 120 s: " << small << " / "
+            << truth << " / " << large << "\n";
+  // THEN it is finite and highest at the truth: a smaller sigma_b leaves the bias in the
+  // residuals (cost), a larger one pays in the normaliser and ln det (without sum ln sigma, the
+  // largest sigma_b would always win)
+  ASSERT_TRUE(std::isfinite(truth));
+  EXPECT_GT(truth, small + 10.0);
+  EXPECT_GT(truth, large + 10.0);
 }
 
 }  // namespace

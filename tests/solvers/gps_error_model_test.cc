@@ -1,6 +1,8 @@
 // The automatic GPS error model (gps_error_model.h): on a simulated drive with the simulator's
-// Gauss-Markov GPS error it is detected and its sigma and correlation time found; on a white GPS
+// Gauss-Markov GPS error it is detected, its white sigma and diffusion found, its correlation time
+// chosen by the evidence and the position about as good as with the true model; on a white GPS
 // the white model is kept without further solves; bad option values throw.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <string>
@@ -17,22 +19,37 @@
 namespace nav::solvers {
 namespace {
 
-// Donuts and a `laps`-lap city drive (testing::SimulateCity) with the GPS model of `gps`.
-OptimiseResult SolveAuto(std::uint64_t seed, const sim::GpsConfig& gps, int laps) {
+// Donuts and a `laps`-lap city drive (testing::SimulateCity) with the GPS model of `gps`, solved
+// with the automatic GPS error model.
+struct AutoSolve {
+  sim::SimulatedDrive drive;
+  OptimiseResult result;
+};
+AutoSolve SolveAuto(std::uint64_t seed, const sim::GpsConfig& gps, int laps) {
   sim::SimulationConfig config;
   config.seed = seed;
   config.gps = gps;
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
   config.seed = seed + 1;
-  const sim::SimulatedDrive drive = testing::SimulateCity(config, laps);
+  AutoSolve out{testing::SimulateCity(config, laps), {}};
   OptimiseSettings settings;
   settings.gps_error_model = "auto";
   const auto start = std::chrono::steady_clock::now();
-  OptimiseResult r = RunOptimisePipeline(donuts.drive, drive.drive, settings);
-  std::cout << "[ metric ] " << r.gps_error_model.Describe() << " ("
+  out.result = RunOptimisePipeline(donuts.drive, out.drive.drive, settings);
+  std::cout << "[ metric ] " << out.result.gps_error_model.Describe() << " ("
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s)\n";
-  return r;
+  return out;
+}
+
+// Per-axis position RMSE [m] of a solve of r's input against the truth.
+double PositionRms(const sim::SimulatedDrive& drive, const OptimiseResult& r,
+                   const JointSmootherResult& joint) {
+  const std::vector<Eigen::Vector2d> truth = testing::TruthAtKeyframes(drive, r);
+  std::vector<Eigen::Vector2d> errors;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    errors.push_back(joint.position_enu_m[i] - truth[i]);
+  return testing::AxisRms(errors);
 }
 
 TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
@@ -40,20 +57,50 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   // 120 s, 1 % outliers
   const sim::GpsConfig gps;
   // WHEN the model is found from the data
-  const OptimiseResult r = SolveAuto(61, gps, 4);
-  // THEN the error is found correlated, sigma_b within 1.5x and tau within 2x of the truth, and
-  // the solve has the error states with those values
+  const AutoSolve solve = SolveAuto(61, gps, 4);
+  const OptimiseResult& r = solve.result;
+  // THEN the error is found correlated, with the white sigma and the diffusion q = sigma_b^2 /
+  // tau (what the data determine) within 1.5x of the truth, and the solve has the error states
   const GpsErrorModelEstimate& e = r.gps_error_model;
   EXPECT_TRUE(e.residuals.Correlated());
   EXPECT_EQ(e.chosen, "gauss-markov");
-  EXPECT_GT(e.bias_sigma_m, gps.bias_sigma_m / 1.5);
-  EXPECT_LT(e.bias_sigma_m, gps.bias_sigma_m * 1.5);
-  EXPECT_GT(e.bias_tau_s, gps.bias_time_s / 2.0);
-  EXPECT_LT(e.bias_tau_s, gps.bias_time_s * 2.0);
+  const double q_true = gps.bias_sigma_m * gps.bias_sigma_m / gps.bias_time_s;
+  EXPECT_GT(e.residuals.diffusion_m2_per_s, q_true / 1.5);
+  EXPECT_LT(e.residuals.diffusion_m2_per_s, q_true * 1.5);
+  EXPECT_NEAR(e.bias_sigma_m * e.bias_sigma_m / e.bias_tau_s, e.residuals.diffusion_m2_per_s, 1e-9);
   EXPECT_GT(e.white_sigma_m, gps.white_sigma_m / 1.5);
   EXPECT_LT(e.white_sigma_m, gps.white_sigma_m * 1.5);
   EXPECT_EQ(r.joint_options.gps_bias_sigma_m, e.bias_sigma_m);
   EXPECT_FALSE(r.joint.gps_bias_enu_m.empty());
+  // ... tau from the evidence: the best correlation time tried lies between two worse ones, and
+  // the chosen tau (the parabola's peak) within a factor 2 of it
+  ASSERT_GE(e.evidence.size(), 3U);
+  const auto best = std::max_element(
+      e.evidence.begin(), e.evidence.end(),
+      [](const TauEvidence& a, const TauEvidence& b) { return a.log_evidence < b.log_evidence; });
+  const auto count = [&](bool shorter) {
+    return std::count_if(e.evidence.begin(), e.evidence.end(), [&](const TauEvidence& t) {
+      return shorter ? t.tau_s < best->tau_s : t.tau_s > best->tau_s;
+    });
+  };
+  EXPECT_GT(count(true), 0);
+  EXPECT_GT(count(false), 0);
+  EXPECT_GT(e.bias_tau_s, best->tau_s / 2.0);
+  EXPECT_LT(e.bias_tau_s, best->tau_s * 2.0);
+  EXPECT_EQ(e.passes, static_cast<int>(e.evidence.size()) + 1);
+  // ... and the position about as good as with the simulator's model given (1.44 against
+  // 1.52 m per axis when written: a drive a few correlation times long tells tau only roughly,
+  // the evidence over 15-120 s spans 5 units, and the realised error can favour another tau)
+  JointSmootherOptions told = r.joint_options;
+  told.compute_covariance = false;
+  told.gps_sigma_m = gps.white_sigma_m;
+  told.gps_bias_sigma_m = gps.bias_sigma_m;
+  told.gps_bias_tau_s = gps.bias_time_s;
+  const double auto_rms = PositionRms(solve.drive, r, r.joint);
+  const double told_rms = PositionRms(solve.drive, r, SmoothDrive(r.JointInput(), told, r.joint));
+  std::cout << "[ metric ] position RMSE per axis: auto " << auto_rms << " m, told the model "
+            << told_rms << " m\n";
+  EXPECT_LT(auto_rms, 1.15 * told_rms);
 }
 
 TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
@@ -61,7 +108,7 @@ TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
   sim::GpsConfig gps;
   gps.rate_hz = 0.5;
   // WHEN the model is found (the lags and the lag-one pairs in fix intervals)
-  const OptimiseResult r = SolveAuto(61, gps, 4);
+  const OptimiseResult r = SolveAuto(61, gps, 4).result;
   // THEN the error is found correlated, its diffusion q = sigma_b^2 / tau within 1.5x of the
   // truth (at 1 s lags and pairs of at most 1.5 s there were none: it stayed white)
   const GpsErrorModelEstimate& e = r.gps_error_model;
@@ -76,7 +123,7 @@ TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {
   sim::GpsConfig gps;
   gps.bias_sigma_m = 0.0;
   gps.outlier_probability = 0.0;
-  const OptimiseResult r = SolveAuto(71, gps, 2);
+  const OptimiseResult r = SolveAuto(71, gps, 2).result;
   const GpsErrorModelEstimate& e = r.gps_error_model;
   EXPECT_FALSE(e.residuals.Correlated());
   EXPECT_EQ(e.chosen, "white");
@@ -112,7 +159,10 @@ TEST(GpsErrorModel, BadValuesThrow) {
   model.structure_lags_s = {1.0, 2.0};
   model.start_tau_s = 0.0;
   EXPECT_THROW(CheckGpsErrorModelSettings(model), Error);
-  model.start_tau_s = 300.0;
+  model.start_tau_s = 60.0;
+  model.max_tau_s = 30.0;  // below the start
+  EXPECT_THROW(CheckGpsErrorModelSettings(model), Error);
+  model.max_tau_s = 3600.0;
   model.min_correlation = 1.5;
   EXPECT_THROW(CheckGpsErrorModelSettings(model), Error);
 }

@@ -1,5 +1,6 @@
 // Helpers shared by the solver tests: a text file's contents, the RMS heading error of a yaw
-// series against the simulator's truth, and the simulated city drive (with its donuts).
+// series against the simulator's truth, the simulated city drive (with its donuts), and the
+// truth positions at the joint smoother's keyframes with the per-axis RMS of 2D errors.
 #pragma once
 
 #include <cmath>
@@ -9,9 +10,13 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "nav/core/frames.h"
+#include "nav/geo/geodesy.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::solvers::testing {
 
@@ -72,6 +77,31 @@ inline DonutsAndCity SimulateDonutsAndCity(std::uint64_t seed, int circles, doub
   out.donuts = sim::Simulate(config, sim::DonutsRoute(circles, radius_m, speed_mps));
   config.seed = seed + 1;
   out.drive = SimulateCity(config, laps);
+  return out;
+}
+
+// Per-axis RMS [m] of a series of 2D errors.
+inline double AxisRms(const std::vector<Eigen::Vector2d>& errors) {
+  double sum = 0.0;
+  for (const auto& e : errors) sum += e.squaredNorm();
+  return std::sqrt(sum / (2.0 * static_cast<double>(errors.size())));
+}
+
+// The truth positions at the joint smoother's keyframes, in the pipeline's frame (ENU about the
+// first GPS fix).
+inline std::vector<Eigen::Vector2d> TruthAtKeyframes(const sim::SimulatedDrive& drive,
+                                                     const OptimiseResult& r) {
+  const auto& k = drive.truth.constants;
+  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  const LocalEnu gps_enu(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());
+  std::vector<Eigen::Vector2d> out;
+  const auto& samples = drive.truth.samples;
+  for (double t : r.joint.keyframe_time_s) {
+    const auto index = static_cast<std::size_t>(std::lround(t / r.imu_dt_s));
+    const Eigen::Vector3d lla =
+        sim_enu.Reverse(samples[std::min(index, samples.size() - 1)].position_enu_m);
+    out.push_back(gps_enu.Forward(lla.x(), lla.y(), lla.z()).head<2>());
+  }
   return out;
 }
 

@@ -50,28 +50,6 @@ std::vector<double> Components(const std::vector<Eigen::Vector2d>& v) {
   return out;
 }
 
-// Mean of b_j . b_k over the pairs of states (j, k) with s_k - s_j within 0.5 s of lag_s, and
-// the mean of (|b_j|^2 + |b_k|^2) / 2 over the same pairs (both per axis); false without pairs.
-bool LagMoments(const JointSmootherResult& joint, double lag_s, double* cross, double* power) {
-  const auto& s = joint.gps_bias_stamp_s;
-  const auto& b = joint.gps_bias_enu_m;
-  double sum_cross = 0.0, sum_power = 0.0;
-  std::size_t pairs = 0;
-  for (std::size_t j = 0, k = 0; j < s.size(); ++j) {
-    k = std::max(k, j);
-    while (k < s.size() && s[k] - s[j] < lag_s - 0.5) ++k;
-    if (k == s.size()) break;
-    if (s[k] - s[j] > lag_s + 0.5) continue;
-    sum_cross += b[j].dot(b[k]);
-    sum_power += (b[j].squaredNorm() + b[k].squaredNorm()) / 2.0;
-    ++pairs;
-  }
-  if (pairs == 0) return false;
-  *cross = sum_cross / (2.0 * static_cast<double>(pairs));
-  *power = sum_power / (2.0 * static_cast<double>(pairs));
-  return true;
-}
-
 // Least-squares line y = a + b x; false with fewer than two distinct x.
 bool FitLine(const std::vector<double>& x, const std::vector<double>& y, double* a, double* b) {
   const double n = static_cast<double>(x.size());
@@ -150,13 +128,12 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
            std::all_of(lags.begin(), lags.end(), [](double v) { return v > 0; });
   };
   if (!(s.max_pair_gap_intervals > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
-      !(s.significance > 0.0) || !(s.start_tau_s > 0.0) || !(s.min_white_sigma_m > 0.0) ||
-      !positive(s.structure_lags_s) || !positive(s.correlation_lags_s)) {
+      !(s.significance > 0.0) || !(s.min_white_sigma_m > 0.0) || !positive(s.structure_lags_s) ||
+      !(s.min_tau_s > 0.0 && s.start_tau_s >= s.min_tau_s && s.max_tau_s >= s.start_tau_s)) {
     throw Error(
-        "GPS error model auto: the pair gap, significance and start correlation time must be "
-        "positive, the minimum white sigma positive, the minimum correlation in (0, 1), and the "
-        "structure and correlation lags at "
-        "least two positive values each (seconds)");
+        "GPS error model auto: the pair gap, significance and minimum white sigma must be "
+        "positive, the minimum correlation in (0, 1), the structure lags at least two positive "
+        "values (seconds), and the correlation times 0 < minimum <= start <= maximum (seconds)");
   }
 }
 
@@ -217,25 +194,57 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
   return stats;
 }
 
-// The states m_j of a solve with generous error states hold the slow error b and a fast part
-// (white noise and trajectory wiggle the states took), which decorrelates within seconds: beyond
-// ~20 s their correlation is rho(L) = (1 - f) exp(-L / tau), f the fast part's share. The slope
-// of ln rho(L) against L over correlation_lags_s (rho > 0.05) is -1 / tau whatever f is.
-double BiasStatesCorrelationTime(const JointSmootherResult& joint,
-                                 const std::vector<double>& lags_s) {
-  std::vector<double> lags, log_rho;
-  for (double lag : lags_s) {
-    double cross = 0.0, power = 0.0;
-    if (!LagMoments(joint, lag, &cross, &power) || !(cross > 0.05 * power)) continue;
-    lags.push_back(lag);
-    log_rho.push_back(std::log(cross / power));
+namespace {
+
+// The correlation time of the GPS error by its evidence: along sigma_b = sqrt(q tau) (q the
+// diffusion of the structure fit), the joint solve with error states at each tau gives the log
+// evidence L(tau) (JointSmootherResult::gps_log_evidence). From start_tau_s, tau doubles (or
+// halves) while L grows, so the best grid point ends between two lower ones (or at a bound);
+// a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last;
+// `joint` is left at the last one. The grid's (tau, L) in `evidence`.
+double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
+                   const JointSmootherInput& input, JointSmootherOptions* options,
+                   JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
+  const auto at = [&](double tau) {
+    options->gps_bias_tau_s = tau;
+    options->gps_bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
+    *joint = SmoothDrive(input, *options, *joint);
+    evidence->push_back({tau, joint->gps_log_evidence});
+    return joint->gps_log_evidence;
+  };
+  constexpr double kStep = 2.0;
+  const TauEvidence first{s.start_tau_s, at(s.start_tau_s)};
+  const TauEvidence second{s.start_tau_s * kStep, at(s.start_tau_s * kStep)};
+  if (!std::isfinite(first.log_evidence) || !std::isfinite(second.log_evidence)) {
+    return s.start_tau_s;
   }
-  double c = 0.0, slope = 0.0;
-  if (!FitLine(lags, log_rho, &c, &slope) || !(slope < 0.0)) {
-    return std::numeric_limits<double>::quiet_NaN();
+  // best, its neighbour on the side it came from (behind) and, once found, on the other (ahead).
+  const bool longer = second.log_evidence > first.log_evidence;
+  const double step = longer ? kStep : 1.0 / kStep;
+  TauEvidence best = longer ? second : first;
+  TauEvidence behind = longer ? first : second;
+  TauEvidence ahead;
+  while (!std::isfinite(ahead.log_evidence)) {
+    const double tau = best.tau_s * step;
+    if (tau < s.min_tau_s || tau > s.max_tau_s) return best.tau_s;  // at a bound
+    const TauEvidence next{tau, at(tau)};
+    if (!std::isfinite(next.log_evidence)) return best.tau_s;
+    if (next.log_evidence > best.log_evidence) {
+      behind = best;
+      best = next;
+    } else {
+      ahead = next;
+    }
   }
-  return -1.0 / slope;
+  // Parabola through (x - h, L_behind), (x, L_best), (x + h, L_ahead) in x = ln tau, h = ln step.
+  const double h = std::log(step);
+  const double curvature = behind.log_evidence - 2.0 * best.log_evidence + ahead.log_evidence;
+  if (!(curvature < 0.0)) return best.tau_s;
+  const double offset = 0.5 * h * (behind.log_evidence - ahead.log_evidence) / curvature;
+  return best.tau_s * std::exp(offset);
 }
+
+}  // namespace
 
 GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
                                          const JointSmootherInput& input,
@@ -259,26 +268,20 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   const GpsResidualStatistics& stats = e.residuals;
   if (stats.white_sigma_m >= s.min_white_sigma_m) e.white_sigma_m = stats.white_sigma_m;
   if (!stats.Correlated()) return e;
-  // Correlated: a first solve with generous states (long tau, sigma_b = sqrt(q tau)) for tau,
-  // then the final one with sigma_b = sqrt(q tau) and the white sigma of the fit.
+  // Correlated: tau by the evidence along sigma_b = sqrt(q tau), then the final solve there
+  // with the white sigma of the fit (and the covariances, if asked).
   const bool covariance = options->compute_covariance;
+  const bool evidence = options->compute_gps_log_evidence;
   options->gps_sigma_m = e.white_sigma_m;
-  options->gps_bias_tau_s = s.start_tau_s;
-  options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * s.start_tau_s);
   options->compute_covariance = false;
-  *joint = SmoothDrive(input, *options, *joint);
-  // tau kept between half the shortest and ten times the longest lag fitted (beyond, the fit
-  // extrapolates); not found (no decay over the lags): the generous values stay.
-  const double tau = BiasStatesCorrelationTime(*joint, s.correlation_lags_s);
-  if (std::isfinite(tau)) {
-    const auto [shortest, longest] =
-        std::minmax_element(s.correlation_lags_s.begin(), s.correlation_lags_s.end());
-    options->gps_bias_tau_s = std::clamp(tau, *shortest / 2.0, *longest * 10.0);
-    options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * options->gps_bias_tau_s);
-  }
+  options->compute_gps_log_evidence = true;
+  const double tau = EvidenceTau(s, stats.diffusion_m2_per_s, input, options, joint, &e.evidence);
+  options->gps_bias_tau_s = tau;
+  options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
   options->compute_covariance = covariance;
+  options->compute_gps_log_evidence = evidence;
   *joint = SmoothDrive(input, *options, *joint);
-  e.passes = 2;
+  e.passes = static_cast<int>(e.evidence.size()) + 1;
   e.chosen = "gauss-markov";
   e.bias_sigma_m = options->gps_bias_sigma_m;
   e.bias_tau_s = options->gps_bias_tau_s;
@@ -297,6 +300,19 @@ std::string GpsErrorModelEstimate::Describe() const {
             Fixed(residuals.lag1_correlation, 2) + " (threshold " + Fixed(residuals.threshold, 2) +
             "), scale " + Fixed(residuals.residual_sigma_m, 2) + " m, diffusion " +
             Fixed(residuals.diffusion_m2_per_s * 1e3, 1) + " mm^2/s";
+  }
+  if (!evidence.empty()) {
+    // Each correlation time tried with its log evidence against the best one's (0).
+    std::vector<TauEvidence> tried = evidence;
+    std::sort(tried.begin(), tried.end(),
+              [](const TauEvidence& a, const TauEvidence& b) { return a.tau_s < b.tau_s; });
+    double best = -std::numeric_limits<double>::infinity();
+    for (const TauEvidence& t : tried) best = std::max(best, t.log_evidence);
+    std::vector<std::string> items;
+    for (const TauEvidence& t : tried) {
+      items.push_back(Fixed(t.tau_s, 0) + " s " + Fixed(t.log_evidence - best, 1));
+    }
+    line += "; log evidence by correlation time: " + Join(items);
   }
   if (passes > 0) line += "; " + std::to_string(passes) + " solve(s) with error states";
   return line;

@@ -55,11 +55,18 @@ struct GpsErrorModelSettings {
   // A fitted white sigma below this [m] (repeated fixes of a stationary receiver, an intercept
   // at or below 0) is not used: the configured gps_sigma_m stays the white part.
   double min_white_sigma_m = 0.05;
-  // auto: the first solve with error states has this correlation time and sigma_b =
-  // sqrt(q tau): generous, so the states take what the trajectory cannot explain.
-  double start_tau_s = 300.0;
-  // Lags of the correlation fit of the error states [s] (BiasStatesCorrelationTime).
-  std::vector<double> correlation_lags_s = {20.0, 30.0, 45.0, 60.0, 90.0, 120.0};
+  // auto, correlated: the correlation time maximising the evidence (EvidenceTau in the .cc),
+  // searched from start_tau_s by factors of 2 within [min_tau_s, max_tau_s] [s].
+  double start_tau_s = 60.0;
+  double min_tau_s = 4.0;
+  double max_tau_s = 3600.0;
+};
+
+// One correlation time tried by auto and the log evidence of its solve
+// (JointSmootherResult::gps_log_evidence).
+struct TauEvidence {
+  double tau_s = 0.0;
+  double log_evidence = std::numeric_limits<double>::quiet_NaN();
 };
 
 // What the model is and how it was found, for the user (stdout, summary.txt, the comparison).
@@ -70,9 +77,10 @@ struct GpsErrorModelEstimate {
   double white_sigma_m = std::numeric_limits<double>::quiet_NaN();  // per axis at HDOP 1
   double bias_sigma_m = 0.0;                                        // per axis, 0 when white
   double bias_tau_s = std::numeric_limits<double>::quiet_NaN();
-  int passes = 0;                // solves with error states made by auto
-  std::string Describe() const;  // one line
-  std::string Brief() const;     // "white" or "gauss-markov (bias 1.32 m, 62 s)"
+  std::vector<TauEvidence> evidence;  // auto, correlated: the correlation times tried
+  int passes = 0;                     // solves with error states made by auto
+  std::string Describe() const;       // one line
+  std::string Brief() const;          // "white" or "gauss-markov (bias 1.32 m, 62 s)"
 };
 
 // Residual statistics of `joint` against the fixes it used (GPS mode, outages of `options`).
@@ -80,10 +88,6 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
                                           const std::vector<PlanarGpsFix>& gps,
                                           const JointSmootherOptions& options,
                                           const GpsErrorModelSettings& settings);
-
-// The correlation time [s] of a solve's GPS error states (see the .cc); NaN without states.
-double BiasStatesCorrelationTime(const JointSmootherResult& joint,
-                                 const std::vector<double>& lags_s);
 
 // Throws nav::Error on bad settings (sigma, tau, passes, thresholds).
 void CheckGpsErrorModelSettings(const GpsErrorModelSettings& settings);

@@ -8,6 +8,9 @@
 #include <string>
 #include <utility>
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
 #include <ceres/covariance.h>
 #include <ceres/crs_matrix.h>
 #include <ceres/manifold.h>
@@ -154,6 +157,38 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
                    list;
 }
 
+// ln det(J^T J) over the parameters the problem estimates (the Jacobian at the current values,
+// tangent space; columns of held blocks, all zero, left out), by a sparse LDL^T factorisation;
+// NaN when J^T J is not positive definite.
+double LogDetInformation(ceres::Problem* problem) {
+  ceres::CRSMatrix crs;
+  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &crs)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  std::vector<int> column(static_cast<std::size_t>(crs.num_cols), -1);
+  int columns = 0;
+  for (const int c : crs.cols) {
+    if (column[static_cast<std::size_t>(c)] < 0) column[static_cast<std::size_t>(c)] = columns++;
+  }
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(crs.values.size());
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int v = crs.rows[static_cast<std::size_t>(r)];
+         v < crs.rows[static_cast<std::size_t>(r) + 1]; ++v) {
+      const auto k = static_cast<std::size_t>(v);
+      entries.emplace_back(r, column[static_cast<std::size_t>(crs.cols[k])], crs.values[k]);
+    }
+  }
+  Eigen::SparseMatrix<double> jacobian(crs.num_rows, columns);
+  jacobian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double> information = jacobian.transpose() * jacobian;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(information);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return ldlt.vectorD().array().log().sum();
+}
+
 // Drive-only magnetometer calibration (estimate_mag_calibration): the raw series and the initial
 // guess.
 void CheckMagCalibrationInput(const JointSmootherInput& input,
@@ -249,13 +284,12 @@ bool GpsBiasOn(const JointSmootherOptions& options) {
 // of `used` (fixes less than 1 ms apart share one), zero or `start`'s value at first, the prior
 // b_0 ~ N(0, sigma_b^2) and the Gauss-Markov factor between consecutive states. `bias` is sized
 // here and must not be resized while `problem` uses it; `stamps` gets the states' stamps (input
-// clock: fix time + latency). Returns the state of each fix.
-std::vector<std::size_t> AddGpsBiasStates(ceres::Problem& problem,
-                                          const std::vector<PlanarGpsFix>& used,
-                                          const JointSmootherOptions& options,
-                                          const JointSmootherResult* start,
-                                          std::vector<double>* stamps,
-                                          std::vector<Eigen::Vector2d>* bias) {
+// clock: fix time + latency), and `log_sigma_sum` the factors' sum of ln sigma over their rows.
+// Returns the state of each fix.
+std::vector<std::size_t> AddGpsBiasStates(
+    ceres::Problem& problem, const std::vector<PlanarGpsFix>& used,
+    const JointSmootherOptions& options, const JointSmootherResult* start,
+    std::vector<double>* stamps, std::vector<Eigen::Vector2d>* bias, double* log_sigma_sum) {
   constexpr double kSameFixS = 1e-3;
   std::vector<std::size_t> state_of;
   for (const PlanarGpsFix& fix : used) {
@@ -277,6 +311,11 @@ std::vector<std::size_t> AddGpsBiasStates(ceres::Problem& problem,
                                          options.gps_bias_tau_s),
           nullptr, (*bias)[j - 1].data(), (*bias)[j].data());
     }
+    // Each 2-row factor's ln sigma (the evidence's normaliser): sigma_b, then
+    // sigma_b sqrt(1 - phi^2) as in GpsBiasProcessResidual.
+    const double dt_s = j == 0 ? 0.0 : (*stamps)[j] - (*stamps)[j - 1];
+    *log_sigma_sum += 2.0 * std::log(options.gps_bias_sigma_m);
+    if (j > 0) *log_sigma_sum += std::log(-std::expm1(-2.0 * dt_s / options.gps_bias_tau_s));
   }
   return state_of;
 }
@@ -595,15 +634,17 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     }
   }
   std::vector<Eigen::Vector2d> gps_bias;  // GPS error states (gps_bias_sigma_m > 0)
+  double gps_log_sigma_sum = 0.0;         // sum of ln sigma over the GPS and GPS-error rows
   const std::vector<std::size_t> gps_bias_of =
-      gps_bias_on
-          ? AddGpsBiasStates(problem, used, options, start, &result.gps_bias_stamp_s, &gps_bias)
-          : std::vector<std::size_t>();
+      gps_bias_on ? AddGpsBiasStates(problem, used, options, start, &result.gps_bias_stamp_s,
+                                     &gps_bias, &gps_log_sigma_sum)
+                  : std::vector<std::size_t>();
   for (const auto& fix : used) {
     const std::size_t i = IntervalOf(result.keyframe_time_s, fix.time_s);
     if (i == std::string::npos) continue;
     const double w = (fix.time_s - result.keyframe_time_s[i]) / interval[i];
     const double sigma = options.gps_sigma_m * fix.hdop;
+    gps_log_sigma_sum += 2.0 * std::log(sigma);
     if (gps_bias_on) {
       const std::size_t j = gps_bias_of[static_cast<std::size_t>(&fix - used.data())];
       problem.AddResidualBlock(GpsPositionBiasResidual::Create(w, interval[i], fix.enu_m, sigma),
@@ -724,6 +765,11 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   if (options.solve) ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (options.solve && !result.summary.IsSolutionUsable()) {
     throw Error("joint smoother failed: " + result.summary.message);
+  }
+  if (options.compute_gps_log_evidence) {
+    double cost = 0.0;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    result.gps_log_evidence = -cost - 0.5 * LogDetInformation(&problem) - gps_log_sigma_sum;
   }
 
   for (std::size_t i = 0; i < count; ++i) {
