@@ -304,6 +304,8 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "outage", po::value<std::vector<std::string>>(&s.outages)->composing(),
       "GPS outage START:END [s from the first IMU sample] (with --gps-mode outages); repeatable")(
       "linear-solver", Default(&s.solver.linear_solver), "Ceres linear solver")(
+      "trust-region", Default(&s.solver.trust_region),
+      "Ceres trust-region strategy: levenberg_marquardt or dogleg")(
       "threads", Default(&s.solver.threads), "covariance threads (solves use one: same results)")(
       "max-iterations", Default(&s.solver.max_iterations), "Ceres iterations per problem")(
       // Looser than SolverSettings' 1e-10: these problems converge to their noise long before.

@@ -27,6 +27,11 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
     throw Error("unknown sparse backend '" + settings.sparse_backend +
                 "': expected suite_sparse or eigen_sparse");
   }
+  if (!ceres::StringToTrustRegionStrategyType(settings.trust_region,
+                                              &options.trust_region_strategy_type)) {
+    throw Error("unknown trust region '" + settings.trust_region +
+                "': expected levenberg_marquardt or dogleg");
+  }
   if (settings.max_iterations <= 0) throw Error("max iterations must be positive");
   if (settings.threads <= 0) throw Error("threads must be positive");
   options.max_num_iterations = settings.max_iterations;

@@ -16,6 +16,10 @@ struct SolverSettings {
   // "suite_sparse" | "eigen_sparse" | "accelerate_sparse" | "cx_sparse": backend for sparse
   // solvers.
   std::string sparse_backend = "suite_sparse";
+  // "levenberg_marquardt" (default) or "dogleg": Ceres' trust-region strategy. Dogleg keeps the
+  // factorisation of J^T J after a rejected step (only the radius changes), Levenberg-Marquardt
+  // factorises again with a new damping.
+  std::string trust_region = "levenberg_marquardt";
   int max_iterations = 100;
   // Threads for work whose result does not depend on their number (the joint smoother's
   // covariance columns). Ceres' minimizer always evaluates on one thread (MakeSolverOptions), so
