@@ -541,10 +541,11 @@ struct SolverChoice {
   const char* name;
   const char* linear_solver;
   const char* backend;
+  const char* trust_region;
 };
 
-// choice: null for the defaults; else the smoother's default settings with this linear solver
-// and backend.
+// choice: null for the defaults; else the smoother's default settings with this linear solver,
+// backend and trust-region strategy.
 void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   const SolverInputs& in = InputsOf(size);
   const nav::solvers::JointSmootherInput input = JointInput(in);
@@ -552,6 +553,7 @@ void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   if (choice != nullptr) {
     options.solver.linear_solver = choice->linear_solver;
     options.solver.sparse_backend = choice->backend;
+    options.solver.trust_region = choice->trust_region;
   }
   const PeakMemory peak;
   ceres::Solver::Summary summary;
@@ -576,8 +578,9 @@ void BM_JointSmoother(benchmark::State& state, int size) { RunJoint(state, size,
 // every solve evaluates on one thread (MakeSolverOptions, for determinism), so they would measure
 // the same (docs/benchmarks-history.md has the 2-thread figures from before).
 constexpr SolverChoice kSolverChoices[] = {
-    {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse"},
-    {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse"},
+    {"snc_suitesparse_t1", "sparse_normal_cholesky", "suite_sparse", "levenberg_marquardt"},
+    {"snc_eigen_t1", "sparse_normal_cholesky", "eigen_sparse", "levenberg_marquardt"},
+    {"snc_suitesparse_t1_dogleg", "sparse_normal_cholesky", "suite_sparse", "dogleg"},
 };
 
 void BM_JointSolver(benchmark::State& state, int size, const SolverChoice& choice) {
