@@ -42,6 +42,17 @@ AutoSolve SolveAuto(std::uint64_t seed, const sim::GpsConfig& gps, int laps) {
   return out;
 }
 
+// The error found correlated, Gauss-Markov, with its diffusion q = sigma_b^2 / tau within 1.5x
+// of the truth of `gps`.
+void ExpectCorrelatedWithTheTrueDiffusion(const GpsErrorModelEstimate& e,
+                                          const sim::GpsConfig& gps) {
+  EXPECT_TRUE(e.residuals.Correlated());
+  EXPECT_EQ(e.chosen, "gauss-markov");
+  const double q_true = gps.bias_sigma_m * gps.bias_sigma_m / gps.bias_time_s;
+  EXPECT_GT(e.residuals.diffusion_m2_per_s, q_true / 1.5);
+  EXPECT_LT(e.residuals.diffusion_m2_per_s, q_true * 1.5);
+}
+
 // Per-axis position RMSE [m] of a solve of r's input against the truth.
 double PositionRms(const sim::SimulatedDrive& drive, const OptimiseResult& r,
                    const JointSmootherResult& joint) {
@@ -62,11 +73,7 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   // THEN the error is found correlated, with the white sigma and the diffusion q = sigma_b^2 /
   // tau (what the data determine) within 1.5x of the truth, and the solve has the error states
   const GpsErrorModelEstimate& e = r.gps_error_model;
-  EXPECT_TRUE(e.residuals.Correlated());
-  EXPECT_EQ(e.chosen, "gauss-markov");
-  const double q_true = gps.bias_sigma_m * gps.bias_sigma_m / gps.bias_time_s;
-  EXPECT_GT(e.residuals.diffusion_m2_per_s, q_true / 1.5);
-  EXPECT_LT(e.residuals.diffusion_m2_per_s, q_true * 1.5);
+  ExpectCorrelatedWithTheTrueDiffusion(e, gps);
   EXPECT_NEAR(e.bias_sigma_m * e.bias_sigma_m / e.bias_tau_s, e.residuals.diffusion_m2_per_s, 1e-9);
   EXPECT_GT(e.white_sigma_m, gps.white_sigma_m / 1.5);
   EXPECT_LT(e.white_sigma_m, gps.white_sigma_m * 1.5);
@@ -112,11 +119,7 @@ TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
   // THEN the error is found correlated, its diffusion q = sigma_b^2 / tau within 1.5x of the
   // truth (at 1 s lags and pairs of at most 1.5 s there were none: it stayed white)
   const GpsErrorModelEstimate& e = r.gps_error_model;
-  EXPECT_TRUE(e.residuals.Correlated());
-  EXPECT_EQ(e.chosen, "gauss-markov");
-  const double q_true = gps.bias_sigma_m * gps.bias_sigma_m / gps.bias_time_s;
-  EXPECT_GT(e.residuals.diffusion_m2_per_s, q_true / 1.5);
-  EXPECT_LT(e.residuals.diffusion_m2_per_s, q_true * 1.5);
+  ExpectCorrelatedWithTheTrueDiffusion(e, gps);
 }
 
 TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {

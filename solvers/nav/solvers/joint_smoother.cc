@@ -159,10 +159,12 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
 
 // ln det(J^T J) over the parameters the problem estimates (the Jacobian at the current values,
 // tangent space; columns of held blocks, all zero, left out), by a sparse LDL^T factorisation;
-// NaN when J^T J is not positive definite.
-double LogDetInformation(ceres::Problem* problem) {
+// NaN when J^T J is not positive definite. `cost`: the Ceres cost at the same values (one
+// evaluation gives both).
+double LogDetInformation(ceres::Problem* problem, double* cost) {
   ceres::CRSMatrix crs;
-  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &crs)) {
+  *cost = std::numeric_limits<double>::quiet_NaN();
+  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), cost, nullptr, nullptr, &crs)) {
     return std::numeric_limits<double>::quiet_NaN();
   }
   std::vector<int> column(static_cast<std::size_t>(crs.num_cols), -1);
@@ -311,11 +313,12 @@ std::vector<std::size_t> AddGpsBiasStates(
                                          options.gps_bias_tau_s),
           nullptr, (*bias)[j - 1].data(), (*bias)[j].data());
     }
-    // Each 2-row factor's ln sigma (the evidence's normaliser): sigma_b, then
-    // sigma_b sqrt(1 - phi^2) as in GpsBiasProcessResidual.
-    const double dt_s = j == 0 ? 0.0 : (*stamps)[j] - (*stamps)[j - 1];
-    *log_sigma_sum += 2.0 * std::log(options.gps_bias_sigma_m);
-    if (j > 0) *log_sigma_sum += std::log(-std::expm1(-2.0 * dt_s / options.gps_bias_tau_s));
+    // Each 2-row factor's ln sigma (the evidence's normaliser): the prior's, then the process'.
+    *log_sigma_sum +=
+        2.0 * std::log(j == 0 ? options.gps_bias_sigma_m
+                              : GpsBiasProcessResidual::Sigma((*stamps)[j] - (*stamps)[j - 1],
+                                                              options.gps_bias_sigma_m,
+                                                              options.gps_bias_tau_s));
   }
   return state_of;
 }
@@ -768,8 +771,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   }
   if (options.compute_gps_log_evidence) {
     double cost = 0.0;
-    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    result.gps_log_evidence = -cost - 0.5 * LogDetInformation(&problem) - gps_log_sigma_sum;
+    const double log_det = LogDetInformation(&problem, &cost);
+    result.gps_log_evidence = -cost - 0.5 * log_det - gps_log_sigma_sum;
   }
 
   for (std::size_t i = 0; i < count; ++i) {

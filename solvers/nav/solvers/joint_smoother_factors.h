@@ -304,11 +304,14 @@ struct GpsBiasProcessResidual {
     for (int i = 0; i < 2; ++i) residual[i] = (b1[i] - T(phi) * b0[i]) / T(sigma_m);
     return true;
   }
+  // The factor's sigma per axis, sigma_b sqrt(1 - phi^2) [m].
+  static double Sigma(double dt_s, double sigma_b_m, double tau_s) {
+    return sigma_b_m * std::sqrt(-std::expm1(-2.0 * dt_s / tau_s));
+  }
   // dt > 0, sigma_b > 0, tau > 0 (the caller checks).
   static ceres::CostFunction* Create(double dt_s, double sigma_b_m, double tau_s) {
-    const double phi = std::exp(-dt_s / tau_s);
     return new ceres::AutoDiffCostFunction<GpsBiasProcessResidual, 2, 2, 2>(
-        new GpsBiasProcessResidual{phi, sigma_b_m * std::sqrt(-std::expm1(-2.0 * dt_s / tau_s))});
+        new GpsBiasProcessResidual{std::exp(-dt_s / tau_s), Sigma(dt_s, sigma_b_m, tau_s)});
   }
   double phi;
   double sigma_m;  // sigma_b sqrt(1 - phi^2), 1 - phi^2 = -expm1(-2 dt / tau) (exact for small dt)
