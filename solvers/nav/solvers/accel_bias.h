@@ -188,6 +188,7 @@ struct AccelBiasResult {
   double roll_coupling = std::numeric_limits<double>::quiet_NaN();
   double lever_arm_m = std::numeric_limits<double>::quiet_NaN();  // x_c of -omega^2 x_c
   double mount_yaw = std::numeric_limits<double>::quiet_NaN();    // m of m omega v
+  double roll_gain = std::numeric_limits<double>::quiet_NaN();    // k (roll_from_lateral_accel)
   double gps_latency_s = std::numeric_limits<double>::quiet_NaN();
   // The GPS-speed sigma the final solve used [m/s] (estimated or the option's).
   double gps_speed_sigma_mps = std::numeric_limits<double>::quiet_NaN();
@@ -212,8 +213,12 @@ std::vector<bool> DetectStationary(const std::vector<double>& time_s,
                                    const std::vector<double>& gyro_z_radps, double window_s,
                                    double accel_std_threshold, double gyro_threshold);
 
-// `gyro` (optional) enables the road-pitch state (with options.road_pitch).
+// `gyro` (optional) enables the road-pitch state (with options.road_pitch). `start` (optional):
+// an earlier solve of the same input and keyframes (e.g. with other priors or another GPS-speed
+// sigma) as the initial guess; with the GPS-speed sigma estimated, the second solve starts from
+// the first.
 AccelBiasResult EstimateSpeedAndBias(const AccelBiasInput& input, const AccelBiasOptions& options,
-                                     const PitchGyroInput* gyro = nullptr);
+                                     const PitchGyroInput* gyro = nullptr,
+                                     const AccelBiasResult* start = nullptr);
 
 }  // namespace nav::solvers
