@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
@@ -129,11 +130,13 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& s) {
   };
   if (!(s.max_pair_gap_intervals > 0.0) || !(s.min_correlation > 0.0 && s.min_correlation < 1.0) ||
       !(s.significance > 0.0) || !(s.min_white_sigma_m > 0.0) || !positive(s.structure_lags_s) ||
-      !(s.min_tau_s > 0.0 && s.start_tau_s >= s.min_tau_s && s.max_tau_s >= s.start_tau_s)) {
+      !(s.min_tau_s > 0.0 && s.start_tau_s >= s.min_tau_s && s.max_tau_s >= s.start_tau_s) ||
+      !(s.search_tolerance > 0.0 && s.search_tolerance < 1.0)) {
     throw Error(
         "GPS error model auto: the pair gap, significance and minimum white sigma must be "
         "positive, the minimum correlation in (0, 1), the structure lags at least two positive "
-        "values (seconds), and the correlation times 0 < minimum <= start <= maximum (seconds)");
+        "values (seconds), the correlation times 0 < minimum <= start <= maximum (seconds), and "
+        "the search tolerance in (0, 1)");
   }
 }
 
@@ -196,21 +199,38 @@ GpsResidualStatistics AnalyseGpsResiduals(const JointSmootherResult& joint,
 
 namespace {
 
+// The solver of the evidence search's solves: `final`'s with the function tolerance (relative
+// cost change) raised to `tolerance`, never tighter than `final`'s own. The parameter and
+// gradient tolerances stay: relative to the norm of every state (positions of kilometres) a
+// loose parameter tolerance would stop a solve metres short.
+SolverSettings SearchSolver(SolverSettings final, double tolerance) {
+  final.function_tolerance = std::max(final.function_tolerance, tolerance);
+  return final;
+}
+
 // The correlation time of the GPS error by its evidence: along sigma_b = sqrt(q tau) (q the
 // diffusion of the structure fit), the joint solve with error states at each tau gives the log
 // evidence L(tau) (JointSmootherResult::gps_log_evidence). From start_tau_s, tau doubles (or
 // halves) while L grows, so the best grid point ends between two lower ones (or at a bound);
-// a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last;
-// `joint` is left at the last one. The grid's (tau, L) in `evidence`.
+// a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last
+// and stops at the search tolerance (SearchSolver); `joint` is left at the solve of the best grid
+// point (the final solve's warm start: the nearest to the chosen tau). The grid's (tau, L) in
+// `evidence`.
 double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
                    const JointSmootherInput& input, JointSmootherOptions* options,
                    JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
+  JointSmootherResult last = *joint;
+  double best_evidence = -std::numeric_limits<double>::infinity();
   const auto at = [&](double tau) {
     options->gps_bias_tau_s = tau;
     options->gps_bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
-    *joint = SmoothDrive(input, *options, *joint);
-    evidence->push_back({tau, joint->gps_log_evidence});
-    return joint->gps_log_evidence;
+    last = SmoothDrive(input, *options, last);
+    evidence->push_back({tau, last.gps_log_evidence});
+    if (last.gps_log_evidence > best_evidence) {
+      best_evidence = last.gps_log_evidence;
+      *joint = last;
+    }
+    return last.gps_log_evidence;
   };
   constexpr double kStep = 2.0;
   const TauEvidence first{s.start_tau_s, at(s.start_tau_s)};
@@ -270,16 +290,17 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   if (!stats.Correlated()) return e;
   // Correlated: tau by the evidence along sigma_b = sqrt(q tau), then the final solve there
   // with the white sigma of the fit (and the covariances, if asked).
-  const bool covariance = options->compute_covariance;
-  const bool evidence = options->compute_gps_log_evidence;
+  const JointSmootherOptions final_options = *options;
   options->gps_sigma_m = e.white_sigma_m;
   options->compute_covariance = false;
   options->compute_gps_log_evidence = true;
+  options->solver = SearchSolver(options->solver, s.search_tolerance);
   const double tau = EvidenceTau(s, stats.diffusion_m2_per_s, input, options, joint, &e.evidence);
   options->gps_bias_tau_s = tau;
   options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
-  options->compute_covariance = covariance;
-  options->compute_gps_log_evidence = evidence;
+  options->compute_covariance = final_options.compute_covariance;
+  options->compute_gps_log_evidence = final_options.compute_gps_log_evidence;
+  options->solver = final_options.solver;
   *joint = SmoothDrive(input, *options, *joint);
   e.passes = static_cast<int>(e.evidence.size()) + 1;
   e.chosen = "gauss-markov";

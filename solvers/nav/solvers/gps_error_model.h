@@ -60,6 +60,10 @@ struct GpsErrorModelSettings {
   double start_tau_s = 60.0;
   double min_tau_s = 4.0;
   double max_tau_s = 3600.0;
+  // The search's solves stop at this relative change of the cost (Ceres' function tolerance),
+  // never tighter than the final solve's: each only ranks a correlation time, and the final solve
+  // at the chosen one runs to the solver settings' own tolerances.
+  double search_tolerance = 1e-5;
 };
 
 // One correlation time tried by auto and the log evidence of its solve
