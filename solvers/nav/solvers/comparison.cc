@@ -84,12 +84,13 @@ namespace {
 class GroupedOutageSolves {
  public:
   GroupedOutageSolves(const OptimiseResult& optimised, const metrics::OutageOptions& options,
-                      double first_fix_s, OutageSolveLog* log)
+                      double first_fix_s, OutageSolveLog* log, double free_margin_s)
       : optimised_(optimised),
         input_(optimised.JointInput()),
         spacing_s_(options.spacing_s),
         first_s_(first_fix_s + options.margin_s),
         last_s_(optimised.gps.empty() ? first_s_ : optimised.gps.back().time_s),
+        free_margin_s_(free_margin_s),
         log_(log) {}
 
   std::vector<metrics::Position2d> operator()(const metrics::Outage& outage,
@@ -121,6 +122,13 @@ class GroupedOutageSolves {
       options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
     }
     options.outages.push_back({outage.start_s, outage.end_s});
+    // The reduced problem: each window and free_margin_s either side free, the rest of the
+    // trajectory and the globals held at the all-GPS solve (the GPS error states stay free).
+    if (std::isfinite(free_margin_s_)) {
+      for (const TimeWindow& w : options.outages) {
+        options.free_windows.push_back({w.start_s - free_margin_s_, w.end_s + free_margin_s_});
+      }
+    }
     // Warm-started from the all-GPS solve: only the gaps move.
     const JointSmootherResult& joint =
         cache_.emplace(key, SmoothDrive(input_, options, optimised_.joint)).first->second;
@@ -138,7 +146,7 @@ class GroupedOutageSolves {
 
   const OptimiseResult& optimised_;
   const JointSmootherInput input_;
-  double spacing_s_, first_s_, last_s_;
+  double spacing_s_, first_s_, last_s_, free_margin_s_;
   OutageSolveLog* log_;
   std::map<std::pair<long, int>, JointSmootherResult> cache_;
 };
@@ -147,8 +155,10 @@ class GroupedOutageSolves {
 
 metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
                                               const metrics::OutageOptions& options,
-                                              double first_fix_s, OutageSolveLog* log) {
-  auto solves = std::make_shared<GroupedOutageSolves>(optimised, options, first_fix_s, log);
+                                              double first_fix_s, OutageSolveLog* log,
+                                              double free_margin_s) {
+  auto solves =
+      std::make_shared<GroupedOutageSolves>(optimised, options, first_fix_s, log, free_margin_s);
   return [solves](const metrics::Outage& outage, const std::vector<double>& t_s) {
     return (*solves)(outage, t_s);
   };

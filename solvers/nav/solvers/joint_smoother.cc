@@ -74,10 +74,13 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
   }
 }
 
-bool InOutage(double time_s, const JointSmootherOptions& options) {
-  if (options.gps_mode != GpsMode::kOutages) return false;
-  return std::any_of(options.outages.begin(), options.outages.end(),
+bool InWindows(double time_s, const std::vector<TimeWindow>& windows) {
+  return std::any_of(windows.begin(), windows.end(),
                      [&](const TimeWindow& w) { return time_s >= w.start_s && time_s <= w.end_s; });
+}
+
+bool InOutage(double time_s, const JointSmootherOptions& options) {
+  return options.gps_mode == GpsMode::kOutages && InWindows(time_s, options.outages);
 }
 
 // Index i of the keyframe interval [t_i, t_{i+1}) holding t, or npos outside.
@@ -412,6 +415,19 @@ struct CostFunctionsOf {
   }
   ceres::Problem& problem;
 };
+
+// The reduced problem of JointSmootherOptions::free_windows: every parameter block held except
+// `free` ones. Blocks already constant stay so.
+void HoldAllBut(ceres::Problem& problem, const std::vector<double*>& free) {
+  std::vector<double*> blocks, kept = free;
+  problem.GetParameterBlocks(&blocks);
+  std::sort(kept.begin(), kept.end());
+  for (double* block : blocks) {
+    if (!std::binary_search(kept.begin(), kept.end(), block)) {
+      problem.SetParameterBlockConstant(block);
+    }
+  }
+}
 
 JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherOptions& options,
                            const JointSmootherResult* start) {
@@ -764,6 +780,16 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       set_free(mag_calibration.hard_iron.data(), {hard.x(), hard.y()});
       set_free(mag_calibration.shape.data(), {shape.x(), shape.y()});
     }
+  }
+  if (!options.free_windows.empty()) {
+    if (start == nullptr) throw Error("joint smoother: free windows need a warm start");
+    std::vector<double*> free;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!InWindows(result.keyframe_time_s[i], options.free_windows)) continue;
+      free.insert(free.end(), {positions[i].data(), states[i].data(), tilt[i].data()});
+    }
+    for (Eigen::Vector2d& b : gps_bias) free.push_back(b.data());
+    HoldAllBut(problem, free);
   }
   if (options.solve) ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (options.solve && !result.summary.IsSolutionUsable()) {

@@ -181,6 +181,11 @@ struct JointSmootherOptions {
   // false: no solve, the result is the initial guess (or the warm start) with its
   // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
   bool solve = true;
+  // A reduced problem (needs a warm start): only the keyframes inside these windows (seconds,
+  // input clock) are free, with their tilt, and the GPS error states; every other block (the
+  // rest of the trajectory, the globals) is held at the warm start's values. Ceres drops the
+  // factors between held blocks, so a solve costs what the windows hold. Empty: all free.
+  std::vector<TimeWindow> free_windows;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
