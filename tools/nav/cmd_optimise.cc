@@ -224,7 +224,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
             << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
             << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
             << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
-            << gps_model << "\nwritten to " << out_dir << "\n";
+            << gps_model << "\nstage timings: " << solvers::DescribeStageTimings(r)
+            << "\nwritten to " << out_dir << "\n";
   return 0;
 }
 

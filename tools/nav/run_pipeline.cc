@@ -237,6 +237,7 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
     progress.Note("lever arm not estimated: " + r.lever_message);
   }
   solved("joint smoother", r.joint.summary);
+  progress.Note("Ceres chain stage timings: " + solvers::DescribeStageTimings(r));
   for (const Warning& w : r.warnings) progress.Note("warning " + w.code + ": " + w.message);
   o.yaw_unwrapped_rad = signal::Unwrap(r.yaw.yaw_enu_rad);
   o.joint_yaw_unwrapped_rad = signal::Unwrap(r.joint.yaw_enu_rad);

@@ -1,6 +1,7 @@
 #include "nav/solvers/optimise_pipeline.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -483,20 +484,58 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   r->warnings.push_back({"mag-heading-reweighted", message});
 }
 
+// Appends the wall time since the last lap (or construction) to `timings` under a stage name.
+class StageClock {
+ public:
+  explicit StageClock(std::vector<OptimiseResult::StageTiming>* timings)
+      : timings_(timings), last_(std::chrono::steady_clock::now()) {}
+  void Lap(const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    timings_->push_back({stage, std::chrono::duration<double>(now - last_).count()});
+    last_ = now;
+  }
+
+ private:
+  std::vector<OptimiseResult::StageTiming>* timings_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+// The covariances (globals, positions) of the solved joint smoother at its solution: its problem
+// built at `solved` and not solved again (JointSmootherOptions::solve off); only the covariance
+// fields of `solved` change.
+void AddJointCovariance(const JointSmootherInput& input, JointSmootherOptions options,
+                        JointSmootherResult* solved) {
+  options.solve = false;
+  options.compute_covariance = true;
+  options.compute_gps_log_evidence = false;
+  const JointSmootherResult at = SmoothDrive(input, options, *solved);
+  for (std::size_t g = 0; g < solved->globals.size() && g < at.globals.size(); ++g) {
+    solved->globals[g].sigma = at.globals[g].sigma;
+    solved->globals[g].ci95_low = at.globals[g].ci95_low;
+    solved->globals[g].ci95_high = at.globals[g].ci95_high;
+  }
+  solved->covariance_keyframes = at.covariance_keyframes;
+  solved->position_covariance_m2 = at.position_covariance_m2;
+  solved->covariance_message = at.covariance_message;
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
   CheckOptimiseSettings(o);
   if (drive.imu.size() < 2) throw Error("the drive has fewer than 2 IMU samples");
   OptimiseResult r;
+  StageClock clock(&r.stage_timings);
   if (circles != nullptr) {
     CalibrateMagnetometer(*circles, o, &r);
   } else if (given != nullptr) {
     r.mag.calibration = *given;
   }
+  clock.Lap("magnetometer calibration");
   ExtractSeries(drive, &r);
   if (circles == nullptr && given == nullptr) CalibrateFromDrive(drive, o, &r);
   r.keyframe_stride = KeyframeStride(o, r.imu_dt_s);
+  clock.Lap("series");
 
   // 3. Forward speed and accelerometer bias.
   AccelBiasOptions speed_options;
@@ -519,6 +558,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   r.speed =
       EstimateSpeedAndBias(speed_input, speed_options, r.tilt_modelled ? &pitch_gyro : nullptr);
   for (double time : r.t_s) r.speed_series_mps.push_back(r.speed.SpeedAt(time));
+  clock.Lap("speed and accelerometer bias");
 
   // The lever arm regresses the lateral accelerometer on omega v: a speed whose case roll came
   // from that same accelerometer carries its errors into the regressor, and x_c is biased
@@ -551,9 +591,11 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
       lever_speed.estimate_gps_speed_sigma = false;
     }
     lever_speed.keep_speed_posterior = true;
-    EstimateLever(o, EstimateSpeedAndBias(speed_input, lever_speed, gyro), &r);
+    // From the first solve: only the priors of x_c and m changed.
+    EstimateLever(o, EstimateSpeedAndBias(speed_input, lever_speed, gyro, &first), &r);
   }
   MagnetometerHeading(o, &r);
+  clock.Lap("lever arm (speed solves and fits)");
 
   // 2. Yaw and gyro bias.
   YawSmootherOptions& yaw_options = r.yaw_options;
@@ -568,6 +610,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   }
   const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
   r.yaw = SmoothYaw(yaw_input, yaw_options);
+  clock.Lap("yaw smoother");
 
   // 5. Joint smoother.
   JointSmootherOptions& joint_options = r.joint_options;
@@ -589,10 +632,22 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
+  // The covariances only of the solution reported: not of the white solve or the re-weighting's
+  // re-solves when a later solve replaces them.
+  const bool covariance = joint_options.compute_covariance;
+  joint_options.compute_covariance = false;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
+  clock.Lap("joint smoother");
   ReweightMagHeading(o, yaw_input, &r);
+  clock.Lap("magnetic heading re-weighting");
+  joint_options.compute_covariance = covariance;
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
+  clock.Lap("GPS error model");
+  if (covariance && r.gps_error_model.passes == 0) {
+    AddJointCovariance(r.JointInput(), joint_options, &r.joint);
+    clock.Lap("joint covariance");
+  }
   if (r.mag_from_drive) {
     // The refined calibration from here on; the magnetic yaw series again with it (the yaw
     // smoother of step 2 keeps the drive fit's).
@@ -603,6 +658,17 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 }
 
 }  // namespace
+
+std::string DescribeStageTimings(const OptimiseResult& result) {
+  std::vector<std::string> items;
+  double total = 0.0;
+  for (const OptimiseResult::StageTiming& t : result.stage_timings) {
+    items.push_back(t.stage + " " + Fixed(t.seconds, 2) + " s");
+    total += t.seconds;
+  }
+  items.push_back("total " + Fixed(total, 2) + " s");
+  return Join(items);
+}
 
 double MagHeadingWhitenedRms(const JointSmootherResult& joint,
                              const JointSmootherOptions& options) {

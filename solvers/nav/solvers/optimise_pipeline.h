@@ -164,6 +164,12 @@ struct OptimiseResult {
   } mag_reweight;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
+  // Wall time of each step of the chain in the order run (nav optimise and nav run print them).
+  struct StageTiming {
+    std::string stage;
+    double seconds = 0.0;
+  };
+  std::vector<StageTiming> stage_timings;
   // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:
   // joint_options.gps_sigma_m times the fix's HDOP (1 where the HDOP is missing).
   double GpsFixSigma(const PlanarGpsFix& fix) const {
@@ -185,6 +191,9 @@ struct OptimiseResult {
             mag_xy_tesla};
   }
 };
+
+// "stage 0.12 s, stage 1.50 s, ..., total 1.62 s" of result.stage_timings, for the user.
+std::string DescribeStageTimings(const OptimiseResult& result);
 
 // The keyframe stride for IMU samples dt_s apart: settings.keyframe_stride, lowered (to 1 at
 // least) so that the keyframe interval is at most settings.max_keyframe_interval_s.
