@@ -1,17 +1,22 @@
 #!/usr/bin/env python3
 """Figures of a `nav run` output folder (docs/usage.md).
 
-    python3 tools/plot/nav_plot.py RUN_DIR
+    python3 tools/plot/nav_plot.py RUN_DIR [--jobs N]
 
 Reads the CSV files nav run wrote (closed_form/*.csv, optimised/*.csv, heading_error.csv,
 outage.csv, optimised/position_covariance.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
 optimised estimates overlaid where both exist, and six figures of what the optimisation adds.
 Prints "wrote figures/NAME.png" per figure; a figure whose inputs are missing is skipped with a
 message on stderr. Exit status 0 when every figure was drawn, 1 when some were skipped, 3 when
-matplotlib or numpy is missing.
+matplotlib or numpy is missing. The figures are drawn by N worker processes (default: the
+machine's cores), each line thinned to at most MAX_LINE_POINTS points before it is rendered (a
+figure of 8 inches at 90 dpi cannot show more); the messages come in the figures' order.
 """
+import contextlib
 import csv
+import io
 import math
+import multiprocessing
 import os
 import sys
 
@@ -31,10 +36,66 @@ except ImportError as error:  # pragma: no cover - depends on the machine
 UT = 1e6  # tesla -> microtesla
 DEG = 180.0 / math.pi
 CF_COLOR, OPT_COLOR, GPS_COLOR, ONBOARD_COLOR = "tab:blue", "tab:red", "black", "tab:green"
+MAX_LINE_POINTS = 4000  # per line of a figure: about 5 points per pixel column at 8 in, 90 dpi
+
+
+def thin_indices(x, y, max_points):
+    """Indices of at most ~max_points samples of a line that draw like all of them: for a line
+    over increasing x, the first, the lowest and the highest y and the last of each of
+    max_points / 4 equal runs, in order (the envelope a dense line fills); for markers or
+    unordered x, every k-th sample."""
+    n = len(x)
+    if n <= max_points:
+        return None
+    buckets = max(1, max_points // 4)
+    ordered = np.all(np.diff(x) >= 0) if np.all(np.isfinite(x)) else False
+    if not ordered:
+        return np.arange(0, n, int(math.ceil(n / float(max_points))))
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    keep = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        if hi <= lo:
+            continue
+        part = y[lo:hi]
+        finite = np.isfinite(part)
+        picks = [lo, hi - 1]
+        if finite.any():
+            index = np.flatnonzero(finite)
+            picks += [lo + index[np.argmin(part[finite])], lo + index[np.argmax(part[finite])]]
+        keep.extend(sorted(set(picks)))
+    return np.array(keep)
+
+
+def thin_lines(fig, max_points=MAX_LINE_POINTS):
+    """Thins every line of the figure (thin_indices); the axes keep the limits of all data."""
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            x = np.asarray(line.get_xdata(), dtype=float)
+            y = np.asarray(line.get_ydata(), dtype=float)
+            if x.shape != y.shape or x.ndim != 1:
+                continue
+            if len(x) <= max_points:
+                continue
+            if line.get_linestyle() in ("None", "", " "):  # markers: every k-th
+                keep = np.arange(0, len(x), int(math.ceil(len(x) / float(max_points))))
+            else:
+                keep = thin_indices(x, y, max_points)
+            line.set_data(x[keep], y[keep])
+
+
+try:  # optional: pandas' C parser reads the long series about 10x faster than the csv module
+    import pandas
+except ImportError:  # pragma: no cover - depends on the machine
+    pandas = None
 
 
 def read_columns(path):
     """CSV with a header -> dict of numpy arrays (text columns kept as lists)."""
+    if pandas is not None:
+        frame = pandas.read_csv(path, float_precision="round_trip")
+        # A text column (or a field pandas reads otherwise): the csv module below, as written.
+        if all(frame[name].dtype.kind in "fiu" or len(frame) == 0 for name in frame.columns):
+            return {name: frame[name].to_numpy(dtype=float) for name in frame.columns}
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     if not rows:
@@ -83,6 +144,7 @@ class Plotter:
 
     def save(self, fig, name, title):
         fig.suptitle(title)
+        thin_lines(fig)
         for ax in fig.axes:
             handles, _ = ax.get_legend_handles_labels()
             if handles:
@@ -424,14 +486,53 @@ FIGURES = [
 ]
 
 
+def draw_share(run_dir, indices):
+    """Draws FIGURES[i] for i in indices with one Plotter (its CSV cache shared by them); returns
+    (index, skipped, stdout text, stderr text) per figure."""
+    plotter = Plotter(run_dir)
+    out = []
+    for i in indices:
+        name, function = FIGURES[i]
+        before = plotter.skipped
+        stdout, stderr = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            plotter.run(name, lambda n, f=function: f(plotter, n))
+        out.append((i, plotter.skipped > before, stdout.getvalue(), stderr.getvalue()))
+    return out
+
+
+def parse_args(argv):
+    """RUN_DIR [--jobs N] -> (run_dir, jobs); None when the arguments are bad."""
+    args, jobs = argv[1:], os.cpu_count() or 1
+    if len(args) == 3 and args[1] == "--jobs" and args[2].isdigit() and int(args[2]) > 0:
+        args, jobs = args[:1], int(args[2])
+    if len(args) != 1 or not os.path.isdir(args[0]):
+        return None
+    return args[0], jobs
+
+
 def main(argv):
-    if len(argv) != 2 or not os.path.isdir(argv[1]):
-        sys.stderr.write("usage: nav_plot.py RUN_DIR (the output folder of nav run)\n")
+    parsed = parse_args(argv)
+    if parsed is None:
+        sys.stderr.write("usage: nav_plot.py RUN_DIR [--jobs N] (RUN_DIR: the output folder of "
+                         "nav run; N worker processes, default the machine's cores)\n")
         return 2
-    plotter = Plotter(argv[1])
-    for name, function in FIGURES:
-        plotter.run(name, lambda n, f=function: f(plotter, n))
-    return 1 if plotter.skipped else 0
+    run_dir, jobs = parsed
+    jobs = min(jobs, len(FIGURES))
+    # Figure i to worker i mod jobs: the slow figures (long series) spread over the workers.
+    shares = [list(range(j, len(FIGURES), jobs)) for j in range(jobs)]
+    if jobs == 1:
+        results = draw_share(run_dir, shares[0])
+    else:
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            results = [r for share in pool.starmap(draw_share, [(run_dir, s) for s in shares])
+                       for r in share]
+    skipped = 0
+    for _, was_skipped, stdout, stderr in sorted(results):
+        sys.stdout.write(stdout)
+        sys.stderr.write(stderr)
+        skipped += was_skipped
+    return 1 if skipped else 0
 
 
 if __name__ == "__main__":
