@@ -1,6 +1,7 @@
 // Benchmarks of the Ceres problems in nav::solvers on synthetic data of known size.
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -9,13 +10,16 @@
 
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
+#include "nav/metrics/metrics.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/accel_bias.h"
+#include "nav/solvers/comparison.h"
 #include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/optimise_pipeline.h"
 #include "nav/solvers/solver_settings.h"
 #include "nav/solvers/yaw_smoother.h"
 #include "solver_counters.h"
@@ -255,6 +259,81 @@ BENCHMARK(BM_GpsErrorModelAuto)
     ->Args({0, 10})
     ->Args({1, 10})
     ->Args({0, 60})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// Donuts and the city drive of CityDrive (`minutes`) as nav optimise reads them, and the chain
+// of nav optimise on them (RunOptimisePipeline, default settings: magnetometer fit, speed, lever
+// arm, yaw, joint smoother with the automatic GPS error model, covariances).
+struct OptimisedDrive {
+  nav::Drive donuts, drive;
+};
+OptimisedDrive DonutsAndCity(int minutes) {
+  nav::sim::SimulationConfig config;
+  config.seed = 5;
+  OptimisedDrive out;
+  out.donuts = nav::sim::Simulate(config, nav::sim::DonutsRoute(5, 7.0, 2.5)).drive;
+  config.seed = 6;
+  config.duration_s = 60.0 * minutes;
+  const std::string route =
+      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+      "straight 400\nstop 5\nlaps " +
+      std::to_string(minutes / 3 + 1) + "\n";
+  out.drive = nav::sim::Simulate(config, nav::sim::ParseRouteText(route, "city", 13.0)).drive;
+  return out;
+}
+
+// The whole Ceres chain of nav optimise; counters: each stage's wall time of the last run [s].
+void BM_OptimiseChain(benchmark::State& state) {
+  const OptimisedDrive d = DonutsAndCity(static_cast<int>(state.range(0)));
+  nav::solvers::OptimiseSettings settings;
+  settings.solver.function_tolerance = 1e-6;  // nav optimise's default
+  nav::solvers::OptimiseResult result;
+  for (auto _ : state) {
+    result = nav::solvers::RunOptimisePipeline(d.donuts, d.drive, settings);
+    benchmark::DoNotOptimize(result);
+  }
+  for (const auto& t : result.stage_timings) state.counters[t.stage] = t.seconds;
+}
+BENCHMARK(BM_OptimiseChain)->Arg(15)->Arg(60)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The GPS-outage metric's re-solves (JointOutageEstimator, outages of 30, 60 and 120 s every
+// 30 s) after the chain on args (minutes, reduced): reduced 1 the reduced problems (window
+// +- kOutageFreeMarginS free), 0 the whole problem free in each.
+void BM_OutageReSolves(benchmark::State& state) {
+  const OptimisedDrive d = DonutsAndCity(static_cast<int>(state.range(0)));
+  nav::solvers::OptimiseSettings settings;
+  settings.solver.function_tolerance = 1e-6;
+  const auto optimised = nav::solvers::RunOptimisePipeline(d.donuts, d.drive, settings);
+  std::vector<double> t, east, north;
+  for (const auto& fix : optimised.gps) {
+    t.push_back(fix.time_s);
+    east.push_back(fix.enu_m.x());
+    north.push_back(fix.enu_m.y());
+  }
+  const nav::metrics::OutageOptions options;
+  const double margin_s = state.range(1) == 1 ? nav::solvers::kOutageFreeMarginS
+                                              : std::numeric_limits<double>::infinity();
+  std::vector<nav::metrics::OutageDurationMetrics> errors;
+  nav::solvers::OutageSolveLog log;
+  for (auto _ : state) {
+    log.solves = 0;
+    errors = nav::metrics::OutageErrors(
+        t, east, north,
+        nav::solvers::JointOutageEstimator(optimised, options, t.front(), &log, margin_s), options);
+    benchmark::DoNotOptimize(errors);
+  }
+  state.counters["solves"] = static_cast<double>(log.solves);
+  for (const auto& e : errors) {
+    state.counters["mean_" + std::to_string(static_cast<int>(e.duration_s)) + "s_m"] =
+        e.mean_error_m;
+  }
+}
+BENCHMARK(BM_OutageReSolves)
+    ->Args({15, 0})
+    ->Args({15, 1})
+    ->Args({60, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
