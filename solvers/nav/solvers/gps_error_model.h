@@ -61,9 +61,11 @@ struct GpsErrorModelSettings {
   double min_tau_s = 4.0;
   double max_tau_s = 3600.0;
   // The search's solves stop at this relative change of the cost (Ceres' function tolerance),
-  // never tighter than the final solve's: each only ranks a correlation time, and the final solve
-  // at the chosen one runs to the solver settings' own tolerances.
-  double search_tolerance = 1e-5;
+  // never tighter than the final solve's, which runs to the solver settings' own tolerances.
+  // Not looser than 1e-6 (nav optimise's default): at 1e-5 the solves stop short enough to move
+  // the log evidence by about one unit, as much as grid points differ (the simulated city drive's
+  // tau went from 321 s to 82 s).
+  double search_tolerance = 1e-6;
 };
 
 // One correlation time tried by auto and the log evidence of its solve
