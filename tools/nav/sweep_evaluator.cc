@@ -1,24 +1,14 @@
-// Sweep execution: the evaluator (closed-form pipeline or joint smoother per run), the local
-// thread pool with append-only fsync'ed records, the merge into results.csv and summary.csv, and
-// the Slurm array submission (docs/sweep.md).
-#include <fcntl.h>
-#include <unistd.h>
-
+// Sweep evaluation: a run's parameters split into the closed-form pipeline's and the joint
+// smoother's, each drive loaded and preprocessed once, and one run evaluated into its record of
+// metrics (docs/sweep.md).
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
-#include <cstdio>
-#include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <map>
-#include <mutex>
 #include <random>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "closed_form_options.h"
 #include "nav/core/error.h"
@@ -30,6 +20,7 @@
 #include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother.h"
 #include "sweep.h"
+#include "sweep_records.h"
 
 namespace nav::sweep {
 namespace {
@@ -228,13 +219,6 @@ sim::Truth ReadTruth(const std::string& path, const std::string& gps_path) {
 
 // ---- Metrics ------------------------------------------------------------------------------------
 
-std::string Format(double value) {
-  if (!std::isfinite(value)) return "nan";
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.9g", value);
-  return text;
-}
-
 bool Wanted(const std::vector<std::string>& patterns, const std::string& name) {
   if (patterns.empty()) return true;
   for (const std::string& p : patterns) {
@@ -246,10 +230,10 @@ bool Wanted(const std::vector<std::string>& patterns, const std::string& name) {
 }
 
 void AddTruthMetrics(const metrics::TruthMetrics& m, KeyValues* out) {
-  out->emplace_back("truth.heading_rms_deg", Format(m.heading_rms_deg));
-  out->emplace_back("truth.speed_rmse_mps", Format(m.speed_rmse_mps));
-  out->emplace_back("truth.position_rms_m", Format(m.position_rms_m));
-  out->emplace_back("truth.position_final_m", Format(m.position_final_m));
+  out->emplace_back("truth.heading_rms_deg", FormatMetric(m.heading_rms_deg));
+  out->emplace_back("truth.speed_rmse_mps", FormatMetric(m.speed_rmse_mps));
+  out->emplace_back("truth.position_rms_m", FormatMetric(m.position_rms_m));
+  out->emplace_back("truth.position_final_m", FormatMetric(m.position_final_m));
 }
 
 // GPS studies on a copy of the drive: keep every n-th fix (the first included), add Gaussian
@@ -375,7 +359,7 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
     if (p.gps_outage_s > 0 && row.group == "gps_outage" && cut != std::string::npos) {
       metric = metric.substr(cut + 2);
     }
-    out->emplace_back(row.group + "." + metric + "." + row.estimate, Format(row.value));
+    out->emplace_back(row.group + "." + metric + "." + row.estimate, FormatMetric(row.value));
   }
   if (!d.has_truth) return;
   const metrics::Truth truth = TruthInGpsFrame(d, *r);
@@ -385,7 +369,8 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
                             r->dead_reckoning.north_aligned_m),
       out);
   for (const metrics::ConstantError& e : metrics::ClosedFormConstantErrors(*r, d.truth)) {
-    out->emplace_back("error." + e.name + (e.unit == "-" ? "" : "_" + e.unit), Format(e.error()));
+    out->emplace_back("error." + e.name + (e.unit == "-" ? "" : "_" + e.unit),
+                      FormatMetric(e.error()));
   }
 }
 
@@ -427,8 +412,8 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   out->emplace_back("joint.iterations", std::to_string(j.summary.iterations.size()));
   out->emplace_back("joint.converged",
                     j.summary.termination_type == ceres::CONVERGENCE ? "1" : "0");
-  out->emplace_back("joint.final_cost", Format(j.summary.final_cost));
-  out->emplace_back("joint.heading_offset_deg", Format(j.heading_offset_rad * 180.0 / M_PI));
+  out->emplace_back("joint.final_cost", FormatMetric(j.summary.final_cost));
+  out->emplace_back("joint.heading_offset_deg", FormatMetric(j.heading_offset_rad * 180.0 / M_PI));
   // RMS of |p(t_k) + b_k - g_k| over the fixes the smoother used (b_k its GPS error state, 0
   // without them); error at withheld fixes in outages (the position against the truth on
   // simulated drives, else what the GPS would read against the withheld fixes).
@@ -456,10 +441,10 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
     outage_max = std::max(outage_max, error);
     ++withheld;
   }
-  out->emplace_back("joint.gps_rms_m", Format(used ? std::sqrt(used_sq / used) : NAN));
+  out->emplace_back("joint.gps_rms_m", FormatMetric(used ? std::sqrt(used_sq / used) : NAN));
   if (!outages.empty()) {
-    out->emplace_back("outage.mean_error_m", Format(withheld ? outage_sum / withheld : NAN));
-    out->emplace_back("outage.max_error_m", Format(withheld ? outage_max : NAN));
+    out->emplace_back("outage.mean_error_m", FormatMetric(withheld ? outage_sum / withheld : NAN));
+    out->emplace_back("outage.max_error_m", FormatMetric(withheld ? outage_max : NAN));
   }
   if (d.has_truth) {
     std::vector<double> east, north;
@@ -540,411 +525,6 @@ RunRecord Evaluator::Evaluate(const Run& run, closed_form::ClosedFormResult* buf
   }
   record.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return record;
-}
-
-// ---- Execution ----------------------------------------------------------------------------------
-
-namespace {
-
-// Set by SIGINT/SIGTERM while a sweep runs (a signal handler can only touch such a flag).
-volatile std::sig_atomic_t g_stop_signal = 0;
-extern "C" void OnStopSignal(int) { g_stop_signal = 1; }
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// Writes `text` to path atomically: a temporary file in the same folder, fsync, rename.
-void WriteAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw FileError(tmp, "cannot create");
-  const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
-                  ::fsync(fd) == 0;
-  ::close(fd);
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) throw FileError(path, "cannot write");
-}
-
-// out_dir/loading.args: the loading options of the sweep in out_dir, one argument a line. A
-// folder whose sweep exists (`existing`) was loaded with the recorded options (none when the file
-// is absent); another set is an error, so that one sweep's runs all load the logs alike.
-void RecordLoadingArgs(const std::string& out_dir, const std::vector<std::string>& args,
-                       bool existing) {
-  const std::string path = (fs::path(out_dir) / "loading.args").string();
-  std::string text;
-  for (const std::string& arg : args) text += arg + "\n";
-  const std::string recorded = fs::exists(path) ? ReadFile(path) : "";
-  if (existing && recorded != text) {
-    throw FileError(path, "the folder's sweep loaded its logs with other options (" +
-                              (recorded.empty() ? std::string("none") : recorded) +
-                              "): give the same loading options or use a new --out");
-  }
-  if (!existing && !text.empty()) WriteAtomically(path, text);
-}
-
-// `text` in single quotes for sh ('\'' for a quote inside).
-std::string ShellQuoted(const std::string& text) {
-  std::string quoted = "'";
-  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
-}
-
-std::string PartPath(const std::string& out_dir, const Slice& s) {
-  return (fs::path(out_dir) / "parts" /
-          ("part-" + std::to_string(s.index) + "-of-" + std::to_string(s.count) + ".tsv"))
-      .string();
-}
-
-// Every complete record of every part file (a line cut short by a kill has no newline: ignored).
-std::map<std::string, RunRecord> ReadRecords(const std::string& out_dir) {
-  std::map<std::string, RunRecord> records;
-  const fs::path parts = fs::path(out_dir) / "parts";
-  if (!fs::is_directory(parts)) return records;
-  std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(parts)) {
-    if (entry.path().extension() == ".tsv") files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
-  for (const fs::path& file : files) {
-    const std::string text = ReadFile(file.string());
-    std::size_t start = 0;
-    for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
-      RunRecord r;
-      if (ParseRecord(text.substr(start, end - start), &r)) records.emplace(r.id, std::move(r));
-    }
-  }
-  return records;
-}
-
-// Opens the slice's part file for appending, first cutting a partial last line.
-int OpenPart(const std::string& path) {
-  const std::string text = fs::exists(path) ? ReadFile(path) : "";
-  const std::size_t keep = text.empty() ? 0 : text.rfind('\n') + 1;  // npos + 1 == 0
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  if (fd < 0) throw FileError(path, "cannot open for appending");
-  if (keep != text.size() && ::ftruncate(fd, static_cast<off_t>(keep)) != 0) {
-    ::close(fd);
-    throw FileError(path, "cannot cut the partial last record");
-  }
-  return fd;
-}
-
-void PrintProgress(std::size_t done, std::size_t failed, std::size_t total, double elapsed_s,
-                   bool final) {
-  const double rate = elapsed_s > 0 ? done / elapsed_s : 0.0;
-  const double remaining = rate > 0 ? (total - done) / rate : NAN;
-  char line[160];
-  std::snprintf(line, sizeof(line), "\r%zu/%zu runs done, %zu failed, %.1f runs/s, %s remaining   ",
-                done, total, failed, rate,
-                std::isfinite(remaining)
-                    ? (std::to_string(static_cast<long>(std::ceil(remaining))) + " s").c_str()
-                    : "? s");
-  std::cerr << line << (final ? "\n" : "") << std::flush;
-}
-
-}  // namespace
-
-ExecuteSummary Execute(const SweepSpec& spec, const std::string& out_dir,
-                       const ExecuteOptions& options) {
-  fs::create_directories(fs::path(out_dir) / "parts");
-  const std::string spec_copy = (fs::path(out_dir) / "sweep.spec").string();
-  std::map<std::string, RunRecord> finished = ReadRecords(out_dir);
-  const bool existing = fs::exists(spec_copy);
-  if (existing) {
-    if (ReadFile(spec_copy) != spec.text) {
-      throw FileError(spec_copy, "the folder holds another sweep (its spec differs from " +
-                                     spec.path + "): use a new --out");
-    }
-  }
-  RecordLoadingArgs(out_dir, options.loading.args, existing);
-  if (!existing) WriteAtomically(spec_copy, spec.text);
-  if (!options.resume && !finished.empty()) {
-    throw Error(out_dir + " already holds " + std::to_string(finished.size()) +
-                " finished runs: continue with --resume or use a new --out");
-  }
-  ExecuteSummary summary;
-  std::vector<Run> todo;
-  for (Run& run : GenerateRuns(spec)) {
-    if (run.index % options.slice.count != options.slice.index) continue;
-    ++summary.total;
-    if (finished.count(run.id)) {
-      ++summary.skipped;
-    } else {
-      todo.push_back(std::move(run));
-    }
-  }
-  if (todo.empty()) return summary;
-
-  // Ctrl-C / SIGTERM from here on (loading included) stop the sweep between runs.
-  g_stop_signal = 0;
-  struct sigaction action = {}, old_int = {}, old_term = {};
-  action.sa_handler = OnStopSignal;
-  sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, &old_int);
-  ::sigaction(SIGTERM, &action, &old_term);
-  const Evaluator evaluator(spec, options.loading);
-  const std::string part = PartPath(out_dir, options.slice);
-  const int fd = OpenPart(part);
-
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;
-  std::string write_error;
-  const auto start = Clock::now();
-  const auto worker = [&] {
-    closed_form::ClosedFormResult buffer;  // reused by this worker's runs
-    while (!g_stop_signal) {
-      const std::size_t i = next++;
-      if (i >= todo.size()) return;
-      const RunRecord record = evaluator.Evaluate(todo[i], &buffer);
-      const std::string line = FormatRecord(record);
-      const std::lock_guard<std::mutex> lock(mutex);
-      // One write of the whole line, then fsync: a record is either complete or cut (ignored).
-      if (::write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size()) ||
-          ::fsync(fd) != 0) {
-        write_error = "cannot append to " + part;
-        g_stop_signal = 1;
-        return;
-      }
-      ++summary.done;
-      if (record.status != "ok") ++summary.failed;
-    }
-  };
-  const int jobs = options.jobs > 0
-                       ? options.jobs
-                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::min<int>(jobs, static_cast<int>(todo.size())); ++t) {
-    threads.emplace_back(worker);
-  }
-  std::atomic<bool> finished_all{false};
-  std::thread progress([&] {
-    while (!finished_all && options.progress) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-      const std::lock_guard<std::mutex> lock(mutex);
-      PrintProgress(summary.done, summary.failed, todo.size(),
-                    std::chrono::duration<double>(Clock::now() - start).count(), false);
-    }
-  });
-  for (std::thread& t : threads) t.join();
-  finished_all = true;
-  progress.join();
-  if (options.progress) {
-    PrintProgress(summary.done, summary.failed, todo.size(),
-                  std::chrono::duration<double>(Clock::now() - start).count(), true);
-  }
-  ::close(fd);
-  summary.interrupted = g_stop_signal && summary.done < todo.size();
-  ::sigaction(SIGINT, &old_int, nullptr);
-  ::sigaction(SIGTERM, &old_term, nullptr);
-  if (!write_error.empty()) throw Error(write_error);
-  return summary;
-}
-
-// ---- Merge and summary --------------------------------------------------------------------------
-
-namespace {
-
-std::string CsvField(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
-double ToDouble(const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    return used == text.size() ? v : NAN;
-  } catch (const std::exception&) {
-    return NAN;
-  }
-}
-
-struct Row {
-  const Run* run;
-  std::map<std::string, double> metrics;
-};
-
-// Effect of parameter p on metric m:
-//   grid: main effect, max_v mean(m | p = v) - min_v mean(m | p = v) over all runs;
-//   oat:  the same over the runs with every other parameter at its base value;
-//   lhs:  first-order index S = Var(E[m | p]) / Var(m), E[m | p] estimated in sqrt(n) bins of
-//         runs sorted by p (by value for non-numeric parameters), bias-corrected below.
-double Effect(const SweepSpec& spec, const std::vector<Row>& rows, std::size_t p,
-              const std::string& metric) {
-  std::vector<std::pair<std::string, double>> samples;  // parameter value, metric
-  for (const Row& row : rows) {
-    const auto it = row.metrics.find(metric);
-    if (it == row.metrics.end() || !std::isfinite(it->second)) continue;
-    bool others_at_base = true;
-    for (std::size_t q = 0; q < spec.vary.size(); ++q) {
-      if (q != p && row.run->values[q].second != spec.vary[q].base) others_at_base = false;
-    }
-    if (spec.design == Design::kOneAtATime && !others_at_base) continue;
-    samples.emplace_back(row.run->values[p].second, it->second);
-  }
-  if (samples.size() < 2) return NAN;
-  std::vector<std::vector<double>> groups;
-  const bool numeric = std::all_of(samples.begin(), samples.end(),
-                                   [](const auto& s) { return std::isfinite(ToDouble(s.first)); });
-  if (spec.design == Design::kLatinHypercube && numeric) {
-    std::sort(samples.begin(), samples.end(),
-              [](const auto& a, const auto& b) { return ToDouble(a.first) < ToDouble(b.first); });
-    const std::size_t bins = std::max<std::size_t>(2, std::sqrt(samples.size()));
-    groups.resize(bins);
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      groups[i * bins / samples.size()].push_back(samples[i].second);
-    }
-  } else {
-    std::map<std::string, std::vector<double>> by_value;
-    for (const auto& s : samples) by_value[s.first].push_back(s.second);
-    for (auto& [value, group] : by_value) groups.push_back(std::move(group));
-  }
-  std::vector<double> means;
-  double total = 0;
-  for (const auto& g : groups) {
-    double sum = 0;
-    for (double v : g) sum += v;
-    means.push_back(g.empty() ? NAN : sum / g.size());
-  }
-  for (const auto& s : samples) total += s.second;
-  if (spec.design != Design::kLatinHypercube) {
-    const auto [lo, hi] = std::minmax_element(means.begin(), means.end());
-    return *hi - *lo;
-  }
-  // Bias-corrected (epsilon squared): (SS_between - (k - 1) MS_within) / SS_total with
-  // MS_within = SS_within / (n - k); the raw ratio SS_between / SS_total of an irrelevant
-  // parameter is about (k - 1) / (n - 1), not 0. Clamped at 0.
-  const double n = static_cast<double>(samples.size()), k = static_cast<double>(groups.size());
-  const double mean = total / n;
-  double ss_total = 0, ss_between = 0;
-  for (const auto& s : samples) ss_total += (s.second - mean) * (s.second - mean);
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    ss_between += groups[g].size() * (means[g] - mean) * (means[g] - mean);
-  }
-  if (!(ss_total > 0) || n <= k) return 0.0;
-  const double ms_within = (ss_total - ss_between) / (n - k);
-  return std::max(0.0, (ss_between - (k - 1) * ms_within) / ss_total);
-}
-
-}  // namespace
-
-std::size_t Collect(const std::string& out_dir) {
-  const std::string spec_copy = (fs::path(out_dir) / "sweep.spec").string();
-  if (!fs::exists(spec_copy)) throw FileError(spec_copy, "no sweep here (no sweep.spec)");
-  const SweepSpec spec = ParseSpecText(ReadFile(spec_copy), spec_copy);
-  const std::vector<Run> runs = GenerateRuns(spec);
-  const std::map<std::string, RunRecord> records = ReadRecords(out_dir);
-  std::vector<std::string> metric_names;
-  std::set<std::string> known;
-  for (const Run& run : runs) {
-    const auto it = records.find(run.id);
-    if (it == records.end()) continue;
-    for (const auto& kv : it->second.metrics) {
-      if (known.insert(kv.first).second) metric_names.push_back(kv.first);
-    }
-  }
-  std::ostringstream csv;
-  csv << "run,id,drive,status,error,wall_s,solver_s";
-  for (const ParameterSpec& p : spec.vary) csv << ",p." << p.key;
-  for (const std::string& m : metric_names) csv << ",m." << m;
-  csv << "\n";
-  std::size_t missing = 0;
-  std::vector<Row> rows;
-  for (const Run& run : runs) {
-    const auto it = records.find(run.id);
-    const RunRecord* r = it == records.end() ? nullptr : &it->second;
-    missing += r == nullptr;
-    char times[64] = "nan,nan";
-    if (r) std::snprintf(times, sizeof(times), "%.3f,%.3f", r->wall_s, r->solver_s);
-    csv << run.index << "," << run.id << "," << CsvField(spec.drives[run.drive].name) << ","
-        << (r ? r->status : "missing") << "," << CsvField(r ? r->error : "") << "," << times;
-    for (const auto& kv : run.values) csv << "," << CsvField(kv.second);
-    std::map<std::string, std::string> values;
-    if (r) values.insert(r->metrics.begin(), r->metrics.end());
-    for (const std::string& m : metric_names) {
-      csv << "," << (values.count(m) ? values[m] : "");
-    }
-    csv << "\n";
-    if (r && r->status == "ok") {
-      Row row{&run, {}};
-      for (const auto& [name, text] : values) row.metrics[name] = ToDouble(text);
-      rows.push_back(std::move(row));
-    }
-  }
-  WriteAtomically((fs::path(out_dir) / "results.csv").string(), csv.str());
-
-  const char* method = spec.design == Design::kGrid         ? "main-effect-range"
-                       : spec.design == Design::kOneAtATime ? "range-others-at-base"
-                                                            : "first-order-index";
-  std::ostringstream summary;
-  summary << "metric,parameter,method,effect,rank\n";
-  for (const std::string& m : metric_names) {
-    std::vector<std::pair<double, std::size_t>> effects;
-    for (std::size_t p = 0; p < spec.vary.size(); ++p) {
-      effects.emplace_back(Effect(spec, rows, p, m), p);
-    }
-    std::stable_sort(effects.begin(), effects.end(), [](const auto& a, const auto& b) {
-      return std::isfinite(a.first) && (!std::isfinite(b.first) || a.first > b.first);
-    });
-    // Rank 1 = largest effect; equal effects share a rank (1 + the number strictly larger).
-    for (std::size_t k = 0, rank = 1; k < effects.size(); ++k) {
-      if (k > 0 && !(Format(effects[k].first) == Format(effects[k - 1].first))) rank = k + 1;
-      summary << CsvField(m) << "," << spec.vary[effects[k].second].key << "," << method << ","
-              << Format(effects[k].first) << "," << rank << "\n";
-    }
-  }
-  WriteAtomically((fs::path(out_dir) / "summary.csv").string(), summary.str());
-  return missing;
-}
-
-// ---- Slurm --------------------------------------------------------------------------------------
-
-std::string SubmitSlurm(const SweepSpec& spec, const std::string& out_dir,
-                        const SlurmOptions& options) {
-  const std::size_t runs = GenerateRuns(spec).size();
-  const std::size_t tasks =
-      std::max<std::size_t>(1, options.tasks > 0 ? options.tasks : std::min<std::size_t>(runs, 64));
-  const fs::path out = fs::absolute(out_dir);
-  fs::create_directories(out / "slurm");
-  fs::create_directories(out / "parts");
-  const std::string spec_copy = (out / "sweep.spec").string();
-  const bool existing = fs::exists(spec_copy);
-  if (existing && ReadFile(spec_copy) != spec.text) {
-    throw FileError(spec_copy, "the folder holds another sweep: use a new --out");
-  }
-  RecordLoadingArgs(out.string(), options.loading_args, existing);
-  WriteAtomically(spec_copy, spec.text);
-  std::string loading;
-  for (const std::string& arg : options.loading_args) loading += " " + ShellQuoted(arg);
-  const std::string spec_path = fs::absolute(spec.path).string();
-  std::ostringstream script;
-  script << "#!/bin/sh\n"
-         << "#SBATCH --job-name=nav-sweep\n"
-         << "#SBATCH --array=0-" << tasks - 1 << "\n"
-         << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n"
-         << "#SBATCH --output=" << (out / "slurm" / "task-%a.log").string() << "\n"
-         << "# Each task runs its slice of the sweep into parts/part-<i>-of-" << tasks
-         << ".tsv; --resume makes a requeued task skip the runs it already finished.\n"
-         << "exec '" << options.nav_binary << "' sweep --spec '" << spec_path << "' --out '"
-         << out.string() << "' --slice \"${SLURM_ARRAY_TASK_ID}/" << tasks
-         << "\" --jobs 1 --resume --no-progress" << loading << "\n";
-  const std::string script_path = (out / "slurm" / "sweep.sbatch").string();
-  WriteAtomically(script_path, script.str());
-  const std::string command = "sbatch --parsable " + std::string(options.wait ? "--wait " : "") +
-                              options.sbatch_args + " '" + script_path + "' 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) throw Error("cannot run sbatch");
-  std::string output;
-  char buffer[256];
-  while (std::fgets(buffer, sizeof(buffer), pipe)) output += buffer;
-  const int status = ::pclose(pipe);
-  if (status != 0) throw Error("sbatch failed (" + command + "): " + output);
-  return output;
 }
 
 }  // namespace nav::sweep
