@@ -7,19 +7,19 @@
 namespace nav::closed_form {
 
 struct CityDrives {
-  nav::testing::SyntheticDrive circles, drive;
+  testing::SyntheticDrive circles, drive;
 };
 
 inline const CityDrives& City12Minutes() {
   static const CityDrives drives = [] {
-    nav::testing::SyntheticOptions o;
+    testing::SyntheticOptions o;
     o.accel_noise_mps2 = 0.05;
     o.gyro_noise_radps = 0.002;
     o.accel_x_bias_mps2 = 0.15;
     o.gps_noise_m = 0.3;
     CityDrives d;
-    d.circles = nav::testing::MakeCircles(o);
-    d.drive = nav::testing::MakeSyntheticDrive(nav::testing::CityDrive(12.0), o);
+    d.circles = testing::MakeCircles(o);
+    d.drive = testing::MakeSyntheticDrive(testing::CityDrive(12.0), o);
     return d;
   }();
   return drives;

@@ -25,7 +25,7 @@ void ExpectSameBits(const std::vector<double>& a, const std::vector<double>& b) 
 }
 
 struct DriveRun {
-  const nav::testing::SyntheticDrive &circles, &drive;
+  const testing::SyntheticDrive &circles, &drive;
   ClosedFormResult result;
 };
 

@@ -16,9 +16,9 @@
 namespace nav::closed_form {
 namespace {
 
-using nav::testing::MakeSyntheticDrive;
-using nav::testing::Segment;
-using nav::testing::SyntheticOptions;
+using testing::MakeSyntheticDrive;
+using testing::Segment;
+using testing::SyntheticOptions;
 
 TEST(GyroYawTest, ConstantRateTurnIntegratesExactly) {
   // GIVEN 0.1 rad/s for 10 s at 40 Hz, starting at 0.5 rad
@@ -110,7 +110,7 @@ TEST(GpsVelocityTest, StraightLineAtConstantSpeed) {
 
 // A drive with known stops: 20 s rest, accelerate, cruise, brake, 15 s stop, accelerate, cruise,
 // brake, 20 s rest; the accelerometer has a bias that changes at the second stop.
-nav::testing::SyntheticDrive MakeStopAndGo(double bias) {
+testing::SyntheticDrive MakeStopAndGo(double bias) {
   SyntheticOptions o;
   o.accel_x_bias_mps2 = bias;
   o.accel_noise_mps2 = 0.03;
@@ -255,7 +255,7 @@ TEST(DeadReckoningTest, EstimatedAlignmentReplacesTheHandPickedAngle) {
   // GIVEN a drive whose yaw estimate is off by a constant 40 degrees (declination + mounting)
   SyntheticOptions o;
   o.initial_yaw_rad = 1.0;
-  const auto synthetic = MakeSyntheticDrive(nav::testing::CityDrive(4.0), o);
+  const auto synthetic = MakeSyntheticDrive(testing::CityDrive(4.0), o);
   const TimeNs t0 = synthetic.drive.imu.samples[0].time_ns;
   const ImuArrays imu = ExtractImu(synthetic.drive.imu, t0);
   const GpsArrays gps = ExtractGps(synthetic.drive.gps, t0);

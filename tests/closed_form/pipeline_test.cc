@@ -13,7 +13,7 @@
 namespace nav::closed_form {
 namespace {
 
-using nav::testing::SyntheticOptions;
+using testing::SyntheticOptions;
 
 SyntheticOptions Realistic() {
   SyntheticOptions o;
@@ -34,7 +34,7 @@ SyntheticOptions Realistic() {
 }
 
 struct PipelineRun {
-  nav::testing::SyntheticDrive circles, drive;
+  testing::SyntheticDrive circles, drive;
   ClosedFormResult result;
   metrics::MetricsTable table;
 };
@@ -43,8 +43,8 @@ void RunPipeline(const SyntheticOptions& o, double minutes, const ClosedFormOpti
                  PipelineRun* run, bool with_circles = true) {
   SyntheticOptions circles_options = o;
   circles_options.seed = o.seed + 100;
-  run->circles = nav::testing::MakeCircles(circles_options);
-  run->drive = nav::testing::MakeSyntheticDrive(nav::testing::CityDrive(minutes), o);
+  run->circles = testing::MakeCircles(circles_options);
+  run->drive = testing::MakeSyntheticDrive(testing::CityDrive(minutes), o);
   ClosedFormPipeline(options).Run(with_circles ? &run->circles.drive : nullptr, run->drive.drive,
                                   &run->result);
   run->table = metrics::EvaluateClosedForm(run->result, metrics::ClosedFormMetricsOptions{});

@@ -1,4 +1,4 @@
-// Helpers shared by the test suites: where the shared real recordings are, and scratch folders.
+// Shared by the test suites: where the shared real recordings are, and scratch folders.
 #pragma once
 
 #include <functional>

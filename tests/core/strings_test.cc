@@ -1,4 +1,4 @@
-// The shared string helpers (nav/core/strings.h) that replaced the readers' own copies.
+// The shared string functions (nav/core/strings.h).
 #include "nav/core/strings.h"
 
 #include <gtest/gtest.h>

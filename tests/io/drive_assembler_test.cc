@@ -352,7 +352,7 @@ TEST(DriveAssembler, ForcedRecordClockIsUsed) {
 }
 
 TEST(DriveAssembler, LongPauseSplitsSegmentsAndOneHertzWarnsLoudly) {
-  // GIVEN ramirez-adr's circles: a 1 Hz IMU, two sessions 4797 s apart.
+  // GIVEN ramirez-adr's circles: a 1 Hz IMU, two recording runs 4797 s apart.
   ImuSpec spec;
   spec.rate_hz = 1.0;
   spec.n = 40;

@@ -436,7 +436,7 @@ TEST(LoadRealData, RamirezCirclesDb3TwoRecordings) {
   options.msg_paths = {msg};
   const Drive drive = LoadDrive({folder}, options);
   const DriveMetadata& m = drive.metadata;
-  // MANIFEST: 222 IMU + 221 GPS; 5017 s span with a 4797 s gap (two sessions); tesla; 1 Hz.
+  // MANIFEST: 222 IMU + 221 GPS; 5017 s span with a 4797 s gap (two recording runs); tesla; 1 Hz.
   EXPECT_EQ(drive.imu.size(), 222u);
   EXPECT_EQ(drive.gps.size(), 221u);
   EXPECT_NEAR(m.imu.duration_s, 5017.21, 0.01);

@@ -26,15 +26,15 @@ std::size_t CountLines(const std::string& path, std::string* first_line) {
 }
 
 TEST(ClosedFormOutputTest, WritesEveryStepsSeries) {
-  nav::testing::SyntheticOptions o;
+  testing::SyntheticOptions o;
   o.hard_iron = Eigen::Vector2d(5e-6, 2e-6);
-  const auto circles = nav::testing::MakeCircles(o, 60.0);
-  const auto drive = nav::testing::MakeSyntheticDrive(nav::testing::CityDrive(3.0), o);
+  const auto circles = testing::MakeCircles(o, 60.0);
+  const auto drive = testing::MakeSyntheticDrive(testing::CityDrive(3.0), o);
   closed_form::ClosedFormResult result;
   closed_form::ClosedFormPipeline(closed_form::ClosedFormOptions{})
       .Run(&circles.drive, drive.drive, &result);
   const MetricsTable table = EvaluateClosedForm(result, ClosedFormMetricsOptions{});
-  const std::string dir = nav::testing::ScratchDir("ClosedFormOutputTest") + "/out";
+  const std::string dir = testing::ScratchDir("ClosedFormOutputTest") + "/out";
   const std::vector<std::string> written = WriteClosedFormFiles(result, table, dir);
   EXPECT_EQ(written.size(), 13u);
   std::string header;

@@ -214,7 +214,7 @@ TEST(TruthMetricsTest, KnownErrors) {
 }
 
 TEST(TumWriterTest, WritesPosesWithYawQuaternions) {
-  const std::string dir = nav::testing::ScratchDir("TumWriterTest");
+  const std::string dir = testing::ScratchDir("TumWriterTest");
   const std::string path = dir + "/track.tum";
   const TimeNs t0 = 1'678'937'272'000'000'000LL;
   WriteTum(path, t0, {0.0, 0.5, 1.0}, {1.0, kNaN, 3.0}, {2.0, 0.0, -4.0}, {kPi / 2, 0.0, 0.0});

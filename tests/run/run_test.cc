@@ -16,16 +16,13 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-
-namespace nav::cli {
-int RunRun(const std::vector<std::string>& args);
-}
 
 namespace nav {
 namespace {

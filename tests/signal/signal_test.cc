@@ -118,12 +118,6 @@ TEST(StatisticsTest, MatchNumpyDefinitions) {
   EXPECT_DOUBLE_EQ(MedianInterval({0.0, 1.0, 3.0, 4.0}), 1.0);
 }
 
-}  // namespace
-}  // namespace nav::signal
-
-namespace nav::signal {
-namespace {
-
 // 1.4826 times the median absolute residual: about zero, and about the values' median; NaN and
 // infinite values left out, NaN when nothing is left.
 TEST(RobustSigma, MedianAbsoluteDeviationScaledToANormalSigma) {

@@ -54,8 +54,8 @@ void ExpectSameDrive(const Drive& expected, const Drive& actual) {
   }
 }
 
-// Through LoadDrive; rosbag2 and MCAP through their readers and the assembler directly, because
-// ReadLogs does not dispatch them yet in this branch (the same two steps LoadDrive takes).
+// Through LoadDrive; rosbag2 and MCAP through their readers and the assembler directly (the same
+// two steps LoadDrive takes), so that each reader is checked on its own.
 Drive Load(const std::string& format, const std::vector<std::string>& paths) {
   if (format == "db3") return AssembleDrive(ReadRosbag2(paths.at(0), {}), LoadOptions{});
   if (format == "mcap") {

@@ -127,12 +127,6 @@ TEST(Route, GpsTrackBecomesASmoothDrivableRoute) {
   EXPECT_THROW(RouteFromTrack({{0, 0}, {1, 0}}, {0, 1}, options), Error);
 }
 
-}  // namespace
-}  // namespace nav::sim
-
-namespace nav::sim {
-namespace {
-
 TEST(RouteRealData, AmpomahDrivingTrackBecomesARouteOnTheTrack) {
   NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
   // GIVEN the real 868-fix GPS track (MANIFEST: path length 4312.9 m, loop closes to 1.1 m)

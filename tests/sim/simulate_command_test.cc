@@ -10,13 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "command.h"
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/load.h"
 
 namespace nav::cli {
-
-int RunSimulate(const std::vector<std::string>& args);  // cmd_simulate.cc
 
 namespace {
 
@@ -67,7 +66,7 @@ TEST(SimulateCommand, HelpDocumentsEveryParameterWithUnits) {
 }
 
 TEST(SimulateCommand, NeedsExactlyOneRouteSource) {
-  const std::string out = nav::testing::ScratchDir("simulate_sources");
+  const std::string out = testing::ScratchDir("simulate_sources");
   EXPECT_THROW(Simulate({"--out", out}), po::error);
   EXPECT_THROW(Simulate({"--donuts", "--route", "x.txt", "--out", out}), po::error);
   EXPECT_THROW(Simulate({"--donuts", "--out", out, "--format", "xls"}), Error);
@@ -76,7 +75,7 @@ TEST(SimulateCommand, NeedsExactlyOneRouteSource) {
 }
 
 TEST(SimulateCommand, WritesTheDriveAndTruthFiles) {
-  const std::string out = nav::testing::ScratchDir("simulate_files");
+  const std::string out = testing::ScratchDir("simulate_files");
   const std::string text = Simulate({"--donuts", "--donut-circles", "2", "--out", out, "--format",
                                      "csv", "--name", "d", "--gps-outage", "20:5", "--seed", "3"});
   EXPECT_NE(text.find("IMU samples"), std::string::npos);
@@ -94,8 +93,8 @@ TEST(SimulateCommand, WritesTheDriveAndTruthFiles) {
 // message for message through the reader (so a change of the writer's byte layout alone does not
 // fail this test, a change of the numbers does).
 TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
-  const std::string source = nav::testing::SourcePath("");
-  const std::string out = nav::testing::ScratchDir("default_data");
+  const std::string source = testing::SourcePath("");
+  const std::string out = testing::ScratchDir("default_data");
   struct RestoreDirectory {
     std::filesystem::path cwd = std::filesystem::current_path();
     ~RestoreDirectory() { std::filesystem::current_path(cwd); }
@@ -137,7 +136,7 @@ TEST(DefaultData, CommittedFilesAreWhatTheConfigsGenerate) {
 }
 
 TEST(DefaultData, BagsLoadAsTheLabLogsDo) {
-  const std::string source = nav::testing::SourcePath("datasets/default/");
+  const std::string source = testing::SourcePath("datasets/default/");
   const Drive circles = LoadDrive({source + "circles.bag"}, LoadOptions{});
   EXPECT_EQ(circles.imu.size(), 7098u);
   EXPECT_EQ(circles.gps.size(), 174u);

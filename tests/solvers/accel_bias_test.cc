@@ -233,12 +233,6 @@ TEST(DetectStationary, FlagsQuietWindows) {
   EXPECT_FALSE(flags[300]);
 }
 
-}  // namespace
-}  // namespace nav::solvers
-
-namespace nav::solvers {
-namespace {
-
 TEST(RoadPitchFactors, MatchHandValuesAndNumericJacobians) {
   double v0 = 2.0, v1 = 2.5, b = 0.1, p0 = 0.2, p1 = 0.4, x_c = 0.3, m = 0.05, r = 0.0;
   // (2.5 - 2.0 - (1.3 + 0.3 * 0.5 - 0.05 * 2.25 * 0.4 - (0.1 + 0.3) * 2.0)) / 0.5

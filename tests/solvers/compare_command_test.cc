@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -19,10 +20,6 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"
-
-namespace nav::cli {
-int RunCompare(const std::vector<std::string>& args);
-}
 
 namespace nav::solvers {
 namespace {

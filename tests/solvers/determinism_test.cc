@@ -1,4 +1,4 @@
-// Determinism (issue 9): the same inputs and options give bit-identical outputs across runs and
+// Determinism: the same inputs and options give bit-identical outputs across runs and
 // thread counts. The optimise chain runs on a small simulated drive at 1 thread, 2 threads and 1
 // thread again, in memory (every estimate compared byte for byte; the covariances to 1e-10, see
 // ExpectBitIdentical) and through `nav optimise` at --threads 1 and 2 (every file written
@@ -15,16 +15,13 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/optimise_pipeline.h"
-
-namespace nav::cli {
-int RunOptimise(const std::vector<std::string>& args);
-}
 
 namespace nav::solvers {
 namespace {

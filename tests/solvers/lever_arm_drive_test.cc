@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/load.h"
@@ -17,10 +18,6 @@
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/optimise_pipeline.h"
-
-namespace nav::cli {
-int RunSimulate(const std::vector<std::string>& args);  // cmd_simulate.cc
-}
 
 namespace nav::solvers {
 namespace {

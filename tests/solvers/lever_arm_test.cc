@@ -35,7 +35,7 @@ std::vector<LeverArmSample> MakeDrive(unsigned seed, bool steady_turn = false) {
     if (k % 1200 < 10) y += 3.0;
     t.push_back(time);
     // A noise-free gyro in the steady turn: omegadot is exactly zero (with noise, its scatter
-    // alone would give x_c a nominal, meaningless precision; see docs/solvers.md).
+    // alone would give x_c a nominal, meaningless precision; see docs/solvers/lever-arm.md).
     omega.push_back(steady_turn ? w : w + gyro_noise(rng));
     speed.push_back(v);
     lateral.push_back(y);
@@ -115,12 +115,6 @@ TEST(EstimateLeverArm, RejectsNonPositiveNoiseAndTooFewSamples) {
   EXPECT_THROW(EstimateLeverArm({}, defaults), Error);
 }
 
-}  // namespace
-}  // namespace nav::solvers
-
-namespace nav::solvers {
-namespace {
-
 // Residuals correlated over seconds (a first-order Gauss-Markov error of 0.05 m/s^2 with a 5 s
 // time constant, like a speed error times the yaw rate) and a case yawed by 1.5 deg (the lateral
 // axis reads -sin(1.5 deg) of the forward specific force): kappa is recovered, x_c stays within
@@ -179,12 +173,6 @@ TEST(EstimateLeverArm, SandwichIntervalIsHonestUnderCorrelatedErrors) {
   EXPECT_GE(covered, 16);
   EXPECT_LT(covered_naive, covered);
 }
-
-}  // namespace
-}  // namespace nav::solvers
-
-namespace nav::solvers {
-namespace {
 
 // Errors in variables: a speed error dv enters x_c through omega dv; LeverArmSpeedSensitivity's
 // S gives dx_c = S^T dv. Three minutes of the turning drive with an exact lateral accelerometer

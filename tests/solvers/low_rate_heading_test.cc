@@ -1,7 +1,8 @@
 // The joint smoother's heading on a simulated 1 Hz drive (ramirez-adr's IMU rate) against the
 // truth: with a magnetometer calibration that does not belong to the drive (the magnetic heading
 // re-weighting, OptimiseSettings::mag_reweight) and with keyframe stride 1 (one IMU sample per
-// keyframe interval). docs/solvers.md, "Magnetometer re-weighting" and "Low-rate IMU logs".
+// keyframe interval). docs/solvers/mag-reweighting.md, "Magnetometer re-weighting" and "Low-rate
+// IMU logs".
 #include <cmath>
 #include <iostream>
 #include <vector>

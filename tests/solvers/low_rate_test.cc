@@ -1,8 +1,8 @@
-// GPS-free dead reckoning and low IMU rates (docs/solvers.md, "GPS-free dead reckoning" and
-// "Low-rate IMU logs"): the held globals, the keyframe stride and noise densities that follow the
-// IMU rate (and the joint densities given instead), and the real logs (ramirez-adr's 1 Hz IMU,
-// patel-avish, ampomah-i), on which the optimised estimates must be at least as good as the closed
-// form's on every GPS metric.
+// GPS-free dead reckoning and low IMU rates (docs/solvers/dead-reckoning.md, "GPS-free dead
+// reckoning" and "Low-rate IMU logs"): the held globals, the keyframe stride and noise densities
+// that follow the IMU rate (and the joint densities given instead), and the real logs
+// (ramirez-adr's 1 Hz IMU, patel-avish, ampomah-i), on which the optimised estimates must be at
+// least as good as the closed form's on every GPS metric.
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -173,8 +173,9 @@ void ExpectAtLeastAsGoodAsClosedForm(const ComparisonTable& table, const std::st
 
 // The joint smoother's lateral accelerometer factors (little leverage: their whitened RMS at the
 // solution is the noise's) weighted as the data scatter, with the densities nav optimise takes
-// from the drive (docs/solvers.md, "Noise densities against the data"): RMS within [0.5, 1.25].
-// The fixed 0.03 m/s^2/sqrt(Hz) gave 1.55 (ramirez-adr), 2.02 (patel-avish), 1.33 (ampomah-i).
+// from the drive (docs/solvers/joint-smoother.md, "Noise densities against the data"): RMS within
+// [0.5, 1.25]. The fixed 0.03 m/s^2/sqrt(Hz) gave 1.55 (ramirez-adr), 2.02 (patel-avish), 1.33
+// (ampomah-i).
 void ExpectLateralAccelFitsTheData(const OptimiseResult& o, const std::string& name) {
   double rms = std::numeric_limits<double>::quiet_NaN();
   for (const JointFactorFamily& f : o.joint.factor_families) {
@@ -206,7 +207,7 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
             10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
   // Its magnetometer scatters 15 deg about the GPS-aided heading, far above 0.34 deg per factor:
-  // re-weighted (docs/solvers.md, "Magnetometer re-weighting").
+  // re-weighted (docs/solvers/mag-reweighting.md, "Magnetometer re-weighting").
   EXPECT_GT(o.mag_reweight.passes, 0);
   EXPECT_GT(o.mag_reweight.whitened_rms_before, 10.0);
   EXPECT_GT(o.mag_reweight.sigma_after_rad, 5.0 * M_PI / 180.0);

@@ -330,12 +330,6 @@ TEST(FitMagEllipse, TiltCompensationKeepsHeadingOnSlopes) {
   EXPECT_LT(rms_tilt, 0.5 * rms_raw) << "levelled " << rms_tilt << " raw " << rms_raw;
 }
 
-}  // namespace
-}  // namespace nav::solvers
-
-namespace nav::solvers {
-namespace {
-
 TEST(FitMagEllipse, NoiseScaleFromTheData) {
   // GIVEN circles whose scatter is ten times the datasheet's (as on the real lab logs)
   Eigen::Matrix3d distortion = Eigen::Matrix3d::Identity();

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -26,12 +27,6 @@
 #include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
 #include "solvers/test_helpers.h"
-
-namespace nav::cli {
-int RunOptimise(const std::vector<std::string>& args);
-int RunCompare(const std::vector<std::string>& args);
-int RunRun(const std::vector<std::string>& args);
-}  // namespace nav::cli
 
 namespace nav::solvers {
 namespace {

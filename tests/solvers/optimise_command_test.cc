@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -18,10 +19,6 @@
 #include "nav/sim/simulator.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "solvers/test_helpers.h"
-
-namespace nav::cli {
-int RunOptimise(const std::vector<std::string>& args);
-}
 
 namespace nav::solvers {
 namespace {

@@ -1,7 +1,7 @@
 // The speed + accelerometer-bias problem of `nav optimise` (accel_bias.h, through the pipeline's
 // GPS speeds and stationary windows) on a drive like the embedded default one (its route, 0.8 deg
 // grades, 0.5 deg road bank, a 15 s GPS outage, simulator-default GPS with Gauss-Markov bias and
-// outlier fixes), against the simulator's truth: issue 6's targets, speed RMSE <= 0.1 m/s and
+// outlier fixes), against the simulator's truth: the accuracy targets, speed RMSE <= 0.1 m/s and
 // bias + road gravity RMS error <= 0.02 m/s^2.
 #include <algorithm>
 #include <cmath>

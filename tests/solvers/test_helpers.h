@@ -1,4 +1,4 @@
-// Helpers shared by the solver tests: a text file's contents, the RMS heading error of a yaw
+// Shared by the solver tests: a text file's contents, the RMS heading error of a yaw
 // series against the simulator's truth, the simulated city drive (with its donuts), and the
 // truth positions at the joint smoother's keyframes with the per-axis RMS of 2D errors.
 #pragma once

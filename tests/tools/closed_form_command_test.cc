@@ -5,19 +5,17 @@
 #include <fstream>
 
 #include "command.h"
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 
 namespace nav::cli {
 
-int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
-int RunSimulate(const std::vector<std::string>& args);    // cmd_simulate.cc
-
 namespace {
 
 std::string ClosedForm(const std::vector<std::string>& args, int* status) {
-  return nav::testing::CommandOutput(RunClosedForm, args, status);
+  return testing::CommandOutput(RunClosedForm, args, status);
 }
 
 TEST(ClosedFormCommand, UnknownChoiceNamesTheOptionAndTheValues) {
@@ -37,7 +35,7 @@ TEST(ClosedFormCommand, UnknownChoiceNamesTheOptionAndTheValues) {
 TEST(ClosedFormCommand, AmpomahCirclesWithConfigFile) {
   NAV_REQUIRE_SHARED(imu, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
-  const std::string dir = nav::testing::ScratchDir("ClosedFormCommand");
+  const std::string dir = testing::ScratchDir("ClosedFormCommand");
   {
     std::ofstream config(dir + "/closed-form.cfg");
     config << "cf-mode = first-order\noutage-durations = 30\noutage-durations = 90\n";
@@ -65,12 +63,12 @@ TEST(ClosedFormCommand, AmpomahCirclesWithConfigFile) {
 // --drive-segment 2), THEN each role loads only its own segment, and a segment beyond the log's
 // is an error naming the options.
 TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
-  const std::string dir = nav::testing::ScratchDir("ClosedFormSegments");
+  const std::string dir = testing::ScratchDir("ClosedFormSegments");
   const std::string route = dir + "/route.txt";
   std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
                           "straight 100\nstop 12\nturn right 15 90\nstraight 150\nstop 6\n";
-  nav::testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "7",
-                                            "--out", dir, "--name", "both"});
+  testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "7",
+                                       "--out", dir, "--name", "both"});
   const std::string log = dir + "/both.bag";
   int status = -1;
   const std::string output =
@@ -84,7 +82,7 @@ TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
   EXPECT_NE(output.find("warning (drive log) segment-selected: recording segment 2 of 2"),
             std::string::npos)
       << output;
-  const std::string error = nav::testing::ErrorOf([&] {
+  const std::string error = testing::ErrorOf([&] {
     ClosedForm({"--drive", log, "--drive-segment", "3", "--out", dir + "/out"}, &status);
   });
   EXPECT_NE(error.find("recording segment 3 (--segment, --calibration-segment or "

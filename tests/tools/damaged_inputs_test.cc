@@ -9,17 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
-
-namespace nav::cli {
-int RunClosedForm(const std::vector<std::string>& args);  // cmd_closed_form.cc
-int RunOptimise(const std::vector<std::string>& args);    // cmd_optimise.cc
-int RunCompare(const std::vector<std::string>& args);     // cmd_compare.cc
-int RunSimulate(const std::vector<std::string>& args);    // cmd_simulate.cc
-int RunRun(const std::vector<std::string>& args);         // cmd_run.cc
-}  // namespace nav::cli
 
 namespace nav {
 namespace {

@@ -7,6 +7,7 @@
 #include <iomanip>
 
 #include "command.h"
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
 #include "json_writer.h"
@@ -14,12 +15,10 @@
 
 namespace nav::cli {
 
-int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc (registered in commands.cc)
-
 namespace {
 
 std::string Inspect(const std::vector<std::string>& args, int* status = nullptr) {
-  return nav::testing::CommandOutput(RunInspect, args, status);
+  return testing::CommandOutput(RunInspect, args, status);
 }
 
 bool Contains(const std::string& text, const std::string& part) {
@@ -37,7 +36,7 @@ TEST(JsonWriter, WritesNestedValuesWithEscapes) {
 }
 
 TEST(Inspect, FileErrorsThrowNamingTheFile) {
-  const std::string dir = nav::testing::ScratchDir("Inspect.Errors");
+  const std::string dir = testing::ScratchDir("Inspect.Errors");
   std::ofstream(dir + "/empty.csv");
   try {
     Inspect({dir + "/empty.csv"});
@@ -52,7 +51,7 @@ TEST(Inspect, FileErrorsThrowNamingTheFile) {
 // WHEN inspected together, THEN each is reported (the GPS file holds no time range, so it is a
 // recording of its own) with the skipped fixes counted; it used to crash (SIGSEGV) while grouping.
 TEST(Inspect, FileWhoseOnlyStreamLostEveryRowIsReportedNotACrash) {
-  const std::string dir = nav::testing::ScratchDir("Inspect.AllSkipped");
+  const std::string dir = testing::ScratchDir("Inspect.AllSkipped");
   std::ofstream imu(dir + "/imu.csv");
   imu << std::fixed << std::setprecision(3) << "t,ax,ay,az,gx,gy,gz\n";
   for (int i = 0; i < 80; ++i) {

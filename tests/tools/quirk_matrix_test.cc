@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
 #include "nav/io/drive_assembler.h"
@@ -23,11 +24,6 @@
 #include "nav/sim/quirks.h"
 #include "nav/sim/route.h"
 #include "nav/solvers/comparison.h"
-
-namespace nav::cli {
-int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc
-int RunCompare(const std::vector<std::string>& args);  // cmd_compare.cc
-}  // namespace nav::cli
 
 namespace nav {
 namespace {

@@ -14,13 +14,10 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "sweep.h"
-
-namespace nav::cli {
-int RunSweep(const std::vector<std::string>& args);  // cmd_sweep.cc
-}  // namespace nav::cli
 
 namespace nav::sweep {
 namespace {
@@ -59,7 +56,7 @@ std::string WithoutTimes(const std::string& csv) {
 }
 
 std::string DriveSection() {
-  const std::string d = nav::testing::SourcePath("datasets/default/");
+  const std::string d = testing::SourcePath("datasets/default/");
   return "[drive.embedded]\ncalibration = " + d + "circles.bag\nlog = " + d +
          "drive.bag\ntruth = " + d + "drive.truth.csv\ntruth-gps = " + d + "drive.truth_gps.csv\n";
 }
@@ -77,7 +74,7 @@ std::size_t Lines(const std::string& path) {
 }
 
 TEST(SweepSpecTest, DesignsAndDeterministicIds) {
-  const std::string dir = nav::testing::ScratchDir("SweepSpec.Designs");
+  const std::string dir = testing::ScratchDir("SweepSpec.Designs");
   const std::string vary =
       "[vary]\ncf-cutoff = log:0.01:1:3\nvibration-threshold = lin:0:0.4:5\n"
       "cf-mode = report,first-order\n";
@@ -115,7 +112,7 @@ TEST(SweepSpecTest, DesignsAndDeterministicIds) {
 }
 
 TEST(SweepSpecTest, BadSpecsNameTheKey) {
-  const std::string dir = nav::testing::ScratchDir("SweepSpec.Bad");
+  const std::string dir = testing::ScratchDir("SweepSpec.Bad");
   const auto message = [&](const std::string& body) {
     try {
       WriteSpec(dir, body);
@@ -153,7 +150,7 @@ constexpr const char* kResumeSpec =
 // A sweep killed with SIGKILL part-way and resumed gives the results of an uninterrupted one;
 // no run is repeated.
 TEST(SweepExecuteTest, ResumeAfterKillGivesTheSameResults) {
-  const std::string dir = nav::testing::ScratchDir("SweepExecute.Resume");
+  const std::string dir = testing::ScratchDir("SweepExecute.Resume");
   const SweepSpec spec = WriteSpec(dir, kResumeSpec);
   const std::string whole = dir + "/whole", killed = dir + "/killed";
   ExecuteOptions options;
@@ -203,7 +200,7 @@ TEST(SweepExecuteTest, ResumeAfterKillGivesTheSameResults) {
 // One failing configuration is recorded with its error; the others finish. Slices merge into the
 // same results as one local run (what the Slurm backend's tasks do).
 TEST(SweepExecuteTest, FailingRunIsRecordedAndSlicesMerge) {
-  const std::string dir = nav::testing::ScratchDir("SweepExecute.Failing");
+  const std::string dir = testing::ScratchDir("SweepExecute.Failing");
   const SweepSpec spec =
       WriteSpec(dir,
                 "design = grid\nmetrics = heading.rms.complementary\n[vary]\n"
@@ -239,7 +236,7 @@ TEST(SweepExecuteTest, FailingRunIsRecordedAndSlicesMerge) {
 // reach the loader per role, are kept with the sweep so that a resume cannot mix two ways of
 // loading, and are passed on to every Slurm task.
 TEST(SweepLoadingTest, LoadingOptionsReachTheLoaderAndArePassedOnToResumesAndSlurmTasks) {
-  const std::string dir = nav::testing::ScratchDir("SweepLoading.Options");
+  const std::string dir = testing::ScratchDir("SweepLoading.Options");
   const SweepSpec spec = WriteSpec(
       dir, "design = grid\nmetrics = heading.rms.complementary\n[vary]\ncf-cutoff = 0.05,0.1\n");
   const auto sweep = [&](const std::string& out, std::vector<std::string> extra) {
@@ -268,12 +265,12 @@ TEST(SweepLoadingTest, LoadingOptionsReachTheLoaderAndArePassedOnToResumesAndSlu
   EXPECT_EQ(Read(dir + "/topics/loading.args"), "--gps-topic\ngps\n--segment\n1\n");
   EXPECT_FALSE(fs::exists(dir + "/default/loading.args"));
   // WHEN resumed with other loading options (or none), THEN refused, naming the recorded ones.
-  const std::string other = nav::testing::ErrorOf([&] {
+  const std::string other = testing::ErrorOf([&] {
     sweep("topics", {"--gps-topic", "gps", "--resume"});
   });
   EXPECT_NE(other.find("loading.args"), std::string::npos) << other;
   EXPECT_NE(other.find("--segment"), std::string::npos) << other;
-  EXPECT_NE(nav::testing::ErrorOf([&] {
+  EXPECT_NE(testing::ErrorOf([&] {
               sweep("default", {"--segment", "1", "--resume"});
             }).find("with other options (none)"),
             std::string::npos);

@@ -1,15 +1,8 @@
 // The registry of subcommands. Each lives in cmd_<name>.cc.
+#include "commands.h"
 #include "command.h"
 
 namespace nav::cli {
-
-int RunInspect(const std::vector<std::string>& args);
-int RunClosedForm(const std::vector<std::string>& args);
-int RunSimulate(const std::vector<std::string>& args);
-int RunOptimise(const std::vector<std::string>& args);
-int RunCompare(const std::vector<std::string>& args);
-int RunSweep(const std::vector<std::string>& args);
-int RunRun(const std::vector<std::string>& args);
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
