@@ -1,4 +1,4 @@
-# libnav: data model, readers/writers, geodesy, signal helpers, the closed-form
+# libnav: data model, readers/writers, geodesy, signal processing, the closed-form
 # pipeline, the simulator and the metrics. Knows nothing of solvers.
 file(GLOB_RECURSE NAV_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/nav/*.cc")
 file(GLOB_RECURSE NAV_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/nav/*.h")

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Rewrites docs/results.md: `nav compare` (closed-form vs optimised, docs/solvers.md) on simulated
+# Rewrites docs/results.md: `nav compare` (closed-form vs optimised, docs/solvers/compare.md) on simulated
 # drives with ground truth (the embedded default data and drives simulated here with
 # `nav simulate`) and on the real data of ../shared/datasets/real, and the verdict on each of
-# issue 6's targets computed from the measured numbers. Everything below the line
+# accuracy targets computed from the measured numbers. Everything below the line
 # "<!-- discussion -->" in docs/results.md is kept as it is (hand-written discussion).
 #   bash tools/make_results.sh [path/to/nav] [path/to/shared]
 set -euo pipefail
@@ -90,7 +90,7 @@ run white "Simulated: default route, seeds 41 / 42, GPS error white (no bias, no
   --calibration "$work/white/circles.bag" --drive "$work/white/drive.bag" \
   --truth "$work/white/drive.truth.csv" --gps-sigma 0.6
 # The magnetometer calibrated from the drive alone (no --calibration: the closed form fits the
-# drive's samples, the joint smoother refines its fit; docs/solvers.md), on the city drive above.
+# drive's samples, the joint smoother refines its fit; docs/solvers/mag-from-drive.md), on the city drive above.
 run city_drive_only "Simulated: the city drive (seed 12) without circles: magnetometer calibrated from the drive alone" \
   --drive "$work/city/drive.bag" --truth "$work/city/drive.truth.csv"
 sim_names+=(city_drive_only)
@@ -103,7 +103,7 @@ if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
 fi
 
 # A 1-hour drive (the default route driven 4 times): the drive-mean GPS bias, which no smoother
-# can tell from a shift of the trajectory (docs/solvers.md, "GPS error states"), shrinks with the
+# can tell from a shift of the trajectory (docs/solvers/gps-error-model.md, "GPS error states"), shrinks with the
 # drive's length (about 0.5 m per axis over an hour against 0.94 m over 15 minutes at 2 m / 120 s),
 # so "half the GPS error" becomes reachable with the GPS error states.
 { cat datasets/default/drive_route.txt; echo "laps 4"; } >"$work/long_route.txt"
@@ -113,7 +113,7 @@ run long "Simulated: default route driven 4 times (~1 h), seeds 51 / 52, simulat
   --calibration "$work/long/circles.bag" --drive "$work/long/drive.bag" \
   --truth "$work/long/drive.truth.csv"
 
-# The same drives with the joint smoother's GPS error states (docs/solvers.md, "GPS error
+# The same drives with the joint smoother's GPS error states (docs/solvers/gps-error-model.md, "GPS error
 # states"; off by default): told the simulator's GPS model (white 0.4 m, Gauss-Markov 2 m / 120 s).
 states=(--gps-sigma 0.4 --gps-bias-sigma 2 --gps-bias-tau 120)
 run default_gps_states "Simulated: embedded default data, joint smoother with GPS error states" \
@@ -253,13 +253,13 @@ fi
   echo "# Results: closed-form against optimised"
   echo
   echo "Written by \`bash tools/make_results.sh\` on $(date -u '+%Y-%m-%d %H:%M UTC') ($(git rev-parse --short HEAD 2>/dev/null || echo '?'))."
-  echo "Each table is \`nav compare\` (docs/solvers.md, \"nav compare\"; metrics: docs/metrics.md):"
+  echo "Each table is \`nav compare\` (docs/solvers/compare.md, \"nav compare\"; metrics: docs/metrics.md):"
   echo "the closed-form pipeline (the report's method, defaults of \`nav closed-form\`) and the"
   echo "Ceres problems (defaults of \`nav optimise\`) on the same circles and drive. Rows \`truth/*\`"
   echo "are against the simulator's ground truth. \`\$WORK\` is a scratch folder, \`\$SHARED\` the"
   echo "shared data folder (../shared)."
   echo
-  echo "## Targets of issue 6 (computed from the tables below)"
+  echo "## Accuracy targets (computed from the tables below)"
   echo
   cat "$verdicts"
   echo

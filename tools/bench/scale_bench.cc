@@ -1,7 +1,7 @@
-// Benchmarks at scale (docs/benchmarks-history.md, "Scale (issue 9)"): every stage on simulated
-// drives of 10 min, 1 h, 4 h and 24 h at 40 Hz and 1 h at 200 Hz, with peak memory, and the
-// physical-limit references (cat of the same file, one streaming pass over the pipeline's bytes,
-// the smoother's Jacobian / linear-solver split and its linear-solver settings).
+// Benchmarks at scale (docs/benchmarks-history.md, "Scale: every stage on 10 min to 24 h"): every
+// stage on simulated drives of 10 min, 1 h, 4 h and 24 h at 40 Hz and 1 h at 200 Hz, with peak
+// memory, and the physical-limit references (cat of the same file, one streaming pass over the
+// pipeline's bytes, the smoother's Jacobian / linear-solver split and its linear-solver settings).
 //
 //   ./build/tools/bench/nav_bench --benchmark_filter='BM_Scale/'           every stage, every size
 //   ./build/tools/bench/nav_bench --benchmark_filter='BM_Scale/.*/1h_40Hz'  one size

@@ -1,7 +1,7 @@
 // `nav compare [--calibration CIRCLES] --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
 // closed-form pipeline (nav closed-form) and the Ceres problems (nav optimise) on the same
 // recordings, side by side on the metrics of docs/metrics.md, and against the simulator's truth
-// when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers.md "nav compare").
+// when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers/compare.md "nav compare").
 // Without --calibration both sides calibrate the magnetometer from the drive itself (the
 // closed form fits the drive's samples as if they were circles; the optimised side refines its
 // fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.

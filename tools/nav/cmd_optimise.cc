@@ -1,6 +1,6 @@
 // nav optimise [--calibration CIRCLES...] --drive DRIVE... --out DIR: the Ceres problems of
-// nav::solvers on a circles recording and a drive (docs/solvers.md); without --calibration step
-// 1 runs on the drive's own samples and the joint smoother refines the calibration:
+// nav::solvers on a circles recording and a drive (docs/solvers/optimise.md); without --calibration
+// step 1 runs on the drive's own samples and the joint smoother refines the calibration:
 //   1. magnetometer calibration on the circles (2D, horizontal components), started from the
 //      closed-form (report) calibration, both written side by side,
 //   2. yaw + gyro bias (gyro and calibrated magnetometer),

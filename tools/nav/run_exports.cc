@@ -409,7 +409,7 @@ void WriteCalibrationFile(const std::string& path, const SavedCalibration& c) {
     << "closed-form-theta = " << c.closed_form.theta_rad << "   # [rad]\n"
     << "closed-form-sigma = " << c.closed_form.sigma << "   # major/minor [-]\n"
     << "closed-form-rotate-back = " << (c.closed_form.rotate_back ? 1 : 0) << "\n"
-    << "# Ellipse fit (docs/solvers.md 1): u = W (m - c), |u| = F\n"
+    << "# Ellipse fit (docs/solvers/mag-calibration.md): u = W (m - c), |u| = F\n"
     << "hard-iron-x = " << c.hard_iron_x_tesla << "   # [T]\n"
     << "hard-iron-y = " << c.hard_iron_y_tesla << "   # [T]\n"
     << "soft-iron-w11 = " << c.w11 << "\nsoft-iron-w12 = " << c.w12 << "\nsoft-iron-w22 = " << c.w22

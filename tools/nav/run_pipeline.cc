@@ -281,8 +281,8 @@ void OutageStage(RunData& data, Progress& progress) {
 
 // ---- Comparison --------------------------------------------------------------------------------
 
-// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its docs/solvers.md
-// list), named for the report and comparison.csv.
+// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its
+// docs/solvers/compare.md list), named for the report and comparison.csv.
 std::pair<std::string, std::string> EstimateNames(const std::string& group,
                                                   const std::string& metric) {
   if (group == "heading") {

@@ -1,4 +1,4 @@
-// The small string helpers every module uses (prefix and suffix tests, ASCII case, trimming,
+// The small string functions every module uses (prefix and suffix tests, ASCII case, trimming,
 // comma lists, fixed decimals): one definition here instead of a copy in each reader. All work on
 // string_views without allocating, except those that return a new string.
 #pragma once

@@ -65,7 +65,7 @@ class CdrCodec {
   };
   RowEncoder BindForEncoding(const MessageTable& table) const;
 
-  // One decode/encode step (public for the implementation's helpers; not an API).
+  // One decode/encode step (public for the implementation's functions; not an API).
   struct Step {
     enum class Op : std::uint8_t { kNumber, kString, kWString, kSequence };
     Op op = Op::kNumber;

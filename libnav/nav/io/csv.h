@@ -55,9 +55,9 @@ ColumnMap ReadColumnMapFile(const std::string& path);
 struct CsvReadOptions {
   ColumnMap column_map;
   // Threads for files over 2 MiB: 2 splits the rows in two halves at a row boundary (the result
-  // is identical to a single-threaded read). One thread reads a 1-hour IMU export in 0.15 s of
-  // CPU; two halve the wall time on an idle machine but cost ~30 % more CPU and lose when the
-  // cores are busy (docs/benchmarks.md), hence the default of 1.
+  // is identical to a single-threaded read). Two halve the wall time on an idle machine but cost
+  // more CPU and lose when the cores are busy (docs/benchmarks.md, "CSV loading"), hence the
+  // default of 1.
   int threads = 1;
 };
 

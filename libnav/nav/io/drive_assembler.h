@@ -98,7 +98,7 @@ TimelineFilter FilterTimeline(const std::vector<TimeNs>& times);
 std::vector<Gap> FindGaps(const std::vector<TimeNs>& times, double gap_factor);
 
 // Continuous recordings: a pause longer than segment_gap_s starts a new one (ramirez-adr circles:
-// two sessions 4797 s apart in one bag).
+// two recording runs 4797 s apart in one bag).
 std::vector<RecordingSegment> SplitSegments(std::vector<TimeNs> times, double segment_gap_s);
 
 // Median-interval rate [Hz] (0 for fewer than two samples).

@@ -1,6 +1,6 @@
-// Small signal-processing helpers shared by the closed-form pipeline, the metrics and the solvers'
-// initial guesses. Series are plain std::vector<double> sampled at (possibly irregular) times in
-// seconds; every function makes one pass and allocates its output once.
+// Small signal-processing functions shared by the closed-form pipeline, the metrics and the
+// solvers' initial guesses. Series are plain std::vector<double> sampled at (possibly irregular)
+// times in seconds; every function makes one pass and allocates its output once.
 #pragma once
 
 #include <algorithm>
@@ -50,7 +50,7 @@ inline double TrapezoidIncrement(double y0, double y1, double dt) { return 0.5 *
 // (t[k] - t[k-1]). A non-finite y contributes nothing to the intervals it bounds.
 std::vector<double> CumulativeTrapezoid(const std::vector<double>& t_s,
                                         const std::vector<double>& y, double initial = 0.0);
-// Into *out (resized; its capacity is reused), as every helper's out-parameter form below.
+// Into *out (resized; its capacity is reused), as every function's out-parameter form below.
 void CumulativeTrapezoid(const std::vector<double>& t_s, const std::vector<double>& y,
                          double initial, std::vector<double>* out);
 

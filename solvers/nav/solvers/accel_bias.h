@@ -108,8 +108,8 @@ struct AccelBiasOptions {
   double bias_tolerance_mps2 = 0.05;  // posterior sigma above this: segment unobservable
   double zero_speed_sigma_mps = 0.01;
   // GPS speed from differenced 1 Hz fixes scatters by ~0.7 m/s (0.4 m of white error per axis
-  // at HDOP 1.2), so 0.2 is tight (whitened RMS 14.7); 0.5 measured better speed on 4 of the 5
-  // simulated drives but moved the lever-arm fit downstream (docs/solvers.md, section 3).
+  // at HDOP 1.2), so 0.2 is tight; a looser sigma moves the lever-arm fit downstream (measured:
+  // docs/results.md, "Findings"; docs/solvers/speed-and-accel-bias.md).
   double gps_speed_sigma_mps = 0.2;
   // Re-estimate that sigma from the data: solve once with gps_speed_sigma_mps, take 1.4826 times
   // the median absolute GPS-speed residual (robust to outlier fixes) as the sigma, no lower than
@@ -121,7 +121,8 @@ struct AccelBiasOptions {
   bool gps_speed_unsigned = true;
   LossSettings gps_loss{"huber", 3.0};
   // Off by default: cars reverse (parking), and a forced v >= 0 there bends the biases and the
-  // drive's globals (mu, x_c), which showed as 0.3 m/s speed errors in every later turn.
+  // drive's globals (mu, x_c), which show as speed errors in every later turn (docs/results.md,
+  // "Findings").
   bool non_negative_speed = false;
   double non_negative_sigma_mps = 0.05;
   // Road pitch (used when the gyro series are given).
@@ -149,7 +150,7 @@ struct AccelBiasOptions {
   bool keep_speed_posterior = false;
   // Prior means of x_c [m] and m [-] (with lever_prior_sigma_m, mount_yaw_prior_sigma): e.g. the
   // lateral lever-arm fit's x_c and -kappa, which the lateral accelerometer determines far better
-  // than this problem does (docs/solvers.md, section 2).
+  // than this problem does (docs/solvers/lever-arm.md).
   double lever_prior_mean_m = 0.0;
   double mount_yaw_prior_mean = 0.0;
 };

@@ -1,7 +1,7 @@
 // Closed-form (nav/closed_form, the report's pipeline) against optimised (the Ceres problems of
 // optimise_pipeline.h) on the same circles and drive, on the metrics of nav/metrics
 // (docs/metrics.md), side by side; and both against the simulator's truth when given.
-// `nav compare` prints and writes this table (docs/solvers.md, "nav compare").
+// `nav compare` prints and writes this table (docs/solvers/compare.md, "nav compare").
 #pragma once
 
 #include <functional>
@@ -41,7 +41,7 @@ struct CompareOptions {
   bool outages = true;  // the GPS-outage metric (grouped joint solves, JointOutageEstimator)
 };
 
-// The rows (docs/solvers.md lists them):
+// The rows (docs/solvers/compare.md lists them):
 //   heading/{mag,fused,full}_{rms,p95}: against the GPS course (constant offset removed):
 //     calibrated magnetometer (closed-form calibration | Ceres calibration), gyro + magnetometer
 //     (complementary filter | yaw smoother), the yaw dead reckoning uses (closed-form | joint),

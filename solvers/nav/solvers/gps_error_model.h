@@ -1,7 +1,8 @@
-// The GPS error model of the joint smoother chosen from the data (docs/solvers.md, "GPS error
-// states"): white (independent fixes), Gauss-Markov with given sigma / tau, or auto: whether the
-// GPS error is time-correlated, its white sigma, bias sigma and correlation time found from the
-// residuals of the white solve and from solves with GPS error states, then solved with them.
+// The GPS error model of the joint smoother chosen from the data (docs/solvers/gps-error-model.md,
+// "GPS error states"): white (independent fixes), Gauss-Markov with given sigma / tau, or auto:
+// whether the GPS error is time-correlated, its white sigma, bias sigma and correlation time found
+// from the residuals of the white solve and from solves with GPS error states, then solved with
+// them.
 #pragma once
 
 #include <cstddef>

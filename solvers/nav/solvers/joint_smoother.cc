@@ -543,7 +543,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   // The factors of interval [t_i, t_{i+1}], added after keyframe i's own factors (the loop
   // below): residual blocks in time order, so that each pass of Ceres over the Jacobian and
   // J^T J (evaluation, products, factorisation) sweeps the keyframes once, in memory order
-  // (docs/benchmarks-history.md, "Session 5: joint smoother growth (scale6)").
+  // (docs/benchmarks-history.md, "2026-12-15 06:00-09:10 UTC: joint smoother growth").
   auto interval_factors = [&](std::size_t i) {
     const double t = interval[i];
     const ceres::ResidualBlockId motion = problem.AddResidualBlock(

@@ -1,6 +1,6 @@
 // Joint planar smoother over a whole drive: position, yaw, forward speed, IMU biases and the IMU
 // case's tilt at keyframes, with the constants of the car and its sensors as global unknowns, in
-// one Ceres batch (docs/solvers.md, "Joint smoother", has every formula).
+// one Ceres batch (docs/solvers/joint-smoother.md, "Joint smoother", has every formula).
 //
 // States at keyframes t_i (every `keyframe_stride` IMU samples): p_i = (E, N) [m] in a local
 // ENU frame, yaw psi_i [rad] (AngleManifold), forward speed v_i [m/s], gyro z bias bg_i
@@ -93,8 +93,8 @@ struct JointSmootherOptions {
   double gyro_noise_density_radps_per_sqrt_hz = 1e-3;
   double gyro_bias_walk_radps2_per_sqrt_hz = 1e-4;
   // Both accelerometer densities: nav optimise sets them from the drive's data (WindowMeanDensity
-  // in optimise_pipeline.h; docs/solvers.md, "Noise densities against the data"); these fixed
-  // values are for direct use.
+  // in optimise_pipeline.h; docs/solvers/joint-smoother.md, "Noise densities against the data");
+  // these fixed values are for direct use.
   double accel_noise_density_mps2_per_sqrt_hz = 0.02;
   double accel_bias_walk_mps3_per_sqrt_hz = 1e-3;
   double gyro_bias_prior_sigma_radps = 0.05;
@@ -125,10 +125,9 @@ struct JointSmootherOptions {
   // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted. Default: held at
   // tan(66 deg) = 2.25, Boston's inclination (the lab's data and the simulator's default); set
   // tan(I) of a world magnetic model elsewhere, 0 switches the tilt correction off. Estimating it
-  // (prior k +- sigma) works with a good calibration on hilly roads (2.27 for 2.25) but is not
-  // the default: with a poor calibration k grows (22 on a flat drive calibrated by a plain circle
-  // fit) to turn the calibration's heading errors into tilt, and the solve needs 3x the
-  // iterations.
+  // (prior k +- sigma) works with a good calibration on hilly roads but is not the default: with
+  // a poor calibration k grows to turn the calibration's heading errors into tilt, in more
+  // iterations (measured: docs/solvers/joint-smoother.md, the globals' table).
   bool estimate_mag_tilt_gain = false;
   double mag_tilt_gain_initial = 2.2460367739;  // tan(66 deg)
   double mag_tilt_gain_prior_sigma = 0.5;
@@ -161,18 +160,18 @@ struct JointSmootherOptions {
   // gain have theirs above), and hold_globals: every global held at its initial value, none
   // estimated. WithGlobalsHeld sets both from an earlier solve: GPS-free dead reckoning "with the
   // constants it learned" (a short GPS stretch cannot pin the GPS time offset or the heading
-  // offset: docs/solvers.md, "GPS-free dead reckoning").
+  // offset: docs/solvers/dead-reckoning.md, "GPS-free dead reckoning").
   double mount_yaw_initial_rad = 0.0;
   double lateral_bias_initial_mps2 = 0.0;
   Eigen::Vector2d mount_tilt_initial_rad = Eigen::Vector2d::Zero();        // pitch, roll
   Eigen::Vector2d tilt_gyro_bias_initial_radps = Eigen::Vector2d::Zero();  // gyro x, y
   bool hold_globals = false;
-  // GPS error states (docs/solvers.md, "GPS error states"): with gps_bias_sigma_m > 0 every fix j
-  // used gets a 2D error b_j [m] (E, N), a first-order Gauss-Markov process between consecutive
-  // fixes (GpsBiasProcessResidual: stationary sigma gps_bias_sigma_m per axis, correlation time
-  // gps_bias_tau_s > 0), prior b_0 ~ N(0, gps_bias_sigma_m^2), and the GPS factor on p + b
-  // (GpsPositionBiasResidual) with gps_sigma_m then the white part of the error. 0: off (the
-  // fixes independent, gps_sigma_m their whole error).
+  // GPS error states (docs/solvers/gps-error-model.md, "GPS error states"): with gps_bias_sigma_m >
+  // 0 every fix j used gets a 2D error b_j [m] (E, N), a first-order Gauss-Markov process between
+  // consecutive fixes (GpsBiasProcessResidual: stationary sigma gps_bias_sigma_m per axis,
+  // correlation time gps_bias_tau_s > 0), prior b_0 ~ N(0, gps_bias_sigma_m^2), and the GPS factor
+  // on p + b (GpsPositionBiasResidual) with gps_sigma_m then the white part of the error. 0: off
+  // (the fixes independent, gps_sigma_m their whole error).
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
   // After the solve, JointSmootherResult::gps_log_evidence (the GPS error model's evidence, for
@@ -244,8 +243,8 @@ struct JointSmootherResult {
   // Scatter of the magnetic heading residuals wrap(psi_i - psi_mag - h) at the solution: their
   // RMS about their median [rad] (the tilt term left out; NaN without magnetometer factors), how
   // far the calibrated magnetometer really is from the smoothed heading. An RMS, not a robust
-  // scale: the slow excursions of a poor calibration (15 deg on ramirez-adr) are what matter
-  // once GPS is gone, and a median absolute deviation ignores them (0.2 deg there).
+  // scale: the slow excursions of a poor calibration are what matter once GPS is gone, and a
+  // median absolute deviation ignores them (docs/results.md, "Findings").
   double mag_heading_scatter_rad = std::numeric_limits<double>::quiet_NaN();
   // Lag-one autocorrelation of those residuals (consecutive keyframes with a magnetometer
   // heading; NaN with fewer than 3): near 0 for white magnetometer noise, near 1 for the slow,
@@ -261,13 +260,13 @@ struct JointSmootherResult {
   // With compute_gps_log_evidence: the Laplace approximation of the log evidence of the GPS
   // error model (sigma_gps, sigma_b, tau), ln p(data | model) up to a constant these do not
   // change, -C(x*) - 1/2 ln det(J^T J) - sum ln sigma over the GPS and GPS-error rows (C the
-  // Ceres cost at the solution; docs/solvers.md, "GPS error states"); NaN when not asked or
-  // J^T J is singular. Compare it only between solves of the same input and keyframes.
+  // Ceres cost at the solution; docs/solvers/gps-error-model.md, "GPS error states"); NaN when not
+  // asked or J^T J is singular. Compare it only between solves of the same input and keyframes.
   double gps_log_evidence = std::numeric_limits<double>::quiet_NaN();
   // The IMU, magnetometer and zero-speed factor families with rows in the problem, in the order
   // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, lateral_accel, tilt, road_tilt,
-  // magnetic_heading, zero_speed (docs/solvers.md, "Noise densities against the data"); the GPS
-  // factors' whitened residuals are GpsFixResidual / (sigma_gps HDOP).
+  // magnetic_heading, zero_speed (docs/solvers/joint-smoother.md, "Noise densities against the
+  // data"); the GPS factors' whitened residuals are GpsFixResidual / (sigma_gps HDOP).
   std::vector<JointFactorFamily> factor_families;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
   // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).

@@ -19,7 +19,7 @@
 // x_c +- 1.96 sigma reflects the actual scatter, not the datasheet noise; the speed's own
 // posterior covariance can be added to it (errors in variables: LeverArmSpeedSensitivity,
 // AddSpeedCovariance). x_c is unobservable when omegadot never varies (steady turning), and the
-// report says so. docs/solvers.md, section 2.
+// report says so. docs/solvers/lever-arm.md.
 #pragma once
 
 #include <limits>

@@ -1,5 +1,5 @@
 // The chain of Ceres problems `nav optimise` and `nav compare` run on a circles recording and a
-// drive (docs/solvers.md):
+// drive (docs/solvers/optimise.md):
 //   1. magnetometer calibration on the circles (2D, horizontal components), started from the
 //      closed-form (report) calibration,
 //   2. yaw + gyro bias (gyro and calibrated magnetometer),
@@ -51,7 +51,7 @@ struct OptimiseSettings {
   SolverSettings solver;
   // The gyro and accelerometer noise densities of the speed, yaw and joint problems raised to
   // the rectangle rule's discretisation error measured on the drive's samples where that is
-  // larger (RateAwareDensity: low-rate logs; docs/solvers.md, "Low-rate IMU logs").
+  // larger (RateAwareDensity: low-rate logs; docs/solvers/low-rate-imu.md, "Low-rate IMU logs").
   bool rate_aware_noise = true;
   // The joint smoother's densities given explicitly (> 0; 0: not given), in place of its
   // defaults and of the values rate_aware_noise takes from the data (JointSmootherOptions: the
@@ -69,9 +69,9 @@ struct OptimiseSettings {
   // stride * dt stays at most this (8 samples at 1 Hz would be 8 s, over which the midpoint
   // motion model's chord of a turn and one magnetometer sample per keyframe are too coarse).
   double max_keyframe_interval_s = 2.0;
-  // Magnetic heading re-weighting (docs/solvers.md, "Magnetometer re-weighting"): after the
-  // joint solve with GPS, when the magnetic heading residuals' whitened RMS s / sigma_m (s the
-  // JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag)) exceeds
+  // Magnetic heading re-weighting (docs/solvers/mag-reweighting.md, "Magnetometer re-weighting"):
+  // after the joint solve with GPS, when the magnetic heading residuals' whitened RMS s / sigma_m
+  // (s the JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag)) exceeds
   // mag_reweight_threshold, sigma_m is raised to s (inflated for the residuals' correlation,
   // below) and the joint smoother re-solved (warm-started), until sigma_m settles within 10 % or
   // after mag_reweight_passes re-solves; the yaw smoother is then re-solved with sigma_m = s, and
@@ -90,15 +90,16 @@ struct OptimiseSettings {
   bool speed_gps_sigma_estimate = true;
   bool speed_roll_from_lateral_accel = true;
   // GPS error states in the joint smoother (JointSmootherOptions::gps_bias_sigma_m, _tau_s;
-  // docs/solvers.md, "GPS error states"): stationary sigma per axis [m] (0: off) and correlation
-  // time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white part of the error.
+  // docs/solvers/gps-error-model.md, "GPS error states"): stationary sigma per axis [m] (0: off)
+  // and correlation time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white part of
+  // the error.
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
-  // GPS error model (gps_error_model.h; docs/solvers.md, "GPS error states"): white (no error
-  // states), gauss-markov (gps_bias_sigma_m and gps_bias_tau_s as given, both positive) or auto
-  // (found from the data after the white solve: white sigma, whether the error is correlated,
-  // sigma_b and tau). gps_bias_sigma_m > 0 means gauss-markov whatever the name (error states
-  // given explicitly win).
+  // GPS error model (gps_error_model.h; docs/solvers/gps-error-model.md, "GPS error states"): white
+  // (no error states), gauss-markov (gps_bias_sigma_m and gps_bias_tau_s as given, both positive)
+  // or auto (found from the data after the white solve: white sigma, whether the error is
+  // correlated, sigma_b and tau). gps_bias_sigma_m > 0 means gauss-markov whatever the name (error
+  // states given explicitly win).
   std::string gps_error_model = "auto";
 };
 
@@ -204,10 +205,9 @@ double RateAwareDensity(double sensor_density, const std::vector<double>& x, dou
 // window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m sqrt(T)
 // (S_i then has sigma q sqrt(T), the factors' RandomWalkSigma). It holds whatever is white at
 // the keyframe scale: the chip's noise, engine vibration aliased by the sampling, road texture.
-// An RMS, not a robust scale (the factors have no robust loss; a 1.4826 MAD read 0.6x the
-// simulator's truth-level scatter, whose aliased vibration comes in bursts): the turns' and
-// stops' onsets that the second difference does not cancel make it conservative (the lateral
-// factors' whitened RMS at the simulator's truth 0.65).
+// An RMS, not a robust scale (the factors have no robust loss, and aliased vibration comes in
+// bursts that a median absolute deviation under-reads): the turns' and stops' onsets that the
+// second difference does not cancel make it conservative (docs/results.md, "Findings").
 // NaN samples are skipped with their windows; fewer than 3 windows: NaN.
 double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride);
 

@@ -43,7 +43,7 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   // is bit-identical whatever `threads` is; `threads` goes to work whose result does not depend
   // on it (the covariance columns, joint_smoother.cc). One thread is also the fastest for the
   // smoothers (docs/benchmarks-history.md, "Joint smoother growth, orderings,
-  // threads and determinism (session 3)").
+  // threads and determinism").
   options.num_threads = 1;
   options.function_tolerance = settings.function_tolerance;
   options.gradient_tolerance = settings.gradient_tolerance;
@@ -107,7 +107,7 @@ double CholmodSupernodalSwitch(double matrix_nonzeros) {
 // over libcholmod's (Ceres is linked into the executable and calls it by name), sets CHOLMOD's
 // switch by CholmodSupernodalSwitch and calls libcholmod's cholmod_analyze, found with
 // dlsym(RTLD_NEXT). Every other CHOLMOD setting stays Ceres'. (docs/benchmarks-history.md,
-// "Session 5: joint smoother growth (scale6)".)
+// "2026-12-15 06:00-09:10 UTC: joint smoother growth".)
 extern "C" cholmod_factor* cholmod_analyze(cholmod_sparse* matrix, cholmod_common* common) {
   using Analyze = cholmod_factor* (*)(cholmod_sparse*, cholmod_common*);
   static const auto library_analyze =

@@ -81,13 +81,13 @@ namespace nav::solvers {
 // Process-wide allocator policy for large solves: call once at the start of main(), before
 // any thread. glibc serves every block above its mmap threshold (at most 32 MB) with a fresh
 // mmap and unmaps it on free, so a buffer that a solver allocates and frees once per
-// iteration comes back as new zeroed pages every time: CHOLMOD's transposed copy of J^T J
-// (about 120 MB per Ceres iteration at 4 hours of 40 Hz driving, 20 MB at 1 hour: only above
-// 32 MB) made the 4-hour joint smoother page-fault 7x as often as the 1-hour one for 4x the
-// data. With glibc this serves large blocks from the heap (M_MMAP_MAX 0) and keeps up to
-// 1 GiB of freed memory at its top (M_TRIM_THRESHOLD) instead of returning it to the kernel
-// at once; peak memory is unchanged. Elsewhere it does nothing. (docs/benchmarks-history.md,
-// "Session 4: joint smoother growth and covariances".)
+// iteration comes back as new zeroed pages every time: CHOLMOD's transposed copy of J^T J,
+// above that threshold on drives of a few hours at 40 Hz, makes the joint smoother page-fault
+// more than linearly in the drive's length. With glibc this serves large blocks from the heap
+// (M_MMAP_MAX 0) and keeps up to 1 GiB of freed memory at its top (M_TRIM_THRESHOLD) instead of
+// returning it to the kernel at once; peak memory is unchanged. Elsewhere it does nothing.
+// (docs/benchmarks-history.md, "2026-12-15 03:20-06:00 UTC: joint smoother growth and
+// covariances".)
 void KeepLargeBuffersInTheHeap();
 }  // namespace nav::solvers
 
@@ -100,9 +100,9 @@ namespace nav::solvers {
 // (about 36 MB for 1 hour of 40 Hz driving, 145 MB for 4 hours) that costs memory bandwidth
 // per keyframe. From kCholmodLargeMatrixNonzeros entries of the matrix (its stored triangle,
 // about 2.5 M for that hour) the switch is 10: the joint smoother's large solves factor
-// supernodally (7-12 % faster, 6 % less memory, docs/benchmarks-history.md "Session 5"), while the
-// yaw and speed smoothers' chains (3-4 flops per entry, slower supernodally) and every smaller
-// problem keep CHOLMOD's default. Applied by nav's definition of cholmod_analyze
+// supernodally (measured: docs/benchmarks-history.md, "2026-12-15 06:00-09:10 UTC: joint smoother
+// growth"), while the yaw and speed smoothers' chains (3-4 flops per entry, slower supernodally)
+// and every smaller problem keep CHOLMOD's default. Applied by nav's definition of cholmod_analyze
 // (solver_settings.cc, Linux), which every sparse Cholesky of Ceres in the process calls.
 constexpr double kCholmodLargeMatrixNonzeros = 2.0e6;
 double CholmodSupernodalSwitch(double matrix_nonzeros);
