@@ -214,8 +214,9 @@ void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, Opti
       std::max(1, static_cast<int>(std::lround(o.lever_arm_window_s / r->imu_dt_s)));
   r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, speed_mps, r->accel_y_mps2,
                                                r->accel_x_mps2, half_window);
-  // Road bank from the roll gyro where the IMU rate resolves the road's tilt (docs/solvers/optimise.md).
-  // The roll gyro also reads the yaw rate times the grade: the speed problem's g sin(grade).
+  // Road bank from the roll gyro where the IMU rate resolves the road's tilt
+  // (docs/solvers/optimise.md). The roll gyro also reads the yaw rate times the grade: the speed
+  // problem's g sin(grade).
   if (r->tilt_modelled) {
     std::vector<double> road_gravity;  // NaN where the speed problem has none
     for (double time : r->t_s) {
