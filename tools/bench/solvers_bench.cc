@@ -155,6 +155,14 @@ void BM_YawSmoother(benchmark::State& state) {
 }
 BENCHMARK(BM_YawSmoother)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 
+// The route of the joint-smoother test, lapped to last at least `minutes`.
+std::string CityRoute(int minutes) {
+  return "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
+         "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
+         "straight 400\nstop 5\nlaps " +
+         std::to_string(minutes / 3 + 1) + "\n";
+}
+
 // A simulated city drive of `minutes` (laps of the route of the joint-smoother test) as smoother
 // input; the magnetometer calibrated by the closed-form circle fit of the drive itself. The
 // simulator's default GPS (Gauss-Markov bias), or with white_gps a white one (no bias, outliers).
@@ -164,11 +172,7 @@ nav::solvers::JointSmootherInput CityDrive(int minutes, bool white_gps = false) 
   if (white_gps) config.gps.bias_sigma_m = config.gps.outlier_probability = 0.0;
   config.raw_sentences = false;
   config.duration_s = 60.0 * minutes;
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
-      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 400\nstop 5\nlaps " +
-      std::to_string(minutes / 3 + 1) + "\n";
+  const std::string route = CityRoute(minutes);
   const auto sim = nav::sim::Simulate(config, nav::sim::ParseRouteText(route, "city", 13.0));
   const auto& imu = sim.drive.imu.samples;
   std::vector<Eigen::Vector2d> xy;
@@ -275,11 +279,7 @@ OptimisedDrive DonutsAndCity(int minutes) {
   out.donuts = nav::sim::Simulate(config, nav::sim::DonutsRoute(5, 7.0, 2.5)).drive;
   config.seed = 6;
   config.duration_s = 60.0 * minutes;
-  const std::string route =
-      "yaw_deg 90\nspeed 12\nstraight 200\nturn left 15 90\nstraight 300\nstop 10\n"
-      "turn right 20 90\nstraight 200\nroundabout 12 90\nstraight 300\nuturn left 10\n"
-      "straight 400\nstop 5\nlaps " +
-      std::to_string(minutes / 3 + 1) + "\n";
+  const std::string route = CityRoute(minutes);
   out.drive = nav::sim::Simulate(config, nav::sim::ParseRouteText(route, "city", 13.0)).drive;
   return out;
 }
