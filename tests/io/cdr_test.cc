@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/error.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/ros2_standard_types.h"
 
 namespace nav {

@@ -11,7 +11,7 @@
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/nmea.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/io/ros_standard_types.h"

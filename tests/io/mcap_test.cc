@@ -15,7 +15,7 @@
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/ros1_serialization.h"
 #include "nav/io/ros_standard_types.h"
 

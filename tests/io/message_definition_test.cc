@@ -9,7 +9,7 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/md5.h"
+#include "nav/io/checksums.h"
 #include "nav/io/ros_standard_types.h"
 
 namespace nav {

@@ -10,7 +10,7 @@
 #include "common/synthetic_drive.h"
 #include "nav/core/error.h"
 #include "nav/io/cdr.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/csv_writer.h"
 #include "nav/io/drive_tables.h"
 #include "nav/io/file_bytes.h"

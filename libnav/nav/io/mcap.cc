@@ -13,7 +13,7 @@
 
 #include "nav/core/error.h"
 #include "nav/io/cdr.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/decompress.h"
 #include "nav/io/message_definition.h"
 #include "nav/io/ros1_serialization.h"

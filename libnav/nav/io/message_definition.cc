@@ -9,7 +9,7 @@
 
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
-#include "nav/io/md5.h"
+#include "nav/io/checksums.h"
 
 namespace nav {
 namespace {

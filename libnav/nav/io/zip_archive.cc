@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "nav/core/error.h"
-#include "nav/io/crc32.h"
+#include "nav/io/checksums.h"
 #include "nav/io/decompress.h"
 
 namespace nav {
