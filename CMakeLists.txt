@@ -34,6 +34,7 @@ pkg_check_modules(LIBMD REQUIRED IMPORTED_TARGET libmd)
 find_package(Ceres 2.1 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
 
 # Warnings for the project's own targets only (dependencies are SYSTEM includes).
 add_library(nav_warnings INTERFACE)

@@ -39,6 +39,9 @@ add_test(NAME sweep.slurm_cluster
                  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/slurm_cluster_test)
 set_tests_properties(sweep.slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
 
+# nav inspect --json's output is parsed back in its tests.
+target_link_libraries(nav_tools_tests PRIVATE nlohmann_json::nlohmann_json)
+
 # The fuzz regression inputs replay through the fuzz targets' entry points (tools/fuzz/).
 target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)
 

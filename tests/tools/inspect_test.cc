@@ -6,10 +6,11 @@
 #include <fstream>
 #include <iomanip>
 
+#include <nlohmann/json.hpp>
+
 #include "command.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
-#include "json_writer.h"
 #include "nav/core/error.h"
 
 namespace nav::cli {
@@ -26,14 +27,63 @@ bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-TEST(JsonWriter, WritesNestedValuesWithEscapes) {
-  JsonWriter json;
-  json.BeginObject().Key("a").Integer(1).Key("s").String("x\"y\n").Key("n").Number(0.0 / 0.0);
-  json.Key("list").BeginArray().Bool(true).Null().EndArray().Key("empty").BeginObject().EndObject();
-  json.EndObject();
-  EXPECT_EQ(json.str(),
-            "{\n  \"a\": 1,\n  \"s\": \"x\\\"y\\n\",\n  \"n\": null,\n  \"list\": [\n    true,\n"
-            "    null\n  ],\n  \"empty\": {}\n}\n");
+// An IMU file (80 rows at 40 Hz) and a GPS file (3 fixes at 1 Hz) that overlap in time.
+void WriteImuAndGps(const std::string& dir, int fix_quality) {
+  std::ofstream imu(dir + "/imu.csv");
+  imu << std::fixed << std::setprecision(3) << "t,ax,ay,az,gx,gy,gz\n";
+  for (int i = 0; i < 80; ++i) {
+    imu << 1710601200.0 + 0.025 * i << ",0.1,0.2,-9.8,0.01,0.02,0.03\n";
+  }
+  std::ofstream gps(dir + "/gps.csv");
+  gps << std::fixed << std::setprecision(3) << "t,lat,lon,fix_quality\n";
+  for (int i = 0; i < 3; ++i)
+    gps << 1710601200.0 + i << ",42.3369,-71.0896," << fix_quality << "\n";
+}
+
+std::vector<std::string> Keys(const nlohmann::ordered_json& object) {
+  std::vector<std::string> keys;
+  for (const auto& item : object.items()) keys.push_back(item.key());
+  return keys;
+}
+
+// GIVEN an IMU and a GPS file, WHEN inspected with --json, THEN the output is one JSON object
+// whose keys, in order, and values are the report's; each file alone (--recordings each) gives an
+// array of two such objects, the missing stream null.
+TEST(Inspect, JsonReportHasTheDocumentedKeysAndValues) {
+  const std::string dir = nav::testing::ScratchDir("Inspect.Json");
+  WriteImuAndGps(dir, 1);
+  const auto json =
+      nlohmann::ordered_json::parse(Inspect({dir + "/imu.csv", dir + "/gps.csv", "--json"}));
+  ASSERT_TRUE(json.is_object()) << json.dump(2);
+  EXPECT_EQ(Keys(json),
+            (std::vector<std::string>{"source_files", "format", "tables", "imu", "gps", "units",
+                                      "mounting", "frame", "segments", "skipped", "warnings"}));
+  EXPECT_EQ(json["source_files"].size(), 2u);
+  EXPECT_EQ(json["imu"]["count"], 80);
+  EXPECT_NEAR(json["imu"]["rate_hz"].get<double>(), 40.0, 0.5);
+  EXPECT_EQ(Keys(json["imu"]),
+            (std::vector<std::string>{"topic", "message_type", "source_files", "count", "rate_hz",
+                                      "duration_s", "start_ns", "start_utc", "clock",
+                                      "clock_reason", "gaps"}));
+  EXPECT_EQ(json["imu"]["start_ns"].get<std::int64_t>(), 1710601200000000000);
+  EXPECT_EQ(json["imu"]["start_utc"], "2024-03-16 15:00:00.000 UTC");
+  EXPECT_EQ(json["gps"]["count"], 3);
+  EXPECT_TRUE(json["gps"]["gaps"].is_array());
+  EXPECT_EQ(Keys(json["units"]), (std::vector<std::string>{"magnetometer", "gyro"}));
+  EXPECT_TRUE(json["skipped"].is_object());
+  for (const auto& table : json["tables"]) {
+    EXPECT_EQ(Keys(table), (std::vector<std::string>{"source_file", "topic", "message_type",
+                                                     "messages", "columns"}));
+  }
+
+  const auto each = nlohmann::ordered_json::parse(
+      Inspect({dir + "/imu.csv", dir + "/gps.csv", "--json", "--recordings", "each"}));
+  ASSERT_TRUE(each.is_array());
+  ASSERT_EQ(each.size(), 2u);
+  EXPECT_EQ(each[0]["imu"]["count"], 80);
+  EXPECT_TRUE(each[0]["gps"].is_null());
+  EXPECT_TRUE(each[1]["imu"].is_null());
+  EXPECT_EQ(each[1]["gps"]["count"], 3);
 }
 
 TEST(Inspect, FileErrorsThrowNamingTheFile) {
@@ -53,16 +103,7 @@ TEST(Inspect, FileErrorsThrowNamingTheFile) {
 // recording of its own) with the skipped fixes counted; it used to crash (SIGSEGV) while grouping.
 TEST(Inspect, FileWhoseOnlyStreamLostEveryRowIsReportedNotACrash) {
   const std::string dir = nav::testing::ScratchDir("Inspect.AllSkipped");
-  std::ofstream imu(dir + "/imu.csv");
-  imu << std::fixed << std::setprecision(3) << "t,ax,ay,az,gx,gy,gz\n";
-  for (int i = 0; i < 80; ++i) {
-    imu << 1710601200.0 + 0.025 * i << ",0.1,0.2,-9.8,0.01,0.02,0.03\n";
-  }
-  imu.close();
-  std::ofstream gps(dir + "/gps.csv");
-  gps << std::fixed << std::setprecision(3) << "t,lat,lon,fix_quality\n";
-  for (int i = 0; i < 3; ++i) gps << 1710601200.0 + i << ",42.3369,-71.0896,0\n";
-  gps.close();
+  WriteImuAndGps(dir, 0);
   int status = -1;
   const std::string text = Inspect({dir + "/imu.csv", dir + "/gps.csv"}, &status);
   EXPECT_EQ(status, 0);

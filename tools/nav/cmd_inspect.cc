@@ -2,13 +2,15 @@
 // (topics, message types, rows), then per stream the count, rate, duration, gaps, the clock chosen
 // and why, units and frame, recording segments, skipped records and every warning.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "command.h"
-#include "json_writer.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/io/load.h"
@@ -96,71 +98,82 @@ void PrintText(std::ostream& out, const LogContents& contents, const Drive& driv
   for (const Warning& w : m.warnings) out << "  [" << w.code << "] " << w.message << "\n";
 }
 
-void JsonStream(JsonWriter& json, const StreamInfo& info, TimeNs first) {
-  json.BeginObject();
-  json.Key("topic").String(info.topic).Key("message_type").String(info.message_type);
-  json.Key("source_files").BeginArray();
-  for (const std::string& file : info.source_files) json.String(file);
-  json.EndArray();
-  json.Key("count").Integer(static_cast<std::int64_t>(info.count));
-  json.Key("rate_hz").Number(info.rate_hz).Key("duration_s").Number(info.duration_s);
-  json.Key("start_ns").Integer(first).Key("start_utc").String(FormatUtc(first));
-  json.Key("clock").String(info.clock).Key("clock_reason").String(info.clock_reason);
-  json.Key("gaps").BeginArray();
-  for (const Gap& gap : info.gaps) {
-    json.BeginObject().Key("start_ns").Integer(gap.start_ns).Key("end_ns").Integer(gap.end_ns);
-    json.Key("duration_s").Number(gap.duration_s()).EndObject();
-  }
-  json.EndArray().EndObject();
+// JSON numbers: non-finite values are null (JSON has no NaN).
+nlohmann::ordered_json Number(double value) {
+  return std::isfinite(value) ? nlohmann::ordered_json(value) : nlohmann::ordered_json();
 }
 
-void WriteJson(JsonWriter& json, const LogContents& contents, const Drive& drive) {
-  const DriveMetadata& m = drive.metadata;
-  json.BeginObject();
-  json.Key("source_files").BeginArray();
-  for (const std::string& file : m.source_files) json.String(file);
-  json.EndArray();
-  json.Key("format").String(m.format);
-  json.Key("tables").BeginArray();
+nlohmann::ordered_json GapsJson(const std::vector<Gap>& gaps) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const Gap& gap : gaps) {
+    list.push_back({{"start_ns", gap.start_ns},
+                    {"end_ns", gap.end_ns},
+                    {"duration_s", Number(gap.duration_s())}});
+  }
+  return list;
+}
+
+nlohmann::ordered_json StreamJson(const StreamInfo& info, TimeNs first) {
+  return {{"topic", info.topic},
+          {"message_type", info.message_type},
+          {"source_files", info.source_files},
+          {"count", static_cast<std::int64_t>(info.count)},
+          {"rate_hz", Number(info.rate_hz)},
+          {"duration_s", Number(info.duration_s)},
+          {"start_ns", first},
+          {"start_utc", FormatUtc(first)},
+          {"clock", info.clock},
+          {"clock_reason", info.clock_reason},
+          {"gaps", GapsJson(info.gaps)}};
+}
+
+nlohmann::ordered_json TablesJson(const LogContents& contents) {
+  nlohmann::ordered_json tables = nlohmann::ordered_json::array();
   for (const MessageTable& table : contents.tables) {
-    json.BeginObject().Key("source_file").String(table.source_file);
-    json.Key("topic").String(table.topic).Key("message_type").String(table.message_type);
-    json.Key("messages").Integer(static_cast<std::int64_t>(table.size()));
-    json.Key("columns").Integer(static_cast<std::int64_t>(table.columns.size())).EndObject();
+    tables.push_back({{"source_file", table.source_file},
+                      {"topic", table.topic},
+                      {"message_type", table.message_type},
+                      {"messages", static_cast<std::int64_t>(table.size())},
+                      {"columns", static_cast<std::int64_t>(table.columns.size())}});
   }
-  json.EndArray();
-  json.Key("imu");
-  if (drive.imu.empty()) {
-    json.Null();
-  } else {
-    JsonStream(json, m.imu, drive.imu.samples.front().time_ns);
-  }
-  json.Key("gps");
-  if (drive.gps.empty()) {
-    json.Null();
-  } else {
-    JsonStream(json, m.gps, drive.gps.fixes.front().time_ns);
-  }
-  json.Key("units").BeginObject().Key("magnetometer").String(m.mag_unit_detected);
-  json.Key("gyro").String(m.gyro_unit_detected).EndObject();
-  json.Key("mounting").String(SensorMountingName(m.mounting));
-  json.Key("frame").String(FrameDescription(m.mounting));
-  json.Key("segments").BeginArray();
+  return tables;
+}
+
+// The drive's quirks: recording segments, skipped rows by kind, warnings.
+void AddQuirksJson(const DriveMetadata& m, nlohmann::ordered_json& json) {
+  nlohmann::ordered_json segments = nlohmann::ordered_json::array();
   for (const RecordingSegment& s : m.segments) {
-    json.BeginObject().Key("start_ns").Integer(s.start_ns).Key("end_ns").Integer(s.end_ns);
-    json.Key("duration_s").Number(NanosToSeconds(s.end_ns - s.start_ns)).EndObject();
+    segments.push_back({{"start_ns", s.start_ns},
+                        {"end_ns", s.end_ns},
+                        {"duration_s", Number(NanosToSeconds(s.end_ns - s.start_ns))}});
   }
-  json.EndArray();
-  json.Key("skipped").BeginObject();
+  json["segments"] = std::move(segments);
+  nlohmann::ordered_json skipped = nlohmann::ordered_json::object();
   for (const auto& [kind, count] : m.skipped.counts()) {
-    json.Key(kind).Integer(static_cast<std::int64_t>(count));
+    skipped[kind] = static_cast<std::int64_t>(count);
   }
-  json.EndObject();
-  json.Key("warnings").BeginArray();
-  for (const Warning& w : m.warnings) {
-    json.BeginObject().Key("code").String(w.code).Key("message").String(w.message).EndObject();
-  }
-  json.EndArray().EndObject();
+  json["skipped"] = std::move(skipped);
+  nlohmann::ordered_json warnings = nlohmann::ordered_json::array();
+  for (const Warning& w : m.warnings)
+    warnings.push_back({{"code", w.code}, {"message", w.message}});
+  json["warnings"] = std::move(warnings);
+}
+
+nlohmann::ordered_json DriveJson(const LogContents& contents, const Drive& drive) {
+  const DriveMetadata& m = drive.metadata;
+  nlohmann::ordered_json json;
+  json["source_files"] = m.source_files;
+  json["format"] = m.format;
+  json["tables"] = TablesJson(contents);
+  json["imu"] = drive.imu.empty() ? nlohmann::ordered_json()
+                                  : StreamJson(m.imu, drive.imu.samples.front().time_ns);
+  json["gps"] = drive.gps.empty() ? nlohmann::ordered_json()
+                                  : StreamJson(m.gps, drive.gps.fixes.front().time_ns);
+  json["units"] = {{"magnetometer", m.mag_unit_detected}, {"gyro", m.gyro_unit_detected}};
+  json["mounting"] = SensorMountingName(m.mounting);
+  json["frame"] = FrameDescription(m.mounting);
+  AddQuirksJson(m, json);
+  return json;
 }
 
 // Which files are one recording. "one": all; "each": every file alone; "auto": files are merged
@@ -255,20 +268,21 @@ int RunInspect(const std::vector<std::string>& args) {
   if (files.empty()) throw Error("no log given: nav inspect FILE... (see nav inspect --help)");
   const std::vector<std::vector<std::string>> groups = GroupRecordings(files, recordings, load);
   // JSON: one object for one recording, an array of them for several.
-  JsonWriter json_out;
-  if (json && groups.size() > 1) json_out.BeginArray();
+  nlohmann::ordered_json json_out = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < groups.size(); ++i) {
     const LogContents contents = ReadLogs(groups[i], load);
     const Drive drive = AssembleDrive(contents, load);
     if (json) {
-      WriteJson(json_out, contents, drive);
+      json_out.push_back(DriveJson(contents, drive));
     } else {
       if (i > 0) std::cout << "\n";
       PrintText(std::cout, contents, drive);
     }
   }
-  if (json && groups.size() > 1) json_out.EndArray();
-  if (json) std::cout << json_out.str();
+  if (json)
+    std::cout << (groups.size() > 1 ? json_out : json_out.at(0))
+                     .dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace)
+              << "\n";
   return 0;
 }
 
