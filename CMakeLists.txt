@@ -35,6 +35,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
 
 # Warnings for the project's own targets only (dependencies are SYSTEM includes).
 add_library(nav_warnings INTERFACE)

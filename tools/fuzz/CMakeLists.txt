@@ -2,7 +2,7 @@
 # only with -DNAV_FUZZ=ON and clang. nav_fuzz_seeds writes the seed corpus with the project's
 # writers; tools/fuzz/seeds/ holds the hand-written text seeds.
 set(NAV_FUZZ_TARGETS ros1_bag ros1_deserialize message_definition zip csv nmea nmea_log mcap cdr
-                     rosbag2_db3 simple_yaml assemble_csv column_map config)
+                     rosbag2_db3 rosbag2_metadata assemble_csv column_map config)
 foreach(target ${NAV_FUZZ_TARGETS})
   add_executable(nav_fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/${target}_fuzz.cc)
   target_link_libraries(nav_fuzz_${target} PRIVATE nav_fuzz_targets nav_warnings)

@@ -20,7 +20,6 @@
 #include "nav/io/ros2_standard_types.h"
 #include "nav/io/ros_standard_types.h"
 #include "nav/io/rosbag2.h"
-#include "nav/io/simple_yaml.h"
 #include "nav/io/zip_archive.h"
 
 namespace nav::fuzz {
@@ -119,11 +118,8 @@ void RunCdr(std::string_view bytes) {
 
 void RunRosbag2Db3(std::string_view bytes) { ReadRosbag2Db3({"fuzz.db3", bytes}, {}); }
 
-void RunSimpleYaml(std::string_view bytes) {
-  ParseYaml(bytes, "fuzz.yaml");
-  // The metadata.yaml interpretation on top of the YAML tree.
-  ParseRosbag2Metadata(bytes, "metadata.yaml");
-}
+// metadata.yaml: yaml-cpp's parse and nav's interpretation of its tree.
+void RunRosbag2Metadata(std::string_view bytes) { ParseRosbag2Metadata(bytes, "metadata.yaml"); }
 
 void RunAssembleCsv(std::string_view bytes) {
   const LogContents contents = ReadCsv({"fuzz.csv", bytes});
@@ -169,7 +165,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"mcap", Guarded<RunMcap>},
       {"cdr", Guarded<RunCdr>},
       {"rosbag2_db3", Guarded<RunRosbag2Db3>},
-      {"simple_yaml", Guarded<RunSimpleYaml>},
+      {"rosbag2_metadata", Guarded<RunRosbag2Metadata>},
       {"assemble_csv", Guarded<RunAssembleCsv>},
       {"column_map", Guarded<RunColumnMap>},
       {"config", Guarded<RunConfig>},

@@ -194,7 +194,7 @@ void WriteSeeds(const fs::path& dir) {
     if (entry.path().extension() == ".db3") {
       WriteSeed(dir, "rosbag2_db3", "lab4.db3", ReadAll(entry.path()));
     } else if (entry.path().filename() == "metadata.yaml") {
-      WriteSeed(dir, "simple_yaml", "metadata.yaml", ReadAll(entry.path()));
+      WriteSeed(dir, "rosbag2_metadata", "metadata.yaml", ReadAll(entry.path()));
     }
   }
   fs::remove_all(bag2);

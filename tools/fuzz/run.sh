@@ -14,7 +14,7 @@ source_dir=$(cd "$(dirname "$0")/../.." && pwd)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(ros1_bag ros1_deserialize message_definition zip csv nmea nmea_log mcap cdr
-           rosbag2_db3 simple_yaml assemble_csv column_map config)
+           rosbag2_db3 rosbag2_metadata assemble_csv column_map config)
 fi
 seeds="$build/fuzz-seeds"
 "$build/tools/fuzz/nav_fuzz_seeds" "$seeds"

@@ -21,7 +21,6 @@
 #include "nav/io/message_definition.h"
 #include "nav/io/ros2_standard_types.h"
 #include "nav/io/ros_topic_decoder.h"
-#include "nav/io/simple_yaml.h"
 
 namespace nav {
 namespace {
@@ -29,32 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kFormat = "rosbag2-sqlite3";
-
-// ---------------------------------------------------------------------------------------------
-// metadata.yaml
-
-std::uint64_t ToUnsigned(const YamlNode* node, const std::string& name, const char* what) {
-  if (node == nullptr || !node->IsScalar()) return 0;
-  try {
-    std::size_t used = 0;
-    const unsigned long long value = std::stoull(node->scalar, &used);
-    if (used == node->scalar.size()) return value;
-  } catch (const std::exception&) {
-  }
-  throw FileErrorAtLine(
-      name, static_cast<std::uint64_t>(node->line),
-      std::string("expected an unsigned integer for ") + what + ", found '" + node->scalar + "'");
-}
-
-std::string ToText(const YamlNode* node) {
-  return node != nullptr && node->IsScalar() ? node->scalar : std::string();
-}
-
-// "duration: {nanoseconds: N}" / "starting_time: {nanoseconds_since_epoch: N}".
-std::uint64_t Nested(const YamlNode* node, const char* key, const std::string& name,
-                     const char* what) {
-  return node == nullptr ? 0 : ToUnsigned(node->Get(key), name, what);
-}
 
 // ---------------------------------------------------------------------------------------------
 // SQLite access
@@ -691,49 +664,6 @@ void AppendMcapContents(LogContents&& part, LogContents& contents) {
 }
 
 }  // namespace
-
-Rosbag2Metadata ParseRosbag2Metadata(std::string_view text, const std::string& name) {
-  const YamlNode root = ParseYaml(text, name);
-  const YamlNode* info = root.Get("rosbag2_bagfile_information");
-  if (info == nullptr || info->kind != YamlNode::Kind::kMap) {
-    throw FileErrorAtLine(name, 1,
-                          "expected a 'rosbag2_bagfile_information' map (rosbag2 "
-                          "metadata.yaml)");
-  }
-  Rosbag2Metadata metadata;
-  metadata.version = static_cast<int>(ToUnsigned(info->Get("version"), name, "version"));
-  metadata.storage_identifier = ToText(info->Get("storage_identifier"));
-  metadata.duration_ns = static_cast<std::int64_t>(
-      Nested(info->Get("duration"), "nanoseconds", name, "duration.nanoseconds"));
-  metadata.starting_time_ns = static_cast<TimeNs>(
-      Nested(info->Get("starting_time"), "nanoseconds_since_epoch", name, "starting_time"));
-  metadata.message_count = ToUnsigned(info->Get("message_count"), name, "message_count");
-  metadata.compression_format = ToText(info->Get("compression_format"));
-  metadata.compression_mode = ToText(info->Get("compression_mode"));
-  if (const YamlNode* paths = info->Get("relative_file_paths")) {
-    for (const YamlNode& item : paths->list) {
-      if (item.IsScalar()) metadata.relative_file_paths.push_back(item.scalar);
-    }
-  }
-  if (const YamlNode* topics = info->Get("topics_with_message_count")) {
-    for (const YamlNode& item : topics->list) {
-      const YamlNode* topic = item.Get("topic_metadata");
-      if (topic == nullptr) {
-        throw FileErrorAtLine(name, static_cast<std::uint64_t>(item.line),
-                              "expected 'topic_metadata' in topics_with_message_count");
-      }
-      metadata.topics.push_back({ToText(topic->Get("name")), ToText(topic->Get("type")),
-                                 ToText(topic->Get("serialization_format")),
-                                 ToUnsigned(item.Get("message_count"), name, "message_count")});
-    }
-  }
-  if (metadata.version < 1 || metadata.version > 9) {
-    throw FileErrorAtLine(name, static_cast<std::uint64_t>(info->line),
-                          "metadata version " + std::to_string(metadata.version) +
-                              " is not a rosbag2 metadata version (1..9)");
-  }
-  return metadata;
-}
 
 LogContents ReadRosbag2(const std::string& path_or_folder,
                         const std::vector<std::string>& msg_paths) {
