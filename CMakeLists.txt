@@ -36,6 +36,8 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
+# libzip through pkg-config: Debian 12's libzip CMake config needs the zipcmp tools installed.
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
 
 # Warnings for the project's own targets only (dependencies are SYSTEM includes).
 add_library(nav_warnings INTERFACE)

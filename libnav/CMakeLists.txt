@@ -11,7 +11,8 @@ target_include_directories(nav SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(nav
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE $<BUILD_INTERFACE:nav_warnings> ${GeographicLib_LIBRARIES} BZip2::BZip2 ZLIB::ZLIB PkgConfig::LZ4
-          zstd::libzstd_shared SQLite::SQLite3 PkgConfig::LIBMD yaml-cpp)
+          zstd::libzstd_shared SQLite::SQLite3 PkgConfig::LIBMD yaml-cpp
+          PkgConfig::LIBZIP)
 set_target_properties(nav PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 install(DIRECTORY nav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")

@@ -5,7 +5,7 @@ packages=(
   cmake g++ make pkg-config clang-format
   libeigen3-dev libceres-dev libboost-program-options-dev libgtest-dev libgmock-dev
   libbenchmark-dev libgeographiclib-dev libbz2-dev liblz4-dev libzstd-dev zlib1g-dev
-  libsqlite3-dev libmd-dev nlohmann-json3-dev libyaml-cpp-dev
+  libsqlite3-dev libmd-dev nlohmann-json3-dev libyaml-cpp-dev libzip-dev
   python3 python3-matplotlib python3-numpy
   slurm-wlm munge
   chromium  # headless rendering test of nav run's report.html (tests/run)

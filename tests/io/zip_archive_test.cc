@@ -50,7 +50,7 @@ TEST(ZipArchiveTest, ReadsZip64Fields) {
   const std::vector<ZipEntry> entries = ListZipEntries({"z.zip", zip});
   ASSERT_EQ(entries.size(), 1u);
   EXPECT_EQ(entries[0].size, 1000u);
-  EXPECT_EQ(entries[0].local_header_offset, 0u);
+  EXPECT_EQ(entries[0].index, 0u);
   EXPECT_EQ(ReadZipMembers({"z.zip", zip})[0]->bytes(), Repeated(1000));
 }
 
@@ -62,23 +62,32 @@ TEST(ZipArchiveTest, DamagedMembersAreErrorsNamingTheMember) {
   EXPECT_THAT(ErrorOf([&] {
                 ReadZipMembers({"z.zip", damaged});
               }),
-              ::testing::AnyOf(HasSubstr("member a.txt fails its CRC-32 check"),
-                               HasSubstr("member a.txt: deflate data corrupt")));
+              ::testing::AnyOf(HasSubstr("z.zip: member a.txt fails its CRC-32 check"),
+                               HasSubstr("z.zip: member a.txt (libzip: ")));
   // A stored member whose CRC does not match.
   std::string stored = MakeZip({{"b.txt", "hello world", 0}});
   stored[30 + 5 + 2] = 'X';
   EXPECT_THAT(ErrorOf([&] {
                 ReadZipMembers({"z.zip", stored});
               }),
-              HasSubstr("z.zip: at byte 35: member b.txt fails its CRC-32 check"));
-  // An unknown method.
+              HasSubstr("z.zip: member b.txt fails its CRC-32 check (libzip: CRC error)"));
+  // A method libzip does not decompress.
   std::string method = MakeZip({{"c.txt", "abc", 0}});
   const std::size_t central = method.find("PK\x01\x02");
-  method[central + 10] = 12;  // bzip2
+  method[central + 10] = 97;  // WavPack
+  method[8] = 97;
   EXPECT_THAT(ErrorOf([&] {
                 ReadZipMembers({"z.zip", method});
               }),
-              HasSubstr("member c.txt uses compression method 12"));
+              HasSubstr("z.zip: member c.txt uses compression method 97, which libzip cannot read"));
+  // An encrypted member (general purpose flag bit 0).
+  std::string encrypted = MakeZip({{"d.txt", "abc", 0}});
+  encrypted[encrypted.find("PK\x01\x02") + 8] |= 1;
+  encrypted[6] |= 1;
+  EXPECT_THAT(ErrorOf([&] {
+                ReadZipMembers({"z.zip", encrypted});
+              }),
+              HasSubstr("z.zip: member d.txt is encrypted"));
 }
 
 // A zip cut off (a truncated download: no central directory) or with a damaged member: the
@@ -150,7 +159,7 @@ TEST(ZipArchiveTest, FileLevelErrors) {
   EXPECT_THAT(ErrorOf([&] {
                 ListZipEntries({"z.zip", bad_directory});
               }),
-              HasSubstr("central directory (offset 2147483647"));
+              HasSubstr("z.zip: not a readable zip archive (libzip: "));
   EXPECT_FALSE(LooksLikeZip("#ROSBAG V2.0\n"));
 }
 

@@ -1,9 +1,10 @@
 // Reading zip archives: students share bags zipped (the real ROS1 sample is donut.zip holding
-// donut.bag). Members are found through the central directory (zip64 included) and returned as
-// in-memory FileBytes named "ARCHIVE:MEMBER" (e.g. "donut.zip:donut.bag"), so readers report that
-// name. Methods: stored and deflate (zlib raw inflate); the CRC-32 of every member is checked.
-// Encrypted members, other methods and archives split over disks are errors naming the member.
-// Errors are nav::Error naming the archive and the byte offset.
+// donut.bag). libzip reads the archive (central directory, zip64, the methods it decompresses,
+// the CRC-32 of every member); members are returned as in-memory FileBytes named "ARCHIVE:MEMBER"
+// (e.g. "donut.zip:donut.bag"), so readers report that name. Encrypted members and methods libzip
+// cannot decompress are errors naming the member. Errors are nav::Error naming the archive.
+// libzip refuses an archive cut off before its central directory: RecoverZipMembers, nav's own
+// scan of the local file headers, reads what such an archive still holds.
 #pragma once
 
 #include <cstdint>
@@ -21,12 +22,12 @@ bool LooksLikeZip(std::string_view bytes);
 
 struct ZipEntry {
   std::string name;          // path inside the archive, '/' separated
-  std::uint16_t method = 0;  // 0 stored, 8 deflate
-  std::uint16_t flags = 0;
+  std::uint64_t index = 0;   // position in the central directory
+  std::uint16_t method = 0;  // 0 stored, 8 deflate, ...
+  bool encrypted = false;
   std::uint32_t crc32 = 0;
   std::uint64_t compressed_size = 0;
   std::uint64_t size = 0;
-  std::uint64_t local_header_offset = 0;
 
   bool is_directory() const { return !name.empty() && name.back() == '/'; }
 };
