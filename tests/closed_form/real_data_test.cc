@@ -7,7 +7,7 @@
 
 #include "common/test_support.h"
 #include "nav/closed_form/pipeline.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 
 namespace nav::closed_form {

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "nav/io/mcap.h"
+#include "nav/io/ros2/mcap.h"
 
 namespace nav::testing {
 

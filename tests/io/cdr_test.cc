@@ -1,4 +1,4 @@
-#include "nav/io/cdr.h"
+#include "nav/io/codecs/cdr.h"
 
 #include <cmath>
 #include <string>
@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/error.h"
-#include "nav/io/checksums.h"
-#include "nav/io/ros2_standard_types.h"
+#include "nav/io/codecs/checksums.h"
+#include "nav/io/codecs/ros2_standard_types.h"
 
 namespace nav {
 namespace {

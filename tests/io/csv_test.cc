@@ -1,4 +1,4 @@
-#include "nav/io/csv.h"
+#include "nav/io/text/csv.h"
 
 #include <charconv>
 #include <cmath>
@@ -10,9 +10,9 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/csv_writer.h"
-#include "nav/io/nmea.h"
-#include "nav/io/text_fields.h"
+#include "nav/io/text/csv_writer.h"
+#include "nav/io/text/nmea.h"
+#include "nav/io/text/text_fields.h"
 
 namespace nav {
 namespace {

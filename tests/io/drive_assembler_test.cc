@@ -1,6 +1,6 @@
 // Each real-log rule of the assembler on small hand-built tables (GIVEN a table with the quirk,
 // WHEN assembled, THEN the rule's decision, warning and counts).
-#include "nav/io/drive_assembler.h"
+#include "nav/io/assembly/drive_assembler.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 
 #include "common/test_support.h"
 #include "nav/core/units.h"
-#include "nav/io/clock_choice.h"
-#include "nav/io/load.h"
-#include "nav/io/nmea.h"
+#include "nav/io/assembly/clock_choice.h"
+#include "nav/io/assembly/load.h"
+#include "nav/io/text/nmea.h"
 
 namespace nav {
 namespace {

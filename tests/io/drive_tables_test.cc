@@ -1,6 +1,6 @@
 // Drive -> tables -> writers -> readers -> AssembleDrive gives the Drive back (to the sentences'
 // printed resolution), in every layout and mounting.
-#include "nav/io/drive_tables.h"
+#include "nav/io/assembly/drive_tables.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,15 +10,15 @@
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/csv.h"
-#include "nav/io/csv_writer.h"
-#include "nav/io/drive_assembler.h"
+#include "nav/io/assembly/drive_assembler.h"
+#include "nav/io/assembly/load.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/load.h"
-#include "nav/io/mcap.h"
-#include "nav/io/ros1_bag.h"
-#include "nav/io/ros1_bag_writer.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros1/ros1_bag.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
+#include "nav/io/text/csv.h"
+#include "nav/io/text/csv_writer.h"
 
 namespace nav {
 namespace {

@@ -1,6 +1,6 @@
 // ReadLogs / LoadDrive: format sniffing, file-level errors, several files of one recording, and
 // the real logs of ../shared asserting their MANIFEST.md numbers.
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 
 #include <cmath>
 #include <filesystem>
@@ -11,10 +11,10 @@
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/checksums.h"
-#include "nav/io/nmea.h"
-#include "nav/io/ros1_bag_writer.h"
-#include "nav/io/ros_standard_types.h"
+#include "nav/io/codecs/checksums.h"
+#include "nav/io/codecs/ros_standard_types.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/io/text/nmea.h"
 
 namespace nav {
 namespace {

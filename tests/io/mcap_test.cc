@@ -1,4 +1,4 @@
-#include "nav/io/mcap.h"
+#include "nav/io/ros2/mcap.h"
 
 #include <lz4frame.h>
 #include <zstd.h>
@@ -15,9 +15,9 @@
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
-#include "nav/io/checksums.h"
-#include "nav/io/ros1_serialization.h"
-#include "nav/io/ros_standard_types.h"
+#include "nav/io/codecs/checksums.h"
+#include "nav/io/codecs/ros1_serialization.h"
+#include "nav/io/codecs/ros_standard_types.h"
 
 namespace nav {
 namespace {

@@ -1,4 +1,4 @@
-#include "nav/io/message_definition.h"
+#include "nav/io/codecs/message_definition.h"
 
 #include <filesystem>
 #include <fstream>
@@ -9,8 +9,8 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/checksums.h"
-#include "nav/io/ros_standard_types.h"
+#include "nav/io/codecs/checksums.h"
+#include "nav/io/codecs/ros_standard_types.h"
 
 namespace nav {
 namespace {

@@ -1,4 +1,4 @@
-#include "nav/io/nmea_log.h"
+#include "nav/io/text/nmea_log.h"
 
 #include <fstream>
 #include <string>
@@ -7,9 +7,9 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/csv.h"
-#include "nav/io/csv_writer.h"
-#include "nav/io/nmea.h"
+#include "nav/io/text/csv.h"
+#include "nav/io/text/csv_writer.h"
+#include "nav/io/text/nmea.h"
 
 namespace nav {
 namespace {

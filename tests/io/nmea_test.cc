@@ -1,4 +1,4 @@
-#include "nav/io/nmea.h"
+#include "nav/io/text/nmea.h"
 
 #include <cctype>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "nav/io/ros1_bag.h"
+#include "nav/io/ros1/ros1_bag.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,10 +15,10 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
+#include "nav/io/archives/zip_archive.h"
+#include "nav/io/codecs/ros_standard_types.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/ros1_bag_writer.h"
-#include "nav/io/ros_standard_types.h"
-#include "nav/io/zip_archive.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
 
 namespace nav {
 namespace {

@@ -1,4 +1,4 @@
-#include "nav/io/ros1_serialization.h"
+#include "nav/io/codecs/ros1_serialization.h"
 
 #include <cmath>
 #include <cstring>
@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/error.h"
-#include "nav/io/ros_standard_types.h"
+#include "nav/io/codecs/ros_standard_types.h"
 
 namespace nav {
 namespace {

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "nav/io/cdr.h"
+#include "nav/io/codecs/cdr.h"
+#include "nav/io/codecs/ros2_standard_types.h"
 #include "nav/io/message_table.h"
-#include "nav/io/ros2_standard_types.h"
 
 namespace nav::testing {
 

@@ -7,7 +7,7 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros2/rosbag2.h"
 
 namespace nav {
 namespace {

@@ -1,4 +1,4 @@
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros2/rosbag2.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,9 +15,9 @@
 #include "common/test_support.h"
 #include "io/ros2_test_tables.h"
 #include "nav/core/error.h"
+#include "nav/io/assembly/load.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/load.h"
-#include "nav/io/mcap.h"
+#include "nav/io/ros2/mcap.h"
 
 namespace nav {
 namespace {

@@ -1,4 +1,4 @@
-#include "nav/io/zip_archive.h"
+#include "nav/io/archives/zip_archive.h"
 
 #include <cstring>
 #include <functional>
@@ -76,10 +76,11 @@ TEST(ZipArchiveTest, DamagedMembersAreErrorsNamingTheMember) {
   const std::size_t central = method.find("PK\x01\x02");
   method[central + 10] = 97;  // WavPack
   method[8] = 97;
-  EXPECT_THAT(ErrorOf([&] {
-                ReadZipMembers({"z.zip", method});
-              }),
-              HasSubstr("z.zip: member c.txt uses compression method 97, which libzip cannot read"));
+  EXPECT_THAT(
+      ErrorOf([&] {
+        ReadZipMembers({"z.zip", method});
+      }),
+      HasSubstr("z.zip: member c.txt uses compression method 97, which libzip cannot read"));
   // An encrypted member (general purpose flag bit 0).
   std::string encrypted = MakeZip({{"d.txt", "abc", 0}});
   encrypted[encrypted.find("PK\x01\x02") + 8] |= 1;

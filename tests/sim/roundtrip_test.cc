@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 
 #include "common/test_support.h"
+#include "nav/io/assembly/load.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/load.h"
-#include "nav/io/mcap.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/simulator.h"
 #include "sim_test_support.h"

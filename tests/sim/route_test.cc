@@ -8,7 +8,7 @@
 #include "nav/core/error.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "sim_test_support.h"

@@ -12,7 +12,7 @@
 #include "command.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 
 namespace nav::cli {
 

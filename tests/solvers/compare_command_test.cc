@@ -14,8 +14,8 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/drive_tables.h"
-#include "nav/io/ros1_bag_writer.h"
+#include "nav/io/assembly/drive_tables.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"

@@ -16,8 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "common/test_support.h"
-#include "nav/io/drive_tables.h"
-#include "nav/io/ros1_bag_writer.h"
+#include "nav/io/assembly/drive_tables.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/optimise_pipeline.h"

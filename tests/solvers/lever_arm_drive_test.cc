@@ -11,7 +11,7 @@
 
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"

@@ -14,7 +14,7 @@
 #include "common/test_support.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/comparison.h"

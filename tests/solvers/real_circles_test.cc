@@ -12,7 +12,7 @@
 
 #include "common/test_support.h"
 #include "nav/core/frames.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/solvers/mag_calibration.h"
 
 namespace nav::solvers {

@@ -17,8 +17,8 @@
 
 #include "common/command_output.h"
 #include "common/test_support.h"
-#include "nav/io/drive_assembler.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/drive_assembler.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/quirks.h"
 #include "nav/sim/route.h"

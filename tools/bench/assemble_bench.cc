@@ -7,9 +7,9 @@
 #include <filesystem>
 
 #include "nav/geo/geodesy.h"
-#include "nav/io/drive_tables.h"
-#include "nav/io/load.h"
-#include "nav/io/ros1_bag_writer.h"
+#include "nav/io/assembly/drive_tables.h"
+#include "nav/io/assembly/load.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
 
 namespace nav {
 namespace {

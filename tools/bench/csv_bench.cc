@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "nav/core/units.h"
-#include "nav/io/csv.h"
-#include "nav/io/csv_writer.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/nmea.h"
+#include "nav/io/text/csv.h"
+#include "nav/io/text/csv_writer.h"
+#include "nav/io/text/nmea.h"
 
 namespace nav {
 namespace {

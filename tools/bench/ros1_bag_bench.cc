@@ -26,8 +26,8 @@
 
 #include "nav/core/units.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/ros1_bag.h"
-#include "nav/io/ros1_bag_writer.h"
+#include "nav/io/ros1/ros1_bag.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
 
 namespace nav {
 namespace {

@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "nav/io/cdr.h"
+#include "nav/io/codecs/cdr.h"
+#include "nav/io/codecs/ros2_standard_types.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/mcap.h"
-#include "nav/io/ros2_standard_types.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
 
 namespace nav {
 namespace {

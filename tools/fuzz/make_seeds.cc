@@ -9,17 +9,17 @@
 
 #include "common/synthetic_drive.h"
 #include "nav/core/error.h"
-#include "nav/io/cdr.h"
-#include "nav/io/checksums.h"
-#include "nav/io/csv_writer.h"
-#include "nav/io/drive_tables.h"
+#include "nav/io/assembly/drive_tables.h"
+#include "nav/io/codecs/cdr.h"
+#include "nav/io/codecs/checksums.h"
+#include "nav/io/codecs/ros1_serialization.h"
+#include "nav/io/codecs/ros2_standard_types.h"
+#include "nav/io/codecs/ros_standard_types.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/mcap.h"
-#include "nav/io/ros1_bag_writer.h"
-#include "nav/io/ros1_serialization.h"
-#include "nav/io/ros2_standard_types.h"
-#include "nav/io/ros_standard_types.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
+#include "nav/io/text/csv_writer.h"
 
 namespace fs = std::filesystem;
 

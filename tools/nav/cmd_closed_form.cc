@@ -9,7 +9,7 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/closed_form_output.h"
 

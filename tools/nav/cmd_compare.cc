@@ -16,7 +16,7 @@
 #include "closed_form_options.h"
 #include "command.h"
 #include "nav/core/error.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/comparison.h"
 #include "optimise_options.h"

@@ -13,7 +13,7 @@
 #include "command.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 
 namespace nav::cli {
 namespace {

@@ -25,7 +25,7 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "optimise_options.h"

@@ -12,7 +12,7 @@
 #include "nav/core/error.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/quirks.h"
 #include "nav/sim/route.h"

@@ -8,7 +8,7 @@
 
 #include <boost/program_options.hpp>
 
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 
 namespace nav::cli {
 

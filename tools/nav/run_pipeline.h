@@ -12,7 +12,7 @@
 
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/solvers/optimise_pipeline.h"
 

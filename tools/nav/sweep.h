@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "nav/closed_form/pipeline.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 
 namespace nav::sweep {
 

@@ -24,7 +24,7 @@
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/sim_truth.h"
 #include "nav/sim/simulator.h"

@@ -3,11 +3,11 @@
 #include <filesystem>
 
 #include "nav/core/error.h"
-#include "nav/io/csv_writer.h"
-#include "nav/io/drive_tables.h"
-#include "nav/io/mcap.h"
-#include "nav/io/ros1_bag_writer.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/assembly/drive_tables.h"
+#include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
+#include "nav/io/text/csv_writer.h"
 #include "nav/sim/quirks.h"
 
 namespace nav::sim {

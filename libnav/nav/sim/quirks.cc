@@ -7,7 +7,7 @@
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/core/units.h"
-#include "nav/io/field_aliases.h"
+#include "nav/io/assembly/field_aliases.h"
 
 namespace nav::sim {
 namespace {

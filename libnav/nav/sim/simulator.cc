@@ -7,7 +7,7 @@
 #include "nav/core/frames.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
-#include "nav/io/nmea.h"
+#include "nav/io/text/nmea.h"
 #include "nav/sim/gps_model.h"
 #include "nav/sim/imu_model.h"
 #include "nav/sim/magnetometer_model.h"
