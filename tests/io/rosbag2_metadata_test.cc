@@ -84,13 +84,15 @@ TEST(Rosbag2MetadataTest, ErrorsNameTheFileAndLine) {
 }
 
 TEST(Rosbag2MetadataTest, DeepNestingIsAnErrorNotAStackOverflow) {
-  // 30,000 levels of "- - - ..." (60 KB) and of "[[[...": yaml-cpp's depth guard stops them.
+  // 30,000 levels of "- - - ..." (60 KB) and of "[[[...": yaml-cpp's depth guard stops them (at 500
+  // levels).
   std::string block, flow;
   for (int i = 0; i < 30000; ++i) block += "- ";
   for (int i = 0; i < 30000; ++i) flow += "[";
   for (const std::string& deep : {block + "x\n", "a: " + flow}) {
     EXPECT_THAT(ErrorOf([&] { ParseRosbag2Metadata(deep, "deep.yaml"); }),
-                HasSubstr("deep.yaml: line 1: YAML: collections nested 2000 levels deep"));
+                ::testing::AllOf(HasSubstr("deep.yaml: line 1: YAML: collections nested "),
+                                 HasSubstr(" levels deep, more than yaml-cpp reads")));
   }
 }
 

@@ -15,10 +15,12 @@ std::uint64_t LineOf(const YAML::Mark& mark) {
   return mark.is_null() ? 1 : static_cast<std::uint64_t>(mark.line) + 1;
 }
 
-// node[key] when `node` is a map; otherwise (or when absent) an undefined node. yaml-cpp throws
-// when a scalar is subscripted.
+// node[key] when `node` is a map holding `key`; otherwise an undefined node. (yaml-cpp throws when
+// a scalar is subscripted, and its node for a missing key throws on every query but IsDefined.)
 YAML::Node Child(const YAML::Node& node, const char* key) {
-  return node.IsMap() ? node[key] : YAML::Node(YAML::NodeType::Undefined);
+  if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  const YAML::Node child = node[key];
+  return child.IsDefined() ? child : YAML::Node(YAML::NodeType::Undefined);
 }
 
 // A missing or null field reads 0; anything but an unsigned integer is an error naming the line.
@@ -46,8 +48,8 @@ void ReadTopics(const YAML::Node& topics, const std::string& name, Rosbag2Metada
       throw FileErrorAtLine(name, LineOf(item.Mark()),
                             "expected 'topic_metadata' in topics_with_message_count");
     }
-    metadata.topics.push_back({ToText(topic["name"]), ToText(topic["type"]),
-                               ToText(topic["serialization_format"]),
+    metadata.topics.push_back({ToText(Child(topic, "name")), ToText(Child(topic, "type")),
+                               ToText(Child(topic, "serialization_format")),
                                ToUnsigned(Child(item, "message_count"), name, "message_count")});
   }
 }
@@ -60,23 +62,23 @@ Rosbag2Metadata Interpret(const YAML::Node& root, const std::string& name) {
                           "metadata.yaml)");
   }
   Rosbag2Metadata metadata;
-  metadata.version = static_cast<int>(ToUnsigned(info["version"], name, "version"));
-  metadata.storage_identifier = ToText(info["storage_identifier"]);
+  metadata.version = static_cast<int>(ToUnsigned(Child(info, "version"), name, "version"));
+  metadata.storage_identifier = ToText(Child(info, "storage_identifier"));
   // "duration: {nanoseconds: N}" / "starting_time: {nanoseconds_since_epoch: N}".
   metadata.duration_ns = static_cast<std::int64_t>(
-      ToUnsigned(Child(info["duration"], "nanoseconds"), name, "duration.nanoseconds"));
-  metadata.starting_time_ns = static_cast<TimeNs>(
-      ToUnsigned(Child(info["starting_time"], "nanoseconds_since_epoch"), name, "starting_time"));
-  metadata.message_count = ToUnsigned(info["message_count"], name, "message_count");
-  metadata.compression_format = ToText(info["compression_format"]);
-  metadata.compression_mode = ToText(info["compression_mode"]);
-  const YAML::Node paths = info["relative_file_paths"];
+      ToUnsigned(Child(Child(info, "duration"), "nanoseconds"), name, "duration.nanoseconds"));
+  metadata.starting_time_ns = static_cast<TimeNs>(ToUnsigned(
+      Child(Child(info, "starting_time"), "nanoseconds_since_epoch"), name, "starting_time"));
+  metadata.message_count = ToUnsigned(Child(info, "message_count"), name, "message_count");
+  metadata.compression_format = ToText(Child(info, "compression_format"));
+  metadata.compression_mode = ToText(Child(info, "compression_mode"));
+  const YAML::Node paths = Child(info, "relative_file_paths");
   if (paths.IsSequence()) {
     for (const YAML::Node& item : paths) {
       if (item.IsScalar()) metadata.relative_file_paths.push_back(item.Scalar());
     }
   }
-  ReadTopics(info["topics_with_message_count"], name, metadata);
+  ReadTopics(Child(info, "topics_with_message_count"), name, metadata);
   if (metadata.version < 1 || metadata.version > 9) {
     throw FileErrorAtLine(name, LineOf(info.Mark()),
                           "metadata version " + std::to_string(metadata.version) +
