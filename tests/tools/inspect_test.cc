@@ -9,18 +9,17 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 
 namespace nav::cli {
 
-int RunInspect(const std::vector<std::string>& args);  // cmd_inspect.cc (registered in commands.cc)
-
 namespace {
 
 std::string Inspect(const std::vector<std::string>& args, int* status = nullptr) {
-  return nav::testing::CommandOutput(RunInspect, args, status);
+  return testing::CommandOutput(RunInspect, args, status);
 }
 
 bool Contains(const std::string& text, const std::string& part) {
@@ -50,7 +49,7 @@ std::vector<std::string> Keys(const nlohmann::ordered_json& object) {
 // whose keys, in order, and values are the report's; each file alone (--recordings each) gives an
 // array of two such objects, the missing stream null.
 TEST(Inspect, JsonReportHasTheDocumentedKeysAndValues) {
-  const std::string dir = nav::testing::ScratchDir("Inspect.Json");
+  const std::string dir = testing::ScratchDir("Inspect.Json");
   WriteImuAndGps(dir, 1);
   const auto json =
       nlohmann::ordered_json::parse(Inspect({dir + "/imu.csv", dir + "/gps.csv", "--json"}));
@@ -87,7 +86,7 @@ TEST(Inspect, JsonReportHasTheDocumentedKeysAndValues) {
 }
 
 TEST(Inspect, FileErrorsThrowNamingTheFile) {
-  const std::string dir = nav::testing::ScratchDir("Inspect.Errors");
+  const std::string dir = testing::ScratchDir("Inspect.Errors");
   std::ofstream(dir + "/empty.csv");
   try {
     Inspect({dir + "/empty.csv"});
@@ -102,7 +101,7 @@ TEST(Inspect, FileErrorsThrowNamingTheFile) {
 // WHEN inspected together, THEN each is reported (the GPS file holds no time range, so it is a
 // recording of its own) with the skipped fixes counted; it used to crash (SIGSEGV) while grouping.
 TEST(Inspect, FileWhoseOnlyStreamLostEveryRowIsReportedNotACrash) {
-  const std::string dir = nav::testing::ScratchDir("Inspect.AllSkipped");
+  const std::string dir = testing::ScratchDir("Inspect.AllSkipped");
   WriteImuAndGps(dir, 0);
   int status = -1;
   const std::string text = Inspect({dir + "/imu.csv", dir + "/gps.csv"}, &status);
