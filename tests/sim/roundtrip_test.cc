@@ -85,7 +85,7 @@ TEST_P(SimulatorRoundTrip, ReadsBackTheSameNumbers) {
   ExpectSameDrive(sim.drive, loaded);
   EXPECT_EQ(loaded.metadata.mag_unit_detected, options.mag_unit);
   // A CSV export has no message type; ROS1 bags carry lab4_driver/Vectornav and ROS2 files the
-  // ROS2 students' imu_msg/msg/IMUmsg (nav/io/drive_tables.h).
+  // ROS2 students' imu_msg/msg/IMUmsg (nav/io/assembly/drive_tables.h).
   if (options.format == "bag") {
     EXPECT_NE(loaded.metadata.imu.message_type.find("Vectornav"), std::string::npos)
         << loaded.metadata.imu.message_type;

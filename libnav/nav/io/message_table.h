@@ -1,6 +1,7 @@
 // The format-neutral form every reader produces: one MessageTable per topic (or CSV file, or
 // sentence stream), its messages flattened to named columns. The DriveAssembler
-// (nav/io/drive_assembler.h) turns tables into a Drive; readers know nothing of IMU or GPS.
+// (nav/io/assembly/drive_assembler.h) turns tables into a Drive; readers know nothing of IMU or
+// GPS.
 //
 // Column naming: the field path joined with '.', as bagpy and `rostopic echo -p` name CSV columns,
 // so a decoded bag and its CSV export yield the same names:

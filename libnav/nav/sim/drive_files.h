@@ -4,7 +4,7 @@
 //   db3   NAME/           rosbag2 SQLite3 folder (metadata.yaml + NAME_0.db3), ROS2 lab4 types
 //   mcap  NAME.mcap       MCAP, CDR-encoded ROS2 lab4 types, zstd chunks
 // The layout (frames back to the VN-100's FRD, magnetometer unit, $VNYMR / $GPGGA strings) is
-// nav/io/drive_tables.h's.
+// nav/io/assembly/drive_tables.h's.
 #pragma once
 
 #include <string>

@@ -130,7 +130,8 @@ struct SimulationConfig {
   double lead_in_s = 10.0;                // parked with the engine on before driving [s]
   double lead_out_s = 10.0;               // parked after the route [s]
   // Also keep $VNYMR / $GPGGA text per sample in the Drive. Off by default: the writers format the
-  // same sentences from the samples (nav/io/drive_tables.h), and formatting costs ~2 us a sample.
+  // same sentences from the samples (nav/io/assembly/drive_tables.h), and formatting costs ~2 us a
+  // sample.
   bool raw_sentences = false;
   MotionConfig motion;
   ImuConfig imu;

@@ -51,7 +51,7 @@ StreamInfo Stream(const std::string& topic, const std::string& type, std::size_t
 constexpr double kGeoidSeparationM = -33.2;
 
 // The $VNYMR a forward-mounted VN-100 would send for this sample: FRD axes, compass heading,
-// magnetometer in gauss (nav/io/nmea.h rounds to the sensor's digits).
+// magnetometer in gauss (nav/io/text/nmea.h rounds to the sensor's digits).
 std::string VnymrFor(const ImuSample& sample) {
   const Eigen::Matrix3d flu_to_frd =
       SensorToVehicleRotation(SensorMounting::kForwardFrd).transpose();

@@ -1,5 +1,5 @@
-// The rules AssembleDrive (nav/io/load.h) applies to real logs, exposed one by one so tests can
-// check each on small hand-built data. Each rule says which real log it comes from;
+// The rules AssembleDrive (nav/io/assembly/load.h) applies to real logs, exposed one by one so
+// tests can check each on small hand-built data. Each rule says which real log it comes from;
 // docs/loading.md lists them with their warning codes.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The individual real-log rules of nav/io/drive_assembler.h.
+// The individual real-log rules of nav/io/assembly/drive_assembler.h.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

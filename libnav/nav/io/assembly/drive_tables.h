@@ -9,7 +9,8 @@
 // Vectors go back to the sensor frame with the inverse of the mounting rotation; the orientation
 // quaternion is built from the onboard attitude as the VN-100's NED Euler angles (q = qz(heading)
 // qy(pitch) qx(roll)); $VNYMR / $GPGGA sentences are the Drive's raw sentences when it kept them,
-// else formatted from the samples (nav/io/nmea.h). Record time = sample time + record_delay_ns.
+// else formatted from the samples (nav/io/text/nmea.h). Record time = sample time +
+// record_delay_ns.
 #pragma once
 
 #include <string>

@@ -1,5 +1,5 @@
 // ReadLogs: sniff each path by its bytes and hand it to the reader of its format; LoadDrive adds
-// the format-neutral assembly (nav/io/drive_assembler.cc).
+// the format-neutral assembly (nav/io/assembly/drive_assembler.cc).
 #include "nav/io/assembly/load.h"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // CDR (ROS2's serialisation: rosbag2, MCAP "cdr") of any message, decoded from and encoded to
-// MessageTable rows from its parsed definition (nav/io/message_definition.h). Wire format: a
+// MessageTable rows from its parsed definition (nav/io/codecs/message_definition.h). Wire format: a
 // 4-byte encapsulation header (0x00 0x01 = CDR_LE, 0x00 0x00 = CDR_BE; options ignored; PL_CDR
 // and XCDR2 rejected), then the fields in order, each primitive aligned to its size (max 8)
 // relative to the first byte after the header; strings: uint32 length including the NUL, the
@@ -7,7 +7,7 @@
 // variable and bounded sequences: uint32 count then the elements (aligned only when there is at
 // least one); fixed arrays: the elements only; nested messages inline. An empty message is one
 // uint8 (ROS2's structure_needs_at_least_one_member). (ROS1 serialisation is
-// nav/io/ros1_serialization.h.)
+// nav/io/codecs/ros1_serialization.h.)
 // A CdrCodec compiles a type into flat decode steps once per topic; AppendRow then runs them
 // per message without lookups. Every length is checked against the bytes left before anything is
 // allocated. Output follows MessageTable's column rules (nav/io/message_table.h): nested fields

@@ -5,7 +5,7 @@
 //
 // One MessageTable per topic (connections of the same topic and type merged), in record-time
 // order, with record_time_ns, message_type and message_definition filled and every field decoded
-// from the connection's embedded definition (nav/io/ros1_serialization.h names the columns).
+// from the connection's embedded definition (nav/io/codecs/ros1_serialization.h names the columns).
 // Chunks may be uncompressed, bz2 or lz4 (LZ4 frame format). The index (connection and chunk
 // info records at the header's index_pos) is used to find the chunks; when it is missing (a
 // recording cut off: index_pos 0 or past the end) or corrupt, the chunks are scanned in file

@@ -4,11 +4,12 @@
 //   std::string bag = WriteRos1Bag({imu_table, gps_table}, {Ros1Compression::kLz4});
 //
 // Each table becomes one connection: its topic, message_type and message_definition (when the
-// definition is empty, nav's own text of a known type is used: nav/io/ros_standard_types.h). Rows
-// are serialised from the columns named as the reader names them (nav/io/ros1_serialization.h)
-// and written in record-time order (table.record_time_ns, required) across all tables, in chunks
-// of about `chunk_size` uncompressed bytes, each followed by its index records; the connection and
-// chunk info records (the index) end the file, as rosbag writes them.
+// definition is empty, nav's own text of a known type is used: nav/io/codecs/ros_standard_types.h).
+// Rows are serialised from the columns named as the reader names them
+// (nav/io/codecs/ros1_serialization.h) and written in record-time order (table.record_time_ns,
+// required) across all tables, in chunks of about `chunk_size` uncompressed bytes, each followed by
+// its index records; the connection and chunk info records (the index) end the file, as rosbag
+// writes them.
 #pragma once
 
 #include <cstddef>

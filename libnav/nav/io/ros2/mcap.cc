@@ -585,7 +585,7 @@ void BuildTables(McapState& state, const std::vector<std::string>& msg_paths) {
           },
           type, raw, kFormat, table, contents);
     } else {
-      // ROS1 serialisation: the ROS1 bag reader's decoder (nav/io/ros1_serialization.h).
+      // ROS1 serialisation: the ROS1 bag reader's decoder (nav/io/codecs/ros1_serialization.h).
       const Ros1Decoder decoder(registry->second, type, table);
       DecodeTopicMessages(
           [&decoder](std::string_view bytes, TimeNs time, MessageTable& t, std::string* error) {

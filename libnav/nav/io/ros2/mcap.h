@@ -7,10 +7,10 @@
 // chunk read at its offset, so one corrupt chunk costs only itself); otherwise (a recording cut
 // off, no summary) the records are scanned from the start and every complete message is kept,
 // with a warning. Chunks may be uncompressed, "zstd" or "lz4" (LZ4 frame); a chunk whose
-// uncompressed_crc (CRC-32/ISO-HDLC, nav/io/checksums.h) is nonzero and does not match, or that
-// does not decompress, is skipped and counted ("mcap: corrupt chunk"), the other chunks kept.
+// uncompressed_crc (CRC-32/ISO-HDLC, nav/io/codecs/checksums.h) is nonzero and does not match, or
+// that does not decompress, is skipped and counted ("mcap: corrupt chunk"), the other chunks kept.
 // Schemas "ros2msg" (ROS2 concatenated definitions) with messages "cdr", and "ros1msg" with
-// messages "ros1" are decoded (nav/io/cdr.h); other encodings are reported and skipped.
+// messages "ros1" are decoded (nav/io/codecs/cdr.h); other encodings are reported and skipped.
 #pragma once
 
 #include <cstdint>

@@ -214,7 +214,8 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
                 "' unknown: use cdr or ros1");
   }
   const bool cdr = options.message_encoding == "cdr";
-  // Per table: encodes one row (CDR: nav/io/cdr.h; ROS1: nav/io/ros1_serialization.h).
+  // Per table: encodes one row (CDR: nav/io/codecs/cdr.h; ROS1:
+  // nav/io/codecs/ros1_serialization.h).
   std::vector<std::function<void(std::size_t, std::string*)>> encoders;
   std::vector<Schema> schemas;
   std::vector<Pending> order;

@@ -1,6 +1,6 @@
 // Shared by the rosbag2 and MCAP readers: decodes the serialised messages of one topic into its
-// MessageTable with a compiled decoder (CDR: nav/io/cdr.h; ROS1: nav/io/ros1_serialization.h),
-// skipping (and counting) the malformed ones.
+// MessageTable with a compiled decoder (CDR: nav/io/codecs/cdr.h; ROS1:
+// nav/io/codecs/ros1_serialization.h), skipping (and counting) the malformed ones.
 #pragma once
 
 #include <functional>
