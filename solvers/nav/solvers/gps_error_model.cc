@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
@@ -213,24 +212,19 @@ SolverSettings SearchSolver(SolverSettings final, double tolerance) {
 // evidence L(tau) (JointSmootherResult::gps_log_evidence). From start_tau_s, tau doubles (or
 // halves) while L grows, so the best grid point ends between two lower ones (or at a bound);
 // a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last
-// and stops at the search tolerance (SearchSolver); `joint` is left at the solve of the best grid
-// point (the final solve's warm start: the nearest to the chosen tau). The grid's (tau, L) in
-// `evidence`.
+// and stops at the search tolerance (SearchSolver); `joint` is left at the last one (the final
+// solve's warm start: from the best grid point's solve instead, the final solve of the 1-hour
+// drive stopped after one step at a higher cost, 13838.99 against 13838.48). The grid's (tau, L)
+// in `evidence`.
 double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
                    const JointSmootherInput& input, JointSmootherOptions* options,
                    JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
-  JointSmootherResult last = *joint;
-  double best_evidence = -std::numeric_limits<double>::infinity();
   const auto at = [&](double tau) {
     options->gps_bias_tau_s = tau;
     options->gps_bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
-    last = SmoothDrive(input, *options, last);
-    evidence->push_back({tau, last.gps_log_evidence});
-    if (last.gps_log_evidence > best_evidence) {
-      best_evidence = last.gps_log_evidence;
-      *joint = last;
-    }
-    return last.gps_log_evidence;
+    *joint = SmoothDrive(input, *options, *joint);
+    evidence->push_back({tau, joint->gps_log_evidence});
+    return joint->gps_log_evidence;
   };
   constexpr double kStep = 2.0;
   const TauEvidence first{s.start_tau_s, at(s.start_tau_s)};
