@@ -212,6 +212,29 @@ for n in "${sim_names[@]}"; do
     "$n" truth position_ci95_coverage
   verdict "60 s outage mean error <= 5 m" "$n" gps_outage outage_60s_mean "o <= 5"
 done
+# The held-out GPS-free targets (docs/metrics.md, "Held-out evaluation"): GPS withheld after the
+# middle of each drive, constants learned on its first half.
+{
+  echo
+  echo "Held-out GPS-free navigation (rows \`holdout/*\`: learned on the first half of the drive,"
+  echo "every GPS fix after it withheld and used only to judge; definitions: docs/metrics.md,"
+  echo "\"Held-out evaluation\"):"
+  echo
+} >>"$verdicts"
+verdict_table
+for n in "${sim_names[@]}"; do
+  yaw="$(value "$n" holdout heading_fused_rms 5)"
+  verdict "held-out heading <= 1.0 deg RMS and below the yaw smoother's (${yaw:-nan} deg)" "$n" \
+    holdout heading_rms "o <= 1.0 && o < ${yaw:-0}"
+  verdict "held-out position error at 300 s <= 1 % of the distance since the split" "$n" \
+    holdout error_at_300s_percent "o <= 1.0"
+  # Every constant with a 95 % interval judged against the truth (x_c, and whatever else the
+  # chain reports as truth/*_ci95_contains_truth*).
+  for m in $(awk -F, '$1 == "truth" && $2 ~ /ci95_contains_truth/ { print $2 }' \
+    "$work/$n/comparison.csv"); do
+    verdict "95 % interval contains the truth: $m" "$n" truth "$m" "o == 1"
+  done
+done
 {
   echo
   echo "Accelerometer bias: the joint smoother's bias against the chip's case-x bias; the speed +"
@@ -242,6 +265,24 @@ for n in "${real_names[@]}"; do
       if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %s / %s", (worse == "" ? "" : "; "), $1, $2, $4, $5)
     }
     END { printf "| %s | %d | %d | %s |\n", n, total, better, worse }' \
+    "$work/$n/comparison.csv" >>"$verdicts"
+done
+
+{
+  echo
+  echo "Real data, held out: every \`holdout/*\` row of the optimised chain against the closed"
+  echo "form's (lower is better; the split row left out):"
+  echo
+  echo "| data | holdout rows | optimised better or equal | optimised worse (metric: closed-form / optimised) | met |"
+  echo "|---|---:|---:|---|:---:|"
+} >>"$verdicts"
+for n in "${real_names[@]}"; do
+  awk -F, -v n="$n" '
+    NR > 1 && $1 == "holdout" && $2 != "split" && $4 != "nan" && $5 != "nan" {
+      total++
+      if ($5 <= $4) better++; else worse = worse sprintf("%s%s: %s / %s", (worse == "" ? "" : "; "), $2, $4, $5)
+    }
+    END { printf "| %s | %d | %d | %s | %s |\n", n, total, better, worse, (total == 0 ? "not measured" : (better == total ? "yes" : "**no**")) }' \
     "$work/$n/comparison.csv" >>"$verdicts"
 done
 

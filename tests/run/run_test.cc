@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -155,7 +156,8 @@ const char* const kFigures[] = {"01_hard_iron.png",
                                 "14_heading_error.png",
                                 "15_outage_error.png",
                                 "16_residual_histograms.png",
-                                "17_trajectory_covariance.png"};
+                                "17_trajectory_covariance.png",
+                                "18_holdout.png"};
 
 bool HaveMatplotlib() {
   return std::system("python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") == 0 ||
@@ -170,6 +172,7 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "calibration.cfg",
                            "heading_error.csv",
                            "outage.csv",
+                           "holdout.csv",
                            "trajectories.geojson",
                            "nav-run.txt",
                            "closed_form/calibration.csv",
@@ -228,6 +231,32 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_EQ(outage[8], "optimised");
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
   EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
+  // The held-out rows (GPS withheld after the middle of the drive): finite in both columns; the
+  // held-out joint solve drifts, so its error grows from 10 s to the end, and its heading stays
+  // within a few degrees of the GPS course.
+  for (const char* metric : {"heading_rms", "speed_rmse", "position_rms", "error_at_10s",
+                             "error_at_60s", "final_error"}) {
+    const auto& row = by_key.at(std::string("holdout/") + metric + "/joint_smoother_held_out");
+    EXPECT_TRUE(std::isfinite(std::stod(row[4])) && std::isfinite(std::stod(row[6]))) << metric;
+  }
+  const double held_10 = std::stod(by_key.at("holdout/error_at_10s/joint_smoother_held_out")[6]);
+  const double held_end = std::stod(by_key.at("holdout/final_error/joint_smoother_held_out")[6]);
+  EXPECT_LT(held_10, held_end);
+  EXPECT_LT(std::stod(by_key.at("holdout/heading_rms/joint_smoother_held_out")[6]), 5.0);
+  // holdout.csv: both tracks at the withheld fixes, each error the distance to its fix.
+  const auto holdout = ReadCsv(out + "/holdout.csv");
+  ASSERT_GT(holdout.size(), 20u);
+  EXPECT_EQ(holdout[0], (std::vector<std::string>{"method", "t_s", "east_m", "north_m",
+                                                  "gps_east_m", "gps_north_m", "error_m"}));
+  std::set<std::string> methods;
+  for (std::size_t i = 1; i < holdout.size(); ++i) {
+    const auto& h = holdout[i];
+    methods.insert(h[0]);
+    EXPECT_NEAR(std::stod(h[6]),
+                std::hypot(std::stod(h[2]) - std::stod(h[4]), std::stod(h[3]) - std::stod(h[5])),
+                1e-3 * (1 + std::stod(h[6])));
+  }
+  EXPECT_EQ(methods, (std::set<std::string>{"closed_form_dr", "joint_smoother"}));
   // Count rows name no best value.
   const auto& count_row = by_key.at("heading/fused_count/yaw_smoother");
   EXPECT_TRUE(count_row.size() < 9 || count_row[8].empty());  // getline drops the empty last field

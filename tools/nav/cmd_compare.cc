@@ -1,12 +1,12 @@
-// `nav compare [--calibration CIRCLES] --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
-// closed-form pipeline (nav closed-form) and the Ceres problems (nav optimise) on the same
-// recordings, side by side on the metrics of docs/metrics.md, and against the simulator's truth
-// when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers.md "nav compare").
-// Without --calibration both sides calibrate the magnetometer from the drive itself (the
-// closed form fits the drive's samples as if they were circles; the optimised side refines its
-// fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
-// Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints the
-// table.
+// `nav compare [--calibration CIRCLES | --calibration-file FILE] --drive DRIVE [--truth
+// NAME.truth.csv] --out DIR`: the closed-form pipeline (nav closed-form) and the Ceres problems
+// (nav optimise) on the same recordings, side by side on the metrics of docs/metrics.md, and
+// against the simulator's truth when given (nav::solvers::CompareClosedFormAndOptimised,
+// docs/solvers.md "nav compare"). Without --calibration both sides calibrate the magnetometer from
+// the drive itself (the closed form fits the drive's samples as if they were circles; the optimised
+// side refines its fit in the joint smoother), and the magnetometer/circles_* rows are then on the
+// drive. Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints
+// the table.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -20,6 +20,7 @@
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/comparison.h"
 #include "optimise_options.h"
+#include "run_pipeline.h"
 
 namespace nav::cli {
 
@@ -37,7 +38,7 @@ void WriteText(const std::string& dir, const std::string& name, const std::strin
 
 int RunCompare(const std::vector<std::string>& args) {
   std::vector<std::string> calibration_logs, drive_logs;
-  std::string out_dir, truth_file, mounting;
+  std::string out_dir, truth_file, mounting, calibration_file;
   bool markdown = false;
   LoadOptions load;
   RoleSegments segments;
@@ -49,14 +50,22 @@ int RunCompare(const std::vector<std::string>& args) {
   po::options_description io("Input and output");
   io.add_options()("calibration", po::value(&calibration_logs)->composing(),
                    "circles recording (files of one recording); without it the magnetometer is "
-                   "calibrated from the drive alone")("drive", po::value(&drive_logs)->composing(),
-                                                      "driving recording (files of one recording)")(
+                   "calibrated from the drive alone")(
+      "calibration-file", po::value(&calibration_file),
+      "calibration.cfg of an earlier nav run (another drive of the car): its calibrations and "
+      "learned constants instead of --calibration")("drive", po::value(&drive_logs)->composing(),
+                                                    "driving recording (files of one recording)")(
       "truth", po::value(&truth_file),
       "the simulator's ground truth of the drive (NAME.truth.csv): adds the truth/* rows")(
       "out", po::value(&out_dir)->required(), "output folder")(
       "markdown", po::bool_switch(&markdown), "also write comparison.md (a markdown table)")(
       "outage-metric", po::value(&compare.outages)->default_value(true),
-      "evaluate GPS outages (joint solves, one per group of outage placements) [bool]");
+      "evaluate GPS outages (joint solves, one per group of outage placements) [bool]")(
+      "holdout", po::value(&compare.holdout)->default_value(true),
+      "the held-out rows: learn on the drive's first part, withhold its GPS after the split, "
+      "judge against it (one closed-form run and one joint solve more) [bool]")(
+      "holdout-split", po::value(&compare.holdout_split)->default_value(0.5),
+      "the learning part, as a fraction of the drive's duration, strictly between 0 and 1");
   po::options_description all;
   all.add(io)
       .add(LoadOptionsDescription(load, mounting))
@@ -64,7 +73,9 @@ int RunCompare(const std::vector<std::string>& args) {
       .add(ClosedFormOptionsDescription(closed_options, choices, compare.metrics))
       .add(OptimiseSettingsDescription(settings));
   po::variables_map values;
-  if (!ParseCommandLine("compare", "[--calibration CIRCLES] --drive DRIVE [--truth FILE] --out DIR",
+  if (!ParseCommandLine("compare",
+                        "[--calibration CIRCLES | --calibration-file FILE] --drive DRIVE [--truth "
+                        "FILE] --out DIR",
                         args, all, po::positional_options_description(), values)) {
     return 0;
   }
@@ -72,8 +83,16 @@ int RunCompare(const std::vector<std::string>& args) {
   FinishClosedFormOptions(choices, closed_options);
   closed_options.min_imu_rate_hz = load.min_imu_rate_hz;
   solvers::CheckOptimiseSettings(settings);
+  if (compare.holdout) solvers::CheckHoldoutSplit(compare.holdout_split);
   if (drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
+  if (!calibration_logs.empty() && !calibration_file.empty()) {
+    throw Error("give either --calibration (the circles) or --calibration-file, not both");
+  }
   const bool has_circles = !calibration_logs.empty();
+  const bool has_file = !calibration_file.empty();
+  const SavedCalibration saved =
+      has_file ? ReadCalibrationFile(calibration_file) : SavedCalibration();
+  if (has_file) closed_options.given_calibration = saved.closed_form;
   sim::Truth truth;
   if (!truth_file.empty()) truth = sim::ReadTruthCsv(truth_file);
 
@@ -84,24 +103,35 @@ int RunCompare(const std::vector<std::string>& args) {
   PrintWarnings("drive log", drive.metadata.warnings);
   RequireDriveImu(drive, drive_logs, "compare",
                   "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)");
-  if (!has_circles) {
+  if (!has_circles && !has_file) {
     std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
                  "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
   }
   closed_form::ClosedFormResult closed;
-  closed_form::ClosedFormPipeline(closed_options)
-      .Run(has_circles ? &circles : &drive, drive, &closed);
+  const closed_form::ClosedFormPipeline pipeline(closed_options);
+  // The closed form's calibration: the circles', the file's (no circles) or the drive's own.
+  const Drive* calibration_source = has_circles ? &circles : has_file ? nullptr : &drive;
+  pipeline.Run(calibration_source, drive, &closed);
   for (const Warning& w : closed.warnings) {
     std::cout << "warning (closed-form) " << w.code << ": " << w.message << "\n";
   }
   const solvers::OptimiseResult optimised =
       has_circles ? solvers::RunOptimisePipeline(circles, drive, settings)
+      : has_file  ? RunWithCalibrationFile(saved, drive, settings)
                   : solvers::RunOptimisePipeline(drive, settings);
   for (const Warning& w : optimised.warnings) {
     std::cout << "warning (optimised) " << w.code << ": " << w.message << "\n";
   }
-  const solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
+  solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
       closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
+  if (compare.holdout) {
+    const double split_s = solvers::HoldoutSplitTime(closed.imu.t_s, compare.holdout_split);
+    const closed_form::ClosedFormResult learning =
+        solvers::HoldoutClosedForm(pipeline, calibration_source, drive, split_s);
+    const solvers::HoldoutResult holdout =
+        solvers::EvaluateHoldout(closed, learning, optimised, split_s, compare.metrics);
+    table.rows.insert(table.rows.end(), holdout.table.rows.begin(), holdout.table.rows.end());
+  }
 
   std::filesystem::create_directories(out_dir);
   WriteText(out_dir, "comparison.csv", table.ToCsv());

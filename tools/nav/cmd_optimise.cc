@@ -29,6 +29,7 @@
 #include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "optimise_options.h"
+#include "run_pipeline.h"
 
 namespace nav::cli {
 namespace {
@@ -37,6 +38,7 @@ using solvers::LossSettings;
 
 struct OptimiseOptions {
   std::vector<std::string> calibration_files;
+  std::string calibration_file;  // calibration.cfg of an earlier nav run
   std::vector<std::string> drive_files;
   std::string out_dir;
   solvers::OptimiseSettings settings;
@@ -88,8 +90,11 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
   PrintWarnings("drive log", drive.metadata.warnings);
   RequireDriveImu(drive, options.drive_files, "optimise",
                   "at least 2 (the Ceres problems integrate the drive's IMU)");
-  const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
-                                                : solvers::RunOptimisePipeline(drive, o);
+  const solvers::OptimiseResult r =
+      has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
+      : !options.calibration_file.empty()
+          ? RunWithCalibrationFile(ReadCalibrationFile(options.calibration_file), drive, o)
+          : solvers::RunOptimisePipeline(drive, o);
   for (const Warning& w : r.warnings)
     std::cerr << "warning " << w.code << ": " << w.message << "\n";
 
@@ -334,6 +339,9 @@ int RunOptimise(const std::vector<std::string>& args) {
                         po::value<std::vector<std::string>>(&o.calibration_files)->composing(),
                         "the circles recording (files of one recording); without it the "
                         "magnetometer is calibrated from the drive alone")(
+      "calibration-file", po::value<std::string>(&o.calibration_file),
+      "calibration.cfg of an earlier nav run (another drive of the car): its magnetometer "
+      "calibration and learned constants instead of --calibration")(
       "drive", po::value<std::vector<std::string>>(&o.drive_files)->composing(),
       "the drive (files of one recording)")("out", po::value<std::string>(&o.out_dir),
                                             "output folder");
@@ -341,13 +349,17 @@ int RunOptimise(const std::vector<std::string>& args) {
   options.add(LoadOptionsDescription(load, mounting)).add(RoleSegmentsDescription(segments));
   po::positional_options_description positional;
   po::variables_map values;
-  if (!ParseCommandLine("optimise", "[--calibration FILE...] --drive FILE... --out DIR", args,
-                        options, positional, values)) {
+  if (!ParseCommandLine(
+          "optimise", "[--calibration FILE... | --calibration-file FILE] --drive FILE... --out DIR",
+          args, options, positional, values)) {
     return 0;
   }
   FinishLoadOptions(mounting, load);
   if (o.drive_files.empty() || o.out_dir.empty()) {
     throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
+  }
+  if (!o.calibration_files.empty() && !o.calibration_file.empty()) {
+    throw Error("give either --calibration (the circles) or --calibration-file, not both");
   }
   return Optimise(o, load, segments);
 }

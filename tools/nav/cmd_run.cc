@@ -42,7 +42,12 @@ po::options_description RunOnlyOptimiseDescription(RunOptions& o) {
   po::options_description d("GPS-outage evaluation");
   d.add_options()("outage-solves", po::value(&o.outage_solves)->default_value(o.outage_solves),
                   "evaluate the joint smoother on GPS outages (one re-solve per group of outages) "
-                  "[bool]");
+                  "[bool]")(
+      "holdout", po::value(&o.holdout)->default_value(o.holdout),
+      "the held-out rows: learn on the drive's first part, withhold its GPS after the split, "
+      "judge against it (one closed-form run and one joint solve more) [bool]")(
+      "holdout-split", po::value(&o.holdout_split)->default_value(o.holdout_split),
+      "the learning part, as a fraction of the drive's duration, strictly between 0 and 1");
   return d;
 }
 

@@ -323,6 +323,23 @@ void WriteOutages(const run::RunData& d, Writer& w) {
   }
 }
 
+// holdout.csv: both held-out tracks at the withheld fixes (after the split), in the closed-form
+// frame (metres east/north of the first GPS fix in UTM), with the fix and the distance to it.
+void WriteHoldout(const run::RunData& d, Writer& w) {
+  if (!d.optimised.holdout) return;
+  std::ofstream s = w.Open("holdout.csv");
+  s << "method,t_s,east_m,north_m,gps_east_m,gps_north_m,error_m\n";
+  auto rows = [&s](const char* method, const solvers::HoldoutTrack& t) {
+    for (std::size_t i = 0; i < t.t_s.size(); ++i) {
+      s << method << ',' << run::Number(t.t_s[i]) << ',' << run::Number(t.east_m[i]) << ','
+        << run::Number(t.north_m[i]) << ',' << run::Number(t.gps_east_m[i]) << ','
+        << run::Number(t.gps_north_m[i]) << ',' << run::Number(t.error_m[i]) << '\n';
+    }
+  };
+  rows("closed_form_dr", d.optimised.holdout->closed_form);
+  rows("joint_smoother", d.optimised.holdout_optimised_cf_frame);
+}
+
 void WriteComparison(const run::RunData& d, Writer& w) {
   std::ofstream s = w.Open("comparison.csv");
   s << "group,metric,unit,closed_form_estimate,closed_form,optimised_estimate,optimised,onboard,"
@@ -398,6 +415,33 @@ void WriteGeoJson(const run::RunData& d, Writer& w) {
 
 }  // namespace
 
+namespace {
+
+// The learned constants' keys in calibration.cfg (optional on reading): key, unit, field.
+struct ConstantKey {
+  const char* key;
+  const char* unit;
+  double solvers::LearnedConstants::*field;
+};
+constexpr ConstantKey kConstantKeys[] = {
+    {"joint-heading-offset", "rad", &solvers::LearnedConstants::heading_offset_rad},
+    {"joint-lever-arm", "m", &solvers::LearnedConstants::lever_arm_m},
+    {"joint-mount-yaw", "rad", &solvers::LearnedConstants::mount_yaw_rad},
+    {"joint-lateral-accel-bias", "m/s^2", &solvers::LearnedConstants::lateral_accel_bias_mps2},
+    {"joint-mount-pitch", "rad", &solvers::LearnedConstants::mount_pitch_rad},
+    {"joint-mount-roll", "rad", &solvers::LearnedConstants::mount_roll_rad},
+    {"joint-gyro-x-bias", "rad/s", &solvers::LearnedConstants::gyro_x_bias_radps},
+    {"joint-gyro-y-bias", "rad/s", &solvers::LearnedConstants::gyro_y_bias_radps},
+    {"joint-gps-latency", "s", &solvers::LearnedConstants::gps_latency_s},
+    {"joint-mag-tilt-gain", "-", &solvers::LearnedConstants::mag_tilt_gain},
+    {"joint-gyro-z-bias", "rad/s", &solvers::LearnedConstants::gyro_z_bias_radps},
+    {"joint-accel-bias", "m/s^2", &solvers::LearnedConstants::accel_bias_mps2},
+    {"joint-mag-heading-density", "rad/sqrt(Hz)",
+     &solvers::LearnedConstants::mag_heading_density_rad_per_sqrt_hz},
+};
+
+}  // namespace
+
 void WriteCalibrationFile(const std::string& path, const SavedCalibration& c) {
   std::ofstream s = Open(path);
   s << std::setprecision(17)
@@ -417,7 +461,14 @@ void WriteCalibrationFile(const std::string& path, const SavedCalibration& c) {
     << "field = " << c.field_tesla << "   # horizontal field [T]\n"
     << "# Joint smoother: yaw = magnetic yaw + heading offset; lever arm x_c\n"
     << "heading-offset = " << c.heading_offset_rad << "   # [rad]\n"
-    << "lever-arm = " << c.lever_arm_m << "   # [m]\n";
+    << "lever-arm = " << c.lever_arm_m << "   # [m]\n"
+    << "# Joint smoother's learned constants (docs/solvers.md, \"Calibrate on one drive, navigate "
+       "another\"); nav run/compare/optimise --calibration-file start from them, and hold them "
+       "with --gps-mode none\n";
+  for (const ConstantKey& k : kConstantKeys) {
+    const double value = c.joint.*k.field;
+    if (std::isfinite(value)) s << k.key << " = " << value << "   # [" << k.unit << "]\n";
+  }
   if (!s) throw FileError(path, "write failed");
 }
 
@@ -429,6 +480,7 @@ SavedCalibration ReadCalibrationFile(const std::string& path) {
                     "output folder)");
   }
   std::map<std::string, double> values;
+  std::map<std::string, int> line_of;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     const std::string text = line.substr(0, line.find('#'));
@@ -448,6 +500,30 @@ SavedCalibration ReadCalibrationFile(const std::string& path) {
       throw FileErrorAtLine(path, number, "expected 'key = number', got '" + line + "'");
     }
     values[key] = value;
+    line_of[key] = number;
+  }
+  const char* const fixed_keys[] = {"closed-form-center-x",
+                                    "closed-form-center-y",
+                                    "closed-form-theta",
+                                    "closed-form-sigma",
+                                    "closed-form-rotate-back",
+                                    "hard-iron-x",
+                                    "hard-iron-y",
+                                    "soft-iron-w11",
+                                    "soft-iron-w12",
+                                    "soft-iron-w22",
+                                    "field",
+                                    "heading-offset",
+                                    "lever-arm"};
+  for (const auto& [key, number] : line_of) {
+    const bool known = std::any_of(std::begin(fixed_keys), std::end(fixed_keys),
+                                   [&key = key](const char* k) { return key == k; }) ||
+                       std::any_of(std::begin(kConstantKeys), std::end(kConstantKeys),
+                                   [&key = key](const ConstantKey& k) { return key == k.key; });
+    if (!known) {
+      throw FileErrorAtLine(path, number,
+                            "unknown key '" + key + "' (nav run writes the keys it reads)");
+    }
   }
   auto get = [&](const std::string& key) {
     const auto it = values.find(key);
@@ -468,6 +544,10 @@ SavedCalibration ReadCalibrationFile(const std::string& path) {
   c.field_tesla = get("field");
   c.heading_offset_rad = get("heading-offset");
   c.lever_arm_m = get("lever-arm");
+  for (const ConstantKey& k : kConstantKeys) {
+    const auto it = values.find(k.key);
+    if (it != values.end()) c.joint.*k.field = it->second;
+  }
   return c;
 }
 
@@ -480,6 +560,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   WriteResiduals(d, w);
   WriteHeadingErrors(d, w);
   WriteOutages(d, w);
+  WriteHoldout(d, w);
   WriteComparison(d, w);
   WriteGeoJson(d, w);
   SavedCalibration saved;
@@ -494,6 +575,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   saved.field_tesla = c.field_tesla;
   saved.heading_offset_rad = r.joint.heading_offset_rad;
   saved.lever_arm_m = r.lever ? r.lever->x_c_m : kNaN;
+  saved.joint = solvers::LearnedConstantsOf(r.joint, r.joint_options);
   WriteCalibrationFile(w.Path("calibration.cfg"), saved);
   std::ofstream marker = w.Open("nav-run.txt");
   marker << "A complete nav run output folder (written last but the report).\n";

@@ -11,6 +11,7 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/drive.h"
 #include "nav/metrics/closed_form_metrics.h"
+#include "nav/solvers/comparison.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "run_pipeline.h"
 
@@ -67,6 +68,10 @@ struct Optimised {
   std::vector<Eigen::Matrix2d> joint_position_covariance_m2;
   std::vector<metrics::OutageDurationMetrics> outages;  // joint smoother, GPS withheld
   std::size_t outage_solves = 0;
+  // The held-out evaluation (empty with --holdout false); its optimised track in the closed-form
+  // frame as well, so both held-out tracks overlay in one figure.
+  std::optional<solvers::HoldoutResult> holdout;
+  solvers::HoldoutTrack holdout_optimised_cf_frame;
   std::vector<SolverRecord> solver_records;
 };
 

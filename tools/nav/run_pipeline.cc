@@ -162,14 +162,6 @@ void RequireTurning(const closed_form::ImuArrays& c, const std::string& what) {
 
 // ---- Optimisation ------------------------------------------------------------------------------
 
-solvers::MagCalibration2d FromSaved(const SavedCalibration& s) {
-  solvers::MagCalibration2d c;
-  c.hard_iron_tesla = Eigen::Vector2d(s.hard_iron_x_tesla, s.hard_iron_y_tesla);
-  c.soft_iron << s.w11, s.w12, s.w12, s.w22;
-  c.field_tesla = s.field_tesla;
-  return c;
-}
-
 // The optimise pipeline's ENU about its first GPS fix -> the closed form's frame (UTM offsets from
 // its first fix): p_cf = UTM(LLA(p_enu)) - UTM origin. The two differ by the meridian convergence
 // (about 1.3 deg in Boston) and the UTM scale, which over a kilometre is metres.
@@ -208,10 +200,9 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
   const RunOptions& options = *d.options;
   Optimised& o = d.optimised;
   o.mag_fitted = d.has_circles || saved == nullptr;
-  o.result = d.has_circles ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
-             : saved != nullptr
-                 ? solvers::RunOptimisePipeline(FromSaved(*saved), d.drive, options.optimise)
-                 : solvers::RunOptimisePipeline(d.drive, options.optimise);
+  o.result = d.has_circles      ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
+             : saved != nullptr ? RunWithCalibrationFile(*saved, d.drive, options.optimise)
+                                : solvers::RunOptimisePipeline(d.drive, options.optimise);
   const solvers::OptimiseResult& r = o.result;
   auto solved = [&](const std::string& name, const ceres::Solver::Summary& summary) {
     progress.Solver(name, summary);
@@ -279,6 +270,27 @@ void OutageStage(RunData& data, Progress& progress) {
   o.outage_solves = log.solves;
 }
 
+// The held-out evaluation: the closed form again on the GPS before the split, one joint solve
+// with the GPS after it withheld (solvers::EvaluateHoldout).
+void HoldoutStage(RunData& d, const closed_form::ClosedFormOptions& cf_options,
+                  const Drive* circles) {
+  const RunOptions& options = *d.options;
+  Optimised& o = d.optimised;
+  const double split_s = solvers::HoldoutSplitTime(d.closed_form.imu.t_s, options.holdout_split);
+  const closed_form::ClosedFormResult learning = solvers::HoldoutClosedForm(
+      closed_form::ClosedFormPipeline(cf_options), circles, d.drive, split_s);
+  o.holdout = solvers::EvaluateHoldout(d.closed_form, learning, o.result, split_s, options.metrics);
+  const FrameMap map(o.result, d.closed_form.gps);
+  solvers::HoldoutTrack& cf = o.holdout_optimised_cf_frame;
+  cf = o.holdout->optimised;
+  for (std::size_t i = 0; i < cf.t_s.size(); ++i) {
+    const Eigen::Vector2d p = map({cf.east_m[i], cf.north_m[i]});
+    const Eigen::Vector2d g = map({cf.gps_east_m[i], cf.gps_north_m[i]});
+    cf.east_m[i] = p.x(), cf.north_m[i] = p.y();
+    cf.gps_east_m[i] = g.x(), cf.gps_north_m[i] = g.y();
+  }
+}
+
 // ---- Comparison --------------------------------------------------------------------------------
 
 // The estimates a row of solvers::CompareClosedFormAndOptimised compares (its docs/solvers.md
@@ -294,6 +306,12 @@ std::pair<std::string, std::string> EstimateNames(const std::string& group,
     return {"accelerometer", metric == "rmse_joint" ? "joint_smoother" : "speed_bias_solver"};
   }
   if (group == "magnetometer") return {"calibrated", "ellipse_fit"};
+  if (group == "holdout") {
+    if (metric == "heading_rms") return {"dr_yaw", "joint_smoother_held_out"};
+    if (metric == "heading_fused_rms") return {"complementary", "yaw_smoother"};
+    if (metric == "speed_rmse") return {"accelerometer", "joint_smoother_held_out"};
+    return {"dr", "joint_smoother_held_out"};
+  }
   return {"dr", "joint_smoother"};  // dead_reckoning, gps_outage
 }
 
@@ -327,6 +345,12 @@ void Compare(RunData& d) {
                             m.Get("gps_outage", name + "_mean", "dr"), out.mean_error_m, kNaN});
     d.comparison.push_back({"gps_outage", name + "_max", "m", "dr", "joint_smoother",
                             m.Get("gps_outage", name + "_max", "dr"), out.max_error_m, kNaN});
+  }
+  if (!o.holdout) return;
+  for (const solvers::ComparisonRow& row : o.holdout->table.rows) {
+    const auto [closed_name, optimised_name] = EstimateNames(row.group, row.metric);
+    d.comparison.push_back({row.group, row.metric, row.unit, closed_name, optimised_name,
+                            row.closed_form, row.optimised, kNaN, row.metric != "split"});
   }
 }
 
@@ -443,7 +467,7 @@ void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
   // nav_plot.py: 0 every figure drawn, 1 some skipped (their inputs absent), 3 no matplotlib.
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   if (code == 1 && !d.figures_written.empty()) {
-    d.figures_message = std::to_string(std::size_t{17} - d.figures_written.size()) +
+    d.figures_message = std::to_string(std::size_t{18} - d.figures_written.size()) +
                         " figures could not be drawn (their inputs are absent, e.g. without a "
                         "circles recording); figures.log names them: " +
                         last;
@@ -569,6 +593,19 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
     progress.End("skipped (--outage-solves false)");
   }
 
+  progress.Begin("held-out evaluation");
+  if (options.holdout) {
+    HoldoutStage(d, cf_options, d.has_circles ? &d.circles : drive_only ? &d.drive : nullptr);
+    progress.End(
+        "GPS withheld from " + run::Number(d.optimised.holdout->split_s) + " s: heading " +
+        run::Number(d.optimised.holdout->table.Find("holdout", "heading_rms")->optimised) +
+        " deg, position RMS " +
+        run::Number(d.optimised.holdout->table.Find("holdout", "position_rms")->optimised) +
+        " m (optimised)");
+  } else {
+    progress.End("skipped (--holdout false)");
+  }
+
   // 4. Comparison, exports, figures, report.
   progress.Begin("comparison");
   Compare(d);
@@ -588,15 +625,30 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
 
 }  // namespace
 
+solvers::MagCalibration2d FromSaved(const SavedCalibration& s) {
+  solvers::MagCalibration2d c;
+  c.hard_iron_tesla = Eigen::Vector2d(s.hard_iron_x_tesla, s.hard_iron_y_tesla);
+  c.soft_iron << s.w11, s.w12, s.w12, s.w22;
+  c.field_tesla = s.field_tesla;
+  return c;
+}
+
+solvers::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
+                                               solvers::OptimiseSettings settings) {
+  settings.given_constants = saved.joint;
+  return solvers::RunOptimisePipeline(FromSaved(saved), drive, settings);
+}
+
 void RunPipeline(const RunOptions& options, std::ostream& log) {
   if (options.drive_logs.empty()) throw Error("nav run needs --drive (see nav run --help)");
+  if (options.holdout) solvers::CheckHoldoutSplit(options.holdout_split);
   const fs::path out = fs::path(options.out_dir);
   CheckReplaceable(out);
   const std::string temp = TempFolderFor(out);
   fs::create_directories(temp);
   RunData data;
   data.options = &options;
-  Progress progress(log, options.verbosity, 9);
+  Progress progress(log, options.verbosity, 10);
   try {
     RunStages(data, temp, progress);
   } catch (...) {

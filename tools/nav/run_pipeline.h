@@ -29,6 +29,10 @@ struct RunOptions {
   metrics::ClosedFormMetricsOptions metrics;
   solvers::OptimiseSettings optimise;  // the options of nav optimise (optimise_options.h)
   bool outage_solves = true;           // GPS-outage metric of the joint smoother (re-solves)
+  // The held-out rows (solvers::EvaluateHoldout): learned on this fraction of the drive's
+  // duration, GPS withheld after it (one closed-form run and one joint solve more).
+  bool holdout = true;
+  double holdout_split = 0.5;
   bool figures = true;
   std::string python;  // interpreter for tools/plot/nav_plot.py ("": the first with matplotlib)
   std::string plot_script;      // "" = found next to the executable / in the share folder
@@ -53,8 +57,16 @@ struct SavedCalibration {
   double field_tesla = 0.0;                                 // F
   double heading_offset_rad = 0.0;                          // joint smoother's h
   double lever_arm_m = 0.0;
+  // Every constant the joint smoother learned (optional keys "joint-*": NaN when absent, e.g. in
+  // a file of an older nav run), for navigating another drive of the car.
+  solvers::LearnedConstants joint;
 };
 void WriteCalibrationFile(const std::string& path, const SavedCalibration& calibration);
 SavedCalibration ReadCalibrationFile(const std::string& path);
+// The optimised chain (solvers::RunOptimisePipeline) on a drive with a calibration file's
+// magnetometer calibration (no circles) and its learned constants (given_constants).
+solvers::MagCalibration2d FromSaved(const SavedCalibration& saved);
+solvers::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
+                                               solvers::OptimiseSettings settings);
 
 }  // namespace nav::cli

@@ -69,6 +69,9 @@ constexpr FigureInfo kFigures[] = {
      "standard normal density"},
     {"17_trajectory_covariance.png",
      "Joint-smoother trajectory with the 95 % ellipses of its position covariance"},
+    {"18_holdout.png",
+     "Held out: GPS withheld after the split, both estimates against it (track, error over "
+     "time)"},
 };
 
 bool LowRate(const RunData& d) {

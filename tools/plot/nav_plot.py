@@ -4,8 +4,8 @@
     python3 tools/plot/nav_plot.py RUN_DIR
 
 Reads the CSV files nav run wrote (closed_form/*.csv, optimised/*.csv, heading_error.csv,
-outage.csv, optimised/position_covariance.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
-optimised estimates overlaid where both exist, and six figures of what the optimisation adds.
+outage.csv, holdout.csv, optimised/position_covariance.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
+optimised estimates overlaid where both exist, and seven figures of what the optimisation adds.
 Prints "wrote figures/NAME.png" per figure; a figure whose inputs are missing is skipped with a
 message on stderr. Exit status 0 when every figure was drawn, 1 when some were skipped, 3 when
 matplotlib or numpy is missing.
@@ -402,6 +402,35 @@ class Plotter:
         ax.set_aspect("equal", "datalim")
         self.save(fig, name, title)
 
+    def holdout(self, name):
+        """Held-out evaluation (holdout.csv): the GPS withheld after the split, the closed-form
+        dead reckoning and the held-out joint solve against it; left the tracks, right the
+        distance to each withheld fix against the time since the split."""
+        h = self.csv("holdout.csv")
+        fig, (track, error) = plt.subplots(1, 2, figsize=(13, 5.5))
+        first = True
+        for method, color, label in (("closed_form_dr", CF_COLOR, "closed-form dead reckoning"),
+                                     ("joint_smoother", OPT_COLOR, "joint smoother, GPS withheld")):
+            mask = np.array([m == method for m in h["method"]])
+            if not mask.any():
+                continue
+            if first:
+                track.plot(h["gps_east_m"][mask], h["gps_north_m"][mask], ".", color=GPS_COLOR,
+                           ms=2.5, label="GPS after the split (withheld)")
+                first = False
+            track.plot(h["east_m"][mask], h["north_m"][mask], "-", color=color, lw=1.2,
+                       label=label)
+            t = h["t_s"][mask]
+            err = h["error_m"][mask]
+            rms = math.sqrt(np.nanmean(err ** 2)) if len(err) else float("nan")
+            error.plot(t - t[0], err, "-", color=color, label="%s (RMS %.1f m)" % (label, rms))
+        track.set_xlabel("east [m]")
+        track.set_ylabel("north [m]")
+        track.set_aspect("equal", "datalim")
+        error.set_xlabel("time since the split [s]")
+        error.set_ylabel("distance to the withheld GPS fix [m]")
+        self.save(fig, name, "Held out: GPS withheld after the split")
+
 
 FIGURES = [
     ("01_hard_iron.png", Plotter.hard_iron),
@@ -421,6 +450,7 @@ FIGURES = [
     ("15_outage_error.png", Plotter.outage_error),
     ("16_residual_histograms.png", Plotter.residual_histograms),
     ("17_trajectory_covariance.png", Plotter.trajectory_covariance),
+    ("18_holdout.png", Plotter.holdout),
 ]
 
 

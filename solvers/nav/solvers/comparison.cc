@@ -9,6 +9,8 @@
 
 #include <Eigen/SVD>
 
+#include "nav/core/error.h"
+#include "nav/core/time.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
 #include "nav/metrics/sim_truth.h"
@@ -612,6 +614,230 @@ ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
   AddConstants(table, c, o);
   if (truth != nullptr) AddTruth(table, c, o, *truth);
   return table;
+}
+
+// ---- Held-out evaluation ------------------------------------------------------------------------
+
+void CheckHoldoutSplit(double split) {
+  if (!(split > 0.0 && split < 1.0)) {
+    throw Error("--holdout-split " + Number(split) +
+                ": expected the fraction of the drive's duration learned on, strictly between 0 "
+                "and 1 (0.5: the first half)");
+  }
+}
+
+double HoldoutSplitTime(const std::vector<double>& imu_t_s, double split) {
+  CheckHoldoutSplit(split);
+  if (imu_t_s.empty()) return kNaN;
+  return imu_t_s.front() + split * (imu_t_s.back() - imu_t_s.front());
+}
+
+Drive DriveWithGpsBefore(const Drive& drive, double split_s) {
+  Drive out;
+  out.imu = drive.imu;
+  out.metadata = drive.metadata;
+  if (drive.imu.empty()) return out;
+  const TimeNs split_ns = drive.imu.samples.front().time_ns + SecondsToNanos(split_s);
+  const bool raw = drive.gps.raw_sentences.size() == drive.gps.fixes.size();
+  for (std::size_t i = 0; i < drive.gps.fixes.size(); ++i) {
+    if (drive.gps.fixes[i].time_ns >= split_ns) continue;
+    out.gps.fixes.push_back(drive.gps.fixes[i]);
+    if (raw) out.gps.raw_sentences.push_back(drive.gps.raw_sentences[i]);
+  }
+  return out;
+}
+
+closed_form::ClosedFormResult HoldoutClosedForm(const closed_form::ClosedFormPipeline& pipeline,
+                                                const Drive* circles, const Drive& drive,
+                                                double split_s) {
+  closed_form::ClosedFormResult learning;
+  const Drive before = DriveWithGpsBefore(drive, split_s);
+  pipeline.Run(circles, before, &learning);
+  return learning;
+}
+
+namespace {
+
+// Fixes at or after split_s of a (t, east, north) reference.
+struct Withheld {
+  std::vector<double> t_s, east_m, north_m;
+};
+Withheld FixesAfter(const std::vector<double>& t_s, const std::vector<double>& east_m,
+                    const std::vector<double>& north_m, double split_s) {
+  Withheld w;
+  for (std::size_t i = 0; i < t_s.size(); ++i) {
+    if (t_s[i] < split_s) continue;
+    w.t_s.push_back(t_s[i]);
+    w.east_m.push_back(east_m[i]);
+    w.north_m.push_back(north_m[i]);
+  }
+  return w;
+}
+
+HoldoutTrack MakeTrack(const Withheld& ref, const std::vector<metrics::Position2d>& estimate) {
+  HoldoutTrack track;
+  track.t_s = ref.t_s;
+  track.gps_east_m = ref.east_m;
+  track.gps_north_m = ref.north_m;
+  for (std::size_t i = 0; i < ref.t_s.size(); ++i) {
+    const metrics::Position2d p = i < estimate.size() ? estimate[i] : metrics::Position2d{};
+    track.east_m.push_back(p.east_m);
+    track.north_m.push_back(p.north_m);
+    track.error_m.push_back(std::hypot(p.east_m - ref.east_m[i], p.north_m - ref.north_m[i]));
+  }
+  return track;
+}
+
+// Path length of the reference from its first fix to the last one at most `horizon_s` after
+// `start_s` [m].
+double PathLength(const Withheld& ref, double start_s, double horizon_s) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < ref.t_s.size() && ref.t_s[i] <= start_s + horizon_s; ++i) {
+    const double d =
+        std::hypot(ref.east_m[i] - ref.east_m[i - 1], ref.north_m[i] - ref.north_m[i - 1]);
+    if (std::isfinite(d)) length += d;
+  }
+  return length;
+}
+
+struct HoldoutFigures {
+  double heading_rms_deg = kNaN, speed_rmse_mps = kNaN, position_rms_m = kNaN;
+  metrics::DriftMetrics drift;
+  double last_horizon_percent = kNaN;
+};
+
+HoldoutFigures Figures(const HoldoutTrack& track, const Withheld& ref, double split_s,
+                       const metrics::DriftOptions& drift) {
+  HoldoutFigures f;
+  std::vector<double> finite;
+  for (double e : track.error_m) {
+    if (std::isfinite(e)) finite.push_back(e);
+  }
+  f.position_rms_m = finite.empty() ? kNaN : signal::Rms(finite);
+  f.drift = metrics::DriftAgainstReference(track.t_s, track.east_m, track.north_m, ref.t_s,
+                                           ref.east_m, ref.north_m, split_s, drift);
+  if (!f.drift.horizons_s.empty()) {
+    const double h = f.drift.horizons_s.back();
+    const double length = PathLength(ref, split_s, h);
+    if (length > 0.0) f.last_horizon_percent = 100.0 * f.drift.error_m.back() / length;
+  }
+  return f;
+}
+
+// Course and speed after the split (the heading metric's plausible GPS intervals for the speed).
+struct CourseAfter {
+  std::vector<double> t_s, course_rad, speed_mps;  // for the heading
+  std::vector<double> speed_t_s, plausible_speed_mps;
+};
+CourseAfter CourseAfterSplit(const closed_form::GpsVelocityResult& v, double split_s,
+                             const metrics::HeadingOptions& heading) {
+  CourseAfter c;
+  const std::vector<bool> plausible =
+      metrics::PlausibleGpsIntervals(v.t_s, v.speed_mps, heading.max_speed_change_mps2);
+  for (std::size_t i = 0; i < v.t_s.size(); ++i) {
+    if (v.t_s[i] < split_s) continue;
+    c.t_s.push_back(v.t_s[i]);
+    c.course_rad.push_back(v.course_enu_rad[i]);
+    c.speed_mps.push_back(v.speed_mps[i]);
+    if (i < plausible.size() && plausible[i]) {
+      c.speed_t_s.push_back(v.t_s[i]);
+      c.plausible_speed_mps.push_back(v.speed_mps[i]);
+    }
+  }
+  return c;
+}
+
+// The joint smoother with every fix from split_s on withheld, globals free (learned from the
+// fixes before), warm-started from the all-GPS solve.
+JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
+  if (o.joint_options.gps_mode == GpsMode::kNone) return o.joint;
+  JointSmootherOptions options = o.joint_options;
+  if (options.gps_mode == GpsMode::kAll) options.outages.clear();
+  options.gps_mode = GpsMode::kOutages;
+  options.outages.push_back({split_s, o.t_s.back() + 1.0});
+  options.compute_covariance = false;
+  options.solver.report_progress = false;
+  return SmoothDrive(o.JointInput(), options, o.joint);
+}
+
+}  // namespace
+
+HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResult& learning,
+                              const OptimiseResult& o, double split_s,
+                              const metrics::ClosedFormMetricsOptions& options) {
+  HoldoutResult result;
+  result.split_s = split_s;
+  if (!std::isfinite(split_s) || o.t_s.empty()) return result;
+  result.joint = HeldOutJointSolve(o, split_s);
+  const JointSmootherResult& joint = result.joint;
+
+  // Closed form: dead reckoning through one outage from the split to the end.
+  const Withheld closed_ref = FixesAfter(full.gps.t_s, full.gps.east_m, full.gps.north_m, split_s);
+  const metrics::Outage outage{split_s, std::max(split_s, full.imu.t_s.back()) + 1.0};
+  result.closed_form = MakeTrack(
+      closed_ref, learning.dead_reckoning.aligned
+                      ? metrics::DeadReckoningOutageEstimator(learning)(outage, closed_ref.t_s)
+                      : std::vector<metrics::Position2d>());
+  // Optimised: the held-out solve as the GPS would read it.
+  const GpsRef gps = OptimisedGps(o);
+  const Withheld opt_ref = FixesAfter(gps.t_s, gps.east_m, gps.north_m, split_s);
+  std::vector<metrics::Position2d> opt_positions;
+  for (double t : opt_ref.t_s) {
+    const Eigen::Vector2d p = joint.GpsReadingAt(t);
+    opt_positions.push_back({p.x(), p.y()});
+  }
+  result.optimised = MakeTrack(opt_ref, opt_positions);
+
+  HoldoutFigures fc = Figures(result.closed_form, closed_ref, split_s, options.drift);
+  HoldoutFigures fo = Figures(result.optimised, opt_ref, split_s, options.drift);
+  const CourseAfter course = CourseAfterSplit(full.gps_velocity, split_s, options.heading);
+  fc.heading_rms_deg =
+      metrics::HeadingAgainstCourse(learning.imu.t_s, learning.DeadReckoningYawSeries(), course.t_s,
+                                    course.course_rad, course.speed_mps, options.heading)
+          .rms_deg;
+  fo.heading_rms_deg =
+      metrics::HeadingAgainstCourse(
+          o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })), course.t_s,
+          course.course_rad, course.speed_mps, options.heading)
+          .rms_deg;
+  fc.speed_rmse_mps =
+      metrics::SpeedAgainstReference(learning.imu.t_s, learning.forward_velocity.speed_mps,
+                                     course.speed_t_s, course.plausible_speed_mps)
+          .rmse_mps;
+  fo.speed_rmse_mps = metrics::SpeedAgainstReference(joint.keyframe_time_s, joint.speed_mps,
+                                                     course.speed_t_s, course.plausible_speed_mps)
+                          .rmse_mps;
+
+  // The GPS-free heading of each side over the same part, for scale: the complementary filter
+  // and the yaw smoother (gyro + magnetometer, no GPS in either).
+  const double fused_closed = metrics::HeadingAgainstCourse(
+                                  learning.imu.t_s, learning.complementary.yaw_enu_rad, course.t_s,
+                                  course.course_rad, course.speed_mps, options.heading)
+                                  .rms_deg;
+  const double fused_optimised =
+      metrics::HeadingAgainstCourse(
+          o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })), course.t_s,
+          course.course_rad, course.speed_mps, options.heading)
+          .rms_deg;
+
+  ComparisonTable& table = result.table;
+  table.Add("holdout", "heading_rms", "deg", fc.heading_rms_deg, fo.heading_rms_deg);
+  table.Add("holdout", "heading_fused_rms", "deg", fused_closed, fused_optimised);
+  table.Add("holdout", "speed_rmse", "m/s", fc.speed_rmse_mps, fo.speed_rmse_mps);
+  table.Add("holdout", "position_rms", "m", fc.position_rms_m, fo.position_rms_m);
+  for (std::size_t h = 0; h < fc.drift.horizons_s.size(); ++h) {
+    table.Add("holdout", "error_at_" + Number(fc.drift.horizons_s[h]) + "s", "m",
+              fc.drift.error_m[h], fo.drift.error_m[h]);
+  }
+  table.Add("holdout", "final_error", "m", fc.drift.final_error_m, fo.drift.final_error_m);
+  table.Add("holdout", "final_error_percent", "%", fc.drift.final_error_percent,
+            fo.drift.final_error_percent);
+  if (!fc.drift.horizons_s.empty()) {
+    table.Add("holdout", "error_at_" + Number(fc.drift.horizons_s.back()) + "s_percent", "%",
+              fc.last_horizon_percent, fo.last_horizon_percent);
+  }
+  table.Add("holdout", "split", "s", split_s, split_s);
+  return result;
 }
 
 }  // namespace nav::solvers

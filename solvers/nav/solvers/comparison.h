@@ -39,6 +39,10 @@ struct ComparisonTable {
 struct CompareOptions {
   metrics::ClosedFormMetricsOptions metrics;  // heading, drift and outage options of both
   bool outages = true;  // the GPS-outage metric (grouped joint solves, JointOutageEstimator)
+  // The held-out metric (EvaluateHoldout): learned on this fraction of the drive's duration,
+  // judged against the GPS after it; the caller runs the closed form on the learning part.
+  bool holdout = true;
+  double holdout_split = 0.5;
 };
 
 // The rows (docs/solvers.md lists them):
@@ -75,5 +79,51 @@ struct OutageSolveLog {
 metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
                                               const metrics::OutageOptions& options,
                                               double first_fix_s, OutageSolveLog* log = nullptr);
+
+// ---- Held-out GPS-free evaluation (docs/metrics.md, "Held-out evaluation") ------------------
+// Learn on the first part of the drive, withhold every GPS fix after the split, judge both
+// estimators against those fixes. The split is a fraction of the drive's duration (its IMU time
+// span), strictly between 0 and 1; CheckHoldoutSplit throws nav::Error otherwise.
+void CheckHoldoutSplit(double split);
+// t_s.front() + split (t_s.back() - t_s.front()), seconds on the IMU times' origin.
+double HoldoutSplitTime(const std::vector<double>& imu_t_s, double split);
+// The drive with every GPS fix stamped at or after split_s (seconds from its first IMU sample)
+// removed, IMU untouched.
+Drive DriveWithGpsBefore(const Drive& drive, double split_s);
+// The closed form as the held-out metric runs it: `pipeline` on DriveWithGpsBefore(drive,
+// split_s), so its alignment, stops and speed see no GPS after the split (circles: as for the
+// all-GPS run; the drive itself when it calibrates from the drive).
+closed_form::ClosedFormResult HoldoutClosedForm(const closed_form::ClosedFormPipeline& pipeline,
+                                                const Drive* circles, const Drive& drive,
+                                                double split_s);
+
+// One estimator at the withheld fixes (after the split), in its own GPS frame: the estimate, the
+// fix and the distance between them [m].
+struct HoldoutTrack {
+  std::vector<double> t_s, east_m, north_m, gps_east_m, gps_north_m, error_m;
+};
+struct HoldoutResult {
+  double split_s = kNaN;
+  ComparisonTable table;  // group "holdout"
+  // Closed form: its dead reckoning from the last fix before the split (the closed-form frame);
+  // optimised: the held-out joint solve as the GPS would read it (the optimised ENU frame).
+  HoldoutTrack closed_form, optimised;
+  JointSmootherResult joint;  // the held-out solve
+};
+// The rows holdout/{heading_rms, heading_fused_rms, speed_rmse, position_rms, error_at_<h>s,
+// final_error, final_error_percent, error_at_<last h>s_percent, split} over the GPS after
+// split_s (heading_fused_rms: the complementary filter | the yaw smoother, GPS-free both):
+//   closed form: `learning` (HoldoutClosedForm): its dead-reckoning yaw and forward speed, and
+//     its dead reckoning rotated by the alignment of the learning part and anchored at the last
+//     fix before the split (metrics::DeadReckoningOutageEstimator);
+//   optimised: the joint smoother re-solved with every fix after the split withheld, warm-started
+//     from the all-GPS solve, its globals free (learned from the fixes before the split); with
+//     gps_mode none the all-GPS solve already is GPS-free and is used as it is.
+// The references (GPS fixes, course and speed) come from `full`, the closed form on all the GPS,
+// and from optimised.gps.
+HoldoutResult EvaluateHoldout(const closed_form::ClosedFormResult& full,
+                              const closed_form::ClosedFormResult& learning,
+                              const OptimiseResult& optimised, double split_s,
+                              const metrics::ClosedFormMetricsOptions& options);
 
 }  // namespace nav::solvers

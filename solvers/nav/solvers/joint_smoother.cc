@@ -670,8 +670,10 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   };
   using Scalar = Eigen::Matrix<double, 1, 1>;
   problem.AddResidualBlock(
-      BiasPriorsOnState::Create({{Scalar(0.0), Scalar(options.gyro_bias_prior_sigma_radps)},
-                                 {Scalar(0.0), Scalar(options.accel_bias_prior_sigma_mps2)}}),
+      BiasPriorsOnState::Create({{Scalar(options.gyro_bias_prior_mean_radps),
+                                  Scalar(options.gyro_bias_prior_sigma_radps)},
+                                 {Scalar(options.accel_bias_prior_mean_mps2),
+                                  Scalar(options.accel_bias_prior_sigma_mps2)}}),
       nullptr, states[0].data());
   problem.AddResidualBlock(
       GaussianPriorResidual<3>::Create(

@@ -99,6 +99,9 @@ struct JointSmootherOptions {
   double accel_bias_walk_mps3_per_sqrt_hz = 1e-3;
   double gyro_bias_prior_sigma_radps = 0.05;
   double accel_bias_prior_sigma_mps2 = 0.5;
+  // Means of those priors on the first keyframe's biases (e.g. learned on another drive).
+  double gyro_bias_prior_mean_radps = 0.0;
+  double accel_bias_prior_mean_mps2 = 0.0;
   double mag_heading_noise_density_rad_per_sqrt_hz = 0.006;
   double mag_sample_interval_s = 0.025;
   LossSettings mag_loss{"cauchy", 2.0};

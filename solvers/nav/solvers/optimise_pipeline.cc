@@ -153,7 +153,9 @@ std::vector<bool> ShrinkRuns(const std::vector<double>& t_s, const std::vector<b
 }
 
 // The drive as plain series; GPS in ENU about its first fix, GPS speed between consecutive fixes.
-void ExtractSeries(const Drive& drive, OptimiseResult* r) {
+// gps_free (gps_mode none): the fixes are kept (a caller judges against them), but the stops
+// are found without their speed.
+void ExtractSeries(const Drive& drive, bool gps_free, OptimiseResult* r) {
   const auto& imu = drive.imu.samples;
   r->t0_ns = imu.front().time_ns;
   r->imu_dt_s = 1.0 / std::max(drive.metadata.imu.rate_hz, 1e-3);
@@ -195,7 +197,7 @@ void ExtractSeries(const Drive& drive, OptimiseResult* r) {
   std::vector<double> gps_speed;
   for (const SpeedFix& fix : r->gps_speed) gps_speed.push_back(fix.speed_mps);
   gps_speed = signal::MedianOf3(gps_speed);
-  for (std::size_t k = 0, g = 0; k < r->t_s.size() && !gps_speed.empty(); ++k) {
+  for (std::size_t k = 0, g = 0; k < r->t_s.size() && !gps_speed.empty() && !gps_free; ++k) {
     while (g + 1 < gps_speed.size() && r->gps_speed[g + 1].time_s <= r->t_s[k]) ++g;
     const double next = g + 1 < gps_speed.size() ? gps_speed[g + 1] : 0.0;
     if (std::max(gps_speed[g], next) > 2.0) r->stationary[k] = false;
@@ -494,7 +496,9 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   } else if (given != nullptr) {
     r.mag.calibration = *given;
   }
-  ExtractSeries(drive, &r);
+  // gps_mode none: no problem of the chain uses the drive's GPS (stops, speed, joint smoother).
+  const bool gps_free = ParseGpsMode(o.gps_mode) == GpsMode::kNone;
+  ExtractSeries(drive, gps_free, &r);
   if (circles == nullptr && given == nullptr) CalibrateFromDrive(drive, o, &r);
   r.keyframe_stride = KeyframeStride(o, r.imu_dt_s);
 
@@ -515,7 +519,8 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
-  const AccelBiasInput speed_input{r.t_s, r.accel_x_mps2, r.stationary, r.gps_speed};
+  const AccelBiasInput speed_input{r.t_s, r.accel_x_mps2, r.stationary,
+                                   gps_free ? std::vector<SpeedFix>() : r.gps_speed};
   r.speed =
       EstimateSpeedAndBias(speed_input, speed_options, r.tilt_modelled ? &pitch_gyro : nullptr);
   for (double time : r.t_s) r.speed_series_mps.push_back(r.speed.SpeedAt(time));
@@ -566,6 +571,9 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
     yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
         yaw_options.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
   }
+  if (o.given_constants && std::isfinite(o.given_constants->heading_offset_rad)) {
+    yaw_options.heading_offset_rad = o.given_constants->heading_offset_rad;
+  }
   const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
   r.yaw = SmoothYaw(yaw_input, yaw_options);
 
@@ -589,6 +597,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
+  if (o.given_constants) ApplyLearnedConstants(*o.given_constants, &joint_options);
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   ReweightMagHeading(o, yaw_input, &r);
   r.gps_error_model =
@@ -603,6 +612,66 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
 }
 
 }  // namespace
+
+namespace {
+
+double MeanOfFinite(const std::vector<double>& values) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (double v : values) {
+    if (std::isfinite(v)) sum += v, ++count;
+  }
+  return count ? sum / static_cast<double>(count) : kNaN;
+}
+
+// target := value when value is given (finite).
+void SetIfGiven(double value, double* target) {
+  if (std::isfinite(value)) *target = value;
+}
+
+}  // namespace
+
+LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
+                                    const JointSmootherOptions& options) {
+  LearnedConstants c;
+  c.heading_offset_rad = joint.heading_offset_rad;
+  c.lever_arm_m = joint.lever_arm_m;
+  c.mount_yaw_rad = joint.mount_yaw_rad;
+  c.lateral_accel_bias_mps2 = joint.lateral_accel_bias_mps2;
+  c.mount_pitch_rad = joint.mount_pitch_rad;
+  c.mount_roll_rad = joint.mount_roll_rad;
+  c.gyro_x_bias_radps = joint.gyro_x_bias_radps;
+  c.gyro_y_bias_radps = joint.gyro_y_bias_radps;
+  c.gps_latency_s = joint.gps_latency_s;
+  c.mag_tilt_gain = joint.mag_tilt_gain;
+  c.gyro_z_bias_radps = MeanOfFinite(joint.gyro_bias_radps);
+  c.accel_bias_mps2 = MeanOfFinite(joint.accel_bias_mps2);
+  c.mag_heading_density_rad_per_sqrt_hz = options.mag_heading_noise_density_rad_per_sqrt_hz;
+  return c;
+}
+
+void ApplyLearnedConstants(const LearnedConstants& c, JointSmootherOptions* options) {
+  SetIfGiven(c.heading_offset_rad, &options->heading_offset_initial_rad);
+  SetIfGiven(c.lever_arm_m, &options->lever_arm_initial_m);
+  SetIfGiven(c.mount_yaw_rad, &options->mount_yaw_initial_rad);
+  SetIfGiven(c.lateral_accel_bias_mps2, &options->lateral_bias_initial_mps2);
+  SetIfGiven(c.mount_pitch_rad, &options->mount_tilt_initial_rad.x());
+  SetIfGiven(c.mount_roll_rad, &options->mount_tilt_initial_rad.y());
+  SetIfGiven(c.gyro_x_bias_radps, &options->tilt_gyro_bias_initial_radps.x());
+  SetIfGiven(c.gyro_y_bias_radps, &options->tilt_gyro_bias_initial_radps.y());
+  SetIfGiven(c.gps_latency_s, &options->gps_latency_s);
+  SetIfGiven(c.mag_tilt_gain, &options->mag_tilt_gain_initial);
+  SetIfGiven(c.gyro_z_bias_radps, &options->gyro_bias_prior_mean_radps);
+  SetIfGiven(c.accel_bias_mps2, &options->accel_bias_prior_mean_mps2);
+  if (std::isfinite(c.mag_heading_density_rad_per_sqrt_hz)) {
+    options->mag_heading_noise_density_rad_per_sqrt_hz = std::max(
+        options->mag_heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);
+  }
+  if (options->gps_mode == GpsMode::kNone) {
+    options->hold_globals = true;
+    options->estimate_gps_delay = false;
+  }
+}
 
 double MagHeadingWhitenedRms(const JointSmootherResult& joint,
                              const JointSmootherOptions& options) {

@@ -28,6 +28,33 @@
 
 namespace nav::solvers {
 
+// Constants one drive's chain learned that navigate another drive of the same car
+// (calibration.cfg, nav run/compare/optimise --calibration-file; docs/solvers.md, "Calibrate on
+// one drive, navigate another"): the joint smoother's globals, the means of its gyro z and
+// forward accelerometer bias states, and its magnetic heading density after the re-weighting.
+// NaN: not given (the default stays). A constant more is one field here, one line in
+// LearnedConstantsOf and ApplyLearnedConstants, and one in the file's key table.
+struct LearnedConstants {
+  double heading_offset_rad = kNaN;  // joint smoother: yaw = magnetic yaw + h
+  double lever_arm_m = kNaN;         // x_c
+  double mount_yaw_rad = kNaN;
+  double lateral_accel_bias_mps2 = kNaN;
+  double mount_pitch_rad = kNaN, mount_roll_rad = kNaN;
+  double gyro_x_bias_radps = kNaN, gyro_y_bias_radps = kNaN;
+  double gps_latency_s = kNaN;
+  double mag_tilt_gain = kNaN;
+  double gyro_z_bias_radps = kNaN;  // mean over the keyframes
+  double accel_bias_mps2 = kNaN;    // mean over the keyframes
+  double mag_heading_density_rad_per_sqrt_hz = kNaN;
+};
+LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
+                                    const JointSmootherOptions& options);
+// Every given constant as the joint smoother's initial value (the bias states: as their prior's
+// mean, the prior's sigma unchanged: a turn-on bias differs between drives), and the magnetic
+// heading density raised to the given one where that is larger (without GPS nothing re-weights
+// it). With gps_mode none the globals are then held (hold_globals: no GPS determines them).
+void ApplyLearnedConstants(const LearnedConstants& constants, JointSmootherOptions* options);
+
 struct OptimiseSettings {
   std::string mag_fit = "auto";
   double mag_noise_density = 1.4e-8;  // [T/sqrt(Hz)]
@@ -100,6 +127,9 @@ struct OptimiseSettings {
   // sigma_b and tau). gps_bias_sigma_m > 0 means gauss-markov whatever the name (error states
   // given explicitly win).
   std::string gps_error_model = "auto";
+  // Constants learned on another drive of the car (ApplyLearnedConstants on the joint smoother;
+  // their heading offset also the yaw smoother's): empty for none.
+  std::optional<LearnedConstants> given_constants;
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
