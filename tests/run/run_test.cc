@@ -23,10 +23,12 @@
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "run_pipeline.h"
 
 namespace nav::cli {
 int RunRun(const std::vector<std::string>& args);
-}
+int RunOptimise(const std::vector<std::string>& args);
+}  // namespace nav::cli
 
 namespace nav {
 namespace {
@@ -333,6 +335,66 @@ TEST(RunCommand, CalibrationFileDeadReckonsALaterDrive) {
   EXPECT_NE(ReadText(out + "/report.html").find("figures were switched off"), std::string::npos);
 }
 
+// calibration.cfg carries every constant the joint smoother learned (the joint_* constants of
+// constants.csv, the mean biases, the magnetic heading density); a file without them (an older
+// run's) still reads, an unknown key is refused with its line; and a later drive is navigated
+// with it and --gps-mode none by nav run and nav optimise.
+TEST(RunCommand, CalibrationFileCarriesTheLearnedConstants) {
+  const std::string cfg = CsvRun() + "/calibration.cfg";
+  const cli::SavedCalibration saved = cli::ReadCalibrationFile(cfg);
+  std::map<std::string, double> constants;
+  for (const auto& r : ReadCsv(CsvRun() + "/constants.csv")) {
+    if (r.size() >= 3 && r[1] == "optimised") constants[r[0]] = std::stod(r[2]);
+  }
+  ASSERT_TRUE(constants.count("joint_heading_offset"));
+  EXPECT_NEAR(saved.joint.heading_offset_rad, constants["joint_heading_offset"], 1e-5);
+  EXPECT_NEAR(saved.joint.lever_arm_m, constants["joint_lever_arm_x_c"], 1e-5);
+  EXPECT_NEAR(saved.joint.mount_yaw_rad, constants["joint_mount_yaw"], 1e-5);
+  for (double v : {saved.joint.gyro_z_bias_radps, saved.joint.accel_bias_mps2,
+                   saved.joint.mag_heading_density_rad_per_sqrt_hz, saved.joint.gps_latency_s}) {
+    EXPECT_TRUE(std::isfinite(v));
+  }
+  // Without the joint-* lines: read as not given.
+  const Inputs& in = SimulatedInputs();
+  std::istringstream text(ReadText(cfg));
+  std::string line, old_format, misspelt;
+  while (std::getline(text, line)) {
+    if (line.rfind("joint-", 0) != 0) old_format += line + "\n";
+    misspelt += line + "\n";
+  }
+  misspelt += "joint-gyro-skale = 0.01\n";
+  std::ofstream(in.dir + "/old.cfg") << old_format;
+  std::ofstream(in.dir + "/misspelt.cfg") << misspelt;
+  EXPECT_TRUE(std::isnan(cli::ReadCalibrationFile(in.dir + "/old.cfg").joint.heading_offset_rad));
+  try {
+    cli::ReadCalibrationFile(in.dir + "/misspelt.cfg");
+    ADD_FAILURE() << "unknown key accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'joint-gyro-skale'"), std::string::npos)
+        << e.what();
+  }
+  // GPS-free navigation of the drive with the file: nav run (held-out rows finite) and nav
+  // optimise accept it.
+  const std::string out = in.dir + "/gps_free";
+  ASSERT_EQ(cli::RunRun({"--calibration-file", cfg, "--drive", in.drive, "--out", out, "--gps-mode",
+                         "none", "--figures", "false", "--outage-solves", "false", "--quiet"}),
+            0);
+  bool holdout = false;
+  for (const auto& r : ReadCsv(out + "/comparison.csv")) {
+    if (r.size() > 6 && r[0] == "holdout" && r[1] == "position_rms") {
+      holdout = true;
+      EXPECT_TRUE(std::isfinite(std::stod(r[6])));
+    }
+  }
+  EXPECT_TRUE(holdout);
+  EXPECT_EQ(cli::RunOptimise({"--calibration-file", cfg, "--drive", in.drive, "--out",
+                              in.dir + "/gps_free_optimise", "--gps-mode", "none"}),
+            0);
+  EXPECT_THROW(cli::RunOptimise({"--calibration-file", cfg, "--calibration", in.circles, "--drive",
+                                 in.drive, "--out", in.dir + "/both"}),
+               Error);
+}
+
 TEST(RunCommand, ConfigFileOptionsReachThePipelineAndTheReport) {
   const Inputs& in = SimulatedInputs();
   const std::string config = in.dir + "/run.cfg";
@@ -385,6 +447,9 @@ TEST(RunCommand, ErrorsSayWhatIsMissing) {
   ExpectUserError({"--calibration", in.circles, "--calibration-file", "x.cfg", "--drive", in.drive,
                    "--out", out},
                   out, {"not both"});
+  ExpectUserError(
+      {"--calibration", in.circles, "--drive", in.drive, "--out", out, "--holdout-split", "1.2"},
+      out, {"--holdout-split 1.2", "strictly between 0 and 1"});
   // A folder of other files is never replaced.
   fs::create_directories(in.dir + "/precious");
   std::ofstream(in.dir + "/precious/thesis.tex") << "keep";

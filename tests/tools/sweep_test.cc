@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -233,6 +234,51 @@ TEST(SweepExecuteTest, FailingRunIsRecordedAndSlicesMerge) {
   }
   EXPECT_EQ(Collect(dir + "/sliced"), 0u);
   EXPECT_EQ(WithoutTimes(Read(dir + "/sliced/results.csv")), WithoutTimes(results));
+}
+
+// holdout-split: each run judged where its GPS was withheld (docs/sweep.md). The closed form
+// learns on the GPS before the split, the optimised run's own solve withholds the GPS after it;
+// both report the holdout.* columns with finite values, and a split outside (0, 1) fails the
+// run with the reason.
+TEST(SweepExecuteTest, HoldoutSplitGivesHeldOutColumns) {
+  const std::string dir = nav::testing::ScratchDir("SweepExecute.Holdout");
+  ExecuteOptions options;
+  options.progress = false;
+  for (const char* pipeline : {"closed-form", "optimised"}) {
+    const std::string sub = dir + "/" + pipeline;
+    const SweepSpec spec = WriteSpec(sub, std::string("design = grid\npipeline = ") + pipeline +
+                                              "\n[vary]\nholdout-split = 0.5,1.5\n");
+    const ExecuteSummary s = Execute(spec, sub + "/out", options);
+    EXPECT_EQ(s.done, 2u) << pipeline;
+    EXPECT_EQ(s.failed, 1u) << pipeline;
+    Collect(sub + "/out");
+    const std::string results = Read(sub + "/out/results.csv");
+    EXPECT_NE(results.find("strictly between 0 and 1"), std::string::npos) << results;
+    std::istringstream lines(results);
+    std::string header, row;
+    std::getline(lines, header);
+    std::vector<std::string> names;
+    {
+      std::istringstream h(header);
+      for (std::string f; std::getline(h, f, ',');) names.push_back(f);
+    }
+    std::size_t checked = 0;
+    while (std::getline(lines, row)) {
+      if (row.find(",ok,") == std::string::npos) continue;
+      std::istringstream r(row);
+      std::vector<std::string> values;
+      for (std::string f; std::getline(r, f, ',');) values.push_back(f);
+      for (std::size_t i = 0; i < names.size() && i < values.size(); ++i) {
+        if (names[i].rfind("m.holdout.", 0) != 0) continue;
+        if (names[i] == "m.holdout.error_at_300s_m" || names[i] == "m.holdout.heading_rms_deg" ||
+            names[i] == "m.holdout.position_rms_m" || names[i] == "m.holdout.final_error_m") {
+          EXPECT_TRUE(std::isfinite(std::stod(values[i]))) << pipeline << " " << names[i];
+          ++checked;
+        }
+      }
+    }
+    EXPECT_EQ(checked, 4u) << pipeline << ": " << header;
+  }
 }
 
 // nav sweep takes the loading options of nav optimise / nav compare (one shared definition): they

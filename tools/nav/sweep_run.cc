@@ -27,7 +27,9 @@
 #include "nav/io/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/sim_truth.h"
+#include "nav/signal/signal.h"
 #include "nav/sim/simulator.h"
+#include "nav/solvers/comparison.h"
 #include "nav/solvers/joint_smoother.h"
 #include "sweep.h"
 
@@ -40,7 +42,8 @@ using Clock = std::chrono::steady_clock;
 // ---- Parameters ---------------------------------------------------------------------------------
 
 const std::set<std::string>& GpsStudyKeys() {
-  static const std::set<std::string> keys = {"gps-decimate", "gps-noise", "gps-outage"};
+  static const std::set<std::string> keys = {"gps-decimate", "gps-noise", "gps-outage",
+                                             "holdout-split"};
   return keys;
 }
 
@@ -120,6 +123,7 @@ struct RunParameters {
   std::size_t gps_decimate = 1;
   double gps_noise_m = 0.0;
   double gps_outage_s = 0.0;
+  double holdout_split = 0.0;  // 0: no held-out evaluation
 };
 
 RunParameters Split(const KeyValues& merged) {
@@ -132,6 +136,9 @@ RunParameters Split(const KeyValues& merged) {
     } else if (key == "gps-noise") {
       p.gps_noise_m = Number(key, value);
       if (p.gps_noise_m < 0) throw Error("gps-noise must be >= 0");
+    } else if (key == "holdout-split") {
+      p.holdout_split = Number(key, value);
+      solvers::CheckHoldoutSplit(p.holdout_split);
     } else if (key == "gps-outage") {
       p.gps_outage_s = Number(key, value);
       if (p.gps_outage_s < 0) throw Error("gps-outage must be >= 0");
@@ -346,8 +353,10 @@ double InitialHeadingOffset(const closed_form::ClosedFormResult& r) {
   return s == 0 && c == 0 ? 0.0 : std::atan2(s, c);
 }
 
+// gps_before_s (finite): the drive's GPS at and after it removed (the held-out learning run).
 void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::string& id,
-                   closed_form::ClosedFormResult* result, metrics::ClosedFormMetricsOptions* m) {
+                   closed_form::ClosedFormResult* result, metrics::ClosedFormMetricsOptions* m,
+                   double gps_before_s = NAN) {
   closed_form::ClosedFormOptions options;
   cli::ApplyClosedFormParameters(p.closed_form, &options, m);
   options.threads = 1;  // the sweep's worker threads already use the cores
@@ -359,8 +368,24 @@ void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::stri
     ModifyGps(p, id, &modified);
     drive = &modified;
   }
+  if (std::isfinite(gps_before_s)) {
+    modified = solvers::DriveWithGpsBefore(*drive, gps_before_s);
+    drive = &modified;
+  }
   closed_form::ClosedFormPipeline(options).Run(d.has_circles ? &d.circles : nullptr, *drive,
                                                result);
+}
+
+// The held-out keys of one estimator (docs/sweep.md; docs/metrics.md, "Held-out evaluation").
+void AddHoldoutKeys(const solvers::HoldoutFigures& f, KeyValues* out) {
+  out->emplace_back("holdout.heading_rms_deg", Format(f.heading_rms_deg));
+  out->emplace_back("holdout.speed_rmse_mps", Format(f.speed_rmse_mps));
+  out->emplace_back("holdout.position_rms_m", Format(f.position_rms_m));
+  for (std::size_t h = 0; h < f.drift.horizons_s.size(); ++h) {
+    out->emplace_back("holdout.error_at_" + Format(f.drift.horizons_s[h]) + "s_m",
+                      Format(f.drift.error_m[h]));
+  }
+  out->emplace_back("holdout.final_error_m", Format(f.drift.final_error_m));
 }
 
 void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const std::string& id,
@@ -376,6 +401,18 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
       metric = metric.substr(cut + 2);
     }
     out->emplace_back(row.group + "." + metric + "." + row.estimate, Format(row.value));
+  }
+  if (p.holdout_split > 0) {
+    // The closed form again on the GPS before the split; judged against the GPS after it.
+    const double split_s = solvers::HoldoutSplitTime(r->imu.t_s, p.holdout_split);
+    closed_form::ClosedFormResult learning;
+    metrics::ClosedFormMetricsOptions unused;
+    RunClosedForm(d, p, id, &learning, &unused, split_s);
+    AddHoldoutKeys(solvers::HoldoutFiguresOf(learning.imu.t_s, learning.DeadReckoningYawSeries(),
+                                             learning.imu.t_s, learning.forward_velocity.speed_mps,
+                                             solvers::ClosedFormHoldoutTrack(*r, learning, split_s),
+                                             r->gps_velocity, split_s, m),
+                   out);
   }
   if (!d.has_truth) return;
   const metrics::Truth truth = TruthInGpsFrame(d, *r);
@@ -407,9 +444,15 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   }
   o.mag_sample_interval_s = r->imu.median_dt_s > 0 ? r->imu.median_dt_s : 0.025;
   const std::vector<solvers::TimeWindow> outages = OutageWindows(r->gps, p.gps_outage_s);
-  if (!outages.empty()) {
+  // Held out: this run's solve withholds every fix from the split on (holdout.* judge it there;
+  // the outage.* and joint.gps_rms_m figures leave those fixes out).
+  const double split_s =
+      p.holdout_split > 0 ? solvers::HoldoutSplitTime(r->imu.t_s, p.holdout_split) : NAN;
+  std::vector<solvers::TimeWindow> withheld_windows = outages;
+  if (std::isfinite(split_s)) withheld_windows.push_back({split_s, r->imu.t_s.back() + 1.0});
+  if (!withheld_windows.empty()) {
     o.gps_mode = solvers::GpsMode::kOutages;
-    o.outages = outages;
+    o.outages = withheld_windows;
   }
   solvers::JointSmootherInput input;
   input.time_s = r->imu.t_s;
@@ -439,6 +482,7 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
     const bool inside = std::any_of(outages.begin(), outages.end(), [&](const auto& w) {
       return g.time_s >= w.start_s && g.time_s < w.end_s;
     });
+    if (!inside && g.time_s >= split_s) continue;  // held out (never true for a NaN split)
     if (!inside) {
       used_sq += j.GpsFixResidual(g).squaredNorm();
       ++used;
@@ -457,6 +501,23 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
     ++withheld;
   }
   out->emplace_back("joint.gps_rms_m", Format(used ? std::sqrt(used_sq / used) : NAN));
+  if (std::isfinite(split_s)) {
+    solvers::HoldoutTrack track;
+    for (const solvers::PlanarGpsFix& g : input.gps) {
+      if (g.time_s < split_s) continue;
+      const Eigen::Vector2d q = j.GpsReadingAt(g.time_s);
+      track.t_s.push_back(g.time_s);
+      track.east_m.push_back(q.x());
+      track.north_m.push_back(q.y());
+      track.gps_east_m.push_back(g.enu_m.x());
+      track.gps_north_m.push_back(g.enu_m.y());
+      track.error_m.push_back((q - g.enu_m).norm());
+    }
+    AddHoldoutKeys(solvers::HoldoutFiguresOf(j.keyframe_time_s, signal::Unwrap(j.yaw_enu_rad),
+                                             j.keyframe_time_s, j.speed_mps, track, r->gps_velocity,
+                                             split_s, {}),
+                   out);
+  }
   if (!outages.empty()) {
     out->emplace_back("outage.mean_error_m", Format(withheld ? outage_sum / withheld : NAN));
     out->emplace_back("outage.max_error_m", Format(withheld ? outage_max : NAN));

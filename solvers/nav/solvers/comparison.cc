@@ -688,40 +688,16 @@ HoldoutTrack MakeTrack(const Withheld& ref, const std::vector<metrics::Position2
   return track;
 }
 
-// Path length of the reference from its first fix to the last one at most `horizon_s` after
+// Path length of the track's fixes from the first to the last one at most `horizon_s` after
 // `start_s` [m].
-double PathLength(const Withheld& ref, double start_s, double horizon_s) {
+double PathLength(const HoldoutTrack& track, double start_s, double horizon_s) {
   double length = 0.0;
-  for (std::size_t i = 1; i < ref.t_s.size() && ref.t_s[i] <= start_s + horizon_s; ++i) {
-    const double d =
-        std::hypot(ref.east_m[i] - ref.east_m[i - 1], ref.north_m[i] - ref.north_m[i - 1]);
+  for (std::size_t i = 1; i < track.t_s.size() && track.t_s[i] <= start_s + horizon_s; ++i) {
+    const double d = std::hypot(track.gps_east_m[i] - track.gps_east_m[i - 1],
+                                track.gps_north_m[i] - track.gps_north_m[i - 1]);
     if (std::isfinite(d)) length += d;
   }
   return length;
-}
-
-struct HoldoutFigures {
-  double heading_rms_deg = kNaN, speed_rmse_mps = kNaN, position_rms_m = kNaN;
-  metrics::DriftMetrics drift;
-  double last_horizon_percent = kNaN;
-};
-
-HoldoutFigures Figures(const HoldoutTrack& track, const Withheld& ref, double split_s,
-                       const metrics::DriftOptions& drift) {
-  HoldoutFigures f;
-  std::vector<double> finite;
-  for (double e : track.error_m) {
-    if (std::isfinite(e)) finite.push_back(e);
-  }
-  f.position_rms_m = finite.empty() ? kNaN : signal::Rms(finite);
-  f.drift = metrics::DriftAgainstReference(track.t_s, track.east_m, track.north_m, ref.t_s,
-                                           ref.east_m, ref.north_m, split_s, drift);
-  if (!f.drift.horizons_s.empty()) {
-    const double h = f.drift.horizons_s.back();
-    const double length = PathLength(ref, split_s, h);
-    if (length > 0.0) f.last_horizon_percent = 100.0 * f.drift.error_m.back() / length;
-  }
-  return f;
 }
 
 // Course and speed after the split (the heading metric's plausible GPS intervals for the speed).
@@ -762,6 +738,47 @@ JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
 
 }  // namespace
 
+HoldoutFigures HoldoutFiguresOf(const std::vector<double>& yaw_t_s,
+                                const std::vector<double>& yaw_rad,
+                                const std::vector<double>& speed_t_s,
+                                const std::vector<double>& speed_mps, const HoldoutTrack& track,
+                                const closed_form::GpsVelocityResult& course, double split_s,
+                                const metrics::ClosedFormMetricsOptions& options) {
+  HoldoutFigures f;
+  std::vector<double> finite;
+  for (double e : track.error_m) {
+    if (std::isfinite(e)) finite.push_back(e);
+  }
+  f.position_rms_m = finite.empty() ? kNaN : signal::Rms(finite);
+  f.drift =
+      metrics::DriftAgainstReference(track.t_s, track.east_m, track.north_m, track.t_s,
+                                     track.gps_east_m, track.gps_north_m, split_s, options.drift);
+  if (!f.drift.horizons_s.empty()) {
+    const double length = PathLength(track, split_s, f.drift.horizons_s.back());
+    if (length > 0.0) f.last_horizon_percent = 100.0 * f.drift.error_m.back() / length;
+  }
+  const CourseAfter after = CourseAfterSplit(course, split_s, options.heading);
+  if (!yaw_t_s.empty()) {
+    f.heading_rms_deg = metrics::HeadingAgainstCourse(yaw_t_s, yaw_rad, after.t_s, after.course_rad,
+                                                      after.speed_mps, options.heading)
+                            .rms_deg;
+  }
+  if (!speed_t_s.empty()) {
+    f.speed_rmse_mps = metrics::SpeedAgainstReference(speed_t_s, speed_mps, after.speed_t_s,
+                                                      after.plausible_speed_mps)
+                           .rmse_mps;
+  }
+  return f;
+}
+
+HoldoutTrack ClosedFormHoldoutTrack(const ClosedFormResult& full, const ClosedFormResult& learning,
+                                    double split_s) {
+  const Withheld ref = FixesAfter(full.gps.t_s, full.gps.east_m, full.gps.north_m, split_s);
+  if (!learning.dead_reckoning.aligned || learning.imu.t_s.empty()) return MakeTrack(ref, {});
+  const metrics::Outage outage{split_s, std::max(split_s, learning.imu.t_s.back()) + 1.0};
+  return MakeTrack(ref, metrics::DeadReckoningOutageEstimator(learning)(outage, ref.t_s));
+}
+
 HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResult& learning,
                               const OptimiseResult& o, double split_s,
                               const metrics::ClosedFormMetricsOptions& options) {
@@ -772,12 +789,7 @@ HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResu
   const JointSmootherResult& joint = result.joint;
 
   // Closed form: dead reckoning through one outage from the split to the end.
-  const Withheld closed_ref = FixesAfter(full.gps.t_s, full.gps.east_m, full.gps.north_m, split_s);
-  const metrics::Outage outage{split_s, std::max(split_s, full.imu.t_s.back()) + 1.0};
-  result.closed_form = MakeTrack(
-      closed_ref, learning.dead_reckoning.aligned
-                      ? metrics::DeadReckoningOutageEstimator(learning)(outage, closed_ref.t_s)
-                      : std::vector<metrics::Position2d>());
+  result.closed_form = ClosedFormHoldoutTrack(full, learning, split_s);
   // Optimised: the held-out solve as the GPS would read it.
   const GpsRef gps = OptimisedGps(o);
   const Withheld opt_ref = FixesAfter(gps.t_s, gps.east_m, gps.north_m, split_s);
@@ -788,41 +800,25 @@ HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResu
   }
   result.optimised = MakeTrack(opt_ref, opt_positions);
 
-  HoldoutFigures fc = Figures(result.closed_form, closed_ref, split_s, options.drift);
-  HoldoutFigures fo = Figures(result.optimised, opt_ref, split_s, options.drift);
-  const CourseAfter course = CourseAfterSplit(full.gps_velocity, split_s, options.heading);
-  fc.heading_rms_deg =
-      metrics::HeadingAgainstCourse(learning.imu.t_s, learning.DeadReckoningYawSeries(), course.t_s,
-                                    course.course_rad, course.speed_mps, options.heading)
-          .rms_deg;
-  fo.heading_rms_deg =
-      metrics::HeadingAgainstCourse(
-          o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })), course.t_s,
-          course.course_rad, course.speed_mps, options.heading)
-          .rms_deg;
-  fc.speed_rmse_mps =
-      metrics::SpeedAgainstReference(learning.imu.t_s, learning.forward_velocity.speed_mps,
-                                     course.speed_t_s, course.plausible_speed_mps)
-          .rmse_mps;
-  fo.speed_rmse_mps = metrics::SpeedAgainstReference(joint.keyframe_time_s, joint.speed_mps,
-                                                     course.speed_t_s, course.plausible_speed_mps)
-                          .rmse_mps;
-
+  const auto& course = full.gps_velocity;
+  const HoldoutFigures fc = HoldoutFiguresOf(learning.imu.t_s, learning.DeadReckoningYawSeries(),
+                                             learning.imu.t_s, learning.forward_velocity.speed_mps,
+                                             result.closed_form, course, split_s, options);
+  const HoldoutFigures fo = HoldoutFiguresOf(
+      o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })),
+      joint.keyframe_time_s, joint.speed_mps, result.optimised, course, split_s, options);
   // The GPS-free heading of each side over the same part, for scale: the complementary filter
   // and the yaw smoother (gyro + magnetometer, no GPS in either).
-  const double fused_closed = metrics::HeadingAgainstCourse(
-                                  learning.imu.t_s, learning.complementary.yaw_enu_rad, course.t_s,
-                                  course.course_rad, course.speed_mps, options.heading)
-                                  .rms_deg;
-  const double fused_optimised =
-      metrics::HeadingAgainstCourse(
-          o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })), course.t_s,
-          course.course_rad, course.speed_mps, options.heading)
-          .rms_deg;
+  const HoldoutTrack none;
+  const HoldoutFigures yc = HoldoutFiguresOf(learning.imu.t_s, learning.complementary.yaw_enu_rad,
+                                             {}, {}, none, course, split_s, options);
+  const HoldoutFigures yo =
+      HoldoutFiguresOf(o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })),
+                       {}, {}, none, course, split_s, options);
 
   ComparisonTable& table = result.table;
   table.Add("holdout", "heading_rms", "deg", fc.heading_rms_deg, fo.heading_rms_deg);
-  table.Add("holdout", "heading_fused_rms", "deg", fused_closed, fused_optimised);
+  table.Add("holdout", "heading_fused_rms", "deg", yc.heading_rms_deg, yo.heading_rms_deg);
   table.Add("holdout", "speed_rmse", "m/s", fc.speed_rmse_mps, fo.speed_rmse_mps);
   table.Add("holdout", "position_rms", "m", fc.position_rms_m, fo.position_rms_m);
   for (std::size_t h = 0; h < fc.drift.horizons_s.size(); ++h) {

@@ -110,6 +110,26 @@ struct HoldoutResult {
   HoldoutTrack closed_form, optimised;
   JointSmootherResult joint;  // the held-out solve
 };
+// One estimator's held-out figures (a column of EvaluateHoldout's rows): its yaw and speed
+// series (either may be empty: NaN) against the course and plausible speeds of `course` (the GPS
+// velocity of the whole drive) after the split, its track at the withheld fixes.
+struct HoldoutFigures {
+  double heading_rms_deg = kNaN, speed_rmse_mps = kNaN, position_rms_m = kNaN;
+  metrics::DriftMetrics drift;         // from the split
+  double last_horizon_percent = kNaN;  // error at the last horizon / GPS path length to it [%]
+};
+HoldoutFigures HoldoutFiguresOf(const std::vector<double>& yaw_t_s,
+                                const std::vector<double>& yaw_rad,
+                                const std::vector<double>& speed_t_s,
+                                const std::vector<double>& speed_mps, const HoldoutTrack& track,
+                                const closed_form::GpsVelocityResult& course, double split_s,
+                                const metrics::ClosedFormMetricsOptions& options);
+// The closed form's held-out track: `learning` (HoldoutClosedForm) dead-reckoned through one
+// outage from the split to its end (metrics::DeadReckoningOutageEstimator), at the fixes of
+// `full` after the split.
+HoldoutTrack ClosedFormHoldoutTrack(const closed_form::ClosedFormResult& full,
+                                    const closed_form::ClosedFormResult& learning, double split_s);
+
 // The rows holdout/{heading_rms, heading_fused_rms, speed_rmse, position_rms, error_at_<h>s,
 // final_error, final_error_percent, error_at_<last h>s_percent, split} over the GPS after
 // split_s (heading_fused_rms: the complementary filter | the yaw smoother, GPS-free both):
