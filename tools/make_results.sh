@@ -223,9 +223,12 @@ done
 } >>"$verdicts"
 verdict_table
 for n in "${sim_names[@]}"; do
-  yaw="$(value "$n" holdout heading_fused_rms 5)"
-  verdict "held-out heading <= 1.0 deg RMS and below the yaw smoother's (${yaw:-nan} deg)" "$n" \
-    holdout heading_rms "o <= 1.0 && o < ${yaw:-0}"
+  # Heading against the truth (the GPS course is a reference of several degrees' noise); the yaw
+  # smoother's over the whole drive (truth/heading_fused_rms) for the comparison.
+  yaw="$(value "$n" truth heading_fused_rms 5)"
+  verdict "held-out heading <= 1.0 deg RMS (truth) and below the yaw smoother's (${yaw:-nan} deg)" \
+    "$n" truth holdout_heading_rms "o <= 1.0 && o < ${yaw:-0}"
+  shown "held-out position RMS (truth)" "$n" truth holdout_position_rms
   verdict "held-out position error at 300 s <= 1 % of the distance since the split" "$n" \
     holdout error_at_300s_percent "o <= 1.0"
   # Every constant with a 95 % interval judged against the truth (x_c, and whatever else the

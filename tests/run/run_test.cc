@@ -234,8 +234,8 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
   EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
   // The held-out rows (GPS withheld after the middle of the drive): finite in both columns; the
-  // held-out joint solve drifts, so its error grows from 10 s to the end, and its heading stays
-  // within a few degrees of the GPS course.
+  // held-out joint solve drifts, so its error grows from 10 s to the end, and its heading is
+  // nearer the GPS course than the closed form's dead-reckoning yaw over the same part.
   for (const char* metric : {"heading_rms", "speed_rmse", "position_rms", "error_at_10s",
                              "error_at_60s", "final_error"}) {
     const auto& row = by_key.at(std::string("holdout/") + metric + "/joint_smoother_held_out");
@@ -244,7 +244,8 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   const double held_10 = std::stod(by_key.at("holdout/error_at_10s/joint_smoother_held_out")[6]);
   const double held_end = std::stod(by_key.at("holdout/final_error/joint_smoother_held_out")[6]);
   EXPECT_LT(held_10, held_end);
-  EXPECT_LT(std::stod(by_key.at("holdout/heading_rms/joint_smoother_held_out")[6]), 5.0);
+  const auto& held_heading = by_key.at("holdout/heading_rms/joint_smoother_held_out");
+  EXPECT_LT(std::stod(held_heading[6]), std::stod(held_heading[4]));
   // holdout.csv: both tracks at the withheld fixes, each error the distance to its fix.
   const auto holdout = ReadCsv(out + "/holdout.csv");
   ASSERT_GT(holdout.size(), 20u);

@@ -129,7 +129,8 @@ int RunCompare(const std::vector<std::string>& args) {
     const closed_form::ClosedFormResult learning =
         solvers::HoldoutClosedForm(pipeline, calibration_source, drive, split_s);
     const solvers::HoldoutResult holdout =
-        solvers::EvaluateHoldout(closed, learning, optimised, split_s, compare.metrics);
+        solvers::EvaluateHoldout(closed, learning, optimised, split_s, compare.metrics,
+                                 truth_file.empty() ? nullptr : &truth);
     table.rows.insert(table.rows.end(), holdout.table.rows.begin(), holdout.table.rows.end());
   }
 

@@ -596,12 +596,14 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.Begin("held-out evaluation");
   if (options.holdout) {
     HoldoutStage(d, cf_options, d.has_circles ? &d.circles : drive_only ? &d.drive : nullptr);
-    progress.End(
-        "GPS withheld from " + run::Number(d.optimised.holdout->split_s) + " s: heading " +
-        run::Number(d.optimised.holdout->table.Find("holdout", "heading_rms")->optimised) +
-        " deg, position RMS " +
-        run::Number(d.optimised.holdout->table.Find("holdout", "position_rms")->optimised) +
-        " m (optimised)");
+    const solvers::ComparisonTable& rows = d.optimised.holdout->table;
+    auto optimised = [&rows](const char* metric) {
+      const solvers::ComparisonRow* row = rows.Find("holdout", metric);
+      return run::Number(row != nullptr ? row->optimised : kNaN);
+    };
+    progress.End("GPS withheld from " + run::Number(d.optimised.holdout->split_s) + " s: heading " +
+                 optimised("heading_rms") + " deg, position RMS " + optimised("position_rms") +
+                 " m (optimised)");
   } else {
     progress.End("skipped (--holdout false)");
   }

@@ -479,6 +479,49 @@ void AddGpsErrorModel(ComparisonTable& table, const OptimiseResult& o) {
   table.Add("gps_error", "diffusion", "m^2/s", kNaN, e.residuals.diffusion_m2_per_s);
 }
 
+// The truth in the closed-form's frame (UTM about its first fix) and in the optimised one's (ENU
+// about its first fix); frames false (positions the simulator's own) when either lacks a GPS
+// origin.
+struct TruthFrames {
+  metrics::Truth closed, optimised;
+  bool frames = false;
+};
+TruthFrames TruthInBothFrames(const ClosedFormResult& c, const OptimiseResult& o,
+                              const sim::Truth& truth) {
+  const sim::TruthConstants& k = truth.constants;
+  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
+  TruthFrames out;
+  out.closed = metrics::TruthFromSimulation(truth, c.t0_ns, Eigen::Vector2d::Zero());
+  out.optimised = out.closed;
+  out.frames = c.gps.size() >= 1 && o.gps_origin_lla.allFinite();
+  if (!out.frames) return out;
+  const LocalEnu opt_enu(o.gps_origin_lla.x(), o.gps_origin_lla.y(), o.gps_origin_lla.z());
+  for (std::size_t i = 0; i < truth.samples.size(); ++i) {
+    const Eigen::Vector3d lla = sim_enu.Reverse(truth.samples[i].position_enu_m);
+    const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
+    out.closed.east_m[i] = utm.easting_m - c.gps.origin_easting_m;
+    out.closed.north_m[i] = utm.northing_m - c.gps.origin_northing_m;
+    const Eigen::Vector3d enu = opt_enu.Forward(lla.x(), lla.y(), lla.z());
+    out.optimised.east_m[i] = enu.x();
+    out.optimised.north_m[i] = enu.y();
+  }
+  return out;
+}
+
+// The truth from split_s on.
+metrics::Truth TruthAfter(const metrics::Truth& truth, double split_s) {
+  metrics::Truth out;
+  for (std::size_t i = 0; i < truth.t_s.size(); ++i) {
+    if (truth.t_s[i] < split_s) continue;
+    out.t_s.push_back(truth.t_s[i]);
+    out.yaw_enu_rad.push_back(truth.yaw_enu_rad[i]);
+    out.speed_mps.push_back(truth.speed_mps[i]);
+    out.east_m.push_back(truth.east_m[i]);
+    out.north_m.push_back(truth.north_m[i]);
+  }
+  return out;
+}
+
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
 // one's (ENU about its first fix).
 void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
@@ -520,25 +563,10 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
             latency ? latency->value - k.gps_latency_s : kNaN);
 
   // Truth in both frames.
-  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
-  metrics::Truth closed_truth =
-      metrics::TruthFromSimulation(truth, c.t0_ns, Eigen::Vector2d::Zero());
-  metrics::Truth opt_truth = closed_truth;
-  const bool frames = c.gps.size() >= 1 && o.gps_origin_lla.allFinite();
-  std::unique_ptr<LocalEnu> opt_enu;
-  if (frames) {
-    opt_enu = std::make_unique<LocalEnu>(o.gps_origin_lla.x(), o.gps_origin_lla.y(),
-                                         o.gps_origin_lla.z());
-  }
-  for (std::size_t i = 0; i < truth.samples.size() && frames; ++i) {
-    const Eigen::Vector3d lla = sim_enu.Reverse(truth.samples[i].position_enu_m);
-    const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
-    closed_truth.east_m[i] = utm.easting_m - c.gps.origin_easting_m;
-    closed_truth.north_m[i] = utm.northing_m - c.gps.origin_northing_m;
-    const Eigen::Vector3d enu = opt_enu->Forward(lla.x(), lla.y(), lla.z());
-    opt_truth.east_m[i] = enu.x();
-    opt_truth.north_m[i] = enu.y();
-  }
+  const TruthFrames both = TruthInBothFrames(c, o, truth);
+  const metrics::Truth& closed_truth = both.closed;
+  const metrics::Truth& opt_truth = both.optimised;
+  const bool frames = both.frames;
   auto heading = [&](const std::string& name, const std::vector<double>& closed_yaw,
                      const std::vector<double>& opt_yaw) {
     const auto hc = metrics::AgainstTruth(closed_truth, c.imu.t_s, closed_yaw, {}, {}, {});
@@ -781,7 +809,8 @@ HoldoutTrack ClosedFormHoldoutTrack(const ClosedFormResult& full, const ClosedFo
 
 HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResult& learning,
                               const OptimiseResult& o, double split_s,
-                              const metrics::ClosedFormMetricsOptions& options) {
+                              const metrics::ClosedFormMetricsOptions& options,
+                              const sim::Truth* truth) {
   HoldoutResult result;
   result.split_s = split_s;
   if (!std::isfinite(split_s) || o.t_s.empty()) return result;
@@ -833,6 +862,30 @@ HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResu
               fc.last_horizon_percent, fo.last_horizon_percent);
   }
   table.Add("holdout", "split", "s", split_s, split_s);
+  if (truth == nullptr) return result;
+  // Against the truth after the split: heading (constant removed), speed and position.
+  const TruthFrames both = TruthInBothFrames(full, o, *truth);
+  const metrics::Truth closed_truth = TruthAfter(both.closed, split_s);
+  const metrics::Truth opt_truth = TruthAfter(both.optimised, split_s);
+  const auto tc =
+      metrics::AgainstTruth(closed_truth, learning.imu.t_s, learning.DeadReckoningYawSeries(),
+                            learning.forward_velocity.speed_mps, {}, {});
+  const auto to = metrics::AgainstTruth(
+      opt_truth, o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })),
+      Map(o.t_s,
+          [&](double t) {
+            return signal::InterpolateOne(joint.keyframe_time_s, joint.speed_mps, t);
+          }),
+      {}, {});
+  table.Add("truth", "holdout_heading_rms", "deg", tc.heading_rms_deg, to.heading_rms_deg);
+  table.Add("truth", "holdout_speed_rmse", "m/s", tc.speed_rmse_mps, to.speed_rmse_mps);
+  if (!both.frames) return result;
+  const auto pc = metrics::AgainstTruth(closed_truth, result.closed_form.t_s, {}, {},
+                                        result.closed_form.east_m, result.closed_form.north_m);
+  const auto po = metrics::AgainstTruth(
+      opt_truth, o.t_s, {}, {}, Map(o.t_s, [&](double t) { return joint.PositionAt(t).x(); }),
+      Map(o.t_s, [&](double t) { return joint.PositionAt(t).y(); }));
+  table.Add("truth", "holdout_position_rms", "m", pc.position_rms_m, po.position_rms_m);
   return result;
 }
 

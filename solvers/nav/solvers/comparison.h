@@ -141,9 +141,12 @@ HoldoutTrack ClosedFormHoldoutTrack(const closed_form::ClosedFormResult& full,
 //     gps_mode none the all-GPS solve already is GPS-free and is used as it is.
 // The references (GPS fixes, course and speed) come from `full`, the closed form on all the GPS,
 // and from optimised.gps.
+// With a truth (the drive's, sim::ReadTruthCsv) also truth/holdout_{heading_rms, speed_rmse,
+// position_rms} after the split, each side in its own frame as the truth/* rows.
 HoldoutResult EvaluateHoldout(const closed_form::ClosedFormResult& full,
                               const closed_form::ClosedFormResult& learning,
                               const OptimiseResult& optimised, double split_s,
-                              const metrics::ClosedFormMetricsOptions& options);
+                              const metrics::ClosedFormMetricsOptions& options,
+                              const sim::Truth* truth = nullptr);
 
 }  // namespace nav::solvers
