@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -24,11 +25,6 @@
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "run_pipeline.h"
-
-namespace nav::cli {
-int RunRun(const std::vector<std::string>& args);
-int RunOptimise(const std::vector<std::string>& args);
-}  // namespace nav::cli
 
 namespace nav {
 namespace {

@@ -293,8 +293,8 @@ void HoldoutStage(RunData& d, const closed_form::ClosedFormOptions& cf_options,
 
 // ---- Comparison --------------------------------------------------------------------------------
 
-// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its docs/solvers.md
-// list), named for the report and comparison.csv.
+// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its
+// docs/solvers/compare.md list), named for the report and comparison.csv.
 std::pair<std::string, std::string> EstimateNames(const std::string& group,
                                                   const std::string& metric) {
   if (group == "heading") {
