@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@
 #include "nav/io/ros1/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
+#include "run_pipeline.h"
 
 namespace nav {
 namespace {
@@ -152,7 +154,8 @@ const char* const kFigures[] = {"01_hard_iron.png",
                                 "14_heading_error.png",
                                 "15_outage_error.png",
                                 "16_residual_histograms.png",
-                                "17_trajectory_covariance.png"};
+                                "17_trajectory_covariance.png",
+                                "18_holdout.png"};
 
 bool HaveMatplotlib() {
   return std::system("python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") == 0 ||
@@ -167,6 +170,7 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "calibration.cfg",
                            "heading_error.csv",
                            "outage.csv",
+                           "holdout.csv",
                            "trajectories.geojson",
                            "nav-run.txt",
                            "closed_form/calibration.csv",
@@ -225,6 +229,33 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_EQ(outage[8], "optimised");
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
   EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
+  // The held-out rows (GPS withheld after the middle of the drive): finite in both columns; the
+  // held-out joint solve drifts, so its error grows from 10 s to the end, and its heading is
+  // nearer the GPS course than the closed form's dead-reckoning yaw over the same part.
+  for (const char* metric : {"heading_rms", "speed_rmse", "position_rms", "error_at_10s",
+                             "error_at_60s", "final_error"}) {
+    const auto& row = by_key.at(std::string("holdout/") + metric + "/joint_smoother_held_out");
+    EXPECT_TRUE(std::isfinite(std::stod(row[4])) && std::isfinite(std::stod(row[6]))) << metric;
+  }
+  const double held_10 = std::stod(by_key.at("holdout/error_at_10s/joint_smoother_held_out")[6]);
+  const double held_end = std::stod(by_key.at("holdout/final_error/joint_smoother_held_out")[6]);
+  EXPECT_LT(held_10, held_end);
+  const auto& held_heading = by_key.at("holdout/heading_rms/joint_smoother_held_out");
+  EXPECT_LT(std::stod(held_heading[6]), std::stod(held_heading[4]));
+  // holdout.csv: both tracks at the withheld fixes, each error the distance to its fix.
+  const auto holdout = ReadCsv(out + "/holdout.csv");
+  ASSERT_GT(holdout.size(), 20u);
+  EXPECT_EQ(holdout[0], (std::vector<std::string>{"method", "t_s", "east_m", "north_m",
+                                                  "gps_east_m", "gps_north_m", "error_m"}));
+  std::set<std::string> methods;
+  for (std::size_t i = 1; i < holdout.size(); ++i) {
+    const auto& h = holdout[i];
+    methods.insert(h[0]);
+    EXPECT_NEAR(std::stod(h[6]),
+                std::hypot(std::stod(h[2]) - std::stod(h[4]), std::stod(h[3]) - std::stod(h[5])),
+                1e-3 * (1 + std::stod(h[6])));
+  }
+  EXPECT_EQ(methods, (std::set<std::string>{"closed_form_dr", "joint_smoother"}));
   // Count rows name no best value.
   const auto& count_row = by_key.at("heading/fused_count/yaw_smoother");
   EXPECT_TRUE(count_row.size() < 9 || count_row[8].empty());  // getline drops the empty last field
@@ -301,6 +332,66 @@ TEST(RunCommand, CalibrationFileDeadReckonsALaterDrive) {
   EXPECT_NE(ReadText(out + "/report.html").find("figures were switched off"), std::string::npos);
 }
 
+// calibration.cfg carries every constant the joint smoother learned (the joint_* constants of
+// constants.csv, the mean biases, the magnetic heading density); a file without them (an older
+// run's) still reads, an unknown key is refused with its line; and a later drive is navigated
+// with it and --gps-mode none by nav run and nav optimise.
+TEST(RunCommand, CalibrationFileCarriesTheLearnedConstants) {
+  const std::string cfg = CsvRun() + "/calibration.cfg";
+  const cli::SavedCalibration saved = cli::ReadCalibrationFile(cfg);
+  std::map<std::string, double> constants;
+  for (const auto& r : ReadCsv(CsvRun() + "/constants.csv")) {
+    if (r.size() >= 3 && r[1] == "optimised") constants[r[0]] = std::stod(r[2]);
+  }
+  ASSERT_TRUE(constants.count("joint_heading_offset"));
+  EXPECT_NEAR(saved.joint.heading_offset_rad, constants["joint_heading_offset"], 1e-5);
+  EXPECT_NEAR(saved.joint.lever_arm_m, constants["joint_lever_arm_x_c"], 1e-5);
+  EXPECT_NEAR(saved.joint.mount_yaw_rad, constants["joint_mount_yaw"], 1e-5);
+  for (double v : {saved.joint.gyro_z_bias_radps, saved.joint.accel_bias_mps2,
+                   saved.joint.mag_heading_density_rad_per_sqrt_hz, saved.joint.gps_latency_s}) {
+    EXPECT_TRUE(std::isfinite(v));
+  }
+  // Without the joint-* lines: read as not given.
+  const Inputs& in = SimulatedInputs();
+  std::istringstream text(ReadText(cfg));
+  std::string line, old_format, misspelt;
+  while (std::getline(text, line)) {
+    if (line.rfind("joint-", 0) != 0) old_format += line + "\n";
+    misspelt += line + "\n";
+  }
+  misspelt += "joint-gyro-skale = 0.01\n";
+  std::ofstream(in.dir + "/old.cfg") << old_format;
+  std::ofstream(in.dir + "/misspelt.cfg") << misspelt;
+  EXPECT_TRUE(std::isnan(cli::ReadCalibrationFile(in.dir + "/old.cfg").joint.heading_offset_rad));
+  try {
+    cli::ReadCalibrationFile(in.dir + "/misspelt.cfg");
+    ADD_FAILURE() << "unknown key accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'joint-gyro-skale'"), std::string::npos)
+        << e.what();
+  }
+  // GPS-free navigation of the drive with the file: nav run (held-out rows finite) and nav
+  // optimise accept it.
+  const std::string out = in.dir + "/gps_free";
+  ASSERT_EQ(cli::RunRun({"--calibration-file", cfg, "--drive", in.drive, "--out", out, "--gps-mode",
+                         "none", "--figures", "false", "--outage-solves", "false", "--quiet"}),
+            0);
+  bool holdout = false;
+  for (const auto& r : ReadCsv(out + "/comparison.csv")) {
+    if (r.size() > 6 && r[0] == "holdout" && r[1] == "position_rms") {
+      holdout = true;
+      EXPECT_TRUE(std::isfinite(std::stod(r[6])));
+    }
+  }
+  EXPECT_TRUE(holdout);
+  EXPECT_EQ(cli::RunOptimise({"--calibration-file", cfg, "--drive", in.drive, "--out",
+                              in.dir + "/gps_free_optimise", "--gps-mode", "none"}),
+            0);
+  EXPECT_THROW(cli::RunOptimise({"--calibration-file", cfg, "--calibration", in.circles, "--drive",
+                                 in.drive, "--out", in.dir + "/both"}),
+               Error);
+}
+
 TEST(RunCommand, ConfigFileOptionsReachThePipelineAndTheReport) {
   const Inputs& in = SimulatedInputs();
   const std::string config = in.dir + "/run.cfg";
@@ -353,6 +444,9 @@ TEST(RunCommand, ErrorsSayWhatIsMissing) {
   ExpectUserError({"--calibration", in.circles, "--calibration-file", "x.cfg", "--drive", in.drive,
                    "--out", out},
                   out, {"not both"});
+  ExpectUserError(
+      {"--calibration", in.circles, "--drive", in.drive, "--out", out, "--holdout-split", "1.2"},
+      out, {"--holdout-split 1.2", "strictly between 0 and 1"});
   // A folder of other files is never replaced.
   fs::create_directories(in.dir + "/precious");
   std::ofstream(in.dir + "/precious/thesis.tex") << "keep";
