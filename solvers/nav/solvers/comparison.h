@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -79,12 +80,16 @@ struct OutageSolveLog {
   std::size_t solves = 0;
   std::function<void(const std::string&)> line;  // may be empty
 };
-// Free seconds either side of an outage window in its re-solve (see JointOutageEstimator).
+// A margin for the reduced re-solves (see JointOutageEstimator). Not the default: the trajectory
+// held outside the margin comes from the all-GPS solve, which saw the withheld fixes, and their
+// information leaks into the window (outage errors lower than the full re-solve's; the measured
+// gap is in docs/benchmarks.md). The default re-solves the whole problem.
 constexpr double kOutageFreeMarginS = 20.0;
+constexpr double kOutageWholeProblem = std::numeric_limits<double>::infinity();
 metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
                                               const metrics::OutageOptions& options,
                                               double first_fix_s, OutageSolveLog* log = nullptr,
-                                              double free_margin_s = kOutageFreeMarginS);
+                                              double free_margin_s = kOutageWholeProblem);
 
 // ---- Held-out GPS-free evaluation (docs/metrics.md, "Held-out evaluation") ------------------
 // Learn on the first part of the drive, withhold every GPS fix after the split, judge both
