@@ -94,6 +94,15 @@ run white "Simulated: default route, seeds 41 / 42, GPS error white (no bias, no
 run city_drive_only "Simulated: the city drive (seed 12) without circles: magnetometer calibrated from the drive alone" \
   --drive "$work/city/drive.bag" --truth "$work/city/drive.truth.csv"
 sim_names+=(city_drive_only)
+# The drive-time realism of the GPS-free targets (docs/simulator.md, "Drive realism"): local
+# magnetic anomalies, a car field other than the circles' (2 % extra hard iron), a 1 % gyro z
+# scale error; the magnetometer error model and the gyro scale of the joint smoother learn them.
+simulate realism 61 --route datasets/default/drive_route.txt --anomaly-rate 2 \
+  --extra-hard-iron-ut 0.624,-0.832,0 --gyro-z-scale-offset 0.01
+sim_names+=(realism)
+run realism "Simulated: default route, seeds 61 / 62, drive realism (magnetic anomalies, extra hard iron, 1 % gyro scale)" \
+  --calibration "$work/realism/circles.bag" --drive "$work/realism/drive.bag" \
+  --truth "$work/realism/drive.truth.csv"
 if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
   simulate track 31 --route-from-gps "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv"
   sim_names+=(track)

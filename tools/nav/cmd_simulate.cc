@@ -50,7 +50,9 @@ struct UserUnits {
   double onboard_yaw_deg, onboard_tilt_deg, onboard_noise_deg;
   double field_ut, inclination_deg, declination_deg, mag_density_ugauss, disturbance_ut;
   double road_pitch_deg, road_bank_deg;
+  double anomaly_min_deg, anomaly_max_deg;
   std::string hard_iron_ut = "9,-14,6";
+  std::string extra_hard_iron_ut = "0,0,0";
   std::string soft_iron = "1.06,0.93,1.01,0.04,-0.02,0.03";
   std::vector<std::string> outages;
   std::uint64_t seed = 1;
@@ -156,6 +158,8 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
            "accelerometer scale-factor error, per axis [-]"},
           {"gyro-scale-sigma", &c.imu.gyro_scale_sigma, di.gyro_scale_sigma,
            "gyroscope scale-factor error, per axis [-]"},
+          {"gyro-z-scale-offset", &c.imu.gyro_z_scale_offset, di.gyro_z_scale_offset,
+           "fixed gyro z scale-factor error added to the drawn one (MEMS: 0.005-0.02) [-]"},
           {"engine-start", &c.imu.engine_start_s, di.engine_start_s,
            "engine vibration starts this long after the recording starts [s]"},
           {"vibration-frequency", &c.imu.vibration_frequency_hz, di.vibration_frequency_hz,
@@ -187,7 +191,11 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
                     po::value<std::string>(&u.hard_iron_ut)->default_value(u.hard_iron_ut),
                     "hard-iron offset x,y,z in the stored (FLU) axes [uT]")(
       "soft-iron", po::value<std::string>(&u.soft_iron)->default_value(u.soft_iron),
-      "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]");
+      "symmetric soft-iron matrix xx,yy,zz,xy,xz,yz [-]")(
+      "extra-hard-iron-ut",
+      po::value<std::string>(&u.extra_hard_iron_ut)->default_value(u.extra_hard_iron_ut),
+      "hard iron of this recording beyond --hard-iron-ut (a car field other than the circles') "
+      "x,y,z [uT]");
   AddDoubles(
       mag,
       {
@@ -201,6 +209,14 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
           {"disturbance-duration", &c.mag.disturbance_duration_s, dm.disturbance_duration_s,
            "length of a burst [s]"},
           {"disturbance-ut", &u.disturbance_ut, 5.0, "peak amplitude of a burst [uT]"},
+          {"anomaly-rate", &c.mag.anomaly_rate_per_min, dm.anomaly_rate_per_min,
+           "expected local magnetic anomalies (heading errors) per minute [1/min]"},
+          {"anomaly-min-duration", &c.mag.anomaly_min_duration_s, dm.anomaly_min_duration_s,
+           "shortest anomaly [s]"},
+          {"anomaly-max-duration", &c.mag.anomaly_max_duration_s, dm.anomaly_max_duration_s,
+           "longest anomaly [s]"},
+          {"anomaly-min-deg", &u.anomaly_min_deg, 5.0, "smallest peak heading error [deg]"},
+          {"anomaly-max-deg", &u.anomaly_max_deg, 15.0, "largest peak heading error [deg]"},
       });
 
   const sim::GpsConfig& dg = d.gps;
@@ -273,10 +289,14 @@ void FinishConfig(const UserUnits& u, sim::SimulationConfig& c) {
   c.mag.declination_rad = u.declination_deg * kDegToRad;
   c.mag.noise_density_tesla = u.mag_density_ugauss * 1e-6 * kGaussToTesla;
   c.mag.disturbance_tesla = u.disturbance_ut * kMicroteslaToTesla;
+  c.mag.anomaly_min_rad = u.anomaly_min_deg * kDegToRad;
+  c.mag.anomaly_max_rad = u.anomaly_max_deg * kDegToRad;
   c.motion.road_pitch_amplitude_rad = u.road_pitch_deg * kDegToRad;
   c.motion.road_bank_amplitude_rad = u.road_bank_deg * kDegToRad;
   const std::vector<double> h = ParseList(u.hard_iron_ut, 3, "--hard-iron-ut");
   c.mag.hard_iron_tesla = Eigen::Vector3d(h[0], h[1], h[2]) * kMicroteslaToTesla;
+  const std::vector<double> x = ParseList(u.extra_hard_iron_ut, 3, "--extra-hard-iron-ut");
+  c.mag.extra_hard_iron_tesla = Eigen::Vector3d(x[0], x[1], x[2]) * kMicroteslaToTesla;
   const std::vector<double> w = ParseList(u.soft_iron, 6, "--soft-iron");
   c.mag.soft_iron << w[0], w[3], w[4], w[3], w[1], w[5], w[4], w[5], w[2];
   for (const std::string& outage : u.outages) {

@@ -51,6 +51,7 @@ ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed, dou
     accel_scale_[i] = config.accel_scale_sigma * normal_(constants);
     gyro_scale_[i] = config.gyro_scale_sigma * normal_(constants);
   }
+  gyro_scale_.z() += config.gyro_z_scale_offset;
   onboard_error_ = Eigen::Vector3d(config.onboard_yaw_error_sigma_rad * normal_(onboard_rng_),
                                    config.onboard_tilt_error_sigma_rad * normal_(onboard_rng_),
                                    config.onboard_tilt_error_sigma_rad * normal_(onboard_rng_));

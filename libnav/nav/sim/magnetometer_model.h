@@ -5,6 +5,10 @@
 // W is the symmetric soft-iron matrix, h the hard-iron offset, d(t) the sum of active bursts
 // d_j(t) = A u_j (1 - cos(2 pi (t - t_j) / T)) / 2 for t in [t_j, t_j + T] (Poisson start times,
 // random unit directions u_j). The calibration that undoes it is m_case = W^-1 (m - h).
+// Local anomalies (MagnetometerConfig::anomaly_*) turn the horizontal field: m_enu is replaced by
+// Rz(-e(t)) m_enu, e(t) = sum_j A_j (1 - cos(2 pi (t - t_j) / T_j)) / 2, so that a magnetic
+// heading reads the true heading + e(t) (e > 0: counter-clockwise, ENU). h includes the extra
+// hard iron of the drive (extra_hard_iron_tesla).
 #pragma once
 
 #include <cstdint>
@@ -28,8 +32,10 @@ class MagnetometerModel {
 
   // Reading in tesla (case FLU axes); calls must not go back in time.
   Eigen::Vector3d Sample(const MotionState& state);
-  // The disturbance in the last reading [T].
+  // The disturbance in the last reading [T]: the bursts' and the anomaly's field change.
   const Eigen::Vector3d& last_disturbance() const { return last_disturbance_; }
+  // The heading error e(t) of the last reading's local anomaly [rad].
+  double last_anomaly_rad() const { return last_anomaly_rad_; }
 
  private:
   struct Burst {
@@ -43,7 +49,17 @@ class MagnetometerModel {
   double sigma_;
   std::vector<Burst> bursts_;
   std::size_t first_burst_ = 0;
+  struct Anomaly {
+    double start_s;
+    double duration_s;
+    double peak_rad;
+  };
+  std::vector<Anomaly> anomalies_;
+  std::size_t first_anomaly_ = 0;
+  double max_anomaly_duration_s_ = 0.0;
+  double AnomalyAt(double t_s);
   Eigen::Vector3d last_disturbance_ = Eigen::Vector3d::Zero();
+  double last_anomaly_rad_ = 0.0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -19,7 +19,8 @@ enum class Stream : std::uint64_t {
   kMagNoise = 8,
   kMagDisturbance = 9,
   kGpsNoise = 10,
-  kGpsEvents = 11,  // dropouts, outliers, outages
+  kGpsEvents = 11,   // dropouts, outliers, outages
+  kMagAnomaly = 12,  // drive-time local magnetic anomalies
 };
 
 // SplitMix64 finaliser (Steele, Lea, Flood 2014): a bijective mix of 64 bits.

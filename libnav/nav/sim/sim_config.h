@@ -62,6 +62,8 @@ struct ImuConfig {
   // Scale-factor errors, drawn once per axis from N(0, sigma^2): reading = (1 + s) * true.
   double accel_scale_sigma = 2e-3;  // [-]
   double gyro_scale_sigma = 2e-3;   // [-]
+  // A fixed gyro z scale-factor error added to the drawn one (MEMS gyros: 0.5-2 %) [-].
+  double gyro_z_scale_offset = 0.0;
   // Engine vibration while the engine runs: a sinusoid at the firing frequency plus white noise.
   double engine_start_s = 0.0;           // engine starts this long after the recording starts [s]
   double vibration_frequency_hz = 26.7;  // at idle (800 rpm 4-cylinder: 2 firings per rev) [Hz]
@@ -93,6 +95,18 @@ struct MagnetometerConfig {
   double disturbance_rate_per_min = 0.3;  // expected bursts per minute [1/min] (0 = none)
   double disturbance_duration_s = 2.0;    // length of each burst [s]
   double disturbance_tesla = 5e-6;        // peak amplitude, random direction [T]
+  // Local anomalies while driving (rails, bridges, parked cars, steel in buildings): Poisson
+  // events that turn Earth's horizontal field about the vertical, so the magnetic heading is off
+  // by e_j(t) = A_j (1 - cos(2 pi (t - t_j) / T_j)) / 2 over [t_j, t_j + T_j], T_j uniform in
+  // [min, max] duration, |A_j| uniform in [min, max] angle with a random sign. Off by default.
+  double anomaly_rate_per_min = 0.0;          // expected anomalies per minute [1/min] (0 = none)
+  double anomaly_min_duration_s = 2.0;        // [s]
+  double anomaly_max_duration_s = 20.0;       // [s]
+  double anomaly_min_rad = 5.0 * kDegToRad;   // peak heading error, smallest [rad]
+  double anomaly_max_rad = 15.0 * kDegToRad;  // largest [rad]
+  // The car's own field during this recording beyond hard_iron_tesla (e.g. the drive's load or
+  // electrics differ from the circles recording's): added to the hard iron [T] (case FLU axes).
+  Eigen::Vector3d extra_hard_iron_tesla = Eigen::Vector3d::Zero();
 };
 
 // A fixed GPS outage.
@@ -144,5 +158,21 @@ struct SimulationConfig {
   bool mag_noise = true;
   bool gps_errors = true;
 };
+
+// The drive-time realism of the GPS-free tests and results (docs/simulator.md, "Drive
+// realism"; the same by nav simulate's options there): local magnetic anomalies, 2 a minute, 2-20
+// s, 5-15 deg; an extra hard iron of 2 % of the field (in the case's x/y plane), a car field other
+// than the circles recording's; a gyro z scale-factor error of +1 %.
+inline SimulationConfig WithDriveRealism(SimulationConfig config) {
+  config.mag.anomaly_rate_per_min = 2.0;
+  config.mag.anomaly_min_duration_s = 2.0;
+  config.mag.anomaly_max_duration_s = 20.0;
+  config.mag.anomaly_min_rad = 5.0 * kDegToRad;
+  config.mag.anomaly_max_rad = 15.0 * kDegToRad;
+  config.mag.extra_hard_iron_tesla =
+      0.02 * config.mag.field_tesla * Eigen::Vector3d(0.6, -0.8, 0.0);
+  config.imu.gyro_z_scale_offset = 0.01;
+  return config;
+}
 
 }  // namespace nav::sim

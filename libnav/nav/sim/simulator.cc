@@ -116,7 +116,7 @@ SimulatedDrive Simulate(const SimulationConfig& config, const Route& route) {
   constants.mount = imu.mount();
   constants.accel_scale = imu.accel_scale();
   constants.gyro_scale = imu.gyro_scale();
-  constants.hard_iron_tesla = config.mag.hard_iron_tesla;
+  constants.hard_iron_tesla = config.mag.hard_iron_tesla + config.mag.extra_hard_iron_tesla;
   constants.soft_iron = config.mag.soft_iron;
   constants.earth_field_enu_tesla = EarthFieldEnu(config.mag);
   constants.declination_rad = config.mag.declination_rad;
@@ -190,6 +190,7 @@ SimulatedDrive Simulate(const SimulationConfig& config, const Route& route) {
     record.accel_bias_mps2 = reading.accel_bias_mps2;
     record.gyro_bias_radps = reading.gyro_bias_radps;
     record.mag_disturbance_tesla = mag.last_disturbance();
+    record.mag_anomaly_rad = mag.last_anomaly_rad();
   }
   emit_fixes_before(duration);
 

@@ -29,7 +29,10 @@ struct TruthSample {
   Eigen::Vector3d omega_dot_radps2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();  // in the Drive's (case FLU) axes
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d mag_disturbance_tesla = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mag_disturbance_tesla = Eigen::Vector3d::Zero();  // bursts + anomaly
+  // Heading error of the local magnetic anomaly: a magnetic heading reads yaw + this [rad]
+  // (MagnetometerConfig::anomaly_*; not in the truth files, whose disturbance columns hold it).
+  double mag_anomaly_rad = 0.0;
 };
 
 // The truth behind one emitted GPS fix.
@@ -53,7 +56,7 @@ struct TruthConstants {
   Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();    // case axes -> vehicle axes
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero();  // reading = (1 + s) * true + ...
   Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero();
-  Eigen::Vector3d hard_iron_tesla = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hard_iron_tesla = Eigen::Vector3d::Zero();  // of this recording (extra included)
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();
   Eigen::Vector3d earth_field_enu_tesla = Eigen::Vector3d::Zero();
   double declination_rad = 0.0;
