@@ -97,7 +97,7 @@ sim_names+=(city_drive_only)
 # The drive-time realism of the GPS-free targets (docs/simulator.md, "Drive realism"): local
 # magnetic anomalies, a car field other than the circles' (2 % extra hard iron), a 1 % gyro z
 # scale error; the magnetometer error model and the gyro scale of the joint smoother learn them.
-simulate realism 61 --route datasets/default/drive_route.txt --anomaly-rate 2 \
+simulate realism 61 --route datasets/default/drive_route.txt --anomaly-rate 8 \
   --extra-hard-iron-ut 0.624,-0.832,0 --gyro-z-scale-offset 0.01
 sim_names+=(realism)
 run realism "Simulated: default route, seeds 61 / 62, drive realism (magnetic anomalies, extra hard iron, 1 % gyro scale)" \

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include "nav/core/units.h"
 #include "nav/sim/simulator.h"
@@ -50,11 +51,11 @@ TEST(DriveRealism, AnomaliesAreInTheTruthAndTurnTheMagneticHeading) {
   double peak = 0.0, length = 0.0, worst = 0.0;
   for (std::size_t i = 0; i < with.truth.samples.size(); ++i) {
     const double e = with.truth.samples[i].mag_anomaly_rad;
-    // THEN the calibrated heading moved by e: a magnetic heading reads yaw + e (the case's tilt,
-    // 1 deg, turns the horizontal plane a little: 3 % of e)
+    // THEN the calibrated heading moved by e: a magnetic heading reads yaw + e (the case's
+    // x/y plane is tilted 1 deg, so the vertical field leaks into it: 5 % of e and 0.1 deg)
     const double moved = WrapAngle(CalibratedHeading(k, with.drive.imu.samples[i].mag_tesla) -
                                    CalibratedHeading(k, without.drive.imu.samples[i].mag_tesla));
-    worst = std::max(worst, std::abs(moved - e) - 0.03 * std::abs(e));
+    worst = std::max(worst, std::abs(moved - e) - 0.05 * std::abs(e));
     // AND its field change is in the truth's disturbance
     const Eigen::Vector3d change =
         with.drive.imu.samples[i].mag_tesla - without.drive.imu.samples[i].mag_tesla;
@@ -68,14 +69,16 @@ TEST(DriveRealism, AnomaliesAreInTheTruthAndTurnTheMagneticHeading) {
       peak = length = 0.0;
     }
   }
-  EXPECT_LT(worst, 1e-4) << "rad";
+  EXPECT_LT(worst, 0.1 * kDegToRad) << "rad";
   // AND the anomalies are several, their isolated peaks within 5-15 deg and lengths 2-20 s
   // (overlapping ones add: a run may be longer and larger)
   ASSERT_GE(peaks.size(), 3u);
   for (std::size_t j = 0; j < peaks.size(); ++j) {
     EXPECT_GT(peaks[j], 4.9 * kDegToRad) << j;
     EXPECT_GT(lengths[j], 2.0 - 2.0 * dt) << j;
-    if (lengths[j] < 20.0) EXPECT_LT(peaks[j], 15.0 * kDegToRad + 1e-9) << j;
+    if (lengths[j] < 20.0) {
+      EXPECT_LT(peaks[j], 15.0 * kDegToRad + 1e-9) << j;
+    }
   }
 }
 

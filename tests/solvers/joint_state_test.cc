@@ -19,11 +19,12 @@ TEST(JointStateAdapters, IntervalRowsAreTheFunctorsResiduals) {
   const double pi[2] = {1.0, 2.0}, pj[2] = {5.5, 4.0};
   const double xi[4] = {0.3, 10.0, 2e-3, 0.05};
   const double xj[4] = {0.35, 11.0, 2.5e-3, 0.051};
+  const double scale[1] = {0.015};
   double r[5];
-  ASSERT_TRUE(f(pi, pj, xi, xj, r));
+  ASSERT_TRUE(f(pi, pj, xi, xj, scale, r));
   double motion[2], gyro[1], bg[1], ba[1];
   f.motion(pi, pj, xi, xj, xi + 1, xj + 1, motion);
-  f.gyro(xi, xj, xi + 2, gyro);
+  f.gyro(xi, xj, xi + 2, scale, gyro);
   f.gyro_bias_walk(xi + 2, xj + 2, bg);
   f.accel_bias_walk(xi + 3, xj + 3, ba);
   EXPECT_DOUBLE_EQ(r[0], motion[0]);
@@ -32,8 +33,8 @@ TEST(JointStateAdapters, IntervalRowsAreTheFunctorsResiduals) {
   EXPECT_DOUBLE_EQ(r[3], bg[0]);
   EXPECT_DOUBLE_EQ(r[4], ba[0]);
   const std::unique_ptr<ceres::CostFunction> cost(IntervalOnStates::Create(f));
-  testing::ExpectJacobiansMatchNumeric(*cost,
-                                       {{pi, pi + 2}, {pj, pj + 2}, {xi, xi + 4}, {xj, xj + 4}});
+  testing::ExpectJacobiansMatchNumeric(
+      *cost, {{pi, pi + 2}, {pj, pj + 2}, {xi, xi + 4}, {xj, xj + 4}, {scale, scale + 1}});
 }
 
 TEST(JointStateAdapters, AccelerometerAdaptersPickSpeedAndBiases) {

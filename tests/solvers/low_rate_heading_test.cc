@@ -63,6 +63,7 @@ TEST(LowRateHeading, WrongCalibrationIsDownWeighted) {
   MagCalibration2d wrong = d.calibration;
   wrong.hard_iron_tesla += 0.4 * d.calibration.field_tesla * Eigen::Vector2d(0.6, -0.8);
   OptimiseSettings settings;
+  settings.mag_error_model = "reweight";  // the global inflation (not the error model)
   const OptimiseResult reweighted = RunOneHertz(wrong, settings);
   // The level GPS and the gyro reach alone: the drive without magnetometer samples.
   Drive no_mag = d.drive.drive;
@@ -108,6 +109,7 @@ TEST(LowRateHeading, MatchedCalibrationAt40HzIsNotReweighted) {
   EXPECT_EQ(r.mag_reweight.passes, 0);
   EXPECT_LT(r.mag_reweight.whitened_rms_before, 2.0);
   EXPECT_DOUBLE_EQ(r.mag_reweight.sigma_after_rad, r.mag_reweight.sigma_before_rad);
+  EXPECT_FALSE(r.joint_options.mag_error.On());  // nor an error model: white within its sigma
   EXPECT_TRUE(r.warnings.empty());
 }
 
@@ -160,6 +162,7 @@ TEST(LowRateHeading, StrideOneAtOneHertz) {
   const Drive bursts = WithWindingBursts(d);
   OptimiseSettings settings;
   settings.mag_reweight = false;  // the stride alone
+  settings.mag_error_model = "white";
   const OptimiseResult two = RunOptimisePipeline(d.calibration, bursts, settings);
   settings.max_keyframe_interval_s = 1.0;
   const OptimiseResult one = RunOptimisePipeline(d.calibration, bursts, settings);

@@ -279,6 +279,18 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "joint smoother accelerometer bias random walk [m/s^3/sqrt(Hz)] (0: the default)")(
       "mag-heading-noise", Default(&s.joint_densities.mag_heading_rad_per_sqrt_hz),
       "joint smoother magnetic heading density [rad/sqrt(Hz)] (0: the default)")(
+      "mag-error-model", Default(&s.mag_error_model),
+      "magnetometer heading error model: auto (white noise + a Gauss-Markov disturbance whose "
+      "sigma and correlation time come from the data, when that sigma is above "
+      "--mag-error-min-ratio times the white factors' sigma), reweight (the former inflation of "
+      "every factor's sigma by the "
+      "residuals' scatter) or white (neither)")(
+      "mag-error-passes", Default(&s.mag_error_passes),
+      "most joint-smoother solves with the magnetometer error model (auto)")(
+      "mag-error-min-ratio", Default(&s.mag_error_min_ratio),
+      "learned disturbance sigma above which the model is used, in units of the white factor "
+      "sigma (auto)")("gyro-scale", Default(&s.estimate_gyro_scale),
+                      "estimate the gyro z scale factor in the joint smoother (with GPS) [bool]")(
       "mag-reweight", Default(&s.mag_reweight),
       "re-weight the magnetic heading by its scatter against the GPS-aided heading [bool]")(
       "mag-reweight-threshold", Default(&s.mag_reweight_threshold),

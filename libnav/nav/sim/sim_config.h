@@ -160,11 +160,11 @@ struct SimulationConfig {
 };
 
 // The drive-time realism of the GPS-free tests and results (docs/simulator.md, "Drive
-// realism"; the same by nav simulate's options there): local magnetic anomalies, 2 a minute, 2-20
-// s, 5-15 deg; an extra hard iron of 2 % of the field (in the case's x/y plane), a car field other
-// than the circles recording's; a gyro z scale-factor error of +1 %.
+// realism"; the same by nav simulate's options there): local magnetic anomalies, 8 a minute, 2-20
+// s, 5-15 deg (overlapping: about 7 deg RMS); an extra hard iron of 2 % of the field (in the case's
+// x/y plane), a car field other than the circles recording's; a gyro z scale-factor error of +1 %.
 inline SimulationConfig WithDriveRealism(SimulationConfig config) {
-  config.mag.anomaly_rate_per_min = 2.0;
+  config.mag.anomaly_rate_per_min = 8.0;
   config.mag.anomaly_min_duration_s = 2.0;
   config.mag.anomaly_max_duration_s = 20.0;
   config.mag.anomaly_min_rad = 5.0 * kDegToRad;

@@ -24,6 +24,7 @@
 #include "nav/solvers/initial_yaw.h"
 #include "nav/solvers/joint_smoother_factors.h"
 #include "nav/solvers/joint_state_factors.h"
+#include "nav/solvers/mag_error_factors.h"
 #include "nav/solvers/priors.h"
 #include "nav/solvers/yaw_smoother_factors.h"
 
@@ -66,6 +67,9 @@ void CheckInput(const JointSmootherInput& input, const JointSmootherOptions& opt
   RequirePositive(options.tilt_gyro_bias_prior_sigma_radps, "tilt gyro bias prior sigma");
   RequirePositive(options.gps_delay_prior_sigma_s, "GPS delay prior sigma");
   RequirePositive(options.mag_tilt_gain_prior_sigma, "magnetic tilt gain prior sigma");
+  RequirePositive(options.gyro_scale_prior_sigma, "gyro scale prior sigma");
+  RequirePositive(options.mag_deviation_prior_sigma_rad, "magnetic deviation prior sigma");
+  CheckMagErrorModel(options.mag_error);
   if (options.position_covariance_stride < 0) {
     throw Error("position covariance stride must be 0 (none) or positive");
   }
@@ -419,8 +423,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   CheckMagCalibrationInput(input, options);
   const bool gps_bias_on = GpsBiasOn(options);
   const double mag_sigma =
-      SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz, options.mag_sample_interval_s,
-                  "magnetic heading noise density");
+      MagFactorSigma(options.mag_error, options.mag_heading_noise_density_rad_per_sqrt_hz,
+                     options.mag_sample_interval_s);
   const std::size_t n = input.time_s.size();
   std::vector<std::size_t> keyframes;
   for (std::size_t k = 0; k < n; k += static_cast<std::size_t>(options.keyframe_stride)) {
@@ -523,7 +527,14 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   Eigen::Vector2d mount_tilt = options.mount_tilt_initial_rad;            // pitch, roll
   Eigen::Vector2d tilt_gyro_bias = options.tilt_gyro_bias_initial_radps;  // gyro x, y
   double delay_s = 0.0;
-  double mag_tilt_gain = options.mag_tilt_gain_initial;  // tan(inclination)
+  double mag_tilt_gain = options.mag_tilt_gain_initial;       // tan(inclination)
+  double gyro_scale = options.gyro_scale_initial;             // gyro z scale factor s
+  Eigen::Vector4d deviation = options.mag_deviation_initial;  // (B, C, D2, E)
+  // Magnetometer error model: a disturbance d_i per keyframe (mag_error_factors.h).
+  std::vector<double> disturbance(options.mag_error.On() ? count : 0, 0.0);
+  if (start != nullptr && start->mag_disturbance_rad.size() == disturbance.size()) {
+    disturbance = start->mag_disturbance_rad;
+  }
 
   ceres::Problem problem(ProblemOwningNothing());
   const CostFunctionsOf cost_functions(problem);
@@ -554,7 +565,7 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
              {RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")},
              {RandomWalkSigma(options.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
         nullptr, positions[i].data(), positions[i + 1].data(), states[i].data(),
-        states[i + 1].data());
+        states[i + 1].data(), &gyro_scale);
     families.Add(motion, kIntervalRows);
     const ForwardAccelResidual forward{
         accel_sum[i],
@@ -586,11 +597,19 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   for (std::size_t i = 0; i < count; ++i) {
     const double mag = options.estimate_mag_calibration ? std::numeric_limits<double>::quiet_NaN()
                                                         : input.mag_yaw_enu_rad[keyframes[i]];
+    if (!disturbance.empty()) {
+      AddMagDisturbanceFactor(problem, result.keyframe_time_s, options.mag_error, i, &disturbance);
+    }
     if (std::isfinite(mag)) {
       families.Add(
-          problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), mag_loss.get(),
-                                   states[i].data(), &result.heading_offset_rad, tilt[i].data(),
-                                   mount_tilt.data(), &mag_tilt_gain),
+          disturbance.empty()
+              ? problem.AddResidualBlock(MagTiltedOnState::Create({mag, mag_sigma}), mag_loss.get(),
+                                         states[i].data(), &result.heading_offset_rad,
+                                         tilt[i].data(), mount_tilt.data(), &mag_tilt_gain)
+              : problem.AddResidualBlock(
+                    MagTiltedDisturbedOnState::Create({mag, mag_sigma}), mag_loss.get(),
+                    states[i].data(), &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
+                    &mag_tilt_gain, &disturbance[i], deviation.data()),
           kMagHeading);
       ++result.mag_factors;
     }
@@ -617,10 +636,19 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     for (std::size_t i = 0; i < count; ++i) {
       const Eigen::Vector2d& m = input.mag_xy_tesla[keyframes[i]];
       if (!m.allFinite()) continue;
-      mag_calibration.factors.push_back(problem.AddResidualBlock(
-          MagCalibratedOnState::Create({m / initial.field_tesla, mag_sigma}), mag_loss.get(),
-          states[i].data(), &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(),
-          &mag_tilt_gain, mag_calibration.hard_iron.data(), mag_calibration.shape.data()));
+      const MagHeadingResidualCalibrated heading{m / initial.field_tesla, mag_sigma};
+      mag_calibration.factors.push_back(
+          disturbance.empty()
+              ? problem.AddResidualBlock(
+                    MagCalibratedOnState::Create(heading), mag_loss.get(), states[i].data(),
+                    &result.heading_offset_rad, tilt[i].data(), mount_tilt.data(), &mag_tilt_gain,
+                    mag_calibration.hard_iron.data(), mag_calibration.shape.data())
+              : problem.AddResidualBlock(
+                    MagCalibratedDisturbedOnState::Create(
+                        heading, CalibratedYawEnu(initial, input.mag_xy_tesla[keyframes[i]])),
+                    mag_loss.get(), states[i].data(), &result.heading_offset_rad, tilt[i].data(),
+                    mount_tilt.data(), &mag_tilt_gain, mag_calibration.hard_iron.data(),
+                    mag_calibration.shape.data(), &disturbance[i], deviation.data()));
       families.Add(mag_calibration.factors.back(), kMagHeading);
       ++result.mag_factors;
     }
@@ -698,6 +726,28 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   if (options.estimate_gps_delay && result.gps_factors > 0) {
     prior1(&delay_s, 0.0, options.gps_delay_prior_sigma_s);
   }
+  // The gyro scale needs a heading reference the magnetometer's slow errors do not share (GPS).
+  const bool gyro_scale_on =
+      options.estimate_gyro_scale && result.gps_factors > 0 && !options.hold_globals;
+  if (problem.HasParameterBlock(&gyro_scale)) {
+    if (gyro_scale_on) {
+      prior1(&gyro_scale, options.gyro_scale_initial, options.gyro_scale_prior_sigma);
+    } else {
+      problem.SetParameterBlockConstant(&gyro_scale);
+    }
+  }
+  // The deviation curve, like the heading offset, needs GPS.
+  const bool deviation_on = problem.HasParameterBlock(deviation.data()) &&
+                            options.estimate_mag_deviation && result.gps_factors > 0 &&
+                            !options.hold_globals;
+  if (deviation_on) {
+    problem.AddResidualBlock(GaussianPriorResidual<4>::Create(
+                                 options.mag_deviation_initial,
+                                 Eigen::Vector4d::Constant(options.mag_deviation_prior_sigma_rad)),
+                             nullptr, deviation.data());
+  } else if (problem.HasParameterBlock(deviation.data())) {
+    problem.SetParameterBlockConstant(deviation.data());
+  }
   // The GPS error factors carry the time offset; held at 0 when it is not estimated.
   if (!options.estimate_gps_delay && problem.HasParameterBlock(&delay_s)) {
     problem.SetParameterBlockConstant(&delay_s);
@@ -757,6 +807,9 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     set_free(tilt_gyro_bias.data(), {start->gyro_x_bias_radps, start->gyro_y_bias_radps});
     set_free(&delay_s, {start->gps_latency_s - options.gps_latency_s});
     set_free(&mag_tilt_gain, {start->mag_tilt_gain});
+    set_free(&gyro_scale, {start->gyro_scale});
+    const Eigen::Vector4d& c = start->mag_deviation;
+    set_free(deviation.data(), {c[0], c[1], c[2], c[3]});
     if (options.estimate_mag_calibration && start->mag_calibration.field_tesla > 0.0) {
       const Eigen::Vector2d hard =
           start->mag_calibration.hard_iron_tesla / options.mag_calibration_initial.field_tesla;
@@ -796,6 +849,10 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   result.gyro_y_bias_radps = tilt_gyro_bias.y();
   result.gps_latency_s = options.gps_latency_s + delay_s;
   result.mag_tilt_gain = mag_tilt_gain;
+  result.gyro_scale = gyro_scale;
+  result.mag_deviation = deviation;
+  result.mag_error = options.mag_error;
+  result.mag_disturbance_rad = disturbance;
   result.gps_bias_enu_m = gps_bias;
   result.gps_bias_tau_s = options.gps_bias_tau_s;
   result.factor_families = families.FamilyRms(problem);
@@ -820,7 +877,13 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
       {"gyro_y_bias", "rad/s", tilt_gyro_bias.data(), 1, !held && tilt_on},
       {"gps_latency", "s", &delay_s, 0,
        !held && options.estimate_gps_delay && result.gps_factors > 0},
-      {"mag_tilt_gain", "-", &mag_tilt_gain, 0, !held && gain_on}};
+      {"mag_tilt_gain", "-", &mag_tilt_gain, 0, !held && gain_on},
+      {"gyro_z_scale", "-", &gyro_scale, 0,
+       gyro_scale_on && problem.HasParameterBlock(&gyro_scale)},
+      {"mag_deviation_b", "rad", deviation.data(), 0, deviation_on},
+      {"mag_deviation_c", "rad", deviation.data(), 1, deviation_on},
+      {"mag_deviation_d", "rad", deviation.data(), 2, deviation_on},
+      {"mag_deviation_e", "rad", deviation.data(), 3, deviation_on}};
   const bool mag_calibration_on = !mag_calibration.factors.empty();
   if (mag_calibration_on) {
     slots.push_back({"mag_hard_iron_x", "T", mag_calibration.hard_iron.data(), 0, !held});
@@ -887,14 +950,18 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
     }
   }
   std::vector<double> mag_residual;
+  result.mag_heading_residual_rad.assign(count, std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < count; ++i) {
     const double mag =
         mag_calibration_on && input.mag_xy_tesla[keyframes[i]].allFinite()
             ? CalibratedYawEnu(result.mag_calibration, input.mag_xy_tesla[keyframes[i]])
             : input.mag_yaw_enu_rad[keyframes[i]];
     if (std::isfinite(mag)) {
+      // With the error model the deviation curve is part of the calibration, not of the error.
+      const double curve = disturbance.empty() ? 0.0 : HeadingDeviation(deviation.data(), mag);
       mag_residual.push_back(
-          NormalizeAngle(result.yaw_enu_rad[i] - mag - result.heading_offset_rad));
+          NormalizeAngle(result.yaw_enu_rad[i] - mag - result.heading_offset_rad - curve));
+      result.mag_heading_residual_rad[i] = mag_residual.back();
     }
   }
   if (!mag_residual.empty()) {
@@ -930,11 +997,15 @@ JointSmootherOptions WithGlobalsHeld(JointSmootherOptions options,
   options.gps_latency_s = learned.gps_latency_s;
   options.estimate_gps_delay = false;
   options.mag_tilt_gain_initial = learned.mag_tilt_gain;
+  options.gyro_scale_initial = learned.gyro_scale;
+  options.mag_deviation_initial = learned.mag_deviation;
   options.hold_globals = true;
   if (options.estimate_mag_calibration && learned.mag_calibration.field_tesla > 0.0) {
     options.mag_calibration_initial = learned.mag_calibration;
   }
-  if (std::isfinite(learned.mag_heading_scatter_rad)) {
+  if (learned.mag_error.On()) {
+    options.mag_error = learned.mag_error;  // the magnetometer keeps its learned weight
+  } else if (std::isfinite(learned.mag_heading_scatter_rad)) {
     options.mag_heading_noise_density_rad_per_sqrt_hz =
         std::max(options.mag_heading_noise_density_rad_per_sqrt_hz,
                  learned.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s));

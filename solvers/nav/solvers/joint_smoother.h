@@ -8,10 +8,11 @@
 // up, roll right side down: road grade/bank + mounting pitch/roll).
 // Globals: heading offset h [rad] (AngleManifold): psi = psi_mag + h; accelerometer geometry
 // (x_c [m] lever arm, mu [rad] mounting yaw, b_y [m/s^2] lateral bias); mounting tilt
-// (pitch, roll) [rad]; gyro x/y bias [rad/s]; GPS time offset d [s]; magnetic tilt gain k.
+// (pitch, roll) [rad]; gyro x/y bias [rad/s]; GPS time offset d [s]; magnetic tilt gain k; gyro
+// z scale factor s [-]; with the magnetometer error model the deviation curve (B, C, D2, E) [rad].
 // Factors (IMU samples between keyframes preintegrated):
 //   motion        PlanarMotionResidual    q_p sqrt(T)   non-holonomic: the car moves along psi
-//   gyro          GyroYawResidual         q_g sqrt(T)
+//   gyro          GyroYawScaledResidual   q_g sqrt(T)   (G - b T) / (1 + s), s the gyro scale
 //   forward accel ForwardAccelResidual    q_a sqrt(T)   gravity through pitch, -omega^2 x_c, mu
 //   lateral accel JointLateralAccelResidual q_y sqrt(T)   omega v + omegadot x_c + g sin(roll)
 //   tilt          TiltProcessResidual     q_t sqrt(T)   gyro x/y, small-angle kinematics
@@ -24,6 +25,10 @@
 //                                          (GpsPositionBiasResidual, sigma_gps the white part)
 //   magnetometer  MagHeadingResidualTilted q_m / sqrt(dt_mag), Cauchy; with the tilt error
 //                                          k (theta sin(alpha) - phi cos(alpha)), k estimated
+//   mag error     with mag_error on (mag_error_model.h): a Gauss-Markov disturbance d_i per
+//                 keyframe, MagDisturbanceProcessResidual sigma_d sqrt(1 - phi^2), phi =
+//                 exp(-T / tau), the heading factor on h + d_i + D(psi_mag) (deviation curve
+//                 globals, MagTiltedDisturbedOnState) with the model's white sigma
 //   zero speed    ZeroSpeedResidual at stationary keyframes
 //   priors        bg_0, ba_0, the geometry, the gyro x/y bias, d (weak); without GPS p_0, h and
 //                 the geometry are held at their initial values.
@@ -47,6 +52,7 @@
 #include <Eigen/Core>
 
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/mag_error_model.h"
 #include "nav/solvers/observability.h"
 #include "nav/solvers/solver_settings.h"
 
@@ -178,6 +184,26 @@ struct JointSmootherOptions {
   // After the solve, JointSmootherResult::gps_log_evidence (the GPS error model's evidence, for
   // choosing its parameters; costs a sparse LDL^T factorisation of J^T J).
   bool compute_gps_log_evidence = false;
+  // Magnetometer error model (mag_error_model.h; docs/solvers.md, "Magnetometer error model"):
+  // with mag_error.sigma_rad > 0 a Gauss-Markov heading disturbance d_i per keyframe (prior
+  // d_0 ~ N(0, sigma_d^2), MagDisturbanceProcessResidual between keyframes), the magnetic heading
+  // factor on h + d_i, and its sigma the model's white sigma (when given) instead of
+  // q_m / sqrt(dt_mag). Off (0): the factors independent with sigma q_m / sqrt(dt_mag).
+  MagErrorModel mag_error = {};
+  // Gyro z scale factor s (reading = (1 + s) true + bias), a global in every gyro factor
+  // (GyroYawScaledResidual), prior s ~ N(gyro_scale_initial, gyro_scale_prior_sigma^2);
+  // estimated with GPS only (without, the magnetometer's slow errors and the turns would trade),
+  // otherwise held at gyro_scale_initial.
+  bool estimate_gyro_scale = true;
+  double gyro_scale_initial = 0.0;
+  double gyro_scale_prior_sigma = 0.05;
+  // With the error model on: the heading-deviation curve D(psi_mag) = B sin + C cos + D2 sin 2 +
+  // E cos 2 of the magnetic heading (HeadingDeviation, joint_state_factors.h) as globals
+  // c = (B, C, D2, E) [rad], prior N(initial, sigma^2) per coefficient, estimated with GPS only
+  // (estimate_mag_deviation), otherwise held at mag_deviation_initial.
+  bool estimate_mag_deviation = true;
+  Eigen::Vector4d mag_deviation_initial = Eigen::Vector4d::Zero();
+  double mag_deviation_prior_sigma_rad = 0.1;
   // false: no solve, the result is the initial guess (or the warm start) with its
   // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
   bool solve = true;
@@ -222,8 +248,11 @@ struct JointSmootherResult {
   double gyro_y_bias_radps = 0.0;
   double gps_latency_s = 0.0;  // options.gps_latency_s + the estimated time offset
   double mag_tilt_gain = 0.0;  // tan(inclination) as estimated
+  double gyro_scale = 0.0;     // gyro z scale factor s as estimated (or held)
+  Eigen::Vector4d mag_deviation = Eigen::Vector4d::Zero();  // (B, C, D2, E) [rad]
   // Every global in a fixed order (heading_offset, x_c, mount_yaw, lateral_accel_bias,
-  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain; then, with
+  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain, gyro_z_scale,
+  // mag_deviation_b, _c, _d, _e; then, with
   // estimate_mag_calibration only, mag_hard_iron_x, mag_hard_iron_y, mag_soft_iron_a,
   // mag_soft_iron_l21), with intervals.
   std::vector<JointGlobalEstimate> globals;
@@ -252,6 +281,14 @@ struct JointSmootherResult {
   // heading-dependent errors of a calibration that does not fit (OptimiseSettings::
   // mag_reweight_correlation).
   double mag_heading_lag1_correlation = std::numeric_limits<double>::quiet_NaN();
+  // The magnetic heading residual wrap(psi_i - psi_mag_i - h) per keyframe [rad] at the solution
+  // (disturbance and tilt term left out; NaN without a magnetometer heading): the series
+  // FitMagErrorModel learns the magnetometer error model from.
+  std::vector<double> mag_heading_residual_rad;
+  // The magnetometer error model solved with (options.mag_error) and its disturbance d_i per
+  // keyframe [rad] (empty when the model is off).
+  MagErrorModel mag_error = {};
+  std::vector<double> mag_disturbance_rad;
   // GPS error states (JointSmootherOptions::gps_bias_sigma_m > 0): b_j [m] (E, N) of each fix
   // used, at the fix's stamp (input clock), increasing; empty when off. gps_bias_tau_s: the
   // options' correlation time (GpsBiasAt's decay outside the states).
@@ -299,10 +336,11 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options,
                                 const JointSmootherResult& start);
 // The options with every global of `learned` as its initial value and held there (GPS time
-// offset included: gps_latency_s = learned.gps_latency_s, not re-estimated), and the magnetic
-// heading noise density raised to learned.mag_heading_scatter_rad where that is larger
-// (sigma = q / sqrt(dt_mag), so q = scatter sqrt(dt_mag)): without GPS nothing else tells a
-// poorly calibrated magnetometer's slow heading errors from turns.
+// offset and gyro scale included: gps_latency_s = learned.gps_latency_s, not re-estimated), and
+// the magnetometer: with learned.mag_error on, that error model (its learned weight); otherwise
+// the magnetic heading noise density raised to learned.mag_heading_scatter_rad where that is
+// larger (sigma = q / sqrt(dt_mag), so q = scatter sqrt(dt_mag)): without GPS nothing else tells
+// a poorly calibrated magnetometer's slow heading errors from turns.
 JointSmootherOptions WithGlobalsHeld(JointSmootherOptions options,
                                      const JointSmootherResult& learned);
 

@@ -4,6 +4,8 @@
 // priors.h) to the state blocks by forwarding pointers into them. The maths is the functors'.
 #pragma once
 
+#include <cmath>
+
 #include <ceres/autodiff_cost_function.h>
 #include <Eigen/Core>
 
@@ -28,23 +30,23 @@ using JointState = Eigen::Matrix<double, kStateSize, 1>;
 // afterwards, and Ceres does not lift every Jacobian through a Plus Jacobian.
 
 // Between consecutive keyframes i, j: the planar motion (PlanarMotionResidual, 2 rows), the gyro
-// yaw increment (GyroYawResidual, 1 row) and the gyro and accelerometer bias random walks
-// (BiasWalkResidual, 2 rows), all without loss: r = [r_motion; r_gyro; r_bg; r_ba], on
-// (p_i, p_j, x_i, x_j).
+// yaw increment with the gyro z scale-factor global s (GyroYawScaledResidual, 1 row) and the gyro
+// and accelerometer bias random walks (BiasWalkResidual, 2 rows), all without loss:
+// r = [r_motion; r_gyro; r_bg; r_ba], on (p_i, p_j, x_i, x_j, s).
 struct IntervalOnStates {
   template <typename T>
-  bool operator()(const T* pi, const T* pj, const T* xi, const T* xj, T* r) const {
+  bool operator()(const T* pi, const T* pj, const T* xi, const T* xj, const T* scale, T* r) const {
     return motion(pi, pj, xi + kStateYaw, xj + kStateYaw, xi + kStateSpeed, xj + kStateSpeed, r) &&
-           gyro(xi + kStateYaw, xj + kStateYaw, xi + kStateGyroBias, r + 2) &&
+           gyro(xi + kStateYaw, xj + kStateYaw, xi + kStateGyroBias, scale, r + 2) &&
            gyro_bias_walk(xi + kStateGyroBias, xj + kStateGyroBias, r + 3) &&
            accel_bias_walk(xi + kStateAccelBias, xj + kStateAccelBias, r + 4);
   }
   static ceres::CostFunction* Create(const IntervalOnStates& f) {
-    return new ceres::AutoDiffCostFunction<IntervalOnStates, 5, 2, 2, kStateSize, kStateSize>(
+    return new ceres::AutoDiffCostFunction<IntervalOnStates, 5, 2, 2, kStateSize, kStateSize, 1>(
         new IntervalOnStates(f));
   }
   PlanarMotionResidual motion;
-  GyroYawResidual gyro;
+  GyroYawScaledResidual gyro;
   BiasWalkResidual gyro_bias_walk;
   BiasWalkResidual accel_bias_walk;
 };
@@ -96,6 +98,53 @@ struct MagTiltedOnState {
         new MagTiltedOnState{f});
   }
   MagHeadingResidualTilted f;
+};
+
+// The heading-deviation curve of the magnetometer error model at a magnetic heading a [rad]:
+//   D(a) = B sin(a) + C cos(a) + D2 sin(2a) + E cos(2a),  c = (B, C, D2, E) [rad]
+// (A, the constant, is the heading offset h). A hard iron the calibration left is the first
+// harmonic, a soft iron the second.
+template <typename T>
+T HeadingDeviation(const T* c, double heading_rad) {
+  return c[0] * std::sin(heading_rad) + c[1] * std::cos(heading_rad) +
+         c[2] * std::sin(2.0 * heading_rad) + c[3] * std::cos(2.0 * heading_rad);
+}
+
+// MagHeadingResidualTilted with the magnetometer error model's disturbance d_i [rad]
+// (mag_error_factors.h) and the deviation curve c at the factor's magnetic heading: the heading
+// offset h + d_i + D(psi_mag), on (x_i's yaw, offset, tilt, mount, gain, d_i, c).
+struct MagTiltedDisturbedOnState {
+  template <typename T>
+  bool operator()(const T* x, const T* offset, const T* tilt, const T* mount, const T* gain,
+                  const T* disturbance, const T* deviation, T* r) const {
+    const T total[1] = {offset[0] + disturbance[0] + HeadingDeviation(deviation, f.mag_yaw_rad)};
+    return f(x + kStateYaw, total, tilt, mount, gain, r);
+  }
+  static ceres::CostFunction* Create(const MagHeadingResidualTilted& f) {
+    return new ceres::AutoDiffCostFunction<MagTiltedDisturbedOnState, 1, kStateSize, 1, 2, 2, 1, 1,
+                                           4>(new MagTiltedDisturbedOnState{f});
+  }
+  MagHeadingResidualTilted f;
+};
+
+// MagHeadingResidualCalibrated with the disturbance d_i and the deviation curve as above (at
+// heading_rad, the initial calibration's magnetic heading of the sample), on (x_i's yaw, offset,
+// tilt, mount, gain, hard iron, shape, d_i, c).
+struct MagCalibratedDisturbedOnState {
+  template <typename T>
+  bool operator()(const T* x, const T* offset, const T* tilt, const T* mount, const T* gain,
+                  const T* hard_iron, const T* shape, const T* disturbance, const T* deviation,
+                  T* r) const {
+    const T total[1] = {offset[0] + disturbance[0] + HeadingDeviation(deviation, heading_rad)};
+    return f(x + kStateYaw, total, tilt, mount, gain, hard_iron, shape, r);
+  }
+  static ceres::CostFunction* Create(const MagHeadingResidualCalibrated& f, double heading_rad) {
+    return new ceres::AutoDiffCostFunction<MagCalibratedDisturbedOnState, 1, kStateSize, 1, 2, 2, 1,
+                                           2, 2, 1, 4>(
+        new MagCalibratedDisturbedOnState{f, heading_rad});
+  }
+  MagHeadingResidualCalibrated f;
+  double heading_rad;
 };
 
 // MagHeadingResidualCalibrated on (x_i's yaw, offset, tilt, mount, gain, hard iron, shape).

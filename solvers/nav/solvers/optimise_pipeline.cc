@@ -10,6 +10,7 @@
 #include "nav/core/strings.h"
 #include "nav/geo/geodesy.h"
 #include "nav/signal/signal.h"
+#include "nav/solvers/mag_error_learning.h"
 
 namespace nav::solvers {
 
@@ -76,6 +77,14 @@ GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
 void CheckOptimiseSettings(const OptimiseSettings& o) {
   if (!(o.max_keyframe_interval_s > 0.0)) {
     throw Error("max keyframe interval must be positive (seconds)");
+  }
+  if (o.mag_error_model != "auto" && o.mag_error_model != "reweight" &&
+      o.mag_error_model != "white") {
+    throw Error("unknown --mag-error-model '" + o.mag_error_model +
+                "': expected auto, reweight or white");
+  }
+  if (o.mag_error_passes < 1 || !(o.mag_error_min_ratio > 0.0)) {
+    throw Error("--mag-error-passes must be at least 1 and the minimum ratio positive");
   }
   if (!(o.mag_reweight_threshold > 0.0) || o.mag_reweight_passes < 0) {
     throw Error(
@@ -483,6 +492,65 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   r->warnings.push_back({"mag-heading-reweighted", message});
 }
 
+// Relative change below 10 %: a refit that no longer moves the model.
+bool Settled(double before, double after) { return std::fabs(after / before - 1.0) < 0.1; }
+
+// The magnetometer error model (OptimiseSettings::mag_error_model auto). The yaw smoother
+// (GPS-free) gets the fit of the magnetometer against the integrated gyro; the joint smoother the
+// fit of its GPS-aided magnetic heading residuals (without GPS the gyro's), each only when the
+// fit's disturbance sigma is above mag_error_min_ratio times the white factor sigma
+// (MagErrorModelNeeded).
+// The joint smoother is re-solved (warm-started) with the model and refitted from its new
+// residuals until sigma_d and tau settle within 10 % or after mag_error_passes solves; a warning
+// "mag-error-model" gives the models.
+void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_input,
+                        OptimiseResult* r) {
+  // The white factors' fit against the GPS-aided heading, as the re-weighting reports it.
+  OptimiseResult::MagReweight& w = r->mag_reweight;
+  w.whitened_rms_before = w.whitened_rms_after = MagHeadingWhitenedRms(r->joint, r->joint_options);
+  w.sigma_before_rad = w.sigma_after_rad = MagHeadingSigma(r->joint_options);
+  w.correlation = r->joint.mag_heading_lag1_correlation;
+  OptimiseResult::MagErrorLearned& m = r->mag_error;
+  m.gyro_fit = FitMagErrorFromGyro(yaw_input.time_s, yaw_input.gyro_z_radps,
+                                   yaw_input.mag_yaw_enu_rad, r->keyframe_stride, o.mag_error_fit);
+  const double yaw_sigma =
+      MagFactorSigma({}, r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
+                     r->yaw_options.mag_sample_interval_s);
+  if (MagErrorModelNeeded(m.gyro_fit, yaw_sigma, o.mag_error_min_ratio)) {
+    r->yaw_options.mag_error = m.gyro_fit.Model();
+    r->yaw = SmoothYaw(yaw_input, r->yaw_options);
+  }
+  JointSmootherOptions& options = r->joint_options;
+  const bool gps = r->joint.gps_factors > 0;
+  m.source = gps ? "gps" : "gyro";
+  MagErrorFit fit = gps ? FitMagErrorFromJoint(r->joint, options, o.mag_error_fit) : m.gyro_fit;
+  m.joint_fit = fit;
+  if (!MagErrorModelNeeded(fit, MagHeadingSigma(options), o.mag_error_min_ratio)) return;
+  std::size_t flipped = 0;
+  while (m.passes < o.mag_error_passes) {
+    options.mag_error = fit.Model();
+    r->joint = SolveForward(r->JointInput(), options, r->joint, &flipped);
+    ++m.passes;
+    m.joint_fit = fit;
+    if (!gps) break;
+    const MagErrorFit next = FitMagErrorFromJoint(r->joint, options, o.mag_error_fit);
+    if (!next.ok() || (Settled(fit.sigma_rad, next.sigma_rad) && Settled(fit.tau_s, next.tau_s))) {
+      break;
+    }
+    fit = next;
+  }
+  std::string message = "magnetometer error model learned from the " +
+                        std::string(gps ? "GPS-aided heading" : "integrated gyro") +
+                        ": joint smoother " + options.mag_error.Brief() + " after " +
+                        std::to_string(m.passes) + " solve(s); yaw smoother " +
+                        r->yaw_options.mag_error.Brief();
+  if (flipped > 0) {
+    message += "; " + std::to_string(flipped) +
+               " keyframes solved as driving backwards at speed moved to the forward branch";
+  }
+  r->warnings.push_back({"mag-error-model", message});
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -583,6 +651,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
   joint_options.solver = o.solver;
   joint_options.estimate_mag_calibration = r.mag_from_drive;
+  joint_options.estimate_gyro_scale = o.estimate_gyro_scale;
   joint_options.mag_calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   GivenJointDensities(o.joint_densities, &joint_options);
@@ -590,7 +659,8 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
-  ReweightMagHeading(o, yaw_input, &r);
+  if (o.mag_error_model == "auto") LearnMagErrorModel(o, yaw_input, &r);
+  if (o.mag_error_model == "reweight") ReweightMagHeading(o, yaw_input, &r);
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   if (r.mag_from_drive) {

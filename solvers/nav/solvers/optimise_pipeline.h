@@ -24,6 +24,7 @@
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
+#include "nav/solvers/mag_error_model.h"
 #include "nav/solvers/yaw_smoother.h"
 
 namespace nav::solvers {
@@ -77,6 +78,20 @@ struct OptimiseSettings {
   // after mag_reweight_passes re-solves; the yaw smoother is then re-solved with sigma_m = s, and
   // a warning "mag-heading-reweighted" says by how much. A calibration that does not belong to
   // the drive (another car's circles) then no longer outweighs the GPS course and the gyro.
+  // Magnetometer error model (docs/solvers.md, "Magnetometer error model"): auto (the default)
+  // learns white noise + a Gauss-Markov heading disturbance (mag_error_model.h) when a solve's
+  // magnetic heading residuals show a disturbance sigma_d above mag_error_min_ratio times the
+  // factors' white sigma: the yaw
+  // smoother's from the magnetometer against the integrated gyro, the joint smoother's from its
+  // GPS-aided residuals (the gyro's without GPS), re-solved with it up to mag_error_passes
+  // times; the magnetometer then keeps that weight where GPS is absent. reweight: the former
+  // global inflation below (mag_reweight_*); white: neither.
+  std::string mag_error_model = "auto";
+  // The joint smoother's gyro z scale factor global (JointSmootherOptions::estimate_gyro_scale).
+  bool estimate_gyro_scale = true;
+  int mag_error_passes = 3;
+  double mag_error_min_ratio = 1.0;
+  MagErrorFitSettings mag_error_fit;
   bool mag_reweight = true;
   double mag_reweight_threshold = 3.0;
   int mag_reweight_passes = 4;
@@ -162,6 +177,17 @@ struct OptimiseResult {
     std::size_t flipped_keyframes = 0;
     double correlation = kNaN;  // lag-one correlation of the residuals at the last solve
   } mag_reweight;
+  // What the magnetometer error model learned (OptimiseSettings::mag_error_model auto): the
+  // GPS-free fit (magnetometer against the integrated gyro, the yaw smoother's), the joint
+  // smoother's last fit and where it came from ("gps": GPS-aided residuals, "gyro": none), the
+  // joint solves made with the model (0: not needed). The models solved with are
+  // yaw_options.mag_error and joint_options.mag_error (= joint.mag_error).
+  struct MagErrorLearned {
+    MagErrorFit gyro_fit;
+    MagErrorFit joint_fit;
+    std::string source;
+    int passes = 0;
+  } mag_error;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
   // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:

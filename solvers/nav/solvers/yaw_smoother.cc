@@ -10,6 +10,7 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/solvers/initial_yaw.h"
+#include "nav/solvers/mag_error_factors.h"
 #include "nav/solvers/priors.h"
 #include "nav/solvers/yaw_smoother_factors.h"
 
@@ -33,6 +34,8 @@ void CheckInput(const YawSmootherInput& input, const YawSmootherOptions& options
   RequirePositive(options.gyro_noise_density_radps_per_sqrt_hz, "gyro noise density");
   RequirePositive(options.gyro_bias_walk_radps2_per_sqrt_hz, "gyro bias random walk density");
   RequirePositive(options.gyro_bias_prior_sigma_radps, "gyro bias prior sigma");
+  RequirePositive(options.gyro_scale_prior_sigma, "gyro scale prior sigma");
+  CheckMagErrorModel(options.mag_error);
 }
 
 }  // namespace
@@ -40,8 +43,8 @@ void CheckInput(const YawSmootherInput& input, const YawSmootherOptions& options
 YawSmootherResult SmoothYaw(const YawSmootherInput& input, const YawSmootherOptions& options) {
   CheckInput(input, options);
   const double mag_sigma =
-      SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz, options.mag_sample_interval_s,
-                  "magnetic heading noise density");
+      MagFactorSigma(options.mag_error, options.mag_heading_noise_density_rad_per_sqrt_hz,
+                     options.mag_sample_interval_s);
   const std::size_t n = input.time_s.size();
   std::vector<std::size_t> keyframes;
   for (std::size_t k = 0; k < n; k += static_cast<std::size_t>(options.keyframe_stride)) {
@@ -71,26 +74,48 @@ YawSmootherResult SmoothYaw(const YawSmootherInput& input, const YawSmootherOpti
 
   ceres::Problem problem;
   const std::unique_ptr<ceres::LossFunction> mag_loss(MakeLoss(options.mag_loss));
+  result.gyro_scale = options.gyro_scale_initial;
   for (std::size_t i = 0; i + 1 < count; ++i) {
     problem.AddResidualBlock(
-        GyroYawResidual::Create(rate_sum[i], interval[i],
-                                RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz,
-                                                interval[i], "gyro noise")),
-        nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i]);
+        GyroYawScaledResidual::Create(rate_sum[i], interval[i],
+                                      RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz,
+                                                      interval[i], "gyro noise")),
+        nullptr, &result.yaw_enu_rad[i], &result.yaw_enu_rad[i + 1], &result.gyro_bias_radps[i],
+        &result.gyro_scale);
     problem.AddResidualBlock(
         BiasWalkResidual::Create(RandomWalkSigma(options.gyro_bias_walk_radps2_per_sqrt_hz,
                                                  interval[i], "gyro bias walk")),
         nullptr, &result.gyro_bias_radps[i], &result.gyro_bias_radps[i + 1]);
   }
+  if (options.mag_error.On()) result.mag_disturbance_rad.assign(count, 0.0);
   for (std::size_t i = 0; i < count; ++i) {
+    if (options.mag_error.On()) {
+      AddMagDisturbanceFactor(problem, result.keyframe_time_s, options.mag_error, i,
+                              &result.mag_disturbance_rad);
+    }
     const double mag_yaw = input.mag_yaw_enu_rad[keyframes[i]];
     if (!std::isfinite(mag_yaw)) continue;
-    problem.AddResidualBlock(
-        MagHeadingResidual::Create(mag_yaw, options.heading_offset_rad, mag_sigma),
+    ceres::LossFunction* loss =
         mag_loss ? new ceres::ScaledLoss(mag_loss.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
-                 : nullptr,
-        &result.yaw_enu_rad[i]);
+                 : nullptr;
+    if (options.mag_error.On()) {
+      problem.AddResidualBlock(
+          MagHeadingDisturbedResidual::Create(mag_yaw, options.heading_offset_rad, mag_sigma), loss,
+          &result.yaw_enu_rad[i], &result.mag_disturbance_rad[i]);
+    } else {
+      problem.AddResidualBlock(
+          MagHeadingResidual::Create(mag_yaw, options.heading_offset_rad, mag_sigma), loss,
+          &result.yaw_enu_rad[i]);
+    }
     ++result.mag_factors;
+  }
+  if (options.estimate_gyro_scale && result.mag_factors > 0) {
+    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                 Eigen::Matrix<double, 1, 1>(options.gyro_scale_initial),
+                                 Eigen::Matrix<double, 1, 1>(options.gyro_scale_prior_sigma)),
+                             nullptr, &result.gyro_scale);
+  } else if (problem.HasParameterBlock(&result.gyro_scale)) {
+    problem.SetParameterBlockConstant(&result.gyro_scale);
   }
   problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
                                Eigen::Matrix<double, 1, 1>(0.0),
@@ -106,6 +131,14 @@ YawSmootherResult SmoothYaw(const YawSmootherInput& input, const YawSmootherOpti
   ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
   if (!result.summary.IsSolutionUsable()) {
     throw Error("yaw smoother failed: " + result.summary.message);
+  }
+  result.mag_heading_residual_rad.assign(count, std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t i = 0; i < count; ++i) {
+    const double mag_yaw = input.mag_yaw_enu_rad[keyframes[i]];
+    if (std::isfinite(mag_yaw)) {
+      result.mag_heading_residual_rad[i] =
+          NormalizeAngle(result.yaw_enu_rad[i] - mag_yaw - options.heading_offset_rad);
+    }
   }
   return result;
 }

@@ -13,6 +13,13 @@
 //              [rad/sqrt(Hz)] and the magnetometer sample interval; robust loss (Cauchy by
 //              default: magnetic disturbances near bridges, trucks and rails are large).
 //              `offset` = declination + mounting yaw, given (GPS would be needed to learn it).
+// Magnetometer error model (options.mag_error on, mag_error_model.h): a Gauss-Markov disturbance
+// d_i per keyframe, the magnetic factor wrap(psi_i - (psi_mag_i + offset) - d_i) / sigma_w
+// (MagHeadingDisturbedResidual), d_0 / sigma_d and (d_{i+1} - phi d_i) / sqrt(q), phi =
+// exp(-T_i / tau), q = sigma_d^2 (1 - phi^2) (MagDisturbanceProcessResidual).
+// Gyro z scale factor (estimate_gyro_scale): a global s in every gyro factor,
+// wrap(psi_{i+1} - psi_i - (G_i - b_i T_i) / (1 + s)) / sigma_g (GyroYawScaledResidual), prior
+// s ~ N(gyro_scale_initial, sigma_s^2); otherwise held at gyro_scale_initial.
 // All angle differences are wrapped (NormalizeAngle), so a drive through +-pi is seamless.
 #pragma once
 
@@ -21,6 +28,7 @@
 
 #include <ceres/solver.h>
 
+#include "nav/solvers/mag_error_model.h"
 #include "nav/solvers/solver_settings.h"
 
 namespace nav::solvers {
@@ -41,7 +49,11 @@ struct YawSmootherOptions {
   double mag_sample_interval_s = 0.025;
   double heading_offset_rad = 0.0;  // declination + mounting yaw: yaw = mag yaw + offset
   LossSettings mag_loss{"cauchy", 2.0};
-  SolverSettings solver;  // sparse normal Cholesky
+  SolverSettings solver;         // sparse normal Cholesky
+  MagErrorModel mag_error = {};  // off: independent magnetic factors of the density's sigma
+  bool estimate_gyro_scale = false;
+  double gyro_scale_initial = 0.0;  // s: reading = (1 + s) true + bias [-]
+  double gyro_scale_prior_sigma = 0.05;
 };
 
 // Without any magnetometer heading the first yaw is held at 0 (yaw is then relative).
@@ -50,6 +62,9 @@ struct YawSmootherResult {
   std::vector<double> yaw_enu_rad;      // per keyframe, in [-pi, pi)
   std::vector<double> gyro_bias_radps;  // per keyframe
   std::size_t mag_factors = 0;
+  double gyro_scale = 0.0;                       // s as estimated (or held)
+  std::vector<double> mag_disturbance_rad;       // d_i per keyframe (empty: model off)
+  std::vector<double> mag_heading_residual_rad;  // wrap(psi_i - psi_mag_i - offset), NaN: none
   ceres::Solver::Summary summary;
   // Yaw at any time: linear interpolation of the wrapped difference between the neighbouring
   // keyframes (clamped at the ends).

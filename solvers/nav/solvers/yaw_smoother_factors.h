@@ -25,6 +25,27 @@ struct GyroYawResidual {
   double sigma_rad;
 };
 
+// The gyro yaw increment with a gyro z scale-factor error s (reading = (1 + s) true + bias):
+//   r = wrap(psi_1 - psi_0 - (G - b T) / (1 + s)) / sigma   dimensionless; G [rad], b [rad/s],
+//   T [s], s [-], sigma [rad].
+struct GyroYawScaledResidual {
+  template <typename T>
+  bool operator()(const T* yaw0, const T* yaw1, const T* bias, const T* scale, T* residual) const {
+    residual[0] =
+        NormalizeAngle(yaw1[0] - yaw0[0] -
+                       (T(rate_sum_rad) - bias[0] * T(interval_s)) / (T(1.0) + scale[0])) /
+        T(sigma_rad);
+    return true;
+  }
+  static ceres::CostFunction* Create(double rate_sum_rad, double interval_s, double sigma_rad) {
+    return new ceres::AutoDiffCostFunction<GyroYawScaledResidual, 1, 1, 1, 1, 1>(
+        new GyroYawScaledResidual{rate_sum_rad, interval_s, sigma_rad});
+  }
+  double rate_sum_rad;
+  double interval_s;
+  double sigma_rad;
+};
+
 // r = wrap(psi - (psi_mag + offset)) / sigma   [dimensionless]; angles [rad], sigma [rad].
 struct MagHeadingResidual {
   template <typename T>

@@ -1,0 +1,150 @@
+// The magnetometer error model on simulated drives with the drive-time realism
+// (sim::WithDriveRealism: local anomalies, a car field other than the circles', a 1 % gyro z
+// scale error): GPS withheld over the second half, the joint smoother's heading there beats the
+// GPS-free yaw smoother's and the chain without the model (the former global re-weighting, no
+// gyro scale); the model's sigma and tau as the same fit finds them in the truth's anomaly; the
+// gyro scale within its 95 % interval.
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "nav/core/frames.h"
+#include "nav/sim/simulator.h"
+#include "nav/solvers/mag_error_learning.h"
+#include "nav/solvers/optimise_pipeline.h"
+#include "test_helpers.h"
+
+namespace nav::solvers {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Donuts of the plain car (seed), then 3 laps of the city drive (seed + 1) with `drive` config.
+testing::DonutsAndCity Drives(std::uint64_t seed, const sim::SimulationConfig& drive) {
+  sim::SimulationConfig plain;
+  plain.seed = seed;
+  testing::DonutsAndCity out;
+  out.donuts = sim::Simulate(plain, sim::DonutsRoute(5, 7.0, 2.5));
+  sim::SimulationConfig config = drive;
+  config.seed = seed + 1;
+  out.drive = testing::SimulateCity(config, 3);
+  return out;
+}
+
+// RMS heading error [deg] from `from_s` on (seconds from the first IMU sample), over every
+// sample (anomalies included), about its circular mean.
+template <typename YawFn>
+double HeadingRmsFromDeg(const sim::SimulatedDrive& sim, const OptimiseResult& r, double from_s,
+                         YawFn yaw_at) {
+  std::vector<double> errors;
+  double s = 0.0, c = 0.0;
+  for (std::size_t k = 0; k < r.t_s.size(); ++k) {
+    if (r.t_s[k] < from_s) continue;
+    const double e = WrapAngle(yaw_at(r.t_s[k]) - sim.truth.samples[k].yaw_enu_rad);
+    errors.push_back(e);
+    s += std::sin(e), c += std::cos(e);
+  }
+  const double mean = std::atan2(s, c);
+  double sum = 0.0;
+  for (double e : errors) sum += WrapAngle(e - mean) * WrapAngle(e - mean);
+  return std::sqrt(sum / static_cast<double>(errors.size())) / kDeg;
+}
+
+struct HalfOutage {
+  double joint_deg;
+  double yaw_deg;
+};
+
+// The chain with `model` and GPS withheld from the middle of the drive to its end; the heading
+// RMS of both smoothers over the withheld half.
+HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& model,
+                         bool gyro_scale) {
+  const double half =
+      0.5 * (d.drive.truth.samples.size() - 1) / d.drive.truth.constants.imu_rate_hz;
+  OptimiseSettings settings;
+  settings.mag_error_model = model;
+  settings.estimate_gyro_scale = gyro_scale;
+  settings.gps_mode = "outages";
+  settings.outages = {std::to_string(half) + ":" + std::to_string(4.0 * half)};
+  const OptimiseResult r = RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
+  double anomaly = 0.0;
+  for (const auto& s : d.drive.truth.samples) anomaly += s.mag_anomaly_rad * s.mag_anomaly_rad;
+  std::cout << "[ metric ] " << model << ": anomaly RMS "
+            << std::sqrt(anomaly / d.drive.truth.samples.size()) / kDeg << " deg, whitened RMS "
+            << r.mag_reweight.whitened_rms_before << ", reweight passes " << r.mag_reweight.passes
+            << ", joint model " << r.joint_options.mag_error.Brief() << ", yaw model "
+            << r.yaw_options.mag_error.Brief() << ", gyro scale " << r.joint.gyro_scale << "\n";
+  return {HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.joint.YawAt(t); }),
+          HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.yaw.YawAt(t); })};
+}
+
+TEST(MagErrorDrive, HeldOutHeadingBeatsTheGpsFreeYawSmoother) {
+  // GIVEN the realism drive, GPS withheld over its second half
+  const testing::DonutsAndCity d = Drives(41, sim::WithDriveRealism(sim::SimulationConfig()));
+  // WHEN the chain runs as it did without the model: the former global re-weighting (every
+  // magnetometer factor's sigma raised to the GPS-aided scatter), no gyro scale factor (on the
+  // real city drive its held-out heading was worse than the yaw smoother's; on this simulated
+  // one it is not: 1.61 against 1.97 deg, the simulated gyro being better than a real one)
+  const HalfOutage before = RunHalfOutage(d, "reweight", false);
+  // WHEN it runs with the learned error model THEN the joint smoother's held-out heading is
+  // better than both yaw smoothers'
+  const HalfOutage after = RunHalfOutage(d, "auto", true);
+  std::cout << "[ metric ] held-out heading RMS: without the model joint " << before.joint_deg
+            << " deg, yaw smoother " << before.yaw_deg << " deg; with it joint " << after.joint_deg
+            << " deg, yaw smoother " << after.yaw_deg << " deg\n";
+  EXPECT_LT(after.joint_deg, after.yaw_deg)
+      << "joint " << after.joint_deg << " deg, yaw smoother " << after.yaw_deg << " deg";
+  EXPECT_LT(after.joint_deg, before.yaw_deg);
+  EXPECT_LT(after.joint_deg, before.joint_deg);
+}
+
+TEST(MagErrorDrive, LearnedModelIsTheTruthAnomalysAndGyroScaleIsInItsInterval) {
+  // GIVEN the realism drive with all GPS, its anomalies the only magnetic error beyond the
+  // noise (no bursts, no extra hard iron: the truth's anomaly is then the whole error)
+  sim::SimulationConfig config = sim::WithDriveRealism(sim::SimulationConfig());
+  config.mag.disturbance_rate_per_min = 0.0;
+  config.mag.extra_hard_iron_tesla.setZero();
+  const testing::DonutsAndCity d = Drives(43, config);
+  OptimiseSettings settings;
+  const OptimiseResult r = RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
+  // THEN the model is on in the joint smoother, learned from the GPS-aided residuals
+  ASSERT_TRUE(r.joint_options.mag_error.On());
+  EXPECT_EQ(r.mag_error.source, "gps");
+  EXPECT_GE(r.mag_error.passes, 1);
+  // AND its sigma and tau are those the same fit finds in the truth's anomaly at the keyframes
+  // (the simulator's anomalies are raised-cosine bursts, not a Gauss-Markov process: the fit's
+  // sigma and tau of that series are the reference): sigma within 30 %, tau within a factor 2.5
+  // (the GPS-aided heading follows a little of the slowest part, which shortens tau)
+  std::vector<double> t, e;
+  for (double time : r.joint.keyframe_time_s) {
+    const auto k = static_cast<std::size_t>(std::lround(time / r.imu_dt_s));
+    t.push_back(time);
+    e.push_back(d.drive.truth.samples[k].mag_anomaly_rad);
+  }
+  const MagErrorFit truth = FitMagErrorModel(t, e, settings.mag_error_fit);
+  ASSERT_TRUE(truth.ok());
+  const MagErrorModel& learned = r.joint_options.mag_error;
+  EXPECT_NEAR(learned.sigma_rad / truth.sigma_rad, 1.0, 0.3)
+      << learned.Brief() << " against the truth's " << truth.Model().Brief();
+  EXPECT_GT(learned.tau_s, truth.tau_s / 2.5) << learned.Brief() << ", truth " << truth.tau_s;
+  EXPECT_LT(learned.tau_s, 2.5 * truth.tau_s) << learned.Brief() << ", truth " << truth.tau_s;
+  // AND the gyro z scale factor (the case's: the Drive's gyro z) within its 95 % interval
+  const double scale = d.drive.truth.constants.gyro_scale.z();
+  bool found = false;
+  for (const JointGlobalEstimate& g : r.joint.globals) {
+    if (g.name != "gyro_z_scale") continue;
+    found = true;
+    ASSERT_TRUE(g.estimated);
+    ASSERT_TRUE(std::isfinite(g.sigma)) << r.joint.covariance_message;
+    EXPECT_GT(scale, g.ci95_low) << g.value << " +- " << g.sigma;
+    EXPECT_LT(scale, g.ci95_high) << g.value << " +- " << g.sigma;
+    EXPECT_LT(g.sigma, 0.003);  // determined: a third of the 1 % error
+  }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace nav::solvers
