@@ -659,8 +659,15 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
   joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
-  if (o.mag_error_model == "auto") LearnMagErrorModel(o, yaw_input, &r);
-  if (o.mag_error_model == "reweight") ReweightMagHeading(o, yaw_input, &r);
+  // Drive-only calibration (mag_from_drive): the disturbance states and the deviation curve
+  // trade with the calibration globals (on ramirez-adr's drive the magnetometer went 16 -> 25 deg
+  // RMS off the GPS course, GPS-free final error 78 -> 186 m), so that chain keeps the
+  // re-weighting.
+  const bool learn = o.mag_error_model == "auto" && !r.mag_from_drive;
+  if (learn) LearnMagErrorModel(o, yaw_input, &r);
+  if (o.mag_error_model == "reweight" || (o.mag_error_model == "auto" && !learn)) {
+    ReweightMagHeading(o, yaw_input, &r);
+  }
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   if (r.mag_from_drive) {
