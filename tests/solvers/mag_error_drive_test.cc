@@ -1,7 +1,7 @@
 // The magnetometer error model on simulated drives with the drive-time realism
 // (sim::WithDriveRealism: local anomalies, a car field other than the circles', a 1 % gyro z
 // scale error): GPS withheld over the second half, the joint smoother's heading there beats the
-// GPS-free yaw smoother's and the chain without the model (the former global re-weighting, no
+// GPS-free yaw smoother's and the chain without the model (the global re-weighting, no
 // gyro scale); the model's sigma and tau as the same fit finds them in the truth's anomaly; the
 // gyro scale within its 95 % interval.
 #include <cmath>
@@ -84,7 +84,7 @@ HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& mod
 TEST(MagErrorDrive, HeldOutHeadingBeatsTheGpsFreeYawSmoother) {
   // GIVEN the realism drive, GPS withheld over its second half
   const testing::DonutsAndCity d = Drives(41, sim::WithDriveRealism(sim::SimulationConfig()));
-  // WHEN the chain runs as it did without the model: the former global re-weighting (every
+  // WHEN the chain runs without the model: the global re-weighting (every
   // magnetometer factor's sigma raised to the GPS-aided scatter), no gyro scale factor (on the
   // real city drive its held-out heading was worse than the yaw smoother's; on this simulated
   // one it is not: 1.61 against 1.97 deg, the simulated gyro being better than a real one)

@@ -1,6 +1,6 @@
 // nav optimise [--calibration CIRCLES...] --drive DRIVE... --out DIR: the Ceres problems of
-// nav::solvers on a circles recording and a drive (docs/solvers.md); without --calibration step
-// 1 runs on the drive's own samples and the joint smoother refines the calibration:
+// nav::solvers on a circles recording and a drive (docs/solvers/optimise.md); without --calibration
+// step 1 runs on the drive's own samples and the joint smoother refines the calibration:
 //   1. magnetometer calibration on the circles (2D, horizontal components), started from the
 //      closed-form (report) calibration, both written side by side,
 //   2. yaw + gyro bias (gyro and calibrated magnetometer),
@@ -282,7 +282,7 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
       "mag-error-model", Default(&s.mag_error_model),
       "magnetometer heading error model: auto (white noise + a Gauss-Markov disturbance whose "
       "sigma and correlation time come from the data, when that sigma is above "
-      "--mag-error-min-ratio times the white factors' sigma), reweight (the former inflation of "
+      "--mag-error-min-ratio times the white factors' sigma), reweight (the inflation of "
       "every factor's sigma by the "
       "residuals' scatter) or white (neither)")(
       "mag-error-passes", Default(&s.mag_error_passes),

@@ -1,5 +1,5 @@
-// Factors of the magnetometer heading error model (mag_error_model.h; docs/solvers.md,
-// "Magnetometer error model"): the Gauss-Markov disturbance d_i [rad] per keyframe and the
+// Factors of the magnetometer heading error model (mag_error_model.h;
+// docs/solvers/mag-error-model.md): the Gauss-Markov disturbance d_i [rad] per keyframe and the
 // magnetic heading factor that carries it.
 #pragma once
 

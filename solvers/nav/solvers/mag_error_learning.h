@@ -1,6 +1,6 @@
 // Learning the magnetometer error model (mag_error_model.h) from a drive: from the magnetic
 // heading residuals of a GPS-aided joint solve, or without GPS from the magnetometer against the
-// integrated gyro (docs/solvers.md, "Magnetometer error model").
+// integrated gyro (docs/solvers/mag-error-model.md).
 #pragma once
 
 #include <vector>

@@ -1,6 +1,6 @@
-// The magnetometer heading error model of the yaw and joint smoothers (docs/solvers.md,
-// "Magnetometer error model"): white noise plus a first-order Gauss-Markov heading disturbance
-// d_i, one error state per keyframe,
+// The magnetometer heading error model of the yaw and joint smoothers
+// (docs/solvers/mag-error-model.md): white noise plus a first-order Gauss-Markov heading
+// disturbance d_i, one error state per keyframe,
 //   magnetic heading   r_i = wrap(psi_i - psi_mag_i - h - d_i) / sigma_w        (robust loss)
 //   disturbance        r   = (d_{i+1} - phi d_i) / sqrt(q),  phi = exp(-dt / tau),
 //                      q = sigma_d^2 (1 - phi^2)  (exact discretisation of dd/dt = -d / tau + w)
