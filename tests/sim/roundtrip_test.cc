@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 
 #include "common/test_support.h"
+#include "nav/io/assembly/load.h"
 #include "nav/io/file_bytes.h"
-#include "nav/io/load.h"
-#include "nav/io/mcap.h"
-#include "nav/io/rosbag2.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/simulator.h"
 #include "sim_test_support.h"
@@ -85,7 +85,7 @@ TEST_P(SimulatorRoundTrip, ReadsBackTheSameNumbers) {
   ExpectSameDrive(sim.drive, loaded);
   EXPECT_EQ(loaded.metadata.mag_unit_detected, options.mag_unit);
   // A CSV export has no message type; ROS1 bags carry lab4_driver/Vectornav and ROS2 files the
-  // ROS2 students' imu_msg/msg/IMUmsg (nav/io/drive_tables.h).
+  // ROS2 students' imu_msg/msg/IMUmsg (nav/io/assembly/drive_tables.h).
   if (options.format == "bag") {
     EXPECT_NE(loaded.metadata.imu.message_type.find("Vectornav"), std::string::npos)
         << loaded.metadata.imu.message_type;

@@ -12,7 +12,7 @@
 #include "commands.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"
