@@ -207,10 +207,13 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
             10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
   // Its magnetometer scatters 15 deg about the GPS-aided heading, far above 0.34 deg per factor:
-  // re-weighted (docs/solvers/mag-reweighting.md, "Magnetometer re-weighting").
-  EXPECT_GT(o.mag_reweight.passes, 0);
+  // the error model learns a disturbance of several degrees (docs/solvers/mag-error-model.md;
+  // 9.6 deg, 11.6 s), not a re-weighting of every factor.
   EXPECT_GT(o.mag_reweight.whitened_rms_before, 10.0);
-  EXPECT_GT(o.mag_reweight.sigma_after_rad, 5.0 * M_PI / 180.0);
+  EXPECT_EQ(o.mag_reweight.passes, 0);
+  ASSERT_TRUE(o.joint_options.mag_error.On());
+  EXPECT_EQ(o.mag_error.source, "gps");
+  EXPECT_GT(o.joint_options.mag_error.sigma_rad, 5.0 * M_PI / 180.0);
   // Heading 6, speed 3, magnetometer 2, dead reckoning 7 (10, 30, 60, 120, 300 s and the final
   // error in m and %: the 1257 s drive has them all).
   ExpectAtLeastAsGoodAsClosedForm(table, "ramirez", 18);
