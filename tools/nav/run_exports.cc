@@ -438,6 +438,10 @@ constexpr ConstantKey kConstantKeys[] = {
     {"joint-accel-bias", "m/s^2", &solvers::LearnedConstants::accel_bias_mps2},
     {"joint-mag-heading-density", "rad/sqrt(Hz)",
      &solvers::LearnedConstants::mag_heading_density_rad_per_sqrt_hz},
+    {"joint-gyro-z-scale", "-", &solvers::LearnedConstants::gyro_z_scale},
+    {"joint-mag-error-white-sigma", "rad", &solvers::LearnedConstants::mag_error_white_sigma_rad},
+    {"joint-mag-error-sigma", "rad", &solvers::LearnedConstants::mag_error_sigma_rad},
+    {"joint-mag-error-tau", "s", &solvers::LearnedConstants::mag_error_tau_s},
 };
 
 }  // namespace

@@ -791,6 +791,10 @@ LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
   c.gyro_z_bias_radps = MeanOfFinite(joint.gyro_bias_radps);
   c.accel_bias_mps2 = MeanOfFinite(joint.accel_bias_mps2);
   c.mag_heading_density_rad_per_sqrt_hz = options.mag_heading_noise_density_rad_per_sqrt_hz;
+  if (options.estimate_gyro_scale) c.gyro_z_scale = joint.gyro_scale;
+  c.mag_error_white_sigma_rad = joint.mag_error.white_sigma_rad;
+  c.mag_error_sigma_rad = joint.mag_error.sigma_rad;
+  c.mag_error_tau_s = joint.mag_error.tau_s;
   return c;
 }
 
@@ -807,6 +811,13 @@ void ApplyLearnedConstants(const LearnedConstants& c, JointSmootherOptions* opti
   SetIfGiven(c.mag_tilt_gain, &options->mag_tilt_gain_initial);
   SetIfGiven(c.gyro_z_bias_radps, &options->gyro_bias_prior_mean_radps);
   SetIfGiven(c.accel_bias_mps2, &options->accel_bias_prior_mean_mps2);
+  SetIfGiven(c.gyro_z_scale, &options->gyro_scale_initial);
+  if (std::isfinite(c.mag_error_sigma_rad) && c.mag_error_sigma_rad > 0.0 &&
+      std::isfinite(c.mag_error_tau_s)) {
+    options->mag_error.sigma_rad = c.mag_error_sigma_rad;
+    options->mag_error.tau_s = c.mag_error_tau_s;
+    options->mag_error.white_sigma_rad = c.mag_error_white_sigma_rad;
+  }
   if (std::isfinite(c.mag_heading_density_rad_per_sqrt_hz)) {
     options->mag_heading_noise_density_rad_per_sqrt_hz = std::max(
         options->mag_heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);

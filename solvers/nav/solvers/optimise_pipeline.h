@@ -47,6 +47,11 @@ struct LearnedConstants {
   double gyro_z_bias_radps = kNaN;  // mean over the keyframes
   double accel_bias_mps2 = kNaN;    // mean over the keyframes
   double mag_heading_density_rad_per_sqrt_hz = kNaN;
+  double gyro_z_scale = kNaN;  // s: gyro z rate = (1 + s) omega_true
+  // The magnetometer error model (mag_error_model.h); sigma 0: off.
+  double mag_error_white_sigma_rad = kNaN;
+  double mag_error_sigma_rad = kNaN;
+  double mag_error_tau_s = kNaN;
 };
 LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
                                     const JointSmootherOptions& options);
