@@ -18,6 +18,35 @@ option(NAV_WERROR "Treat warnings in the project's own code as errors" ON)
 set(NAV_SANITIZE "" CACHE STRING "Sanitizers for the project's code, e.g. address,undefined")
 option(NAV_FUZZ "Build the libFuzzer targets (tools/fuzz/, clang only; docs/fuzzing.md)" OFF)
 
+# The Python module (python/, docs/python.md) needs an interpreter with numpy and pandas: Debian's
+# /usr/bin/python3 unless Python3_EXECUTABLE says otherwise (a python3 first on PATH, e.g. pyenv's,
+# may have neither). pybind11 then builds for that interpreter.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module")
+endif()
+find_package(Python3 3.11 COMPONENTS Interpreter Development.Module)
+if(Python3_Development.Module_FOUND)
+  find_package(pybind11 2.10 CONFIG QUIET)
+endif()
+if(NAV_SANITIZE)
+  # The interpreter is not instrumented: a module with the sanitizer runtime cannot be imported.
+  set(NAV_PYTHON_DEFAULT OFF)
+  message(STATUS "nav: Python module not built by default with NAV_SANITIZE (the interpreter "
+                 "cannot load a module carrying the AddressSanitizer runtime)")
+elseif(Python3_Development.Module_FOUND AND pybind11_FOUND)
+  set(NAV_PYTHON_DEFAULT ON)
+else()
+  set(NAV_PYTHON_DEFAULT OFF)
+  message(STATUS "nav: Python module not built: it needs pybind11-dev and python3-dev "
+                 "(bash tools/install_deps.sh), found Python3 development: "
+                 "${Python3_Development.Module_FOUND}, pybind11: ${pybind11_FOUND}")
+endif()
+option(NAV_BUILD_PYTHON "Build the Python module (python/, docs/python.md)" ${NAV_PYTHON_DEFAULT})
+if(NAV_BUILD_PYTHON AND NOT (Python3_Development.Module_FOUND AND pybind11_FOUND))
+  message(FATAL_ERROR "NAV_BUILD_PYTHON is ON but pybind11 (pybind11-dev) or the Python 3.11 "
+                      "headers (python3-dev) were not found")
+endif()
+
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake"
      "/usr/share/cmake/geographiclib")
@@ -56,6 +85,9 @@ endif()
 add_subdirectory(libnav)
 add_subdirectory(solvers)
 add_subdirectory(tools)
+if(NAV_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(NAV_BUILD_TESTS)
   enable_testing()

@@ -46,3 +46,33 @@ target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)
 add_test(NAME style.clang_format
          COMMAND sh -c "find libnav solvers tools tests \\( -name '*.h' -o -name '*.cc' \\) -print0 | xargs -0 clang-format --dry-run -Werror"
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The Python module's pytest suites (tests/python/, one CTest test per file) and the examples of
+# docs/python.md, with the interpreter the module was built for and the package from the build
+# tree. Left out of sanitizer builds: the module would carry the AddressSanitizer runtime, which
+# must be the first library of the process, and the interpreter is not instrumented.
+if(NAV_BUILD_PYTHON AND NOT NAV_SANITIZE)
+  set(NAV_PYTHON_TEST_ENV "PYTHONPATH=${NAV_PYTHON_DIR}" "NAV_EXECUTABLE=$<TARGET_FILE:nav_main>"
+                          "NAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1")
+  file(GLOB NAV_PYTHON_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py")
+  foreach(test_file ${NAV_PYTHON_TESTS})
+    get_filename_component(name ${test_file} NAME_WE)
+    add_test(NAME python.${name}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     --basetemp=${PROJECT_BINARY_DIR}/test-output/python/${name} ${test_file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${NAV_PYTHON_TEST_ENV}"
+                         TIMEOUT 900)
+  endforeach()
+  add_test(NAME python.example_quickstart
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/quickstart.py)
+  add_test(NAME python.example_sensitivity
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/sensitivity.py
+                   --duration 120 --out ${PROJECT_BINARY_DIR}/test-output/sensitivity.png)
+  set_tests_properties(python.example_quickstart python.example_sensitivity PROPERTIES
+                       ENVIRONMENT "${NAV_PYTHON_TEST_ENV}" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "x_c")
+elseif(NAV_BUILD_PYTHON)
+  message(STATUS "nav: the Python tests are left out of the sanitizer build (the interpreter "
+                 "cannot load a module built with the AddressSanitizer runtime)")
+endif()

@@ -10,6 +10,8 @@ target_include_directories(nav_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/nav)
 target_link_libraries(nav_cli PUBLIC nav_command nav_solvers nav Boost::program_options
                       PRIVATE nav_warnings)
 target_compile_definitions(nav_cli PUBLIC NAV_VERSION_STRING="${PROJECT_VERSION}")
+# Linked into the Python module (a shared object) too.
+set_target_properties(nav_command nav_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(nav_main ${CMAKE_CURRENT_SOURCE_DIR}/nav/main.cc)
 set_target_properties(nav_main PROPERTIES OUTPUT_NAME nav)

@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libceres-dev libboost-program-options-dev libgtest-dev libgmock-dev
   libbenchmark-dev libgeographiclib-dev libbz2-dev liblz4-dev libzstd-dev zlib1g-dev
   libsqlite3-dev python3 python3-matplotlib python3-numpy
+  python3-dev pybind11-dev python3-pandas python3-pytest  # the Python module (docs/python.md)
   slurm-wlm munge
   chromium  # headless rendering test of nav run's report.html (tests/run)
 )

@@ -6,6 +6,7 @@
 
 #include "closed_form_options.h"
 #include "command.h"
+#include "command_api.h"
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
@@ -196,70 +197,79 @@ void ApplyClosedFormParameters(const std::vector<std::pair<std::string, std::str
   FinishClosedFormOptions(choices, *options);
 }
 
-int RunClosedForm(const std::vector<std::string>& args) {
-  std::vector<std::string> calibration_logs, drive_logs;
-  std::string out_dir, mounting;
-  LoadOptions load;
-  RoleSegments segments;
-  ClosedFormOptions options;
+bool ParseClosedFormCommand(const std::vector<std::string>& args, ClosedFormCommand* command) {
+  RecordingInputs& in = command->inputs;
+  std::string mounting;
   ClosedFormChoices choices;
-  metrics::ClosedFormMetricsOptions metric_options;
-
   po::options_description io("Input and output");
-  io.add_options()("calibration", po::value(&calibration_logs)->composing(),
+  io.add_options()("calibration", po::value(&in.calibration_logs)->composing(),
                    "circles recording for the magnetometer calibration (repeatable: several "
                    "files of one recording)")(
-      "drive", po::value(&drive_logs)->composing(),
+      "drive", po::value(&in.drive_logs)->composing(),
       "driving recording (repeatable: several files of one recording); without it, or without "
-      "an IMU in it, only the calibration is computed")("out", po::value(&out_dir)->required(),
+      "an IMU in it, only the calibration is computed")("out", po::value(&in.out_dir),
                                                         "output folder for the CSV files");
   po::options_description all;
   all.add(io)
-      .add(LoadOptionsDescription(load, mounting))
-      .add(RoleSegmentsDescription(segments))
-      .add(ClosedFormOptionsDescription(options, choices, metric_options));
+      .add(LoadOptionsDescription(in.load, mounting))
+      .add(RoleSegmentsDescription(in.segments))
+      .add(ClosedFormOptionsDescription(command->options, choices, command->metrics));
   po::variables_map values;
   if (!ParseCommandLine("closed-form",
                         "[--calibration CIRCLES_LOG]... [--drive DRIVE_LOG]... --out DIR", args,
                         all, po::positional_options_description(), values)) {
-    return 0;
+    return false;
   }
-  FinishLoadOptions(mounting, load);
-  FinishClosedFormOptions(choices, options);
-  options.min_imu_rate_hz = load.min_imu_rate_hz;
+  FinishLoadOptions(mounting, in.load);
+  FinishClosedFormOptions(choices, command->options);
+  command->options.min_imu_rate_hz = in.load.min_imu_rate_hz;
+  return true;
+}
 
+ClosedFormOutputs SolveClosedForm(const ClosedFormCommand& command, std::ostream& log) {
+  const RecordingInputs& in = command.inputs;
   Drive circles;
-  if (!calibration_logs.empty()) {
-    circles = LoadDrive(calibration_logs, WithSegment(load, segments.calibration));
-    PrintWarnings("calibration log", circles.metadata.warnings);
+  if (!in.calibration_logs.empty()) {
+    circles = LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration));
+    PrintWarnings(log, "calibration log", circles.metadata.warnings);
   }
-  if (calibration_logs.empty() && drive_logs.empty()) {
+  if (in.calibration_logs.empty() && in.drive_logs.empty()) {
     throw Error("nothing to do: give --drive and/or --calibration");
   }
   Drive drive;
-  if (!drive_logs.empty()) {
-    drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
-    PrintWarnings("drive log", drive.metadata.warnings);
+  if (!in.drive_logs.empty()) {
+    drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
+    PrintWarnings(log, "drive log", drive.metadata.warnings);
     // With circles, a drive without IMU still gives the calibration (warning no-drive-imu).
-    if (calibration_logs.empty()) {
-      RequireDriveImu(drive, drive_logs, "closed-form",
+    if (in.calibration_logs.empty()) {
+      RequireDriveImu(drive, in.drive_logs, "closed-form",
                       "at least 2 (or --calibration alone for the calibration only)");
     }
   }
+  ClosedFormOutputs outputs;
+  closed_form::ClosedFormPipeline(command.options)
+      .Run(in.calibration_logs.empty() ? nullptr : &circles, drive, &outputs.result);
+  PrintWarnings(log, "closed-form", outputs.result.warnings);
+  outputs.metrics = metrics::EvaluateClosedForm(outputs.result, command.metrics);
+  return outputs;
+}
 
-  closed_form::ClosedFormResult result;
-  closed_form::ClosedFormPipeline(options).Run(calibration_logs.empty() ? nullptr : &circles, drive,
-                                               &result);
-  PrintWarnings("closed-form", result.warnings);
-  const metrics::MetricsTable table = metrics::EvaluateClosedForm(result, metric_options);
-  const std::vector<std::string> written = metrics::WriteClosedFormFiles(result, table, out_dir);
+int RunClosedForm(const std::vector<std::string>& args) {
+  ClosedFormCommand command;
+  if (!ParseClosedFormCommand(args, &command)) return 0;
+  const std::string& out_dir = command.inputs.out_dir;
+  if (out_dir.empty()) throw po::error("the option '--out' is required but missing");
+  const ClosedFormOutputs outputs = SolveClosedForm(command, std::cout);
+  const std::vector<std::string> written =
+      metrics::WriteClosedFormFiles(outputs.result, outputs.metrics, out_dir);
 
   std::cout << "\nEstimated constants\n";
-  for (const metrics::MetricsRow& row : metrics::ClosedFormConstants(result)) {
+  for (const metrics::MetricsRow& row : metrics::ClosedFormConstants(outputs.result)) {
     std::cout << "  " << row.metric << " = " << row.value << " " << row.unit << "\n";
   }
   std::cout << "\nMetrics\n"
-            << table.ToText() << "\nwrote " << written.size() << " files to " << out_dir << "\n";
+            << outputs.metrics.ToText() << "\nwrote " << written.size() << " files to " << out_dir
+            << "\n";
   return 0;
 }
 

@@ -15,6 +15,7 @@
 
 #include "closed_form_options.h"
 #include "command.h"
+#include "command_api.h"
 #include "nav/core/error.h"
 #include "nav/io/load.h"
 #include "nav/sim/truth_io.h"
@@ -35,79 +36,89 @@ void WriteText(const std::string& dir, const std::string& name, const std::strin
 
 }  // namespace
 
-int RunCompare(const std::vector<std::string>& args) {
-  std::vector<std::string> calibration_logs, drive_logs;
-  std::string out_dir, truth_file, mounting;
-  bool markdown = false;
-  LoadOptions load;
-  RoleSegments segments;
-  closed_form::ClosedFormOptions closed_options;
+bool ParseCompareCommand(const std::vector<std::string>& args, CompareCommand* command) {
+  RecordingInputs& in = command->inputs;
+  std::string mounting;
   ClosedFormChoices choices;
-  solvers::CompareOptions compare;
-  solvers::OptimiseSettings settings;
-
   po::options_description io("Input and output");
-  io.add_options()("calibration", po::value(&calibration_logs)->composing(),
+  io.add_options()("calibration", po::value(&in.calibration_logs)->composing(),
                    "circles recording (files of one recording); without it the magnetometer is "
-                   "calibrated from the drive alone")("drive", po::value(&drive_logs)->composing(),
+                   "calibrated from the drive alone")("drive",
+                                                      po::value(&in.drive_logs)->composing(),
                                                       "driving recording (files of one recording)")(
-      "truth", po::value(&truth_file),
+      "truth", po::value(&command->truth_file),
       "the simulator's ground truth of the drive (NAME.truth.csv): adds the truth/* rows")(
-      "out", po::value(&out_dir)->required(), "output folder")(
-      "markdown", po::bool_switch(&markdown), "also write comparison.md (a markdown table)")(
-      "outage-metric", po::value(&compare.outages)->default_value(true),
+      "out", po::value(&in.out_dir), "output folder")(
+      "markdown", po::bool_switch(&command->markdown),
+      "also write comparison.md (a markdown table)")(
+      "outage-metric", po::value(&command->compare.outages)->default_value(true),
       "evaluate GPS outages (joint solves, one per group of outage placements) [bool]");
   po::options_description all;
   all.add(io)
-      .add(LoadOptionsDescription(load, mounting))
-      .add(RoleSegmentsDescription(segments))
-      .add(ClosedFormOptionsDescription(closed_options, choices, compare.metrics))
-      .add(OptimiseSettingsDescription(settings));
+      .add(LoadOptionsDescription(in.load, mounting))
+      .add(RoleSegmentsDescription(in.segments))
+      .add(ClosedFormOptionsDescription(command->closed_form, choices, command->compare.metrics))
+      .add(OptimiseSettingsDescription(command->settings));
   po::variables_map values;
   if (!ParseCommandLine("compare", "[--calibration CIRCLES] --drive DRIVE [--truth FILE] --out DIR",
                         args, all, po::positional_options_description(), values)) {
-    return 0;
+    return false;
   }
-  FinishLoadOptions(mounting, load);
-  FinishClosedFormOptions(choices, closed_options);
-  closed_options.min_imu_rate_hz = load.min_imu_rate_hz;
-  solvers::CheckOptimiseSettings(settings);
-  if (drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
-  const bool has_circles = !calibration_logs.empty();
+  FinishLoadOptions(mounting, in.load);
+  FinishClosedFormOptions(choices, command->closed_form);
+  command->closed_form.min_imu_rate_hz = in.load.min_imu_rate_hz;
+  solvers::CheckOptimiseSettings(command->settings);
+  return true;
+}
+
+CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
+  const RecordingInputs& in = command.inputs;
+  if (in.drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
+  const bool has_circles = !in.calibration_logs.empty();
   sim::Truth truth;
-  if (!truth_file.empty()) truth = sim::ReadTruthCsv(truth_file);
+  if (!command.truth_file.empty()) truth = sim::ReadTruthCsv(command.truth_file);
 
   const Drive circles =
-      has_circles ? LoadDrive(calibration_logs, WithSegment(load, segments.calibration)) : Drive();
-  const Drive drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
-  if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
-  PrintWarnings("drive log", drive.metadata.warnings);
-  RequireDriveImu(drive, drive_logs, "compare",
+      has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
+                  : Drive();
+  const Drive drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
+  if (has_circles) PrintWarnings(log, "calibration log", circles.metadata.warnings);
+  PrintWarnings(log, "drive log", drive.metadata.warnings);
+  RequireDriveImu(drive, in.drive_logs, "compare",
                   "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)");
   if (!has_circles) {
-    std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
-                 "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
+    log << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
+           "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
   }
-  closed_form::ClosedFormResult closed;
-  closed_form::ClosedFormPipeline(closed_options)
-      .Run(has_circles ? &circles : &drive, drive, &closed);
-  for (const Warning& w : closed.warnings) {
-    std::cout << "warning (closed-form) " << w.code << ": " << w.message << "\n";
-  }
-  const solvers::OptimiseResult optimised =
-      has_circles ? solvers::RunOptimisePipeline(circles, drive, settings)
-                  : solvers::RunOptimisePipeline(drive, settings);
-  for (const Warning& w : optimised.warnings) {
-    std::cout << "warning (optimised) " << w.code << ": " << w.message << "\n";
-  }
-  const solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
-      closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
+  CompareOutputs outputs;
+  closed_form::ClosedFormPipeline(command.closed_form)
+      .Run(has_circles ? &circles : &drive, drive, &outputs.closed_form);
+  PrintWarnings(log, "closed-form", outputs.closed_form.warnings);
+  outputs.optimised = has_circles ? solvers::RunOptimisePipeline(circles, drive, command.settings)
+                                  : solvers::RunOptimisePipeline(drive, command.settings);
+  PrintWarnings(log, "optimised", outputs.optimised.warnings);
+  outputs.table = solvers::CompareClosedFormAndOptimised(
+      outputs.closed_form, outputs.optimised, command.compare,
+      command.truth_file.empty() ? nullptr : &truth);
+  return outputs;
+}
 
+void WriteCompareFiles(const std::string& out_dir, const solvers::ComparisonTable& table,
+                       bool markdown) {
   std::filesystem::create_directories(out_dir);
   WriteText(out_dir, "comparison.csv", table.ToCsv());
   WriteText(out_dir, "comparison.txt", table.ToText());
   if (markdown) WriteText(out_dir, "comparison.md", table.ToMarkdown());
-  std::cout << table.ToText() << "\nwritten to " << out_dir << "\n";
+}
+
+int RunCompare(const std::vector<std::string>& args) {
+  CompareCommand command;
+  if (!ParseCompareCommand(args, &command)) return 0;
+  const std::string& out_dir = command.inputs.out_dir;
+  if (out_dir.empty()) throw po::error("the option '--out' is required but missing");
+  const CompareOutputs outputs = SolveCompare(command, std::cout);
+  WriteCompareFiles(out_dir, outputs.table, command.markdown);
+  std::cout << outputs.table.ToText() << "\nwritten to " << out_dir << "\n";
   return 0;
 }
 

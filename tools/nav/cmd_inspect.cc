@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "command_api.h"
 #include "json_writer.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
@@ -228,6 +229,12 @@ std::vector<std::vector<std::string>> GroupRecordings(const std::vector<std::str
 }
 
 }  // namespace
+
+std::string InspectJson(const LogContents& contents, const Drive& drive) {
+  JsonWriter json;
+  WriteJson(json, contents, drive);
+  return json.str();
+}
 
 int RunInspect(const std::vector<std::string>& args) {
   LoadOptions load;

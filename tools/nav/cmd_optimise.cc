@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "command_api.h"
 #include "nav/closed_form/magnetometer.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -34,13 +35,6 @@ namespace nav::cli {
 namespace {
 
 using solvers::LossSettings;
-
-struct OptimiseOptions {
-  std::vector<std::string> calibration_files;
-  std::vector<std::string> drive_files;
-  std::string out_dir;
-  solvers::OptimiseSettings settings;
-};
 
 std::ofstream OpenOut(const std::string& dir, const std::string& name) {
   const std::string path = (std::filesystem::path(dir) / name).string();
@@ -71,25 +65,30 @@ void WriteMagCalibration(std::ostream& out, const solvers::MagCalibrationResult<
   if (r.covariance) out << *r.covariance << "\n";
 }
 
-int Optimise(const OptimiseOptions& options, const LoadOptions& load,
-             const RoleSegments& segments) {
-  const solvers::OptimiseSettings& o = options.settings;
-  // Option errors first, before anything is loaded or written.
+}  // namespace
+
+solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostream& log) {
+  const RecordingInputs& in = command.inputs;
+  const solvers::OptimiseSettings& o = command.settings;
+  // Option errors first, before anything is loaded.
   solvers::CheckOptimiseSettings(o);
-  std::filesystem::create_directories(options.out_dir);
-  const std::string& out_dir = options.out_dir;
-  std::ofstream summary = OpenOut(out_dir, "summary.txt");
-  const bool has_circles = !options.calibration_files.empty();
+  const bool has_circles = !in.calibration_logs.empty();
   const Drive circles =
-      has_circles ? LoadDrive(options.calibration_files, WithSegment(load, segments.calibration))
+      has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
                   : Drive();
-  const Drive drive = LoadDrive(options.drive_files, WithSegment(load, segments.drive));
-  if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
-  PrintWarnings("drive log", drive.metadata.warnings);
-  RequireDriveImu(drive, options.drive_files, "optimise",
+  const Drive drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
+  if (has_circles) PrintWarnings(log, "calibration log", circles.metadata.warnings);
+  PrintWarnings(log, "drive log", drive.metadata.warnings);
+  RequireDriveImu(drive, in.drive_logs, "optimise",
                   "at least 2 (the Ceres problems integrate the drive's IMU)");
-  const solvers::OptimiseResult r = has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
-                                                : solvers::RunOptimisePipeline(drive, o);
+  return has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
+                     : solvers::RunOptimisePipeline(drive, o);
+}
+
+void WriteOptimiseFiles(const std::string& out_dir, const solvers::OptimiseResult& r,
+                        std::ostream& log) {
+  std::filesystem::create_directories(out_dir);
+  std::ofstream summary = OpenOut(out_dir, "summary.txt");
   for (const Warning& w : r.warnings)
     std::cerr << "warning " << w.code << ": " << w.message << "\n";
 
@@ -215,20 +214,16 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
     std::ofstream gps_error_out = OpenOut(out_dir, "gps_error.csv");
     solvers::WriteGpsErrorStates(joint, gps_error_out);
   }
-  std::cout << "magnetometer: "
-            << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
-            << solvers::MagFitTypeName(mag.fit_type) << " fit, " << mag.observability.message
-            << (r.mag_from_drive
-                    ? "; refined in the joint smoother: " + r.joint.mag_observability.message
-                    : std::string())
-            << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
-            << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
-            << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
-            << gps_model << "\nwritten to " << out_dir << "\n";
-  return 0;
+  log << "magnetometer: "
+      << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
+      << solvers::MagFitTypeName(mag.fit_type) << " fit, " << mag.observability.message
+      << (r.mag_from_drive ? "; refined in the joint smoother: " + r.joint.mag_observability.message
+                           : std::string())
+      << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
+      << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
+      << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
+      << gps_model << "\nwritten to " << out_dir << "\n";
 }
-
-}  // namespace
 
 namespace {
 
@@ -324,32 +319,40 @@ po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s
   return options;
 }
 
-int RunOptimise(const std::vector<std::string>& args) {
-  OptimiseOptions o;
-  LoadOptions load;
-  RoleSegments segments;
+bool ParseOptimiseCommand(const std::vector<std::string>& args, OptimiseCommand* command) {
+  RecordingInputs& in = command->inputs;
   std::string mounting;
   po::options_description options("Optimise");
   options.add_options()("calibration",
-                        po::value<std::vector<std::string>>(&o.calibration_files)->composing(),
+                        po::value<std::vector<std::string>>(&in.calibration_logs)->composing(),
                         "the circles recording (files of one recording); without it the "
                         "magnetometer is calibrated from the drive alone")(
-      "drive", po::value<std::vector<std::string>>(&o.drive_files)->composing(),
-      "the drive (files of one recording)")("out", po::value<std::string>(&o.out_dir),
+      "drive", po::value<std::vector<std::string>>(&in.drive_logs)->composing(),
+      "the drive (files of one recording)")("out", po::value<std::string>(&in.out_dir),
                                             "output folder");
-  options.add(OptimiseSettingsDescription(o.settings));
-  options.add(LoadOptionsDescription(load, mounting)).add(RoleSegmentsDescription(segments));
+  options.add(OptimiseSettingsDescription(command->settings));
+  options.add(LoadOptionsDescription(in.load, mounting)).add(RoleSegmentsDescription(in.segments));
   po::positional_options_description positional;
   po::variables_map values;
   if (!ParseCommandLine("optimise", "[--calibration FILE...] --drive FILE... --out DIR", args,
                         options, positional, values)) {
-    return 0;
+    return false;
   }
-  FinishLoadOptions(mounting, load);
-  if (o.drive_files.empty() || o.out_dir.empty()) {
+  FinishLoadOptions(mounting, in.load);
+  return true;
+}
+
+int RunOptimise(const std::vector<std::string>& args) {
+  OptimiseCommand command;
+  if (!ParseOptimiseCommand(args, &command)) return 0;
+  const RecordingInputs& in = command.inputs;
+  if (in.drive_logs.empty() || in.out_dir.empty()) {
     throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
   }
-  return Optimise(o, load, segments);
+  solvers::CheckOptimiseSettings(command.settings);
+  std::filesystem::create_directories(in.out_dir);  // a bad folder fails before the solves
+  WriteOptimiseFiles(in.out_dir, SolveOptimise(command, std::cout), std::cout);
+  return 0;
 }
 
 }  // namespace nav::cli

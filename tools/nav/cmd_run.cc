@@ -65,8 +65,8 @@ std::string AnyToString(const boost::any& value) {
 
 }  // namespace
 
-int RunRun(const std::vector<std::string>& args) {
-  RunOptions o;
+bool ParseRunCommand(const std::vector<std::string>& args, RunOptions* options) {
+  RunOptions& o = *options;
   std::string mounting;
   bool quiet = false, verbose = false;
   po::options_description io("Input and output");
@@ -103,7 +103,7 @@ int RunRun(const std::vector<std::string>& args) {
                         "data datasets/default/circles.bag + drive.bag into ./nav-run; --drive "
                         "alone: the magnetometer calibrated from the drive)",
                         args, all, po::positional_options_description(), values)) {
-    return 0;
+    return false;
   }
   FinishLoadOptions(mounting, o.load);
   FinishClosedFormOptions(choices, o.closed_form);
@@ -132,7 +132,13 @@ int RunRun(const std::vector<std::string>& args) {
     o.parameters.push_back(
         {name, AnyToString(value.value()) + (value.defaulted() ? "" : " (set)")});
   }
-  RunPipeline(o, std::cout);
+  return true;
+}
+
+int RunRun(const std::vector<std::string>& args) {
+  RunOptions options;
+  if (!ParseRunCommand(args, &options)) return 0;
+  RunPipeline(options, std::cout);
   return 0;
 }
 

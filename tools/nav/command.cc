@@ -137,10 +137,15 @@ void FinishLoadOptions(const std::string& mounting, LoadOptions& load) {
   load.mounting = ParseSensorMounting(mounting);
 }
 
-void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
+void PrintWarnings(std::ostream& out, const std::string& what,
+                   const std::vector<Warning>& warnings) {
   for (const Warning& w : warnings) {
-    std::cout << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
+    out << "warning (" << what << ") " << w.code << ": " << w.message << "\n";
   }
+}
+
+void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings) {
+  PrintWarnings(std::cout, what, warnings);
 }
 
 }  // namespace nav::cli

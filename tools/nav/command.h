@@ -3,6 +3,7 @@
 // a Boost.Program_options config file (key = value, [section] prefixes), command line first.
 #pragma once
 
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -68,5 +69,8 @@ void FinishLoadOptions(const std::string& mounting, LoadOptions& load);
 
 // Prints every warning as "warning (WHAT) code: message" on stdout (the loader's decisions).
 void PrintWarnings(const std::string& what, const std::vector<Warning>& warnings);
+// The same on `out`.
+void PrintWarnings(std::ostream& out, const std::string& what,
+                   const std::vector<Warning>& warnings);
 
 }  // namespace nav::cli

@@ -588,7 +588,7 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
 
 }  // namespace
 
-void RunPipeline(const RunOptions& options, std::ostream& log) {
+void RunPipeline(const RunOptions& options, std::ostream& log, RunData* results) {
   if (options.drive_logs.empty()) throw Error("nav run needs --drive (see nav run --help)");
   const fs::path out = fs::path(options.out_dir);
   CheckReplaceable(out);
@@ -618,6 +618,10 @@ void RunPipeline(const RunOptions& options, std::ostream& log) {
         << "  trajectories.geojson GPS, closed-form and optimised tracks (WGS84)\n"
         << "  figures/             " << data.figures_written.size() << " PNG figures"
         << (data.figures_message.empty() ? "" : " (MISSING: " + data.figures_message + ")") << "\n";
+  }
+  if (results) {
+    data.options = nullptr;
+    *results = std::move(data);
   }
 }
 

@@ -18,6 +18,10 @@
 
 namespace nav::cli {
 
+namespace run {
+struct RunData;  // run_internal.h
+}
+
 struct RunOptions {
   std::vector<std::string> calibration_logs;  // circles recording (several files of one)
   std::string calibration_file;               // or a calibration written by an earlier run
@@ -41,8 +45,13 @@ struct RunOptions {
 // Runs everything and writes into options.out_dir (built in a temporary sibling folder and
 // renamed at the end, so an interrupted or failed run never leaves a complete-looking folder).
 // Progress lines go to `log`. Throws nav::Error with a message for users (what is missing and
-// what to do) when an input cannot be used.
-void RunPipeline(const RunOptions& options, std::ostream& log);
+// what to do) when an input cannot be used. With `results`, everything the files were made of is
+// moved there (its `options` pointer is reset).
+void RunPipeline(const RunOptions& options, std::ostream& log, run::RunData* results = nullptr);
+
+// nav run's options from an argument list, as on its command line (the embedded default data
+// when no input is given). False when --help was given. Throws po::error or nav::Error.
+bool ParseRunCommand(const std::vector<std::string>& args, RunOptions* options);
 
 // The calibration file (`calibration.cfg`): key = value lines `nav run --calibration-file`
 // reads back. Throws nav::Error naming the file and line for a bad or missing key.

@@ -49,6 +49,7 @@ ceres::Solver::Options MakeSolverOptions(const SolverSettings& settings) {
   options.gradient_tolerance = settings.gradient_tolerance;
   options.parameter_tolerance = settings.parameter_tolerance;
   options.minimizer_progress_to_stdout = settings.report_progress;
+  if (settings.iteration_callback) options.callbacks.push_back(settings.iteration_callback.get());
   return options;
 }
 

@@ -2,8 +2,10 @@
 // command line and in config files.
 #pragma once
 
+#include <memory>
 #include <string>
 
+#include <ceres/iteration_callback.h>
 #include <ceres/loss_function.h>
 #include <ceres/solver.h>
 
@@ -29,6 +31,10 @@ struct SolverSettings {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   bool report_progress = false;  // Ceres' per-iteration log to stdout
+  // Called after every iteration of every solve made with these settings (a caller's progress
+  // or interruption: it may throw, which ends the solve and the call that made it). Not owned by
+  // the solve; shared by the copies the pipeline makes for each problem.
+  std::shared_ptr<ceres::IterationCallback> iteration_callback;
 };
 
 // Builds Ceres options from the settings; throws nav::Error naming the bad value otherwise.
