@@ -99,13 +99,13 @@ def _frame(columns):
 
 class Truth:
     """The simulator's ground truth: ``samples`` (one row per IMU sample: position and velocity
-    ENU [m, m/s], yaw/pitch/roll [rad], speed, biases), ``gps`` (per fix: true position and its
-    error [m]) and ``constants`` (seed, x_c_m, lever_arm_m, hard_iron_tesla, declination_rad,
+    ENU [m, m/s], yaw/pitch/roll [rad], speed, biases), ``gps`` (NAME.truth_gps.csv: per fix,
+    time_ns, true position and its error ENU [m], outlier) and ``constants`` (seed, x_c_m, lever_arm_m, hard_iron_tesla, declination_rad,
     ...)."""
 
-    def __init__(self, truth, path=None):
+    def __init__(self, truth, path, gps_path):
         self.samples = _frame(truth["samples"])
-        self.gps = _frame(truth["gps"])
+        self.gps = pd.read_csv(gps_path)  # NAME.truth_gps.csv: a small table
         self.constants = dict(truth["constants"])
         self.path = path
 
@@ -163,7 +163,8 @@ def simulate(route=None, seed=1, out=None, donuts=False, route_from_gps=None, **
     base = os.path.join(_text(out), name)
     logs = sorted(os.path.join(_text(out), f) for f in os.listdir(_text(out))
                   if f.startswith(name + ".") and ".truth" not in f or f == name)
-    truth = Truth(_nav.read_truth(base + ".truth.csv"), base + ".truth.csv")
+    truth = Truth(_nav.read_truth(base + ".truth.csv"), base + ".truth.csv",
+                  base + ".truth_gps.csv")
     return Drive(_nav.load(logs), truth=truth, folder=folder)
 
 

@@ -248,15 +248,6 @@ py::dict TruthObject(const sim::Truth& truth) {
       Column(s, [](const sim::TruthSample& x) { return x.accel_bias_mps2.x(); });
   samples["gyro_bias_z_radps"] =
       Column(s, [](const sim::TruthSample& x) { return x.gyro_bias_radps.z(); });
-  py::dict gps;
-  gps["t_s"] = Owned(SecondsFrom(truth.gps, origin));
-  gps["time_ns"] = TimesNs(truth.gps);
-  for (int k = 0; k < 2; ++k) {
-    gps[py::str(std::string("true_") + enu[k] + "_m")] =
-        Column(truth.gps, [k](const sim::GpsTruth& x) { return x.true_enu_m[k]; });
-    gps[py::str(std::string("error_") + enu[k] + "_m")] =
-        Column(truth.gps, [k](const sim::GpsTruth& x) { return x.error_enu_m[k]; });
-  }
   const sim::TruthConstants& c = truth.constants;
   py::dict constants;
   constants["seed"] = c.seed;
@@ -271,7 +262,6 @@ py::dict TruthObject(const sim::Truth& truth) {
   constants["imu_rate_hz"] = c.imu_rate_hz;
   py::dict object;
   object["samples"] = samples;
-  object["gps"] = gps;
   object["constants"] = constants;
   return object;
 }

@@ -28,7 +28,8 @@ py::array OwnedArray(std::vector<double>&& values);
 py::dict ImuColumns(const Drive& drive);
 py::dict GpsColumns(const Drive& drive);
 py::list WarningList(const std::vector<Warning>& warnings);
-// The simulator's truth: per IMU sample, per GPS fix, and its constants.
+// The simulator's truth (NAME.truth.csv as sim::ReadTruthCsv reads it): per IMU sample, and its
+// constants.
 py::dict TruthObject(const sim::Truth& truth);
 
 py::dict ClosedFormObject(cli::ClosedFormOutputs&& outputs);

@@ -34,13 +34,18 @@ constexpr int kDebug = 10;  // logging.DEBUG
 constexpr int kInfo = 20;   // logging.INFO
 
 // Calls emit(level, line) under the GIL; an exception of the callback is reported as unraisable
-// (a progress callback cannot stop a solve by failing).
+// (a progress callback cannot stop a solve by failing), but a KeyboardInterrupt (Ctrl-C whose
+// handler ran inside the callback) is scheduled again, for the next Ceres iteration's check.
 void Emit(const py::object& emit, int level, const std::string& line) {
   py::gil_scoped_acquire gil;
   try {
     emit(level, line);
   } catch (py::error_already_set& error) {
-    error.discard_as_unraisable("nav progress callback");
+    if (error.matches(PyExc_KeyboardInterrupt)) {
+      PyErr_SetInterrupt();
+    } else {
+      error.discard_as_unraisable("nav progress callback");
+    }
   }
 }
 
@@ -86,6 +91,7 @@ class SignalCheck : public ceres::IterationCallback {
       emit_(kDebug, "Ceres iteration " + std::to_string(summary.iteration) + ": cost " +
                         std::to_string(summary.cost));
     } catch (py::error_already_set& error) {
+      if (error.matches(PyExc_KeyboardInterrupt)) throw;
       error.discard_as_unraisable("nav progress callback");
     }
     return ceres::SOLVER_CONTINUE;

@@ -79,7 +79,8 @@ def test_closed_form_on_the_default_data_equals_the_cli_files(default_data, cli)
         assert_frame_equals_file(result.series[series], out, series + ".csv")
     metrics = read_csv(out, "metrics.csv")
     assert list(result.metrics["metric"]) == list(metrics["metric"])
-    np.testing.assert_allclose(result.metrics["value"], metrics["value"], rtol=1e-6,
+    # metrics.csv has 6 significant digits.
+    np.testing.assert_allclose(result.metrics["value"], metrics["value"], rtol=1e-5,
                                equal_nan=True)
     constants = read_csv(out, "constants.csv").set_index("name")
     for name, value in zip(result.constants["metric"], result.constants["value"]):

@@ -84,6 +84,7 @@ def test_progress_goes_to_the_nav_logger_or_a_callback(circles, short_drive, cap
     assert any(r.name == "nav" and r.levelno == logging.INFO for r in caplog.records)
 
 
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # reported, as meant
 def test_a_failing_progress_callback_does_not_stop_the_solve(circles, short_drive):
     def fail(line):
         raise RuntimeError("callback failed")
