@@ -59,7 +59,7 @@ if(NAV_BUILD_PYTHON AND NOT NAV_SANITIZE)
     get_filename_component(name ${test_file} NAME_WE)
     add_test(NAME python.${name}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
-                     --basetemp=${PROJECT_BINARY_DIR}/test-output/python/${name} ${test_file}
+                     --basetemp=${PROJECT_BINARY_DIR}/pytest-${name} ${test_file}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${NAV_PYTHON_TEST_ENV}"
                          TIMEOUT 900)
@@ -68,7 +68,7 @@ if(NAV_BUILD_PYTHON AND NOT NAV_SANITIZE)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/quickstart.py)
   add_test(NAME python.example_sensitivity
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/sensitivity.py
-                   --duration 120 --out ${PROJECT_BINARY_DIR}/test-output/sensitivity.png)
+                   --duration 120 --out ${PROJECT_BINARY_DIR}/sensitivity.png)
   set_tests_properties(python.example_quickstart python.example_sensitivity PROPERTIES
                        ENVIRONMENT "${NAV_PYTHON_TEST_ENV}" TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "x_c")
