@@ -17,7 +17,13 @@ import logging
 import os
 import tempfile
 
-import pandas as pd
+try:
+    import numpy  # noqa: F401  (the module's arrays are numpy arrays)
+    import pandas as pd
+except ImportError as error:  # e.g. a pyenv or virtualenv python3 without them
+    raise ImportError(f"nav needs numpy and pandas ({error}): use Debian's /usr/bin/python3 "
+                      "(python3-numpy, python3-pandas) or install them into this interpreter "
+                      "(docs/python.md)") from error
 
 from . import _nav
 
