@@ -8,20 +8,19 @@
 
 #include "command.h"
 #include "nav/core/error.h"
-#include "nav/io/cdr.h"
-#include "nav/io/csv.h"
-#include "nav/io/load.h"
-#include "nav/io/mcap.h"
-#include "nav/io/message_definition.h"
-#include "nav/io/nmea.h"
-#include "nav/io/nmea_log.h"
-#include "nav/io/ros1_bag.h"
-#include "nav/io/ros1_serialization.h"
-#include "nav/io/ros2_standard_types.h"
-#include "nav/io/ros_standard_types.h"
-#include "nav/io/rosbag2.h"
-#include "nav/io/simple_yaml.h"
-#include "nav/io/zip_archive.h"
+#include "nav/io/archives/zip_archive.h"
+#include "nav/io/assembly/load.h"
+#include "nav/io/codecs/cdr.h"
+#include "nav/io/codecs/message_definition.h"
+#include "nav/io/codecs/ros1_serialization.h"
+#include "nav/io/codecs/ros2_standard_types.h"
+#include "nav/io/codecs/ros_standard_types.h"
+#include "nav/io/ros1/ros1_bag.h"
+#include "nav/io/ros2/mcap.h"
+#include "nav/io/ros2/rosbag2.h"
+#include "nav/io/text/csv.h"
+#include "nav/io/text/nmea.h"
+#include "nav/io/text/nmea_log.h"
 
 namespace nav::fuzz {
 namespace {
@@ -119,11 +118,8 @@ void RunCdr(std::string_view bytes) {
 
 void RunRosbag2Db3(std::string_view bytes) { ReadRosbag2Db3({"fuzz.db3", bytes}, {}); }
 
-void RunSimpleYaml(std::string_view bytes) {
-  ParseYaml(bytes, "fuzz.yaml");
-  // The metadata.yaml interpretation on top of the YAML tree.
-  ParseRosbag2Metadata(bytes, "metadata.yaml");
-}
+// metadata.yaml: yaml-cpp's parse and nav's interpretation of its tree.
+void RunRosbag2Metadata(std::string_view bytes) { ParseRosbag2Metadata(bytes, "metadata.yaml"); }
 
 void RunAssembleCsv(std::string_view bytes) {
   const LogContents contents = ReadCsv({"fuzz.csv", bytes});
@@ -169,7 +165,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"mcap", Guarded<RunMcap>},
       {"cdr", Guarded<RunCdr>},
       {"rosbag2_db3", Guarded<RunRosbag2Db3>},
-      {"simple_yaml", Guarded<RunSimpleYaml>},
+      {"rosbag2_metadata", Guarded<RunRosbag2Metadata>},
       {"assemble_csv", Guarded<RunAssembleCsv>},
       {"column_map", Guarded<RunColumnMap>},
       {"config", Guarded<RunConfig>},

@@ -17,7 +17,7 @@
 #include "command.h"
 #include "command_api.h"
 #include "nav/core/error.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/comparison.h"
 #include "optimise_options.h"

@@ -11,7 +11,7 @@
 #include "closed_form_options.h"
 #include "command.h"
 #include "nav/closed_form/pipeline.h"
-#include "nav/io/load.h"
+#include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/solvers/comparison.h"
 #include "nav/solvers/optimise_pipeline.h"
