@@ -1,12 +1,12 @@
-// `nav compare [--calibration CIRCLES | --calibration-file FILE] --drive DRIVE [--truth
-// NAME.truth.csv] --out DIR`: the closed-form pipeline (nav closed-form) and the Ceres problems
-// (nav optimise) on the same recordings, side by side on the metrics of docs/metrics.md, and
-// against the simulator's truth when given (nav::solvers::CompareClosedFormAndOptimised,
-// docs/solvers/compare.md "nav compare"). Without --calibration both sides calibrate the
-// magnetometer from the drive itself (the closed form fits the drive's samples as if they were
-// circles; the optimised side refines its fit in the joint smoother), and the
-// magnetometer/circles_* rows are then on the drive. Writes comparison.csv and comparison.txt (and
-// comparison.md with --markdown) and prints the table.
+// `nav compare [--calibration CIRCLES] --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
+// closed-form pipeline (nav closed-form) and the Ceres problems (nav optimise) on the same
+// recordings, side by side on the metrics of docs/metrics.md, and against the simulator's truth
+// when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers/compare.md "nav compare").
+// Without --calibration both sides calibrate the magnetometer from the drive itself (the
+// closed form fits the drive's samples as if they were circles; the optimised side refines its
+// fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
+// Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints the
+// table.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -15,6 +15,7 @@
 
 #include "closed_form_options.h"
 #include "command.h"
+#include "command_api.h"
 #include "nav/core/error.h"
 #include "nav/io/assembly/load.h"
 #include "nav/sim/truth_io.h"
@@ -36,109 +37,121 @@ void WriteText(const std::string& dir, const std::string& name, const std::strin
 
 }  // namespace
 
-int RunCompare(const std::vector<std::string>& args) {
-  std::vector<std::string> calibration_logs, drive_logs;
-  std::string out_dir, truth_file, mounting, calibration_file;
-  bool markdown = false;
-  LoadOptions load;
-  RoleSegments segments;
-  closed_form::ClosedFormOptions closed_options;
+bool ParseCompareCommand(const std::vector<std::string>& args, CompareCommand* command) {
+  RecordingInputs& in = command->inputs;
+  std::string mounting;
   ClosedFormChoices choices;
-  solvers::CompareOptions compare;
-  solvers::OptimiseSettings settings;
-
   po::options_description io("Input and output");
-  io.add_options()("calibration", po::value(&calibration_logs)->composing(),
+  io.add_options()("calibration", po::value(&in.calibration_logs)->composing(),
                    "circles recording (files of one recording); without it the magnetometer is "
                    "calibrated from the drive alone")(
-      "calibration-file", po::value(&calibration_file),
+      "calibration-file", po::value(&in.calibration_file),
       "calibration.cfg of an earlier nav run (another drive of the car): its calibrations and "
-      "learned constants instead of --calibration")("drive", po::value(&drive_logs)->composing(),
+      "learned constants instead of --calibration")("drive", po::value(&in.drive_logs)->composing(),
                                                     "driving recording (files of one recording)")(
-      "truth", po::value(&truth_file),
+      "truth", po::value(&command->truth_file),
       "the simulator's ground truth of the drive (NAME.truth.csv): adds the truth/* rows")(
-      "out", po::value(&out_dir)->required(), "output folder")(
-      "markdown", po::bool_switch(&markdown), "also write comparison.md (a markdown table)")(
-      "outage-metric", po::value(&compare.outages)->default_value(true),
+      "out", po::value(&in.out_dir), "output folder")(
+      "markdown", po::bool_switch(&command->markdown),
+      "also write comparison.md (a markdown table)")(
+      "outage-metric", po::value(&command->compare.outages)->default_value(true),
       "evaluate GPS outages (joint solves, one per group of outage placements) [bool]")(
-      "holdout", po::value(&compare.holdout)->default_value(true),
+      "holdout", po::value(&command->compare.holdout)->default_value(true),
       "the held-out rows: learn on the drive's first part, withhold its GPS after the split, "
       "judge against it (one closed-form run and one joint solve more) [bool]")(
-      "holdout-split", po::value(&compare.holdout_split)->default_value(0.5),
+      "holdout-split", po::value(&command->compare.holdout_split)->default_value(0.5),
       "the learning part, as a fraction of the drive's duration, strictly between 0 and 1");
   po::options_description all;
   all.add(io)
-      .add(LoadOptionsDescription(load, mounting))
-      .add(RoleSegmentsDescription(segments))
-      .add(ClosedFormOptionsDescription(closed_options, choices, compare.metrics))
-      .add(OptimiseSettingsDescription(settings));
+      .add(LoadOptionsDescription(in.load, mounting))
+      .add(RoleSegmentsDescription(in.segments))
+      .add(ClosedFormOptionsDescription(command->closed_form, choices, command->compare.metrics))
+      .add(OptimiseSettingsDescription(command->settings));
   po::variables_map values;
   if (!ParseCommandLine("compare",
                         "[--calibration CIRCLES | --calibration-file FILE] --drive DRIVE [--truth "
                         "FILE] --out DIR",
                         args, all, po::positional_options_description(), values)) {
-    return 0;
+    return false;
   }
-  FinishLoadOptions(mounting, load);
-  FinishClosedFormOptions(choices, closed_options);
-  closed_options.min_imu_rate_hz = load.min_imu_rate_hz;
-  solvers::CheckOptimiseSettings(settings);
-  if (compare.holdout) solvers::CheckHoldoutSplit(compare.holdout_split);
-  if (drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
-  if (!calibration_logs.empty() && !calibration_file.empty()) {
+  FinishLoadOptions(mounting, in.load);
+  FinishClosedFormOptions(choices, command->closed_form);
+  command->closed_form.min_imu_rate_hz = in.load.min_imu_rate_hz;
+  solvers::CheckOptimiseSettings(command->settings);
+  if (command->compare.holdout) solvers::CheckHoldoutSplit(command->compare.holdout_split);
+  return true;
+}
+
+CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
+  const RecordingInputs& in = command.inputs;
+  if (in.drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
+  if (!in.calibration_logs.empty() && !in.calibration_file.empty()) {
     throw Error("give either --calibration (the circles) or --calibration-file, not both");
   }
-  const bool has_circles = !calibration_logs.empty();
-  const bool has_file = !calibration_file.empty();
+  const bool has_circles = !in.calibration_logs.empty();
+  const bool has_file = !in.calibration_file.empty();
   const SavedCalibration saved =
-      has_file ? ReadCalibrationFile(calibration_file) : SavedCalibration();
+      has_file ? ReadCalibrationFile(in.calibration_file) : SavedCalibration();
+  closed_form::ClosedFormOptions closed_options = command.closed_form;
   if (has_file) closed_options.given_calibration = saved.closed_form;
   sim::Truth truth;
-  if (!truth_file.empty()) truth = sim::ReadTruthCsv(truth_file);
+  if (!command.truth_file.empty()) truth = sim::ReadTruthCsv(command.truth_file);
 
   const Drive circles =
-      has_circles ? LoadDrive(calibration_logs, WithSegment(load, segments.calibration)) : Drive();
-  const Drive drive = LoadDrive(drive_logs, WithSegment(load, segments.drive));
-  if (has_circles) PrintWarnings("calibration log", circles.metadata.warnings);
-  PrintWarnings("drive log", drive.metadata.warnings);
-  RequireDriveImu(drive, drive_logs, "compare",
+      has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
+                  : Drive();
+  const Drive drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
+  if (has_circles) PrintWarnings(log, "calibration log", circles.metadata.warnings);
+  PrintWarnings(log, "drive log", drive.metadata.warnings);
+  RequireDriveImu(drive, in.drive_logs, "compare",
                   "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)");
   if (!has_circles && !has_file) {
-    std::cout << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
-                 "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
+    log << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
+           "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";
   }
-  closed_form::ClosedFormResult closed;
+  CompareOutputs outputs;
   const closed_form::ClosedFormPipeline pipeline(closed_options);
   // The closed form's calibration: the circles', the file's (no circles) or the drive's own.
   const Drive* calibration_source = has_circles ? &circles : has_file ? nullptr : &drive;
-  pipeline.Run(calibration_source, drive, &closed);
-  for (const Warning& w : closed.warnings) {
-    std::cout << "warning (closed-form) " << w.code << ": " << w.message << "\n";
-  }
-  const solvers::OptimiseResult optimised =
-      has_circles ? solvers::RunOptimisePipeline(circles, drive, settings)
-      : has_file  ? RunWithCalibrationFile(saved, drive, settings)
-                  : solvers::RunOptimisePipeline(drive, settings);
-  for (const Warning& w : optimised.warnings) {
-    std::cout << "warning (optimised) " << w.code << ": " << w.message << "\n";
-  }
-  solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
-      closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
-  if (compare.holdout) {
-    const double split_s = solvers::HoldoutSplitTime(closed.imu.t_s, compare.holdout_split);
+  pipeline.Run(calibration_source, drive, &outputs.closed_form);
+  PrintWarnings(log, "closed-form", outputs.closed_form.warnings);
+  outputs.optimised = has_circles ? solvers::RunOptimisePipeline(circles, drive, command.settings)
+                      : has_file  ? RunWithCalibrationFile(saved, drive, command.settings)
+                                  : solvers::RunOptimisePipeline(drive, command.settings);
+  PrintWarnings(log, "optimised", outputs.optimised.warnings);
+  const sim::Truth* truth_or_null = command.truth_file.empty() ? nullptr : &truth;
+  outputs.table = solvers::CompareClosedFormAndOptimised(outputs.closed_form, outputs.optimised,
+                                                         command.compare, truth_or_null);
+  if (command.compare.holdout) {
+    const double split_s =
+        solvers::HoldoutSplitTime(outputs.closed_form.imu.t_s, command.compare.holdout_split);
     const closed_form::ClosedFormResult learning =
         solvers::HoldoutClosedForm(pipeline, calibration_source, drive, split_s);
     const solvers::HoldoutResult holdout =
-        solvers::EvaluateHoldout(closed, learning, optimised, split_s, compare.metrics,
-                                 truth_file.empty() ? nullptr : &truth);
-    table.rows.insert(table.rows.end(), holdout.table.rows.begin(), holdout.table.rows.end());
+        solvers::EvaluateHoldout(outputs.closed_form, learning, outputs.optimised, split_s,
+                                 command.compare.metrics, truth_or_null);
+    outputs.table.rows.insert(outputs.table.rows.end(), holdout.table.rows.begin(),
+                              holdout.table.rows.end());
   }
+  return outputs;
+}
 
+void WriteCompareFiles(const std::string& out_dir, const solvers::ComparisonTable& table,
+                       bool markdown) {
   std::filesystem::create_directories(out_dir);
   WriteText(out_dir, "comparison.csv", table.ToCsv());
   WriteText(out_dir, "comparison.txt", table.ToText());
   if (markdown) WriteText(out_dir, "comparison.md", table.ToMarkdown());
-  std::cout << table.ToText() << "\nwritten to " << out_dir << "\n";
+}
+
+int RunCompare(const std::vector<std::string>& args) {
+  CompareCommand command;
+  if (!ParseCompareCommand(args, &command)) return 0;
+  const std::string& out_dir = command.inputs.out_dir;
+  if (out_dir.empty()) throw po::error("the option '--out' is required but missing");
+  const CompareOutputs outputs = SolveCompare(command, std::cout);
+  WriteCompareFiles(out_dir, outputs.table, command.markdown);
+  std::cout << outputs.table.ToText() << "\nwritten to " << out_dir << "\n";
   return 0;
 }
 

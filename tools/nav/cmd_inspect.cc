@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "command_api.h"
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/io/assembly/load.h"
@@ -241,6 +242,11 @@ std::vector<std::vector<std::string>> GroupRecordings(const std::vector<std::str
 }
 
 }  // namespace
+
+std::string InspectJson(const LogContents& contents, const Drive& drive) {
+  return DriveJson(contents, drive)
+      .dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
 
 int RunInspect(const std::vector<std::string>& args) {
   LoadOptions load;

@@ -642,7 +642,7 @@ solvers::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, co
   return solvers::RunOptimisePipeline(FromSaved(saved), drive, settings);
 }
 
-void RunPipeline(const RunOptions& options, std::ostream& log) {
+void RunPipeline(const RunOptions& options, std::ostream& log, RunData* results) {
   if (options.drive_logs.empty()) throw Error("nav run needs --drive (see nav run --help)");
   if (options.holdout) solvers::CheckHoldoutSplit(options.holdout_split);
   const fs::path out = fs::path(options.out_dir);
@@ -673,6 +673,10 @@ void RunPipeline(const RunOptions& options, std::ostream& log) {
         << "  trajectories.geojson GPS, closed-form and optimised tracks (WGS84)\n"
         << "  figures/             " << data.figures_written.size() << " PNG figures"
         << (data.figures_message.empty() ? "" : " (MISSING: " + data.figures_message + ")") << "\n";
+  }
+  if (results) {
+    data.options = nullptr;
+    *results = std::move(data);
   }
 }
 
