@@ -3,7 +3,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(nav_test_support STATIC common/test_support.cc common/zip_writer.cc)
+add_library(nav_test_support STATIC common/test_support.cc common/zip_writer.cc
+            common/output_check.cc)
 target_include_directories(nav_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nav_test_support PUBLIC nav GTest::gtest PRIVATE nav_warnings)
 # Where the shared real recordings may be (a user's clone has none: those tests skip).

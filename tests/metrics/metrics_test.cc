@@ -213,31 +213,5 @@ TEST(TruthMetricsTest, KnownErrors) {
   EXPECT_NEAR(x_c.error(), -0.05, 1e-12);
 }
 
-TEST(TumWriterTest, WritesPosesWithYawQuaternions) {
-  const std::string dir = nav::testing::ScratchDir("TumWriterTest");
-  const std::string path = dir + "/track.tum";
-  const TimeNs t0 = 1'678'937'272'000'000'000LL;
-  WriteTum(path, t0, {0.0, 0.5, 1.0}, {1.0, kNaN, 3.0}, {2.0, 0.0, -4.0}, {kPi / 2, 0.0, 0.0});
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line[0], '#');
-  std::vector<std::string> rows;
-  while (std::getline(in, line)) rows.push_back(line);
-  ASSERT_EQ(rows.size(), 2u);  // the NaN row is left out
-  std::istringstream first(rows[0]);
-  std::string stamp;
-  double x, y, z, qx, qy, qz, qw;
-  first >> stamp >> x >> y >> z >> qx >> qy >> qz >> qw;
-  EXPECT_EQ(stamp, "1678937272.000000000");
-  EXPECT_DOUBLE_EQ(x, 1.0);
-  EXPECT_DOUBLE_EQ(y, 2.0);
-  EXPECT_DOUBLE_EQ(z, 0.0);
-  EXPECT_NEAR(qz, std::sqrt(0.5), 1e-9);
-  EXPECT_NEAR(qw, std::sqrt(0.5), 1e-9);
-  EXPECT_EQ(rows[1].substr(0, 20), "1678937273.000000000");
-  EXPECT_THROW(WriteTum(dir + "/no/such/dir/x.tum", t0, {0.0}, {0.0}, {0.0}, {0.0}), Error);
-}
-
 }  // namespace
 }  // namespace nav::metrics

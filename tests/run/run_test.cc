@@ -166,7 +166,6 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
   const std::string out = FullRun();
   for (const char* name : {"report.html",
                            "comparison.csv",
-                           "constants.csv",
                            "calibration.cfg",
                            "heading_error.csv",
                            "outage.csv",
@@ -185,11 +184,17 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "optimised/mag_calibration.csv",
                            "optimised/mag_fit.csv",
                            "optimised/mag_yaw.csv",
-                           "optimised/yaw.csv",
+                           "optimised/yaw_smoother.csv",
                            "optimised/speed.csv",
                            "optimised/bias_segments.csv",
                            "optimised/trajectory.csv",
-                           "optimised/trajectory_joint.tum",
+                           "optimised/trajectory.tum",
+                           "optimised/trajectory_utm.csv",
+                           "optimised/trajectory_utm.tum",
+                           "optimised/position_covariance_utm.csv",
+                           "optimised/constants.csv",
+                           "optimised/lever_arm.csv",
+                           "optimised/joint_globals.csv",
                            "optimised/gps_fixes.csv",
                            "optimised/position_covariance.csv",
                            "optimised/residuals.csv",
@@ -264,7 +269,7 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_GT(std::abs(std::stod(m[1])), 1.0);  // a longitude, not metres
   EXPECT_LT(std::abs(std::stod(m[2])), 90.0);
   // Every TUM line has 8 numbers.
-  std::istringstream tum(ReadText(out + "/optimised/trajectory_joint.tum"));
+  std::istringstream tum(ReadText(out + "/optimised/trajectory_utm.tum"));
   std::string line;
   int poses = 0;
   while (std::getline(tum, line)) {
@@ -386,10 +391,9 @@ TEST(RunCommand, MissingPlotterIsReportedAndTheRunCompletes) {
 // a plain notice (and no GPS ellipses passed off as state covariances) when it is empty.
 std::string PlotCovariance(const std::string& dir, const std::string& covariance_rows) {
   fs::create_directories(dir + "/optimised");
-  std::ofstream(dir + "/optimised/trajectory.csv")
-      << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n"
-         "0,0,0,0,0,0,0\n10,100,0,0,10,0,0\n20,100,100,1.57,10,0,0\n";
-  std::ofstream(dir + "/optimised/position_covariance.csv")
+  std::ofstream(dir + "/optimised/trajectory_utm.csv") << "t_s,east_m,north_m,yaw_enu_rad\n"
+                                                          "0,0,0,0\n10,100,0,0\n20,100,100,1.57\n";
+  std::ofstream(dir + "/optimised/position_covariance_utm.csv")
       << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n"
       << covariance_rows;
   const std::string log = dir + "/plot.log";

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -35,20 +36,13 @@ struct Row {
 
 // comparison.csv as "group/metric" -> row.
 std::map<std::string, Row> ReadComparison(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "group,metric,unit,closed_form,optimised");
+  EXPECT_EQ(testing::CheckOutputFile(path), std::vector<std::string>());
+  const std::vector<std::vector<std::string>> lines = testing::ReadCsvRows(path);
   std::map<std::string, Row> rows;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string group, metric, unit, closed, optimised;
-    std::getline(fields, group, ',');
-    std::getline(fields, metric, ',');
-    std::getline(fields, unit, ',');
-    std::getline(fields, closed, ',');
-    std::getline(fields, optimised, ',');
-    rows[group + "/" + metric] = {unit, std::stod(closed), std::stod(optimised)};
+  // group,metric,unit,closed_form_estimate,closed_form,optimised_estimate,optimised,onboard,best
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::vector<std::string>& f = lines[i];
+    rows[f.at(0) + "/" + f.at(1)] = {f.at(2), std::stod(f.at(4)), std::stod(f.at(6))};
   }
   return rows;
 }

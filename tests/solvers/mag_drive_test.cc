@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -293,17 +294,16 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos)
         << capture.Text();
   }
-  EXPECT_EQ(
-      testing::ReadText(dir + "/optimise/mag_calibration.txt").rfind("calibrated_from drive", 0),
-      0u);
-  const std::string globals = testing::ReadText(dir + "/optimise/joint_globals.csv");
+  EXPECT_EQ(testing::ReadNameValues(dir + "/optimise/mag_calibration.csv").at("source").at(1),
+            "drive");
+  const auto globals = testing::ReadNameValues(dir + "/optimise/joint_globals.csv");
   for (const char* name :
-       {"mag_hard_iron_x,T,", "mag_hard_iron_y,T,", "mag_soft_iron_a,-,", "mag_soft_iron_l21,-,"}) {
-    const auto at = globals.find(name);
-    ASSERT_NE(at, std::string::npos) << name << "\n" << globals;
-    const std::string line = globals.substr(at, globals.find('\n', at) - at);
-    EXPECT_EQ(line.back(), '1') << line;                     // estimated
-    EXPECT_EQ(line.find("nan"), std::string::npos) << line;  // with an interval
+       {"mag_hard_iron_x", "mag_hard_iron_y", "mag_soft_iron_a", "mag_soft_iron_l21"}) {
+    ASSERT_EQ(globals.count(name), 1u) << name;
+    const std::vector<std::string>& row = globals.at(name);  // name,value,unit,sigma,ci95 low/high
+    EXPECT_GT(std::stod(row.at(3)), 0.0) << name;            // estimated (held: sigma 0)
+    EXPECT_TRUE(std::isfinite(std::stod(row.at(4))) && std::isfinite(std::stod(row.at(5))))
+        << name;  // with an interval
   }
   // ... nav compare with the truth: both columns, and the optimised hard iron within 1 %
   {
@@ -319,10 +319,10 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
   std::stringstream fields(table.substr(row, table.find('\n', row) - row));
   std::vector<std::string> cells;
   for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
-  ASSERT_GE(cells.size(), 5u);
-  std::cout << "[ metric ] nav compare without circles: hard iron error closed form " << cells[3]
-            << " %, optimised " << cells[4] << " % of the field\n";
-  EXPECT_LT(std::stod(cells[4]), 1.0);
+  ASSERT_GE(cells.size(), 7u);  // group,metric,unit,closed_form_estimate,closed_form,...
+  std::cout << "[ metric ] nav compare without circles: hard iron error closed form " << cells[4]
+            << " %, optimised " << cells[6] << " % of the field\n";
+  EXPECT_LT(std::stod(cells[6]), 1.0);
   EXPECT_NE(table.find("magnetometer,circles_cv,"), std::string::npos) << table;
   EXPECT_EQ(table.find("circles_heading_rms_vs_gyro"), std::string::npos) << table;
   // ... and nav run end to end (no figures, no outage re-solves), its report saying so

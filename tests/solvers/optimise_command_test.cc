@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -28,12 +29,6 @@ namespace {
 
 using testing::ReadText;
 
-double ValueAfter(const std::string& text, const std::string& key) {
-  const auto at = text.find(key + " ");
-  if (at == std::string::npos) return std::nan("");
-  return std::stod(text.substr(at + key.size() + 1));
-}
-
 TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   const std::string dir = nav::testing::ScratchDir("OptimiseCommand");
   sim::SimulationConfig config;
@@ -47,29 +42,37 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   ASSERT_EQ(cli::RunOptimise({"--calibration", dir + "/circles.bag", "--drive", dir + "/drive.bag",
                               "--out", out, "--declination-deg", "-14"}),
             0);
-  for (const char* name : {"mag_calibration.txt", "yaw.csv", "speed.csv", "lever_arm.txt",
-                           "trajectory.csv", "trajectory.tum", "summary.txt"}) {
+  for (const char* name :
+       {"mag_calibration.csv", "yaw_smoother.csv", "speed.csv", "lever_arm.csv", "trajectory.csv",
+        "trajectory.tum", "joint_globals.csv", "position_covariance.csv", "summary.txt"}) {
     EXPECT_FALSE(ReadText(out + "/" + name).empty()) << name;
+    EXPECT_EQ(testing::CheckOutputFile(out + "/" + name), std::vector<std::string>()) << name;
   }
-  const std::string mag = ReadText(out + "/mag_calibration.txt");
-  EXPECT_NE(mag.find("fit_type sym"), std::string::npos) << mag;
-  const auto spread_at = mag.find("radius_spread closed_form ");
-  ASSERT_NE(spread_at, std::string::npos) << mag;
-  std::istringstream spread(mag.substr(spread_at + 26));
+  const auto mag = testing::ReadNameValues(out + "/mag_calibration.csv");
+  EXPECT_EQ(mag.at("fit_type").at(1), "sym");
+  EXPECT_EQ(mag.at("source").at(1), "circles");
+  const std::string summary = ReadText(out + "/summary.txt");
+  const auto spread_at = summary.find("radius_spread closed_form ");
+  ASSERT_NE(spread_at, std::string::npos) << summary;
+  std::istringstream spread(summary.substr(spread_at + 26));
   double closed_spread = 0.0, optimised_spread = 0.0;
   std::string word;
   spread >> closed_spread >> word >> optimised_spread;
-  EXPECT_LT(optimised_spread, closed_spread) << mag;
-  const std::string lever = ReadText(out + "/lever_arm.txt");
-  const double x_c = ValueAfter(lever, "x_c_m");
+  EXPECT_LT(optimised_spread, closed_spread) << summary;
+  const auto lever = testing::ReadNameValues(out + "/lever_arm.csv");
+  const double x_c = std::stod(lever.at("x_c").at(1));
   std::cout << "[ metric ] nav optimise on simulated bags: x_c " << x_c << " m (truth "
-            << drive.truth.constants.lever_arm_m.x() << ")\n"
-            << lever;
+            << drive.truth.constants.lever_arm_m.x() << ")\n";
+  // Its 95 % interval holds it, sigma its half width / 1.96.
+  EXPECT_LT(std::stod(lever.at("x_c").at(4)), x_c);
+  EXPECT_GT(std::stod(lever.at("x_c").at(5)), x_c);
   EXPECT_NEAR(x_c, drive.truth.constants.lever_arm_m.x(), 0.1);
   // The TUM trajectory has one line per keyframe, time x y z qx qy qz qw.
   std::istringstream tum(ReadText(out + "/trajectory.tum"));
   std::string line;
   int lines = 0;
+  std::getline(tum, line);
+  EXPECT_EQ(line.rfind("# t x y z qx qy qz qw", 0), 0u) << line;
   while (std::getline(tum, line)) {
     std::istringstream fields(line);
     double value = 0.0;

@@ -7,6 +7,7 @@
 # Groups (default: every group except scale-24h):
 #   formats          reading ROS1 bags, MCAP, rosbag2, CSV, NMEA sentences; assembling a Drive
 #   closed-form      the closed-form pipeline and its metrics on a 1-hour 40 Hz drive
+#   output           writing the closed form's output files of a 1-hour 40 Hz drive
 #   solvers          each Ceres problem and the joint smoother (synthetic inputs)
 #   simulator        simulating a 4-hour 200 Hz drive
 #   sweep            nav sweep over the embedded drive (200 closed-form, 100 optimised runs)
@@ -42,6 +43,7 @@ filter_of() {
   case "$1" in
     formats) echo '^BM_(Read|Parse|AssembleDrive|LoadDrive)' ;;
     closed-form) echo '^BM_ClosedForm' ;;
+    output) echo '^BM_Write(Series|ClosedFormFiles)' ;;
     solvers) echo '^BM_(Mag|Speed|Lever|Yaw|JointSmoother)' ;;
     simulator) echo '^BM_Simulate' ;;
     sweep) echo '^BM_Sweep' ;;
@@ -54,9 +56,9 @@ filter_of() {
 
 groups=("$@")
 if [[ ${#groups[@]} -eq 0 ]]; then
-  groups=(formats closed-form solvers simulator sweep scale solver-settings)
+  groups=(formats closed-form output solvers simulator sweep scale solver-settings)
 elif [[ ${groups[0]} == all ]]; then
-  groups=(formats closed-form solvers simulator sweep scale scale-24h solver-settings)
+  groups=(formats closed-form output solvers simulator sweep scale scale-24h solver-settings)
 fi
 
 {

@@ -5,8 +5,8 @@
 // Without --calibration both sides calibrate the magnetometer from the drive itself (the
 // closed form fits the drive's samples as if they were circles; the optimised side refines its
 // fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
-// Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints the
-// table.
+// Writes comparison.csv (the schema nav run's has: its estimate names, onboard and best columns
+// stay empty here), comparison.txt (and comparison.md with --markdown) and prints the table.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,9 +17,11 @@
 #include "command.h"
 #include "nav/core/error.h"
 #include "nav/io/load.h"
+#include "nav/output/table_writer.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/comparison.h"
 #include "optimise_options.h"
+#include "optimised_files.h"
 
 namespace nav::cli {
 
@@ -103,8 +105,12 @@ int RunCompare(const std::vector<std::string>& args) {
   const solvers::ComparisonTable table = solvers::CompareClosedFormAndOptimised(
       closed, optimised, compare, truth_file.empty() ? nullptr : &truth);
 
-  std::filesystem::create_directories(out_dir);
-  WriteText(out_dir, "comparison.csv", table.ToCsv());
+  output::MakeFolder(out_dir);
+  std::vector<ComparisonLine> lines;
+  for (const solvers::ComparisonRow& r : table.rows) {
+    lines.push_back({r.group, r.metric, r.unit, "", r.closed_form, "", r.optimised, kNaN, ""});
+  }
+  WriteComparisonCsv(out_dir, lines);
   WriteText(out_dir, "comparison.txt", table.ToText());
   if (markdown) WriteText(out_dir, "comparison.md", table.ToMarkdown());
   std::cout << table.ToText() << "\nwritten to " << out_dir << "\n";

@@ -7,11 +7,11 @@
 //   3. forward speed + accelerometer bias segments (stops, GPS speed),
 //   4. lever arm x_c (lateral accelerometer, yaw rate, the speed of 3),
 //   5. the joint planar smoother (GPS, all / outages / none).
-// Writes mag_calibration.txt, lever_arm.txt, yaw.csv, speed.csv, trajectory.csv,
-// trajectory.tum (TUM: time x y z qx qy qz qw, ENU about the first GPS fix), joint_globals.csv
-// (the joint smoother's globals with 95 % intervals), position_covariance.csv (2x2 ENU position
-// covariance every 10 s), summary.txt (every Ceres summary; the GPS error model) and, with GPS
-// error states, gps_error.csv (t_s, bias_east_m, bias_north_m).
+// Writes the files of optimised_files.h (mag_calibration.csv, lever_arm.csv, joint_globals.csv,
+// yaw_smoother.csv, speed.csv, trajectory.csv, trajectory.tum, position_covariance.csv and, with
+// GPS error states, gps_error.csv; docs/formats/outputs.md) and summary.txt (every Ceres summary,
+// the magnetometer fit's candidates and covariance, the closed-form calibration beside it, the
+// GPS error model).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -26,9 +26,10 @@
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/load.h"
-#include "nav/solvers/gps_error_model.h"
+#include "nav/output/table_writer.h"
 #include "nav/solvers/optimise_pipeline.h"
 #include "optimise_options.h"
+#include "optimised_files.h"
 
 namespace nav::cli {
 namespace {
@@ -50,15 +51,9 @@ std::ofstream OpenOut(const std::string& dir, const std::string& name) {
   return out;
 }
 
+// The fit's details beyond mag_calibration.csv, for summary.txt.
 template <int kDim>
-void WriteMagCalibration(std::ostream& out, const solvers::MagCalibrationResult<kDim>& r) {
-  out << "fit_type " << solvers::MagFitTypeName(r.fit_type) << "\n";
-  out << "hard_iron_tesla " << r.calibration.hard_iron_tesla.transpose() << "\n";
-  out << "soft_iron\n" << r.calibration.soft_iron << "\n";
-  out << "field_tesla " << r.calibration.field_tesla << "\n";
-  out << "noise_sigma_tesla " << r.noise_sigma_tesla << "\n";
-  out << "samples " << r.samples << " outliers " << r.outliers << " rms_distance_tesla "
-      << r.rms_distance_tesla << " variance_factor " << r.variance_factor << "\n";
+void DescribeMagFit(std::ostream& out, const solvers::MagCalibrationResult<kDim>& r) {
   for (const auto& c : r.candidates) {
     out << "candidate " << solvers::MagFitTypeName(c.fit_type) << " bic " << c.bic
         << " rms_distance_tesla " << c.rms_distance_tesla << " free_parameters "
@@ -76,7 +71,7 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
   const solvers::OptimiseSettings& o = options.settings;
   // Option errors first, before anything is loaded or written.
   solvers::CheckOptimiseSettings(o);
-  std::filesystem::create_directories(options.out_dir);
+  output::MakeFolder(options.out_dir);
   const std::string& out_dir = options.out_dir;
   std::ofstream summary = OpenOut(out_dir, "summary.txt");
   const bool has_circles = !options.calibration_files.empty();
@@ -97,7 +92,8 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
   const auto& mag = r.mag;
   const auto& closed = r.closed_form_mag;
   const auto& circle_xy = r.circle_xy_tesla;
-  std::ofstream mag_out = OpenOut(out_dir, "mag_calibration.txt");
+  std::ostream& mag_out = summary;
+  mag_out << "[magnetometer calibration]\n";
   if (r.mag_from_drive) {
     // No circles: the fit below ran on the drive's own samples ("circles" = the drive), and the
     // calibration written is the joint smoother's refinement of it.
@@ -107,7 +103,7 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
             << fit.soft_iron(0, 0) << " " << fit.soft_iron(0, 1) << " " << fit.soft_iron(1, 1)
             << "\njoint_observability " << r.joint.mag_observability.message << "\n";
   }
-  WriteMagCalibration(mag_out, mag);
+  DescribeMagFit(mag_out, mag);
   // Side by side: the spread of the calibrated radius (std / mean over the circles; 0 for a
   // perfect calibration) of the closed-form map and of the optimised one.
   auto radius_spread = [&](auto correct) {
@@ -133,75 +129,25 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
 
   // 2. Yaw and gyro bias.
   const auto& yaw = r.yaw;
-  std::ofstream yaw_out = OpenOut(out_dir, "yaw.csv");
-  yaw_out << "time_s,yaw_enu_rad,gyro_bias_radps\n";
-  for (std::size_t i = 0; i < yaw.keyframe_time_s.size(); ++i) {
-    yaw_out << yaw.keyframe_time_s[i] << "," << yaw.yaw_enu_rad[i] << "," << yaw.gyro_bias_radps[i]
-            << "\n";
-  }
   summary << "[yaw]\n" << yaw.summary.BriefReport() << "\n";
 
   // 3. Forward speed and accelerometer bias.
   const auto& speed = r.speed;
-  std::ofstream speed_out = OpenOut(out_dir, "speed.csv");
-  // road_gravity_mps2: the road-pitch state p = g sin(grade), empty when not modelled.
-  speed_out << "time_s,speed_mps,accel_bias_mps2,road_gravity_mps2\n";
-  for (std::size_t i = 0; i < speed.keyframe_time_s.size(); ++i) {
-    speed_out << speed.keyframe_time_s[i] << "," << speed.speed_mps[i] << ","
-              << speed.BiasAt(speed.keyframe_time_s[i]) << ",";
-    if (i < speed.road_gravity_mps2.size()) speed_out << speed.road_gravity_mps2[i];
-    speed_out << "\n";
-  }
   summary << "[speed]\n" << speed.summary.BriefReport() << "\n" << speed.message << "\n";
 
   // 4. Lever arm.
-  std::ofstream lever_out = OpenOut(out_dir, "lever_arm.txt");
   if (r.lever) {
     const auto& lever = *r.lever;
-    lever_out << "x_c_m " << lever.x_c_m << "\nb_y_mps2 " << lever.b_y_mps2 << "\nx_c_ci95_m "
-              << lever.x_c_ci95_low_m << " " << lever.x_c_ci95_high_m << "\nsamples "
-              << lever.samples_used << "\nkappa " << lever.kappa << " sigma " << lever.kappa_sigma
-              << "\nx_c_sigma_inflation " << lever.x_c_sigma_inflation << "\nnoise_sigma_mps2 "
-              << lever.noise_sigma_mps2 << "\ncovariance (" << lever.covariance_message << ")\n";
-    if (lever.covariance) lever_out << *lever.covariance << "\n";
-    lever_out << "mean_of_ratio_m " << r.lever_mean_of_ratio_m << "\n";
-    summary << "[lever arm]\n" << lever.summary.BriefReport() << "\n";
+    summary << "[lever arm]\n"
+            << lever.summary.BriefReport() << "\ncovariance of (x_c, b_y) ("
+            << lever.covariance_message << ")\n";
+    if (lever.covariance) summary << *lever.covariance << "\n";
   } else {
-    lever_out << "not estimated: " << r.lever_message << "\n";
+    summary << "[lever arm]\nnot estimated: " << r.lever_message << "\n";
   }
 
   // 5. Joint smoother.
   const auto& joint = r.joint;
-  const TimeNs t0 = r.t0_ns;
-  std::ofstream trajectory = OpenOut(out_dir, "trajectory.csv");
-  std::ofstream tum = OpenOut(out_dir, "trajectory.tum");
-  trajectory << "time_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n";
-  tum << std::fixed << std::setprecision(6);
-  for (std::size_t i = 0; i < joint.keyframe_time_s.size(); ++i) {
-    const auto& p = joint.position_enu_m[i];
-    trajectory << joint.keyframe_time_s[i] << "," << p.x() << "," << p.y() << ","
-               << joint.yaw_enu_rad[i] << "," << joint.speed_mps[i] << ","
-               << joint.gyro_bias_radps[i] << "," << joint.accel_bias_mps2[i] << "\n";
-    // TUM: unix time, position, unit quaternion of a rotation yaw about z.
-    tum << NanosToSeconds(t0) + joint.keyframe_time_s[i] << " " << p.x() << " " << p.y()
-        << " 0 0 0 " << std::sin(joint.yaw_enu_rad[i] / 2) << " "
-        << std::cos(joint.yaw_enu_rad[i] / 2) << "\n";
-  }
-  // name, unit, value, sigma, 95 % interval, estimated (0: held at its initial value)
-  std::ofstream globals_out = OpenOut(out_dir, "joint_globals.csv");
-  globals_out << "name,unit,value,sigma,ci95_low,ci95_high,estimated\n" << std::setprecision(9);
-  for (const auto& g : joint.globals) {
-    globals_out << g.name << "," << g.unit << "," << g.value << "," << g.sigma << "," << g.ci95_low
-                << "," << g.ci95_high << "," << (g.estimated ? 1 : 0) << "\n";
-  }
-  // time [s], covariance of (east, north) [m^2]: ee, en, nn
-  std::ofstream covariance_out = OpenOut(out_dir, "position_covariance.csv");
-  covariance_out << "time_s,cov_ee_m2,cov_en_m2,cov_nn_m2\n" << std::setprecision(9);
-  for (std::size_t j = 0; j < joint.position_covariance_m2.size(); ++j) {
-    const auto& c = joint.position_covariance_m2[j];
-    covariance_out << joint.keyframe_time_s[joint.covariance_keyframes[j]] << "," << c(0, 0) << ","
-                   << c(0, 1) << "," << c(1, 1) << "\n";
-  }
   summary << "[joint]\n"
           << joint.summary.BriefReport() << "\nheading_offset_rad " << joint.heading_offset_rad
           << " gps_factors " << joint.gps_factors << "\n";
@@ -211,10 +157,7 @@ int Optimise(const OptimiseOptions& options, const LoadOptions& load,
   }
   const std::string gps_model = r.gps_error_model.Describe();
   summary << "[gps error model]\n" << gps_model << "\n";
-  if (!joint.gps_bias_enu_m.empty()) {
-    std::ofstream gps_error_out = OpenOut(out_dir, "gps_error.csv");
-    solvers::WriteGpsErrorStates(joint, gps_error_out);
-  }
+  WriteOptimisedFiles(out_dir, r, r.mag_from_drive ? "drive" : "circles");
   std::cout << "magnetometer: "
             << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
             << solvers::MagFitTypeName(mag.fit_type) << " fit, " << mag.observability.message

@@ -1,4 +1,5 @@
-// The files `nav run` writes beside the closed-form ones (docs/usage.md lists every column).
+// The files `nav run` writes beside the closed-form ones (their definitions:
+// nav/output/output_files.cc; docs/formats/outputs.md lists every column).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -10,9 +11,9 @@
 
 #include "nav/core/error.h"
 #include "nav/geo/geodesy.h"
-#include "nav/metrics/closed_form_output.h"
+#include "nav/output/table_writer.h"
 #include "nav/signal/signal.h"
-#include "nav/solvers/gps_error_model.h"
+#include "optimised_files.h"
 #include "run_internal.h"
 
 namespace nav::cli {
@@ -32,25 +33,31 @@ std::ofstream Open(const std::string& path) {
   return out;
 }
 
+// Files go into `dir` and its `optimised/` folder; every name written is recorded in `files`.
 class Writer {
  public:
-  Writer(run::RunData& data, std::string dir) : data_(data), dir_(std::move(dir)) {}
-  std::ofstream Open(const std::string& relative) {
-    const fs::path path = fs::path(dir_) / relative;
-    fs::create_directories(path.parent_path());
-    data_.files.push_back(relative);
-    return nav::cli::Open(path.string());
+  Writer(run::RunData& data, const std::string& dir)
+      : data_(data), dir_(dir), optimised_((fs::path(dir) / "optimised").string()) {
+    output::MakeFolder(optimised_);
   }
-  std::string Path(const std::string& relative) {
-    const fs::path path = fs::path(dir_) / relative;
-    fs::create_directories(path.parent_path());
-    data_.files.push_back(relative);
-    return path.string();
+  // The folder of `name` (top or optimised/), recording the file.
+  const std::string& Top(const std::string& name) { return Record(dir_, "", name); }
+  const std::string& Optimised(const std::string& name) {
+    return Record(optimised_, "optimised/", name);
   }
+  std::string Path(const std::string& name) { return (fs::path(Top(name)) / name).string(); }
+  // A file of optimised/ written by another function.
+  void Record(const std::string& name) { data_.files.push_back("optimised/" + name); }
+  const std::string& optimised_dir() const { return optimised_; }
 
  private:
+  const std::string& Record(const std::string& dir, const std::string& prefix,
+                            const std::string& name) {
+    data_.files.push_back(prefix + name);
+    return dir;
+  }
   run::RunData& data_;
-  std::string dir_;
+  std::string dir_, optimised_;
 };
 
 // Unwraps the finite values in place of a series with NaN gaps (the gaps keep their place).
@@ -75,32 +82,48 @@ double MagDistance(const solvers::MagCalibration2d& c, const Eigen::Vector2d& m)
 
 void WriteMagnetometer(const run::RunData& d, Writer& w) {
   const run::Optimised& o = d.optimised;
-  const solvers::MagCalibrationResult<2>& fit = o.result.mag;
-  const solvers::MagCalibration2d& c = fit.calibration;
-  std::ofstream p = w.Open("optimised/mag_calibration.csv");
-  p << "name,value,unit\n"
-    << "fit_type," << (o.mag_fitted ? solvers::MagFitTypeName(fit.fit_type) : "file")
-    << ",-\nhard_iron_x," << c.hard_iron_tesla.x() << ",T\nhard_iron_y," << c.hard_iron_tesla.y()
-    << ",T\nsoft_iron_w11," << c.soft_iron(0, 0) << ",-\nsoft_iron_w12," << c.soft_iron(0, 1)
-    << ",-\nsoft_iron_w22," << c.soft_iron(1, 1) << ",-\nfield_horizontal," << c.field_tesla
-    << ",T\n";
-  if (o.mag_fitted) {
-    p << "samples," << fit.samples << ",-\noutliers," << fit.outliers << ",-\nrms_distance,"
-      << fit.rms_distance_tesla << ",T\nnoise_sigma," << fit.noise_sigma_tesla << ",T\n";
-  }
+  const solvers::MagCalibration2d& c = o.result.mag.calibration;
+  WriteMagCalibrationCsv(w.Optimised("mag_calibration.csv"), o.result,
+                         !o.mag_fitted   ? "file"
+                         : d.has_circles ? "circles"
+                                         : "drive");
   if (!d.has_circles) return;
   // Per circles sample: raw, calibrated u = W (m - c), and the residual distance d [T] (the
   // fit's residual before whitening).
   const closed_form::ImuArrays& ci = d.closed_form.circles;
-  std::ofstream s = w.Open("optimised/mag_fit.csv");
-  s << "t_s,mag_x_raw_T,mag_y_raw_T,mag_x_calibrated_T,mag_y_calibrated_T,distance_T\n";
+  output::CsvWriter s(w.Optimised("mag_fit.csv"), "mag_fit.csv");
   for (std::size_t i = 0; i < ci.size(); ++i) {
     const Eigen::Vector2d m(ci.mag_x_tesla[i], ci.mag_y_tesla[i]);
     if (!m.allFinite()) continue;
     const Eigen::Vector2d u = c.soft_iron * (m - c.hard_iron_tesla);
-    s << ci.t_s[i] << ',' << m.x() << ',' << m.y() << ',' << u.x() << ',' << u.y() << ','
-      << MagDistance(c, m) << '\n';
+    s.Number(ci.t_s[i]).Number(m.x()).Number(m.y()).Number(u.x()).Number(u.y());
+    s.Number(MagDistance(c, m)).EndRow();
   }
+  s.Close();
+}
+
+// A joint-smoother series in the closed form's frame (trajectory_utm.csv, position_covariance_utm
+// .csv) beside the ENU files of optimised_files.h.
+void WriteUtmSeries(const run::Optimised& o, Writer& w) {
+  const solvers::JointSmootherResult& j = o.result.joint;
+  {
+    output::CsvWriter s(w.Optimised("trajectory_utm.csv"), "trajectory_utm.csv");
+    for (std::size_t i = 0; i < j.keyframe_time_s.size(); ++i) {
+      s.Number(j.keyframe_time_s[i]).Number(o.joint_east_m[i]).Number(o.joint_north_m[i]);
+      s.Number(o.joint_yaw_unwrapped_rad[i]).EndRow();
+    }
+    s.Close();
+  }
+  // The marginal position covariance at the keyframes it was computed for; only the header when
+  // the smoother gave none.
+  output::CsvWriter s(w.Optimised("position_covariance_utm.csv"), "position_covariance_utm.csv");
+  for (std::size_t i = 0; i < o.joint_position_covariance_m2.size(); ++i) {
+    const std::size_t k = j.covariance_keyframes[i];
+    const Eigen::Matrix2d& c = o.joint_position_covariance_m2[i];
+    s.Number(j.keyframe_time_s[k]).Number(o.joint_east_m[k]).Number(o.joint_north_m[k]);
+    s.Number(c(0, 0)).Number(c(0, 1)).Number(c(1, 1)).EndRow();
+  }
+  s.Close();
 }
 
 void WriteDriveSeries(const run::RunData& d, Writer& w) {
@@ -108,70 +131,33 @@ void WriteDriveSeries(const run::RunData& d, Writer& w) {
   const solvers::OptimiseResult& r = o.result;
   {
     const std::vector<double> yaw = UnwrapFinite(r.mag_yaw_enu_rad);
-    std::ofstream s = w.Open("optimised/mag_yaw.csv");
-    s << "t_s,yaw_mag_optimised_rad\n";
-    for (std::size_t i = 0; i < r.t_s.size(); ++i) s << r.t_s[i] << ',' << yaw[i] << '\n';
+    output::WriteSeriesCsv(w.Optimised("mag_yaw.csv"), "mag_yaw.csv", {&r.t_s, &yaw});
   }
-  {
-    std::ofstream s = w.Open("optimised/yaw.csv");
-    s << "t_s,yaw_enu_rad,gyro_bias_radps\n";
-    for (std::size_t i = 0; i < r.yaw.keyframe_time_s.size(); ++i) {
-      s << r.yaw.keyframe_time_s[i] << ',' << o.yaw_unwrapped_rad[i] << ','
-        << r.yaw.gyro_bias_radps[i] << '\n';
-    }
+  // The files nav optimise writes, from the same functions (local ENU).
+  const std::string mag_source = !o.mag_fitted ? "file" : d.has_circles ? "circles" : "drive";
+  for (const std::string& name : WriteOptimisedFiles(w.optimised_dir(), r, mag_source)) {
+    w.Record(name);
   }
+  WriteUtmSeries(o, w);
   {
-    std::ofstream s = w.Open("optimised/speed.csv");
-    s << "t_s,speed_mps,accel_bias_mps2\n";
-    for (std::size_t i = 0; i < r.speed.keyframe_time_s.size(); ++i) {
-      s << r.speed.keyframe_time_s[i] << ',' << r.speed.speed_mps[i] << ','
-        << r.speed.BiasAt(r.speed.keyframe_time_s[i]) << '\n';
-    }
-  }
-  {
-    std::ofstream s = w.Open("optimised/bias_segments.csv");
-    s << "start_s,end_s,bias_mps2,sigma_mps2,observable\n";
+    output::CsvWriter s(w.Optimised("bias_segments.csv"), "bias_segments.csv");
     for (const solvers::BiasSegment& b : r.speed.biases) {
-      s << b.start_s << ',' << b.end_s << ',' << b.bias_mps2 << ',' << b.sigma_mps2 << ','
-        << (b.observable ? 1 : 0) << '\n';
+      s.Number(b.start_s).Number(b.end_s).Number(b.bias_mps2).Number(b.sigma_mps2);
+      s.Integer(b.observable ? 1 : 0).EndRow();
     }
+    s.Close();
   }
   {
-    std::ofstream s = w.Open("optimised/trajectory.csv");
-    s << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n";
-    for (std::size_t i = 0; i < r.joint.keyframe_time_s.size(); ++i) {
-      s << r.joint.keyframe_time_s[i] << ',' << o.joint_east_m[i] << ',' << o.joint_north_m[i]
-        << ',' << o.joint_yaw_unwrapped_rad[i] << ',' << r.joint.speed_mps[i] << ','
-        << r.joint.gyro_bias_radps[i] << ',' << r.joint.accel_bias_mps2[i] << '\n';
-    }
-  }
-  {
-    // The joint smoother's marginal position covariance at the keyframes it was computed for
-    // (closed-form frame, like trajectory.csv); only the header when the smoother gave none.
-    std::ofstream s = w.Open("optimised/position_covariance.csv");
-    s << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n";
-    for (std::size_t i = 0; i < o.joint_position_covariance_m2.size(); ++i) {
-      const std::size_t k = r.joint.covariance_keyframes[i];
-      const Eigen::Matrix2d& c = o.joint_position_covariance_m2[i];
-      s << r.joint.keyframe_time_s[k] << ',' << o.joint_east_m[k] << ',' << o.joint_north_m[k]
-        << ',' << c(0, 0) << ',' << c(0, 1) << ',' << c(1, 1) << '\n';
-    }
-  }
-  if (!r.joint.gps_bias_enu_m.empty()) {
-    std::ofstream s = w.Open("optimised/gps_error.csv");
-    solvers::WriteGpsErrorStates(r.joint, s);
-  }
-  {
-    std::ofstream s = w.Open("optimised/gps_fixes.csv");
-    s << "t_s,east_m,north_m,hdop,sigma_m\n";
+    output::CsvWriter s(w.Optimised("gps_fixes.csv"), "gps_fixes.csv");
     for (std::size_t i = 0; i < r.gps.size(); ++i) {
       const solvers::PlanarGpsFix& f = r.gps[i];
-      s << f.time_s << ',' << o.gps_east_m[i] << ',' << o.gps_north_m[i] << ',' << f.hdop << ','
-        << r.GpsFixSigma(f) << '\n';
+      s.Number(f.time_s).Number(o.gps_east_m[i]).Number(o.gps_north_m[i]).Number(f.hdop);
+      s.Number(r.GpsFixSigma(f)).EndRow();
     }
+    s.Close();
   }
-  metrics::WriteTum(w.Path("optimised/trajectory_joint.tum"), d.closed_form.t0_ns,
-                    r.joint.keyframe_time_s, o.joint_east_m, o.joint_north_m, r.joint.yaw_enu_rad);
+  output::WriteTum(w.Optimised("trajectory_utm.tum"), "trajectory_utm.tum", d.closed_form.t0_ns,
+                   r.joint.keyframe_time_s, o.joint_east_m, o.joint_north_m, r.joint.yaw_enu_rad);
 }
 
 // Residuals at the solution per factor family, recomputed from the estimates (robust losses not
@@ -179,14 +165,12 @@ void WriteDriveSeries(const run::RunData& d, Writer& w) {
 // (whitened = residual / sigma, dimensionless: ~N(0, 1) for a family whose sigma fits the data).
 class Residuals {
  public:
-  Residuals(std::ofstream out, std::vector<run::ResidualFamily>* families)
-      : out_(std::move(out)), families_(families) {
-    out_ << "family,residual,unit,sigma,whitened\n";
-  }
+  Residuals(const std::string& dir, std::vector<run::ResidualFamily>* families)
+      : out_(dir, "residuals.csv"), families_(families) {}
   void Add(const std::string& family, double residual, const std::string& unit, double sigma) {
     if (!std::isfinite(residual) || !(sigma > 0.0)) return;
     const double whitened = residual / sigma;
-    out_ << family << ',' << residual << ',' << unit << ',' << sigma << ',' << whitened << '\n';
+    out_.Text(family).Number(residual).Text(unit).Number(sigma).Number(whitened).EndRow();
     auto it = std::find_if(families_->begin(), families_->end(),
                            [&](const run::ResidualFamily& f) { return f.name == family; });
     if (it == families_->end()) {
@@ -197,20 +181,21 @@ class Residuals {
     it->rms_whitened += whitened * whitened;  // sum of squares until Finish
   }
   void Finish() {
+    out_.Close();
     for (run::ResidualFamily& f : *families_) {
       f.rms_whitened = f.count > 0 ? std::sqrt(f.rms_whitened / f.count) : kNaN;
     }
   }
 
  private:
-  std::ofstream out_;
+  output::CsvWriter out_;
   std::vector<run::ResidualFamily>* families_;
 };
 
 void WriteResiduals(run::RunData& d, Writer& w) {
   const solvers::OptimiseResult& r = d.optimised.result;
   d.residual_families.clear();
-  Residuals out(w.Open("optimised/residuals.csv"), &d.residual_families);
+  Residuals out(w.Optimised("residuals.csv"), &d.residual_families);
   // 1. Magnetometer fit: d / sigma, sigma the fit's per-sample noise (datasheet or data-derived).
   if (d.optimised.mag_fitted) {
     for (const Eigen::Vector2d& m : r.circle_xy_tesla) {
@@ -261,11 +246,12 @@ void WriteResiduals(run::RunData& d, Writer& w) {
   for (const solvers::JointFactorFamily& f : r.joint.factor_families) {
     d.residual_families.push_back({"joint_" + f.name, "-", f.rows, f.rms_whitened});
   }
-  std::ofstream s = w.Open("optimised/residual_rms.csv");
-  s << "family,count,rms_whitened,unit\n";
+  output::CsvWriter s(w.Optimised("residual_rms.csv"), "residual_rms.csv");
   for (const run::ResidualFamily& f : d.residual_families) {
-    s << f.name << ',' << f.count << ',' << f.rms_whitened << ',' << f.unit << '\n';
+    s.Text(f.name).Integer(static_cast<long long>(f.count)).Number(f.rms_whitened).Text(f.unit);
+    s.EndRow();
   }
+  s.Close();
 }
 
 // Heading error against the GPS course per yaw source, at the compared GPS intervals.
@@ -274,8 +260,7 @@ void WriteHeadingErrors(const run::RunData& d, Writer& w) {
   const closed_form::GpsVelocityResult& v = cf.gps_velocity;
   const solvers::OptimiseResult& r = d.optimised.result;
   const metrics::HeadingOptions& options = d.options->metrics.heading;
-  std::ofstream s = w.Open("heading_error.csv");
-  s << "source,t_s,error_deg\n";
+  output::CsvWriter s(w.Top("heading_error.csv"), "heading_error.csv");
   auto one = [&](const std::string& name, const std::vector<double>& t,
                  const std::vector<double>& yaw) {
     const metrics::HeadingMetrics h =
@@ -291,8 +276,8 @@ void WriteHeadingErrors(const run::RunData& d, Writer& w) {
       }
     }
     for (std::size_t i = 0; i < h.residual_deg.size(); ++i) {
-      s << name << ',' << (times.size() == h.residual_deg.size() ? times[i] : kNaN) << ','
-        << h.residual_deg[i] << '\n';
+      s.Text(name).Number(times.size() == h.residual_deg.size() ? times[i] : kNaN);
+      s.Number(h.residual_deg[i]).EndRow();
     }
   };
   if (cf.has_mag) {
@@ -305,41 +290,48 @@ void WriteHeadingErrors(const run::RunData& d, Writer& w) {
   if (cf.has_onboard) one("onboard", cf.imu.t_s, cf.onboard_yaw_rad);
   one("yaw_smoother", r.yaw.keyframe_time_s, d.optimised.yaw_unwrapped_rad);
   one("joint_smoother", r.joint.keyframe_time_s, d.optimised.joint_yaw_unwrapped_rad);
+  s.Close();
 }
 
 void WriteOutages(const run::RunData& d, Writer& w) {
-  std::ofstream s = w.Open("outage.csv");
-  s << "method,duration_s,outages,mean_error_m,max_error_m,mean_final_error_m\n";
+  output::CsvWriter s(w.Top("outage.csv"), "outage.csv");
   const metrics::MetricsTable& m = d.closed_form_metrics;
   for (double duration : d.options->metrics.outage.durations_s) {
     const std::string name = "outage_" + run::Number(duration) + "s";
-    s << "closed_form_dr," << duration << ',' << m.Get("gps_outage", name + "_count", "dr") << ','
-      << m.Get("gps_outage", name + "_mean", "dr") << ','
-      << m.Get("gps_outage", name + "_max", "dr") << ",nan\n";
+    s.Text("closed_form_dr").Number(duration).Number(m.Get("gps_outage", name + "_count", "dr"));
+    s.Number(m.Get("gps_outage", name + "_mean", "dr"));
+    s.Number(m.Get("gps_outage", name + "_max", "dr")).Number(kNaN).EndRow();
   }
   for (const metrics::OutageDurationMetrics& o : d.optimised.outages) {
-    s << "joint_smoother," << o.duration_s << ',' << o.outages << ',' << o.mean_error_m << ','
-      << o.max_error_m << ',' << o.mean_final_error_m << '\n';
+    s.Text("joint_smoother").Number(o.duration_s).Number(static_cast<double>(o.outages));
+    s.Number(o.mean_error_m).Number(o.max_error_m).Number(o.mean_final_error_m).EndRow();
   }
+  s.Close();
 }
 
 void WriteComparison(const run::RunData& d, Writer& w) {
-  std::ofstream s = w.Open("comparison.csv");
-  s << "group,metric,unit,closed_form_estimate,closed_form,optimised_estimate,optimised,onboard,"
-       "best\n";
+  std::vector<ComparisonLine> lines;
   for (const run::ComparisonRow& r : d.comparison) {
-    s << r.group << ',' << r.metric << ',' << r.unit << ',' << r.closed_form_name << ','
-      << run::Number(r.closed_form) << ',' << r.optimised_name << ',' << run::Number(r.optimised)
-      << ',' << run::Number(r.onboard) << ',' << r.Best() << '\n';
+    lines.push_back({r.group, r.metric, r.unit, r.closed_form_name, r.closed_form, r.optimised_name,
+                     r.optimised, r.onboard, r.Best()});
   }
-  std::ofstream c = w.Open("constants.csv");
-  c << "name,estimate,value,unit,ci95\n";
-  std::map<std::string, std::string> intervals(d.intervals.begin(), d.intervals.end());
+  WriteComparisonCsv(w.Top("comparison.csv"), lines);
+  // The optimised constants (the closed form's are in closed_form/constants.csv) with their
+  // 95 % intervals where known.
+  std::map<std::string, std::pair<double, double>> intervals(d.intervals.begin(),
+                                                             d.intervals.end());
+  output::NameValueWriter c(w.Optimised("constants.csv"), "constants.csv");
   for (const metrics::MetricsRow& r : d.constants) {
-    const auto it = r.estimate == "optimised" ? intervals.find(r.metric) : intervals.end();
-    c << r.metric << ',' << r.estimate << ',' << run::Number(r.value) << ',' << r.unit << ",\""
-      << (it != intervals.end() ? it->second : "") << "\"\n";
+    if (r.estimate != "optimised") continue;
+    const auto it = intervals.find(r.metric);
+    if (it == intervals.end()) {
+      c.Add(r.metric, r.value, r.unit);
+    } else {
+      const auto [low, high] = it->second;
+      c.Add(r.metric, r.value, r.unit, (high - low) / (2.0 * 1.96), low, high);
+    }
   }
+  c.Close();
 }
 
 // GeoJSON (RFC 7946: WGS84 longitude, latitude) LineStrings of the GPS track, the closed-form dead
@@ -348,7 +340,7 @@ void WriteComparison(const run::RunData& d, Writer& w) {
 void WriteGeoJson(const run::RunData& d, Writer& w) {
   const closed_form::GpsArrays& g = d.closed_form.gps;
   const bool northern = d.drive.gps.fixes.empty() || d.drive.gps.fixes.front().latitude_deg >= 0;
-  std::ofstream s = w.Open("trajectories.geojson");
+  std::ofstream s = Open(w.Path("trajectories.geojson"));
   s << std::setprecision(10) << "{\"type\":\"FeatureCollection\",\"features\":[";
   bool first_feature = true;
   // A point UTM cannot hold (an estimate that drifted hundreds of km, e.g. dead reckoning across
@@ -495,7 +487,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   saved.heading_offset_rad = r.joint.heading_offset_rad;
   saved.lever_arm_m = r.lever ? r.lever->x_c_m : kNaN;
   WriteCalibrationFile(w.Path("calibration.cfg"), saved);
-  std::ofstream marker = w.Open("nav-run.txt");
+  std::ofstream marker = Open(w.Path("nav-run.txt"));
   marker << "A complete nav run output folder (written last but the report).\n";
 }
 

@@ -100,11 +100,12 @@ struct RunData {
   Optimised optimised;
   std::vector<ComparisonRow> comparison;
   std::vector<metrics::MetricsRow> constants;  // with 95 % intervals where known (see below)
-  std::vector<std::pair<std::string, std::string>> intervals;  // constant name -> "[lo, hi]"
-  std::vector<ResidualFamily> residual_families;               // from the exports
-  std::vector<std::string> figures_written;                    // file names under figures/
-  std::string figures_message;     // why figures are missing ("" when made)
-  std::vector<std::string> files;  // every file written, relative to the folder
+  // Optimised constant name -> its 95 % interval (low, high).
+  std::vector<std::pair<std::string, std::pair<double, double>>> intervals;
+  std::vector<ResidualFamily> residual_families;  // from the exports
+  std::vector<std::string> figures_written;       // file names under figures/
+  std::string figures_message;                    // why figures are missing ("" when made)
+  std::vector<std::string> files;                 // every file written, relative to the folder
 };
 
 // Number formatting shared by comparison.csv and report.html (%.6g, "nan").

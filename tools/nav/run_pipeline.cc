@@ -339,7 +339,7 @@ void Constants(RunData& d) {
     d.constants.push_back({"constant", name, "optimised", value, unit});
   };
   auto interval = [&d](const std::string& name, double low, double high) {
-    d.intervals.push_back({name, "[" + run::Number(low) + ", " + run::Number(high) + "]"});
+    d.intervals.push_back({name, {low, high}});
   };
   const solvers::MagCalibration2d& c = r.mag.calibration;
   add("hard_iron_x", c.hard_iron_tesla.x(), "T");

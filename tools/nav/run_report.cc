@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "nav/core/error.h"
+#include "nav/output/table_writer.h"
 #include "run_internal.h"
 
 namespace nav::cli::run {
@@ -135,7 +136,7 @@ void MetricsSection(std::ostream& h, const RunData& d) {
     const std::string best = r.Best();
     auto cell = [&](const std::string& cls, double value, const std::string& name) {
       h << "<td class=\"" << cls << (best == cls ? " best" : "") << "\" data-value=\""
-        << Number(value) << "\">" << (std::isfinite(value) ? Number(value) : "&ndash;");
+        << output::NumberText(value) << "\">" << (std::isfinite(value) ? Number(value) : "&ndash;");
       if (!name.empty() && std::isfinite(value)) {
         h << " <span class=\"est\">" << Escape(name) << "</span>";
       }
@@ -154,7 +155,8 @@ void MetricsSection(std::ostream& h, const RunData& d) {
 }
 
 void ConstantsSection(std::ostream& h, const RunData& d) {
-  std::map<std::string, std::string> intervals(d.intervals.begin(), d.intervals.end());
+  std::map<std::string, std::pair<double, double>> intervals(d.intervals.begin(),
+                                                             d.intervals.end());
   h << "<h2>Estimated constants</h2>\n<table id=\"constants\"><thead><tr><th>name</th>"
        "<th>estimate</th><th>value</th><th>unit</th><th>95 % interval</th></tr></thead><tbody>\n";
   for (const metrics::MetricsRow& r : d.constants) {
@@ -162,7 +164,7 @@ void ConstantsSection(std::ostream& h, const RunData& d) {
     h << "<tr><td>" << Escape(r.metric) << "</td><td>" << Escape(r.estimate) << "</td><td>"
       << Number(r.value) << "</td><td>" << Escape(r.unit) << "</td><td>"
       << (it != intervals.end()
-              ? Escape(it->second)
+              ? "[" + Number(it->second.first) + ", " + Number(it->second.second) + "]"
               : std::string(r.estimate == "optimised" ? "not available" : "&ndash;"))
       << "</td></tr>\n";
   }

@@ -4,7 +4,7 @@
     python3 tools/plot/nav_plot.py RUN_DIR
 
 Reads the CSV files nav run wrote (closed_form/*.csv, optimised/*.csv, heading_error.csv,
-outage.csv, optimised/position_covariance.csv) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
+outage.csv, optimised/position_covariance_utm.csv; docs/formats/outputs.md) and writes PNGs into RUN_DIR/figures/: the lab report's eleven figures with the
 optimised estimates overlaid where both exist, and six figures of what the optimisation adds.
 Prints "wrote figures/NAME.png" per figure; a figure whose inputs are missing is skipped with a
 message on stderr. Exit status 0 when every figure was drawn, 1 when some were skipped, 3 when
@@ -44,14 +44,14 @@ def read_columns(path):
     for i, name in enumerate(header):
         values = [r[i] if i < len(r) else "nan" for r in body]
         try:
-            out[name] = np.array([float(v) for v in values])
+            out[name] = np.array([float(v) if v != "" else math.nan for v in values])
         except ValueError:
             out[name] = values
     return out
 
 
 def read_named_values(path):
-    """name,value,unit CSV -> dict name -> float."""
+    """name,value,unit,sigma,ci95_low,ci95_high CSV -> dict name -> float (numeric values)."""
     values = {}
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
@@ -155,15 +155,22 @@ class Plotter:
     def time_series(self, name, title, ylabel, lines):
         """One axes of series against t_s. `lines`: (CSV file, column, scale, label, style,
         optional); an optional line is left out when its file is absent (the optimised files
-        without circles), and a column without a finite value is left out (no onboard yaw)."""
+        without circles), and a column without a finite value is left out (no onboard yaw).
+        style["unwrap"] unwraps an angle wrapped to [-pi, pi] (the local-ENU files) first."""
         fig, ax = plt.subplots(figsize=(10, 4.5))
         for path, column, scale, label, style, optional in lines:
             if optional and not self.has(path):
                 continue
             table = self.csv(path)
-            if not np.isfinite(table[column]).any():
+            values = table[column]
+            if not np.isfinite(values).any():
                 continue
-            ax.plot(table["t_s"], table[column] * scale, label=label, **style)
+            style = dict(style)
+            if style.pop("unwrap", False):
+                values = np.array(values)
+                finite = np.isfinite(values)
+                values[finite] = np.unwrap(values[finite])
+            ax.plot(table["t_s"], values * scale, label=label, **style)
         ax.set_xlabel("time [s]")
         ax.set_ylabel(ylabel)
         self.save(fig, name, title)
@@ -196,9 +203,10 @@ class Plotter:
                               False),
                              ("closed_form/yaw.csv", "yaw_onboard_rad", DEG, "VN-100 onboard yaw",
                               dict(lw=0.8, color=ONBOARD_COLOR), False),
-                             ("optimised/yaw.csv", "yaw_enu_rad", DEG, "yaw smoother (optimised)",
-                              dict(lw=0.8, color=OPT_COLOR), True),
-                             ("optimised/trajectory.csv", "yaw_enu_rad", DEG,
+                             ("optimised/yaw_smoother.csv", "yaw_enu_rad", DEG,
+                              "yaw smoother (optimised)",
+                              dict(lw=0.8, color=OPT_COLOR, unwrap=True), True),
+                             ("optimised/trajectory_utm.csv", "yaw_enu_rad", DEG,
                               "joint smoother (optimised)",
                               dict(lw=0.8, ls="--", color="tab:purple"), True)])
 
@@ -240,8 +248,8 @@ class Plotter:
         ax.plot(g["east_m"], g["north_m"], ".", ms=2, color=GPS_COLOR, label="GPS")
         ax.plot(d["east_aligned_m"], d["north_aligned_m"], lw=0.9, color=CF_COLOR,
                 label="IMU dead reckoning (closed form)")
-        if self.has("optimised/trajectory.csv"):
-            j = self.csv("optimised/trajectory.csv")
+        if self.has("optimised/trajectory_utm.csv"):
+            j = self.csv("optimised/trajectory_utm.csv")
             ax.plot(j["east_m"], j["north_m"], lw=0.9, color=OPT_COLOR,
                     label="joint smoother (optimised)")
         ax.set_xlabel("east [m]")
@@ -359,8 +367,8 @@ class Plotter:
         self.save(fig, name, "Whitened residuals per factor family (RMS ~1 when the sigma fits)")
 
     def trajectory_covariance(self, name):
-        j = self.csv("optimised/trajectory.csv")
-        c = self.csv("optimised/position_covariance.csv")
+        j = self.csv("optimised/trajectory_utm.csv")
+        c = self.csv("optimised/position_covariance_utm.csv")
         fig, ax = plt.subplots(figsize=(7.5, 7))
         ax.plot(j["east_m"], j["north_m"], lw=0.9, color=OPT_COLOR, label="joint smoother")
         if self.has("optimised/gps_fixes.csv"):
@@ -369,11 +377,11 @@ class Plotter:
         title = "Joint-smoother trajectory with 95 % position ellipses"
         if len(c["t_s"]) == 0:
             ax.text(0.5, 0.97, "no position covariance: the joint smoother gave none\n"
-                    "(optimised/position_covariance.csv is empty), so no ellipses are drawn",
+                    "(optimised/position_covariance_utm.csv is empty), so no ellipses are drawn",
                     transform=ax.transAxes, ha="center", va="top", fontsize="medium",
                     bbox=dict(facecolor="white", edgecolor="tab:gray"))
             title = "Joint-smoother trajectory (no state covariance available)"
-            print("note %s: no position covariance in optimised/position_covariance.csv, "
+            print("note %s: no position covariance in optimised/position_covariance_utm.csv, "
                   "no ellipses drawn" % name)
         else:
             # 95 % ellipse of a 2D Gaussian with covariance C: semi-axes sqrt(5.991 lambda_i)

@@ -29,16 +29,6 @@ std::string Number(double value) {
 }
 }  // namespace
 
-std::string MetricsTable::ToCsv() const {
-  std::ostringstream s;
-  s << "group,metric,estimate,value,unit\n";
-  for (const MetricsRow& r : rows) {
-    s << r.group << ',' << r.metric << ',' << r.estimate << ',' << Number(r.value) << ',' << r.unit
-      << '\n';
-  }
-  return s.str();
-}
-
 std::string MetricsTable::ToText() const {
   std::size_t w_group = 5, w_metric = 6, w_estimate = 8;
   for (const MetricsRow& r : rows) {

@@ -28,7 +28,7 @@ struct MetricsTable {
   // NaN when absent.
   double Get(const std::string& group, const std::string& metric,
              const std::string& estimate) const;
-  std::string ToCsv() const;   // header "group,metric,estimate,value,unit"
+  // metrics.csv: metrics::WriteMetricsCsv (closed_form_output.h).
   std::string ToText() const;  // aligned columns for people
 };
 

@@ -1,6 +1,7 @@
-// The files `nav closed-form` writes (docs/closed-form.md lists every column and unit): one CSV per
-// step with its intermediate series (the report's figures 1-11), the constants, the metrics
-// table, the warnings and the dead-reckoning trajectory in TUM format.
+// The files `nav closed-form` writes (their definitions: nav/output/output_files.cc, for people
+// docs/formats/outputs.md): one CSV per step with its intermediate series (the report's figures
+// 1-11), the constants, the metrics table, the warnings and the dead-reckoning trajectory in TUM
+// format.
 #pragma once
 
 #include <string>
@@ -16,8 +17,7 @@ namespace nav::metrics {
 std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResult& result,
                                               const MetricsTable& metrics, const std::string& dir);
 
-// A CSV of parallel columns: header names, then one row per index (NaN written as "nan").
-void WriteColumnsCsv(const std::string& path, const std::vector<std::string>& names,
-                     const std::vector<const std::vector<double>*>& columns);
+// metrics.csv (group,metric,estimate,value,unit) into `dir`.
+void WriteMetricsCsv(const MetricsTable& metrics, const std::string& dir);
 
 }  // namespace nav::metrics

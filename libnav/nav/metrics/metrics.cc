@@ -290,23 +290,4 @@ TruthMetrics AgainstTruth(const Truth& truth, const std::vector<double>& t_s,
   return out;
 }
 
-void WriteTum(const std::string& path, TimeNs t0_ns, const std::vector<double>& t_s,
-              const std::vector<double>& east_m, const std::vector<double>& north_m,
-              const std::vector<double>& yaw_rad) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "w"), &std::fclose);
-  if (!file) throw FileError(path, "cannot open for writing");
-  std::fprintf(file.get(), "# t x y z qx qy qz qw (TUM; ENU metres, yaw about z)\n");
-  for (std::size_t k = 0; k < t_s.size(); ++k) {
-    if (!std::isfinite(east_m[k]) || !std::isfinite(north_m[k])) continue;
-    const double yaw = std::isfinite(yaw_rad[k]) ? yaw_rad[k] : 0.0;
-    // Absolute time: t0 split to keep nanosecond digits exact.
-    const TimeNs t_ns = t0_ns + SecondsToNanos(t_s[k]);
-    const long long secs = static_cast<long long>(t_ns / kNanosPerSecond);
-    const long long nanos = static_cast<long long>(t_ns % kNanosPerSecond);
-    std::fprintf(file.get(), "%lld.%09lld %.4f %.4f 0 0 0 %.9f %.9f\n", secs, nanos, east_m[k],
-                 north_m[k], std::sin(0.5 * yaw), std::cos(0.5 * yaw));
-  }
-  if (std::ferror(file.get())) throw FileError(path, "write failed");
-}
-
 }  // namespace nav::metrics

@@ -164,12 +164,4 @@ struct ConstantError {
   double error() const { return estimate - truth; }
 };
 
-// ---- Trajectory files --------------------------------------------------------------------------
-// TUM format: one line per pose "t x y z qx qy qz qw" (t in seconds, absolute), z = 0 and the
-// quaternion a rotation by yaw about z (qz = sin(yaw/2), qw = cos(yaw/2)). Rows with a non-finite
-// position are left out. Throws nav::Error when the file cannot be written.
-void WriteTum(const std::string& path, TimeNs t0_ns, const std::vector<double>& t_s,
-              const std::vector<double>& east_m, const std::vector<double>& north_m,
-              const std::vector<double>& yaw_rad);
-
 }  // namespace nav::metrics

@@ -39,16 +39,6 @@ const ComparisonRow* ComparisonTable::Find(const std::string& group,
   return nullptr;
 }
 
-std::string ComparisonTable::ToCsv() const {
-  std::ostringstream s;
-  s << "group,metric,unit,closed_form,optimised\n";
-  for (const ComparisonRow& r : rows) {
-    s << r.group << ',' << r.metric << ',' << r.unit << ',' << Number(r.closed_form) << ','
-      << Number(r.optimised) << '\n';
-  }
-  return s.str();
-}
-
 std::string ComparisonTable::ToText() const {
   std::size_t w_group = 5, w_metric = 6, w_unit = 4, w_closed = 11;
   for (const ComparisonRow& r : rows) {

@@ -1,7 +1,8 @@
 // Closed-form (nav/closed_form, the report's pipeline) against optimised (the Ceres problems of
 // optimise_pipeline.h) on the same circles and drive, on the metrics of nav/metrics
 // (docs/metrics.md), side by side; and both against the simulator's truth when given.
-// `nav compare` prints and writes this table (docs/solvers.md, "nav compare").
+// `nav compare` prints this table and writes it (comparison.csv, by the tools' export layer;
+// ToText and ToMarkdown only format it).
 #pragma once
 
 #include <functional>
@@ -31,7 +32,6 @@ struct ComparisonTable {
     rows.push_back({group, metric, unit, closed_form, optimised});
   }
   const ComparisonRow* Find(const std::string& group, const std::string& metric) const;
-  std::string ToCsv() const;       // header "group,metric,unit,closed_form,optimised"
   std::string ToText() const;      // aligned columns for people
   std::string ToMarkdown() const;  // a GitHub table
 };

@@ -323,14 +323,4 @@ std::string GpsErrorModelEstimate::Brief() const {
   return chosen + " (bias " + Fixed(bias_sigma_m, 2) + " m, " + Fixed(bias_tau_s, 0) + " s)";
 }
 
-void WriteGpsErrorStates(const JointSmootherResult& joint, std::ostream& out) {
-  out << "t_s,bias_east_m,bias_north_m\n";
-  for (std::size_t j = 0; j < joint.gps_bias_enu_m.size(); ++j) {
-    char row[96];
-    std::snprintf(row, sizeof(row), "%.3f,%.4f,%.4f\n", joint.gps_bias_stamp_s[j],
-                  joint.gps_bias_enu_m[j].x(), joint.gps_bias_enu_m[j].y());
-    out << row;
-  }
-}
-
 }  // namespace nav::solvers

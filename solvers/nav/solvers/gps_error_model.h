@@ -6,7 +6,6 @@
 
 #include <cstddef>
 #include <limits>
-#include <ostream>
 #include <string>
 #include <vector>
 
@@ -99,9 +98,5 @@ void CheckGpsErrorModelSettings(const GpsErrorModelSettings& settings);
 GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& settings,
                                          const JointSmootherInput& input,
                                          JointSmootherOptions* options, JointSmootherResult* joint);
-
-// gps_error.csv: "t_s,bias_east_m,bias_north_m" and a row per GPS error state (stamp on the
-// input clock, b_j [m]); callers write it only when the states are on.
-void WriteGpsErrorStates(const JointSmootherResult& joint, std::ostream& out);
 
 }  // namespace nav::solvers
