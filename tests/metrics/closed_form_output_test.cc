@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/output_check.h"
 #include "common/synthetic_drive.h"
 #include "common/test_support.h"
 
@@ -56,7 +57,11 @@ TEST(ClosedFormOutputTest, WritesEveryStepsSeries) {
   std::ifstream constants(dir + "/constants.csv");
   const std::string text((std::istreambuf_iterator<char>(constants)), {});
   EXPECT_NE(text.find("hard_iron_x,4.99999"), std::string::npos) << text;
-  EXPECT_NE(text.find("t0_unix,1700000000.000000000,s"), std::string::npos);
+  EXPECT_NE(text.find("\nt0_unix,1700000000,s,,,\n"), std::string::npos) << text;  // exact
+  // Every file meets its definition (nav/output/output_files.cc).
+  for (const std::string& path : written) {
+    EXPECT_EQ(testing::CheckOutputFile(path), std::vector<std::string>()) << path;
+  }
 }
 
 }  // namespace

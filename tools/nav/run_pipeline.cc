@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -548,10 +549,13 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
                          : nullptr,
            d.drive, &d.closed_form);
   d.closed_form_metrics = metrics::EvaluateClosedForm(d.closed_form, options.metrics);
-  for (const std::string& path : metrics::WriteClosedFormFiles(
-           d.closed_form, d.closed_form_metrics, (fs::path(dir) / "closed_form").string())) {
-    d.files.push_back(fs::relative(path, dir).string());
-  }
+  // The closed form's files are written on a second thread while the Ceres problems run (which
+  // only read d.closed_form); joined before anything else reads or changes it.
+  std::future<std::vector<std::string>> closed_form_files =
+      std::async(std::launch::async, [&d, &dir] {
+        return metrics::WriteClosedFormFiles(d.closed_form, d.closed_form_metrics,
+                                             (fs::path(dir) / "closed_form").string());
+      });
   progress.End(std::to_string(d.closed_form.warnings.size()) + " warnings, x_c (mean) " +
                run::Number(d.closed_form.lever_arm.x_c_m) + " m");
 
@@ -567,6 +571,10 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
     progress.End(std::to_string(d.optimised.outage_solves) + " joint-smoother solves");
   } else {
     progress.End("skipped (--outage-solves false)");
+  }
+
+  for (const std::string& path : closed_form_files.get()) {
+    d.files.push_back(fs::relative(path, dir).string());
   }
 
   // 4. Comparison, exports, figures, report.
