@@ -32,17 +32,14 @@ void WriteMagCalibrationCsv(const std::string& dir, const solvers::OptimiseResul
     return kNaN;
   };
   output::NameValueWriter out(dir, "mag_calibration.csv");
-  auto with_interval = [&](std::string_view name, double value, std::string_view unit, double s) {
-    out.Add(name, value, unit, s, value - 1.96 * s, value + 1.96 * s);
-  };
   out.AddText("source", source);
   out.AddText("fit_type", fitted ? solvers::MagFitTypeName(fit.fit_type) : "file");
-  with_interval("hard_iron_x", c.hard_iron_tesla.x(), "T", sigma("hard_iron_x"));
-  with_interval("hard_iron_y", c.hard_iron_tesla.y(), "T", sigma("hard_iron_y"));
+  out.AddWithSigma("hard_iron_x", c.hard_iron_tesla.x(), "T", sigma("hard_iron_x"));
+  out.AddWithSigma("hard_iron_y", c.hard_iron_tesla.y(), "T", sigma("hard_iron_y"));
   out.Add("soft_iron_w11", c.soft_iron(0, 0), "-");
   out.Add("soft_iron_w12", c.soft_iron(0, 1), "-");
   out.Add("soft_iron_w22", c.soft_iron(1, 1), "-");
-  with_interval("field_horizontal", c.field_tesla, "T", sigma("field"));
+  out.AddWithSigma("field_horizontal", c.field_tesla, "T", sigma("field"));
   if (fitted) {
     out.Add("samples", static_cast<double>(fit.samples), "-");
     out.Add("outliers", static_cast<double>(fit.outliers), "-");
@@ -59,11 +56,9 @@ void WriteLeverArmCsv(const std::string& dir, const solvers::OptimiseResult& r) 
     const solvers::LeverArmResult& l = *r.lever;
     out.Add("x_c", l.x_c_m, "m", SigmaOfInterval(l.x_c_ci95_low_m, l.x_c_ci95_high_m),
             l.x_c_ci95_low_m, l.x_c_ci95_high_m);
-    const double b_sigma = l.covariance ? std::sqrt((*l.covariance)(1, 1)) : kNaN;
-    out.Add("lateral_accel_bias", l.b_y_mps2, "m/s^2", b_sigma, l.b_y_mps2 - 1.96 * b_sigma,
-            l.b_y_mps2 + 1.96 * b_sigma);
-    out.Add("kappa", l.kappa, "-", l.kappa_sigma, l.kappa - 1.96 * l.kappa_sigma,
-            l.kappa + 1.96 * l.kappa_sigma);
+    out.AddWithSigma("lateral_accel_bias", l.b_y_mps2, "m/s^2",
+                     l.covariance ? std::sqrt((*l.covariance)(1, 1)) : kNaN);
+    out.AddWithSigma("kappa", l.kappa, "-", l.kappa_sigma);
     out.Add("samples", static_cast<double>(l.samples_used), "-");
     out.Add("x_c_sigma_inflation", l.x_c_sigma_inflation, "-");
     out.Add("noise_sigma", l.noise_sigma_mps2, "m/s^2");

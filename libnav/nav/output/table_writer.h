@@ -88,6 +88,10 @@ class NameValueWriter {
   NameValueWriter(const std::string& dir, std::string_view file_name);
   void Add(std::string_view name, double value, std::string_view unit, double sigma = kNaN,
            double ci95_low = kNaN, double ci95_high = kNaN);
+  // With the normal 95 % interval value -+ 1.96 sigma (all empty when sigma is NaN).
+  void AddWithSigma(std::string_view name, double value, std::string_view unit, double sigma) {
+    Add(name, value, unit, sigma, value - 1.96 * sigma, value + 1.96 * sigma);
+  }
   // A value that is a word ("eye", "drive") or an exact decimal, no uncertainty.
   void AddText(std::string_view name, std::string_view value, std::string_view unit = "-");
   void Close() { csv_.Close(); }
