@@ -36,8 +36,8 @@ struct Row {
 
 // comparison.csv as "group/metric" -> row.
 std::map<std::string, Row> ReadComparison(const std::string& path) {
-  EXPECT_EQ(testing::CheckOutputFile(path), std::vector<std::string>());
-  const std::vector<std::vector<std::string>> lines = testing::ReadCsvRows(path);
+  EXPECT_EQ(nav::testing::CheckOutputFile(path), std::vector<std::string>());
+  const std::vector<std::vector<std::string>> lines = nav::testing::ReadCsvRows(path);
   std::map<std::string, Row> rows;
   // group,metric,unit,closed_form_estimate,closed_form,optimised_estimate,optimised,onboard,best
   for (std::size_t i = 1; i < lines.size(); ++i) {

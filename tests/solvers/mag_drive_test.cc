@@ -294,9 +294,9 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos)
         << capture.Text();
   }
-  EXPECT_EQ(testing::ReadNameValues(dir + "/optimise/mag_calibration.csv").at("source").at(1),
+  EXPECT_EQ(nav::testing::ReadNameValues(dir + "/optimise/mag_calibration.csv").at("source").at(1),
             "drive");
-  const auto globals = testing::ReadNameValues(dir + "/optimise/joint_globals.csv");
+  const auto globals = nav::testing::ReadNameValues(dir + "/optimise/joint_globals.csv");
   for (const char* name :
        {"mag_hard_iron_x", "mag_hard_iron_y", "mag_soft_iron_a", "mag_soft_iron_l21"}) {
     ASSERT_EQ(globals.count(name), 1u) << name;

@@ -46,9 +46,9 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
        {"mag_calibration.csv", "yaw_smoother.csv", "speed.csv", "lever_arm.csv", "trajectory.csv",
         "trajectory.tum", "joint_globals.csv", "position_covariance.csv", "summary.txt"}) {
     EXPECT_FALSE(ReadText(out + "/" + name).empty()) << name;
-    EXPECT_EQ(testing::CheckOutputFile(out + "/" + name), std::vector<std::string>()) << name;
+    EXPECT_EQ(nav::testing::CheckOutputFile(out + "/" + name), std::vector<std::string>()) << name;
   }
-  const auto mag = testing::ReadNameValues(out + "/mag_calibration.csv");
+  const auto mag = nav::testing::ReadNameValues(out + "/mag_calibration.csv");
   EXPECT_EQ(mag.at("fit_type").at(1), "sym");
   EXPECT_EQ(mag.at("source").at(1), "circles");
   const std::string summary = ReadText(out + "/summary.txt");
@@ -59,7 +59,7 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   std::string word;
   spread >> closed_spread >> word >> optimised_spread;
   EXPECT_LT(optimised_spread, closed_spread) << summary;
-  const auto lever = testing::ReadNameValues(out + "/lever_arm.csv");
+  const auto lever = nav::testing::ReadNameValues(out + "/lever_arm.csv");
   const double x_c = std::stod(lever.at("x_c").at(1));
   std::cout << "[ metric ] nav optimise on simulated bags: x_c " << x_c << " m (truth "
             << drive.truth.constants.lever_arm_m.x() << ")\n";
