@@ -152,7 +152,7 @@ if [[ -d "$real" ]]; then
   real_names=(ampomah ramirez patel ramirez_drive_only)
 fi
 
-# value NAME GROUP METRIC COLUMN(5 closed-form, 7 optimised): comparison.csv's shortest
+# value NAME GROUP METRIC COLUMN(4 closed-form, 5 optimised): comparison.csv's shortest
 # round-trip number, shown to 6 significant digits (docs/formats/outputs.md).
 value() {
   awk -F, -v g="$2" -v m="$3" -v c="$4" '$1 == g && $2 == m {
@@ -169,13 +169,13 @@ verdict_table() {
 }
 verdict() {  # verdict TARGET NAME GROUP METRIC CONDITION
   local target="$1" name="$2" c o met
-  c="$(value "$name" "$3" "$4" 5)"
-  o="$(value "$name" "$3" "$4" 7)"
+  c="$(value "$name" "$3" "$4" 4)"
+  o="$(value "$name" "$3" "$4" 5)"
   met="$(awk -v c="${c:-nan}" -v o="${o:-nan}" "BEGIN { if (o == \"nan\" || o == \"\") print \"not measured\"; else if ($5) print \"yes\"; else print \"**no**\" }")"
   echo "| $target | $name | ${c:-} | ${o:-} | $met |" >>"$verdicts"
 }
 shown() {  # shown TARGET NAME GROUP METRIC: a figure shown next to a target, not judged
-  echo "| $1 | $2 | $(value "$2" "$3" "$4" 5) | $(value "$2" "$3" "$4" 7) | (shown) |" >>"$verdicts"
+  echo "| $1 | $2 | $(value "$2" "$3" "$4" 4) | $(value "$2" "$3" "$4" 5) | (shown) |" >>"$verdicts"
 }
 
 : >"$verdicts"
@@ -203,7 +203,7 @@ for n in "${sim_names[@]}"; do
   verdict "accel bias + road gravity RMS error <= 0.02 m/s^2 (speed + bias problem)" "$n" truth \
     accel_bias_rms_error "o <= 0.02"
   verdict "joint heading RMSE <= 0.5 deg" "$n" truth heading_full_rms "o <= 0.5"
-  gps="$(value "$n" truth gps_fix_position_rms 7)"
+  gps="$(value "$n" truth gps_fix_position_rms 5)"
   verdict "joint position RMSE <= half the GPS error (RMS $gps m)" "$n" truth position_rms \
     "o <= 0.5 * $gps"
   # The joint smoother's own expectation for that error (docs/metrics.md, "Position covariance
@@ -237,12 +237,12 @@ done
 for n in "${real_names[@]}"; do
   awk -F, -v n="$n" '
     NR > 1 && ($1 == "heading" || $1 == "speed" || $1 == "dead_reckoning" || $1 == "gps_outage" ||
-               $1 == "magnetometer") && $2 !~ /count$/ && $5 != "nan" && $7 != "nan" {
-      c = sprintf("%.6g", $5) + 0; o = sprintf("%.6g", $7) + 0  # as the tables show them
+               $1 == "magnetometer") && $2 !~ /count$/ && $4 != "nan" && $5 != "nan" {
+      c = sprintf("%.6g", $4) + 0; o = sprintf("%.6g", $5) + 0  # as the tables show them
       a = ($2 == "mean_error") ? (c < 0 ? -c : c) : c
       b = ($2 == "mean_error") ? (o < 0 ? -o : o) : o
       total++
-      if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %.6g / %.6g", (worse == "" ? "" : "; "), $1, $2, $5, $7)
+      if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %.6g / %.6g", (worse == "" ? "" : "; "), $1, $2, $4, $5)
     }
     END { printf "| %s | %d | %d | %s |\n", n, total, better, worse }' \
     "$work/$n/comparison.csv" >>"$verdicts"

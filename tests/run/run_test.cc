@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/drive_tables.h"
@@ -40,17 +41,7 @@ std::string ReadText(const std::string& path) {
 }
 
 std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(ReadText(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> row;
-    std::stringstream fields(line);
-    std::string field;
-    while (std::getline(fields, field, ',')) row.push_back(field);
-    rows.push_back(row);
-  }
-  return rows;
+  return testing::ReadCsvRows(path);
 }
 
 // Simulated inputs shared by the tests (written once): 3 donuts, a 2.5-minute city drive.
@@ -223,19 +214,21 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   const auto rows = ReadCsv(out + "/comparison.csv");
   ASSERT_GT(rows.size(), 8u);
   std::map<std::string, std::vector<std::string>> by_key;
-  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[5]] = r;
+  // group,metric,unit,closed_form,optimised,onboard,best,closed_form_estimate,optimised_estimate
+  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[8]] = r;
   // The ellipse fit makes the circles rounder than the report's calibration; the smoothers and
   // the joint smoother beat the closed form on heading, speed and GPS outages on this drive.
   const auto& cv = by_key.at("magnetometer/circles_cv/ellipse_fit");
-  EXPECT_LT(std::stod(cv[6]), std::stod(cv[4]));
+  EXPECT_LT(std::stod(cv[4]), std::stod(cv[3]));
   const auto& outage = by_key.at("gps_outage/outage_60s_mean/joint_smoother");
-  EXPECT_LT(std::stod(outage[6]), std::stod(outage[4]));
-  EXPECT_EQ(outage[8], "optimised");
+  EXPECT_LT(std::stod(outage[4]), std::stod(outage[3]));
+  EXPECT_EQ(outage[6], "optimised");
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
-  EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
+  EXPECT_LT(std::stod(speed[4]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
   // Count rows name no best value.
   const auto& count_row = by_key.at("heading/fused_count/yaw_smoother");
-  EXPECT_TRUE(count_row.size() < 9 || count_row[8].empty());  // getline drops the empty last field
+  ASSERT_EQ(count_row.size(), 9u);
+  EXPECT_TRUE(count_row[6].empty());
   // Whitened residuals: the magnetometer fit's sigma comes from the data's scatter, so its
   // residual / sigma has RMS ~1; the GPS sigma (2 m x HDOP) is of the simulated fixes' order.
   std::map<std::string, double> rms;
@@ -486,11 +479,11 @@ TEST(RunReportInChromium, EveryImageLoadsAndTheTableHoldsTheCsvNumbers) {
   ASSERT_EQ(table.size(), rows.size() - 1);
   for (std::size_t i = 1; i < rows.size(); ++i) {
     const auto& r = rows[i];
-    const auto found = table.find(r[0] + "/" + r[1] + "/" + r[5]);
+    const auto found = table.find(r[0] + "/" + r[1] + "/" + r[8]);
     ASSERT_NE(found, table.end()) << r[0] << "/" << r[1];
-    EXPECT_EQ(found->second[0], r[4]);
-    EXPECT_EQ(found->second[1], r[6]);
-    EXPECT_EQ(found->second[2], r[7]);
+    EXPECT_EQ(found->second[0], r[3]);
+    EXPECT_EQ(found->second[1], r[4]);
+    EXPECT_EQ(found->second[2], r[5]);
   }
 }
 
@@ -514,15 +507,16 @@ TEST(RunRealData, AmpomahCirclesRamirezOneHertzDrive) {
   const auto rows = ReadCsv(out + "/comparison.csv");
   EXPECT_GT(rows.size(), 5u);
   std::map<std::string, std::vector<std::string>> by_key;
-  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[5]] = r;
+  // group,metric,unit,closed_form,optimised,onboard,best,closed_form_estimate,optimised_estimate
+  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[8]] = r;
   // The closed-form speed RMSE against GPS at 1 Hz (docs/closed-form.md: 10.7 m/s); the
   // speed/bias problem, pinned by GPS speed, brings it under 2 m/s.
   const auto& speed = by_key.at("speed/rmse/speed_bias_solver");
-  EXPECT_NEAR(std::stod(speed[4]), 10.7, 0.2);
-  EXPECT_LT(std::stod(speed[6]), 2.0);
+  EXPECT_NEAR(std::stod(speed[3]), 10.7, 0.2);
+  EXPECT_LT(std::stod(speed[4]), 2.0);
   // The ellipse fit makes ampomah-i's circles rounder than the report's calibration.
   const auto& cv = by_key.at("magnetometer/circles_cv/ellipse_fit");
-  EXPECT_LT(std::stod(cv[6]), 0.5 * std::stod(cv[4]));
+  EXPECT_LT(std::stod(cv[4]), 0.5 * std::stod(cv[3]));
 }
 
 }  // namespace

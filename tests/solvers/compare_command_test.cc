@@ -39,10 +39,10 @@ std::map<std::string, Row> ReadComparison(const std::string& path) {
   EXPECT_EQ(nav::testing::CheckOutputFile(path), std::vector<std::string>());
   const std::vector<std::vector<std::string>> lines = nav::testing::ReadCsvRows(path);
   std::map<std::string, Row> rows;
-  // group,metric,unit,closed_form_estimate,closed_form,optimised_estimate,optimised,onboard,best
+  // group,metric,unit,closed_form,optimised,onboard,best,closed_form_estimate,optimised_estimate
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const std::vector<std::string>& f = lines[i];
-    rows[f.at(0) + "/" + f.at(1)] = {f.at(2), std::stod(f.at(4)), std::stod(f.at(6))};
+    rows[f.at(0) + "/" + f.at(1)] = {f.at(2), std::stod(f.at(3)), std::stod(f.at(4))};
   }
   return rows;
 }

@@ -319,10 +319,10 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
   std::stringstream fields(table.substr(row, table.find('\n', row) - row));
   std::vector<std::string> cells;
   for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
-  ASSERT_GE(cells.size(), 7u);  // group,metric,unit,closed_form_estimate,closed_form,...
-  std::cout << "[ metric ] nav compare without circles: hard iron error closed form " << cells[4]
-            << " %, optimised " << cells[6] << " % of the field\n";
-  EXPECT_LT(std::stod(cells[6]), 1.0);
+  ASSERT_GE(cells.size(), 5u);
+  std::cout << "[ metric ] nav compare without circles: hard iron error closed form " << cells[3]
+            << " %, optimised " << cells[4] << " % of the field\n";
+  EXPECT_LT(std::stod(cells[4]), 1.0);
   EXPECT_NE(table.find("magnetometer,circles_cv,"), std::string::npos) << table;
   EXPECT_EQ(table.find("circles_heading_rms_vs_gyro"), std::string::npos) << table;
   // ... and nav run end to end (no figures, no outage re-solves), its report saying so

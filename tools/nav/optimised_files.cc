@@ -165,9 +165,9 @@ std::vector<std::string> WriteOptimisedFiles(const std::string& dir,
 void WriteComparisonCsv(const std::string& dir, const std::vector<ComparisonLine>& rows) {
   output::CsvWriter out(dir, "comparison.csv");
   for (const ComparisonLine& r : rows) {
-    out.Text(r.group).Text(r.metric).Text(r.unit).Text(r.closed_form_estimate);
-    out.Number(r.closed_form).Text(r.optimised_estimate).Number(r.optimised).Number(r.onboard);
-    out.Text(r.best).EndRow();
+    out.Text(r.group).Text(r.metric).Text(r.unit).Number(r.closed_form).Number(r.optimised);
+    out.Number(r.onboard).Text(r.best).Text(r.closed_form_estimate).Text(r.optimised_estimate);
+    out.EndRow();
   }
   out.Close();
 }
