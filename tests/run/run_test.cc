@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include "commands.h"
 #include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
@@ -23,10 +24,6 @@
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-
-namespace nav::cli {
-int RunRun(const std::vector<std::string>& args);
-}
 
 namespace nav {
 namespace {

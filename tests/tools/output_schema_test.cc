@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "commands.h"
 #include "common/command_output.h"
 #include "common/output_check.h"
 #include "common/test_support.h"
@@ -20,13 +21,6 @@
 #include "nav/output/output_files.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-
-namespace nav::cli {
-int RunClosedForm(const std::vector<std::string>& args);
-int RunOptimise(const std::vector<std::string>& args);
-int RunCompare(const std::vector<std::string>& args);
-int RunRun(const std::vector<std::string>& args);
-}  // namespace nav::cli
 
 namespace nav {
 namespace {
