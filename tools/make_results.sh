@@ -161,9 +161,11 @@ if [[ -d "$real" ]]; then
   real_names=(ampomah ramirez patel ramirez_drive_only)
 fi
 
-# value NAME GROUP METRIC COLUMN(4 closed-form, 5 optimised)
+# value NAME GROUP METRIC COLUMN(4 closed-form, 5 optimised): comparison.csv's shortest
+# round-trip number, shown to 6 significant digits (docs/formats/outputs.md).
 value() {
-  awk -F, -v g="$2" -v m="$3" -v c="$4" '$1 == g && $2 == m { print $c }' \
+  awk -F, -v g="$2" -v m="$3" -v c="$4" '$1 == g && $2 == m {
+      if ($c == "nan" || $c == "") print $c; else printf "%.6g\n", $c }' \
     "$work/$1/comparison.csv"
 }
 # check TITLE TEST: one verdict line per simulated drive; TEST is an awk condition on c (closed
@@ -271,10 +273,11 @@ for n in "${real_names[@]}"; do
   awk -F, -v n="$n" '
     NR > 1 && ($1 == "heading" || $1 == "speed" || $1 == "dead_reckoning" || $1 == "gps_outage" ||
                $1 == "magnetometer") && $2 !~ /count$/ && $4 != "nan" && $5 != "nan" {
-      a = ($2 == "mean_error") ? ($4 < 0 ? -$4 : $4) : $4
-      b = ($2 == "mean_error") ? ($5 < 0 ? -$5 : $5) : $5
+      c = sprintf("%.6g", $4) + 0; o = sprintf("%.6g", $5) + 0  # as the tables show them
+      a = ($2 == "mean_error") ? (c < 0 ? -c : c) : c
+      b = ($2 == "mean_error") ? (o < 0 ? -o : o) : o
       total++
-      if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %s / %s", (worse == "" ? "" : "; "), $1, $2, $4, $5)
+      if (b <= a) better++; else worse = worse sprintf("%s%s/%s: %.6g / %.6g", (worse == "" ? "" : "; "), $1, $2, $4, $5)
     }
     END { printf "| %s | %d | %d | %s |\n", n, total, better, worse }' \
     "$work/$n/comparison.csv" >>"$verdicts"

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "commands.h"
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/assembly/drive_tables.h"
@@ -39,17 +40,7 @@ std::string ReadText(const std::string& path) {
 }
 
 std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(ReadText(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> row;
-    std::stringstream fields(line);
-    std::string field;
-    while (std::getline(fields, field, ',')) row.push_back(field);
-    rows.push_back(row);
-  }
-  return rows;
+  return testing::ReadCsvRows(path);
 }
 
 // Simulated inputs shared by the tests (written once): 3 donuts, a 2.5-minute city drive.
@@ -166,7 +157,6 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
   const std::string out = FullRun();
   for (const char* name : {"report.html",
                            "comparison.csv",
-                           "constants.csv",
                            "calibration.cfg",
                            "heading_error.csv",
                            "outage.csv",
@@ -186,11 +176,17 @@ TEST(RunCommand, SimulatedDriveProducesEveryFile) {
                            "optimised/mag_calibration.csv",
                            "optimised/mag_fit.csv",
                            "optimised/mag_yaw.csv",
-                           "optimised/yaw.csv",
+                           "optimised/yaw_smoother.csv",
                            "optimised/speed.csv",
                            "optimised/bias_segments.csv",
                            "optimised/trajectory.csv",
-                           "optimised/trajectory_joint.tum",
+                           "optimised/trajectory.tum",
+                           "optimised/trajectory_utm.csv",
+                           "optimised/trajectory_utm.tum",
+                           "optimised/position_covariance_utm.csv",
+                           "optimised/constants.csv",
+                           "optimised/lever_arm.csv",
+                           "optimised/joint_globals.csv",
                            "optimised/gps_fixes.csv",
                            "optimised/position_covariance.csv",
                            "optimised/residuals.csv",
@@ -219,29 +215,30 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   const auto rows = ReadCsv(out + "/comparison.csv");
   ASSERT_GT(rows.size(), 8u);
   std::map<std::string, std::vector<std::string>> by_key;
-  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[5]] = r;
+  // group,metric,unit,closed_form,optimised,onboard,best,closed_form_estimate,optimised_estimate
+  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[8]] = r;
   // The ellipse fit makes the circles rounder than the report's calibration; the smoothers and
   // the joint smoother beat the closed form on heading, speed and GPS outages on this drive.
   const auto& cv = by_key.at("magnetometer/circles_cv/ellipse_fit");
-  EXPECT_LT(std::stod(cv[6]), std::stod(cv[4]));
+  EXPECT_LT(std::stod(cv[4]), std::stod(cv[3]));
   const auto& outage = by_key.at("gps_outage/outage_60s_mean/joint_smoother");
-  EXPECT_LT(std::stod(outage[6]), std::stod(outage[4]));
-  EXPECT_EQ(outage[8], "optimised");
+  EXPECT_LT(std::stod(outage[4]), std::stod(outage[3]));
+  EXPECT_EQ(outage[6], "optimised");
   const auto& speed = by_key.at("speed/rmse_joint/joint_smoother");
-  EXPECT_LT(std::stod(speed[6]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
+  EXPECT_LT(std::stod(speed[4]), 1.0) << "joint-smoother speed RMSE against GPS [m/s]";
   // The held-out rows (GPS withheld after the middle of the drive): finite in both columns; the
   // held-out joint solve drifts, so its error grows from 10 s to the end, and its heading is
   // nearer the GPS course than the closed form's dead-reckoning yaw over the same part.
   for (const char* metric : {"heading_rms", "speed_rmse", "position_rms", "error_at_10s",
                              "error_at_60s", "final_error"}) {
     const auto& row = by_key.at(std::string("holdout/") + metric + "/joint_smoother_held_out");
-    EXPECT_TRUE(std::isfinite(std::stod(row[4])) && std::isfinite(std::stod(row[6]))) << metric;
+    EXPECT_TRUE(std::isfinite(std::stod(row[3])) && std::isfinite(std::stod(row[4]))) << metric;
   }
-  const double held_10 = std::stod(by_key.at("holdout/error_at_10s/joint_smoother_held_out")[6]);
-  const double held_end = std::stod(by_key.at("holdout/final_error/joint_smoother_held_out")[6]);
+  const double held_10 = std::stod(by_key.at("holdout/error_at_10s/joint_smoother_held_out")[4]);
+  const double held_end = std::stod(by_key.at("holdout/final_error/joint_smoother_held_out")[4]);
   EXPECT_LT(held_10, held_end);
   const auto& held_heading = by_key.at("holdout/heading_rms/joint_smoother_held_out");
-  EXPECT_LT(std::stod(held_heading[6]), std::stod(held_heading[4]));
+  EXPECT_LT(std::stod(held_heading[4]), std::stod(held_heading[3]));
   // holdout.csv: both tracks at the withheld fixes, each error the distance to its fix.
   const auto holdout = ReadCsv(out + "/holdout.csv");
   ASSERT_GT(holdout.size(), 20u);
@@ -258,7 +255,8 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_EQ(methods, (std::set<std::string>{"closed_form_dr", "joint_smoother"}));
   // Count rows name no best value.
   const auto& count_row = by_key.at("heading/fused_count/yaw_smoother");
-  EXPECT_TRUE(count_row.size() < 9 || count_row[8].empty());  // getline drops the empty last field
+  ASSERT_EQ(count_row.size(), 9u);
+  EXPECT_TRUE(count_row[6].empty());
   // Whitened residuals: the magnetometer fit's sigma comes from the data's scatter, so its
   // residual / sigma has RMS ~1; the GPS sigma (2 m x HDOP) is of the simulated fixes' order.
   std::map<std::string, double> rms;
@@ -292,7 +290,7 @@ TEST(RunCommand, ComparisonAndExportsHoldRealNumbers) {
   EXPECT_GT(std::abs(std::stod(m[1])), 1.0);  // a longitude, not metres
   EXPECT_LT(std::abs(std::stod(m[2])), 90.0);
   // Every TUM line has 8 numbers.
-  std::istringstream tum(ReadText(out + "/optimised/trajectory_joint.tum"));
+  std::istringstream tum(ReadText(out + "/optimised/trajectory_utm.tum"));
   std::string line;
   int poses = 0;
   while (std::getline(tum, line)) {
@@ -477,10 +475,9 @@ TEST(RunCommand, MissingPlotterIsReportedAndTheRunCompletes) {
 // a plain notice (and no GPS ellipses passed off as state covariances) when it is empty.
 std::string PlotCovariance(const std::string& dir, const std::string& covariance_rows) {
   fs::create_directories(dir + "/optimised");
-  std::ofstream(dir + "/optimised/trajectory.csv")
-      << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n"
-         "0,0,0,0,0,0,0\n10,100,0,0,10,0,0\n20,100,100,1.57,10,0,0\n";
-  std::ofstream(dir + "/optimised/position_covariance.csv")
+  std::ofstream(dir + "/optimised/trajectory_utm.csv") << "t_s,east_m,north_m,yaw_enu_rad\n"
+                                                          "0,0,0,0\n10,100,0,0\n20,100,100,1.57\n";
+  std::ofstream(dir + "/optimised/position_covariance_utm.csv")
       << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n"
       << covariance_rows;
   const std::string log = dir + "/plot.log";
@@ -573,11 +570,11 @@ TEST(RunReportInChromium, EveryImageLoadsAndTheTableHoldsTheCsvNumbers) {
   ASSERT_EQ(table.size(), rows.size() - 1);
   for (std::size_t i = 1; i < rows.size(); ++i) {
     const auto& r = rows[i];
-    const auto found = table.find(r[0] + "/" + r[1] + "/" + r[5]);
+    const auto found = table.find(r[0] + "/" + r[1] + "/" + r[8]);
     ASSERT_NE(found, table.end()) << r[0] << "/" << r[1];
-    EXPECT_EQ(found->second[0], r[4]);
-    EXPECT_EQ(found->second[1], r[6]);
-    EXPECT_EQ(found->second[2], r[7]);
+    EXPECT_EQ(found->second[0], r[3]);
+    EXPECT_EQ(found->second[1], r[4]);
+    EXPECT_EQ(found->second[2], r[5]);
   }
 }
 
@@ -601,15 +598,16 @@ TEST(RunRealData, AmpomahCirclesRamirezOneHertzDrive) {
   const auto rows = ReadCsv(out + "/comparison.csv");
   EXPECT_GT(rows.size(), 5u);
   std::map<std::string, std::vector<std::string>> by_key;
-  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[5]] = r;
+  // group,metric,unit,closed_form,optimised,onboard,best,closed_form_estimate,optimised_estimate
+  for (const auto& r : rows) by_key[r[0] + "/" + r[1] + "/" + r[8]] = r;
   // The closed-form speed RMSE against GPS at 1 Hz (docs/closed-form.md: 10.7 m/s); the
   // speed/bias problem, pinned by GPS speed, brings it under 2 m/s.
   const auto& speed = by_key.at("speed/rmse/speed_bias_solver");
-  EXPECT_NEAR(std::stod(speed[4]), 10.7, 0.2);
-  EXPECT_LT(std::stod(speed[6]), 2.0);
+  EXPECT_NEAR(std::stod(speed[3]), 10.7, 0.2);
+  EXPECT_LT(std::stod(speed[4]), 2.0);
   // The ellipse fit makes ampomah-i's circles rounder than the report's calibration.
   const auto& cv = by_key.at("magnetometer/circles_cv/ellipse_fit");
-  EXPECT_LT(std::stod(cv[6]), 0.5 * std::stod(cv[4]));
+  EXPECT_LT(std::stod(cv[4]), 0.5 * std::stod(cv[3]));
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "commands.h"
+#include "common/output_check.h"
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
@@ -288,17 +289,16 @@ TEST(DriveOnlyMagCalibration, CommandsRunWithoutCalibration) {
     EXPECT_NE(capture.Text().find("calibrated from the drive alone"), std::string::npos)
         << capture.Text();
   }
-  EXPECT_EQ(
-      testing::ReadText(dir + "/optimise/mag_calibration.txt").rfind("calibrated_from drive", 0),
-      0u);
-  const std::string globals = testing::ReadText(dir + "/optimise/joint_globals.csv");
+  EXPECT_EQ(nav::testing::ReadNameValues(dir + "/optimise/mag_calibration.csv").at("source").at(1),
+            "drive");
+  const auto globals = nav::testing::ReadNameValues(dir + "/optimise/joint_globals.csv");
   for (const char* name :
-       {"mag_hard_iron_x,T,", "mag_hard_iron_y,T,", "mag_soft_iron_a,-,", "mag_soft_iron_l21,-,"}) {
-    const auto at = globals.find(name);
-    ASSERT_NE(at, std::string::npos) << name << "\n" << globals;
-    const std::string line = globals.substr(at, globals.find('\n', at) - at);
-    EXPECT_EQ(line.back(), '1') << line;                     // estimated
-    EXPECT_EQ(line.find("nan"), std::string::npos) << line;  // with an interval
+       {"mag_hard_iron_x", "mag_hard_iron_y", "mag_soft_iron_a", "mag_soft_iron_l21"}) {
+    ASSERT_EQ(globals.count(name), 1u) << name;
+    const std::vector<std::string>& row = globals.at(name);  // name,value,unit,sigma,ci95 low/high
+    EXPECT_GT(std::stod(row.at(3)), 0.0) << name;            // estimated (held: sigma 0)
+    EXPECT_TRUE(std::isfinite(std::stod(row.at(4))) && std::isfinite(std::stod(row.at(5))))
+        << name;  // with an interval
   }
   // ... nav compare with the truth: both columns, and the optimised hard iron within 1 %
   {

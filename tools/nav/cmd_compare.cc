@@ -5,8 +5,8 @@
 // Without --calibration both sides calibrate the magnetometer from the drive itself (the
 // closed form fits the drive's samples as if they were circles; the optimised side refines its
 // fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
-// Writes comparison.csv and comparison.txt (and comparison.md with --markdown) and prints the
-// table.
+// Writes comparison.csv (the schema nav run's has: its estimate names, onboard and best columns
+// stay empty here), comparison.txt (and comparison.md with --markdown) and prints the table.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -18,9 +18,11 @@
 #include "command_api.h"
 #include "nav/core/error.h"
 #include "nav/io/assembly/load.h"
+#include "nav/output/table_writer.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/comparison.h"
 #include "optimise_options.h"
+#include "optimised_files.h"
 #include "run_pipeline.h"
 
 namespace nav::cli {
@@ -138,8 +140,12 @@ CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
 
 void WriteCompareFiles(const std::string& out_dir, const solvers::ComparisonTable& table,
                        bool markdown) {
-  std::filesystem::create_directories(out_dir);
-  WriteText(out_dir, "comparison.csv", table.ToCsv());
+  output::MakeFolder(out_dir);
+  std::vector<ComparisonLine> lines;
+  for (const solvers::ComparisonRow& r : table.rows) {
+    lines.push_back({r.group, r.metric, r.unit, "", r.closed_form, "", r.optimised, kNaN, ""});
+  }
+  WriteComparisonCsv(out_dir, lines);
   WriteText(out_dir, "comparison.txt", table.ToText());
   if (markdown) WriteText(out_dir, "comparison.md", table.ToMarkdown());
 }

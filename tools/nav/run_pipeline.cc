@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -364,7 +365,7 @@ void Constants(RunData& d) {
     d.constants.push_back({"constant", name, "optimised", value, unit});
   };
   auto interval = [&d](const std::string& name, double low, double high) {
-    d.intervals.push_back({name, "[" + run::Number(low) + ", " + run::Number(high) + "]"});
+    d.intervals.push_back({name, {low, high}});
   };
   const solvers::MagCalibration2d& c = r.mag.calibration;
   add("hard_iron_x", c.hard_iron_tesla.x(), "T");
@@ -573,10 +574,13 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
                          : nullptr,
            d.drive, &d.closed_form);
   d.closed_form_metrics = metrics::EvaluateClosedForm(d.closed_form, options.metrics);
-  for (const std::string& path : metrics::WriteClosedFormFiles(
-           d.closed_form, d.closed_form_metrics, (fs::path(dir) / "closed_form").string())) {
-    d.files.push_back(fs::relative(path, dir).string());
-  }
+  // The closed form's files are written on a second thread while the Ceres problems run (which
+  // only read d.closed_form); joined before anything else reads or changes it.
+  std::future<std::vector<std::string>> closed_form_files =
+      std::async(std::launch::async, [&d, &dir] {
+        return metrics::WriteClosedFormFiles(d.closed_form, d.closed_form_metrics,
+                                             (fs::path(dir) / "closed_form").string());
+      });
   progress.End(std::to_string(d.closed_form.warnings.size()) + " warnings, x_c (mean) " +
                run::Number(d.closed_form.lever_arm.x_c_m) + " m");
 
@@ -592,6 +596,10 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
     progress.End(std::to_string(d.optimised.outage_solves) + " joint-smoother solves");
   } else {
     progress.End("skipped (--outage-solves false)");
+  }
+
+  for (const std::string& path : closed_form_files.get()) {
+    d.files.push_back(fs::relative(path, dir).string());
   }
 
   progress.Begin("held-out evaluation");
