@@ -346,7 +346,7 @@ INSTANTIATE_TEST_SUITE_P(
                   R::kWrong,
                   "backward"},
         QuirkCase{"csv-headerless-spill", "csv", {"csv-headerless", "csv-sentence-rejoined"}},
-        QuirkCase{"csv-crlf", "csv", {}}),
+        QuirkCase{"csv-crlf", "csv", {}}, QuirkCase{"csv-covariance-tuples", "csv", {}}),
     CaseName);
 
 // The backward-mounting rule on a real drive: read as recorded it is forward and not flagged;

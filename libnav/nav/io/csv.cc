@@ -8,6 +8,10 @@
 #include <thread>
 #include <utility>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/io/text_fields.h"
@@ -33,6 +37,19 @@ enum class RecordProblem { kNone, kUnterminatedQuote, kMalformedQuote };
 // the high bit of the lowest zero byte exactly (bits above it may be spurious, so only the
 // lowest set bit, found by counting trailing zeros on a little-endian load, is used).
 inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::size_t end) {
+#if defined(__SSE2__)
+  // Sixteen bytes at a time: the byte mask of the ',' and '\n' lanes, lowest set bit first.
+  const __m128i commas = _mm_set1_epi8(',');
+  const __m128i newlines = _mm_set1_epi8('\n');
+  while (pos + 16 <= end) {
+    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
+    const int hits = _mm_movemask_epi8(
+        _mm_or_si128(_mm_cmpeq_epi8(bytes, commas), _mm_cmpeq_epi8(bytes, newlines)));
+    if (hits != 0)
+      return pos + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(hits)));
+    pos += 16;
+  }
+#endif
 #if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
   constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
   constexpr std::uint64_t kHighs = 0x8080808080808080ULL;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -17,6 +18,16 @@ namespace {
 void AppendNumber(std::string* out, double value) {
   if (std::isnan(value)) return;
   char buffer[32];
+  // Whole numbers below 2^53 (sequence numbers, stamps' secs and nsecs) as integers, as bagpy and
+  // pandas write integer fields ("25000000", not the shorter "2.5e+07"); both read back exactly.
+  constexpr double kMaxExactInteger = 9007199254740992.0;
+  if (std::fabs(value) < kMaxExactInteger && std::trunc(value) == value) {
+    const auto [ptr, ec] =
+        std::to_chars(buffer, buffer + sizeof(buffer), static_cast<std::int64_t>(value));
+    out->append(buffer, ec == std::errc() ? ptr : buffer);
+    if (std::signbit(value) && value == 0.0) out->insert(out->size() - 1, "-");
+    return;
+  }
   const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
   out->append(buffer, ec == std::errc() ? ptr : buffer);
 }

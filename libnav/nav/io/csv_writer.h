@@ -28,7 +28,8 @@ struct CsvWriteOptions {
 };
 
 // The CSV text of `table`. Numbers use the shortest representation that reads back to the same
-// double (std::to_chars); NaN is an empty field. Text fields are quoted when they hold a comma,
+// double (std::to_chars), whole numbers below 2^53 written as integers (-0 as "-0"); NaN is an
+// empty field. Text fields are quoted when they hold a comma,
 // a quote, CR or LF, or start or end with a space (quotes doubled inside). Throws nav::Error when
 // the columns' lengths differ from the table's row count.
 std::string WriteCsv(const MessageTable& table, const CsvWriteOptions& options = {});

@@ -286,7 +286,7 @@ struct ImuRows {
   std::vector<Eigen::Vector4d> quat;              // x y z w
   std::vector<Eigen::Vector3d> ypr_deg;           // yaw (heading), pitch, roll columns
   std::vector<std::optional<VnymrSentence>> sentence;
-  std::vector<std::string> raw;
+  std::vector<std::string_view> raw;  // the sentences, views into the table's texts
   bool has_accel = false, has_gyro = false, has_mag = false, has_quat = false, has_ypr = false;
   bool has_sentence = false;
   SkipCounts skipped;
@@ -645,7 +645,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
 
   std::vector<TimeNs> row_times;
   std::vector<ImuSample> rows;
-  std::vector<std::string> raws;
+  std::vector<std::string_view> raws;
   row_times.reserve(imu.rows.size());
   rows.reserve(imu.rows.size());
   raws.reserve(imu.has_sentence ? imu.rows.size() : 0);
@@ -678,9 +678,10 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   const TimelineFilter filter = FilterTimeline(row_times);
   for (const auto& [kind, n] : filter.skipped.counts()) skipped.Add("imu: " + kind, n);
   part.samples.reserve(filter.kept.size());
+  part.raw.reserve(imu.has_sentence ? filter.kept.size() : 0);
   for (std::size_t k : filter.kept) {
     part.samples.push_back(rows[k]);
-    if (imu.has_sentence) part.raw.push_back(std::move(raws[k]));
+    if (imu.has_sentence) part.raw.emplace_back(raws[k]);
   }
   metadata.skipped.Merge(skipped);
   return part;
@@ -1087,7 +1088,7 @@ void SortByTime(std::vector<Item>& items, std::vector<std::string>& raw, TimeNs 
       continue;
     }
     sorted.push_back(items[k]);
-    if (!raw.empty()) sorted_raw.push_back(raw[k]);
+    if (!raw.empty()) sorted_raw.push_back(std::move(raw[k]));  // each k once: a permutation
   }
   items = std::move(sorted);
   raw = std::move(sorted_raw);
@@ -1242,7 +1243,7 @@ void KeepWithin(std::vector<Item>& items, std::vector<std::string>& raw, TimeNs 
   for (std::size_t i = 0; i < items.size(); ++i) {
     if (items[i].time_ns < start || items[i].time_ns > end) continue;
     kept.push_back(items[i]);
-    if (i < raw.size()) kept_raw.push_back(raw[i]);
+    if (i < raw.size()) kept_raw.push_back(std::move(raw[i]));
   }
   items = std::move(kept);
   raw = std::move(kept_raw);

@@ -31,10 +31,18 @@ int HexValue(char c) {
 
 // Characters that end a sentence body when there is no checksum: line endings, the quotes and
 // backslash escapes of a Python bytes repr, whitespace padding.
-bool EndsBody(char c) {
+constexpr bool EndsBody(char c) {
   return c == '*' || c == '\r' || c == '\n' || c == '\\' || c == '\'' || c == '"' || c == ' ' ||
          c == '\t' || c == '$' || c == '\0';
 }
+
+// EndsBody as a table, for the scan over every byte of a sentence body.
+constexpr std::array<bool, 256> MakeBodyEnds() {
+  std::array<bool, 256> ends{};
+  for (int c = 0; c < 256; ++c) ends[static_cast<std::size_t>(c)] = EndsBody(static_cast<char>(c));
+  return ends;
+}
+constexpr std::array<bool, 256> kBodyEnds = MakeBodyEnds();
 
 // True when `rest` holds only what may follow a sentence: whitespace, CR/LF, quotes, and the
 // literal escapes "\r" "\n" of a bytes repr, up to the end or to the '$' of another sentence
@@ -285,8 +293,15 @@ NmeaStatus FindSentence(std::string_view text, SentenceSpan* span) {
     start = text.find('$', start + 1);
   }
   if (start == std::string_view::npos) return NmeaStatus::kNoSentence;
+  // One pass finds the body's end and its XOR checksum.
   std::size_t end = start + 1;
-  while (end < text.size() && !EndsBody(text[end])) ++end;
+  std::uint8_t checksum = 0;
+  while (end < text.size()) {
+    const auto c = static_cast<unsigned char>(text[end]);
+    if (kBodyEnds[c]) break;
+    checksum ^= c;
+    ++end;
+  }
   span->body = text.substr(start + 1, end - start - 1);
   span->tag = span->body.substr(0, span->body.find(','));
   for (const char c : span->tag) {
@@ -304,7 +319,7 @@ NmeaStatus FindSentence(std::string_view text, SentenceSpan* span) {
   unsigned value = 0;
   for (std::size_t i = 0; i < digits; ++i) value = value * 16 + HexValue(text[end + 1 + i]);
   if (digits == 2) {
-    return value == NmeaChecksum(span->body) ? NmeaStatus::kOk : NmeaStatus::kBadChecksum;
+    return value == checksum ? NmeaStatus::kOk : NmeaStatus::kBadChecksum;
   }
   if (digits == 4) {
     return value == VectorNavCrc16(span->body) ? NmeaStatus::kOk : NmeaStatus::kBadChecksum;

@@ -91,7 +91,13 @@ NumberStatus ParseDoubleField(std::string_view field, double* value) {
   if (!field.empty() && (field.front() == ' ' || field.back() == ' ')) field = Trim(field);
   if (field.empty()) return NumberStatus::kEmpty;
   if (field.front() == '+') field.remove_prefix(1);
-  if (ParseSimpleDecimal(field, value)) return NumberStatus::kOk;
+  // Up to 16 characters the fast path usually applies; longer fields (17 significant digits, as
+  // Python prints doubles) mostly have mantissas over 2^53, and from_chars (Eisel-Lemire) reads
+  // them without a first pass that would be thrown away.
+  constexpr std::size_t kFastPathMaxChars = 16;
+  if (field.size() <= kFastPathMaxChars && ParseSimpleDecimal(field, value)) {
+    return NumberStatus::kOk;
+  }
   const char* end = field.data() + field.size();
   const auto [ptr, ec] = std::from_chars(field.data(), end, *value);
   if (ec == std::errc::result_out_of_range) {

@@ -120,6 +120,29 @@ void GarbageCovariances(MessageTable& table) {
   }
 }
 
+// bagpy's covariance fields: a float64[9] per message part, written as a quoted Python tuple
+// "(0.0, 0.0, ...)" right after the part's last field (ampomah-i's imu.csv), 9 zeros as the lab
+// drivers leave them.
+void CovarianceTuples(MessageTable& table) {
+  if (!IsImuTable(table)) return;
+  static const char* const kAfter[][2] = {
+      {"imu.orientation.w", "imu.orientation_covariance"},
+      {"imu.angular_velocity.z", "imu.angular_velocity_covariance"},
+      {"imu.linear_acceleration.z", "imu.linear_acceleration_covariance"},
+      {"mag_field.magnetic_field.z", "mag_field.magnetic_field_covariance"},
+  };
+  for (const auto& [after, name] : kAfter) {
+    const auto at = std::find_if(table.columns.begin(), table.columns.end(),
+                                 [&](const Column& c) { return c.name == after; });
+    if (at == table.columns.end() || table.Find(name) != nullptr) continue;
+    Column tuple;
+    tuple.name = name;
+    tuple.kind = Column::Kind::kText;
+    tuple.texts.assign(table.size(), "(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)");
+    table.columns.insert(at + 1, std::move(tuple));
+  }
+}
+
 void ApplyToTable(const std::string& quirk, MessageTable& table) {
   if (quirk == "stamp-midnight" || quirk == "stamp-zero" || quirk == "stamp-nsecs-seconds") {
     for (auto [secs, nsecs] : StampPairs(table)) {
@@ -149,6 +172,8 @@ void ApplyToTable(const std::string& quirk, MessageTable& table) {
   } else if (quirk == "csv-headerless-spill") {
     ForEachSentence(table, WithoutLineEnd);  // an unquoted CR/LF would end the row
     GarbageCovariances(table);
+  } else if (quirk == "csv-covariance-tuples") {
+    CovarianceTuples(table);
   }
 }
 
@@ -204,6 +229,9 @@ const std::vector<QuirkInfo>& Quirks() {
        "headerless CSV, raw sentences unquoted over several fields, garbage covariance columns",
        true},
       {"csv-crlf", "CSV with CR/LF line ends and CR/LF inside quoted sentences", true},
+      {"csv-covariance-tuples",
+       "IMU covariances as quoted tuples \"(0.0, ...)\" after each part's fields, as bagpy writes",
+       true},
   };
   return quirks;
 }

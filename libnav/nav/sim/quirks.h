@@ -43,7 +43,8 @@ SimulatedDrive SimulateWithQuirks(SimulationConfig config, const Route& route,
 // The stored-form quirks on DriveToTables' tables (lab4 or standard layout, ROS1 or ROS2 names):
 // stamp-midnight, stamp-zero, stamp-nsecs-seconds, record-bunched, utc-day-off, bytes-repr,
 // no-checksum, gyro-rad-twice, topic-no-slash, csv-headerless-spill (sentences without CR/LF,
-// garbage covariance columns). mag-tesla, split-files and the CSV layouts are the writers'
+// garbage covariance columns), csv-covariance-tuples (bagpy's quoted "(0.0, ...)" IMU
+// covariances). mag-tesla, split-files and the CSV layouts are the writers'
 // (nav/sim/drive_files.h).
 void ApplyTableQuirks(const std::vector<std::string>& quirks, std::vector<MessageTable>& tables);
 
