@@ -3,11 +3,13 @@
 #include "nav/io/load.h"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
+#include "common/synthetic_drive.h"
 #include "common/test_support.h"
 #include "nav/core/units.h"
 #include "nav/geo/geodesy.h"
@@ -15,6 +17,7 @@
 #include "nav/io/nmea.h"
 #include "nav/io/ros1_bag_writer.h"
 #include "nav/io/ros_standard_types.h"
+#include "nav/sim/drive_files.h"
 
 namespace nav {
 namespace {
@@ -43,6 +46,78 @@ double PathLengthM(const GpsSeries& gps) {
                          gps.fixes[i].utm_northing_m - gps.fixes[i - 1].utm_northing_m);
   }
   return length;
+}
+
+// Every double of the drive, compared as bits (NaN == NaN, -0 != 0).
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+void ExpectSameDriveBits(const Drive& a, const Drive& b) {
+  ASSERT_EQ(a.imu.size(), b.imu.size());
+  ASSERT_EQ(a.gps.size(), b.gps.size());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < a.imu.size(); ++i) {
+    const ImuSample& x = a.imu.samples[i];
+    const ImuSample& y = b.imu.samples[i];
+    bool same = x.time_ns == y.time_ns && SameBits(x.onboard.yaw_enu_rad, y.onboard.yaw_enu_rad) &&
+                SameBits(x.onboard.pitch_rad, y.onboard.pitch_rad) &&
+                SameBits(x.onboard.roll_rad, y.onboard.roll_rad);
+    for (int k = 0; k < 3; ++k) {
+      same = same && SameBits(x.accel_mps2[k], y.accel_mps2[k]) &&
+             SameBits(x.gyro_radps[k], y.gyro_radps[k]) && SameBits(x.mag_tesla[k], y.mag_tesla[k]);
+    }
+    differing += !same;
+  }
+  for (std::size_t i = 0; i < a.gps.size(); ++i) {
+    const GpsFix& x = a.gps.fixes[i];
+    const GpsFix& y = b.gps.fixes[i];
+    differing += !(x.time_ns == y.time_ns && SameBits(x.latitude_deg, y.latitude_deg) &&
+                   SameBits(x.longitude_deg, y.longitude_deg) &&
+                   SameBits(x.utm_easting_m, y.utm_easting_m) &&
+                   SameBits(x.utm_northing_m, y.utm_northing_m) && SameBits(x.hdop, y.hdop));
+  }
+  EXPECT_EQ(differing, 0u);
+  EXPECT_EQ(a.imu.raw_sentences, b.imu.raw_sentences);
+  EXPECT_EQ(a.gps.raw_sentences, b.gps.raw_sentences);
+  EXPECT_EQ(a.metadata.skipped.counts(), b.metadata.skipped.counts());
+  ASSERT_EQ(a.metadata.warnings.size(), b.metadata.warnings.size());
+  for (std::size_t i = 0; i < a.metadata.warnings.size(); ++i) {
+    EXPECT_EQ(a.metadata.warnings[i].message, b.metadata.warnings[i].message);
+  }
+}
+
+TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
+  // GIVEN a 12-minute drive written as a bagpy export shaped like the real ones: 62 IMU columns
+  // with quoted covariance tuples, bytes-repr sentences, CR/LF line ends (over 2 MiB: split)
+  testing::SyntheticOptions o;
+  Drive written = testing::MakeSyntheticDrive(testing::CityDrive(12.0), o).drive;
+  for (GpsFix& fix : written.gps.fixes) {  // the synthetic drive has UTM only
+    const Eigen::Vector2d lat_lon = UtmToLatLon({fix.utm_easting_m, fix.utm_northing_m, 19, true});
+    fix.latitude_deg = lat_lon.x();
+    fix.longitude_deg = lat_lon.y();
+    fix.hdop = 1.2;
+  }
+  sim::DriveFileOptions files;
+  files.format = "csv";
+  files.directory = testing::ScratchDir("RealShapedBagpyExport");
+  files.quirks = {"bytes-repr", "csv-crlf", "csv-covariance-tuples"};
+  const std::vector<std::string> paths = sim::WriteDriveFiles(written, files);
+  ASSERT_EQ(paths.size(), 2u);
+  ASSERT_GT(std::filesystem::file_size(paths[0]), 8u << 20);
+  // WHEN it is loaded on one thread and on two
+  LoadOptions one;
+  one.csv_threads = 1;
+  LoadOptions two;
+  two.csv_threads = 2;
+  const Drive a = LoadDrive(paths, one);
+  const Drive b = LoadDrive(paths, two);
+  // THEN every sample is read, and the two drives are the same to the bit
+  EXPECT_EQ(a.imu.size(), written.imu.size());
+  EXPECT_EQ(a.gps.size(), written.gps.size());
+  EXPECT_EQ(a.metadata.skipped.Total(), 0u);
+  EXPECT_TRUE(a.metadata.HasWarning("imu-sentence-bytes-repr"));
+  EXPECT_EQ(a.imu.raw_sentences.size(), a.imu.size());
+  ExpectSameDriveBits(a, b);
+  if (!HasFailure()) std::filesystem::remove_all(files.directory);
 }
 
 TEST(Load, EmptyFileIsAClearError) {

@@ -1,5 +1,9 @@
 // AssembleDrive and LoadDrive on a 1-hour drive: 40 Hz lab4_driver/Vectornav IMU (decoded fields
 // and $VNYMR sentences, cross-checked) and 1 Hz gps_msg, built with DriveToTables.
+// BM_LoadDriveOneHourBagpyExport/threads loads the same drive written as a bagpy CSV export
+// shaped like the real ones (nav::sim::WriteDriveFiles with the quirks bytes-repr, csv-crlf and
+// csv-covariance-tuples: 62 IMU columns, quoted tuples, b'$VNYMR...\r\n' sentences, CR/LF
+// line ends), on 1 or 2 threads (LoadOptions::csv_threads).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -10,6 +14,7 @@
 #include "nav/io/drive_tables.h"
 #include "nav/io/load.h"
 #include "nav/io/ros1_bag_writer.h"
+#include "nav/sim/drive_files.h"
 
 namespace nav {
 namespace {
@@ -73,6 +78,34 @@ void BM_LoadDriveOneHourRos1Bag(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 BENCHMARK(BM_LoadDriveOneHourRos1Bag)->Unit(benchmark::kMillisecond);
+
+void BM_LoadDriveOneHourBagpyExport(benchmark::State& state) {
+  sim::DriveFileOptions files;
+  files.format = "csv";
+  files.directory = (std::filesystem::temp_directory_path() / "nav_bench_bagpy_export").string();
+  files.name = "hour";
+  files.quirks = {"bytes-repr", "csv-crlf", "csv-covariance-tuples"};
+  const std::vector<std::string> paths = sim::WriteDriveFiles(HourDrive(), files);
+  std::int64_t bytes = 0;
+  for (const std::string& path : paths) {
+    bytes += static_cast<std::int64_t>(std::filesystem::file_size(path));
+  }
+  LoadOptions options;
+  options.csv_threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    Drive drive = LoadDrive(paths, options);
+    benchmark::DoNotOptimize(drive.imu.samples.data());
+  }
+  state.SetBytesProcessed(state.iterations() * bytes);
+  std::filesystem::remove_all(files.directory);
+}
+BENCHMARK(BM_LoadDriveOneHourBagpyExport)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->MeasureProcessCPUTime()  // CPU of both threads
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace nav

@@ -8,285 +8,25 @@
 #include <thread>
 #include <utility>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
+#include "nav/io/csv_records.h"
 #include "nav/io/text_fields.h"
 
 namespace nav {
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// Records: fields as views into the file's bytes (RFC 4180 quoting, CRLF or LF line endings).
-
-struct Field {
-  const char* begin = nullptr;
-  std::size_t size = 0;
-  bool quoted = false;   // was in quotes; the view excludes them
-  bool escaped = false;  // holds "" that must be unescaped to "
-  std::string_view view() const { return {begin, size}; }
-};
-
-enum class RecordProblem { kNone, kUnterminatedQuote, kMalformedQuote };
-
-// Position of the first ',' or '\n' in data[pos, end), or end. Eight bytes at a time: for
-// w ^ 0x2C2C..., a byte equal to ',' becomes zero, and (x - 0x0101...) & ~x & 0x8080... sets
-// the high bit of the lowest zero byte exactly (bits above it may be spurious, so only the
-// lowest set bit, found by counting trailing zeros on a little-endian load, is used).
-inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::size_t end) {
-#if defined(__SSE2__)
-  // Sixteen bytes at a time: the byte mask of the ',' and '\n' lanes, lowest set bit first.
-  const __m128i commas = _mm_set1_epi8(',');
-  const __m128i newlines = _mm_set1_epi8('\n');
-  while (pos + 16 <= end) {
-    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
-    const int hits = _mm_movemask_epi8(
-        _mm_or_si128(_mm_cmpeq_epi8(bytes, commas), _mm_cmpeq_epi8(bytes, newlines)));
-    if (hits != 0)
-      return pos + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(hits)));
-    pos += 16;
-  }
-#endif
-#if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
-  constexpr std::uint64_t kHighs = 0x8080808080808080ULL;
-  while (pos + 8 <= end) {
-    std::uint64_t word;
-    std::memcpy(&word, data + pos, 8);
-    const std::uint64_t comma = word ^ (kOnes * static_cast<std::uint64_t>(','));
-    const std::uint64_t newline = word ^ (kOnes * static_cast<std::uint64_t>('\n'));
-    const std::uint64_t hits =
-        ((comma - kOnes) & ~comma & kHighs) | ((newline - kOnes) & ~newline & kHighs);
-    if (hits != 0) return pos + static_cast<std::size_t>(__builtin_ctzll(hits) >> 3);
-    pos += 8;
-  }
-#endif
-  while (pos < end && data[pos] != ',' && data[pos] != '\n') ++pos;
-  return pos;
-}
-
-// Reads records from data[pos, end): a record may extend past `end` only when the caller's end
-// is a split point and the record started before it.
-class RecordScanner {
- public:
-  RecordScanner(std::string_view data, std::size_t pos) : data_(data), pos_(pos) {}
-
-  // Reads the next record into `fields`; false at the end of the data.
-  bool Next(std::vector<Field>* fields, RecordProblem* problem) {
-    fields->clear();
-    *problem = RecordProblem::kNone;
-    if (pos_ >= data_.size()) return false;
-    const char* data = data_.data();
-    const std::size_t end = data_.size();
-    while (true) {
-      // Filled in place: building a Field on the stack and copying it costs a store-forwarding
-      // stall per field.
-      Field& field = fields->emplace_back();
-      if (data[pos_] == '"') {
-        ReadQuoted(&field, problem);
-      } else {
-        const std::size_t start = pos_;
-        pos_ = FindCommaOrNewline(data, pos_, end);
-        std::size_t stop = pos_;
-        if (stop > start && data[stop - 1] == '\r') --stop;
-        field.begin = data + start;
-        field.size = stop - start;
-      }
-      if (pos_ >= end) return true;
-      if (data[pos_] == ',') {
-        ++pos_;
-        if (pos_ >= end) {
-          fields->push_back(Field{data + end, 0, false, false});
-          return true;
-        }
-        continue;
-      }
-      if (data[pos_] == '\r') ++pos_;
-      if (pos_ < end && data[pos_] == '\n') {
-        ++pos_;
-        ++newlines_;
-      }
-      return true;
-    }
-  }
-
-  std::size_t pos() const { return pos_; }
-  std::uint64_t newlines() const { return newlines_; }
-
- private:
-  void ReadQuoted(Field* field, RecordProblem* problem) {
-    const char* data = data_.data();
-    const std::size_t end = data_.size();
-    const std::size_t start = pos_ + 1;
-    std::size_t quote = start;
-    field->quoted = true;
-    while (true) {
-      const void* hit = quote < end ? std::memchr(data + quote, '"', end - quote) : nullptr;
-      if (hit == nullptr) {
-        // No closing quote in the rest of the file: the record ends at its line end, so the
-        // lines after it are still read.
-        *problem = RecordProblem::kUnterminatedQuote;
-        const void* newline = std::memchr(data + start, '\n', end - start);
-        const std::size_t stop =
-            newline == nullptr ? end
-                               : static_cast<std::size_t>(static_cast<const char*>(newline) - data);
-        field->begin = data + start;
-        field->size = stop - start;
-        pos_ = stop;
-        return;
-      }
-      quote = static_cast<std::size_t>(static_cast<const char*>(hit) - data);
-      if (quote + 1 < end && data[quote + 1] == '"') {
-        field->escaped = true;
-        quote += 2;
-        continue;
-      }
-      break;
-    }
-    field->begin = data + start;
-    field->size = quote - start;
-    newlines_ += static_cast<std::uint64_t>(std::count(data + start, data + quote, '\n'));
-    pos_ = quote + 1;
-    const bool delimiter_follows =
-        pos_ >= end || data[pos_] == ',' || data[pos_] == '\n' || data[pos_] == '\r';
-    if (!delimiter_follows) {
-      *problem = RecordProblem::kMalformedQuote;
-      while (pos_ < end && data[pos_] != ',' && data[pos_] != '\n') ++pos_;
-    }
-  }
-
-  std::string_view data_;
-  std::size_t pos_;
-  std::uint64_t newlines_ = 0;
-};
-
-bool IsBlankRecord(const std::vector<Field>& fields) {
-  return fields.size() == 1 && !fields[0].quoted && Trim(fields[0].view()).empty();
-}
-
-std::string Unescape(const Field& field) {
-  if (!field.escaped) return std::string(field.view());
-  std::string out;
-  out.reserve(field.size);
-  for (std::size_t i = 0; i < field.size; ++i) {
-    out.push_back(field.begin[i]);
-    if (field.begin[i] == '"' && i + 1 < field.size && field.begin[i + 1] == '"') ++i;
-  }
-  return out;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Re-joining values that spill unquoted over several fields: raw sentences and tuples.
-
-bool IsAlnum(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
-}
-
-// "$VNYMR...", "b'$VNYMR...", "b\"$VNYMR..." (a Python bytes repr), optionally after spaces.
-std::size_t SentenceStart(std::string_view value) {
-  value = Trim(value);
-  std::size_t at = 0;
-  if (value.size() > 2 && value[0] == 'b' && (value[1] == '\'' || value[1] == '"')) at = 2;
-  if (value.size() > at + 1 && value[at] == '$' && IsAlnum(value[at + 1])) return at;
-  return std::string_view::npos;
-}
-
-bool IsSentence(std::string_view value) { return SentenceStart(value) != std::string_view::npos; }
-
-// Number of comma-separated fields, tag included, of the sentences we know; 0 otherwise.
-std::size_t KnownSentenceFields(std::string_view value) {
-  const std::size_t at = SentenceStart(value);
-  const std::string_view tag = value.substr(at + 1, 5);
-  if (tag == "VNYMR") return 13;
-  if (tag.size() == 5 && tag.substr(2) == "GGA") return 15;
-  return 0;
-}
-
-bool OpensTuple(std::string_view v) { return !v.empty() && (v.front() == '(' || v.front() == '['); }
-
-bool ClosesTuple(std::string_view v) {
-  v = Trim(v);
-  return !v.empty() && (v.back() == ')' || v.back() == ']');
-}
-
-// Logical fields of a record: an unquoted sentence runs to the field holding its checksum '*',
-// at most over its known field count (else to the last unquoted field of the record); an unquoted
-// "(a, b, ...)" or
-// "[a b ...]" runs to the field that closes it. Returns the number of re-joined sentences.
-int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical) {
-  logical->clear();
-  int joined_sentences = 0;
-  const std::size_t n = raw.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Field& f = raw[i];
-    // Fast path: only unquoted fields starting like a sentence or a tuple can spill.
-    const char c = f.size > 0 ? f.begin[0] : '\0';
-    if (f.quoted || (c != '$' && c != 'b' && c != '(' && c != '[' && c != ' ' && c != '\t')) {
-      logical->push_back(f);
-      continue;
-    }
-    std::size_t last = i;
-    if (IsSentence(f.view())) {
-      // The sentence can cover the unquoted fields from i to `limit` (at most its known count).
-      std::size_t limit = i;
-      while (limit + 1 < n && !raw[limit + 1].quoted) ++limit;
-      const std::size_t known = KnownSentenceFields(f.view());
-      if (known > 0) limit = std::min(i + known - 1, limit);
-      last = i;
-      while (last < limit && raw[last].view().find('*') == std::string_view::npos) ++last;
-      if (last > i) ++joined_sentences;
-    } else if (OpensTuple(Trim(f.view())) && !ClosesTuple(f.view())) {
-      std::size_t k = i + 1;
-      while (k < n && !raw[k].quoted && !ClosesTuple(raw[k].view())) ++k;
-      if (k < n && !raw[k].quoted) last = k;
-    }
-    if (last == i) {
-      logical->push_back(f);
-    } else {
-      Field merged;
-      merged.begin = f.begin;
-      merged.size = static_cast<std::size_t>(raw[last].begin + raw[last].size - f.begin);
-      logical->push_back(merged);
-      i = last;
-    }
-  }
-  return joined_sentences;
-}
-
-// Elements of a numeric tuple "(0.0, 1e-3, ...)" or numpy's "[0. 0. 0.]" (separated by commas
-// and/or spaces) into out[0..max); returns their number, or -1 when `value` is not such a tuple
-// or has more than `max` elements. "nan" / "inf" elements are NaN / inf.
-constexpr int kMaxTupleSize = 64;
-
-int ParseTuple(std::string_view value, double* out, int max) {
-  value = Trim(value);
-  if (value.size() < 2) return -1;
-  const char close = value.front() == '(' ? ')' : value.front() == '[' ? ']' : '\0';
-  if (close == '\0' || value.back() != close) return -1;
-  value = value.substr(1, value.size() - 2);
-  int count = 0;
-  std::size_t pos = 0;
-  while (true) {
-    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
-    if (pos >= value.size()) break;
-    std::size_t end = pos;
-    while (end < value.size() && value[end] != ',' && value[end] != ' ' && value[end] != '\t') {
-      ++end;
-    }
-    if (count == max) return -1;
-    double element = kNaN;
-    const NumberStatus status = ParseDoubleField(value.substr(pos, end - pos), &element);
-    if (status == NumberStatus::kNonNumeric || status == NumberStatus::kEmpty) return -1;
-    out[count++] = element;  // NaN when it overflowed
-    pos = end;
-    while (pos < value.size() && (value[pos] == ' ' || value[pos] == '\t')) ++pos;
-    if (pos < value.size() && value[pos] == ',') ++pos;
-  }
-  return count;
-}
+using csv::Field;
+using csv::FindNul;
+using csv::IsBlankRecord;
+using csv::IsSentence;
+using csv::JoinSpills;
+using csv::kMaxTupleSize;
+using csv::OpensTuple;
+using csv::ParseTuple;
+using csv::RecordProblem;
+using csv::RecordScanner;
+using csv::Unescape;
 
 // ---------------------------------------------------------------------------------------------
 // The plan: what each logical column becomes.
@@ -359,11 +99,14 @@ class ChunkParser {
     std::vector<Field> raw;
     std::vector<Field> logical;
     RecordProblem problem = RecordProblem::kNone;
+    // The first NUL byte at or after the record: searched again only once a record passes it.
+    std::size_t next_nul = FindNul(data, begin);
     while (scanner.pos() < stop) {
       const std::uint64_t line = scanner.newlines();
       const std::size_t record_begin = scanner.pos();
       if (!scanner.Next(&raw, &problem)) break;
-      if (std::memchr(data.data() + record_begin, '\0', scanner.pos() - record_begin) != nullptr) {
+      if (next_nul < record_begin) next_nul = FindNul(data, record_begin);
+      if (next_nul < scanner.pos()) {
         Skip(kSkipNulBytes, line);
         continue;
       }
@@ -739,54 +482,6 @@ Chunk ParseRows(std::string_view data, std::size_t begin, const Plan& plan, int 
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-
-ColumnMap ParseColumnMap(std::string_view text, const std::string& name) {
-  ColumnMap map;
-  map.source = name;
-  int line_number = 0;
-  std::size_t pos = 0;
-  const auto unquote = [](std::string_view v) {
-    v = Trim(v);
-    if (v.size() >= 2 && v.front() == '"' && v.back() == '"') v = v.substr(1, v.size() - 2);
-    return std::string(v);
-  };
-  while (pos <= text.size()) {
-    const std::size_t end = std::min(text.find('\n', pos), text.size());
-    std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const std::size_t hash = line.find('#');
-    if (hash != std::string_view::npos) line = line.substr(0, hash);
-    if (Trim(line).empty()) continue;
-    const std::size_t equals = line.find('=');
-    if (equals == std::string_view::npos) {
-      throw FileErrorAtLine(name, line_number,
-                            "expected 'field = column', got '" + std::string(line) + "'");
-    }
-    ColumnMapEntry entry;
-    entry.field = unquote(line.substr(0, equals));
-    entry.column = unquote(line.substr(equals + 1));
-    entry.line = line_number;
-    if (entry.field.empty() || entry.column.empty()) {
-      throw FileErrorAtLine(name, line_number, "expected 'field = column' with both names");
-    }
-    for (const ColumnMapEntry& other : map.entries) {
-      if (other.field == entry.field || other.column == entry.column) {
-        throw FileErrorAtLine(name, line_number,
-                              "'" + (other.field == entry.field ? entry.field : entry.column) +
-                                  "' is already mapped on line " + std::to_string(other.line));
-      }
-    }
-    map.entries.push_back(entry);
-  }
-  return map;
-}
-
-ColumnMap ReadColumnMapFile(const std::string& path) {
-  const FileBytes bytes(path);
-  return ParseColumnMap(bytes.bytes(), path);
-}
 
 bool LooksLikeCsv(std::string_view bytes) {
   if (bytes.empty() || FirstBinaryByte(bytes, 4096) != std::string_view::npos) return false;

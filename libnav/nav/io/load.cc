@@ -164,6 +164,7 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
       return ReadNmeaLog(view);
     case Format::kCsv: {
       CsvReadOptions csv;
+      csv.threads = options.csv_threads;
       if (!options.column_map_file.empty())
         csv.column_map = ReadColumnMapFile(options.column_map_file);
       return ReadCsv(view, csv);

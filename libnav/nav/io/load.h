@@ -49,6 +49,9 @@ struct LoadOptions {
   // whole log. The estimators treat a Drive as one recording, so a log of several should be
   // analysed one segment at a time (warning recording-segments says so).
   int segment = 0;
+  // Threads reading a CSV of over 2 MiB (CsvReadOptions::threads): 2 parses its halves at once,
+  // with the same result as 1.
+  int csv_threads = 2;
 };
 
 // Reads every path into format-neutral tables. File-level problems throw nav::Error.
