@@ -17,11 +17,11 @@ namespace nav {
 namespace {
 
 using csv::Field;
-using csv::FindNul;
 using csv::IsBlankRecord;
 using csv::IsSentence;
 using csv::JoinSpills;
 using csv::kMaxTupleSize;
+using csv::NulFinder;
 using csv::OpensTuple;
 using csv::ParseTuple;
 using csv::RecordProblem;
@@ -99,14 +99,12 @@ class ChunkParser {
     std::vector<Field> raw;
     std::vector<Field> logical;
     RecordProblem problem = RecordProblem::kNone;
-    // The first NUL byte at or after the record: searched again only once a record passes it.
-    std::size_t next_nul = FindNul(data, begin);
+    NulFinder nul_bytes(data);
     while (scanner.pos() < stop) {
       const std::uint64_t line = scanner.newlines();
       const std::size_t record_begin = scanner.pos();
       if (!scanner.Next(&raw, &problem)) break;
-      if (next_nul < record_begin) next_nul = FindNul(data, record_begin);
-      if (next_nul < scanner.pos()) {
+      if (nul_bytes.Any(record_begin, scanner.pos())) {
         Skip(kSkipNulBytes, line);
         continue;
       }

@@ -8,10 +8,15 @@
 
 namespace nav::csv {
 
-std::size_t FindNul(std::string_view data, std::size_t from) {
-  const void* nul = std::memchr(data.data() + from, '\0', data.size() - from);
-  return nul == nullptr ? data.size()
-                        : static_cast<std::size_t>(static_cast<const char*>(nul) - data.data());
+bool NulFinder::Any(std::size_t begin, std::size_t end) {
+  if (begin < from_ || end > to_ || nul_ < begin) {
+    from_ = begin;
+    to_ = std::min(data_.size(), std::max(end, begin + kWindow));
+    const void* nul = std::memchr(data_.data() + from_, '\0', to_ - from_);
+    nul_ = nul == nullptr ? to_
+                          : static_cast<std::size_t>(static_cast<const char*>(nul) - data_.data());
+  }
+  return nul_ < end;
 }
 
 bool IsBlankRecord(const std::vector<Field>& fields) {

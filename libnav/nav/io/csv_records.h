@@ -160,8 +160,20 @@ class RecordScanner {
   std::uint64_t newlines_ = 0;
 };
 
-// Position of the first NUL byte in data[from, end), or data.size().
-std::size_t FindNul(std::string_view data, std::size_t from);
+// Whether records hold NUL bytes, for records met in file order: one memchr per 1 MiB window
+// (not one per record), searched again only when a record passes the window or a NUL.
+class NulFinder {
+ public:
+  explicit NulFinder(std::string_view data) : data_(data) {}
+  // True when data[begin, end) holds a NUL byte.
+  bool Any(std::size_t begin, std::size_t end);
+
+ private:
+  static constexpr std::size_t kWindow = 1 << 20;
+  std::string_view data_;
+  std::size_t from_ = 1, to_ = 0;  // searched window [from_, to_) (empty at first)
+  std::size_t nul_ = 0;            // its first NUL, or to_ when none
+};
 
 // A record of one empty unquoted field (a blank line).
 bool IsBlankRecord(const std::vector<Field>& fields);
