@@ -231,8 +231,10 @@ def bench_drive(a, nav, inputs, drive, fmt, pairs, stages, work):
                     pairs.add((drive, fmt, "pipeline", "closed_form_peer.py pipeline_s"),
                               "yardstick", pipeline_s)
             if command == "optimise" and "run" in commands:
+                # The plotting script of this checkout: nav may be a copy outside the build.
                 wall, cpu, out = run_timed([nav, "run", "--calibration", nav_cal, "--drive",
-                                            nav_drv, "--out", out_dir + "_run"])
+                                            nav_drv, "--out", out_dir + "_run", "--plot-script",
+                                            os.path.join(a.repo, "tools/plot/nav_plot.py")])
                 stage = run_stages(out)
                 stages.setdefault((drive, fmt), []).append({"total_s": wall, **stage})
                 # nav run against this repeat's nav optimise.
@@ -275,6 +277,7 @@ def main():
     ap.add_argument("--python", default=sys.executable,
                     help="interpreter of the peer (needs numpy, scipy, pandas)")
     a = ap.parse_args()
+    a.repo = repo
     a.commands = a.commands.split(",")
     nav = os.path.abspath(a.nav)
     drives = a.drives.split(",")
