@@ -104,12 +104,13 @@ TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
   ASSERT_EQ(paths.size(), 2u);
   ASSERT_GT(std::filesystem::file_size(paths[0]), 8u << 20);
   // WHEN it is loaded on one thread and on two
-  LoadOptions one;
-  one.csv_threads = 1;
-  LoadOptions two;
-  two.csv_threads = 2;
-  const Drive a = LoadDrive(paths, one);
-  const Drive b = LoadDrive(paths, two);
+  const auto load = [&paths](int threads) {
+    LoadOptions options;
+    options.csv_threads = threads;
+    return LoadDrive(paths, options);
+  };
+  const Drive a = load(1);
+  const Drive b = load(2);
   // THEN every sample is read, and the two drives are the same to the bit
   EXPECT_EQ(a.imu.size(), written.imu.size());
   EXPECT_EQ(a.gps.size(), written.gps.size());
