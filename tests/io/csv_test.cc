@@ -523,6 +523,28 @@ TEST(CsvWriter, BagpyRoundTripIsExact) {
   EXPECT_EQ(back.skipped.Total(), 0u);
 }
 
+TEST(CsvWriter, WholeNumbersAreWrittenAsIntegersAndReadBackExactly) {
+  // GIVEN whole numbers (stamps, sequence numbers), -0, the edge of the exact integers and others
+  MessageTable table;
+  table.topic = "imu";
+  Column n{"header.stamp.nsecs", Column::Kind::kNumber, {}, {}};
+  n.numbers = {25000000.0, -0.0, 9007199254740991.0, -12.0, 1e300, 0.5, 9007199254740994.0};
+  for (std::size_t i = 0; i < n.numbers.size(); ++i) {
+    table.record_time_ns.push_back(1678937272000000000LL + static_cast<TimeNs>(i) * 25000000);
+  }
+  table.columns = {n};
+  // WHEN written as bagpy CSV
+  const std::string text = WriteCsv(table);
+  // THEN whole numbers below 2^53 are integers, the others the shortest round trip
+  for (const char* field :
+       {",25000000\n", ",-0\n", ",9007199254740991\n", ",-12\n", ",1e+300\n", ",0.5\n"}) {
+    EXPECT_NE(text.find(field), std::string::npos) << field << "\n" << text;
+  }
+  EXPECT_EQ(text.find("2.5e+07"), std::string::npos);
+  // AND they read back bit for bit
+  ExpectSameNumbers(n.numbers, Read(text).tables[0].columns[0].numbers);
+}
+
 TEST(CsvWriter, RostopicRoundTripIsExact) {
   const MessageTable table = RoundTripTable(120, 8);
   const std::string text = WriteCsv(table, {CsvStyle::kRostopic, "\n"});
