@@ -171,7 +171,7 @@ void SortByTime(std::vector<Item>& items, std::vector<std::string>& raw, TimeNs 
       continue;
     }
     sorted.push_back(items[k]);
-    if (!raw.empty()) sorted_raw.push_back(raw[k]);
+    if (!raw.empty()) sorted_raw.push_back(std::move(raw[k]));  // each k once: a permutation
   }
   items = std::move(sorted);
   raw = std::move(sorted_raw);
@@ -326,7 +326,7 @@ void KeepWithin(std::vector<Item>& items, std::vector<std::string>& raw, TimeNs 
   for (std::size_t i = 0; i < items.size(); ++i) {
     if (items[i].time_ns < start || items[i].time_ns > end) continue;
     kept.push_back(items[i]);
-    if (i < raw.size()) kept_raw.push_back(raw[i]);
+    if (i < raw.size()) kept_raw.push_back(std::move(raw[i]));
   }
   items = std::move(kept);
   raw = std::move(kept_raw);

@@ -372,7 +372,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
 
   std::vector<TimeNs> row_times;
   std::vector<ImuSample> rows;
-  std::vector<std::string> raws;
+  std::vector<std::string_view> raws;
   row_times.reserve(imu.rows.size());
   rows.reserve(imu.rows.size());
   raws.reserve(imu.has_sentence ? imu.rows.size() : 0);
@@ -405,9 +405,10 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   const TimelineFilter filter = FilterTimeline(row_times);
   for (const auto& [kind, n] : filter.skipped.counts()) skipped.Add("imu: " + kind, n);
   part.samples.reserve(filter.kept.size());
+  part.raw.reserve(imu.has_sentence ? filter.kept.size() : 0);
   for (std::size_t k : filter.kept) {
     part.samples.push_back(rows[k]);
-    if (imu.has_sentence) part.raw.push_back(std::move(raws[k]));
+    if (imu.has_sentence) part.raw.emplace_back(raws[k]);
   }
   metadata.skipped.Merge(skipped);
   return part;

@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "nav/core/strings.h"
@@ -85,7 +86,7 @@ struct ImuRows {
   std::vector<Eigen::Vector4d> quat;              // x y z w
   std::vector<Eigen::Vector3d> ypr_deg;           // yaw (heading), pitch, roll columns
   std::vector<std::optional<VnymrSentence>> sentence;
-  std::vector<std::string> raw;
+  std::vector<std::string_view> raw;  // the sentences, views into the table's texts
   bool has_accel = false, has_gyro = false, has_mag = false, has_quat = false, has_ypr = false;
   bool has_sentence = false;
   SkipCounts skipped;
