@@ -18,17 +18,17 @@ def _required(name):
     return value
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def executable():
     return _required("NAV_EXECUTABLE")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def source_dir():
     return _required("NAV_SOURCE_DIR")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def default_data(source_dir):
     folder = os.path.join(source_dir, "datasets", "default")
     return {"circles": os.path.join(folder, "circles.bag"),
@@ -36,13 +36,13 @@ def default_data(source_dir):
             "route": os.path.join(folder, "drive_route.txt")}
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def circles(tmp_path_factory):
     """A simulated donuts recording (seed 4)."""
     return nav.simulate(donuts=True, seed=4, out=tmp_path_factory.mktemp("circles"))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def short_drive(tmp_path_factory, default_data):
     """The first 150 s of the default route (seed 5): a short drive for exact comparisons."""
     return nav.simulate(route=default_data["route"], duration=150, seed=5,
@@ -69,7 +69,7 @@ class Cli:
         return run.returncode, run.stderr
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def cli(executable, tmp_path_factory):
     return Cli(executable, str(tmp_path_factory.mktemp("cli")))
 
