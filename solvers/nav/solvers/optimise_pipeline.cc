@@ -534,11 +534,11 @@ void AddJointCovariance(const JointSmootherInput& input, JointSmootherOptions op
 // Relative change below 10 %: a refit that no longer moves the model.
 bool Settled(double before, double after) { return std::fabs(after / before - 1.0) < 0.1; }
 
-// The magnetometer error model (OptimiseSettings::mag_error_model auto). The yaw smoother
-// (GPS-free) gets the fit of the magnetometer against the integrated gyro; the joint smoother the
-// fit of its GPS-aided magnetic heading residuals (without GPS the gyro's), each only when the
-// fit's disturbance sigma is above mag_error_min_ratio times the white factor sigma
-// (MagErrorModelNeeded).
+// The magnetometer error model (OptimiseSettings::mag_error_model auto): the fit of the joint
+// smoother's GPS-aided magnetic heading residuals, or without GPS the fit of the magnetometer
+// against the integrated gyro, applied only when its disturbance sigma is above
+// mag_error_min_ratio times the white factor sigma (MagErrorModelNeeded). The yaw smoother, whose
+// estimate uses no GPS, takes the same model.
 // The joint smoother is re-solved (warm-started) with the model and refitted from its new
 // residuals until sigma_d and tau settle within 10 % or after mag_error_passes solves; a warning
 // "mag-error-model" gives the models.
@@ -552,15 +552,18 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   OptimiseResult::MagErrorLearned& m = r->mag_error;
   m.gyro_fit = FitMagErrorFromGyro(yaw_input.time_s, yaw_input.gyro_z_radps,
                                    yaw_input.mag_yaw_enu_rad, r->keyframe_stride, o.mag_error_fit);
+  JointSmootherOptions& options = r->joint_options;
+  const bool gps = r->joint.gps_factors > 0;
+  // Without GPS the yaw smoother takes the gyro's fit; with GPS it takes the joint smoother's
+  // GPS-aided model below (the gyro's structure also holds the gyro's own scale error, which on
+  // circles it mistakes for a magnetic disturbance).
   const double yaw_sigma =
       MagFactorSigma({}, r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
                      r->yaw_options.mag_sample_interval_s);
-  if (MagErrorModelNeeded(m.gyro_fit, yaw_sigma, o.mag_error_min_ratio)) {
+  if (!gps && MagErrorModelNeeded(m.gyro_fit, yaw_sigma, o.mag_error_min_ratio)) {
     r->yaw_options.mag_error = m.gyro_fit.Model();
     r->yaw = SmoothYaw(yaw_input, r->yaw_options);
   }
-  JointSmootherOptions& options = r->joint_options;
-  const bool gps = r->joint.gps_factors > 0;
   m.source = gps ? "gps" : "gyro";
   MagErrorFit fit = gps ? FitMagErrorFromJoint(r->joint, options, o.mag_error_fit) : m.gyro_fit;
   m.joint_fit = fit;
@@ -577,6 +580,10 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
       break;
     }
     fit = next;
+  }
+  if (gps) {
+    r->yaw_options.mag_error = options.mag_error;
+    r->yaw = SmoothYaw(yaw_input, r->yaw_options);
   }
   std::string message = "magnetometer error model learned from the " +
                         std::string(gps ? "GPS-aided heading" : "integrated gyro") +
