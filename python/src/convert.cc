@@ -13,6 +13,9 @@ namespace nav::python {
 
 namespace {
 
+// An angle in [-pi, pi], as the output files write yaw (docs/formats/outputs.md).
+double WrapToPi(double angle_rad) { return std::remainder(angle_rad, 2.0 * M_PI); }
+
 template <typename T>
 py::array Owned(std::vector<T>&& values) {
   auto* owner = new std::vector<T>(std::move(values));
@@ -282,10 +285,11 @@ py::dict OptimiseObject(solvers::OptimiseResult&& r) {
   py::dict series;
   auto& yaw = r.yaw;
   py::dict y;
-  y["time_s"] = Copied(yaw.keyframe_time_s);
+  y["t_s"] = Copied(yaw.keyframe_time_s);
+  for (double& a : yaw.yaw_enu_rad) a = WrapToPi(a);  // as yaw_smoother.csv: wrapped
   y["yaw_enu_rad"] = OwnedArray(std::move(yaw.yaw_enu_rad));
   y["gyro_bias_radps"] = OwnedArray(std::move(yaw.gyro_bias_radps));
-  series["yaw"] = y;
+  series["yaw_smoother"] = y;
   auto& speed = r.speed;
   std::vector<double> bias, road(speed.keyframe_time_s.size(), kNaN);
   for (double t : speed.keyframe_time_s) bias.push_back(speed.BiasAt(t));
@@ -293,7 +297,7 @@ py::dict OptimiseObject(solvers::OptimiseResult&& r) {
     road[i] = speed.road_gravity_mps2[i];
   }
   py::dict s;
-  s["time_s"] = Copied(speed.keyframe_time_s);
+  s["t_s"] = Copied(speed.keyframe_time_s);
   s["speed_mps"] = OwnedArray(std::move(speed.speed_mps));
   s["accel_bias_mps2"] = OwnedArray(std::move(bias));
   s["road_gravity_mps2"] = OwnedArray(std::move(road));
@@ -301,23 +305,29 @@ py::dict OptimiseObject(solvers::OptimiseResult&& r) {
   auto& joint = r.joint;
   std::vector<double> east, north;
   for (const auto& p : joint.position_enu_m) east.push_back(p.x()), north.push_back(p.y());
+  std::vector<double> ct, ce, cn, ee, en, nn;
+  for (std::size_t j = 0; j < joint.position_covariance_m2.size(); ++j) {
+    const std::size_t k = joint.covariance_keyframes[j];
+    const auto& c = joint.position_covariance_m2[j];
+    ct.push_back(joint.keyframe_time_s[k]);
+    ce.push_back(east[k]), cn.push_back(north[k]);
+    ee.push_back(c(0, 0)), en.push_back(c(0, 1)), nn.push_back(c(1, 1));
+  }
   py::dict t;
-  t["time_s"] = Copied(joint.keyframe_time_s);
+  t["t_s"] = Copied(joint.keyframe_time_s);
   t["east_m"] = OwnedArray(std::move(east));
   t["north_m"] = OwnedArray(std::move(north));
-  t["yaw_enu_rad"] = OwnedArray(std::move(joint.yaw_enu_rad));
+  std::vector<double> yaw_wrapped = joint.yaw_enu_rad;  // as trajectory.csv: wrapped
+  for (double& a : yaw_wrapped) a = WrapToPi(a);
+  t["yaw_enu_rad"] = OwnedArray(std::move(yaw_wrapped));
   t["speed_mps"] = OwnedArray(std::move(joint.speed_mps));
   t["gyro_bias_radps"] = OwnedArray(std::move(joint.gyro_bias_radps));
   t["accel_bias_mps2"] = OwnedArray(std::move(joint.accel_bias_mps2));
   series["trajectory"] = t;
-  std::vector<double> ct, ee, en, nn;
-  for (std::size_t j = 0; j < joint.position_covariance_m2.size(); ++j) {
-    const auto& c = joint.position_covariance_m2[j];
-    ct.push_back(joint.keyframe_time_s[joint.covariance_keyframes[j]]);
-    ee.push_back(c(0, 0)), en.push_back(c(0, 1)), nn.push_back(c(1, 1));
-  }
   py::dict cov;
-  cov["time_s"] = OwnedArray(std::move(ct));
+  cov["t_s"] = OwnedArray(std::move(ct));
+  cov["east_m"] = OwnedArray(std::move(ce));
+  cov["north_m"] = OwnedArray(std::move(cn));
   cov["cov_ee_m2"] = OwnedArray(std::move(ee));
   cov["cov_en_m2"] = OwnedArray(std::move(en));
   cov["cov_nn_m2"] = OwnedArray(std::move(nn));

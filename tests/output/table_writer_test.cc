@@ -165,7 +165,8 @@ TEST(OutputFiles, TumPosesWithYawQuaternionsAndExactTimes) {
   std::ifstream in(dir + "/trajectory.tum");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line.rfind("# t x y z qx qy qz qw (TUM; local ENU of the first GPS fix", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("# t x y z qx qy qz qw (TUM; local ENU of the first GPS fix", 0), 0u)
+      << line;
   std::vector<std::string> rows;
   while (std::getline(in, line)) rows.push_back(line);
   ASSERT_EQ(rows.size(), 2u);  // the NaN position is left out

@@ -32,7 +32,7 @@ def optimised(circles, short_drive, cli):
 
 def test_optimise_series_equal_the_cli_files(optimised):
     result, out = optimised
-    for series, name in [("yaw", "yaw.csv"), ("speed", "speed.csv"),
+    for series, name in [("yaw_smoother", "yaw_smoother.csv"), ("speed", "speed.csv"),
                          ("trajectory", "trajectory.csv"),
                          ("position_covariance", "position_covariance.csv")]:
         assert_frame_equals_file(result.series[series], out, name)
@@ -46,14 +46,14 @@ def test_optimise_estimates_equal_the_cli_files(optimised):
     joint = result.estimates[result.estimates["source"] == "joint"].reset_index(drop=True)
     assert list(joint["name"]) == list(globals_["name"])
     np.testing.assert_allclose(joint["value"], globals_["value"], rtol=1e-7, atol=1e-12)
-    held = globals_["estimated"] == 0
+    held = globals_["sigma"] == 0  # a held global is written with sigma 0
     np.testing.assert_allclose(joint["ci95_low"][~held], globals_["ci95_low"][~held], rtol=1e-7,
                                atol=1e-12)
-    lever = dict(line.split(" ", 1) for line in
-                 open(os.path.join(out, "lever_arm.txt")).read().splitlines() if " " in line)
+    lever = read_csv(out, "lever_arm.csv").set_index("name")
     x_c, low, high = result.x_c
-    assert x_c == pytest.approx(float(lever["x_c_m"]), rel=1e-8)
-    assert (low, high) == pytest.approx(tuple(map(float, lever["x_c_ci95_m"].split())), rel=1e-8)
+    assert x_c == pytest.approx(float(lever.loc["x_c", "value"]), rel=1e-8)
+    assert (low, high) == pytest.approx((float(lever.loc["x_c", "ci95_low"]),
+                                         float(lever.loc["x_c", "ci95_high"])), rel=1e-8)
     assert low < x_c < high
     summary = open(os.path.join(out, "summary.txt")).read()
     for name in ("magnetometer", "yaw", "speed", "joint"):
@@ -67,7 +67,19 @@ def test_optimise_out_writes_the_cli_folder(optimised, circles, short_drive, tmp
     names = sorted(os.listdir(cli_out))
     assert sorted(os.listdir(out)) == names
     match, mismatch, errors = filecmp.cmpfiles(cli_out, out, names, shallow=False)
-    assert mismatch == [] and errors == []
+    assert errors == []
+    # The files hold exact numbers: a covariance summed in another thread order differs in its
+    # last bits, so the numeric files that differ must agree to a relative 1e-9.
+    for name in mismatch:
+        assert name.endswith(".csv"), name
+        a, b = read_csv(cli_out, name), read_csv(out, name)
+        assert list(a.columns) == list(b.columns) and len(a) == len(b), name
+        for column in a.columns:
+            if a[column].dtype.kind in "fi":
+                np.testing.assert_allclose(a[column], b[column], rtol=1e-9, atol=1e-15,
+                                           equal_nan=True, err_msg=f"{name}: {column}")
+            else:
+                assert list(a[column]) == list(b[column]), f"{name}: {column}"
 
 
 def test_closed_form_on_the_default_data_equals_the_cli_files(default_data, cli):

@@ -48,7 +48,7 @@ def test_two_threads_give_the_results_of_one(circles, short_drive):
     for t in threads:
         t.join()
     for result in results:
-        for name in ("yaw", "speed", "trajectory"):
+        for name in ("yaw_smoother", "speed", "trajectory"):
             pd.testing.assert_frame_equal(result.series[name], alone.series[name])
         pd.testing.assert_frame_equal(result.estimates, alone.estimates)
 

@@ -194,9 +194,13 @@ void ExpectSameWrittenValues(const std::string& a, const std::string& b, const s
   ASSERT_EQ(ta.size(), tb.size()) << what;
   for (std::size_t k = 0; k < ta.size(); ++k) {
     if (ta[k] == tb[k]) continue;
-    const double unit = std::max(LastDigitUnit(ta[k]), LastDigitUnit(tb[k]));
-    EXPECT_TRUE(unit > 0.0 && std::abs(std::strtod(ta[k].c_str(), nullptr) -
-                                       std::strtod(tb[k].c_str(), nullptr)) <= 1.01 * unit)
+    // The files hold exact (shortest round-trip) numbers, so a sum whose order depends on the
+    // thread count shows in its last bits: a relative 1e-9 (the ten digits the files once held, or
+    // the last written digit) is allowed.
+    const double va = std::strtod(ta[k].c_str(), nullptr), vb = std::strtod(tb[k].c_str(), nullptr);
+    const double unit = std::max(
+        {LastDigitUnit(ta[k]), LastDigitUnit(tb[k]), 1e-9 * std::max(std::abs(va), std::abs(vb))});
+    EXPECT_TRUE(unit > 0.0 && std::abs(va - vb) <= 1.01 * unit)
         << what << ", token " << k << ": " << ta[k] << " against " << tb[k];
   }
 }

@@ -80,7 +80,11 @@ double MagnetometerModel::AnomalyAt(double t_s) {
 Eigen::Vector3d MagnetometerModel::Sample(const MotionState& state) {
   const Eigen::Matrix3d enu_to_case = mount_.transpose() * state.vehicle_to_enu.transpose();
   const Eigen::Vector3d hard_iron = config_.hard_iron_tesla + config_.extra_hard_iron_tesla;
-  Eigen::Vector3d m = config_.soft_iron * (enu_to_case * field_enu_) + hard_iron;
+  // The field in the case frame as mount^T (R^T F), in that order: the default data are
+  // generated bit for bit from it (tools/make_default_datasets.sh).
+  const Eigen::Vector3d m_case =
+      mount_.transpose() * (state.vehicle_to_enu.transpose() * field_enu_);
+  Eigen::Vector3d m = config_.soft_iron * m_case + hard_iron;
   last_disturbance_.setZero();
   last_anomaly_rad_ = 0.0;
   if (!noise_) return m;

@@ -692,6 +692,10 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   if (o.given_constants && std::isfinite(o.given_constants->heading_offset_rad)) {
     yaw_options.heading_offset_rad = o.given_constants->heading_offset_rad;
   }
+  if (o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
+      ParseGpsMode(o.gps_mode) == GpsMode::kNone) {
+    yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
+  }
   const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
   r.yaw = SmoothYaw(yaw_input, yaw_options);
   clock.Lap("yaw smoother");
@@ -728,9 +732,13 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // trade with the calibration globals (on ramirez-adr's drive the magnetometer went 16 -> 25 deg
   // RMS off the GPS course, GPS-free final error 78 -> 186 m), so that chain keeps the
   // re-weighting.
-  const bool learn = o.mag_error_model == "auto" && !r.mag_from_drive;
+  // Without GPS, a model carried from another drive (learned there with GPS) is kept as it is:
+  // the gyro's own fit on this drive is not learned over it.
+  const bool carried = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
+                       joint_options.gps_mode == GpsMode::kNone;
+  const bool learn = o.mag_error_model == "auto" && !r.mag_from_drive && !carried;
   if (learn) LearnMagErrorModel(o, yaw_input, &r);
-  if (o.mag_error_model == "reweight" || (o.mag_error_model == "auto" && !learn)) {
+  if (o.mag_error_model == "reweight" || (o.mag_error_model == "auto" && !learn && !carried)) {
     ReweightMagHeading(o, yaw_input, &r);
   }
   clock.Lap("magnetometer error model");
@@ -782,6 +790,20 @@ void SetIfGiven(double value, double* target) {
 
 }  // namespace
 
+bool CarriesMagErrorModel(const LearnedConstants& c) {
+  return std::isfinite(c.mag_error_sigma_rad);
+}
+
+MagErrorModel MagErrorModelOf(const LearnedConstants& c) {
+  MagErrorModel model;  // off (white) unless the carried one has a disturbance
+  if (c.mag_error_sigma_rad > 0.0 && std::isfinite(c.mag_error_tau_s)) {
+    model.sigma_rad = c.mag_error_sigma_rad;
+    model.tau_s = c.mag_error_tau_s;
+    model.white_sigma_rad = c.mag_error_white_sigma_rad;
+  }
+  return model;
+}
+
 LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
                                     const JointSmootherOptions& options) {
   LearnedConstants c;
@@ -819,12 +841,7 @@ void ApplyLearnedConstants(const LearnedConstants& c, JointSmootherOptions* opti
   SetIfGiven(c.gyro_z_bias_radps, &options->gyro_bias_prior_mean_radps);
   SetIfGiven(c.accel_bias_mps2, &options->accel_bias_prior_mean_mps2);
   SetIfGiven(c.gyro_z_scale, &options->gyro_scale_initial);
-  if (std::isfinite(c.mag_error_sigma_rad) && c.mag_error_sigma_rad > 0.0 &&
-      std::isfinite(c.mag_error_tau_s)) {
-    options->mag_error.sigma_rad = c.mag_error_sigma_rad;
-    options->mag_error.tau_s = c.mag_error_tau_s;
-    options->mag_error.white_sigma_rad = c.mag_error_white_sigma_rad;
-  }
+  if (CarriesMagErrorModel(c)) options->mag_error = MagErrorModelOf(c);
   if (std::isfinite(c.mag_heading_density_rad_per_sqrt_hz)) {
     options->mag_heading_noise_density_rad_per_sqrt_hz = std::max(
         options->mag_heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);

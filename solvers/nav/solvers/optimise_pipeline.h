@@ -55,6 +55,9 @@ struct LearnedConstants {
 };
 LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
                                     const JointSmootherOptions& options);
+// Whether the constants carry a magnetometer error model (sigma given, 0 = white), and that model.
+bool CarriesMagErrorModel(const LearnedConstants& constants);
+MagErrorModel MagErrorModelOf(const LearnedConstants& constants);
 // Every given constant as the joint smoother's initial value (the bias states: as their prior's
 // mean, the prior's sigma unchanged: a turn-on bias differs between drives), and the magnetic
 // heading density raised to the given one where that is larger (without GPS nothing re-weights
