@@ -379,9 +379,9 @@ TEST(RunCommand, CalibrationFileCarriesTheLearnedConstants) {
             0);
   bool holdout = false;
   for (const auto& r : ReadCsv(out + "/comparison.csv")) {
-    if (r.size() > 6 && r[0] == "holdout" && r[1] == "position_rms") {
+    if (r.size() > 4 && r[0] == "holdout" && r[1] == "position_rms") {
       holdout = true;
-      EXPECT_TRUE(std::isfinite(std::stod(r[6])));
+      EXPECT_TRUE(std::isfinite(std::stod(r[4])));  // the optimised column
     }
   }
   EXPECT_TRUE(holdout);
