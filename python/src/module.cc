@@ -184,9 +184,6 @@ py::dict Optimise(const std::vector<std::string>& args, const py::object& emit) 
   std::ostream log(&sink);
   {
     py::gil_scoped_release release;
-    if (command.inputs.drive_logs.empty()) {
-      throw Error("nav optimise needs --drive (see nav optimise --help)");
-    }
     result = cli::SolveOptimise(command, log);
     if (!command.inputs.out_dir.empty()) {
       cli::WriteOptimiseFiles(command.inputs.out_dir, result, log);

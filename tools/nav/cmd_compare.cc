@@ -81,15 +81,13 @@ bool ParseCompareCommand(const std::vector<std::string>& args, CompareCommand* c
   command->closed_form.min_imu_rate_hz = in.load.min_imu_rate_hz;
   solvers::CheckOptimiseSettings(command->settings);
   if (command->compare.holdout) solvers::CheckHoldoutSplit(command->compare.holdout_split);
+  RequireOneCalibrationSource(in.calibration_logs, in.calibration_file);
   return true;
 }
 
 CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
   const RecordingInputs& in = command.inputs;
   if (in.drive_logs.empty()) throw Error("nav compare needs --drive (see nav compare --help)");
-  if (!in.calibration_logs.empty() && !in.calibration_file.empty()) {
-    throw Error("give either --calibration (the circles) or --calibration-file, not both");
-  }
   const bool has_circles = !in.calibration_logs.empty();
   const bool has_file = !in.calibration_file.empty();
   const SavedCalibration saved =

@@ -68,6 +68,7 @@ solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostre
   const solvers::OptimiseSettings& o = command.settings;
   // Option errors first, before anything is loaded.
   solvers::CheckOptimiseSettings(o);
+  if (in.drive_logs.empty()) throw Error("nav optimise needs --drive (see nav optimise --help)");
   const bool has_circles = !in.calibration_logs.empty();
   const Drive circles =
       has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
@@ -77,9 +78,6 @@ solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostre
   PrintWarnings(log, "drive log", drive.metadata.warnings);
   RequireDriveImu(drive, in.drive_logs, "optimise",
                   "at least 2 (the Ceres problems integrate the drive's IMU)");
-  if (!in.calibration_logs.empty() && !in.calibration_file.empty()) {
-    throw Error("give either --calibration (the circles) or --calibration-file, not both");
-  }
   return has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
          : !in.calibration_file.empty()
              ? RunWithCalibrationFile(ReadCalibrationFile(in.calibration_file), drive, o)
@@ -305,6 +303,7 @@ bool ParseOptimiseCommand(const std::vector<std::string>& args, OptimiseCommand*
     return false;
   }
   FinishLoadOptions(mounting, in.load);
+  RequireOneCalibrationSource(in.calibration_logs, in.calibration_file);
   return true;
 }
 
@@ -314,9 +313,6 @@ int RunOptimise(const std::vector<std::string>& args) {
   const RecordingInputs& in = command.inputs;
   if (in.drive_logs.empty() || in.out_dir.empty()) {
     throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
-  }
-  if (!in.calibration_logs.empty() && !in.calibration_file.empty()) {
-    throw Error("give either --calibration (the circles) or --calibration-file, not both");
   }
   solvers::CheckOptimiseSettings(command.settings);
   std::filesystem::create_directories(in.out_dir);  // a bad folder fails before the solves

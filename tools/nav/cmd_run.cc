@@ -116,9 +116,7 @@ bool ParseRunCommand(const std::vector<std::string>& args, RunOptions* options) 
   o.closed_form.min_imu_rate_hz = o.load.min_imu_rate_hz;
   o.verbosity = quiet ? 0 : verbose ? 2 : 1;
   o.optimise.solver.report_progress = verbose;
-  if (!o.calibration_logs.empty() && !o.calibration_file.empty()) {
-    throw Error("give either --calibration (the circles) or --calibration-file, not both");
-  }
+  RequireOneCalibrationSource(o.calibration_logs, o.calibration_file);
   if (o.calibration_logs.empty() && o.calibration_file.empty() && o.drive_logs.empty()) {
     const std::string data = FindDefaultData();
     if (data.empty()) {

@@ -113,6 +113,13 @@ std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
   return args;
 }
 
+void RequireOneCalibrationSource(const std::vector<std::string>& calibration_logs,
+                                 const std::string& calibration_file) {
+  if (!calibration_logs.empty() && !calibration_file.empty()) {
+    throw Error("give either --calibration (the circles) or --calibration-file, not both");
+  }
+}
+
 void RequireDriveImu(const Drive& drive, const std::vector<std::string>& files,
                      const std::string& command, const std::string& needs) {
   const std::size_t n = drive.imu.size();

@@ -60,6 +60,10 @@ std::vector<std::string> SetOptionsAsArguments(const po::variables_map& values,
 void RequireDriveImu(const Drive& drive, const std::vector<std::string>& files,
                      const std::string& command, const std::string& needs);
 
+// Throws nav::Error when both a circles recording and a calibration file are given.
+void RequireOneCalibrationSource(const std::vector<std::string>& calibration_logs,
+                                 const std::string& calibration_file);
+
 // A double option with a default that --help prints as written ("0.3", not
 // "0.29999999999999999").
 po::typed_value<double>* DoubleValue(double* target, double default_value);

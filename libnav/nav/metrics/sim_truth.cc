@@ -112,10 +112,10 @@ LevelMagSamples LevelMagnetometerSamples(const sim::Truth& truth, TimeNs t0_ns,
   return out;
 }
 
-Truth OutsideMagDisturbances(const Truth& truth, const sim::Truth& sim_truth) {
+Truth TruthSamplesWhere(const Truth& truth, const std::function<bool(std::size_t)>& keep) {
   Truth out;
-  for (std::size_t i = 0; i < truth.t_s.size() && i < sim_truth.samples.size(); ++i) {
-    if (sim_truth.samples[i].mag_disturbance_tesla.norm() > 0.0) continue;
+  for (std::size_t i = 0; i < truth.t_s.size(); ++i) {
+    if (!keep(i)) continue;
     out.t_s.push_back(truth.t_s[i]);
     out.yaw_enu_rad.push_back(truth.yaw_enu_rad[i]);
     out.speed_mps.push_back(truth.speed_mps[i]);
@@ -123,6 +123,13 @@ Truth OutsideMagDisturbances(const Truth& truth, const sim::Truth& sim_truth) {
     out.north_m.push_back(truth.north_m[i]);
   }
   return out;
+}
+
+Truth OutsideMagDisturbances(const Truth& truth, const sim::Truth& sim_truth) {
+  return TruthSamplesWhere(truth, [&sim_truth](std::size_t i) {
+    return i < sim_truth.samples.size() &&
+           !(sim_truth.samples[i].mag_disturbance_tesla.norm() > 0.0);
+  });
 }
 
 }  // namespace nav::metrics

@@ -2,6 +2,7 @@
 // of the closed-form constants against the simulated ones.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "nav/closed_form/pipeline.h"
@@ -70,6 +71,9 @@ struct LevelMagSamples {
 LevelMagSamples LevelMagnetometerSamples(const sim::Truth& truth, TimeNs t0_ns,
                                          const std::vector<double>& imu_t_s,
                                          const std::vector<Eigen::Vector2d>& mag_xy_tesla);
+
+// The samples i of `truth` for which keep(i) holds, every series cut alike.
+Truth TruthSamplesWhere(const Truth& truth, const std::function<bool(std::size_t)>& keep);
 
 // The truth restricted to the samples outside the simulator's magnetic disturbance bursts
 // (mag_disturbance exactly zero); `truth` is TruthFromSimulation(sim_truth, ...), sample for

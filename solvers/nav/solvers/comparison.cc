@@ -510,16 +510,8 @@ TruthFrames TruthInBothFrames(const ClosedFormResult& c, const OptimiseResult& o
 
 // The truth from split_s on.
 metrics::Truth TruthAfter(const metrics::Truth& truth, double split_s) {
-  metrics::Truth out;
-  for (std::size_t i = 0; i < truth.t_s.size(); ++i) {
-    if (truth.t_s[i] < split_s) continue;
-    out.t_s.push_back(truth.t_s[i]);
-    out.yaw_enu_rad.push_back(truth.yaw_enu_rad[i]);
-    out.speed_mps.push_back(truth.speed_mps[i]);
-    out.east_m.push_back(truth.east_m[i]);
-    out.north_m.push_back(truth.north_m[i]);
-  }
-  return out;
+  return metrics::TruthSamplesWhere(
+      truth, [&truth, split_s](std::size_t i) { return truth.t_s[i] >= split_s; });
 }
 
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised

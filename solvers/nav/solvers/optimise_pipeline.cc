@@ -692,10 +692,11 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   if (o.given_constants && std::isfinite(o.given_constants->heading_offset_rad)) {
     yaw_options.heading_offset_rad = o.given_constants->heading_offset_rad;
   }
-  if (o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
-      ParseGpsMode(o.gps_mode) == GpsMode::kNone) {
-    yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
-  }
+  // Without GPS, a magnetometer error model carried from another drive (learned there with GPS)
+  // is kept as it is by both smoothers: this drive's gyro fit is not learned over it.
+  const bool carried_mag_model = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
+                                 ParseGpsMode(o.gps_mode) == GpsMode::kNone;
+  if (carried_mag_model) yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
   const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
   r.yaw = SmoothYaw(yaw_input, yaw_options);
   clock.Lap("yaw smoother");
@@ -729,16 +730,12 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   clock.Lap("joint smoother");
   // Drive-only calibration (mag_from_drive): the disturbance states and the deviation curve
-  // trade with the calibration globals (on ramirez-adr's drive the magnetometer went 16 -> 25 deg
-  // RMS off the GPS course, GPS-free final error 78 -> 186 m), so that chain keeps the
+  // trade with the calibration globals (docs/solvers/mag-error-model.md), so that chain keeps the
   // re-weighting.
-  // Without GPS, a model carried from another drive (learned there with GPS) is kept as it is:
-  // the gyro's own fit on this drive is not learned over it.
-  const bool carried = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
-                       joint_options.gps_mode == GpsMode::kNone;
-  const bool learn = o.mag_error_model == "auto" && !r.mag_from_drive && !carried;
+  const bool learn = o.mag_error_model == "auto" && !r.mag_from_drive && !carried_mag_model;
   if (learn) LearnMagErrorModel(o, yaw_input, &r);
-  if (o.mag_error_model == "reweight" || (o.mag_error_model == "auto" && !learn && !carried)) {
+  if (o.mag_error_model == "reweight" ||
+      (o.mag_error_model == "auto" && !learn && !carried_mag_model)) {
     ReweightMagHeading(o, yaw_input, &r);
   }
   clock.Lap("magnetometer error model");
@@ -774,15 +771,6 @@ std::string DescribeStageTimings(const OptimiseResult& result) {
 
 namespace {
 
-double MeanOfFinite(const std::vector<double>& values) {
-  double sum = 0.0;
-  std::size_t count = 0;
-  for (double v : values) {
-    if (std::isfinite(v)) sum += v, ++count;
-  }
-  return count ? sum / static_cast<double>(count) : kNaN;
-}
-
 // target := value when value is given (finite).
 void SetIfGiven(double value, double* target) {
   if (std::isfinite(value)) *target = value;
@@ -817,8 +805,8 @@ LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
   c.gyro_y_bias_radps = joint.gyro_y_bias_radps;
   c.gps_latency_s = joint.gps_latency_s;
   c.mag_tilt_gain = joint.mag_tilt_gain;
-  c.gyro_z_bias_radps = MeanOfFinite(joint.gyro_bias_radps);
-  c.accel_bias_mps2 = MeanOfFinite(joint.accel_bias_mps2);
+  c.gyro_z_bias_radps = signal::Mean(joint.gyro_bias_radps);
+  c.accel_bias_mps2 = signal::Mean(joint.accel_bias_mps2);
   c.mag_heading_density_rad_per_sqrt_hz = options.mag_heading_noise_density_rad_per_sqrt_hz;
   if (options.estimate_gyro_scale) c.gyro_z_scale = joint.gyro_scale;
   c.mag_error_white_sigma_rad = joint.mag_error.white_sigma_rad;
