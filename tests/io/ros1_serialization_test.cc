@@ -240,6 +240,37 @@ TEST(Ros1SerializationTest, ShortAndLongMessagesAreErrors) {
   EXPECT_EQ(Number(table, "z"), 3.0);
 }
 
+// Runs of fixed-size fields are bounded once per run: a message cut anywhere, inside a run or
+// between fields, is still an error naming a field, and leaves no partial row behind.
+TEST(Ros1SerializationTest, EveryCutOffPrefixIsAnErrorThatLeavesNoPartialRow) {
+  const MessageRegistry registry = TestRegistry();
+  MessageTable table;
+  const Ros1Decoder decoder(registry, "test_pkg/Everything", table);
+  const std::string bytes = EverythingBytes();
+  std::string error;
+  ASSERT_TRUE(decoder.Decode(bytes, table, &error)) << error;
+  for (std::size_t cut = 0; cut < bytes.size(); ++cut) {
+    error.clear();
+    EXPECT_FALSE(decoder.Decode(bytes.substr(0, cut), table, &error)) << "cut at " << cut;
+    EXPECT_THAT(error, HasSubstr("at byte ")) << "cut at " << cut;
+    for (const Column& column : table.columns) {
+      EXPECT_EQ(column.size(), 1u) << column.name << ", cut at " << cut;
+    }
+  }
+  // A cut inside the run "fixed[0..2]" (three float64, the first 0.1) names the
+  // first field the bytes do not hold.
+  const std::size_t fixed_at = bytes.find(std::string("\x9a\x99\x99\x99\x99\x99\xb9\x3f", 8));
+  ASSERT_NE(fixed_at, std::string::npos);
+  EXPECT_FALSE(decoder.Decode(bytes.substr(0, fixed_at + 12), table, &error));
+  EXPECT_EQ(error, "field fixed[1] at byte " + std::to_string(fixed_at + 8) +
+                       " needs 8 bytes but the message ends after " +
+                       std::to_string(fixed_at + 12));
+  ASSERT_TRUE(decoder.Decode(bytes, table, &error)) << error;
+  EXPECT_EQ(table.size(), 2u);
+  EXPECT_EQ(Number(table, "fixed[2]", 1), 0.3);
+  EXPECT_EQ(Number(table, "wait.nsecs", 1), 500.0);
+}
+
 TEST(Ros1SerializationTest, IncompleteTypeCannotBeCompiled) {
   MessageRegistry registry;
   registry.AddDefinition("lab4_driver/Vectornav", "Header header\nsensor_msgs/Imu imu\n", "test");

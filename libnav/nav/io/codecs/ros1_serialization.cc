@@ -35,6 +35,10 @@ struct Ros1Step {
   std::uint32_t element_size = 0;      // kSequence: fixed element size; kSkipBytes: byte count
   std::uint32_t element_min = 0;       // kSequence: smallest element size (length bound)
   std::uint32_t name = 0;              // index of the field path (errors)
+  // On the first step of a run of fixed-size numbers (MarkFixedRuns): the run's steps and bytes,
+  // so that the decoder checks the bytes left once per run instead of once per field.
+  std::uint32_t run_steps = 0;
+  std::uint32_t run_bytes = 0;
 
   static constexpr std::uint32_t kNoProgram = 0xffffffffu;
 };
@@ -317,6 +321,23 @@ class Compiler {
   const MessageTable* encode_table_;
 };
 
+// Sets run_steps / run_bytes on the first step of every run of consecutive fixed-size numbers.
+void MarkFixedRuns(std::vector<Ros1Step>& steps) {
+  std::size_t i = 0;
+  while (i < steps.size()) {
+    if (OpSize(steps[i].op) == 0) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    std::uint32_t bytes = 0;
+    while (j < steps.size() && OpSize(steps[j].op) > 0) bytes += OpSize(steps[j++].op);
+    steps[i].run_steps = static_cast<std::uint32_t>(j - i);
+    steps[i].run_bytes = bytes;
+    i = j;
+  }
+}
+
 template <typename T>
 T Load(const char* p) {
   T value;
@@ -332,12 +353,29 @@ class Runner {
       : begin_(begin), end_(end), columns_(columns), programs_(programs), names_(names) {}
 
   bool Run(const std::vector<Ros1Step>& steps, const char*& p, std::string* error) const {
-    for (const Ros1Step& step : steps) {
+    const Ros1Step* next = steps.data();
+    const Ros1Step* const last = next + steps.size();
+    while (next != last) {
       const std::size_t left = static_cast<std::size_t>(end_ - p);
+      if (next->run_steps > 0 && left >= next->run_bytes) {
+        // A run of fixed-size numbers that the bytes left hold: no check per field.
+        for (const Ros1Step* stop = next + next->run_steps; next != stop; ++next) {
+          if (next->column >= 0) {
+            const double value = Number(next->op, p);  // an lvalue: push_back inlines
+            columns_[next->column].numbers.push_back(value);
+          }
+          p += OpSize(next->op);
+        }
+        continue;
+      }
+      const Ros1Step& step = *next++;
       const std::size_t size = OpSize(step.op);
       if (size > 0) {
         if (left < size) return Short(step, p, size, error);
-        if (step.column >= 0) columns_[step.column].numbers.push_back(Number(step.op, p));
+        if (step.column >= 0) {
+          const double value = Number(step.op, p);
+          columns_[step.column].numbers.push_back(value);
+        }
         p += size;
         continue;
       }
@@ -381,7 +419,10 @@ class Runner {
                              std::to_string(per_element) + " bytes but only " +
                              std::to_string(left - 4) + " bytes remain");
     }
-    if (step.column >= 0) columns_[step.column].numbers.push_back(static_cast<double>(count));
+    if (step.column >= 0) {
+      const double value = static_cast<double>(count);
+      columns_[step.column].numbers.push_back(value);
+    }
     p += 4;
     if (step.program == Ros1Step::kNoProgram) {
       p += count * step.element_size;
@@ -492,6 +533,8 @@ Ros1Decoder::Ros1Decoder(const MessageRegistry& registry, std::string_view type,
   Compiler compiler(registry, Compiler::Mode::kDecode, &table, nullptr);
   const MessageSpec& spec = registry.Get(type);
   compiler.CompileMessage(spec, "", steps_);
+  MarkFixedRuns(steps_);
+  for (std::vector<Ros1Step>& program : compiler.programs) MarkFixedRuns(program);
   element_programs_ = std::move(compiler.programs);
   step_names_ = std::move(compiler.names);
   column_count_ = compiler.column_count;

@@ -307,9 +307,10 @@ class BagReader {
     }
     std::uint64_t messages = 0;
     std::uint64_t offset = 0;
+    ros1_bag::RecordRead& read = inner_read_;
     while (true) {
-      ros1_bag::RecordRead read = ros1_bag::ReadRecordAt(data, offset);
-      Record& inner = read.record;
+      ros1_bag::ReadRecordInto(data, offset, &read);
+      const Record& inner = read.record;
       if (read.status == RecordStatus::kEnd) break;
       if (read.status != RecordStatus::kOk) {
         if (complete) {
@@ -581,6 +582,7 @@ class BagReader {
   std::uint64_t message_records_ = 0;       // message records read so far
   std::uint64_t message_record_bytes_ = 0;  // and their bytes
   std::string buffer_;                      // the current decompressed chunk
+  ros1_bag::RecordRead inner_read_;         // the record being read in a chunk (storage reused)
   std::string error_;
 };
 

@@ -45,6 +45,10 @@ RecordStatus ReadRecord(std::string_view bytes, std::uint64_t offset, Record* re
                         bool* data_truncated, std::string* error) {
   *data_truncated = false;
   record->offset = offset;
+  record->op = 0;
+  record->header = std::string_view();
+  record->data = std::string_view();
+  record->end = 0;
   if (offset >= bytes.size()) return RecordStatus::kEnd;
   const std::uint64_t left = bytes.size() - offset;
   if (left < 4) {
@@ -97,6 +101,11 @@ RecordRead ReadRecordAt(std::string_view bytes, std::uint64_t offset) {
   RecordRead read;
   read.status = ReadRecord(bytes, offset, &read.record, &read.data_truncated, &read.error);
   return read;
+}
+
+void ReadRecordInto(std::string_view bytes, std::uint64_t offset, RecordRead* read) {
+  read->error.clear();
+  read->status = ReadRecord(bytes, offset, &read->record, &read->data_truncated, &read->error);
 }
 
 void AppendField(std::string* header, std::string_view name, std::string_view value) {

@@ -83,6 +83,8 @@ struct RecordRead {
   bool usable() const { return status == RecordStatus::kOk || data_truncated; }
 };
 RecordRead ReadRecordAt(std::string_view bytes, std::uint64_t offset);
+// The same into `read`, reusing its field list's storage (no allocation per record in a walk).
+void ReadRecordInto(std::string_view bytes, std::uint64_t offset, RecordRead* read);
 
 // Appends a header field / a whole record (writer side).
 void AppendField(std::string* header, std::string_view name, std::string_view value);
