@@ -8,6 +8,7 @@ packages=(
   libsqlite3-dev libmd-dev nlohmann-json3-dev libyaml-cpp-dev libzip-dev
   python3 python3-matplotlib python3-numpy
   python3-dev pybind11-dev python3-pandas python3-pytest  # the Python module (docs/python.md)
+  python3-rosbag  # the yardstick of tools/bench/whole_command.py (ROS1 bag reading)
   slurm-wlm munge
   chromium  # headless rendering test of nav run's report.html (tests/run)
 )

@@ -64,5 +64,34 @@ TEST(ClosedFormOutputTest, WritesEveryStepsSeries) {
   }
 }
 
+std::string FileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+TEST(ClosedFormOutputTest, TwoWritingThreadsWriteTheSameFilesAsOne) {
+  // GIVEN one closed-form run
+  const auto circles = testing::MakeCircles(testing::SyntheticOptions{}, 60.0);
+  const auto drive = testing::MakeSyntheticDrive(testing::CityDrive(3.0), {});
+  closed_form::ClosedFormResult result;
+  closed_form::ClosedFormPipeline(closed_form::ClosedFormOptions{})
+      .Run(&circles.drive, drive.drive, &result);
+  const MetricsTable table = EvaluateClosedForm(result, ClosedFormMetricsOptions{});
+  const std::string dir = testing::ScratchDir("ClosedFormOutputThreads");
+  // WHEN its files are written on one thread and on two
+  const std::vector<std::string> one = WriteClosedFormFiles(result, table, dir + "/one", 1);
+  const std::vector<std::string> two = WriteClosedFormFiles(result, table, dir + "/two", 2);
+  // THEN the same files, listed in the same order, hold the same bytes
+  ASSERT_EQ(one.size(), 13u);
+  ASSERT_EQ(two.size(), one.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    const std::string name = std::filesystem::path(one[i]).filename().string();
+    EXPECT_EQ(std::filesystem::path(two[i]).filename().string(), name);
+    const std::string text = FileText(one[i]);
+    EXPECT_FALSE(text.empty() && name != "warnings.txt") << name;
+    EXPECT_EQ(FileText(two[i]), text) << name;
+  }
+}
+
 }  // namespace
 }  // namespace nav::metrics

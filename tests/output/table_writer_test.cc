@@ -120,6 +120,33 @@ TEST(OutputFiles, SeriesFileReadsBackBitIdenticallyThroughItsBuffer) {
   }
 }
 
+TEST(OutputFiles, RepeatedValuesAndShortColumnsWriteTheTextOfEachValue) {
+  // GIVEN columns whose values repeat (held values, flags, 0 then -0, NaN runs) and a column
+  // shorter than the others
+  const std::string dir = testing::ScratchDir("OutputSeriesRepeats");
+  const double kNan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> t, held, signed_zero;
+  const std::vector<double> hard = HardDoubles(300, 5);
+  for (std::size_t i = 0; i < 3000; ++i) {
+    t.push_back(0.025 * static_cast<double>(i / 3));  // each time three times
+    held.push_back(i % 7 == 0 ? kNan : hard[(i / 50) % hard.size()]);
+    if (i < 2000) signed_zero.push_back(i % 3 == 0 ? -0.0 : 0.0);
+  }
+  // WHEN written as gps.csv (t_s,east_m,north_m)
+  WriteSeriesCsv(dir, "gps.csv", {&t, &held, &signed_zero});
+  // THEN the file is the header and, row by row, the text of each value (NaN past the short one)
+  std::string expected = "t_s,east_m,north_m\n";
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    expected += NumberText(t[i]) + "," + NumberText(held[i]) + "," +
+                NumberText(i < signed_zero.size() ? signed_zero[i] : kNan) + "\n";
+  }
+  std::ifstream in(dir + "/gps.csv", std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(text, expected);
+  EXPECT_NE(text.find("\n0,nan,-0\n"), std::string::npos);
+  EXPECT_NE(text.find(",0\n"), std::string::npos);
+}
+
 TEST(OutputFiles, RowsMustHaveTheDefinitionsWidthAndTextIsQuoted) {
   const std::string dir = testing::ScratchDir("OutputCsvRows");
   {

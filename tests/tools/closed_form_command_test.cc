@@ -91,5 +91,39 @@ TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
       << error;
 }
 
+TEST(ClosedFormCommand, PrintsOneTimedLinePerStageWithTheStepsAlone) {
+  // GIVEN a simulated recording of a donuts segment and a drive segment
+  const std::string dir = testing::ScratchDir("ClosedFormStages");
+  const std::string route = dir + "/route.txt";
+  std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
+                          "straight 100\nstop 6\n";
+  testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "3",
+                                       "--out", dir, "--name", "both"});
+  const std::string log = dir + "/both.bag";
+  // WHEN nav closed-form runs
+  int status = -1;
+  const std::string output =
+      ClosedForm({"--calibration", log, "--calibration-segment", "1", "--drive", log,
+                  "--drive-segment", "2", "--out", dir + "/out"},
+                 &status);
+  ASSERT_EQ(status, 0) << output;
+  // THEN it prints, in order, one "[ i/5] stage  seconds s  detail" line per stage: the
+  // pipeline's steps are timed apart from loading, metrics and files
+  const char* stages[] = {"load calibration", "load drive", "closed-form steps",
+                          "metrics and GPS outages", "files"};
+  std::size_t from = 0;
+  for (int i = 0; i < 5; ++i) {
+    const std::string head = "[ " + std::to_string(i + 1) + "/5] " + stages[i];
+    const std::size_t at = output.find(head, from);
+    ASSERT_NE(at, std::string::npos) << head << "\n" << output;
+    const std::string line = output.substr(at, output.find('\n', at) - at);
+    const double seconds = std::stod(line.substr(head.size()));
+    EXPECT_GE(seconds, 0.0) << line;
+    EXPECT_NE(line.find(" s  "), std::string::npos) << line;
+    from = at + head.size();
+  }
+  EXPECT_NE(output.find("13 files\n"), std::string::npos) << output;
+}
+
 }  // namespace
 }  // namespace nav::cli

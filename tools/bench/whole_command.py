@@ -19,8 +19,13 @@ whole_command.json in --out:
   nav inspect --json   vs  rosbag.Bag.read_messages over every message of the bag, in-process
   nav optimise         vs  the closed-form peer (whole process)
   nav run              vs  nav optimise (the target is a ratio of at most 2)
-  nav run's closed-form pipeline stage  vs  the peer's in-process numpy pipeline_s
-and the share of each stage of nav run (its progress lines). The peer always reads the CSV
+  nav closed-form's "closed-form steps" stage  vs  the peer's in-process numpy pipeline_s
+and the share of each stage of nav run (its progress lines). The steps pair compares like work:
+nav closed-form's progress line times ClosedFormPipeline::Run alone (calibration, yaws, the
+complementary filter, stationary windows, forward velocity, lateral check, lever arm, dead
+reckoning), after loading and before the metrics, the GPS-outage evaluation and the files; the
+peer's pipeline_s times its run_pipeline (the same steps) after loading, without writing
+anything. Both are wall times in one process (the peer's from time.perf_counter). The peer always reads the CSV
 export of the drive; nav reads the zip or the bag. The peer parts are skipped with a message when
 --shared has no peers/closed_form_peer.py; the pandas and rosbag parts when the interpreter lacks
 them (Debian: python3-pandas, python3-rosbag).
@@ -220,16 +225,20 @@ def bench_drive(a, nav, inputs, drive, fmt, pairs, stages, work):
             nav_cmd = [nav, command, "--calibration", nav_cal, "--drive", nav_drv, "--out",
                        out_dir]
             order = ("nav", "peer") if nav_first else ("peer", "nav")
+            steps_key = (drive, fmt, "pipeline", "closed_form_peer.py pipeline_s")
             for side in order:
                 if side == "nav":
-                    wall, cpu, _ = run_timed(nav_cmd)
+                    wall, cpu, out = run_timed(nav_cmd)
                     pairs.add(key, "nav", wall, cpu)
+                    steps_s = run_stages(out).get("closed-form steps")
+                    if command == "closed-form" and steps_s is not None:
+                        pairs.add(steps_key, "nav", steps_s)
                 elif peer_cmd:
                     wall, cpu, out = run_timed(peer_cmd)
                     pairs.add(key, "yardstick", wall, cpu)
-                    pipeline_s = json.loads(out[out.index("{"):])["pipeline_s_median"]
-                    pairs.add((drive, fmt, "pipeline", "closed_form_peer.py pipeline_s"),
-                              "yardstick", pipeline_s)
+                    if command == "closed-form":
+                        pipeline_s = json.loads(out[out.index("{"):])["pipeline_s_median"]
+                        pairs.add(steps_key, "yardstick", pipeline_s)
             if command == "optimise" and "run" in commands:
                 # The plotting script of this checkout: nav may be a copy outside the build.
                 wall, cpu, out = run_timed([nav, "run", "--calibration", nav_cal, "--drive",
@@ -242,9 +251,6 @@ def bench_drive(a, nav, inputs, drive, fmt, pairs, stages, work):
                 run_key = (drive, fmt, "run/optimise", "nav optimise, whole process")
                 pairs.add(run_key, "nav", wall, cpu)
                 pairs.add(run_key, "yardstick", optimise, pairs.samples[key]["nav_cpu"][-1])
-                if "closed-form pipeline" in stage:
-                    pairs.add((drive, fmt, "pipeline", "closed_form_peer.py pipeline_s"), "nav",
-                              stage["closed-form pipeline"])
         shutil.rmtree(out_dir, ignore_errors=True)
         shutil.rmtree(out_dir + "_run", ignore_errors=True)
 

@@ -13,6 +13,7 @@
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/closed_form_output.h"
+#include "run_internal.h"
 
 namespace nav::cli {
 
@@ -168,8 +169,8 @@ po::options_description ClosedFormOptionsDescription(ClosedFormOptions& o, Close
           "outage-margin", po::value(&m.outage.margin_s)->default_value(m.outage.margin_s),
           "first/last outage this far from the drive's ends [s]")(
           "closed-form-threads", po::value(&o.threads)->default_value(o.threads),
-          "threads of one pipeline run: 1, 2, or 0 for the hardware's capped at 2 (the results "
-          "do not depend on it)");
+          "threads of one pipeline run (and of nav closed-form's file writing): 1, 2, or 0 for "
+          "the hardware's capped at 2 (the results do not depend on it)");
   return d;
 }
 
@@ -226,17 +227,37 @@ bool ParseClosedFormCommand(const std::vector<std::string>& args, ClosedFormComm
   return true;
 }
 
-ClosedFormOutputs SolveClosedForm(const ClosedFormCommand& command, std::ostream& log) {
+namespace {
+
+// Begin/End of a stage when there is a progress printer (nav closed-form), nothing otherwise
+// (the library entry point SolveClosedForm).
+struct Stages {
+  run::Progress* progress = nullptr;
+  void Begin(const std::string& stage) const {
+    if (progress != nullptr) progress->Begin(stage);
+  }
+  void End(const std::string& detail) const {
+    if (progress != nullptr) progress->End(detail);
+  }
+};
+
+// SolveClosedForm by stages: loading, the pipeline's steps alone, their metrics.
+ClosedFormOutputs SolveClosedFormStages(const ClosedFormCommand& command, std::ostream& log,
+                                        const Stages& stages) {
   const RecordingInputs& in = command.inputs;
+  if (in.calibration_logs.empty() && in.drive_logs.empty()) {
+    throw Error("nothing to do: give --drive and/or --calibration");
+  }
   Drive circles;
+  stages.Begin("load calibration");
   if (!in.calibration_logs.empty()) {
     circles = LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration));
     PrintWarnings(log, "calibration log", circles.metadata.warnings);
   }
-  if (in.calibration_logs.empty() && in.drive_logs.empty()) {
-    throw Error("nothing to do: give --drive and/or --calibration");
-  }
+  stages.End(in.calibration_logs.empty() ? std::string("none")
+                                         : std::to_string(circles.imu.size()) + " IMU samples");
   Drive drive;
+  stages.Begin("load drive");
   if (!in.drive_logs.empty()) {
     drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
     PrintWarnings(log, "drive log", drive.metadata.warnings);
@@ -246,12 +267,27 @@ ClosedFormOutputs SolveClosedForm(const ClosedFormCommand& command, std::ostream
                       "at least 2 (or --calibration alone for the calibration only)");
     }
   }
+  stages.End(in.drive_logs.empty() ? std::string("none")
+                                   : std::to_string(drive.imu.size()) + " IMU samples, " +
+                                         std::to_string(drive.gps.size()) + " GPS fixes");
   ClosedFormOutputs outputs;
+  // The steps alone (calibration, yaws, filter, velocity, lateral, lever arm, dead reckoning):
+  // the work the Python peer's pipeline_s times.
+  stages.Begin("closed-form steps");
   closed_form::ClosedFormPipeline(command.options)
       .Run(in.calibration_logs.empty() ? nullptr : &circles, drive, &outputs.result);
+  stages.End(std::to_string(outputs.result.warnings.size()) + " warnings");
   PrintWarnings(log, "closed-form", outputs.result.warnings);
+  stages.Begin("metrics and GPS outages");
   outputs.metrics = metrics::EvaluateClosedForm(outputs.result, command.metrics);
+  stages.End(std::to_string(outputs.metrics.rows.size()) + " metrics");
   return outputs;
+}
+
+}  // namespace
+
+ClosedFormOutputs SolveClosedForm(const ClosedFormCommand& command, std::ostream& log) {
+  return SolveClosedFormStages(command, log, Stages{});
 }
 
 int RunClosedForm(const std::vector<std::string>& args) {
@@ -259,9 +295,12 @@ int RunClosedForm(const std::vector<std::string>& args) {
   if (!ParseClosedFormCommand(args, &command)) return 0;
   const std::string& out_dir = command.inputs.out_dir;
   if (out_dir.empty()) throw po::error("the option '--out' is required but missing");
-  const ClosedFormOutputs outputs = SolveClosedForm(command, std::cout);
-  const std::vector<std::string> written =
-      metrics::WriteClosedFormFiles(outputs.result, outputs.metrics, out_dir);
+  run::Progress progress(std::cout, 1, 5);
+  const ClosedFormOutputs outputs = SolveClosedFormStages(command, std::cout, Stages{&progress});
+  progress.Begin("files");
+  const std::vector<std::string> written = metrics::WriteClosedFormFiles(
+      outputs.result, outputs.metrics, out_dir, command.options.threads);
+  progress.End(std::to_string(written.size()) + " files");
 
   std::cout << "\nEstimated constants\n";
   for (const metrics::MetricsRow& row : metrics::ClosedFormConstants(outputs.result)) {

@@ -13,9 +13,11 @@
 namespace nav::metrics {
 
 // Writes into `dir` (created if needed); returns the paths written. Throws nav::Error naming the
-// file when one cannot be written.
+// file when one cannot be written. The files are written on `threads` threads (1 or 2; 0: the
+// hardware's, capped at 2), each file whole by one thread: the files do not depend on it.
 std::vector<std::string> WriteClosedFormFiles(const closed_form::ClosedFormResult& result,
-                                              const MetricsTable& metrics, const std::string& dir);
+                                              const MetricsTable& metrics, const std::string& dir,
+                                              int threads = 1);
 
 // metrics.csv (group,metric,estimate,value,unit) into `dir`.
 void WriteMetricsCsv(const MetricsTable& metrics, const std::string& dir);

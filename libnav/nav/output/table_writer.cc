@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 
@@ -220,14 +221,53 @@ void WriteSeriesCsv(const std::string& dir, std::string_view file_name,
   }
   std::size_t rows = 0;
   for (const std::vector<double>* column : columns) rows = std::max(rows, column->size());
-  CsvWriter csv(dir, spec);
-  for (std::size_t r = 0; r < rows; ++r) {
-    for (const std::vector<double>* column : columns) {
-      csv.Number(r < column->size() ? (*column)[r] : kNaN);
-    }
-    csv.EndRow();
-  }
+  CsvWriter csv(dir, spec);  // the header row
+  csv.WriteSeriesRows(columns, rows);
   csv.Close();
+}
+
+void CsvWriter::WriteSeriesRows(const std::vector<const std::vector<double>*>& columns,
+                                std::size_t rows) {
+  if (field_ != 0 || columns.size() != spec_.columns.size()) {
+    throw Error(file_.path() + ": series rows of " + std::to_string(columns.size()) +
+                " columns inside a row or for the " + std::to_string(spec_.columns.size()) +
+                " of " + std::string(spec_.name));
+  }
+  // The last text of each column: a repeated value (flags, held values, NaN padding) is copied.
+  struct Last {
+    std::uint64_t bits = 0;
+    bool valid = false;
+    std::uint8_t size = 0;
+    char text[kMaxNumberChars] = {};
+  };
+  std::vector<Last> last(columns.size());
+  // Every field fits kMaxNumberChars; a copied text is moved as a whole kMaxNumberChars block.
+  const std::size_t row_bytes = columns.size() * (kMaxNumberChars + 1) + kMaxNumberChars;
+  for (std::size_t r = 0; r < rows; ++r) {
+    char* const begin = file_.Reserve(row_bytes);
+    char* out = begin;
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (c > 0) *out++ = ',';
+      const std::vector<double>& column = *columns[c];
+      const double value = r < column.size() ? column[r] : kNaN;
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, &value, sizeof(bits));
+      Last& previous = last[c];
+      if (previous.valid && previous.bits == bits) {
+        std::memcpy(out, previous.text, kMaxNumberChars);
+        out += previous.size;
+        continue;
+      }
+      char* const end = FormatNumber(out, value);
+      previous.bits = bits;
+      previous.valid = true;
+      previous.size = static_cast<std::uint8_t>(end - out);
+      std::memcpy(previous.text, out, previous.size);
+      out = end;
+    }
+    *out++ = '\n';
+    file_.Commit(out);
+  }
 }
 
 void WriteTum(const std::string& dir, std::string_view file_name, TimeNs t0_ns,

@@ -44,9 +44,13 @@ class BufferedFile {
   void Close();
   const std::string& path() const { return path_; }
 
- private:
-  // Room for `bytes` more characters in the buffer (flushing first when needed).
+  // Room for at most `bytes` more characters in the buffer (flushing first when needed): write
+  // them at the returned pointer, then Commit the end of what was written. For writers that fill
+  // a whole row at once.
   char* Reserve(std::size_t bytes);
+  void Commit(const char* end) { used_ = static_cast<std::size_t>(end - buffer_.data()); }
+
+ private:
   void Flush();
 
   std::string path_;
@@ -70,6 +74,9 @@ class CsvWriter {
   CsvWriter& Text(std::string_view text);
   CsvWriter& Empty();  // an empty field (an optional value that is absent)
   void EndRow();
+  // Writes `rows` whole rows of parallel series (WriteSeriesCsv), past the end of a shorter
+  // column NaN; `columns` must match the definition's columns in number.
+  void WriteSeriesRows(const std::vector<const std::vector<double>*>& columns, std::size_t rows);
   void Close();  // throws when a row is unfinished or the file could not be written
   const std::string& path() const { return file_.path(); }
 
@@ -110,6 +117,7 @@ void WriteTum(const std::string& dir, std::string_view file_name, TimeNs t0_ns,
 
 // A CSV of parallel series under `file_name`'s definition: one row per index of the longest,
 // the shorter ones padded with NaN. The definition's columns and `columns` match in number.
+// A value equal (bit for bit) to the one above it in its column reuses that text.
 void WriteSeriesCsv(const std::string& dir, std::string_view file_name,
                     const std::vector<const std::vector<double>*>& columns);
 
