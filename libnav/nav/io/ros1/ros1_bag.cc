@@ -1,10 +1,15 @@
 #include "nav/io/ros1/ros1_bag.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <numeric>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "nav/core/error.h"
 #include "nav/io/codecs/decompress.h"
@@ -498,6 +503,7 @@ class BagReader {
       MessageTable& table = contents_.tables[i];
       ReserveCapped(
           table, static_cast<double>(table.record_time_ns.size()) + static_cast<double>(rows[i]));
+      PrefaultColumns(table);  // the index's counts (capped): at most twice the file's size
     }
   }
 
@@ -524,6 +530,44 @@ class BagReader {
         column.texts.reserve(wanted);
       }
     }
+  }
+
+  // The reserved columns of a large table are usually one stretch of fresh memory that the
+  // decoder fills completely: map it in one call (madvise MADV_POPULATE_WRITE, Linux 5.14; a hint
+  // whose failure changes nothing) instead of taking one page fault per 4 KiB while decoding
+  // (docs/benchmarks.md, "ROS1 bags and nav closed-form (2026-12-25)"). Only when the span is
+  // mostly the columns themselves. (MADV_HUGEPAGE does not help here: malloc's chunk headers
+  // touch every 2 MiB of the span before the columns are filled.)
+  static void PrefaultColumns(const MessageTable& table) {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+    constexpr std::uintptr_t kPage = 4096;
+    std::uintptr_t low = UINTPTR_MAX;
+    std::uintptr_t high = 0;
+    std::uintptr_t reserved = 0;
+    const auto add = [&](const void* data, std::size_t bytes) {
+      if (data == nullptr || bytes == 0) return;
+      const auto begin = reinterpret_cast<std::uintptr_t>(data);
+      low = std::min(low, begin);
+      high = std::max(high, begin + bytes);
+      reserved += bytes;
+    };
+    add(table.record_time_ns.data(), table.record_time_ns.capacity() * sizeof(TimeNs));
+    for (const Column& column : table.columns) {
+      if (column.kind == Column::Kind::kNumber) {
+        add(column.numbers.data(), column.numbers.capacity() * sizeof(double));
+      } else {
+        add(column.texts.data(), column.texts.capacity() * sizeof(std::string));
+      }
+    }
+    const std::uintptr_t begin = (low + kPage - 1) & ~(kPage - 1);
+    const std::uintptr_t end = high & ~(kPage - 1);
+    if (reserved < (std::uintptr_t{1} << 20) || end <= begin ||
+        high - low > reserved + reserved / 2)
+      return;
+    ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_POPULATE_WRITE);
+#else
+    (void)table;
+#endif
   }
 
   void Finish() {
