@@ -64,16 +64,20 @@ bool IsTrailer(std::string_view rest) {
 // Splits the body at commas; returns the number of fields (tag included), or kMaxFields + 1
 // when there are more than kMaxFields.
 std::size_t SplitFields(std::string_view body, std::array<std::string_view, kMaxFields>* fields) {
+  // One pass over the bytes (fields are a few characters: a memchr call per field costs more).
+  const char* const data = body.data();
+  const std::size_t size = body.size();
   std::size_t count = 0;
   std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = body.find(',', start);
-    const std::size_t end = comma == std::string_view::npos ? body.size() : comma;
+  for (std::size_t i = 0; i < size; ++i) {
+    if (data[i] != ',') continue;
     if (count == kMaxFields) return kMaxFields + 1;
-    (*fields)[count++] = body.substr(start, end - start);
-    if (comma == std::string_view::npos) return count;
-    start = comma + 1;
+    (*fields)[count++] = std::string_view(data + start, i - start);
+    start = i + 1;
   }
+  if (count == kMaxFields) return kMaxFields + 1;
+  (*fields)[count++] = std::string_view(data + start, size - start);
+  return count;
 }
 
 // Parses a whole field as a double ("+016.479", "-1e-05"). Empty fields are non-numeric here.
