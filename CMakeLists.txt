@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 project(nav VERSION 0.1.0 LANGUAGES CXX)
 
 # nav: factor-graph smoothing for car navigation with a low-cost IMU and 1 Hz GPS.
-# Architecture (dependencies point one way): tools -> solvers -> libnav.
+# Architecture (dependencies point one way): tools -> pipeline -> solvers -> libnav.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -89,6 +89,7 @@ endif()
 
 add_subdirectory(libnav)
 add_subdirectory(solvers)
+add_subdirectory(pipeline)
 add_subdirectory(tools)
 if(NAV_BUILD_PYTHON)
   add_subdirectory(python)
@@ -99,9 +100,9 @@ if(NAV_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Exported package: find_package(nav) gives nav::nav and nav::solvers.
+# Exported package: find_package(nav) gives nav::nav, nav::solvers and nav::pipeline.
 include(CMakePackageConfigHelpers)
-install(TARGETS nav nav_solvers EXPORT navTargets
+install(TARGETS nav nav_solvers nav_pipeline EXPORT navTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

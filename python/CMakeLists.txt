@@ -1,6 +1,6 @@
 # The Python module `nav` (docs/python.md): the compiled part nav._nav (pybind11, src/) over the
 # commands' own code (nav_cli), and the pure-Python package (nav/) that builds DataFrames from
-# its arrays. Dependencies point one way: python -> tools -> solvers -> libnav.
+# its arrays. Dependencies point one way: python -> tools -> pipeline -> solvers -> libnav.
 # Built into <build>/python/nav, importable with PYTHONPATH=<build>/python.
 set(NAV_PYTHON_DIR "${PROJECT_BINARY_DIR}/python" CACHE INTERNAL "folder of the nav package")
 pybind11_add_module(nav_python MODULE src/module.cc src/convert.cc)

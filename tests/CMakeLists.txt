@@ -20,7 +20,7 @@ foreach(dir ${NAV_TEST_DIRS})
   if(IS_DIRECTORY ${dir} AND test_sources)
     set(target nav_${module}_tests)
     add_executable(${target} ${test_sources})
-    target_link_libraries(${target} PRIVATE nav_test_support nav_cli nav_solvers nav GTest::gtest_main
+    target_link_libraries(${target} PRIVATE nav_test_support nav_cli nav_pipeline nav_solvers nav GTest::gtest_main
                           GTest::gmock nav_warnings)
     gtest_discover_tests(${target} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
                          DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -48,7 +48,7 @@ target_link_libraries(nav_fuzz_regressions_tests PRIVATE nav_fuzz_targets)
 
 # The checked-in .clang-format holds for every C++ file of the project.
 add_test(NAME style.clang_format
-         COMMAND sh -c "find libnav solvers tools tests \\( -name '*.h' -o -name '*.cc' \\) -print0 | xargs -0 clang-format --dry-run -Werror"
+         COMMAND sh -c "find libnav solvers pipeline tools tests python \\( -name '*.h' -o -name '*.cc' \\) -print0 | xargs -0 clang-format --dry-run -Werror"
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
 # The Python module's pytest suites (tests/python/, one CTest test per file) and the examples of

@@ -7,7 +7,7 @@ target_include_directories(nav_command PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/nav)
 target_link_libraries(nav_command PUBLIC nav Boost::program_options PRIVATE nav_warnings)
 add_library(nav_cli STATIC ${NAV_TOOL_SOURCES})
 target_include_directories(nav_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/nav)
-target_link_libraries(nav_cli PUBLIC nav_command nav_solvers nav Boost::program_options
+target_link_libraries(nav_cli PUBLIC nav_command nav_pipeline nav_solvers nav Boost::program_options
                       PRIVATE nav_warnings nlohmann_json::nlohmann_json)
 target_compile_definitions(nav_cli PUBLIC NAV_VERSION_STRING="${PROJECT_VERSION}")
 # Linked into the Python module (a shared object) too.

@@ -281,7 +281,7 @@ py::dict ClosedFormObject(cli::ClosedFormOutputs&& outputs) {
   return object;
 }
 
-py::dict OptimiseObject(solvers::OptimiseResult&& r) {
+py::dict OptimiseObject(pipeline::OptimiseResult&& r) {
   py::dict series;
   auto& yaw = r.yaw;
   py::dict y;
@@ -374,7 +374,7 @@ py::dict OptimiseObject(solvers::OptimiseResult&& r) {
   return object;
 }
 
-py::dict ComparisonColumns(const solvers::ComparisonTable& table) {
+py::dict ComparisonColumns(const pipeline::ComparisonTable& table) {
   py::list group, metric, unit, closed, optimised;
   for (const auto& row : table.rows) {
     group.append(row.group), metric.append(row.metric), unit.append(row.unit);

@@ -33,8 +33,8 @@ py::list WarningList(const std::vector<Warning>& warnings);
 py::dict TruthObject(const sim::Truth& truth);
 
 py::dict ClosedFormObject(cli::ClosedFormOutputs&& outputs);
-py::dict OptimiseObject(solvers::OptimiseResult&& result);
-py::dict ComparisonColumns(const solvers::ComparisonTable& table);
+py::dict OptimiseObject(pipeline::OptimiseResult&& result);
+py::dict ComparisonColumns(const pipeline::ComparisonTable& table);
 py::dict RunObject(cli::run::RunData&& data);
 
 }  // namespace nav::python

@@ -179,7 +179,7 @@ py::dict Optimise(const std::vector<std::string>& args, const py::object& emit) 
   cli::OptimiseCommand command;
   RequireParsed(cli::ParseOptimiseCommand(args, &command), "optimise");
   command.settings.solver.iteration_callback = Interruptible(emit);
-  solvers::OptimiseResult result;
+  pipeline::OptimiseResult result;
   LineSink sink(emit);  // holds `emit`: made and destroyed under the GIL
   std::ostream log(&sink);
   {

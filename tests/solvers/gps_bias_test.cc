@@ -13,11 +13,11 @@
 #include "nav/core/error.h"
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/joint_smoother_factors.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
 #include "solvers/test_helpers.h"
 
@@ -81,10 +81,10 @@ TEST(GpsBiasOptions, BadValuesThrow) {
   options.gps_bias_sigma_m = 2.0;
   options.gps_bias_tau_s = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.gps_bias_sigma_m = 2.0;
   settings.gps_bias_tau_s = -5.0;
-  EXPECT_THROW(CheckOptimiseSettings(settings), Error);
+  EXPECT_THROW(pipeline::CheckOptimiseSettings(settings), Error);
 }
 
 struct DriveErrors {
@@ -119,10 +119,10 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   const sim::SimulatedDrive& drive = recorded.drive;
   // WHEN solving without GPS error states (the white model) and with them at the simulator's
   // values
-  OptimiseSettings white;
+  pipeline::OptimiseSettings white;
   white.gps_error_model = "white";
-  const OptimiseResult off =
-      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
+  const pipeline::OptimiseResult off =
+      pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
   JointSmootherOptions on_options = off.joint_options;
   on_options.gps_sigma_m = 0.4;
   on_options.gps_bias_sigma_m = 2.0;
@@ -161,9 +161,10 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
 TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   // GIVEN the two-lap city drive with the simulator's Gauss-Markov GPS error (2 m, 120 s)
   const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 5, 12.0, 4.0, 2);
-  OptimiseSettings white;
+  pipeline::OptimiseSettings white;
   white.gps_error_model = "white";
-  const OptimiseResult r = RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
   EXPECT_TRUE(std::isnan(r.joint.gps_log_evidence));  // not asked
   // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
   const auto evidence = [&](double sigma_b_m, double tau_s) {

@@ -10,10 +10,10 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/error.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/gps_error_model.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/test_helpers.h"
 
 namespace nav::solvers {
@@ -23,7 +23,7 @@ namespace {
 // with the automatic GPS error model.
 struct AutoSolve {
   sim::SimulatedDrive drive;
-  OptimiseResult result;
+  pipeline::OptimiseResult result;
 };
 AutoSolve SolveAuto(std::uint64_t seed, const sim::GpsConfig& gps, int laps) {
   sim::SimulationConfig config;
@@ -32,10 +32,10 @@ AutoSolve SolveAuto(std::uint64_t seed, const sim::GpsConfig& gps, int laps) {
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
   config.seed = seed + 1;
   AutoSolve out{testing::SimulateCity(config, laps), {}};
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.gps_error_model = "auto";
   const auto start = std::chrono::steady_clock::now();
-  out.result = RunOptimisePipeline(donuts.drive, out.drive.drive, settings);
+  out.result = pipeline::RunOptimisePipeline(donuts.drive, out.drive.drive, settings);
   std::cout << "[ metric ] " << out.result.gps_error_model.Describe() << " ("
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s)\n";
@@ -54,7 +54,7 @@ void ExpectCorrelatedWithTheTrueDiffusion(const GpsErrorModelEstimate& e,
 }
 
 // Per-axis position RMSE [m] of a solve of r's input against the truth.
-double PositionRms(const sim::SimulatedDrive& drive, const OptimiseResult& r,
+double PositionRms(const sim::SimulatedDrive& drive, const pipeline::OptimiseResult& r,
                    const JointSmootherResult& joint) {
   const std::vector<Eigen::Vector2d> truth = testing::TruthAtKeyframes(drive, r);
   std::vector<Eigen::Vector2d> errors;
@@ -69,7 +69,7 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   const sim::GpsConfig gps;
   // WHEN the model is found from the data
   const AutoSolve solve = SolveAuto(61, gps, 4);
-  const OptimiseResult& r = solve.result;
+  const pipeline::OptimiseResult& r = solve.result;
   // THEN the error is found correlated, with the white sigma and the diffusion q = sigma_b^2 /
   // tau (what the data determine) within 1.5x of the truth, and the solve has the error states
   const GpsErrorModelEstimate& e = r.gps_error_model;
@@ -115,7 +115,7 @@ TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
   sim::GpsConfig gps;
   gps.rate_hz = 0.5;
   // WHEN the model is found (the lags and the lag-one pairs in fix intervals)
-  const OptimiseResult r = SolveAuto(61, gps, 4).result;
+  const pipeline::OptimiseResult r = SolveAuto(61, gps, 4).result;
   // THEN the error is found correlated, its diffusion q = sigma_b^2 / tau within 1.5x of the
   // truth (at 1 s lags and pairs of at most 1.5 s there were none: it stayed white)
   const GpsErrorModelEstimate& e = r.gps_error_model;
@@ -126,7 +126,7 @@ TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {
   sim::GpsConfig gps;
   gps.bias_sigma_m = 0.0;
   gps.outlier_probability = 0.0;
-  const OptimiseResult r = SolveAuto(71, gps, 2).result;
+  const pipeline::OptimiseResult r = SolveAuto(71, gps, 2).result;
   const GpsErrorModelEstimate& e = r.gps_error_model;
   EXPECT_FALSE(e.residuals.Correlated());
   EXPECT_EQ(e.chosen, "white");
@@ -137,24 +137,24 @@ TEST(GpsErrorModel, KeepsWhiteOnAWhiteGps) {
 }
 
 TEST(GpsErrorModel, ExplicitErrorStatesAreGaussMarkov) {
-  OptimiseSettings settings;
-  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kAuto);  // the default
+  pipeline::OptimiseSettings settings;
+  EXPECT_EQ(pipeline::GpsErrorSettings(settings).model, GpsErrorModel::kAuto);  // the default
   settings.gps_error_model = "white";
-  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kWhite);
+  EXPECT_EQ(pipeline::GpsErrorSettings(settings).model, GpsErrorModel::kWhite);
   settings.gps_error_model = "auto";
   settings.gps_bias_sigma_m = 2.0;  // given: the model, whatever the name
-  EXPECT_EQ(GpsErrorSettings(settings).model, GpsErrorModel::kGaussMarkov);
+  EXPECT_EQ(pipeline::GpsErrorSettings(settings).model, GpsErrorModel::kGaussMarkov);
 }
 
 TEST(GpsErrorModel, BadValuesThrow) {
   EXPECT_THROW(ParseGpsErrorModel("markov"), Error);
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.gps_error_model = "gaussian";
-  EXPECT_THROW(CheckOptimiseSettings(settings), Error);
+  EXPECT_THROW(pipeline::CheckOptimiseSettings(settings), Error);
   settings.gps_error_model = "gauss-markov";  // needs a positive bias sigma
-  EXPECT_THROW(CheckOptimiseSettings(settings), Error);
+  EXPECT_THROW(pipeline::CheckOptimiseSettings(settings), Error);
   settings.gps_bias_sigma_m = 2.0;
-  EXPECT_NO_THROW(CheckOptimiseSettings(settings));
+  EXPECT_NO_THROW(pipeline::CheckOptimiseSettings(settings));
   GpsErrorModelSettings model;
   model.model = GpsErrorModel::kAuto;
   model.structure_lags_s = {1.0};

@@ -17,11 +17,11 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother_factors.h"
 #include "nav/solvers/mag_calibration.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
 
 namespace nav::solvers {
@@ -412,15 +412,15 @@ double FamilyRms(const JointSmootherResult& result, const std::string& name) {
 
 TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) {
   // GIVEN the hilly city drive, its accelerometer densities from the keyframe windows' scatter
-  // (WindowMeanDensity, as nav optimise sets them)
+  // (pipeline::WindowMeanDensity, as nav optimise sets them)
   const SimCase c = MakeCase(true);
   JointSmootherOptions options = Options(c);
   options.compute_covariance = false;
   const double dt = c.input.time_s[1] - c.input.time_s[0];
   options.accel_noise_density_mps2_per_sqrt_hz =
-      WindowMeanDensity(c.input.forward_accel_mps2, dt, options.keyframe_stride);
+      pipeline::WindowMeanDensity(c.input.forward_accel_mps2, dt, options.keyframe_stride);
   options.lateral_accel_noise_density_mps2_per_sqrt_hz =
-      WindowMeanDensity(c.input.lateral_accel_mps2, dt, options.keyframe_stride);
+      pipeline::WindowMeanDensity(c.input.lateral_accel_mps2, dt, options.keyframe_stride);
   const JointSmootherResult solved = SmoothDrive(c.input, options);
   // WHEN the same factors are evaluated at the simulator's truth (no solve)
   JointSmootherOptions at_truth = options;
@@ -465,12 +465,13 @@ TEST(WindowMeanDensity, IsTheWindowIntegralsWhiteNoiseDensity) {
   // THEN the density is the noise's, sigma sqrt(dt) = 0.0158 (within 5 %), per sample and per
   // keyframe window
   for (int stride : {1, 8}) {
-    EXPECT_NEAR(WindowMeanDensity(x, 0.025, stride), 0.1 * std::sqrt(0.025), 0.0008) << stride;
+    EXPECT_NEAR(pipeline::WindowMeanDensity(x, 0.025, stride), 0.1 * std::sqrt(0.025), 0.0008)
+        << stride;
   }
   // ... NaN samples skip their windows; too few windows: NaN
   x[100] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NEAR(WindowMeanDensity(x, 0.025, 8), 0.1 * std::sqrt(0.025), 0.0008);
-  EXPECT_TRUE(std::isnan(WindowMeanDensity({1.0, 2.0, 3.0}, 0.025, 2)));
+  EXPECT_NEAR(pipeline::WindowMeanDensity(x, 0.025, 8), 0.1 * std::sqrt(0.025), 0.0008);
+  EXPECT_TRUE(std::isnan(pipeline::WindowMeanDensity({1.0, 2.0, 3.0}, 0.025, 2)));
 }
 
 }  // namespace

@@ -13,11 +13,11 @@
 #include "common/test_support.h"
 #include "nav/core/error.h"
 #include "nav/io/assembly/load.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/lever_arm.h"
-#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::solvers {
 namespace {
@@ -122,11 +122,11 @@ TEST(AddRoadTiltRegressors, HighPassRemovesAConstantGyroBiasAndChecksSizes) {
   EXPECT_THROW(AddRoadTiltRegressors(t, gx, gz, 1, 10.0, 10.0, &samples), Error);
 }
 
-// The whole chain (RunOptimisePipeline) on the drive make_results.sh calls `track`, simulated by
-// `nav simulate` as that script does: the car driven along the real ampomah-i GPS track (seed
-// 32; circles seed 31). Before the speed problem's x_c and m took the lateral fit's values and the
-// speed's posterior was propagated, x_c was -1.5 cm off with a sandwich interval [-2.9, -0.1] cm
-// that missed the truth.
+// The whole chain (pipeline::RunOptimisePipeline) on the drive make_results.sh calls `track`,
+// simulated by `nav simulate` as that script does: the car driven along the real ampomah-i GPS
+// track (seed 32; circles seed 31). Before the speed problem's x_c and m took the lateral fit's
+// values and the speed's posterior was propagated, x_c was -1.5 cm off with a sandwich interval
+// [-2.9, -0.1] cm that missed the truth.
 TEST(LeverArmOnSimulatedDrive, TrackDriveIntervalCarriesTheSpeedsUncertainty) {
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
   const std::string dir = testing::ScratchDir("TrackDriveLeverArm");
@@ -137,7 +137,8 @@ TEST(LeverArmOnSimulatedDrive, TrackDriveIntervalCarriesTheSpeedsUncertainty) {
   ::testing::internal::GetCapturedStdout();
   const Drive circles = LoadDrive({dir + "/circles.bag"}, LoadOptions());
   const Drive drive = LoadDrive({dir + "/drive.bag"}, LoadOptions());
-  const OptimiseResult r = RunOptimisePipeline(circles, drive, OptimiseSettings());
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(circles, drive, pipeline::OptimiseSettings());
   ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
   const double truth = sim::ReadTruthCsv(dir + "/drive.truth.csv").constants.lever_arm_m.x();
   const LeverArmResult& fit = *r.lever;

@@ -1,8 +1,8 @@
 // The joint smoother's heading on a simulated 1 Hz drive (ramirez-adr's IMU rate) against the
 // truth: with a magnetometer calibration that does not belong to the drive (the magnetic heading
-// re-weighting, OptimiseSettings::mag_reweight) and with keyframe stride 1 (one IMU sample per
-// keyframe interval). docs/solvers/mag-reweighting.md, "Magnetometer re-weighting" and "Low-rate
-// IMU logs".
+// re-weighting, pipeline::OptimiseSettings::mag_reweight) and with keyframe stride 1 (one IMU
+// sample per keyframe interval). docs/solvers/mag-reweighting.md, "Magnetometer re-weighting" and
+// "Low-rate IMU logs".
 #include <cmath>
 #include <iostream>
 #include <vector>
@@ -11,11 +11,11 @@
 #include <Eigen/Geometry>
 
 #include "nav/core/frames.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/initial_yaw.h"
 #include "nav/solvers/mag_calibration.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "test_helpers.h"
 
 namespace nav::solvers {
@@ -49,12 +49,13 @@ const LowRateDrive& OneHertzDrive() {
 
 // Joint smoother heading RMSE against the truth [deg] (constant offset removed, outside
 // magnetic disturbances).
-double JointHeadingRmsDeg(const sim::SimulatedDrive& drive, const OptimiseResult& r) {
+double JointHeadingRmsDeg(const sim::SimulatedDrive& drive, const pipeline::OptimiseResult& r) {
   return testing::HeadingRmsDeg(drive, [&](std::size_t k) { return r.joint.YawAt(r.t_s[k]); });
 }
 
-OptimiseResult RunOneHertz(const MagCalibration2d& calibration, const OptimiseSettings& settings) {
-  return RunOptimisePipeline(calibration, OneHertzDrive().drive.drive, settings);
+pipeline::OptimiseResult RunOneHertz(const MagCalibration2d& calibration,
+                                     const pipeline::OptimiseSettings& settings) {
+  return pipeline::RunOptimisePipeline(calibration, OneHertzDrive().drive.drive, settings);
 }
 
 TEST(LowRateHeading, WrongCalibrationIsDownWeighted) {
@@ -63,20 +64,21 @@ TEST(LowRateHeading, WrongCalibrationIsDownWeighted) {
   // 24 deg that turns with the heading).
   MagCalibration2d wrong = d.calibration;
   wrong.hard_iron_tesla += 0.4 * d.calibration.field_tesla * Eigen::Vector2d(0.6, -0.8);
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.mag_error_model = "reweight";  // the global inflation (not the error model)
-  const OptimiseResult reweighted = RunOneHertz(wrong, settings);
+  const pipeline::OptimiseResult reweighted = RunOneHertz(wrong, settings);
   // The level GPS and the gyro reach alone: the drive without magnetometer samples.
   Drive no_mag = d.drive.drive;
   for (auto& s : no_mag.imu.samples) s.mag_tesla.setConstant(kNaN);
-  const OptimiseResult gps_gyro = RunOptimisePipeline(d.calibration, no_mag, settings);
+  const pipeline::OptimiseResult gps_gyro =
+      pipeline::RunOptimisePipeline(d.calibration, no_mag, settings);
   settings.mag_reweight = false;
-  const OptimiseResult followed = RunOneHertz(wrong, settings);
+  const pipeline::OptimiseResult followed = RunOneHertz(wrong, settings);
   const double reweighted_deg = JointHeadingRmsDeg(d.drive, reweighted);
   const double gps_gyro_deg = JointHeadingRmsDeg(d.drive, gps_gyro);
   const double followed_deg = JointHeadingRmsDeg(d.drive, followed);
   const double mag_deg = testing::HeadingRmsDeg(d.drive, reweighted.mag_yaw_enu_rad);
-  const OptimiseResult::MagReweight& w = reweighted.mag_reweight;
+  const pipeline::OptimiseResult::MagReweight& w = reweighted.mag_reweight;
   std::cout << "[ metric ] joint heading RMSE vs truth: GPS + gyro only " << gps_gyro_deg
             << " deg, wrong calibration re-weighted " << reweighted_deg << " deg (whitened RMS "
             << w.whitened_rms_before << " -> " << w.whitened_rms_after << ", sigma "
@@ -103,8 +105,8 @@ TEST(LowRateHeading, MatchedCalibrationAt40HzIsNotReweighted) {
   sim::SimulationConfig config;
   config.seed = 6;
   const sim::SimulatedDrive drive = testing::SimulateCity(config, 1);
-  const OptimiseResult r =
-      RunOptimisePipeline(OneHertzDrive().calibration, drive.drive, OptimiseSettings{});
+  const pipeline::OptimiseResult r = pipeline::RunOptimisePipeline(
+      OneHertzDrive().calibration, drive.drive, pipeline::OptimiseSettings{});
   std::cout << "[ metric ] 40 Hz matched calibration: magnetic heading whitened RMS "
             << r.mag_reweight.whitened_rms_before << "\n";
   EXPECT_EQ(r.mag_reweight.passes, 0);
@@ -161,12 +163,14 @@ Drive WithWindingBursts(const LowRateDrive& d) {
 TEST(LowRateHeading, StrideOneAtOneHertz) {
   const LowRateDrive& d = OneHertzDrive();
   const Drive bursts = WithWindingBursts(d);
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.mag_reweight = false;  // the stride alone
   settings.mag_error_model = "white";
-  const OptimiseResult two = RunOptimisePipeline(d.calibration, bursts, settings);
+  const pipeline::OptimiseResult two =
+      pipeline::RunOptimisePipeline(d.calibration, bursts, settings);
   settings.max_keyframe_interval_s = 1.0;
-  const OptimiseResult one = RunOptimisePipeline(d.calibration, bursts, settings);
+  const pipeline::OptimiseResult one =
+      pipeline::RunOptimisePipeline(d.calibration, bursts, settings);
   ASSERT_EQ(two.keyframe_stride, 2);
   ASSERT_EQ(one.keyframe_stride, 1);
   const double two_deg = JointHeadingRmsDeg(d.drive, two);

@@ -15,49 +15,50 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/geo/geodesy.h"
 #include "nav/io/assembly/load.h"
+#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/comparison.h"
 #include "nav/solvers/mag_calibration.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/test_helpers.h"
 
 namespace nav::solvers {
 namespace {
 
 TEST(LowRate, KeyframeStrideKeepsTheIntervalAtMostTheLimit) {
-  OptimiseSettings s;                      // stride 8, at most 2 s
-  EXPECT_EQ(KeyframeStride(s, 0.025), 8);  // 40 Hz: 0.2 s, unchanged
-  EXPECT_EQ(KeyframeStride(s, 0.1), 8);    // 10 Hz: 0.8 s
-  EXPECT_EQ(KeyframeStride(s, 0.5), 4);    // 2 Hz: 2 s
-  EXPECT_EQ(KeyframeStride(s, 1.0), 2);    // 1 Hz: 2 s
-  EXPECT_EQ(KeyframeStride(s, 5.0), 1);    // never below 1
+  pipeline::OptimiseSettings s;                      // stride 8, at most 2 s
+  EXPECT_EQ(pipeline::KeyframeStride(s, 0.025), 8);  // 40 Hz: 0.2 s, unchanged
+  EXPECT_EQ(pipeline::KeyframeStride(s, 0.1), 8);    // 10 Hz: 0.8 s
+  EXPECT_EQ(pipeline::KeyframeStride(s, 0.5), 4);    // 2 Hz: 2 s
+  EXPECT_EQ(pipeline::KeyframeStride(s, 1.0), 2);    // 1 Hz: 2 s
+  EXPECT_EQ(pipeline::KeyframeStride(s, 5.0), 1);    // never below 1
   s.max_keyframe_interval_s = 0.0;
-  EXPECT_THROW(CheckOptimiseSettings(s), Error);
+  EXPECT_THROW(pipeline::CheckOptimiseSettings(s), Error);
 }
 
 TEST(LowRate, RateAwareDensityIsTheRectangleRulesDiscretisationError) {
   // dx = (1, -1, 1, -1): RMS 1; q = 1 * sqrt(1 s) / 2 = 0.5 at 1 Hz.
   const std::vector<double> x = {0.0, 1.0, 0.0, 1.0, 0.0};
-  EXPECT_DOUBLE_EQ(RateAwareDensity(1e-3, x, 1.0), 0.5);
+  EXPECT_DOUBLE_EQ(pipeline::RateAwareDensity(1e-3, x, 1.0), 0.5);
   // At 40 Hz the same steps give 1 * sqrt(0.025) / 2 = 0.079; a larger sensor density wins.
-  EXPECT_NEAR(RateAwareDensity(1e-3, x, 0.025), std::sqrt(0.025) / 2.0, 1e-12);
-  EXPECT_DOUBLE_EQ(RateAwareDensity(0.2, x, 0.025), 0.2);
+  EXPECT_NEAR(pipeline::RateAwareDensity(1e-3, x, 0.025), std::sqrt(0.025) / 2.0, 1e-12);
+  EXPECT_DOUBLE_EQ(pipeline::RateAwareDensity(0.2, x, 0.025), 0.2);
   // Non-finite samples are skipped; nothing usable leaves the sensor's density.
-  EXPECT_DOUBLE_EQ(RateAwareDensity(0.02, {kNaN, 1.0, kNaN}, 1.0), 0.02);
+  EXPECT_DOUBLE_EQ(pipeline::RateAwareDensity(0.02, {kNaN, 1.0, kNaN}, 1.0), 0.02);
 }
 
 TEST(LowRate, GivenJointDensitiesReplaceTheDataOnes) {
   // GIVEN a one-lap simulated city drive and its donuts
   const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(17, 3, 12.0, 4.0, 1);
-  OptimiseSettings s;
+  pipeline::OptimiseSettings s;
   s.gps_error_model = "white";
   // WHEN the pipeline runs with its densities from the data and with two of them given
-  const OptimiseResult from_data =
-      RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
+  const pipeline::OptimiseResult from_data =
+      pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
   s.joint_densities.gyro_radps_per_sqrt_hz = 2e-4;
   s.joint_densities.accel_mps2_per_sqrt_hz = 0.05;
-  const OptimiseResult given = RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
+  const pipeline::OptimiseResult given =
+      pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
   // THEN the given ones are the joint smoother's, the others as from the data
   EXPECT_EQ(given.joint_options.gyro_noise_density_radps_per_sqrt_hz, 2e-4);
   EXPECT_EQ(given.joint_options.accel_noise_density_mps2_per_sqrt_hz, 0.05);
@@ -67,7 +68,7 @@ TEST(LowRate, GivenJointDensitiesReplaceTheDataOnes) {
   EXPECT_NE(given.joint.summary.final_cost, from_data.joint.summary.final_cost);
   // ... and a negative one is refused
   s.joint_densities.motion_m_per_sqrt_s = -0.05;
-  EXPECT_THROW(CheckOptimiseSettings(s), Error);
+  EXPECT_THROW(pipeline::CheckOptimiseSettings(s), Error);
 }
 
 // A short simulated drive (40 Hz) as joint smoother input, GPS in the simulator's ENU frame.
@@ -139,22 +140,23 @@ TEST(LowRate, GlobalsHeldAtTheLearnedValues) {
 }
 
 // Closed-form and optimised on one recording, the dead-reckoning rows of nav compare.
-ComparisonTable Compare(const Drive& circles, const Drive& drive, OptimiseResult* optimised) {
+pipeline::ComparisonTable Compare(const Drive& circles, const Drive& drive,
+                                  pipeline::OptimiseResult* optimised) {
   closed_form::ClosedFormResult closed;
   closed_form::ClosedFormPipeline(closed_form::ClosedFormOptions{}).Run(&circles, drive, &closed);
-  *optimised = RunOptimisePipeline(circles, drive, OptimiseSettings{});
-  CompareOptions options;
+  *optimised = pipeline::RunOptimisePipeline(circles, drive, pipeline::OptimiseSettings{});
+  pipeline::CompareOptions options;
   options.outages = false;
-  return CompareClosedFormAndOptimised(closed, *optimised, options, nullptr);
+  return pipeline::CompareClosedFormAndOptimised(closed, *optimised, options, nullptr);
 }
 
 // Every row measured against GPS on both sides (heading, speed, dead reckoning, magnetometer
 // quality; the counts left out, the mean speed error by magnitude: tools/make_results.sh's real
 // data verdict without the outage rows): optimised at most the closed form's.
-void ExpectAtLeastAsGoodAsClosedForm(const ComparisonTable& table, const std::string& name,
-                                     int expected_rows) {
+void ExpectAtLeastAsGoodAsClosedForm(const pipeline::ComparisonTable& table,
+                                     const std::string& name, int expected_rows) {
   int rows = 0;
-  for (const ComparisonRow& row : table.rows) {
+  for (const pipeline::ComparisonRow& row : table.rows) {
     const bool measured = row.group == "heading" || row.group == "speed" ||
                           row.group == "dead_reckoning" || row.group == "magnetometer";
     const bool count =
@@ -176,7 +178,7 @@ void ExpectAtLeastAsGoodAsClosedForm(const ComparisonTable& table, const std::st
 // from the drive (docs/solvers/joint-smoother.md, "Noise densities against the data"): RMS within
 // [0.5, 1.25]. The fixed 0.03 m/s^2/sqrt(Hz) gave 1.55 (ramirez-adr), 2.02 (patel-avish), 1.33
 // (ampomah-i).
-void ExpectLateralAccelFitsTheData(const OptimiseResult& o, const std::string& name) {
+void ExpectLateralAccelFitsTheData(const pipeline::OptimiseResult& o, const std::string& name) {
   double rms = std::numeric_limits<double>::quiet_NaN();
   for (const JointFactorFamily& f : o.joint.factor_families) {
     if (f.name == "lateral_accel") rms = f.rms_whitened;
@@ -198,8 +200,8 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   // MANIFEST: driving bag 1258 IMU messages at 1.0 Hz, 1255 GPS fixes.
   ASSERT_EQ(drive.imu.size(), 1258u);
   ASSERT_EQ(drive.gps.size(), 1255u);
-  OptimiseResult o;
-  const ComparisonTable table = Compare(LoadDrive({circles_dir}, load), drive, &o);
+  pipeline::OptimiseResult o;
+  const pipeline::ComparisonTable table = Compare(LoadDrive({circles_dir}, load), drive, &o);
   EXPECT_NEAR(o.imu_dt_s, 1.0, 0.01);
   EXPECT_EQ(o.keyframe_stride, 2);  // 8 samples would be 8 s
   EXPECT_FALSE(o.tilt_modelled);
@@ -224,8 +226,8 @@ TEST(LowRate, PatelCirclesAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(path, "patel-avish/LAB4/Data/donut.zip");
   const Drive drive = LoadDrive({path}, LoadOptions{});
   ASSERT_EQ(drive.imu.size(), 6206u);  // MANIFEST: 6206 IMU messages at 40 Hz
-  OptimiseResult o;
-  const ComparisonTable table = Compare(drive, drive, &o);
+  pipeline::OptimiseResult o;
+  const pipeline::ComparisonTable table = Compare(drive, drive, &o);
   EXPECT_EQ(o.keyframe_stride, 8);
   EXPECT_EQ(o.mag_reweight.passes, 0);  // a matched calibration at 40 Hz
   // 155 s of circles: dead reckoning at 10, 30, 60 s and the final error (m, %).
@@ -238,8 +240,8 @@ TEST(LowRate, AmpomahCirclesAtLeastAsGoodAsClosedForm) {
   NAV_REQUIRE_SHARED(gnss, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
   const Drive drive = LoadDrive({imu, gnss}, LoadOptions{});
   ASSERT_EQ(drive.imu.size(), 6982u);  // MANIFEST: 6982 rows at 40 Hz
-  OptimiseResult o;
-  const ComparisonTable table = Compare(drive, drive, &o);
+  pipeline::OptimiseResult o;
+  const pipeline::ComparisonTable table = Compare(drive, drive, &o);
   EXPECT_EQ(o.mag_reweight.passes, 0);
   ExpectAtLeastAsGoodAsClosedForm(table, "ampomah", 16);
   ExpectLateralAccelFitsTheData(o, "ampomah");

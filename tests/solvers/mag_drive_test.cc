@@ -1,7 +1,7 @@
 // The magnetometer calibrated from the drive itself (no circles recording): the calibrated
 // heading factor against hand values and numeric derivatives, and the drive-only chain
-// (RunOptimisePipeline(drive, settings)) on a simulated city drive against the truth and against
-// the circles path.
+// (pipeline::RunOptimisePipeline(drive, settings)) on a simulated city drive against the truth and
+// against the circles path.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -21,11 +21,11 @@
 #include "nav/geo/geodesy.h"
 #include "nav/io/assembly/drive_tables.h"
 #include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/sim/truth_io.h"
 #include "nav/solvers/joint_smoother_factors.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/jacobian_check.h"
 #include "solvers/test_helpers.h"
 
@@ -73,7 +73,7 @@ TEST(MagHeadingResidualCalibrated, MatchesHandValuesAndNumericJacobian) {
 }
 
 // RMS error of the joint smoother's yaw against the truth [deg] (no offset removed).
-double JointYawRmseDeg(const sim::SimulatedDrive& sim, const OptimiseResult& r) {
+double JointYawRmseDeg(const sim::SimulatedDrive& sim, const pipeline::OptimiseResult& r) {
   double sum = 0.0;
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
     const double e = WrapAngle(r.joint.YawAt(r.t_s[k]) - sim.truth.samples[k].yaw_enu_rad);
@@ -111,9 +111,10 @@ void CityDriveWithoutCircles(bool hilly) {
   }
   const sim::SimulatedDrive drive = testing::SimulateCity(config, 3);
   // WHEN the chain runs without the circles, and with them
-  const OptimiseSettings settings;
-  const OptimiseResult r = RunOptimisePipeline(drive.drive, settings);
-  const OptimiseResult circles = RunOptimisePipeline(donuts.drive, drive.drive, settings);
+  const pipeline::OptimiseSettings settings;
+  const pipeline::OptimiseResult r = pipeline::RunOptimisePipeline(drive.drive, settings);
+  const pipeline::OptimiseResult circles =
+      pipeline::RunOptimisePipeline(donuts.drive, drive.drive, settings);
   // THEN the refined hard iron is within 1 % of the field, better than the drive fit alone
   const sim::TruthConstants& k = drive.truth.constants;
   const double field = k.earth_field_enu_tesla.norm();
@@ -234,7 +235,8 @@ TEST(DriveOnlyMagCalibration, StraightDriveReportsTheCalibrationUnobservable) {
   const sim::SimulatedDrive drive = sim::Simulate(
       config, sim::ParseRouteText("yaw_deg 30\nspeed 12\nstraight 1500\nstop 5\n", "line", 12));
   // WHEN the chain runs without circles
-  const OptimiseResult r = RunOptimisePipeline(drive.drive, OptimiseSettings());
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(drive.drive, pipeline::OptimiseSettings());
   // THEN the observability analysis names the calibration parameters as unobservable
   std::cout << "[ metric ] straight drive: " << r.joint.mag_observability.message << "\n";
   EXPECT_FALSE(r.joint.mag_observability.AllObservable());

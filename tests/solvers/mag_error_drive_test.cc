@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/frames.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/mag_error_learning.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "test_helpers.h"
 
 namespace nav::solvers {
@@ -37,8 +37,8 @@ testing::DonutsAndCity Drives(std::uint64_t seed, const sim::SimulationConfig& d
 // RMS heading error [deg] from `from_s` on (seconds from the first IMU sample), over every
 // sample (anomalies included), about its circular mean.
 template <typename YawFn>
-double HeadingRmsFromDeg(const sim::SimulatedDrive& sim, const OptimiseResult& r, double from_s,
-                         YawFn yaw_at) {
+double HeadingRmsFromDeg(const sim::SimulatedDrive& sim, const pipeline::OptimiseResult& r,
+                         double from_s, YawFn yaw_at) {
   std::vector<double> errors;
   double s = 0.0, c = 0.0;
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
@@ -64,12 +64,13 @@ HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& mod
                          bool gyro_scale) {
   const double half =
       0.5 * (d.drive.truth.samples.size() - 1) / d.drive.truth.constants.imu_rate_hz;
-  OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
   settings.mag_error_model = model;
   settings.estimate_gyro_scale = gyro_scale;
   settings.gps_mode = "outages";
   settings.outages = {std::to_string(half) + ":" + std::to_string(4.0 * half)};
-  const OptimiseResult r = RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
   double anomaly = 0.0;
   for (const auto& s : d.drive.truth.samples) anomaly += s.mag_anomaly_rad * s.mag_anomaly_rad;
   std::cout << "[ metric ] " << model << ": anomaly RMS "
@@ -108,8 +109,9 @@ TEST(MagErrorDrive, LearnedModelIsTheTruthAnomalysAndGyroScaleIsInItsInterval) {
   config.mag.disturbance_rate_per_min = 0.0;
   config.mag.extra_hard_iron_tesla.setZero();
   const testing::DonutsAndCity d = Drives(43, config);
-  OptimiseSettings settings;
-  const OptimiseResult r = RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
+  pipeline::OptimiseSettings settings;
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
   // THEN the model is on in the joint smoother, learned from the GPS-aided residuals
   ASSERT_TRUE(r.joint_options.mag_error.On());
   EXPECT_EQ(r.mag_error.source, "gps");

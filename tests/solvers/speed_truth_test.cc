@@ -12,9 +12,9 @@
 
 #include "common/test_support.h"
 #include "nav/metrics/sim_truth.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::solvers {
 namespace {
@@ -26,7 +26,7 @@ struct SpeedFigures {
 
 // Speed RMSE against the truth at every IMU sample, and the RMS error of bias + road gravity
 // against the chip's bias plus gravity along the case x axis (as `nav compare` measures it).
-SpeedFigures Measure(const sim::SimulatedDrive& drive, const OptimiseResult& r) {
+SpeedFigures Measure(const sim::SimulatedDrive& drive, const pipeline::OptimiseResult& r) {
   double sum = 0.0;
   const std::size_t n = std::min(drive.truth.samples.size(), r.speed_series_mps.size());
   for (std::size_t k = 0; k < n; ++k) {
@@ -60,11 +60,13 @@ TEST(SpeedAndBiasAgainstTruth, BankedHillyCityDriveMeetsTheTargets) {
       sim::ReadRouteFile(nav::testing::SourcePath("datasets/default/drive_route.txt"), 13.0));
   // WHEN running the chain (defaults), then without the re-estimated GPS-speed sigma and
   // without the case roll from the lateral accelerometer
-  OptimiseSettings settings;
-  const OptimiseResult r = RunOptimisePipeline(donuts.drive, drive.drive, settings);
+  pipeline::OptimiseSettings settings;
+  const pipeline::OptimiseResult r =
+      pipeline::RunOptimisePipeline(donuts.drive, drive.drive, settings);
   settings.speed_gps_sigma_estimate = false;
   settings.speed_roll_from_lateral_accel = false;
-  const OptimiseResult fixed = RunOptimisePipeline(donuts.drive, drive.drive, settings);
+  const pipeline::OptimiseResult fixed =
+      pipeline::RunOptimisePipeline(donuts.drive, drive.drive, settings);
   // THEN the targets hold with the defaults, and the GPS-speed sigma matches the scatter of
   // speeds from differenced fixes (sqrt(2) 0.4 m HDOP 1.2 over 1 s, plus the Gauss-Markov part)
   const SpeedFigures with = Measure(drive, r), without = Measure(drive, fixed);

@@ -14,9 +14,9 @@
 
 #include "nav/core/frames.h"
 #include "nav/geo/geodesy.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 
 namespace nav::solvers::testing {
 
@@ -90,7 +90,7 @@ inline double AxisRms(const std::vector<Eigen::Vector2d>& errors) {
 // The truth positions at the joint smoother's keyframes, in the pipeline's frame (ENU about the
 // first GPS fix).
 inline std::vector<Eigen::Vector2d> TruthAtKeyframes(const sim::SimulatedDrive& drive,
-                                                     const OptimiseResult& r) {
+                                                     const pipeline::OptimiseResult& r) {
   const auto& k = drive.truth.constants;
   const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
   const LocalEnu gps_enu(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());

@@ -23,7 +23,7 @@
 #include "nav/sim/drive_files.h"
 #include "nav/sim/quirks.h"
 #include "nav/sim/route.h"
-#include "nav/solvers/comparison.h"
+#include "nav/pipeline/comparison.h"
 
 namespace nav {
 namespace {
@@ -54,17 +54,17 @@ Errors Estimate(const Drive& drive, const sim::Truth& truth) {
   closed_options.threads = 1;
   closed_form::ClosedFormResult closed;
   closed_form::ClosedFormPipeline(closed_options).Run(&drive, drive, &closed);
-  const solvers::OptimiseSettings settings;  // not `{}`: GCC 12 warns maybe-uninitialized
-  const solvers::OptimiseResult optimised = solvers::RunOptimisePipeline(drive, settings);
-  solvers::CompareOptions compare;
+  const pipeline::OptimiseSettings settings;  // not `{}`: GCC 12 warns maybe-uninitialized
+  const pipeline::OptimiseResult optimised = pipeline::RunOptimisePipeline(drive, settings);
+  pipeline::CompareOptions compare;
   compare.outages = false;
-  const solvers::ComparisonTable table =
-      solvers::CompareClosedFormAndOptimised(closed, optimised, compare, &truth);
+  const pipeline::ComparisonTable table =
+      pipeline::CompareClosedFormAndOptimised(closed, optimised, compare, &truth);
   const auto row = [&](const char* metric) {
-    const solvers::ComparisonRow* r = table.Find("truth", metric);
-    return r ? *r : solvers::ComparisonRow{};
+    const pipeline::ComparisonRow* r = table.Find("truth", metric);
+    return r ? *r : pipeline::ComparisonRow{};
   };
-  const solvers::ComparisonRow h = row("heading_full_rms"), s = row("speed_rmse"),
+  const pipeline::ComparisonRow h = row("heading_full_rms"), s = row("speed_rmse"),
                                p = row("position_rms");
   return {h.closed_form, h.optimised, s.closed_form, s.optimised, p.closed_form, p.optimised};
 }

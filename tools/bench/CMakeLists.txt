@@ -3,7 +3,7 @@ find_package(benchmark REQUIRED)
 file(GLOB NAV_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc")
 if(NAV_BENCH_SOURCES)
   add_executable(nav_bench ${NAV_BENCH_SOURCES})
-  target_link_libraries(nav_bench PRIVATE nav_solvers nav benchmark::benchmark_main nav_warnings)
+  target_link_libraries(nav_bench PRIVATE nav_pipeline nav_solvers nav benchmark::benchmark_main nav_warnings)
 endif()
 if(TARGET nav_bench)
   # Benchmarks build their inputs with the tests' header-only synthetic generators.

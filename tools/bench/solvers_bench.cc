@@ -11,15 +11,15 @@
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
 #include "nav/metrics/metrics.h"
+#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/accel_bias.h"
-#include "nav/solvers/comparison.h"
 #include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "nav/solvers/solver_settings.h"
 #include "nav/solvers/yaw_smoother.h"
 #include "solver_counters.h"
@@ -287,11 +287,11 @@ OptimisedDrive DonutsAndCity(int minutes) {
 // The whole Ceres chain of nav optimise; counters: each stage's wall time of the last run [s].
 void BM_OptimiseChain(benchmark::State& state) {
   const OptimisedDrive d = DonutsAndCity(static_cast<int>(state.range(0)));
-  nav::solvers::OptimiseSettings settings;
+  nav::pipeline::OptimiseSettings settings;
   settings.solver.function_tolerance = 1e-6;  // nav optimise's default
-  nav::solvers::OptimiseResult result;
+  nav::pipeline::OptimiseResult result;
   for (auto _ : state) {
-    result = nav::solvers::RunOptimisePipeline(d.donuts, d.drive, settings);
+    result = nav::pipeline::RunOptimisePipeline(d.donuts, d.drive, settings);
     benchmark::DoNotOptimize(result);
   }
   for (const auto& t : result.stage_timings) state.counters[t.stage] = t.seconds;
@@ -303,9 +303,9 @@ BENCHMARK(BM_OptimiseChain)->Arg(15)->Arg(60)->Unit(benchmark::kMillisecond)->It
 // +- kOutageFreeMarginS free), 0 the whole problem free in each.
 void BM_OutageReSolves(benchmark::State& state) {
   const OptimisedDrive d = DonutsAndCity(static_cast<int>(state.range(0)));
-  nav::solvers::OptimiseSettings settings;
+  nav::pipeline::OptimiseSettings settings;
   settings.solver.function_tolerance = 1e-6;
-  const auto optimised = nav::solvers::RunOptimisePipeline(d.donuts, d.drive, settings);
+  const auto optimised = nav::pipeline::RunOptimisePipeline(d.donuts, d.drive, settings);
   std::vector<double> t, east, north;
   for (const auto& fix : optimised.gps) {
     t.push_back(fix.time_s);
@@ -313,15 +313,16 @@ void BM_OutageReSolves(benchmark::State& state) {
     north.push_back(fix.enu_m.y());
   }
   const nav::metrics::OutageOptions options;
-  const double margin_s = state.range(1) == 1 ? nav::solvers::kOutageFreeMarginS
+  const double margin_s = state.range(1) == 1 ? nav::pipeline::kOutageFreeMarginS
                                               : std::numeric_limits<double>::infinity();
   std::vector<nav::metrics::OutageDurationMetrics> errors;
-  nav::solvers::OutageSolveLog log;
+  nav::pipeline::OutageSolveLog log;
   for (auto _ : state) {
     log.solves = 0;
     errors = nav::metrics::OutageErrors(
         t, east, north,
-        nav::solvers::JointOutageEstimator(optimised, options, t.front(), &log, margin_s), options);
+        nav::pipeline::JointOutageEstimator(optimised, options, t.front(), &log, margin_s),
+        options);
     benchmark::DoNotOptimize(errors);
   }
   state.counters["solves"] = static_cast<double>(log.solves);

@@ -1,7 +1,7 @@
 // `nav compare [--calibration CIRCLES] --drive DRIVE [--truth NAME.truth.csv] --out DIR`: the
 // closed-form pipeline (nav closed-form) and the Ceres problems (nav optimise) on the same
 // recordings, side by side on the metrics of docs/metrics.md, and against the simulator's truth
-// when given (nav::solvers::CompareClosedFormAndOptimised, docs/solvers/compare.md "nav compare").
+// when given (nav::pipeline::CompareClosedFormAndOptimised, docs/solvers/compare.md "nav compare").
 // Without --calibration both sides calibrate the magnetometer from the drive itself (the
 // closed form fits the drive's samples as if they were circles; the optimised side refines its
 // fit in the joint smoother), and the magnetometer/circles_* rows are then on the drive.
@@ -19,8 +19,8 @@
 #include "nav/core/error.h"
 #include "nav/io/assembly/load.h"
 #include "nav/output/table_writer.h"
+#include "nav/pipeline/comparison.h"
 #include "nav/sim/truth_io.h"
-#include "nav/solvers/comparison.h"
 #include "optimise_options.h"
 #include "optimised_files.h"
 #include "run_pipeline.h"
@@ -79,8 +79,8 @@ bool ParseCompareCommand(const std::vector<std::string>& args, CompareCommand* c
   FinishLoadOptions(mounting, in.load);
   FinishClosedFormOptions(choices, command->closed_form);
   command->closed_form.min_imu_rate_hz = in.load.min_imu_rate_hz;
-  solvers::CheckOptimiseSettings(command->settings);
-  if (command->compare.holdout) solvers::CheckHoldoutSplit(command->compare.holdout_split);
+  pipeline::CheckOptimiseSettings(command->settings);
+  if (command->compare.holdout) pipeline::CheckHoldoutSplit(command->compare.holdout_split);
   RequireOneCalibrationSource(in.calibration_logs, in.calibration_file);
   return true;
 }
@@ -115,32 +115,32 @@ CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
   const Drive* calibration_source = has_circles ? &circles : has_file ? nullptr : &drive;
   pipeline.Run(calibration_source, drive, &outputs.closed_form);
   PrintWarnings(log, "closed-form", outputs.closed_form.warnings);
-  outputs.optimised = has_circles ? solvers::RunOptimisePipeline(circles, drive, command.settings)
+  outputs.optimised = has_circles ? pipeline::RunOptimisePipeline(circles, drive, command.settings)
                       : has_file  ? RunWithCalibrationFile(saved, drive, command.settings)
-                                  : solvers::RunOptimisePipeline(drive, command.settings);
+                                  : pipeline::RunOptimisePipeline(drive, command.settings);
   PrintWarnings(log, "optimised", outputs.optimised.warnings);
   const sim::Truth* truth_or_null = command.truth_file.empty() ? nullptr : &truth;
-  outputs.table = solvers::CompareClosedFormAndOptimised(outputs.closed_form, outputs.optimised,
-                                                         command.compare, truth_or_null);
+  outputs.table = pipeline::CompareClosedFormAndOptimised(outputs.closed_form, outputs.optimised,
+                                                          command.compare, truth_or_null);
   if (command.compare.holdout) {
     const double split_s =
-        solvers::HoldoutSplitTime(outputs.closed_form.imu.t_s, command.compare.holdout_split);
+        pipeline::HoldoutSplitTime(outputs.closed_form.imu.t_s, command.compare.holdout_split);
     const closed_form::ClosedFormResult learning =
-        solvers::HoldoutClosedForm(pipeline, calibration_source, drive, split_s);
-    const solvers::HoldoutResult holdout =
-        solvers::EvaluateHoldout(outputs.closed_form, learning, outputs.optimised, split_s,
-                                 command.compare.metrics, truth_or_null);
+        pipeline::HoldoutClosedForm(pipeline, calibration_source, drive, split_s);
+    const pipeline::HoldoutResult holdout =
+        pipeline::EvaluateHoldout(outputs.closed_form, learning, outputs.optimised, split_s,
+                                  command.compare.metrics, truth_or_null);
     outputs.table.rows.insert(outputs.table.rows.end(), holdout.table.rows.begin(),
                               holdout.table.rows.end());
   }
   return outputs;
 }
 
-void WriteCompareFiles(const std::string& out_dir, const solvers::ComparisonTable& table,
+void WriteCompareFiles(const std::string& out_dir, const pipeline::ComparisonTable& table,
                        bool markdown) {
   output::MakeFolder(out_dir);
   std::vector<ComparisonLine> lines;
-  for (const solvers::ComparisonRow& r : table.rows) {
+  for (const pipeline::ComparisonRow& r : table.rows) {
     lines.push_back({r.group, r.metric, r.unit, "", r.closed_form, "", r.optimised, kNaN, ""});
   }
   WriteComparisonCsv(out_dir, lines);

@@ -28,7 +28,7 @@
 #include "nav/geo/geodesy.h"
 #include "nav/io/assembly/load.h"
 #include "nav/output/table_writer.h"
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "optimise_options.h"
 #include "optimised_files.h"
 #include "run_pipeline.h"
@@ -63,11 +63,11 @@ void DescribeMagFit(std::ostream& out, const solvers::MagCalibrationResult<kDim>
 
 }  // namespace
 
-solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostream& log) {
+pipeline::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostream& log) {
   const RecordingInputs& in = command.inputs;
-  const solvers::OptimiseSettings& o = command.settings;
+  const pipeline::OptimiseSettings& o = command.settings;
   // Option errors first, before anything is loaded.
-  solvers::CheckOptimiseSettings(o);
+  pipeline::CheckOptimiseSettings(o);
   if (in.drive_logs.empty()) throw Error("nav optimise needs --drive (see nav optimise --help)");
   const bool has_circles = !in.calibration_logs.empty();
   const Drive circles =
@@ -78,13 +78,13 @@ solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostre
   PrintWarnings(log, "drive log", drive.metadata.warnings);
   RequireDriveImu(drive, in.drive_logs, "optimise",
                   "at least 2 (the Ceres problems integrate the drive's IMU)");
-  return has_circles ? solvers::RunOptimisePipeline(circles, drive, o)
+  return has_circles ? pipeline::RunOptimisePipeline(circles, drive, o)
          : !in.calibration_file.empty()
              ? RunWithCalibrationFile(ReadCalibrationFile(in.calibration_file), drive, o)
-             : solvers::RunOptimisePipeline(drive, o);
+             : pipeline::RunOptimisePipeline(drive, o);
 }
 
-void WriteOptimiseFiles(const std::string& out_dir, const solvers::OptimiseResult& r,
+void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResult& r,
                         std::ostream& log) {
   std::filesystem::create_directories(out_dir);
   std::ofstream summary = OpenOut(out_dir, "summary.txt");
@@ -169,7 +169,7 @@ void WriteOptimiseFiles(const std::string& out_dir, const solvers::OptimiseResul
       << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
       << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
       << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
-      << gps_model << "\nstage timings: " << solvers::DescribeStageTimings(r) << "\nwritten to "
+      << gps_model << "\nstage timings: " << pipeline::DescribeStageTimings(r) << "\nwritten to "
       << out_dir << "\n";
 }
 
@@ -189,7 +189,7 @@ po::typed_value<double>* Default(double* target) {
 
 }  // namespace
 
-po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& s) {
+po::options_description OptimiseSettingsDescription(pipeline::OptimiseSettings& s) {
   po::options_description options("Ceres problems");
   options.add_options()("mag-fit", Default(&s.mag_fit), "magnetometer fit: eye, diag, sym or auto")(
       "mag-noise-density", Default(&s.mag_noise_density),
@@ -314,7 +314,7 @@ int RunOptimise(const std::vector<std::string>& args) {
   if (in.drive_logs.empty() || in.out_dir.empty()) {
     throw Error("nav optimise needs --drive and --out (see nav optimise --help)");
   }
-  solvers::CheckOptimiseSettings(command.settings);
+  pipeline::CheckOptimiseSettings(command.settings);
   std::filesystem::create_directories(in.out_dir);  // a bad folder fails before the solves
   WriteOptimiseFiles(in.out_dir, SolveOptimise(command, std::cout), std::cout);
   return 0;

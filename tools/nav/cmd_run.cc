@@ -112,7 +112,7 @@ bool ParseRunCommand(const std::vector<std::string>& args, RunOptions* options) 
   }
   FinishLoadOptions(mounting, o.load);
   FinishClosedFormOptions(choices, o.closed_form);
-  solvers::CheckOptimiseSettings(o.optimise);
+  pipeline::CheckOptimiseSettings(o.optimise);
   o.closed_form.min_imu_rate_hz = o.load.min_imu_rate_hz;
   o.verbosity = quiet ? 0 : verbose ? 2 : 1;
   o.optimise.solver.report_progress = verbose;

@@ -13,8 +13,8 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
-#include "nav/solvers/comparison.h"
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/optimise_pipeline.h"
 
 namespace nav::cli {
 
@@ -46,13 +46,13 @@ ClosedFormOutputs SolveClosedForm(const ClosedFormCommand& command, std::ostream
 // --- nav optimise ---
 struct OptimiseCommand {
   RecordingInputs inputs;
-  solvers::OptimiseSettings settings;
+  pipeline::OptimiseSettings settings;
 };
 bool ParseOptimiseCommand(const std::vector<std::string>& args, OptimiseCommand* command);
-// Checks the settings, loads, runs solvers::RunOptimisePipeline; loader warnings go to `log`.
-solvers::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostream& log);
+// Checks the settings, loads, runs pipeline::RunOptimisePipeline; loader warnings go to `log`.
+pipeline::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostream& log);
 // The files of nav optimise in `out_dir` (created); the closing summary goes to `log`.
-void WriteOptimiseFiles(const std::string& out_dir, const solvers::OptimiseResult& result,
+void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResult& result,
                         std::ostream& log);
 
 // --- nav compare ---
@@ -61,18 +61,18 @@ struct CompareCommand {
   std::string truth_file;  // "" = no truth rows
   bool markdown = false;
   closed_form::ClosedFormOptions closed_form;
-  solvers::CompareOptions compare;
-  solvers::OptimiseSettings settings;
+  pipeline::CompareOptions compare;
+  pipeline::OptimiseSettings settings;
 };
 struct CompareOutputs {
   closed_form::ClosedFormResult closed_form;
-  solvers::OptimiseResult optimised;
-  solvers::ComparisonTable table;
+  pipeline::OptimiseResult optimised;
+  pipeline::ComparisonTable table;
 };
 bool ParseCompareCommand(const std::vector<std::string>& args, CompareCommand* command);
 CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log);
 // comparison.csv, comparison.txt (and comparison.md with --markdown) in `out_dir` (created).
-void WriteCompareFiles(const std::string& out_dir, const solvers::ComparisonTable& table,
+void WriteCompareFiles(const std::string& out_dir, const pipeline::ComparisonTable& table,
                        bool markdown);
 
 // The JSON `nav inspect --json` prints for one recording (`drive` assembled from `contents`).

@@ -3,10 +3,10 @@
 #pragma once
 
 #include "command.h"
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/optimise_pipeline.h"
 
 namespace nav::cli {
 
-po::options_description OptimiseSettingsDescription(solvers::OptimiseSettings& settings);
+po::options_description OptimiseSettingsDescription(pipeline::OptimiseSettings& settings);
 
 }  // namespace nav::cli

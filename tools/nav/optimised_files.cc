@@ -17,7 +17,7 @@ double SigmaOfInterval(double low, double high) {
 
 }  // namespace
 
-void WriteMagCalibrationCsv(const std::string& dir, const solvers::OptimiseResult& r,
+void WriteMagCalibrationCsv(const std::string& dir, const pipeline::OptimiseResult& r,
                             std::string_view source) {
   const solvers::MagCalibrationResult<2>& fit = r.mag;
   const solvers::MagCalibration2d& c = fit.calibration;
@@ -50,7 +50,7 @@ void WriteMagCalibrationCsv(const std::string& dir, const solvers::OptimiseResul
   out.Close();
 }
 
-void WriteLeverArmCsv(const std::string& dir, const solvers::OptimiseResult& r) {
+void WriteLeverArmCsv(const std::string& dir, const pipeline::OptimiseResult& r) {
   output::NameValueWriter out(dir, "lever_arm.csv");
   if (r.lever) {
     const solvers::LeverArmResult& l = *r.lever;
@@ -136,7 +136,7 @@ void WriteGpsErrorCsv(const std::string& dir, const solvers::JointSmootherResult
 }
 
 std::vector<std::string> WriteOptimisedFiles(const std::string& dir,
-                                             const solvers::OptimiseResult& r,
+                                             const pipeline::OptimiseResult& r,
                                              std::string_view mag_source) {
   std::vector<std::string> names = {
       "mag_calibration.csv", "lever_arm.csv",  "joint_globals.csv", "yaw_smoother.csv",

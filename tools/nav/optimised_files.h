@@ -7,17 +7,17 @@
 #include <string_view>
 #include <vector>
 
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/optimise_pipeline.h"
 
 namespace nav::cli {
 
 // mag_calibration.csv: the ellipse fit u = W (m - c), |u| = F with its sigma and 95 % interval
 // where the fit has a covariance; `source` says where the calibration came from ("circles",
 // "drive": fitted on the drive and refined in the joint smoother, "file": read, not fitted).
-void WriteMagCalibrationCsv(const std::string& dir, const solvers::OptimiseResult& r,
+void WriteMagCalibrationCsv(const std::string& dir, const pipeline::OptimiseResult& r,
                             std::string_view source);
 // lever_arm.csv: x_c and the lateral model's terms (only the header when not estimated).
-void WriteLeverArmCsv(const std::string& dir, const solvers::OptimiseResult& r);
+void WriteLeverArmCsv(const std::string& dir, const pipeline::OptimiseResult& r);
 // joint_globals.csv: the joint smoother's globals; held ones get sigma 0 and interval = value.
 void WriteJointGlobalsCsv(const std::string& dir, const solvers::JointSmootherResult& joint);
 // yaw_smoother.csv, speed.csv, trajectory.csv, position_covariance.csv, gps_error.csv (local ENU,
@@ -30,7 +30,7 @@ void WriteGpsErrorCsv(const std::string& dir, const solvers::JointSmootherResult
 
 // The files both commands write, from one optimise result; returns their names.
 std::vector<std::string> WriteOptimisedFiles(const std::string& dir,
-                                             const solvers::OptimiseResult& r,
+                                             const pipeline::OptimiseResult& r,
                                              std::string_view mag_source);
 
 // One row of comparison.csv (nav compare and nav run): the estimates' names are empty where the

@@ -128,7 +128,7 @@ void WriteUtmSeries(const run::Optimised& o, Writer& w) {
 
 void WriteDriveSeries(const run::RunData& d, Writer& w) {
   const run::Optimised& o = d.optimised;
-  const solvers::OptimiseResult& r = o.result;
+  const pipeline::OptimiseResult& r = o.result;
   {
     const std::vector<double> yaw = UnwrapFinite(r.mag_yaw_enu_rad);
     output::WriteSeriesCsv(w.Optimised("mag_yaw.csv"), "mag_yaw.csv", {&r.t_s, &yaw});
@@ -193,7 +193,7 @@ class Residuals {
 };
 
 void WriteResiduals(run::RunData& d, Writer& w) {
-  const solvers::OptimiseResult& r = d.optimised.result;
+  const pipeline::OptimiseResult& r = d.optimised.result;
   d.residual_families.clear();
   Residuals out(w.Optimised("residuals.csv"), &d.residual_families);
   // 1. Magnetometer fit: d / sigma, sigma the fit's per-sample noise (datasheet or data-derived).
@@ -258,7 +258,7 @@ void WriteResiduals(run::RunData& d, Writer& w) {
 void WriteHeadingErrors(const run::RunData& d, Writer& w) {
   const closed_form::ClosedFormResult& cf = d.closed_form;
   const closed_form::GpsVelocityResult& v = cf.gps_velocity;
-  const solvers::OptimiseResult& r = d.optimised.result;
+  const pipeline::OptimiseResult& r = d.optimised.result;
   const metrics::HeadingOptions& options = d.options->metrics.heading;
   output::CsvWriter s(w.Top("heading_error.csv"), "heading_error.csv");
   auto one = [&](const std::string& name, const std::vector<double>& t,
@@ -314,7 +314,7 @@ void WriteOutages(const run::RunData& d, Writer& w) {
 void WriteHoldout(const run::RunData& d, Writer& w) {
   if (!d.optimised.holdout) return;
   output::CsvWriter s(w.Top("holdout.csv"), "holdout.csv");
-  auto rows = [&s](const char* method, const solvers::HoldoutTrack& t) {
+  auto rows = [&s](const char* method, const pipeline::HoldoutTrack& t) {
     for (std::size_t i = 0; i < t.t_s.size(); ++i) {
       s.Text(method).Number(t.t_s[i]).Number(t.east_m[i]).Number(t.north_m[i]);
       s.Number(t.gps_east_m[i]).Number(t.gps_north_m[i]).Number(t.error_m[i]).EndRow();
@@ -412,27 +412,27 @@ namespace {
 struct ConstantKey {
   const char* key;
   const char* unit;
-  double solvers::LearnedConstants::*field;
+  double pipeline::LearnedConstants::*field;
 };
 constexpr ConstantKey kConstantKeys[] = {
-    {"joint-heading-offset", "rad", &solvers::LearnedConstants::heading_offset_rad},
-    {"joint-lever-arm", "m", &solvers::LearnedConstants::lever_arm_m},
-    {"joint-mount-yaw", "rad", &solvers::LearnedConstants::mount_yaw_rad},
-    {"joint-lateral-accel-bias", "m/s^2", &solvers::LearnedConstants::lateral_accel_bias_mps2},
-    {"joint-mount-pitch", "rad", &solvers::LearnedConstants::mount_pitch_rad},
-    {"joint-mount-roll", "rad", &solvers::LearnedConstants::mount_roll_rad},
-    {"joint-gyro-x-bias", "rad/s", &solvers::LearnedConstants::gyro_x_bias_radps},
-    {"joint-gyro-y-bias", "rad/s", &solvers::LearnedConstants::gyro_y_bias_radps},
-    {"joint-gps-latency", "s", &solvers::LearnedConstants::gps_latency_s},
-    {"joint-mag-tilt-gain", "-", &solvers::LearnedConstants::mag_tilt_gain},
-    {"joint-gyro-z-bias", "rad/s", &solvers::LearnedConstants::gyro_z_bias_radps},
-    {"joint-accel-bias", "m/s^2", &solvers::LearnedConstants::accel_bias_mps2},
+    {"joint-heading-offset", "rad", &pipeline::LearnedConstants::heading_offset_rad},
+    {"joint-lever-arm", "m", &pipeline::LearnedConstants::lever_arm_m},
+    {"joint-mount-yaw", "rad", &pipeline::LearnedConstants::mount_yaw_rad},
+    {"joint-lateral-accel-bias", "m/s^2", &pipeline::LearnedConstants::lateral_accel_bias_mps2},
+    {"joint-mount-pitch", "rad", &pipeline::LearnedConstants::mount_pitch_rad},
+    {"joint-mount-roll", "rad", &pipeline::LearnedConstants::mount_roll_rad},
+    {"joint-gyro-x-bias", "rad/s", &pipeline::LearnedConstants::gyro_x_bias_radps},
+    {"joint-gyro-y-bias", "rad/s", &pipeline::LearnedConstants::gyro_y_bias_radps},
+    {"joint-gps-latency", "s", &pipeline::LearnedConstants::gps_latency_s},
+    {"joint-mag-tilt-gain", "-", &pipeline::LearnedConstants::mag_tilt_gain},
+    {"joint-gyro-z-bias", "rad/s", &pipeline::LearnedConstants::gyro_z_bias_radps},
+    {"joint-accel-bias", "m/s^2", &pipeline::LearnedConstants::accel_bias_mps2},
     {"joint-mag-heading-density", "rad/sqrt(Hz)",
-     &solvers::LearnedConstants::mag_heading_density_rad_per_sqrt_hz},
-    {"joint-gyro-z-scale", "-", &solvers::LearnedConstants::gyro_z_scale},
-    {"joint-mag-error-white-sigma", "rad", &solvers::LearnedConstants::mag_error_white_sigma_rad},
-    {"joint-mag-error-sigma", "rad", &solvers::LearnedConstants::mag_error_sigma_rad},
-    {"joint-mag-error-tau", "s", &solvers::LearnedConstants::mag_error_tau_s},
+     &pipeline::LearnedConstants::mag_heading_density_rad_per_sqrt_hz},
+    {"joint-gyro-z-scale", "-", &pipeline::LearnedConstants::gyro_z_scale},
+    {"joint-mag-error-white-sigma", "rad", &pipeline::LearnedConstants::mag_error_white_sigma_rad},
+    {"joint-mag-error-sigma", "rad", &pipeline::LearnedConstants::mag_error_sigma_rad},
+    {"joint-mag-error-tau", "s", &pipeline::LearnedConstants::mag_error_tau_s},
 };
 
 }  // namespace
@@ -561,7 +561,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   WriteGeoJson(d, w);
   SavedCalibration saved;
   saved.closed_form = d.closed_form.calibration.calibration;
-  const solvers::OptimiseResult& r = d.optimised.result;
+  const pipeline::OptimiseResult& r = d.optimised.result;
   const solvers::MagCalibration2d& c = r.mag.calibration;
   saved.hard_iron_x_tesla = c.hard_iron_tesla.x();
   saved.hard_iron_y_tesla = c.hard_iron_tesla.y();
@@ -571,7 +571,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   saved.field_tesla = c.field_tesla;
   saved.heading_offset_rad = r.joint.heading_offset_rad;
   saved.lever_arm_m = r.lever ? r.lever->x_c_m : kNaN;
-  saved.joint = solvers::LearnedConstantsOf(r.joint, r.joint_options);
+  saved.joint = pipeline::LearnedConstantsOf(r.joint, r.joint_options);
   WriteCalibrationFile(w.Path("calibration.cfg"), saved);
   std::ofstream marker = Open(w.Path("nav-run.txt"));
   marker << "A complete nav run output folder (written last but the report).\n";

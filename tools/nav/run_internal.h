@@ -11,8 +11,8 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/drive.h"
 #include "nav/metrics/closed_form_metrics.h"
-#include "nav/solvers/comparison.h"
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "run_pipeline.h"
 
 namespace nav::cli::run {
@@ -52,12 +52,12 @@ struct SolverRecord {
 };
 SolverRecord RecordSolver(const std::string& name, const ceres::Solver::Summary& summary);
 
-// The optimised estimates: solvers::RunOptimisePipeline (the problems of nav optimise), with its
+// The optimised estimates: pipeline::RunOptimisePipeline (the problems of nav optimise), with its
 // positions also in the closed-form result's frame (metres east/north of the first GPS fix in
 // UTM; the pipeline's own frame is ENU about that fix) so both overlay in one figure. Times are
 // the closed form's (seconds from the drive's first IMU sample).
 struct Optimised {
-  solvers::OptimiseResult result;
+  pipeline::OptimiseResult result;
   bool mag_fitted = false;                // false: the calibration came from a file
   std::vector<double> yaw_unwrapped_rad;  // yaw smoother at its keyframes, unwrapped
   std::vector<double> joint_yaw_unwrapped_rad;
@@ -70,8 +70,8 @@ struct Optimised {
   std::size_t outage_solves = 0;
   // The held-out evaluation (empty with --holdout false); its optimised track in the closed-form
   // frame as well, so both held-out tracks overlay in one figure.
-  std::optional<solvers::HoldoutResult> holdout;
-  solvers::HoldoutTrack holdout_optimised_cf_frame;
+  std::optional<pipeline::HoldoutResult> holdout;
+  pipeline::HoldoutTrack holdout_optimised_cf_frame;
   std::vector<SolverRecord> solver_records;
 };
 

@@ -20,8 +20,8 @@
 #include "nav/core/time.h"
 #include "nav/geo/geodesy.h"
 #include "nav/metrics/closed_form_output.h"
+#include "nav/pipeline/comparison.h"
 #include "nav/signal/signal.h"
-#include "nav/solvers/comparison.h"
 #include "run_internal.h"
 
 namespace nav::cli {
@@ -168,7 +168,7 @@ void RequireTurning(const closed_form::ImuArrays& c, const std::string& what) {
 // (about 1.3 deg in Boston) and the UTM scale, which over a kilometre is metres.
 class FrameMap {
  public:
-  FrameMap(const solvers::OptimiseResult& r, const closed_form::GpsArrays& g) : g_(g) {
+  FrameMap(const pipeline::OptimiseResult& r, const closed_form::GpsArrays& g) : g_(g) {
     if (r.gps_origin_lla.allFinite() && g.size() > 0) {
       enu_.emplace(r.gps_origin_lla.x(), r.gps_origin_lla.y(), r.gps_origin_lla.z());
     }
@@ -194,17 +194,17 @@ class FrameMap {
   std::optional<LocalEnu> enu_;
 };
 
-// The Ceres problems of nav optimise (solvers::RunOptimisePipeline) on this run's recordings: the
+// The Ceres problems of nav optimise (pipeline::RunOptimisePipeline) on this run's recordings: the
 // magnetometer fit on the circles (or the calibration file's), then yaw, speed and bias, lever arm
 // and the joint smoother on the drive.
 void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
   const RunOptions& options = *d.options;
   Optimised& o = d.optimised;
   o.mag_fitted = d.has_circles || saved == nullptr;
-  o.result = d.has_circles      ? solvers::RunOptimisePipeline(d.circles, d.drive, options.optimise)
+  o.result = d.has_circles ? pipeline::RunOptimisePipeline(d.circles, d.drive, options.optimise)
              : saved != nullptr ? RunWithCalibrationFile(*saved, d.drive, options.optimise)
-                                : solvers::RunOptimisePipeline(d.drive, options.optimise);
-  const solvers::OptimiseResult& r = o.result;
+                                : pipeline::RunOptimisePipeline(d.drive, options.optimise);
+  const pipeline::OptimiseResult& r = o.result;
   auto solved = [&](const std::string& name, const ceres::Solver::Summary& summary) {
     progress.Solver(name, summary);
     o.solver_records.push_back(run::RecordSolver(name, summary));
@@ -229,7 +229,7 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
     progress.Note("lever arm not estimated: " + r.lever_message);
   }
   solved("joint smoother", r.joint.summary);
-  progress.Note("Ceres chain stage timings: " + solvers::DescribeStageTimings(r));
+  progress.Note("Ceres chain stage timings: " + pipeline::DescribeStageTimings(r));
   for (const Warning& w : r.warnings) progress.Note("warning " + w.code + ": " + w.message);
   o.yaw_unwrapped_rad = signal::Unwrap(r.yaw.yaw_enu_rad);
   o.joint_yaw_unwrapped_rad = signal::Unwrap(r.joint.yaw_enu_rad);
@@ -255,7 +255,7 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
 // Against the optimise pipeline's own GPS fixes (its ENU frame), as nav compare does.
 void OutageStage(RunData& data, Progress& progress) {
   Optimised& o = data.optimised;
-  const solvers::OptimiseResult& r = o.result;
+  const pipeline::OptimiseResult& r = o.result;
   if (r.gps.size() < 2) return;
   std::vector<double> t, east, north;
   for (const solvers::PlanarGpsFix& f : r.gps) {
@@ -263,27 +263,28 @@ void OutageStage(RunData& data, Progress& progress) {
     east.push_back(f.enu_m.x());
     north.push_back(f.enu_m.y());
   }
-  solvers::OutageSolveLog log;
+  pipeline::OutageSolveLog log;
   log.line = [&progress](const std::string& line) { progress.Verbose(line); };
   o.outages = metrics::OutageErrors(
       t, east, north,
-      solvers::JointOutageEstimator(r, data.options->metrics.outage, t.front(), &log),
+      pipeline::JointOutageEstimator(r, data.options->metrics.outage, t.front(), &log),
       data.options->metrics.outage);
   o.outage_solves = log.solves;
 }
 
 // The held-out evaluation: the closed form again on the GPS before the split, one joint solve
-// with the GPS after it withheld (solvers::EvaluateHoldout).
+// with the GPS after it withheld (pipeline::EvaluateHoldout).
 void HoldoutStage(RunData& d, const closed_form::ClosedFormOptions& cf_options,
                   const Drive* circles) {
   const RunOptions& options = *d.options;
   Optimised& o = d.optimised;
-  const double split_s = solvers::HoldoutSplitTime(d.closed_form.imu.t_s, options.holdout_split);
-  const closed_form::ClosedFormResult learning = solvers::HoldoutClosedForm(
+  const double split_s = pipeline::HoldoutSplitTime(d.closed_form.imu.t_s, options.holdout_split);
+  const closed_form::ClosedFormResult learning = pipeline::HoldoutClosedForm(
       closed_form::ClosedFormPipeline(cf_options), circles, d.drive, split_s);
-  o.holdout = solvers::EvaluateHoldout(d.closed_form, learning, o.result, split_s, options.metrics);
+  o.holdout =
+      pipeline::EvaluateHoldout(d.closed_form, learning, o.result, split_s, options.metrics);
   const FrameMap map(o.result, d.closed_form.gps);
-  solvers::HoldoutTrack& cf = o.holdout_optimised_cf_frame;
+  pipeline::HoldoutTrack& cf = o.holdout_optimised_cf_frame;
   cf = o.holdout->optimised;
   for (std::size_t i = 0; i < cf.t_s.size(); ++i) {
     const Eigen::Vector2d p = map({cf.east_m[i], cf.north_m[i]});
@@ -295,7 +296,7 @@ void HoldoutStage(RunData& d, const closed_form::ClosedFormOptions& cf_options,
 
 // ---- Comparison --------------------------------------------------------------------------------
 
-// The estimates a row of solvers::CompareClosedFormAndOptimised compares (its
+// The estimates a row of pipeline::CompareClosedFormAndOptimised compares (its
 // docs/solvers/compare.md list), named for the report and comparison.csv.
 std::pair<std::string, std::string> EstimateNames(const std::string& group,
                                                   const std::string& metric) {
@@ -317,17 +318,17 @@ std::pair<std::string, std::string> EstimateNames(const std::string& group,
   return {"dr", "joint_smoother"};  // dead_reckoning, gps_outage
 }
 
-// nav compare's table (solvers::CompareClosedFormAndOptimised) with the VN-100's onboard yaw beside
-// the fused and full heading rows, and the GPS-outage rows of the grouped re-solves.
+// nav compare's table (pipeline::CompareClosedFormAndOptimised) with the VN-100's onboard yaw
+// beside the fused and full heading rows, and the GPS-outage rows of the grouped re-solves.
 void Compare(RunData& d) {
   const metrics::MetricsTable& m = d.closed_form_metrics;
   const Optimised& o = d.optimised;
-  solvers::CompareOptions compare;
+  pipeline::CompareOptions compare;
   compare.metrics = d.options->metrics;
   compare.outages = false;  // OutageStage's grouped solves give these rows
-  const solvers::ComparisonTable table =
-      solvers::CompareClosedFormAndOptimised(d.closed_form, o.result, compare);
-  for (const solvers::ComparisonRow& row : table.rows) {
+  const pipeline::ComparisonTable table =
+      pipeline::CompareClosedFormAndOptimised(d.closed_form, o.result, compare);
+  for (const pipeline::ComparisonRow& row : table.rows) {
     if (row.group == "constant") continue;  // in the constants table, with the intervals
     const auto [closed_name, optimised_name] = EstimateNames(row.group, row.metric);
     ComparisonRow out{row.group,      row.metric,      row.unit,     closed_name,
@@ -349,7 +350,7 @@ void Compare(RunData& d) {
                             m.Get("gps_outage", name + "_max", "dr"), out.max_error_m, kNaN});
   }
   if (!o.holdout) return;
-  for (const solvers::ComparisonRow& row : o.holdout->table.rows) {
+  for (const pipeline::ComparisonRow& row : o.holdout->table.rows) {
     const auto [closed_name, optimised_name] = EstimateNames(row.group, row.metric);
     d.comparison.push_back({row.group, row.metric, row.unit, closed_name, optimised_name,
                             row.closed_form, row.optimised, kNaN, row.metric != "split"});
@@ -360,7 +361,7 @@ void Compare(RunData& d) {
 void Constants(RunData& d) {
   d.constants = metrics::ClosedFormConstants(d.closed_form);
   const Optimised& o = d.optimised;
-  const solvers::OptimiseResult& r = o.result;
+  const pipeline::OptimiseResult& r = o.result;
   auto add = [&d](const std::string& name, double value, const std::string& unit) {
     d.constants.push_back({"constant", name, "optimised", value, unit});
   };
@@ -605,9 +606,9 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.Begin("held-out evaluation");
   if (options.holdout) {
     HoldoutStage(d, cf_options, d.has_circles ? &d.circles : drive_only ? &d.drive : nullptr);
-    const solvers::ComparisonTable& rows = d.optimised.holdout->table;
+    const pipeline::ComparisonTable& rows = d.optimised.holdout->table;
     auto optimised = [&rows](const char* metric) {
-      const solvers::ComparisonRow* row = rows.Find("holdout", metric);
+      const pipeline::ComparisonRow* row = rows.Find("holdout", metric);
       return run::Number(row != nullptr ? row->optimised : kNaN);
     };
     progress.End("GPS withheld from " + run::Number(d.optimised.holdout->split_s) + " s: heading " +
@@ -644,15 +645,15 @@ solvers::MagCalibration2d FromSaved(const SavedCalibration& s) {
   return c;
 }
 
-solvers::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
-                                               solvers::OptimiseSettings settings) {
+pipeline::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
+                                                pipeline::OptimiseSettings settings) {
   settings.given_constants = saved.joint;
-  return solvers::RunOptimisePipeline(FromSaved(saved), drive, settings);
+  return pipeline::RunOptimisePipeline(FromSaved(saved), drive, settings);
 }
 
 void RunPipeline(const RunOptions& options, std::ostream& log, RunData* results) {
   if (options.drive_logs.empty()) throw Error("nav run needs --drive (see nav run --help)");
-  if (options.holdout) solvers::CheckHoldoutSplit(options.holdout_split);
+  if (options.holdout) pipeline::CheckHoldoutSplit(options.holdout_split);
   const fs::path out = fs::path(options.out_dir);
   CheckReplaceable(out);
   const std::string temp = TempFolderFor(out);

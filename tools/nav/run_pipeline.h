@@ -1,7 +1,7 @@
 // `nav run` as a library: load -> closed-form pipeline -> Ceres problems -> comparison on the
 // metrics -> exports -> figures -> report.html (docs/usage.md). Every step reuses the library's
 // own functions (LoadDrive, ClosedFormPipeline, EvaluateClosedForm, WriteClosedFormFiles,
-// solvers::RunOptimisePipeline and solvers::CompareClosedFormAndOptimised, as nav closed-form,
+// pipeline::RunOptimisePipeline and pipeline::CompareClosedFormAndOptimised, as nav closed-form,
 // nav optimise and nav compare do); this file only wires them, times them and writes what they
 // give.
 #pragma once
@@ -14,7 +14,7 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/optimise_pipeline.h"
 
 namespace nav::cli {
 
@@ -31,9 +31,9 @@ struct RunOptions {
   RoleSegments segments;  // --calibration-segment / --drive-segment over load.segment
   closed_form::ClosedFormOptions closed_form;
   metrics::ClosedFormMetricsOptions metrics;
-  solvers::OptimiseSettings optimise;  // the options of nav optimise (optimise_options.h)
-  bool outage_solves = true;           // GPS-outage metric of the joint smoother (re-solves)
-  // The held-out rows (solvers::EvaluateHoldout): learned on this fraction of the drive's
+  pipeline::OptimiseSettings optimise;  // the options of nav optimise (optimise_options.h)
+  bool outage_solves = true;            // GPS-outage metric of the joint smoother (re-solves)
+  // The held-out rows (pipeline::EvaluateHoldout): learned on this fraction of the drive's
   // duration, GPS withheld after it (one closed-form run and one joint solve more).
   bool holdout = true;
   double holdout_split = 0.5;
@@ -68,14 +68,14 @@ struct SavedCalibration {
   double lever_arm_m = 0.0;
   // Every constant the joint smoother learned (optional keys "joint-*": NaN when absent, e.g. in
   // a file of an older nav run), for navigating another drive of the car.
-  solvers::LearnedConstants joint;
+  pipeline::LearnedConstants joint;
 };
 void WriteCalibrationFile(const std::string& path, const SavedCalibration& calibration);
 SavedCalibration ReadCalibrationFile(const std::string& path);
-// The optimised chain (solvers::RunOptimisePipeline) on a drive with a calibration file's
+// The optimised chain (pipeline::RunOptimisePipeline) on a drive with a calibration file's
 // magnetometer calibration (no circles) and its learned constants (given_constants).
 solvers::MagCalibration2d FromSaved(const SavedCalibration& saved);
-solvers::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
-                                               solvers::OptimiseSettings settings);
+pipeline::OptimiseResult RunWithCalibrationFile(const SavedCalibration& saved, const Drive& drive,
+                                                pipeline::OptimiseSettings settings);
 
 }  // namespace nav::cli

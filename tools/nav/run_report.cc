@@ -173,7 +173,7 @@ void ConstantsSection(std::ostream& h, const RunData& d) {
   }
   h << "</tbody></table>\n";
   const Optimised& o = d.optimised;
-  const solvers::OptimiseResult& r = o.result;
+  const pipeline::OptimiseResult& r = o.result;
   if (o.mag_fitted) {
     h << "<p>Magnetometer fit: <code>" << Escape(solvers::MagFitTypeName(r.mag.fit_type))
       << "</code>; observability: " << Escape(r.mag.observability.message) << "; covariance: "

@@ -17,9 +17,9 @@
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/sim_truth.h"
+#include "nav/pipeline/comparison.h"
 #include "nav/signal/signal.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/comparison.h"
 #include "nav/solvers/joint_smoother.h"
 #include "sweep.h"
 #include "sweep_records.h"
@@ -129,7 +129,7 @@ RunParameters Split(const KeyValues& merged) {
       if (p.gps_noise_m < 0) throw Error("gps-noise must be >= 0");
     } else if (key == "holdout-split") {
       p.holdout_split = Number(key, value);
-      solvers::CheckHoldoutSplit(p.holdout_split);
+      pipeline::CheckHoldoutSplit(p.holdout_split);
     } else if (key == "gps-outage") {
       p.gps_outage_s = Number(key, value);
       if (p.gps_outage_s < 0) throw Error("gps-outage must be >= 0");
@@ -353,7 +353,7 @@ void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::stri
     drive = &modified;
   }
   if (std::isfinite(gps_before_s)) {
-    modified = solvers::DriveWithGpsBefore(*drive, gps_before_s);
+    modified = pipeline::DriveWithGpsBefore(*drive, gps_before_s);
     drive = &modified;
   }
   closed_form::ClosedFormPipeline(options).Run(d.has_circles ? &d.circles : nullptr, *drive,
@@ -361,7 +361,7 @@ void RunClosedForm(const LoadedDrive& d, const RunParameters& p, const std::stri
 }
 
 // The held-out keys of one estimator (docs/sweep.md; docs/metrics.md, "Held-out evaluation").
-void AddHoldoutKeys(const solvers::HoldoutFigures& f, KeyValues* out) {
+void AddHoldoutKeys(const pipeline::HoldoutFigures& f, KeyValues* out) {
   out->emplace_back("holdout.heading_rms_deg", FormatMetric(f.heading_rms_deg));
   out->emplace_back("holdout.speed_rmse_mps", FormatMetric(f.speed_rmse_mps));
   out->emplace_back("holdout.position_rms_m", FormatMetric(f.position_rms_m));
@@ -388,15 +388,16 @@ void EvaluateClosedFormRun(const LoadedDrive& d, const RunParameters& p, const s
   }
   if (p.holdout_split > 0) {
     // The closed form again on the GPS before the split; judged against the GPS after it.
-    const double split_s = solvers::HoldoutSplitTime(r->imu.t_s, p.holdout_split);
+    const double split_s = pipeline::HoldoutSplitTime(r->imu.t_s, p.holdout_split);
     closed_form::ClosedFormResult learning;
     metrics::ClosedFormMetricsOptions unused;
     RunClosedForm(d, p, id, &learning, &unused, split_s);
-    AddHoldoutKeys(solvers::HoldoutFiguresOf(learning.imu.t_s, learning.DeadReckoningYawSeries(),
-                                             learning.imu.t_s, learning.forward_velocity.speed_mps,
-                                             solvers::ClosedFormHoldoutTrack(*r, learning, split_s),
-                                             r->gps_velocity, split_s, m),
-                   out);
+    AddHoldoutKeys(
+        pipeline::HoldoutFiguresOf(learning.imu.t_s, learning.DeadReckoningYawSeries(),
+                                   learning.imu.t_s, learning.forward_velocity.speed_mps,
+                                   pipeline::ClosedFormHoldoutTrack(*r, learning, split_s),
+                                   r->gps_velocity, split_s, m),
+        out);
   }
   if (!d.has_truth) return;
   const metrics::Truth truth = TruthInGpsFrame(d, *r);
@@ -432,7 +433,7 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   // Held out: this run's solve withholds every fix from the split on (holdout.* judge it there;
   // the outage.* and joint.gps_rms_m figures leave those fixes out).
   const double split_s =
-      p.holdout_split > 0 ? solvers::HoldoutSplitTime(r->imu.t_s, p.holdout_split) : NAN;
+      p.holdout_split > 0 ? pipeline::HoldoutSplitTime(r->imu.t_s, p.holdout_split) : NAN;
   std::vector<solvers::TimeWindow> withheld_windows = outages;
   if (std::isfinite(split_s)) withheld_windows.push_back({split_s, r->imu.t_s.back() + 1.0});
   if (!withheld_windows.empty()) {
@@ -487,7 +488,7 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   }
   out->emplace_back("joint.gps_rms_m", FormatMetric(used ? std::sqrt(used_sq / used) : NAN));
   if (std::isfinite(split_s)) {
-    solvers::HoldoutTrack track;
+    pipeline::HoldoutTrack track;
     for (const solvers::PlanarGpsFix& g : input.gps) {
       if (g.time_s < split_s) continue;
       const Eigen::Vector2d q = j.GpsReadingAt(g.time_s);
@@ -498,9 +499,9 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
       track.gps_north_m.push_back(g.enu_m.y());
       track.error_m.push_back((q - g.enu_m).norm());
     }
-    AddHoldoutKeys(solvers::HoldoutFiguresOf(j.keyframe_time_s, signal::Unwrap(j.yaw_enu_rad),
-                                             j.keyframe_time_s, j.speed_mps, track, r->gps_velocity,
-                                             split_s, {}),
+    AddHoldoutKeys(pipeline::HoldoutFiguresOf(j.keyframe_time_s, signal::Unwrap(j.yaw_enu_rad),
+                                              j.keyframe_time_s, j.speed_mps, track,
+                                              r->gps_velocity, split_s, {}),
                    out);
   }
   if (!outages.empty()) {

@@ -16,15 +16,15 @@
 #include "nav/core/error.h"
 #include "nav/io/assembly/drive_tables.h"
 #include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/test_helpers.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 namespace {
 
-using testing::ReadText;
+using solvers::testing::ReadText;
 
 TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   const std::string dir = nav::testing::ScratchDir("OptimiseCommand");
@@ -32,7 +32,7 @@ TEST(OptimiseCommand, SimulatedBagsEndToEnd) {
   config.seed = 41;
   const sim::SimulatedDrive donuts = sim::Simulate(config, sim::DonutsRoute(5, 12.0, 4.0));
   config.seed = 42;
-  const sim::SimulatedDrive drive = testing::SimulateCity(config, 2);
+  const sim::SimulatedDrive drive = solvers::testing::SimulateCity(config, 2);
   WriteRos1BagFile(dir + "/circles.bag", DriveToTables(donuts.drive));
   WriteRos1BagFile(dir + "/drive.bag", DriveToTables(drive.drive));
   const std::string out = dir + "/out";
@@ -130,4 +130,4 @@ TEST(OptimisePipeline, GivenCalibrationSkipsTheFitAndMatchesTheFittedRun) {
 }
 
 }  // namespace
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -10,12 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "nav/core/frames.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 #include "solvers/test_helpers.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 namespace {
 
 TEST(OptimisePipeline, HillyDriveAgainstTruth) {
@@ -45,8 +45,8 @@ TEST(OptimisePipeline, HillyDriveAgainstTruth) {
   const double speed_rmse = std::sqrt(sum / n);
   const double x_c = drive.truth.constants.lever_arm_m.x();
   ASSERT_TRUE(r.lever.has_value()) << r.lever_message;
-  const double heading = testing::HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
-  const double heading_flat = testing::HeadingRmsDeg(drive, flat.mag_yaw_enu_rad);
+  const double heading = solvers::testing::HeadingRmsDeg(drive, r.mag_yaw_enu_rad);
+  const double heading_flat = solvers::testing::HeadingRmsDeg(drive, flat.mag_yaw_enu_rad);
   std::cout << "[ metric ] hilly drive: speed RMSE " << speed_rmse << " m/s, x_c " << r.lever->x_c_m
             << " m [" << r.lever->x_c_ci95_low_m << ", " << r.lever->x_c_ci95_high_m << "] (truth "
             << x_c << "), kappa " << r.lever->kappa << ", GPS latency " << r.speed.gps_latency_s
@@ -61,4 +61,4 @@ TEST(OptimisePipeline, HillyDriveAgainstTruth) {
 }
 
 }  // namespace
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -9,7 +9,7 @@
 // Inputs and series are kept so a caller can re-solve the joint smoother (e.g. with GPS outages).
 // Without a circles recording (RunOptimisePipeline(drive, settings)) step 1 runs on the drive's
 // own horizontal magnetometer samples and the joint smoother refines that calibration as global
-// unknowns (JointSmootherOptions::estimate_mag_calibration).
+// unknowns (solvers::JointSmootherOptions::estimate_mag_calibration).
 #pragma once
 
 #include <cmath>
@@ -27,7 +27,7 @@
 #include "nav/solvers/mag_error_model.h"
 #include "nav/solvers/yaw_smoother.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 
 // Constants one drive's chain learned that navigate another drive of the same car
 // (calibration.cfg, nav run/compare/optimise --calibration-file; docs/solvers/optimise.md,
@@ -53,23 +53,24 @@ struct LearnedConstants {
   double mag_error_sigma_rad = kNaN;
   double mag_error_tau_s = kNaN;
 };
-LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
-                                    const JointSmootherOptions& options);
+LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
+                                    const solvers::JointSmootherOptions& options);
 // Whether the constants carry a magnetometer error model (sigma given, 0 = white), and that model.
 bool CarriesMagErrorModel(const LearnedConstants& constants);
-MagErrorModel MagErrorModelOf(const LearnedConstants& constants);
+solvers::MagErrorModel MagErrorModelOf(const LearnedConstants& constants);
 // Every given constant as the joint smoother's initial value (the bias states: as their prior's
 // mean, the prior's sigma unchanged: a turn-on bias differs between drives), and the magnetic
 // heading density raised to the given one where that is larger (without GPS nothing re-weights
 // it). With gps_mode none the globals are then held (hold_globals: no GPS determines them).
-void ApplyLearnedConstants(const LearnedConstants& constants, JointSmootherOptions* options);
+void ApplyLearnedConstants(const LearnedConstants& constants,
+                           solvers::JointSmootherOptions* options);
 
 struct OptimiseSettings {
   std::string mag_fit = "auto";
   double mag_noise_density = 1.4e-8;  // [T/sqrt(Hz)]
-  LossSettings mag_loss{"huber", 3.0};
-  LossSettings heading_loss{"cauchy", 2.0};
-  LossSettings gps_loss{"huber", 2.0};
+  solvers::LossSettings mag_loss{"huber", 3.0};
+  solvers::LossSettings heading_loss{"cauchy", 2.0};
+  solvers::LossSettings gps_loss{"huber", 2.0};
   double declination_deg = -14.0;  // east positive [deg]
   // Magnetic inclination (down positive) at the site [deg] (WMM, Boston: 66), for the tilt
   // compensation of the magnetometer heading: V = F_h tan(inclination).
@@ -84,14 +85,14 @@ struct OptimiseSettings {
   double lever_arm_window_s = 0.2;  // half window of the omegadot central difference [s]
   std::string gps_mode = "all";
   std::vector<std::string> outages;  // "START:END" seconds from the drive's first IMU sample
-  SolverSettings solver;
+  solvers::SolverSettings solver;
   // The gyro and accelerometer noise densities of the speed, yaw and joint problems raised to
   // the rectangle rule's discretisation error measured on the drive's samples where that is
   // larger (RateAwareDensity: low-rate logs; docs/solvers/low-rate-imu.md, "Low-rate IMU logs").
   bool rate_aware_noise = true;
   // The joint smoother's densities given explicitly (> 0; 0: not given), in place of its
-  // defaults and of the values rate_aware_noise takes from the data (JointSmootherOptions: the
-  // same quantities and units; the magnetic heading re-weighting may still raise mag_heading).
+  // defaults and of the values rate_aware_noise takes from the data (solvers::JointSmootherOptions:
+  // the same quantities and units; the magnetic heading re-weighting may still raise mag_heading).
   struct JointDensities {
     double motion_m_per_sqrt_s = 0.0;
     double gyro_radps_per_sqrt_hz = 0.0;
@@ -107,42 +108,42 @@ struct OptimiseSettings {
   double max_keyframe_interval_s = 2.0;
   // Magnetic heading re-weighting (docs/solvers/mag-reweighting.md, "Magnetometer re-weighting"):
   // after the joint solve with GPS, when the magnetic heading residuals' whitened RMS s / sigma_m
-  // (s the JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag)) exceeds
-  // mag_reweight_threshold, sigma_m is raised to s (inflated for the residuals' correlation,
-  // below) and the joint smoother re-solved (warm-started), until sigma_m settles within 10 % or
-  // after mag_reweight_passes re-solves; the yaw smoother is then re-solved with sigma_m = s, and
-  // a warning "mag-heading-reweighted" says by how much. A calibration that does not belong to
-  // the drive (another car's circles) then no longer outweighs the GPS course and the gyro.
-  // Magnetometer error model (docs/solvers/mag-error-model.md): auto (the default)
-  // learns white noise + a Gauss-Markov heading disturbance (mag_error_model.h) when a solve's
-  // magnetic heading residuals show a disturbance sigma_d above mag_error_min_ratio times the
-  // factors' white sigma: the yaw
-  // smoother's from the magnetometer against the integrated gyro, the joint smoother's from its
-  // GPS-aided residuals (the gyro's without GPS), re-solved with it up to mag_error_passes
-  // times; the magnetometer then keeps that weight where GPS is absent. reweight: the
-  // global inflation below (mag_reweight_*); white: neither.
+  // (s the solvers::JointSmootherResult::mag_heading_scatter_rad, sigma_m = q_m / sqrt(dt_mag))
+  // exceeds mag_reweight_threshold, sigma_m is raised to s (inflated for the residuals'
+  // correlation, below) and the joint smoother re-solved (warm-started), until sigma_m settles
+  // within 10 % or after mag_reweight_passes re-solves; the yaw smoother is then re-solved with
+  // sigma_m = s, and a warning "mag-heading-reweighted" says by how much. A calibration that does
+  // not belong to the drive (another car's circles) then no longer outweighs the GPS course and the
+  // gyro. Magnetometer error model (docs/solvers/mag-error-model.md): auto (the default) learns
+  // white noise + a Gauss-Markov heading disturbance (mag_error_model.h) when a solve's magnetic
+  // heading residuals show a disturbance sigma_d above mag_error_min_ratio times the factors' white
+  // sigma: the yaw smoother's from the magnetometer against the integrated gyro, the joint
+  // smoother's from its GPS-aided residuals (the gyro's without GPS), re-solved with it up to
+  // mag_error_passes times; the magnetometer then keeps that weight where GPS is absent. reweight:
+  // the global inflation below (mag_reweight_*); white: neither.
   std::string mag_error_model = "auto";
-  // The joint smoother's gyro z scale factor global (JointSmootherOptions::estimate_gyro_scale).
+  // The joint smoother's gyro z scale factor global
+  // (solvers::JointSmootherOptions::estimate_gyro_scale).
   bool estimate_gyro_scale = true;
   int mag_error_passes = 3;
   double mag_error_min_ratio = 1.0;
-  MagErrorFitSettings mag_error_fit;
+  solvers::MagErrorFitSettings mag_error_fit;
   bool mag_reweight = true;
   double mag_reweight_threshold = 3.0;
   int mag_reweight_passes = 4;
   // The joint smoother's sigma inflated for the residuals' lag-one correlation rho:
   // s sqrt((1 + rho) / (1 - rho)) (a wrong calibration's errors are slow, not white).
   bool mag_reweight_correlation = true;
-  // Speed + bias problem (3, AccelBiasOptions): sigma of its GPS speed from differenced fixes
-  // [m/s] (the first solve's when re-estimated from the residuals), whether it is re-estimated,
-  // and the case roll of its road-pitch process from the lateral accelerometer.
+  // Speed + bias problem (3, solvers::AccelBiasOptions): sigma of its GPS speed from differenced
+  // fixes [m/s] (the first solve's when re-estimated from the residuals), whether it is
+  // re-estimated, and the case roll of its road-pitch process from the lateral accelerometer.
   double speed_gps_sigma_mps = 0.2;
   bool speed_gps_sigma_estimate = true;
   bool speed_roll_from_lateral_accel = true;
-  // GPS error states in the joint smoother (JointSmootherOptions::gps_bias_sigma_m, _tau_s;
-  // docs/solvers/gps-error-model.md, "GPS error states"): stationary sigma per axis [m] (0: off)
-  // and correlation time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white part of
-  // the error.
+  // GPS error states in the joint smoother (solvers::JointSmootherOptions::gps_bias_sigma_m,
+  // _tau_s; docs/solvers/gps-error-model.md, "GPS error states"): stationary sigma per axis [m] (0:
+  // off) and correlation time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white
+  // part of the error.
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
   // GPS error model (gps_error_model.h; docs/solvers/gps-error-model.md, "GPS error states"): white
@@ -157,11 +158,12 @@ struct OptimiseSettings {
 };
 
 // "START:END" seconds, END > START; throws nav::Error otherwise.
-TimeWindow ParseOutageWindow(const std::string& text);
+solvers::TimeWindow ParseOutageWindow(const std::string& text);
 // all, outages or none; throws nav::Error otherwise.
-GpsMode ParseGpsMode(const std::string& name);
-// The GPS error model's settings of these options (ParseGpsErrorModel: throws on a bad name).
-GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& settings);
+solvers::GpsMode ParseGpsMode(const std::string& name);
+// The GPS error model's settings of these options (solvers::ParseGpsErrorModel: throws on a bad
+// name).
+solvers::GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& settings);
 // Throws nav::Error on any bad option (GPS mode, outages, fit type, solver), before any work.
 void CheckOptimiseSettings(const OptimiseSettings& settings);
 
@@ -169,27 +171,28 @@ struct OptimiseResult {
   // 1. Magnetometer.
   std::vector<Eigen::Vector2d> circle_xy_tesla;  // horizontal circles samples
   closed_form::MagCalibration closed_form_mag;   // the initial guess (atan2 rule, rotate-back)
-  MagCalibrationResult<2> mag;
+  solvers::MagCalibrationResult<2> mag;
   // The drive as plain series, times in seconds from its first IMU sample t0_ns.
   TimeNs t0_ns = 0;
   double imu_dt_s = 0.0;
   std::vector<double> t_s, gyro_z_radps, accel_x_mps2, accel_y_mps2, mag_yaw_enu_rad;
   std::vector<double> gyro_x_radps, gyro_y_radps;  // roll and pitch axes
   std::vector<Eigen::Vector2d> mag_xy_tesla;       // raw horizontal magnetometer (NaN: no sample)
-  std::vector<PlanarGpsFix> gps;                   // ENU about the first fix
+  std::vector<solvers::PlanarGpsFix> gps;          // ENU about the first fix
   Eigen::Vector3d gps_origin_lla = Eigen::Vector3d::Constant(kNaN);  // its lat/lon [deg], alt [m]
-  std::vector<SpeedFix> gps_speed;
+  std::vector<solvers::SpeedFix> gps_speed;
   std::vector<bool> stationary;
   // 2-5.
-  YawSmootherResult yaw;
-  AccelBiasResult speed;
-  std::vector<double> speed_series_mps;       // speed of 3 at every IMU time
-  std::vector<LeverArmSample> lever_samples;  // the lever-arm problem's samples (4)
-  std::optional<LeverArmResult> lever;        // empty when not estimable (lever_message says why)
+  solvers::YawSmootherResult yaw;
+  solvers::AccelBiasResult speed;
+  std::vector<double> speed_series_mps;                // speed of 3 at every IMU time
+  std::vector<solvers::LeverArmSample> lever_samples;  // the lever-arm problem's samples (4)
+  std::optional<solvers::LeverArmResult>
+      lever;  // empty when not estimable (lever_message says why)
   std::string lever_message;
   double lever_mean_of_ratio_m = kNaN;
-  JointSmootherOptions joint_options;
-  JointSmootherResult joint;
+  solvers::JointSmootherOptions joint_options;
+  solvers::JointSmootherResult joint;
   // The 2D calibration's yaw without the tilt compensation above: the joint smoother estimates
   // the case tilt itself and applies the tilt error in its magnetic heading factor.
   std::vector<double> mag_yaw_untilted_enu_rad;
@@ -197,10 +200,10 @@ struct OptimiseResult {
   // No circles recording: step 1 fitted the drive's own samples (circle_xy_tesla holds them and
   // mag_drive_fit that fit), and `mag.calibration` is the joint smoother's refinement of it.
   bool mag_from_drive = false;
-  MagCalibration2d mag_drive_fit;
+  solvers::MagCalibration2d mag_drive_fit;
   int keyframe_stride = 0;  // the stride used (KeyframeStride)
   // The yaw smoother's options as solved (the re-weighted heading density included).
-  YawSmootherOptions yaw_options;
+  solvers::YawSmootherOptions yaw_options;
   // What the magnetic heading re-weighting did (OptimiseSettings::mag_reweight): the whitened
   // RMS of the joint smoother's magnetic heading residuals and their sigma per factor at the
   // first solve and at the last, and the re-solves made (0: not triggered).
@@ -222,8 +225,8 @@ struct OptimiseResult {
   // joint solves made with the model (0: not needed). The models solved with are
   // yaw_options.mag_error and joint_options.mag_error (= joint.mag_error).
   struct MagErrorLearned {
-    MagErrorFit gyro_fit;
-    MagErrorFit joint_fit;
+    solvers::MagErrorFit gyro_fit;
+    solvers::MagErrorFit joint_fit;
     std::string source;
     int passes = 0;
   } mag_error;
@@ -237,12 +240,12 @@ struct OptimiseResult {
   std::vector<StageTiming> stage_timings;
   // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:
   // joint_options.gps_sigma_m times the fix's HDOP (1 where the HDOP is missing).
-  double GpsFixSigma(const PlanarGpsFix& fix) const {
+  double GpsFixSigma(const solvers::PlanarGpsFix& fix) const {
     return joint_options.gps_sigma_m * (std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0);
   }
   // The GPS error model as applied (and, with auto, as found).
-  GpsErrorModelEstimate gps_error_model;
-  JointSmootherInput JointInput() const {
+  solvers::GpsErrorModelEstimate gps_error_model;
+  solvers::JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,
             gyro_z_radps,
@@ -273,30 +276,31 @@ int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
 
 // Noise density of x's keyframe-window integrals S_i = sum x dt over `stride` samples dt_s apart
-// (T = stride dt_s) as the data show it: m_i = S_i / T the window means, d_i = m_{i+1} - 2 m_i +
-// m_{i-1} their second differences (a driving signal smooth over a few windows cancels; white
-// window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m sqrt(T)
-// (S_i then has sigma q sqrt(T), the factors' RandomWalkSigma). It holds whatever is white at
-// the keyframe scale: the chip's noise, engine vibration aliased by the sampling, road texture.
-// An RMS, not a robust scale (the factors have no robust loss, and aliased vibration comes in
-// bursts that a median absolute deviation under-reads): the turns' and stops' onsets that the
-// second difference does not cancel make it conservative (docs/results.md, "Findings").
-// NaN samples are skipped with their windows; fewer than 3 windows: NaN.
+// (solvers::T = stride dt_s) as the data show it: m_i = S_i / solvers::T the window means, d_i =
+// m_{i+1} - 2 m_i + m_{i-1} their second differences (a driving signal smooth over a few windows
+// cancels; white window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m
+// sqrt(solvers::T) (S_i then has sigma q sqrt(solvers::T), the factors' solvers::RandomWalkSigma).
+// It holds whatever is white at the keyframe scale: the chip's noise, engine vibration aliased by
+// the sampling, road texture. An RMS, not a robust scale (the factors have no robust loss, and
+// aliased vibration comes in bursts that a median absolute deviation under-reads): the turns' and
+// stops' onsets that the second difference does not cancel make it conservative (docs/results.md,
+// "Findings"). NaN samples are skipped with their windows; fewer than 3 windows: NaN.
 double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride);
 
 // Whitened RMS of the joint smoother's magnetic heading residuals: s / sigma_m with s its
 // mag_heading_scatter_rad and sigma_m = q_m / sqrt(dt_mag) of the options it was solved with
 // (about 1 where the density fits the magnetometer; NaN without magnetometer factors).
-double MagHeadingWhitenedRms(const JointSmootherResult& joint, const JointSmootherOptions& options);
+double MagHeadingWhitenedRms(const solvers::JointSmootherResult& joint,
+                             const solvers::JointSmootherOptions& options);
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
                                    const OptimiseSettings& settings);
 // Steps 2-5 with a magnetometer calibration given (e.g. read back from an earlier run) instead of
 // step 1: `mag` holds only that calibration, circle_xy_tesla stays empty.
-OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
+OptimiseResult RunOptimisePipeline(const solvers::MagCalibration2d& calibration, const Drive& drive,
                                    const OptimiseSettings& settings);
 // No circles recording: the magnetometer calibrated from the drive alone (see above).
 OptimiseResult RunOptimisePipeline(const Drive& drive, const OptimiseSettings& settings);
 
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

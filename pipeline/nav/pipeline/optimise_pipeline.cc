@@ -1,4 +1,4 @@
-#include "nav/solvers/optimise_pipeline.h"
+#include "nav/pipeline/optimise_pipeline.h"
 
 #include <algorithm>
 #include <chrono>
@@ -13,13 +13,14 @@
 #include "nav/signal/signal.h"
 #include "nav/solvers/mag_error_learning.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 
-TimeWindow ParseOutageWindow(const std::string& text) {
+solvers::TimeWindow ParseOutageWindow(const std::string& text) {
   const auto colon = text.find(':');
   try {
     if (colon == std::string::npos) throw std::invalid_argument("no colon");
-    const TimeWindow window{std::stod(text.substr(0, colon)), std::stod(text.substr(colon + 1))};
+    const solvers::TimeWindow window{std::stod(text.substr(0, colon)),
+                                     std::stod(text.substr(colon + 1))};
     if (!(window.end_s > window.start_s)) throw std::invalid_argument("empty");
     return window;
   } catch (const std::exception&) {
@@ -27,10 +28,10 @@ TimeWindow ParseOutageWindow(const std::string& text) {
   }
 }
 
-GpsMode ParseGpsMode(const std::string& name) {
-  if (name == "all") return GpsMode::kAll;
-  if (name == "outages") return GpsMode::kOutages;
-  if (name == "none") return GpsMode::kNone;
+solvers::GpsMode ParseGpsMode(const std::string& name) {
+  if (name == "all") return solvers::GpsMode::kAll;
+  if (name == "outages") return solvers::GpsMode::kOutages;
+  if (name == "none") return solvers::GpsMode::kNone;
   throw Error("unknown --gps-mode '" + name + "': expected all, outages or none");
 }
 
@@ -65,11 +66,11 @@ double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride) 
   return signal::Rms(d) / std::sqrt(6.0) * std::sqrt(static_cast<double>(n) * dt_s);
 }
 
-GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
-  GpsErrorModelSettings s;
+solvers::GpsErrorModelSettings GpsErrorSettings(const OptimiseSettings& o) {
+  solvers::GpsErrorModelSettings s;
   // Error states given explicitly (gps_bias_sigma_m > 0) are the model, whatever the name.
-  s.model = ParseGpsErrorModel(o.gps_error_model);
-  if (o.gps_bias_sigma_m > 0.0) s.model = GpsErrorModel::kGaussMarkov;
+  s.model = solvers::ParseGpsErrorModel(o.gps_error_model);
+  if (o.gps_bias_sigma_m > 0.0) s.model = solvers::GpsErrorModel::kGaussMarkov;
   s.bias_sigma_m = o.gps_bias_sigma_m;
   s.bias_tau_s = o.gps_bias_tau_s;
   return s;
@@ -110,7 +111,7 @@ void CheckOptimiseSettings(const OptimiseSettings& o) {
   }
   ParseGpsMode(o.gps_mode);
   for (const auto& text : o.outages) ParseOutageWindow(text);
-  ParseMagFitType(o.mag_fit);
+  solvers::ParseMagFitType(o.mag_fit);
   MakeSolverOptions(o.solver);
 }
 
@@ -124,8 +125,8 @@ void CalibrateMagnetometer(const Drive& circles, const OptimiseSettings& o, Opti
   for (const auto& s : circles.imu.samples) {
     if (s.has_mag()) r->circle_xy_tesla.push_back(s.mag_tesla.head<2>());
   }
-  MagCalibrationOptions mag_options;
-  mag_options.fit_type = ParseMagFitType(o.mag_fit);
+  solvers::MagCalibrationOptions mag_options;
+  mag_options.fit_type = solvers::ParseMagFitType(o.mag_fit);
   mag_options.noise_density_tesla_per_sqrt_hz = o.mag_noise_density;
   mag_options.sample_interval_s = 1.0 / std::max(circles.metadata.imu.rate_hz, 1e-3);
   mag_options.loss = o.mag_loss;
@@ -136,8 +137,9 @@ void CalibrateMagnetometer(const Drive& circles, const OptimiseSettings& o, Opti
   const closed_form::SoftIronOptions closed_options{closed_form::SoftIronAngleRule::kAtan2, true};
   r->closed_form_mag =
       closed_form::CalibrateMagnetometer(circle_x, circle_y, closed_options).calibration;
-  r->mag = FitMagEllipse(r->circle_xy_tesla, mag_options,
-                         InitialFromClosedForm(r->closed_form_mag, r->circle_xy_tesla));
+  r->mag = solvers::FitMagEllipse(
+      r->circle_xy_tesla, mag_options,
+      solvers::InitialFromClosedForm(r->closed_form_mag, r->circle_xy_tesla));
 }
 
 // Flags of runs of true shortened by margin_s at both ends, except at the recording's own start
@@ -190,12 +192,12 @@ void ExtractSeries(const Drive& drive, bool gps_free, OptimiseResult* r) {
     }
     std::vector<double> fix_time_s;
     std::vector<Eigen::Vector2d> fix_enu_m;
-    for (const PlanarGpsFix& fix : r->gps) {
+    for (const solvers::PlanarGpsFix& fix : r->gps) {
       fix_time_s.push_back(fix.time_s);
       fix_enu_m.push_back(fix.enu_m);
     }
     // Spans under 3 s; a fix 5 m off the line of its neighbours is an outlier.
-    r->gps_speed = SpeedsFromFixes(fix_time_s, fix_enu_m, 3.0, 5.0);
+    r->gps_speed = solvers::SpeedsFromFixes(fix_time_s, fix_enu_m, 3.0, 5.0);
   }
   // Stops: a quiet accelerometer and gyro, and the GPS speed of the fixes either side below 2 m/s
   // where GPS exists; then every window is shrunk by 1 s at both ends. The speed from differenced
@@ -203,9 +205,10 @@ void ExtractSeries(const Drive& drive, bool gps_free, OptimiseResult* r) {
   // 0.9 m/s), so a tight threshold rejects real stops; a smooth departure (constant acceleration,
   // no turning) looks quiet, hence the GPS check on both sides and the shrinking.
   // The GPS speeds go through a median of 3 first (one outlier fix makes two speed spikes).
-  r->stationary = DetectStationary(r->t_s, r->accel_x_mps2, r->gyro_z_radps, 1.0, 0.05, 0.01);
+  r->stationary =
+      solvers::DetectStationary(r->t_s, r->accel_x_mps2, r->gyro_z_radps, 1.0, 0.05, 0.01);
   std::vector<double> gps_speed;
-  for (const SpeedFix& fix : r->gps_speed) gps_speed.push_back(fix.speed_mps);
+  for (const solvers::SpeedFix& fix : r->gps_speed) gps_speed.push_back(fix.speed_mps);
   gps_speed = signal::MedianOf3(gps_speed);
   for (std::size_t k = 0, g = 0; k < r->t_s.size() && !gps_speed.empty() && !gps_free; ++k) {
     while (g + 1 < gps_speed.size() && r->gps_speed[g + 1].time_s <= r->t_s[k]) ++g;
@@ -217,15 +220,16 @@ void ExtractSeries(const Drive& drive, bool gps_free, OptimiseResult* r) {
 
 // 4. Lever arm from the lateral accelerometer, the yaw rate and a speed of 3 (`speed`: one solved
 // without the lateral accelerometer, see Run).
-void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, OptimiseResult* r) {
+void EstimateLever(const OptimiseSettings& o, const solvers::AccelBiasResult& speed,
+                   OptimiseResult* r) {
   std::vector<double> speed_mps;
   for (double time : r->t_s) speed_mps.push_back(speed.SpeedAt(time));
-  LeverArmOptions lever_options;
+  solvers::LeverArmOptions lever_options;
   lever_options.sample_interval_s = r->imu_dt_s;
   const int half_window =
       std::max(1, static_cast<int>(std::lround(o.lever_arm_window_s / r->imu_dt_s)));
-  r->lever_samples = LeverArmSamplesFromSeries(r->t_s, r->gyro_z_radps, speed_mps, r->accel_y_mps2,
-                                               r->accel_x_mps2, half_window);
+  r->lever_samples = solvers::LeverArmSamplesFromSeries(
+      r->t_s, r->gyro_z_radps, speed_mps, r->accel_y_mps2, r->accel_x_mps2, half_window);
   // Road bank from the roll gyro where the IMU rate resolves the road's tilt
   // (docs/solvers/optimise.md). The roll gyro also reads the yaw rate times the grade: the speed
   // problem's g sin(grade).
@@ -244,8 +248,8 @@ void EstimateLever(const OptimiseSettings& o, const AccelBiasResult& speed, Opti
   r->lever.reset();  // a refit (Run) replaces the first fit, also when it fails
   r->lever_message.clear();
   try {
-    r->lever = EstimateLeverArm(samples, lever_options);
-    r->lever_mean_of_ratio_m = LeverArmMeanOfRatio(samples, 1e-3);
+    r->lever = solvers::EstimateLeverArm(samples, lever_options);
+    r->lever_mean_of_ratio_m = solvers::LeverArmMeanOfRatio(samples, 1e-3);
     // Errors in variables: the speed's posterior covariance through x_c's sensitivity to it.
     if (r->lever->covariance && speed.speed_posterior) {
       const Eigen::MatrixXd sensitivity =
@@ -305,7 +309,7 @@ void MagnetometerHeading(const OptimiseSettings& o, OptimiseResult* r) {
     const std::size_t h = (n - r->lever_samples.size()) / 2;
     std::vector<double> lateral(n, kNaN);
     for (std::size_t j = 0; j < r->lever_samples.size(); ++j) {
-      lateral[h + j] = LateralAccelLeft(*r->lever, r->lever_samples[j]);
+      lateral[h + j] = solvers::LateralAccelLeft(*r->lever, r->lever_samples[j]);
     }
     const std::size_t half = std::max<std::size_t>(1, std::lround(1.0 / r->imu_dt_s));
     gy = CentredMean(lateral, half);
@@ -350,7 +354,7 @@ void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseR
 // mostly vibration, 30-50 times the chip's on the real logs, 7 on the simulator's) or the
 // rectangle rule's error (a 1 Hz log). The options' fixed densities (0.02, 0.03) had the real
 // lateral accelerometer over-weighted 1.3-2x and the simulated one under-weighted 3x.
-void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options) {
+void RateAwareJointNoise(const OptimiseResult& r, solvers::JointSmootherOptions* options) {
   options->gyro_noise_density_radps_per_sqrt_hz =
       RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
   constexpr double kChipAccelDensity = 0.14e-3 * kGravityMps2;  // VN-100 [m/s^2/sqrt(Hz)]
@@ -364,7 +368,8 @@ void RateAwareJointNoise(const OptimiseResult& r, JointSmootherOptions* options)
 }
 
 // The densities given explicitly (> 0) over the defaults and the data's.
-void GivenJointDensities(const OptimiseSettings::JointDensities& d, JointSmootherOptions* o) {
+void GivenJointDensities(const OptimiseSettings::JointDensities& d,
+                         solvers::JointSmootherOptions* o) {
   const auto set = [](double given, double* density) {
     if (given > 0.0) *density = given;
   };
@@ -378,18 +383,19 @@ void GivenJointDensities(const OptimiseSettings::JointDensities& d, JointSmoothe
 }
 
 // Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].
-double MagHeadingSigma(const JointSmootherOptions& options) {
-  return SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
-                     options.mag_sample_interval_s, "magnetic heading noise density");
+double MagHeadingSigma(const solvers::JointSmootherOptions& options) {
+  return solvers::SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
+                              options.mag_sample_interval_s, "magnetic heading noise density");
 }
 
-// The motion model p_{i+1} - p_i = T vbar (cos psi, sin psi) is symmetric under (v, psi) ->
+// The motion model p_{i+1} - p_i = solvers::T vbar (cos psi, sin psi) is symmetric under (v, psi)
+// ->
 // (-v, psi + pi); the accelerometers and the gyro tell the branches apart, but a solve started
 // from a wrong magnetic heading can stay on the reversed one (ramirez-adr with ampomah-i's
 // circles: 77 of 630 keyframes at down to -12 m/s). Each run of keyframes with v < 0 that reaches
 // v < -min_speed_mps (faster than a car reverses) is moved to the other branch; returns how many
 // keyframes were.
-std::size_t FlipReversedRuns(JointSmootherResult* joint, double min_speed_mps) {
+std::size_t FlipReversedRuns(solvers::JointSmootherResult* joint, double min_speed_mps) {
   std::vector<double>& v = joint->speed_mps;
   std::size_t flipped = 0;
   for (std::size_t begin = 0; begin < v.size();) {
@@ -414,15 +420,16 @@ std::size_t FlipReversedRuns(JointSmootherResult* joint, double min_speed_mps) {
 
 // The joint smoother from `start`, and, when that solution reverses at speed, again from it with
 // those runs on the forward branch (FlipReversedRuns); the solve of lower cost.
-JointSmootherResult SolveForward(const JointSmootherInput& input,
-                                 const JointSmootherOptions& options,
-                                 const JointSmootherResult& start, std::size_t* flipped) {
+solvers::JointSmootherResult SolveForward(const solvers::JointSmootherInput& input,
+                                          const solvers::JointSmootherOptions& options,
+                                          const solvers::JointSmootherResult& start,
+                                          std::size_t* flipped) {
   constexpr double kMaxReverseSpeedMps = 2.0;  // faster backwards than this: the wrong branch
-  JointSmootherResult solved = SmoothDrive(input, options, start);
-  JointSmootherResult forward_start = solved;
+  solvers::JointSmootherResult solved = SmoothDrive(input, options, start);
+  solvers::JointSmootherResult forward_start = solved;
   const std::size_t count = FlipReversedRuns(&forward_start, kMaxReverseSpeedMps);
   if (count == 0) return solved;
-  JointSmootherResult forward = SmoothDrive(input, options, forward_start);
+  solvers::JointSmootherResult forward = SmoothDrive(input, options, forward_start);
   if (!(forward.summary.final_cost < solved.summary.final_cost)) return solved;
   *flipped += count;
   return forward;
@@ -446,9 +453,9 @@ double CorrelatedSigma(double scatter_rad, double rho) {
 // wrap(psi_i - psi_mag - h), measured against the GPS-aided heading: a fixed-point estimate of
 // the magnetometer's noise. The yaw smoother, which has no GPS (the magnetometer is its only
 // absolute heading), is re-solved with the final s as its sigma, not inflated.
-void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_input,
+void ReweightMagHeading(const OptimiseSettings& o, const solvers::YawSmootherInput& yaw_input,
                         OptimiseResult* r) {
-  JointSmootherOptions& options = r->joint_options;
+  solvers::JointSmootherOptions& options = r->joint_options;
   OptimiseResult::MagReweight& w = r->mag_reweight;
   w.whitened_rms_before = MagHeadingWhitenedRms(r->joint, options);
   w.sigma_before_rad = MagHeadingSigma(options);
@@ -473,7 +480,7 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz =
       std::max(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
                r->joint.mag_heading_scatter_rad * root_dt);
-  r->yaw = SmoothYaw(yaw_input, r->yaw_options);
+  r->yaw = solvers::SmoothYaw(yaw_input, r->yaw_options);
   constexpr double kDeg = 180.0 / M_PI;
   std::string message =
       "magnetic heading factors down-weighted (the residuals' scatter against the GPS-aided "
@@ -484,8 +491,9 @@ void ReweightMagHeading(const OptimiseSettings& o, const YawSmootherInput& yaw_i
       Fixed(w.sigma_after_rad * kDeg, 2) + " deg after " + std::to_string(w.passes) +
       " re-solve(s) (residual scatter " + Fixed(r->joint.mag_heading_scatter_rad * kDeg, 2) +
       " deg, lag-one correlation " + Fixed(w.correlation, 2) + "); yaw smoother sigma " +
-      Fixed(SampleSigma(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
-                        r->yaw_options.mag_sample_interval_s, "magnetic heading noise density") *
+      Fixed(solvers::SampleSigma(r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
+                                 r->yaw_options.mag_sample_interval_s,
+                                 "magnetic heading noise density") *
                 kDeg,
             2) +
       " deg";
@@ -513,14 +521,15 @@ class StageClock {
 };
 
 // The covariances (globals, positions) of the solved joint smoother at its solution: its problem
-// built at `solved` and not solved again (JointSmootherOptions::solve off); only the covariance
-// fields of `solved` change.
-void AddJointCovariance(const JointSmootherInput& input, JointSmootherOptions options,
-                        JointSmootherResult* solved) {
+// built at `solved` and not solved again (solvers::JointSmootherOptions::solve off); only the
+// covariance fields of `solved` change.
+void AddJointCovariance(const solvers::JointSmootherInput& input,
+                        solvers::JointSmootherOptions options,
+                        solvers::JointSmootherResult* solved) {
   options.solve = false;
   options.compute_covariance = true;
   options.compute_gps_log_evidence = false;
-  const JointSmootherResult at = SmoothDrive(input, options, *solved);
+  const solvers::JointSmootherResult at = SmoothDrive(input, options, *solved);
   for (std::size_t g = 0; g < solved->globals.size() && g < at.globals.size(); ++g) {
     solved->globals[g].sigma = at.globals[g].sigma;
     solved->globals[g].ci95_low = at.globals[g].ci95_low;
@@ -537,12 +546,11 @@ bool Settled(double before, double after) { return std::fabs(after / before - 1.
 // The magnetometer error model (OptimiseSettings::mag_error_model auto): the fit of the joint
 // smoother's GPS-aided magnetic heading residuals, or without GPS the fit of the magnetometer
 // against the integrated gyro, applied only when its disturbance sigma is above
-// mag_error_min_ratio times the white factor sigma (MagErrorModelNeeded). The yaw smoother, whose
-// estimate uses no GPS, takes the same model.
-// The joint smoother is re-solved (warm-started) with the model and refitted from its new
-// residuals until sigma_d and tau settle within 10 % or after mag_error_passes solves; a warning
-// "mag-error-model" gives the models.
-void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_input,
+// mag_error_min_ratio times the white factor sigma (solvers::MagErrorModelNeeded). The yaw
+// smoother, whose estimate uses no GPS, takes the same model. The joint smoother is re-solved
+// (warm-started) with the model and refitted from its new residuals until sigma_d and tau settle
+// within 10 % or after mag_error_passes solves; a warning "mag-error-model" gives the models.
+void LearnMagErrorModel(const OptimiseSettings& o, const solvers::YawSmootherInput& yaw_input,
                         OptimiseResult* r) {
   // The white factors' fit against the GPS-aided heading, as the re-weighting reports it.
   OptimiseResult::MagReweight& w = r->mag_reweight;
@@ -550,24 +558,26 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   w.sigma_before_rad = w.sigma_after_rad = MagHeadingSigma(r->joint_options);
   w.correlation = r->joint.mag_heading_lag1_correlation;
   OptimiseResult::MagErrorLearned& m = r->mag_error;
-  m.gyro_fit = FitMagErrorFromGyro(yaw_input.time_s, yaw_input.gyro_z_radps,
+  m.gyro_fit =
+      solvers::FitMagErrorFromGyro(yaw_input.time_s, yaw_input.gyro_z_radps,
                                    yaw_input.mag_yaw_enu_rad, r->keyframe_stride, o.mag_error_fit);
-  JointSmootherOptions& options = r->joint_options;
+  solvers::JointSmootherOptions& options = r->joint_options;
   const bool gps = r->joint.gps_factors > 0;
   // Without GPS the yaw smoother takes the gyro's fit; with GPS it takes the joint smoother's
   // GPS-aided model below (the gyro's structure also holds the gyro's own scale error, which on
   // circles it mistakes for a magnetic disturbance).
   const double yaw_sigma =
-      MagFactorSigma({}, r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
-                     r->yaw_options.mag_sample_interval_s);
-  if (!gps && MagErrorModelNeeded(m.gyro_fit, yaw_sigma, o.mag_error_min_ratio)) {
+      solvers::MagFactorSigma({}, r->yaw_options.mag_heading_noise_density_rad_per_sqrt_hz,
+                              r->yaw_options.mag_sample_interval_s);
+  if (!gps && solvers::MagErrorModelNeeded(m.gyro_fit, yaw_sigma, o.mag_error_min_ratio)) {
     r->yaw_options.mag_error = m.gyro_fit.Model();
-    r->yaw = SmoothYaw(yaw_input, r->yaw_options);
+    r->yaw = solvers::SmoothYaw(yaw_input, r->yaw_options);
   }
   m.source = gps ? "gps" : "gyro";
-  MagErrorFit fit = gps ? FitMagErrorFromJoint(r->joint, options, o.mag_error_fit) : m.gyro_fit;
+  solvers::MagErrorFit fit =
+      gps ? solvers::FitMagErrorFromJoint(r->joint, options, o.mag_error_fit) : m.gyro_fit;
   m.joint_fit = fit;
-  if (!MagErrorModelNeeded(fit, MagHeadingSigma(options), o.mag_error_min_ratio)) return;
+  if (!solvers::MagErrorModelNeeded(fit, MagHeadingSigma(options), o.mag_error_min_ratio)) return;
   std::size_t flipped = 0;
   while (m.passes < o.mag_error_passes) {
     options.mag_error = fit.Model();
@@ -575,7 +585,8 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
     ++m.passes;
     m.joint_fit = fit;
     if (!gps) break;
-    const MagErrorFit next = FitMagErrorFromJoint(r->joint, options, o.mag_error_fit);
+    const solvers::MagErrorFit next =
+        solvers::FitMagErrorFromJoint(r->joint, options, o.mag_error_fit);
     if (!next.ok() || (Settled(fit.sigma_rad, next.sigma_rad) && Settled(fit.tau_s, next.tau_s))) {
       break;
     }
@@ -583,7 +594,7 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
   }
   if (gps) {
     r->yaw_options.mag_error = options.mag_error;
-    r->yaw = SmoothYaw(yaw_input, r->yaw_options);
+    r->yaw = solvers::SmoothYaw(yaw_input, r->yaw_options);
   }
   std::string message = "magnetometer error model learned from the " +
                         std::string(gps ? "GPS-aided heading" : "integrated gyro") +
@@ -598,7 +609,7 @@ void LearnMagErrorModel(const OptimiseSettings& o, const YawSmootherInput& yaw_i
 }
 
 // Step 1 from the circles, or the calibration given when there are none.
-OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Drive& drive,
+OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
   CheckOptimiseSettings(o);
   if (drive.imu.size() < 2) throw Error("the drive has fewer than 2 IMU samples");
@@ -611,14 +622,14 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   }
   clock.Lap("magnetometer calibration");
   // gps_mode none: no problem of the chain uses the drive's GPS (stops, speed, joint smoother).
-  const bool gps_free = ParseGpsMode(o.gps_mode) == GpsMode::kNone;
+  const bool gps_free = ParseGpsMode(o.gps_mode) == solvers::GpsMode::kNone;
   ExtractSeries(drive, gps_free, &r);
   if (circles == nullptr && given == nullptr) CalibrateFromDrive(drive, o, &r);
   r.keyframe_stride = KeyframeStride(o, r.imu_dt_s);
   clock.Lap("series");
 
   // 3. Forward speed and accelerometer bias.
-  AccelBiasOptions speed_options;
+  solvers::AccelBiasOptions speed_options;
   speed_options.keyframe_stride = r.keyframe_stride;
   // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
   // still lets bend a bias segment that nothing else pins.
@@ -633,9 +644,10 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
         speed_options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
   }
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
-  const PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
-  const AccelBiasInput speed_input{r.t_s, r.accel_x_mps2, r.stationary,
-                                   gps_free ? std::vector<SpeedFix>() : r.gps_speed};
+  const solvers::PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
+  const solvers::AccelBiasInput speed_input{
+      r.t_s, r.accel_x_mps2, r.stationary,
+      gps_free ? std::vector<solvers::SpeedFix>() : r.gps_speed};
   r.speed =
       EstimateSpeedAndBias(speed_input, speed_options, r.tilt_modelled ? &pitch_gyro : nullptr);
   for (double time : r.t_s) r.speed_series_mps.push_back(r.speed.SpeedAt(time));
@@ -647,12 +659,12 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // it). So the lever arm gets a speed solved without the lateral accelerometer, keeping its
   // posterior for the errors-in-variables covariance (EstimateLever).
   // (Its bias sigmas are not used: no ceres::Covariance.)
-  AccelBiasOptions lever_speed = speed_options;
+  solvers::AccelBiasOptions lever_speed = speed_options;
   lever_speed.roll_from_lateral_accel = false;
   lever_speed.compute_covariance = false;
-  const PitchGyroInput* gyro = r.tilt_modelled ? &pitch_gyro : nullptr;
+  const solvers::PitchGyroInput* gyro = r.tilt_modelled ? &pitch_gyro : nullptr;
   lever_speed.keep_speed_posterior = gyro == nullptr;  // else kept by the second solve below
-  const AccelBiasResult first = EstimateSpeedAndBias(speed_input, lever_speed, gyro);
+  const solvers::AccelBiasResult first = EstimateSpeedAndBias(speed_input, lever_speed, gyro);
   EstimateLever(o, first, &r);
   // That speed problem's own x_c (-omega^2 x_c) and mounting yaw m (m omega v) are barely
   // determined by the forward data (posterior sigma of x_c decimetres), and their errors make a
@@ -679,7 +691,7 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   clock.Lap("lever arm (speed solves and fits)");
 
   // 2. Yaw and gyro bias.
-  YawSmootherOptions& yaw_options = r.yaw_options;
+  solvers::YawSmootherOptions& yaw_options = r.yaw_options;
   yaw_options.keyframe_stride = r.keyframe_stride;
   yaw_options.mag_sample_interval_s = r.imu_dt_s;
   yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
@@ -695,14 +707,14 @@ OptimiseResult Run(const Drive* circles, const MagCalibration2d* given, const Dr
   // Without GPS, a magnetometer error model carried from another drive (learned there with GPS)
   // is kept as it is by both smoothers: this drive's gyro fit is not learned over it.
   const bool carried_mag_model = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
-                                 ParseGpsMode(o.gps_mode) == GpsMode::kNone;
+                                 ParseGpsMode(o.gps_mode) == solvers::GpsMode::kNone;
   if (carried_mag_model) yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
-  const YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
-  r.yaw = SmoothYaw(yaw_input, yaw_options);
+  const solvers::YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
+  r.yaw = solvers::SmoothYaw(yaw_input, yaw_options);
   clock.Lap("yaw smoother");
 
   // 5. Joint smoother.
-  JointSmootherOptions& joint_options = r.joint_options;
+  solvers::JointSmootherOptions& joint_options = r.joint_options;
   joint_options.keyframe_stride = r.keyframe_stride;
   joint_options.mag_sample_interval_s = r.imu_dt_s;
   joint_options.heading_offset_initial_rad = yaw_options.heading_offset_rad;
@@ -782,8 +794,8 @@ bool CarriesMagErrorModel(const LearnedConstants& c) {
   return std::isfinite(c.mag_error_sigma_rad);
 }
 
-MagErrorModel MagErrorModelOf(const LearnedConstants& c) {
-  MagErrorModel model;  // off (white) unless the carried one has a disturbance
+solvers::MagErrorModel MagErrorModelOf(const LearnedConstants& c) {
+  solvers::MagErrorModel model;  // off (white) unless the carried one has a disturbance
   if (c.mag_error_sigma_rad > 0.0 && std::isfinite(c.mag_error_tau_s)) {
     model.sigma_rad = c.mag_error_sigma_rad;
     model.tau_s = c.mag_error_tau_s;
@@ -792,8 +804,8 @@ MagErrorModel MagErrorModelOf(const LearnedConstants& c) {
   return model;
 }
 
-LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
-                                    const JointSmootherOptions& options) {
+LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
+                                    const solvers::JointSmootherOptions& options) {
   LearnedConstants c;
   c.heading_offset_rad = joint.heading_offset_rad;
   c.lever_arm_m = joint.lever_arm_m;
@@ -815,7 +827,7 @@ LearnedConstants LearnedConstantsOf(const JointSmootherResult& joint,
   return c;
 }
 
-void ApplyLearnedConstants(const LearnedConstants& c, JointSmootherOptions* options) {
+void ApplyLearnedConstants(const LearnedConstants& c, solvers::JointSmootherOptions* options) {
   SetIfGiven(c.heading_offset_rad, &options->heading_offset_initial_rad);
   SetIfGiven(c.lever_arm_m, &options->lever_arm_initial_m);
   SetIfGiven(c.mount_yaw_rad, &options->mount_yaw_initial_rad);
@@ -834,14 +846,14 @@ void ApplyLearnedConstants(const LearnedConstants& c, JointSmootherOptions* opti
     options->mag_heading_noise_density_rad_per_sqrt_hz = std::max(
         options->mag_heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);
   }
-  if (options->gps_mode == GpsMode::kNone) {
+  if (options->gps_mode == solvers::GpsMode::kNone) {
     options->hold_globals = true;
     options->estimate_gps_delay = false;
   }
 }
 
-double MagHeadingWhitenedRms(const JointSmootherResult& joint,
-                             const JointSmootherOptions& options) {
+double MagHeadingWhitenedRms(const solvers::JointSmootherResult& joint,
+                             const solvers::JointSmootherOptions& options) {
   return joint.mag_heading_scatter_rad / MagHeadingSigma(options);
 }
 
@@ -850,7 +862,7 @@ OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
   return Run(&circles, nullptr, drive, o);
 }
 
-OptimiseResult RunOptimisePipeline(const MagCalibration2d& calibration, const Drive& drive,
+OptimiseResult RunOptimisePipeline(const solvers::MagCalibration2d& calibration, const Drive& drive,
                                    const OptimiseSettings& o) {
   return Run(nullptr, &calibration, drive, o);
 }
@@ -859,4 +871,4 @@ OptimiseResult RunOptimisePipeline(const Drive& drive, const OptimiseSettings& o
   return Run(nullptr, nullptr, drive, o);
 }
 
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -12,10 +12,10 @@
 
 #include "nav/closed_form/pipeline.h"
 #include "nav/metrics/closed_form_metrics.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 
 // One figure for both estimators (NaN where one has none).
 struct ComparisonRow {
@@ -71,9 +71,9 @@ ComparisonTable CompareClosedFormAndOptimised(const closed_form::ClosedFormResul
 // duration + 60 s apart and one Ceres solve withholds the GPS in all of them, so each answer
 // uses no GPS inside its own window and has a minute of GPS on either side before the next
 // withheld one. The outage asked for is always withheld. Each solve is a reduced problem
-// (JointSmootherOptions::free_windows): only the windows and free_margin_s either side free, the
-// rest of the trajectory and the globals held at the all-GPS solve it is warm-started from
-// (infinite margin: the whole problem free). Results are cached per group; `log` (optional)
+// (solvers::JointSmootherOptions::free_windows): only the windows and free_margin_s either side
+// free, the rest of the trajectory and the globals held at the all-GPS solve it is warm-started
+// from (infinite margin: the whole problem free). Results are cached per group; `log` (optional)
 // counts the solves and receives a line per solve. `optimised` and `log` must outlive the
 // estimator.
 struct OutageSolveLog {
@@ -119,7 +119,7 @@ struct HoldoutResult {
   // Closed form: its dead reckoning from the last fix before the split (the closed-form frame);
   // optimised: the held-out joint solve as the GPS would read it (the optimised ENU frame).
   HoldoutTrack closed_form, optimised;
-  JointSmootherResult joint;  // the held-out solve
+  solvers::JointSmootherResult joint;  // the held-out solve
 };
 // One estimator's held-out figures (a column of EvaluateHoldout's rows): its yaw and speed
 // series (either may be empty: NaN) against the course and plausible speeds of `course` (the GPS
@@ -160,4 +160,4 @@ HoldoutResult EvaluateHoldout(const closed_form::ClosedFormResult& full,
                               const metrics::ClosedFormMetricsOptions& options,
                               const sim::Truth* truth = nullptr);
 
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

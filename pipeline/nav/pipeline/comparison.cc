@@ -1,4 +1,4 @@
-#include "nav/solvers/comparison.h"
+#include "nav/pipeline/comparison.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,7 +16,7 @@
 #include "nav/metrics/sim_truth.h"
 #include "nav/signal/signal.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 
 namespace {
 
@@ -87,7 +87,7 @@ class GroupedOutageSolves {
 
   std::vector<metrics::Position2d> operator()(const metrics::Outage& outage,
                                               const std::vector<double>& t_s) {
-    const JointSmootherResult& joint = Solve(outage);
+    const solvers::JointSmootherResult& joint = Solve(outage);
     std::vector<metrics::Position2d> out;
     for (double time : t_s) {
       const Eigen::Vector2d p = joint.GpsReadingAt(time);
@@ -97,7 +97,7 @@ class GroupedOutageSolves {
   }
 
  private:
-  const JointSmootherResult& Solve(const metrics::Outage& outage) {
+  const solvers::JointSmootherResult& Solve(const metrics::Outage& outage) {
     const double duration = outage.end_s - outage.start_s;
     const int groups = std::max(1, static_cast<int>(std::ceil((duration + 60.0) / spacing_s_)));
     const long k = std::lround((outage.start_s - first_s_) / spacing_s_);
@@ -105,8 +105,8 @@ class GroupedOutageSolves {
     const std::pair<long, int> key{std::lround(duration * 1000.0), group};
     const auto cached = cache_.find(key);
     if (cached != cache_.end()) return cached->second;
-    JointSmootherOptions options = optimised_.joint_options;
-    options.gps_mode = GpsMode::kOutages;
+    solvers::JointSmootherOptions options = optimised_.joint_options;
+    options.gps_mode = solvers::GpsMode::kOutages;
     options.solver.report_progress = false;
     options.compute_covariance = false;
     options.outages.clear();
@@ -117,12 +117,12 @@ class GroupedOutageSolves {
     // The reduced problem: each window and free_margin_s either side free, the rest of the
     // trajectory and the globals held at the all-GPS solve (the GPS error states stay free).
     if (std::isfinite(free_margin_s_)) {
-      for (const TimeWindow& w : options.outages) {
+      for (const solvers::TimeWindow& w : options.outages) {
         options.free_windows.push_back({w.start_s - free_margin_s_, w.end_s + free_margin_s_});
       }
     }
     // Warm-started from the all-GPS solve: only the gaps move.
-    const JointSmootherResult& joint =
+    const solvers::JointSmootherResult& joint =
         cache_.emplace(key, SmoothDrive(input_, options, optimised_.joint)).first->second;
     if (log_ != nullptr) {
       ++log_->solves;
@@ -137,10 +137,10 @@ class GroupedOutageSolves {
   }
 
   const OptimiseResult& optimised_;
-  const JointSmootherInput input_;
+  const solvers::JointSmootherInput input_;
   double spacing_s_, first_s_, last_s_, free_margin_s_;
   OutageSolveLog* log_;
-  std::map<std::pair<long, int>, JointSmootherResult> cache_;
+  std::map<std::pair<long, int>, solvers::JointSmootherResult> cache_;
 };
 
 }  // namespace
@@ -173,7 +173,7 @@ struct Series2d {
 // The smoother's positions at times t: as the GPS would report them (against GPS fixes: the
 // estimated GPS latency applied), or the true positions at t (against truth).
 enum class PositionReference { kGps, kTruth };
-Series2d JointPositions(const JointSmootherResult& joint, const std::vector<double>& t,
+Series2d JointPositions(const solvers::JointSmootherResult& joint, const std::vector<double>& t,
                         PositionReference reference) {
   Series2d out;
   for (double time : t) {
@@ -252,15 +252,15 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const metrics::DriftMetrics closed =
       metrics::DriftAgainstReference(c.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, c.gps.t_s,
                                      c.gps.east_m, c.gps.north_m, start, options);
-  JointSmootherOptions joint_options = WithGlobalsHeld(o.joint_options, o.joint);
-  joint_options.gps_mode = GpsMode::kOutages;
+  solvers::JointSmootherOptions joint_options = solvers::WithGlobalsHeld(o.joint_options, o.joint);
+  joint_options.gps_mode = solvers::GpsMode::kOutages;
   joint_options.outages = {{start, o.t_s.back() + 1.0}};
   joint_options.compute_covariance = false;
   // Warm-started from the all-GPS solve. Each fix against the position at the time it measured:
   // the smoother's model of a fix stamped t is p(t - d), d its GPS time offset (learned, held
-  // above), so the estimate is taken as the GPS would report it (PositionReportedAt). Without
-  // this a d of 0.5 s costs 2 m at 4 m/s (patel-avish's circles).
-  const JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options, o.joint);
+  // above), so the estimate is taken as the GPS would report it (solvers::PositionReportedAt).
+  // Without this a d of 0.5 s costs 2 m at 4 m/s (patel-avish's circles).
+  const solvers::JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options, o.joint);
   const Series2d p = JointPositions(joint, o.t_s, PositionReference::kGps);
   const GpsRef ref = OptimisedGps(o);
   const metrics::DriftMetrics optimised = metrics::DriftAgainstReference(
@@ -291,8 +291,8 @@ void AddOutages(ComparisonTable& table, const ClosedFormResult& c, const Optimis
   }
 }
 
-// On the closed-form's circles arrays: CV of the calibrated horizontal magnitude and the heading
-// RMS against the integrated gyro (offset and linear drift removed), per calibration.
+// solvers::On the closed-form's circles arrays: CV of the calibrated horizontal magnitude and the
+// heading RMS against the integrated gyro (offset and linear drift removed), per calibration.
 void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o) {
   if (!c.calibrated) return;
   const closed_form::ImuArrays& circles = c.circles;
@@ -305,7 +305,7 @@ void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const Opti
     const Eigen::Vector2d corrected = o.mag.calibration.Correct(m);
     x.push_back(corrected.x());
     y.push_back(corrected.y());
-    yaw_opt.push_back(m.allFinite() ? CalibratedYawEnu(o.mag.calibration, m) : kNaN);
+    yaw_opt.push_back(m.allFinite() ? solvers::CalibratedYawEnu(o.mag.calibration, m) : kNaN);
   }
   const metrics::MagQuality closed =
       metrics::MagnetometerQuality(yaw.calibrated_x_tesla, yaw.calibrated_y_tesla, circles.t_s,
@@ -321,7 +321,7 @@ void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const Opti
 }
 
 // A global of the joint smoother by name (nullptr when absent or not estimated).
-const JointGlobalEstimate* JointGlobal(const OptimiseResult& o, const std::string& name) {
+const solvers::JointGlobalEstimate* JointGlobal(const OptimiseResult& o, const std::string& name) {
   for (const auto& g : o.joint.globals) {
     if (g.name == name && g.estimated) return &g;
   }
@@ -363,13 +363,13 @@ void AddAccelBiasTruth(ComparisonTable& table, const OptimiseResult& o, const si
   for (std::size_t i = 0; i < b.t_s.size(); ++i) {
     with_gravity[i] = b.bias_x_mps2[i] + b.gravity_x_mps2[i];
   }
-  const AccelBiasResult& speed = o.speed;
+  const solvers::AccelBiasResult& speed = o.speed;
   std::vector<double> standalone;
   for (std::size_t i = 0; i < speed.keyframe_time_s.size(); ++i) {
     const double p = speed.road_gravity_mps2.empty() ? 0.0 : speed.road_gravity_mps2[i];
     standalone.push_back(speed.BiasAt(speed.keyframe_time_s[i]) + p);
   }
-  const JointSmootherResult& j = o.joint;
+  const solvers::JointSmootherResult& j = o.joint;
   std::vector<double> joint_with_gravity;
   for (std::size_t i = 0; i < j.keyframe_time_s.size(); ++i) {
     const double pitch = i < j.pitch_rad.size() ? j.pitch_rad[i] : kNaN;
@@ -399,7 +399,7 @@ void AddMagTruth(ComparisonTable& table, const ClosedFormResult& c, const Optimi
   for (const Eigen::Vector2d& m : level.level_xy_tesla) {
     x.push_back(m.x());
     y.push_back(m.y());
-    yaw_opt.push_back(CalibratedYawEnu(o.mag.calibration, m));
+    yaw_opt.push_back(solvers::CalibratedYawEnu(o.mag.calibration, m));
   }
   const std::vector<double> yaw_closed =
       closed_form::MagnetometerYaw(x, y, c.calibration.calibration).calibrated_yaw_enu_rad;
@@ -417,10 +417,10 @@ void AddMagTruth(ComparisonTable& table, const ClosedFormResult& c, const Optimi
 }
 
 // How well the joint smoother's position covariance P covers its error e against the truth, at
-// the keyframes with a covariance: the share of e inside the 95 % ellipse (e^T P^-1 e <= 5.991,
-// chi^2 with 2 degrees of freedom; 0.95 for an honest P), the RMS of the reported sigma per axis
-// sqrt(trace P / 2) and the RMS error per axis at the same keyframes [m].
-void AddPositionCovarianceTruth(ComparisonTable& table, const JointSmootherResult& joint,
+// the keyframes with a covariance: the share of e inside the 95 % ellipse (e^solvers::T P^-1 e
+// <= 5.991, chi^2 with 2 degrees of freedom; 0.95 for an honest P), the RMS of the reported sigma
+// per axis sqrt(trace P / 2) and the RMS error per axis at the same keyframes [m].
+void AddPositionCovarianceTruth(ComparisonTable& table, const solvers::JointSmootherResult& joint,
                                 const metrics::Truth& truth) {
   constexpr double kChiSquare2Dof95 = 5.991;
   double inside = 0.0, sigma_sq = 0.0, error_sq = 0.0, count = 0.0;
@@ -431,7 +431,8 @@ void AddPositionCovarianceTruth(ComparisonTable& table, const JointSmootherResul
                               Eigen::Vector2d(signal::InterpolateOne(truth.t_s, truth.east_m, t),
                                               signal::InterpolateOne(truth.t_s, truth.north_m, t));
     const Eigen::Matrix2d& p = joint.position_covariance_m2[j];
-    const double det = p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0);  // e^T P^-1 e by the 2x2 inverse
+    const double det =
+        p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0);  // e^solvers::T P^-1 e by the 2x2 inverse
     if (!e.allFinite() || !(det > 0.0)) continue;
     const double mahalanobis_sq =
         (p(1, 1) * e.x() * e.x() - 2.0 * p(0, 1) * e.x() * e.y() + p(0, 0) * e.y() * e.y()) / det;
@@ -447,12 +448,12 @@ void AddPositionCovarianceTruth(ComparisonTable& table, const JointSmootherResul
 }
 
 // The joint smoother's GPS factors at the solution: RMS of the whitened residuals
-// GpsFixResidual / (sigma_gps HDOP) over both axes of every fix (no robust loss: outliers count),
-// and 1.4826 times their median absolute value (robust; about 1 when sigma_gps fits the white
-// error the smoother leaves).
+// solvers::GpsFixResidual / (sigma_gps HDOP) over both axes of every fix (no robust loss: outliers
+// count), and 1.4826 times their median absolute value (robust; about 1 when sigma_gps fits the
+// white error the smoother leaves).
 void AddGpsResiduals(ComparisonTable& table, const OptimiseResult& o) {
   std::vector<double> whitened, magnitude;
-  for (const PlanarGpsFix& fix : o.gps) {
+  for (const solvers::PlanarGpsFix& fix : o.gps) {
     const Eigen::Vector2d r = o.joint.GpsFixResidual(fix) / o.GpsFixSigma(fix);
     if (!r.allFinite()) continue;
     for (int a = 0; a < 2; ++a) {
@@ -469,7 +470,7 @@ void AddGpsResiduals(ComparisonTable& table, const OptimiseResult& o) {
 // has Gauss-Markov error states (1) or not (0), its white sigma at HDOP 1, bias sigma and
 // correlation time, and with auto the white solve's residual lag-one correlation and diffusion.
 void AddGpsErrorModel(ComparisonTable& table, const OptimiseResult& o) {
-  const GpsErrorModelEstimate& e = o.gps_error_model;
+  const solvers::GpsErrorModelEstimate& e = o.gps_error_model;
   table.Add("gps_error", "gauss_markov", "bool", kNaN, e.chosen == "gauss-markov" ? 1.0 : 0.0);
   table.Add("gps_error", "white_sigma", "m", kNaN, e.white_sigma_m);
   table.Add("gps_error", "bias_sigma", "m", kNaN, e.bias_sigma_m);
@@ -521,8 +522,9 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const sim::TruthConstants& k = truth.constants;
   const double field = k.earth_field_enu_tesla.norm();
   // What a 2D fit of the horizontal components can determine on level circles: with the case
-  // reading m = S M^T R_z(psi)^T f + h (M the mount, case -> vehicle), the centre of the ellipse
-  // is (h + S M^T (0, 0, f_up))_xy and its shape the map (S M^T)_xy,xy of the horizontal field.
+  // reading m = S M^solvers::T R_z(psi)^solvers::T f + h (M the mount, case -> vehicle), the centre
+  // of the ellipse is (h + S M^solvers::T (0, 0, f_up))_xy and its shape the map (S
+  // M^solvers::T)_xy,xy of the horizontal field.
   const metrics::HorizontalMagTruth horizontal = metrics::TrueHorizontalCalibration(k);
   const Eigen::Vector2d& hard_true = horizontal.center_tesla;
   const Eigen::Vector2d hard_closed(c.calibration.calibration.center_x_tesla,
@@ -543,14 +545,14 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "x_c_ci95_contains_truth", "bool", kNaN,
             o.lever ? (o.lever->x_c_ci95_low_m <= x_c_true && x_c_true <= o.lever->x_c_ci95_high_m)
                     : kNaN);
-  const JointGlobalEstimate* joint_x_c = JointGlobal(o, "lever_arm_x_c");
+  const solvers::JointGlobalEstimate* joint_x_c = JointGlobal(o, "lever_arm_x_c");
   table.Add("truth", "x_c_error_joint", "m", c.lever_arm.x_c_m - x_c_true,
             joint_x_c ? joint_x_c->value - x_c_true : kNaN);
   table.Add("truth", "x_c_ci95_contains_truth_joint", "bool", kNaN,
             joint_x_c && std::isfinite(joint_x_c->sigma)
                 ? (joint_x_c->ci95_low <= x_c_true && x_c_true <= joint_x_c->ci95_high)
                 : kNaN);
-  const JointGlobalEstimate* latency = JointGlobal(o, "gps_latency");
+  const solvers::JointGlobalEstimate* latency = JointGlobal(o, "gps_latency");
   table.Add("truth", "gps_latency_error_joint", "s", kNaN,
             latency ? latency->value - k.gps_latency_s : kNaN);
 
@@ -745,11 +747,11 @@ CourseAfter CourseAfterSplit(const closed_form::GpsVelocityResult& v, double spl
 
 // The joint smoother with every fix from split_s on withheld, globals free (learned from the
 // fixes before), warm-started from the all-GPS solve.
-JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
-  if (o.joint_options.gps_mode == GpsMode::kNone) return o.joint;
-  JointSmootherOptions options = o.joint_options;
-  if (options.gps_mode == GpsMode::kAll) options.outages.clear();
-  options.gps_mode = GpsMode::kOutages;
+solvers::JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
+  if (o.joint_options.gps_mode == solvers::GpsMode::kNone) return o.joint;
+  solvers::JointSmootherOptions options = o.joint_options;
+  if (options.gps_mode == solvers::GpsMode::kAll) options.outages.clear();
+  options.gps_mode = solvers::GpsMode::kOutages;
   options.outages.push_back({split_s, o.t_s.back() + 1.0});
   options.compute_covariance = false;
   options.solver.report_progress = false;
@@ -807,7 +809,7 @@ HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResu
   result.split_s = split_s;
   if (!std::isfinite(split_s) || o.t_s.empty()) return result;
   result.joint = HeldOutJointSolve(o, split_s);
-  const JointSmootherResult& joint = result.joint;
+  const solvers::JointSmootherResult& joint = result.joint;
 
   // Closed form: dead reckoning through one outage from the split to the end.
   result.closed_form = ClosedFormHoldoutTrack(full, learning, split_s);
@@ -881,4 +883,4 @@ HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResu
   return result;
 }
 
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -1,6 +1,6 @@
 // JointOutageEstimator (comparison.h): the GPS-outage metric's joint-smoother re-solves, grouped
 // so that one Ceres solve answers every outage of a group, against one solve per outage; its
-// reduced problems (JointSmootherOptions::free_windows) against the full re-solves.
+// reduced problems (solvers::JointSmootherOptions::free_windows) against the full re-solves.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,19 +10,20 @@
 
 #include "nav/core/error.h"
 #include "nav/metrics/metrics.h"
+#include "nav/pipeline/comparison.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/comparison.h"
 #include "solvers/test_helpers.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 namespace {
 
 // Donuts and two laps of the solver tests' city drive (about 5 minutes), optimised; once per
 // process.
 const OptimiseResult& OptimisedCity() {
   static const OptimiseResult optimised = [] {
-    const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 3, 8.0, 2.5, 2);
+    const solvers::testing::DonutsAndCity recorded =
+        solvers::testing::SimulateDonutsAndCity(51, 3, 8.0, 2.5, 2);
     return RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, {});
   }();
   return optimised;
@@ -34,7 +35,7 @@ struct FixSeries {
 
 FixSeries GpsOf(const OptimiseResult& optimised) {
   FixSeries f;
-  for (const PlanarGpsFix& fix : optimised.gps) {
+  for (const solvers::PlanarGpsFix& fix : optimised.gps) {
     f.t.push_back(fix.time_s);
     f.east.push_back(fix.enu_m.x());
     f.north.push_back(fix.enu_m.y());
@@ -59,11 +60,11 @@ TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
   const auto single = metrics::OutageErrors(
       t, east, north,
       [&](const metrics::Outage& outage, const std::vector<double>& times) {
-        JointSmootherOptions o = optimised.joint_options;
-        o.gps_mode = GpsMode::kOutages;
+        solvers::JointSmootherOptions o = optimised.joint_options;
+        o.gps_mode = solvers::GpsMode::kOutages;
         o.outages = {{outage.start_s, outage.end_s}};
         o.compute_covariance = false;
-        const JointSmootherResult joint = SmoothDrive(optimised.JointInput(), o);
+        const solvers::JointSmootherResult joint = solvers::SmoothDrive(optimised.JointInput(), o);
         ++single_solves;
         std::vector<metrics::Position2d> out;
         for (double time : times) {
@@ -122,16 +123,17 @@ TEST(JointSmootherFreeWindows, OnlyTheWindowsMoveAndAWarmStartIsNeeded) {
   // GIVEN the optimised city drive and a reduced problem with the GPS withheld in 100-160 s, free
   // from 80 s to 180 s
   const OptimiseResult& optimised = OptimisedCity();
-  JointSmootherOptions options = optimised.joint_options;
+  solvers::JointSmootherOptions options = optimised.joint_options;
   options.compute_covariance = false;
-  options.gps_mode = GpsMode::kOutages;
+  options.gps_mode = solvers::GpsMode::kOutages;
   options.outages = {{100.0, 160.0}};
   options.free_windows = {{80.0, 180.0}};
   // WHEN solved from the all-GPS solve
-  const JointSmootherResult reduced = SmoothDrive(optimised.JointInput(), options, optimised.joint);
+  const solvers::JointSmootherResult reduced =
+      solvers::SmoothDrive(optimised.JointInput(), options, optimised.joint);
   // THEN the keyframes outside the window keep the all-GPS solve's values exactly, the globals
   // too, and the window's move
-  const JointSmootherResult& all = optimised.joint;
+  const solvers::JointSmootherResult& all = optimised.joint;
   ASSERT_EQ(reduced.keyframe_time_s, all.keyframe_time_s);
   double moved_m = 0.0;
   for (std::size_t i = 0; i < all.keyframe_time_s.size(); ++i) {
@@ -147,8 +149,8 @@ TEST(JointSmootherFreeWindows, OnlyTheWindowsMoveAndAWarmStartIsNeeded) {
   EXPECT_GT(moved_m, 0.01);
   EXPECT_EQ(reduced.lever_arm_m, all.lever_arm_m);
   EXPECT_NEAR(reduced.heading_offset_rad, all.heading_offset_rad, 1e-12);
-  EXPECT_THROW(SmoothDrive(optimised.JointInput(), options), Error);
+  EXPECT_THROW(solvers::SmoothDrive(optimised.JointInput(), options), Error);
 }
 
 }  // namespace
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -12,18 +12,18 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
-#include "nav/solvers/comparison.h"
-#include "test_helpers.h"
+#include "nav/pipeline/comparison.h"
+#include "solvers/test_helpers.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 namespace {
 
-using testing::AxisRms;
-using testing::HeadingRmsDeg;
-using testing::TruthAtKeyframes;
+using solvers::testing::AxisRms;
+using solvers::testing::HeadingRmsDeg;
+using solvers::testing::TruthAtKeyframes;
 
 struct HoldoutCase {
-  testing::DonutsAndCity sim;
+  solvers::testing::DonutsAndCity sim;
   closed_form::ClosedFormResult closed;
   OptimiseResult optimised;
 };
@@ -31,7 +31,7 @@ struct HoldoutCase {
 const HoldoutCase& City() {
   static const HoldoutCase c = [] {
     HoldoutCase out;
-    out.sim = testing::SimulateDonutsAndCity(171, 4, 12.0, 4.0, 2);
+    out.sim = solvers::testing::SimulateDonutsAndCity(171, 4, 12.0, 4.0, 2);
     closed_form::ClosedFormPipeline(closed_form::ClosedFormOptions())
         .Run(&out.sim.donuts.drive, out.sim.drive.drive, &out.closed);
     out.optimised = RunOptimisePipeline(out.sim.donuts.drive, out.sim.drive.drive, {});
@@ -236,4 +236,4 @@ TEST(CalibrationTransfer, SecondDriveGpsFreeBeatsCalibratingFromNothing) {
 }
 
 }  // namespace
-}  // namespace nav::solvers
+}  // namespace nav::pipeline

@@ -19,11 +19,11 @@
 #include "common/test_support.h"
 #include "nav/io/assembly/drive_tables.h"
 #include "nav/io/ros1/ros1_bag_writer.h"
+#include "nav/pipeline/optimise_pipeline.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
-#include "nav/solvers/optimise_pipeline.h"
 
-namespace nav::solvers {
+namespace nav::pipeline {
 namespace {
 
 struct Drives {
@@ -86,7 +86,7 @@ std::map<std::string, std::vector<double>> Estimates(const OptimiseResult& r) {
     e["lever"] = {r.lever->x_c_m,          r.lever->b_y_mps2,        r.lever->kappa,
                   r.lever->x_c_ci95_low_m, r.lever->x_c_ci95_high_m, r.lever->summary.final_cost};
   }
-  const JointSmootherResult& j = r.joint;
+  const solvers::JointSmootherResult& j = r.joint;
   e["joint.position"] = Flatten(j.position_enu_m);
   e["joint.yaw"] = j.yaw_enu_rad;
   e["joint.speed"] = j.speed_mps;
@@ -245,4 +245,4 @@ TEST(Determinism, NavOptimiseFilesIdenticalAtOneAndTwoThreads) {
 }
 
 }  // namespace
-}  // namespace nav::solvers
+}  // namespace nav::pipeline
