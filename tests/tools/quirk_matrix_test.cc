@@ -20,10 +20,10 @@
 #include "common/test_support.h"
 #include "nav/io/assembly/drive_assembler.h"
 #include "nav/io/assembly/load.h"
+#include "nav/pipeline/comparison.h"
 #include "nav/sim/drive_files.h"
 #include "nav/sim/quirks.h"
 #include "nav/sim/route.h"
-#include "nav/pipeline/comparison.h"
 
 namespace nav {
 namespace {
@@ -65,7 +65,7 @@ Errors Estimate(const Drive& drive, const sim::Truth& truth) {
     return r ? *r : pipeline::ComparisonRow{};
   };
   const pipeline::ComparisonRow h = row("heading_full_rms"), s = row("speed_rmse"),
-                               p = row("position_rms");
+                                p = row("position_rms");
   return {h.closed_form, h.optimised, s.closed_form, s.optimised, p.closed_form, p.optimised};
 }
 
