@@ -123,6 +123,13 @@ TEST(ClosedFormCommand, PrintsOneTimedLinePerStageWithTheStepsAlone) {
     from = at + head.size();
   }
   EXPECT_NE(output.find("13 files\n"), std::string::npos) << output;
+  // The steps' line gives their wall and CPU time in ms (finer than the stage column).
+  const std::size_t steps = output.find("closed-form steps");
+  const std::size_t wall = output.find("  wall ", steps);
+  ASSERT_NE(wall, std::string::npos) << output;
+  EXPECT_LT(wall, output.find('\n', steps)) << output;
+  EXPECT_GE(std::stod(output.substr(wall + 7)), 0.0);
+  EXPECT_NE(output.find(" ms, CPU ", wall), std::string::npos) << output;
 }
 
 }  // namespace

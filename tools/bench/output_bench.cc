@@ -133,13 +133,20 @@ void BM_WriteSeriesHour40Hz_Printf(benchmark::State& state) {
 }
 BENCHMARK(BM_WriteSeriesHour40Hz_Printf)->Unit(benchmark::kMillisecond);
 
-// Every file of nav closed-form (13 files) for the hour drive.
+// Every file of nav closed-form (13 files) for the hour drive, on 1 or 2 writing threads (the
+// argument; CPU time is the calling thread's only, so compare wall times).
 void BM_WriteClosedFormFilesHour40Hz(benchmark::State& state) {
   const HourResult& h = Hour();
+  const int threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    benchmark::DoNotOptimize(nav::metrics::WriteClosedFormFiles(h.result, h.metrics, h.dir));
+    benchmark::DoNotOptimize(
+        nav::metrics::WriteClosedFormFiles(h.result, h.metrics, h.dir, threads));
   }
 }
-BENCHMARK(BM_WriteClosedFormFilesHour40Hz)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WriteClosedFormFilesHour40Hz)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

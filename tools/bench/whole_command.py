@@ -25,7 +25,8 @@ nav closed-form's progress line times ClosedFormPipeline::Run alone (calibration
 complementary filter, stationary windows, forward velocity, lateral check, lever arm, dead
 reckoning), after loading and before the metrics, the GPS-outage evaluation and the files; the
 peer's pipeline_s times its run_pipeline (the same steps) after loading, without writing
-anything. Both are wall times in one process (the peer's from time.perf_counter). The peer always reads the CSV
+anything. Both are wall times in one process (the peer's from time.perf_counter; nav's from the
+line's "wall X ms", which also gives the CPU time of the steps on all its threads). The peer always reads the CSV
 export of the drive; nav reads the zip or the bag. The peer parts are skipped with a message when
 --shared has no peers/closed_form_peer.py; the pandas and rosbag parts when the interpreter lacks
 them (Debian: python3-pandas, python3-rosbag).
@@ -136,6 +137,10 @@ def rosbag_read_s(path):
 STAGE = re.compile(r"^\[\s*\d+/\d+\]\s+(.+?)\s{2,}([0-9.]+) s")
 
 
+# nav closed-form's steps line: "[ 3/5] closed-form steps  0.01 s  wall 6.312 ms, CPU 9.120 ms ..."
+STEPS = re.compile(r"closed-form steps\s+[0-9.]+ s\s+wall ([0-9.]+) ms, CPU ([0-9.]+) ms")
+
+
 def run_stages(output):
     return {m.group(1): float(m.group(2)) for m in map(STAGE.match, output.splitlines()) if m}
 
@@ -230,9 +235,10 @@ def bench_drive(a, nav, inputs, drive, fmt, pairs, stages, work):
                 if side == "nav":
                     wall, cpu, out = run_timed(nav_cmd)
                     pairs.add(key, "nav", wall, cpu)
-                    steps_s = run_stages(out).get("closed-form steps")
-                    if command == "closed-form" and steps_s is not None:
-                        pairs.add(steps_key, "nav", steps_s)
+                    steps = STEPS.search(out)
+                    if command == "closed-form" and steps:
+                        pairs.add(steps_key, "nav", float(steps.group(1)) / 1e3,
+                                  float(steps.group(2)) / 1e3)
                 elif peer_cmd:
                     wall, cpu, out = run_timed(peer_cmd)
                     pairs.add(key, "yardstick", wall, cpu)

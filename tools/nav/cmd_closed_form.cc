@@ -1,5 +1,9 @@
 // `nav closed-form`: the report's closed-form pipeline (docs/closed-form.md) from a circles log
 // and a driving log; writes every step's series, the constants and the metrics (docs/metrics.md).
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -241,6 +245,16 @@ struct Stages {
   }
 };
 
+// User + system CPU time of the process, every thread [s].
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+  };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
 // SolveClosedForm by stages: loading, the pipeline's steps alone, their metrics.
 ClosedFormOutputs SolveClosedFormStages(const ClosedFormCommand& command, std::ostream& log,
                                         const Stages& stages) {
@@ -274,9 +288,18 @@ ClosedFormOutputs SolveClosedFormStages(const ClosedFormCommand& command, std::o
   // The steps alone (calibration, yaws, filter, velocity, lateral, lever arm, dead reckoning):
   // the work the Python peer's pipeline_s times.
   stages.Begin("closed-form steps");
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   closed_form::ClosedFormPipeline(command.options)
       .Run(in.calibration_logs.empty() ? nullptr : &circles, drive, &outputs.result);
-  stages.End(std::to_string(outputs.result.warnings.size()) + " warnings");
+  const double cpu_ms = 1e3 * (ProcessCpuSeconds() - cpu_start);
+  const double wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
+          .count();
+  char timing[96];
+  std::snprintf(timing, sizeof(timing), "wall %.3f ms, CPU %.3f ms (all threads), ", wall_ms,
+                cpu_ms);
+  stages.End(timing + std::to_string(outputs.result.warnings.size()) + " warnings");
   PrintWarnings(log, "closed-form", outputs.result.warnings);
   stages.Begin("metrics and GPS outages");
   outputs.metrics = metrics::EvaluateClosedForm(outputs.result, command.metrics);
