@@ -58,57 +58,9 @@ TEST(ClosedFormCommand, AmpomahCirclesWithConfigFile) {
   }
 }
 
-// GIVEN one bag holding two recordings an hour apart (nav simulate --quirk hour-gap), WHEN its
-// first is given as the calibration and its second as the drive (--calibration-segment 1
-// --drive-segment 2), THEN each role loads only its own segment, and a segment beyond the log's
-// is an error naming the options.
-TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
-  const std::string dir = testing::ScratchDir("ClosedFormSegments");
-  const std::string route = dir + "/route.txt";
-  std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
-                          "straight 100\nstop 12\nturn right 15 90\nstraight 150\nstop 6\n";
-  testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "7",
-                                       "--out", dir, "--name", "both"});
-  const std::string log = dir + "/both.bag";
-  int status = -1;
-  const std::string output =
-      ClosedForm({"--calibration", log, "--calibration-segment", "1", "--drive", log,
-                  "--drive-segment", "2", "--out", dir + "/out"},
-                 &status);
-  EXPECT_EQ(status, 0);
-  EXPECT_NE(output.find("warning (calibration log) segment-selected: recording segment 1 of 2"),
-            std::string::npos)
-      << output;
-  EXPECT_NE(output.find("warning (drive log) segment-selected: recording segment 2 of 2"),
-            std::string::npos)
-      << output;
-  const std::string error = testing::ErrorOf([&] {
-    ClosedForm({"--drive", log, "--drive-segment", "3", "--out", dir + "/out"}, &status);
-  });
-  EXPECT_NE(error.find("recording segment 3 (--segment, --calibration-segment or "
-                       "--drive-segment): expected 0 (the whole log) or 1..2"),
-            std::string::npos)
-      << error;
-}
-
-TEST(ClosedFormCommand, PrintsOneTimedLinePerStageWithTheStepsAlone) {
-  // GIVEN a simulated recording of a donuts segment and a drive segment
-  const std::string dir = testing::ScratchDir("ClosedFormStages");
-  const std::string route = dir + "/route.txt";
-  std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
-                          "straight 100\nstop 6\n";
-  testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "3",
-                                       "--out", dir, "--name", "both"});
-  const std::string log = dir + "/both.bag";
-  // WHEN nav closed-form runs
-  int status = -1;
-  const std::string output =
-      ClosedForm({"--calibration", log, "--calibration-segment", "1", "--drive", log,
-                  "--drive-segment", "2", "--out", dir + "/out"},
-                 &status);
-  ASSERT_EQ(status, 0) << output;
-  // THEN it prints, in order, one "[ i/5] stage  seconds s  detail" line per stage: the
-  // pipeline's steps are timed apart from loading, metrics and files
+// One "[ i/5] stage  seconds s  detail" line per stage of nav closed-form, in order: the
+// pipeline's steps are timed apart from loading, metrics and files.
+void ExpectStageLines(const std::string& output) {
   const char* stages[] = {"load calibration", "load drive", "closed-form steps",
                           "metrics and GPS outages", "files"};
   std::size_t from = 0;
@@ -130,6 +82,40 @@ TEST(ClosedFormCommand, PrintsOneTimedLinePerStageWithTheStepsAlone) {
   EXPECT_LT(wall, output.find('\n', steps)) << output;
   EXPECT_GE(std::stod(output.substr(wall + 7)), 0.0);
   EXPECT_NE(output.find(" ms, CPU ", wall), std::string::npos) << output;
+}
+
+// GIVEN one bag holding two recordings an hour apart (nav simulate --quirk hour-gap), WHEN its
+// first is given as the calibration and its second as the drive (--calibration-segment 1
+// --drive-segment 2), THEN each role loads only its own segment, every stage prints its timed
+// line, and a segment beyond the log's is an error naming the options.
+TEST(ClosedFormCommand, CalibrationAndDriveFromTheSegmentsOfOneLog) {
+  const std::string dir = testing::ScratchDir("ClosedFormSegments");
+  const std::string route = dir + "/route.txt";
+  std::ofstream(route) << "yaw_deg 0\nspeed 10\nstop 6\nstraight 150\nturn left 15 90\n"
+                          "straight 100\nstop 12\nturn right 15 90\nstraight 150\nstop 6\n";
+  testing::CommandOutput(RunSimulate, {"--route", route, "--quirk", "hour-gap", "--seed", "7",
+                                       "--out", dir, "--name", "both"});
+  const std::string log = dir + "/both.bag";
+  int status = -1;
+  const std::string output =
+      ClosedForm({"--calibration", log, "--calibration-segment", "1", "--drive", log,
+                  "--drive-segment", "2", "--out", dir + "/out"},
+                 &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_NE(output.find("warning (calibration log) segment-selected: recording segment 1 of 2"),
+            std::string::npos)
+      << output;
+  EXPECT_NE(output.find("warning (drive log) segment-selected: recording segment 2 of 2"),
+            std::string::npos)
+      << output;
+  ExpectStageLines(output);
+  const std::string error = testing::ErrorOf([&] {
+    ClosedForm({"--drive", log, "--drive-segment", "3", "--out", dir + "/out"}, &status);
+  });
+  EXPECT_NE(error.find("recording segment 3 (--segment, --calibration-segment or "
+                       "--drive-segment): expected 0 (the whole log) or 1..2"),
+            std::string::npos)
+      << error;
 }
 
 }  // namespace
