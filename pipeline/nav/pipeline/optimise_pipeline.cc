@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <string>
 
@@ -504,20 +505,25 @@ void ReweightMagHeading(const OptimiseSettings& o, const solvers::YawSmootherInp
   r->warnings.push_back({"mag-heading-reweighted", message});
 }
 
-// Appends the wall time since the last lap (or construction) to `timings` under a stage name.
+// Appends the wall and CPU time since the last lap (or construction) to `timings` under a stage
+// name.
 class StageClock {
  public:
   explicit StageClock(std::vector<OptimiseResult::StageTiming>* timings)
-      : timings_(timings), last_(std::chrono::steady_clock::now()) {}
+      : timings_(timings), last_(std::chrono::steady_clock::now()), last_cpu_(std::clock()) {}
   void Lap(const std::string& stage) {
     const auto now = std::chrono::steady_clock::now();
-    timings_->push_back({stage, std::chrono::duration<double>(now - last_).count()});
+    const std::clock_t cpu = std::clock();
+    timings_->push_back({stage, std::chrono::duration<double>(now - last_).count(),
+                         static_cast<double>(cpu - last_cpu_) / CLOCKS_PER_SEC});
     last_ = now;
+    last_cpu_ = cpu;
   }
 
  private:
   std::vector<OptimiseResult::StageTiming>* timings_;
   std::chrono::steady_clock::time_point last_;
+  std::clock_t last_cpu_;
 };
 
 // The covariances (globals, positions) of the solved joint smoother at its solution: its problem
@@ -772,12 +778,16 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
 
 std::string DescribeStageTimings(const OptimiseResult& result) {
   std::vector<std::string> items;
-  double total = 0.0;
+  double total = 0.0, total_cpu = 0.0;
+  const auto item = [](const std::string& name, double wall_s, double cpu_s) {
+    return name + " " + Fixed(wall_s, 2) + " s (" + Fixed(cpu_s, 2) + " s CPU)";
+  };
   for (const OptimiseResult::StageTiming& t : result.stage_timings) {
-    items.push_back(t.stage + " " + Fixed(t.seconds, 2) + " s");
+    items.push_back(item(t.stage, t.seconds, t.cpu_seconds));
     total += t.seconds;
+    total_cpu += t.cpu_seconds;
   }
-  items.push_back("total " + Fixed(total, 2) + " s");
+  items.push_back(item("total", total, total_cpu));
   return Join(items);
 }
 

@@ -232,10 +232,12 @@ struct OptimiseResult {
   } mag_error;
   // Remarks of the Ceres chain for the user (code, message), e.g. "mag-heading-reweighted".
   std::vector<Warning> warnings;
-  // Wall time of each step of the chain in the order run (nav optimise and nav run print them).
+  // Wall time of each step of the chain in the order run, and the process' CPU time (user +
+  // system) in it, the steadier figure on a loaded machine (nav optimise and nav run print them).
   struct StageTiming {
     std::string stage;
     double seconds = 0.0;
+    double cpu_seconds = 0.0;
   };
   std::vector<StageTiming> stage_timings;
   // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:
@@ -260,7 +262,8 @@ struct OptimiseResult {
   }
 };
 
-// "stage 0.12 s, stage 1.50 s, ..., total 1.62 s" of result.stage_timings, for the user.
+// "stage 0.12 s (0.10 s CPU), ..., total 1.62 s (1.20 s CPU)" of result.stage_timings, for the
+// user.
 std::string DescribeStageTimings(const OptimiseResult& result);
 
 // The keyframe stride for IMU samples dt_s apart: settings.keyframe_stride, lowered (to 1 at
