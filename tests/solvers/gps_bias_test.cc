@@ -160,11 +160,7 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
 
 TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   // GIVEN the two-lap city drive with the simulator's Gauss-Markov GPS error (2 m, 120 s)
-  const testing::DonutsAndCity recorded = testing::SimulateDonutsAndCity(51, 5, 12.0, 4.0, 2);
-  pipeline::OptimiseSettings white;
-  white.gps_error_model = "white";
-  const pipeline::OptimiseResult r =
-      pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
+  const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
   EXPECT_TRUE(std::isnan(r.joint.gps_log_evidence));  // not asked
   // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
   const auto evidence = [&](double sigma_b_m, double tau_s) {
@@ -187,6 +183,35 @@ TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   ASSERT_TRUE(std::isfinite(truth));
   EXPECT_GT(truth, small + 10.0);
   EXPECT_GT(truth, large + 10.0);
+}
+
+TEST(GpsBiasSmoother, LogEvidenceWithoutASolveIsTheSolvedOnes) {
+  // GIVEN the two-lap city drive's white solve and a solve with error states at 2 m, 60 s
+  const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
+  JointSmootherOptions o = r.joint_options;
+  o.compute_covariance = false;
+  o.compute_gps_log_evidence = true;
+  o.gps_sigma_m = 0.4;
+  o.gps_bias_sigma_m = 2.0;
+  o.gps_bias_tau_s = 60.0;
+  const JointSmootherResult at_60 = SmoothDrive(r.JointInput(), o, r.joint);
+  // WHEN the evidence of 2 m over 120 s and 240 s is taken at that solve without solving (the
+  // Gauss-Newton model's minimum about it) and by solving from it
+  const auto evidence = [&](double tau_s, bool solve) {
+    JointSmootherOptions other = o;
+    other.gps_bias_tau_s = tau_s;
+    other.solve = solve;
+    return SmoothDrive(r.JointInput(), other, at_60).gps_log_evidence;
+  };
+  for (const double tau_s : {120.0, 240.0}) {
+    const double linearised = evidence(tau_s, false);
+    const double solved = evidence(tau_s, true);
+    std::cout << "[ metric ] log evidence at " << tau_s << " s, linearised / solved: " << linearised
+              << " / " << solved << "\n";
+    // THEN the two agree to a fraction of a unit (the cost at 60 s's solution alone is tens of
+    // units off: the error states move by decimetres)
+    EXPECT_NEAR(linearised, solved, 0.3);
+  }
 }
 
 }  // namespace

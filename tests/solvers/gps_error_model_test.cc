@@ -110,6 +110,38 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   EXPECT_LT(auto_rms, 1.15 * told_rms);
 }
 
+TEST(GpsErrorModel, LinearisedSearchFollowsTheSolvedOne) {
+  // GIVEN the white solve of a two-lap city drive with the simulator's GPS error
+  const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
+  // WHEN auto searches tau by solving every grid point and by solving only the first
+  const auto search = [&](bool linearised) {
+    GpsErrorModelSettings s;
+    s.model = GpsErrorModel::kAuto;
+    s.search_linearised = linearised;
+    JointSmootherOptions options = r.joint_options;
+    options.compute_covariance = false;
+    JointSmootherResult joint = r.joint;
+    return ApplyGpsErrorModel(s, r.JointInput(), &options, &joint);
+  };
+  const GpsErrorModelEstimate solved = search(false);
+  const GpsErrorModelEstimate linearised = search(true);
+  std::cout << "[ metric ] solved: " << solved.Describe()
+            << "\n[ metric ] linearised: " << linearised.Describe() << "\n";
+  // THEN the same grid with each log evidence within a unit of the solve's (the first point is
+  // the same solve; the others are the Gauss-Newton model's minima about it), two solves with
+  // error states instead of one per point and the final one
+  ASSERT_EQ(solved.chosen, "gauss-markov");
+  ASSERT_EQ(linearised.chosen, "gauss-markov");
+  ASSERT_EQ(linearised.evidence.size(), solved.evidence.size());
+  EXPECT_DOUBLE_EQ(linearised.evidence[0].log_evidence, solved.evidence[0].log_evidence);
+  for (std::size_t k = 0; k < solved.evidence.size(); ++k) {
+    EXPECT_EQ(linearised.evidence[k].tau_s, solved.evidence[k].tau_s);
+    EXPECT_NEAR(linearised.evidence[k].log_evidence, solved.evidence[k].log_evidence, 1.0);
+  }
+  EXPECT_EQ(linearised.passes, 2);
+  EXPECT_EQ(solved.passes, static_cast<int>(solved.evidence.size()) + 1);
+}
+
 TEST(GpsErrorModel, FindsTheErrorAtHalfAHertz) {
   // GIVEN the simulator's default error from a receiver giving a fix every 2 s
   sim::GpsConfig gps;

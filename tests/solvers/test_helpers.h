@@ -1,6 +1,7 @@
 // Shared by the solver tests: a text file's contents, the RMS heading error of a yaw
 // series against the simulator's truth, the simulated city drive (with its donuts), and the
-// truth positions at the joint smoother's keyframes with the per-axis RMS of 2D errors.
+// truth positions at the joint smoother's keyframes with the per-axis RMS of 2D errors; the
+// white-GPS chain on that drive.
 #pragma once
 
 #include <cmath>
@@ -78,6 +79,15 @@ inline DonutsAndCity SimulateDonutsAndCity(std::uint64_t seed, int circles, doub
   config.seed = seed + 1;
   out.drive = SimulateCity(config, laps);
   return out;
+}
+
+// The chain with the white GPS error model (no error states) on SimulateDonutsAndCity(seed, 5,
+// 12.0, 4.0, laps): the white solve the GPS error model starts from.
+inline pipeline::OptimiseResult WhiteSolveOfCity(std::uint64_t seed, int laps) {
+  const DonutsAndCity recorded = SimulateDonutsAndCity(seed, 5, 12.0, 4.0, laps);
+  pipeline::OptimiseSettings white;
+  white.gps_error_model = "white";
+  return pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
 }
 
 // Per-axis RMS [m] of a series of 2D errors.

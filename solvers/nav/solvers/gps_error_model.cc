@@ -214,17 +214,30 @@ SolverSettings SearchSolver(SolverSettings final, double tolerance) {
 // a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last
 // and stops at the search tolerance (SearchSolver); `joint` is left at the last one (the final
 // solve's warm start: from the best grid point's solve instead, the final solve of the 1-hour
-// drive stopped after one step at a higher cost, 13838.99 against 13838.48). The grid's (tau, L)
-// in `evidence`.
+// drive stopped after one step at a higher cost, 13838.99 against 13838.48). Linearised
+// (search_linearised): only start_tau_s is solved, and every other tau's L is that of the
+// Gauss-Newton model about that solution (the problem built there, not solved:
+// JointSmootherResult::gps_log_evidence with solve off); tau changes only the error states'
+// process weights, on which the problem is linear, so L comes out as a converged solve's (within
+// 0.1 units on the simulated city drive). `joint` is then left at that one solve. The grid's
+// (tau, L) in `evidence`.
 double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
                    const JointSmootherInput& input, JointSmootherOptions* options,
                    JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
   const auto at = [&](double tau) {
     options->gps_bias_tau_s = tau;
     options->gps_bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
-    *joint = SmoothDrive(input, *options, *joint);
-    evidence->push_back({tau, joint->gps_log_evidence});
-    return joint->gps_log_evidence;
+    double log_evidence = std::numeric_limits<double>::quiet_NaN();
+    if (s.search_linearised && !evidence->empty()) {
+      JointSmootherOptions at_first = *options;
+      at_first.solve = false;
+      log_evidence = SmoothDrive(input, at_first, *joint).gps_log_evidence;
+    } else {
+      *joint = SmoothDrive(input, *options, *joint);
+      log_evidence = joint->gps_log_evidence;
+    }
+    evidence->push_back({tau, log_evidence});
+    return log_evidence;
   };
   constexpr double kStep = 2.0;
   const TauEvidence first{s.start_tau_s, at(s.start_tau_s)};
@@ -296,7 +309,8 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   options->compute_gps_log_evidence = final_options.compute_gps_log_evidence;
   options->solver = final_options.solver;
   *joint = SmoothDrive(input, *options, *joint);
-  e.passes = static_cast<int>(e.evidence.size()) + 1;
+  // The search's solves (all its points, or only the first when linearised) and the final one.
+  e.passes = (s.search_linearised ? 1 : static_cast<int>(e.evidence.size())) + 1;
   e.chosen = "gauss-markov";
   e.bias_sigma_m = options->gps_bias_sigma_m;
   e.bias_tau_s = options->gps_bias_tau_s;

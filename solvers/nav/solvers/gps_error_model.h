@@ -66,6 +66,14 @@ struct GpsErrorModelSettings {
   // the log evidence by about one unit, as much as grid points differ (the simulated city drive's
   // tau went from 321 s to 82 s).
   double search_tolerance = 1e-6;
+  // true: only the search's first correlation time is solved; the others' evidence is that of
+  // the Gauss-Newton model about the first one's solution (JointSmootherResult::
+  // gps_log_evidence without a solve: one Jacobian and one factorisation each), about 1.1 s of
+  // CPU less on the simulated 15-minute drive. Off by default: the evidence is flat over long
+  // correlation times and the model's minima, closer to the converged solves than the solves
+  // stopped at the search tolerance, move tau there (docs/solvers/gps-error-model.md, "The
+  // linearised search"). false: each is solved, warm-started from the last.
+  bool search_linearised = false;
 };
 
 // One correlation time tried by auto and the log evidence of its solve

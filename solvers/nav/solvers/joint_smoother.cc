@@ -166,12 +166,16 @@ std::string ComputeCovariances(ceres::Problem* problem, int threads,
 
 // ln det(J^T J) over the parameters the problem estimates (the Jacobian at the current values,
 // tangent space; columns of held blocks, all zero, left out), by a sparse LDL^T factorisation;
-// NaN when J^T J is not positive definite. `cost`: the Ceres cost at the same values (one
-// evaluation gives both).
-double LogDetInformation(ceres::Problem* problem, double* cost) {
+// NaN when J^T J is not positive definite. `cost`: the Ceres cost at the current values or, with
+// `model_minimum` (values that were not solved), the minimum of the Gauss-Newton model of the
+// cost about them, C(x) - 1/2 g^T (J^T J)^-1 g with g = J^T r the gradient (one evaluation and
+// the same factorisation give both): what a solve from x reaches when the problem is nearly
+// linear about x.
+double LogDetInformation(ceres::Problem* problem, bool model_minimum, double* cost) {
   ceres::CRSMatrix crs;
+  std::vector<double> residuals;
   *cost = std::numeric_limits<double>::quiet_NaN();
-  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), cost, nullptr, nullptr, &crs)) {
+  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), cost, &residuals, nullptr, &crs)) {
     return std::numeric_limits<double>::quiet_NaN();
   }
   std::vector<int> column(static_cast<std::size_t>(crs.num_cols), -1);
@@ -194,6 +198,12 @@ double LogDetInformation(ceres::Problem* problem, double* cost) {
   const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(information);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
     return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (model_minimum) {
+    const Eigen::VectorXd gradient =
+        jacobian.transpose() * Eigen::Map<const Eigen::VectorXd>(
+                                   residuals.data(), static_cast<Eigen::Index>(residuals.size()));
+    *cost -= 0.5 * gradient.dot(ldlt.solve(gradient));
   }
   return ldlt.vectorD().array().log().sum();
 }
@@ -852,7 +862,8 @@ JointSmootherResult Smooth(const JointSmootherInput& input, const JointSmootherO
   }
   if (options.compute_gps_log_evidence) {
     double cost = 0.0;
-    const double log_det = LogDetInformation(&problem, &cost);
+    // Not solved (solve off): the Gauss-Newton model's minimum about the warm start.
+    const double log_det = LogDetInformation(&problem, !options.solve, &cost);
     result.gps_log_evidence = -cost - 0.5 * log_det - gps_log_sigma_sum;
   }
 

@@ -305,8 +305,9 @@ struct JointSmootherResult {
   // With compute_gps_log_evidence: the Laplace approximation of the log evidence of the GPS
   // error model (sigma_gps, sigma_b, tau), ln p(data | model) up to a constant these do not
   // change, -C(x*) - 1/2 ln det(J^T J) - sum ln sigma over the GPS and GPS-error rows (C the
-  // Ceres cost at the solution; docs/solvers/gps-error-model.md, "GPS error states"); NaN when not
-  // asked or J^T J is singular. Compare it only between solves of the same input and keyframes.
+  // Ceres cost at the solution; with solve off, the minimum of the Gauss-Newton model about the
+  // warm start; docs/solvers/gps-error-model.md, "GPS error states"); NaN when not asked or J^T J
+  // is singular. Compare it only between solves of the same input and keyframes.
   double gps_log_evidence = std::numeric_limits<double>::quiet_NaN();
   // The IMU, magnetometer and zero-speed factor families with rows in the problem, in the order
   // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, lateral_accel, tilt, road_tilt,
