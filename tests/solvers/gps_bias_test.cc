@@ -206,7 +206,7 @@ TEST(GpsBiasSmoother, LogEvidenceWithoutASolveIsTheSolvedOnes) {
     return SmoothDrive(r.JointInput(), other, at_60).gps_log_evidence;
   };
   // THEN they agree to about a unit one factor 2 away from the solve and a few units at 4x
-  // (measured: 120 s within 1, 240 s within 4 units; sigma_b held at 2 m, so the process
+  // (measured: 120 s 1.1 units apart, 240 s 3.6; sigma_b held at 2 m, so the process
   // weights change more than along the search's sigma_b = sqrt(q tau))
   for (const auto& [tau_s, tolerance] : {std::pair{120.0, 1.5}, std::pair{240.0, 5.0}}) {
     const double linearised = evidence(tau_s, false);
