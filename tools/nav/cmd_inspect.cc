@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -65,6 +66,11 @@ void PrintStream(std::ostream& out, const char* name, const StreamInfo& info, Ti
   if (info.gaps.size() > 10) out << "    ... " << info.gaps.size() - 10 << " more\n";
 }
 
+// The table's columns, those the reader read past (MessageTable::unread_columns) included.
+std::size_t ColumnCount(const MessageTable& table) {
+  return table.columns.size() + table.unread_columns.size();
+}
+
 void PrintText(std::ostream& out, const LogContents& contents, const Drive& drive) {
   const DriveMetadata& m = drive.metadata;
   out << "log: " << Join(m.source_files) << "\nformat: " << m.format << "\n";
@@ -72,7 +78,7 @@ void PrintText(std::ostream& out, const LogContents& contents, const Drive& driv
   for (const MessageTable& table : contents.tables) {
     out << "  " << (table.topic.empty() ? table.source_file : table.topic)
         << (table.message_type.empty() ? "" : " (" + table.message_type + ")") << ": "
-        << table.size() << " messages, " << table.columns.size() << " columns\n";
+        << table.size() << " messages, " << ColumnCount(table) << " columns\n";
   }
   if (!drive.imu.empty()) {
     PrintStream(out, "IMU", m.imu, drive.imu.samples.front().time_ns);
@@ -135,7 +141,7 @@ nlohmann::ordered_json TablesJson(const LogContents& contents) {
                       {"topic", table.topic},
                       {"message_type", table.message_type},
                       {"messages", static_cast<std::int64_t>(table.size())},
-                      {"columns", static_cast<std::int64_t>(table.columns.size())}});
+                      {"columns", static_cast<std::int64_t>(ColumnCount(table))}});
   }
   return tables;
 }
@@ -203,29 +209,89 @@ FileSummary Summarise(const Drive& drive) {
   return summary;
 }
 
-std::vector<std::vector<std::string>> GroupRecordings(const std::vector<std::string>& files,
-                                                      const std::string& mode,
-                                                      const LoadOptions& load) {
-  std::vector<std::vector<std::string>> groups;
-  if (mode == "one") return {files};
-  if (mode == "each" || files.size() == 1) {
-    for (const std::string& file : files) groups.push_back({file});
-    return groups;
+// One recording: its files, read once, and the Drive assembled from them.
+struct Recording {
+  LogContents contents;
+  Drive drive;
+};
+
+std::vector<Recording> ReadEach(const std::vector<std::string>& files, const LoadOptions& load) {
+  std::vector<Recording> singles;
+  for (const std::string& file : files) {
+    Recording& single = singles.emplace_back();
+    single.contents = ReadLogs({file}, load, ColumnsRead::kForAssembly);
+    single.drive = AssembleDrive(single.contents, load);
   }
-  if (mode != "auto")
+  return singles;
+}
+
+// "auto" on two files, one holding only IMU tables and the other only GPS tables (a bagpy export's
+// imu.csv and gps.csv): without --segment each stream is assembled from its own file's tables
+// alone, whether the files are assembled apart or together, so the Drive of both gives each
+// file's summary, and is the recording when their times overlap. One assembly instead of three;
+// nullopt when the files are not such a pair or their times do not overlap (the caller then reads
+// them again, one by one).
+std::optional<Recording> ReadImuAndGpsPair(const std::vector<std::string>& files,
+                                           const LoadOptions& load) {
+  if (files.size() != 2 || load.segment != 0) return std::nullopt;
+  Recording pair;
+  std::vector<StreamKinds> kinds;
+  for (const std::string& file : files) {
+    LogContents contents = ReadLogs({file}, load, ColumnsRead::kForAssembly);
+    kinds.push_back(FindStreamKinds(contents));
+    AppendLogContents(std::move(contents), pair.contents);
+  }
+  const auto only = [](const StreamKinds& k, bool imu) {
+    return !k.mag && k.imu == imu && k.gps == !imu;
+  };
+  if (!(only(kinds[0], true) && only(kinds[1], false)) &&
+      !(only(kinds[0], false) && only(kinds[1], true))) {
+    return std::nullopt;
+  }
+  pair.drive = AssembleDrive(pair.contents, load);
+  const Drive& d = pair.drive;
+  if (d.imu.empty() || d.gps.empty()) return std::nullopt;
+  const TimeNs imu_first = d.imu.samples.front().time_ns, imu_last = d.imu.samples.back().time_ns;
+  const TimeNs gps_first = std::min(d.gps.fixes.front().time_ns, d.gps.fixes.back().time_ns);
+  const TimeNs gps_last = std::max(d.gps.fixes.front().time_ns, d.gps.fixes.back().time_ns);
+  if (gps_first > std::max(imu_first, imu_last) || std::min(imu_first, imu_last) > gps_last) {
+    return std::nullopt;
+  }
+  return pair;
+}
+
+// Reads every file once. "auto" assembles each file alone to see what it holds and when; a file
+// that stands alone keeps that Drive, a merged group is assembled again from its files' tables.
+std::vector<Recording> ReadRecordings(const std::vector<std::string>& files,
+                                      const std::string& mode, const LoadOptions& load) {
+  if (mode != "auto" && mode != "each" && mode != "one")
     throw Error("unknown --recordings '" + mode + "': expected auto, each or one");
-  std::vector<FileSummary> summaries;
-  for (const std::string& file : files) summaries.push_back(Summarise(LoadDrive({file}, load)));
+  std::vector<Recording> recordings;
+  if (mode == "one" || (mode == "auto" && files.size() == 1)) {
+    Recording& all = recordings.emplace_back();
+    all.contents = ReadLogs(files, load, ColumnsRead::kForAssembly);
+    all.drive = AssembleDrive(all.contents, load);
+    return recordings;
+  }
+  if (mode == "auto") {
+    if (std::optional<Recording> pair = ReadImuAndGpsPair(files, load)) {
+      recordings.push_back(std::move(*pair));
+      return recordings;
+    }
+  }
+  std::vector<Recording> singles = ReadEach(files, load);
+  if (mode == "each") return singles;
+  std::vector<std::vector<std::size_t>> groups;
   std::vector<FileSummary> group_summaries;
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    const FileSummary& f = summaries[i];
+  for (std::size_t i = 0; i < singles.size(); ++i) {
+    const FileSummary f = Summarise(singles[i].drive);
     bool placed = false;
     for (std::size_t g = 0; g < groups.size() && !placed; ++g) {
       FileSummary& s = group_summaries[g];
       const bool complementary = (f.imu && !f.gps && !s.imu) || (f.gps && !f.imu && !s.gps);
       const bool overlap = f.first <= s.last && s.first <= f.last;
       if (complementary && overlap) {
-        groups[g].push_back(files[i]);
+        groups[g].push_back(i);
         s.imu = s.imu || f.imu;
         s.gps = s.gps || f.gps;
         s.first = std::min(s.first, f.first);
@@ -234,11 +300,21 @@ std::vector<std::vector<std::string>> GroupRecordings(const std::vector<std::str
       }
     }
     if (!placed) {
-      groups.push_back({files[i]});
+      groups.push_back({i});
       group_summaries.push_back(f);
     }
   }
-  return groups;
+  for (const std::vector<std::size_t>& group : groups) {
+    if (group.size() == 1) {
+      recordings.push_back(std::move(singles[group.front()]));
+      continue;
+    }
+    Recording& merged = recordings.emplace_back();
+    for (const std::size_t i : group)
+      AppendLogContents(std::move(singles[i].contents), merged.contents);
+    merged.drive = AssembleDrive(merged.contents, load);
+  }
+  return recordings;
 }
 
 }  // namespace
@@ -253,13 +329,13 @@ int RunInspect(const std::vector<std::string>& args) {
   std::string mounting;
   std::vector<std::string> files;
   bool json = false;
-  std::string recordings;
+  std::string recordings_mode;
   po::options_description options("Inspect");
   options.add_options()("file", po::value<std::vector<std::string>>(&files)->composing(),
                         "log files or rosbag2 folders (also positional)")(
       "json", po::bool_switch(&json),
       "print JSON instead of text (an object per recording; an array when there are several)")(
-      "recordings", po::value<std::string>(&recordings)->default_value("auto"),
+      "recordings", po::value<std::string>(&recordings_mode)->default_value("auto"),
       "which files are one recording: auto (files holding only IMU and only GPS whose times "
       "overlap are merged by time, every other file stands alone), each (every file alone), one "
       "(all files merged)");
@@ -272,21 +348,19 @@ int RunInspect(const std::vector<std::string>& args) {
   }
   FinishLoadOptions(mounting, load);
   if (files.empty()) throw Error("no log given: nav inspect FILE... (see nav inspect --help)");
-  const std::vector<std::vector<std::string>> groups = GroupRecordings(files, recordings, load);
+  const std::vector<Recording> recordings = ReadRecordings(files, recordings_mode, load);
   // JSON: one object for one recording, an array of them for several.
   nlohmann::ordered_json json_out = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < groups.size(); ++i) {
-    const LogContents contents = ReadLogs(groups[i], load);
-    const Drive drive = AssembleDrive(contents, load);
+  for (std::size_t i = 0; i < recordings.size(); ++i) {
     if (json) {
-      json_out.push_back(DriveJson(contents, drive));
+      json_out.push_back(DriveJson(recordings[i].contents, recordings[i].drive));
     } else {
       if (i > 0) std::cout << "\n";
-      PrintText(std::cout, contents, drive);
+      PrintText(std::cout, recordings[i].contents, recordings[i].drive);
     }
   }
   if (json)
-    std::cout << (groups.size() > 1 ? json_out : json_out.at(0))
+    std::cout << (recordings.size() > 1 ? json_out : json_out.at(0))
                      .dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace)
               << "\n";
   return 0;

@@ -43,6 +43,9 @@ struct MessageTable {
   std::vector<TimeNs> record_time_ns;  // the container's time per message (bag record time,
                                        // CSV "Time" column); empty when the container has none
   std::vector<Column> columns;
+  // Columns of the source that the reader was asked not to store (a column selection, e.g.
+  // ReadLogs for the assembly), by the names they would have had; not in `columns`.
+  std::vector<std::string> unread_columns;
 
   // Number of messages (rows).
   std::size_t size() const;

@@ -248,10 +248,15 @@ void AssembleImu(const std::vector<const MessageTable*>& imu_tables,
     }
     WarnUnit(part.mag_unit, what, metadata);
     WarnUnit(part.gyro_unit, what, metadata);
-    drive.imu.samples.insert(drive.imu.samples.end(), part.samples.begin(), part.samples.end());
-    drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(),
-                                   std::make_move_iterator(part.raw.begin()),
-                                   std::make_move_iterator(part.raw.end()));
+    if (drive.imu.samples.empty() && drive.imu.raw_sentences.empty()) {
+      drive.imu.samples = std::move(part.samples);
+      drive.imu.raw_sentences = std::move(part.raw);
+    } else {
+      drive.imu.samples.insert(drive.imu.samples.end(), part.samples.begin(), part.samples.end());
+      drive.imu.raw_sentences.insert(drive.imu.raw_sentences.end(),
+                                     std::make_move_iterator(part.raw.begin()),
+                                     std::make_move_iterator(part.raw.end()));
+    }
   }
   if (drive.imu.raw_sentences.size() != drive.imu.samples.size()) drive.imu.raw_sentences.clear();
   if (imu_tables.size() > 1) {
@@ -445,6 +450,18 @@ void CountForeignSentenceRows(const LogContents& contents, DriveMetadata& metada
 
 }  // namespace
 }  // namespace assembly
+
+StreamKinds FindStreamKinds(const LogContents& contents) {
+  using namespace assembly;  // NOLINT: the table classification of drive_parts.h
+  StreamKinds kinds;
+  for (const MessageTable& table : contents.tables) {
+    const FieldColumns fields = FindFieldColumns(table);
+    kinds.imu = kinds.imu || IsImuTable(table, fields);
+    kinds.mag = kinds.mag || IsMagOnlyTable(table, fields);
+    kinds.gps = kinds.gps || IsGpsTable(table, fields);
+  }
+  return kinds;
+}
 
 Drive AssembleDrive(const LogContents& contents, const LoadOptions& options) {
   using namespace assembly;  // NOLINT: the steps of drive_parts.h and this file

@@ -57,6 +57,9 @@ std::vector<std::size_t> StreamRows(const MessageTable& table, const Column* sen
 std::vector<ClockCandidate> SelectRows(std::vector<ClockCandidate> clocks,
                                        const std::vector<std::size_t>& rows) {
   for (ClockCandidate& clock : clocks) {
+    if (rows.size() == clock.times.size() && (rows.empty() || rows.back() + 1 == rows.size())) {
+      continue;  // rows are 0..n-1 (increasing, distinct, the last n - 1): every time, in order
+    }
     std::vector<TimeNs> selected;
     for (std::size_t row : rows)
       selected.push_back(row < clock.times.size() ? clock.times[row] : kNoTime);
@@ -106,8 +109,7 @@ ImuRows GatherImuRows(const MessageTable& table) {
   imu.has_sentence = sentences != nullptr;
   imu.rows = StreamRows(table, sentences, imu.has_accel || imu.has_gyro, "VNYMR");
 
-  std::vector<ClockCandidate> clocks = TableClocks(table, fields);
-  imu.clocks = SelectRows(clocks, imu.rows);
+  imu.clocks = SelectRows(TableClocks(table, fields), imu.rows);
   ApplyPlausibilityRules(imu.clocks);
 
   const bool sentence_only = !imu.has_accel && !imu.has_gyro;
@@ -371,7 +373,7 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   const bool sentence_only = !imu.has_accel && !imu.has_gyro;
 
   std::vector<TimeNs> row_times;
-  std::vector<ImuSample> rows;
+  std::vector<ImuSample>& rows = part.samples;  // filtered in place below
   std::vector<std::string_view> raws;
   row_times.reserve(imu.rows.size());
   rows.reserve(imu.rows.size());
@@ -404,12 +406,13 @@ ImuPart BuildImuPart(const ImuRows& imu, const LoadOptions& options, const std::
   }
   const TimelineFilter filter = FilterTimeline(row_times);
   for (const auto& [kind, n] : filter.skipped.counts()) skipped.Add("imu: " + kind, n);
-  part.samples.reserve(filter.kept.size());
   part.raw.reserve(imu.has_sentence ? filter.kept.size() : 0);
-  for (std::size_t k : filter.kept) {
-    part.samples.push_back(rows[k]);
+  std::size_t kept = 0;
+  for (std::size_t k : filter.kept) {  // increasing, so rows[kept] is never read again
+    rows[kept++] = rows[k];
     if (imu.has_sentence) part.raw.emplace_back(raws[k]);
   }
+  rows.resize(kept);
   metadata.skipped.Merge(skipped);
   return part;
 }

@@ -88,6 +88,44 @@ std::string NormalizeColumnName(std::string_view name) {
   return lower;
 }
 
+bool IsAssemblyColumn(std::string_view name) {
+  const std::string normalized = NormalizeColumnName(name);
+  if (normalized.find("stamp") != std::string::npos) return true;
+  for (const AliasEntry& entry : AliasTable()) {
+    for (const std::string& alias : entry.aliases) {
+      if (normalized == alias) return true;
+    }
+  }
+  return false;
+}
+
+bool HasNamedClock(const std::vector<std::string_view>& numeric_names) {
+  std::vector<std::string> names;
+  for (const std::string_view name : numeric_names) names.push_back(NormalizeColumnName(name));
+  const auto has = [&names](const std::string& name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  const std::pair<const char*, const char*> kSplits[] = {{".secs", ".nsecs"}, {".sec", ".nanosec"}};
+  for (const std::string& name : names) {
+    if (name.find("stamp") != std::string::npos) {
+      if (EndsWith(name, "stamp")) return true;
+      for (const auto& [secs, nsecs] : kSplits) {
+        if (EndsWith(name, secs) &&
+            has(name.substr(0, name.size() - std::string_view(secs).size()) + nsecs)) {
+          return true;
+        }
+      }
+    }
+    for (const NavField field : {NavField::kTimeSeconds, NavField::kTimeNanos}) {
+      if (std::find(Entry(field).aliases.begin(), Entry(field).aliases.end(), name) !=
+          Entry(field).aliases.end()) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 bool FieldColumns::HasVector(NavField x) const {
   const int i = static_cast<int>(x);
   return columns[i] && columns[i + 1] && columns[i + 2];

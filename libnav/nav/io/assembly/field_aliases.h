@@ -60,6 +60,15 @@ const std::vector<std::string>& FieldAliases(NavField field);
 // Lower-cases and strips a leading "field." / "/" so names compare as the alias table lists them.
 std::string NormalizeColumnName(std::string_view name);
 
+// Whether AssembleDrive reads a column of this name: an alias of a field, or a header stamp (a
+// name holding "stamp": <prefix>.stamp.secs / .nsecs / .sec / .nanosec, or a one-column stamp).
+bool IsAssemblyColumn(std::string_view name);
+
+// Whether numeric columns of these names hold a named clock: a time column alias, a header stamp
+// pair (<prefix>.secs + <prefix>.nsecs, or .sec + .nanosec) or a one-column stamp (<prefix>.stamp).
+// A table without one has its clock found by content (drive_clocks.cc).
+bool HasNamedClock(const std::vector<std::string_view>& numeric_names);
+
 // The numeric columns of `table` found for each field (nullptr where absent).
 struct FieldColumns {
   std::array<const Column*, static_cast<int>(NavField::kCount)> columns{};

@@ -11,6 +11,7 @@
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/io/archives/zip_archive.h"
+#include "nav/io/assembly/field_aliases.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/ros1/ros1_bag.h"
 #include "nav/io/ros2/mcap.h"
@@ -39,7 +40,9 @@ Format Sniff(std::string_view bytes) {
   return Format::kUnknown;
 }
 
-void Append(LogContents&& part, LogContents& all) {
+}  // namespace
+
+void AppendLogContents(LogContents&& part, LogContents& all) {
   for (std::string& file : part.files) all.files.push_back(std::move(file));
   if (all.format.empty()) {
     all.format = part.format;
@@ -51,7 +54,25 @@ void Append(LogContents&& part, LogContents& all) {
   all.skipped.Merge(part.skipped);
 }
 
-LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth);
+namespace {
+
+// The CSV columns AssembleDrive reads (ColumnsRead::kForAssembly).
+std::vector<bool> CsvColumnsForAssembly(const std::vector<CsvColumnSketch>& columns) {
+  std::vector<bool> stored(columns.size(), true);
+  std::vector<std::string_view> numeric_names;
+  for (const CsvColumnSketch& column : columns) {
+    if (!column.text) numeric_names.push_back(column.name);
+  }
+  const bool named_clock = HasNamedClock(numeric_names);
+  if (!named_clock) return stored;  // the clock is found by content, among every numeric column
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    stored[c] = columns[c].sentence_like || IsAssemblyColumn(columns[c].name);
+  }
+  return stored;
+}
+
+LogContents ReadBytes(const ByteView& view, const LoadOptions& options, ColumnsRead columns,
+                      int depth);
 
 // A zip member worth reading: not a directory, not empty, not macOS metadata (those two are named
 // in `skipped`).
@@ -72,7 +93,8 @@ bool WantedZipMember(const ByteView& zip, const std::string& name, std::uint64_t
 // again from its local headers (RecoverZipMembers): what inflates before the cut or the damage is
 // kept, as a file cut off there, and a `zip-damaged` warning says what was lost; when nothing can
 // be recovered the archive's error stands.
-LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth) {
+LogContents ReadZip(const ByteView& view, const LoadOptions& options, ColumnsRead columns,
+                    int depth) {
   if (depth > 1) throw FileError(view.name, "zip archive nested inside another archive");
   LogContents all;
   std::vector<Warning> skipped_members, recovered;
@@ -82,7 +104,7 @@ LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth)
           {"zip-member-skipped", bytes.name() + ": skipped (not a log format)"});
       return;
     }
-    Append(ReadBytes(bytes.view(), options, depth + 1), all);
+    AppendLogContents(ReadBytes(bytes.view(), options, columns, depth + 1), all);
   };
   // The archive's own errors (listing, inflating), not those of reading a member's log.
   std::exception_ptr zip_error;
@@ -139,7 +161,8 @@ LogContents ReadZip(const ByteView& view, const LoadOptions& options, int depth)
   return all;
 }
 
-LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int depth) {
+LogContents ReadBytes(const ByteView& view, const LoadOptions& options, ColumnsRead columns,
+                      int depth) {
   if (view.bytes.empty()) {
     throw FileError(view.name, std::string("empty file: ") + kExpected);
   }
@@ -150,7 +173,7 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
       return ReadRos1Bag(view, ros1);
     }
     case Format::kZip:
-      return ReadZip(view, options, depth);
+      return ReadZip(view, options, columns, depth);
     case Format::kMcap:
       return ReadMcap(view, options.msg_paths);
     case Format::kSqlite:
@@ -165,6 +188,7 @@ LogContents ReadBytes(const ByteView& view, const LoadOptions& options, int dept
     case Format::kCsv: {
       CsvReadOptions csv;
       csv.threads = options.csv_threads;
+      if (columns == ColumnsRead::kForAssembly) csv.select_columns = CsvColumnsForAssembly;
       if (!options.column_map_file.empty())
         csv.column_map = ReadColumnMapFile(options.column_map_file);
       return ReadCsv(view, csv);
@@ -211,7 +235,7 @@ std::string LogFilesBelow(const std::string& folder) {
   return list;
 }
 
-LogContents ReadPath(const std::string& path, const LoadOptions& options) {
+LogContents ReadPath(const std::string& path, const LoadOptions& options, ColumnsRead columns) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) throw FileError(path, "no such file or directory");
   if (std::filesystem::is_directory(path, error)) {
@@ -228,20 +252,21 @@ LogContents ReadPath(const std::string& path, const LoadOptions& options) {
     return ReadRosbag2(path, options.msg_paths);
   }
   const FileBytes bytes(path);
-  return ReadBytes(bytes.view(), options, 0);
+  return ReadBytes(bytes.view(), options, columns, 0);
 }
 
 }  // namespace
 
-LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options) {
+LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options,
+                     ColumnsRead columns) {
   if (paths.empty()) throw Error("no log given: " + std::string(kExpected));
   LogContents all;
-  for (const std::string& path : paths) Append(ReadPath(path, options), all);
+  for (const std::string& path : paths) AppendLogContents(ReadPath(path, options, columns), all);
   return all;
 }
 
 Drive LoadDrive(const std::vector<std::string>& paths, const LoadOptions& options) {
-  return AssembleDrive(ReadLogs(paths, options), options);
+  return AssembleDrive(ReadLogs(paths, options, ColumnsRead::kForAssembly), options);
 }
 
 }  // namespace nav

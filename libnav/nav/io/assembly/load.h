@@ -54,14 +54,32 @@ struct LoadOptions {
   int csv_threads = 2;
 };
 
+// Which columns the readers store: every column, or those AssembleDrive reads (CSV: the columns
+// of the alias table, header stamps and raw sentences; every column of a table without a named
+// clock, whose clock is found by content). Columns not stored are still read past and checked
+// (the rows kept and the warnings are the same) and named in MessageTable::unread_columns.
+enum class ColumnsRead { kAll, kForAssembly };
+
 // Reads every path into format-neutral tables. File-level problems throw nav::Error.
-LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options);
+LogContents ReadLogs(const std::vector<std::string>& paths, const LoadOptions& options,
+                     ColumnsRead columns = ColumnsRead::kAll);
+
+// Appends the files, tables, warnings and skips of `part` to `all` (ReadLogs of several paths).
+void AppendLogContents(LogContents&& part, LogContents& all);
 
 // Interprets tables as a Drive: finds the IMU and GPS streams, chooses clocks, detects units,
 // converts frames, parses raw sentences, cross-checks them, splits segments, and records every
 // decision and skip in drive.metadata.
 Drive AssembleDrive(const LogContents& contents, const LoadOptions& options);
 
+// The stream kinds AssembleDrive finds tables of (by their columns or sentences, before reading
+// their rows): IMU, a magnetometer on its own topic, GPS.
+struct StreamKinds {
+  bool imu = false, mag = false, gps = false;
+};
+StreamKinds FindStreamKinds(const LogContents& contents);
+
+// ReadLogs(paths, options, ColumnsRead::kForAssembly), then AssembleDrive.
 Drive LoadDrive(const std::vector<std::string>& paths, const LoadOptions& options);
 
 }  // namespace nav

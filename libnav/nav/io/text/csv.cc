@@ -45,12 +45,15 @@ struct ColumnPlan {
   Role role = Role::kNumber;
   std::size_t slot = 0;  // index among numeric (kStampNanos: 2 slots, kTuple: N) or text columns
   int tuple_size = 0;    // kTuple: N
+  bool stored = true;    // false: read past (checked, not stored; CsvReadOptions::select_columns)
 };
 
+// Stored columns take the first slots, read-past ones the slots after them: a row is parsed into
+// all slots, and only the first numeric_slots / text_slots are appended to the columns.
 struct Plan {
   std::vector<ColumnPlan> columns;
-  std::size_t numeric_slots = 0;
-  std::size_t text_slots = 0;
+  std::size_t numeric_slots = 0, numeric_slots_read_past = 0;
+  std::size_t text_slots = 0, text_slots_read_past = 0;
   bool has_record_time = false;
 };
 
@@ -82,10 +85,10 @@ struct Chunk {
 class ChunkParser {
  public:
   ChunkParser(const Plan& plan, Chunk* chunk) : plan_(plan), chunk_(chunk) {
-    row_numbers_.resize(plan.numeric_slots);
-    row_texts_.resize(plan.text_slots);
+    row_numbers_.resize(plan.numeric_slots + plan.numeric_slots_read_past);
+    row_texts_.resize(plan.text_slots + plan.text_slots_read_past);
     last_tuple_text_.resize(plan.columns.size());
-    last_tuple_values_.resize(plan.numeric_slots);
+    last_tuple_values_.resize(row_numbers_.size());
   }
 
   // Parses rows starting at data[begin] while a row starts before `stop`.
@@ -232,10 +235,10 @@ class ChunkParser {
         chunk_->tuple_mismatch_lines.push_back(line);
       }
     }
-    for (std::size_t i = 0; i < row_numbers_.size(); ++i) {
+    for (std::size_t i = 0; i < plan_.numeric_slots; ++i) {
       chunk_->numbers[i].push_back(row_numbers_[i]);
     }
-    for (std::size_t i = 0; i < row_texts_.size(); ++i) {
+    for (std::size_t i = 0; i < plan_.text_slots; ++i) {
       chunk_->texts[i].push_back(Unescape(row_texts_[i]));
     }
     if (plan_.has_record_time) chunk_->record_times.push_back(row_time_);
@@ -351,7 +354,8 @@ struct ColumnVotes {
   std::size_t numbers = 0;
   std::size_t texts = 0;
   std::size_t sentences = 0;
-  std::size_t tuples = 0;  // numeric tuples of the size of the first one, tuple_size
+  std::size_t sentence_like = 0;  // texts holding '$' or "GGA," anywhere
+  std::size_t tuples = 0;         // numeric tuples of the size of the first one, tuple_size
   int tuple_size = -1;
 };
 
@@ -379,6 +383,9 @@ std::vector<ColumnVotes> SampleColumns(std::string_view data, std::size_t begin,
       } else {
         ++votes[c].texts;
         if (IsSentence(v)) ++votes[c].sentences;
+        if (v.find('$') != std::string_view::npos || v.find("GGA,") != std::string_view::npos) {
+          ++votes[c].sentence_like;
+        }
         double elements[kMaxTupleSize];
         const int size = ParseTuple(v, elements, kMaxTupleSize);
         if (size > 0 && votes[c].tuple_size < 0) votes[c].tuple_size = size;
@@ -575,8 +582,9 @@ void NameSentenceColumns(const std::vector<ColumnVotes>& votes, std::vector<std:
   }
 }
 
+// `stored`: one flag per column (CsvReadOptions::select_columns), empty when every column is.
 Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
-              const std::vector<ColumnVotes>& votes) {
+              const std::vector<ColumnVotes>& votes, const std::vector<bool>& stored) {
   Plan plan;
   for (std::size_t c = 0; c < names.size(); ++c) {
     ColumnPlan column;
@@ -597,18 +605,52 @@ Plan MakePlan(const Layout& layout, const std::vector<std::string>& names,
       if (plan.has_record_time) column.role = Role::kNumber;  // a second time column: keep it
       plan.has_record_time = true;
     }
-    if (column.role == Role::kNumber || column.role == Role::kStampNanos ||
-        column.role == Role::kTuple) {
-      column.slot = plan.numeric_slots;
-      plan.numeric_slots += column.role == Role::kStampNanos ? 2
-                            : column.role == Role::kTuple    ? column.tuple_size
-                                                             : 1;
-    } else if (column.role == Role::kText) {
-      column.slot = plan.text_slots++;
-    }
+    column.stored = stored.empty() || stored[c] || column.role == Role::kRecordSeconds ||
+                    column.role == Role::kRecordNanos;
     plan.columns.push_back(column);
   }
+  // Slots: the stored columns first, then those read past.
+  for (const bool stored_pass : {true, false}) {
+    std::size_t& numeric = stored_pass ? plan.numeric_slots : plan.numeric_slots_read_past;
+    std::size_t& text = stored_pass ? plan.text_slots : plan.text_slots_read_past;
+    const std::size_t numeric_base = stored_pass ? 0 : plan.numeric_slots;
+    const std::size_t text_base = stored_pass ? 0 : plan.text_slots;
+    for (ColumnPlan& column : plan.columns) {
+      if (column.stored != stored_pass) continue;
+      if (column.role == Role::kNumber || column.role == Role::kStampNanos ||
+          column.role == Role::kTuple) {
+        column.slot = numeric_base + numeric;
+        numeric += column.role == Role::kStampNanos ? 2
+                   : column.role == Role::kTuple    ? static_cast<std::size_t>(column.tuple_size)
+                                                    : 1;
+      } else if (column.role == Role::kText) {
+        column.slot = text_base + text++;
+      }
+    }
+  }
   return plan;
+}
+
+// The names a column gives the table (a tuple one per element, a one-column stamp two).
+std::vector<std::string> TableNames(const ColumnPlan& column) {
+  switch (column.role) {
+    case Role::kStampNanos:
+      return {column.name + ".secs", column.name + ".nsecs"};
+    case Role::kTuple: {
+      std::vector<std::string> names;
+      for (int i = 0; i < column.tuple_size; ++i) {
+        names.push_back(column.name + "[" + std::to_string(i) + "]");
+      }
+      return names;
+    }
+    case Role::kRecordSeconds:
+    case Role::kRecordNanos:
+      return {};
+    case Role::kNumber:
+    case Role::kText:
+      break;
+  }
+  return {column.name};
 }
 
 MessageTable BuildTable(const std::string& file, const Plan& plan, Chunk* rows) {
@@ -623,6 +665,10 @@ MessageTable BuildTable(const std::string& file, const Plan& plan, Chunk* rows) 
     return out;
   };
   for (const ColumnPlan& column : plan.columns) {
+    if (!column.stored) {
+      for (std::string& name : TableNames(column)) table.unread_columns.push_back(std::move(name));
+      continue;
+    }
     switch (column.role) {
       case Role::kNumber:
         add(column.name, Column::Kind::kNumber).numbers = std::move(rows->numbers[column.slot]);
@@ -716,7 +762,21 @@ LogContents ReadCsv(const ByteView& input, const CsvReadOptions& options) {
   const std::vector<std::string> renames = options.column_map.empty()
                                                ? std::vector<std::string>()
                                                : ApplyColumnMap(options.column_map, file, &names);
-  const Plan plan = MakePlan(layout, names, votes);
+  std::vector<bool> stored;
+  if (options.select_columns) {
+    std::vector<CsvColumnSketch> sketches(names.size());
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      sketches[c].name = names[c];
+      sketches[c].text = !IsNumeric(votes[c]) && !IsTupleColumn(votes[c]);
+      sketches[c].sentence_like = votes[c].sentence_like > 0;
+    }
+    stored = options.select_columns(sketches);
+    if (stored.size() != names.size()) {
+      throw Error(file + ": the column selection gave " + std::to_string(stored.size()) +
+                  " flags for " + std::to_string(names.size()) + " columns");
+    }
+  }
+  const Plan plan = MakePlan(layout, names, votes, stored);
 
   // Reserve for the rows the sample's bytes per row predict (+2 %), but never for more rows than
   // the data can hold: a row of N fields takes at least N bytes (N - 1 separators and a newline),

@@ -23,6 +23,7 @@
 // counted by kind; file-level problems throw.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,8 +53,22 @@ struct ColumnMap {
 ColumnMap ParseColumnMap(std::string_view text, const std::string& name);
 ColumnMap ReadColumnMapFile(const std::string& path);
 
+// A column as ReadCsv sees it before reading the rows: its name (after the column map) and what
+// the sampled first rows hold.
+struct CsvColumnSketch {
+  std::string_view name;
+  bool text = false;           // a text column
+  bool sentence_like = false;  // a sampled value holds '$' or "GGA," (a raw sentence)
+};
+
+// Which columns to store, one flag per sketched column. The others are read past: their values are
+// not stored, but numeric and tuple ones are checked as stored ones are (the same rows are kept,
+// the same warnings given); MessageTable::unread_columns names them.
+using CsvColumnSelection = std::function<std::vector<bool>(const std::vector<CsvColumnSketch>&)>;
+
 struct CsvReadOptions {
   ColumnMap column_map;
+  CsvColumnSelection select_columns;  // empty: every column is stored
   // Threads for files over 2 MiB: 2 splits the rows in two halves at a row boundary (the result
   // is identical to a single-threaded read). Two halve the wall time on an idle machine but cost
   // more CPU and lose when the cores are busy (docs/benchmarks.md, "CSV loading"), hence the
