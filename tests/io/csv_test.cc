@@ -395,6 +395,79 @@ TEST(Csv, BadRowsAreCountedByKindAndGoodRowsAroundThemKept) {
   EXPECT_NE(message.find("1 unterminated quote (line 12)"), std::string::npos) << message;
 }
 
+TEST(Csv, ColumnSelectionStoresTheSelectedColumnsAndStillChecksTheOthers) {
+  // GIVEN a bagpy-like export with a sequence number, a frame id, a covariance tuple, a value and a
+  // sentence, with bad values in the columns that will not be stored
+  std::string text = "Time,header.seq,header.frame_id,cov,ax,VNYMR\n";
+  for (int i = 0; i < 20; ++i) {
+    text += std::to_string(i) + "," + std::to_string(i) + ",imu1_frame,\"(1.0, 2.0, 3.0)\",0." +
+            std::to_string(i) + ",\"" + kVnymr + "\"\n";
+  }
+  text += "20,abc,imu1_frame,\"(1.0, 2.0, 3.0)\",0.5,\"" + std::string(kVnymr) + "\"\n";  // 22
+  text += "21,21,imu1_frame,\"(1.0, 2.0)\",0.6,\"" + std::string(kVnymr) + "\"\n";        // 23
+  text += "22,22,imu1_frame,\"(1.0, 2.0, 3.0)\",0.7\n";                                   // 24
+  text += "23,nan,imu1_frame,\"(1.0, 2.0, 3.0)\",0.8,\"" + std::string(kVnymr) + "\"\n";  // 25
+  // WHEN only `ax` and the columns holding sentences are selected
+  struct Seen {
+    std::string name;
+    bool text, sentence_like;
+  };
+  std::vector<Seen> seen;
+  CsvReadOptions options;
+  options.select_columns = [&seen](const std::vector<CsvColumnSketch>& columns) {
+    std::vector<bool> stored;
+    for (const CsvColumnSketch& column : columns) {
+      seen.push_back({std::string(column.name), column.text, column.sentence_like});
+      stored.push_back(column.name == "ax" || column.sentence_like);
+    }
+    return stored;
+  };
+  const LogContents all = Read(text);
+  const LogContents some = Read(text, options);
+  // THEN the selection saw every column (Time included) with its kind and whether it holds
+  // sentences; ax, the sentences and the record time are stored, the others named as unread
+  ASSERT_EQ(seen.size(), 6u);
+  EXPECT_EQ(seen[1].name, "header.seq");
+  EXPECT_FALSE(seen[1].text);
+  EXPECT_TRUE(seen[2].text);
+  EXPECT_FALSE(seen[2].sentence_like);
+  EXPECT_FALSE(seen[3].text);  // a tuple column is numeric
+  EXPECT_TRUE(seen[5].text);
+  EXPECT_TRUE(seen[5].sentence_like);
+  const MessageTable& table = some.tables.at(0);
+  ASSERT_EQ(table.columns.size(), 2u);
+  EXPECT_EQ(table.columns[0].name, "ax");
+  EXPECT_EQ(table.columns[1].name, "VNYMR");
+  EXPECT_EQ(table.unread_columns, (std::vector<std::string>{"header.seq", "header.frame_id",
+                                                            "cov[0]", "cov[1]", "cov[2]"}));
+  EXPECT_EQ(table.columns.size() + table.unread_columns.size(), all.tables.at(0).columns.size());
+  // and the columns read past are checked as stored ones: the same rows are skipped (text and
+  // nan in header.seq, a short row), the same tuple mismatch is reported, the same values kept
+  EXPECT_EQ(some.skipped.counts(), all.skipped.counts());
+  EXPECT_EQ(some.skipped.Count("non-numeric field"), 1u);
+  EXPECT_EQ(some.skipped.Count("non-finite field"), 1u);
+  EXPECT_EQ(some.skipped.Count("wrong field count"), 1u);
+  ASSERT_EQ(table.size(), 21u);
+  EXPECT_EQ(table.record_time_ns, all.tables[0].record_time_ns);
+  EXPECT_EQ(Get(table, "ax").numbers, Get(all.tables[0], "ax").numbers);
+  EXPECT_EQ(Get(table, "VNYMR").texts, Get(all.tables[0], "VNYMR").texts);
+  ASSERT_EQ(some.warnings.size(), all.warnings.size());
+  for (std::size_t i = 0; i < some.warnings.size(); ++i) {
+    EXPECT_EQ(some.warnings[i].message, all.warnings[i].message);
+  }
+  bool mismatch = false;
+  for (const Warning& w : some.warnings) {
+    mismatch |= w.code == "csv-tuple-mismatch" && w.message.find("(line 23)") != std::string::npos;
+  }
+  EXPECT_TRUE(mismatch);
+  // A selection of the wrong length is an error naming the file.
+  options.select_columns = [](const std::vector<CsvColumnSketch>&) {
+    return std::vector<bool>{true};
+  };
+  EXPECT_NE(ErrorOf([&] { Read(text, options); }).find("test.csv: the column selection gave 1"),
+            std::string::npos);
+}
+
 // A block of NUL bytes past the first 64 KiB (a damaged copy: the sniffing rejects binary data
 // only at the start) that begins inside one row's quoted sentence and ends inside a later row's
 // has the field count of one row: the rows it swallowed used to vanish without a count.

@@ -2,6 +2,7 @@
 // the real logs of ../shared asserting their MANIFEST.md numbers.
 #include "nav/io/assembly/load.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -85,12 +86,13 @@ void ExpectSameDriveBits(const Drive& a, const Drive& b) {
   }
 }
 
-TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
-  // GIVEN a 12-minute drive written as a bagpy export shaped like the real ones: 62 IMU columns
-  // with quoted covariance tuples, bytes-repr sentences, CR/LF line ends (over 2 MiB: split)
+// A drive of `minutes` written as a bagpy export shaped like the real ones: 62 IMU columns with
+// quoted covariance tuples, bytes-repr sentences, CR/LF line ends. Returns the IMU and GPS paths.
+std::vector<std::string> WriteRealShapedExport(double minutes, const std::string& directory,
+                                               Drive* written) {
   testing::SyntheticOptions o;
-  Drive written = testing::MakeSyntheticDrive(testing::CityDrive(12.0), o).drive;
-  for (GpsFix& fix : written.gps.fixes) {  // the synthetic drive has UTM only
+  *written = testing::MakeSyntheticDrive(testing::CityDrive(minutes), o).drive;
+  for (GpsFix& fix : written->gps.fixes) {  // the synthetic drive has UTM only
     const Eigen::Vector2d lat_lon = UtmToLatLon({fix.utm_easting_m, fix.utm_northing_m, 19, true});
     fix.latitude_deg = lat_lon.x();
     fix.longitude_deg = lat_lon.y();
@@ -98,9 +100,17 @@ TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
   }
   sim::DriveFileOptions files;
   files.format = "csv";
-  files.directory = testing::ScratchDir("RealShapedBagpyExport");
+  files.directory = directory;
   files.quirks = {"bytes-repr", "csv-crlf", "csv-covariance-tuples"};
-  const std::vector<std::string> paths = sim::WriteDriveFiles(written, files);
+  return sim::WriteDriveFiles(*written, files);
+}
+
+TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
+  // GIVEN a 12-minute drive written as a bagpy export shaped like the real ones: 62 IMU columns
+  // with quoted covariance tuples, bytes-repr sentences, CR/LF line ends (over 2 MiB: split)
+  Drive written;
+  const std::string directory = testing::ScratchDir("RealShapedBagpyExport");
+  const std::vector<std::string> paths = WriteRealShapedExport(12.0, directory, &written);
   ASSERT_EQ(paths.size(), 2u);
   ASSERT_GT(std::filesystem::file_size(paths[0]), 8u << 20);
   // WHEN it is loaded on one thread and on two
@@ -118,7 +128,43 @@ TEST(Load, RealShapedBagpyExportIsTheSameDriveOnOneAndTwoThreads) {
   EXPECT_TRUE(a.metadata.HasWarning("imu-sentence-bytes-repr"));
   EXPECT_EQ(a.imu.raw_sentences.size(), a.imu.size());
   ExpectSameDriveBits(a, b);
-  if (!HasFailure()) std::filesystem::remove_all(files.directory);
+  if (!HasFailure()) std::filesystem::remove_all(directory);
+}
+
+TEST(Load, ColumnsReadForTheAssemblyGiveTheSameDriveAsEveryColumn) {
+  // GIVEN a real-shaped bagpy export of 3 minutes
+  Drive written;
+  const std::string directory = testing::ScratchDir("ColumnsForAssembly");
+  const std::vector<std::string> paths = WriteRealShapedExport(3.0, directory, &written);
+  ASSERT_EQ(paths.size(), 2u);
+  // WHEN it is read with every column and with the assembly's columns only
+  const LoadOptions options;
+  const LogContents every = ReadLogs(paths, options, ColumnsRead::kAll);
+  const LogContents some = ReadLogs(paths, options, ColumnsRead::kForAssembly);
+  // THEN the IMU table stores its aliased fields, stamps and sentences, and names the rest
+  // (sequence numbers, frame ids, the 36 covariance elements) as unread: 62 columns either way
+  ASSERT_EQ(every.tables.size(), 2u);
+  ASSERT_EQ(some.tables.size(), 2u);
+  const MessageTable& imu = some.tables[0];
+  EXPECT_EQ(every.tables[0].columns.size(), 62u);
+  EXPECT_EQ(imu.columns.size() + imu.unread_columns.size(), 62u);
+  EXPECT_EQ(imu.columns.size(), 20u);  // 6 stamp fields, 13 of the IMU, VNYMR
+  EXPECT_NE(imu.Find("imu.angular_velocity.z"), nullptr);
+  EXPECT_NE(imu.Find("mag_field.header.stamp.nsecs"), nullptr);
+  EXPECT_NE(imu.Find("VNYMR"), nullptr);
+  EXPECT_EQ(imu.Find("header.seq"), nullptr);
+  EXPECT_NE(std::find(imu.unread_columns.begin(), imu.unread_columns.end(),
+                      "imu.linear_acceleration_covariance[8]"),
+            imu.unread_columns.end());
+  for (std::size_t t = 0; t < 2; ++t) {
+    EXPECT_EQ(some.tables[t].size(), every.tables[t].size());
+    EXPECT_EQ(some.tables[t].columns.size() + some.tables[t].unread_columns.size(),
+              every.tables[t].columns.size());
+  }
+  // and the drives are the same to the bit, as is LoadDrive's
+  ExpectSameDriveBits(AssembleDrive(every, options), AssembleDrive(some, options));
+  ExpectSameDriveBits(AssembleDrive(every, options), LoadDrive(paths, options));
+  if (!HasFailure()) std::filesystem::remove_all(directory);
 }
 
 TEST(Load, EmptyFileIsAClearError) {

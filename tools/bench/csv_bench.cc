@@ -3,7 +3,9 @@
 // BM_ReadBagpyImuCsv writes a 1-hour, 40 Hz bagpy-style IMU export with the columns of the
 // ampomah-i imu.csv (covariance tuples, the quoted $VNYMR with CR/LF: ~600 bytes a row, ~86 MB)
 // to a temporary file once, then measures mmap + ReadCsv of it (target: < 0.3 s). The argument
-// is the number of threads. BM_ParseVnymr / BM_ParseGga measure sentence parsing.
+// is the number of threads. BM_ReadLogsBagpyImuCsv reads the same file as LoadDrive does: ReadLogs
+// storing only the columns the assembly reads (ColumnsRead::kForAssembly). BM_ParseVnymr /
+// BM_ParseGga measure sentence parsing.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "nav/core/units.h"
+#include "nav/io/assembly/load.h"
 #include "nav/io/file_bytes.h"
 #include "nav/io/text/csv.h"
 #include "nav/io/text/csv_writer.h"
@@ -175,6 +178,33 @@ void BM_ReadBagpyImuCsv(benchmark::State& state) {
   state.counters["rows"] = static_cast<double>(rows);
 }
 BENCHMARK(BM_ReadBagpyImuCsv)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()  // CPU of both threads
+    ->UseRealTime();
+
+void BM_ReadLogsBagpyImuCsv(benchmark::State& state) {
+  const BenchFile& file = ImuFile();
+  LoadOptions options;
+  options.csv_threads = static_cast<int>(state.range(0));
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    auto contents =
+        std::make_unique<LogContents>(ReadLogs({file.path()}, options, ColumnsRead::kForAssembly));
+    rows = contents->tables.front().size();
+    benchmark::DoNotOptimize(contents.get());
+    state.PauseTiming();
+    contents.reset();
+    state.ResumeTiming();
+  }
+  if (rows != static_cast<std::size_t>(kRateHz) * kDurationS) {
+    state.SkipWithError("wrong row count");
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
+  state.counters["file_MB"] = static_cast<double>(file.size()) / 1e6;
+}
+BENCHMARK(BM_ReadLogsBagpyImuCsv)
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)

@@ -117,12 +117,17 @@ class ChunkParser {
              line);
         continue;
       }
-      const int joined = JoinSpills(raw, &logical);
-      if (logical.size() != plan_.columns.size()) {
+      int joined = 0;
+      const std::vector<Field>* fields = &raw;
+      if (csv::MaySpill(raw)) {
+        joined = JoinSpills(raw, &logical);
+        fields = &logical;
+      }
+      if (fields->size() != plan_.columns.size()) {
         Skip(kSkipFieldCount, line);
         continue;
       }
-      if (const char* kind = ParseRow(logical)) {
+      if (const char* kind = ParseRow(*fields)) {
         Skip(kind, line);
         continue;
       }
@@ -414,7 +419,7 @@ bool IsNumeric(const ColumnVotes& votes) {
 // that is outside quotes (quote parity counted from `begin`). npos when there is none.
 std::size_t FindSplit(std::string_view data, std::size_t begin) {
   const std::size_t mid = begin + (data.size() - begin) / 2;
-  bool in_quotes = (std::count(data.begin() + begin, data.begin() + mid, '"') & 1) != 0;
+  bool in_quotes = (csv::CountQuotes(data.data(), begin, mid) & 1) != 0;
   for (std::size_t p = mid; p < data.size(); ++p) {
     if (data[p] == '"') {
       in_quotes = !in_quotes;

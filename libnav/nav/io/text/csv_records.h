@@ -65,6 +65,24 @@ inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::si
   return pos;
 }
 
+// Number of '"' in data[begin, end). Sixteen bytes at a time: the popcount of the '"' lanes'
+// byte mask (std::count widens every byte's comparison to a 64-bit sum).
+inline std::size_t CountQuotes(const char* data, std::size_t begin, std::size_t end) {
+  std::size_t count = 0;
+  std::size_t pos = begin;
+#if defined(__SSE2__)
+  const __m128i quotes = _mm_set1_epi8('"');
+  while (pos + 16 <= end) {
+    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
+    count += static_cast<std::size_t>(__builtin_popcount(
+        static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(bytes, quotes)))));
+    pos += 16;
+  }
+#endif
+  for (; pos < end; ++pos) count += data[pos] == '"';
+  return count;
+}
+
 // Reads records from data[pos, end): a record may extend past `end` only when the caller's end
 // is a split point and the record started before it.
 class RecordScanner {
@@ -192,6 +210,18 @@ bool ClosesTuple(std::string_view v);
 // "(a, b, ...)" or "[a b ...]" runs to the field that closes it. Returns the number of re-joined
 // sentences.
 int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical);
+
+// Whether a record may hold a spilled value: an unquoted field starting like a sentence or a
+// tuple ('$', 'b', '(', '[', or a space or tab before one). Records without one are their own
+// logical fields, and JoinSpills (a copy of every field) can be skipped.
+inline bool MaySpill(const std::vector<Field>& raw) {
+  for (const Field& f : raw) {
+    if (f.quoted || f.size == 0) continue;
+    const char c = f.begin[0];
+    if (c == '$' || c == 'b' || c == '(' || c == '[' || c == ' ' || c == '\t') return true;
+  }
+  return false;
+}
 
 // Elements of a numeric tuple "(0.0, 1e-3, ...)" or numpy's "[0. 0. 0.]" (separated by commas
 // and/or spaces) into out[0..max); returns their number, or -1 when `value` is not such a tuple
