@@ -65,21 +65,40 @@ inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::si
   return pos;
 }
 
-// Number of '"' in data[begin, end). Sixteen bytes at a time: the popcount of the '"' lanes'
-// byte mask (std::count widens every byte's comparison to a 64-bit sum).
+// Number of '"' in data[begin, end). Sixteen bytes at a time: each lane of a byte accumulator
+// counts its '"' (a compare gives -1, subtracted), summed every 255 blocks before a lane could
+// overflow (std::count widens every byte's comparison to a 64-bit sum).
 inline std::size_t CountQuotes(const char* data, std::size_t begin, std::size_t end) {
   std::size_t count = 0;
   std::size_t pos = begin;
 #if defined(__SSE2__)
   const __m128i quotes = _mm_set1_epi8('"');
   while (pos + 16 <= end) {
-    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
-    count += static_cast<std::size_t>(__builtin_popcount(
-        static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(bytes, quotes)))));
-    pos += 16;
+    __m128i lanes = _mm_setzero_si128();
+    for (int block = 0; block < 255 && pos + 16 <= end; ++block, pos += 16) {
+      const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
+      lanes = _mm_sub_epi8(lanes, _mm_cmpeq_epi8(bytes, quotes));
+    }
+    const __m128i sums = _mm_sad_epu8(lanes, _mm_setzero_si128());  // two 64-bit lane sums
+    count += static_cast<std::size_t>(_mm_cvtsi128_si64(sums)) +
+             static_cast<std::size_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(sums, sums)));
   }
 #endif
   for (; pos < end; ++pos) count += data[pos] == '"';
+  return count;
+}
+
+// Number of '\n' in data[begin, end): memchr from one to the next (quoted fields seldom hold one).
+inline std::uint64_t CountNewlines(const char* data, std::size_t begin, std::size_t end) {
+  std::uint64_t count = 0;
+  const char* p = data + begin;
+  const char* const stop = data + end;
+  while (p < stop) {
+    const void* hit = std::memchr(p, '\n', static_cast<std::size_t>(stop - p));
+    if (hit == nullptr) break;
+    ++count;
+    p = static_cast<const char*>(hit) + 1;
+  }
   return count;
 }
 
@@ -163,7 +182,7 @@ class RecordScanner {
     }
     field->begin = data + start;
     field->size = quote - start;
-    newlines_ += static_cast<std::uint64_t>(std::count(data + start, data + quote, '\n'));
+    newlines_ += CountNewlines(data, start, quote);
     pos_ = quote + 1;
     const bool delimiter_follows =
         pos_ >= end || data[pos_] == ',' || data[pos_] == '\n' || data[pos_] == '\r';
