@@ -85,6 +85,32 @@ TEST(Inspect, JsonReportHasTheDocumentedKeysAndValues) {
   EXPECT_EQ(each[1]["gps"]["count"], 3);
 }
 
+// GIVEN an IMU-only and a GPS-only file, WHEN their times overlap, THEN --recordings auto merges
+// them as --recordings one does (one report, the same); WHEN the GPS file is an hour later, THEN
+// they are two recordings, each as --recordings each reports it.
+TEST(Inspect, ImuAndGpsFilesAreOneRecordingOnlyWhenTheirTimesOverlap) {
+  const std::string dir = testing::ScratchDir("Inspect.Pair");
+  WriteImuAndGps(dir, 1);
+  const std::vector<std::string> files = {dir + "/imu.csv", dir + "/gps.csv"};
+  const auto inspect = [&files](const std::string& recordings) {
+    std::vector<std::string> args = files;
+    args.insert(args.end(), {"--json", "--recordings", recordings});
+    return Inspect(args);
+  };
+  EXPECT_EQ(inspect("auto"), inspect("one"));
+  std::ofstream gps(dir + "/gps.csv");
+  gps << std::fixed << std::setprecision(3) << "t,lat,lon,fix_quality\n";
+  for (int i = 0; i < 3; ++i) gps << 1710604800.0 + i << ",42.3369,-71.0896,1\n";
+  gps.close();
+  const auto json = nlohmann::ordered_json::parse(inspect("auto"));
+  ASSERT_TRUE(json.is_array()) << json.dump(2);
+  ASSERT_EQ(json.size(), 2u);
+  EXPECT_EQ(json[0]["imu"]["count"], 80);
+  EXPECT_TRUE(json[0]["gps"].is_null());
+  EXPECT_EQ(json[1]["gps"]["count"], 3);
+  EXPECT_EQ(inspect("auto"), inspect("each"));
+}
+
 TEST(Inspect, FileErrorsThrowNamingTheFile) {
   const std::string dir = testing::ScratchDir("Inspect.Errors");
   std::ofstream(dir + "/empty.csv");

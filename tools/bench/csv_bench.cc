@@ -154,20 +154,18 @@ const BenchFile& ImuFile() {
   return file;
 }
 
-void BM_ReadBagpyImuCsv(benchmark::State& state) {
+// Times `read` (the file's path -> its LogContents: mapping, reading, unmapping) on the 1-hour
+// export; freeing the 144k rows is the caller's business, later, and not measured.
+template <typename Read>
+void TimeReading(benchmark::State& state, Read read) {
   const BenchFile& file = ImuFile();
-  CsvReadOptions options;
-  options.threads = static_cast<int>(state.range(0));
   std::size_t rows = 0;
   for (auto _ : state) {
-    auto bytes = std::make_unique<FileBytes>(file.path());
-    auto contents = std::make_unique<LogContents>(ReadCsv(bytes->view(), options));
+    auto contents = std::make_unique<LogContents>(read(file.path()));
     rows = contents->tables.front().size();
     benchmark::DoNotOptimize(contents.get());
-    // Loading is what is measured: freeing the 144k rows is the caller's business, later.
     state.PauseTiming();
     contents.reset();
-    bytes.reset();
     state.ResumeTiming();
   }
   if (rows != static_cast<std::size_t>(kRateHz) * kDurationS) {
@@ -177,6 +175,15 @@ void BM_ReadBagpyImuCsv(benchmark::State& state) {
   state.counters["file_MB"] = static_cast<double>(file.size()) / 1e6;
   state.counters["rows"] = static_cast<double>(rows);
 }
+
+void BM_ReadBagpyImuCsv(benchmark::State& state) {
+  CsvReadOptions options;
+  options.threads = static_cast<int>(state.range(0));
+  TimeReading(state, [&options](const std::string& path) {
+    const FileBytes bytes(path);
+    return ReadCsv(bytes.view(), options);
+  });
+}
 BENCHMARK(BM_ReadBagpyImuCsv)
     ->Arg(1)
     ->Arg(2)
@@ -185,24 +192,11 @@ BENCHMARK(BM_ReadBagpyImuCsv)
     ->UseRealTime();
 
 void BM_ReadLogsBagpyImuCsv(benchmark::State& state) {
-  const BenchFile& file = ImuFile();
   LoadOptions options;
   options.csv_threads = static_cast<int>(state.range(0));
-  std::size_t rows = 0;
-  for (auto _ : state) {
-    auto contents =
-        std::make_unique<LogContents>(ReadLogs({file.path()}, options, ColumnsRead::kForAssembly));
-    rows = contents->tables.front().size();
-    benchmark::DoNotOptimize(contents.get());
-    state.PauseTiming();
-    contents.reset();
-    state.ResumeTiming();
-  }
-  if (rows != static_cast<std::size_t>(kRateHz) * kDurationS) {
-    state.SkipWithError("wrong row count");
-  }
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
-  state.counters["file_MB"] = static_cast<double>(file.size()) / 1e6;
+  TimeReading(state, [&options](const std::string& path) {
+    return ReadLogs({path}, options, ColumnsRead::kForAssembly);
+  });
 }
 BENCHMARK(BM_ReadLogsBagpyImuCsv)
     ->Arg(1)

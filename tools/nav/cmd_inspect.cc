@@ -226,14 +226,15 @@ std::vector<Recording> ReadEach(const std::vector<std::string>& files, const Loa
 }
 
 // "auto" on two files, one holding only IMU tables and the other only GPS tables (a bagpy export's
-// imu.csv and gps.csv): without --segment each stream is assembled from its own file's tables
-// alone, whether the files are assembled apart or together, so the Drive of both gives each
-// file's summary, and is the recording when their times overlap. One assembly instead of three;
-// nullopt when the files are not such a pair or their times do not overlap (the caller then reads
-// them again, one by one).
+// imu.csv and gps.csv): without --segment (or a topic choice, which a file alone may not hold)
+// each stream is assembled from its own file's tables alone, whether the files are assembled
+// apart or together, so the Drive of both gives each file's summary, and is the recording when
+// their times overlap. One assembly instead of three; nullopt when the files are not such a pair
+// or their times do not overlap (the caller then reads them again, one by one).
 std::optional<Recording> ReadImuAndGpsPair(const std::vector<std::string>& files,
                                            const LoadOptions& load) {
-  if (files.size() != 2 || load.segment != 0) return std::nullopt;
+  if (files.size() != 2 || load.segment != 0 || !load.imu_topic.empty() || !load.gps_topic.empty())
+    return std::nullopt;
   Recording pair;
   std::vector<StreamKinds> kinds;
   for (const std::string& file : files) {
