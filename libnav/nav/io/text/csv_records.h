@@ -65,6 +65,43 @@ inline std::size_t FindCommaOrNewline(const char* data, std::size_t pos, std::si
   return pos;
 }
 
+// Number of '"' in data[begin, end). Sixteen bytes at a time: each lane of a byte accumulator
+// counts its '"' (a compare gives -1, subtracted), summed every 255 blocks before a lane could
+// overflow (std::count widens every byte's comparison to a 64-bit sum).
+inline std::size_t CountQuotes(const char* data, std::size_t begin, std::size_t end) {
+  std::size_t count = 0;
+  std::size_t pos = begin;
+#if defined(__SSE2__)
+  const __m128i quotes = _mm_set1_epi8('"');
+  while (pos + 16 <= end) {
+    __m128i lanes = _mm_setzero_si128();
+    for (int block = 0; block < 255 && pos + 16 <= end; ++block, pos += 16) {
+      const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + pos));
+      lanes = _mm_sub_epi8(lanes, _mm_cmpeq_epi8(bytes, quotes));
+    }
+    const __m128i sums = _mm_sad_epu8(lanes, _mm_setzero_si128());  // two 64-bit lane sums
+    count += static_cast<std::size_t>(_mm_cvtsi128_si64(sums)) +
+             static_cast<std::size_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(sums, sums)));
+  }
+#endif
+  for (; pos < end; ++pos) count += data[pos] == '"';
+  return count;
+}
+
+// Number of '\n' in data[begin, end): memchr from one to the next (quoted fields seldom hold one).
+inline std::uint64_t CountNewlines(const char* data, std::size_t begin, std::size_t end) {
+  std::uint64_t count = 0;
+  const char* p = data + begin;
+  const char* const stop = data + end;
+  while (p < stop) {
+    const void* hit = std::memchr(p, '\n', static_cast<std::size_t>(stop - p));
+    if (hit == nullptr) break;
+    ++count;
+    p = static_cast<const char*>(hit) + 1;
+  }
+  return count;
+}
+
 // Reads records from data[pos, end): a record may extend past `end` only when the caller's end
 // is a split point and the record started before it.
 class RecordScanner {
@@ -145,7 +182,7 @@ class RecordScanner {
     }
     field->begin = data + start;
     field->size = quote - start;
-    newlines_ += static_cast<std::uint64_t>(std::count(data + start, data + quote, '\n'));
+    newlines_ += CountNewlines(data, start, quote);
     pos_ = quote + 1;
     const bool delimiter_follows =
         pos_ >= end || data[pos_] == ',' || data[pos_] == '\n' || data[pos_] == '\r';
@@ -192,6 +229,18 @@ bool ClosesTuple(std::string_view v);
 // "(a, b, ...)" or "[a b ...]" runs to the field that closes it. Returns the number of re-joined
 // sentences.
 int JoinSpills(const std::vector<Field>& raw, std::vector<Field>* logical);
+
+// Whether a record may hold a spilled value: an unquoted field starting like a sentence or a
+// tuple ('$', 'b', '(', '[', or a space or tab before one). Records without one are their own
+// logical fields, and JoinSpills (a copy of every field) can be skipped.
+inline bool MaySpill(const std::vector<Field>& raw) {
+  for (const Field& f : raw) {
+    if (f.quoted || f.size == 0) continue;
+    const char c = f.begin[0];
+    if (c == '$' || c == 'b' || c == '(' || c == '[' || c == ' ' || c == '\t') return true;
+  }
+  return false;
+}
 
 // Elements of a numeric tuple "(0.0, 1e-3, ...)" or numpy's "[0. 0. 0.]" (separated by commas
 // and/or spaces) into out[0..max); returns their number, or -1 when `value` is not such a tuple
