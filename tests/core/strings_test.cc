@@ -1,6 +1,8 @@
 // The shared string functions (nav/core/strings.h).
 #include "nav/core/strings.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace nav {
@@ -37,6 +39,17 @@ TEST(Strings, ListsAndJoin) {
   EXPECT_EQ(Join({"x", "y", "z"}), "x, y, z");
   EXPECT_EQ(Join({"x", "y"}, " / "), "x / y");
   EXPECT_EQ(Join({}), "");
+}
+
+TEST(Strings, SignificantAndFixedDigits) {
+  EXPECT_EQ(Significant(1.0 / 3.0), "0.333333");
+  EXPECT_EQ(Significant(1234567.0), "1.23457e+06");
+  EXPECT_EQ(Significant(60.0), "60");
+  EXPECT_EQ(Significant(-0.00012345678, 3), "-0.000123");
+  EXPECT_EQ(Significant(std::numeric_limits<double>::quiet_NaN()), "nan");
+  EXPECT_EQ(Significant(-std::numeric_limits<double>::infinity()), "nan");
+  EXPECT_EQ(Fixed(2.345, 1), "2.3");
+  EXPECT_EQ(Fixed(-1.0, 2), "-1.00");
 }
 
 }  // namespace

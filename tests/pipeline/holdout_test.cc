@@ -13,6 +13,8 @@
 #include "nav/core/error.h"
 #include "nav/core/frames.h"
 #include "nav/pipeline/comparison.h"
+#include "nav/pipeline/holdout.h"
+#include "nav/pipeline/learned_constants.h"
 #include "solvers/test_helpers.h"
 
 namespace nav::pipeline {

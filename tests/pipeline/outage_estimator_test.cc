@@ -1,6 +1,6 @@
-// JointOutageEstimator (comparison.h): the GPS-outage metric's joint-smoother re-solves, grouped
-// so that one Ceres solve answers every outage of a group, against one solve per outage; its
-// reduced problems (solvers::JointSmootherOptions::free_windows) against the full re-solves.
+// JointOutageEstimator (outage_estimator.h): the GPS-outage metric's joint-smoother re-solves,
+// grouped so that one Ceres solve answers every outage of a group, against one solve per outage;
+// its reduced problems (solvers::JointSmootherOptions::free_windows) against the full re-solves.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,7 +10,7 @@
 
 #include "nav/core/error.h"
 #include "nav/metrics/metrics.h"
-#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/outage_estimator.h"
 #include "nav/sim/route.h"
 #include "nav/sim/simulator.h"
 #include "solvers/test_helpers.h"

@@ -20,6 +20,7 @@
 #include "nav/io/assembly/load.h"
 #include "nav/output/table_writer.h"
 #include "nav/pipeline/comparison.h"
+#include "nav/pipeline/holdout.h"
 #include "nav/sim/truth_io.h"
 #include "optimise_options.h"
 #include "optimised_files.h"

@@ -12,7 +12,10 @@
 #include "nav/core/drive.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/pipeline/comparison.h"
+#include "nav/pipeline/holdout.h"
+#include "nav/pipeline/learned_constants.h"
 #include "nav/pipeline/optimise_pipeline.h"
+#include "nav/pipeline/outage_estimator.h"
 #include "run_pipeline.h"
 
 namespace nav::cli::run {

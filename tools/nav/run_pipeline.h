@@ -14,6 +14,7 @@
 #include "nav/closed_form/pipeline.h"
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
+#include "nav/pipeline/learned_constants.h"
 #include "nav/pipeline/optimise_pipeline.h"
 
 namespace nav::cli {

@@ -17,7 +17,7 @@
 #include "nav/io/assembly/load.h"
 #include "nav/metrics/closed_form_metrics.h"
 #include "nav/metrics/sim_truth.h"
-#include "nav/pipeline/comparison.h"
+#include "nav/pipeline/holdout.h"
 #include "nav/signal/signal.h"
 #include "nav/sim/simulator.h"
 #include "nav/solvers/joint_smoother.h"

@@ -3,6 +3,7 @@
 // string_views without allocating, except those that return a new string.
 #pragma once
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <string_view>
@@ -71,6 +72,15 @@ inline std::string Join(const std::vector<std::string>& items, std::string_view 
   std::string joined;
   for (const std::string& item : items) AppendToList(joined, item, separator);
   return joined;
+}
+
+// value with `digits` significant digits ("%.*g"; "nan" for any non-finite value), for tables and
+// messages.
+inline std::string Significant(double value, int digits = 6) {
+  if (!std::isfinite(value)) return "nan";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*g", digits, value);
+  return buffer;
 }
 
 // value with `digits` decimals ("%.*f"), for messages.

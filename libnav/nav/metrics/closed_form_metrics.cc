@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
+#include "nav/core/strings.h"
 #include "nav/core/units.h"
 #include "nav/signal/signal.h"
 
@@ -19,15 +19,6 @@ double MetricsTable::Get(const std::string& group, const std::string& metric,
   }
   return kNaN;
 }
-
-namespace {
-std::string Number(double value) {
-  if (!std::isfinite(value)) return "nan";
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
-  return buffer;
-}
-}  // namespace
 
 std::string MetricsTable::ToText() const {
   std::size_t w_group = 5, w_metric = 6, w_estimate = 8;
@@ -44,7 +35,7 @@ std::string MetricsTable::ToText() const {
     << pad("estimate", w_estimate) << "  value\n";
   for (const MetricsRow& r : rows) {
     s << pad(r.group, w_group) << "  " << pad(r.metric, w_metric) << "  "
-      << pad(r.estimate, w_estimate) << "  " << Number(r.value) << ' ' << r.unit << '\n';
+      << pad(r.estimate, w_estimate) << "  " << Significant(r.value) << ' ' << r.unit << '\n';
   }
   return s.str();
 }
@@ -159,7 +150,7 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
         DriftAgainstReference(r.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, r.gps.t_s,
                               r.gps.east_m, r.gps.north_m, start, options.drift);
     for (std::size_t h = 0; h < drift.horizons_s.size(); ++h) {
-      table.Add("dead_reckoning", "error_at_" + Number(drift.horizons_s[h]) + "s", "dr",
+      table.Add("dead_reckoning", "error_at_" + Significant(drift.horizons_s[h]) + "s", "dr",
                 drift.error_m[h], "m");
     }
     table.Add("dead_reckoning", "final_error", "dr", drift.final_error_m, "m");
@@ -170,7 +161,7 @@ MetricsTable EvaluateClosedForm(const ClosedFormResult& r,
     const std::vector<OutageDurationMetrics> outages = OutageErrors(
         r.gps.t_s, r.gps.east_m, r.gps.north_m, DeadReckoningOutageEstimator(r), options.outage);
     for (const OutageDurationMetrics& m : outages) {
-      const std::string name = "outage_" + Number(m.duration_s) + "s";
+      const std::string name = "outage_" + Significant(m.duration_s) + "s";
       table.Add("gps_outage", name + "_count", "dr", static_cast<double>(m.outages), "-");
       table.Add("gps_outage", name + "_mean", "dr", m.mean_error_m, "m");
       table.Add("gps_outage", name + "_max", "dr", m.max_error_m, "m");

@@ -2,30 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <map>
-#include <memory>
 #include <sstream>
 
 #include <Eigen/SVD>
 
-#include "nav/core/error.h"
-#include "nav/core/time.h"
+#include "nav/core/strings.h"
 #include "nav/core/units.h"
-#include "nav/geo/geodesy.h"
 #include "nav/metrics/sim_truth.h"
+#include "nav/pipeline/compared_series.h"
+#include "nav/pipeline/outage_estimator.h"
 #include "nav/signal/signal.h"
 
 namespace nav::pipeline {
 
 namespace {
-
-std::string Number(double value) {
-  if (!std::isfinite(value)) return "nan";
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
-  return buffer;
-}
 
 std::string Pad(const std::string& text, std::size_t width) {
   return text + std::string(width > text.size() ? width - text.size() : 0, ' ');
@@ -47,14 +37,15 @@ std::string ComparisonTable::ToText() const {
     w_group = std::max(w_group, r.group.size());
     w_metric = std::max(w_metric, r.metric.size());
     w_unit = std::max(w_unit, r.unit.size());
-    w_closed = std::max(w_closed, Number(r.closed_form).size());
+    w_closed = std::max(w_closed, Significant(r.closed_form).size());
   }
   std::ostringstream s;
   s << Pad("group", w_group) << "  " << Pad("metric", w_metric) << "  " << Pad("unit", w_unit)
     << "  " << Pad("closed_form", w_closed) << "  optimised\n";
   for (const ComparisonRow& r : rows) {
     s << Pad(r.group, w_group) << "  " << Pad(r.metric, w_metric) << "  " << Pad(r.unit, w_unit)
-      << "  " << Pad(Number(r.closed_form), w_closed) << "  " << Number(r.optimised) << '\n';
+      << "  " << Pad(Significant(r.closed_form), w_closed) << "  " << Significant(r.optimised)
+      << '\n';
   }
   return s.str();
 }
@@ -63,109 +54,15 @@ std::string ComparisonTable::ToMarkdown() const {
   std::ostringstream s;
   s << "| group | metric | unit | closed-form | optimised |\n|---|---|---|---:|---:|\n";
   for (const ComparisonRow& r : rows) {
-    s << "| " << r.group << " | " << r.metric << " | " << r.unit << " | " << Number(r.closed_form)
-      << " | " << Number(r.optimised) << " |\n";
+    s << "| " << r.group << " | " << r.metric << " | " << r.unit << " | "
+      << Significant(r.closed_form) << " | " << Significant(r.optimised) << " |\n";
   }
   return s.str();
 }
 
 namespace {
 
-// Outage k of a duration starts at first + k spacing; with G = ceil((duration + 60 s) / spacing)
-// groups, group g holds k = g, g + G, g + 2G, ...
-class GroupedOutageSolves {
- public:
-  GroupedOutageSolves(const OptimiseResult& optimised, const metrics::OutageOptions& options,
-                      double first_fix_s, OutageSolveLog* log, double free_margin_s)
-      : optimised_(optimised),
-        input_(optimised.JointInput()),
-        spacing_s_(options.spacing_s),
-        first_s_(first_fix_s + options.margin_s),
-        last_s_(optimised.gps.empty() ? first_s_ : optimised.gps.back().time_s),
-        free_margin_s_(free_margin_s),
-        log_(log) {}
-
-  std::vector<metrics::Position2d> operator()(const metrics::Outage& outage,
-                                              const std::vector<double>& t_s) {
-    const solvers::JointSmootherResult& joint = Solve(outage);
-    std::vector<metrics::Position2d> out;
-    for (double time : t_s) {
-      const Eigen::Vector2d p = joint.GpsReadingAt(time);
-      out.push_back({p.x(), p.y()});
-    }
-    return out;
-  }
-
- private:
-  const solvers::JointSmootherResult& Solve(const metrics::Outage& outage) {
-    const double duration = outage.end_s - outage.start_s;
-    const int groups = std::max(1, static_cast<int>(std::ceil((duration + 60.0) / spacing_s_)));
-    const long k = std::lround((outage.start_s - first_s_) / spacing_s_);
-    const int group = static_cast<int>(((k % groups) + groups) % groups);
-    const std::pair<long, int> key{std::lround(duration * 1000.0), group};
-    const auto cached = cache_.find(key);
-    if (cached != cache_.end()) return cached->second;
-    solvers::JointSmootherOptions options = optimised_.joint_options;
-    options.gps_mode = solvers::GpsMode::kOutages;
-    options.solver.report_progress = false;
-    options.compute_covariance = false;
-    options.outages.clear();
-    for (long j = group; first_s_ + j * spacing_s_ + duration <= last_s_; j += groups) {
-      options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
-    }
-    options.outages.push_back({outage.start_s, outage.end_s});
-    // The reduced problem: each window and free_margin_s either side free, the rest of the
-    // trajectory and the globals held at the all-GPS solve (the GPS error states stay free).
-    if (std::isfinite(free_margin_s_)) {
-      for (const solvers::TimeWindow& w : options.outages) {
-        options.free_windows.push_back({w.start_s - free_margin_s_, w.end_s + free_margin_s_});
-      }
-    }
-    // Warm-started from the all-GPS solve: only the gaps move.
-    const solvers::JointSmootherResult& joint =
-        cache_.emplace(key, SmoothDrive(input_, options, optimised_.joint)).first->second;
-    if (log_ != nullptr) {
-      ++log_->solves;
-      if (log_->line) {
-        log_->line("outage group " + Number(duration) + " s #" + std::to_string(group) + ": " +
-                   std::to_string(options.outages.size()) + " windows, " +
-                   std::to_string(joint.summary.iterations.size()) + " iterations, cost " +
-                   Number(joint.summary.final_cost));
-      }
-    }
-    return joint;
-  }
-
-  const OptimiseResult& optimised_;
-  const solvers::JointSmootherInput input_;
-  double spacing_s_, first_s_, last_s_, free_margin_s_;
-  OutageSolveLog* log_;
-  std::map<std::pair<long, int>, solvers::JointSmootherResult> cache_;
-};
-
-}  // namespace
-
-metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
-                                              const metrics::OutageOptions& options,
-                                              double first_fix_s, OutageSolveLog* log,
-                                              double free_margin_s) {
-  auto solves =
-      std::make_shared<GroupedOutageSolves>(optimised, options, first_fix_s, log, free_margin_s);
-  return [solves](const metrics::Outage& outage, const std::vector<double>& t_s) {
-    return (*solves)(outage, t_s);
-  };
-}
-
-namespace {
-
 using closed_form::ClosedFormResult;
-
-std::vector<double> Map(const std::vector<double>& t, const std::function<double(double)>& f) {
-  std::vector<double> out;
-  out.reserve(t.size());
-  for (double time : t) out.push_back(f(time));
-  return out;
-}
 
 struct Series2d {
   std::vector<double> east_m, north_m;
@@ -183,19 +80,6 @@ Series2d JointPositions(const solvers::JointSmootherResult& joint, const std::ve
     out.north_m.push_back(p.y());
   }
   return out;
-}
-
-struct GpsRef {
-  std::vector<double> t_s, east_m, north_m;
-};
-GpsRef OptimisedGps(const OptimiseResult& o) {
-  GpsRef ref;
-  for (const auto& fix : o.gps) {
-    ref.t_s.push_back(fix.time_s);
-    ref.east_m.push_back(fix.enu_m.x());
-    ref.north_m.push_back(fix.enu_m.y());
-  }
-  return ref;
 }
 
 void AddHeading(ComparisonTable& table, const ClosedFormResult& c, const std::string& name,
@@ -228,10 +112,10 @@ void AddSpeed(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const auto speed = metrics::SpeedAgainstReference(o.t_s, o.speed_series_mps, ref_t, ref_v);
   const auto joint = metrics::SpeedAgainstReference(
       o.t_s,
-      Map(o.t_s,
-          [&](double t) {
-            return signal::InterpolateOne(o.joint.keyframe_time_s, o.joint.speed_mps, t);
-          }),
+      SampledAt(o.t_s,
+                [&](double t) {
+                  return signal::InterpolateOne(o.joint.keyframe_time_s, o.joint.speed_mps, t);
+                }),
       ref_t, ref_v);
   table.Add("speed", "rmse", "m/s", closed.rmse_mps, speed.rmse_mps);
   table.Add("speed", "mean_error", "m/s", closed.mean_error_mps, speed.mean_error_mps);
@@ -262,11 +146,11 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   // Without this a d of 0.5 s costs 2 m at 4 m/s (patel-avish's circles).
   const solvers::JointSmootherResult joint = SmoothDrive(o.JointInput(), joint_options, o.joint);
   const Series2d p = JointPositions(joint, o.t_s, PositionReference::kGps);
-  const GpsRef ref = OptimisedGps(o);
+  const GpsSeries ref = OptimisedGps(o);
   const metrics::DriftMetrics optimised = metrics::DriftAgainstReference(
       o.t_s, p.east_m, p.north_m, ref.t_s, ref.east_m, ref.north_m, start, options);
   for (std::size_t h = 0; h < closed.horizons_s.size(); ++h) {
-    table.Add("dead_reckoning", "error_at_" + Number(closed.horizons_s[h]) + "s", "m",
+    table.Add("dead_reckoning", "error_at_" + Significant(closed.horizons_s[h]) + "s", "m",
               closed.error_m[h], optimised.error_m[h]);
   }
   table.Add("dead_reckoning", "final_error", "m", closed.final_error_m, optimised.final_error_m);
@@ -279,11 +163,11 @@ void AddOutages(ComparisonTable& table, const ClosedFormResult& c, const Optimis
   if (c.gps.size() < 2 || o.gps.size() < 2) return;
   const auto closed = metrics::OutageErrors(c.gps.t_s, c.gps.east_m, c.gps.north_m,
                                             metrics::DeadReckoningOutageEstimator(c), options);
-  const GpsRef ref = OptimisedGps(o);
+  const GpsSeries ref = OptimisedGps(o);
   const auto optimised = metrics::OutageErrors(
       ref.t_s, ref.east_m, ref.north_m, JointOutageEstimator(o, options, ref.t_s.front()), options);
   for (std::size_t i = 0; i < closed.size() && i < optimised.size(); ++i) {
-    const std::string name = "outage_" + Number(closed[i].duration_s) + "s";
+    const std::string name = "outage_" + Significant(closed[i].duration_s) + "s";
     table.Add("gps_outage", name + "_count", "-", static_cast<double>(closed[i].outages),
               static_cast<double>(optimised[i].outages));
     table.Add("gps_outage", name + "_mean", "m", closed[i].mean_error_m, optimised[i].mean_error_m);
@@ -291,7 +175,7 @@ void AddOutages(ComparisonTable& table, const ClosedFormResult& c, const Optimis
   }
 }
 
-// solvers::On the closed-form's circles arrays: CV of the calibrated horizontal magnitude and the
+// On the closed-form's circles arrays: CV of the calibrated horizontal magnitude and the
 // heading RMS against the integrated gyro (offset and linear drift removed), per calibration.
 void AddMagQuality(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o) {
   if (!c.calibrated) return;
@@ -417,7 +301,7 @@ void AddMagTruth(ComparisonTable& table, const ClosedFormResult& c, const Optimi
 }
 
 // How well the joint smoother's position covariance P covers its error e against the truth, at
-// the keyframes with a covariance: the share of e inside the 95 % ellipse (e^solvers::T P^-1 e
+// the keyframes with a covariance: the share of e inside the 95 % ellipse (e^T P^-1 e
 // <= 5.991, chi^2 with 2 degrees of freedom; 0.95 for an honest P), the RMS of the reported sigma
 // per axis sqrt(trace P / 2) and the RMS error per axis at the same keyframes [m].
 void AddPositionCovarianceTruth(ComparisonTable& table, const solvers::JointSmootherResult& joint,
@@ -431,8 +315,7 @@ void AddPositionCovarianceTruth(ComparisonTable& table, const solvers::JointSmoo
                               Eigen::Vector2d(signal::InterpolateOne(truth.t_s, truth.east_m, t),
                                               signal::InterpolateOne(truth.t_s, truth.north_m, t));
     const Eigen::Matrix2d& p = joint.position_covariance_m2[j];
-    const double det =
-        p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0);  // e^solvers::T P^-1 e by the 2x2 inverse
+    const double det = p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0);  // e^T P^-1 e by the 2x2 inverse
     if (!e.allFinite() || !(det > 0.0)) continue;
     const double mahalanobis_sq =
         (p(1, 1) * e.x() * e.x() - 2.0 * p(0, 1) * e.x() * e.y() + p(0, 0) * e.y() * e.y()) / det;
@@ -480,41 +363,6 @@ void AddGpsErrorModel(ComparisonTable& table, const OptimiseResult& o) {
   table.Add("gps_error", "diffusion", "m^2/s", kNaN, e.residuals.diffusion_m2_per_s);
 }
 
-// The truth in the closed-form's frame (UTM about its first fix) and in the optimised one's (ENU
-// about its first fix); frames false (positions the simulator's own) when either lacks a GPS
-// origin.
-struct TruthFrames {
-  metrics::Truth closed, optimised;
-  bool frames = false;
-};
-TruthFrames TruthInBothFrames(const ClosedFormResult& c, const OptimiseResult& o,
-                              const sim::Truth& truth) {
-  const sim::TruthConstants& k = truth.constants;
-  const LocalEnu sim_enu(k.origin_latitude_deg, k.origin_longitude_deg, k.origin_altitude_m);
-  TruthFrames out;
-  out.closed = metrics::TruthFromSimulation(truth, c.t0_ns, Eigen::Vector2d::Zero());
-  out.optimised = out.closed;
-  out.frames = c.gps.size() >= 1 && o.gps_origin_lla.allFinite();
-  if (!out.frames) return out;
-  const LocalEnu opt_enu(o.gps_origin_lla.x(), o.gps_origin_lla.y(), o.gps_origin_lla.z());
-  for (std::size_t i = 0; i < truth.samples.size(); ++i) {
-    const Eigen::Vector3d lla = sim_enu.Reverse(truth.samples[i].position_enu_m);
-    const UtmCoordinate utm = LatLonToUtm(lla.x(), lla.y());
-    out.closed.east_m[i] = utm.easting_m - c.gps.origin_easting_m;
-    out.closed.north_m[i] = utm.northing_m - c.gps.origin_northing_m;
-    const Eigen::Vector3d enu = opt_enu.Forward(lla.x(), lla.y(), lla.z());
-    out.optimised.east_m[i] = enu.x();
-    out.optimised.north_m[i] = enu.y();
-  }
-  return out;
-}
-
-// The truth from split_s on.
-metrics::Truth TruthAfter(const metrics::Truth& truth, double split_s) {
-  return metrics::TruthSamplesWhere(
-      truth, [&truth, split_s](std::size_t i) { return truth.t_s[i] >= split_s; });
-}
-
 // The truth positions in the closed-form's frame (UTM about its first fix) and in the optimised
 // one's (ENU about its first fix).
 void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseResult& o,
@@ -522,9 +370,8 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   const sim::TruthConstants& k = truth.constants;
   const double field = k.earth_field_enu_tesla.norm();
   // What a 2D fit of the horizontal components can determine on level circles: with the case
-  // reading m = S M^solvers::T R_z(psi)^solvers::T f + h (M the mount, case -> vehicle), the centre
-  // of the ellipse is (h + S M^solvers::T (0, 0, f_up))_xy and its shape the map (S
-  // M^solvers::T)_xy,xy of the horizontal field.
+  // reading m = S M^T R_z(psi)^T f + h (M the mount, case -> vehicle), the centre of the ellipse
+  // is (h + S M^T (0, 0, f_up))_xy and its shape the map (S M^T)_xy,xy of the horizontal field.
   const metrics::HorizontalMagTruth horizontal = metrics::TrueHorizontalCalibration(k);
   const Eigen::Vector2d& hard_true = horizontal.center_tesla;
   const Eigen::Vector2d hard_closed(c.calibration.calibration.center_x_tesla,
@@ -572,9 +419,9 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
     AddMagTruth(table, c, o, truth, closed_truth, opt_truth);
   }
   heading("fused", c.complementary.yaw_enu_rad,
-          signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })));
+          signal::Unwrap(SampledAt(o.t_s, [&](double t) { return o.yaw.YawAt(t); })));
   heading("full", c.DeadReckoningYawSeries(),
-          signal::Unwrap(Map(o.t_s, [&](double t) { return o.joint.YawAt(t); })));
+          signal::Unwrap(SampledAt(o.t_s, [&](double t) { return o.joint.YawAt(t); })));
   const auto sc =
       metrics::AgainstTruth(closed_truth, c.imu.t_s, {}, c.forward_velocity.speed_mps, {}, {});
   const auto so = metrics::AgainstTruth(opt_truth, o.t_s, {}, o.speed_series_mps, {}, {});
@@ -593,7 +440,7 @@ void AddTruth(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
   table.Add("truth", "position_rms", "m", pc.position_rms_m, po.position_rms_m);
   AddPositionCovarianceTruth(table, o.joint, opt_truth);
   // The GPS fixes themselves, for scale (the same fixes in both frames).
-  const GpsRef ref = OptimisedGps(o);
+  const GpsSeries ref = OptimisedGps(o);
   std::vector<double> distance;
   for (std::size_t i = 0; i < ref.t_s.size(); ++i) {
     const double e = signal::InterpolateOne(opt_truth.t_s, opt_truth.east_m, ref.t_s[i]);
@@ -621,10 +468,10 @@ ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
                  signal::Unwrap(o.mag_yaw_enu_rad), options.metrics.heading);
     }
     AddHeading(table, c, "fused", c.complementary.yaw_enu_rad, o.t_s,
-               signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })),
+               signal::Unwrap(SampledAt(o.t_s, [&](double t) { return o.yaw.YawAt(t); })),
                options.metrics.heading);
     AddHeading(table, c, "full", c.DeadReckoningYawSeries(), o.t_s,
-               signal::Unwrap(Map(o.t_s, [&](double t) { return o.joint.YawAt(t); })),
+               signal::Unwrap(SampledAt(o.t_s, [&](double t) { return o.joint.YawAt(t); })),
                options.metrics.heading);
     AddSpeed(table, c, o, options.metrics.heading);
     AddDrift(table, c, o, options.metrics.drift);
@@ -636,251 +483,6 @@ ComparisonTable CompareClosedFormAndOptimised(const ClosedFormResult& closed,
   AddConstants(table, c, o);
   if (truth != nullptr) AddTruth(table, c, o, *truth);
   return table;
-}
-
-// ---- Held-out evaluation ------------------------------------------------------------------------
-
-void CheckHoldoutSplit(double split) {
-  if (!(split > 0.0 && split < 1.0)) {
-    throw Error("--holdout-split " + Number(split) +
-                ": expected the fraction of the drive's duration learned on, strictly between 0 "
-                "and 1 (0.5: the first half)");
-  }
-}
-
-double HoldoutSplitTime(const std::vector<double>& imu_t_s, double split) {
-  CheckHoldoutSplit(split);
-  if (imu_t_s.empty()) return kNaN;
-  return imu_t_s.front() + split * (imu_t_s.back() - imu_t_s.front());
-}
-
-Drive DriveWithGpsBefore(const Drive& drive, double split_s) {
-  Drive out;
-  out.imu = drive.imu;
-  out.metadata = drive.metadata;
-  if (drive.imu.empty()) return out;
-  const TimeNs split_ns = drive.imu.samples.front().time_ns + SecondsToNanos(split_s);
-  const bool raw = drive.gps.raw_sentences.size() == drive.gps.fixes.size();
-  for (std::size_t i = 0; i < drive.gps.fixes.size(); ++i) {
-    if (drive.gps.fixes[i].time_ns >= split_ns) continue;
-    out.gps.fixes.push_back(drive.gps.fixes[i]);
-    if (raw) out.gps.raw_sentences.push_back(drive.gps.raw_sentences[i]);
-  }
-  return out;
-}
-
-closed_form::ClosedFormResult HoldoutClosedForm(const closed_form::ClosedFormPipeline& pipeline,
-                                                const Drive* circles, const Drive& drive,
-                                                double split_s) {
-  closed_form::ClosedFormResult learning;
-  const Drive before = DriveWithGpsBefore(drive, split_s);
-  pipeline.Run(circles, before, &learning);
-  return learning;
-}
-
-namespace {
-
-// Fixes at or after split_s of a (t, east, north) reference.
-struct Withheld {
-  std::vector<double> t_s, east_m, north_m;
-};
-Withheld FixesAfter(const std::vector<double>& t_s, const std::vector<double>& east_m,
-                    const std::vector<double>& north_m, double split_s) {
-  Withheld w;
-  for (std::size_t i = 0; i < t_s.size(); ++i) {
-    if (t_s[i] < split_s) continue;
-    w.t_s.push_back(t_s[i]);
-    w.east_m.push_back(east_m[i]);
-    w.north_m.push_back(north_m[i]);
-  }
-  return w;
-}
-
-HoldoutTrack MakeTrack(const Withheld& ref, const std::vector<metrics::Position2d>& estimate) {
-  HoldoutTrack track;
-  track.t_s = ref.t_s;
-  track.gps_east_m = ref.east_m;
-  track.gps_north_m = ref.north_m;
-  for (std::size_t i = 0; i < ref.t_s.size(); ++i) {
-    const metrics::Position2d p = i < estimate.size() ? estimate[i] : metrics::Position2d{};
-    track.east_m.push_back(p.east_m);
-    track.north_m.push_back(p.north_m);
-    track.error_m.push_back(std::hypot(p.east_m - ref.east_m[i], p.north_m - ref.north_m[i]));
-  }
-  return track;
-}
-
-// Path length of the track's fixes from the first to the last one at most `horizon_s` after
-// `start_s` [m].
-double PathLength(const HoldoutTrack& track, double start_s, double horizon_s) {
-  double length = 0.0;
-  for (std::size_t i = 1; i < track.t_s.size() && track.t_s[i] <= start_s + horizon_s; ++i) {
-    const double d = std::hypot(track.gps_east_m[i] - track.gps_east_m[i - 1],
-                                track.gps_north_m[i] - track.gps_north_m[i - 1]);
-    if (std::isfinite(d)) length += d;
-  }
-  return length;
-}
-
-// Course and speed after the split (the heading metric's plausible GPS intervals for the speed).
-struct CourseAfter {
-  std::vector<double> t_s, course_rad, speed_mps;  // for the heading
-  std::vector<double> speed_t_s, plausible_speed_mps;
-};
-CourseAfter CourseAfterSplit(const closed_form::GpsVelocityResult& v, double split_s,
-                             const metrics::HeadingOptions& heading) {
-  CourseAfter c;
-  const std::vector<bool> plausible =
-      metrics::PlausibleGpsIntervals(v.t_s, v.speed_mps, heading.max_speed_change_mps2);
-  for (std::size_t i = 0; i < v.t_s.size(); ++i) {
-    if (v.t_s[i] < split_s) continue;
-    c.t_s.push_back(v.t_s[i]);
-    c.course_rad.push_back(v.course_enu_rad[i]);
-    c.speed_mps.push_back(v.speed_mps[i]);
-    if (i < plausible.size() && plausible[i]) {
-      c.speed_t_s.push_back(v.t_s[i]);
-      c.plausible_speed_mps.push_back(v.speed_mps[i]);
-    }
-  }
-  return c;
-}
-
-// The joint smoother with every fix from split_s on withheld, globals free (learned from the
-// fixes before), warm-started from the all-GPS solve.
-solvers::JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
-  if (o.joint_options.gps_mode == solvers::GpsMode::kNone) return o.joint;
-  solvers::JointSmootherOptions options = o.joint_options;
-  if (options.gps_mode == solvers::GpsMode::kAll) options.outages.clear();
-  options.gps_mode = solvers::GpsMode::kOutages;
-  options.outages.push_back({split_s, o.t_s.back() + 1.0});
-  options.compute_covariance = false;
-  options.solver.report_progress = false;
-  return SmoothDrive(o.JointInput(), options, o.joint);
-}
-
-}  // namespace
-
-HoldoutFigures HoldoutFiguresOf(const std::vector<double>& yaw_t_s,
-                                const std::vector<double>& yaw_rad,
-                                const std::vector<double>& speed_t_s,
-                                const std::vector<double>& speed_mps, const HoldoutTrack& track,
-                                const closed_form::GpsVelocityResult& course, double split_s,
-                                const metrics::ClosedFormMetricsOptions& options) {
-  HoldoutFigures f;
-  std::vector<double> finite;
-  for (double e : track.error_m) {
-    if (std::isfinite(e)) finite.push_back(e);
-  }
-  f.position_rms_m = finite.empty() ? kNaN : signal::Rms(finite);
-  f.drift =
-      metrics::DriftAgainstReference(track.t_s, track.east_m, track.north_m, track.t_s,
-                                     track.gps_east_m, track.gps_north_m, split_s, options.drift);
-  if (!f.drift.horizons_s.empty()) {
-    const double length = PathLength(track, split_s, f.drift.horizons_s.back());
-    if (length > 0.0) f.last_horizon_percent = 100.0 * f.drift.error_m.back() / length;
-  }
-  const CourseAfter after = CourseAfterSplit(course, split_s, options.heading);
-  if (!yaw_t_s.empty()) {
-    f.heading_rms_deg = metrics::HeadingAgainstCourse(yaw_t_s, yaw_rad, after.t_s, after.course_rad,
-                                                      after.speed_mps, options.heading)
-                            .rms_deg;
-  }
-  if (!speed_t_s.empty()) {
-    f.speed_rmse_mps = metrics::SpeedAgainstReference(speed_t_s, speed_mps, after.speed_t_s,
-                                                      after.plausible_speed_mps)
-                           .rmse_mps;
-  }
-  return f;
-}
-
-HoldoutTrack ClosedFormHoldoutTrack(const ClosedFormResult& full, const ClosedFormResult& learning,
-                                    double split_s) {
-  const Withheld ref = FixesAfter(full.gps.t_s, full.gps.east_m, full.gps.north_m, split_s);
-  if (!learning.dead_reckoning.aligned || learning.imu.t_s.empty()) return MakeTrack(ref, {});
-  const metrics::Outage outage{split_s, std::max(split_s, learning.imu.t_s.back()) + 1.0};
-  return MakeTrack(ref, metrics::DeadReckoningOutageEstimator(learning)(outage, ref.t_s));
-}
-
-HoldoutResult EvaluateHoldout(const ClosedFormResult& full, const ClosedFormResult& learning,
-                              const OptimiseResult& o, double split_s,
-                              const metrics::ClosedFormMetricsOptions& options,
-                              const sim::Truth* truth) {
-  HoldoutResult result;
-  result.split_s = split_s;
-  if (!std::isfinite(split_s) || o.t_s.empty()) return result;
-  result.joint = HeldOutJointSolve(o, split_s);
-  const solvers::JointSmootherResult& joint = result.joint;
-
-  // Closed form: dead reckoning through one outage from the split to the end.
-  result.closed_form = ClosedFormHoldoutTrack(full, learning, split_s);
-  // Optimised: the held-out solve as the GPS would read it.
-  const GpsRef gps = OptimisedGps(o);
-  const Withheld opt_ref = FixesAfter(gps.t_s, gps.east_m, gps.north_m, split_s);
-  std::vector<metrics::Position2d> opt_positions;
-  for (double t : opt_ref.t_s) {
-    const Eigen::Vector2d p = joint.GpsReadingAt(t);
-    opt_positions.push_back({p.x(), p.y()});
-  }
-  result.optimised = MakeTrack(opt_ref, opt_positions);
-
-  const auto& course = full.gps_velocity;
-  const HoldoutFigures fc = HoldoutFiguresOf(learning.imu.t_s, learning.DeadReckoningYawSeries(),
-                                             learning.imu.t_s, learning.forward_velocity.speed_mps,
-                                             result.closed_form, course, split_s, options);
-  const HoldoutFigures fo = HoldoutFiguresOf(
-      o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })),
-      joint.keyframe_time_s, joint.speed_mps, result.optimised, course, split_s, options);
-  // The GPS-free heading of each side over the same part, for scale: the complementary filter
-  // and the yaw smoother (gyro + magnetometer, no GPS in either).
-  const HoldoutTrack none;
-  const HoldoutFigures yc = HoldoutFiguresOf(learning.imu.t_s, learning.complementary.yaw_enu_rad,
-                                             {}, {}, none, course, split_s, options);
-  const HoldoutFigures yo =
-      HoldoutFiguresOf(o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return o.yaw.YawAt(t); })),
-                       {}, {}, none, course, split_s, options);
-
-  ComparisonTable& table = result.table;
-  table.Add("holdout", "heading_rms", "deg", fc.heading_rms_deg, fo.heading_rms_deg);
-  table.Add("holdout", "heading_fused_rms", "deg", yc.heading_rms_deg, yo.heading_rms_deg);
-  table.Add("holdout", "speed_rmse", "m/s", fc.speed_rmse_mps, fo.speed_rmse_mps);
-  table.Add("holdout", "position_rms", "m", fc.position_rms_m, fo.position_rms_m);
-  for (std::size_t h = 0; h < fc.drift.horizons_s.size(); ++h) {
-    table.Add("holdout", "error_at_" + Number(fc.drift.horizons_s[h]) + "s", "m",
-              fc.drift.error_m[h], fo.drift.error_m[h]);
-  }
-  table.Add("holdout", "final_error", "m", fc.drift.final_error_m, fo.drift.final_error_m);
-  table.Add("holdout", "final_error_percent", "%", fc.drift.final_error_percent,
-            fo.drift.final_error_percent);
-  if (!fc.drift.horizons_s.empty()) {
-    table.Add("holdout", "error_at_" + Number(fc.drift.horizons_s.back()) + "s_percent", "%",
-              fc.last_horizon_percent, fo.last_horizon_percent);
-  }
-  table.Add("holdout", "split", "s", split_s, split_s);
-  if (truth == nullptr) return result;
-  // Against the truth after the split: heading (constant removed), speed and position.
-  const TruthFrames both = TruthInBothFrames(full, o, *truth);
-  const metrics::Truth closed_truth = TruthAfter(both.closed, split_s);
-  const metrics::Truth opt_truth = TruthAfter(both.optimised, split_s);
-  const auto tc =
-      metrics::AgainstTruth(closed_truth, learning.imu.t_s, learning.DeadReckoningYawSeries(),
-                            learning.forward_velocity.speed_mps, {}, {});
-  const auto to = metrics::AgainstTruth(
-      opt_truth, o.t_s, signal::Unwrap(Map(o.t_s, [&](double t) { return joint.YawAt(t); })),
-      Map(o.t_s,
-          [&](double t) {
-            return signal::InterpolateOne(joint.keyframe_time_s, joint.speed_mps, t);
-          }),
-      {}, {});
-  table.Add("truth", "holdout_heading_rms", "deg", tc.heading_rms_deg, to.heading_rms_deg);
-  table.Add("truth", "holdout_speed_rmse", "m/s", tc.speed_rmse_mps, to.speed_rmse_mps);
-  if (!both.frames) return result;
-  const auto pc = metrics::AgainstTruth(closed_truth, result.closed_form.t_s, {}, {},
-                                        result.closed_form.east_m, result.closed_form.north_m);
-  const auto po = metrics::AgainstTruth(
-      opt_truth, o.t_s, {}, {}, Map(o.t_s, [&](double t) { return joint.PositionAt(t).x(); }),
-      Map(o.t_s, [&](double t) { return joint.PositionAt(t).y(); }));
-  table.Add("truth", "holdout_position_rms", "m", pc.position_rms_m, po.position_rms_m);
-  return result;
 }
 
 }  // namespace nav::pipeline

@@ -19,6 +19,7 @@
 
 #include "nav/closed_form/magnetometer.h"
 #include "nav/core/drive.h"
+#include "nav/pipeline/learned_constants.h"
 #include "nav/solvers/accel_bias.h"
 #include "nav/solvers/gps_error_model.h"
 #include "nav/solvers/joint_smoother.h"
@@ -28,42 +29,6 @@
 #include "nav/solvers/yaw_smoother.h"
 
 namespace nav::pipeline {
-
-// Constants one drive's chain learned that navigate another drive of the same car
-// (calibration.cfg, nav run/compare/optimise --calibration-file; docs/solvers/optimise.md,
-// "Calibrate on one drive, navigate another"): the joint smoother's globals, the means of its gyro
-// z and forward accelerometer bias states, and its magnetic heading density after the re-weighting.
-// NaN: not given (the default stays). A constant more is one field here, one line in
-// LearnedConstantsOf and ApplyLearnedConstants, and one in the file's key table.
-struct LearnedConstants {
-  double heading_offset_rad = kNaN;  // joint smoother: yaw = magnetic yaw + h
-  double lever_arm_m = kNaN;         // x_c
-  double mount_yaw_rad = kNaN;
-  double lateral_accel_bias_mps2 = kNaN;
-  double mount_pitch_rad = kNaN, mount_roll_rad = kNaN;
-  double gyro_x_bias_radps = kNaN, gyro_y_bias_radps = kNaN;
-  double gps_latency_s = kNaN;
-  double mag_tilt_gain = kNaN;
-  double gyro_z_bias_radps = kNaN;  // mean over the keyframes
-  double accel_bias_mps2 = kNaN;    // mean over the keyframes
-  double mag_heading_density_rad_per_sqrt_hz = kNaN;
-  double gyro_z_scale = kNaN;  // s: gyro z rate = (1 + s) omega_true
-  // The magnetometer error model (mag_error_model.h); sigma 0: off.
-  double mag_error_white_sigma_rad = kNaN;
-  double mag_error_sigma_rad = kNaN;
-  double mag_error_tau_s = kNaN;
-};
-LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
-                                    const solvers::JointSmootherOptions& options);
-// Whether the constants carry a magnetometer error model (sigma given, 0 = white), and that model.
-bool CarriesMagErrorModel(const LearnedConstants& constants);
-solvers::MagErrorModel MagErrorModelOf(const LearnedConstants& constants);
-// Every given constant as the joint smoother's initial value (the bias states: as their prior's
-// mean, the prior's sigma unchanged: a turn-on bias differs between drives), and the magnetic
-// heading density raised to the given one where that is larger (without GPS nothing re-weights
-// it). With gps_mode none the globals are then held (hold_globals: no GPS determines them).
-void ApplyLearnedConstants(const LearnedConstants& constants,
-                           solvers::JointSmootherOptions* options);
 
 struct OptimiseSettings {
   std::string mag_fit = "auto";
@@ -276,22 +241,16 @@ int KeyframeStride(const OptimiseSettings& settings, double dt_s);
 double RateAwareDensity(double sensor_density, const std::vector<double>& x, double dt_s);
 
 // Noise density of x's keyframe-window integrals S_i = sum x dt over `stride` samples dt_s apart
-// (solvers::T = stride dt_s) as the data show it: m_i = S_i / solvers::T the window means, d_i =
-// m_{i+1} - 2 m_i + m_{i-1} their second differences (a driving signal smooth over a few windows
-// cancels; white window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m
-// sqrt(solvers::T) (S_i then has sigma q sqrt(solvers::T), the factors' solvers::RandomWalkSigma).
+// (T = stride dt_s) as the data show it: m_i = S_i / T the window means, d_i = m_{i+1} - 2 m_i +
+// m_{i-1} their second differences (a driving signal smooth over a few windows cancels; white
+// window means give var d = 6 sigma_m^2), sigma_m = RMS(d) / sqrt(6) and q = sigma_m sqrt(T) (S_i
+// then has sigma q sqrt(T), the factors' solvers::RandomWalkSigma).
 // It holds whatever is white at the keyframe scale: the chip's noise, engine vibration aliased by
 // the sampling, road texture. An RMS, not a robust scale (the factors have no robust loss, and
 // aliased vibration comes in bursts that a median absolute deviation under-reads): the turns' and
 // stops' onsets that the second difference does not cancel make it conservative (docs/results.md,
 // "Findings"). NaN samples are skipped with their windows; fewer than 3 windows: NaN.
 double WindowMeanDensity(const std::vector<double>& x, double dt_s, int stride);
-
-// Whitened RMS of the joint smoother's magnetic heading residuals: s / sigma_m with s its
-// mag_heading_scatter_rad and sigma_m = q_m / sqrt(dt_mag) of the options it was solved with
-// (about 1 where the density fits the magnetometer; NaN without magnetometer factors).
-double MagHeadingWhitenedRms(const solvers::JointSmootherResult& joint,
-                             const solvers::JointSmootherOptions& options);
 
 // Throws nav::Error when the drive has fewer than 2 IMU samples or an option is bad.
 OptimiseResult RunOptimisePipeline(const Drive& circles, const Drive& drive,
