@@ -51,6 +51,18 @@ add_test(NAME style.clang_format
          COMMAND sh -c "find libnav solvers pipeline tools tests python \\( -name '*.h' -o -name '*.cc' \\) -print0 | xargs -0 clang-format --dry-run -Werror"
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
+# No source file over 800 lines and no function over 150 in the project's code (tests excepted),
+# but for the commented allow-list of what is being split (tools/check/source_size_allow.txt);
+# and the check's own tests.
+add_test(NAME style.source_size
+         COMMAND ${Python3_EXECUTABLE} tools/check/source_size.py --max-file-lines 800
+                 --max-function-lines 150 --allow tools/check/source_size_allow.txt
+                 libnav solvers pipeline tools python
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME style.source_size_script
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check/source_size_test.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
 # The Python module's pytest suites (tests/python/, one CTest test per file) and the examples of
 # docs/python.md, with the interpreter the module was built for and the package from the build
 # tree. Left out of sanitizer builds: the module would carry the AddressSanitizer runtime, which

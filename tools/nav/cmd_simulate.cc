@@ -72,10 +72,9 @@ void AddDoubles(po::options_description& group, const std::vector<DoubleOption>&
   }
 }
 
-void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnits& u,
-                sim::TrackOptions& track) {
-  const sim::SimulationConfig d;  // defaults
-
+// The recording: seed, start time, length and the parked lead-in and lead-out.
+po::options_description RecordingOptions(sim::SimulationConfig& c, UserUnits& u,
+                                         const sim::SimulationConfig& d) {
   po::options_description general("Recording");
   general.add_options()("seed", po::value<std::uint64_t>(&u.seed)->default_value(1),
                         "random seed; every noise stream derives from it [-]")(
@@ -90,7 +89,12 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
                            "parked, engine running, before driving [s]"},
                           {"lead-out", &c.lead_out_s, d.lead_out_s, "parked after the route [s]"},
                       });
+  return general;
+}
 
+// The driver and the road: speed and acceleration limits, grade and bank.
+po::options_description MotionOptions(sim::SimulationConfig& c, UserUnits& u,
+                                      const sim::SimulationConfig& d) {
   po::options_description motion("Motion");
   AddDoubles(
       motion,
@@ -118,7 +122,12 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
            d.motion.road_bank_wavelength_m,
            "wavelength of the first bank sinusoid (the second: 0.41x) [m]"},
       });
+  return motion;
+}
 
+// The IMU: rate, lever arm, mounting, noise, biases, scale factors, vibration, onboard angles.
+po::options_description ImuOptions(sim::SimulationConfig& c, UserUnits& u,
+                                   const sim::SimulationConfig& d) {
   const sim::ImuConfig& di = d.imu;
   po::options_description imu("IMU (VN-100-like)");
   AddDoubles(
@@ -184,7 +193,12 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
           {"onboard-noise-deg", &u.onboard_noise_deg, 0.05,
            "white noise of the onboard angles [deg]"},
       });
+  return imu;
+}
 
+// The magnetometer and the field: hard and soft iron, noise, disturbance bursts, anomalies.
+po::options_description MagnetometerOptions(sim::SimulationConfig& c, UserUnits& u,
+                                            const sim::SimulationConfig& d) {
   const sim::MagnetometerConfig& dm = d.mag;
   po::options_description mag("Magnetometer");
   mag.add_options()("hard-iron-ut",
@@ -218,7 +232,12 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
           {"anomaly-min-deg", &u.anomaly_min_deg, 5.0, "smallest peak heading error [deg]"},
           {"anomaly-max-deg", &u.anomaly_max_deg, 15.0, "largest peak heading error [deg]"},
       });
+  return mag;
+}
 
+// The GPS: rate, latency, HDOP, errors, outliers, dropouts, outages and the ENU origin.
+po::options_description GpsOptions(sim::SimulationConfig& c, UserUnits& u,
+                                   const sim::SimulationConfig& d) {
   const sim::GpsConfig& dg = d.gps;
   po::options_description gps("GPS");
   gps.add_options()("gps-outage", po::value<std::vector<std::string>>(&u.outages)->composing(),
@@ -257,7 +276,11 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
                       {"origin-alt", &c.gps.origin_altitude_m, dg.origin_altitude_m,
                        "altitude of the ENU origin [m]"},
                   });
+  return gps;
+}
 
+// The route made from a recorded GPS track (--route-from-gps).
+po::options_description RouteTrackOptions(sim::TrackOptions& track) {
   po::options_description route_track("Route from a GPS track (--route-from-gps)");
   AddDoubles(route_track, {
                               {"track-step", &track.resample_step_m, track.resample_step_m,
@@ -271,7 +294,18 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
                               {"track-min-stop", &track.min_stop_s, track.min_stop_s,
                                "shorter stops are driven through [s]"},
                           });
-  all.add(general).add(motion).add(imu).add(mag).add(gps).add(route_track);
+  return route_track;
+}
+
+void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnits& u,
+                sim::TrackOptions& track) {
+  const sim::SimulationConfig d;  // defaults
+  all.add(RecordingOptions(c, u, d))
+      .add(MotionOptions(c, u, d))
+      .add(ImuOptions(c, u, d))
+      .add(MagnetometerOptions(c, u, d))
+      .add(GpsOptions(c, u, d))
+      .add(RouteTrackOptions(track));
 }
 
 void FinishConfig(const UserUnits& u, sim::SimulationConfig& c) {

@@ -262,67 +262,59 @@ double NoiseSigma(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
   return std::isfinite(robust) ? std::max(datasheet, robust) : datasheet;
 }
 
+// The unknowns of one fit in units of the initial field magnitude `unit` (samples, centre and F
+// all O(1)), so that Ceres' rank tests and the covariance are not dominated by unit scaling.
 template <int kDim>
-MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
-                                   MagFitType type, const MagCalibrationOptions& options,
-                                   const MagCalibration<kDim>& initial, double sigma) {
-  const RobustKind loss = RobustKindOf(options.loss);
-  if (options.samples_per_block <= 0) throw Error("samples per block must be positive");
-
-  // The problem is posed in units of the initial field magnitude (samples, centre and F all
-  // O(1)), so that Ceres' rank tests and the covariance are not dominated by unit scaling.
-  const double unit = initial.field_tesla > 0.0 ? initial.field_tesla : 1.0;
-  Eigen::Matrix<double, kDim, 1> centre = initial.hard_iron_tesla / unit;
+struct ScaledUnknowns {
+  double unit = 1.0;                      // [T]
+  Eigen::Matrix<double, kDim, 1> centre;  // hard iron / unit
   std::array<double, kMagShapeSize<kDim>> shape{};
-  if (type != MagFitType::kEye) shape = ShapeFromSoftIron<kDim>(initial.soft_iron);
-  if (type == MagFitType::kDiag) {
-    for (int index : OffDiagonalShapeIndices<kDim>()) shape[index] = 0.0;
-  }
-  double field = initial.field_tesla / unit;
+  double field = 1.0;  // F / unit
+};
 
-  ceres::Problem problem;
-  std::vector<ceres::ResidualBlockId> data_blocks;
-  std::vector<double> chunk;
-  std::size_t used = 0;
-  auto flush = [&]() {
-    if (chunk.empty()) return;
-    data_blocks.push_back(problem.AddResidualBlock(
-        MagDistanceCost<kDim>::Create(std::move(chunk), sigma / unit, loss, options.loss.scale),
-        nullptr, centre.data(), shape.data(), &field));
-    chunk.clear();
-  };
-  for (const auto& m : data) {
-    if (!m.allFinite()) continue;
-    for (int i = 0; i < kDim; ++i) chunk.push_back(m(i) / unit);
-    ++used;
-    if (static_cast<int>(chunk.size()) == kDim * options.samples_per_block) flush();
+template <int kDim>
+ScaledUnknowns<kDim> ScaledInitial(const MagCalibration<kDim>& initial, MagFitType type) {
+  ScaledUnknowns<kDim> x;
+  x.unit = initial.field_tesla > 0.0 ? initial.field_tesla : 1.0;
+  x.centre = initial.hard_iron_tesla / x.unit;
+  if (type != MagFitType::kEye) x.shape = ShapeFromSoftIron<kDim>(initial.soft_iron);
+  if (type == MagFitType::kDiag) {
+    for (int index : OffDiagonalShapeIndices<kDim>()) x.shape[index] = 0.0;
   }
-  flush();
-  if (type == MagFitType::kEye) {
-    problem.SetParameterBlockConstant(shape.data());
-  } else if (type == MagFitType::kDiag) {
-    problem.SetManifold(shape.data(), new ceres::SubsetManifold(kMagShapeSize<kDim>,
-                                                                OffDiagonalShapeIndices<kDim>()));
-  }
+  x.field = initial.field_tesla / x.unit;
+  return x;
+}
+
+// The priors of the options: field magnitude, soft iron about the identity.
+template <int kDim>
+void AddOptionPriors(MagFitType type, const MagCalibrationOptions& options, ScaledUnknowns<kDim>& x,
+                     ceres::Problem& problem) {
   if (options.field_prior) {
     RequirePositive(options.field_prior->sigma, "field magnitude prior sigma");
     problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(options.field_prior->mean / unit),
-                                 Eigen::Matrix<double, 1, 1>(options.field_prior->sigma / unit)),
-                             nullptr, &field);
+                                 Eigen::Matrix<double, 1, 1>(options.field_prior->mean / x.unit),
+                                 Eigen::Matrix<double, 1, 1>(options.field_prior->sigma / x.unit)),
+                             nullptr, &x.field);
   }
   if (options.soft_iron_prior_sigma > 0.0 && type != MagFitType::kEye) {
     using ShapeVector = Eigen::Matrix<double, kMagShapeSize<kDim>, 1>;
     problem.AddResidualBlock(
         GaussianPriorResidual<kMagShapeSize<kDim>>::Create(
             ShapeVector::Zero(), ShapeVector::Constant(options.soft_iron_prior_sigma)),
-        nullptr, shape.data());
+        nullptr, x.shape.data());
   }
+}
 
-  // 3D on planar data: weak priors (regularise_unexcited_sigma, in units of F) hold the offset
-  // along the unexcited axis, F and that axis' soft-iron terms near the initial guess, so the
-  // solver does not wander along the null space; they are still reported unobservable.
-  [[maybe_unused]] Excitation excitation;
+// 3D on planar data: weak priors (regularise_unexcited_sigma, in units of F) hold the offset
+// along the unexcited axis, F and that axis' soft-iron terms near the initial guess, so the
+// solver does not wander along the null space; they are still reported unobservable. Returns the
+// data's excitation (2D: none measured).
+template <int kDim>
+Excitation AddUnexcitedAxisPriors(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                                  MagFitType type, const MagCalibrationOptions& options,
+                                  const MagCalibration<kDim>& initial, ScaledUnknowns<kDim>& x,
+                                  ceres::Problem& problem) {
+  Excitation excitation;
   if constexpr (kDim == 3) {
     excitation = MeasureExcitation(data, initial.field_tesla, options);
     const double sigma_prior = options.regularise_unexcited_sigma;
@@ -330,23 +322,147 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
       constexpr double kFree = 1e9;  // no weight on the other coordinates
       Eigen::Vector3d centre_sigma = Eigen::Vector3d::Constant(kFree);
       centre_sigma(excitation.axis) = sigma_prior;
-      problem.AddResidualBlock(GaussianPriorResidual<3>::Create(centre, centre_sigma), nullptr,
-                               centre.data());
+      problem.AddResidualBlock(GaussianPriorResidual<3>::Create(x.centre, centre_sigma), nullptr,
+                               x.centre.data());
       if (!options.field_prior) {
         problem.AddResidualBlock(
-            GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(field),
+            GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(x.field),
                                              Eigen::Matrix<double, 1, 1>(sigma_prior)),
-            nullptr, &field);
+            nullptr, &x.field);
       }
       if (type == MagFitType::kSym) {
         Eigen::Matrix<double, 5, 1> shape_sigma = Eigen::Matrix<double, 5, 1>::Constant(kFree);
         for (int index : RowTermIndices(excitation.axis)) shape_sigma(index) = sigma_prior;
         problem.AddResidualBlock(
             GaussianPriorResidual<5>::Create(Eigen::Matrix<double, 5, 1>::Zero(), shape_sigma),
-            nullptr, shape.data());
+            nullptr, x.shape.data());
       }
     }
   }
+  return excitation;
+}
+
+// Geometric distances at the solution without the loss: inlier RMS and outlier count; the
+// a-posteriori variance factor 2 cost / (n - k) and the candidate's BIC n log(2 cost / n) + k log
+// n.
+template <int kDim>
+void AddFitStatistics(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                      const MagCalibrationOptions& options, ScaledUnknowns<kDim>& x,
+                      MagCalibrationResult<kDim>* result) {
+  const RobustKind loss = RobustKindOf(options.loss);
+  const double sigma = result->noise_sigma_tesla;
+  const std::size_t used = result->samples;
+  std::vector<double> all;
+  all.reserve(used * kDim);
+  for (const auto& m : data) {
+    if (!m.allFinite()) continue;
+    for (int i = 0; i < kDim; ++i) all.push_back(m(i) / x.unit);
+  }
+  const MagDistanceResidual<kDim> distance{std::move(all), 1.0 / x.unit, RobustKind::kNone, 1.0};
+  std::vector<double> d(used);
+  distance(x.centre.data(), x.shape.data(), &x.field, d.data());
+  double sum_squares = 0.0;
+  std::size_t inliers = 0;
+  for (double value : d) {
+    if (loss != RobustKind::kNone && std::abs(value / sigma) > options.loss.scale) {
+      ++result->outliers;
+    } else {
+      sum_squares += value * value;
+      ++inliers;
+    }
+  }
+  result->rms_distance_tesla = inliers > 0 ? std::sqrt(sum_squares / inliers) : 0.0;
+
+  const int k = FreeParameters(kDim, result->fit_type);
+  const double n = static_cast<double>(used);
+  const double cost = std::max(result->summary.final_cost, 1e-300);
+  result->variance_factor = n > k ? 2.0 * cost / (n - k) : 1.0;
+  result->candidates.push_back({result->fit_type, n * std::log(2.0 * cost / n) + k * std::log(n),
+                                result->rms_distance_tesla, k});
+}
+
+// Observability of the free tangent coordinates (names and tolerances) and their covariance in
+// tesla, scaled by the variance factor; withheld when a coordinate is not observable.
+template <int kDim>
+void AddObservabilityAndCovariance(ceres::Problem& problem,
+                                   const std::vector<ceres::ResidualBlockId>& data_blocks,
+                                   const Excitation& excitation,
+                                   const MagCalibrationOptions& options, ScaledUnknowns<kDim>& x,
+                                   MagCalibrationResult<kDim>* result) {
+  const double unit = x.unit;
+  const char* axes[] = {"hard_iron_x", "hard_iron_y", "hard_iron_z"};
+  ParameterBlockInfo centre_info{x.centre.data(), {}, {}, unit};
+  for (int i = 0; i < kDim; ++i) {
+    centre_info.names.push_back(axes[i]);
+    centre_info.tolerances.push_back(options.hard_iron_tolerance_fraction * x.field);  // [unit]
+  }
+  ParameterBlockInfo shape_info{x.shape.data(), ShapeNames<kDim>(result->fit_type), {}};
+  shape_info.tolerances.assign(shape_info.names.size(), options.soft_iron_tolerance);
+  ParameterBlockInfo field_info{
+      &x.field, {"field"}, {options.field_tolerance_fraction * x.field}, unit};
+  for (const auto* info : {&centre_info, &shape_info, &field_info}) {
+    result->parameter_names.insert(result->parameter_names.end(), info->names.begin(),
+                                   info->names.end());
+  }
+  result->observability = AnalyseObservability(problem, {centre_info, shape_info, field_info},
+                                               data_blocks, result->variance_factor);
+  if constexpr (kDim == 3) {
+    AddExcitationCheck(excitation, options, result->parameter_names, &result->observability);
+  }
+  result->covariance = TangentCovariance(problem, {x.centre.data(), x.shape.data(), &x.field},
+                                         &result->covariance_message, true);
+  if (result->covariance && !result->observability.AllObservable()) {
+    result->covariance.reset();
+    result->covariance_message = "covariance withheld: it would reflect noise, not excitation";
+  }
+  if (result->covariance) {
+    // Back to tesla for the centre and F rows/columns, then the a-posteriori variance factor.
+    Eigen::VectorXd to_si = Eigen::VectorXd::Ones(result->covariance->rows());
+    to_si.head<kDim>().setConstant(unit);
+    to_si(to_si.size() - 1) = unit;
+    *result->covariance = to_si.asDiagonal() * *result->covariance * to_si.asDiagonal();
+    *result->covariance *= result->variance_factor;
+    result->covariance_message = "ok";
+  } else {
+    result->covariance_message += "; " + result->observability.message;
+  }
+}
+
+template <int kDim>
+MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim, 1>>& data,
+                                   MagFitType type, const MagCalibrationOptions& options,
+                                   const MagCalibration<kDim>& initial, double sigma) {
+  const RobustKind loss = RobustKindOf(options.loss);
+  if (options.samples_per_block <= 0) throw Error("samples per block must be positive");
+  ScaledUnknowns<kDim> x = ScaledInitial(initial, type);
+
+  // Geometric distance residuals of the samples, samples_per_block to a block.
+  ceres::Problem problem;
+  std::vector<ceres::ResidualBlockId> data_blocks;
+  std::vector<double> chunk;
+  std::size_t used = 0;
+  auto flush = [&]() {
+    if (chunk.empty()) return;
+    data_blocks.push_back(problem.AddResidualBlock(
+        MagDistanceCost<kDim>::Create(std::move(chunk), sigma / x.unit, loss, options.loss.scale),
+        nullptr, x.centre.data(), x.shape.data(), &x.field));
+    chunk.clear();
+  };
+  for (const auto& m : data) {
+    if (!m.allFinite()) continue;
+    for (int i = 0; i < kDim; ++i) chunk.push_back(m(i) / x.unit);
+    ++used;
+    if (static_cast<int>(chunk.size()) == kDim * options.samples_per_block) flush();
+  }
+  flush();
+  if (type == MagFitType::kEye) {
+    problem.SetParameterBlockConstant(x.shape.data());
+  } else if (type == MagFitType::kDiag) {
+    problem.SetManifold(x.shape.data(), new ceres::SubsetManifold(kMagShapeSize<kDim>,
+                                                                  OffDiagonalShapeIndices<kDim>()));
+  }
+  AddOptionPriors(type, options, x, problem);
+  const Excitation excitation = AddUnexcitedAxisPriors(data, type, options, initial, x, problem);
 
   MagCalibrationResult<kDim> result;
   result.noise_sigma_tesla = sigma;
@@ -357,76 +473,11 @@ MagCalibrationResult<kDim> FitOnce(const std::vector<Eigen::Matrix<double, kDim,
   if (!result.summary.IsSolutionUsable()) {
     throw Error("magnetometer " + MagFitTypeName(type) + " fit failed: " + result.summary.message);
   }
-  result.calibration.hard_iron_tesla = centre * unit;
-  result.calibration.soft_iron = SoftIronFromShape<double, kDim>(shape.data());
-  result.calibration.field_tesla = field * unit;
-
-  // Geometric distances without the loss: inlier RMS and outlier count.
-  std::vector<double> all;
-  all.reserve(used * kDim);
-  for (const auto& m : data) {
-    if (!m.allFinite()) continue;
-    for (int i = 0; i < kDim; ++i) all.push_back(m(i) / unit);
-  }
-  const MagDistanceResidual<kDim> distance{std::move(all), 1.0 / unit, RobustKind::kNone, 1.0};
-  std::vector<double> d(used);
-  distance(centre.data(), shape.data(), &field, d.data());
-  double sum_squares = 0.0;
-  std::size_t inliers = 0;
-  for (double value : d) {
-    if (loss != RobustKind::kNone && std::abs(value / sigma) > options.loss.scale) {
-      ++result.outliers;
-    } else {
-      sum_squares += value * value;
-      ++inliers;
-    }
-  }
-  result.rms_distance_tesla = inliers > 0 ? std::sqrt(sum_squares / inliers) : 0.0;
-
-  const int k = FreeParameters(kDim, type);
-  const double n = static_cast<double>(used);
-  const double cost = std::max(result.summary.final_cost, 1e-300);
-  result.variance_factor = n > k ? 2.0 * cost / (n - k) : 1.0;
-  result.candidates.push_back(
-      {type, n * std::log(2.0 * cost / n) + k * std::log(n), result.rms_distance_tesla, k});
-
-  // Names and tolerances of the free tangent coordinates.
-  const char* axes[] = {"hard_iron_x", "hard_iron_y", "hard_iron_z"};
-  ParameterBlockInfo centre_info{centre.data(), {}, {}, unit};
-  for (int i = 0; i < kDim; ++i) {
-    centre_info.names.push_back(axes[i]);
-    centre_info.tolerances.push_back(options.hard_iron_tolerance_fraction * field);  // [unit]
-  }
-  ParameterBlockInfo shape_info{shape.data(), ShapeNames<kDim>(type), {}};
-  shape_info.tolerances.assign(shape_info.names.size(), options.soft_iron_tolerance);
-  ParameterBlockInfo field_info{
-      &field, {"field"}, {options.field_tolerance_fraction * field}, unit};
-  for (const auto* info : {&centre_info, &shape_info, &field_info}) {
-    result.parameter_names.insert(result.parameter_names.end(), info->names.begin(),
-                                  info->names.end());
-  }
-  result.observability = AnalyseObservability(problem, {centre_info, shape_info, field_info},
-                                              data_blocks, result.variance_factor);
-  if constexpr (kDim == 3) {
-    AddExcitationCheck(excitation, options, result.parameter_names, &result.observability);
-  }
-  result.covariance = TangentCovariance(problem, {centre.data(), shape.data(), &field},
-                                        &result.covariance_message, true);
-  if (result.covariance && !result.observability.AllObservable()) {
-    result.covariance.reset();
-    result.covariance_message = "covariance withheld: it would reflect noise, not excitation";
-  }
-  if (result.covariance) {
-    // Back to tesla for the centre and F rows/columns, then the a-posteriori variance factor.
-    Eigen::VectorXd to_si = Eigen::VectorXd::Ones(result.covariance->rows());
-    to_si.head<kDim>().setConstant(unit);
-    to_si(to_si.size() - 1) = unit;
-    *result.covariance = to_si.asDiagonal() * *result.covariance * to_si.asDiagonal();
-    *result.covariance *= result.variance_factor;
-    result.covariance_message = "ok";
-  } else {
-    result.covariance_message += "; " + result.observability.message;
-  }
+  result.calibration.hard_iron_tesla = x.centre * x.unit;
+  result.calibration.soft_iron = SoftIronFromShape<double, kDim>(x.shape.data());
+  result.calibration.field_tesla = x.field * x.unit;
+  AddFitStatistics(data, options, x, &result);
+  AddObservabilityAndCovariance(problem, data_blocks, excitation, options, x, &result);
   return result;
 }
 

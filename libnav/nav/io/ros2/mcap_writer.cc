@@ -202,6 +202,132 @@ class McapEncoder {
   std::vector<ChunkIndexOut> chunk_indexes_;
 };
 
+// Per table: the encoder of one row (CDR: nav/io/codecs/cdr.h; ROS1:
+// nav/io/codecs/ros1_serialization.h) and its schema; every message in record-time order.
+struct EncodingPlan {
+  std::vector<std::function<void(std::size_t, std::string*)>> encoders;
+  std::vector<Schema> schemas;
+  std::vector<Pending> order;
+};
+
+EncodingPlan PlanEncoding(const std::vector<MessageTable>& tables, bool cdr) {
+  EncodingPlan plan;
+  for (std::size_t t = 0; t < tables.size(); ++t) {
+    const MessageTable& table = tables[t];
+    const MessageRegistry registry =
+        RegistryForTable(table, cdr ? RosDialect::kRos2 : RosDialect::kRos1);
+    const std::string name = NormaliseRosTypeName(table.message_type);
+    if (cdr) {
+      auto codec = std::make_shared<const CdrCodec>(registry, name);
+      auto row_encoder =
+          std::make_shared<const CdrCodec::RowEncoder>(codec->BindForEncoding(table));
+      plan.encoders.push_back([codec, row_encoder](std::size_t row, std::string* out) {
+        row_encoder->Encode(row, out);
+      });
+    } else {
+      auto ros1 = std::make_shared<const Ros1Encoder>(registry, name, table);
+      plan.encoders.push_back(
+          [ros1, &table](std::size_t row, std::string* out) { ros1->Encode(table, row, out); });
+    }
+    plan.schemas.push_back(
+        {cdr ? Ros2TypeName(name) : name, cdr ? "ros2msg" : "ros1msg",
+         cdr ? Ros2FullDefinition(registry, name) : registry.Ros1FullDefinition(name)});
+    if (table.record_time_ns.size() != table.size()) {
+      throw Error("topic " + table.topic + ": MCAP needs a record time per message");
+    }
+    for (std::size_t row = 0; row < table.size(); ++row) {
+      plan.order.push_back({table.record_time_ns[row], t, row});
+    }
+  }
+  std::stable_sort(plan.order.begin(), plan.order.end(),
+                   [](const Pending& a, const Pending& b) { return a.time_ns < b.time_ns; });
+  return plan;
+}
+
+// The schema and channel records of every table (ids t + 1), in the data section and again in the
+// summary.
+void WriteSchemas(const std::vector<Schema>& schemas, Out& out) {
+  for (std::size_t t = 0; t < schemas.size(); ++t) {
+    const std::size_t at = out.Begin(kSchema);
+    out.Put(static_cast<std::uint16_t>(t + 1));
+    out.String(schemas[t].name);
+    out.String(schemas[t].encoding);
+    out.String(schemas[t].data);  // uint32 length + bytes, like a string
+    out.End(at);
+  }
+}
+
+void WriteChannels(const std::vector<MessageTable>& tables, bool cdr, Out& out) {
+  for (std::size_t t = 0; t < tables.size(); ++t) {
+    const std::size_t at = out.Begin(kChannel);
+    out.Put(static_cast<std::uint16_t>(t + 1));
+    out.Put(static_cast<std::uint16_t>(t + 1));
+    out.String(tables[t].topic);
+    out.String(cdr ? "cdr" : "ros1");
+    out.Put(std::uint32_t{0});  // metadata: empty map
+    out.End(at);
+  }
+}
+
+void WriteStatistics(const std::vector<Pending>& order,
+                     const std::vector<std::uint64_t>& per_channel, std::size_t chunks, Out& out) {
+  const std::size_t at = out.Begin(kStatistics);
+  out.Put(static_cast<std::uint64_t>(order.size()));
+  out.Put(static_cast<std::uint16_t>(per_channel.size()));
+  out.Put(static_cast<std::uint32_t>(per_channel.size()));
+  out.Put(std::uint32_t{0});  // attachments
+  out.Put(std::uint32_t{0});  // metadata
+  out.Put(static_cast<std::uint32_t>(chunks));
+  out.Put(static_cast<std::uint64_t>(order.empty() ? 0 : order.front().time_ns));
+  out.Put(static_cast<std::uint64_t>(order.empty() ? 0 : order.back().time_ns));
+  out.Put(static_cast<std::uint32_t>(per_channel.size() * 10));
+  for (std::size_t t = 0; t < per_channel.size(); ++t) {
+    out.Put(static_cast<std::uint16_t>(t + 1));
+    out.Put(per_channel[t]);
+  }
+  out.End(at);
+}
+
+// Where the summary section and its summary offsets start (the footer's two fields).
+struct SummaryStart {
+  std::uint64_t summary = 0;
+  std::uint64_t offsets = 0;
+};
+
+// The summary section (schemas, channels, statistics, chunk indexes), then a summary offset per
+// group of it.
+SummaryStart WriteSummary(const std::vector<MessageTable>& tables, const EncodingPlan& plan,
+                          const std::vector<std::uint64_t>& per_channel, bool cdr,
+                          McapEncoder& encoder) {
+  Out& out = encoder.out();
+  SummaryStart start;
+  start.summary = out.size();
+  struct Group {
+    std::uint8_t opcode;
+    std::uint64_t start;
+    std::uint64_t length;
+  };
+  std::vector<Group> groups;
+  auto group = [&](std::uint8_t opcode, const std::function<void()>& write) {
+    const std::uint64_t begin = out.size();
+    write();
+    if (out.size() > begin) groups.push_back({opcode, begin, out.size() - begin});
+  };
+  group(kSchema, [&] { WriteSchemas(plan.schemas, out); });
+  group(kChannel, [&] { WriteChannels(tables, cdr, out); });
+  group(kStatistics, [&] { WriteStatistics(plan.order, per_channel, encoder.chunk_count(), out); });
+  group(kChunkIndex, [&] { encoder.ChunkIndexes(); });
+  start.offsets = out.size();
+  for (const Group& g : groups) {
+    const std::size_t at = out.Begin(kSummaryOffset);
+    out.Put(g.opcode);
+    out.Put(g.start);
+    out.Put(g.length);
+    out.End(at);
+  }
+  return start;
+}
+
 }  // namespace
 
 std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteOptions& options) {
@@ -214,40 +340,7 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
                 "' unknown: use cdr or ros1");
   }
   const bool cdr = options.message_encoding == "cdr";
-  // Per table: encodes one row (CDR: nav/io/codecs/cdr.h; ROS1:
-  // nav/io/codecs/ros1_serialization.h).
-  std::vector<std::function<void(std::size_t, std::string*)>> encoders;
-  std::vector<Schema> schemas;
-  std::vector<Pending> order;
-  for (std::size_t t = 0; t < tables.size(); ++t) {
-    const MessageTable& table = tables[t];
-    const MessageRegistry registry =
-        RegistryForTable(table, cdr ? RosDialect::kRos2 : RosDialect::kRos1);
-    const std::string name = NormaliseRosTypeName(table.message_type);
-    if (cdr) {
-      auto codec = std::make_shared<const CdrCodec>(registry, name);
-      auto row_encoder =
-          std::make_shared<const CdrCodec::RowEncoder>(codec->BindForEncoding(table));
-      encoders.push_back([codec, row_encoder](std::size_t row, std::string* out) {
-        row_encoder->Encode(row, out);
-      });
-    } else {
-      auto ros1 = std::make_shared<const Ros1Encoder>(registry, name, table);
-      encoders.push_back(
-          [ros1, &table](std::size_t row, std::string* out) { ros1->Encode(table, row, out); });
-    }
-    schemas.push_back(
-        {cdr ? Ros2TypeName(name) : name, cdr ? "ros2msg" : "ros1msg",
-         cdr ? Ros2FullDefinition(registry, name) : registry.Ros1FullDefinition(name)});
-    if (table.record_time_ns.size() != table.size()) {
-      throw Error("topic " + table.topic + ": MCAP needs a record time per message");
-    }
-    for (std::size_t row = 0; row < table.size(); ++row) {
-      order.push_back({table.record_time_ns[row], t, row});
-    }
-  }
-  std::stable_sort(order.begin(), order.end(),
-                   [](const Pending& a, const Pending& b) { return a.time_ns < b.time_ns; });
+  const EncodingPlan plan = PlanEncoding(tables, cdr);
 
   std::string bytes(kMcapMagic, kMcapMagicSize);
   McapEncoder encoder(options, &bytes);
@@ -258,32 +351,15 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
     out.String("nav");
     out.End(at);
   }
-  auto write_schema = [&](std::size_t t) {
-    const std::size_t at = out.Begin(kSchema);
-    out.Put(static_cast<std::uint16_t>(t + 1));
-    out.String(schemas[t].name);
-    out.String(schemas[t].encoding);
-    out.String(schemas[t].data);  // uint32 length + bytes, like a string
-    out.End(at);
-  };
-  auto write_channel = [&](std::size_t t) {
-    const std::size_t at = out.Begin(kChannel);
-    out.Put(static_cast<std::uint16_t>(t + 1));
-    out.Put(static_cast<std::uint16_t>(t + 1));
-    out.String(tables[t].topic);
-    out.String(cdr ? "cdr" : "ros1");
-    out.Put(std::uint32_t{0});  // metadata: empty map
-    out.End(at);
-  };
-  for (std::size_t t = 0; t < tables.size(); ++t) write_schema(t);
-  for (std::size_t t = 0; t < tables.size(); ++t) write_channel(t);
+  WriteSchemas(plan.schemas, out);
+  WriteChannels(tables, cdr, out);
 
   std::vector<std::uint32_t> sequence(tables.size(), 0);
   std::vector<std::uint64_t> per_channel(tables.size(), 0);
   std::string message;
-  for (const Pending& p : order) {
+  for (const Pending& p : plan.order) {
     message.clear();
-    encoders[p.table](p.row, &message);
+    plan.encoders[p.table](p.row, &message);
     encoder.Message(static_cast<std::uint16_t>(p.table + 1), sequence[p.table]++, p.time_ns,
                     message);
     ++per_channel[p.table];
@@ -295,64 +371,19 @@ std::string EncodeMcap(const std::vector<MessageTable>& tables, const McapWriteO
     out.Put(crc);
     out.End(at);
   }
-  std::uint64_t summary_start = 0;
-  std::uint64_t summary_offset_start = 0;
-  if (options.write_summary) {
-    summary_start = out.size();
-    struct Group {
-      std::uint8_t opcode;
-      std::uint64_t start;
-      std::uint64_t length;
-    };
-    std::vector<Group> groups;
-    auto group = [&](std::uint8_t opcode, const std::function<void()>& write) {
-      const std::uint64_t start = out.size();
-      write();
-      if (out.size() > start) groups.push_back({opcode, start, out.size() - start});
-    };
-    group(kSchema, [&] {
-      for (std::size_t t = 0; t < tables.size(); ++t) write_schema(t);
-    });
-    group(kChannel, [&] {
-      for (std::size_t t = 0; t < tables.size(); ++t) write_channel(t);
-    });
-    group(kStatistics, [&] {
-      const std::size_t at = out.Begin(kStatistics);
-      out.Put(static_cast<std::uint64_t>(order.size()));
-      out.Put(static_cast<std::uint16_t>(tables.size()));
-      out.Put(static_cast<std::uint32_t>(tables.size()));
-      out.Put(std::uint32_t{0});  // attachments
-      out.Put(std::uint32_t{0});  // metadata
-      out.Put(static_cast<std::uint32_t>(encoder.chunk_count()));
-      out.Put(static_cast<std::uint64_t>(order.empty() ? 0 : order.front().time_ns));
-      out.Put(static_cast<std::uint64_t>(order.empty() ? 0 : order.back().time_ns));
-      out.Put(static_cast<std::uint32_t>(tables.size() * 10));
-      for (std::size_t t = 0; t < tables.size(); ++t) {
-        out.Put(static_cast<std::uint16_t>(t + 1));
-        out.Put(per_channel[t]);
-      }
-      out.End(at);
-    });
-    group(kChunkIndex, [&] { encoder.ChunkIndexes(); });
-    summary_offset_start = out.size();
-    for (const Group& g : groups) {
-      const std::size_t at = out.Begin(kSummaryOffset);
-      out.Put(g.opcode);
-      out.Put(g.start);
-      out.Put(g.length);
-      out.End(at);
-    }
-  }
+  const SummaryStart summary = options.write_summary
+                                   ? WriteSummary(tables, plan, per_channel, cdr, encoder)
+                                   : SummaryStart{};
   // The footer's length is written up front (not patched by End) because the CRC covers it.
   out.Put(std::uint8_t{kFooter});
   out.Put(std::uint64_t{20});
-  out.Put(summary_start);
-  out.Put(summary_offset_start);
+  out.Put(summary.summary);
+  out.Put(summary.offsets);
   // Summary CRC: from the summary's start through the footer's summary_offset_start field.
   const std::uint32_t summary_crc =
-      summary_start == 0
+      summary.summary == 0
           ? 0
-          : Crc32(std::string_view(bytes).substr(static_cast<std::size_t>(summary_start)));
+          : Crc32(std::string_view(bytes).substr(static_cast<std::size_t>(summary.summary)));
   out.Put(summary_crc);
   out.Raw(std::string_view(kMcapMagic, kMcapMagicSize));
   return bytes;
