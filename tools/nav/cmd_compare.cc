@@ -98,14 +98,11 @@ CompareOutputs SolveCompare(const CompareCommand& command, std::ostream& log) {
   sim::Truth truth;
   if (!command.truth_file.empty()) truth = sim::ReadTruthCsv(command.truth_file);
 
-  const Drive circles =
-      has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
-                  : Drive();
-  const Drive drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
-  if (has_circles) PrintWarnings(log, "calibration log", circles.metadata.warnings);
-  PrintWarnings(log, "drive log", drive.metadata.warnings);
-  RequireDriveImu(drive, in.drive_logs, "compare",
-                  "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)");
+  const Recordings recordings = LoadRecordings(
+      in, "compare",
+      "at least 2 (the closed form and the Ceres problems integrate the drive's IMU)", log);
+  const Drive& circles = recordings.circles;
+  const Drive& drive = recordings.drive;
   if (!has_circles && !has_file) {
     log << "no --calibration: the magnetometer is calibrated from the drive alone (closed "
            "form: its samples fitted as circles; optimised: refined in the joint smoother)\n";

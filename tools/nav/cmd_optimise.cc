@@ -69,16 +69,10 @@ pipeline::OptimiseResult SolveOptimise(const OptimiseCommand& command, std::ostr
   // Option errors first, before anything is loaded.
   pipeline::CheckOptimiseSettings(o);
   if (in.drive_logs.empty()) throw Error("nav optimise needs --drive (see nav optimise --help)");
-  const bool has_circles = !in.calibration_logs.empty();
-  const Drive circles =
-      has_circles ? LoadDrive(in.calibration_logs, WithSegment(in.load, in.segments.calibration))
-                  : Drive();
-  const Drive drive = LoadDrive(in.drive_logs, WithSegment(in.load, in.segments.drive));
-  if (has_circles) PrintWarnings(log, "calibration log", circles.metadata.warnings);
-  PrintWarnings(log, "drive log", drive.metadata.warnings);
-  RequireDriveImu(drive, in.drive_logs, "optimise",
-                  "at least 2 (the Ceres problems integrate the drive's IMU)");
-  return has_circles ? pipeline::RunOptimisePipeline(circles, drive, o)
+  const Recordings recordings = LoadRecordings(
+      in, "optimise", "at least 2 (the Ceres problems integrate the drive's IMU)", log);
+  const Drive& drive = recordings.drive;
+  return recordings.has_circles ? pipeline::RunOptimisePipeline(recordings.circles, drive, o)
          : !in.calibration_file.empty()
              ? RunWithCalibrationFile(ReadCalibrationFile(in.calibration_file), drive, o)
              : pipeline::RunOptimisePipeline(drive, o);

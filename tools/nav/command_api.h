@@ -28,6 +28,16 @@ struct RecordingInputs {
   RoleSegments segments;
 };
 
+// The circles recording of `in` (none: an empty Drive) and its drive, each loaded with its
+// recording segment, their loader warnings on `log`. Throws nav::Error when the drive has fewer
+// than 2 IMU samples (RequireDriveImu: "nav <command> needs <needs>").
+struct Recordings {
+  bool has_circles = false;
+  Drive circles, drive;
+};
+Recordings LoadRecordings(const RecordingInputs& in, const std::string& command,
+                          const std::string& needs, std::ostream& log);
+
 // --- nav closed-form ---
 struct ClosedFormCommand {
   RecordingInputs inputs;
