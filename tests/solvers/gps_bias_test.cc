@@ -1,4 +1,4 @@
-// GPS error states of the joint smoother (JointSmootherOptions::gps_bias_sigma_m): the functors
+// GPS error states of the joint smoother (JointSmootherOptions::gps.bias_sigma_m): the functors
 // against hand values and numeric derivatives, GpsBiasAt, the option checks, and a simulated
 // drive whose GPS error is mostly a Gauss-Markov bias (the simulator's default GPS), solved with
 // and without the error states.
@@ -30,7 +30,7 @@ TEST(GpsBiasFactors, MatchHandValuesAndNumericJacobians) {
   // r = ((0, 0) + (1, 0.5) - (0, 1)) / 2 = (0.5, -0.25).
   const double p0[2] = {0.0, 0.0}, p1[2] = {2.0, 0.0}, delay = 0.1, bias[2] = {1.0, 0.5};
   double r[2];
-  const GpsPositionBiasResidual gps{{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}};
+  const GpsPositionResidual gps{{true, true}, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0};
   ASSERT_TRUE(gps(p0, p1, &delay, bias, r));
   EXPECT_NEAR(r[0], 0.5, 1e-12);
   EXPECT_NEAR(r[1], -0.25, 1e-12);
@@ -52,7 +52,7 @@ TEST(GpsBiasFactors, MatchHandValuesAndNumericJacobians) {
   EXPECT_NEAR(phi_1s * phi_1s * 4.0 + sigma_1s * sigma_1s, 4.0, 1e-12);
 
   std::unique_ptr<ceres::CostFunction> gps_cost(
-      GpsPositionBiasResidual::Create(0.3, 0.2, Eigen::Vector2d(0.5, 1.0), 0.5));
+      GpsPositionResidual::Create({true, true}, 0.3, 0.2, Eigen::Vector2d(0.5, 1.0), 0.5));
   testing::ExpectJacobiansMatchNumeric(*gps_cost, {{0.0, 0.1}, {2.0, 0.3}, {0.07}, {0.8, -1.2}});
   testing::ExpectJacobiansMatchNumeric(*process, {{1.0, 2.0}, {0.5, 1.0}});
 }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -41,7 +42,7 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   PlanarMotionResidual{0.5, 0.1}(p0, q1, &west0, &west1, &v0, &v1, r);
   EXPECT_NEAR(r[0], 0.0, 1e-9);
   EXPECT_NEAR(r[1], 0.0, 1e-9);
-  GpsPositionResidual{0.25, Eigen::Vector2d(1.0, 3.0), 2.0}(p0, p1, r);
+  GpsPositionResidual{{}, 0.25, 0.5, Eigen::Vector2d(1.0, 3.0), 2.0}(p0, p1, r);
   EXPECT_NEAR(r[0], (0.75 * 1.0 + 0.25 * 1.1 - 1.0) / 2.0, 1e-12);
   EXPECT_NEAR(r[1], (0.75 * 2.0 + 0.25 * 7.0 - 3.0) / 2.0, 1e-12);
   double offset = 0.2, yaw = 3.1, level[2] = {0.0, 0.0}, gain = 2.0;
@@ -56,9 +57,6 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   std::unique_ptr<ceres::CostFunction> motion(PlanarMotionResidual::Create(0.5, 0.1));
   testing::ExpectJacobiansMatchNumeric(*motion,
                                        {{1.0, 2.0}, {1.1, 7.0}, {3.0}, {-3.1}, {9.0}, {11.0}});
-  std::unique_ptr<ceres::CostFunction> gps(
-      GpsPositionResidual::Create(0.25, Eigen::Vector2d(1.0, 3.0), 2.0));
-  testing::ExpectJacobiansMatchNumeric(*gps, {{1.0, 2.0}, {1.1, 7.0}});
   std::unique_ptr<ceres::CostFunction> mag(MagHeadingResidualTilted::Create(-3.0, 0.05));
   testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}, {0.01, -0.02}, {-0.015, 0.005}, {2.2}});
 }
@@ -91,7 +89,7 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   EXPECT_NEAR(r[1], 0.1, 1e-12);
   // GPS with a 0.1 s delay: 10 m east per 0.2 s interval, fix at w = 0.5 sees w - 0.5 (5 m).
   double p0[2] = {0.0, 0.0}, p1[2] = {10.0, 0.0}, delay = 0.1;
-  GpsPositionDelayResidual{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}(p0, p1, &delay, r);
+  GpsPositionResidual{{true, false}, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}(p0, p1, &delay, r);
   EXPECT_NEAR(r[0], 0.0, 1e-12);
   EXPECT_NEAR(r[1], -0.5, 1e-12);
 
@@ -108,9 +106,41 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   testing::ExpectJacobiansMatchNumeric(*tilt, {{0.01, 0.02}, {0.016, 0.021}, {1e-3, 2e-3}});
   std::unique_ptr<ceres::CostFunction> road(RoadTiltResidual::Create(0.1));
   testing::ExpectJacobiansMatchNumeric(*road, {{0.01, 0.02}, {0.005, 0.01}});
-  std::unique_ptr<ceres::CostFunction> gps(
-      GpsPositionDelayResidual::Create(0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0));
-  testing::ExpectJacobiansMatchNumeric(*gps, {{0.0, 0.0}, {10.0, 0.0}, {0.1}});
+}
+
+// The one GPS position functor in its four configurations: the residual against hand values
+// through the cost function Create builds (its parameter blocks chosen by the terms), and the
+// Jacobians against numeric derivatives.
+TEST(JointSmootherFactors, GpsPositionResidualInEachConfiguration) {
+  // Keyframes (0, 0) and (2, 0) 0.2 s apart, the fix (0, 1) at w = 0.5, sigma 2; time offset
+  // 0.1 s moves the position by -0.1 (2, 0) / 0.2 = (-1, 0); error state (1, 0.5).
+  const std::vector<double> p0 = {0.0, 0.0}, p1 = {2.0, 0.0}, delay = {0.1}, bias = {1.0, 0.5};
+  struct Case {
+    GpsPositionResidual::Terms terms;
+    std::vector<std::vector<double>> blocks;
+    Eigen::Vector2d expected;
+  };
+  const std::vector<Case> cases = {
+      {{false, false}, {p0, p1}, Eigen::Vector2d(1.0, -1.0) / 2.0},
+      {{true, false}, {p0, p1, delay}, Eigen::Vector2d(0.0, -1.0) / 2.0},
+      {{false, true}, {p0, p1, bias}, Eigen::Vector2d(2.0, -0.5) / 2.0},
+      {{true, true}, {p0, p1, delay, bias}, Eigen::Vector2d(1.0, -0.5) / 2.0}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::to_string(c.terms.time_offset) + std::to_string(c.terms.error_state));
+    std::unique_ptr<ceres::CostFunction> gps(
+        GpsPositionResidual::Create(c.terms, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0));
+    ASSERT_EQ(gps->parameter_block_sizes().size(), c.blocks.size());
+    std::vector<const double*> blocks;
+    for (const auto& b : c.blocks) blocks.push_back(b.data());
+    double r[2];
+    ASSERT_TRUE(gps->Evaluate(blocks.data(), r, nullptr));
+    EXPECT_NEAR(r[0], c.expected.x(), 1e-12);
+    EXPECT_NEAR(r[1], c.expected.y(), 1e-12);
+    std::vector<std::vector<double>> at = c.blocks;  // off the hand values' round numbers
+    at[0] = {0.3, -0.2};
+    at[1] = {2.1, 0.4};
+    testing::ExpectJacobiansMatchNumeric(*gps, at);
+  }
 }
 
 struct SimCase {
@@ -362,10 +392,26 @@ TEST(JointSmootherResult, PositionReportedAtAppliesTheEstimatedGpsLatency) {
   JointSmootherResult result;
   result.keyframe_time_s = {0.0, 1.0, 2.0};
   result.position_enu_m = {{0.0, 0.0}, {10.0, 0.0}, {20.0, 5.0}};
-  result.gps_latency_s = 0.25;
+  result.GlobalEstimate(JointGlobal::kGpsLatency).value = 0.25;
   EXPECT_DOUBLE_EQ(result.PositionAt(1.5).x(), 15.0);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).x(), 12.5);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).y(), 1.25);
+}
+
+// The globals are stored once, in the table of their names and units in JointGlobal's order
+// (the calibration's only with it): Global() reads the table, a missing global throws.
+TEST(JointSmootherResult, GlobalsAreOneTableInJointGlobalOrder) {
+  JointSmootherResult result;
+  ASSERT_EQ(result.globals.size(), static_cast<std::size_t>(JointGlobal::kMagHardIronX));
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kHeadingOffset).name, "heading_offset");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kLeverArm).unit, "m");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kGpsLatency).name, "gps_latency");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kGyroZScale).name, "gyro_z_scale");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kMagDeviationE).name, "mag_deviation_e");
+  EXPECT_FALSE(result.GlobalEstimate(JointGlobal::kLeverArm).estimated);
+  EXPECT_THROW(result.Global(JointGlobal::kMagHardIronX), Error);
+  result.globals[static_cast<std::size_t>(JointGlobal::kMagDeviationC)].value = 0.02;
+  EXPECT_EQ(result.MagDeviation(), Eigen::Vector4d(0.0, 0.02, 0.0, 0.0));
 }
 
 // The joint smoother's states and globals from the simulator's truth, as a warm start that the
@@ -392,14 +438,17 @@ JointSmootherResult TruthAsStart(const SimCase& c, const JointSmootherResult& so
     truth.pitch_rad[i] = s.pitch_rad + k.mount_pitch_rad;
     truth.roll_rad[i] = s.roll_rad + k.mount_roll_rad;
   }
-  truth.lever_arm_m = k.lever_arm_m.x();
-  truth.mount_yaw_rad = k.mount_yaw_rad;
-  truth.lateral_accel_bias_mps2 = accel_bias.y();
-  truth.mount_pitch_rad = k.mount_pitch_rad;
-  truth.mount_roll_rad = k.mount_roll_rad;
-  truth.gyro_x_bias_radps = gyro_bias.x();
-  truth.gyro_y_bias_radps = gyro_bias.y();
-  truth.gps_latency_s = k.gps_latency_s;
+  using G = JointGlobal;
+  for (const auto& [global, value] : {std::pair{G::kLeverArm, k.lever_arm_m.x()},
+                                      {G::kMountYaw, k.mount_yaw_rad},
+                                      {G::kLateralAccelBias, accel_bias.y()},
+                                      {G::kMountPitch, k.mount_pitch_rad},
+                                      {G::kMountRoll, k.mount_roll_rad},
+                                      {G::kGyroXBias, gyro_bias.x()},
+                                      {G::kGyroYBias, gyro_bias.y()},
+                                      {G::kGpsLatency, k.gps_latency_s}}) {
+    truth.GlobalEstimate(global).value = value;
+  }
   return truth;
 }
 
@@ -424,7 +473,7 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
   const JointSmootherResult solved = SmoothDrive(c.input, options);
   // WHEN the same factors are evaluated at the simulator's truth (no solve)
   JointSmootherOptions at_truth = options;
-  at_truth.solve = false;
+  at_truth.solve.run = false;
   const JointSmootherResult truth = SmoothDrive(c.input, at_truth, TruthAsStart(c, solved));
   for (const JointFactorFamily& f : solved.factor_families) {
     std::cout << "[ metric ] " << f.name << ": whitened RMS " << f.rms_whitened

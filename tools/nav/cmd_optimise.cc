@@ -152,8 +152,9 @@ void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResu
   // 5. Joint smoother.
   const auto& joint = r.joint;
   summary << "[joint]\n"
-          << joint.summary.BriefReport() << "\nheading_offset_rad " << joint.heading_offset_rad
-          << " gps_factors " << joint.gps_factors << "\n";
+          << joint.summary.BriefReport() << "\nheading_offset_rad "
+          << joint.Global(solvers::JointGlobal::kHeadingOffset) << " gps_factors "
+          << joint.gps_factors << "\n";
   if (!joint.covariance_message.empty()) {
     summary << joint.covariance_message << "\n";
     std::cerr << "warning: " << joint.covariance_message << "\n";
@@ -168,7 +169,7 @@ void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResu
                            : std::string())
       << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
       << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
-      << joint.heading_offset_rad * 180.0 / M_PI << " deg\n"
+      << joint.Global(solvers::JointGlobal::kHeadingOffset) * 180.0 / M_PI << " deg\n"
       << gps_model << "\nstage timings: " << pipeline::DescribeStageTimings(r) << "\nwritten to "
       << out_dir << "\n";
 }

@@ -569,7 +569,7 @@ void WriteExports(RunData& d, const std::string& dir) {
   saved.w12 = c.soft_iron(0, 1);
   saved.w22 = c.soft_iron(1, 1);
   saved.field_tesla = c.field_tesla;
-  saved.heading_offset_rad = r.joint.heading_offset_rad;
+  saved.heading_offset_rad = r.joint.Global(solvers::JointGlobal::kHeadingOffset);
   saved.lever_arm_m = r.lever ? r.lever->x_c_m : kNaN;
   saved.joint = pipeline::LearnedConstantsOf(r.joint, r.joint_options);
   WriteCalibrationFile(w.Path("calibration.cfg"), saved);

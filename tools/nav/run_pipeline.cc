@@ -407,7 +407,7 @@ void Constants(RunData& d) {
   // The joint smoother's globals (heading offset, x_c, mounting, GPS latency, ...) with their
   // 95 % intervals where its covariance was computed; the globals it held fixed are left out.
   if (r.joint.globals.empty())
-    add("heading_offset", r.joint.heading_offset_rad * kDegPerRad, "deg");
+    add("heading_offset", r.joint.Global(solvers::JointGlobal::kHeadingOffset) * kDegPerRad, "deg");
   for (const solvers::JointGlobalEstimate& g : r.joint.globals) {
     if (!g.estimated) continue;
     add("joint_" + g.name, g.value, g.unit);
@@ -589,7 +589,8 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.Begin("optimisation (Ceres)");
   Optimise(d, d.has_circles || drive_only ? nullptr : &saved, progress);
   progress.End("heading offset " +
-               run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) +
+               run::Number(d.optimised.result.joint.Global(solvers::JointGlobal::kHeadingOffset) *
+                           kDegPerRad) +
                " deg, GPS error " + d.optimised.result.gps_error_model.Brief());
   progress.Begin("GPS-outage re-solves");
   if (options.outage_solves) {

@@ -52,32 +52,32 @@ double Number(const std::string& key, const std::string& text) {
 bool SetJointOption(const std::string& key, const std::string& value,
                     solvers::JointSmootherOptions* o) {
   const std::map<std::string, double*> doubles = {
-      {"motion-noise", &o->motion_noise_density_m_per_sqrt_s},
-      {"gyro-noise", &o->gyro_noise_density_radps_per_sqrt_hz},
-      {"gyro-bias-walk", &o->gyro_bias_walk_radps2_per_sqrt_hz},
-      {"accel-noise", &o->accel_noise_density_mps2_per_sqrt_hz},
-      {"lateral-accel-noise", &o->lateral_accel_noise_density_mps2_per_sqrt_hz},
-      {"accel-bias-walk", &o->accel_bias_walk_mps3_per_sqrt_hz},
-      {"mag-heading-noise", &o->mag_heading_noise_density_rad_per_sqrt_hz},
-      {"gps-sigma", &o->gps_sigma_m},
-      {"gps-latency", &o->gps_latency_s},
-      {"zero-speed-sigma", &o->zero_speed_sigma_mps},
-      {"gps-loss-scale", &o->gps_loss.scale},
-      {"heading-loss-scale", &o->mag_loss.scale},
-      {"function-tolerance", &o->solver.function_tolerance},
+      {"motion-noise", &o->imu.motion_noise_density_m_per_sqrt_s},
+      {"gyro-noise", &o->imu.gyro_noise_density_radps_per_sqrt_hz},
+      {"gyro-bias-walk", &o->imu.gyro_bias_walk_radps2_per_sqrt_hz},
+      {"accel-noise", &o->imu.accel_noise_density_mps2_per_sqrt_hz},
+      {"lateral-accel-noise", &o->imu.lateral_accel_noise_density_mps2_per_sqrt_hz},
+      {"accel-bias-walk", &o->imu.accel_bias_walk_mps3_per_sqrt_hz},
+      {"mag-heading-noise", &o->mag.heading_noise_density_rad_per_sqrt_hz},
+      {"gps-sigma", &o->gps.sigma_m},
+      {"gps-latency", &o->gps.latency_s},
+      {"zero-speed-sigma", &o->imu.zero_speed_sigma_mps},
+      {"gps-loss-scale", &o->gps.loss.scale},
+      {"heading-loss-scale", &o->mag.loss.scale},
+      {"function-tolerance", &o->solve.settings.function_tolerance},
   };
   if (const auto it = doubles.find(key); it != doubles.end()) {
     *it->second = Number(key, value);
   } else if (key == "gps-loss") {
-    o->gps_loss.type = value;
+    o->gps.loss.type = value;
   } else if (key == "heading-loss") {
-    o->mag_loss.type = value;
+    o->mag.loss.type = value;
   } else if (key == "keyframe-stride") {
     o->keyframe_stride = static_cast<int>(Number(key, value));
   } else if (key == "max-iterations") {
-    o->solver.max_iterations = static_cast<int>(Number(key, value));
+    o->solve.settings.max_iterations = static_cast<int>(Number(key, value));
   } else if (key == "declination-deg") {
-    o->heading_offset_initial_rad = -Number(key, value) * M_PI / 180.0;
+    o->globals.heading_offset_initial_rad = -Number(key, value) * M_PI / 180.0;
   } else {
     return false;
   }
@@ -423,12 +423,12 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
     r = buffer;
   }
   solvers::JointSmootherOptions o;
-  o.compute_covariance = false;
-  o.heading_offset_initial_rad = InitialHeadingOffset(*r);
+  o.covariance.compute = false;
+  o.globals.heading_offset_initial_rad = InitialHeadingOffset(*r);
   for (const auto& [key, value] : p.joint) {
     if (!SetJointOption(key, value, &o)) throw Error("unknown parameter '" + key + "'");
   }
-  o.mag_sample_interval_s = r->imu.median_dt_s > 0 ? r->imu.median_dt_s : 0.025;
+  o.mag.sample_interval_s = r->imu.median_dt_s > 0 ? r->imu.median_dt_s : 0.025;
   const std::vector<solvers::TimeWindow> outages = OutageWindows(r->gps, p.gps_outage_s);
   // Held out: this run's solve withholds every fix from the split on (holdout.* judge it there;
   // the outage.* and joint.gps_rms_m figures leave those fixes out).
@@ -437,8 +437,8 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   std::vector<solvers::TimeWindow> withheld_windows = outages;
   if (std::isfinite(split_s)) withheld_windows.push_back({split_s, r->imu.t_s.back() + 1.0});
   if (!withheld_windows.empty()) {
-    o.gps_mode = solvers::GpsMode::kOutages;
-    o.outages = withheld_windows;
+    o.solve.gps_mode = solvers::GpsMode::kOutages;
+    o.solve.outages = withheld_windows;
   }
   solvers::JointSmootherInput input;
   input.time_s = r->imu.t_s;
@@ -457,7 +457,8 @@ double EvaluateOptimisedRun(const LoadedDrive& d, const RunParameters& p, const 
   out->emplace_back("joint.converged",
                     j.summary.termination_type == ceres::CONVERGENCE ? "1" : "0");
   out->emplace_back("joint.final_cost", FormatMetric(j.summary.final_cost));
-  out->emplace_back("joint.heading_offset_deg", FormatMetric(j.heading_offset_rad * 180.0 / M_PI));
+  out->emplace_back("joint.heading_offset_deg",
+                    FormatMetric(j.Global(solvers::JointGlobal::kHeadingOffset) * 180.0 / M_PI));
   // RMS of |p(t_k) + b_k - g_k| over the fixes the smoother used (b_k its GPS error state, 0
   // without them); error at withheld fixes in outages (the position against the truth on
   // simulated drives, else what the GPS would read against the withheld fixes).

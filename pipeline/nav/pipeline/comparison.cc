@@ -106,19 +106,21 @@ class GroupedOutageSolves {
     const auto cached = cache_.find(key);
     if (cached != cache_.end()) return cached->second;
     solvers::JointSmootherOptions options = optimised_.joint_options;
-    options.gps_mode = solvers::GpsMode::kOutages;
-    options.solver.report_progress = false;
-    options.compute_covariance = false;
-    options.outages.clear();
+    options.solve.gps_mode = solvers::GpsMode::kOutages;
+    options.solve.settings.report_progress = false;
+    options.covariance.compute = false;
+    options.solve.outages.clear();
     for (long j = group; first_s_ + j * spacing_s_ + duration <= last_s_; j += groups) {
-      options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
+      options.solve.outages.push_back(
+          {first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
     }
-    options.outages.push_back({outage.start_s, outage.end_s});
+    options.solve.outages.push_back({outage.start_s, outage.end_s});
     // The reduced problem: each window and free_margin_s either side free, the rest of the
     // trajectory and the globals held at the all-GPS solve (the GPS error states stay free).
     if (std::isfinite(free_margin_s_)) {
-      for (const solvers::TimeWindow& w : options.outages) {
-        options.free_windows.push_back({w.start_s - free_margin_s_, w.end_s + free_margin_s_});
+      for (const solvers::TimeWindow& w : options.solve.outages) {
+        options.solve.free_windows.push_back(
+            {w.start_s - free_margin_s_, w.end_s + free_margin_s_});
       }
     }
     // Warm-started from the all-GPS solve: only the gaps move.
@@ -128,7 +130,7 @@ class GroupedOutageSolves {
       ++log_->solves;
       if (log_->line) {
         log_->line("outage group " + Number(duration) + " s #" + std::to_string(group) + ": " +
-                   std::to_string(options.outages.size()) + " windows, " +
+                   std::to_string(options.solve.outages.size()) + " windows, " +
                    std::to_string(joint.summary.iterations.size()) + " iterations, cost " +
                    Number(joint.summary.final_cost));
       }
@@ -253,9 +255,9 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
       metrics::DriftAgainstReference(c.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, c.gps.t_s,
                                      c.gps.east_m, c.gps.north_m, start, options);
   solvers::JointSmootherOptions joint_options = solvers::WithGlobalsHeld(o.joint_options, o.joint);
-  joint_options.gps_mode = solvers::GpsMode::kOutages;
-  joint_options.outages = {{start, o.t_s.back() + 1.0}};
-  joint_options.compute_covariance = false;
+  joint_options.solve.gps_mode = solvers::GpsMode::kOutages;
+  joint_options.solve.outages = {{start, o.t_s.back() + 1.0}};
+  joint_options.covariance.compute = false;
   // Warm-started from the all-GPS solve. Each fix against the position at the time it measured:
   // the smoother's model of a fix stamped t is p(t - d), d its GPS time offset (learned, held
   // above), so the estimate is taken as the GPS would report it (solvers::PositionReportedAt).
@@ -374,7 +376,7 @@ void AddAccelBiasTruth(ComparisonTable& table, const OptimiseResult& o, const si
   for (std::size_t i = 0; i < j.keyframe_time_s.size(); ++i) {
     const double pitch = i < j.pitch_rad.size() ? j.pitch_rad[i] : kNaN;
     joint_with_gravity.push_back(j.accel_bias_mps2[i] +
-                                 o.joint_options.gravity_mps2 * std::sin(pitch));
+                                 o.joint_options.imu.gravity_mps2 * std::sin(pitch));
   }
   table.Add(
       "truth", "accel_bias_rms_error_joint", "m/s^2", kNaN,
@@ -748,13 +750,13 @@ CourseAfter CourseAfterSplit(const closed_form::GpsVelocityResult& v, double spl
 // The joint smoother with every fix from split_s on withheld, globals free (learned from the
 // fixes before), warm-started from the all-GPS solve.
 solvers::JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
-  if (o.joint_options.gps_mode == solvers::GpsMode::kNone) return o.joint;
+  if (o.joint_options.solve.gps_mode == solvers::GpsMode::kNone) return o.joint;
   solvers::JointSmootherOptions options = o.joint_options;
-  if (options.gps_mode == solvers::GpsMode::kAll) options.outages.clear();
-  options.gps_mode = solvers::GpsMode::kOutages;
-  options.outages.push_back({split_s, o.t_s.back() + 1.0});
-  options.compute_covariance = false;
-  options.solver.report_progress = false;
+  if (options.solve.gps_mode == solvers::GpsMode::kAll) options.solve.outages.clear();
+  options.solve.gps_mode = solvers::GpsMode::kOutages;
+  options.solve.outages.push_back({split_s, o.t_s.back() + 1.0});
+  options.covariance.compute = false;
+  options.solve.settings.report_progress = false;
   return SmoothDrive(o.JointInput(), options, o.joint);
 }
 

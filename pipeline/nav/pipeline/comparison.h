@@ -71,11 +71,11 @@ ComparisonTable CompareClosedFormAndOptimised(const closed_form::ClosedFormResul
 // duration + 60 s apart and one Ceres solve withholds the GPS in all of them, so each answer
 // uses no GPS inside its own window and has a minute of GPS on either side before the next
 // withheld one. The outage asked for is always withheld. Each solve is a reduced problem
-// (solvers::JointSmootherOptions::free_windows): only the windows and free_margin_s either side
-// free, the rest of the trajectory and the globals held at the all-GPS solve it is warm-started
-// from (infinite margin: the whole problem free). Results are cached per group; `log` (optional)
-// counts the solves and receives a line per solve. `optimised` and `log` must outlive the
-// estimator.
+// (solvers::JointSmootherOptions::solve.free_windows): only the windows and free_margin_s either
+// side free, the rest of the trajectory and the globals held at the all-GPS solve it is
+// warm-started from (infinite margin: the whole problem free). Results are cached per group; `log`
+// (optional) counts the solves and receives a line per solve. `optimised` and `log` must outlive
+// the estimator.
 struct OutageSolveLog {
   std::size_t solves = 0;
   std::function<void(const std::string&)> line;  // may be empty

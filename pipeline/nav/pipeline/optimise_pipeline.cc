@@ -355,16 +355,16 @@ void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseR
 // rectangle rule's error (a 1 Hz log). The options' fixed densities (0.02, 0.03) had the real
 // lateral accelerometer over-weighted 1.3-2x and the simulated one under-weighted 3x.
 void RateAwareJointNoise(const OptimiseResult& r, solvers::JointSmootherOptions* options) {
-  options->gyro_noise_density_radps_per_sqrt_hz =
-      RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  options->imu.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
+      options->imu.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
   constexpr double kChipAccelDensity = 0.14e-3 * kGravityMps2;  // VN-100 [m/s^2/sqrt(Hz)]
   const auto accel = [&](const std::vector<double>& x) {
     const double window = WindowMeanDensity(x, r.imu_dt_s, options->keyframe_stride);
     const double rate = RateAwareDensity(kChipAccelDensity, x, r.imu_dt_s);
     return std::isfinite(window) ? std::max(window, rate) : rate;
   };
-  options->accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_x_mps2);
-  options->lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
+  options->imu.accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_x_mps2);
+  options->imu.lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
 }
 
 // The densities given explicitly (> 0) over the defaults and the data's.
@@ -373,19 +373,19 @@ void GivenJointDensities(const OptimiseSettings::JointDensities& d,
   const auto set = [](double given, double* density) {
     if (given > 0.0) *density = given;
   };
-  set(d.motion_m_per_sqrt_s, &o->motion_noise_density_m_per_sqrt_s);
-  set(d.gyro_radps_per_sqrt_hz, &o->gyro_noise_density_radps_per_sqrt_hz);
-  set(d.gyro_bias_walk_radps2_per_sqrt_hz, &o->gyro_bias_walk_radps2_per_sqrt_hz);
-  set(d.accel_mps2_per_sqrt_hz, &o->accel_noise_density_mps2_per_sqrt_hz);
-  set(d.lateral_accel_mps2_per_sqrt_hz, &o->lateral_accel_noise_density_mps2_per_sqrt_hz);
-  set(d.accel_bias_walk_mps3_per_sqrt_hz, &o->accel_bias_walk_mps3_per_sqrt_hz);
-  set(d.mag_heading_rad_per_sqrt_hz, &o->mag_heading_noise_density_rad_per_sqrt_hz);
+  set(d.motion_m_per_sqrt_s, &o->imu.motion_noise_density_m_per_sqrt_s);
+  set(d.gyro_radps_per_sqrt_hz, &o->imu.gyro_noise_density_radps_per_sqrt_hz);
+  set(d.gyro_bias_walk_radps2_per_sqrt_hz, &o->imu.gyro_bias_walk_radps2_per_sqrt_hz);
+  set(d.accel_mps2_per_sqrt_hz, &o->imu.accel_noise_density_mps2_per_sqrt_hz);
+  set(d.lateral_accel_mps2_per_sqrt_hz, &o->imu.lateral_accel_noise_density_mps2_per_sqrt_hz);
+  set(d.accel_bias_walk_mps3_per_sqrt_hz, &o->imu.accel_bias_walk_mps3_per_sqrt_hz);
+  set(d.mag_heading_rad_per_sqrt_hz, &o->mag.heading_noise_density_rad_per_sqrt_hz);
 }
 
 // Per-factor sigma of the magnetic heading, sigma_m = q_m / sqrt(dt_mag) [rad].
 double MagHeadingSigma(const solvers::JointSmootherOptions& options) {
-  return solvers::SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
-                              options.mag_sample_interval_s, "magnetic heading noise density");
+  return solvers::SampleSigma(options.mag.heading_noise_density_rad_per_sqrt_hz,
+                              options.mag.sample_interval_s, "magnetic heading noise density");
 }
 
 // The motion model p_{i+1} - p_i = solvers::T vbar (cos psi, sin psi) is symmetric under (v, psi)
@@ -465,13 +465,13 @@ void ReweightMagHeading(const OptimiseSettings& o, const solvers::YawSmootherInp
       !(w.whitened_rms_before > o.mag_reweight_threshold)) {
     return;
   }
-  const double root_dt = std::sqrt(options.mag_sample_interval_s);
+  const double root_dt = std::sqrt(options.mag.sample_interval_s);
   for (; w.passes < o.mag_reweight_passes; ++w.passes) {
     const double rho = o.mag_reweight_correlation ? r->joint.mag_heading_lag1_correlation : 0.0;
     const double sigma =
         std::max(w.sigma_before_rad, CorrelatedSigma(r->joint.mag_heading_scatter_rad, rho));
     if (w.passes > 0 && std::fabs(sigma / w.sigma_after_rad - 1.0) < 0.1) break;
-    options.mag_heading_noise_density_rad_per_sqrt_hz = sigma * root_dt;
+    options.mag.heading_noise_density_rad_per_sqrt_hz = sigma * root_dt;
     r->joint = SolveForward(r->JointInput(), options, r->joint, &w.flipped_keyframes);
     w.sigma_after_rad = sigma;
   }
@@ -521,14 +521,14 @@ class StageClock {
 };
 
 // The covariances (globals, positions) of the solved joint smoother at its solution: its problem
-// built at `solved` and not solved again (solvers::JointSmootherOptions::solve off); only the
+// built at `solved` and not solved again (solvers::JointSmootherOptions::solve.run off); only the
 // covariance fields of `solved` change.
 void AddJointCovariance(const solvers::JointSmootherInput& input,
                         solvers::JointSmootherOptions options,
                         solvers::JointSmootherResult* solved) {
-  options.solve = false;
-  options.compute_covariance = true;
-  options.compute_gps_log_evidence = false;
+  options.solve.run = false;
+  options.covariance.compute = true;
+  options.gps.compute_log_evidence = false;
   const solvers::JointSmootherResult at = SmoothDrive(input, options, *solved);
   for (std::size_t g = 0; g < solved->globals.size() && g < at.globals.size(); ++g) {
     solved->globals[g].sigma = at.globals[g].sigma;
@@ -580,7 +580,7 @@ void LearnMagErrorModel(const OptimiseSettings& o, const solvers::YawSmootherInp
   if (!solvers::MagErrorModelNeeded(fit, MagHeadingSigma(options), o.mag_error_min_ratio)) return;
   std::size_t flipped = 0;
   while (m.passes < o.mag_error_passes) {
-    options.mag_error = fit.Model();
+    options.mag.error = fit.Model();
     r->joint = SolveForward(r->JointInput(), options, r->joint, &flipped);
     ++m.passes;
     m.joint_fit = fit;
@@ -593,12 +593,12 @@ void LearnMagErrorModel(const OptimiseSettings& o, const solvers::YawSmootherInp
     fit = next;
   }
   if (gps) {
-    r->yaw_options.mag_error = options.mag_error;
+    r->yaw_options.mag_error = options.mag.error;
     r->yaw = solvers::SmoothYaw(yaw_input, r->yaw_options);
   }
   std::string message = "magnetometer error model learned from the " +
                         std::string(gps ? "GPS-aided heading" : "integrated gyro") +
-                        ": joint smoother " + options.mag_error.Brief() + " after " +
+                        ": joint smoother " + options.mag.error.Brief() + " after " +
                         std::to_string(m.passes) + " solve(s); yaw smoother " +
                         r->yaw_options.mag_error.Brief();
   if (flipped > 0) {
@@ -716,29 +716,29 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
   // 5. Joint smoother.
   solvers::JointSmootherOptions& joint_options = r.joint_options;
   joint_options.keyframe_stride = r.keyframe_stride;
-  joint_options.mag_sample_interval_s = r.imu_dt_s;
-  joint_options.heading_offset_initial_rad = yaw_options.heading_offset_rad;
-  joint_options.gps_sigma_m = o.gps_sigma_m;
-  joint_options.gps_loss = o.gps_loss;
-  joint_options.mag_loss = o.heading_loss;
-  joint_options.gps_mode = ParseGpsMode(o.gps_mode);
-  for (const auto& text : o.outages) joint_options.outages.push_back(ParseOutageWindow(text));
-  joint_options.gps_latency_s = 0.0;  // estimated (the GPS time offset)
-  joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
-  joint_options.solver = o.solver;
-  joint_options.estimate_mag_calibration = r.mag_from_drive;
-  joint_options.estimate_gyro_scale = o.estimate_gyro_scale;
-  joint_options.mag_calibration_initial = r.mag.calibration;
+  joint_options.mag.sample_interval_s = r.imu_dt_s;
+  joint_options.globals.heading_offset_initial_rad = yaw_options.heading_offset_rad;
+  joint_options.gps.sigma_m = o.gps_sigma_m;
+  joint_options.gps.loss = o.gps_loss;
+  joint_options.mag.loss = o.heading_loss;
+  joint_options.solve.gps_mode = ParseGpsMode(o.gps_mode);
+  for (const auto& text : o.outages) joint_options.solve.outages.push_back(ParseOutageWindow(text));
+  joint_options.gps.latency_s = 0.0;  // estimated (the GPS time offset)
+  joint_options.globals.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
+  joint_options.solve.settings = o.solver;
+  joint_options.mag.estimate_calibration = r.mag_from_drive;
+  joint_options.globals.estimate_gyro_scale = o.estimate_gyro_scale;
+  joint_options.mag.calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   GivenJointDensities(o.joint_densities, &joint_options);
   // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
-  joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
-  joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
+  joint_options.gps.bias_sigma_m = o.gps_bias_sigma_m;
+  joint_options.gps.bias_tau_s = o.gps_bias_tau_s;
   if (o.given_constants) ApplyLearnedConstants(*o.given_constants, &joint_options);
   // The covariances only of the solution reported: not of the white solve or the re-weighting's
   // re-solves when a later solve replaces them.
-  const bool covariance = joint_options.compute_covariance;
-  joint_options.compute_covariance = false;
+  const bool covariance = joint_options.covariance.compute;
+  joint_options.covariance.compute = false;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   clock.Lap("joint smoother");
   // Drive-only calibration (mag_from_drive): the disturbance states and the deviation curve
@@ -751,7 +751,7 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
     ReweightMagHeading(o, yaw_input, &r);
   }
   clock.Lap("magnetometer error model");
-  joint_options.compute_covariance = covariance;
+  joint_options.covariance.compute = covariance;
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   clock.Lap("GPS error model");
@@ -807,20 +807,21 @@ solvers::MagErrorModel MagErrorModelOf(const LearnedConstants& c) {
 LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
                                     const solvers::JointSmootherOptions& options) {
   LearnedConstants c;
-  c.heading_offset_rad = joint.heading_offset_rad;
-  c.lever_arm_m = joint.lever_arm_m;
-  c.mount_yaw_rad = joint.mount_yaw_rad;
-  c.lateral_accel_bias_mps2 = joint.lateral_accel_bias_mps2;
-  c.mount_pitch_rad = joint.mount_pitch_rad;
-  c.mount_roll_rad = joint.mount_roll_rad;
-  c.gyro_x_bias_radps = joint.gyro_x_bias_radps;
-  c.gyro_y_bias_radps = joint.gyro_y_bias_radps;
-  c.gps_latency_s = joint.gps_latency_s;
-  c.mag_tilt_gain = joint.mag_tilt_gain;
+  c.heading_offset_rad = joint.Global(solvers::JointGlobal::kHeadingOffset);
+  c.lever_arm_m = joint.Global(solvers::JointGlobal::kLeverArm);
+  c.mount_yaw_rad = joint.Global(solvers::JointGlobal::kMountYaw);
+  c.lateral_accel_bias_mps2 = joint.Global(solvers::JointGlobal::kLateralAccelBias);
+  c.mount_pitch_rad = joint.Global(solvers::JointGlobal::kMountPitch);
+  c.mount_roll_rad = joint.Global(solvers::JointGlobal::kMountRoll);
+  c.gyro_x_bias_radps = joint.Global(solvers::JointGlobal::kGyroXBias);
+  c.gyro_y_bias_radps = joint.Global(solvers::JointGlobal::kGyroYBias);
+  c.gps_latency_s = joint.Global(solvers::JointGlobal::kGpsLatency);
+  c.mag_tilt_gain = joint.Global(solvers::JointGlobal::kMagTiltGain);
   c.gyro_z_bias_radps = signal::Mean(joint.gyro_bias_radps);
   c.accel_bias_mps2 = signal::Mean(joint.accel_bias_mps2);
-  c.mag_heading_density_rad_per_sqrt_hz = options.mag_heading_noise_density_rad_per_sqrt_hz;
-  if (options.estimate_gyro_scale) c.gyro_z_scale = joint.gyro_scale;
+  c.mag_heading_density_rad_per_sqrt_hz = options.mag.heading_noise_density_rad_per_sqrt_hz;
+  if (options.globals.estimate_gyro_scale)
+    c.gyro_z_scale = joint.Global(solvers::JointGlobal::kGyroZScale);
   c.mag_error_white_sigma_rad = joint.mag_error.white_sigma_rad;
   c.mag_error_sigma_rad = joint.mag_error.sigma_rad;
   c.mag_error_tau_s = joint.mag_error.tau_s;
@@ -828,27 +829,27 @@ LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
 }
 
 void ApplyLearnedConstants(const LearnedConstants& c, solvers::JointSmootherOptions* options) {
-  SetIfGiven(c.heading_offset_rad, &options->heading_offset_initial_rad);
-  SetIfGiven(c.lever_arm_m, &options->lever_arm_initial_m);
-  SetIfGiven(c.mount_yaw_rad, &options->mount_yaw_initial_rad);
-  SetIfGiven(c.lateral_accel_bias_mps2, &options->lateral_bias_initial_mps2);
-  SetIfGiven(c.mount_pitch_rad, &options->mount_tilt_initial_rad.x());
-  SetIfGiven(c.mount_roll_rad, &options->mount_tilt_initial_rad.y());
-  SetIfGiven(c.gyro_x_bias_radps, &options->tilt_gyro_bias_initial_radps.x());
-  SetIfGiven(c.gyro_y_bias_radps, &options->tilt_gyro_bias_initial_radps.y());
-  SetIfGiven(c.gps_latency_s, &options->gps_latency_s);
-  SetIfGiven(c.mag_tilt_gain, &options->mag_tilt_gain_initial);
-  SetIfGiven(c.gyro_z_bias_radps, &options->gyro_bias_prior_mean_radps);
-  SetIfGiven(c.accel_bias_mps2, &options->accel_bias_prior_mean_mps2);
-  SetIfGiven(c.gyro_z_scale, &options->gyro_scale_initial);
-  if (CarriesMagErrorModel(c)) options->mag_error = MagErrorModelOf(c);
+  SetIfGiven(c.heading_offset_rad, &options->globals.heading_offset_initial_rad);
+  SetIfGiven(c.lever_arm_m, &options->globals.lever_arm_initial_m);
+  SetIfGiven(c.mount_yaw_rad, &options->globals.mount_yaw_initial_rad);
+  SetIfGiven(c.lateral_accel_bias_mps2, &options->globals.lateral_bias_initial_mps2);
+  SetIfGiven(c.mount_pitch_rad, &options->globals.mount_tilt_initial_rad.x());
+  SetIfGiven(c.mount_roll_rad, &options->globals.mount_tilt_initial_rad.y());
+  SetIfGiven(c.gyro_x_bias_radps, &options->globals.tilt_gyro_bias_initial_radps.x());
+  SetIfGiven(c.gyro_y_bias_radps, &options->globals.tilt_gyro_bias_initial_radps.y());
+  SetIfGiven(c.gps_latency_s, &options->gps.latency_s);
+  SetIfGiven(c.mag_tilt_gain, &options->mag.tilt_gain_initial);
+  SetIfGiven(c.gyro_z_bias_radps, &options->imu.gyro_bias_prior_mean_radps);
+  SetIfGiven(c.accel_bias_mps2, &options->imu.accel_bias_prior_mean_mps2);
+  SetIfGiven(c.gyro_z_scale, &options->globals.gyro_scale_initial);
+  if (CarriesMagErrorModel(c)) options->mag.error = MagErrorModelOf(c);
   if (std::isfinite(c.mag_heading_density_rad_per_sqrt_hz)) {
-    options->mag_heading_noise_density_rad_per_sqrt_hz = std::max(
-        options->mag_heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);
+    options->mag.heading_noise_density_rad_per_sqrt_hz = std::max(
+        options->mag.heading_noise_density_rad_per_sqrt_hz, c.mag_heading_density_rad_per_sqrt_hz);
   }
-  if (options->gps_mode == solvers::GpsMode::kNone) {
-    options->hold_globals = true;
-    options->estimate_gps_delay = false;
+  if (options->solve.gps_mode == solvers::GpsMode::kNone) {
+    options->solve.hold_globals = true;
+    options->gps.estimate_delay = false;
   }
 }
 

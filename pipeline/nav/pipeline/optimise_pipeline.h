@@ -9,7 +9,7 @@
 // Inputs and series are kept so a caller can re-solve the joint smoother (e.g. with GPS outages).
 // Without a circles recording (RunOptimisePipeline(drive, settings)) step 1 runs on the drive's
 // own horizontal magnetometer samples and the joint smoother refines that calibration as global
-// unknowns (solvers::JointSmootherOptions::estimate_mag_calibration).
+// unknowns (solvers::JointSmootherOptions::mag.estimate_calibration).
 #pragma once
 
 #include <cmath>
@@ -123,7 +123,7 @@ struct OptimiseSettings {
   // the global inflation below (mag_reweight_*); white: neither.
   std::string mag_error_model = "auto";
   // The joint smoother's gyro z scale factor global
-  // (solvers::JointSmootherOptions::estimate_gyro_scale).
+  // (solvers::JointSmootherOptions::globals.estimate_gyro_scale).
   bool estimate_gyro_scale = true;
   int mag_error_passes = 3;
   double mag_error_min_ratio = 1.0;
@@ -140,10 +140,10 @@ struct OptimiseSettings {
   double speed_gps_sigma_mps = 0.2;
   bool speed_gps_sigma_estimate = true;
   bool speed_roll_from_lateral_accel = true;
-  // GPS error states in the joint smoother (solvers::JointSmootherOptions::gps_bias_sigma_m,
-  // _tau_s; docs/solvers/gps-error-model.md, "GPS error states"): stationary sigma per axis [m] (0:
-  // off) and correlation time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the white
-  // part of the error.
+  // GPS error states in the joint smoother (solvers::JointSmootherOptions::gps.bias_sigma_m,
+  // bias_tau_s; docs/solvers/gps-error-model.md, "GPS error states"): stationary sigma per axis [m]
+  // (0: off) and correlation time [s] of a Gauss-Markov error per fix; gps_sigma_m is then the
+  // white part of the error.
   double gps_bias_sigma_m = 0.0;
   double gps_bias_tau_s = 120.0;
   // GPS error model (gps_error_model.h; docs/solvers/gps-error-model.md, "GPS error states"): white
@@ -241,7 +241,7 @@ struct OptimiseResult {
   // The joint smoother's GPS sigma of a fix per axis [m], as the smoother weights it:
   // joint_options.gps_sigma_m times the fix's HDOP (1 where the HDOP is missing).
   double GpsFixSigma(const solvers::PlanarGpsFix& fix) const {
-    return joint_options.gps_sigma_m * (std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0);
+    return joint_options.gps.sigma_m * (std::isfinite(fix.hdop) && fix.hdop > 0.0 ? fix.hdop : 1.0);
   }
   // The GPS error model as applied (and, with auto, as found).
   solvers::GpsErrorModelEstimate gps_error_model;

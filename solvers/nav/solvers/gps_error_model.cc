@@ -24,12 +24,12 @@ std::vector<TimedResidual> UsedResiduals(const JointSmootherResult& joint,
                                          const std::vector<PlanarGpsFix>& gps,
                                          const JointSmootherOptions& options) {
   std::vector<TimedResidual> out;
-  if (options.gps_mode == GpsMode::kNone || joint.keyframe_time_s.empty()) return out;
+  if (options.solve.gps_mode == GpsMode::kNone || joint.keyframe_time_s.empty()) return out;
   for (const PlanarGpsFix& fix : gps) {
-    const double t = fix.time_s - joint.gps_latency_s;
+    const double t = fix.time_s - joint.Global(JointGlobal::kGpsLatency);
     const bool withheld =
-        options.gps_mode == GpsMode::kOutages &&
-        std::any_of(options.outages.begin(), options.outages.end(),
+        options.solve.gps_mode == GpsMode::kOutages &&
+        std::any_of(options.solve.outages.begin(), options.solve.outages.end(),
                     [&](const TimeWindow& w) { return t >= w.start_s && t <= w.end_s; });
     if (withheld || !fix.enu_m.allFinite() || t < joint.keyframe_time_s.front() ||
         t > joint.keyframe_time_s.back()) {
@@ -220,8 +220,8 @@ double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
                    const JointSmootherInput& input, JointSmootherOptions* options,
                    JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
   const auto at = [&](double tau) {
-    options->gps_bias_tau_s = tau;
-    options->gps_bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
+    options->gps.bias_tau_s = tau;
+    options->gps.bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
     *joint = SmoothDrive(input, *options, *joint);
     evidence->push_back({tau, joint->gps_log_evidence});
     return joint->gps_log_evidence;
@@ -269,12 +269,12 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   e.requested = s.model == GpsErrorModel::kAuto          ? "auto"
                 : s.model == GpsErrorModel::kGaussMarkov ? "gauss-markov"
                                                          : "white";
-  e.white_sigma_m = options->gps_sigma_m;
+  e.white_sigma_m = options->gps.sigma_m;
   if (s.model != GpsErrorModel::kAuto) {
-    if (options->gps_bias_sigma_m > 0.0) {
+    if (options->gps.bias_sigma_m > 0.0) {
       e.chosen = "gauss-markov";
-      e.bias_sigma_m = options->gps_bias_sigma_m;
-      e.bias_tau_s = options->gps_bias_tau_s;
+      e.bias_sigma_m = options->gps.bias_sigma_m;
+      e.bias_tau_s = options->gps.bias_tau_s;
     }
     return e;
   }
@@ -285,21 +285,21 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   // Correlated: tau by the evidence along sigma_b = sqrt(q tau), then the final solve there
   // with the white sigma of the fit (and the covariances, if asked).
   const JointSmootherOptions final_options = *options;
-  options->gps_sigma_m = e.white_sigma_m;
-  options->compute_covariance = false;
-  options->compute_gps_log_evidence = true;
-  options->solver = SearchSolver(options->solver, s.search_tolerance);
+  options->gps.sigma_m = e.white_sigma_m;
+  options->covariance.compute = false;
+  options->gps.compute_log_evidence = true;
+  options->solve.settings = SearchSolver(options->solve.settings, s.search_tolerance);
   const double tau = EvidenceTau(s, stats.diffusion_m2_per_s, input, options, joint, &e.evidence);
-  options->gps_bias_tau_s = tau;
-  options->gps_bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
-  options->compute_covariance = final_options.compute_covariance;
-  options->compute_gps_log_evidence = final_options.compute_gps_log_evidence;
-  options->solver = final_options.solver;
+  options->gps.bias_tau_s = tau;
+  options->gps.bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
+  options->covariance.compute = final_options.covariance.compute;
+  options->gps.compute_log_evidence = final_options.gps.compute_log_evidence;
+  options->solve.settings = final_options.solve.settings;
   *joint = SmoothDrive(input, *options, *joint);
   e.passes = static_cast<int>(e.evidence.size()) + 1;
   e.chosen = "gauss-markov";
-  e.bias_sigma_m = options->gps_bias_sigma_m;
-  e.bias_tau_s = options->gps_bias_tau_s;
+  e.bias_sigma_m = options->gps.bias_sigma_m;
+  e.bias_tau_s = options->gps.bias_tau_s;
   return e;
 }
 

@@ -18,14 +18,14 @@
 //   tilt          TiltProcessResidual     q_t sqrt(T)   gyro x/y, small-angle kinematics
 //   road tilt     RoadTiltResidual        sigma_road    tilt scatters about the mounting tilt
 //   bias walks    BiasWalkResidual (priors.h), q_bg sqrt(T), q_ba sqrt(T)
-//   GPS           GpsPositionDelayResidual sigma_gps HDOP, Huber; interpolated at fix time -
+//   GPS           GpsPositionResidual     sigma_gps HDOP, Huber; interpolated at fix time -
 //                                          latency - d; skipped inside outage windows
-//   GPS error     GpsBiasProcessResidual  sigma_b sqrt(1 - phi^2)  with gps_bias_sigma_m > 0 only:
+//   GPS error     GpsBiasProcessResidual  sigma_b sqrt(1 - phi^2)  with gps.bias_sigma_m > 0 only:
 //                                          a Gauss-Markov b_j per fix, the GPS factor on p + b_j
-//                                          (GpsPositionBiasResidual, sigma_gps the white part)
+//                                          (its error-state term, sigma_gps the white part)
 //   magnetometer  MagHeadingResidualTilted q_m / sqrt(dt_mag), Cauchy; with the tilt error
 //                                          k (theta sin(alpha) - phi cos(alpha)), k estimated
-//   mag error     with mag_error on (mag_error_model.h): a Gauss-Markov disturbance d_i per
+//   mag error     with mag.error on (mag_error_model.h): a Gauss-Markov disturbance d_i per
 //                 keyframe, MagDisturbanceProcessResidual sigma_d sqrt(1 - phi^2), phi =
 //                 exp(-T / tau), the heading factor on h + d_i + D(psi_mag) (deviation curve
 //                 globals, MagTiltedDisturbedOnState) with the model's white sigma
@@ -35,8 +35,8 @@
 // The normal equations are sparse and banded in time plus a few dense global columns: sparse
 // normal Cholesky (SuiteSparse) solves them in time linear in the drive's length.
 // Covariances (ceres::Covariance, SPARSE_QR): every global, and the 2x2 position at every
-// `position_covariance_stride`-th keyframe.
-// The magnetometer calibration is in the graph only with estimate_mag_calibration (no circles
+// `covariance.position_stride`-th keyframe.
+// The magnetometer calibration is in the graph only with mag.estimate_calibration (no circles
 // recording): MagHeadingResidualCalibrated then takes the raw horizontal field and the globals
 // hard iron c (2, in units of the initial field magnitude) and soft-iron shape (a, l21) (symmetric
 // W, det 1), started from a fit on the drive's own samples. Otherwise the input is an
@@ -44,6 +44,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -87,14 +88,17 @@ struct JointSmootherInput {
   std::vector<double> gyro_x_radps;        // roll rate (forward axis)
   std::vector<double> gyro_y_radps;        // pitch rate (left axis; nose down positive)
   // Raw horizontal magnetometer (vehicle frame) per IMU sample [T], NaN where none; needed (and
-  // used instead of mag_yaw_enu_rad) with JointSmootherOptions::estimate_mag_calibration.
+  // used instead of mag_yaw_enu_rad) with JointSmootherOptions::mag.estimate_calibration.
   std::vector<Eigen::Vector2d> mag_xy_tesla = {};
 };
 
 enum class GpsMode { kAll, kOutages, kNone };
 
-struct JointSmootherOptions {
-  int keyframe_stride = 8;  // IMU samples per keyframe interval (40 Hz -> 5 Hz)
+// The options, grouped by concern (docs/solvers/joint-smoother.md, "Options").
+
+// IMU noise: the process densities of the factors between keyframes, the bias walks and the
+// priors on the first keyframe's biases.
+struct JointImuNoise {
   double motion_noise_density_m_per_sqrt_s = 0.05;
   double gyro_noise_density_radps_per_sqrt_hz = 1e-3;
   double gyro_bias_walk_radps2_per_sqrt_hz = 1e-4;
@@ -103,95 +107,97 @@ struct JointSmootherOptions {
   // these fixed values are for direct use.
   double accel_noise_density_mps2_per_sqrt_hz = 0.02;
   double accel_bias_walk_mps3_per_sqrt_hz = 1e-3;
+  double lateral_accel_noise_density_mps2_per_sqrt_hz = 0.03;
+  double tilt_gyro_noise_density_radps_per_sqrt_hz = 5e-4;
   double gyro_bias_prior_sigma_radps = 0.05;
   double accel_bias_prior_sigma_mps2 = 0.5;
   // Means of those priors on the first keyframe's biases (e.g. learned on another drive).
   double gyro_bias_prior_mean_radps = 0.0;
   double accel_bias_prior_mean_mps2 = 0.0;
-  double mag_heading_noise_density_rad_per_sqrt_hz = 0.006;
-  double mag_sample_interval_s = 0.025;
-  LossSettings mag_loss{"cauchy", 2.0};
-  double heading_offset_initial_rad = 0.0;  // e.g. minus the declination
-  double gps_sigma_m = 2.0;                 // per axis at HDOP 1
-  double gps_latency_s = 0.0;               // a fix stamped t is the position at t - latency
-  LossSettings gps_loss{"huber", 2.0};
   double zero_speed_sigma_mps = 0.01;
-  GpsMode gps_mode = GpsMode::kAll;
-  // Tilt and accelerometer geometry (need gyro x/y and the lateral accelerometer respectively).
-  bool estimate_tilt = true;
-  bool estimate_geometry = true;   // x_c, mounting yaw, lateral accelerometer bias
-  bool estimate_gps_delay = true;  // GPS time offset beyond gps_latency_s
   double gravity_mps2 = 9.80665;
-  double lateral_accel_noise_density_mps2_per_sqrt_hz = 0.03;
-  double tilt_gyro_noise_density_radps_per_sqrt_hz = 5e-4;
-  double road_tilt_sigma_rad = 5.0 * M_PI / 180.0;  // road grade/bank per keyframe about 0
-  double lever_arm_initial_m = 0.0;
-  double lever_arm_prior_sigma_m = 1.0;
-  double mount_yaw_prior_sigma_rad = 0.1;
-  double lateral_bias_prior_sigma_mps2 = 0.5;
-  double tilt_gyro_bias_prior_sigma_radps = 0.05;
-  double gps_delay_prior_sigma_s = 1.0;
+};
+
+// GPS model: the white noise, its loss, the latency and time offset, and the GPS error states.
+struct JointGpsModel {
+  double sigma_m = 2.0;    // per axis at HDOP 1
+  double latency_s = 0.0;  // a fix stamped t is the position at t - latency
+  LossSettings loss{"huber", 2.0};
+  bool estimate_delay = true;  // GPS time offset d beyond latency_s, prior d ~ N(0, sigma^2)
+  double delay_prior_sigma_s = 1.0;
+  // GPS error states (docs/solvers/gps-error-model.md, "GPS error states"): with bias_sigma_m > 0
+  // every fix j used gets a 2D error b_j [m] (E, N), a first-order Gauss-Markov process between
+  // consecutive fixes (GpsBiasProcessResidual: stationary sigma bias_sigma_m per axis, correlation
+  // time bias_tau_s > 0), prior b_0 ~ N(0, bias_sigma_m^2), and the GPS factor on p + b
+  // (GpsPositionResidual with the error-state term) with sigma_m then the white part of the
+  // error. 0: off (the fixes independent, sigma_m their whole error).
+  double bias_sigma_m = 0.0;
+  double bias_tau_s = 120.0;
+  // After the solve, JointSmootherResult::gps_log_evidence (the GPS error model's evidence, for
+  // choosing its parameters; costs a sparse LDL^T factorisation of J^T J).
+  bool compute_log_evidence = false;
+};
+
+// Magnetometer model: the heading factor's density and loss, its error model and deviation
+// curve, the tilt gain, and the calibration unknowns of a drive without circles.
+struct JointMagModel {
+  double heading_noise_density_rad_per_sqrt_hz = 0.006;
+  double sample_interval_s = 0.025;
+  LossSettings loss{"cauchy", 2.0};
+  // Magnetometer error model (mag_error_model.h; docs/solvers/mag-error-model.md): with
+  // error.sigma_rad > 0 a Gauss-Markov heading disturbance d_i per keyframe (prior
+  // d_0 ~ N(0, sigma_d^2), MagDisturbanceProcessResidual between keyframes), the magnetic heading
+  // factor on h + d_i, and its sigma the model's white sigma (when given) instead of
+  // q_m / sqrt(dt_mag). Off (0): the factors independent with sigma q_m / sqrt(dt_mag).
+  MagErrorModel error = {};
+  // With the error model on: the heading-deviation curve D(psi_mag) = B sin + C cos + D2 sin 2 +
+  // E cos 2 of the magnetic heading (HeadingDeviation, joint_state_factors.h) as globals
+  // c = (B, C, D2, E) [rad], prior N(initial, sigma^2) per coefficient, estimated with GPS only
+  // (estimate_deviation), otherwise held at deviation_initial.
+  bool estimate_deviation = true;
+  Eigen::Vector4d deviation_initial = Eigen::Vector4d::Zero();
+  double deviation_prior_sigma_rad = 0.1;
   // Magnetic tilt gain k = tan(inclination) of MagHeadingResidualTilted. Default: held at
   // tan(66 deg) = 2.25, Boston's inclination (the lab's data and the simulator's default); set
   // tan(I) of a world magnetic model elsewhere, 0 switches the tilt correction off. Estimating it
   // (prior k +- sigma) works with a good calibration on hilly roads but is not the default: with
   // a poor calibration k grows to turn the calibration's heading errors into tilt, in more
   // iterations (measured: docs/solvers/joint-smoother.md, the globals' table).
-  bool estimate_mag_tilt_gain = false;
-  double mag_tilt_gain_initial = 2.2460367739;  // tan(66 deg)
-  double mag_tilt_gain_prior_sigma = 0.5;
-  // Covariances after the solve: every global, and the position at every stride-th keyframe
-  // (0: no positions). Off for repeated solves (outage metrics, sweeps). Each position block
-  // costs a pass over the whole factor (docs/benchmarks.md), hence one every 10 s, and at most
-  // position_covariance_max_blocks over the drive (the stride widens on long drives), so the
-  // cost stays linear in the drive's length.
-  bool compute_covariance = true;
-  int position_covariance_stride = 50;  // 10 s at 5 Hz keyframes
-  int position_covariance_max_blocks = 200;
-  std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
-  // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
-  // of a smaller tolerance move positions by well under a millimetre and cost half the time).
-  SolverSettings solver = JointSolverSettings();
+  bool estimate_tilt_gain = false;
+  double tilt_gain_initial = 2.2460367739;  // tan(66 deg)
+  double tilt_gain_prior_sigma = 0.5;
   // Magnetometer calibrated from the drive itself (no circles recording): the heading factors
   // take input.mag_xy_tesla through the calibration globals (MagHeadingResidualCalibrated),
-  // started from mag_calibration_initial (e.g. FitMagEllipse on the drive's own samples; its
+  // started from calibration_initial (e.g. FitMagEllipse on the drive's own samples; its
   // field_tesla F0 > 0 scales the hard iron), with weak priors about it: hard iron sigma as a
   // fraction of F0, shape (a, l21) sigma dimensionless. mag_yaw_enu_rad is then not used.
-  bool estimate_mag_calibration = false;
-  MagCalibration2d mag_calibration_initial = {};
-  double mag_hard_iron_prior_sigma_fraction = 0.5;
-  double mag_soft_iron_prior_sigma = 0.5;
+  bool estimate_calibration = false;
+  MagCalibration2d calibration_initial = {};
+  double hard_iron_prior_sigma_fraction = 0.5;
+  double soft_iron_prior_sigma = 0.5;
   // Observability tolerances of the calibration from the magnetic heading factors alone (at the
   // solved trajectory): hard iron as a fraction of F0 (1 %, the target), shape dimensionless.
-  double mag_hard_iron_tolerance_fraction = 0.01;
-  double mag_soft_iron_tolerance = 0.01;
-  // Initial values of the other globals (the heading offset, x_c, the GPS latency and the tilt
-  // gain have theirs above), and hold_globals: every global held at its initial value, none
-  // estimated. WithGlobalsHeld sets both from an earlier solve: GPS-free dead reckoning "with the
-  // constants it learned" (a short GPS stretch cannot pin the GPS time offset or the heading
-  // offset: docs/solvers/dead-reckoning.md, "GPS-free dead reckoning").
+  double hard_iron_tolerance_fraction = 0.01;
+  double soft_iron_tolerance = 0.01;
+};
+
+// The car's and the sensors' constants: initial values and priors of the globals (the GPS
+// latency and the tilt gain are in their models), and which of them are estimated.
+struct JointGlobalPriors {
+  double heading_offset_initial_rad = 0.0;  // e.g. minus the declination
+  // Tilt and accelerometer geometry (need gyro x/y and the lateral accelerometer respectively).
+  bool estimate_tilt = true;
+  bool estimate_accel_geometry = true;              // x_c, mounting yaw, lateral accel bias
+  double road_tilt_sigma_rad = 5.0 * M_PI / 180.0;  // road grade/bank per keyframe about 0
+  double lever_arm_initial_m = 0.0;
+  double lever_arm_prior_sigma_m = 1.0;
   double mount_yaw_initial_rad = 0.0;
+  double mount_yaw_prior_sigma_rad = 0.1;
   double lateral_bias_initial_mps2 = 0.0;
+  double lateral_bias_prior_sigma_mps2 = 0.5;
   Eigen::Vector2d mount_tilt_initial_rad = Eigen::Vector2d::Zero();        // pitch, roll
   Eigen::Vector2d tilt_gyro_bias_initial_radps = Eigen::Vector2d::Zero();  // gyro x, y
-  bool hold_globals = false;
-  // GPS error states (docs/solvers/gps-error-model.md, "GPS error states"): with gps_bias_sigma_m >
-  // 0 every fix j used gets a 2D error b_j [m] (E, N), a first-order Gauss-Markov process between
-  // consecutive fixes (GpsBiasProcessResidual: stationary sigma gps_bias_sigma_m per axis,
-  // correlation time gps_bias_tau_s > 0), prior b_0 ~ N(0, gps_bias_sigma_m^2), and the GPS factor
-  // on p + b (GpsPositionBiasResidual) with gps_sigma_m then the white part of the error. 0: off
-  // (the fixes independent, gps_sigma_m their whole error).
-  double gps_bias_sigma_m = 0.0;
-  double gps_bias_tau_s = 120.0;
-  // After the solve, JointSmootherResult::gps_log_evidence (the GPS error model's evidence, for
-  // choosing its parameters; costs a sparse LDL^T factorisation of J^T J).
-  bool compute_gps_log_evidence = false;
-  // Magnetometer error model (mag_error_model.h; docs/solvers/mag-error-model.md):
-  // with mag_error.sigma_rad > 0 a Gauss-Markov heading disturbance d_i per keyframe (prior
-  // d_0 ~ N(0, sigma_d^2), MagDisturbanceProcessResidual between keyframes), the magnetic heading
-  // factor on h + d_i, and its sigma the model's white sigma (when given) instead of
-  // q_m / sqrt(dt_mag). Off (0): the factors independent with sigma q_m / sqrt(dt_mag).
-  MagErrorModel mag_error = {};
+  double tilt_gyro_bias_prior_sigma_radps = 0.05;
   // Gyro z scale factor s (reading = (1 + s) true + bias), a global in every gyro factor
   // (GyroYawScaledResidual), prior s ~ N(gyro_scale_initial, gyro_scale_prior_sigma^2);
   // estimated with GPS only (without, the magnetometer's slow errors and the turns would trade),
@@ -199,21 +205,49 @@ struct JointSmootherOptions {
   bool estimate_gyro_scale = true;
   double gyro_scale_initial = 0.0;
   double gyro_scale_prior_sigma = 0.05;
-  // With the error model on: the heading-deviation curve D(psi_mag) = B sin + C cos + D2 sin 2 +
-  // E cos 2 of the magnetic heading (HeadingDeviation, joint_state_factors.h) as globals
-  // c = (B, C, D2, E) [rad], prior N(initial, sigma^2) per coefficient, estimated with GPS only
-  // (estimate_mag_deviation), otherwise held at mag_deviation_initial.
-  bool estimate_mag_deviation = true;
-  Eigen::Vector4d mag_deviation_initial = Eigen::Vector4d::Zero();
-  double mag_deviation_prior_sigma_rad = 0.1;
-  // false: no solve, the result is the initial guess (or the warm start) with its
-  // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
-  bool solve = true;
+};
+
+// Covariances after the solve: every global, and the position at every stride-th keyframe
+// (0: no positions). Off for repeated solves (outage metrics, sweeps). Each position block costs
+// a pass over the whole factor (docs/benchmarks.md), hence one every 10 s, and at most
+// position_max_blocks over the drive (the stride widens on long drives), so the cost stays
+// linear in the drive's length.
+struct JointCovarianceOptions {
+  bool compute = true;
+  int position_stride = 50;  // 10 s at 5 Hz keyframes
+  int position_max_blocks = 200;
+};
+
+// The solve: which GPS is used, what is held, and the solver's settings.
+struct JointSolveOptions {
+  GpsMode gps_mode = GpsMode::kAll;
+  std::vector<TimeWindow> outages;  // kOutages: GPS withheld inside these (seconds, input clock)
+  // Sparse normal Cholesky; a relative cost change of 1e-5 ends the solve (the last iterations
+  // of a smaller tolerance move positions by well under a millimetre and cost half the time).
+  SolverSettings settings = JointSolverSettings();
+  // Every global held at its initial value, none estimated. WithGlobalsHeld sets the initial
+  // values and this from an earlier solve: GPS-free dead reckoning "with the constants it
+  // learned" (a short GPS stretch cannot pin the GPS time offset or the heading offset:
+  // docs/solvers/dead-reckoning.md, "GPS-free dead reckoning").
+  bool hold_globals = false;
   // A reduced problem (needs a warm start): only the keyframes inside these windows (seconds,
   // input clock) are free, with their tilt, and the GPS error states; every other block (the
   // rest of the trajectory, the globals) is held at the warm start's values. Ceres drops the
   // factors between held blocks, so a solve costs what the windows hold. Empty: all free.
   std::vector<TimeWindow> free_windows;
+  // false: no solve, the result is the initial guess (or the warm start) with its
+  // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
+  bool run = true;
+};
+
+struct JointSmootherOptions {
+  int keyframe_stride = 8;  // IMU samples per keyframe interval (40 Hz -> 5 Hz)
+  JointImuNoise imu;
+  JointGpsModel gps;
+  JointMagModel mag;
+  JointGlobalPriors globals;
+  JointCovarianceOptions covariance;
+  JointSolveOptions solve;
 };
 
 // One global unknown with its marginal standard deviation and 95 % interval (value +- 1.96
@@ -227,6 +261,33 @@ struct JointGlobalEstimate {
   double ci95_high = 0.0;
   bool estimated = true;  // false: held at its initial value (no data for it)
 };
+
+// The globals of JointSmootherResult::globals, in their order (the calibration's four last).
+enum class JointGlobal : std::uint8_t {
+  kHeadingOffset,     // h [rad]: psi = psi_mag + h
+  kLeverArm,          // x_c [m]
+  kMountYaw,          // mu [rad]
+  kLateralAccelBias,  // b_y [m/s^2]
+  kMountPitch,        // [rad]
+  kMountRoll,         // [rad]
+  kGyroXBias,         // [rad/s]
+  kGyroYBias,         // [rad/s]
+  kGpsLatency,        // [s], the configured latency plus the estimated time offset d
+  kMagTiltGain,       // k = tan(inclination) [-]
+  kGyroZScale,        // s [-]
+  kMagDeviationB,     // deviation curve coefficients [rad]
+  kMagDeviationC,
+  kMagDeviationD,
+  kMagDeviationE,
+  kMagHardIronX,  // [T], with mag.estimate_calibration only
+  kMagHardIronY,
+  kMagSoftIronA,  // [-]
+  kMagSoftIronL21,
+};
+
+// The fixed globals (heading_offset .. mag_deviation_e) with their names and units, at 0, not
+// estimated, sigma NaN.
+std::vector<JointGlobalEstimate> JointGlobalTable();
 
 // One factor family's whitened residuals at the solution: RMS of residual / sigma over its rows
 // (robust losses not applied), about 1 when the family's sigma fits the data.
@@ -245,24 +306,14 @@ struct JointSmootherResult {
   std::vector<double> accel_bias_mps2;
   std::vector<double> pitch_rad;  // case tilt, see above
   std::vector<double> roll_rad;
-  double heading_offset_rad = 0.0;
-  double lever_arm_m = 0.0;
-  double mount_yaw_rad = 0.0;
-  double lateral_accel_bias_mps2 = 0.0;
-  double mount_pitch_rad = 0.0;
-  double mount_roll_rad = 0.0;
-  double gyro_x_bias_radps = 0.0;
-  double gyro_y_bias_radps = 0.0;
-  double gps_latency_s = 0.0;  // options.gps_latency_s + the estimated time offset
-  double mag_tilt_gain = 0.0;  // tan(inclination) as estimated
-  double gyro_scale = 0.0;     // gyro z scale factor s as estimated (or held)
-  Eigen::Vector4d mag_deviation = Eigen::Vector4d::Zero();  // (B, C, D2, E) [rad]
-  // Every global in a fixed order (heading_offset, x_c, mount_yaw, lateral_accel_bias,
-  // mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency, mag_tilt_gain, gyro_z_scale,
-  // mag_deviation_b, _c, _d, _e; then, with
-  // estimate_mag_calibration only, mag_hard_iron_x, mag_hard_iron_y, mag_soft_iron_a,
-  // mag_soft_iron_l21), with intervals.
-  std::vector<JointGlobalEstimate> globals;
+  // Every global in JointGlobal's order (heading_offset, lever_arm_x_c, mount_yaw,
+  // lateral_accel_bias, mount_pitch, mount_roll, gyro_x_bias, gyro_y_bias, gps_latency,
+  // mag_tilt_gain, gyro_z_scale, mag_deviation_b, _c, _d, _e; then, with
+  // mag.estimate_calibration only, mag_hard_iron_x, mag_hard_iron_y, mag_soft_iron_a,
+  // mag_soft_iron_l21), with intervals: the one store of the globals' values (Global() reads
+  // one). gps_latency is the options' gps.latency_s plus the estimated time offset.
+  // Default-constructed: the fixed globals at 0, not estimated (JointGlobalTable).
+  std::vector<JointGlobalEstimate> globals = JointGlobalTable();
   std::string covariance_message;  // empty when the covariances were computed (or not asked)
   // Marginal 2x2 covariances of position [m^2] (E, N order) at the keyframes listed in
   // covariance_keyframes (indices into keyframe_time_s); empty when not computed.
@@ -271,7 +322,7 @@ struct JointSmootherResult {
   std::size_t gps_factors = 0;
   std::size_t mag_factors = 0;
   ceres::Solver::Summary summary;
-  // With estimate_mag_calibration: the calibration as estimated (F = the initial F0), appended to
+  // With mag.estimate_calibration: the calibration as estimated (F = the initial F0), appended to
   // `globals` as mag_hard_iron_x, mag_hard_iron_y [T], mag_soft_iron_a, mag_soft_iron_l21 [-];
   // and which of them (and the heading offset) the magnetic heading factors determine at the
   // solved trajectory (AnalyseObservability; tolerances in the options).
@@ -292,17 +343,17 @@ struct JointSmootherResult {
   // (disturbance and tilt term left out; NaN without a magnetometer heading): the series
   // FitMagErrorModel learns the magnetometer error model from.
   std::vector<double> mag_heading_residual_rad;
-  // The magnetometer error model solved with (options.mag_error) and its disturbance d_i per
+  // The magnetometer error model solved with (options.mag.error) and its disturbance d_i per
   // keyframe [rad] (empty when the model is off).
   MagErrorModel mag_error = {};
   std::vector<double> mag_disturbance_rad;
-  // GPS error states (JointSmootherOptions::gps_bias_sigma_m > 0): b_j [m] (E, N) of each fix
+  // GPS error states (JointSmootherOptions::gps.bias_sigma_m > 0): b_j [m] (E, N) of each fix
   // used, at the fix's stamp (input clock), increasing; empty when off. gps_bias_tau_s: the
-  // options' correlation time (GpsBiasAt's decay outside the states).
+  // options' gps.bias_tau_s (GpsBiasAt's decay outside the states).
   std::vector<double> gps_bias_stamp_s;
   std::vector<Eigen::Vector2d> gps_bias_enu_m;
   double gps_bias_tau_s = 0.0;
-  // With compute_gps_log_evidence: the Laplace approximation of the log evidence of the GPS
+  // With gps.compute_log_evidence: the Laplace approximation of the log evidence of the GPS
   // error model (sigma_gps, sigma_b, tau), ln p(data | model) up to a constant these do not
   // change, -C(x*) - 1/2 ln det(J^T J) - sum ln sigma over the GPS and GPS-error rows (C the
   // Ceres cost at the solution; docs/solvers/gps-error-model.md, "GPS error states"); NaN when not
@@ -313,9 +364,15 @@ struct JointSmootherResult {
   // magnetic_heading, zero_speed (docs/solvers/joint-smoother.md, "Noise densities against the
   // data"); the GPS factors' whitened residuals are GpsFixResidual / (sigma_gps HDOP).
   std::vector<JointFactorFamily> factor_families;
+  // A global's value, estimate (throws nav::Error when the result has no such global: the
+  // calibration's without mag.estimate_calibration), and the deviation curve (B, C, D2, E) [rad].
+  double Global(JointGlobal global) const { return GlobalEstimate(global).value; }
+  const JointGlobalEstimate& GlobalEstimate(JointGlobal global) const;
+  JointGlobalEstimate& GlobalEstimate(JointGlobal global);
+  Eigen::Vector4d MagDeviation() const;
   Eigen::Vector2d PositionAt(double time_s) const;  // linear interpolation, clamped
-  // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - gps_latency_s).
-  // Use it to compare with GPS fixes; PositionAt for truth at the same instant.
+  // Where a GPS fix stamped `fix_stamp_s` puts the antenna: PositionAt(stamp - the gps_latency
+  // global). Use it to compare with GPS fixes; PositionAt for truth at the same instant.
   Eigen::Vector2d PositionReportedAt(double fix_stamp_s) const;
   double YawAt(double time_s) const;
   // The GPS error at a fix stamp as the smoother predicts it: linear interpolation of
@@ -343,7 +400,7 @@ JointSmootherResult SmoothDrive(const JointSmootherInput& input,
                                 const JointSmootherOptions& options,
                                 const JointSmootherResult& start);
 // The options with every global of `learned` as its initial value and held there (GPS time
-// offset and gyro scale included: gps_latency_s = learned.gps_latency_s, not re-estimated), and
+// offset and gyro scale included: gps.latency_s = the learned gps_latency, not re-estimated), and
 // the magnetometer: with learned.mag_error on, that error model (its learned weight); otherwise
 // the magnetic heading noise density raised to learned.mag_heading_scatter_rad where that is
 // larger (sigma = q / sqrt(dt_mag), so q = scatter sqrt(dt_mag)): without GPS nothing else tells

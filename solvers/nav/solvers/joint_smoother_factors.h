@@ -36,24 +36,62 @@ struct PlanarMotionResidual {
   double sigma_m;
 };
 
-// GPS position at a fraction w of a keyframe interval:
-//   r = ((1 - w) p0 + w p1 - z) / (sigma HDOP)      [2, dimensionless]; z, p [m] ENU.
+// GPS position at a fraction w of a keyframe interval [t0, t0 + T], the trajectory linear
+// between keyframes, with two terms switched by its construction (Terms):
+//   r = ((1 - w) p0 + w p1 [- d (p1 - p0) / T] - z [+ b]) / (sigma HDOP)     [2, dimensionless]
+// z, p [m] ENU; w at the fix's stamp minus the configured latency. time_offset: the GPS time
+// offset d [s] beyond that latency (a parameter block), the fix being the position at t - d.
+// error_state: the GPS error state b = (b_E, b_N) [m] of this fix (a parameter block;
+// JointGpsModel::bias_sigma_m > 0), the receiver's slowly varying error, so that only the white
+// rest is the factor's noise: sigma [m] per axis at HDOP 1 is then that white part. Parameter
+// blocks: p0 (2), p1 (2), then d (1) with time_offset, then b (2) with error_state. Weighted by
+// 1 / (sigma HDOP) (the caller passes sigma HDOP), with the GPS loss (Huber) at the call site.
 struct GpsPositionResidual {
+  struct Terms {
+    bool time_offset = false;
+    bool error_state = false;
+  };
   template <typename T>
   bool operator()(const T* p0, const T* p1, T* residual) const {
+    return Evaluate<T>(p0, p1, nullptr, nullptr, residual);
+  }
+  template <typename T>
+  bool operator()(const T* p0, const T* p1, const T* delay_or_bias, T* residual) const {
+    return terms.time_offset ? Evaluate<T>(p0, p1, delay_or_bias, nullptr, residual)
+                             : Evaluate<T>(p0, p1, nullptr, delay_or_bias, residual);
+  }
+  template <typename T>
+  bool operator()(const T* p0, const T* p1, const T* delay, const T* bias, T* residual) const {
+    return Evaluate<T>(p0, p1, delay, bias, residual);
+  }
+  // delay, bias: nullptr without their term.
+  template <typename T>
+  bool Evaluate(const T* p0, const T* p1, const T* delay, const T* bias, T* residual) const {
     for (int i = 0; i < 2; ++i) {
-      residual[i] = (T(1.0 - weight) * p0[i] + T(weight) * p1[i] - T(fix_enu_m(i))) / T(sigma_m);
+      T at = T(1.0 - weight) * p0[i] + T(weight) * p1[i];
+      if (delay != nullptr) at = at - delay[0] * (p1[i] - p0[i]) / T(interval_s);
+      residual[i] = (at - T(fix_enu_m(i))) / T(sigma_m);
+      if (bias != nullptr) residual[i] += bias[i] / T(sigma_m);
     }
     return true;
   }
-  static ceres::CostFunction* Create(double weight, const Eigen::Vector2d& fix_enu_m,
-                                     double sigma_m) {
-    return new ceres::AutoDiffCostFunction<GpsPositionResidual, 2, 2, 2>(
-        new GpsPositionResidual{weight, fix_enu_m, sigma_m});
+  static ceres::CostFunction* Create(Terms terms, double weight, double interval_s,
+                                     const Eigen::Vector2d& fix_enu_m, double sigma_m) {
+    auto* f = new GpsPositionResidual{terms, weight, interval_s, fix_enu_m, sigma_m};
+    if (terms.time_offset && terms.error_state) {
+      return new ceres::AutoDiffCostFunction<GpsPositionResidual, 2, 2, 2, 1, 2>(f);
+    }
+    if (terms.time_offset)
+      return new ceres::AutoDiffCostFunction<GpsPositionResidual, 2, 2, 2, 1>(f);
+    if (terms.error_state)
+      return new ceres::AutoDiffCostFunction<GpsPositionResidual, 2, 2, 2, 2>(f);
+    return new ceres::AutoDiffCostFunction<GpsPositionResidual, 2, 2, 2>(f);
   }
+  Terms terms;
   double weight;
+  double interval_s;  // T [s]
   Eigen::Vector2d fix_enu_m;
-  double sigma_m;
+  double sigma_m;  // sigma HDOP
 };
 
 // Magnetic heading with an estimated offset (declination + mounting yaw) and the tilt error of a
@@ -86,7 +124,7 @@ struct MagHeadingResidualTilted {
 };
 
 // Magnetic heading from the raw horizontal magnetometer through a calibration estimated with the
-// drive (no circles recording; JointSmootherOptions::estimate_mag_calibration):
+// drive (no circles recording; JointSmootherOptions::mag.estimate_calibration):
 //   u = W(s) (m / F0 - c),   psi_mag = atan2(u_x, u_y)   (nav::MagneticYawEnu)
 //   r = wrap(psi - (psi_mag + offset) - k ((theta - m_theta) sin(alpha) - (phi - m_phi)
 //   cos(alpha))) / sigma,   alpha = pi / 2 - psi_mag
@@ -245,51 +283,6 @@ struct RoadTiltResidual {
         new RoadTiltResidual{sigma_rad});
   }
   double sigma_rad;
-};
-
-// GPS position with an estimated time offset d [s] (beyond the configured latency): the fix is
-// the position at t - d, the trajectory being linear between keyframes:
-//   r = ((1 - w) p0 + w p1 - d (p1 - p0) / T - z) / (sigma HDOP)     [2, dimensionless]
-struct GpsPositionDelayResidual {
-  template <typename T>
-  bool operator()(const T* p0, const T* p1, const T* delay, T* residual) const {
-    for (int i = 0; i < 2; ++i) {
-      residual[i] = (T(1.0 - weight) * p0[i] + T(weight) * p1[i] -
-                     delay[0] * (p1[i] - p0[i]) / T(interval_s) - T(fix_enu_m(i))) /
-                    T(sigma_m);
-    }
-    return true;
-  }
-  static ceres::CostFunction* Create(double weight, double interval_s,
-                                     const Eigen::Vector2d& fix_enu_m, double sigma_m) {
-    return new ceres::AutoDiffCostFunction<GpsPositionDelayResidual, 2, 2, 2, 1>(
-        new GpsPositionDelayResidual{weight, interval_s, fix_enu_m, sigma_m});
-  }
-  double weight;
-  double interval_s;
-  Eigen::Vector2d fix_enu_m;
-  double sigma_m;
-};
-
-// GPS position with a GPS error state b = (b_E, b_N) [m] of this fix (JointSmootherOptions::
-// gps_bias_sigma_m > 0): the fix measures the position at t - d plus the receiver's slowly varying
-// error b, and only the white rest of the error is the factor's noise:
-//   r = ((1 - w) p0 + w p1 - d (p1 - p0) / T + b - z) / (sigma_w HDOP)     [2, dimensionless]
-// GpsPositionDelayResidual's residual plus b / (sigma_w HDOP); sigma_w [m] the white part per axis
-// at HDOP 1 (gps_sigma_m when the error states are on).
-struct GpsPositionBiasResidual {
-  template <typename T>
-  bool operator()(const T* p0, const T* p1, const T* delay, const T* bias, T* residual) const {
-    position(p0, p1, delay, residual);
-    for (int i = 0; i < 2; ++i) residual[i] += bias[i] / T(position.sigma_m);
-    return true;
-  }
-  static ceres::CostFunction* Create(double weight, double interval_s,
-                                     const Eigen::Vector2d& fix_enu_m, double sigma_m) {
-    return new ceres::AutoDiffCostFunction<GpsPositionBiasResidual, 2, 2, 2, 1, 2>(
-        new GpsPositionBiasResidual{{weight, interval_s, fix_enu_m, sigma_m}});
-  }
-  GpsPositionDelayResidual position;
 };
 
 // First-order Gauss-Markov GPS error between consecutive fixes dt [s] apart, per axis:

@@ -11,12 +11,12 @@ MagErrorFit FitMagErrorFromJoint(const JointSmootherResult& joint,
                                  const JointSmootherOptions& options,
                                  const MagErrorFitSettings& settings) {
   std::vector<double> time_s, error_rad;
-  if (options.gps_mode == GpsMode::kNone || joint.gps_factors == 0) return {};
+  if (options.solve.gps_mode == GpsMode::kNone || joint.gps_factors == 0) return {};
   for (std::size_t i = 0; i < joint.keyframe_time_s.size(); ++i) {
     const double t = joint.keyframe_time_s[i];
     const bool withheld =
-        options.gps_mode == GpsMode::kOutages &&
-        std::any_of(options.outages.begin(), options.outages.end(),
+        options.solve.gps_mode == GpsMode::kOutages &&
+        std::any_of(options.solve.outages.begin(), options.solve.outages.end(),
                     [&](const TimeWindow& w) { return t >= w.start_s && t <= w.end_s; });
     time_s.push_back(t);
     error_rad.push_back(withheld || i >= joint.mag_heading_residual_rad.size()
