@@ -61,9 +61,9 @@ TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
       t, east, north,
       [&](const metrics::Outage& outage, const std::vector<double>& times) {
         solvers::JointSmootherOptions o = optimised.joint_options;
-        o.gps_mode = solvers::GpsMode::kOutages;
-        o.outages = {{outage.start_s, outage.end_s}};
-        o.compute_covariance = false;
+        o.solve.gps_mode = solvers::GpsMode::kOutages;
+        o.solve.outages = {{outage.start_s, outage.end_s}};
+        o.covariance.compute = false;
         const solvers::JointSmootherResult joint = solvers::SmoothDrive(optimised.JointInput(), o);
         ++single_solves;
         std::vector<metrics::Position2d> out;
@@ -124,10 +124,10 @@ TEST(JointSmootherFreeWindows, OnlyTheWindowsMoveAndAWarmStartIsNeeded) {
   // from 80 s to 180 s
   const OptimiseResult& optimised = OptimisedCity();
   solvers::JointSmootherOptions options = optimised.joint_options;
-  options.compute_covariance = false;
-  options.gps_mode = solvers::GpsMode::kOutages;
-  options.outages = {{100.0, 160.0}};
-  options.free_windows = {{80.0, 180.0}};
+  options.covariance.compute = false;
+  options.solve.gps_mode = solvers::GpsMode::kOutages;
+  options.solve.outages = {{100.0, 160.0}};
+  options.solve.free_windows = {{80.0, 180.0}};
   // WHEN solved from the all-GPS solve
   const solvers::JointSmootherResult reduced =
       solvers::SmoothDrive(optimised.JointInput(), options, optimised.joint);
@@ -147,8 +147,8 @@ TEST(JointSmootherFreeWindows, OnlyTheWindowsMoveAndAWarmStartIsNeeded) {
     }
   }
   EXPECT_GT(moved_m, 0.01);
-  EXPECT_EQ(reduced.lever_arm_m, all.lever_arm_m);
-  EXPECT_NEAR(reduced.heading_offset_rad, all.heading_offset_rad, 1e-12);
+  EXPECT_EQ(reduced.Global(solvers::JointGlobal::kLeverArm), all.Global(solvers::JointGlobal::kLeverArm));
+  EXPECT_NEAR(reduced.Global(solvers::JointGlobal::kHeadingOffset), all.Global(solvers::JointGlobal::kHeadingOffset), 1e-12);
   EXPECT_THROW(solvers::SmoothDrive(optimised.JointInput(), options), Error);
 }
 

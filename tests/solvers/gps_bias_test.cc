@@ -76,10 +76,10 @@ TEST(GpsBiasOptions, BadValuesThrow) {
   input.gyro_z_radps = input.forward_accel_mps2 = input.mag_yaw_enu_rad = {0.0, 0.0, 0.0};
   input.gps = {{0.05, Eigen::Vector2d::Zero(), 1.0}};
   JointSmootherOptions options;
-  options.gps_bias_sigma_m = -1.0;
+  options.gps.bias_sigma_m = -1.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
-  options.gps_bias_sigma_m = 2.0;
-  options.gps_bias_tau_s = 0.0;
+  options.gps.bias_sigma_m = 2.0;
+  options.gps.bias_tau_s = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   pipeline::OptimiseSettings settings;
   settings.gps_bias_sigma_m = 2.0;
@@ -124,9 +124,9 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   const pipeline::OptimiseResult off =
       pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
   JointSmootherOptions on_options = off.joint_options;
-  on_options.gps_sigma_m = 0.4;
-  on_options.gps_bias_sigma_m = 2.0;
-  on_options.gps_bias_tau_s = 120.0;
+  on_options.gps.sigma_m = 0.4;
+  on_options.gps.bias_sigma_m = 2.0;
+  on_options.gps.bias_tau_s = 120.0;
   const JointSmootherResult on = SmoothDrive(off.JointInput(), on_options, off.joint);
   // THEN
   const std::vector<Eigen::Vector2d> truth = testing::TruthAtKeyframes(drive, off);
@@ -169,11 +169,11 @@ TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
   const auto evidence = [&](double sigma_b_m, double tau_s) {
     JointSmootherOptions o = r.joint_options;
-    o.compute_covariance = false;
-    o.compute_gps_log_evidence = true;
-    o.gps_sigma_m = 0.4;
-    o.gps_bias_sigma_m = sigma_b_m;
-    o.gps_bias_tau_s = tau_s;
+    o.covariance.compute = false;
+    o.gps.compute_log_evidence = true;
+    o.gps.sigma_m = 0.4;
+    o.gps.bias_sigma_m = sigma_b_m;
+    o.gps.bias_tau_s = tau_s;
     return SmoothDrive(r.JointInput(), o, r.joint).gps_log_evidence;
   };
   const double truth = evidence(2.0, 120.0);

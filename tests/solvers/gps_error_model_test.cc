@@ -77,7 +77,7 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   EXPECT_NEAR(e.bias_sigma_m * e.bias_sigma_m / e.bias_tau_s, e.residuals.diffusion_m2_per_s, 1e-9);
   EXPECT_GT(e.white_sigma_m, gps.white_sigma_m / 1.5);
   EXPECT_LT(e.white_sigma_m, gps.white_sigma_m * 1.5);
-  EXPECT_EQ(r.joint_options.gps_bias_sigma_m, e.bias_sigma_m);
+  EXPECT_EQ(r.joint_options.gps.bias_sigma_m, e.bias_sigma_m);
   EXPECT_FALSE(r.joint.gps_bias_enu_m.empty());
   // ... tau from the evidence: the best correlation time tried lies between two worse ones, and
   // the chosen tau (the parabola's peak) within a factor 2 of it
@@ -99,10 +99,10 @@ TEST(GpsErrorModel, FindsTheSimulatorsGaussMarkovError) {
   // 1.52 m per axis when written: a drive a few correlation times long tells tau only roughly,
   // the evidence over 15-120 s spans 5 units, and the realised error can favour another tau)
   JointSmootherOptions told = r.joint_options;
-  told.compute_covariance = false;
-  told.gps_sigma_m = gps.white_sigma_m;
-  told.gps_bias_sigma_m = gps.bias_sigma_m;
-  told.gps_bias_tau_s = gps.bias_time_s;
+  told.covariance.compute = false;
+  told.gps.sigma_m = gps.white_sigma_m;
+  told.gps.bias_sigma_m = gps.bias_sigma_m;
+  told.gps.bias_tau_s = gps.bias_time_s;
   const double auto_rms = PositionRms(solve.drive, r, r.joint);
   const double told_rms = PositionRms(solve.drive, r, SmoothDrive(r.JointInput(), told, r.joint));
   std::cout << "[ metric ] position RMSE per axis: auto " << auto_rms << " m, told the model "

@@ -194,9 +194,9 @@ SimCase MakeCase(bool hilly = false) {
 
 JointSmootherOptions Options(const SimCase& c) {
   JointSmootherOptions options;
-  options.heading_offset_initial_rad = -c.drive.truth.constants.declination_rad;
-  options.gps_latency_s = 0.0;  // estimated
-  options.gps_sigma_m = 2.0;
+  options.globals.heading_offset_initial_rad = -c.drive.truth.constants.declination_rad;
+  options.gps.latency_s = 0.0;  // estimated
+  options.gps.sigma_m = 2.0;
   return options;
 }
 
@@ -232,14 +232,14 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
   const Errors e_all = Evaluate(c, smoothed);
 
   JointSmootherOptions outage = Options(c);
-  outage.gps_mode = GpsMode::kOutages;
-  outage.outages = {{200.0, 260.0}};
+  outage.solve.gps_mode = GpsMode::kOutages;
+  outage.solve.outages = {{200.0, 260.0}};
   const JointSmootherResult gap = SmoothDrive(c.input, outage);
   const Errors e_gap = Evaluate(c, gap, 200.0, 260.0);
 
   JointSmootherOptions none = Options(c);
-  none.gps_mode = GpsMode::kNone;
-  none.heading_offset_initial_rad = smoothed.heading_offset_rad;  // learned with GPS
+  none.solve.gps_mode = GpsMode::kNone;
+  none.globals.heading_offset_initial_rad = smoothed.Global(solvers::JointGlobal::kHeadingOffset);  // learned with GPS
   const JointSmootherResult reckoned = SmoothDrive(c.input, none);
   const Errors e_none = Evaluate(c, reckoned);
 
@@ -290,10 +290,10 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   const SimCase c = MakeCase(true);
   const auto& k = c.drive.truth.constants;
   JointSmootherOptions options = Options(c);
-  options.outages = {{300.0, 360.0}};
-  options.gps_mode = GpsMode::kOutages;
-  options.estimate_mag_tilt_gain = true;
-  options.mag_tilt_gain_initial = 2.0;  // mid-latitude guess; the truth is tan(66 deg)
+  options.solve.outages = {{300.0, 360.0}};
+  options.solve.gps_mode = GpsMode::kOutages;
+  options.mag.estimate_tilt_gain = true;
+  options.mag.tilt_gain_initial = 2.0;  // mid-latitude guess; the truth is tan(66 deg)
   // WHEN smoothing with a 60 s GPS outage
   const JointSmootherResult result = SmoothDrive(c.input, options);
   ASSERT_TRUE(result.covariance_message.empty()) << result.covariance_message;
@@ -301,14 +301,14 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   const JointGlobalEstimate& x_c = Global(result, "lever_arm_x_c");
   std::cout << "[ metric ] hilly drive: x_c " << x_c.value << " m [" << x_c.ci95_low << ", "
             << x_c.ci95_high << "] (truth " << k.lever_arm_m.x() << "); GPS latency "
-            << result.gps_latency_s << " s (truth " << k.gps_latency_s << "); mount pitch "
-            << result.mount_pitch_rad / kDeg << " deg (truth " << k.mount_pitch_rad / kDeg
-            << "); magnetic tilt gain " << result.mag_tilt_gain << "\n";
+            << result.Global(solvers::JointGlobal::kGpsLatency) << " s (truth " << k.gps_latency_s << "); mount pitch "
+            << result.Global(solvers::JointGlobal::kMountPitch) / kDeg << " deg (truth " << k.mount_pitch_rad / kDeg
+            << "); magnetic tilt gain " << result.Global(solvers::JointGlobal::kMagTiltGain) << "\n";
   EXPECT_NEAR(x_c.value, k.lever_arm_m.x(), 0.03);
   EXPECT_LE(x_c.ci95_low, k.lever_arm_m.x());
   EXPECT_GE(x_c.ci95_high, k.lever_arm_m.x());
-  EXPECT_NEAR(result.gps_latency_s, k.gps_latency_s, 0.05);
-  EXPECT_NEAR(result.mag_tilt_gain, std::tan(66.0 * kDeg), 0.2);
+  EXPECT_NEAR(result.Global(solvers::JointGlobal::kGpsLatency), k.gps_latency_s, 0.05);
+  EXPECT_NEAR(result.Global(solvers::JointGlobal::kMagTiltGain), std::tan(66.0 * kDeg), 0.2);
   // ... the case pitch follows the road grade (after removing the mean, which the forward
   // accelerometer bias shares) within 0.25 deg RMS
   double mean_error = 0.0, sum = 0.0;
@@ -335,7 +335,7 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
     const double sigma = Sigma(result.position_covariance_m2[j]);
     EXPECT_GT(sigma, 0.0);
     if (t > 100.0 && t < 290.0) {
-      EXPECT_LT(sigma, options.gps_sigma_m) << "at " << t << " s";
+      EXPECT_LT(sigma, options.gps.sigma_m) << "at " << t << " s";
       with_gps.push_back(sigma);
     }
     if (std::abs(t - 330.0) < 3.0) inside = sigma;
@@ -352,7 +352,7 @@ TEST(SmoothDrive, PositionCovarianceBlocksAreCappedOnLongDrives) {
   // GIVEN the city drive and a cap of 6 position blocks, far fewer than one every 10 s
   const SimCase c = MakeCase();
   JointSmootherOptions options = Options(c);
-  options.position_covariance_max_blocks = 6;
+  options.covariance.position_max_blocks = 6;
   // WHEN smoothed
   const JointSmootherResult result = SmoothDrive(c.input, options);
   // THEN at most 6 blocks, evenly strided from the first keyframe, each a valid covariance
@@ -363,7 +363,7 @@ TEST(SmoothDrive, PositionCovarianceBlocksAreCappedOnLongDrives) {
   for (const Eigen::Matrix2d& covariance : result.position_covariance_m2) {
     EXPECT_GT(Sigma(covariance), 0.0);
   }
-  options.position_covariance_max_blocks = 0;
+  options.covariance.position_max_blocks = 0;
   EXPECT_THROW(SmoothDrive(c.input, options), Error);
 }
 
@@ -376,10 +376,10 @@ TEST(SmoothDrive, RejectsBadInput) {
   JointSmootherOptions options;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   input.mag_yaw_enu_rad = {0, 0, 0};
-  options.gps_sigma_m = 0.0;
+  options.gps.sigma_m = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   options = JointSmootherOptions();
-  options.road_tilt_sigma_rad = -1.0;
+  options.globals.road_tilt_sigma_rad = -1.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   options = JointSmootherOptions();
   input.gyro_x_radps = {0.0};
@@ -464,11 +464,11 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
   // (pipeline::WindowMeanDensity, as nav optimise sets them)
   const SimCase c = MakeCase(true);
   JointSmootherOptions options = Options(c);
-  options.compute_covariance = false;
+  options.covariance.compute = false;
   const double dt = c.input.time_s[1] - c.input.time_s[0];
-  options.accel_noise_density_mps2_per_sqrt_hz =
+  options.imu.accel_noise_density_mps2_per_sqrt_hz =
       pipeline::WindowMeanDensity(c.input.forward_accel_mps2, dt, options.keyframe_stride);
-  options.lateral_accel_noise_density_mps2_per_sqrt_hz =
+  options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz =
       pipeline::WindowMeanDensity(c.input.lateral_accel_mps2, dt, options.keyframe_stride);
   const JointSmootherResult solved = SmoothDrive(c.input, options);
   // WHEN the same factors are evaluated at the simulator's truth (no solve)
@@ -483,8 +483,8 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
     EXPECT_LT(f.rms_whitened, 2.0) << f.name;
   }
   std::cout << "[ metric ] accelerometer densities from the data: forward "
-            << options.accel_noise_density_mps2_per_sqrt_hz << ", lateral "
-            << options.lateral_accel_noise_density_mps2_per_sqrt_hz << " m/s^2/sqrt(Hz)\n";
+            << options.imu.accel_noise_density_mps2_per_sqrt_hz << ", lateral "
+            << options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz << " m/s^2/sqrt(Hz)\n";
   // ... both accelerometers' whitened RMS at the truth is within [0.5, 2] (the density is the
   // data's; at the fixed 0.02 / 0.03 it was 0.34 / 0.25), and the lateral one's at the solution
   // too (its rows have little leverage: the speed comes from the forward axis and GPS; the
@@ -497,10 +497,10 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
   EXPECT_LT(FamilyRms(solved, "lateral_accel"), 2.0);
   // ... and the fixed densities leave both under-weighted at the truth (the test can fail)
   JointSmootherOptions fixed = at_truth;
-  fixed.accel_noise_density_mps2_per_sqrt_hz =
-      JointSmootherOptions().accel_noise_density_mps2_per_sqrt_hz;
-  fixed.lateral_accel_noise_density_mps2_per_sqrt_hz =
-      JointSmootherOptions().lateral_accel_noise_density_mps2_per_sqrt_hz;
+  fixed.imu.accel_noise_density_mps2_per_sqrt_hz =
+      JointImuNoise().accel_noise_density_mps2_per_sqrt_hz;
+  fixed.imu.lateral_accel_noise_density_mps2_per_sqrt_hz =
+      JointImuNoise().lateral_accel_noise_density_mps2_per_sqrt_hz;
   const JointSmootherResult fixed_truth = SmoothDrive(c.input, fixed, TruthAsStart(c, solved));
   EXPECT_LT(FamilyRms(fixed_truth, "lateral_accel"), 0.5);
 }

@@ -112,7 +112,7 @@ TEST(LowRateHeading, MatchedCalibrationAt40HzIsNotReweighted) {
   EXPECT_EQ(r.mag_reweight.passes, 0);
   EXPECT_LT(r.mag_reweight.whitened_rms_before, 2.0);
   EXPECT_DOUBLE_EQ(r.mag_reweight.sigma_after_rad, r.mag_reweight.sigma_before_rad);
-  EXPECT_FALSE(r.joint_options.mag_error.On());  // nor an error model: white within its sigma
+  EXPECT_FALSE(r.joint_options.mag.error.On());  // nor an error model: white within its sigma
   EXPECT_TRUE(r.warnings.empty());
 }
 

@@ -60,11 +60,11 @@ TEST(LowRate, GivenJointDensitiesReplaceTheDataOnes) {
   const pipeline::OptimiseResult given =
       pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, s);
   // THEN the given ones are the joint smoother's, the others as from the data
-  EXPECT_EQ(given.joint_options.gyro_noise_density_radps_per_sqrt_hz, 2e-4);
-  EXPECT_EQ(given.joint_options.accel_noise_density_mps2_per_sqrt_hz, 0.05);
-  EXPECT_NE(from_data.joint_options.accel_noise_density_mps2_per_sqrt_hz, 0.05);
-  EXPECT_EQ(given.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz,
-            from_data.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz);
+  EXPECT_EQ(given.joint_options.imu.gyro_noise_density_radps_per_sqrt_hz, 2e-4);
+  EXPECT_EQ(given.joint_options.imu.accel_noise_density_mps2_per_sqrt_hz, 0.05);
+  EXPECT_NE(from_data.joint_options.imu.accel_noise_density_mps2_per_sqrt_hz, 0.05);
+  EXPECT_EQ(given.joint_options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz,
+            from_data.joint_options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz);
   EXPECT_NE(given.joint.summary.final_cost, from_data.joint.summary.final_cost);
   // ... and a negative one is refused
   s.joint_densities.motion_m_per_sqrt_s = -0.05;
@@ -111,24 +111,24 @@ TEST(LowRate, GlobalsHeldAtTheLearnedValues) {
   sim::SimulatedDrive drive;
   const JointSmootherInput input = SimulatedInput(&drive);
   JointSmootherOptions options;
-  options.heading_offset_initial_rad = -drive.truth.constants.declination_rad;
-  options.compute_covariance = false;
+  options.globals.heading_offset_initial_rad = -drive.truth.constants.declination_rad;
+  options.covariance.compute = false;
   const JointSmootherResult learned = SmoothDrive(input, options);
   ASSERT_TRUE(std::isfinite(learned.mag_heading_scatter_rad));
   EXPECT_GT(learned.mag_heading_scatter_rad, 0.0);
   EXPECT_LT(learned.mag_heading_scatter_rad, 0.1);  // a good simulated calibration: a few deg
 
   JointSmootherOptions held = WithGlobalsHeld(options, learned);
-  EXPECT_TRUE(held.hold_globals);
-  EXPECT_FALSE(held.estimate_gps_delay);
-  EXPECT_DOUBLE_EQ(held.gps_latency_s, learned.gps_latency_s);
+  EXPECT_TRUE(held.solve.hold_globals);
+  EXPECT_FALSE(held.gps.estimate_delay);
+  EXPECT_DOUBLE_EQ(held.gps.latency_s, learned.Global(solvers::JointGlobal::kGpsLatency));
   // sigma = q / sqrt(dt_mag): the density is raised to the scatter only where that is larger.
   EXPECT_DOUBLE_EQ(
-      held.mag_heading_noise_density_rad_per_sqrt_hz,
-      std::max(options.mag_heading_noise_density_rad_per_sqrt_hz,
-               learned.mag_heading_scatter_rad * std::sqrt(options.mag_sample_interval_s)));
-  held.gps_mode = GpsMode::kOutages;
-  held.outages = {{60.0, input.time_s.back() + 1.0}};  // GPS for the first minute only
+      held.mag.heading_noise_density_rad_per_sqrt_hz,
+      std::max(options.mag.heading_noise_density_rad_per_sqrt_hz,
+               learned.mag_heading_scatter_rad * std::sqrt(options.mag.sample_interval_s)));
+  held.solve.gps_mode = GpsMode::kOutages;
+  held.solve.outages = {{60.0, input.time_s.back() + 1.0}};  // GPS for the first minute only
   const JointSmootherResult reckoned = SmoothDrive(input, held);
   EXPECT_LT(reckoned.gps_factors, learned.gps_factors);
   ASSERT_EQ(reckoned.globals.size(), learned.globals.size());
@@ -184,7 +184,7 @@ void ExpectLateralAccelFitsTheData(const pipeline::OptimiseResult& o, const std:
     if (f.name == "lateral_accel") rms = f.rms_whitened;
   }
   std::cout << "[ metric ] " << name << " joint lateral accelerometer: whitened RMS " << rms
-            << " at q_y " << o.joint_options.lateral_accel_noise_density_mps2_per_sqrt_hz
+            << " at q_y " << o.joint_options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz
             << " m/s^2/sqrt(Hz)\n";
   EXPECT_GT(rms, 0.5) << name;
   EXPECT_LT(rms, 1.25) << name;
@@ -206,16 +206,16 @@ TEST(LowRate, RamirezOneHertzAtLeastAsGoodAsClosedForm) {
   EXPECT_EQ(o.keyframe_stride, 2);  // 8 samples would be 8 s
   EXPECT_FALSE(o.tilt_modelled);
   // The 1 Hz gyro's rectangle-rule error is far above the VN-100's noise density.
-  EXPECT_GT(o.joint_options.gyro_noise_density_radps_per_sqrt_hz,
-            10.0 * JointSmootherOptions{}.gyro_noise_density_radps_per_sqrt_hz);
+  EXPECT_GT(o.joint_options.imu.gyro_noise_density_radps_per_sqrt_hz,
+            10.0 * JointImuNoise{}.gyro_noise_density_radps_per_sqrt_hz);
   // Its magnetometer scatters 15 deg about the GPS-aided heading, far above 0.34 deg per factor:
   // the error model learns a disturbance of several degrees (docs/solvers/mag-error-model.md;
   // 9.6 deg, 11.6 s), not a re-weighting of every factor.
   EXPECT_GT(o.mag_reweight.whitened_rms_before, 10.0);
   EXPECT_EQ(o.mag_reweight.passes, 0);
-  ASSERT_TRUE(o.joint_options.mag_error.On());
+  ASSERT_TRUE(o.joint_options.mag.error.On());
   EXPECT_EQ(o.mag_error.source, "gps");
-  EXPECT_GT(o.joint_options.mag_error.sigma_rad, 5.0 * M_PI / 180.0);
+  EXPECT_GT(o.joint_options.mag.error.sigma_rad, 5.0 * M_PI / 180.0);
   // Heading 6, speed 3, magnetometer 2, dead reckoning 7 (10, 30, 60, 120, 300 s and the final
   // error in m and %: the 1257 s drive has them all).
   ExpectAtLeastAsGoodAsClosedForm(table, "ramirez", 18);

@@ -203,11 +203,11 @@ TEST(DriveOnlyMagCalibration, JointSmootherPullsAWrongInitialCalibrationBack) {
     input.mag_yaw_enu_rad.push_back(CalibratedYawEnu(wrong, m));
   }
   JointSmootherOptions options;
-  options.heading_offset_initial_rad = -k.declination_rad;
+  options.globals.heading_offset_initial_rad = -k.declination_rad;
   // WHEN smoothing with the calibration held (the circles path's factor) and estimated
   const JointSmootherResult held = SmoothDrive(input, options);
-  options.estimate_mag_calibration = true;
-  options.mag_calibration_initial = wrong;
+  options.mag.estimate_calibration = true;
+  options.mag.calibration_initial = wrong;
   const JointSmootherResult estimated = SmoothDrive(input, options);
   // THEN the estimated hard iron is back within 1 % of the field and the heading better
   auto yaw_rmse_deg = [&](const JointSmootherResult& r) {
@@ -254,11 +254,11 @@ TEST(DriveOnlyMagCalibration, RejectsMissingRawSeries) {
   input.forward_accel_mps2 = {0, 0, 0};
   input.mag_yaw_enu_rad = {0, 0, 0};
   JointSmootherOptions options;
-  options.estimate_mag_calibration = true;
-  options.mag_calibration_initial.field_tesla = 20e-6;
+  options.mag.estimate_calibration = true;
+  options.mag.calibration_initial.field_tesla = 20e-6;
   EXPECT_THROW(SmoothDrive(input, options), Error);  // no mag_xy_tesla
   input.mag_xy_tesla.assign(3, Eigen::Vector2d(1e-5, 1e-5));
-  options.mag_calibration_initial.field_tesla = 0.0;
+  options.mag.calibration_initial.field_tesla = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);  // no scale
 }
 

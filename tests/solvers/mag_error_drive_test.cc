@@ -76,8 +76,8 @@ HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& mod
   std::cout << "[ metric ] " << model << ": anomaly RMS "
             << std::sqrt(anomaly / d.drive.truth.samples.size()) / kDeg << " deg, whitened RMS "
             << r.mag_reweight.whitened_rms_before << ", reweight passes " << r.mag_reweight.passes
-            << ", joint model " << r.joint_options.mag_error.Brief() << ", yaw model "
-            << r.yaw_options.mag_error.Brief() << ", gyro scale " << r.joint.gyro_scale << "\n";
+            << ", joint model " << r.joint_options.mag.error.Brief() << ", yaw model "
+            << r.yaw_options.mag_error.Brief() << ", gyro scale " << r.joint.Global(solvers::JointGlobal::kGyroZScale) << "\n";
   return {HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.joint.YawAt(t); }),
           HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.yaw.YawAt(t); })};
 }
@@ -113,7 +113,7 @@ TEST(MagErrorDrive, LearnedModelIsTheTruthAnomalysAndGyroScaleIsInItsInterval) {
   const pipeline::OptimiseResult r =
       pipeline::RunOptimisePipeline(d.donuts.drive, d.drive.drive, settings);
   // THEN the model is on in the joint smoother, learned from the GPS-aided residuals
-  ASSERT_TRUE(r.joint_options.mag_error.On());
+  ASSERT_TRUE(r.joint_options.mag.error.On());
   EXPECT_EQ(r.mag_error.source, "gps");
   EXPECT_GE(r.mag_error.passes, 1);
   // AND its sigma and tau are those the same fit finds in the truth's anomaly at the keyframes
@@ -128,7 +128,7 @@ TEST(MagErrorDrive, LearnedModelIsTheTruthAnomalysAndGyroScaleIsInItsInterval) {
   }
   const MagErrorFit truth = FitMagErrorModel(t, e, settings.mag_error_fit);
   ASSERT_TRUE(truth.ok());
-  const MagErrorModel& learned = r.joint_options.mag_error;
+  const MagErrorModel& learned = r.joint_options.mag.error;
   EXPECT_NEAR(learned.sigma_rad / truth.sigma_rad, 1.0, 0.3)
       << learned.Brief() << " against the truth's " << truth.Model().Brief();
   EXPECT_GT(learned.tau_s, truth.tau_s / 2.5) << learned.Brief() << ", truth " << truth.tau_s;

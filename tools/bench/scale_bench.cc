@@ -530,10 +530,10 @@ nav::solvers::JointSmootherInput JointInput(const SolverInputs& in) {
 nav::solvers::JointSmootherOptions JointOptions(const SolverInputs& in) {
   nav::solvers::JointSmootherOptions options;
   options.keyframe_stride = kKeyframeStride;
-  options.mag_sample_interval_s = in.dt_s;
-  options.heading_offset_initial_rad = kHeadingOffsetRad;
+  options.mag.sample_interval_s = in.dt_s;
+  options.globals.heading_offset_initial_rad = kHeadingOffsetRad;
   // The solve only: covariances have their own benchmark (BM_JointSmootherCovariance).
-  options.compute_covariance = false;
+  options.covariance.compute = false;
   return options;
 }
 
@@ -551,9 +551,9 @@ void RunJoint(benchmark::State& state, int size, const SolverChoice* choice) {
   const nav::solvers::JointSmootherInput input = JointInput(in);
   nav::solvers::JointSmootherOptions options = JointOptions(in);
   if (choice != nullptr) {
-    options.solver.linear_solver = choice->linear_solver;
-    options.solver.sparse_backend = choice->backend;
-    options.solver.trust_region = choice->trust_region;
+    options.solve.settings.linear_solver = choice->linear_solver;
+    options.solve.settings.sparse_backend = choice->backend;
+    options.solve.settings.trust_region = choice->trust_region;
   }
   const PeakMemory peak;
   ceres::Solver::Summary summary;

@@ -204,9 +204,9 @@ nav::solvers::JointSmootherInput CityDrive(int minutes, bool white_gps = false) 
 void JointSmootherBench(benchmark::State& state, bool covariance) {
   const auto input = CityDrive(static_cast<int>(state.range(0)));
   nav::solvers::JointSmootherOptions options;
-  options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
-  options.gps_latency_s = 0.1;
-  options.compute_covariance = covariance;
+  options.globals.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
+  options.gps.latency_s = 0.1;
+  options.covariance.compute = covariance;
   ceres::Solver::Summary summary;
   for (auto _ : state) {
     const auto result = nav::solvers::SmoothDrive(input, options);
@@ -237,8 +237,8 @@ BENCHMARK(BM_JointSmoother)
 void BM_GpsErrorModelAuto(benchmark::State& state) {
   const auto input = CityDrive(static_cast<int>(state.range(1)), state.range(0) == 1);
   nav::solvers::JointSmootherOptions options;
-  options.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
-  options.gps_latency_s = 0.1;
+  options.globals.heading_offset_initial_rad = 14.0 * M_PI / 180.0;
+  options.gps.latency_s = 0.1;
   nav::solvers::GpsErrorModelSettings settings;
   settings.model = nav::solvers::GpsErrorModel::kAuto;
   nav::solvers::GpsErrorModelEstimate estimate;
