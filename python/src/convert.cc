@@ -369,7 +369,7 @@ py::dict OptimiseObject(pipeline::OptimiseResult&& r) {
   object["mag_from_drive"] = r.mag_from_drive;
   object["lever_message"] = r.lever_message;
   object["gps_error_model"] = r.gps_error_model.Describe();
-  object["heading_offset_rad"] = joint.heading_offset_rad;
+  object["heading_offset_rad"] = joint.Global(solvers::JointGlobal::kHeadingOffset);
   object["warnings"] = WarningList(r.warnings);
   return object;
 }

@@ -210,8 +210,10 @@ TEST(CalibrationTransfer, SecondDriveGpsFreeBeatsCalibratingFromNothing) {
       RunOptimisePipeline(a.optimised.mag.calibration, b_without_gps, with_a);
   EXPECT_EQ(transferred.joint.gps_factors, 0u);
   // Held at A's values: the joint smoother estimates no global without GPS.
-  EXPECT_DOUBLE_EQ(transferred.joint.Global(solvers::JointGlobal::kHeadingOffset), a.optimised.joint.Global(solvers::JointGlobal::kHeadingOffset));
-  EXPECT_DOUBLE_EQ(transferred.joint.Global(solvers::JointGlobal::kLeverArm), a.optimised.joint.Global(solvers::JointGlobal::kLeverArm));
+  EXPECT_DOUBLE_EQ(transferred.joint.Global(solvers::JointGlobal::kHeadingOffset),
+                   a.optimised.joint.Global(solvers::JointGlobal::kHeadingOffset));
+  EXPECT_DOUBLE_EQ(transferred.joint.Global(solvers::JointGlobal::kLeverArm),
+                   a.optimised.joint.Global(solvers::JointGlobal::kLeverArm));
   const GpsFreeErrors e_nothing = ErrorsAgainstTruth(b, nothing);
   const GpsFreeErrors e_a = ErrorsAgainstTruth(b, transferred);
   RecordProperty("heading_offset_deg_from_nothing", std::to_string(e_nothing.heading_offset_deg));

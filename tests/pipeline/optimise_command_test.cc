@@ -120,7 +120,8 @@ TEST(OptimisePipeline, GivenCalibrationSkipsTheFitAndMatchesTheFittedRun) {
   ASSERT_EQ(given.mag_yaw_enu_rad.size(), fitted.mag_yaw_enu_rad.size());
   const std::size_t middle = given.mag_yaw_enu_rad.size() / 2;
   EXPECT_DOUBLE_EQ(given.mag_yaw_enu_rad[middle], fitted.mag_yaw_enu_rad[middle]);
-  EXPECT_NEAR(given.joint.Global(solvers::JointGlobal::kHeadingOffset), fitted.joint.Global(solvers::JointGlobal::kHeadingOffset), 1e-9);
+  EXPECT_NEAR(given.joint.Global(solvers::JointGlobal::kHeadingOffset),
+              fitted.joint.Global(solvers::JointGlobal::kHeadingOffset), 1e-9);
   ASSERT_EQ(given.lever_samples.size(), fitted.lever_samples.size());
   ASSERT_GT(given.lever_samples.size(), 100u);
   settings.lever_arm_window_s = 0.5;

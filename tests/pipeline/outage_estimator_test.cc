@@ -147,8 +147,10 @@ TEST(JointSmootherFreeWindows, OnlyTheWindowsMoveAndAWarmStartIsNeeded) {
     }
   }
   EXPECT_GT(moved_m, 0.01);
-  EXPECT_EQ(reduced.Global(solvers::JointGlobal::kLeverArm), all.Global(solvers::JointGlobal::kLeverArm));
-  EXPECT_NEAR(reduced.Global(solvers::JointGlobal::kHeadingOffset), all.Global(solvers::JointGlobal::kHeadingOffset), 1e-12);
+  EXPECT_EQ(reduced.Global(solvers::JointGlobal::kLeverArm),
+            all.Global(solvers::JointGlobal::kLeverArm));
+  EXPECT_NEAR(reduced.Global(solvers::JointGlobal::kHeadingOffset),
+              all.Global(solvers::JointGlobal::kHeadingOffset), 1e-12);
   EXPECT_THROW(solvers::SmoothDrive(optimised.JointInput(), options), Error);
 }
 

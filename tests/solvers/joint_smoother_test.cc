@@ -239,7 +239,8 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
 
   JointSmootherOptions none = Options(c);
   none.solve.gps_mode = GpsMode::kNone;
-  none.globals.heading_offset_initial_rad = smoothed.Global(solvers::JointGlobal::kHeadingOffset);  // learned with GPS
+  none.globals.heading_offset_initial_rad =
+      smoothed.Global(JointGlobal::kHeadingOffset);  // learned with GPS
   const JointSmootherResult reckoned = SmoothDrive(c.input, none);
   const Errors e_none = Evaluate(c, reckoned);
 
@@ -301,14 +302,15 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   const JointGlobalEstimate& x_c = Global(result, "lever_arm_x_c");
   std::cout << "[ metric ] hilly drive: x_c " << x_c.value << " m [" << x_c.ci95_low << ", "
             << x_c.ci95_high << "] (truth " << k.lever_arm_m.x() << "); GPS latency "
-            << result.Global(solvers::JointGlobal::kGpsLatency) << " s (truth " << k.gps_latency_s << "); mount pitch "
-            << result.Global(solvers::JointGlobal::kMountPitch) / kDeg << " deg (truth " << k.mount_pitch_rad / kDeg
-            << "); magnetic tilt gain " << result.Global(solvers::JointGlobal::kMagTiltGain) << "\n";
+            << result.Global(JointGlobal::kGpsLatency) << " s (truth " << k.gps_latency_s
+            << "); mount pitch " << result.Global(JointGlobal::kMountPitch) / kDeg << " deg (truth "
+            << k.mount_pitch_rad / kDeg << "); magnetic tilt gain "
+            << result.Global(JointGlobal::kMagTiltGain) << "\n";
   EXPECT_NEAR(x_c.value, k.lever_arm_m.x(), 0.03);
   EXPECT_LE(x_c.ci95_low, k.lever_arm_m.x());
   EXPECT_GE(x_c.ci95_high, k.lever_arm_m.x());
-  EXPECT_NEAR(result.Global(solvers::JointGlobal::kGpsLatency), k.gps_latency_s, 0.05);
-  EXPECT_NEAR(result.Global(solvers::JointGlobal::kMagTiltGain), std::tan(66.0 * kDeg), 0.2);
+  EXPECT_NEAR(result.Global(JointGlobal::kGpsLatency), k.gps_latency_s, 0.05);
+  EXPECT_NEAR(result.Global(JointGlobal::kMagTiltGain), std::tan(66.0 * kDeg), 0.2);
   // ... the case pitch follows the road grade (after removing the mean, which the forward
   // accelerometer bias shares) within 0.25 deg RMS
   double mean_error = 0.0, sum = 0.0;

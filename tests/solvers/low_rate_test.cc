@@ -121,7 +121,7 @@ TEST(LowRate, GlobalsHeldAtTheLearnedValues) {
   JointSmootherOptions held = WithGlobalsHeld(options, learned);
   EXPECT_TRUE(held.solve.hold_globals);
   EXPECT_FALSE(held.gps.estimate_delay);
-  EXPECT_DOUBLE_EQ(held.gps.latency_s, learned.Global(solvers::JointGlobal::kGpsLatency));
+  EXPECT_DOUBLE_EQ(held.gps.latency_s, learned.Global(JointGlobal::kGpsLatency));
   // sigma = q / sqrt(dt_mag): the density is raised to the scatter only where that is larger.
   EXPECT_DOUBLE_EQ(
       held.mag.heading_noise_density_rad_per_sqrt_hz,

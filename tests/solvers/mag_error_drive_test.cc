@@ -77,7 +77,8 @@ HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& mod
             << std::sqrt(anomaly / d.drive.truth.samples.size()) / kDeg << " deg, whitened RMS "
             << r.mag_reweight.whitened_rms_before << ", reweight passes " << r.mag_reweight.passes
             << ", joint model " << r.joint_options.mag.error.Brief() << ", yaw model "
-            << r.yaw_options.mag_error.Brief() << ", gyro scale " << r.joint.Global(solvers::JointGlobal::kGyroZScale) << "\n";
+            << r.yaw_options.mag_error.Brief() << ", gyro scale "
+            << r.joint.Global(JointGlobal::kGyroZScale) << "\n";
   return {HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.joint.YawAt(t); }),
           HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.yaw.YawAt(t); })};
 }
