@@ -1,4 +1,4 @@
-// GPS error states of the joint smoother (JointSmootherOptions::gps_bias_sigma_m): the functors
+// GPS error states of the joint smoother (JointSmootherOptions::gps.bias_sigma_m): the functors
 // against hand values and numeric derivatives, GpsBiasAt, the option checks, and a simulated
 // drive whose GPS error is mostly a Gauss-Markov bias (the simulator's default GPS), solved with
 // and without the error states.
@@ -32,7 +32,7 @@ TEST(GpsBiasFactors, MatchHandValuesAndNumericJacobians) {
   // r = ((0, 0) + (1, 0.5) - (0, 1)) / 2 = (0.5, -0.25).
   const double p0[2] = {0.0, 0.0}, p1[2] = {2.0, 0.0}, delay = 0.1, bias[2] = {1.0, 0.5};
   double r[2];
-  const GpsPositionBiasResidual gps{{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}};
+  const GpsPositionResidual gps{{true, true}, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0};
   ASSERT_TRUE(gps(p0, p1, &delay, bias, r));
   EXPECT_NEAR(r[0], 0.5, 1e-12);
   EXPECT_NEAR(r[1], -0.25, 1e-12);
@@ -54,7 +54,7 @@ TEST(GpsBiasFactors, MatchHandValuesAndNumericJacobians) {
   EXPECT_NEAR(phi_1s * phi_1s * 4.0 + sigma_1s * sigma_1s, 4.0, 1e-12);
 
   std::unique_ptr<ceres::CostFunction> gps_cost(
-      GpsPositionBiasResidual::Create(0.3, 0.2, Eigen::Vector2d(0.5, 1.0), 0.5));
+      GpsPositionResidual::Create({true, true}, 0.3, 0.2, Eigen::Vector2d(0.5, 1.0), 0.5));
   testing::ExpectJacobiansMatchNumeric(*gps_cost, {{0.0, 0.1}, {2.0, 0.3}, {0.07}, {0.8, -1.2}});
   testing::ExpectJacobiansMatchNumeric(*process, {{1.0, 2.0}, {0.5, 1.0}});
 }
@@ -78,10 +78,10 @@ TEST(GpsBiasOptions, BadValuesThrow) {
   input.gyro_z_radps = input.forward_accel_mps2 = input.mag_yaw_enu_rad = {0.0, 0.0, 0.0};
   input.gps = {{0.05, Eigen::Vector2d::Zero(), 1.0}};
   JointSmootherOptions options;
-  options.gps_bias_sigma_m = -1.0;
+  options.gps.bias_sigma_m = -1.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
-  options.gps_bias_sigma_m = 2.0;
-  options.gps_bias_tau_s = 0.0;
+  options.gps.bias_sigma_m = 2.0;
+  options.gps.bias_tau_s = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   pipeline::OptimiseSettings settings;
   settings.gps_bias_sigma_m = 2.0;
@@ -126,9 +126,9 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
   const pipeline::OptimiseResult off =
       pipeline::RunOptimisePipeline(recorded.donuts.drive, recorded.drive.drive, white);
   JointSmootherOptions on_options = off.joint_options;
-  on_options.gps_sigma_m = 0.4;
-  on_options.gps_bias_sigma_m = 2.0;
-  on_options.gps_bias_tau_s = 120.0;
+  on_options.gps.sigma_m = 0.4;
+  on_options.gps.bias_sigma_m = 2.0;
+  on_options.gps.bias_tau_s = 120.0;
   const JointSmootherResult on = SmoothDrive(off.JointInput(), on_options, off.joint);
   // THEN
   const std::vector<Eigen::Vector2d> truth = testing::TruthAtKeyframes(drive, off);
@@ -167,11 +167,11 @@ TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
   const auto evidence = [&](double sigma_b_m, double tau_s) {
     JointSmootherOptions o = r.joint_options;
-    o.compute_covariance = false;
-    o.compute_gps_log_evidence = true;
-    o.gps_sigma_m = 0.4;
-    o.gps_bias_sigma_m = sigma_b_m;
-    o.gps_bias_tau_s = tau_s;
+    o.covariance.compute = false;
+    o.gps.compute_log_evidence = true;
+    o.gps.sigma_m = 0.4;
+    o.gps.bias_sigma_m = sigma_b_m;
+    o.gps.bias_tau_s = tau_s;
     return SmoothDrive(r.JointInput(), o, r.joint).gps_log_evidence;
   };
   const double truth = evidence(2.0, 120.0);
@@ -191,18 +191,18 @@ TEST(GpsBiasSmoother, LogEvidenceWithoutASolveIsTheSolvedOnes) {
   // GIVEN the two-lap city drive's white solve and a solve with error states at 2 m, 60 s
   const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
   JointSmootherOptions o = r.joint_options;
-  o.compute_covariance = false;
-  o.compute_gps_log_evidence = true;
-  o.gps_sigma_m = 0.4;
-  o.gps_bias_sigma_m = 2.0;
-  o.gps_bias_tau_s = 60.0;
+  o.covariance.compute = false;
+  o.gps.compute_log_evidence = true;
+  o.gps.sigma_m = 0.4;
+  o.gps.bias_sigma_m = 2.0;
+  o.gps.bias_tau_s = 60.0;
   const JointSmootherResult at_60 = SmoothDrive(r.JointInput(), o, r.joint);
   // WHEN the evidence of 2 m over 120 s and 240 s is taken at that solve without solving (the
   // Gauss-Newton model's minimum about it) and by solving from it
   const auto evidence = [&](double tau_s, bool solve) {
     JointSmootherOptions other = o;
-    other.gps_bias_tau_s = tau_s;
-    other.solve = solve;
+    other.gps.bias_tau_s = tau_s;
+    other.solve.run = solve;
     return SmoothDrive(r.JointInput(), other, at_60).gps_log_evidence;
   };
   // THEN they agree to about a unit one factor 2 away from the solve and a few units at 4x

@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -41,7 +42,7 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   PlanarMotionResidual{0.5, 0.1}(p0, q1, &west0, &west1, &v0, &v1, r);
   EXPECT_NEAR(r[0], 0.0, 1e-9);
   EXPECT_NEAR(r[1], 0.0, 1e-9);
-  GpsPositionResidual{0.25, Eigen::Vector2d(1.0, 3.0), 2.0}(p0, p1, r);
+  GpsPositionResidual{{}, 0.25, 0.5, Eigen::Vector2d(1.0, 3.0), 2.0}(p0, p1, r);
   EXPECT_NEAR(r[0], (0.75 * 1.0 + 0.25 * 1.1 - 1.0) / 2.0, 1e-12);
   EXPECT_NEAR(r[1], (0.75 * 2.0 + 0.25 * 7.0 - 3.0) / 2.0, 1e-12);
   double offset = 0.2, yaw = 3.1, level[2] = {0.0, 0.0}, gain = 2.0;
@@ -56,9 +57,6 @@ TEST(JointSmootherFactors, MatchHandValuesAndNumericJacobians) {
   std::unique_ptr<ceres::CostFunction> motion(PlanarMotionResidual::Create(0.5, 0.1));
   testing::ExpectJacobiansMatchNumeric(*motion,
                                        {{1.0, 2.0}, {1.1, 7.0}, {3.0}, {-3.1}, {9.0}, {11.0}});
-  std::unique_ptr<ceres::CostFunction> gps(
-      GpsPositionResidual::Create(0.25, Eigen::Vector2d(1.0, 3.0), 2.0));
-  testing::ExpectJacobiansMatchNumeric(*gps, {{1.0, 2.0}, {1.1, 7.0}});
   std::unique_ptr<ceres::CostFunction> mag(MagHeadingResidualTilted::Create(-3.0, 0.05));
   testing::ExpectJacobiansMatchNumeric(*mag, {{3.1}, {0.2}, {0.01, -0.02}, {-0.015, 0.005}, {2.2}});
 }
@@ -91,7 +89,7 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   EXPECT_NEAR(r[1], 0.1, 1e-12);
   // GPS with a 0.1 s delay: 10 m east per 0.2 s interval, fix at w = 0.5 sees w - 0.5 (5 m).
   double p0[2] = {0.0, 0.0}, p1[2] = {10.0, 0.0}, delay = 0.1;
-  GpsPositionDelayResidual{0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}(p0, p1, &delay, r);
+  GpsPositionResidual{{true, false}, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0}(p0, p1, &delay, r);
   EXPECT_NEAR(r[0], 0.0, 1e-12);
   EXPECT_NEAR(r[1], -0.5, 1e-12);
 
@@ -108,9 +106,41 @@ TEST(JointSmootherFactors, AccelerometerTiltAndGpsDelayFunctors) {
   testing::ExpectJacobiansMatchNumeric(*tilt, {{0.01, 0.02}, {0.016, 0.021}, {1e-3, 2e-3}});
   std::unique_ptr<ceres::CostFunction> road(RoadTiltResidual::Create(0.1));
   testing::ExpectJacobiansMatchNumeric(*road, {{0.01, 0.02}, {0.005, 0.01}});
-  std::unique_ptr<ceres::CostFunction> gps(
-      GpsPositionDelayResidual::Create(0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0));
-  testing::ExpectJacobiansMatchNumeric(*gps, {{0.0, 0.0}, {10.0, 0.0}, {0.1}});
+}
+
+// The one GPS position functor in its four configurations: the residual against hand values
+// through the cost function Create builds (its parameter blocks chosen by the terms), and the
+// Jacobians against numeric derivatives.
+TEST(JointSmootherFactors, GpsPositionResidualInEachConfiguration) {
+  // Keyframes (0, 0) and (2, 0) 0.2 s apart, the fix (0, 1) at w = 0.5, sigma 2; time offset
+  // 0.1 s moves the position by -0.1 (2, 0) / 0.2 = (-1, 0); error state (1, 0.5).
+  const std::vector<double> p0 = {0.0, 0.0}, p1 = {2.0, 0.0}, delay = {0.1}, bias = {1.0, 0.5};
+  struct Case {
+    GpsPositionResidual::Terms terms;
+    std::vector<std::vector<double>> blocks;
+    Eigen::Vector2d expected;
+  };
+  const std::vector<Case> cases = {
+      {{false, false}, {p0, p1}, Eigen::Vector2d(1.0, -1.0) / 2.0},
+      {{true, false}, {p0, p1, delay}, Eigen::Vector2d(0.0, -1.0) / 2.0},
+      {{false, true}, {p0, p1, bias}, Eigen::Vector2d(2.0, -0.5) / 2.0},
+      {{true, true}, {p0, p1, delay, bias}, Eigen::Vector2d(1.0, -0.5) / 2.0}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::to_string(c.terms.time_offset) + std::to_string(c.terms.error_state));
+    std::unique_ptr<ceres::CostFunction> gps(
+        GpsPositionResidual::Create(c.terms, 0.5, 0.2, Eigen::Vector2d(0.0, 1.0), 2.0));
+    ASSERT_EQ(gps->parameter_block_sizes().size(), c.blocks.size());
+    std::vector<const double*> blocks;
+    for (const auto& b : c.blocks) blocks.push_back(b.data());
+    double r[2];
+    ASSERT_TRUE(gps->Evaluate(blocks.data(), r, nullptr));
+    EXPECT_NEAR(r[0], c.expected.x(), 1e-12);
+    EXPECT_NEAR(r[1], c.expected.y(), 1e-12);
+    std::vector<std::vector<double>> at = c.blocks;  // off the hand values' round numbers
+    at[0] = {0.3, -0.2};
+    at[1] = {2.1, 0.4};
+    testing::ExpectJacobiansMatchNumeric(*gps, at);
+  }
 }
 
 struct SimCase {
@@ -164,9 +194,9 @@ SimCase MakeCase(bool hilly = false) {
 
 JointSmootherOptions Options(const SimCase& c) {
   JointSmootherOptions options;
-  options.heading_offset_initial_rad = -c.drive.truth.constants.declination_rad;
-  options.gps_latency_s = 0.0;  // estimated
-  options.gps_sigma_m = 2.0;
+  options.globals.heading_offset_initial_rad = -c.drive.truth.constants.declination_rad;
+  options.gps.latency_s = 0.0;  // estimated
+  options.gps.sigma_m = 2.0;
   return options;
 }
 
@@ -202,14 +232,15 @@ TEST(SmoothDrive, SimulatedCityDriveAllGpsOutageAndDeadReckoning) {
   const Errors e_all = Evaluate(c, smoothed);
 
   JointSmootherOptions outage = Options(c);
-  outage.gps_mode = GpsMode::kOutages;
-  outage.outages = {{200.0, 260.0}};
+  outage.solve.gps_mode = GpsMode::kOutages;
+  outage.solve.outages = {{200.0, 260.0}};
   const JointSmootherResult gap = SmoothDrive(c.input, outage);
   const Errors e_gap = Evaluate(c, gap, 200.0, 260.0);
 
   JointSmootherOptions none = Options(c);
-  none.gps_mode = GpsMode::kNone;
-  none.heading_offset_initial_rad = smoothed.heading_offset_rad;  // learned with GPS
+  none.solve.gps_mode = GpsMode::kNone;
+  none.globals.heading_offset_initial_rad =
+      smoothed.Global(JointGlobal::kHeadingOffset);  // learned with GPS
   const JointSmootherResult reckoned = SmoothDrive(c.input, none);
   const Errors e_none = Evaluate(c, reckoned);
 
@@ -260,10 +291,10 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   const SimCase c = MakeCase(true);
   const auto& k = c.drive.truth.constants;
   JointSmootherOptions options = Options(c);
-  options.outages = {{300.0, 360.0}};
-  options.gps_mode = GpsMode::kOutages;
-  options.estimate_mag_tilt_gain = true;
-  options.mag_tilt_gain_initial = 2.0;  // mid-latitude guess; the truth is tan(66 deg)
+  options.solve.outages = {{300.0, 360.0}};
+  options.solve.gps_mode = GpsMode::kOutages;
+  options.mag.estimate_tilt_gain = true;
+  options.mag.tilt_gain_initial = 2.0;  // mid-latitude guess; the truth is tan(66 deg)
   // WHEN smoothing with a 60 s GPS outage
   const JointSmootherResult result = SmoothDrive(c.input, options);
   ASSERT_TRUE(result.covariance_message.empty()) << result.covariance_message;
@@ -271,14 +302,15 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
   const JointGlobalEstimate& x_c = Global(result, "lever_arm_x_c");
   std::cout << "[ metric ] hilly drive: x_c " << x_c.value << " m [" << x_c.ci95_low << ", "
             << x_c.ci95_high << "] (truth " << k.lever_arm_m.x() << "); GPS latency "
-            << result.gps_latency_s << " s (truth " << k.gps_latency_s << "); mount pitch "
-            << result.mount_pitch_rad / kDeg << " deg (truth " << k.mount_pitch_rad / kDeg
-            << "); magnetic tilt gain " << result.mag_tilt_gain << "\n";
+            << result.Global(JointGlobal::kGpsLatency) << " s (truth " << k.gps_latency_s
+            << "); mount pitch " << result.Global(JointGlobal::kMountPitch) / kDeg << " deg (truth "
+            << k.mount_pitch_rad / kDeg << "); magnetic tilt gain "
+            << result.Global(JointGlobal::kMagTiltGain) << "\n";
   EXPECT_NEAR(x_c.value, k.lever_arm_m.x(), 0.03);
   EXPECT_LE(x_c.ci95_low, k.lever_arm_m.x());
   EXPECT_GE(x_c.ci95_high, k.lever_arm_m.x());
-  EXPECT_NEAR(result.gps_latency_s, k.gps_latency_s, 0.05);
-  EXPECT_NEAR(result.mag_tilt_gain, std::tan(66.0 * kDeg), 0.2);
+  EXPECT_NEAR(result.Global(JointGlobal::kGpsLatency), k.gps_latency_s, 0.05);
+  EXPECT_NEAR(result.Global(JointGlobal::kMagTiltGain), std::tan(66.0 * kDeg), 0.2);
   // ... the case pitch follows the road grade (after removing the mean, which the forward
   // accelerometer bias shares) within 0.25 deg RMS
   double mean_error = 0.0, sum = 0.0;
@@ -305,7 +337,7 @@ TEST(SmoothDrive, HillyDriveRecoversLeverArmTiltLatencyAndCovariances) {
     const double sigma = Sigma(result.position_covariance_m2[j]);
     EXPECT_GT(sigma, 0.0);
     if (t > 100.0 && t < 290.0) {
-      EXPECT_LT(sigma, options.gps_sigma_m) << "at " << t << " s";
+      EXPECT_LT(sigma, options.gps.sigma_m) << "at " << t << " s";
       with_gps.push_back(sigma);
     }
     if (std::abs(t - 330.0) < 3.0) inside = sigma;
@@ -322,7 +354,7 @@ TEST(SmoothDrive, PositionCovarianceBlocksAreCappedOnLongDrives) {
   // GIVEN the city drive and a cap of 6 position blocks, far fewer than one every 10 s
   const SimCase c = MakeCase();
   JointSmootherOptions options = Options(c);
-  options.position_covariance_max_blocks = 6;
+  options.covariance.position_max_blocks = 6;
   // WHEN smoothed
   const JointSmootherResult result = SmoothDrive(c.input, options);
   // THEN at most 6 blocks, evenly strided from the first keyframe, each a valid covariance
@@ -333,7 +365,7 @@ TEST(SmoothDrive, PositionCovarianceBlocksAreCappedOnLongDrives) {
   for (const Eigen::Matrix2d& covariance : result.position_covariance_m2) {
     EXPECT_GT(Sigma(covariance), 0.0);
   }
-  options.position_covariance_max_blocks = 0;
+  options.covariance.position_max_blocks = 0;
   EXPECT_THROW(SmoothDrive(c.input, options), Error);
 }
 
@@ -346,10 +378,10 @@ TEST(SmoothDrive, RejectsBadInput) {
   JointSmootherOptions options;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   input.mag_yaw_enu_rad = {0, 0, 0};
-  options.gps_sigma_m = 0.0;
+  options.gps.sigma_m = 0.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   options = JointSmootherOptions();
-  options.road_tilt_sigma_rad = -1.0;
+  options.globals.road_tilt_sigma_rad = -1.0;
   EXPECT_THROW(SmoothDrive(input, options), Error);
   options = JointSmootherOptions();
   input.gyro_x_radps = {0.0};
@@ -362,10 +394,26 @@ TEST(JointSmootherResult, PositionReportedAtAppliesTheEstimatedGpsLatency) {
   JointSmootherResult result;
   result.keyframe_time_s = {0.0, 1.0, 2.0};
   result.position_enu_m = {{0.0, 0.0}, {10.0, 0.0}, {20.0, 5.0}};
-  result.gps_latency_s = 0.25;
+  result.GlobalEstimate(JointGlobal::kGpsLatency).value = 0.25;
   EXPECT_DOUBLE_EQ(result.PositionAt(1.5).x(), 15.0);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).x(), 12.5);
   EXPECT_DOUBLE_EQ(result.PositionReportedAt(1.5).y(), 1.25);
+}
+
+// The globals are stored once, in the table of their names and units in JointGlobal's order
+// (the calibration's only with it): Global() reads the table, a missing global throws.
+TEST(JointSmootherResult, GlobalsAreOneTableInJointGlobalOrder) {
+  JointSmootherResult result;
+  ASSERT_EQ(result.globals.size(), static_cast<std::size_t>(JointGlobal::kMagHardIronX));
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kHeadingOffset).name, "heading_offset");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kLeverArm).unit, "m");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kGpsLatency).name, "gps_latency");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kGyroZScale).name, "gyro_z_scale");
+  EXPECT_EQ(result.GlobalEstimate(JointGlobal::kMagDeviationE).name, "mag_deviation_e");
+  EXPECT_FALSE(result.GlobalEstimate(JointGlobal::kLeverArm).estimated);
+  EXPECT_THROW(result.Global(JointGlobal::kMagHardIronX), Error);
+  result.globals[static_cast<std::size_t>(JointGlobal::kMagDeviationC)].value = 0.02;
+  EXPECT_EQ(result.MagDeviation(), Eigen::Vector4d(0.0, 0.02, 0.0, 0.0));
 }
 
 // The joint smoother's states and globals from the simulator's truth, as a warm start that the
@@ -392,14 +440,17 @@ JointSmootherResult TruthAsStart(const SimCase& c, const JointSmootherResult& so
     truth.pitch_rad[i] = s.pitch_rad + k.mount_pitch_rad;
     truth.roll_rad[i] = s.roll_rad + k.mount_roll_rad;
   }
-  truth.lever_arm_m = k.lever_arm_m.x();
-  truth.mount_yaw_rad = k.mount_yaw_rad;
-  truth.lateral_accel_bias_mps2 = accel_bias.y();
-  truth.mount_pitch_rad = k.mount_pitch_rad;
-  truth.mount_roll_rad = k.mount_roll_rad;
-  truth.gyro_x_bias_radps = gyro_bias.x();
-  truth.gyro_y_bias_radps = gyro_bias.y();
-  truth.gps_latency_s = k.gps_latency_s;
+  using G = JointGlobal;
+  for (const auto& [global, value] : {std::pair{G::kLeverArm, k.lever_arm_m.x()},
+                                      {G::kMountYaw, k.mount_yaw_rad},
+                                      {G::kLateralAccelBias, accel_bias.y()},
+                                      {G::kMountPitch, k.mount_pitch_rad},
+                                      {G::kMountRoll, k.mount_roll_rad},
+                                      {G::kGyroXBias, gyro_bias.x()},
+                                      {G::kGyroYBias, gyro_bias.y()},
+                                      {G::kGpsLatency, k.gps_latency_s}}) {
+    truth.GlobalEstimate(global).value = value;
+  }
   return truth;
 }
 
@@ -415,16 +466,16 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
   // (pipeline::WindowMeanDensity, as nav optimise sets them)
   const SimCase c = MakeCase(true);
   JointSmootherOptions options = Options(c);
-  options.compute_covariance = false;
+  options.covariance.compute = false;
   const double dt = c.input.time_s[1] - c.input.time_s[0];
-  options.accel_noise_density_mps2_per_sqrt_hz =
+  options.imu.accel_noise_density_mps2_per_sqrt_hz =
       pipeline::WindowMeanDensity(c.input.forward_accel_mps2, dt, options.keyframe_stride);
-  options.lateral_accel_noise_density_mps2_per_sqrt_hz =
+  options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz =
       pipeline::WindowMeanDensity(c.input.lateral_accel_mps2, dt, options.keyframe_stride);
   const JointSmootherResult solved = SmoothDrive(c.input, options);
   // WHEN the same factors are evaluated at the simulator's truth (no solve)
   JointSmootherOptions at_truth = options;
-  at_truth.solve = false;
+  at_truth.solve.run = false;
   const JointSmootherResult truth = SmoothDrive(c.input, at_truth, TruthAsStart(c, solved));
   for (const JointFactorFamily& f : solved.factor_families) {
     std::cout << "[ metric ] " << f.name << ": whitened RMS " << f.rms_whitened
@@ -434,8 +485,8 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
     EXPECT_LT(f.rms_whitened, 2.0) << f.name;
   }
   std::cout << "[ metric ] accelerometer densities from the data: forward "
-            << options.accel_noise_density_mps2_per_sqrt_hz << ", lateral "
-            << options.lateral_accel_noise_density_mps2_per_sqrt_hz << " m/s^2/sqrt(Hz)\n";
+            << options.imu.accel_noise_density_mps2_per_sqrt_hz << ", lateral "
+            << options.imu.lateral_accel_noise_density_mps2_per_sqrt_hz << " m/s^2/sqrt(Hz)\n";
   // ... both accelerometers' whitened RMS at the truth is within [0.5, 2] (the density is the
   // data's; at the fixed 0.02 / 0.03 it was 0.34 / 0.25), and the lateral one's at the solution
   // too (its rows have little leverage: the speed comes from the forward axis and GPS; the
@@ -448,10 +499,10 @@ TEST(SmoothDrive, AccelerometerDensitiesFromTheDataFitAtTheTruthAndTheSolution) 
   EXPECT_LT(FamilyRms(solved, "lateral_accel"), 2.0);
   // ... and the fixed densities leave both under-weighted at the truth (the test can fail)
   JointSmootherOptions fixed = at_truth;
-  fixed.accel_noise_density_mps2_per_sqrt_hz =
-      JointSmootherOptions().accel_noise_density_mps2_per_sqrt_hz;
-  fixed.lateral_accel_noise_density_mps2_per_sqrt_hz =
-      JointSmootherOptions().lateral_accel_noise_density_mps2_per_sqrt_hz;
+  fixed.imu.accel_noise_density_mps2_per_sqrt_hz =
+      JointImuNoise().accel_noise_density_mps2_per_sqrt_hz;
+  fixed.imu.lateral_accel_noise_density_mps2_per_sqrt_hz =
+      JointImuNoise().lateral_accel_noise_density_mps2_per_sqrt_hz;
   const JointSmootherResult fixed_truth = SmoothDrive(c.input, fixed, TruthAsStart(c, solved));
   EXPECT_LT(FamilyRms(fixed_truth, "lateral_accel"), 0.5);
 }

@@ -137,9 +137,9 @@ void AddDrift(ComparisonTable& table, const ClosedFormResult& c, const OptimiseR
       metrics::DriftAgainstReference(c.imu.t_s, dr.east_aligned_m, dr.north_aligned_m, c.gps.t_s,
                                      c.gps.east_m, c.gps.north_m, start, options);
   solvers::JointSmootherOptions joint_options = solvers::WithGlobalsHeld(o.joint_options, o.joint);
-  joint_options.gps_mode = solvers::GpsMode::kOutages;
-  joint_options.outages = {{start, o.t_s.back() + 1.0}};
-  joint_options.compute_covariance = false;
+  joint_options.solve.gps_mode = solvers::GpsMode::kOutages;
+  joint_options.solve.outages = {{start, o.t_s.back() + 1.0}};
+  joint_options.covariance.compute = false;
   // Warm-started from the all-GPS solve. Each fix against the position at the time it measured:
   // the smoother's model of a fix stamped t is p(t - d), d its GPS time offset (learned, held
   // above), so the estimate is taken as the GPS would report it (solvers::PositionReportedAt).
@@ -258,7 +258,7 @@ void AddAccelBiasTruth(ComparisonTable& table, const OptimiseResult& o, const si
   for (std::size_t i = 0; i < j.keyframe_time_s.size(); ++i) {
     const double pitch = i < j.pitch_rad.size() ? j.pitch_rad[i] : kNaN;
     joint_with_gravity.push_back(j.accel_bias_mps2[i] +
-                                 o.joint_options.gravity_mps2 * std::sin(pitch));
+                                 o.joint_options.imu.gravity_mps2 * std::sin(pitch));
   }
   table.Add(
       "truth", "accel_bias_rms_error_joint", "m/s^2", kNaN,

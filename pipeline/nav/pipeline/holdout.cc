@@ -125,13 +125,13 @@ CourseAfter CourseAfterSplit(const closed_form::GpsVelocityResult& v, double spl
 // The joint smoother with every fix from split_s on withheld, globals free (learned from the
 // fixes before), warm-started from the all-GPS solve.
 solvers::JointSmootherResult HeldOutJointSolve(const OptimiseResult& o, double split_s) {
-  if (o.joint_options.gps_mode == solvers::GpsMode::kNone) return o.joint;
+  if (o.joint_options.solve.gps_mode == solvers::GpsMode::kNone) return o.joint;
   solvers::JointSmootherOptions options = o.joint_options;
-  if (options.gps_mode == solvers::GpsMode::kAll) options.outages.clear();
-  options.gps_mode = solvers::GpsMode::kOutages;
-  options.outages.push_back({split_s, o.t_s.back() + 1.0});
-  options.compute_covariance = false;
-  options.solver.report_progress = false;
+  if (options.solve.gps_mode == solvers::GpsMode::kAll) options.solve.outages.clear();
+  options.solve.gps_mode = solvers::GpsMode::kOutages;
+  options.solve.outages.push_back({split_s, o.t_s.back() + 1.0});
+  options.covariance.compute = false;
+  options.solve.settings.report_progress = false;
   return SmoothDrive(o.JointInput(), options, o.joint);
 }
 

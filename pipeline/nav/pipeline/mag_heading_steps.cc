@@ -11,8 +11,8 @@
 namespace nav::pipeline {
 
 double MagHeadingSigma(const solvers::JointSmootherOptions& options) {
-  return solvers::SampleSigma(options.mag_heading_noise_density_rad_per_sqrt_hz,
-                              options.mag_sample_interval_s, "magnetic heading noise density");
+  return solvers::SampleSigma(options.mag.heading_noise_density_rad_per_sqrt_hz,
+                              options.mag.sample_interval_s, "magnetic heading noise density");
 }
 
 double MagHeadingWhitenedRms(const solvers::JointSmootherResult& joint,
@@ -103,13 +103,13 @@ void ReweightMagHeading(const OptimiseSettings& o, const solvers::YawSmootherInp
       !(w.whitened_rms_before > o.mag_reweight_threshold)) {
     return;
   }
-  const double root_dt = std::sqrt(options.mag_sample_interval_s);
+  const double root_dt = std::sqrt(options.mag.sample_interval_s);
   for (; w.passes < o.mag_reweight_passes; ++w.passes) {
     const double rho = o.mag_reweight_correlation ? r->joint.mag_heading_lag1_correlation : 0.0;
     const double sigma =
         std::max(w.sigma_before_rad, CorrelatedSigma(r->joint.mag_heading_scatter_rad, rho));
     if (w.passes > 0 && std::fabs(sigma / w.sigma_after_rad - 1.0) < 0.1) break;
-    options.mag_heading_noise_density_rad_per_sqrt_hz = sigma * root_dt;
+    options.mag.heading_noise_density_rad_per_sqrt_hz = sigma * root_dt;
     r->joint = SolveForward(r->JointInput(), options, r->joint, &w.flipped_keyframes);
     w.sigma_after_rad = sigma;
   }
@@ -179,7 +179,7 @@ void LearnMagErrorModel(const OptimiseSettings& o, const solvers::YawSmootherInp
   if (!solvers::MagErrorModelNeeded(fit, MagHeadingSigma(options), o.mag_error_min_ratio)) return;
   std::size_t flipped = 0;
   while (m.passes < o.mag_error_passes) {
-    options.mag_error = fit.Model();
+    options.mag.error = fit.Model();
     r->joint = SolveForward(r->JointInput(), options, r->joint, &flipped);
     ++m.passes;
     m.joint_fit = fit;
@@ -192,12 +192,12 @@ void LearnMagErrorModel(const OptimiseSettings& o, const solvers::YawSmootherInp
     fit = next;
   }
   if (gps) {
-    r->yaw_options.mag_error = options.mag_error;
+    r->yaw_options.mag_error = options.mag.error;
     r->yaw = solvers::SmoothYaw(yaw_input, r->yaw_options);
   }
   std::string message = "magnetometer error model learned from the " +
                         std::string(gps ? "GPS-aided heading" : "integrated gyro") +
-                        ": joint smoother " + options.mag_error.Brief() + " after " +
+                        ": joint smoother " + options.mag.error.Brief() + " after " +
                         std::to_string(m.passes) + " solve(s); yaw smoother " +
                         r->yaw_options.mag_error.Brief();
   if (flipped > 0) {

@@ -357,16 +357,16 @@ void CalibrateFromDrive(const Drive& drive, const OptimiseSettings& o, OptimiseR
 // rectangle rule's error (a 1 Hz log). The options' fixed densities (0.02, 0.03) had the real
 // lateral accelerometer over-weighted 1.3-2x and the simulated one under-weighted 3x.
 void RateAwareJointNoise(const OptimiseResult& r, solvers::JointSmootherOptions* options) {
-  options->gyro_noise_density_radps_per_sqrt_hz =
-      RateAwareDensity(options->gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
+  options->imu.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
+      options->imu.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
   constexpr double kChipAccelDensity = 0.14e-3 * kGravityMps2;  // VN-100 [m/s^2/sqrt(Hz)]
   const auto accel = [&](const std::vector<double>& x) {
     const double window = WindowMeanDensity(x, r.imu_dt_s, options->keyframe_stride);
     const double rate = RateAwareDensity(kChipAccelDensity, x, r.imu_dt_s);
     return std::isfinite(window) ? std::max(window, rate) : rate;
   };
-  options->accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_x_mps2);
-  options->lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
+  options->imu.accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_x_mps2);
+  options->imu.lateral_accel_noise_density_mps2_per_sqrt_hz = accel(r.accel_y_mps2);
 }
 
 // The densities given explicitly (> 0) over the defaults and the data's.
@@ -375,13 +375,13 @@ void GivenJointDensities(const OptimiseSettings::JointDensities& d,
   const auto set = [](double given, double* density) {
     if (given > 0.0) *density = given;
   };
-  set(d.motion_m_per_sqrt_s, &o->motion_noise_density_m_per_sqrt_s);
-  set(d.gyro_radps_per_sqrt_hz, &o->gyro_noise_density_radps_per_sqrt_hz);
-  set(d.gyro_bias_walk_radps2_per_sqrt_hz, &o->gyro_bias_walk_radps2_per_sqrt_hz);
-  set(d.accel_mps2_per_sqrt_hz, &o->accel_noise_density_mps2_per_sqrt_hz);
-  set(d.lateral_accel_mps2_per_sqrt_hz, &o->lateral_accel_noise_density_mps2_per_sqrt_hz);
-  set(d.accel_bias_walk_mps3_per_sqrt_hz, &o->accel_bias_walk_mps3_per_sqrt_hz);
-  set(d.mag_heading_rad_per_sqrt_hz, &o->mag_heading_noise_density_rad_per_sqrt_hz);
+  set(d.motion_m_per_sqrt_s, &o->imu.motion_noise_density_m_per_sqrt_s);
+  set(d.gyro_radps_per_sqrt_hz, &o->imu.gyro_noise_density_radps_per_sqrt_hz);
+  set(d.gyro_bias_walk_radps2_per_sqrt_hz, &o->imu.gyro_bias_walk_radps2_per_sqrt_hz);
+  set(d.accel_mps2_per_sqrt_hz, &o->imu.accel_noise_density_mps2_per_sqrt_hz);
+  set(d.lateral_accel_mps2_per_sqrt_hz, &o->imu.lateral_accel_noise_density_mps2_per_sqrt_hz);
+  set(d.accel_bias_walk_mps3_per_sqrt_hz, &o->imu.accel_bias_walk_mps3_per_sqrt_hz);
+  set(d.mag_heading_rad_per_sqrt_hz, &o->mag.heading_noise_density_rad_per_sqrt_hz);
 }
 
 // Appends the wall and CPU time since the last lap (or construction) to `timings` under a stage
@@ -406,14 +406,14 @@ class StageClock {
 };
 
 // The covariances (globals, positions) of the solved joint smoother at its solution: its problem
-// built at `solved` and not solved again (solvers::JointSmootherOptions::solve off); only the
+// built at `solved` and not solved again (solvers::JointSmootherOptions::solve.run off); only the
 // covariance fields of `solved` change.
 void AddJointCovariance(const solvers::JointSmootherInput& input,
                         solvers::JointSmootherOptions options,
                         solvers::JointSmootherResult* solved) {
-  options.solve = false;
-  options.compute_covariance = true;
-  options.compute_gps_log_evidence = false;
+  options.solve.run = false;
+  options.covariance.compute = true;
+  options.gps.compute_log_evidence = false;
   const solvers::JointSmootherResult at = SmoothDrive(input, options, *solved);
   for (std::size_t g = 0; g < solved->globals.size() && g < at.globals.size(); ++g) {
     solved->globals[g].sigma = at.globals[g].sigma;
@@ -533,29 +533,29 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
   // 5. Joint smoother.
   solvers::JointSmootherOptions& joint_options = r.joint_options;
   joint_options.keyframe_stride = r.keyframe_stride;
-  joint_options.mag_sample_interval_s = r.imu_dt_s;
-  joint_options.heading_offset_initial_rad = yaw_options.heading_offset_rad;
-  joint_options.gps_sigma_m = o.gps_sigma_m;
-  joint_options.gps_loss = o.gps_loss;
-  joint_options.mag_loss = o.heading_loss;
-  joint_options.gps_mode = ParseGpsMode(o.gps_mode);
-  for (const auto& text : o.outages) joint_options.outages.push_back(ParseOutageWindow(text));
-  joint_options.gps_latency_s = 0.0;  // estimated (the GPS time offset)
-  joint_options.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
-  joint_options.solver = o.solver;
-  joint_options.estimate_mag_calibration = r.mag_from_drive;
-  joint_options.estimate_gyro_scale = o.estimate_gyro_scale;
-  joint_options.mag_calibration_initial = r.mag.calibration;
+  joint_options.mag.sample_interval_s = r.imu_dt_s;
+  joint_options.globals.heading_offset_initial_rad = yaw_options.heading_offset_rad;
+  joint_options.gps.sigma_m = o.gps_sigma_m;
+  joint_options.gps.loss = o.gps_loss;
+  joint_options.mag.loss = o.heading_loss;
+  joint_options.solve.gps_mode = ParseGpsMode(o.gps_mode);
+  for (const auto& text : o.outages) joint_options.solve.outages.push_back(ParseOutageWindow(text));
+  joint_options.gps.latency_s = 0.0;  // estimated (the GPS time offset)
+  joint_options.globals.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
+  joint_options.solve.settings = o.solver;
+  joint_options.mag.estimate_calibration = r.mag_from_drive;
+  joint_options.globals.estimate_gyro_scale = o.estimate_gyro_scale;
+  joint_options.mag.calibration_initial = r.mag.calibration;
   if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
   GivenJointDensities(o.joint_densities, &joint_options);
   // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
-  joint_options.gps_bias_sigma_m = o.gps_bias_sigma_m;
-  joint_options.gps_bias_tau_s = o.gps_bias_tau_s;
+  joint_options.gps.bias_sigma_m = o.gps_bias_sigma_m;
+  joint_options.gps.bias_tau_s = o.gps_bias_tau_s;
   if (o.given_constants) ApplyLearnedConstants(*o.given_constants, &joint_options);
   // The covariances only of the solution reported: not of the white solve or the re-weighting's
   // re-solves when a later solve replaces them.
-  const bool covariance = joint_options.compute_covariance;
-  joint_options.compute_covariance = false;
+  const bool covariance = joint_options.covariance.compute;
+  joint_options.covariance.compute = false;
   r.joint = SmoothDrive(r.JointInput(), joint_options);
   clock.Lap("joint smoother");
   // Drive-only calibration (mag_from_drive): the disturbance states and the deviation curve
@@ -568,7 +568,7 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
     ReweightMagHeading(o, yaw_input, &r);
   }
   clock.Lap("magnetometer error model");
-  joint_options.compute_covariance = covariance;
+  joint_options.covariance.compute = covariance;
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);
   clock.Lap("GPS error model");

@@ -43,19 +43,21 @@ class GroupedOutageSolves {
     const auto cached = cache_.find(key);
     if (cached != cache_.end()) return cached->second;
     solvers::JointSmootherOptions options = optimised_.joint_options;
-    options.gps_mode = solvers::GpsMode::kOutages;
-    options.solver.report_progress = false;
-    options.compute_covariance = false;
-    options.outages.clear();
+    options.solve.gps_mode = solvers::GpsMode::kOutages;
+    options.solve.settings.report_progress = false;
+    options.covariance.compute = false;
+    options.solve.outages.clear();
     for (long j = group; first_s_ + j * spacing_s_ + duration <= last_s_; j += groups) {
-      options.outages.push_back({first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
+      options.solve.outages.push_back(
+          {first_s_ + j * spacing_s_, first_s_ + j * spacing_s_ + duration});
     }
-    options.outages.push_back({outage.start_s, outage.end_s});
+    options.solve.outages.push_back({outage.start_s, outage.end_s});
     // The reduced problem: each window and free_margin_s either side free, the rest of the
     // trajectory and the globals held at the all-GPS solve (the GPS error states stay free).
     if (std::isfinite(free_margin_s_)) {
-      for (const solvers::TimeWindow& w : options.outages) {
-        options.free_windows.push_back({w.start_s - free_margin_s_, w.end_s + free_margin_s_});
+      for (const solvers::TimeWindow& w : options.solve.outages) {
+        options.solve.free_windows.push_back(
+            {w.start_s - free_margin_s_, w.end_s + free_margin_s_});
       }
     }
     // Warm-started from the all-GPS solve: only the gaps move.
@@ -65,7 +67,7 @@ class GroupedOutageSolves {
       ++log_->solves;
       if (log_->line) {
         log_->line("outage group " + Significant(duration) + " s #" + std::to_string(group) + ": " +
-                   std::to_string(options.outages.size()) + " windows, " +
+                   std::to_string(options.solve.outages.size()) + " windows, " +
                    std::to_string(joint.summary.iterations.size()) + " iterations, cost " +
                    Significant(joint.summary.final_cost));
       }
