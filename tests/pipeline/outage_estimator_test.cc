@@ -3,6 +3,7 @@
 // reduced problems (solvers::JointSmootherOptions::free_windows) against the full re-solves.
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <vector>
 
@@ -90,6 +91,102 @@ TEST(JointOutageEstimator, GroupedSolvesAgreeWithOneSolvePerOutage) {
   EXPECT_LE(log.solves, most);
   EXPECT_LT(log.solves, single_solves);
   EXPECT_EQ(lines.size(), log.solves);
+}
+
+// The optimised city drive as it would have come out had the fixes inside `window` read
+// shift_east_m further east: those fixes moved and the all-GPS joint solve re-done on them (same
+// options, warm-started from the original), everything else as optimised.
+OptimiseResult WithFixesMoved(const OptimiseResult& optimised, const metrics::Outage& window,
+                              double shift_east_m) {
+  OptimiseResult moved = optimised;
+  for (solvers::PlanarGpsFix& fix : moved.gps) {
+    if (fix.time_s >= window.start_s && fix.time_s <= window.end_s) fix.enu_m.x() += shift_east_m;
+  }
+  solvers::JointSmootherOptions options = moved.joint_options;
+  options.compute_covariance = false;
+  moved.joint = solvers::SmoothDrive(moved.JointInput(), options, optimised.joint);
+  return moved;
+}
+
+// The largest distance between two estimates of the same outage at the fixes inside it [m].
+double LargestDifference(const std::vector<metrics::Position2d>& a,
+                         const std::vector<metrics::Position2d>& b) {
+  double largest = 0.0;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    largest = std::max(largest, std::hypot(a[i].east_m - b[i].east_m, a[i].north_m - b[i].north_m));
+  }
+  return largest;
+}
+
+TEST(JointOutageEstimator, WithheldFixesDoNotReachTheirWindow) {
+  // GIVEN the optimised city drive, and the same drive with the fixes inside one 60 s outage
+  // window moved 8 m east (its all-GPS solve follows them)
+  const OptimiseResult& optimised = OptimisedCity();
+  const FixSeries gps = GpsOf(optimised);
+  metrics::OutageOptions options;
+  options.durations_s = {60.0};
+  const metrics::Outage window{gps.t.front() + options.margin_s + 4 * options.spacing_s,
+                               gps.t.front() + options.margin_s + 4 * options.spacing_s + 60.0};
+  const OptimiseResult moved = WithFixesMoved(optimised, window, 8.0);
+  std::vector<double> inside;
+  for (double t : gps.t) {
+    if (t >= window.start_s && t <= window.end_s) inside.push_back(t);
+  }
+  ASSERT_GT(inside.size(), 50u);
+  double all_gps_moved_m = 0.0;
+  for (double t : inside) {
+    all_gps_moved_m = std::max(
+        all_gps_moved_m, (moved.joint.GpsReadingAt(t) - optimised.joint.GpsReadingAt(t)).norm());
+  }
+  ASSERT_GT(all_gps_moved_m, 4.0) << "the all-GPS solve follows the moved fixes";
+  // WHEN the window is estimated with its fixes withheld, on both drives
+  const auto estimate = [&](const OptimiseResult& o, const OutageSolveSettings& settings) {
+    return JointOutageEstimator(o, options, gps.t.front(), nullptr, settings)(window, inside);
+  };
+  OutageSolveSettings whole;  // the default: the whole problem free in each grouped solve
+  whole.threads = 2;
+  OutageSolveSettings reduced = whole;
+  reduced.free_margin_s = kOutageFreeMarginS;
+  const double whole_change_m =
+      LargestDifference(estimate(optimised, whole), estimate(moved, whole));
+  const double reduced_change_m =
+      LargestDifference(estimate(optimised, reduced), estimate(moved, reduced));
+  // THEN the default estimate does not see where the withheld fixes were (it differs by what the
+  // two warm starts leave within Ceres' tolerance), while the reduced problem, held at the
+  // all-GPS solve outside the window's margins, is pulled towards them: the leak this check
+  // catches
+  EXPECT_LT(whole_change_m, 0.01) << "the withheld fixes leak into the default estimate";
+  EXPECT_GT(reduced_change_m, 0.2) << "the check cannot see the reduced problem's leak";
+  std::cout << "largest change inside the window, whole problem " << whole_change_m
+            << " m, reduced " << reduced_change_m << " m, all-GPS solve " << all_gps_moved_m
+            << " m\n";
+}
+
+TEST(JointOutageEstimator, ThreadsDoNotChangeTheAnswers) {
+  // GIVEN the optimised city drive
+  const OptimiseResult& optimised = OptimisedCity();
+  const FixSeries gps = GpsOf(optimised);
+  metrics::OutageOptions options;
+  options.durations_s = {30.0};
+  // WHEN the grouped solves run one at a time and two at a time
+  const auto errors = [&](int threads) {
+    OutageSolveSettings settings;
+    settings.threads = threads;
+    OutageSolveLog log;
+    const auto out = metrics::OutageErrors(
+        gps.t, gps.east, gps.north,
+        JointOutageEstimator(optimised, options, gps.t.front(), &log, settings), options);
+    EXPECT_EQ(log.solves, 3u);  // ceil((30 + 60) / 30) groups
+    return out;
+  };
+  const auto one = errors(1);
+  const auto two = errors(2);
+  // THEN the figures are the same to the bit
+  ASSERT_EQ(one.size(), 1u);
+  ASSERT_EQ(two.size(), 1u);
+  EXPECT_EQ(one[0].outages, two[0].outages);
+  EXPECT_EQ(one[0].mean_error_m, two[0].mean_error_m);
+  EXPECT_EQ(one[0].max_error_m, two[0].max_error_m);
 }
 
 TEST(JointOutageEstimator, ReducedProblemsAgreeWithTheFullReSolves) {

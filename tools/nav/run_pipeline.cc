@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "nav/closed_form/series.h"
 #include "nav/core/error.h"
@@ -253,7 +254,7 @@ void Optimise(RunData& d, const SavedCalibration* saved, Progress& progress) {
 }
 
 // Against the optimise pipeline's own GPS fixes (its ENU frame), as nav compare does.
-void OutageStage(RunData& data, Progress& progress) {
+void OutageStage(RunData& data, Progress& progress, int threads) {
   Optimised& o = data.optimised;
   const pipeline::OptimiseResult& r = o.result;
   if (r.gps.size() < 2) return;
@@ -265,9 +266,11 @@ void OutageStage(RunData& data, Progress& progress) {
   }
   pipeline::OutageSolveLog log;
   log.line = [&progress](const std::string& line) { progress.Verbose(line); };
+  pipeline::OutageSolveSettings settings;
+  settings.threads = threads;
   o.outages = metrics::OutageErrors(
       t, east, north,
-      pipeline::JointOutageEstimator(r, data.options->metrics.outage, t.front(), &log),
+      pipeline::JointOutageEstimator(r, data.options->metrics.outage, t.front(), &log, settings),
       data.options->metrics.outage);
   o.outage_solves = log.solves;
 }
@@ -320,14 +323,18 @@ std::pair<std::string, std::string> EstimateNames(const std::string& group,
 
 // nav compare's table (pipeline::CompareClosedFormAndOptimised) with the VN-100's onboard yaw
 // beside the fused and full heading rows, and the GPS-outage rows of the grouped re-solves.
-void Compare(RunData& d) {
-  const metrics::MetricsTable& m = d.closed_form_metrics;
-  const Optimised& o = d.optimised;
+// nav compare's table itself (its dead-reckoning row re-solves the joint smoother): reads only the
+// closed form and the optimisation, so it runs beside the held-out evaluation.
+pipeline::ComparisonTable CompareTable(const RunData& d) {
   pipeline::CompareOptions compare;
   compare.metrics = d.options->metrics;
   compare.outages = false;  // OutageStage's grouped solves give these rows
-  const pipeline::ComparisonTable table =
-      pipeline::CompareClosedFormAndOptimised(d.closed_form, o.result, compare);
+  return pipeline::CompareClosedFormAndOptimised(d.closed_form, d.optimised.result, compare);
+}
+
+void Compare(RunData& d, const pipeline::ComparisonTable& table) {
+  const metrics::MetricsTable& m = d.closed_form_metrics;
+  const Optimised& o = d.optimised;
   for (const pipeline::ComparisonRow& row : table.rows) {
     if (row.group == "constant") continue;  // in the constants table, with the intervals
     const auto [closed_name, optimised_name] = EstimateNames(row.group, row.metric);
@@ -420,67 +427,140 @@ void Constants(RunData& d) {
 
 // ---- Figures -----------------------------------------------------------------------------------
 
-void MakeFigures(RunData& d, const std::string& dir, Progress& progress) {
-  const RunOptions& options = *d.options;
-  if (!options.figures) {
-    d.figures_message = "figures were switched off (--figures false)";
-    return;
+// The figures of the evaluation's files (outage.csv: 15, holdout.csv: 18); every other figure
+// needs only the closed form's and the optimisation's files and is drawn while the evaluation
+// runs (FigureDrawing).
+constexpr const char* kEvaluationFigures = "15,18";
+
+// One run of the plotting script on `dir` with `args`, its output into `log_path`: the first of
+// `candidates` that has matplotlib and numpy (the script's exit status 3; 127: no such
+// interpreter) draws, with no probe process before it.
+struct PlotRun {
+  std::string python;
+  int code = -1;  // nav_plot.py: 0 every figure drawn, 1 some skipped, 3 no matplotlib
+};
+PlotRun RunPlotScript(const std::vector<std::string>& candidates, const std::string& script,
+                      const std::string& dir, const std::string& args,
+                      const std::string& log_path) {
+  PlotRun run;
+  for (const std::string& candidate : candidates) {
+    run.python = candidate;
+    const std::string command = "\"" + candidate + "\" \"" + script + "\" \"" + dir + "\" " + args +
+                                " > \"" + log_path + "\" 2>&1";
+    const int status = std::system(command.c_str());
+    run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    if (run.code != 3 && run.code != 127) break;
   }
-  const std::string script = run::FindPlotScript(options);
-  if (script.empty()) {
-    d.figures_message =
-        "the plotting script tools/plot/nav_plot.py was not found next to the nav executable or "
-        "in the installed share folder (give --plot-script PATH)";
-    return;
+  return run;
+}
+
+// The figures by one background process: Start launches it on the solution's files (one worker:
+// the evaluation's solves have the other core), and it draws every figure but
+// kEvaluationFigures while the evaluation runs; Finish (once the evaluation's files are written)
+// tells it to draw those too, waits for it and collects what was drawn from figures.log.
+class FigureDrawing {
+ public:
+  FigureDrawing(RunData& d, const std::string& dir) : d_(d), dir_(dir) {}
+  ~FigureDrawing() {
+    if (!plot_.valid()) return;  // never leave the process behind: it stops without the rest
+    Tell("stop");
+    plot_.wait();
   }
-  std::string python = options.python;
-  if (python.empty()) {
-    // The first interpreter on the list that has matplotlib and numpy (a pyenv or venv python3
-    // on PATH often has neither; Debian's /usr/bin/python3 with python3-matplotlib does).
-    for (const char* candidate : {"python3", "/usr/bin/python3"}) {
-      const std::string probe =
-          std::string("\"") + candidate + "\" -c \"import matplotlib, numpy\" > /dev/null 2>&1";
-      if (std::system(probe.c_str()) == 0) {
-        python = candidate;
-        break;
+
+  void Start() {
+    const RunOptions& options = *d_.options;
+    if (!options.figures) {
+      d_.figures_message = "figures were switched off (--figures false)";
+      return;
+    }
+    script_ = run::FindPlotScript(options);
+    if (script_.empty()) {
+      d_.figures_message =
+          "the plotting script tools/plot/nav_plot.py was not found next to the nav executable "
+          "or in the installed share folder (give --plot-script PATH)";
+      return;
+    }
+    // A pyenv or venv python3 on PATH often lacks matplotlib; Debian's /usr/bin/python3 with
+    // python3-matplotlib has it.
+    const std::vector<std::string> candidates =
+        options.python.empty() ? std::vector<std::string>{"python3", "/usr/bin/python3"}
+                               : std::vector<std::string>{options.python};
+    const std::string args = std::string("--jobs 1 --defer ") + kEvaluationFigures +
+                             " --wait-for \"" + GoFile() + "\" --writer " +
+                             std::to_string(static_cast<long>(getpid()));
+    const std::string log = (fs::path(dir_) / "figures.log").string();
+    plot_ = std::async(std::launch::async, [this, candidates, args, log] {
+      return RunPlotScript(candidates, script_, dir_, args, log);
+    });
+  }
+  bool Running() const { return plot_.valid(); }
+
+  void Finish(Progress& progress) {
+    if (!plot_.valid()) return;
+    Tell("draw");
+    const PlotRun run = plot_.get();
+    std::error_code ignored;
+    fs::remove(GoFile(), ignored);
+    std::ifstream log((fs::path(dir_) / "figures.log").string());
+    std::string line, last;
+    while (std::getline(log, line)) {
+      if (StartsWith(line, "wrote ")) {
+        d_.figures_written.push_back(line.substr(6));
+      } else if (!line.empty()) {
+        last = line;
+        progress.Verbose("plot: " + line);
       }
     }
-    if (python.empty()) {
-      d.figures_message =
+    d_.files.push_back("figures.log");
+    if ((run.code == 3 || run.code == 127) && d_.options->python.empty()) {
+      d_.figures_message =
           "no python3 with matplotlib and numpy was found (tried python3 on PATH and "
           "/usr/bin/python3). Install them (Debian: apt-get install python3-matplotlib "
           "python3-numpy, or tools/install_deps.sh) or give --python PATH, then run again";
-      return;
+    } else if (run.code == 1 && !d_.figures_written.empty()) {
+      d_.figures_message = std::to_string(std::size_t{18} - d_.figures_written.size()) +
+                           " figures could not be drawn (their inputs are absent, e.g. without a "
+                           "circles recording); figures.log names them: " +
+                           last;
+    } else if (run.code != 0) {
+      d_.figures_message = "the plotting script failed (" + run.python + " " + script_ +
+                           "): " + last +
+                           ". Install python3 and matplotlib (Debian: apt-get install python3 "
+                           "python3-matplotlib python3-numpy, or tools/install_deps.sh); "
+                           "figures.log has the details";
     }
   }
-  const std::string log_path = (fs::path(dir) / "figures.log").string();
-  const std::string command =
-      "\"" + python + "\" \"" + script + "\" \"" + dir + "\" > \"" + log_path + "\" 2>&1";
-  const int status = std::system(command.c_str());
-  std::ifstream log(log_path);
-  std::string line, last;
-  while (std::getline(log, line)) {
-    if (StartsWith(line, "wrote ")) {
-      d.figures_written.push_back(line.substr(6));
-    } else if (!line.empty()) {
-      last = line;
-      progress.Verbose("plot: " + line);
-    }
+
+ private:
+  std::string GoFile() const { return (fs::path(dir_) / ".figures-go").string(); }
+  // The word the waiting process reads, complete when it sees the file (written, then renamed).
+  void Tell(const std::string& word) const {
+    const std::string temp = GoFile() + ".part";
+    std::ofstream(temp) << word << "\n";
+    std::error_code ignored;
+    fs::rename(temp, GoFile(), ignored);
   }
-  // nav_plot.py: 0 every figure drawn, 1 some skipped (their inputs absent), 3 no matplotlib.
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  if (code == 1 && !d.figures_written.empty()) {
-    d.figures_message = std::to_string(std::size_t{18} - d.figures_written.size()) +
-                        " figures could not be drawn (their inputs are absent, e.g. without a "
-                        "circles recording); figures.log names them: " +
-                        last;
-  } else if (code != 0) {
-    d.figures_message = "the plotting script failed (" + python + " " + script + "): " + last +
-                        ". Install python3 and matplotlib (Debian: apt-get install python3 "
-                        "python3-matplotlib python3-numpy, or tools/install_deps.sh); "
-                        "figures.log has the details";
+
+  RunData& d_;
+  std::string dir_, script_;
+  std::future<PlotRun> plot_;
+};
+
+// The exports written again once the evaluation is done: into a scratch folder, then each file
+// renamed over the earlier one (a rename replaces it at once, so the background plotting process
+// never reads a half-written file). The list of files is the second writing's.
+void RewriteExports(RunData& d, const std::string& dir, std::size_t files_before) {
+  const fs::path scratch = fs::path(dir) / ".exports";
+  fs::remove_all(scratch);
+  d.files.resize(files_before);
+  run::WriteExports(d, scratch.string());
+  for (const fs::directory_entry& entry : fs::recursive_directory_iterator(scratch)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path target = fs::path(dir) / fs::relative(entry.path(), scratch);
+    fs::create_directories(target.parent_path());
+    fs::rename(entry.path(), target);
   }
-  d.files.push_back("figures.log");
+  fs::remove_all(scratch);
 }
 
 std::string Seconds(double s) {
@@ -591,18 +671,35 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   progress.End("heading offset " +
                run::Number(d.optimised.result.joint.heading_offset_rad * kDegPerRad) +
                " deg, GPS error " + d.optimised.result.gps_error_model.Brief());
-  progress.Begin("GPS-outage re-solves");
-  if (options.outage_solves) {
-    OutageStage(d, progress);
-    progress.End(std::to_string(d.optimised.outage_solves) + " joint-smoother solves");
-  } else {
-    progress.End("skipped (--outage-solves false)");
-  }
-
   for (const std::string& path : closed_form_files.get()) {
     d.files.push_back(fs::relative(path, dir).string());
   }
 
+  // 4. The solution's files, and their figures drawn by a background process while the
+  // evaluation runs (the evaluation's own files follow it, and their figures).
+  progress.Begin("exports");
+  const std::size_t files_before = d.files.size();
+  run::WriteExports(d, dir);
+  FigureDrawing figures(d, dir);
+  figures.Start();
+  progress.End(std::to_string(d.files.size()) + " files" +
+               (figures.Running() ? "; figures started" : ""));
+  // Threads for the evaluation's solves: one core is the plotting process's while it runs.
+  const int threads = std::max(1, options.threads - (figures.Running() ? 1 : 0));
+
+  // 5. Evaluation: GPS outages, held out, comparison.
+  progress.Begin("GPS-outage re-solves");
+  if (options.outage_solves) {
+    OutageStage(d, progress, threads);
+    progress.End(std::to_string(d.optimised.outage_solves) + " joint-smoother solves");
+  } else {
+    progress.End("skipped (--outage-solves false)");
+  }
+  // The comparison's solve on a second thread while the held-out evaluation runs (both read the
+  // closed form and the optimisation only; the held-out one writes d.optimised.holdout, which the
+  // comparison's rows take after both).
+  std::future<pipeline::ComparisonTable> table = std::async(
+      threads > 1 ? std::launch::async : std::launch::deferred, [&d] { return CompareTable(d); });
   progress.Begin("held-out evaluation");
   if (options.holdout) {
     HoldoutStage(d, cf_options, d.has_circles ? &d.circles : drive_only ? &d.drive : nullptr);
@@ -617,17 +714,17 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   } else {
     progress.End("skipped (--holdout false)");
   }
-
-  // 4. Comparison, exports, figures, report.
   progress.Begin("comparison");
-  Compare(d);
+  Compare(d, table.get());
   Constants(d);
   progress.End(std::to_string(d.comparison.size()) + " metrics compared");
-  progress.Begin("exports");
-  run::WriteExports(d, dir);
+
+  // 6. The evaluation's files, the remaining figures, the report.
+  progress.Begin("evaluation exports");
+  RewriteExports(d, dir, files_before);
   progress.End(std::to_string(d.files.size()) + " files");
   progress.Begin("figures");
-  MakeFigures(d, dir, progress);
+  figures.Finish(progress);
   progress.End(d.figures_message.empty() ? std::to_string(d.figures_written.size()) + " figures"
                                          : "MISSING: " + d.figures_message);
   progress.Begin("report");
@@ -660,7 +757,7 @@ void RunPipeline(const RunOptions& options, std::ostream& log, RunData* results)
   fs::create_directories(temp);
   RunData data;
   data.options = &options;
-  Progress progress(log, options.verbosity, 10);
+  Progress progress(log, options.verbosity, 11);
   try {
     RunStages(data, temp, progress);
   } catch (...) {

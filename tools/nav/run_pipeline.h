@@ -37,6 +37,9 @@ struct RunOptions {
   // duration, GPS withheld after it (one closed-form run and one joint solve more).
   bool holdout = true;
   double holdout_split = 0.5;
+  // Work run at once, within the machine's cores: the GPS-outage re-solves, the held-out solve
+  // beside the comparison, the plotting processes. The results do not depend on it.
+  int threads = 2;
   bool figures = true;
   std::string python;  // interpreter for tools/plot/nav_plot.py ("": the first with matplotlib)
   std::string plot_script;      // "" = found next to the executable / in the share folder

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Figures of a `nav run` output folder (docs/usage.md).
 
-    python3 tools/plot/nav_plot.py RUN_DIR [--jobs N]
+    python3 tools/plot/nav_plot.py RUN_DIR [--jobs N] [--only LIST | --skip LIST]
+        [--defer LIST --wait-for FILE [--writer PID]]
 
 Reads the CSV files nav run wrote (closed_form/*.csv, optimised/*.csv, heading_error.csv,
 outage.csv, holdout.csv, optimised/position_covariance_utm.csv; docs/formats/outputs.md) and writes PNGs into
@@ -10,8 +11,12 @@ both exist, and seven figures of what the optimisation adds.
 Prints "wrote figures/NAME.png" per figure; a figure whose inputs are missing is skipped with a
 message on stderr. Exit status 0 when every figure was drawn, 1 when some were skipped, 3 when
 matplotlib or numpy is missing. The figures are drawn by N worker processes (default: the
-machine's cores), each line thinned to at most MAX_LINE_POINTS points before it is rendered (a
-figure of 8 inches at 90 dpi cannot show more); the messages come in the figures' order.
+machine's cores), the slowest first, each line thinned to at most MAX_LINE_POINTS points before
+it is rendered (a figure of 8 inches at 90 dpi cannot show more); the messages come in the
+figures' order. --only / --skip LIST draws only / all but the figures numbered in LIST;
+--defer LIST --wait-for FILE draws the figures of LIST last, once FILE exists and says "draw"
+(never when the process --writer PID ends before; nav run: the figures of the evaluation's files, outage.csv and holdout.csv, drawn by the same
+process after the others, which it drew while the evaluation ran).
 """
 import contextlib
 import csv
@@ -20,6 +25,7 @@ import math
 import multiprocessing
 import os
 import sys
+import time
 
 try:
     import matplotlib
@@ -94,9 +100,20 @@ def read_columns(path):
     """CSV with a header -> dict of numpy arrays (text columns kept as lists)."""
     if pandas is not None:
         frame = pandas.read_csv(path, float_precision="round_trip")
-        # A text column (or a field pandas reads otherwise): the csv module below, as written.
-        if all(frame[name].dtype.kind in "fiu" or len(frame) == 0 for name in frame.columns):
-            return {name: frame[name].to_numpy(dtype=float) for name in frame.columns}
+        if len(frame) == 0 or all(frame[name].dtype.kind in "fiuO" for name in frame.columns):
+            # Numbers as floats; a text column (pandas' object) as an array of its strings, as
+            # the csv module below reads it (a column of numbers and text: the csv module).
+            out = {}
+            for name in frame.columns:
+                column = frame[name]
+                if len(frame) and column.dtype.kind == "O":
+                    if not all(isinstance(v, str) for v in column):
+                        break
+                    out[name] = column.to_numpy(dtype=object)
+                else:
+                    out[name] = column.to_numpy(dtype=float)
+            else:
+                return out
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     if not rows:
@@ -377,7 +394,7 @@ class Plotter:
         fig, ax = plt.subplots(figsize=(10, 5))
         sources = list(dict.fromkeys(h["source"]))
         for source in sources:
-            mask = np.array([s == source for s in h["source"]])
+            mask = np.asarray(h["source"], dtype=object) == source
             err = h["error_deg"][mask]
             rms = math.sqrt(np.nanmean(err ** 2)) if len(err) else float("nan")
             ax.plot(h["t_s"][mask], err, ".", ms=2.5,
@@ -390,7 +407,7 @@ class Plotter:
         o = self.csv("outage.csv")
         fig, ax = plt.subplots(figsize=(7.5, 5))
         for method, color in (("closed_form_dr", CF_COLOR), ("joint_smoother", OPT_COLOR)):
-            mask = np.array([m == method for m in o["method"]])
+            mask = np.asarray(o["method"], dtype=object) == method
             if not mask.any():
                 continue
             ax.plot(o["duration_s"][mask], o["mean_error_m"][mask], "o-", color=color,
@@ -409,7 +426,7 @@ class Plotter:
         rows = max(1, math.ceil(len(families) / cols))
         fig, axes = plt.subplots(rows, cols, figsize=(12, 3.4 * rows), squeeze=False)
         for ax, family in zip(axes.flat, families):
-            mask = np.array([f == family for f in r["family"]])
+            mask = np.asarray(r["family"], dtype=object) == family
             values = r["whitened"][mask]
             values = values[np.isfinite(values)]
             rms = math.sqrt(np.mean(values ** 2)) if len(values) else float("nan")
@@ -482,7 +499,7 @@ class Plotter:
         first = True
         for method, color, label in (("closed_form_dr", CF_COLOR, "closed-form dead reckoning"),
                                      ("joint_smoother", OPT_COLOR, "joint smoother, GPS withheld")):
-            mask = np.array([m == method for m in h["method"]])
+            mask = np.asarray(h["method"], dtype=object) == method
             if not mask.any():
                 continue
             if first:
@@ -525,47 +542,120 @@ FIGURES = [
 ]
 
 
-def draw_share(run_dir, indices):
-    """Draws FIGURES[i] for i in indices with one Plotter (its CSV cache shared by them); returns
-    (index, skipped, stdout text, stderr text) per figure."""
-    plotter = Plotter(run_dir)
-    out = []
-    for i in indices:
-        name, function = FIGURES[i]
-        before = plotter.skipped
-        stdout, stderr = io.StringIO(), io.StringIO()
-        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-            plotter.run(name, lambda n, f=function: f(plotter, n))
-        out.append((i, plotter.skipped > before, stdout.getvalue(), stderr.getvalue()))
-    return out
+# Relative drawing cost of the slow figures (CPU seconds on the 15-minute simulated drive, reads
+# included; the others about 0.15 s): handed out first, so that no worker is left with a slow
+# figure at the end while the others are idle.
+COST = {"16_residual_histograms.png": 1.0, "17_trajectory_covariance.png": 0.76,
+        "18_holdout.png": 0.39, "04_mag_yaw.png": 0.23, "07_velocity_raw.png": 0.21}
+
+_worker_plotter = None  # one Plotter per worker process: the CSV reads shared by its figures
+
+
+def _start_worker(run_dir):
+    global _worker_plotter
+    _worker_plotter = Plotter(run_dir)
+
+
+def draw_one(index, plotter=None):
+    """Draws FIGURES[index] with `plotter` (default: this worker's); returns (index, skipped,
+    stdout text, stderr text)."""
+    plotter = plotter or _worker_plotter
+    name, function = FIGURES[index]
+    before = plotter.skipped
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        plotter.run(name, lambda n, f=function: f(plotter, n))
+    return index, plotter.skipped > before, stdout.getvalue(), stderr.getvalue()
+
+
+def select(spec):
+    """'4,15,18' -> the FIGURES indices whose number is listed (None for a bad list)."""
+    numbers = [s.strip() for s in spec.split(",") if s.strip()]
+    if not numbers or not all(n.isdigit() for n in numbers):
+        return None
+    wanted = {int(n) for n in numbers}
+    return [i for i, (name, _) in enumerate(FIGURES) if int(name[:2]) in wanted]
 
 
 def parse_args(argv):
-    """RUN_DIR [--jobs N] -> (run_dir, jobs); None when the arguments are bad."""
-    args, jobs = argv[1:], os.cpu_count() or 1
-    if len(args) == 3 and args[1] == "--jobs" and args[2].isdigit() and int(args[2]) > 0:
-        args, jobs = args[:1], int(args[2])
-    if len(args) != 1 or not os.path.isdir(args[0]):
+    """RUN_DIR [--jobs N] [--only LIST | --skip LIST] [--defer LIST --wait-for FILE [--writer
+    PID]] -> (run_dir, jobs, figure indices, deferred indices, file, pid); None when the
+    arguments are bad."""
+    rest, jobs, run_dir = argv[1:], os.cpu_count() or 1, None
+    chosen, deferred, wait_for, writer = list(range(len(FIGURES))), [], None, None
+    while rest:
+        flag = rest.pop(0)
+        if flag == "--jobs" and rest and rest[0].isdigit() and int(rest[0]) > 0:
+            jobs = int(rest.pop(0))
+        elif flag in ("--only", "--skip", "--defer") and rest and select(rest[0]) is not None:
+            listed = select(rest.pop(0))
+            if flag == "--defer":
+                deferred = listed
+            else:
+                chosen = [i for i in chosen if (i in listed) == (flag == "--only")]
+        elif flag == "--wait-for" and rest:
+            wait_for = rest.pop(0)
+        elif flag == "--writer" and rest and rest[0].isdigit():
+            writer = int(rest.pop(0))
+        elif run_dir is None and not flag.startswith("--"):
+            run_dir = flag
+        else:
+            return None
+    if run_dir is None or not os.path.isdir(run_dir) or (wait_for is None) != (not deferred):
         return None
-    return args[0], jobs
+    deferred = [i for i in chosen if i in deferred]
+    return run_dir, jobs, [i for i in chosen if i not in deferred], deferred, wait_for, writer
+
+
+def alive(pid):
+    """Whether process `pid` still runs (None: no process to watch)."""
+    if pid is None:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def wait_for_go(path, pid):
+    """Waits until `path` exists; True when it says "draw" (the deferred figures' files are
+    written), False otherwise (the run stopped, or process `pid` that was to write it ended)."""
+    while not os.path.exists(path):
+        if not alive(pid):
+            return False
+        time.sleep(0.05)
+    with open(path) as f:
+        return f.read().strip() == "draw"
+
+
+def draw(run_dir, jobs, indices, plotter):
+    """Draws FIGURES[i] for i in indices, the slowest first, each to the next free worker of
+    `jobs` (one: in this process, with `plotter`)."""
+    order = sorted(indices, key=lambda i: -COST.get(FIGURES[i][0], 0.15))
+    jobs = max(1, min(jobs, len(order)))
+    if jobs == 1:
+        return [draw_one(i, plotter) for i in order]
+    with multiprocessing.get_context("fork").Pool(jobs, _start_worker, (run_dir,)) as pool:
+        return list(pool.imap_unordered(draw_one, order, chunksize=1))
 
 
 def main(argv):
     parsed = parse_args(argv)
     if parsed is None:
-        sys.stderr.write("usage: nav_plot.py RUN_DIR [--jobs N] (RUN_DIR: the output folder of "
-                         "nav run; N worker processes, default the machine's cores)\n")
+        sys.stderr.write("usage: nav_plot.py RUN_DIR [--jobs N] [--only LIST | --skip LIST] "
+                         "[--defer LIST --wait-for FILE [--writer PID]] (RUN_DIR: the output "
+                         "folder of nav run; N worker processes, default the machine's cores; "
+                         "LIST: figure numbers, e.g. 15,18; the deferred figures are drawn once "
+                         "FILE exists and says draw, never if process PID ends before)\n")
         return 2
-    run_dir, jobs = parsed
-    jobs = min(jobs, len(FIGURES))
-    # Figure i to worker i mod jobs: the slow figures (long series) spread over the workers.
-    shares = [list(range(j, len(FIGURES), jobs)) for j in range(jobs)]
-    if jobs == 1:
-        results = draw_share(run_dir, shares[0])
-    else:
-        with multiprocessing.get_context("fork").Pool(jobs) as pool:
-            results = [r for share in pool.starmap(draw_share, [(run_dir, s) for s in shares])
-                       for r in share]
+    run_dir, jobs, now, deferred, wait_for, writer = parsed
+    plotter = Plotter(run_dir)  # the CSV reads shared by the figures drawn in this process
+    results = draw(run_dir, jobs, now, plotter)
+    if deferred and wait_for_go(wait_for, writer):
+        results += draw(run_dir, jobs, deferred, plotter)
     skipped = 0
     for _, was_skipped, stdout, stderr in sorted(results):
         sys.stdout.write(stdout)

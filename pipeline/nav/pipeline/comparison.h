@@ -68,14 +68,16 @@ ComparisonTable CompareClosedFormAndOptimised(const closed_form::ClosedFormResul
 // The joint smoother of an optimise run with GPS withheld inside each outage: the GPS-outage
 // metric's estimator. Outages of one duration placed by metrics::OutageErrors (every spacing_s
 // from margin_s after `first_fix_s`) are solved in groups: the windows of a group are at least
-// duration + 60 s apart and one Ceres solve withholds the GPS in all of them, so each answer
-// uses no GPS inside its own window and has a minute of GPS on either side before the next
-// withheld one. The outage asked for is always withheld. Each solve is a reduced problem
+// duration + gap_s apart (60 s) and one Ceres solve withholds the GPS in all of them, so each
+// answer uses no GPS inside its own window and has gap_s of GPS on either side before the next
+// withheld one. Every group of every duration of `options` is solved on the first call,
+// `threads` solves at a time (the answers do not depend on it), each warm-started from the
+// all-GPS solve with the whole problem free: no part of an answer is held at a solution that saw
+// its window's fixes. With a finite free_margin_s each solve is a reduced problem instead
 // (solvers::JointSmootherOptions::free_windows): only the windows and free_margin_s either side
-// free, the rest of the trajectory and the globals held at the all-GPS solve it is warm-started
-// from (infinite margin: the whole problem free). Results are cached per group; `log` (optional)
-// counts the solves and receives a line per solve. `optimised` and `log` must outlive the
-// estimator.
+// free, the rest of the trajectory and the globals held at the all-GPS solve. `log` (optional)
+// counts the solves and receives a line per solve (in group order). `optimised` and `log` must
+// outlive the estimator.
 struct OutageSolveLog {
   std::size_t solves = 0;
   std::function<void(const std::string&)> line;  // may be empty
@@ -86,6 +88,17 @@ struct OutageSolveLog {
 // gap is in docs/benchmarks.md). The default re-solves the whole problem.
 constexpr double kOutageFreeMarginS = 20.0;
 constexpr double kOutageWholeProblem = std::numeric_limits<double>::infinity();
+struct OutageSolveSettings {
+  double free_margin_s = kOutageWholeProblem;
+  int threads = 1;                  // grouped solves run at once
+  double gap_s = 60.0;              // GPS kept between two windows of a group at least [s]
+  double function_tolerance = 0.0;  // > 0: Ceres' relative cost tolerance of the re-solves;
+                                    // 0: the all-GPS solve's (JointSmootherOptions::solver)
+};
+metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
+                                              const metrics::OutageOptions& options,
+                                              double first_fix_s, OutageSolveLog* log,
+                                              const OutageSolveSettings& settings);
 metrics::OutageEstimator JointOutageEstimator(const OptimiseResult& optimised,
                                               const metrics::OutageOptions& options,
                                               double first_fix_s, OutageSolveLog* log = nullptr,
