@@ -454,8 +454,8 @@ PlotRun RunPlotScript(const std::vector<std::string>& candidates, const std::str
   return run;
 }
 
-// The figures by one background process: Start launches it on the solution's files (one worker:
-// the evaluation's solves have the other core), and it draws every figure but
+// The figures by one background process: Start launches it on the solution's files (one worker
+// beside the evaluation's solves), and it draws every figure but
 // kEvaluationFigures while the evaluation runs; Finish (once the evaluation's files are written)
 // tells it to draw those too, waits for it and collects what was drawn from figures.log.
 class FigureDrawing {
@@ -684,8 +684,9 @@ void RunStages(RunData& d, const std::string& dir, Progress& progress) {
   figures.Start();
   progress.End(std::to_string(d.files.size()) + " files" +
                (figures.Running() ? "; figures started" : ""));
-  // Threads for the evaluation's solves: one core is the plotting process's while it runs.
-  const int threads = std::max(1, options.threads - (figures.Running() ? 1 : 0));
+  // Threads for the evaluation's solves: all of them, beside the one plotting process (which
+  // takes its share while it runs; then the solves have both cores).
+  const int threads = std::max(1, options.threads);
 
   // 5. Evaluation: GPS outages, held out, comparison.
   progress.Begin("GPS-outage re-solves");
