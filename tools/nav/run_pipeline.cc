@@ -321,8 +321,6 @@ std::pair<std::string, std::string> EstimateNames(const std::string& group,
   return {"dr", "joint_smoother"};  // dead_reckoning, gps_outage
 }
 
-// nav compare's table (pipeline::CompareClosedFormAndOptimised) with the VN-100's onboard yaw
-// beside the fused and full heading rows, and the GPS-outage rows of the grouped re-solves.
 // nav compare's table itself (its dead-reckoning row re-solves the joint smoother): reads only the
 // closed form and the optimisation, so it runs beside the held-out evaluation.
 pipeline::ComparisonTable CompareTable(const RunData& d) {
@@ -332,6 +330,8 @@ pipeline::ComparisonTable CompareTable(const RunData& d) {
   return pipeline::CompareClosedFormAndOptimised(d.closed_form, d.optimised.result, compare);
 }
 
+// nav compare's table (CompareTable) with the VN-100's onboard yaw beside the fused and full
+// heading rows, the GPS-outage rows of the grouped re-solves and the held-out rows.
 void Compare(RunData& d, const pipeline::ComparisonTable& table) {
   const metrics::MetricsTable& m = d.closed_form_metrics;
   const Optimised& o = d.optimised;
@@ -455,9 +455,9 @@ PlotRun RunPlotScript(const std::vector<std::string>& candidates, const std::str
 }
 
 // The figures by one background process: Start launches it on the solution's files (one worker
-// beside the evaluation's solves), and it draws every figure but
-// kEvaluationFigures while the evaluation runs; Finish (once the evaluation's files are written)
-// tells it to draw those too, waits for it and collects what was drawn from figures.log.
+// beside the evaluation's solves), and it draws every figure but kEvaluationFigures while the
+// evaluation runs; Finish (once the evaluation's files are written) tells it to draw those too,
+// waits for it and collects what was drawn from figures.log.
 class FigureDrawing {
  public:
   FigureDrawing(RunData& d, const std::string& dir) : d_(d), dir_(dir) {}
