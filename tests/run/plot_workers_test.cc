@@ -1,9 +1,13 @@
 // tools/plot/nav_plot.py: the figures drawn by several worker processes report in the figures'
-// order, as one process does, and the lines of a figure are thinned to what it can show.
+// order, as one process does, deferred figures wait for nav run's word, and the lines of a figure
+// are thinned to what it can show.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -59,6 +63,64 @@ TEST(PlotWorkers, SeveralProcessesReportLikeOne) {
   EXPECT_EQ(one.err, three.err);
   EXPECT_NE(one.err.find("skipped 01_hard_iron.png"), std::string::npos) << one.err;
   EXPECT_LT(one.err.find("skipped 01_hard_iron.png"), one.err.find("skipped 02_soft_iron.png"));
+}
+
+// A folder for figure 17 alone (the optimised trajectory and one covariance row).
+std::string TrajectoryCovarianceFolder(const std::string& name) {
+  const std::string dir = testing::ScratchDir(name);
+  fs::create_directories(dir + "/optimised");
+  std::ofstream(dir + "/optimised/trajectory_utm.csv") << "t_s,east_m,north_m,yaw_enu_rad\n"
+                                                          "0,0,0,0\n10,100,0,0\n20,100,100,1.57\n";
+  std::ofstream(dir + "/optimised/position_covariance_utm.csv")
+      << "t_s,east_m,north_m,cov_ee_m2,cov_en_m2,cov_nn_m2\n10,100,0,4,0,1\n";
+  return dir;
+}
+
+// nav_plot.py DIR --only 17 --defer 17 --wait-for GO [--writer PID] with GO written first (or
+// not, when `word` is empty).
+PlotRun PlotDeferred(const std::string& dir, const std::string& word, const std::string& writer) {
+  if (!word.empty()) std::ofstream(dir + "/go") << word << "\n";
+  const std::string out = dir + "/out.log", err = dir + "/err.log";
+  PlotRun run;
+  run.status =
+      std::system(("/usr/bin/python3 " + testing::SourcePath("tools/plot/nav_plot.py") + " " + dir +
+                   " --only 17 --defer 17 --wait-for " + dir + "/go" +
+                   (writer.empty() ? "" : " --writer " + writer) + " > " + out + " 2> " + err)
+                      .c_str());
+  run.out = ReadFile(out);
+  run.err = ReadFile(err);
+  return run;
+}
+
+TEST(PlotWorkers, DeferredFiguresWaitForTheWordOrTheWriter) {
+  if (!HavePlotting()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib is absent";
+  // GIVEN folders that can draw figure 17, deferred until a file says "draw"
+  const std::string drawn = TrajectoryCovarianceFolder("PlotDeferredDraw");
+  const std::string stopped = TrajectoryCovarianceFolder("PlotDeferredStop");
+  const std::string orphaned = TrajectoryCovarianceFolder("PlotDeferredOrphan");
+  // WHEN the file says "draw", says "stop", or never comes and the writer has ended (pid of a
+  // child that exited and was reaped)
+  const PlotRun draw = PlotDeferred(drawn, "draw", "");
+  const PlotRun stop = PlotDeferred(stopped, "stop", "");
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(waitpid(child, nullptr, 0), child);
+  const PlotRun orphan = PlotDeferred(orphaned, "", std::to_string(child));
+  // THEN the figure is drawn only after "draw"; "stop" and a writer gone end the script without it
+  // (and without waiting for ever), none of them an error
+  EXPECT_EQ(draw.status, 0) << draw.err;
+  EXPECT_EQ(draw.out, "wrote figures/17_trajectory_covariance.png\n");
+  EXPECT_TRUE(fs::exists(drawn + "/figures/17_trajectory_covariance.png"));
+  EXPECT_EQ(stop.status, 0) << stop.err;
+  EXPECT_EQ(stop.out, "");
+  EXPECT_FALSE(fs::exists(stopped + "/figures/17_trajectory_covariance.png"));
+  EXPECT_EQ(orphan.status, 0) << orphan.err;
+  EXPECT_EQ(orphan.out, "");
+  // AND bad options are refused with the usage line
+  const PlotRun bad = PlotDeferred(stopped, "stop", "not-a-pid");
+  EXPECT_EQ(WEXITSTATUS(bad.status), 2);
+  EXPECT_NE(bad.err.find("usage: nav_plot.py"), std::string::npos) << bad.err;
 }
 
 TEST(PlotWorkers, LinesAreThinnedToTheirEnvelope) {
