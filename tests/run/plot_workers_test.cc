@@ -27,19 +27,17 @@ bool HavePlotting() {
   return std::system("/usr/bin/python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") == 0;
 }
 
-// nav_plot.py RUN_DIR --jobs N on a folder holding only the optimised trajectory: its stdout and
-// stderr, and the exit status.
+// nav_plot.py RUN_DIR ARGS: its stdout and stderr, and the exit status.
 struct PlotRun {
   std::string out, err;
   int status = -1;
 };
-PlotRun Plot(const std::string& dir, int jobs) {
+PlotRun Plot(const std::string& dir, const std::string& args) {
   const std::string out = dir + "/out.log", err = dir + "/err.log";
   PlotRun run;
-  run.status =
-      std::system(("/usr/bin/python3 " + testing::SourcePath("tools/plot/nav_plot.py") + " " + dir +
-                   " --jobs " + std::to_string(jobs) + " > " + out + " 2> " + err)
-                      .c_str());
+  run.status = std::system(("/usr/bin/python3 " + testing::SourcePath("tools/plot/nav_plot.py") +
+                            " " + dir + " " + args + " > " + out + " 2> " + err)
+                               .c_str());
   run.out = ReadFile(out);
   run.err = ReadFile(err);
   return run;
@@ -54,8 +52,8 @@ TEST(PlotWorkers, SeveralProcessesReportLikeOne) {
       << "t_s,east_m,north_m,yaw_enu_rad,speed_mps,gyro_bias_radps,accel_bias_mps2\n"
          "0,0,0,0,0,0,0\n10,100,0,0,10,0,0\n20,100,100,1.57,10,0,0\n";
   // WHEN drawn by one process and by three
-  const PlotRun one = Plot(dir, 1);
-  const PlotRun three = Plot(dir, 3);
+  const PlotRun one = Plot(dir, "--jobs 1");
+  const PlotRun three = Plot(dir, "--jobs 3");
   // THEN both skip the same figures (exit 1), in the same order, with the same messages
   EXPECT_NE(one.status, 0);
   EXPECT_EQ(one.status, three.status);
@@ -80,16 +78,8 @@ std::string TrajectoryCovarianceFolder(const std::string& name) {
 // not, when `word` is empty).
 PlotRun PlotDeferred(const std::string& dir, const std::string& word, const std::string& writer) {
   if (!word.empty()) std::ofstream(dir + "/go") << word << "\n";
-  const std::string out = dir + "/out.log", err = dir + "/err.log";
-  PlotRun run;
-  run.status =
-      std::system(("/usr/bin/python3 " + testing::SourcePath("tools/plot/nav_plot.py") + " " + dir +
-                   " --only 17 --defer 17 --wait-for " + dir + "/go" +
-                   (writer.empty() ? "" : " --writer " + writer) + " > " + out + " 2> " + err)
-                      .c_str());
-  run.out = ReadFile(out);
-  run.err = ReadFile(err);
-  return run;
+  return Plot(dir, "--only 17 --defer 17 --wait-for " + dir + "/go" +
+                       (writer.empty() ? "" : " --writer " + writer));
 }
 
 TEST(PlotWorkers, DeferredFiguresWaitForTheWordOrTheWriter) {
