@@ -1,8 +1,10 @@
 #include "nav/pipeline/comparison.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 #include <Eigen/SVD>
 
