@@ -51,6 +51,8 @@ struct UserUnits {
   double field_ut, inclination_deg, declination_deg, mag_density_ugauss, disturbance_ut;
   double road_pitch_deg, road_bank_deg;
   double anomaly_min_deg, anomaly_max_deg;
+  double gyro_instability_dph;
+  std::string gyro_z_g_sensitivity_dpsg = "0,0";
   std::string hard_iron_ut = "9,-14,6";
   std::string extra_hard_iron_ut = "0,0,0";
   std::string soft_iron = "1.06,0.93,1.01,0.04,-0.02,0.03";
@@ -121,6 +123,11 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
 
   const sim::ImuConfig& di = d.imu;
   po::options_description imu("IMU (VN-100-like)");
+  imu.add_options()("gyro-z-g-sensitivity-dpsg",
+                    po::value<std::string>(&u.gyro_z_g_sensitivity_dpsg)
+                        ->default_value(u.gyro_z_g_sensitivity_dpsg),
+                    "gyro z error per g of the case's specific force along x,y (0,0 = none) "
+                    "[deg/s/g]");
   AddDoubles(
       imu,
       {
@@ -160,6 +167,12 @@ void AddOptions(po::options_description& all, sim::SimulationConfig& c, UserUnit
            "gyroscope scale-factor error, per axis [-]"},
           {"gyro-z-scale-offset", &c.imu.gyro_z_scale_offset, di.gyro_z_scale_offset,
            "fixed gyro z scale-factor error added to the drawn one (MEMS: 0.005-0.02) [-]"},
+          {"gyro-bias-instability-dph", &u.gyro_instability_dph, 0.0,
+           "stationary sigma of a Gauss-Markov gyro bias, per axis (0 = none) [deg/h]"},
+          {"gyro-bias-instability-time", &c.imu.gyro_bias_instability_time_s,
+           di.gyro_bias_instability_time_s, "correlation time of that bias [s]"},
+          {"gyro-z-scale-asymmetry", &c.imu.gyro_z_scale_asymmetry, di.gyro_z_scale_asymmetry,
+           "gyro z scale (1 + s + a) for left turns, (1 + s - a) for right turns [-]"},
           {"engine-start", &c.imu.engine_start_s, di.engine_start_s,
            "engine vibration starts this long after the recording starts [s]"},
           {"vibration-frequency", &c.imu.vibration_frequency_hz, di.vibration_frequency_hz,
@@ -295,6 +308,10 @@ void FinishConfig(const UserUnits& u, sim::SimulationConfig& c) {
   c.motion.road_bank_amplitude_rad = u.road_bank_deg * kDegToRad;
   const std::vector<double> h = ParseList(u.hard_iron_ut, 3, "--hard-iron-ut");
   c.mag.hard_iron_tesla = Eigen::Vector3d(h[0], h[1], h[2]) * kMicroteslaToTesla;
+  c.imu.gyro_bias_instability_radps = u.gyro_instability_dph * kDegToRad / 3600.0;
+  const std::vector<double> g =
+      ParseList(u.gyro_z_g_sensitivity_dpsg, 2, "--gyro-z-g-sensitivity-dpsg");
+  c.imu.gyro_z_g_sensitivity = Eigen::Vector2d(g[0], g[1]) * kDegToRad / kStandardGravityMps2;
   const std::vector<double> x = ParseList(u.extra_hard_iron_ut, 3, "--extra-hard-iron-ut");
   c.mag.extra_hard_iron_tesla = Eigen::Vector3d(x[0], x[1], x[2]) * kMicroteslaToTesla;
   const std::vector<double> w = ParseList(u.soft_iron, 6, "--soft-iron");

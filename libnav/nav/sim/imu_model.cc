@@ -32,6 +32,11 @@ Eigen::Vector3d YawPitchRoll(const Eigen::Matrix3d& r) {
   return Eigen::Vector3d(std::atan2(r(1, 0), r(0, 0)), -beta, std::atan2(r(2, 1), r(2, 2)));
 }
 
+bool RealisticGyro(const ImuConfig& config) {
+  return config.gyro_bias_instability_radps > 0.0 || config.gyro_z_scale_asymmetry != 0.0 ||
+         config.gyro_z_g_sensitivity.squaredNorm() > 0.0;
+}
+
 ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed, double declination_rad)
     : config_(config),
       errors_(errors),
@@ -43,7 +48,8 @@ ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed, dou
       walk_rng_(MakeStream(seed, Stream::kBiasWalk)),
       step_rng_(MakeStream(seed, Stream::kBiasSteps)),
       vibration_rng_(MakeStream(seed, Stream::kVibration)),
-      onboard_rng_(MakeStream(seed, Stream::kOnboard)) {
+      onboard_rng_(MakeStream(seed, Stream::kOnboard)),
+      instability_rng_(MakeStream(seed, Stream::kGyroInstability)) {
   std::mt19937_64 constants = MakeStream(seed, Stream::kImuConstants);
   for (int i = 0; i < 3; ++i) {
     accel_bias_[i] = config.accel_bias_sigma_mps2 * normal_(constants);
@@ -55,7 +61,14 @@ ImuModel::ImuModel(const ImuConfig& config, bool errors, std::uint64_t seed, dou
   onboard_error_ = Eigen::Vector3d(config.onboard_yaw_error_sigma_rad * normal_(onboard_rng_),
                                    config.onboard_tilt_error_sigma_rad * normal_(onboard_rng_),
                                    config.onboard_tilt_error_sigma_rad * normal_(onboard_rng_));
+  realistic_gyro_ = errors_ && RealisticGyro(config);
+  // The instability starts from its stationary distribution N(0, sigma_c^2).
+  for (int i = 0; i < 3; ++i) {
+    gyro_instability_[i] =
+        config.gyro_bias_instability_radps * instability_normal_(instability_rng_);
+  }
   if (!errors_) {
+    gyro_instability_.setZero();
     accel_bias_.setZero();
     gyro_bias_.setZero();
     accel_scale_.setZero();
@@ -78,6 +91,15 @@ void ImuModel::Evolve(double dt_s) {
       gyro_bias_[i] += config_.gyro_bias_step_sigma_radps * normal_(step_rng_);
     }
   }
+  // Bias instability: first-order Gauss-Markov, exact over any dt.
+  if (config_.gyro_bias_instability_radps > 0.0) {
+    const double rho_c = std::exp(-dt_s / config_.gyro_bias_instability_time_s);
+    const double gain_c = config_.gyro_bias_instability_radps * std::sqrt(1.0 - rho_c * rho_c);
+    for (int i = 0; i < 3; ++i) {
+      gyro_instability_[i] =
+          rho_c * gyro_instability_[i] + gain_c * instability_normal_(instability_rng_);
+    }
+  }
   // Onboard attitude errors: first-order Gauss-Markov.
   const double rho = std::exp(-dt_s / config_.onboard_error_time_s);
   const double gain = std::sqrt(1.0 - rho * rho);
@@ -87,6 +109,12 @@ void ImuModel::Evolve(double dt_s) {
     onboard_error_[i] = rho * onboard_error_[i] +
                         config_.onboard_tilt_error_sigma_rad * gain * normal_(onboard_rng_);
   }
+}
+
+double ImuModel::GyroZRateError(const Eigen::Vector3d& w_case,
+                                const Eigen::Vector3d& f_case) const {
+  return config_.gyro_z_scale_asymmetry * std::abs(w_case.z()) +
+         config_.gyro_z_g_sensitivity.dot(f_case.head<2>());
 }
 
 ImuReading ImuModel::Sample(const MotionState& state, double dt_s) {
@@ -138,6 +166,12 @@ ImuReading ImuModel::Sample(const MotionState& state, double dt_s) {
   }
   reading.accel_bias_mps2 = accel_bias_;
   reading.gyro_bias_radps = gyro_bias_;
+  if (realistic_gyro_) {
+    // Added after the plain model's sum, so that without it the readings keep their bits.
+    reading.gyro_radps += gyro_instability_;
+    reading.gyro_radps.z() += GyroZRateError(w_case, f_case);
+    reading.gyro_bias_radps += gyro_instability_;
+  }
   const double noise = config_.onboard_noise_rad;
   reading.onboard.yaw_enu_rad =
       WrapAngle(ypr[0] + (config_.onboard_yaw_magnetic ? declination_rad_ : 0.0) +

@@ -12,6 +12,10 @@
 //   b_{k+1} = b_k + q sqrt(dt) n + (Poisson steps, N(0, sigma_step^2))
 //   vib_k = A sin(phase_k) + sigma_v n (accel; gyro without the noise term), while the engine runs,
 //   phase_{k+1} = phase_k + 2 pi (f_idle + f_v |u|) dt.
+// A realistic MEMS gyro (off by default; RealisticGyro): the bias gains a Gauss-Markov part
+//   c_{k+1} = rho c_k + sigma_c sqrt(1 - rho^2) n,  rho = exp(-dt / tau_c)
+// and the z reading gains a |w_z| (scale asymmetry) + k_x f_x + k_y f_y (g-sensitivity, f the
+// case's specific force).
 // Onboard attitude: Euler angles of the case (R_nb M) + Gauss-Markov errors
 // e_{k+1} = rho e_k + sigma sqrt(1 - rho^2) n (rho = exp(-dt/tau)) + white noise; with a magnetic
 // yaw reference the reported yaw is yaw + declination.
@@ -43,8 +47,11 @@ struct ImuReading {
   Eigen::Vector3d gyro_radps;
   OnboardAttitude onboard;
   Eigen::Vector3d accel_bias_mps2;  // the bias in this reading (case FLU axes)
-  Eigen::Vector3d gyro_bias_radps;
+  Eigen::Vector3d gyro_bias_radps;  // turn-on + walk + steps + instability
 };
+
+// Whether `config` asks for any of the realistic MEMS gyro's errors.
+bool RealisticGyro(const ImuConfig& config);
 
 class ImuModel {
  public:
@@ -60,6 +67,8 @@ class ImuModel {
 
  private:
   void Evolve(double dt_s);
+  // The realistic gyro's rate-dependent error on the z axis [rad/s].
+  double GyroZRateError(const Eigen::Vector3d& w_case, const Eigen::Vector3d& f_case) const;
 
   ImuConfig config_;
   bool errors_;
@@ -70,10 +79,16 @@ class ImuModel {
   Eigen::Vector3d gyro_scale_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_instability_ = Eigen::Vector3d::Zero();  // Gauss-Markov bias [rad/s]
+  bool realistic_gyro_ = false;
   Eigen::Vector3d onboard_error_ = Eigen::Vector3d::Zero();  // yaw, pitch, roll
   double vibration_phase_ = 0.0;
-  std::mt19937_64 accel_rng_, gyro_rng_, walk_rng_, step_rng_, vibration_rng_, onboard_rng_;
+  std::mt19937_64 accel_rng_, gyro_rng_, walk_rng_, step_rng_, vibration_rng_, onboard_rng_,
+      instability_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
+  // Its own distribution: a shared one caches a draw across engines, which would move the other
+  // streams' numbers.
+  std::normal_distribution<double> instability_normal_{0.0, 1.0};
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
 };
 

@@ -19,8 +19,9 @@ enum class Stream : std::uint64_t {
   kMagNoise = 8,
   kMagDisturbance = 9,
   kGpsNoise = 10,
-  kGpsEvents = 11,   // dropouts, outliers, outages
-  kMagAnomaly = 12,  // drive-time local magnetic anomalies
+  kGpsEvents = 11,        // dropouts, outliers, outages
+  kMagAnomaly = 12,       // drive-time local magnetic anomalies
+  kGyroInstability = 13,  // the gyro's Gauss-Markov bias instability
 };
 
 // SplitMix64 finaliser (Steele, Lea, Flood 2014): a bijective mix of 64 bits.

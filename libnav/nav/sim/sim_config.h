@@ -64,6 +64,18 @@ struct ImuConfig {
   double gyro_scale_sigma = 2e-3;   // [-]
   // A fixed gyro z scale-factor error added to the drawn one (MEMS gyros: 0.5-2 %) [-].
   double gyro_z_scale_offset = 0.0;
+  // A MEMS gyro's in-run errors beyond the above (docs/simulator.md, "A realistic MEMS gyro"); all
+  // off by default. Bias instability: a first-order Gauss-Markov bias per axis on top of the
+  // turn-on bias, walk and steps, c_{k+1} = rho c_k + sigma sqrt(1 - rho^2) n, rho = exp(-dt/tau),
+  // started from its stationary distribution.
+  double gyro_bias_instability_radps = 0.0;   // stationary sigma of c [rad/s] (0 = none)
+  double gyro_bias_instability_time_s = 300;  // its correlation time tau [s]
+  // Scale-factor asymmetry of the z gyro: its scale is (1 + s + a) for positive (left) rates and
+  // (1 + s - a) for negative ones, i.e. the reading gains a |w_z| [-].
+  double gyro_z_scale_asymmetry = 0.0;
+  // g-sensitivity of the z gyro to the case's horizontal specific force: it gains
+  // k_x f_x + k_y f_y [rad/s per m/s^2] (in a turn f_y = v w: an error that follows the turns).
+  Eigen::Vector2d gyro_z_g_sensitivity = Eigen::Vector2d::Zero();
   // Engine vibration while the engine runs: a sinusoid at the firing frequency plus white noise.
   double engine_start_s = 0.0;           // engine starts this long after the recording starts [s]
   double vibration_frequency_hz = 26.7;  // at idle (800 rpm 4-cylinder: 2 firings per rev) [Hz]
@@ -161,18 +173,25 @@ struct SimulationConfig {
 };
 
 // The drive-time realism of the GPS-free tests and results (docs/simulator.md, "Drive
-// realism"; the same by nav simulate's options there): local magnetic anomalies, 8 a minute, 2-20
-// s, 5-15 deg (overlapping: about 7 deg RMS); an extra hard iron of 2 % of the field (in the case's
-// x/y plane), a car field other than the circles recording's; a gyro z scale-factor error of +1 %.
+// realism"; the same by nav simulate's options there): local magnetic anomalies, 16 a minute,
+// 2-8 s, 5-15 deg (overlapping: about 7 deg RMS, correlated over seconds like a real city drive's);
+// an extra hard iron of 2 % of the field (in the case's x/y plane), a car field other than the
+// circles recording's; a realistic MEMS gyro: z scale-factor error +1.5 %, z scale asymmetry
+// 0.5 %, a Gauss-Markov bias instability of 10 deg/h (300 s), a z g-sensitivity of 0.05 deg/s/g
+// to the lateral specific force.
 inline SimulationConfig WithDriveRealism(SimulationConfig config) {
-  config.mag.anomaly_rate_per_min = 8.0;
+  config.mag.anomaly_rate_per_min = 16.0;
   config.mag.anomaly_min_duration_s = 2.0;
-  config.mag.anomaly_max_duration_s = 20.0;
+  config.mag.anomaly_max_duration_s = 8.0;
   config.mag.anomaly_min_rad = 5.0 * kDegToRad;
   config.mag.anomaly_max_rad = 15.0 * kDegToRad;
   config.mag.extra_hard_iron_tesla =
       0.02 * config.mag.field_tesla * Eigen::Vector3d(0.6, -0.8, 0.0);
-  config.imu.gyro_z_scale_offset = 0.01;
+  config.imu.gyro_z_scale_offset = 0.015;
+  config.imu.gyro_z_scale_asymmetry = 0.005;
+  config.imu.gyro_bias_instability_radps = 10.0 * kDegToRad / 3600.0;
+  config.imu.gyro_bias_instability_time_s = 300.0;
+  config.imu.gyro_z_g_sensitivity = Eigen::Vector2d(0.0, 0.05 * kDegToRad / kStandardGravityMps2);
   return config;
 }
 

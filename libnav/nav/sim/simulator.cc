@@ -29,6 +29,12 @@ void Validate(const SimulationConfig& config) {
   if (!(config.imu.onboard_error_time_s > 0.0) || !(config.gps.bias_time_s > 0.0)) {
     throw Error("simulator: correlation times must be positive");
   }
+  if (config.imu.gyro_bias_instability_radps < 0.0 ||
+      !(config.imu.gyro_bias_instability_time_s > 0.0)) {
+    throw Error(
+        "simulator: the gyro bias instability must not be negative and its correlation time "
+        "must be positive");
+  }
   if (!std::isfinite(config.start_time_unix_s) || config.start_time_unix_s < 0.0) {
     throw Error("simulator: the start time must be a non-negative Unix time");
   }
