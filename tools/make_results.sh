@@ -95,12 +95,15 @@ run city_drive_only "Simulated: the city drive (seed 12) without circles: magnet
   --drive "$work/city/drive.bag" --truth "$work/city/drive.truth.csv"
 sim_names+=(city_drive_only)
 # The drive-time realism of the GPS-free targets (docs/simulator.md, "Drive realism"): local
-# magnetic anomalies, a car field other than the circles' (2 % extra hard iron), a 1 % gyro z
-# scale error; the magnetometer error model and the gyro scale of the joint smoother learn them.
-simulate realism 61 --route datasets/default/drive_route.txt --anomaly-rate 8 \
-  --extra-hard-iron-ut 0.624,-0.832,0 --gyro-z-scale-offset 0.01
+# magnetic anomalies (2-8 s), a car field other than the circles' (2 % extra hard iron), a
+# realistic MEMS gyro (1.5 % z scale error, 0.5 % scale asymmetry, 10 deg/h bias instability,
+# 0.05 deg/s/g); the magnetometer error model and the gyro scale of the joint smoother learn them.
+simulate realism 61 --route datasets/default/drive_route.txt --anomaly-rate 16 \
+  --anomaly-max-duration 8 --extra-hard-iron-ut 0.624,-0.832,0 --gyro-z-scale-offset 0.015 \
+  --gyro-z-scale-asymmetry 0.005 --gyro-bias-instability-dph 10 --gyro-bias-instability-time 300 \
+  --gyro-z-g-sensitivity-dpsg 0,0.05
 sim_names+=(realism)
-run realism "Simulated: default route, seeds 61 / 62, drive realism (magnetic anomalies, extra hard iron, 1 % gyro scale)" \
+run realism "Simulated: default route, seeds 61 / 62, drive realism (magnetic anomalies, extra hard iron, a realistic MEMS gyro)" \
   --calibration "$work/realism/circles.bag" --drive "$work/realism/drive.bag" \
   --truth "$work/realism/drive.truth.csv"
 if [[ -f "$real/ampomah-i/LAB4/Analysis/data_driving/gnss.csv" ]]; then
