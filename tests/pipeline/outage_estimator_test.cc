@@ -1,6 +1,7 @@
 // JointOutageEstimator (outage_estimator.h): the GPS-outage metric's joint-smoother re-solves,
 // grouped so that one Ceres solve answers every outage of a group, against one solve per outage;
-// its reduced problems (solvers::JointSmootherOptions::solve.free_windows) against the full re-solves.
+// its reduced problems (solvers::JointSmootherOptions::solve.free_windows) against the full
+// re-solves.
 #include <algorithm>
 #include <cmath>
 #include <iostream>

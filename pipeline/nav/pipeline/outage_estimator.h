@@ -22,8 +22,8 @@ namespace nav::pipeline {
 // `threads` solves at a time (the answers do not depend on it), each warm-started from the
 // all-GPS solve with the whole problem free: no part of an answer is held at a solution that saw
 // its window's fixes. With a finite free_margin_s each solve is a reduced problem instead
-// (solvers::JointSmootherOptions::solve.free_windows): only the windows and free_margin_s either side
-// free, the rest of the trajectory and the globals held at the all-GPS solve. `log` (optional)
+// (solvers::JointSmootherOptions::solve.free_windows): only the windows and free_margin_s either
+// side free, the rest of the trajectory and the globals held at the all-GPS solve. `log` (optional)
 // counts the solves and receives a line per solve (in group order). `optimised` and `log` must
 // outlive the estimator.
 struct OutageSolveLog {
