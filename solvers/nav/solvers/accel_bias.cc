@@ -206,276 +206,366 @@ void WarmStartSpeedBlocks(const AccelBiasResult& start, const std::vector<double
   set(start.roll_gain, blocks.roll_gain);
 }
 
-// One solve of the problem with the options' GPS-speed sigma, from the initial guess or from
-// `start` (WarmStartSpeedBlocks).
-AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& options,
-                          const PitchGyroInput& gyro, const AccelBiasResult* start) {
+// One solve's problem: the keyframes, the bias segment of each keyframe interval, the parameter
+// blocks and the Ceres problem over them. Ceres holds pointers into the blocks: the object is
+// built in place and never copied; the factor families are added in the order SolveOnce calls
+// them (the order fixes the solver's rounding).
+class SpeedProblem {
+ public:
+  SpeedProblem(const AccelBiasInput& input, const AccelBiasOptions& options,
+               const PitchGyroInput& gyro);
+  SpeedProblem(const SpeedProblem&) = delete;
+  SpeedProblem& operator=(const SpeedProblem&) = delete;
+
+  void AddProcessFactors();   // per interval: speed (and road pitch) process, gyro still
+  void AddPitchPriors();      // road pitch, roll coupling, lever, mount yaw, roll gain, gyro biases
+  void AddSpeedFactors();     // zero speed at stops, non-negative speed
+  void AddGpsSpeedFactors();  // the GPS speeds and the latency prior
+  void AddBiasFactors();      // the bias priors and random walk
+  void Solve(const AccelBiasResult* start);
+  AccelBiasResult Extract();
+
+ private:
+  // Integrals over one keyframe interval (the process factors' S, Y, Z, W, A) and whether the
+  // car stands throughout.
+  struct IntervalSums {
+    double accel = 0.0, pitch = 0.0, yaw = 0.0, yaw_squared = 0.0, yaw_lateral = 0.0;
+    bool still = false;
+  };
+  IntervalSums SumsOver(std::size_t i) const;
+  void AddPitchIntervalFactors(std::size_t i, const IntervalSums& sums, double interval,
+                               double sigma);
+  void ExtractGlobals();
+  bool ExtractBiasSegments();  // true: the bias covariance was computed
+  void ComposeMessage(bool have_covariance);
+
+  const AccelBiasInput& input_;
+  const AccelBiasOptions& options_;
+  const PitchGyroInput& gyro_;
+  bool pitch_, roll_from_lateral_;
+  std::vector<int> sample_segment_, gyro_segment_;
+  std::vector<std::size_t> keyframes_;
+  std::vector<int> interval_bias_;  // bias block of each keyframe interval
+  int bias_count_;
+  AccelBiasResult result_;  // keyframe times and the speed blocks
+  std::vector<double> bias_, road_, gyro_bias_;
+  double mu_ = 0.0, tau_ = 0.0, lever_ = 0.0, mount_yaw_ = 0.0, roll_gain_ = 1.0;
+  std::unique_ptr<ceres::LossFunction> gps_loss_;  // outlives the problem's scaled wrappers
+  ceres::Problem problem_;
+};
+
+SpeedProblem::SpeedProblem(const AccelBiasInput& input, const AccelBiasOptions& options,
+                           const PitchGyroInput& gyro)
+    : input_(input), options_(options), gyro_(gyro) {
   const std::size_t n = input.time_s.size();
-  const std::vector<int> sample_segment = SegmentOfSamples(input, options, options.bias_model);
+  sample_segment_ = SegmentOfSamples(input, options, options.bias_model);
   // The pitch-gyro bias is pinned at stops: one per stop-to-stop segment.
-  const bool pitch = options.road_pitch && !gyro.pitch_rate_radps.empty();
-  const bool roll_from_lateral =
-      pitch && options.roll_from_lateral_accel && !gyro.lateral_accel_mps2.empty();
-  const std::vector<int> gyro_segment = SegmentOfSamples(input, options, BiasModel::kStops);
+  pitch_ = options.road_pitch && !gyro.pitch_rate_radps.empty();
+  roll_from_lateral_ =
+      pitch_ && options.roll_from_lateral_accel && !gyro.lateral_accel_mps2.empty();
+  gyro_segment_ = SegmentOfSamples(input, options, BiasModel::kStops);
 
   // Keyframes: every stride samples and at every segment boundary; the last sample closes.
-  std::vector<std::size_t> keyframes = {0};
+  keyframes_ = {0};
   for (std::size_t k = 1; k < n; ++k) {
     const bool boundary =
-        sample_segment[k] != sample_segment[k - 1] || gyro_segment[k] != gyro_segment[k - 1];
-    if (boundary || k - keyframes.back() >= static_cast<std::size_t>(options.keyframe_stride) ||
+        sample_segment_[k] != sample_segment_[k - 1] || gyro_segment_[k] != gyro_segment_[k - 1];
+    if (boundary || k - keyframes_.back() >= static_cast<std::size_t>(options.keyframe_stride) ||
         k == n - 1) {
-      keyframes.push_back(k);
+      keyframes_.push_back(k);
     }
   }
-  const std::size_t intervals = keyframes.size() - 1;
-  std::vector<int> interval_bias(intervals);
+  const std::size_t intervals = keyframes_.size() - 1;
+  interval_bias_.resize(intervals);
   for (std::size_t i = 0; i < intervals; ++i) {
-    interval_bias[i] = options.bias_model == BiasModel::kRandomWalk
-                           ? static_cast<int>(i)
-                           : sample_segment[keyframes[i]] - sample_segment[0];
+    interval_bias_[i] = options.bias_model == BiasModel::kRandomWalk
+                            ? static_cast<int>(i)
+                            : sample_segment_[keyframes_[i]] - sample_segment_[0];
   }
-  const int bias_count = interval_bias.back() + 1;
+  bias_count_ = interval_bias_.back() + 1;
 
-  AccelBiasResult result;
-  for (std::size_t index : keyframes) result.keyframe_time_s.push_back(input.time_s[index]);
-  result.speed_mps.assign(keyframes.size(), 0.0);
-  std::vector<double> bias(bias_count, 0.0);
-  const int gyro_count = gyro_segment.back() - gyro_segment.front() + 1;
-  std::vector<double> road(pitch ? keyframes.size() : 0, 0.0), gyro_bias(gyro_count, 0.0);
-  double mu = 0.0, tau = 0.0, lever = 0.0, mount_yaw = 0.0, roll_gain = 1.0;
+  for (std::size_t index : keyframes_) result_.keyframe_time_s.push_back(input.time_s[index]);
+  result_.speed_mps.assign(keyframes_.size(), 0.0);
+  bias_.assign(bias_count_, 0.0);
+  const int gyro_count = gyro_segment_.back() - gyro_segment_.front() + 1;
+  road_.assign(pitch_ ? keyframes_.size() : 0, 0.0);
+  gyro_bias_.assign(gyro_count, 0.0);
+}
 
-  ceres::Problem problem;
-  // Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
-  for (std::size_t i = 0; i < intervals; ++i) {
-    double accel_sum = 0.0, pitch_sum = 0.0, yaw_sum = 0.0, yaw_squared = 0.0;  // S, Y, Z, W
-    double yaw_lateral = 0.0;                                                   // A
-    bool still = !input.stationary.empty();
-    for (std::size_t k = keyframes[i]; k < keyframes[i + 1]; ++k) {
-      const double dt = input.time_s[k + 1] - input.time_s[k];
-      accel_sum += input.forward_accel_mps2[k] * dt;
-      if (pitch) {
-        pitch_sum += gyro.pitch_rate_radps[k] * dt;
-        yaw_sum += gyro.yaw_rate_radps[k] * dt;
-        yaw_squared += gyro.yaw_rate_radps[k] * gyro.yaw_rate_radps[k] * dt;
-        if (roll_from_lateral)
-          yaw_lateral += gyro.yaw_rate_radps[k] * gyro.lateral_accel_mps2[k] * dt;
-      }
-      still = still && input.stationary[k];
+SpeedProblem::IntervalSums SpeedProblem::SumsOver(std::size_t i) const {
+  IntervalSums sums;
+  sums.still = !input_.stationary.empty();
+  for (std::size_t k = keyframes_[i]; k < keyframes_[i + 1]; ++k) {
+    const double dt = input_.time_s[k + 1] - input_.time_s[k];
+    sums.accel += input_.forward_accel_mps2[k] * dt;
+    if (pitch_) {
+      sums.pitch += gyro_.pitch_rate_radps[k] * dt;
+      sums.yaw += gyro_.yaw_rate_radps[k] * dt;
+      sums.yaw_squared += gyro_.yaw_rate_radps[k] * gyro_.yaw_rate_radps[k] * dt;
+      if (roll_from_lateral_)
+        sums.yaw_lateral += gyro_.yaw_rate_radps[k] * gyro_.lateral_accel_mps2[k] * dt;
     }
-    const double interval = result.keyframe_time_s[i + 1] - result.keyframe_time_s[i];
+    sums.still = sums.still && input_.stationary[k];
+  }
+  return sums;
+}
+
+// Process factors; initial speeds by integrating the raw accelerometer (clamped at zero).
+void SpeedProblem::AddProcessFactors() {
+  std::vector<double>& speed = result_.speed_mps;
+  for (std::size_t i = 0; i + 1 < keyframes_.size(); ++i) {
+    const IntervalSums sums = SumsOver(i);
+    const double interval = result_.keyframe_time_s[i + 1] - result_.keyframe_time_s[i];
     const double sigma =
-        RandomWalkSigma(options.accel_noise_density_mps2_per_sqrt_hz, interval, "accel noise");
-    if (!pitch) {
-      problem.AddResidualBlock(SpeedProcessResidual::Create(accel_sum, interval, sigma), nullptr,
-                               &result.speed_mps[i], &result.speed_mps[i + 1],
-                               &bias[interval_bias[i]]);
+        RandomWalkSigma(options_.accel_noise_density_mps2_per_sqrt_hz, interval, "accel noise");
+    if (!pitch_) {
+      problem_.AddResidualBlock(SpeedProcessResidual::Create(sums.accel, interval, sigma), nullptr,
+                                &speed[i], &speed[i + 1], &bias_[interval_bias_[i]]);
     } else {
-      problem.AddResidualBlock(
-          SpeedPitchProcessResidual::Create(accel_sum, yaw_squared, yaw_sum, interval, sigma),
-          nullptr, &result.speed_mps[i], &result.speed_mps[i + 1], &bias[interval_bias[i]],
-          &road[i], &road[i + 1], &lever, &mount_yaw);
-      double* gyro_b = &gyro_bias[gyro_segment[keyframes[i]] - gyro_segment.front()];
-      const double gyro_sigma =
-          RandomWalkSigma(options.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise");
-      // sigma_p = sqrt((g q_g)^2 + q_p^2) sqrt(T)
-      const double pitch_sigma =
-          std::hypot(options.gravity_mps2 * gyro_sigma,
-                     RandomWalkSigma(options.pitch_random_walk_mps2_per_sqrt_s, interval,
-                                     "road pitch random walk"));
-      if (roll_from_lateral) {
-        // H = (omega_1^2 - omega_0^2) / 2 at the interval's keyframes.
-        const double yaw_rate_change =
-            0.5 * (gyro.yaw_rate_radps[keyframes[i + 1]] * gyro.yaw_rate_radps[keyframes[i + 1]] -
-                   gyro.yaw_rate_radps[keyframes[i]] * gyro.yaw_rate_radps[keyframes[i]]);
-        problem.AddResidualBlock(PitchBankProcessResidual::Create(
-                                     pitch_sum, yaw_sum, yaw_lateral, yaw_squared, yaw_rate_change,
-                                     interval, options.gravity_mps2, pitch_sigma),
-                                 nullptr, &road[i], &road[i + 1], gyro_b, &mu, &result.speed_mps[i],
-                                 &result.speed_mps[i + 1], &lever, &roll_gain);
-      } else {
-        problem.AddResidualBlock(PitchProcessResidual::Create(pitch_sum, yaw_sum, interval,
-                                                              options.gravity_mps2, pitch_sigma),
-                                 nullptr, &road[i], &road[i + 1], gyro_b, &mu);
-      }
-      if (still) {
-        problem.AddResidualBlock(GyroStillResidual::Create(pitch_sum, interval, gyro_sigma),
-                                 nullptr, gyro_b);
-      }
+      AddPitchIntervalFactors(i, sums, interval, sigma);
     }
-    result.speed_mps[i + 1] = std::max(result.speed_mps[i] + accel_sum, 0.0);
+    speed[i + 1] = std::max(speed[i] + sums.accel, 0.0);
   }
-  if (pitch) {
-    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(0.0),
-                                 Eigen::Matrix<double, 1, 1>(options.pitch_prior_sigma_mps2)),
-                             nullptr, &road[0]);
-    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(0.0),
-                                 Eigen::Matrix<double, 1, 1>(options.roll_coupling_prior_sigma)),
-                             nullptr, &mu);
-    problem.AddResidualBlock(
-        GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(options.lever_prior_mean_m),
-                                         Eigen::Matrix<double, 1, 1>(options.lever_prior_sigma_m)),
-        nullptr, &lever);
-    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_mean),
-                                 Eigen::Matrix<double, 1, 1>(options.mount_yaw_prior_sigma)),
-                             nullptr, &mount_yaw);
-    if (roll_from_lateral) {
-      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                   Eigen::Matrix<double, 1, 1>(1.0),
-                                   Eigen::Matrix<double, 1, 1>(options.roll_gain_prior_sigma)),
-                               nullptr, &roll_gain);
-    }
-    // A weak prior (0.01 rad/s, twenty times the turn-on sigma of a VN-100) for segments
-    // without a stop.
-    for (double& b : gyro_bias) {
-      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(0.0),
-                                                                Eigen::Matrix<double, 1, 1>(0.01)),
-                               nullptr, &b);
-    }
+}
+
+// The road-pitch process of interval i: the speed process with the grade, the pitch (or pitch
+// and bank) process, and the gyro bias where the car stands still throughout.
+void SpeedProblem::AddPitchIntervalFactors(std::size_t i, const IntervalSums& sums, double interval,
+                                           double sigma) {
+  std::vector<double>& speed = result_.speed_mps;
+  problem_.AddResidualBlock(
+      SpeedPitchProcessResidual::Create(sums.accel, sums.yaw_squared, sums.yaw, interval, sigma),
+      nullptr, &speed[i], &speed[i + 1], &bias_[interval_bias_[i]], &road_[i], &road_[i + 1],
+      &lever_, &mount_yaw_);
+  double* gyro_b = &gyro_bias_[gyro_segment_[keyframes_[i]] - gyro_segment_.front()];
+  const double gyro_sigma =
+      RandomWalkSigma(options_.gyro_noise_density_radps_per_sqrt_hz, interval, "gyro noise");
+  // sigma_p = sqrt((g q_g)^2 + q_p^2) sqrt(T)
+  const double pitch_sigma = std::hypot(options_.gravity_mps2 * gyro_sigma,
+                                        RandomWalkSigma(options_.pitch_random_walk_mps2_per_sqrt_s,
+                                                        interval, "road pitch random walk"));
+  if (roll_from_lateral_) {
+    // H = (omega_1^2 - omega_0^2) / 2 at the interval's keyframes.
+    const std::vector<double>& yaw_rate = gyro_.yaw_rate_radps;
+    const double yaw_rate_change =
+        0.5 * (yaw_rate[keyframes_[i + 1]] * yaw_rate[keyframes_[i + 1]] -
+               yaw_rate[keyframes_[i]] * yaw_rate[keyframes_[i]]);
+    problem_.AddResidualBlock(PitchBankProcessResidual::Create(
+                                  sums.pitch, sums.yaw, sums.yaw_lateral, sums.yaw_squared,
+                                  yaw_rate_change, interval, options_.gravity_mps2, pitch_sigma),
+                              nullptr, &road_[i], &road_[i + 1], gyro_b, &mu_, &speed[i],
+                              &speed[i + 1], &lever_, &roll_gain_);
+  } else {
+    problem_.AddResidualBlock(PitchProcessResidual::Create(sums.pitch, sums.yaw, interval,
+                                                           options_.gravity_mps2, pitch_sigma),
+                              nullptr, &road_[i], &road_[i + 1], gyro_b, &mu_);
   }
-  // Zero speed at stationary keyframes.
-  for (std::size_t i = 0; i < keyframes.size(); ++i) {
-    if (!input.stationary.empty() && input.stationary[keyframes[i]]) {
-      problem.AddResidualBlock(ZeroSpeedResidual::Create(options.zero_speed_sigma_mps), nullptr,
-                               &result.speed_mps[i]);
-      result.speed_mps[i] = 0.0;
+  if (sums.still) {
+    problem_.AddResidualBlock(GyroStillResidual::Create(sums.pitch, interval, gyro_sigma), nullptr,
+                              gyro_b);
+  }
+}
+
+// Gaussian priors (mean, sigma) on the road-pitch problem's first grade and its globals.
+void SpeedProblem::AddPitchPriors() {
+  if (!pitch_) return;
+  const auto prior = [this](double mean, double sigma, double* block) {
+    problem_.AddResidualBlock(GaussianPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(mean),
+                                                               Eigen::Matrix<double, 1, 1>(sigma)),
+                              nullptr, block);
+  };
+  prior(0.0, options_.pitch_prior_sigma_mps2, &road_[0]);
+  prior(0.0, options_.roll_coupling_prior_sigma, &mu_);
+  prior(options_.lever_prior_mean_m, options_.lever_prior_sigma_m, &lever_);
+  prior(options_.mount_yaw_prior_mean, options_.mount_yaw_prior_sigma, &mount_yaw_);
+  if (roll_from_lateral_) prior(1.0, options_.roll_gain_prior_sigma, &roll_gain_);
+  // A weak prior (0.01 rad/s, twenty times the turn-on sigma of a VN-100) for segments
+  // without a stop.
+  for (double& b : gyro_bias_) prior(0.0, 0.01, &b);
+}
+
+// Zero speed at stationary keyframes; non-negative speed.
+void SpeedProblem::AddSpeedFactors() {
+  for (std::size_t i = 0; i < keyframes_.size(); ++i) {
+    if (!input_.stationary.empty() && input_.stationary[keyframes_[i]]) {
+      problem_.AddResidualBlock(ZeroSpeedResidual::Create(options_.zero_speed_sigma_mps), nullptr,
+                                &result_.speed_mps[i]);
+      result_.speed_mps[i] = 0.0;
     }
-    if (options.non_negative_speed) {
-      problem.AddResidualBlock(NonNegativeSpeedResidual::Create(options.non_negative_sigma_mps),
-                               nullptr, &result.speed_mps[i]);
+    if (options_.non_negative_speed) {
+      problem_.AddResidualBlock(NonNegativeSpeedResidual::Create(options_.non_negative_sigma_mps),
+                                nullptr, &result_.speed_mps[i]);
     }
   }
-  // GPS speed, interpolated within its keyframe interval.
-  const std::unique_ptr<ceres::LossFunction> gps_loss(MakeLoss(options.gps_loss));
-  for (const auto& fix : input.gps_speed) {
+}
+
+// GPS speed, interpolated within its keyframe interval; the latency's prior when it is a state.
+void SpeedProblem::AddGpsSpeedFactors() {
+  const std::vector<double>& time_s = result_.keyframe_time_s;
+  std::vector<double>& speed = result_.speed_mps;
+  gps_loss_.reset(MakeLoss(options_.gps_loss));
+  for (const auto& fix : input_.gps_speed) {
     if (!std::isfinite(fix.speed_mps)) continue;
-    const auto it =
-        std::upper_bound(result.keyframe_time_s.begin(), result.keyframe_time_s.end(), fix.time_s);
-    if (it == result.keyframe_time_s.begin() || it == result.keyframe_time_s.end()) continue;
-    const std::size_t i = static_cast<std::size_t>(it - result.keyframe_time_s.begin()) - 1;
-    const double w = (fix.time_s - result.keyframe_time_s[i]) /
-                     (result.keyframe_time_s[i + 1] - result.keyframe_time_s[i]);
+    const auto it = std::upper_bound(time_s.begin(), time_s.end(), fix.time_s);
+    if (it == time_s.begin() || it == time_s.end()) continue;
+    const std::size_t i = static_cast<std::size_t>(it - time_s.begin()) - 1;
+    const double w = (fix.time_s - time_s[i]) / (time_s[i + 1] - time_s[i]);
     ceres::LossFunction* loss =
-        gps_loss ? new ceres::ScaledLoss(gps_loss.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
-                 : nullptr;
-    if (options.estimate_gps_latency) {
-      problem.AddResidualBlock(
-          GpsSpeedLatencyResidual::Create(
-              w, result.keyframe_time_s[i + 1] - result.keyframe_time_s[i], fix.speed_mps,
-              options.gps_speed_sigma_mps, options.gps_speed_unsigned),
-          loss, &result.speed_mps[i], &result.speed_mps[i + 1], &tau);
+        gps_loss_ ? new ceres::ScaledLoss(gps_loss_.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP)
+                  : nullptr;
+    if (options_.estimate_gps_latency) {
+      problem_.AddResidualBlock(GpsSpeedLatencyResidual::Create(
+                                    w, time_s[i + 1] - time_s[i], fix.speed_mps,
+                                    options_.gps_speed_sigma_mps, options_.gps_speed_unsigned),
+                                loss, &speed[i], &speed[i + 1], &tau_);
     } else {
-      problem.AddResidualBlock(
-          GpsSpeedResidual::Create(w, fix.speed_mps, options.gps_speed_sigma_mps,
-                                   options.gps_speed_unsigned),
-          loss, &result.speed_mps[i], &result.speed_mps[i + 1]);
+      problem_.AddResidualBlock(
+          GpsSpeedResidual::Create(w, fix.speed_mps, options_.gps_speed_sigma_mps,
+                                   options_.gps_speed_unsigned),
+          loss, &speed[i], &speed[i + 1]);
     }
   }
-  if (problem.HasParameterBlock(&tau)) {
-    problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                 Eigen::Matrix<double, 1, 1>(0.0),
-                                 Eigen::Matrix<double, 1, 1>(options.gps_latency_prior_sigma_s)),
-                             nullptr, &tau);
+  if (problem_.HasParameterBlock(&tau_)) {
+    problem_.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                  Eigen::Matrix<double, 1, 1>(0.0),
+                                  Eigen::Matrix<double, 1, 1>(options_.gps_latency_prior_sigma_s)),
+                              nullptr, &tau_);
   }
-  // Bias priors / random walk.
-  for (int j = 0; j < bias_count; ++j) {
-    if (options.bias_model != BiasModel::kRandomWalk || j == 0) {
-      problem.AddResidualBlock(GaussianPriorResidual<1>::Create(
-                                   Eigen::Matrix<double, 1, 1>(0.0),
-                                   Eigen::Matrix<double, 1, 1>(options.bias_prior_sigma_mps2)),
-                               nullptr, &bias[j]);
+}
+
+// Bias priors / random walk.
+void SpeedProblem::AddBiasFactors() {
+  const bool walk = options_.bias_model == BiasModel::kRandomWalk;
+  for (int j = 0; j < bias_count_; ++j) {
+    if (!walk || j == 0) {
+      problem_.AddResidualBlock(GaussianPriorResidual<1>::Create(
+                                    Eigen::Matrix<double, 1, 1>(0.0),
+                                    Eigen::Matrix<double, 1, 1>(options_.bias_prior_sigma_mps2)),
+                                nullptr, &bias_[j]);
     }
-    if (options.bias_model == BiasModel::kRandomWalk && j > 0) {
-      const double dt = 0.5 * (result.keyframe_time_s[j + 1] - result.keyframe_time_s[j - 1]);
-      problem.AddResidualBlock(
+    if (walk && j > 0) {
+      const double dt = 0.5 * (result_.keyframe_time_s[j + 1] - result_.keyframe_time_s[j - 1]);
+      problem_.AddResidualBlock(
           BiasWalkResidual::Create(
-              RandomWalkSigma(options.bias_random_walk_mps3_per_sqrt_hz, dt, "bias random walk")),
-          nullptr, &bias[j - 1], &bias[j]);
+              RandomWalkSigma(options_.bias_random_walk_mps3_per_sqrt_hz, dt, "bias random walk")),
+          nullptr, &bias_[j - 1], &bias_[j]);
     }
   }
+}
 
+void SpeedProblem::Solve(const AccelBiasResult* start) {
   if (start != nullptr) {
-    WarmStartSpeedBlocks(
-        *start, result.keyframe_time_s,
-        {&result.speed_mps, &bias, &road, &gyro_bias, &mu, &tau, &lever, &mount_yaw, &roll_gain});
+    WarmStartSpeedBlocks(*start, result_.keyframe_time_s,
+                         {&result_.speed_mps, &bias_, &road_, &gyro_bias_, &mu_, &tau_, &lever_,
+                          &mount_yaw_, &roll_gain_});
   }
-  ceres::Solve(MakeSolverOptions(options.solver), &problem, &result.summary);
-  if (!result.summary.IsSolutionUsable()) {
-    throw Error("speed/bias problem failed: " + result.summary.message);
+  ceres::Solve(MakeSolverOptions(options_.solver), &problem_, &result_.summary);
+  if (!result_.summary.IsSolutionUsable()) {
+    throw Error("speed/bias problem failed: " + result_.summary.message);
   }
+}
 
-  if (pitch) {
-    result.road_gravity_mps2 = road;
-    result.pitch_gyro_bias_radps = gyro_bias;
-    result.roll_coupling = mu;
-    result.lever_arm_m = lever;
-    result.mount_yaw = mount_yaw;
-    if (roll_from_lateral) result.roll_gain = roll_gain;
+// The solved result: globals, the speed posterior, the bias segments and the message. Once, last:
+// the result is moved out.
+AccelBiasResult SpeedProblem::Extract() {
+  ExtractGlobals();
+  const bool have_covariance = ExtractBiasSegments();
+  ComposeMessage(have_covariance);
+  return std::move(result_);
+}
+
+void SpeedProblem::ExtractGlobals() {
+  if (pitch_) {
+    result_.road_gravity_mps2 = road_;
+    result_.pitch_gyro_bias_radps = gyro_bias_;
+    result_.roll_coupling = mu_;
+    result_.lever_arm_m = lever_;
+    result_.mount_yaw = mount_yaw_;
+    if (roll_from_lateral_) result_.roll_gain = roll_gain_;
   }
-  if (problem.HasParameterBlock(&tau)) result.gps_latency_s = tau;
-  if (options.keep_speed_posterior) {
+  if (problem_.HasParameterBlock(&tau_)) result_.gps_latency_s = tau_;
+  if (options_.keep_speed_posterior) {
     std::vector<double*> others;
-    for (double& b : bias) others.push_back(&b);
-    for (double& p : road) others.push_back(&p);
-    for (double& b : gyro_bias) others.push_back(&b);
-    for (double* global : {&mu, &tau, &lever, &mount_yaw, &roll_gain}) others.push_back(global);
-    result.speed_posterior = PosteriorOfSpeeds(problem, result.speed_mps, others);
+    for (double& b : bias_) others.push_back(&b);
+    for (double& p : road_) others.push_back(&p);
+    for (double& b : gyro_bias_) others.push_back(&b);
+    for (double* global : {&mu_, &tau_, &lever_, &mount_yaw_, &roll_gain_}) {
+      others.push_back(global);
+    }
+    result_.speed_posterior = PosteriorOfSpeeds(problem_, result_.speed_mps, others);
   }
+}
 
-  // Segments with their posterior sigma (diagonal of the covariance only).
-  result.biases.resize(bias_count);
-  std::vector<bool> started(bias_count, false);
-  for (std::size_t i = 0; i < intervals; ++i) {
-    BiasSegment& segment = result.biases[interval_bias[i]];
-    if (!started[interval_bias[i]]) segment.start_s = result.keyframe_time_s[i];
-    started[interval_bias[i]] = true;
-    segment.end_s = result.keyframe_time_s[i + 1];
+// Segments with their posterior sigma (diagonal of the covariance only).
+bool SpeedProblem::ExtractBiasSegments() {
+  result_.biases.resize(bias_count_);
+  std::vector<bool> started(bias_count_, false);
+  for (std::size_t i = 0; i < interval_bias_.size(); ++i) {
+    BiasSegment& segment = result_.biases[interval_bias_[i]];
+    if (!started[interval_bias_[i]]) segment.start_s = result_.keyframe_time_s[i];
+    started[interval_bias_[i]] = true;
+    segment.end_s = result_.keyframe_time_s[i + 1];
   }
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(covariance_options);
   std::vector<std::pair<const double*, const double*>> pairs;
-  for (int j = 0; j < bias_count; ++j) pairs.emplace_back(&bias[j], &bias[j]);
-  const bool have_covariance = options.compute_covariance && covariance.Compute(pairs, &problem);
-  for (int j = 0; j < bias_count; ++j) {
-    BiasSegment& segment = result.biases[j];
-    segment.bias_mps2 = bias[j];
+  for (int j = 0; j < bias_count_; ++j) pairs.emplace_back(&bias_[j], &bias_[j]);
+  const bool have_covariance = options_.compute_covariance && covariance.Compute(pairs, &problem_);
+  for (int j = 0; j < bias_count_; ++j) {
+    BiasSegment& segment = result_.biases[j];
+    segment.bias_mps2 = bias_[j];
     double variance = std::numeric_limits<double>::quiet_NaN();
-    if (have_covariance) covariance.GetCovarianceBlock(&bias[j], &bias[j], &variance);
+    if (have_covariance) covariance.GetCovarianceBlock(&bias_[j], &bias_[j], &variance);
     segment.sigma_mps2 = std::sqrt(variance);
     // Not determined to the tolerance by stops or GPS (e.g. only a combination of neighbouring
     // segments is, or only the prior).
-    segment.observable = !options.compute_covariance ||
-                         (have_covariance && segment.sigma_mps2 <= options.bias_tolerance_mps2);
-    if (!segment.observable) result.unobservable_segments.push_back(static_cast<std::size_t>(j));
+    segment.observable = !options_.compute_covariance ||
+                         (have_covariance && segment.sigma_mps2 <= options_.bias_tolerance_mps2);
+    if (!segment.observable) result_.unobservable_segments.push_back(static_cast<std::size_t>(j));
   }
-  if (!options.compute_covariance) {
-    result.message = "bias covariance not computed (compute_covariance off)";
+  return have_covariance;
+}
+
+// The bias segments' observability and the solved globals.
+void SpeedProblem::ComposeMessage(bool have_covariance) {
+  if (!options_.compute_covariance) {
+    result_.message = "bias covariance not computed (compute_covariance off)";
   } else if (!have_covariance) {
-    result.message = "bias covariance unavailable (rank deficient)";
-  } else if (result.unobservable_segments.empty()) {
-    result.message = "every bias segment is determined by stops or GPS speed";
+    result_.message = "bias covariance unavailable (rank deficient)";
+  } else if (result_.unobservable_segments.empty()) {
+    result_.message = "every bias segment is determined by stops or GPS speed";
   } else {
     // With the road-pitch state the data determine bias + g sin(grade) (the speed), and a
     // segment's bias alone only as far as the road's gyro-driven grade changes separate them.
-    result.message = std::to_string(result.unobservable_segments.size()) + " of " +
-                     std::to_string(bias_count) + " bias segments are not determined to " +
-                     std::to_string(options.bias_tolerance_mps2) + " m/s^2" +
-                     (pitch ? " apart from the road grade (the speed data fix their sum with "
-                              "g sin(grade); the priors split it)"
-                            : " (neither a stop nor GPS speed pins them; the prior fills in)");
+    result_.message = std::to_string(result_.unobservable_segments.size()) + " of " +
+                      std::to_string(bias_count_) + " bias segments are not determined to " +
+                      std::to_string(options_.bias_tolerance_mps2) + " m/s^2" +
+                      (pitch_ ? " apart from the road grade (the speed data fix their sum with "
+                                "g sin(grade); the priors split it)"
+                              : " (neither a stop nor GPS speed pins them; the prior fills in)");
   }
-  result.gps_speed_sigma_mps = options.gps_speed_sigma_mps;
+  result_.gps_speed_sigma_mps = options_.gps_speed_sigma_mps;
   std::ostringstream globals;
-  globals << "; GPS speed sigma " << result.gps_speed_sigma_mps << " m/s";
-  if (problem.HasParameterBlock(&tau)) globals << ", GPS latency " << tau << " s";
-  if (pitch) globals << ", x_c " << lever << " m, m " << mount_yaw << ", mu " << mu;
-  if (roll_from_lateral) globals << ", roll gain " << roll_gain;
-  result.message += globals.str();
-  return result;
+  globals << "; GPS speed sigma " << result_.gps_speed_sigma_mps << " m/s";
+  if (problem_.HasParameterBlock(&tau_)) globals << ", GPS latency " << tau_ << " s";
+  if (pitch_) globals << ", x_c " << lever_ << " m, m " << mount_yaw_ << ", mu " << mu_;
+  if (roll_from_lateral_) globals << ", roll gain " << roll_gain_;
+  result_.message += globals.str();
+}
+
+// One solve of the problem with the options' GPS-speed sigma, from the initial guess or from
+// `start` (WarmStartSpeedBlocks).
+AccelBiasResult SolveOnce(const AccelBiasInput& input, const AccelBiasOptions& options,
+                          const PitchGyroInput& gyro, const AccelBiasResult* start) {
+  SpeedProblem problem(input, options, gyro);
+  problem.AddProcessFactors();
+  problem.AddPitchPriors();
+  problem.AddSpeedFactors();
+  problem.AddGpsSpeedFactors();
+  problem.AddBiasFactors();
+  problem.Solve(start);
+  return problem.Extract();
 }
 
 // 1.4826 median |u(v(t - tau)) - s| over the finite GPS speeds inside the keyframes (NaN: none);
