@@ -425,6 +425,112 @@ void AddJointCovariance(const solvers::JointSmootherInput& input,
   solved->covariance_message = at.covariance_message;
 }
 
+// Step 3's options: the chain's settings over the speed problem's defaults.
+solvers::AccelBiasOptions SpeedOptions(const OptimiseSettings& o, const OptimiseResult& r) {
+  solvers::AccelBiasOptions options;
+  options.keyframe_stride = r.keyframe_stride;
+  // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
+  // still lets bend a bias segment that nothing else pins.
+  options.gps_loss = {"cauchy", 3.0};
+  options.gps_speed_sigma_mps = o.speed_gps_sigma_mps;
+  options.roll_from_lateral_accel = o.speed_roll_from_lateral_accel;
+  options.estimate_gps_speed_sigma = o.speed_gps_sigma_estimate;
+  options.solver = o.solver;
+  options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
+  if (o.rate_aware_noise) {
+    options.accel_noise_density_mps2_per_sqrt_hz =
+        RateAwareDensity(options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
+  }
+  return options;
+}
+
+// The lever arm regresses the lateral accelerometer on omega v: a speed whose case roll came
+// from that same accelerometer carries its errors into the regressor, and x_c is biased
+// (measured on the simulated track drive: -2.8 cm, against -1.5 cm with a speed solved without
+// it). So the lever arm gets a speed solved without the lateral accelerometer, keeping its
+// posterior for the errors-in-variables covariance (EstimateLever).
+// (Its bias sigmas are not used: no ceres::Covariance.)
+// `gyro`: the pitch gyro input (null: no tilt modelled); `options`: the speed options, set here
+// to the lever arm's. Returns the first of its speed solves.
+solvers::AccelBiasResult LeverFromSpeed(const OptimiseSettings& o,
+                                        const solvers::AccelBiasInput& speed_input,
+                                        const solvers::PitchGyroInput* gyro,
+                                        solvers::AccelBiasOptions* options, OptimiseResult* r) {
+  solvers::AccelBiasOptions& lever_speed = *options;
+  lever_speed.roll_from_lateral_accel = false;
+  lever_speed.compute_covariance = false;
+  lever_speed.keep_speed_posterior = gyro == nullptr;  // else kept by the second solve below
+  const solvers::AccelBiasResult first = EstimateSpeedAndBias(speed_input, lever_speed, gyro);
+  EstimateLever(o, first, r);
+  // That speed problem's own x_c (-omega^2 x_c) and mounting yaw m (m omega v) are barely
+  // determined by the forward data (posterior sigma of x_c decimetres), and their errors make a
+  // speed error in every turn that biases the lateral x_c (track drive: -1.5 cm; -0.4 cm with
+  // both at the truth). The lateral fit determines both (x_c, m = -kappa) to millimetres: solved
+  // again with those as priors (their sandwich sigmas) and the first solve's GPS-speed sigma,
+  // and the lever arm refitted.
+  if (gyro != nullptr && r->lever && r->lever->covariance) {
+    lever_speed.lever_prior_mean_m = r->lever->x_c_m;
+    lever_speed.lever_prior_sigma_m = r->lever->x_c_sandwich_sigma_m;
+    if (std::isfinite(r->lever->kappa_sigma)) {
+      lever_speed.mount_yaw_prior_mean = -r->lever->kappa;
+      lever_speed.mount_yaw_prior_sigma = r->lever->kappa_sigma;
+    }
+    if (std::isfinite(first.gps_speed_sigma_mps)) {
+      lever_speed.gps_speed_sigma_mps = first.gps_speed_sigma_mps;
+      lever_speed.estimate_gps_speed_sigma = false;
+    }
+    lever_speed.keep_speed_posterior = true;
+    // From the first solve: only the priors of x_c and m changed.
+    EstimateLever(o, EstimateSpeedAndBias(speed_input, lever_speed, gyro, &first), r);
+  }
+  return first;
+}
+
+// Step 2's options: the chain's settings over the yaw smoother's defaults; `carried_mag_model`:
+// the given constants' magnetometer error model kept as it is.
+void SetYawOptions(const OptimiseSettings& o, bool carried_mag_model, OptimiseResult* r) {
+  solvers::YawSmootherOptions& yaw_options = r->yaw_options;
+  yaw_options.keyframe_stride = r->keyframe_stride;
+  yaw_options.mag_sample_interval_s = r->imu_dt_s;
+  yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
+  yaw_options.mag_loss = o.heading_loss;
+  yaw_options.solver = o.solver;
+  if (o.rate_aware_noise) {
+    yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
+        yaw_options.gyro_noise_density_radps_per_sqrt_hz, r->gyro_z_radps, r->imu_dt_s);
+  }
+  if (o.given_constants && std::isfinite(o.given_constants->heading_offset_rad)) {
+    yaw_options.heading_offset_rad = o.given_constants->heading_offset_rad;
+  }
+  if (carried_mag_model) yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
+}
+
+// Step 5's options: the chain's settings and the earlier steps' results (heading offset, lever
+// arm, calibration) over the joint smoother's defaults.
+void SetJointOptions(const OptimiseSettings& o, OptimiseResult* r) {
+  solvers::JointSmootherOptions& joint_options = r->joint_options;
+  joint_options.keyframe_stride = r->keyframe_stride;
+  joint_options.mag.sample_interval_s = r->imu_dt_s;
+  joint_options.globals.heading_offset_initial_rad = r->yaw_options.heading_offset_rad;
+  joint_options.gps.sigma_m = o.gps_sigma_m;
+  joint_options.gps.loss = o.gps_loss;
+  joint_options.mag.loss = o.heading_loss;
+  joint_options.solve.gps_mode = ParseGpsMode(o.gps_mode);
+  for (const auto& text : o.outages) joint_options.solve.outages.push_back(ParseOutageWindow(text));
+  joint_options.gps.latency_s = 0.0;  // estimated (the GPS time offset)
+  joint_options.globals.lever_arm_initial_m = r->lever ? r->lever->x_c_m : 0.0;
+  joint_options.solve.settings = o.solver;
+  joint_options.mag.estimate_calibration = r->mag_from_drive;
+  joint_options.globals.estimate_gyro_scale = o.estimate_gyro_scale;
+  joint_options.mag.calibration_initial = r->mag.calibration;
+  if (o.rate_aware_noise) RateAwareJointNoise(*r, &joint_options);
+  GivenJointDensities(o.joint_densities, &joint_options);
+  // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
+  joint_options.gps.bias_sigma_m = o.gps_bias_sigma_m;
+  joint_options.gps.bias_tau_s = o.gps_bias_tau_s;
+  if (o.given_constants) ApplyLearnedConstants(*o.given_constants, &joint_options);
+}
+
 // Step 1 from the circles, or the calibration given when there are none.
 OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given, const Drive& drive,
                    const OptimiseSettings& o) {
@@ -446,112 +552,38 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
   clock.Lap("series");
 
   // 3. Forward speed and accelerometer bias.
-  solvers::AccelBiasOptions speed_options;
-  speed_options.keyframe_stride = r.keyframe_stride;
-  // Cauchy (redescending): a GPS outlier fix gives speed spikes of 10-20 m/s, which a Huber loss
-  // still lets bend a bias segment that nothing else pins.
-  speed_options.gps_loss = {"cauchy", 3.0};
-  speed_options.gps_speed_sigma_mps = o.speed_gps_sigma_mps;
-  speed_options.roll_from_lateral_accel = o.speed_roll_from_lateral_accel;
-  speed_options.estimate_gps_speed_sigma = o.speed_gps_sigma_estimate;
-  speed_options.solver = o.solver;
-  speed_options.solver.max_iterations = std::max(o.solver.max_iterations, 500);
-  if (o.rate_aware_noise) {
-    speed_options.accel_noise_density_mps2_per_sqrt_hz = RateAwareDensity(
-        speed_options.accel_noise_density_mps2_per_sqrt_hz, r.accel_x_mps2, r.imu_dt_s);
-  }
+  const solvers::AccelBiasOptions speed_options = SpeedOptions(o, r);
   r.tilt_modelled = 1.0 / r.imu_dt_s >= o.min_imu_rate_for_tilt_hz;
   const solvers::PitchGyroInput pitch_gyro{r.gyro_y_radps, r.gyro_z_radps, r.accel_y_mps2};
   const solvers::AccelBiasInput speed_input{
       r.t_s, r.accel_x_mps2, r.stationary,
       gps_free ? std::vector<solvers::SpeedFix>() : r.gps_speed};
-  r.speed =
-      EstimateSpeedAndBias(speed_input, speed_options, r.tilt_modelled ? &pitch_gyro : nullptr);
+  const solvers::PitchGyroInput* gyro = r.tilt_modelled ? &pitch_gyro : nullptr;
+  r.speed = EstimateSpeedAndBias(speed_input, speed_options, gyro);
   for (double time : r.t_s) r.speed_series_mps.push_back(r.speed.SpeedAt(time));
   clock.Lap("speed and accelerometer bias");
 
-  // The lever arm regresses the lateral accelerometer on omega v: a speed whose case roll came
-  // from that same accelerometer carries its errors into the regressor, and x_c is biased
-  // (measured on the simulated track drive: -2.8 cm, against -1.5 cm with a speed solved without
-  // it). So the lever arm gets a speed solved without the lateral accelerometer, keeping its
-  // posterior for the errors-in-variables covariance (EstimateLever).
-  // (Its bias sigmas are not used: no ceres::Covariance.)
+  // Both kept to the end of the chain: the joint smoother's covariances (ceres::Covariance orders
+  // its blocks by address) round alike only on the same heap layout.
   solvers::AccelBiasOptions lever_speed = speed_options;
-  lever_speed.roll_from_lateral_accel = false;
-  lever_speed.compute_covariance = false;
-  const solvers::PitchGyroInput* gyro = r.tilt_modelled ? &pitch_gyro : nullptr;
-  lever_speed.keep_speed_posterior = gyro == nullptr;  // else kept by the second solve below
-  const solvers::AccelBiasResult first = EstimateSpeedAndBias(speed_input, lever_speed, gyro);
-  EstimateLever(o, first, &r);
-  // That speed problem's own x_c (-omega^2 x_c) and mounting yaw m (m omega v) are barely
-  // determined by the forward data (posterior sigma of x_c decimetres), and their errors make a
-  // speed error in every turn that biases the lateral x_c (track drive: -1.5 cm; -0.4 cm with
-  // both at the truth). The lateral fit determines both (x_c, m = -kappa) to millimetres: solved
-  // again with those as priors (their sandwich sigmas) and the first solve's GPS-speed sigma,
-  // and the lever arm refitted.
-  if (gyro != nullptr && r.lever && r.lever->covariance) {
-    lever_speed.lever_prior_mean_m = r.lever->x_c_m;
-    lever_speed.lever_prior_sigma_m = r.lever->x_c_sandwich_sigma_m;
-    if (std::isfinite(r.lever->kappa_sigma)) {
-      lever_speed.mount_yaw_prior_mean = -r.lever->kappa;
-      lever_speed.mount_yaw_prior_sigma = r.lever->kappa_sigma;
-    }
-    if (std::isfinite(first.gps_speed_sigma_mps)) {
-      lever_speed.gps_speed_sigma_mps = first.gps_speed_sigma_mps;
-      lever_speed.estimate_gps_speed_sigma = false;
-    }
-    lever_speed.keep_speed_posterior = true;
-    // From the first solve: only the priors of x_c and m changed.
-    EstimateLever(o, EstimateSpeedAndBias(speed_input, lever_speed, gyro, &first), &r);
-  }
+  const solvers::AccelBiasResult lever_first =
+      LeverFromSpeed(o, speed_input, gyro, &lever_speed, &r);
   MagnetometerHeading(o, &r);
   clock.Lap("lever arm (speed solves and fits)");
 
   // 2. Yaw and gyro bias.
-  solvers::YawSmootherOptions& yaw_options = r.yaw_options;
-  yaw_options.keyframe_stride = r.keyframe_stride;
-  yaw_options.mag_sample_interval_s = r.imu_dt_s;
-  yaw_options.heading_offset_rad = -o.declination_deg * M_PI / 180.0;
-  yaw_options.mag_loss = o.heading_loss;
-  yaw_options.solver = o.solver;
-  if (o.rate_aware_noise) {
-    yaw_options.gyro_noise_density_radps_per_sqrt_hz = RateAwareDensity(
-        yaw_options.gyro_noise_density_radps_per_sqrt_hz, r.gyro_z_radps, r.imu_dt_s);
-  }
-  if (o.given_constants && std::isfinite(o.given_constants->heading_offset_rad)) {
-    yaw_options.heading_offset_rad = o.given_constants->heading_offset_rad;
-  }
   // Without GPS, a magnetometer error model carried from another drive (learned there with GPS)
   // is kept as it is by both smoothers: this drive's gyro fit is not learned over it.
   const bool carried_mag_model = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
                                  ParseGpsMode(o.gps_mode) == solvers::GpsMode::kNone;
-  if (carried_mag_model) yaw_options.mag_error = MagErrorModelOf(*o.given_constants);
+  SetYawOptions(o, carried_mag_model, &r);
   const solvers::YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
-  r.yaw = solvers::SmoothYaw(yaw_input, yaw_options);
+  r.yaw = solvers::SmoothYaw(yaw_input, r.yaw_options);
   clock.Lap("yaw smoother");
 
   // 5. Joint smoother.
+  SetJointOptions(o, &r);
   solvers::JointSmootherOptions& joint_options = r.joint_options;
-  joint_options.keyframe_stride = r.keyframe_stride;
-  joint_options.mag.sample_interval_s = r.imu_dt_s;
-  joint_options.globals.heading_offset_initial_rad = yaw_options.heading_offset_rad;
-  joint_options.gps.sigma_m = o.gps_sigma_m;
-  joint_options.gps.loss = o.gps_loss;
-  joint_options.mag.loss = o.heading_loss;
-  joint_options.solve.gps_mode = ParseGpsMode(o.gps_mode);
-  for (const auto& text : o.outages) joint_options.solve.outages.push_back(ParseOutageWindow(text));
-  joint_options.gps.latency_s = 0.0;  // estimated (the GPS time offset)
-  joint_options.globals.lever_arm_initial_m = r.lever ? r.lever->x_c_m : 0.0;
-  joint_options.solve.settings = o.solver;
-  joint_options.mag.estimate_calibration = r.mag_from_drive;
-  joint_options.globals.estimate_gyro_scale = o.estimate_gyro_scale;
-  joint_options.mag.calibration_initial = r.mag.calibration;
-  if (o.rate_aware_noise) RateAwareJointNoise(r, &joint_options);
-  GivenJointDensities(o.joint_densities, &joint_options);
-  // auto (gps_bias_sigma_m 0): the white solve first, ApplyGpsErrorModel below.
-  joint_options.gps.bias_sigma_m = o.gps_bias_sigma_m;
-  joint_options.gps.bias_tau_s = o.gps_bias_tau_s;
-  if (o.given_constants) ApplyLearnedConstants(*o.given_constants, &joint_options);
   // The covariances only of the solution reported: not of the white solve or the re-weighting's
   // re-solves when a later solve replaces them.
   const bool covariance = joint_options.covariance.compute;
