@@ -69,6 +69,16 @@ std::string ScratchDir(const std::string& test_name) {
   return dir.string();
 }
 
+const Column& ColumnNamed(const MessageTable& table, const std::string& name) {
+  const Column* column = table.Find(name);
+  if (column == nullptr) {
+    std::string names;
+    for (const Column& c : table.columns) names += " '" + c.name + "'";
+    throw Error("no column '" + name + "', columns:" + names);
+  }
+  return *column;
+}
+
 std::string ErrorOf(const std::function<void()>& action) {
   try {
     action();

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "nav/io/message_table.h"
+
 namespace nav::testing {
 
 // Absolute path of `relative` under ../shared/datasets/real, or "" when ../shared is absent.
@@ -22,6 +24,9 @@ std::string ScratchDir(const std::string& test_name);
 
 // The message of the nav::Error that `action` throws, or "(no error)".
 std::string ErrorOf(const std::function<void()>& action);
+
+// The column `name` of `table`; throws nav::Error listing the table's columns when it has none.
+const Column& ColumnNamed(const MessageTable& table, const std::string& name);
 
 // Whether this build can limit a child process' address space (not under AddressSanitizer, which
 // reserves terabytes of shadow memory; the fuzzers' -malloc_limit_mb stands in there).

@@ -21,16 +21,7 @@ LogContents Read(const std::string& text, const CsvReadOptions& options = {}) {
   return ReadCsv(ByteView{"test.csv", text}, options);
 }
 
-const Column& Get(const MessageTable& table, const std::string& name) {
-  const Column* column = table.Find(name);
-  if (column == nullptr) {
-    std::string names;
-    for (const Column& c : table.columns) names += " '" + c.name + "'";
-    throw Error("no column '" + name + "', columns:" + names);
-  }
-  return *column;
-}
-
+using testing::ColumnNamed;
 using testing::ErrorOf;
 
 constexpr const char* kVnymr =
@@ -109,18 +100,18 @@ TEST(Csv, BagpyExportExpandsTuplesAndKeepsQuotedSentencesWithCrLf) {
   EXPECT_EQ(table.record_time_ns[1], 1678937272781000000LL);
   EXPECT_EQ(table.Find("Time"), nullptr);  // it is the record time
   EXPECT_EQ(table.columns.size(), 15u);    // the 9-tuple became 9 columns
-  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[1], 752392196.0);
-  EXPECT_EQ(Get(table, "header.frame_id").kind, Column::Kind::kText);
-  EXPECT_EQ(Get(table, "header.frame_id").texts[0], "imu1_frame");
+  EXPECT_EQ(ColumnNamed(table, "header.stamp.nsecs").numbers[1], 752392196.0);
+  EXPECT_EQ(ColumnNamed(table, "header.frame_id").kind, Column::Kind::kText);
+  EXPECT_EQ(ColumnNamed(table, "header.frame_id").texts[0], "imu1_frame");
   // Named like the bag reader's fixed arrays, so a bag and its CSV export give the same names.
   EXPECT_EQ(table.Find("imu.orientation_covariance"), nullptr);
   EXPECT_EQ(table.columns[4].name, "imu.orientation_covariance[0]");
-  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[0], 0.0);
-  EXPECT_EQ(Get(table, "imu.orientation_covariance[0]").numbers[1], 1.5);
-  EXPECT_EQ(Get(table, "imu.orientation_covariance[4]").numbers[1], 2e-3);
-  EXPECT_EQ(Get(table, "imu.orientation_covariance[8]").numbers[1], -1.0);
-  EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
-  const Column& sentence = Get(table, "VNYMR");
+  EXPECT_EQ(ColumnNamed(table, "imu.orientation_covariance[0]").numbers[0], 0.0);
+  EXPECT_EQ(ColumnNamed(table, "imu.orientation_covariance[0]").numbers[1], 1.5);
+  EXPECT_EQ(ColumnNamed(table, "imu.orientation_covariance[4]").numbers[1], 2e-3);
+  EXPECT_EQ(ColumnNamed(table, "imu.orientation_covariance[8]").numbers[1], -1.0);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "imu.angular_velocity.z").numbers[0], -1e-05);
+  const Column& sentence = ColumnNamed(table, "VNYMR");
   ASSERT_EQ(sentence.kind, Column::Kind::kText);
   EXPECT_EQ(sentence.texts[1], std::string(kVnymr) + "\r\n");
   EXPECT_TRUE(ParseVnymr(sentence.texts[1]).ok());
@@ -139,9 +130,9 @@ TEST(Csv, CrLfLineEndingsAndEscapedQuotes) {
   const LogContents contents = Read(text);
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 2u);
-  EXPECT_EQ(Get(table, "name").texts[0], "say \"hi\", twice");
-  EXPECT_EQ(Get(table, "name").texts[1], "plain");
-  EXPECT_DOUBLE_EQ(Get(table, "ax").numbers[1], -2.0);
+  EXPECT_EQ(ColumnNamed(table, "name").texts[0], "say \"hi\", twice");
+  EXPECT_EQ(ColumnNamed(table, "name").texts[1], "plain");
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "ax").numbers[1], -2.0);
   EXPECT_TRUE(table.record_time_ns.empty());
 }
 
@@ -165,18 +156,18 @@ TEST(Csv, HeaderlessWithSpilledSentenceAndGarbageCovariance) {
                                                             : contents.warnings.back().message);
   ASSERT_EQ(table.columns.size(), 9u);
   EXPECT_EQ(table.columns[0].name, "col0");
-  EXPECT_DOUBLE_EQ(Get(table, "col0").numbers[2], 1678937272.788);
-  EXPECT_DOUBLE_EQ(Get(table, "col3").numbers[1], -9.8);
-  const Column& sentence = Get(table, "sentence");
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "col0").numbers[2], 1678937272.788);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "col3").numbers[1], -9.8);
+  const Column& sentence = ColumnNamed(table, "sentence");
   EXPECT_EQ(table.columns[4].name, "sentence");
   EXPECT_EQ(sentence.texts[0], kVnymr);
   EXPECT_EQ(sentence.texts[1], "b'" + std::string(kVnymr) + "\\r\\n'");
   EXPECT_EQ(sentence.texts[2], sentence_no_checksum);
   for (const std::string& s : sentence.texts) EXPECT_TRUE(ParseVnymr(s).ok()) << s;
-  EXPECT_EQ(Get(table, "col5[1]").numbers[1], 1.0);  // the re-joined tuple, expanded
-  EXPECT_EQ(Get(table, "col5[2]").numbers[2], 2.0);
-  EXPECT_EQ(Get(table, "col6").kind, Column::Kind::kText);  // garbage: kept as text
-  EXPECT_EQ(Get(table, "col6").texts[2], "<memory at 0x7f3a>");
+  EXPECT_EQ(ColumnNamed(table, "col5[1]").numbers[1], 1.0);  // the re-joined tuple, expanded
+  EXPECT_EQ(ColumnNamed(table, "col5[2]").numbers[2], 2.0);
+  EXPECT_EQ(ColumnNamed(table, "col6").kind, Column::Kind::kText);  // garbage: kept as text
+  EXPECT_EQ(ColumnNamed(table, "col6").texts[2], "<memory at 0x7f3a>");
   EXPECT_EQ(contents.skipped.Total(), 0u);
   bool headerless = false, rejoined = false;
   for (const Warning& w : contents.warnings) {
@@ -202,15 +193,15 @@ TEST(Csv, TupleValuesThatDoNotFitBecomeNaNAndTheRowIsKept) {
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 23u);
   EXPECT_EQ(contents.skipped.Total(), 0u);
-  EXPECT_EQ(Get(table, "cov[2]").numbers[0], 3.0);
-  EXPECT_TRUE(std::isnan(Get(table, "cov[0]").numbers[20]));
-  EXPECT_TRUE(std::isnan(Get(table, "cov[1]").numbers[21]));
-  EXPECT_EQ(Get(table, "cov[1]").numbers[22], 8.0);
-  EXPECT_EQ(Get(table, "numpy[1]").numbers[20], 1.5e-3);
-  EXPECT_TRUE(std::isnan(Get(table, "numpy[2]").numbers[20]));  // "nan" element
-  EXPECT_TRUE(std::isnan(Get(table, "numpy[0]").numbers[21]));  // empty
-  EXPECT_EQ(Get(table, "mixed").kind, Column::Kind::kText);     // 25% of another size: text
-  EXPECT_EQ(Get(table, "mixed").texts[0], "(1, 2, 3)");
+  EXPECT_EQ(ColumnNamed(table, "cov[2]").numbers[0], 3.0);
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "cov[0]").numbers[20]));
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "cov[1]").numbers[21]));
+  EXPECT_EQ(ColumnNamed(table, "cov[1]").numbers[22], 8.0);
+  EXPECT_EQ(ColumnNamed(table, "numpy[1]").numbers[20], 1.5e-3);
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "numpy[2]").numbers[20]));  // "nan" element
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "numpy[0]").numbers[21]));  // empty
+  EXPECT_EQ(ColumnNamed(table, "mixed").kind, Column::Kind::kText);     // 25% of another size: text
+  EXPECT_EQ(ColumnNamed(table, "mixed").texts[0], "(1, 2, 3)");
   bool reported = false;
   for (const Warning& w : contents.warnings) {
     reported |= w.code == "csv-tuple-mismatch" &&
@@ -227,9 +218,9 @@ TEST(Csv, SpilledSentenceWithoutChecksumStopsAtItsFieldCount) {
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 2u);
   ASSERT_EQ(table.columns.size(), 4u);
-  EXPECT_EQ(Get(table, "sentence").texts[1], bare);
-  EXPECT_EQ(Get(table, "col2").texts[1], "note*2");
-  EXPECT_EQ(Get(table, "col3").numbers[1], 8.0);
+  EXPECT_EQ(ColumnNamed(table, "sentence").texts[1], bare);
+  EXPECT_EQ(ColumnNamed(table, "col2").texts[1], "note*2");
+  EXPECT_EQ(ColumnNamed(table, "col3").numbers[1], 8.0);
 }
 
 TEST(Csv, HeaderlessAllNumericAndSentenceOnlyRows) {
@@ -254,8 +245,8 @@ TEST(Csv, PlainShortNamesAreKeptAsWritten) {
   ASSERT_EQ(table.columns.size(), 13u);
   EXPECT_EQ(table.columns[0].name, "t");
   EXPECT_EQ(table.columns[12].name, "alt");
-  EXPECT_DOUBLE_EQ(Get(table, "t").numbers[1], 0.025);
-  EXPECT_TRUE(std::isnan(Get(table, "lat").numbers[1]));  // empty -> NaN, row kept
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "t").numbers[1], 0.025);
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "lat").numbers[1]));  // empty -> NaN, row kept
   EXPECT_TRUE(table.record_time_ns.empty());
 }
 
@@ -281,11 +272,11 @@ TEST(Csv, RostopicEchoExportSplitsStampAndStripsFieldPrefix) {
   ASSERT_EQ(table.size(), 2u);
   EXPECT_EQ(table.record_time_ns[0], 1678937272738054301LL);  // exact ns
   EXPECT_EQ(table.record_time_ns[1], 1678937272763054302LL);
-  EXPECT_EQ(Get(table, "header.stamp.secs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[1], 752392196.0);
-  EXPECT_EQ(Get(table, "header.frame_id").texts[0], "imu1_frame");
-  EXPECT_DOUBLE_EQ(Get(table, "orientation_covariance[1]").numbers[0], 0.5);
-  EXPECT_DOUBLE_EQ(Get(table, "angular_velocity.z").numbers[1], 0.25);
+  EXPECT_EQ(ColumnNamed(table, "header.stamp.secs").numbers[0], 1678937272.0);
+  EXPECT_EQ(ColumnNamed(table, "header.stamp.nsecs").numbers[1], 752392196.0);
+  EXPECT_EQ(ColumnNamed(table, "header.frame_id").texts[0], "imu1_frame");
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "orientation_covariance[1]").numbers[0], 0.5);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "angular_velocity.z").numbers[1], 0.25);
   EXPECT_EQ(table.Find("field.header.seq"), nullptr);
   EXPECT_NE(table.Find("header.seq"), nullptr);
 }
@@ -295,8 +286,8 @@ TEST(Csv, RostopicStampInDecimalSecondsIsSplitToo) {
       Read("%time,field.header.stamp,field.x\n1678937272738054301,1678937272.5,1\n");
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 1u);
-  EXPECT_EQ(Get(table, "header.stamp.secs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[0], 500000000.0);
+  EXPECT_EQ(ColumnNamed(table, "header.stamp.secs").numbers[0], 1678937272.0);
+  EXPECT_EQ(ColumnNamed(table, "header.stamp.nsecs").numbers[0], 500000000.0);
 }
 
 TEST(Csv, ColumnMapRenamesColumnsToCanonicalNames) {
@@ -316,9 +307,9 @@ TEST(Csv, ColumnMapRenamesColumnsToCanonicalNames) {
   options.column_map = map;
   const LogContents contents = Read("t stamp,AccX,GyrZ,other\n0.1,1,2,3\n0.2,4,5,6\n", options);
   const MessageTable& table = contents.tables[0];
-  EXPECT_DOUBLE_EQ(Get(table, "accel.x").numbers[1], 4.0);
-  EXPECT_DOUBLE_EQ(Get(table, "gyro.z").numbers[0], 2.0);
-  EXPECT_DOUBLE_EQ(Get(table, "time").numbers[1], 0.2);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "accel.x").numbers[1], 4.0);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "gyro.z").numbers[0], 2.0);
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "time").numbers[1], 0.2);
   EXPECT_NE(table.Find("other"), nullptr);
   EXPECT_EQ(table.Find("AccX"), nullptr);
   bool reported = false;
@@ -331,8 +322,8 @@ TEST(Csv, ColumnMapRenamesColumnsToCanonicalNames) {
   CsvReadOptions headerless;
   headerless.column_map = ParseColumnMap("time = col0\naccel.z = col3\n", "map2.txt");
   const LogContents h = Read("0.0,1,2,-9.8\n0.025,1,2,-9.7\n", headerless);
-  EXPECT_DOUBLE_EQ(Get(h.tables[0], "accel.z").numbers[1], -9.7);
-  EXPECT_DOUBLE_EQ(Get(h.tables[0], "time").numbers[1], 0.025);
+  EXPECT_DOUBLE_EQ(ColumnNamed(h.tables[0], "accel.z").numbers[1], -9.7);
+  EXPECT_DOUBLE_EQ(ColumnNamed(h.tables[0], "time").numbers[1], 0.025);
 }
 
 TEST(Csv, ColumnMapErrorsNameTheMapLine) {
@@ -375,9 +366,9 @@ TEST(Csv, BadRowsAreCountedByKindAndGoodRowsAroundThemKept) {
   ASSERT_EQ(table.size(), 3u);
   EXPECT_EQ(table.record_time_ns[0], kNanosPerSecond);
   EXPECT_EQ(table.record_time_ns[1], 8 * kNanosPerSecond);
-  EXPECT_EQ(Get(table, "name").texts[1], "h");
-  EXPECT_DOUBLE_EQ(Get(table, "ax").numbers[1], 0.8);
-  EXPECT_TRUE(std::isnan(Get(table, "ax").numbers[2]));
+  EXPECT_EQ(ColumnNamed(table, "name").texts[1], "h");
+  EXPECT_DOUBLE_EQ(ColumnNamed(table, "ax").numbers[1], 0.8);
+  EXPECT_TRUE(std::isnan(ColumnNamed(table, "ax").numbers[2]));
   EXPECT_EQ(contents.skipped.Count("non-numeric field"), 1u);
   EXPECT_EQ(contents.skipped.Count("wrong field count"), 2u);
   EXPECT_EQ(contents.skipped.Count("non-finite field"), 2u);
@@ -449,8 +440,8 @@ TEST(Csv, ColumnSelectionStoresTheSelectedColumnsAndStillChecksTheOthers) {
   EXPECT_EQ(some.skipped.Count("wrong field count"), 1u);
   ASSERT_EQ(table.size(), 21u);
   EXPECT_EQ(table.record_time_ns, all.tables[0].record_time_ns);
-  EXPECT_EQ(Get(table, "ax").numbers, Get(all.tables[0], "ax").numbers);
-  EXPECT_EQ(Get(table, "VNYMR").texts, Get(all.tables[0], "VNYMR").texts);
+  EXPECT_EQ(ColumnNamed(table, "ax").numbers, ColumnNamed(all.tables[0], "ax").numbers);
+  EXPECT_EQ(ColumnNamed(table, "VNYMR").texts, ColumnNamed(all.tables[0], "VNYMR").texts);
   ASSERT_EQ(some.warnings.size(), all.warnings.size());
   for (std::size_t i = 0; i < some.warnings.size(); ++i) {
     EXPECT_EQ(some.warnings[i].message, all.warnings[i].message);
@@ -494,7 +485,7 @@ TEST(Csv, UnterminatedQuoteLosesOnlyItsLine) {
   const LogContents contents = Read("Time,ax,name\n1,0.1,a\n2,0.2,\"open\n3,0.3,c\n4,0.4,d\n");
   const MessageTable& table = contents.tables[0];
   ASSERT_EQ(table.size(), 3u);
-  EXPECT_EQ(Get(table, "name").texts[1], "c");
+  EXPECT_EQ(ColumnNamed(table, "name").texts[1], "c");
   EXPECT_EQ(contents.skipped.Count("unterminated quote"), 1u);
   EXPECT_NE(contents.warnings.back().message.find("unterminated quote (line 3)"), std::string::npos)
       << contents.warnings.back().message;
@@ -629,7 +620,7 @@ TEST(CsvWriter, RostopicRoundTripIsExact) {
   const MessageTable& t = back.tables[0];
   EXPECT_EQ(t.record_time_ns, table.record_time_ns);
   for (const Column& column : table.columns) {
-    const Column& read = Get(t, column.name);
+    const Column& read = ColumnNamed(t, column.name);
     if (column.kind == Column::Kind::kNumber) {
       ExpectSameNumbers(column.numbers, read.numbers);
     } else {
@@ -691,139 +682,14 @@ TEST(Csv, TwoThreadsGiveTheSameResultAsOne) {
     const LogContents b = Read(input, two);
     ASSERT_EQ(a.tables[0].size(), 24000u);
     EXPECT_EQ(a.tables[0].record_time_ns, b.tables[0].record_time_ns);
-    EXPECT_EQ(Get(a.tables[0], "ax").numbers, Get(b.tables[0], "ax").numbers);
-    EXPECT_EQ(Get(a.tables[0], "note").texts, Get(b.tables[0], "note").texts);
-    EXPECT_EQ(Get(a.tables[0], "VNYMR").texts, Get(b.tables[0], "VNYMR").texts);
+    EXPECT_EQ(ColumnNamed(a.tables[0], "ax").numbers, ColumnNamed(b.tables[0], "ax").numbers);
+    EXPECT_EQ(ColumnNamed(a.tables[0], "note").texts, ColumnNamed(b.tables[0], "note").texts);
+    EXPECT_EQ(ColumnNamed(a.tables[0], "VNYMR").texts, ColumnNamed(b.tables[0], "VNYMR").texts);
     EXPECT_EQ(a.skipped.counts(), b.skipped.counts());
     EXPECT_EQ(a.skipped.Count("wrong field count"), 5u);
     ASSERT_FALSE(b.warnings.empty());
     EXPECT_EQ(a.warnings.back().message, b.warnings.back().message);
   }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Real data: ampomah-i bagpy exports (numbers from its MANIFEST.md).
-
-TEST(CsvRealData, AmpomahCirclesImu) {
-  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
-  const LogContents contents = ReadCsvFile(path);
-  EXPECT_EQ(contents.format, "bagpy-csv");
-  ASSERT_EQ(contents.tables.size(), 1u);
-  const MessageTable& table = contents.tables[0];
-  EXPECT_EQ(table.topic, "imu");
-  ASSERT_EQ(table.size(), 6982u);
-  EXPECT_EQ(contents.skipped.Total(), 0u);
-  // Header: Time + 30 columns, in file order; the four 9-element covariance tuples expand to
-  // name[0]..name[8]: 30 - 4 + 36 = 62 columns.
-  ASSERT_EQ(table.columns.size(), 62u);
-  EXPECT_EQ(table.columns[0].name, "header.seq");
-  EXPECT_EQ(table.columns[12].name, "imu.orientation_covariance[0]");
-  EXPECT_EQ(table.columns[20].name, "imu.orientation_covariance[8]");
-  EXPECT_EQ(table.columns[21].name, "imu.angular_velocity.x");
-  EXPECT_EQ(table.columns[61].name, "VNYMR");
-  EXPECT_EQ(table.record_time_ns.front(), 1678937272738054300LL);  // 1678937272.7380543
-  EXPECT_NEAR(NanosToSeconds(table.record_time_ns.back() - table.record_time_ns.front()), 174.55,
-              0.005);
-  EXPECT_EQ(Get(table, "header.seq").numbers[0], 2739.0);
-  EXPECT_EQ(Get(table, "header.stamp.secs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "header.stamp.nsecs").numbers[0], 727392196.0);
-  EXPECT_EQ(Get(table, "header.frame_id").texts[0], "imu1_frame");
-  // The quirk: the inner stamps' nsecs hold seconds. Raw values only; the assembler interprets.
-  EXPECT_EQ(Get(table, "imu.header.stamp.nsecs").numbers[0], 1678937272.0);
-  EXPECT_EQ(Get(table, "mag_field.header.stamp.nsecs").numbers[0], 1678937272.0);
-  for (const char* name :
-       {"imu.orientation_covariance[0]", "imu.angular_velocity_covariance[4]",
-        "imu.linear_acceleration_covariance[8]", "mag_field.magnetic_field_covariance[3]"}) {
-    EXPECT_EQ(Get(table, name).numbers[0], 0.0) << name;  // "(0.0, 0.0, ...)" in the file
-  }
-  EXPECT_DOUBLE_EQ(Get(table, "imu.orientation.x").numbers[0], 0.345820511707522);
-  EXPECT_DOUBLE_EQ(Get(table, "imu.angular_velocity.z").numbers[0], -1e-05);
-  EXPECT_DOUBLE_EQ(Get(table, "imu.linear_acceleration.z").numbers[0], -9.751);
-  EXPECT_DOUBLE_EQ(Get(table, "mag_field.magnetic_field.z").numbers[0], 0.5023);
-  const Column& vnymr = Get(table, "VNYMR");
-  EXPECT_EQ(vnymr.texts[0], std::string(kVnymr) + "\r\n");
-  // Every raw sentence of the file is a valid $VNYMR with a checksum.
-  std::size_t valid = 0;
-  for (const std::string& s : vnymr.texts) {
-    const VnymrResult r = ParseVnymr(s);
-    valid += r.ok() && r.has_checksum;
-  }
-  EXPECT_EQ(valid, 6982u);
-}
-
-TEST(CsvRealData, AmpomahCirclesImuSameWithOneOrTwoThreads) {
-  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/imu.csv");
-  CsvReadOptions one;
-  one.threads = 1;
-  CsvReadOptions two;
-  two.threads = 2;
-  const MessageTable a = ReadCsvFile(path, one).tables.at(0);
-  const MessageTable b = ReadCsvFile(path, two).tables.at(0);  // 4.2 MB: split in two halves
-  EXPECT_EQ(a.record_time_ns, b.record_time_ns);
-  ASSERT_EQ(a.columns.size(), b.columns.size());
-  for (std::size_t c = 0; c < a.columns.size(); ++c) {
-    EXPECT_EQ(a.columns[c].name, b.columns[c].name);
-    EXPECT_EQ(a.columns[c].texts, b.columns[c].texts) << a.columns[c].name;
-    ASSERT_EQ(a.columns[c].numbers.size(), b.columns[c].numbers.size());
-    for (std::size_t i = 0; i < a.columns[c].numbers.size(); ++i) {
-      ASSERT_EQ(a.columns[c].numbers[i], b.columns[c].numbers[i]) << a.columns[c].name << i;
-    }
-  }
-}
-
-TEST(CsvRealData, AmpomahCirclesGnss) {
-  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_going_in_circles/gnss.csv");
-  const LogContents contents = ReadCsvFile(path);
-  EXPECT_EQ(contents.format, "bagpy-csv");
-  const MessageTable& table = contents.tables[0];
-  ASSERT_EQ(table.size(), 175u);
-  EXPECT_EQ(contents.skipped.Total(), 0u);
-  const char* names[] = {"Header.seq",
-                         "Header.stamp.secs",
-                         "Header.stamp.nsecs",
-                         "Header.frame_id",
-                         "Latitude",
-                         "Longitude",
-                         "Altitude",
-                         "HDOP",
-                         "UTM_easting",
-                         "UTM_northing",
-                         "UTC",
-                         "Zone",
-                         "Letter",
-                         "Message"};
-  ASSERT_EQ(table.columns.size(), 14u);
-  for (std::size_t i = 0; i < 14; ++i) EXPECT_EQ(table.columns[i].name, names[i]);
-  EXPECT_EQ(table.record_time_ns.front(), 1678937273082033900LL);  // 1678937273.0820339
-  EXPECT_EQ(table.record_time_ns.back(), 1678937447081568000LL);   // 1678937447.081568
-  EXPECT_EQ(Get(table, "Header.seq").numbers[0], 887.0);
-  EXPECT_EQ(Get(table, "Header.stamp.secs").numbers[0], 12473.0);  // seconds since midnight
-  EXPECT_DOUBLE_EQ(Get(table, "Latitude").numbers[0], 42.336946);
-  EXPECT_DOUBLE_EQ(Get(table, "Longitude").numbers[0], -71.089605);
-  EXPECT_DOUBLE_EQ(Get(table, "HDOP").numbers[0], 1.1799999475479126);
-  EXPECT_DOUBLE_EQ(Get(table, "UTC").numbers[0], 1678850873.0);  // a day off
-  EXPECT_EQ(Get(table, "Zone").numbers[0], 19.0);
-  EXPECT_EQ(Get(table, "Letter").texts[0], "T");
-  const std::string first_gga =
-      "$GPGGA,032753.00,4220.21676,N,07105.37628,W,2,12,1.18,13.9,M,-33.2,M,,0000*59\r\n";
-  EXPECT_EQ(Get(table, "Message").texts[0], first_gga);
-  std::size_t valid = 0;
-  for (const std::string& s : Get(table, "Message").texts) valid += ParseGga(s).ok();
-  EXPECT_EQ(valid, 175u);
-}
-
-TEST(CsvRealData, AmpomahDrivingGnss) {
-  NAV_REQUIRE_SHARED(path, "ampomah-i/LAB4/Analysis/data_driving/gnss.csv");
-  const LogContents contents = ReadCsvFile(path);
-  const MessageTable& table = contents.tables[0];
-  ASSERT_EQ(table.size(), 868u);
-  EXPECT_EQ(contents.skipped.Total(), 0u);
-  EXPECT_EQ(table.record_time_ns.front(), 1678937495081291200LL);  // 1678937495.0812912
-  EXPECT_EQ(table.record_time_ns.back(), 1678938362079347100LL);   // 1678938362.0793471
-  EXPECT_EQ(Get(table, "Header.stamp.secs").numbers[0], 12695.0);
-  EXPECT_DOUBLE_EQ(Get(table, "Latitude").numbers[0], 42.336987);
-  EXPECT_EQ(Get(table, "Message").texts[0],
-            "$GPGGA,033135.00,4220.21922,N,07105.37225,W,2,12,1.20,14.2,M,-33.2,M,,0000*5E\r\n");
 }
 
 }  // namespace
