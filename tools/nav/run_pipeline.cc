@@ -413,8 +413,6 @@ void Constants(RunData& d) {
   }
   // The joint smoother's globals (heading offset, x_c, mounting, GPS latency, ...) with their
   // 95 % intervals where its covariance was computed; the globals it held fixed are left out.
-  if (r.joint.globals.empty())
-    add("heading_offset", r.joint.Global(solvers::JointGlobal::kHeadingOffset) * kDegPerRad, "deg");
   for (const solvers::JointGlobalEstimate& g : r.joint.globals) {
     if (!g.estimated) continue;
     add("joint_" + g.name, g.value, g.unit);
