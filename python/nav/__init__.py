@@ -227,7 +227,8 @@ class OptimiseResult:
     with GPS error states, gps_error: the columns of its CSV files), ``estimates`` (a DataFrame:
     source, name, unit, value, sigma, ci95_low, ci95_high; the lever-arm problem's x_c and the
     joint smoother's globals), ``summaries`` (each Ceres problem's BriefReport), ``magnetometer``
-    (the calibration), ``gps_error_model`` and ``warnings``."""
+    (the calibration), ``gps_error_model``, ``gyro_bias_walk`` (the density learned, or why not:
+    one line) and ``warnings``."""
 
     def __init__(self, result):
         self.series = _Series(result["series"])
@@ -237,6 +238,7 @@ class OptimiseResult:
         self.mag_from_drive = result["mag_from_drive"]
         self.lever_message = result["lever_message"]
         self.gps_error_model = result["gps_error_model"]
+        self.gyro_bias_walk = result["gyro_bias_walk"]
         self.heading_offset_rad = result["heading_offset_rad"]
         self.warnings = [tuple(w) for w in result["warnings"]]
 

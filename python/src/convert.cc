@@ -369,6 +369,7 @@ py::dict OptimiseObject(pipeline::OptimiseResult&& r) {
   object["mag_from_drive"] = r.mag_from_drive;
   object["lever_message"] = r.lever_message;
   object["gps_error_model"] = r.gps_error_model.Describe();
+  object["gyro_bias_walk"] = r.gyro_bias_walk.Describe();
   object["heading_offset_rad"] = joint.Global(solvers::JointGlobal::kHeadingOffset);
   object["warnings"] = WarningList(r.warnings);
   return object;

@@ -58,6 +58,9 @@ def test_optimise_estimates_equal_the_cli_files(optimised):
     summary = open(os.path.join(out, "summary.txt")).read()
     for name in ("magnetometer", "yaw", "speed", "joint"):
         assert result.summaries[name] in summary, name
+    # the gyro bias walk as learned (or why not), the line summary.txt carries
+    assert result.gyro_bias_walk.startswith("gyro bias walk ")
+    assert result.gyro_bias_walk in summary
 
 
 def test_optimise_out_writes_the_cli_folder(optimised, circles, short_drive, tmp_path):

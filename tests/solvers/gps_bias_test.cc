@@ -163,16 +163,16 @@ TEST(GpsBiasSmoother, SimulatedDriveWithGaussMarkovGpsError) {
 TEST(GpsBiasSmoother, LogEvidencePrefersTheSimulatorsErrorModel) {
   // GIVEN the two-lap city drive with the simulator's Gauss-Markov GPS error (2 m, 120 s)
   const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
-  EXPECT_TRUE(std::isnan(r.joint.gps_log_evidence));  // not asked
+  EXPECT_TRUE(std::isnan(r.joint.log_evidence));  // not asked
   // WHEN the evidence of error models is computed, the simulator's and ones 4x off in sigma_b
   const auto evidence = [&](double sigma_b_m, double tau_s) {
     JointSmootherOptions o = r.joint_options;
     o.covariance.compute = false;
-    o.gps.compute_log_evidence = true;
+    o.solve.compute_log_evidence = true;
     o.gps.sigma_m = 0.4;
     o.gps.bias_sigma_m = sigma_b_m;
     o.gps.bias_tau_s = tau_s;
-    return SmoothDrive(r.JointInput(), o, r.joint).gps_log_evidence;
+    return SmoothDrive(r.JointInput(), o, r.joint).log_evidence;
   };
   const double truth = evidence(2.0, 120.0);
   const double small = evidence(0.5, 120.0);
@@ -192,7 +192,7 @@ TEST(GpsBiasSmoother, LogEvidenceWithoutASolveIsTheSolvedOnes) {
   const pipeline::OptimiseResult r = testing::WhiteSolveOfCity(51, 2);
   JointSmootherOptions o = r.joint_options;
   o.covariance.compute = false;
-  o.gps.compute_log_evidence = true;
+  o.solve.compute_log_evidence = true;
   o.gps.sigma_m = 0.4;
   o.gps.bias_sigma_m = 2.0;
   o.gps.bias_tau_s = 60.0;
@@ -203,7 +203,7 @@ TEST(GpsBiasSmoother, LogEvidenceWithoutASolveIsTheSolvedOnes) {
     JointSmootherOptions other = o;
     other.gps.bias_tau_s = tau_s;
     other.solve.run = solve;
-    return SmoothDrive(r.JointInput(), other, at_60).gps_log_evidence;
+    return SmoothDrive(r.JointInput(), other, at_60).log_evidence;
   };
   // THEN they agree to about a unit one factor 2 away from the solve and a few units at 4x
   // (measured: 120 s 1.1 units apart, 240 s 3.6; sigma_b held at 2 m, so the process

@@ -79,15 +79,15 @@ double EquivalentGyroZScale(sim::SimulationConfig config, const sim::SimulatedDr
 struct HalfOutage {
   double joint_deg;
   double yaw_deg;
+  double gyro_bias_walk;  // the density solved with [rad/s^2/sqrt(Hz)]
 };
 
 // The chain with `model` and GPS withheld from the middle of the drive to its end; the heading
-// RMS of both smoothers over the withheld half.
-HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& model,
-                         bool gyro_scale) {
+// RMS of both smoothers over the withheld half. `settings`: the chain's other settings.
+HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& model, bool gyro_scale,
+                         pipeline::OptimiseSettings settings = {}) {
   const double half =
       0.5 * (d.drive.truth.samples.size() - 1) / d.drive.truth.constants.imu_rate_hz;
-  pipeline::OptimiseSettings settings;
   settings.mag_error_model = model;
   settings.estimate_gyro_scale = gyro_scale;
   settings.gps_mode = "outages";
@@ -101,9 +101,11 @@ HalfOutage RunHalfOutage(const testing::DonutsAndCity& d, const std::string& mod
             << r.mag_reweight.whitened_rms_before << ", reweight passes " << r.mag_reweight.passes
             << ", joint model " << r.joint_options.mag.error.Brief() << ", yaw model "
             << r.yaw_options.mag_error.Brief() << ", gyro scale "
-            << r.joint.Global(JointGlobal::kGyroZScale) << "\n";
+            << r.joint.Global(JointGlobal::kGyroZScale) << ", " << r.gyro_bias_walk.Describe()
+            << "\n";
   return {HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.joint.YawAt(t); }),
-          HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.yaw.YawAt(t); })};
+          HeadingRmsFromDeg(d.drive, r, half, [&](double t) { return r.yaw.YawAt(t); }),
+          r.joint_options.imu.gyro_bias_walk_radps2_per_sqrt_hz};
 }
 
 TEST(MagErrorDrive, WithoutTheModelTheHeldOutHeadingIsWorseThanTheYawSmoothersWithItBetter) {
@@ -111,8 +113,10 @@ TEST(MagErrorDrive, WithoutTheModelTheHeldOutHeadingIsWorseThanTheYawSmoothersWi
   const testing::DonutsAndCity d = Drives(41, sim::WithDriveRealism(sim::SimulationConfig()));
   // WHEN the chain runs without the model: the global re-weighting (every magnetometer factor's
   // sigma raised to the GPS-aided scatter, inflated for its correlation: ~30 deg per keyframe),
-  // no gyro scale factor
-  const HalfOutage before = RunHalfOutage(d, "reweight", false);
+  // no gyro scale factor, the default gyro bias walk
+  pipeline::OptimiseSettings today;
+  today.gyro_bias_walk.learn = false;
+  const HalfOutage before = RunHalfOutage(d, "reweight", false, today);
   // WHEN it runs with the learned error model
   const HalfOutage after = RunHalfOutage(d, "auto", true);
   std::cout << "[ metric ] held-out heading RMS: without the model joint " << before.joint_deg
@@ -131,6 +135,41 @@ TEST(MagErrorDrive, WithoutTheModelTheHeldOutHeadingIsWorseThanTheYawSmoothersWi
       << "joint " << after.joint_deg << " deg, yaw smoother " << after.yaw_deg << " deg";
   EXPECT_LT(after.joint_deg, before.yaw_deg);
   EXPECT_LT(after.joint_deg, 0.5 * before.joint_deg);
+}
+
+TEST(MagErrorDrive, GyroBiasWalkLearnedNearTheGyrosAndTheHeldOutHeadingBetterThanTheDefaults) {
+  // GIVEN the realism drive, GPS withheld over its second half; its gyro bias moves by a random
+  // walk (2e-6 rad/s^2/sqrt(Hz)), a Gauss-Markov instability of 10 deg/h and 300 s (driven by
+  // sigma sqrt(2 / tau) = 4.0e-6) and steps (2 an hour of 2e-4 rad/s: a diffusion of rate
+  // sigma^2), together the diffusion of a walk of 6.5e-6 rad/s^2/sqrt(Hz), 15 times below the
+  // smoothers' default 1e-4
+  const sim::SimulationConfig config = sim::WithDriveRealism(sim::SimulationConfig());
+  const testing::DonutsAndCity d = Drives(41, config);
+  const sim::ImuConfig& imu = config.imu;
+  const double truth =
+      std::sqrt(imu.gyro_bias_walk * imu.gyro_bias_walk +
+                2.0 * imu.gyro_bias_instability_radps * imu.gyro_bias_instability_radps /
+                    imu.gyro_bias_instability_time_s +
+                imu.bias_step_rate_per_hour / 3600.0 * imu.gyro_bias_step_sigma_radps *
+                    imu.gyro_bias_step_sigma_radps);
+  // WHEN the chain runs with the density held at the default, and learned (the default)
+  pipeline::OptimiseSettings fixed;
+  fixed.gyro_bias_walk.learn = false;
+  const HalfOutage at_default = RunHalfOutage(d, "auto", true, fixed);
+  const HalfOutage learned = RunHalfOutage(d, "auto", true);
+  std::cout << "[ metric ] gyro bias walk: truth " << truth << ", learned "
+            << learned.gyro_bias_walk << "; held-out heading RMS at the default: joint "
+            << at_default.joint_deg << " deg, yaw smoother " << at_default.yaw_deg
+            << " deg; learned: joint " << learned.joint_deg << " deg, yaw smoother "
+            << learned.yaw_deg << " deg\n";
+  // THEN the default was kept where asked, and the learned density is within a factor 4 of the
+  // gyro's
+  EXPECT_DOUBLE_EQ(at_default.gyro_bias_walk, JointImuNoise().gyro_bias_walk_radps2_per_sqrt_hz);
+  EXPECT_GT(learned.gyro_bias_walk, truth / 4.0);
+  EXPECT_LT(learned.gyro_bias_walk, truth * 4.0);
+  // AND both smoothers' held-out heading is better with it
+  EXPECT_LT(learned.joint_deg, at_default.joint_deg);
+  EXPECT_LT(learned.yaw_deg, at_default.yaw_deg);
 }
 
 TEST(MagErrorDrive, LearnedModelIsTheTruthAnomalysAndGyroScaleIsInItsInterval) {

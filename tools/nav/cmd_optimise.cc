@@ -155,6 +155,8 @@ void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResu
   }
   const std::string gps_model = r.gps_error_model.Describe();
   summary << "[gps error model]\n" << gps_model << "\n";
+  const std::string bias_walk = r.gyro_bias_walk.Describe();
+  summary << "[gyro bias walk]\n" << bias_walk << "\n";
   WriteOptimisedFiles(out_dir, r, r.mag_from_drive ? "drive" : "circles");
   log << "magnetometer: "
       << (r.mag_from_drive ? "calibrated from the drive alone (no circles recording), " : "")
@@ -164,7 +166,8 @@ void WriteOptimiseFiles(const std::string& out_dir, const pipeline::OptimiseResu
       << "\nyaw: " << yaw.keyframe_time_s.size() << " keyframes\nspeed: " << speed.message
       << "\njoint: " << joint.gps_factors << " GPS factors, heading offset "
       << joint.Global(solvers::JointGlobal::kHeadingOffset) * 180.0 / M_PI << " deg\n"
-      << gps_model << "\nstage timings: " << pipeline::DescribeStageTimings(r) << "\nwritten to "
+      << gps_model << "\n"
+      << bias_walk << "\nstage timings: " << pipeline::DescribeStageTimings(r) << "\nwritten to "
       << out_dir << "\n";
 }
 
@@ -208,7 +211,10 @@ po::options_description OptimiseSettingsDescription(pipeline::OptimiseSettings& 
       "joint smoother gyro noise density [rad/s/sqrt(Hz)] (0: the default, raised on "
       "low-rate logs)")("gyro-bias-walk",
                         Default(&s.joint_densities.gyro_bias_walk_radps2_per_sqrt_hz),
-                        "joint smoother gyro bias random walk [rad/s^2/sqrt(Hz)] (0: the default)")(
+                        "gyro bias random walk of the joint and yaw smoothers [rad/s^2/sqrt(Hz)] "
+                        "(0: learned by the evidence with GPS, else the default)")(
+      "gyro-bias-walk-learn", Default(&s.gyro_bias_walk.learn),
+      "learn the gyro bias walk by the evidence of the GPS-aided joint solve [bool]")(
       "accel-noise", Default(&s.joint_densities.accel_mps2_per_sqrt_hz),
       "joint smoother forward accelerometer density [m/s^2/sqrt(Hz)] (0: from the data)")(
       "lateral-accel-noise", Default(&s.joint_densities.lateral_accel_mps2_per_sqrt_hz),

@@ -430,6 +430,8 @@ constexpr ConstantKey kConstantKeys[] = {
     {"joint-mag-heading-density", "rad/sqrt(Hz)",
      &pipeline::LearnedConstants::mag_heading_density_rad_per_sqrt_hz},
     {"joint-gyro-z-scale", "-", &pipeline::LearnedConstants::gyro_z_scale},
+    {"joint-gyro-bias-walk", "rad/s^2/sqrt(Hz)",
+     &pipeline::LearnedConstants::gyro_bias_walk_radps2_per_sqrt_hz},
     {"joint-mag-error-white-sigma", "rad", &pipeline::LearnedConstants::mag_error_white_sigma_rad},
     {"joint-mag-error-sigma", "rad", &pipeline::LearnedConstants::mag_error_sigma_rad},
     {"joint-mag-error-tau", "s", &pipeline::LearnedConstants::mag_error_tau_s},

@@ -46,6 +46,7 @@ LearnedConstants LearnedConstantsOf(const solvers::JointSmootherResult& joint,
   c.gyro_z_bias_radps = signal::Mean(joint.gyro_bias_radps);
   c.accel_bias_mps2 = signal::Mean(joint.accel_bias_mps2);
   c.mag_heading_density_rad_per_sqrt_hz = options.mag.heading_noise_density_rad_per_sqrt_hz;
+  c.gyro_bias_walk_radps2_per_sqrt_hz = options.imu.gyro_bias_walk_radps2_per_sqrt_hz;
   if (options.globals.estimate_gyro_scale)
     c.gyro_z_scale = joint.Global(solvers::JointGlobal::kGyroZScale);
   c.mag_error_white_sigma_rad = joint.mag_error.white_sigma_rad;
@@ -68,6 +69,7 @@ void ApplyLearnedConstants(const LearnedConstants& c, solvers::JointSmootherOpti
   SetIfGiven(c.gyro_z_bias_radps, &options->imu.gyro_bias_prior_mean_radps);
   SetIfGiven(c.accel_bias_mps2, &options->imu.accel_bias_prior_mean_mps2);
   SetIfGiven(c.gyro_z_scale, &options->globals.gyro_scale_initial);
+  SetIfGiven(c.gyro_bias_walk_radps2_per_sqrt_hz, &options->imu.gyro_bias_walk_radps2_per_sqrt_hz);
   if (CarriesMagErrorModel(c)) options->mag.error = MagErrorModelOf(c);
   if (std::isfinite(c.mag_heading_density_rad_per_sqrt_hz)) {
     options->mag.heading_noise_density_rad_per_sqrt_hz = std::max(

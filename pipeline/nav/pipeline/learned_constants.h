@@ -12,7 +12,8 @@ namespace nav::pipeline {
 // Constants one drive's chain learned that navigate another drive of the same car
 // (calibration.cfg, nav run/compare/optimise --calibration-file; docs/solvers/optimise.md,
 // "Calibrate on one drive, navigate another"): the joint smoother's globals, the means of its gyro
-// z and forward accelerometer bias states, and its magnetic heading density after the re-weighting.
+// z and forward accelerometer bias states, its magnetic heading density after the re-weighting and
+// its gyro bias walk density (learned by the evidence: gyro_bias_walk.h).
 // NaN: not given (the default stays). A constant more is one field here, one line in
 // LearnedConstantsOf and ApplyLearnedConstants, and one in the file's key table.
 struct LearnedConstants {
@@ -27,7 +28,8 @@ struct LearnedConstants {
   double gyro_z_bias_radps = kNaN;  // mean over the keyframes
   double accel_bias_mps2 = kNaN;    // mean over the keyframes
   double mag_heading_density_rad_per_sqrt_hz = kNaN;
-  double gyro_z_scale = kNaN;  // s: gyro z rate = (1 + s) omega_true
+  double gyro_z_scale = kNaN;                       // s: gyro z rate = (1 + s) omega_true
+  double gyro_bias_walk_radps2_per_sqrt_hz = kNaN;  // the gyro z bias walk density solved with
   // The magnetometer error model (mag_error_model.h); sigma 0: off.
   double mag_error_white_sigma_rad = kNaN;
   double mag_error_sigma_rad = kNaN;

@@ -413,7 +413,7 @@ void AddJointCovariance(const solvers::JointSmootherInput& input,
                         solvers::JointSmootherResult* solved) {
   options.solve.run = false;
   options.covariance.compute = true;
-  options.gps.compute_log_evidence = false;
+  options.solve.compute_log_evidence = false;
   const solvers::JointSmootherResult at = SmoothDrive(input, options, *solved);
   for (std::size_t g = 0; g < solved->globals.size() && g < at.globals.size(); ++g) {
     solved->globals[g].sigma = at.globals[g].sigma;
@@ -577,12 +577,14 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
   const bool carried_mag_model = o.given_constants && CarriesMagErrorModel(*o.given_constants) &&
                                  ParseGpsMode(o.gps_mode) == solvers::GpsMode::kNone;
   SetYawOptions(o, carried_mag_model, &r);
+  SetJointOptions(o, &r);  // before the yaw solve: both smoothers share one gyro bias walk
+  r.yaw_options.gyro_bias_walk_radps2_per_sqrt_hz =
+      r.joint_options.imu.gyro_bias_walk_radps2_per_sqrt_hz;
   const solvers::YawSmootherInput yaw_input{r.t_s, r.gyro_z_radps, r.mag_yaw_enu_rad};
   r.yaw = solvers::SmoothYaw(yaw_input, r.yaw_options);
   clock.Lap("yaw smoother");
 
   // 5. Joint smoother.
-  SetJointOptions(o, &r);
   solvers::JointSmootherOptions& joint_options = r.joint_options;
   // The covariances only of the solution reported: not of the white solve or the re-weighting's
   // re-solves when a later solve replaces them.
@@ -600,6 +602,19 @@ OptimiseResult Run(const Drive* circles, const solvers::MagCalibration2d* given,
     ReweightMagHeading(o, yaw_input, &r);
   }
   clock.Lap("magnetometer error model");
+  // The gyro bias walk of both smoothers (the magnetometer's disturbances modelled by now, so the
+  // bias walk is not asked to explain them).
+  solvers::GyroBiasWalkSettings walk = o.gyro_bias_walk;
+  walk.learn =
+      walk.learn && !(o.joint_densities.gyro_bias_walk_radps2_per_sqrt_hz > 0.0) &&
+      !(o.given_constants && std::isfinite(o.given_constants->gyro_bias_walk_radps2_per_sqrt_hz));
+  r.gyro_bias_walk = LearnGyroBiasWalk(walk, r.JointInput(), &joint_options, &r.joint);
+  if (r.gyro_bias_walk.learned) {
+    r.yaw_options.gyro_bias_walk_radps2_per_sqrt_hz =
+        joint_options.imu.gyro_bias_walk_radps2_per_sqrt_hz;
+    r.yaw = solvers::SmoothYaw(yaw_input, r.yaw_options);
+  }
+  clock.Lap("gyro bias walk");
   joint_options.covariance.compute = covariance;
   r.gps_error_model =
       ApplyGpsErrorModel(GpsErrorSettings(o), r.JointInput(), &joint_options, &r.joint);

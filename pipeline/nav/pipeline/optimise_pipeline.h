@@ -22,6 +22,7 @@
 #include "nav/pipeline/learned_constants.h"
 #include "nav/solvers/accel_bias.h"
 #include "nav/solvers/gps_error_model.h"
+#include "nav/solvers/gyro_bias_walk.h"
 #include "nav/solvers/joint_smoother.h"
 #include "nav/solvers/lever_arm.h"
 #include "nav/solvers/mag_calibration.h"
@@ -117,6 +118,10 @@ struct OptimiseSettings {
   // correlated, sigma_b and tau). gps_bias_sigma_m > 0 means gauss-markov whatever the name (error
   // states given explicitly win).
   std::string gps_error_model = "auto";
+  // The gyro z bias walk density of both smoothers learned by the evidence of the GPS-aided joint
+  // solve (solvers::LearnGyroBiasWalk; docs/solvers/gyro-bias-walk.md), after the magnetometer
+  // error model; not when joint_densities gives it or the given constants carry it.
+  solvers::GyroBiasWalkSettings gyro_bias_walk;
   // Constants learned on another drive of the car (ApplyLearnedConstants on the joint smoother;
   // their heading offset also the yaw smoother's): empty for none.
   std::optional<LearnedConstants> given_constants;
@@ -212,6 +217,8 @@ struct OptimiseResult {
   }
   // The GPS error model as applied (and, with auto, as found).
   solvers::GpsErrorModelEstimate gps_error_model;
+  // The gyro bias walk as learned (or why not): joint_options and yaw_options hold the density.
+  solvers::GyroBiasWalkEstimate gyro_bias_walk;
   solvers::JointSmootherInput JointInput() const {
     const std::vector<double> none;
     return {t_s,

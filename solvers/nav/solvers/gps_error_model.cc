@@ -7,6 +7,7 @@
 #include "nav/core/error.h"
 #include "nav/core/strings.h"
 #include "nav/signal/signal.h"
+#include "nav/solvers/evidence_search.h"
 
 namespace nav::solvers {
 
@@ -209,66 +210,36 @@ SolverSettings SearchSolver(SolverSettings final, double tolerance) {
 
 // The correlation time of the GPS error by its evidence: along sigma_b = sqrt(q tau) (q the
 // diffusion of the structure fit), the joint solve with error states at each tau gives the log
-// evidence L(tau) (JointSmootherResult::gps_log_evidence). From start_tau_s, tau doubles (or
-// halves) while L grows, so the best grid point ends between two lower ones (or at a bound);
-// a parabola through the three in ln tau puts the maximum. Each solve warm-starts from the last
-// and stops at the search tolerance (SearchSolver); `joint` is left at the last one (the final
-// solve's warm start: from the best grid point's solve instead, the final solve of the 1-hour
-// drive stopped after one step at a higher cost, 13838.99 against 13838.48). Linearised
-// (search_linearised): only start_tau_s is solved, and every other tau's L is that of the
-// Gauss-Newton model about that solution (the problem built there, not solved:
-// JointSmootherResult::gps_log_evidence with solve off); tau changes only the error states'
-// process weights, on which the problem is linear, so L comes out as a converged solve's (within
-// 0.1 units on the simulated city drive). `joint` is then left at that one solve. The grid's
-// (tau, L) in `evidence`.
+// evidence L(tau) (JointSmootherResult::log_evidence), maximised on the grid of factors of 2
+// from start_tau_s (MaximiseLogEvidence). Each solve warm-starts from the last and stops at the
+// search tolerance (SearchSolver); `joint` is left at the last one (the final solve's warm start:
+// from the best grid point's solve instead, the final solve of the 1-hour drive stopped after one
+// step at a higher cost, 13838.99 against 13838.48). Linearised (search_linearised): only
+// start_tau_s is solved, and every other tau's L is that of the Gauss-Newton model about that
+// solution (the problem built there, not solved: JointSmootherResult::log_evidence with solve
+// off); tau changes only the error states' process weights, on which the problem is linear, so L
+// comes out as a converged solve's (within 0.1 units on the simulated city drive). `joint` is
+// then left at that one solve. The grid's (tau, L) in `evidence`.
 double EvidenceTau(const GpsErrorModelSettings& s, double diffusion_m2_per_s,
                    const JointSmootherInput& input, JointSmootherOptions* options,
                    JointSmootherResult* joint, std::vector<TauEvidence>* evidence) {
+  std::vector<EvidencePoint> tried;
   const auto at = [&](double tau) {
     options->gps.bias_tau_s = tau;
     options->gps.bias_sigma_m = std::sqrt(diffusion_m2_per_s * tau);
-    double log_evidence = std::numeric_limits<double>::quiet_NaN();
-    if (s.search_linearised && !evidence->empty()) {
+    if (s.search_linearised && !tried.empty()) {
       JointSmootherOptions at_first = *options;
       at_first.solve.run = false;
-      log_evidence = SmoothDrive(input, at_first, *joint).gps_log_evidence;
-    } else {
-      *joint = SmoothDrive(input, *options, *joint);
-      log_evidence = joint->gps_log_evidence;
+      return SmoothDrive(input, at_first, *joint).log_evidence;
     }
-    evidence->push_back({tau, log_evidence});
-    return log_evidence;
+    *joint = SmoothDrive(input, *options, *joint);
+    return joint->log_evidence;
   };
-  constexpr double kStep = 2.0;
-  const TauEvidence first{s.start_tau_s, at(s.start_tau_s)};
-  const TauEvidence second{s.start_tau_s * kStep, at(s.start_tau_s * kStep)};
-  if (!std::isfinite(first.log_evidence) || !std::isfinite(second.log_evidence)) {
-    return s.start_tau_s;
-  }
-  // best, its neighbour on the side it came from (behind) and, once found, on the other (ahead).
-  const bool longer = second.log_evidence > first.log_evidence;
-  const double step = longer ? kStep : 1.0 / kStep;
-  TauEvidence best = longer ? second : first;
-  TauEvidence behind = longer ? first : second;
-  TauEvidence ahead;
-  while (!std::isfinite(ahead.log_evidence)) {
-    const double tau = best.tau_s * step;
-    if (tau < s.min_tau_s || tau > s.max_tau_s) return best.tau_s;  // at a bound
-    const TauEvidence next{tau, at(tau)};
-    if (!std::isfinite(next.log_evidence)) return best.tau_s;
-    if (next.log_evidence > best.log_evidence) {
-      behind = best;
-      best = next;
-    } else {
-      ahead = next;
-    }
-  }
-  // Parabola through (x - h, L_behind), (x, L_best), (x + h, L_ahead) in x = ln tau, h = ln step.
-  const double h = std::log(step);
-  const double curvature = behind.log_evidence - 2.0 * best.log_evidence + ahead.log_evidence;
-  if (!(curvature < 0.0)) return best.tau_s;
-  const double offset = 0.5 * h * (behind.log_evidence - ahead.log_evidence) / curvature;
-  return best.tau_s * std::exp(offset);
+  const double tau =
+      MaximiseLogEvidence({s.start_tau_s, 2.0, s.min_tau_s, s.max_tau_s}, at, &tried);
+  for (const EvidencePoint& point : tried)
+    evidence->push_back({point.parameter, point.log_evidence});
+  return tau;
 }
 
 }  // namespace
@@ -300,13 +271,13 @@ GpsErrorModelEstimate ApplyGpsErrorModel(const GpsErrorModelSettings& s,
   const JointSmootherOptions final_options = *options;
   options->gps.sigma_m = e.white_sigma_m;
   options->covariance.compute = false;
-  options->gps.compute_log_evidence = true;
+  options->solve.compute_log_evidence = true;
   options->solve.settings = SearchSolver(options->solve.settings, s.search_tolerance);
   const double tau = EvidenceTau(s, stats.diffusion_m2_per_s, input, options, joint, &e.evidence);
   options->gps.bias_tau_s = tau;
   options->gps.bias_sigma_m = std::sqrt(stats.diffusion_m2_per_s * tau);
   options->covariance.compute = final_options.covariance.compute;
-  options->gps.compute_log_evidence = final_options.gps.compute_log_evidence;
+  options->solve.compute_log_evidence = final_options.solve.compute_log_evidence;
   options->solve.settings = final_options.solve.settings;
   *joint = SmoothDrive(input, *options, *joint);
   // The search's solves (all its points, or only the first when linearised) and the final one.

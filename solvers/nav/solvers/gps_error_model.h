@@ -68,7 +68,7 @@ struct GpsErrorModelSettings {
   double search_tolerance = 1e-6;
   // true: only the search's first correlation time is solved; the others' evidence is that of
   // the Gauss-Newton model about the first one's solution (JointSmootherResult::
-  // gps_log_evidence without a solve: one Jacobian and one factorisation each), about 1.1 s of
+  // log_evidence without a solve: one Jacobian and one factorisation each), about 1.1 s of
   // CPU less on the simulated 15-minute drive. Off by default: the evidence is flat over long
   // correlation times and the model's minima, closer to the converged solves than the solves
   // stopped at the search tolerance, move tau there (docs/solvers/gps-error-model.md, "The
@@ -77,7 +77,7 @@ struct GpsErrorModelSettings {
 };
 
 // One correlation time tried by auto and the log evidence of its solve
-// (JointSmootherResult::gps_log_evidence).
+// (JointSmootherResult::log_evidence).
 struct TauEvidence {
   double tau_s = 0.0;
   double log_evidence = std::numeric_limits<double>::quiet_NaN();

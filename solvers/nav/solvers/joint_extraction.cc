@@ -188,11 +188,11 @@ std::vector<JointFactorFamily> FactorFamilies::FamilyRms(const ceres::Problem& p
 JointSmootherResult JointProblem::Extract(ceres::Solver::Summary summary) {
   JointSmootherResult result;
   result.summary = std::move(summary);
-  if (options_.gps.compute_log_evidence) {
+  if (options_.solve.compute_log_evidence) {
     double cost = 0.0;
     // Not solved (solve.run off): the Gauss-Newton model's minimum about the warm start.
     const double log_det = LogDetInformation(problem_.get(), !options_.solve.run, &cost);
-    result.gps_log_evidence = -cost - 0.5 * log_det - gps_log_sigma_sum_;
+    result.log_evidence = -cost - 0.5 * log_det - evidence_log_sigma_sum_;
   }
   JointBlocks& b = blocks_;
   b.heading_offset_rad = NormalizeAngle(b.heading_offset_rad);

@@ -103,12 +103,15 @@ void JointProblem::AddIntervalFactors(std::size_t i) {
   JointBlocks& b = blocks_;
   const JointImuNoise& q = options_.imu;
   const double t = pre_.interval_s[i], g = q.gravity_mps2;
+  const double gyro_bias_walk_sigma =
+      RandomWalkSigma(q.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk");
+  evidence_log_sigma_sum_ += std::log(gyro_bias_walk_sigma);
   const ceres::ResidualBlockId motion = problem.AddResidualBlock(
       IntervalOnStates::Create(
           {{t, RandomWalkSigma(q.motion_noise_density_m_per_sqrt_s, t, "motion noise")},
            {pre_.rate_sum_rad[i], t,
             RandomWalkSigma(q.gyro_noise_density_radps_per_sqrt_hz, t, "gyro noise")},
-           {RandomWalkSigma(q.gyro_bias_walk_radps2_per_sqrt_hz, t, "gyro bias walk")},
+           {gyro_bias_walk_sigma},
            {RandomWalkSigma(q.accel_bias_walk_mps3_per_sqrt_hz, t, "accel bias walk")}}),
       nullptr, b.positions[i].data(), b.positions[i + 1].data(), b.states[i].data(),
       b.states[i + 1].data(), &b.gyro_scale);
@@ -189,7 +192,7 @@ void JointProblem::AddGpsFactors() {
   JointBlocks& b = blocks_;
   const std::vector<std::size_t> bias_of =
       gps_bias_on_ ? AddGpsBiasStates(problem, used_, options_.gps, start_, &gps_bias_stamp_s_,
-                                      &b.gps_bias, &gps_log_sigma_sum_)
+                                      &b.gps_bias, &evidence_log_sigma_sum_)
                    : std::vector<std::size_t>();
   const GpsPositionResidual::Terms terms{options_.gps.estimate_delay || gps_bias_on_, gps_bias_on_};
   for (std::size_t f = 0; f < used_.size(); ++f) {
@@ -198,7 +201,7 @@ void JointProblem::AddGpsFactors() {
     if (i == std::string::npos) continue;
     const double w = (fix.time_s - keyframe_time_s_[i]) / pre_.interval_s[i];
     const double sigma = options_.gps.sigma_m * fix.hdop;
-    gps_log_sigma_sum_ += 2.0 * std::log(sigma);
+    evidence_log_sigma_sum_ += 2.0 * std::log(sigma);
     std::vector<double*> blocks = {b.positions[i].data(), b.positions[i + 1].data()};
     if (terms.time_offset) blocks.push_back(&b.delay_s);
     if (terms.error_state) blocks.push_back(b.gps_bias[bias_of[f]].data());

@@ -169,7 +169,9 @@ class JointProblem {
   std::size_t gps_factors_ = 0;
   std::size_t mag_factors_ = 0;
   std::vector<double> gps_bias_stamp_s_;
-  double gps_log_sigma_sum_ = 0.0;  // sum of ln sigma over the GPS and GPS-error rows
+  // Sum of ln sigma over the rows whose sigma an evidence search changes (GPS, GPS error states,
+  // gyro bias walk): the log evidence's normaliser.
+  double evidence_log_sigma_sum_ = 0.0;
   std::unique_ptr<ceres::LossFunction> mag_loss_;
   std::unique_ptr<ceres::LossFunction> gps_loss_;
   std::unique_ptr<ceres::Problem> problem_;

@@ -133,9 +133,6 @@ struct JointGpsModel {
   // error. 0: off (the fixes independent, sigma_m their whole error).
   double bias_sigma_m = 0.0;
   double bias_tau_s = 120.0;
-  // After the solve, JointSmootherResult::gps_log_evidence (the GPS error model's evidence, for
-  // choosing its parameters; costs a sparse LDL^T factorisation of J^T J).
-  bool compute_log_evidence = false;
 };
 
 // Magnetometer model: the heading factor's density and loss, its error model and deviation
@@ -238,6 +235,9 @@ struct JointSolveOptions {
   // false: no solve, the result is the initial guess (or the warm start) with its
   // factor_families, e.g. the factors evaluated at a simulator's truth given as the warm start.
   bool run = true;
+  // After the solve, JointSmootherResult::log_evidence (for choosing the parameters of the GPS
+  // error model and the gyro bias walk; costs a sparse LDL^T factorisation of J^T J).
+  bool compute_log_evidence = false;
 };
 
 struct JointSmootherOptions {
@@ -353,13 +353,14 @@ struct JointSmootherResult {
   std::vector<double> gps_bias_stamp_s;
   std::vector<Eigen::Vector2d> gps_bias_enu_m;
   double gps_bias_tau_s = 0.0;
-  // With gps.compute_log_evidence: the Laplace approximation of the log evidence of the GPS
-  // error model (sigma_gps, sigma_b, tau), ln p(data | model) up to a constant these do not
-  // change, -C(x*) - 1/2 ln det(J^T J) - sum ln sigma over the GPS and GPS-error rows (C the
-  // Ceres cost at the solution; with solve off, the minimum of the Gauss-Newton model about the
-  // warm start; docs/solvers/gps-error-model.md, "GPS error states"); NaN when not asked or J^T J
-  // is singular. Compare it only between solves of the same input and keyframes.
-  double gps_log_evidence = std::numeric_limits<double>::quiet_NaN();
+  // With solve.compute_log_evidence: the Laplace approximation of the log evidence of the noise
+  // model, ln p(data | model) up to a constant the searched parameters do not change,
+  // -C(x*) - 1/2 ln det(J^T J) - sum ln sigma over the rows whose sigma a search changes (GPS, GPS
+  // error states, gyro bias walk) (C the Ceres cost at the solution; with solve off, the minimum
+  // of the Gauss-Newton model about the warm start; docs/solvers/gps-error-model.md, "GPS error
+  // states"); NaN when not asked or J^T J is singular. Compare it only between solves of the same
+  // input and keyframes.
+  double log_evidence = std::numeric_limits<double>::quiet_NaN();
   // The IMU, magnetometer and zero-speed factor families with rows in the problem, in the order
   // motion, gyro, gyro_bias_walk, accel_bias_walk, forward_accel, lateral_accel, tilt, road_tilt,
   // magnetic_heading, zero_speed (docs/solvers/joint-smoother.md, "Noise densities against the
