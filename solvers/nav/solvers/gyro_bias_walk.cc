@@ -1,21 +1,10 @@
 #include "nav/solvers/gyro_bias_walk.h"
 
 #include <algorithm>
-#include <cstdio>
 
 #include "nav/core/strings.h"
 
 namespace nav::solvers {
-namespace {
-
-std::string Density(double q) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.2g", q);
-  return text;
-}
-
-}  // namespace
-
 GyroBiasWalkEstimate LearnGyroBiasWalk(const GyroBiasWalkSettings& settings,
                                        const JointSmootherInput& input,
                                        JointSmootherOptions* options, JointSmootherResult* joint) {
@@ -56,10 +45,11 @@ GyroBiasWalkEstimate LearnGyroBiasWalk(const GyroBiasWalkSettings& settings,
 }
 
 std::string GyroBiasWalkEstimate::Describe() const {
-  std::string line = "gyro bias walk " + Density(chosen_radps2_per_sqrt_hz) + " rad/s^2/sqrt(Hz)";
+  std::string line =
+      "gyro bias walk " + Significant(chosen_radps2_per_sqrt_hz, 2) + " rad/s^2/sqrt(Hz)";
   if (!learned) return line + " (given; not learned: " + reason + ")";
   line += " (the loosest within " + Fixed(tolerance_nats, 1) + " nat of the best evidence, from " +
-          Density(start_radps2_per_sqrt_hz) + ")";
+          Significant(start_radps2_per_sqrt_hz, 2) + ")";
   std::vector<EvidencePoint> tried = evidence;
   std::sort(tried.begin(), tried.end(), [](const EvidencePoint& a, const EvidencePoint& b) {
     return a.parameter < b.parameter;
@@ -68,7 +58,7 @@ std::string GyroBiasWalkEstimate::Describe() const {
   for (const EvidencePoint& point : tried) best = std::max(best, point.log_evidence);
   std::vector<std::string> items;
   for (const EvidencePoint& point : tried) {
-    items.push_back(Density(point.parameter) + " " + Fixed(point.log_evidence - best, 1));
+    items.push_back(Significant(point.parameter, 2) + " " + Fixed(point.log_evidence - best, 1));
   }
   return line + "; log evidence by density: " + Join(items);
 }
